@@ -1,0 +1,18 @@
+# khep::warnings: the project's warning set, as an INTERFACE target so that no global flag
+# variable is touched. -Werror only when KHEP_WERROR is on (CI).
+add_library(khep_warnings INTERFACE)
+add_library(khep::warnings ALIAS khep_warnings)
+target_compile_options(khep_warnings INTERFACE
+  -Wall -Wextra -Wshadow -Wpointer-arith -Wcast-align -Wundef
+  $<$<COMPILE_LANGUAGE:C>:-Wstrict-prototypes -Wmissing-prototypes>
+  $<$<BOOL:${KHEP_WERROR}>:-Werror>)
+
+# khep::sanitize: ASan + UBSan for the sanitize preset; empty otherwise.
+add_library(khep_sanitize INTERFACE)
+add_library(khep::sanitize ALIAS khep_sanitize)
+if(KHEP_SANITIZE)
+  target_compile_options(khep_sanitize INTERFACE
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(khep_sanitize INTERFACE -fsanitize=address,undefined)
+  target_link_libraries(khep_warnings INTERFACE khep_sanitize)
+endif()

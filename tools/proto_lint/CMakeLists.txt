@@ -1,0 +1,6 @@
+add_executable(proto_lint proto_lint.c)
+target_link_libraries(proto_lint PRIVATE khep::proto khep::warnings)
+if(BUILD_TESTING)
+  add_test(NAME proto_lint COMMAND proto_lint)
+  set_tests_properties(proto_lint PROPERTIES LABELS common)
+endif()
