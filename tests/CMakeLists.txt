@@ -15,6 +15,14 @@ add_library(khep_check INTERFACE)
 add_library(khep::check ALIAS khep_check)
 target_include_directories(khep_check INTERFACE support)
 
+# The robot build runs only the image checks (host-side scripts over the .s37).
+if(KHEP_TARGET STREQUAL "robot")
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/image/CMakeLists.txt)
+    add_subdirectory(image)
+  endif()
+  return()
+endif()
+
 foreach(dir common firmware host sim integration fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})

@@ -1,0 +1,16 @@
+# khep-bench: one executable, one source file per workload (bench_<name>.cpp).
+# A workload is compiled in when its source and the module it measures exist.
+add_executable(khep-bench main.cpp)
+target_link_libraries(khep-bench PRIVATE khep::warnings)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_amcl.cpp AND TARGET khep::localisation)
+  target_sources(khep-bench PRIVATE bench_amcl.cpp)
+  target_link_libraries(khep-bench PRIVATE khep::localisation khep::mapping)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_map.cpp AND TARGET khep::mapping)
+  target_sources(khep-bench PRIVATE bench_map.cpp)
+  target_link_libraries(khep-bench PRIVATE khep::mapping)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_astar.cpp AND TARGET khep::planning)
+  target_sources(khep-bench PRIVATE bench_astar.cpp)
+  target_link_libraries(khep-bench PRIVATE khep::planning khep::mapping)
+endif()
