@@ -23,7 +23,14 @@ if(KHEP_TARGET STREQUAL "robot")
   return()
 endif()
 
-foreach(dir common firmware host sim integration fuzz)
+# The m68k-test build runs only the portable programs (CMocka is not built for
+# m68k); their folders skip CMocka targets when khep::cmocka does not exist.
+if(KHEP_TARGET STREQUAL "m68k-test")
+  set(khep_test_dirs common firmware host/localisation)
+else()
+  set(khep_test_dirs common firmware host sim integration fuzz)
+endif()
+foreach(dir ${khep_test_dirs})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
