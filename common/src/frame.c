@@ -42,19 +42,25 @@ void khep_parser_init(struct khep_parser *p)
 	}
 }
 
-/* Drop the first k buffered bytes, then any bytes before the next marker. */
-static void parser_drop(struct khep_parser *p, uint8_t k)
+/* Remove the first k buffered bytes (k <= n). */
+static void parser_shift(struct khep_parser *p, uint8_t k)
 {
 	uint8_t i;
 
-	while (k < p->n && p->buf[k] != KHEP_SOF) {
-		k++;
-	}
-	p->rx_skipped += k;
 	for (i = k; i < p->n; i++) {
 		p->buf[i - k] = p->buf[i];
 	}
 	p->n = (uint8_t)(p->n - k);
+}
+
+/* Discard the first k buffered bytes and any before the next marker; count them. */
+static void parser_drop(struct khep_parser *p, uint8_t k)
+{
+	while (k < p->n && p->buf[k] != KHEP_SOF) {
+		k++;
+	}
+	p->rx_skipped += k;
+	parser_shift(p, k);
 }
 
 static void parser_deliver(struct khep_parser *p, struct khep_frame *out)
@@ -75,7 +81,8 @@ static void parser_deliver(struct khep_parser *p, struct khep_frame *out)
 	p->have_seq = true;
 	p->rx_ok++;
 	/* Keep any bytes after the frame (possible only after a rescan). */
-	parser_drop(p, (uint8_t)(len + KHEP_FRAME_OVERHEAD));
+	parser_shift(p, (uint8_t)(len + KHEP_FRAME_OVERHEAD));
+	parser_drop(p, 0);
 }
 
 /*
