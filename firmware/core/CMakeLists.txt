@@ -2,7 +2,10 @@
 # .c files). Built for every target; a board (hal/khepera2, hal/sim, hal/fake)
 # provides the hal.h functions it calls, so link exactly one board with it.
 add_library(khep_fw_core STATIC
-  src/fw.c)
+  src/fw.c
+  src/fw_cmd.c
+  src/fw_odom.c
+  src/fw_tx.c)
 add_library(khep::fw_core ALIAS khep_fw_core)
 target_include_directories(khep_fw_core
   PUBLIC include ${CMAKE_CURRENT_SOURCE_DIR}/../hal

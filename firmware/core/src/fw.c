@@ -1,23 +1,264 @@
 /*
- * Firmware core: scheduler, link and command dispatch (skeleton).
+ * Firmware core: boot, the 10 ms scheduler and the periodic jobs.
+ *
+ * fw_step() order: read the clock, handle waiting host bytes (commands act
+ * at once), run every due tick, then hand queued frames to the board. A
+ * tick runs, in this order: link watchdog, odometry, proximity sampling
+ * (every FW_IR_PERIOD_MS), wheel ramp, TELEMETRY / AMBIENT slot.
  */
-#include "fw/fw.h"
+#include "fw_internal.h"
 
 #include "hal.h"
 
+/* Board-facing wheel update: retried every tick until the board accepts it. */
+static void wheels_send(struct fw *fw)
+{
+	struct fw_wheels *w = &fw->wheels;
+
+	w->dirty = hal_wheels_set_speed(w->cmd_left, w->cmd_right) != 0;
+}
+
+void fw_wheels_stop(struct fw *fw)
+{
+	struct fw_wheels *w = &fw->wheels;
+
+	w->target_left = 0;
+	w->target_right = 0;
+	w->cmd_left = 0;
+	w->cmd_right = 0;
+	wheels_send(fw);
+}
+
+int16_t fw_clamp_speed(const struct fw *fw, int16_t v, bool *clamped)
+{
+	int32_t max = fw->cfg.speed_max;
+
+	if (v > max) {
+		*clamped = true;
+		return (int16_t)max;
+	}
+	if (v < -max) {
+		*clamped = true;
+		return (int16_t)-max;
+	}
+	return v;
+}
+
+/* Move cmd toward target by at most step (acceleration limit). */
+static int16_t ramp(int16_t cmd, int16_t target, int32_t step)
+{
+	int32_t d = (int32_t)target - cmd;
+
+	if (d > step) {
+		d = step;
+	} else if (d < -step) {
+		d = -step;
+	}
+	return (int16_t)(cmd + d);
+}
+
+static void tick_watchdog(struct fw *fw, uint32_t tick_ms)
+{
+	uint16_t timeout_ms = fw->cfg.watchdog_ms;
+
+	if (!fw->link_seen || fw->watchdog_tripped || timeout_ms == FW_WATCHDOG_OFF) {
+		return;
+	}
+	if (!fw_time_due(tick_ms, fw->last_rx_ms + timeout_ms)) {
+		return;
+	}
+	fw->watchdog_tripped = true;
+	fw->stats.watchdog_trips++;
+	fw_wheels_stop(fw);
+	(void)fw_send_fault(fw, KHEP_FAULT_WATCHDOG, 0,
+			    fw->stats.watchdog_trips > 0xFFFFu ?
+				    0xFFFFu :
+				    (uint16_t)fw->stats.watchdog_trips);
+}
+
+static void tick_odometry(struct fw *fw)
+{
+	int32_t left;
+	int32_t right;
+
+	if (hal_encoders_read(&left, &right) != 0) {
+		fw->sensor_failed = true;
+		fw->stats.sensor_faults++;
+		return;
+	}
+	fw->left_pulses = left;
+	fw->right_pulses = right;
+	if (fw_odom_update(&fw->odom, left, right) != 0) {
+		fw->odom_jump = true;
+	}
+}
+
+static void tick_proximity(struct fw *fw)
+{
+	uint16_t fresh[KHEP_IR_COUNT];
+	unsigned i;
+
+	if (fw->ir_wait > 0) {
+		fw->ir_wait--;
+		return;
+	}
+	fw->ir_wait = (uint8_t)(FW_IR_PERIOD_MS / FW_TICK_MS - 1u);
+	if (hal_proximity_read(fresh) != 0) {
+		fw->sensor_failed = true;
+		fw->stats.sensor_faults++;
+		return;
+	}
+	for (i = 0; i < KHEP_IR_COUNT; i++) {
+		fw->ir[i] = fresh[i];
+	}
+}
+
+static void tick_wheels(struct fw *fw)
+{
+	struct fw_wheels *w = &fw->wheels;
+	int16_t left = ramp(w->cmd_left, w->target_left, fw->cfg.accel_max);
+	int16_t right = ramp(w->cmd_right, w->target_right, fw->cfg.accel_max);
+
+	if (left != w->cmd_left || right != w->cmd_right || w->dirty) {
+		w->cmd_left = left;
+		w->cmd_right = right;
+		wheels_send(fw);
+	}
+}
+
+static void tick_stream(struct fw *fw)
+{
+	const struct fw_config *c = &fw->cfg;
+
+	if (c->period_ms == 0) {
+		return;
+	}
+	if (fw->telemetry_wait > 0) {
+		fw->telemetry_wait--;
+		return;
+	}
+	fw->telemetry_wait = (uint16_t)(c->period_ms / FW_TICK_MS - 1u);
+	if (c->stream_flags & KHEP_STREAM_TELEMETRY) {
+		(void)fw_send_telemetry(fw);
+	}
+	if ((c->stream_flags & KHEP_STREAM_AMBIENT) && c->ambient_every != 0) {
+		fw->ambient_count++;
+		if (fw->ambient_count >= c->ambient_every) {
+			fw->ambient_count = 0;
+			(void)fw_send_ambient(fw);
+		}
+	}
+}
+
+static void tick(struct fw *fw, uint32_t tick_ms)
+{
+	fw->stats.ticks++;
+	tick_watchdog(fw, tick_ms);
+	tick_odometry(fw);
+	tick_proximity(fw);
+	tick_wheels(fw);
+	tick_stream(fw);
+}
+
+static void run_due_ticks(struct fw *fw)
+{
+	unsigned n = 0;
+
+	while (fw_time_due(fw->now_ms, fw->next_tick_ms)) {
+		if (n == FW_TICK_CATCHUP_MAX) {
+			/* Skip whole ticks, keeping the phase of the schedule. */
+			uint32_t behind = (fw->now_ms - fw->next_tick_ms) / FW_TICK_MS + 1u;
+
+			fw->stats.ticks_skipped += behind;
+			fw->next_tick_ms += behind * FW_TICK_MS;
+			return;
+		}
+		tick(fw, fw->next_tick_ms);
+		fw->next_tick_ms += FW_TICK_MS;
+		n++;
+	}
+}
+
+static void handle_rx(struct fw *fw)
+{
+	uint8_t chunk[FW_RX_CHUNK_BYTES];
+	struct khep_frame frame;
+	size_t total = 0;
+
+	while (total < FW_RX_MAX_PER_STEP) {
+		size_t n = hal_serial_read(chunk, sizeof(chunk));
+		size_t i;
+
+		if (n > sizeof(chunk)) {
+			n = sizeof(chunk);
+		}
+		for (i = 0; i < n; i++) {
+			enum khep_parse r = khep_parse_byte(&fw->rx, chunk[i], &frame);
+
+			/* A rejected frame's bytes are rescanned; more frames may wait. */
+			while (r != KHEP_PARSE_MORE) {
+				if (r == KHEP_PARSE_FRAME) {
+					fw_dispatch(fw, &frame);
+				}
+				r = khep_parse_resume(&fw->rx, &frame);
+			}
+		}
+		total += n;
+		if (n < sizeof(chunk)) {
+			return;
+		}
+	}
+}
+
 void fw_init(struct fw *fw)
 {
+	struct fw_config *c = &fw->cfg;
 	size_t i;
 
 	for (i = 0; i < sizeof(*fw); i++) {
 		((uint8_t *)fw)[i] = 0;
 	}
+	c->wheel_base_um = KHEP_WHEEL_BASE_UM;
+	c->pulse_nm = KHEP_PULSE_NM;
+	c->watchdog_ms = KHEP_WATCHDOG_MS;
+	c->speed_max = KHEP_SPEED_MAX;
+	c->accel_max = KHEP_ACCEL_MAX;
+	c->period_ms = KHEP_TELEMETRY_PERIOD_MS;
+	c->stream_flags = KHEP_STREAM_TELEMETRY | KHEP_STREAM_AMBIENT;
+	c->ambient_every = KHEP_AMBIENT_EVERY;
 	khep_parser_init(&fw->rx);
+
 	fw->now_ms = hal_millis();
 	fw->next_tick_ms = fw->now_ms;
+	fw->last_rx_ms = fw->now_ms;
+	/* Start from whatever the counters hold: the pose begins at the origin. */
+	if (hal_encoders_read(&fw->left_pulses, &fw->right_pulses) != 0) {
+		fw->sensor_failed = true;
+		fw->stats.sensor_faults++;
+	}
+	fw_odom_init(&fw->odom, c->wheel_base_um, c->pulse_nm, fw->left_pulses,
+		     fw->right_pulses);
+	fw_wheels_stop(fw);
+	(void)fw_send_hello(fw, KHEP_BOOT_POWER_ON);
+	(void)fw_send_info(fw);
 }
 
 void fw_step(struct fw *fw)
 {
 	fw->now_ms = hal_millis();
+	handle_rx(fw);
+	run_due_ticks(fw);
+	fw_tx_drain(fw);
+}
+
+int fw_text(struct fw *fw, const char *text)
+{
+	uint8_t buf[KHEP_TEXT_MAX];
+	uint8_t n = 0;
+
+	while (n < KHEP_TEXT_MAX && text[n] != '\0') {
+		buf[n] = (uint8_t)text[n];
+		n++;
+	}
+	return fw_tx_frame(fw, KHEP_MSG_TEXT, buf, n);
 }

@@ -30,6 +30,13 @@ void fw_init(struct fw *fw);
 /* Run everything that is due now. Never blocks. */
 void fw_step(struct fw *fw);
 
+/*
+ * Queue a TEXT frame (debug line) with the first KHEP_TEXT_MAX bytes of the
+ * NUL-terminated text; it goes out with the next fw_step(). Returns 0, or
+ * KHEP_EBUSY when the TX ring is full (the line is dropped and counted).
+ */
+int fw_text(struct fw *fw, const char *text);
+
 #ifdef __cplusplus
 }
 #endif
