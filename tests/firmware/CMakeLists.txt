@@ -1,0 +1,12 @@
+# Firmware tests: the core on hal/fake. Host: one CMocka executable per unit
+# (label firmware) and the portable conformance program. m68k-test: only the
+# conformance program, under qemu-m68k (label m68k).
+set(fw_harness ${CMAKE_CURRENT_SOURCE_DIR}/fw_harness.c)
+
+if(TARGET khep::cmocka)
+  foreach(t test_fw_watchdog)
+    khep_add_test(${t} SOURCES ${t}.c ${fw_harness}
+      LIBS khep::fw_core khep::hal_fake khep::cmocka LABELS firmware)
+    target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  endforeach()
+endif()
