@@ -27,3 +27,10 @@ if(BUILD_TESTING AND NOT KHEP_TARGET STREQUAL "robot")
   target_link_libraries(khep_fixed_no64 PRIVATE khep::warnings)
   target_compile_definitions(khep_fixed_no64 PRIVATE KHEP_FIXED_NO64)
 endif()
+
+# khep::odom: the shared differential-drive integrator (firmware, sim, host).
+add_library(khep_odom STATIC src/odom.c)
+add_library(khep::odom ALIAS khep_odom)
+target_include_directories(khep_odom PUBLIC include)
+target_compile_features(khep_odom PUBLIC c_std_99)
+target_link_libraries(khep_odom PUBLIC khep::fixed khep::proto PRIVATE khep::warnings)
