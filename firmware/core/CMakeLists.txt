@@ -12,6 +12,5 @@ target_include_directories(khep_fw_core
   PRIVATE src)
 target_compile_features(khep_fw_core PUBLIC c_std_99)
 target_link_libraries(khep_fw_core PUBLIC khep::proto PRIVATE khep::warnings)
-if(TARGET khep::fixed)
-  target_link_libraries(khep_fw_core PUBLIC khep::fixed)
-endif()
+# The shared odometry (khep/odom.h) and the fixed-point it uses.
+target_link_libraries(khep_fw_core PUBLIC khep::odom khep::fixed)

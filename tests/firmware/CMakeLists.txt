@@ -4,11 +4,12 @@
 set(fw_harness ${CMAKE_CURRENT_SOURCE_DIR}/fw_harness.c)
 
 if(TARGET khep::cmocka)
-  foreach(t test_fw_watchdog test_fw_commands)
+  foreach(t test_fw_watchdog test_fw_commands test_fw_odom)
     khep_add_test(${t} SOURCES ${t}.c ${fw_harness}
       LIBS khep::fw_core khep::hal_fake khep::cmocka LABELS firmware)
     target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   endforeach()
+  target_link_libraries(test_fw_odom PRIVATE m)
   # White-box: calls fw_dispatch() with frames the parser would never pass.
   target_include_directories(test_fw_commands PRIVATE
     ${CMAKE_CURRENT_SOURCE_DIR}/../../firmware/core/src)

@@ -10,6 +10,11 @@
 
 #include "hal.h"
 
+static uint16_t sat_u16(uint32_t v)
+{
+	return v > 0xFFFFu ? 0xFFFFu : (uint16_t)v;
+}
+
 /* Board-facing wheel update: retried every tick until the board accepts it. */
 static void wheels_send(struct fw *fw)
 {
@@ -70,10 +75,7 @@ static void tick_watchdog(struct fw *fw, uint32_t tick_ms)
 	fw->watchdog_tripped = true;
 	fw->stats.watchdog_trips++;
 	fw_wheels_stop(fw);
-	(void)fw_send_fault(fw, KHEP_FAULT_WATCHDOG, 0,
-			    fw->stats.watchdog_trips > 0xFFFFu ?
-				    0xFFFFu :
-				    (uint16_t)fw->stats.watchdog_trips);
+	(void)fw_send_fault(fw, KHEP_FAULT_WATCHDOG, 0, sat_u16(fw->stats.watchdog_trips));
 }
 
 static void tick_odometry(struct fw *fw)
@@ -86,11 +88,18 @@ static void tick_odometry(struct fw *fw)
 		fw->stats.sensor_faults++;
 		return;
 	}
+	if (fw_odom_update(&fw->odom, left, right) != 0) {
+		/* Which wheel jumped: its difference from the last reading. */
+		uint32_t dl = (uint32_t)left - (uint32_t)fw->left_pulses;
+		bool left_jumped = dl + KHEP_ODOM_MAX_STEP_PULSES > 2u * KHEP_ODOM_MAX_STEP_PULSES;
+
+		fw->odom_jump = true;
+		fw->stats.odom_jumps++;
+		(void)fw_send_fault(fw, KHEP_FAULT_ODOM_JUMP, left_jumped ? 0 : 1,
+				    sat_u16(fw->stats.odom_jumps));
+	}
 	fw->left_pulses = left;
 	fw->right_pulses = right;
-	if (fw_odom_update(&fw->odom, left, right) != 0) {
-		fw->odom_jump = true;
-	}
 }
 
 static void tick_proximity(struct fw *fw)
@@ -213,6 +222,7 @@ static void handle_rx(struct fw *fw)
 void fw_init(struct fw *fw)
 {
 	struct fw_config *c = &fw->cfg;
+	bool have_ref;
 	size_t i;
 
 	for (i = 0; i < sizeof(*fw); i++) {
@@ -232,11 +242,12 @@ void fw_init(struct fw *fw)
 	fw->next_tick_ms = fw->now_ms;
 	fw->last_rx_ms = fw->now_ms;
 	/* Start from whatever the counters hold: the pose begins at the origin. */
-	if (hal_encoders_read(&fw->left_pulses, &fw->right_pulses) != 0) {
+	have_ref = hal_encoders_read(&fw->left_pulses, &fw->right_pulses) == 0;
+	if (!have_ref) {
 		fw->sensor_failed = true;
 		fw->stats.sensor_faults++;
 	}
-	fw_odom_init(&fw->odom, c->wheel_base_um, c->pulse_nm, fw->left_pulses,
+	fw_odom_init(&fw->odom, c->wheel_base_um, c->pulse_nm, have_ref, fw->left_pulses,
 		     fw->right_pulses);
 	fw_wheels_stop(fw);
 	(void)fw_send_hello(fw, KHEP_BOOT_POWER_ON);

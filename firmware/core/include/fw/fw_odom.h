@@ -1,16 +1,17 @@
 /*
- * fw_odom.h: the core's seam to the shared odometry (khep/odom.h, written
- * in common/ so that the firmware, the simulator and the host dead
- * reckoning integrate the encoder counters with the same arithmetic).
- *
- * TODO(fw-core): placeholder until common/include/khep/odom.h lands; then
- * struct fw_odom wraps the shared integrator state and the functions below
- * forward to khep_odom_*.
+ * fw_odom.h: the core's seam to the shared odometry (khep/odom.h, in
+ * common/, so that the firmware, the simulator and the host's dead
+ * reckoning fold the encoder counters into bit-identical poses). The core
+ * writes no integrator of its own; this only adapts units and keeps the
+ * reference straight when an encoder read failed at boot.
  */
 #ifndef KHEP_FW_ODOM_H
 #define KHEP_FW_ODOM_H
 
+#include <stdbool.h>
 #include <stdint.h>
+
+#include "khep/odom.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -24,25 +25,29 @@ struct fw_pose {
 };
 
 struct fw_odom {
-	struct fw_pose pose;
+	struct khep_odom k; /* the shared integrator */
+	bool have_ref;      /* k holds a counter reference (a read succeeded) */
 };
 
 /*
  * Start at the origin with the given geometry (wheel base in micrometres,
- * travel per pulse in nanometres); left/right are the current counters,
- * so only later differences move the pose.
+ * travel per pulse in nanometres). have_ref says whether left/right are
+ * real counter values; if not, the first fw_odom_update() only takes its
+ * counters as the reference.
  */
 void fw_odom_init(struct fw_odom *o, uint32_t wheel_base_um, uint32_t pulse_nm,
-		  int32_t left_pulses, int32_t right_pulses);
-/* Change the geometry from now on (SET_CONFIG); the pose is kept. */
+		  bool have_ref, int32_t left_pulses, int32_t right_pulses);
+/* Change the geometry from the next update on (SET_CONFIG); pose kept. */
 void fw_odom_configure(struct fw_odom *o, uint32_t wheel_base_um, uint32_t pulse_nm);
 /*
  * Fold in the cumulative counters (they may wrap; only the difference from
- * the previous call counts). Returns 0, or KHEP_ERANGE when a step was
- * implausible (then the pose is not moved).
+ * the previous call counts). Returns 0, or KHEP_ERANGE when a wheel moved
+ * more than KHEP_ODOM_MAX_STEP_PULSES since the last update: that step is
+ * dropped and the counters become the new reference.
  */
-int fw_odom_update(struct fw_odom *o, int32_t left_pulses, int32_t right_pulses);
-/* Set / read the pose. */
+KHEP_MUST_CHECK int fw_odom_update(struct fw_odom *o, int32_t left_pulses,
+				   int32_t right_pulses);
+/* Set / read the pose (rounded to nearest micrometre and angle unit). */
 void fw_odom_set_pose(struct fw_odom *o, const struct fw_pose *pose);
 void fw_odom_pose(const struct fw_odom *o, struct fw_pose *pose);
 

@@ -93,6 +93,7 @@ struct fw_counters {
 	uint32_t tx_frames;      /* frames queued */
 	uint32_t watchdog_trips; /* link watchdog firings since boot */
 	uint32_t sensor_faults;  /* failed hal_*_read calls */
+	uint32_t odom_jumps;     /* encoder steps refused by the odometry */
 	uint32_t ticks;          /* ticks run since boot */
 	uint32_t ticks_skipped;  /* ticks dropped by FW_TICK_CATCHUP_MAX */
 };
