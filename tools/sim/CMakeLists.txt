@@ -1,0 +1,43 @@
+# khep-sim: a simulated Khepera II on a pseudo-terminal (DESIGN.md 7).
+#
+#   khep::sim        physics, sensors, world data (no I/O, no clock)
+#   khep::sim_world  world YAML loading (yaml-cpp, map files via khep::mapping)
+#   khep::sim_app    pty, UART timing, firmware core + hal/sim, stock protocol,
+#                    ground truth, the command line (reusable by khep-eval)
+#   khep-sim         main.cpp only
+if(NOT TARGET khep::mapping)
+  message(STATUS "tools/sim: khep::mapping not available, khep-sim not built")
+  return()
+endif()
+find_package(yaml-cpp REQUIRED)
+
+add_library(khep_sim STATIC
+  src/rng.cpp
+  src/grid.cpp
+  src/ir_model.cpp
+  src/robot.cpp
+  src/world.cpp)
+add_library(khep::sim ALIAS khep_sim)
+target_include_directories(khep_sim PUBLIC include)
+target_compile_features(khep_sim PUBLIC cxx_std_17)
+target_link_libraries(khep_sim PUBLIC khep::mapping PRIVATE khep::warnings)
+
+add_library(khep_sim_world STATIC src/world_io.cpp)
+add_library(khep::sim_world ALIAS khep_sim_world)
+target_link_libraries(khep_sim_world PUBLIC khep::sim PRIVATE yaml-cpp khep::warnings)
+
+if(TARGET khep::fw_core AND TARGET khep::hal_sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+  add_library(khep_sim_app STATIC
+    src/pty.cpp
+    src/stock.cpp
+    src/ground_truth.cpp
+    src/runner.cpp
+    src/options.cpp)
+  add_library(khep::sim_app ALIAS khep_sim_app)
+  target_link_libraries(khep_sim_app
+    PUBLIC khep::sim khep::sim_world
+    PRIVATE khep::fw_core khep::hal_sim khep::proto khep::warnings)
+
+  add_executable(khep-sim main.cpp)
+  target_link_libraries(khep-sim PRIVATE khep::sim_app khep::warnings)
+endif()

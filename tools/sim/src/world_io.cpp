@@ -1,0 +1,266 @@
+#include "khep/sim/world_io.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "khep/sim/grid.hpp"
+
+namespace khep::sim {
+namespace {
+
+class Ctx {
+ public:
+  explicit Ctx(std::string file) : file_(std::move(file)) {}
+  [[noreturn]] void Fail(const std::string& field, const std::string& problem) const {
+    throw WorldError(file_ + ": field '" + field + "': " + problem);
+  }
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+};
+
+std::string Show(const YAML::Node& n) {
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsSequence()) return "a list";
+  if (n.IsMap()) return "a mapping";
+  return "nothing";
+}
+
+void CheckKeys(const Ctx& c, const YAML::Node& n, const std::string& field,
+               const std::set<std::string>& allowed) {
+  if (!n.IsMap()) c.Fail(field, "expected a mapping, got " + Show(n));
+  for (const auto& kv : n) {
+    const std::string k = kv.first.as<std::string>();
+    if (!allowed.count(k)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      c.Fail(field.empty() ? k : field + "." + k, "unknown key (expected one of: " + list + ")");
+    }
+  }
+}
+
+double Number(const Ctx& c, const YAML::Node& n, const std::string& field) {
+  if (!n.IsScalar()) c.Fail(field, "expected a number, got " + Show(n));
+  try {
+    const double v = n.as<double>();
+    if (!std::isfinite(v)) c.Fail(field, "expected a finite number, got " + Show(n));
+    return v;
+  } catch (const YAML::Exception&) {
+    c.Fail(field, "expected a number, got " + Show(n));
+  }
+}
+
+// Required number n[key].
+double Req(const Ctx& c, const YAML::Node& n, const std::string& parent, const std::string& key) {
+  const std::string f = parent.empty() ? key : parent + "." + key;
+  if (!n[key]) c.Fail(f, "missing");
+  return Number(c, n[key], f);
+}
+
+// Optional number: updates *v when present; checks lo <= v <= hi.
+void Opt(const Ctx& c, const YAML::Node& n, const std::string& parent, const std::string& key,
+         double* v, double lo, double hi) {
+  if (!n[key]) return;
+  const std::string f = parent + "." + key;
+  const double x = Number(c, n[key], f);
+  if (x < lo || x > hi) {
+    std::ostringstream s;
+    s << "value " << x << " out of range [" << lo << ", " << hi << "]";
+    c.Fail(f, s.str());
+  }
+  *v = x;
+}
+
+void OptOpt(const Ctx& c, const YAML::Node& n, const std::string& parent, const std::string& key,
+            std::optional<double>* v, double lo, double hi) {
+  if (!n[key]) return;
+  double x = 0;
+  Opt(c, n, parent, key, &x, lo, hi);
+  *v = x;
+}
+
+std::string DirOf(const std::string& path) {
+  const size_t s = path.find_last_of('/');
+  return s == std::string::npos ? "" : path.substr(0, s + 1);
+}
+
+std::string StemOf(const std::string& path) {
+  const size_t s = path.find_last_of('/');
+  std::string f = s == std::string::npos ? path : path.substr(s + 1);
+  const size_t d = f.find_last_of('.');
+  return d == std::string::npos ? f : f.substr(0, d);
+}
+
+}  // namespace
+
+std::string CheckRobotPlace(const World& w, double x_m, double y_m) {
+  const Grid g(w.map);
+  if (g.BlockedAt(x_m, y_m)) {
+    std::ostringstream s;
+    s << "(" << x_m << ", " << y_m << ") is inside a wall or outside the map";
+    return s.str();
+  }
+  const Contact c = g.DiscContact(x_m, y_m, w.robot.body_radius_m);
+  if (c.penetration_m > 0) {
+    std::ostringstream s;
+    s << "the robot (radius " << w.robot.body_radius_m << " m) at (" << x_m << ", " << y_m
+      << ") overlaps a wall by " << c.penetration_m * 1000 << " mm";
+    return s.str();
+  }
+  return "";
+}
+
+World LoadWorld(const std::string& path) {
+  const Ctx c(path);
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw WorldError(path + ": cannot open the world file");
+  } catch (const YAML::Exception& e) {
+    throw WorldError(path + ": not valid YAML: " + e.what());
+  }
+  CheckKeys(c, root, "", {"name", "map", "start", "nest", "food", "robot", "noise", "ir", "ambient"});
+  World w;
+  w.path = path;
+  w.ir.poses = DefaultIrPoses();
+  w.name = StemOf(path);
+  if (root["name"]) {
+    if (!root["name"].IsScalar()) c.Fail("name", "expected a string, got " + Show(root["name"]));
+    w.name = root["name"].Scalar();
+  }
+
+  if (!root["map"]) c.Fail("map", "missing");
+  if (!root["map"].IsScalar()) c.Fail("map", "expected a file name, got " + Show(root["map"]));
+  const std::string m = root["map"].Scalar();
+  w.map_path = (!m.empty() && m[0] == '/') ? m : DirOf(path) + m;
+  try {
+    w.map = mapping::LoadMapYaml(w.map_path);
+  } catch (const std::exception& e) {
+    c.Fail("map", std::string("cannot load the map: ") + e.what());
+  }
+
+  // Robot first: the start check needs the body radius.
+  if (root["robot"]) {
+    const YAML::Node r = root["robot"];
+    CheckKeys(c, r, "robot", {"wheel_base", "mm_per_pulse", "radius", "speed_tau"});
+    Opt(c, r, "robot", "wheel_base", &w.robot.wheel_base_m, 0.03, 0.10);
+    double mm = w.robot.pulse_m * 1000;
+    Opt(c, r, "robot", "mm_per_pulse", &mm, 0.01, 1.0);
+    w.robot.pulse_m = mm / 1000;
+    Opt(c, r, "robot", "radius", &w.robot.body_radius_m, 0.01, 0.2);
+    Opt(c, r, "robot", "speed_tau", &w.robot.speed_tau_s, 0.0, 1.0);
+  }
+
+  if (!root["start"]) c.Fail("start", "missing");
+  {
+    const YAML::Node s = root["start"];
+    CheckKeys(c, s, "start", {"x", "y", "theta"});
+    w.start.x_m = Req(c, s, "start", "x");
+    w.start.y_m = Req(c, s, "start", "y");
+    w.start.theta_rad = Req(c, s, "start", "theta");
+    const std::string bad = CheckRobotPlace(w, w.start.x_m, w.start.y_m);
+    if (!bad.empty()) c.Fail("start", "start pose not free: " + bad);
+  }
+
+  if (!root["nest"]) c.Fail("nest", "missing");
+  {
+    const YAML::Node n = root["nest"];
+    CheckKeys(c, n, "nest", {"x", "y", "radius"});
+    w.nest.x_m = Req(c, n, "nest", "x");
+    w.nest.y_m = Req(c, n, "nest", "y");
+    Opt(c, n, "nest", "radius", &w.nest.radius_m, 0.01, 1.0);
+    if (Grid(w.map).BlockedAt(w.nest.x_m, w.nest.y_m)) c.Fail("nest", "nest centre is inside a wall");
+  }
+
+  if (root["food"]) {
+    const YAML::Node f = root["food"];
+    if (!f.IsSequence()) c.Fail("food", "expected a list of lamps, got " + Show(f));
+    const Grid g(w.map);
+    for (size_t i = 0; i < f.size(); ++i) {
+      const std::string fi = "food[" + std::to_string(i) + "]";
+      CheckKeys(c, f[i], fi, {"x", "y", "intensity", "reach"});
+      Lamp l;
+      l.x_m = Req(c, f[i], fi, "x");
+      l.y_m = Req(c, f[i], fi, "y");
+      Opt(c, f[i], fi, "intensity", &l.intensity, 0.0, 100.0);
+      Opt(c, f[i], fi, "reach", &l.reach_radius_m, 0.0, 1.0);
+      if (g.BlockedAt(l.x_m, l.y_m)) c.Fail(fi, "lamp is inside a wall or outside the map");
+      w.food.push_back(l);
+    }
+  }
+
+  if (root["noise"]) {
+    const YAML::Node n = root["noise"];
+    CheckKeys(c, n, "noise",
+              {"seed", "wheel_base_sigma", "wheel_scale_sigma", "wheel_base_error",
+               "left_scale_error", "right_scale_error", "slip", "ir_gain_sigma", "ir_floor_mean",
+               "ir_floor_sigma", "ir_mult", "ir_floor_noise", "ambient_mult", "ambient_add"});
+    if (n["seed"]) {
+      try {
+        w.seed = n["seed"].as<uint64_t>();
+      } catch (const YAML::Exception&) {
+        c.Fail("noise.seed", "expected a non-negative integer, got " + Show(n["seed"]));
+      }
+    }
+    SlipParams& s = w.slip;
+    Opt(c, n, "noise", "wheel_base_sigma", &s.wheel_base_sigma, 0, 0.2);
+    Opt(c, n, "noise", "wheel_scale_sigma", &s.wheel_scale_sigma, 0, 0.2);
+    OptOpt(c, n, "noise", "wheel_base_error", &s.wheel_base_error, -0.5, 0.5);
+    OptOpt(c, n, "noise", "left_scale_error", &s.left_scale_error, -0.5, 0.5);
+    OptOpt(c, n, "noise", "right_scale_error", &s.right_scale_error, -0.5, 0.5);
+    Opt(c, n, "noise", "slip", &s.noise_m_per_sqrt_m, 0, 0.1);
+    Opt(c, n, "noise", "ir_gain_sigma", &w.ir.gain_sigma, 0, 1);
+    Opt(c, n, "noise", "ir_floor_mean", &w.ir.floor_mean, 0, 1023);
+    Opt(c, n, "noise", "ir_floor_sigma", &w.ir.floor_sigma, 0, 500);
+    Opt(c, n, "noise", "ir_mult", &w.ir.mult_noise, 0, 1);
+    Opt(c, n, "noise", "ir_floor_noise", &w.ir.floor_noise, 0, 200);
+    Opt(c, n, "noise", "ambient_mult", &w.ambient.mult_noise, 0, 1);
+    Opt(c, n, "noise", "ambient_add", &w.ambient.add_noise, 0, 200);
+  }
+
+  if (root["ir"]) {
+    const YAML::Node n = root["ir"];
+    CheckKeys(c, n, "ir", {"cone_deg", "rays", "max_range", "saturation", "poses"});
+    double cone = w.ir.cone_rad / kDegToRad;
+    Opt(c, n, "ir", "cone_deg", &cone, 0, 180);
+    w.ir.cone_rad = cone * kDegToRad;
+    double rays = w.ir.rays;
+    Opt(c, n, "ir", "rays", &rays, 1, 64);
+    if (rays != std::floor(rays)) c.Fail("ir.rays", "expected an integer");
+    w.ir.rays = static_cast<int>(rays);
+    Opt(c, n, "ir", "max_range", &w.ir.max_range_m, 0.01, 1.0);
+    double sat = w.ir.saturation;
+    Opt(c, n, "ir", "saturation", &sat, 1, 1023);
+    w.ir.saturation = static_cast<int>(sat);
+    if (n["poses"]) {
+      const YAML::Node p = n["poses"];
+      if (!p.IsSequence() || p.size() != kIrCount)
+        c.Fail("ir.poses", "expected a list of 8 [x_mm, y_mm, deg] entries");
+      for (int k = 0; k < kIrCount; ++k) {
+        const std::string f = "ir.poses[" + std::to_string(k) + "]";
+        if (!p[k].IsSequence() || p[k].size() != 3) c.Fail(f, "expected [x_mm, y_mm, deg]");
+        w.ir.poses[k].x_m = Number(c, p[k][0], f) / 1000;
+        w.ir.poses[k].y_m = Number(c, p[k][1], f) / 1000;
+        w.ir.poses[k].angle_rad = Number(c, p[k][2], f) * kDegToRad;
+      }
+    }
+  }
+
+  if (root["ambient"]) {
+    const YAML::Node n = root["ambient"];
+    CheckKeys(c, n, "ambient", {"dark_min", "dark_max", "bright", "occlusion"});
+    Opt(c, n, "ambient", "dark_min", &w.ambient.dark_min, 0, 1023);
+    Opt(c, n, "ambient", "dark_max", &w.ambient.dark_max, 0, 1023);
+    Opt(c, n, "ambient", "bright", &w.ambient.bright, 0, 1023);
+    Opt(c, n, "ambient", "occlusion", &w.ambient.occlusion, 0, 1);
+    if (w.ambient.dark_max < w.ambient.dark_min) c.Fail("ambient.dark_max", "below dark_min");
+  }
+  return w;
+}
+
+}  // namespace khep::sim
