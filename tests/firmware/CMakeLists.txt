@@ -4,7 +4,7 @@
 set(fw_harness ${CMAKE_CURRENT_SOURCE_DIR}/fw_harness.c)
 
 if(TARGET khep::cmocka)
-  foreach(t test_fw_watchdog test_fw_commands test_fw_odom test_fw_telemetry)
+  foreach(t test_fw_watchdog test_fw_commands test_fw_odom test_fw_telemetry test_fw_ramp test_fw_sched)
     khep_add_test(${t} SOURCES ${t}.c ${fw_harness}
       LIBS khep::fw_core khep::hal_fake khep::cmocka LABELS firmware)
     target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
