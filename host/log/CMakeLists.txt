@@ -1,0 +1,11 @@
+# khep::log: the .klog writer and reader, ReplayLink (a log as a link),
+# `log info` summaries and CSV / TUM export.
+add_library(khep_log STATIC
+  klog.cpp
+  replay_link.cpp
+  log_summary.cpp
+  export.cpp)
+add_library(khep::log ALIAS khep_log)
+target_include_directories(khep_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_features(khep_log PUBLIC cxx_std_17)
+target_link_libraries(khep_log PUBLIC khep::link PRIVATE khep::warnings)

@@ -1,0 +1,235 @@
+#include "klog.hpp"
+
+#include <fcntl.h>
+#include <sys/time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+namespace khep::log {
+namespace {
+
+const uint8_t kMagic[8] = {'K', 'L', 'O', 'G', '\r', '\n', 0x1a, '\n'};
+
+struct Crc32Table {
+  uint32_t v[256];
+  Crc32Table() {
+    for (uint32_t i = 0; i < 256; i++) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; k++) {
+        c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      }
+      v[i] = c;
+    }
+  }
+};
+
+void PutU64(uint8_t* p, uint64_t v) {
+  khep_put_u32(p, static_cast<uint32_t>(v));
+  khep_put_u32(p + 4, static_cast<uint32_t>(v >> 32));
+}
+
+uint64_t GetU64(const uint8_t* p) {
+  uint32_t lo, hi;
+  khep_get_u32(p, &lo);
+  khep_get_u32(p + 4, &hi);
+  return static_cast<uint64_t>(hi) << 32 | lo;
+}
+
+}  // namespace
+
+uint32_t Crc32(const uint8_t* data, size_t len, uint32_t crc) {
+  static const Crc32Table table;
+  crc = ~crc;
+  for (size_t i = 0; i < len; i++) {
+    crc = table.v[(crc ^ data[i]) & 0xffu] ^ (crc >> 8);
+  }
+  return ~crc;
+}
+
+std::vector<uint8_t> EncodeHeader(const KlogHeader& h) {
+  std::vector<uint8_t> b(kKlogHeaderLen, 0);
+  std::memcpy(b.data(), kMagic, 8);
+  khep_put_u16(&b[8], h.format_version);
+  khep_put_u16(&b[10], static_cast<uint16_t>(kKlogHeaderLen));
+  khep_put_u16(&b[12], h.proto_version);
+  khep_put_u16(&b[14], 0);
+  khep_put_u32(&b[16], h.schema_hash);
+  PutU64(&b[20], h.start_unix_us);
+  khep_put_u32(&b[28], Crc32(b.data(), 28));
+  return b;
+}
+
+std::vector<uint8_t> EncodeRecord(const link::Record& r) {
+  size_t n = r.data.size() < kKlogMaxData ? r.data.size() : kKlogMaxData;
+  std::vector<uint8_t> b(kKlogRecordOverhead + n);
+  khep_put_u16(&b[0], static_cast<uint16_t>(14 + n));
+  b[2] = static_cast<uint8_t>(r.kind);
+  b[3] = r.has_robot_t ? 1 : 0;
+  PutU64(&b[4], r.host_us);
+  khep_put_u32(&b[12], r.robot_t_ms);
+  if (n) {
+    std::memcpy(&b[16], r.data.data(), n);
+  }
+  khep_put_u32(&b[16 + n], Crc32(b.data(), 16 + n));
+  return b;
+}
+
+KlogWriter::~KlogWriter() { Close(); }
+
+bool KlogWriter::Create(const std::string& path, std::string* error) {
+  Close();
+  int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC,
+                  0644);
+  if (fd < 0) {
+    *error = "cannot create log " + path + ": " + std::strerror(errno);
+    return false;
+  }
+  KlogHeader h;
+  h.proto_version = KHEP_PROTO_VERSION;
+  h.schema_hash = KHEP_SCHEMA_HASH;
+  struct timeval tv;
+  gettimeofday(&tv, nullptr);
+  h.start_unix_us = static_cast<uint64_t>(tv.tv_sec) * 1000000u +
+                    static_cast<uint64_t>(tv.tv_usec);
+  std::vector<uint8_t> b = EncodeHeader(h);
+  if (::write(fd, b.data(), b.size()) != static_cast<ssize_t>(b.size())) {
+    *error = "cannot write log header to " + path + ": " + std::strerror(errno);
+    ::close(fd);
+    return false;
+  }
+  fd_ = fd;
+  path_ = path;
+  bytes_ = b.size();
+  return true;
+}
+
+void KlogWriter::OnRecord(const link::Record& r) {
+  if (fd_ < 0) {
+    return;
+  }
+  std::vector<uint8_t> b = EncodeRecord(r);
+  ssize_t n;
+  do {
+    n = ::write(fd_, b.data(), b.size());
+  } while (n < 0 && errno == EINTR);
+  if (n != static_cast<ssize_t>(b.size())) {
+    write_errors_++;
+    return;
+  }
+  records_++;
+  bytes_ += b.size();
+}
+
+void KlogWriter::Close() {
+  if (fd_ >= 0) {
+    ::fsync(fd_);
+    ::close(fd_);
+    fd_ = -1;
+  }
+}
+
+bool KlogReader::Open(const std::string& path, std::string* error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    *error = path + ": cannot open: " + std::strerror(errno);
+    return false;
+  }
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
+  path_ = path;
+  return OpenBytes(std::move(bytes), error);
+}
+
+bool KlogReader::OpenBytes(std::vector<uint8_t> bytes, std::string* error) {
+  bytes_ = std::move(bytes);
+  if (bytes_.size() < kKlogHeaderLen || std::memcmp(bytes_.data(), kMagic, 8) != 0) {
+    *error = path_ + ": not a .klog (bad magic)";
+    return false;
+  }
+  khep_get_u16(&bytes_[8], &header_.format_version);
+  khep_get_u16(&bytes_[10], &header_.header_len);
+  if (header_.format_version != kKlogFormatVersion) {
+    *error = path_ + ": .klog format version " +
+             std::to_string(header_.format_version) + ", this khepd reads " +
+             std::to_string(kKlogFormatVersion);
+    return false;
+  }
+  uint32_t crc;
+  khep_get_u32(&bytes_[28], &crc);
+  if (header_.header_len < kKlogHeaderLen || header_.header_len > bytes_.size() ||
+      crc != Crc32(bytes_.data(), 28)) {
+    *error = path_ + ": corrupt .klog header";
+    return false;
+  }
+  khep_get_u16(&bytes_[12], &header_.proto_version);
+  khep_get_u32(&bytes_[16], &header_.schema_hash);
+  header_.start_unix_us = GetU64(&bytes_[20]);
+  Rewind();
+  return true;
+}
+
+void KlogReader::Rewind() {
+  pos_ = header_.header_len;
+  damage_ = KlogDamage{};
+}
+
+size_t KlogReader::RecordAt(size_t off, link::Record* out) const {
+  size_t left = bytes_.size() - off;
+  if (left < kKlogRecordOverhead) {
+    return 0;
+  }
+  const uint8_t* p = &bytes_[off];
+  uint16_t len;
+  khep_get_u16(p, &len);
+  if (len < 14 || p[2] < 1 || p[2] > 5 || p[3] > 1) {
+    return 0;
+  }
+  size_t total = 2u + len + 4u;
+  if (total > left) {
+    return 0;
+  }
+  uint32_t crc;
+  khep_get_u32(p + 2 + len, &crc);
+  if (crc != Crc32(p, 2u + len)) {
+    return 0;
+  }
+  if (out) {
+    out->kind = static_cast<link::RecordKind>(p[2]);
+    out->has_robot_t = (p[3] & 1u) != 0;
+    out->host_us = GetU64(p + 4);
+    khep_get_u32(p + 12, &out->robot_t_ms);
+    out->data.assign(p + 16, p + 2 + len);
+  }
+  return total;
+}
+
+std::optional<link::Record> KlogReader::Next() {
+  while (pos_ < bytes_.size()) {
+    link::Record r;
+    size_t n = RecordAt(pos_, &r);
+    if (n) {
+      pos_ += n;
+      return r;
+    }
+    // Damaged here: find the next intact record, if any.
+    size_t next = pos_ + 1;
+    while (next < bytes_.size() && RecordAt(next, nullptr) == 0) {
+      next++;
+    }
+    if (next >= bytes_.size()) {
+      damage_.torn_tail_bytes += bytes_.size() - pos_;
+      pos_ = bytes_.size();
+      return std::nullopt;
+    }
+    damage_.corrupt_records++;
+    damage_.corrupt_bytes += next - pos_;
+    pos_ = next;
+  }
+  return std::nullopt;
+}
+
+}  // namespace khep::log
