@@ -1,0 +1,110 @@
+#include "png_render.hpp"
+
+#include <png.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+namespace khep::mapping {
+
+uint8_t GreyForCell(uint8_t cell) {
+  if (cell > 100) return 205;
+  return static_cast<uint8_t>(255 - (cell * 255 + 50) / 100);
+}
+
+namespace {
+[[noreturn]] void Fail(const std::string& file, const std::string& what) {
+  throw MapError(file + ": " + what);
+}
+
+// libpng reports errors through longjmp; keep this function free of objects
+// with destructors.
+bool EncodePng(FILE* f, int w, int h, png_bytep* rows) {
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  if (!png) return false;
+  png_infop info = png_create_info_struct(png);
+  if (!info) {
+    png_destroy_write_struct(&png, nullptr);
+    return false;
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    return false;
+  }
+  png_init_io(png, f);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(w), static_cast<png_uint_32>(h), 8,
+               PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  png_write_image(png, rows);
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return true;
+}
+}  // namespace
+
+void WriteMapPng(const std::string& path, const MapImage& m, const std::vector<PngMark>& marks,
+                 int scale) {
+  if (m.width <= 0 || m.height <= 0 ||
+      m.cells.size() != static_cast<size_t>(m.width) * static_cast<size_t>(m.height))
+    Fail(path, "map has no cells or cells.size() != width * height");
+  if (scale < 1 || scale > 64) Fail(path, "scale must be 1..64");
+  const int w = m.width * scale, h = m.height * scale;
+  std::vector<uint8_t> rgb(static_cast<size_t>(w) * h * 3);
+  for (int py = 0; py < h; py++) {
+    const int iy = m.height - 1 - py / scale;
+    for (int px = 0; px < w; px++) {
+      const uint8_t g = GreyForCell(m.cells[static_cast<size_t>(iy) * m.width + px / scale]);
+      uint8_t* p = &rgb[(static_cast<size_t>(py) * w + px) * 3];
+      p[0] = p[1] = p[2] = g;
+    }
+  }
+  for (const PngMark& mk : marks) {
+    // Mark centre in pixels (x right, y down).
+    const double cx = (mk.x_m - m.origin_x_m) / m.resolution_m * scale;
+    const double cy = h - (mk.y_m - m.origin_y_m) / m.resolution_m * scale;
+    const int r = std::max(0, mk.radius_px);
+    for (int dy = -r; dy <= r; dy++) {
+      for (int dx = -r; dx <= r; dx++) {
+        if (dx * dx + dy * dy > r * r) continue;
+        const int px = static_cast<int>(std::floor(cx)) + dx;
+        const int py = static_cast<int>(std::floor(cy)) + dy;
+        if (px < 0 || py < 0 || px >= w || py >= h) continue;
+        uint8_t* p = &rgb[(static_cast<size_t>(py) * w + px) * 3];
+        p[0] = mk.r;
+        p[1] = mk.g;
+        p[2] = mk.b;
+      }
+    }
+  }
+  std::vector<png_bytep> rows(static_cast<size_t>(h));
+  for (int y = 0; y < h; y++) rows[static_cast<size_t>(y)] = &rgb[static_cast<size_t>(y) * w * 3];
+
+  std::string tmp = path + ".XXXXXX";
+  const int fd = mkstemp(tmp.data());
+  if (fd < 0) Fail(path, std::string("cannot create temporary file: ") + std::strerror(errno));
+  FILE* f = fdopen(fd, "wb");
+  if (!f) {
+    close(fd);
+    unlink(tmp.c_str());
+    Fail(path, "fdopen failed");
+  }
+  const bool ok = EncodePng(f, w, h, rows.data());
+  const bool closed = std::fclose(f) == 0;
+  if (!ok || !closed) {
+    unlink(tmp.c_str());
+    Fail(path, "PNG encoding or write failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int e = errno;
+    unlink(tmp.c_str());
+    Fail(path, std::string("rename failed: ") + std::strerror(e));
+  }
+}
+
+}  // namespace khep::mapping
