@@ -5,8 +5,15 @@
 
 void fwh_boot(struct fwh *h, uint32_t t0_ms)
 {
+	fwh_boot_counts(h, t0_ms, 0, 0);
+}
+
+void fwh_boot_counts(struct fwh *h, uint32_t t0_ms, int32_t left_pulses,
+		     int32_t right_pulses)
+{
 	hal_fake_reset();
 	hal_fake_set_millis(t0_ms);
+	hal_fake_set_encoders(left_pulses, right_pulses);
 	h->host_seq = 0;
 	h->plant = false;
 	h->plant_next_ms = t0_ms + 10u;

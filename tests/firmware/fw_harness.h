@@ -36,6 +36,9 @@ struct fwh {
 
 /* hal_fake_reset(), time t0_ms, fw_init() and one fw_step(). */
 void fwh_boot(struct fwh *h, uint32_t t0_ms);
+/* The same with the encoder counters at left/right from power on. */
+void fwh_boot_counts(struct fwh *h, uint32_t t0_ms, int32_t left_pulses,
+		     int32_t right_pulses);
 
 /*
  * Encode a host frame (the next host seq) and inject it into the fake RX.

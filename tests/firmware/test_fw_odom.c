@@ -152,11 +152,7 @@ static void test_odom_counter_wrap(void **state)
 	struct khep_telemetry t;
 
 	(void)state;
-	hal_fake_reset();
-	fwh_boot(&h, 0);
-	hal_fake_set_encoders(2147483647 - 1000, -2147483647 - 1 + 1000);
-	fw_init(&h.fw);
-	fwh_step(&h);
+	fwh_boot_counts(&h, 0, 2147483647 - 1000, -2147483647 - 1 + 1000);
 	drive(100, -100, 40, NULL); /* left forward through +max, right back through min */
 	t = last_telemetry();
 	assert_int_equal(t.left_pulses, -2147483647 - 1 + 2999);
@@ -297,9 +293,7 @@ static void test_odom_random_drive_against_double(void **state)
 
 	(void)state;
 	rng_state = 0x2545F491u;
-	fwh_boot(&h, 0);
-	hal_fake_set_encoders(2147480000, -2147480000);
-	fw_init(&h.fw);
+	fwh_boot_counts(&h, 0, 2147480000, -2147480000);
 	for (i = 0; i < 120000; i++) {
 		int32_t dl;
 		int32_t dr;
