@@ -6,7 +6,8 @@ set(k2 ${PROJECT_SOURCE_DIR}/firmware/hal/khepera2)
 
 # The table is checked even while the image itself cannot link yet.
 add_test(NAME image_codes
-  COMMAND Python3::Interpreter ${img}/check_codes.py --codes ${k2}/kbios_codes.h)
+  COMMAND Python3::Interpreter ${img}/check_codes.py --codes ${k2}/kbios_codes.h
+          --readme ${k2}/README.md)
 
 find_program(KHEP_QEMU_M68K qemu-m68k)
 if(KHEP_QEMU_M68K)
@@ -22,6 +23,10 @@ if(KHEP_QEMU_M68K)
 endif()
 
 if(TARGET khep_firmware)
+  set(kteam_flag "")
+  if(KHEP_KTEAM_LIB)
+    set(kteam_flag --kteam-lib)
+  endif()
   add_test(NAME image_srec
     COMMAND Python3::Interpreter ${img}/check_srec.py --s37 ${KHEP_K2_S37}
             --elf $<TARGET_FILE:khep_firmware> --codes ${k2}/kbios_codes.h)
@@ -33,7 +38,7 @@ if(TARGET khep_firmware)
             --objdump ${CMAKE_OBJDUMP} --nm ${CMAKE_NM} --libgcc ${KHEP_K2_LIBGCC}
             --codes ${k2}/kbios_codes.h --ldscript ${k2}/khepera2.ld
             --map $<TARGET_FILE_DIR:khep_firmware>/khep_firmware.map
-            --link-dir ${CMAKE_BINARY_DIR})
+            --link-dir ${CMAKE_BINARY_DIR} ${kteam_flag})
   add_test(NAME image_size
     COMMAND ${CMAKE_COMMAND} -DSIZE=${CMAKE_SIZE} -DELF=$<TARGET_FILE:khep_firmware>
             -DTEXT_BUDGET=${KHEP_K2_TEXT_BUDGET} -DRAM_BUDGET=${KHEP_K2_RAM_BUDGET}

@@ -8,7 +8,9 @@
   - KHEP_K2_POSITION_FN names a table entry;
   - the header compiles, warning-free, as C99 and as C++17 with the host
     compilers (the simulator includes it from C++) and the X-macro expands
-    into a table a simulator would build.
+    into a table a simulator would build;
+  - with --readme, the table in the board README (between the kbios-table
+    markers) is the one generated from the header; --write-readme rewrites it.
 """
 
 import argparse
@@ -46,9 +48,24 @@ int count(void)
 """
 
 
+BEGIN, END = "<!-- kbios-table:begin -->", "<!-- kbios-table:end -->"
+
+
+def readme_table(calls):
+    """The README's markdown table, generated from the header."""
+    rows = ["| trap | code | function | args | confidence | source |",
+            "|---|---|---|---|---|---|"]
+    for c in calls:
+        rows.append(f"| #{c['trap']} | 0x{c['code']:02X} | `{c['name']}` | {c['nargs']} | "
+                    f"{c['confidence'].replace('KHEP_K2_', '')} | {c['source']} |")
+    return "\n".join(rows)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--codes", required=True)
+    ap.add_argument("--readme", help="README.md holding the generated table")
+    ap.add_argument("--write-readme", action="store_true")
     a = ap.parse_args()
     calls, defines = read_codes(a.codes)
     problems = []
@@ -116,6 +133,24 @@ def main():
                 problems.append(f"{cc} {std}: {r.stderr.strip()}")
             else:
                 print(f"  compiles as {lang} ({std}) with the host {cc}")
+    if a.readme:
+        with open(a.readme) as f:
+            doc = f.read()
+        if BEGIN not in doc or END not in doc:
+            problems.append(f"{a.readme}: no {BEGIN} ... {END} block")
+        else:
+            head, rest = doc.split(BEGIN, 1)
+            old, tail = rest.split(END, 1)
+            new = "\n" + readme_table(calls) + "\n"
+            if a.write_readme:
+                with open(a.readme, "w") as f:
+                    f.write(head + BEGIN + new + END + tail)
+                print(f"  {a.readme}: table rewritten")
+            elif old != new:
+                problems.append(f"{a.readme}: table differs from the header "
+                                "(run check_codes.py --write-readme)")
+            else:
+                print(f"  {a.readme}: table matches the header")
     for p in problems:
         print("FAIL:", p)
     return 1 if problems else 0

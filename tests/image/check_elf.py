@@ -58,6 +58,8 @@ def main():
     ap.add_argument("--nm", required=True)
     ap.add_argument("--libgcc", required=True)
     ap.add_argument("--codes", required=True)
+    ap.add_argument("--kteam-lib", action="store_true",
+                    help="K-Team library linked: its functions replace our stubs")
     ap.add_argument("--ldscript", required=True)
     ap.add_argument("--map", required=True, help="the link map (-Map)")
     ap.add_argument("--link-dir", required=True, help="directory the link ran in")
@@ -74,6 +76,9 @@ def main():
         addr, size = elf["symbols"][c["name"]]
         want = stub_bytes(c)
         got = bytes(elf["load"].get(addr + i, 0) for i in range(len(want)))
+        if (got != want or size != len(want)) and a.kteam_lib:
+            print(f"  {c['name']}: from the K-Team library, not our stub")
+            continue
         if got != want or size != len(want):
             problems.append(f"stub {c['name']} at 0x{addr:06x} is {got.hex()} "
                             f"(size {size}), expected {want.hex()}")
@@ -81,6 +86,9 @@ def main():
     print(f"{len(stubs)} BIOS stubs in the image match the table: "
           + ", ".join(f"{n}({'t6 ' if c['trap'] else ''}0x{c['code']:02X})"
                       for c in calls for n in [c["name"]] if n in stubs))
+
+    # The K-Team code is theirs: it may trap anywhere and is not scanned.
+    elf_stub_names = {c["name"] for c in calls}
 
     # 2. Instruction scan of everything but the stubs and the header data.
     dis = subprocess.run([a.objdump, "-d", a.elf], check=True,
@@ -93,7 +101,8 @@ def main():
             func = m.group(1)
             continue
         m = line_re.match(line)
-        if not m or func in stubs or func == "k2_header":
+        if not m or func in stubs or func == "k2_header" or (
+                a.kteam_lib and func in elf_stub_names):
             continue
         addr, mnem, ops = int(m.group(1), 16), m.group(3), m.group(4)
         n_insn += 1
