@@ -1,0 +1,86 @@
+// khep-sim as a library: options, parsing and the run loop, so that
+// khep-eval (or a test) can start a simulator in-process or build the same
+// command line. One simulator per process (the firmware core's board,
+// hal/sim, is process-wide, as on the robot).
+//
+// Time. The simulation advances in 1 ms steps of sim time t (physics in
+// physics_hz / 1000 substeps). At each step: due kidnaps, the 20 ms sensor
+// refresh, the UART moves received bytes into the robot at the line rate,
+// the robot's code runs (the firmware core's fw_step with hal_millis() = t,
+// or the stock-protocol emulator), the UART moves output bytes to the pty at
+// the line rate (baud / 11 bytes a second: 8N2), ground truth is written,
+// then the physics advances to t + 1 ms. The firmware's timestamps are
+// therefore sim time, in every mode.
+//
+// Real time (default): step t runs at wall time start + t. Output the
+// client does not read is dropped once 4096 bytes wait unread (a PC serial
+// driver's buffer overrunning).
+//
+// Fast (--fast): steps run back to back, but sim time may never outrun the
+// client unboundedly. Two rules:
+//  1. Backlog: no step runs while more than 1024 output bytes are unread.
+//  2. Lockstep at every TELEMETRY frame (binary) or reply line (stock):
+//     once its last byte is on the pty, the simulator waits until the client
+//     has read everything, then until the client sends a byte or fast_wait_ms
+//     of wall time pass, and only then runs the next step.
+// So a host that answers each TELEMETRY within fast_wait_ms (e.g. with
+// SET_SPEED) is served in exact lockstep: its command reaches the firmware
+// at the same sim time on every run, whatever the host's speed, and the
+// bytes on the pty are a pure function of the seed and of the host's
+// replies. A host that answers less often costs fast_wait_ms of wall time
+// per unanswered frame; a client that stops reading freezes sim time. With
+// no client, fast mode waits (sim time stays at the first frame).
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "khep/sim/world.hpp"
+
+namespace khep::sim {
+
+struct Kidnap {
+  double t_s = 0;  // sim time
+  Pose2 to;
+};
+
+enum class Protocol { kBinary, kStock };
+
+struct Options {
+  std::string world_path;
+  std::string link_path;              // symlink to the pty slave, "" = none
+  Protocol protocol = Protocol::kBinary;
+  bool fast = false;
+  int fast_wait_ms = 5;               // lockstep wait for a client reply
+  int baud = 115200;                  // 8N2
+  std::optional<uint64_t> seed;       // overrides the world's noise.seed
+  std::string out_dir;                // ground truth, "" = none
+  std::vector<Kidnap> kidnaps;
+  double duration_s = 0;              // sim seconds, 0 = until a signal
+  std::vector<int> dead_sensors;      // IR sensors reading 0
+  std::vector<int> stuck_sensors;     // IR sensors reading 1023
+  int gt_period_ms = 10;              // trajectory.tum line period
+  int physics_hz = 1000;              // multiple of 1000
+  bool verbose = false;               // events to the log stream too
+};
+
+// Parse a command line. Returns std::nullopt to go on and run, or the exit
+// code to exit with now: 0 after --help, 2 on a usage error (message on err).
+std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream& out,
+                                std::ostream& err);
+
+// Parse "T:x,y,theta" (seconds, metres, radians). False if malformed.
+bool ParseKidnap(const std::string& s, Kidnap* k);
+
+// Run the simulator. Returns the process exit code: 0 after --duration or a
+// SIGINT/SIGTERM, 1 on a run-time failure (pty, output files), 2 on a bad
+// world, kidnap pose or option (nothing was started). Messages go to log.
+int RunSim(const Options& o, std::ostream& log);
+
+// Ask a running RunSim to stop at the next step (async-signal-safe).
+void RequestStop();
+
+}  // namespace khep::sim

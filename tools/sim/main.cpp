@@ -1,0 +1,11 @@
+// khep-sim: a simulated Khepera II on a pseudo-terminal (tools/sim/README
+// in runner.hpp). All the work is in khep::sim_app.
+#include <iostream>
+
+#include "khep/sim/runner.hpp"
+
+int main(int argc, char** argv) {
+  khep::sim::Options o;
+  if (auto code = khep::sim::ParseOptions(argc, argv, &o, std::cout, std::cerr)) return *code;
+  return khep::sim::RunSim(o, std::cerr);
+}

@@ -1,0 +1,82 @@
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <ostream>
+
+#include "khep/sim/runner.hpp"
+
+namespace khep::sim {
+
+bool ParseKidnap(const std::string& s, Kidnap* k) {
+  double t, x, y, th;
+  char tail;
+  if (std::sscanf(s.c_str(), "%lf:%lf,%lf,%lf%c", &t, &x, &y, &th, &tail) != 4) return false;
+  if (t < 0) return false;
+  k->t_s = t;
+  k->to = Pose2{x, y, th};
+  return true;
+}
+
+std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream& out,
+                                std::ostream& err) {
+  CLI::App app{
+      "khep-sim: a simulated Khepera II on a pseudo-terminal, running the real firmware core.\n"
+      "Exit codes: 0 done (--duration or SIGINT/SIGTERM), 1 run-time failure, 2 bad\n"
+      "option or world (nothing started).",
+      "khep-sim"};
+  std::string protocol = "binary";
+  std::vector<std::string> kidnaps;
+  uint64_t seed = 0;
+  app.add_option("--world", o->world_path, "World YAML (e.g. tools/sim/worlds/iar2016.yaml)")
+      ->required();
+  app.add_option("--link", o->link_path, "Make PATH a symlink to the pty slave");
+  app.add_option("--protocol", protocol, "binary (firmware core, default) or stock (K-Team ASCII)")
+      ->check(CLI::IsMember({"binary", "stock"}));
+  app.add_flag("--fast", o->fast,
+               "Run as fast as the client keeps up (lockstep at each TELEMETRY / reply)");
+  app.add_option("--fast-wait-ms", o->fast_wait_ms,
+                 "Fast mode: wall ms to wait for a client reply after each TELEMETRY (default 5)")
+      ->check(CLI::Range(0, 10000));
+  app.add_option("--baud", o->baud, "Line rate, 8N2 (default 115200)")
+      ->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200, 230400}));
+  auto* seed_opt = app.add_option("--seed", seed, "Noise seed (default: the world's noise.seed)");
+  app.add_option("--out", o->out_dir, "Write trajectory.tum, events.log, params.yaml into DIR");
+  app.add_option("--kidnap", kidnaps, "T:x,y,theta  teleport the robot at sim time T (repeatable)");
+  app.add_option("--duration", o->duration_s, "Stop after this many sim seconds (default: never)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--dead-sensor", o->dead_sensors, "IR sensor K reads 0 (repeatable)")
+      ->check(CLI::Range(0, kIrCount - 1));
+  app.add_option("--stuck-sensor", o->stuck_sensors, "IR sensor K reads 1023 (repeatable)")
+      ->check(CLI::Range(0, kIrCount - 1));
+  app.add_option("--gt-period-ms", o->gt_period_ms, "Ground-truth pose period (default 10)")
+      ->check(CLI::Range(1, 10000));
+  app.add_option("--physics-hz", o->physics_hz, "Physics rate, a multiple of 1000 (default 1000)")
+      ->check(CLI::Range(1000, 100000));
+  app.add_flag("-v,--verbose", o->verbose, "Print events (collisions, lamps, kidnaps) on stderr");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    out << app.help();
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    err << "khep-sim: " << e.what() << "\n" << "Run with --help for usage.\n";
+    return 2;
+  }
+  o->protocol = protocol == "stock" ? Protocol::kStock : Protocol::kBinary;
+  if (seed_opt->count() > 0) o->seed = seed;
+  if (o->physics_hz % 1000 != 0) {
+    err << "khep-sim: --physics-hz: must be a multiple of 1000\n";
+    return 2;
+  }
+  for (const std::string& s : kidnaps) {
+    Kidnap k;
+    if (!ParseKidnap(s, &k)) {
+      err << "khep-sim: --kidnap '" << s << "': expected T:x,y,theta\n";
+      return 2;
+    }
+    o->kidnaps.push_back(k);
+  }
+  return std::nullopt;
+}
+
+}  // namespace khep::sim

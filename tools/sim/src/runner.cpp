@@ -1,0 +1,303 @@
+#include "khep/sim/runner.hpp"
+
+#include <signal.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <deque>
+#include <limits>
+#include <memory>
+#include <ostream>
+#include <sstream>
+
+#include "fw/fw.h"
+#include "hal_sim.h"
+#include "khep/proto.h"
+#include "khep/sim/ground_truth.hpp"
+#include "khep/sim/pty.hpp"
+#include "khep/sim/robot.hpp"
+#include "khep/sim/stock.hpp"
+#include "khep/sim/world_io.hpp"
+
+namespace khep::sim {
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+
+void OnSignal(int) { g_stop = 1; }
+
+constexpr uint64_t kBitsPerByte = 11;         // 8N2: start + 8 data + 2 stop
+constexpr int kFastBacklogBytes = 1024;       // fast mode, rule 1
+constexpr int kRealtimeBufferBytes = 4096;    // real time: unread bytes kept
+
+using Clock = std::chrono::steady_clock;
+
+// One direction of the UART: how many bytes the line carries this ms.
+class LineRate {
+ public:
+  explicit LineRate(int baud) : baud_(static_cast<uint64_t>(baud)) {}
+  size_t BytesThisMs() {
+    acc_ += baud_;
+    const uint64_t n = acc_ / (kBitsPerByte * 1000);
+    acc_ -= n * kBitsPerByte * 1000;
+    return static_cast<size_t>(n);
+  }
+
+ private:
+  uint64_t baud_;
+  uint64_t acc_ = 0;
+};
+
+// The board and firmware state are process-wide, like the robot's RAM.
+hal_sim_board g_board;
+struct fw g_fw;
+
+}  // namespace
+
+void RequestStop() { g_stop = 1; }
+
+int RunSim(const Options& o, std::ostream& log) {
+  World world;
+  try {
+    world = LoadWorld(o.world_path);
+  } catch (const WorldError& e) {
+    log << "khep-sim: " << e.what() << "\n";
+    return 2;
+  }
+  std::vector<Kidnap> kidnaps = o.kidnaps;
+  for (const Kidnap& k : kidnaps) {
+    const std::string bad = CheckRobotPlace(world, k.to.x_m, k.to.y_m);
+    if (!bad.empty()) {
+      log << "khep-sim: --kidnap at " << k.t_s << " s: " << bad << "\n";
+      return 2;
+    }
+  }
+  std::stable_sort(kidnaps.begin(), kidnaps.end(),
+                   [](const Kidnap& a, const Kidnap& b) { return a.t_s < b.t_s; });
+  if (o.physics_hz < 1000 || o.physics_hz % 1000 != 0) {
+    log << "khep-sim: physics rate must be a multiple of 1000 Hz\n";
+    return 2;
+  }
+  const uint64_t seed = o.seed.value_or(world.seed);
+  SimRobot robot(world, seed);
+  for (int k : o.dead_sensors) robot.ForceIr(k, 0);
+  for (int k : o.stuck_sensors) robot.ForceIr(k, 1023);
+  robot.RefreshSensors();
+
+  std::string err;
+  GroundTruth gt;
+  if (!o.out_dir.empty()) {
+    std::ostringstream extra;
+    extra << "protocol: " << (o.protocol == Protocol::kStock ? "stock" : "binary") << "\n"
+          << "fast: " << (o.fast ? "true" : "false") << "\nbaud: " << o.baud << "\n";
+    if (!gt.Open(o.out_dir, &err) || !gt.WriteParams(robot, seed, extra.str(), &err)) {
+      log << "khep-sim: --out: " << err << "\n";
+      return 1;
+    }
+  }
+  Pty pty;
+  if (!pty.Open(o.baud, &err)) {
+    log << "khep-sim: pty: " << err << "\n";
+    return 1;
+  }
+  if (!o.link_path.empty() && !pty.MakeLink(o.link_path, &err)) {
+    log << "khep-sim: --link: " << err << "\n";
+    return 1;
+  }
+  g_stop = 0;
+  struct sigaction sa = {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  const bool stock_mode = o.protocol == Protocol::kStock;
+  log << "khep-sim: world " << world.name << " (" << world.path << "), seed " << seed << ", "
+      << (stock_mode ? "stock" : "binary") << " protocol, " << (o.fast ? "fast" : "real time")
+      << ", " << o.baud << " 8N2, pty " << pty.slave_path();
+  if (!o.link_path.empty()) log << " (link " << o.link_path << ")";
+  log << std::endl;
+
+  std::unique_ptr<StockProtocol> stock;
+  hal_sim_board& board = g_board;
+  auto load_board = [&](uint32_t t_ms) {
+    board.now_ms = t_ms;
+    board.left_pulses = robot.left_pulses();
+    board.right_pulses = robot.right_pulses();
+    std::copy(robot.ir().begin(), robot.ir().end(), board.ir);
+    std::copy(robot.ambient().begin(), robot.ambient().end(), board.ambient);
+  };
+  if (stock_mode) {
+    stock = std::make_unique<StockProtocol>(&robot, StockConfig{});
+    stock->Boot();
+  } else {
+    hal_sim_attach(&board);
+    load_board(0);
+    fw_init(&g_fw);
+  }
+  gt.Write(Event{0, "start", "world=" + world.name + " seed=" + std::to_string(seed)});
+
+  LineRate rx_rate(o.baud), tx_rate(o.baud);
+  std::deque<uint8_t> host_in;    // read from the pty, not yet on the line
+  std::deque<uint8_t> out_wait;   // sent on the line, not yet taken by the pty
+  uint64_t in_total = 0, out_total = 0, out_dropped = 0;
+  khep_parser out_parser;
+  khep_parser_init(&out_parser);
+
+  auto read_input = [&]() {
+    uint8_t buf[512];
+    size_t n;
+    while ((n = pty.Read(buf, sizeof(buf))) > 0) {
+      host_in.insert(host_in.end(), buf, buf + n);
+      in_total += n;
+    }
+  };
+  auto flush_output = [&]() {
+    if (out_wait.empty()) return;
+    if (!o.fast && pty.Unread() >= kRealtimeBufferBytes) {
+      out_dropped += out_wait.size();
+      out_wait.clear();
+      return;
+    }
+    uint8_t buf[512];
+    while (!out_wait.empty()) {
+      const size_t n = std::min(out_wait.size(), sizeof(buf));
+      std::copy(out_wait.begin(), out_wait.begin() + static_cast<long>(n), buf);
+      const size_t w = pty.Write(buf, n);
+      out_wait.erase(out_wait.begin(), out_wait.begin() + static_cast<long>(w));
+      if (w < n) break;
+    }
+    if (!o.fast && !out_wait.empty()) {  // the pty is full: the bytes are lost
+      out_dropped += out_wait.size();
+      out_wait.clear();
+    }
+  };
+  auto wait_a_little = [&]() {
+    struct timespec ts = {0, 100000};  // 0.1 ms
+    nanosleep(&ts, nullptr);
+  };
+
+  const uint64_t end_ms = o.duration_s > 0
+                              ? static_cast<uint64_t>(o.duration_s * 1000 + 0.5)
+                              : std::numeric_limits<uint64_t>::max();
+  const int substeps = o.physics_hz / 1000;
+  const double dt_s = 1e-3 / substeps;
+  const int refresh_ms = std::max(1, world.ir.refresh_ms);
+  size_t next_kidnap = 0;
+  bool gate = false;
+  uint64_t gate_mark = 0;
+  const Clock::time_point start = Clock::now();
+  uint64_t t = 0;
+
+  for (; t < end_ms && !g_stop; ++t) {
+    if (!o.fast) {
+      const Clock::time_point due = start + std::chrono::milliseconds(t);
+      const auto now = Clock::now();
+      if (due > now) {
+        const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(due - now).count();
+        struct timespec ts = {static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+        nanosleep(&ts, nullptr);
+      }
+    } else {
+      // Rule 1: bounded backlog.
+      while (!g_stop && pty.Unread() + static_cast<int>(out_wait.size()) > kFastBacklogBytes) {
+        flush_output();
+        read_input();
+        wait_a_little();
+      }
+      // Rule 2: lockstep after a TELEMETRY frame / reply line.
+      if (gate) {
+        while (!g_stop && (pty.Unread() > 0 || !out_wait.empty())) {
+          flush_output();
+          read_input();
+          wait_a_little();
+        }
+        const Clock::time_point deadline = Clock::now() + std::chrono::milliseconds(o.fast_wait_ms);
+        read_input();
+        while (!g_stop && in_total == gate_mark && Clock::now() < deadline) {
+          pty.WaitReadable(1);
+          read_input();
+        }
+        gate = false;
+      }
+    }
+    read_input();
+
+    while (next_kidnap < kidnaps.size() &&
+           static_cast<uint64_t>(kidnaps[next_kidnap].t_s * 1000 + 0.5) <= t) {
+      robot.Teleport(kidnaps[next_kidnap].to);
+      ++next_kidnap;
+    }
+    if (t % static_cast<uint64_t>(refresh_ms) == 0) robot.RefreshSensors();
+
+    // The UART receiver, then the robot's code.
+    size_t nrx = rx_rate.BytesThisMs();
+    const uint32_t t32 = static_cast<uint32_t>(t);
+    if (stock_mode) {
+      while (nrx-- > 0 && !host_in.empty()) {
+        stock->Feed(host_in.front());
+        host_in.pop_front();
+      }
+      stock->Tick(t32);
+    } else {
+      while (nrx-- > 0 && !host_in.empty()) {
+        const uint8_t b = host_in.front();
+        host_in.pop_front();
+        (void)hal_sim_rx_push(&board, &b, 1);
+      }
+      load_board(t32);
+      fw_step(&g_fw);
+      robot.SetWheelCommand(board.cmd_left, board.cmd_right);
+    }
+
+    // The UART transmitter.
+    uint8_t txb[64];
+    const size_t ntx = std::min(tx_rate.BytesThisMs(), sizeof(txb));
+    const size_t n = stock_mode ? stock->PopTx(txb, ntx) : hal_sim_tx_pop(&board, txb, ntx);
+    bool arm = false;
+    for (size_t i = 0; i < n; ++i) {
+      out_wait.push_back(txb[i]);
+      if (stock_mode) {
+        arm = arm || txb[i] == '\n';
+      } else {
+        struct khep_frame f;
+        enum khep_parse r = khep_parse_byte(&out_parser, txb[i], &f);
+        while (r != KHEP_PARSE_MORE) {
+          if (r == KHEP_PARSE_FRAME && f.id == KHEP_MSG_TELEMETRY) arm = true;
+          r = khep_parse_resume(&out_parser, &f);
+        }
+      }
+    }
+    out_total += n;
+    flush_output();
+    if (arm && o.fast) {
+      gate = true;
+      gate_mark = in_total;
+    }
+
+    if (gt.is_open() && t % static_cast<uint64_t>(o.gt_period_ms) == 0)
+      gt.Pose(static_cast<double>(t) / 1000.0, robot.pose());
+    for (int s = 0; s < substeps; ++s) robot.Step(dt_s);
+    for (const Event& e : robot.TakeEvents()) {
+      gt.Write(e);
+      if (o.verbose) log << "khep-sim: " << e.t_s << " s " << e.kind << " " << e.detail << "\n";
+    }
+  }
+
+  flush_output();
+  std::ostringstream end;
+  end << "sim_s=" << static_cast<double>(t) / 1000.0
+      << " wall_s=" << std::chrono::duration<double>(Clock::now() - start).count()
+      << " bytes_in=" << in_total << " bytes_out=" << out_total << " dropped=" << out_dropped
+      << (g_stop ? " reason=signal" : " reason=duration");
+  gt.Write(Event{static_cast<double>(t) / 1000.0, "end", end.str()});
+  gt.Flush();
+  log << "khep-sim: stopped: " << end.str() << std::endl;
+  return 0;
+}
+
+}  // namespace khep::sim
