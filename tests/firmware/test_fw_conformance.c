@@ -277,5 +277,8 @@ int main(int argc, char **argv)
 			return 2;
 		}
 	}
+	printf("sizeof(struct fw) = %lu bytes (TX ring %u, parser %lu, odometry %lu)\n",
+	       (unsigned long)sizeof(struct fw), FW_TX_RING_BYTES,
+	       (unsigned long)sizeof(struct khep_parser), (unsigned long)sizeof(struct fw_odom));
 	return kcheck_run("test_fw_conformance", cases, KCHECK_COUNT(cases));
 }
