@@ -493,7 +493,7 @@ static void test_self_test_reports_lines_then_done_then_ack(void **state)
 	assert_int_equal(khep_ktest_unpack(&k, out[4].payload, out[4].len), 0);
 	assert_int_equal(k.status, KHEP_KTEST_OK);
 
-	m.flags = 2;
+	m.flags = 0x08; /* bits above KHEP_SELF_TEST_ALL are reserved */
 	expect_nack(KHEP_MSG_SELF_TEST, buf, (uint8_t)khep_self_test_pack(&m, buf),
 		    KHEP_NACK_RANGE);
 	assert_int_equal(hal_fake_self_test_calls(), 2);

@@ -239,7 +239,7 @@ extern "C" {
 
 /* SELF_TEST: exercise every kernel call once; KTEST lines, then ACK. */
 #define KHEP_SELF_TEST_FIELDS(F, A)                                          \
-	F(u8, flags)            /* bit 0: include motor calls (wheels twitch) */
+	F(u8, flags)            /* enum khep_self_test_flags bits */
 
 /* Enumerations carried in the fields above. */
 enum khep_board {
@@ -289,6 +289,13 @@ enum khep_ktest_status {
 	KHEP_KTEST_SKIPPED = 1, /* not called (e.g. motors without flag) */
 	KHEP_KTEST_FAILED = 2,  /* returned an error value */
 	KHEP_KTEST_DONE = 3,    /* last line; result = calls made */
+};
+
+enum khep_self_test_flags {
+	KHEP_SELF_TEST_MOTORS = 1u << 0,   /* include calls that move the wheels */
+	KHEP_SELF_TEST_GUESSED = 1u << 1,  /* also call unconfirmed (guessed) codes */
+	KHEP_SELF_TEST_IR_DUMP = 1u << 2,  /* dump the raw IR sensor block */
+	KHEP_SELF_TEST_ALL = 0x07u,        /* other bits: NACK RANGE */
 };
 
 enum khep_request_what {

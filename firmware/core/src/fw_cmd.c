@@ -200,7 +200,7 @@ static int cmd_self_test(struct fw *fw, const struct khep_frame *f)
 	if (khep_self_test_unpack(&m, f->payload, f->len) != 0) {
 		return KHEP_NACK_BAD_LEN;
 	}
-	if ((m.flags & ~1u) != 0) {
+	if ((m.flags & ~(unsigned)KHEP_SELF_TEST_ALL) != 0) {
 		return KHEP_NACK_RANGE;
 	}
 	lines = hal_self_test(m.flags, ktest_report, fw);

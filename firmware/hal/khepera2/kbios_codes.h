@@ -178,7 +178,7 @@
 /* User LEDs: hal LED n is BIOS LED KHEP_K2_LED_BASE + n (UNCERTAIN). */
 #define KHEP_K2_LED_BASE 0
 
-/* SELF_TEST flag bits (bit 0 is the wire's; bits 1, 2 are this board's). */
+/* SELF_TEST flag bits: the board meanings of enum khep_self_test_flags. */
 #define KHEP_K2_KTEST_MOTORS 0x01  /* twitch one wheel: confirms the 2m order */
 #define KHEP_K2_KTEST_GUESSED 0x02 /* call GUESSED no-argument codes */
 #define KHEP_K2_KTEST_IR_DUMP 0x04 /* only: sens_get_pointer + block dump */
