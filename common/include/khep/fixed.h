@@ -72,7 +72,10 @@ q16_16_t q16_16_sub_sat(q16_16_t a, q16_16_t b);
 q16_16_t q16_16_mul(q16_16_t a, q16_16_t b);
 /* a * b, rounded to nearest; clamps to Q16_16_MAX / Q16_16_MIN. */
 q16_16_t q16_16_mul_sat(q16_16_t a, q16_16_t b);
-/* a / b, rounded to nearest; clamps on overflow; b == 0 gives MAX or MIN by sign of a. */
+/*
+ * a / b, rounded to nearest (halves away from zero); clamps on overflow;
+ * b == 0 gives Q16_16_MAX for a >= 0 and Q16_16_MIN for a < 0.
+ */
 q16_16_t q16_16_div_sat(q16_16_t a, q16_16_t b);
 
 /*
