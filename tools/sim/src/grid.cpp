@@ -107,9 +107,17 @@ Contact Grid::DiscContact(double x_m, double y_m, double r_m) const {
         }
         pen = r + 0.5;
       }
-      sx += vx * pen;
-      sy += vy * pen;
-      best = std::max(best, pen);
+      // Push-out direction: that of the deepest cell (ties averaged), which
+      // is the true wall normal for a flat wall and the corner direction at
+      // a convex corner.
+      if (pen > best + 1e-9) {
+        best = pen;
+        sx = vx;
+        sy = vy;
+      } else if (pen > best - 1e-9) {
+        sx += vx;
+        sy += vy;
+      }
     }
   }
   Contact c;

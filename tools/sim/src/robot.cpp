@@ -107,10 +107,17 @@ void SimRobot::Step(double dt_s) {
       const double into = tx * c.nx + ty * c.ny;
       if (into < 0) {
         const double sx = tx - into * c.nx, sy = ty - into * c.ny;
-        const Contact c2 = grid_.DiscContact(pose_.x_m + sx, pose_.y_m + sy, r);
-        if (c2.penetration_m <= allowed && (sx != 0 || sy != 0)) {
-          pose_.x_m += sx;
-          pose_.y_m += sy;
+        double px = pose_.x_m + sx, py = pose_.y_m + sy;
+        Contact c2 = grid_.DiscContact(px, py, r);
+        if (c2.penetration_m > allowed) {
+          // The summed normal is not exactly the wall's: push back out.
+          px += c2.nx * (c2.penetration_m - allowed);
+          py += c2.ny * (c2.penetration_m - allowed);
+          c2 = grid_.DiscContact(px, py, r);
+        }
+        if (c2.penetration_m <= allowed + 1e-9 && (sx != 0 || sy != 0)) {
+          pose_.x_m = px;
+          pose_.y_m = py;
           mode = "slide";
         }
       }

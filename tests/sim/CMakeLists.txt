@@ -1,0 +1,28 @@
+# tests/sim: khep-sim (label sim). The unit tests drive khep::sim directly;
+# the session tests start the real khep-sim binary on a real pseudo-terminal
+# and talk to it through termios, no mocks.
+if(NOT TARGET khep::sim OR NOT TARGET khep::cmocka)
+  return()
+endif()
+
+khep_add_test(test_sim_physics SOURCES test_sim_physics.cpp
+  LIBS khep::sim khep::cmocka LABELS sim)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_ir.cpp)
+  khep_add_test(test_sim_ir SOURCES test_sim_ir.cpp
+    LIBS khep::sim khep::cmocka LABELS sim)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_world.cpp)
+  khep_add_test(test_sim_world SOURCES test_sim_world.cpp
+    LIBS khep::sim khep::sim_world khep::cmocka LABELS sim)
+endif()
+
+# Session tests: the real binary, passed as the first argument.
+if(TARGET khep-sim)
+  foreach(t test_sim_stock_pty test_sim_binary_pty test_sim_determinism)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
+      khep_add_test(${t} SOURCES ${t}.cpp
+        LIBS khep::proto khep::cmocka LABELS sim
+        ARGS $<TARGET_FILE:khep-sim> TIMEOUT 180)
+    endif()
+  endforeach()
+endif()
