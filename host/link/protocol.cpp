@@ -17,42 +17,29 @@ std::optional<Message> UnpackAs(const uint8_t* payload, size_t len) {
   return Message(m);
 }
 
-// u8 fields print as numbers, not characters.
-template <typename V>
-auto Printable(V v) -> decltype(+v) {
-  return +v;
-}
-
-#define KHEP_X_PRINT_FIELD(t, n) out << " " #n "=" << Printable(m.n);
-#define KHEP_X_PRINT_ARRAY(t, n, c)         \
-  out << " " #n "=[";                       \
-  for (size_t i = 0; i < (c); i++) {        \
-    out << (i ? "," : "") << Printable(m.n[i]); \
-  }                                         \
-  out << "]";
-
-#define KHEP_X_PRINTER(id_, NAME, name, dir_, len_, seed_)            \
-  void PrintFields(std::ostream& out, const ::khep_##name& m) {        \
-    KHEP_##NAME##_FIELDS(KHEP_X_PRINT_FIELD, KHEP_X_PRINT_ARRAY)       \
-    (void)m;                                                           \
+#define KHEP_X_FIELD(t, n) out->push_back({#n, {static_cast<int64_t>(m.n)}});
+#define KHEP_X_ARRAY(t, n, c)                          \
+  out->push_back({#n, {}});                            \
+  for (size_t i = 0; i < (c); i++) {                   \
+    out->back().values.push_back(static_cast<int64_t>(m.n[i])); \
   }
-KHEP_FIXED_MSGS(KHEP_X_PRINTER)
-#undef KHEP_X_PRINTER
-#undef KHEP_X_PRINT_FIELD
-#undef KHEP_X_PRINT_ARRAY
 
-void PrintFields(std::ostream& out, const ::khep_text& m) {
-  out << " len=" << Printable(m.len) << " text=\"";
+#define KHEP_X_FIELDS(id_, NAME, name, dir_, len_, seed_)                  \
+  void AppendFields(const ::khep_##name& m, std::vector<FieldValue>* out) { \
+    KHEP_##NAME##_FIELDS(KHEP_X_FIELD, KHEP_X_ARRAY)                       \
+    (void)m;                                                               \
+  }
+KHEP_FIXED_MSGS(KHEP_X_FIELDS)
+#undef KHEP_X_FIELDS
+#undef KHEP_X_FIELD
+#undef KHEP_X_ARRAY
+
+void AppendFields(const ::khep_text& m, std::vector<FieldValue>* out) {
+  out->push_back({"len", {m.len}});
+  out->push_back({"text", {}});
   for (size_t i = 0; i < m.len && i < KHEP_TEXT_MAX; i++) {
-    unsigned char c = static_cast<unsigned char>(m.text[i]);
-    if (c >= 0x20 && c < 0x7f && c != '"' && c != '\\') {
-      out << static_cast<char>(c);
-    } else {
-      static const char kHex[] = "0123456789abcdef";
-      out << "\\x" << kHex[c >> 4] << kHex[c & 15];
-    }
+    out->back().values.push_back(static_cast<unsigned char>(m.text[i]));
   }
-  out << "\"";
 }
 
 }  // namespace
@@ -130,10 +117,39 @@ bool SameMessage(const Message& a, const Message& b) {
   return na == nb && std::memcmp(pa, pb, na) == 0;
 }
 
+std::vector<FieldValue> Fields(const Message& m) {
+  std::vector<FieldValue> out;
+  std::visit([&out](const auto& v) { AppendFields(v, &out); }, m);
+  return out;
+}
+
 std::string ToString(const Message& m) {
   std::ostringstream out;
   out << NameOf(m);
-  std::visit([&out](const auto& v) { PrintFields(out, v); }, m);
+  if (const auto* t = std::get_if<::khep_text>(&m)) {
+    out << " \"";
+    for (size_t i = 0; i < t->len && i < KHEP_TEXT_MAX; i++) {
+      unsigned char c = static_cast<unsigned char>(t->text[i]);
+      if (c >= 0x20 && c < 0x7f && c != '"' && c != '\\') {
+        out << static_cast<char>(c);
+      } else {
+        static const char kHex[] = "0123456789abcdef";
+        out << "\\x" << kHex[c >> 4] << kHex[c & 15];
+      }
+    }
+    out << "\"";
+    return out.str();
+  }
+  for (const FieldValue& f : Fields(m)) {
+    out << " " << f.name << "=";
+    if (f.values.size() == 1) {
+      out << f.values[0];
+    } else {
+      out << "[";
+      for (size_t i = 0; i < f.values.size(); i++) out << (i ? "," : "") << f.values[i];
+      out << "]";
+    }
+  }
   return out.str();
 }
 

@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "khep/proto.h"
 
@@ -77,6 +78,16 @@ EncodedFrame Encode(const Message& m, uint8_t seq);
 // True when a and b are the same message with the same field values
 // (compares the packed payloads, so padding never matters).
 bool SameMessage(const Message& a, const Message& b);
+
+// One field of a message: its name from the table and its value(s)
+// (arrays give all elements; TEXT gives "len" and "text", the latter one
+// value per byte).
+struct FieldValue {
+  const char* name;
+  std::vector<int64_t> values;
+};
+// The fields of m in table order.
+std::vector<FieldValue> Fields(const Message& m);
 
 // "TELEMETRY t_ms=20 left_pulses=3 ... ir=[1,2,...]": the fields in table
 // order, for logs, diagnostics and test failure messages.

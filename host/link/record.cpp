@@ -75,12 +75,19 @@ Record MakeTextEvent(EventType type, const std::string& text) {
   return r;
 }
 
-Record MakeShutdownRecord(bool confirmed) {
+Record MakeShutdownRecord(ShutdownPhase phase) {
   Record r;
   r.kind = RecordKind::kEvent;
   r.data.push_back(static_cast<uint8_t>(EventType::kShutdown));
-  r.data.push_back(confirmed ? 1 : 0);
+  r.data.push_back(static_cast<uint8_t>(phase));
   return r;
+}
+
+std::optional<ShutdownPhase> ShutdownPhaseOf(const Record& r) {
+  if (EventTypeOf(r) != EventType::kShutdown || r.data.size() < 2 || r.data[1] > 2) {
+    return std::nullopt;
+  }
+  return static_cast<ShutdownPhase>(r.data[1]);
 }
 
 std::optional<EventType> EventTypeOf(const Record& r) {

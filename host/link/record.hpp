@@ -32,7 +32,14 @@ enum class EventType : uint8_t {
   kConfig = 3,       // the effective khepd configuration, YAML text
   kStats = 4,        // LinkStats::ToString()
   kNote = 5,         // free text (port errors, reconnect attempts)
-  kShutdown = 6,     // one byte: 1 when the wheel stop was confirmed
+  kShutdown = 6,     // one byte, a ShutdownPhase
+};
+
+// Payload of a kShutdown record.
+enum class ShutdownPhase : uint8_t {
+  kBegin = 0,        // the pipeline took its last event: a replay ends here
+  kConfirmed = 1,    // the wheels' stop was acknowledged
+  kUnconfirmed = 2,  // it was not (no session, or no answer)
 };
 
 struct Record {
@@ -54,7 +61,9 @@ class RecordTap {
 Record MakeSessionUpRecord(const SessionUp& up);
 Record MakeSessionDownRecord(const std::string& reason);
 Record MakeTextEvent(EventType type, const std::string& text);
-Record MakeShutdownRecord(bool confirmed);
+Record MakeShutdownRecord(ShutdownPhase phase);
+// The phase of a kShutdown record.
+std::optional<ShutdownPhase> ShutdownPhaseOf(const Record& r);
 std::optional<EventType> EventTypeOf(const Record& r);
 // The text of a kConfig, kStats, kNote or kSessionDown record.
 std::string EventText(const Record& r);

@@ -86,6 +86,8 @@ void SerialLink::Emit(Record r) {
   }
 }
 
+void SerialLink::MarkShutdown() { Emit(MakeShutdownRecord(ShutdownPhase::kBegin)); }
+
 void SerialLink::Note(const std::string& text) {
   Emit(MakeTextEvent(EventType::kNote, text));
 }
@@ -707,7 +709,8 @@ bool SerialLink::StopWheels(int timeout_ms) {
     Poll(5);
     events_.clear();  // the daemon is exiting: events are in the log
   }
-  Emit(MakeShutdownRecord(stop_confirmed_));
+  Emit(MakeShutdownRecord(stop_confirmed_ ? ShutdownPhase::kConfirmed
+                                         : ShutdownPhase::kUnconfirmed));
   Emit(MakeTextEvent(EventType::kStats, stats().ToString()));
   return stop_confirmed_;
 }

@@ -87,6 +87,9 @@ class SerialLink final : public LinkInterface {
   bool session_up() const { return state_ == State::kUp; }
   // Protocol of the current (or last) session attempt.
   Protocol protocol() const { return attempt_; }
+  // Writes the kShutdown kBegin record: the pipeline has taken its last
+  // event (drain the queued ones with Poll(0) first); a replay stops here.
+  void MarkShutdown();
   // Writes a kNote record (e.g. the daemon's own remarks) through the tap.
   void Note(const std::string& text);
 

@@ -83,9 +83,11 @@ LogSummary Summarise(KlogReader& reader) {
           s.stats = ParseStatsText(link::EventText(*r));
         } else if (t == link::EventType::kNote) {
           s.notes++;
-        } else if (t == link::EventType::kShutdown) {
-          s.has_shutdown = true;
-          s.shutdown_confirmed = r->data.size() > 1 && r->data[1] == 1;
+        } else if (std::optional<link::ShutdownPhase> ph = link::ShutdownPhaseOf(*r)) {
+          if (*ph != link::ShutdownPhase::kBegin) {
+            s.has_shutdown = true;
+            s.shutdown_confirmed = *ph == link::ShutdownPhase::kConfirmed;
+          }
         }
         break;
       }

@@ -49,6 +49,10 @@ std::optional<link::LinkEvent> ReplayLink::Poll(int timeout_ms) {
     if (hook_) {
       hook_(*r);
     }
+    if (link::ShutdownPhaseOf(*r) == link::ShutdownPhase::kBegin) {
+      at_end_ = true;  // the recorded pipeline took nothing after this
+      break;
+    }
     if (link::EventTypeOf(*r) == link::EventType::kStats) {
       link::LinkStats recorded = ParseStatsText(link::EventText(*r));
       stats_.rx_bad_crc = recorded.rx_bad_crc;

@@ -23,8 +23,9 @@ class ReplayLink final : public link::LinkInterface {
   // Takes an opened reader (positioned at its first record).
   explicit ReplayLink(KlogReader reader);
 
-  // The next event; std::nullopt only when the log is exhausted (timeout
-  // is ignored: a replay never waits).
+  // The next event; std::nullopt only when the log is exhausted or its
+  // kShutdown kBegin record is reached (timeout is ignored: a replay never
+  // waits).
   std::optional<link::LinkEvent> Poll(int timeout_ms) override;
   bool Send(const link::Message& m) override;
   bool StopWheels(int timeout_ms) override;

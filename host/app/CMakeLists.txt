@@ -1,0 +1,21 @@
+# khepd: the daemon. khep_app holds everything but main() (pipeline,
+# configuration, commands), so tests link the same code the program runs.
+find_package(CLI11 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+add_library(khep_app STATIC
+  khepd_config.cpp
+  dead_reckoning.cpp
+  pipeline.cpp
+  sim_process.cpp
+  commands.cpp)
+add_library(khep::app ALIAS khep_app)
+target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_features(khep_app PUBLIC cxx_std_17)
+target_compile_definitions(khep_app PRIVATE KHEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(khep_app
+  PUBLIC khep::log khep::link khep::host_io khep::odom
+  PRIVATE yaml-cpp khep::warnings)
+
+add_executable(khepd khepd_main.cpp)
+target_link_libraries(khepd PRIVATE khep::app CLI11::CLI11 khep::warnings)

@@ -1,0 +1,56 @@
+// The khepd subcommands, as functions returning the process exit code:
+// 0 ok, 2 usage or configuration error (the message names the file and
+// field), 1 runtime failure. khepd_main.cpp parses the command line into
+// these option structs.
+#ifndef KHEP_HOST_APP_COMMANDS_HPP_
+#define KHEP_HOST_APP_COMMANDS_HPP_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace khep::app {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitUsage = 2;
+
+struct RunOptions {
+  std::string port;                     // --port DEV
+  bool sim = false;                     // --sim [WORLD]
+  std::string sim_world;                // the WORLD after --sim, if any
+  std::optional<int> baud;              // --baud
+  std::optional<std::string> protocol;  // --protocol auto|binary|stock
+  std::string world;                    // --world
+  std::string config;                   // --config
+  std::string out;                      // --out (default khepd-run-<time>)
+  std::string duration;                 // --duration, mission (robot) time
+  std::string wall_limit;               // --wall-limit, host time bound
+  bool fast = false;                    // --fast (sim only)
+  std::optional<uint64_t> seed;         // --seed (sim only)
+  std::string status = "auto";          // --status auto|line|plain|off
+};
+int RunCommand(const RunOptions& o);
+
+struct ReplayOptions {
+  std::string log;
+  std::string out;     // write trajectories and pipeline.txt here
+  std::string config;  // applied over the configuration stored in the log
+  bool quiet = false;  // no summary on stdout
+};
+int ReplayCommand(const ReplayOptions& o);
+
+int LogInfoCommand(const std::string& log);
+
+struct ExportOptions {
+  std::string log;
+  bool csv = false;
+  bool tum = false;
+  std::string output;                // file; empty: stdout
+  std::string source = "firmware";   // --tum source: firmware | host
+};
+int LogExportCommand(const ExportOptions& o);
+
+}  // namespace khep::app
+
+#endif  // KHEP_HOST_APP_COMMANDS_HPP_

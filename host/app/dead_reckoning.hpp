@@ -1,0 +1,50 @@
+// Host dead reckoning: the firmware's own integrator (khep/odom.h, the
+// same C code and fixed-point arithmetic) run on the encoder counts of each
+// TELEMETRY, so the host pose can be compared with the firmware's pose and
+// survives a robot reset (the firmware's pose does not).
+#ifndef KHEP_HOST_APP_DEAD_RECKONING_HPP_
+#define KHEP_HOST_APP_DEAD_RECKONING_HPP_
+
+#include <cstdint>
+
+#include "khep/odom.h"
+
+namespace khep::app {
+
+// A planar pose as the wire carries it: micrometres and a binary angle
+// (65536 = one turn, CCW from +x), odometry frame (origin at the start).
+struct PoseUm {
+  int32_t x_um = 0;
+  int32_t y_um = 0;
+  uint16_t heading = 0;
+};
+
+class DeadReckoning {
+ public:
+  explicit DeadReckoning(const ::khep_odom_params& params);
+
+  // Folds cumulative counters into the pose. The first call after
+  // construction or Rebase() only takes them as the reference. Returns
+  // false when khep_odom_update refused the step as a jump (more than
+  // KHEP_ODOM_MAX_STEP_PULSES: a counter reset or garbage); the counters
+  // then become the new reference and the pose stays.
+  bool Update(int32_t left_pulses, int32_t right_pulses);
+
+  // The counters restart (robot reset): the next Update takes new
+  // reference counters and the pose is kept (rounded to um and angle16).
+  void Rebase() { seeded_ = false; }
+
+  PoseUm pose() const;
+  uint64_t jumps() const { return jumps_; }
+
+ private:
+  ::khep_odom_params params_;
+  ::khep_odom odom_;
+  bool seeded_ = false;
+  bool ever_seeded_ = false;
+  uint64_t jumps_ = 0;
+};
+
+}  // namespace khep::app
+
+#endif  // KHEP_HOST_APP_DEAD_RECKONING_HPP_

@@ -1,0 +1,293 @@
+#include "khepd_config.hpp"
+
+#include <dirent.h>
+#include <sys/stat.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <sstream>
+
+#include "khep/robot.h"
+#include "serial_port.hpp"
+
+#ifndef KHEP_SOURCE_DIR
+#define KHEP_SOURCE_DIR "."
+#endif
+
+namespace khep::app {
+namespace {
+
+[[noreturn]] void Fail(const std::string& file, const std::string& field,
+                       const std::string& problem) {
+  throw ConfigError(file + ": field '" + field + "': " + problem);
+}
+
+std::string Show(const YAML::Node& n) {
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsSequence()) return "a list";
+  if (n.IsMap()) return "a mapping";
+  return "nothing";
+}
+
+void CheckKeys(const std::string& file, const YAML::Node& n,
+               const std::string& field, const std::set<std::string>& allowed) {
+  if (!n.IsMap()) {
+    Fail(file, field.empty() ? "(top level)" : field,
+         "expected a mapping, got " + Show(n));
+  }
+  for (const auto& kv : n) {
+    const std::string k = kv.first.as<std::string>();
+    if (!allowed.count(k)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      Fail(file, field.empty() ? k : field + "." + k,
+           "unknown key (expected one of: " + list + ")");
+    }
+  }
+}
+
+double Number(const std::string& file, const YAML::Node& n,
+              const std::string& field, double lo, double hi) {
+  double v = 0;
+  bool ok = n.IsScalar();
+  if (ok) {
+    try {
+      v = n.as<double>();
+      ok = std::isfinite(v);
+    } catch (const YAML::Exception&) {
+      ok = false;
+    }
+  }
+  if (!ok) {
+    Fail(file, field, "expected a number, got " + Show(n));
+  }
+  if (v < lo || v > hi) {
+    std::ostringstream s;
+    s << "value " << n.Scalar() << " out of range [" << lo << ", " << hi << "]";
+    Fail(file, field, s.str());
+  }
+  return v;
+}
+
+void Int(const std::string& file, const YAML::Node& parent,
+         const std::string& section, const char* key, int* out, int lo, int hi) {
+  if (!parent[key]) return;
+  std::string field = section + "." + key;
+  double v = Number(file, parent[key], field, lo, hi);
+  if (v != std::floor(v)) {
+    Fail(file, field, "expected a whole number, got " + Show(parent[key]));
+  }
+  *out = static_cast<int>(v);
+}
+
+YAML::Node ParseYaml(const std::string& text, const std::string& name) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(name + ": not valid YAML: " + e.what());
+  }
+}
+
+YAML::Node LoadYamlFile(const std::string& path, const char* what) {
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(path + ": cannot open the " + std::string(what) + " file");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ": not valid YAML: " + e.what());
+  }
+}
+
+void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
+  if (root.IsNull()) return;  // an empty file is a valid, empty config
+  CheckKeys(file, root, "", {"robot", "link", "drive", "status"});
+  if (const YAML::Node r = root["robot"]) {
+    CheckKeys(file, r, "robot", {"wheel_base_mm", "mm_per_pulse"});
+    if (r["wheel_base_mm"]) {
+      double mm = Number(file, r["wheel_base_mm"], "robot.wheel_base_mm", 20, 200);
+      c->wheel_base_um = static_cast<uint32_t>(std::lround(mm * 1000.0));
+      c->robot_source = file;
+    }
+    if (r["mm_per_pulse"]) {
+      double mm = Number(file, r["mm_per_pulse"], "robot.mm_per_pulse", 0.001, 0.131);
+      c->pulse_nm = static_cast<uint32_t>(std::lround(mm * 1e6));
+      c->robot_source = file;
+    }
+  }
+  if (const YAML::Node l = root["link"]) {
+    CheckKeys(file, l, "link",
+              {"baud", "protocol", "heartbeat_ms", "ack_timeout_ms", "max_retries",
+               "silence_ms", "reopen_max_ms", "telemetry_period_ms"});
+    if (l["baud"]) {
+      int baud = 0;
+      Int(file, l, "link", "baud", &baud, 1, 10000000);
+      if (!io::IsSupportedBaud(baud)) {
+        Fail(file, "link.baud",
+             std::to_string(baud) +
+                 " is not a Khepera II rate (9600, 19200, 38400, 57600, 115200)");
+      }
+      c->baud = baud;
+    }
+    if (l["protocol"]) {
+      std::optional<link::Protocol> p =
+          l["protocol"].IsScalar() ? link::ParseProtocol(l["protocol"].Scalar())
+                                   : std::nullopt;
+      if (!p) {
+        Fail(file, "link.protocol",
+             "expected auto, binary or stock, got " + Show(l["protocol"]));
+      }
+      c->protocol = *p;
+    }
+    Int(file, l, "link", "heartbeat_ms", &c->heartbeat_ms, 20, 450);
+    Int(file, l, "link", "ack_timeout_ms", &c->ack_timeout_ms, 5, 5000);
+    Int(file, l, "link", "max_retries", &c->max_retries, 0, 20);
+    Int(file, l, "link", "silence_ms", &c->silence_ms, 100, 60000);
+    Int(file, l, "link", "reopen_max_ms", &c->reopen_max_ms, 10, 60000);
+    Int(file, l, "link", "telemetry_period_ms", &c->telemetry_period_ms, 0, 1000);
+    if (c->telemetry_period_ms % 10 != 0) {
+      Fail(file, "link.telemetry_period_ms", "must be a multiple of 10");
+    }
+  }
+  if (const YAML::Node d = root["drive"]) {
+    CheckKeys(file, d, "drive",
+              {"mode", "cruise", "turn", "ir_threshold", "command_period_ms"});
+    if (d["mode"]) {
+      std::string m = d["mode"].IsScalar() ? d["mode"].Scalar() : "";
+      if (m == "idle") {
+        c->drive_mode = DriveMode::kIdle;
+      } else if (m == "wander") {
+        c->drive_mode = DriveMode::kWander;
+      } else {
+        Fail(file, "drive.mode", "expected idle or wander, got " + Show(d["mode"]));
+      }
+    }
+    Int(file, d, "drive", "cruise", &c->cruise, 0, 127);
+    Int(file, d, "drive", "turn", &c->turn, 0, 127);
+    Int(file, d, "drive", "ir_threshold", &c->ir_threshold, 1, 1023);
+    Int(file, d, "drive", "command_period_ms", &c->command_period_ms, 10, 400);
+  }
+  if (const YAML::Node s = root["status"]) {
+    CheckKeys(file, s, "status", {"every_s"});
+    Int(file, s, "status", "every_s", &c->status_every_s, 1, 3600);
+  }
+}
+
+bool IsFile(const std::string& p) {
+  struct stat st;
+  return stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+std::vector<std::string> ListWorlds(const std::string& dir) {
+  std::vector<std::string> out;
+  if (DIR* d = opendir(dir.c_str())) {
+    while (struct dirent* e = readdir(d)) {
+      std::string n = e->d_name;
+      if (n.size() > 5 && n.compare(n.size() - 5, 5, ".yaml") == 0) {
+        out.push_back(n.substr(0, n.size() - 5));
+      }
+    }
+    closedir(d);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string Config::ToYaml() const {
+  std::ostringstream o;
+  char buf[64];
+  o << "robot:\n";
+  std::snprintf(buf, sizeof(buf), "%.3f", wheel_base_um / 1000.0);
+  o << "  wheel_base_mm: " << buf << "\n";
+  std::snprintf(buf, sizeof(buf), "%.6f", pulse_nm / 1e6);
+  o << "  mm_per_pulse: " << buf << "\n";
+  o << "link:\n";
+  o << "  baud: " << baud << "\n";
+  o << "  protocol: " << link::ProtocolName(protocol) << "\n";
+  o << "  heartbeat_ms: " << heartbeat_ms << "\n";
+  o << "  ack_timeout_ms: " << ack_timeout_ms << "\n";
+  o << "  max_retries: " << max_retries << "\n";
+  o << "  silence_ms: " << silence_ms << "\n";
+  o << "  reopen_max_ms: " << reopen_max_ms << "\n";
+  o << "  telemetry_period_ms: " << telemetry_period_ms << "\n";
+  o << "drive:\n";
+  o << "  mode: " << (drive_mode == DriveMode::kIdle ? "idle" : "wander") << "\n";
+  o << "  cruise: " << cruise << "\n";
+  o << "  turn: " << turn << "\n";
+  o << "  ir_threshold: " << ir_threshold << "\n";
+  o << "  command_period_ms: " << command_period_ms << "\n";
+  o << "status:\n";
+  o << "  every_s: " << status_every_s << "\n";
+  return o.str();
+}
+
+void LoadConfigFile(const std::string& path, Config* c) {
+  ApplyConfig(LoadYamlFile(path, "config"), path, c);
+}
+
+void LoadConfigText(const std::string& text, const std::string& name, Config* c) {
+  ApplyConfig(ParseYaml(text, name), name, c);
+}
+
+void LoadWorldRobot(const std::string& path, Config* c) {
+  YAML::Node root = LoadYamlFile(path, "world");
+  if (!root.IsMap()) {
+    Fail(path, "(top level)", "expected a mapping, got " + Show(root));
+  }
+  const YAML::Node r = root["robot"];
+  if (!r) return;
+  if (!r.IsMap()) Fail(path, "robot", "expected a mapping, got " + Show(r));
+  if (r["wheel_base"]) {
+    double m = Number(path, r["wheel_base"], "robot.wheel_base", 0.02, 0.2);
+    c->wheel_base_um = static_cast<uint32_t>(std::lround(m * 1e6));
+    c->robot_source = path;
+  }
+  if (r["mm_per_pulse"]) {
+    double mm = Number(path, r["mm_per_pulse"], "robot.mm_per_pulse", 0.001, 0.131);
+    c->pulse_nm = static_cast<uint32_t>(std::lround(mm * 1e6));
+    c->robot_source = path;
+  }
+}
+
+void ResolveDefaults(Config* c) {
+  if (c->wheel_base_um == 0) c->wheel_base_um = KHEP_WHEEL_BASE_UM;
+  if (c->pulse_nm == 0) c->pulse_nm = KHEP_PULSE_NM;
+}
+
+std::string ResolveWorld(const std::string& w) {
+  if (IsFile(w)) return w;
+  std::vector<std::string> dirs = {"tools/sim/worlds",
+                                   std::string(KHEP_SOURCE_DIR) + "/tools/sim/worlds"};
+  for (const std::string& d : dirs) {
+    std::string p = d + "/" + w + ".yaml";
+    if (IsFile(p)) return p;
+  }
+  std::string known;
+  for (const std::string& n : ListWorlds(dirs[1])) {
+    known += (known.empty() ? "" : ", ") + n;
+  }
+  throw ConfigError("world '" + w + "': no such file, and no " + w +
+                    ".yaml in " + dirs[1] + " (worlds there: " +
+                    (known.empty() ? "none" : known) + ")");
+}
+
+uint64_t ParseDurationMs(const std::string& s) {
+  double v = 0;
+  char unit[8] = {0};
+  int n = std::sscanf(s.c_str(), "%lf%7s", &v, unit);
+  std::string u = unit;
+  double scale = 0;
+  if (n == 1 || u == "s") scale = 1000;
+  else if (u == "ms") scale = 1;
+  else if (u == "m" || u == "min") scale = 60000;
+  else if (u == "h") scale = 3600000;
+  if (n < 1 || scale == 0 || !(v > 0) || !std::isfinite(v) || v * scale > 1e12) {
+    throw ConfigError("--duration: '" + s +
+                      "' is not a duration (examples: 60s, 500ms, 2m, 1h)");
+  }
+  return static_cast<uint64_t>(std::llround(v * scale));
+}
+
+}  // namespace khep::app

@@ -1,0 +1,100 @@
+// khepd's configuration: the YAML file given with --config, robot constants
+// from a world file (--world), and command-line overrides, merged into one
+// Config. Loading throws ConfigError (startup only, STYLE.md 8), whose
+// message names the file and the field; main() turns it into exit code 2.
+//
+// Config file (every key optional; unknown keys are errors, so typos show):
+//
+//   robot:                   # host dead reckoning (default: khep/robot.h)
+//     wheel_base_mm: 53.0    # UNCERTAIN (hardware sheet 1): 50..56
+//     mm_per_pulse: 0.08     # UNCERTAIN (hardware sheet 2): 0.08..0.0833
+//   link:
+//     baud: 115200           # 9600, 19200, 38400, 57600 or 115200
+//     protocol: auto         # auto | binary | stock
+//     heartbeat_ms: 200      # PING after this long without a frame sent
+//     ack_timeout_ms: 100
+//     max_retries: 3
+//     silence_ms: 1000       # no frame for this long ends the session
+//     reopen_max_ms: 1000    # reconnect backoff cap
+//     telemetry_period_ms: 0 # 0: the firmware's (if the baud allows)
+//   drive:
+//     mode: wander           # idle | wander (IR avoidance, until the task
+//                            # and planner of later issues take over)
+//     cruise: 20             # wheel speed, pulses per 10 ms (~8 mm/s each)
+//     turn: 12               # added/subtracted when avoiding
+//     ir_threshold: 300      # proximity reading that counts as near
+//     command_period_ms: 100 # robot time between SET_SPEED frames
+//   status:
+//     every_s: 10            # plain status line period (robot time)
+//
+// A world file (tools/sim/worlds/*.yaml) contributes robot.wheel_base (m)
+// and robot.mm_per_pulse; the config file's robot section wins over it.
+#ifndef KHEP_HOST_APP_KHEPD_CONFIG_HPP_
+#define KHEP_HOST_APP_KHEPD_CONFIG_HPP_
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "link.hpp"
+
+namespace khep::app {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class DriveMode { kIdle, kWander };
+
+struct Config {
+  // robot
+  uint32_t wheel_base_um = 0;  // 0 until resolved: then khep/robot.h
+  uint32_t pulse_nm = 0;
+  std::string robot_source = "khep/robot.h";  // where the constants came from
+  // link
+  int baud = 115200;
+  link::Protocol protocol = link::Protocol::kAuto;
+  int heartbeat_ms = 200;
+  int ack_timeout_ms = 100;
+  int max_retries = 3;
+  int silence_ms = 1000;
+  int reopen_max_ms = 1000;
+  int telemetry_period_ms = 0;
+  // drive
+  DriveMode drive_mode = DriveMode::kWander;
+  int cruise = 20;
+  int turn = 12;
+  int ir_threshold = 300;
+  int command_period_ms = 100;
+  // status
+  int status_every_s = 10;
+
+  // The effective configuration as a config file (stored in the .klog, so
+  // a replay can rebuild the same pipeline).
+  std::string ToYaml() const;
+};
+
+// Applies the config file at path onto *c. Throws ConfigError.
+void LoadConfigFile(const std::string& path, Config* c);
+// Same from YAML text (the copy kept in a .klog); name is used in errors.
+void LoadConfigText(const std::string& text, const std::string& name,
+                    Config* c);
+// Takes robot.wheel_base and robot.mm_per_pulse from a world file, if it
+// has them. Throws ConfigError when the file is unreadable or the values
+// are out of range.
+void LoadWorldRobot(const std::string& path, Config* c);
+// Fills unset robot constants from khep/robot.h.
+void ResolveDefaults(Config* c);
+
+// A world given by name ("iar2016") or path. Returns the file, or throws
+// ConfigError listing where it looked and which worlds exist.
+std::string ResolveWorld(const std::string& name_or_path);
+
+// "60s", "60", "1.5m", "500ms", "2h" -> milliseconds. Throws ConfigError.
+uint64_t ParseDurationMs(const std::string& s);
+
+}  // namespace khep::app
+
+#endif  // KHEP_HOST_APP_KHEPD_CONFIG_HPP_

@@ -1,0 +1,96 @@
+// khepd: the host daemon for the Khepera II (DESIGN.md 6). Command line
+// only; the work is in commands.cpp. Exit codes: 0 ok, 2 usage or
+// configuration error, 1 runtime failure.
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  using namespace khep::app;
+  CLI::App app{"khepd: the Khepera II host daemon (serial link, log, replay)"};
+  app.require_subcommand(1);
+
+  RunOptions run;
+  CLI::App* run_cmd = app.add_subcommand(
+      "run", "Talk to a robot (or to khep-sim) and record everything in a .klog");
+  CLI::Option* port = run_cmd->add_option("--port", run.port, "Serial port, e.g. /dev/ttyUSB0");
+  CLI::Option* sim = run_cmd->add_option(
+      "--sim", run.sim_world,
+      "Start khep-sim on a pseudo-terminal and connect to it (WORLD: a name such "
+      "as iar2016, or a world file; default iar2016)");
+  sim->expected(0, 1);
+  port->excludes(sim);
+  int baud = 0;
+  CLI::Option* baud_opt = run_cmd->add_option("--baud", baud, "9600, 19200, 38400, 57600 or 115200");
+  std::string protocol;
+  CLI::Option* proto_opt = run_cmd->add_option(
+      "--protocol", protocol, "auto (binary HELLO, then stock B), binary or stock");
+  run_cmd->add_option("--world", run.world, "World file or name, for the robot constants");
+  run_cmd->add_option("--config", run.config, "khepd configuration YAML");
+  run_cmd->add_option("--out", run.out, "Output folder (default khepd-run-<date>-<time>)");
+  run_cmd->add_option("--duration", run.duration,
+                      "Stop after this much robot time (60s, 500ms, 2m, 1h)");
+  run_cmd->add_option("--wall-limit", run.wall_limit,
+                      "Give up (exit 1) after this much host time");
+  CLI::Option* fast = run_cmd->add_flag("--fast", run.fast, "Simulator: run faster than real time");
+  uint64_t seed = 0;
+  CLI::Option* seed_opt = run_cmd->add_option("--seed", seed, "Simulator: random seed");
+  fast->needs(sim);
+  seed_opt->needs(sim);
+  run_cmd->add_option("--status", run.status,
+                      "Status output: auto (a live line on a terminal, else plain "
+                      "lines), line, plain or off")
+      ->check(CLI::IsMember({"auto", "line", "plain", "off"}));
+
+  ReplayOptions replay;
+  CLI::App* replay_cmd = app.add_subcommand(
+      "replay", "Feed a .klog through the pipeline as fast as possible");
+  replay_cmd->add_option("LOG", replay.log, "The .klog")->required();
+  replay_cmd->add_option("--out", replay.out,
+                         "Write trajectory_*.tum and pipeline.txt here");
+  replay_cmd->add_option("--config", replay.config,
+                         "Override the configuration stored in the log");
+  replay_cmd->add_flag("--quiet", replay.quiet, "Print nothing");
+
+  CLI::App* log_cmd = app.add_subcommand("log", "Inspect or export a .klog");
+  log_cmd->require_subcommand(1);
+  std::string info_log;
+  CLI::App* info_cmd = log_cmd->add_subcommand(
+      "info", "Frame counts by message, telemetry rate, errors, duration");
+  info_cmd->add_option("LOG", info_log, "The .klog")->required();
+  ExportOptions exp;
+  CLI::App* export_cmd = log_cmd->add_subcommand(
+      "export", "Telemetry as CSV (--csv) or the pose track as TUM (--tum)");
+  export_cmd->add_option("LOG", exp.log, "The .klog")->required();
+  export_cmd->add_flag("--csv", exp.csv, "Every TELEMETRY as a CSV row");
+  export_cmd->add_flag("--tum", exp.tum, "The pose track, TUM format");
+  export_cmd->add_option("--source", exp.source,
+                         "--tum: firmware (the firmware's pose) or host (dead reckoning)");
+  export_cmd->add_option("-o,--output", exp.output, "Output file (default stdout)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitUsage;
+  }
+
+  if (run_cmd->parsed()) {
+    run.sim = sim->count() > 0;
+    if (!run.sim && run.port.empty()) {
+      std::cerr << "khepd run: give --port DEV or --sim [WORLD] (see khepd run --help)\n";
+      return kExitUsage;
+    }
+    if (baud_opt->count()) run.baud = baud;
+    if (proto_opt->count()) run.protocol = protocol;
+    if (seed_opt->count()) run.seed = seed;
+    return RunCommand(run);
+  }
+  if (replay_cmd->parsed()) return ReplayCommand(replay);
+  if (info_cmd->parsed()) return LogInfoCommand(info_log);
+  if (export_cmd->parsed()) return LogExportCommand(exp);
+  std::cerr << app.help();
+  return kExitUsage;
+}

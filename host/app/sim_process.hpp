@@ -1,0 +1,49 @@
+// khep-sim as a child process of `khepd run --sim`: the simulator owns a
+// pseudo-terminal, makes a symlink to its slave at --link PATH, and khepd
+// opens PATH exactly like a real serial port.
+#ifndef KHEP_HOST_APP_SIM_PROCESS_HPP_
+#define KHEP_HOST_APP_SIM_PROCESS_HPP_
+
+#include <sys/types.h>
+
+#include <string>
+#include <vector>
+
+namespace khep::app {
+
+class SimProcess {
+ public:
+  SimProcess() = default;
+  ~SimProcess();
+  SimProcess(const SimProcess&) = delete;
+  SimProcess& operator=(const SimProcess&) = delete;
+
+  // The khep-sim program: $KHEP_SIM if set, else next to khepd in the build
+  // tree (<build>/host/app/khepd -> <build>/tools/sim/khep-sim), else
+  // khep-sim on PATH. Empty when none is found.
+  static std::string Find();
+
+  // Starts exe with args in its own process group (so a terminal's Ctrl-C
+  // reaches only khepd, which stops the wheels first), stdout and stderr to
+  // log_path. Returns false with *error set on failure.
+  bool Start(const std::string& exe, const std::vector<std::string>& args,
+             const std::string& log_path, std::string* error);
+  // Waits up to timeout_ms for path to exist. False (with *error) when the
+  // child exits first or time runs out.
+  bool WaitForPath(const std::string& path, int timeout_ms, std::string* error);
+  // True while the child runs; reaps it when it has exited.
+  bool Running();
+  // Exit status text once it has exited ("exit 0", "signal 9").
+  const std::string& how_it_ended() const { return ended_; }
+  // SIGTERM, then SIGKILL after timeout_ms; reaps the child.
+  void Stop(int timeout_ms);
+  pid_t pid() const { return pid_; }
+
+ private:
+  pid_t pid_ = -1;
+  std::string ended_;
+};
+
+}  // namespace khep::app
+
+#endif  // KHEP_HOST_APP_SIM_PROCESS_HPP_
