@@ -1,0 +1,110 @@
+// World files: the shipped worlds load and are sane; bad worlds are refused
+// with an error naming the file, the field and the problem.
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+extern "C" {
+#include <cmocka.h>
+}
+
+#include <cmath>
+#include <cstring>
+#include <initializer_list>
+#include <cstdio>
+#include <string>
+
+#include "khep/sim/grid.hpp"
+#include "khep/sim/world_io.hpp"
+
+using khep::sim::LoadWorld;
+using khep::sim::World;
+using khep::sim::WorldError;
+
+namespace {
+
+// Tests run in tests/: the shipped worlds are in ../tools/sim/worlds.
+const char* const kWorlds[] = {"../tools/sim/worlds/iar2016.yaml", "../tools/sim/worlds/box.yaml",
+                               "../tools/sim/worlds/maze.yaml"};
+
+void test_shipped_worlds_load(void** state) {
+  (void)state;
+  for (const char* path : kWorlds) {
+    const World w = LoadWorld(path);
+    const khep::sim::Grid g(w.map);
+    std::printf("%s: %s, %d x %d cells of %.3f m, %zu lamps\n", path, w.name.c_str(), w.map.width,
+                w.map.height, w.map.resolution_m, w.food.size());
+    assert_true(w.map.resolution_m == 0.01);
+    assert_string_equal(khep::sim::CheckRobotPlace(w, w.start.x_m, w.start.y_m).c_str(), "");
+    // Lamps stand on open floor: the robot fits at each, well clear of walls.
+    for (const auto& l : w.food) {
+      assert_string_equal(khep::sim::CheckRobotPlace(w, l.x_m, l.y_m).c_str(), "");
+      assert_true(g.DiscContact(l.x_m, l.y_m, 0.10).penetration_m == 0);
+    }
+  }
+}
+
+void test_iar2016_geometry(void** state) {
+  (void)state;
+  const World w = LoadWorld(kWorlds[0]);
+  assert_int_equal(w.map.width, 175);
+  assert_int_equal(w.map.height, 102);
+  assert_true(w.food.size() >= 4 && w.food.size() <= 6);
+  assert_true(std::fabs(w.nest.radius_m - 0.10) < 1e-9);
+  // The nest is near the bottom centre and the start pose is in it.
+  assert_true(w.nest.x_m > 0.7 && w.nest.x_m < 1.0 && w.nest.y_m < 0.4);
+  assert_true(std::hypot(w.start.x_m - w.nest.x_m, w.start.y_m - w.nest.y_m) < w.nest.radius_m);
+  // Inner floor about 1.49 x 0.80 m: the outer walls are where the drawing has them.
+  const khep::sim::Grid g(w.map);
+  assert_true(g.BlockedAt(0.115, 0.5) && !g.BlockedAt(0.14, 0.5));
+  assert_true(g.BlockedAt(1.635, 0.5) && !g.BlockedAt(1.61, 0.5));
+  assert_true(std::fabs(g.Cast(0.85, 0.28, -1.5708, 1.0) - 0.17) < 0.011);
+}
+
+void test_box_is_one_by_point_eight(void** state) {
+  (void)state;
+  const World w = LoadWorld(kWorlds[1]);
+  const khep::sim::Grid g(w.map);
+  assert_true(std::fabs(g.Cast(0.5, 0.4, 0, 2) + g.Cast(0.5, 0.4, M_PI, 2) - 1.0) < 1e-9);
+  assert_true(std::fabs(g.Cast(0.5, 0.4, M_PI / 2, 2) + g.Cast(0.5, 0.4, -M_PI / 2, 2) - 0.8) < 1e-9);
+}
+
+// Load path and expect a WorldError whose text contains every needle.
+void ExpectError(const char* path, std::initializer_list<const char*> needles) {
+  try {
+    (void)LoadWorld(path);
+  } catch (const WorldError& e) {
+    std::printf("%s\n", e.what());
+    for (const char* n : needles) {
+      if (!std::strstr(e.what(), n)) std::printf("  missing '%s'\n", n);
+      assert_non_null(std::strstr(e.what(), n));
+    }
+    return;
+  }
+  fail_msg("%s loaded without error", path);
+}
+
+void test_bad_worlds_are_refused(void** state) {
+  (void)state;
+  ExpectError("sim/worlds/missing_start.yaml", {"sim/worlds/missing_start.yaml", "'start'", "missing"});
+  ExpectError("sim/worlds/wrong_type.yaml", {"wrong_type.yaml", "'start.theta'", "expected a number", "north"});
+  ExpectError("sim/worlds/bad_map.yaml", {"bad_map.yaml", "'map'", "no_such_map.yaml"});
+  ExpectError("sim/worlds/start_in_wall.yaml", {"start_in_wall.yaml", "'start'", "overlaps a wall"});
+  ExpectError("sim/worlds/unknown_key.yaml", {"unknown_key.yaml", "'nest.radus'", "unknown key"});
+  ExpectError("sim/worlds/food_in_wall.yaml", {"food_in_wall.yaml", "'food[1]'", "inside a wall"});
+  ExpectError("sim/worlds/not_yaml.yaml", {"not_yaml.yaml", "not valid YAML"});
+  ExpectError("sim/worlds/out_of_range.yaml", {"out_of_range.yaml", "'robot.wheel_base'", "out of range"});
+  ExpectError("sim/worlds/food_not_list.yaml", {"food_not_list.yaml", "'food'", "expected a list"});
+  ExpectError("sim/worlds/does_not_exist.yaml", {"does_not_exist.yaml", "cannot open"});
+}
+
+}  // namespace
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_shipped_worlds_load),
+      cmocka_unit_test(test_iar2016_geometry),
+      cmocka_unit_test(test_box_is_one_by_point_eight),
+      cmocka_unit_test(test_bad_worlds_are_refused),
+  };
+  return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

@@ -1,0 +1,3 @@
+map: no_such_map.yaml
+start: {x: 0.5, y: 0.4, theta: 0}
+nest: {x: 0.5, y: 0.4}

@@ -1,0 +1,6 @@
+map: ../../../tools/sim/worlds/maps/box.yaml
+start: {x: 0.5, y: 0.4, theta: 0}
+nest: {x: 0.5, y: 0.4}
+food:
+  - {x: 0.3, y: 0.3}
+  - {x: 1.01, y: 0.3}
