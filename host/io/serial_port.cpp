@@ -95,7 +95,9 @@ IoError ConfigureRaw8N2(int fd, int baud) {
   t.c_cflag &= ~static_cast<tcflag_t>(CSIZE | PARENB | CRTSCTS);
   t.c_cflag |= CS8 | CSTOPB | CREAD | CLOCAL;
   t.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);
-  t.c_cc[VMIN] = 0;
+  // VMIN 1 with O_NONBLOCK: no data reads as EAGAIN, so a read of 0 bytes
+  // means hangup (with VMIN 0 Linux returns 0 for "no data" as well).
+  t.c_cc[VMIN] = 1;
   t.c_cc[VTIME] = 0;
   cfsetispeed(&t, speed);
   cfsetospeed(&t, speed);

@@ -91,7 +91,8 @@ class SerialPort {
 };
 
 // Configures fd as a raw 8N2 terminal at baud (no echo, no canonical mode,
-// no flow control, no CR/LF translation, VMIN = VTIME = 0). Used by
+// no flow control, no CR/LF translation, VMIN 1, VTIME 0; with
+// O_NONBLOCK reads never wait). Used by
 // SerialPort and by the pty helpers. Returns kOk or the failing call.
 IoError ConfigureRaw8N2(int fd, int baud);
 
