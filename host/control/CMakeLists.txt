@@ -1,0 +1,16 @@
+# khep::control: path follower, reactive IR avoidance, unstuck, routes in
+# metres and frontier exploration. Depends on khep::planning (costmap, A*,
+# smoothing) and, through it, khep::mapping and common/'s robot.h.
+add_library(khep_control STATIC
+  drive.cpp
+  follower.cpp
+  avoidance.cpp
+  unstuck.cpp
+  route.cpp
+  frontier.cpp)
+add_library(khep::control ALIAS khep_control)
+target_include_directories(khep_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_features(khep_control PUBLIC cxx_std_17)
+target_link_libraries(khep_control
+  PUBLIC khep::planning khep::proto
+  PRIVATE khep::warnings)

@@ -1,0 +1,64 @@
+#include "route.hpp"
+
+namespace khep::control {
+
+void RoutePlanner::SetMap(const planning::OccupancyView& map) {
+  costmap_ = planning::BuildCostmap(map, params_.costmap);
+}
+
+std::optional<planning::Cell> RoutePlanner::SnapCell(Point2 p, bool* snapped) const {
+  *snapped = false;
+  const auto c = costmap_.WorldToCell(p);
+  if (!c) return std::nullopt;
+  if (!costmap_.Blocked(*c)) return c;
+  *snapped = true;
+  return planning::NearestFreeCell(costmap_, *c, params_.snap_radius_cells);
+}
+
+bool RoutePlanner::Free(Point2 p) const {
+  const auto c = costmap_.WorldToCell(p);
+  return c && !costmap_.Blocked(*c);
+}
+
+std::optional<Point2> RoutePlanner::Snap(Point2 p) const {
+  bool snapped = false;
+  const auto c = SnapCell(p, &snapped);
+  if (!c) return std::nullopt;
+  return snapped ? costmap_.CellToWorld(*c) : p;
+}
+
+std::optional<Route> RoutePlanner::Plan(Point2 from, Point2 to) {
+  if (!has_map()) return std::nullopt;
+  Route route;
+  const auto a = SnapCell(from, &route.start_snapped);
+  const auto b = SnapCell(to, &route.goal_snapped);
+  if (!a || !b) return std::nullopt;
+  ++plans_;
+  const planning::PlanResult r = astar_.Plan(costmap_, *a, *b, params_.astar);
+  if (!r.ok()) return std::nullopt;
+  route.cost_m = static_cast<double>(r.cost) / planning::kStraightCost * costmap_.resolution_m();
+  route.points = planning::ToWorld(costmap_, planning::SmoothPath(costmap_, r.cells, params_.smooth));
+  if (route.points.size() == 1) route.points.push_back(route.points.front());
+  // The exact ends: a robot pose is inside its start cell, and the goal cell
+  // holds the goal, so the end segments stay within half a cell of the
+  // line-of-sight-checked ones.
+  if (!route.start_snapped) route.points.front() = from;
+  else route.points.insert(route.points.begin(), from);
+  if (!route.goal_snapped) route.points.back() = to;
+  route.length_m = planning::PolylineLength_m(route.points);
+  return route;
+}
+
+double RoutePlanner::Cost(Point2 from, Point2 to) {
+  if (!has_map()) return planning::kNoPath;
+  bool sa = false, sb = false;
+  const auto a = SnapCell(from, &sa);
+  const auto b = SnapCell(to, &sb);
+  if (!a || !b) return planning::kNoPath;
+  ++plans_;
+  const planning::PlanResult r = astar_.Plan(costmap_, *a, *b, params_.astar);
+  if (!r.ok()) return planning::kNoPath;
+  return static_cast<double>(r.cost) / planning::kStraightCost * costmap_.resolution_m();
+}
+
+}  // namespace khep::control

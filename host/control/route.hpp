@@ -1,0 +1,76 @@
+// Routes in metres: the planning module's costmap, A* and line-of-sight
+// smoothing behind one call, from a map-frame point to a map-frame point.
+//
+// Plan(from, to):
+//  1. the cells of from and to on the costmap; a cell inside the inflation
+//     (localisation error near a wall, a food lamp near a wall) is snapped
+//     to the nearest free cell within snap_radius_cells;
+//  2. A* (planning::AStar, cell costs on) between the cells;
+//  3. line-of-sight smoothing (planning::SmoothPath), cell centres in the
+//     map frame;
+//  4. the first point replaced by `from` itself, and the last by `to`
+//     itself unless the goal was snapped, so the follower aims at the exact
+//     goal (a nest centre, not the centre of the cell holding it).
+// Holds the costmap and the planner's scratch memory; one instance per
+// user, not thread-safe. No I/O; deterministic.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "astar.hpp"
+#include "costmap.hpp"
+#include "drive.hpp"
+#include "smooth.hpp"
+#include "tour.hpp"  // planning::kNoPath
+
+namespace khep::control {
+
+struct RouteParams {
+  planning::CostmapOptions costmap;  // inflation (robot radius + margin), wall cost
+  planning::AStarOptions astar;
+  planning::SmoothOptions smooth;
+  int snap_radius_cells = 8;         // how far a blocked start/goal may be moved
+};
+
+struct Route {
+  std::vector<Point2> points;  // map frame, from ... to (see the file comment)
+  double cost_m = 0;           // A* cost (length weighted by cell costs), metres
+  double length_m = 0;         // polyline length, metres
+  bool start_snapped = false;
+  bool goal_snapped = false;
+};
+
+class RoutePlanner {
+ public:
+  explicit RoutePlanner(const RouteParams& params = {}) : params_(params) {}
+
+  // (Re)build the costmap from an occupancy view (planning::OccupancyView:
+  // 0 free, 100 occupied, 255 unknown; the cells are read during the call
+  // only). An empty view leaves no map (every Plan fails).
+  void SetMap(const planning::OccupancyView& map);
+  bool has_map() const { return costmap_.width() > 0; }
+  const planning::CostGrid& costmap() const { return costmap_; }
+  const RouteParams& params() const { return params_; }
+
+  // The route, or empty when either end is off the map, cannot be snapped
+  // to a free cell, or no path joins them.
+  std::optional<Route> Plan(Point2 from, Point2 to);
+  // A* cost only (metres), planning::kNoPath when there is no route.
+  double Cost(Point2 from, Point2 to);
+  // True when p lies on a free (not inflated, not lethal) costmap cell.
+  bool Free(Point2 p) const;
+  // The free cell centre nearest p within the snap radius, if any.
+  std::optional<Point2> Snap(Point2 p) const;
+  size_t plans() const { return plans_; }
+
+ private:
+  std::optional<planning::Cell> SnapCell(Point2 p, bool* snapped) const;
+
+  RouteParams params_;
+  planning::CostGrid costmap_;
+  planning::AStar astar_;
+  size_t plans_ = 0;
+};
+
+}  // namespace khep::control
