@@ -1,12 +1,6 @@
 // khep::sim sensors: the IR model against the published white-wall table
 // (hardware sheet section 3), its noise and saturation, per-sensor spread,
 // fault injection, and ambient light against the rnr-sdk lamp table.
-#include <stdarg.h>
-#include <stddef.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +10,14 @@ extern "C" {
 #include "khep/sim/ir_model.hpp"
 #include "khep/sim/robot.hpp"
 #include "sim_test_world.hpp"
+
+// CMocka last: its fail() macro clashes with <ios>.
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+extern "C" {
+#include <cmocka.h>
+}
 
 using khep::sim::IrWhiteWall;
 using khep::sim::Pose2;

@@ -1,12 +1,6 @@
 // khep::sim physics: straight line, spin in place, collision stop and
 // slide (with the encoders still counting), slip statistics against the
 // configured values.
-#include <stdarg.h>
-#include <stddef.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
 
 #include <cmath>
 #include <cstring>
@@ -15,6 +9,14 @@ extern "C" {
 
 #include "khep/sim/robot.hpp"
 #include "sim_test_world.hpp"
+
+// CMocka last: its fail() macro clashes with <ios>.
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+extern "C" {
+#include <cmocka.h>
+}
 
 using khep::sim::Pose2;
 using khep::sim::SimRobot;

@@ -1,11 +1,5 @@
 // World files: the shipped worlds load and are sane; bad worlds are refused
 // with an error naming the file, the field and the problem.
-#include <stdarg.h>
-#include <stddef.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
 
 #include <cmath>
 #include <cstring>
@@ -15,6 +9,14 @@ extern "C" {
 
 #include "khep/sim/grid.hpp"
 #include "khep/sim/world_io.hpp"
+
+// CMocka last: its fail() macro clashes with <ios>.
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+extern "C" {
+#include <cmocka.h>
+}
 
 using khep::sim::LoadWorld;
 using khep::sim::World;

@@ -32,6 +32,7 @@ void OnSignal(int) { g_stop = 1; }
 constexpr uint64_t kBitsPerByte = 11;         // 8N2: start + 8 data + 2 stop
 constexpr int kFastBacklogBytes = 1024;       // fast mode, rule 1
 constexpr int kRealtimeBufferBytes = 4096;    // real time: unread bytes kept
+constexpr uint64_t kFastIdleMs = 100;         // fast mode, rule 3
 
 using Clock = std::chrono::steady_clock;
 
@@ -148,12 +149,15 @@ int RunSim(const Options& o, std::ostream& log) {
   khep_parser out_parser;
   khep_parser_init(&out_parser);
 
+  uint64_t t = 0;
+  uint64_t last_activity_ms = 0;  // sim time of the client's last byte or drain
   auto read_input = [&]() {
     uint8_t buf[512];
     size_t n;
     while ((n = pty.Read(buf, sizeof(buf))) > 0) {
       host_in.insert(host_in.end(), buf, buf + n);
       in_total += n;
+      last_activity_ms = t;
     }
   };
   auto flush_output = [&]() {
@@ -191,7 +195,6 @@ int RunSim(const Options& o, std::ostream& log) {
   bool gate = false;
   uint64_t gate_mark = 0;
   const Clock::time_point start = Clock::now();
-  uint64_t t = 0;
 
   for (; t < end_ms && !g_stop; ++t) {
     if (!o.fast) {
@@ -223,6 +226,12 @@ int RunSim(const Options& o, std::ostream& log) {
           read_input();
         }
         gate = false;
+        last_activity_ms = t;
+      }
+      // Rule 3: an idle client (nothing sent, nothing read) stops sim time.
+      while (!g_stop && t - last_activity_ms >= kFastIdleMs) {
+        pty.WaitReadable(10);
+        read_input();
       }
     }
     read_input();

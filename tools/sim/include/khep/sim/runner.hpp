@@ -17,12 +17,17 @@
 // driver's buffer overrunning).
 //
 // Fast (--fast): steps run back to back, but sim time may never outrun the
-// client unboundedly. Two rules:
+// client unboundedly. Three rules:
 //  1. Backlog: no step runs while more than 1024 output bytes are unread.
 //  2. Lockstep at every TELEMETRY frame (binary) or reply line (stock):
 //     once its last byte is on the pty, the simulator waits until the client
 //     has read everything, then until the client sends a byte or fast_wait_ms
 //     of wall time pass, and only then runs the next step.
+//  3. Idle client: no step runs more than 100 ms of sim time after the
+//     client's last activity (a byte sent, or a lockstep wait ended because
+//     it read everything) until it sends again. This bounds the stock
+//     protocol, which has no stream: after a reply the robot runs on for
+//     at most 100 ms of sim time, then waits for the next command.
 // So a host that answers each TELEMETRY within fast_wait_ms (e.g. with
 // SET_SPEED) is served in exact lockstep: its command reaches the firmware
 // at the same sim time on every run, whatever the host's speed, and the
