@@ -1,0 +1,250 @@
+#include "costmap.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace khep::planning {
+
+CostGrid::CostGrid(int width, int height, double resolution_m, uint8_t fill,
+                   double origin_x_m, double origin_y_m, double origin_yaw_rad)
+    : width_(std::max(width, 0)),
+      height_(std::max(height, 0)),
+      resolution_m_(resolution_m),
+      origin_x_m_(origin_x_m),
+      origin_y_m_(origin_y_m),
+      origin_yaw_rad_(origin_yaw_rad),
+      cells_(static_cast<size_t>(width_ + 2) * (height_ + 2), kLethal),
+      row_bits_(static_cast<size_t>(row_words()) * (height_ + 2), 0),
+      col_bits_(static_cast<size_t>(col_words()) * (width_ + 2), 0) {
+  if (fill == kLethal) return;
+  for (int iy = 0; iy < height_; ++iy) {
+    for (int ix = 0; ix < width_; ++ix) set(ix, iy, fill);
+  }
+}
+
+void CostGrid::set(int ix, int iy, uint8_t v) {
+  if (!Contains({ix, iy})) return;
+  uint8_t& cell = cells_[Index(ix, iy)];
+  costly_cells_ -= cell > 0 && cell < kInflated;
+  costly_cells_ += v > 0 && v < kInflated;
+  cell = v;
+  const int px = ix + 1, py = iy + 1;
+  uint64_t& rw = row_bits_[static_cast<size_t>(py) * row_words() + px / 64];
+  uint64_t& cw = col_bits_[static_cast<size_t>(px) * col_words() + py / 64];
+  const uint64_t rb = uint64_t{1} << (px & 63), cb = uint64_t{1} << (py & 63);
+  if (v < kInflated) {
+    rw |= rb;
+    cw |= cb;
+  } else {
+    rw &= ~rb;
+    cw &= ~cb;
+  }
+}
+
+std::optional<Cell> CostGrid::WorldToCell(Point2 p) const {
+  if (resolution_m_ <= 0) return std::nullopt;
+  const double dx = p.x_m - origin_x_m_, dy = p.y_m - origin_y_m_;
+  const double c = std::cos(origin_yaw_rad_), s = std::sin(origin_yaw_rad_);
+  const double gx = (c * dx + s * dy) / resolution_m_;
+  const double gy = (-s * dx + c * dy) / resolution_m_;
+  if (!(gx >= 0 && gy >= 0 && gx < width_ && gy < height_)) return std::nullopt;
+  return Cell{static_cast<int>(gx), static_cast<int>(gy)};
+}
+
+Point2 CostGrid::CellToWorld(Cell cell) const {
+  const double gx = (cell.x + 0.5) * resolution_m_;
+  const double gy = (cell.y + 0.5) * resolution_m_;
+  const double c = std::cos(origin_yaw_rad_), s = std::sin(origin_yaw_rad_);
+  return {origin_x_m_ + c * gx - s * gy, origin_y_m_ + s * gx + c * gy};
+}
+
+OccupancyView ViewOf(const mapping::MapImage& map) {
+  OccupancyView v;
+  v.width = map.width;
+  v.height = map.height;
+  v.resolution_m = map.resolution_m;
+  v.origin_x_m = map.origin_x_m;
+  v.origin_y_m = map.origin_y_m;
+  v.origin_yaw_rad = map.origin_yaw_rad;
+  v.cells = map.cells.size() == static_cast<size_t>(map.width) * map.height
+                ? map.cells.data()
+                : nullptr;
+  return v;
+}
+
+namespace {
+
+// Lower envelope of the parabolas (q - p)^2 + f[p] over the finite f[p]
+// (Felzenszwalb and Huttenlocher 2012, algorithm DT(f)). Only finite samples
+// enter the envelope, so "no seed" stays exactly kEdtInfinity instead of
+// suffering cancellation between huge values. d may not alias f.
+void DistanceTransform1d(const double* f, int n, double* d, int* v, double* z) {
+  int k = -1;
+  for (int q = 0; q < n; ++q) {
+    if (f[q] >= kEdtInfinity) continue;
+    double s = -kEdtInfinity;
+    while (k >= 0) {
+      const int p = v[k];
+      s = ((f[q] + double(q) * q) - (f[p] + double(p) * p)) / (2.0 * (q - p));
+      if (s > z[k]) break;
+      --k;
+    }
+    if (k < 0) s = -kEdtInfinity;
+    ++k;
+    v[k] = q;
+    z[k] = s;
+  }
+  if (k < 0) {
+    std::fill_n(d, n, kEdtInfinity);
+    return;
+  }
+  const int last = k;
+  k = 0;
+  for (int q = 0; q < n; ++q) {
+    while (k < last && z[k + 1] < q) ++k;
+    const double dq = double(q - v[k]);
+    d[q] = dq * dq + f[v[k]];
+  }
+}
+
+// Planning-cell range [lo[i], hi[i]] overlapped by each map cell i along one
+// axis, for a planning cell size of `ratio` map cells (>= 1).
+void OverlapRanges(int n_map, double ratio, std::vector<int>* lo,
+                   std::vector<int>* hi) {
+  lo->resize(n_map);
+  hi->resize(n_map);
+  const double k = std::round(ratio);
+  const bool integral = std::fabs(ratio - k) < 1e-9;
+  for (int i = 0; i < n_map; ++i) {
+    if (integral) {
+      (*lo)[i] = (*hi)[i] = i / static_cast<int>(k);
+    } else {
+      (*lo)[i] = static_cast<int>(std::floor(i / ratio + 1e-9));
+      (*hi)[i] = static_cast<int>(std::ceil((i + 1) / ratio - 1e-9)) - 1;
+    }
+  }
+}
+
+enum : uint8_t { kFreeClass = 0, kUnknownClass = 1, kOccupiedClass = 2 };
+
+}  // namespace
+
+std::vector<double> SquaredDistanceTransform(const std::vector<uint8_t>& seeds,
+                                             int width, int height) {
+  const size_t n = static_cast<size_t>(width) * height;
+  std::vector<double> out(n, kEdtInfinity);
+  if (width <= 0 || height <= 0 || seeds.size() != n) return out;
+  for (size_t i = 0; i < n; ++i) out[i] = seeds[i] ? 0.0 : kEdtInfinity;
+  const int m = std::max(width, height);
+  std::vector<double> f(m), d(m), z(m + 1);
+  std::vector<int> v(m);
+  for (int x = 0; x < width; ++x) {  // columns
+    for (int y = 0; y < height; ++y) f[y] = out[static_cast<size_t>(y) * width + x];
+    DistanceTransform1d(f.data(), height, d.data(), v.data(), z.data());
+    for (int y = 0; y < height; ++y) out[static_cast<size_t>(y) * width + x] = d[y];
+  }
+  for (int y = 0; y < height; ++y) {  // rows
+    double* row = out.data() + static_cast<size_t>(y) * width;
+    std::copy_n(row, width, f.data());
+    DistanceTransform1d(f.data(), width, row, v.data(), z.data());
+  }
+  return out;
+}
+
+CostGrid BuildCostmap(const OccupancyView& map, const CostmapOptions& o) {
+  if (map.width <= 0 || map.height <= 0 || map.cells == nullptr ||
+      !(map.resolution_m > 0)) {
+    return {};
+  }
+  const double res_m = o.resolution_m > 0 ? o.resolution_m : map.resolution_m;
+  if (res_m < map.resolution_m * (1 - 1e-9) || o.robot_radius_m < 0 ||
+      o.inflation_margin_m < 0 || o.wall_cost_max < 0 ||
+      o.wall_cost_decay_m < 0 || o.wall_cost_range_m < 0) {
+    return {};
+  }
+  const double ratio = res_m / map.resolution_m;
+  std::vector<int> xlo, xhi, ylo, yhi;
+  OverlapRanges(map.width, ratio, &xlo, &xhi);
+  OverlapRanges(map.height, ratio, &ylo, &yhi);
+  const int w = xhi.back() + 1, h = yhi.back() + 1;
+
+  // 1. Conservative downsampling: occupied > unknown > free.
+  std::vector<uint8_t> cls(static_cast<size_t>(w) * h, kFreeClass);
+  for (int my = 0; my < map.height; ++my) {
+    for (int mx = 0; mx < map.width; ++mx) {
+      const uint8_t v = map.cells[static_cast<size_t>(my) * map.width + mx];
+      uint8_t c = kFreeClass;
+      if (v == mapping::kMapUnknown) {
+        c = kUnknownClass;
+      } else if (v != mapping::kMapFree && v >= o.occupied_value) {
+        c = kOccupiedClass;
+      }
+      if (c == kFreeClass) continue;
+      for (int py = ylo[my]; py <= yhi[my]; ++py) {
+        for (int px = xlo[mx]; px <= xhi[mx]; ++px) {
+          uint8_t& dst = cls[static_cast<size_t>(py) * w + px];
+          dst = std::max(dst, c);
+        }
+      }
+    }
+  }
+
+  // 2. Distance to the nearest obstacle centre, in cells squared.
+  std::vector<uint8_t> seeds(cls.size());
+  for (size_t i = 0; i < cls.size(); ++i) {
+    seeds[i] = cls[i] == kOccupiedClass ||
+               (cls[i] == kUnknownClass && o.unknown == UnknownCells::kObstacle);
+  }
+  const std::vector<double> d2 = SquaredDistanceTransform(seeds, w, h);
+
+  // 3 + 4. Inflation and wall cost.
+  const double infl_cells = o.inflation_radius_m() / res_m;
+  const double infl2 = infl_cells * infl_cells + 1e-6;
+  const double range_cells = o.wall_cost_range_m / res_m;
+  const double decay_cells = o.wall_cost_decay_m / res_m;
+  const double cost0 = o.wall_cost_max * (1 << kCostUnitShift);
+  CostGrid grid(w, h, res_m, 0, map.origin_x_m, map.origin_y_m,
+                map.origin_yaw_rad);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = static_cast<size_t>(y) * w + x;
+      uint8_t v = 0;
+      if (cls[i] == kOccupiedClass ||
+          (cls[i] == kUnknownClass && o.unknown != UnknownCells::kFree)) {
+        v = kLethal;
+      } else if (d2[i] <= infl2) {
+        v = kInflated;
+      } else {
+        if (cls[i] == kUnknownClass) v = std::min(o.unknown_cost, kMaxCost);
+        const double beyond = std::sqrt(d2[i]) - infl_cells;
+        if (cost0 > 0 && beyond <= range_cells + 1e-9) {
+          const double c = decay_cells > 0 ? cost0 * std::exp(-beyond / decay_cells)
+                                           : cost0;
+          const double cr = std::min<double>(std::round(c), kMaxCost);
+          v = std::max<uint8_t>(v, static_cast<uint8_t>(cr));
+        }
+      }
+      grid.set(x, y, v);
+    }
+  }
+  return grid;
+}
+
+std::optional<Cell> NearestFreeCell(const CostGrid& grid, Cell c,
+                                    int max_radius_cells) {
+  std::optional<Cell> best;
+  long best_d2 = static_cast<long>(max_radius_cells) * max_radius_cells + 1;
+  for (int dy = -max_radius_cells; dy <= max_radius_cells; ++dy) {
+    for (int dx = -max_radius_cells; dx <= max_radius_cells; ++dx) {
+      const long d2 = static_cast<long>(dx) * dx + static_cast<long>(dy) * dy;
+      const Cell n{c.x + dx, c.y + dy};
+      if (d2 < best_d2 && grid.Contains(n) && !grid.Blocked(n)) {
+        best_d2 = d2;
+        best = n;
+      }
+    }
+  }
+  return best;
+}
+
+}  // namespace khep::planning
