@@ -1,0 +1,181 @@
+#include "ir_beam_model.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "fx_math.hpp"
+
+namespace khep::localisation {
+
+std::vector<IrSensorPose> KheperaIrSensorPoses() {
+  const struct {
+    int32_t x_mm, y_mm, deg;
+  } player[8] = {{10, 24, 90},  {19, 17, 45},   {25, 6, 0},     {25, -6, 0},
+                 {19, -17, -45}, {10, -24, -90}, {-24, -10, 180}, {-24, 10, 180}};
+  std::vector<IrSensorPose> v;
+  for (const auto& s : player)
+    v.push_back({s.x_mm * 1000, s.y_mm * 1000, Angle32FromMdeg(static_cast<int64_t>(s.deg) * 1000)});
+  return v;
+}
+
+IrBeamModel::IrBeamModel(const BeamMap* map, const mapping::IrResponse& curve,
+                         const IrBeamParams& params)
+    : map_(map), curve_(curve), p_(params) {
+  if (!map) throw std::invalid_argument("IrBeamModel: no map");
+  if (p_.sensors.empty() || p_.sensors.size() > kMaxSensors)
+    throw std::invalid_argument("IrBeamModel: need 1..16 sensors");
+  if (p_.z_hit_pm < 0 || p_.z_rand_pm < 0 || p_.z_miss_pm < 0 ||
+      p_.z_hit_pm + p_.z_rand_pm + p_.z_miss_pm != 1000)
+    throw std::invalid_argument("IrBeamModel: z_hit + z_rand + z_miss must be 1000 per mille");
+  if (p_.z_false_pm < 0 || p_.z_false_pm >= 1000)
+    throw std::invalid_argument("IrBeamModel: z_false must be in [0, 1000) per mille");
+  if (p_.bin_shift < 6 || p_.bin_shift > 14)
+    throw std::invalid_argument("IrBeamModel: bin_shift must be 6..14");
+  if (p_.max_range_um <= 0 || p_.max_range_um > map->max_range_um())
+    throw std::invalid_argument("IrBeamModel: max_range_um must be within the BeamMap's range");
+  const int32_t binw = int32_t{1} << p_.bin_shift;
+  bins_ = (p_.max_range_um + binw - 1) / binw;
+  if (bins_ > 1024) throw std::invalid_argument("IrBeamModel: more than 1024 bins");
+  raw_at_max_ = curve_.RawAt(p_.max_range_um);
+  cos_q14_.resize(4096);
+  sin_q14_.resize(4096);
+  for (int i = 0; i < 4096; i++) {
+    const uint32_t a = static_cast<uint32_t>(i) << 20;
+    cos_q14_[static_cast<size_t>(i)] = static_cast<int16_t>((angle32_cos(a) + (1 << 15)) >> 16);
+    sin_q14_[static_cast<size_t>(i)] = static_cast<int16_t>((angle32_sin(a) + (1 << 15)) >> 16);
+  }
+  BuildTable();
+}
+
+int IrBeamModel::MeasuredBin(uint16_t raw) const {
+  if (static_cast<int32_t>(raw) < raw_at_max_) return bins_;
+  const int32_t d = curve_.DistanceAt(raw);
+  return std::min(d >> p_.bin_shift, bins_ - 1);
+}
+
+int IrBeamModel::ExpectedBin(int32_t range_um) const {
+  if (range_um >= p_.max_range_um) return bins_;
+  return std::max(0, range_um) >> p_.bin_shift;
+}
+
+namespace {
+// p / 2^32 as a base-2 log in Q16.16; p >= 1.
+q16_16_t Log2Q32(uint64_t p) { return fx::Log2(std::max<uint64_t>(p, 1)) - (32 << 16); }
+
+// num / den in Q32, num <= den, den > 0.
+uint64_t FracQ32(uint64_t num, uint64_t den) {
+  int s = 0;
+  while ((den >> s) >= (uint64_t{1} << 31)) s++;
+  const uint64_t d = den >> s;
+  return d == 0 ? 0 : ((num >> s) << 32) / d;
+}
+}  // namespace
+
+void IrBeamModel::BuildTable() {
+  const int32_t binw = int32_t{1} << p_.bin_shift;
+  const int n = bins_ + 1;
+  table_.assign(static_cast<size_t>(n) * static_cast<size_t>(n), 0);
+  sigma_um_.assign(static_cast<size_t>(n), 0);
+  const uint64_t one = uint64_t{1} << 32;
+  const uint64_t rand_each = (static_cast<uint64_t>(p_.z_rand_pm) << 32) / (1000u * static_cast<uint32_t>(bins_));
+  const int32_t near_um = curve_.points().front().distance_um;  // saturation: nearer reads as this
+  constexpr int kSub = 4;  // density samples per bin (midpoint rule)
+
+  for (int e = 0; e < bins_; e++) {
+    const int32_t r = std::max(e * binw + binw / 2, near_um);
+    const int64_t raw = curve_.RawAt(r);
+    const int64_t slope = std::max<int64_t>(1, curve_.SlopeRawPerM(r));
+    const int64_t noise = p_.raw_noise_pm * raw * 1000 / slope;  // um
+    const int64_t model = p_.model_sigma_um;
+    int64_t sigma = static_cast<int64_t>(
+        khep_isqrt64(static_cast<uint64_t>(noise * noise + model * model)));
+    sigma = std::max<int64_t>(sigma, p_.sigma_min_um);
+    sigma_um_[static_cast<size_t>(e)] = static_cast<int32_t>(sigma);
+
+    // Binned Gaussian mass: below 0 folds into bin 0, beyond the last bin
+    // is read as "nothing".
+    std::vector<uint64_t> mass(static_cast<size_t>(bins_), 0);
+    uint64_t beyond = 0, total = 0;
+    const int64_t sub = binw / kSub;
+    const int64_t lo = (r - 6 * sigma) / sub - 1, hi = (r + 6 * sigma) / sub + 1;
+    for (int64_t s = lo; s <= hi; s++) {
+      const int64_t c = s * sub + sub / 2;
+      const int64_t d = c - r;
+      const int64_t q = (d * d << 16) / (2 * sigma * sigma);  // d^2 / (2 sigma^2), Q16
+      const int64_t ex = -((q * fx::kLog2E) >> 16);
+      const uint64_t g = ex < -(32 << 16) ? 0 : fx::Exp2Neg(static_cast<q16_16_t>(ex));
+      total += g;
+      const int64_t b = c < 0 ? 0 : c / binw;
+      if (b >= bins_) beyond += g;
+      else mass[static_cast<size_t>(b)] += g;
+    }
+    for (int m = 0; m < bins_; m++) {
+      const uint64_t p = static_cast<uint64_t>(p_.z_hit_pm) * FracQ32(mass[static_cast<size_t>(m)], total) / 1000u +
+                         rand_each;
+      table_[static_cast<size_t>(m) * n + e] = Log2Q32(p);
+    }
+    const uint64_t p_nothing = static_cast<uint64_t>(p_.z_hit_pm) * FracQ32(beyond, total) / 1000u +
+                               (static_cast<uint64_t>(p_.z_miss_pm) << 32) / 1000u;
+    table_[static_cast<size_t>(bins_) * n + e] = Log2Q32(std::min(p_nothing, one));
+  }
+  // Nothing expected within range.
+  const uint64_t false_each = (static_cast<uint64_t>(p_.z_false_pm) << 32) / (1000u * static_cast<uint32_t>(bins_));
+  for (int m = 0; m < bins_; m++) table_[static_cast<size_t>(m) * n + bins_] = Log2Q32(false_each);
+  table_[static_cast<size_t>(bins_) * n + bins_] =
+      Log2Q32((static_cast<uint64_t>(1000 - p_.z_false_pm) << 32) / 1000u);
+
+  row_max_.assign(static_cast<size_t>(n), 0);
+  for (int m = 0; m < n; m++) {
+    q16_16_t best = table_[static_cast<size_t>(m) * n];
+    for (int e = 1; e < n; e++) best = std::max(best, table_[static_cast<size_t>(m) * n + e]);
+    row_max_[static_cast<size_t>(m)] = best;
+  }
+}
+
+q16_16_t IrBeamModel::LogLikelihood(const Input& z, const ParticleSet& ps, q16_16_t* out) const {
+  const int ns = std::min<int>(z.count, static_cast<int>(p_.sensors.size()));
+  const int n = bins_ + 1;
+  const q16_16_t* rows[kMaxSensors];
+  int64_t ox[kMaxSensors], oy[kMaxSensors];
+  uint32_t heading[kMaxSensors];
+  bool offsets = false;
+  q16_16_t best = 0;
+  for (int j = 0; j < ns; j++) {
+    const int m = MeasuredBin(z.raw[j]);
+    rows[j] = table_.data() + static_cast<size_t>(m) * n;
+    best += row_max_[static_cast<size_t>(m)];
+    ox[j] = p_.sensors[static_cast<size_t>(j)].x_um;
+    oy[j] = p_.sensors[static_cast<size_t>(j)].y_um;
+    heading[j] = p_.sensors[static_cast<size_t>(j)].heading;
+    offsets = offsets || ox[j] != 0 || oy[j] != 0;
+  }
+  const int shift = p_.bin_shift;
+  const int32_t max_range = p_.max_range_um;
+  const size_t count = ps.size();
+  const int32_t* xs = ps.x_um.data();
+  const int32_t* ys = ps.y_um.data();
+  const uint32_t* th = ps.theta.data();
+  for (size_t i = 0; i < count; i++) {
+    const int32_t x = xs[i], y = ys[i];
+    const uint32_t t = th[i];
+    q16_16_t ll = map_->IsFree(x, y) ? 0 : p_.not_free_log2;
+    if (offsets) {
+      const int64_t c = cos_q14_[t >> 20], s = sin_q14_[t >> 20];
+      for (int j = 0; j < ns; j++) {
+        const int32_t sx = x + static_cast<int32_t>((c * ox[j] - s * oy[j]) >> 14);
+        const int32_t sy = y + static_cast<int32_t>((s * ox[j] + c * oy[j]) >> 14);
+        const int32_t r = map_->Range(sx, sy, t + heading[j]);
+        ll += rows[j][r >= max_range ? bins_ : r >> shift];
+      }
+    } else {
+      for (int j = 0; j < ns; j++) {
+        const int32_t r = map_->Range(x, y, t + heading[j]);
+        ll += rows[j][r >= max_range ? bins_ : r >> shift];
+      }
+    }
+    out[i] = ll;
+  }
+  return best;
+}
+
+}  // namespace khep::localisation

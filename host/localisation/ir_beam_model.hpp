@@ -1,0 +1,116 @@
+// Beam model of the Khepera II IR proximity sensors against a known map:
+// the measurement model p(z | x, m) the particle filter weights with.
+//
+// Each reading is turned into a distance through the inverse of the
+// hardware sheet's response curve (mapping::IrResponse): a raw value at or
+// above the curve's value at max_range_um is a hit at that distance, a lower
+// one reads "nothing within range". The expected reading for a particle is a
+// ray cast from that sensor's real pose (robot pose composed with the
+// sensor's mounting pose) through the BeamMap. Distances are quantised into
+// bins of 2^bin_shift um; the model is a table p(measured bin | expected
+// bin), built once, with the mixture of Thrun et al., Probabilistic Robotics,
+// section 6.3, adapted to a sensor that reports "nothing" instead of a max
+// range:
+//   obstacle expected at r*:
+//     p(d)       = z_hit N(d; r*, sigma(r*)) (binned) + z_rand / bins
+//     p(nothing) = z_hit P(N beyond max range) + z_miss
+//   nothing expected within range:
+//     p(d)       = z_false / bins,   p(nothing) = 1 - z_false
+// with z_hit + z_rand + z_miss = 1. sigma(r*) follows the curve: relative
+// noise on the raw value divided by the curve's slope at r* (the far end of
+// the curve is flat, so far readings are much less precise), combined in
+// quadrature with a model term for map and table error, floored at
+// sigma_min_um. Log-probabilities are base 2, Q16.16, from integer code.
+//
+// A particle whose centre is not free space (BeamMap::IsFree) gets
+// not_free_log2 added: the robot cannot be inside a wall.
+#pragma once
+
+#include <khep/fixed.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "beam_map.hpp"
+#include "ir_response.hpp"
+#include "particles.hpp"
+
+namespace khep::localisation {
+
+// One sensor's mounting pose in the robot frame (x forward, y left).
+struct IrSensorPose {
+  int32_t x_um = 0;
+  int32_t y_um = 0;
+  uint32_t heading = 0;  // angle32
+};
+
+// The Khepera II's eight proximity sensors in read-out order (0 left side ..
+// 5 right side, 6 rear right, 7 rear left), Player's default poses (hardware
+// sheet section 1). UNCERTAIN: sources differ by a few mm and the Webots
+// model aims sensors 0/5 at about +-65 deg, not 90.
+std::vector<IrSensorPose> KheperaIrSensorPoses();
+
+struct IrBeamParams {
+  std::vector<IrSensorPose> sensors = KheperaIrSensorPoses();
+  int32_t max_range_um = 60000;  // beyond this the curve is too flat to use
+  int bin_shift = 10;            // bins of 1.024 mm
+  // Mixture weights in parts per thousand.
+  int32_t z_hit_pm = 850;    // obstacle seen near where expected
+  int32_t z_rand_pm = 50;    // unexplained reading anywhere in range
+  int32_t z_miss_pm = 100;   // obstacle expected but not seen (dark, oblique)
+  int32_t z_false_pm = 30;   // nothing expected but something read
+  // sigma(r*) = max(sigma_min, sqrt(noise(r*)^2 + model^2)), where noise =
+  // raw_noise_pm / 1000 * raw(r*) / |slope(r*)|. UNCERTAIN: the simulators
+  // use 10..25 % raw noise (hardware sheet section 3).
+  int32_t raw_noise_pm = 100;
+  int32_t model_sigma_um = 1500;
+  int32_t sigma_min_um = 1000;
+  q16_16_t not_free_log2 = -(8 << 16);  // 1/256 per update
+};
+
+class IrBeamModel {
+ public:
+  static constexpr int kMaxSensors = 16;
+  // One scan: a raw reading per configured sensor, in the same order.
+  struct Input {
+    uint16_t raw[kMaxSensors] = {};
+    int count = 0;
+  };
+
+  // map must outlive the model. Throws std::invalid_argument for bad
+  // parameters (mixture weights not summing to 1000, no sensors, ...).
+  IrBeamModel(const BeamMap* map, const mapping::IrResponse& curve, const IrBeamParams& params);
+
+  // Per-particle log2 p(z | x_i) into out[0..n). Returns the best value any
+  // pose could score for this reading (the sum over beams of each row's
+  // maximum): the filter's augmented-MCL statistics use likelihoods relative
+  // to it. Readings beyond count are ignored.
+  q16_16_t LogLikelihood(const Input& z, const ParticleSet& ps, q16_16_t* out) const;
+
+  // The pieces, exposed for tests.
+  int bins() const { return bins_; }                 // bin index bins() == "nothing"
+  int MeasuredBin(uint16_t raw) const;               // reading -> bin
+  int ExpectedBin(int32_t range_um) const;           // ray length (or kNoHit) -> bin
+  q16_16_t LogProb(int measured, int expected) const {
+    return table_[static_cast<size_t>(measured) * static_cast<size_t>(bins_ + 1) +
+                  static_cast<size_t>(expected)];
+  }
+  int32_t SigmaUm(int expected_bin) const { return sigma_um_[static_cast<size_t>(expected_bin)]; }
+  const IrBeamParams& params() const { return p_; }
+  const mapping::IrResponse& curve() const { return curve_; }
+
+ private:
+  void BuildTable();
+
+  const BeamMap* map_;
+  mapping::IrResponse curve_;
+  IrBeamParams p_;
+  int bins_;
+  int32_t raw_at_max_;                 // raw values below this read "nothing"
+  std::vector<int32_t> sigma_um_;      // per expected bin
+  std::vector<q16_16_t> table_;        // [measured][expected], (bins+1)^2
+  std::vector<q16_16_t> row_max_;      // per measured bin
+  std::vector<int16_t> cos_q14_, sin_q14_;  // 4096-step heading tables
+};
+
+}  // namespace khep::localisation

@@ -1,0 +1,74 @@
+// Odometry motion model for a differential drive: sample_motion_model_odometry
+// of Thrun, Burgard and Fox, Probabilistic Robotics (2005), Table 5.6.
+//
+// The relative motion between two odometry poses is split into a rotation
+// towards the direction of travel (rot1), a translation (trans) and a final
+// rotation (rot2); each is perturbed with zero-mean Gaussian noise whose
+// STANDARD DEVIATION is
+//   sd_rot1  = sqrt(alpha1 rot1^2 + alpha2 trans^2)
+//   sd_trans = sqrt(alpha3 trans^2 + alpha4 (rot1^2 + rot2^2))
+//   sd_rot2  = sqrt(alpha1 rot2^2 + alpha2 trans^2)
+// (the book's sample(b^2) draws with variance b^2; a widely used AMCL passes
+// the variance where its sampler expects a standard deviation, which makes
+// the noise wrong by a square root: not here, see tests/host/localisation).
+// As in AMCL, the rotation noise uses min(|rot|, pi - |rot|), so driving
+// backwards is not mistaken for a half-turn, and rot1 is taken as 0 when the
+// translation is too short to have a direction.
+//
+// Units: the alphas are Q16.16 and dimensionless in the book's SI sense
+// (alpha2 in rad^2/m^2, alpha4 in m^2/rad^2); because 1 rad / 1 m ==
+// 1 urad / 1 um the variances are computed directly in urad^2 and um^2.
+// All integer; one update costs three normal draws per particle.
+#pragma once
+
+#include <khep/fixed.h>
+
+#include <cstdint>
+
+#include "particles.hpp"
+#include "rng.hpp"
+
+namespace khep::localisation {
+
+struct OdomMotionParams {
+  // Q16.16, each in [0, 4] (larger values are clamped). UNCERTAIN defaults
+  // for a Khepera II on a smooth floor; tune per robot.
+  q16_16_t alpha1 = 13107;  // 0.2  rotation noise from rotation
+  q16_16_t alpha2 = 13107;  // 0.2  rotation noise from translation, rad^2/m^2
+  q16_16_t alpha3 = 3277;   // 0.05 translation noise from translation
+  q16_16_t alpha4 = 655;    // 0.01 translation noise from rotation, m^2/rad^2
+  // Shorter translations have no meaningful direction: rot1 = 0.
+  int32_t min_trans_for_heading_um = 200;
+};
+
+class OdomMotionModel {
+ public:
+  // The control: two successive odometry poses in the odometry frame.
+  struct Input {
+    Pose prev;
+    Pose cur;
+  };
+  // rot1, trans, rot2 and their standard deviations, for one input.
+  struct Decomposition {
+    int32_t rot1 = 0;              // angle32, signed
+    int32_t trans_um = 0;          // >= 0, clamped to kMaxTransUm
+    int32_t rot2 = 0;              // angle32, signed
+    int64_t sd_rot1_a32_q8 = 0;    // standard deviations, angle32 units * 256
+    int64_t sd_trans_um_q8 = 0;    // micrometres * 256
+    int64_t sd_rot2_a32_q8 = 0;
+  };
+  static constexpr int32_t kMaxTransUm = 1000000;  // 1 m in one update
+
+  explicit OdomMotionModel(const OdomMotionParams& p = {});
+  const OdomMotionParams& params() const { return p_; }
+
+  Decomposition Decompose(const Input& u) const;
+  // Move every particle by one noisy sample of the motion. Draws exactly
+  // three normals per particle from *rng (none if the robot did not move).
+  void Apply(const Input& u, ParticleSet* ps, Rng* rng) const;
+
+ private:
+  OdomMotionParams p_;
+};
+
+}  // namespace khep::localisation

@@ -1,0 +1,343 @@
+#include "particle_filter.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "fx_math.hpp"
+#include "kld.hpp"
+
+namespace khep::localisation {
+
+namespace {
+// log2(a) for a Q16.16 fraction in (0, 1].
+q16_16_t Log2OfQ16(q16_16_t a) {
+  return fx::Log2(static_cast<uint64_t>(a) << 16) - (32 << 16);
+}
+
+// Shift s so that |v| >> s < 2^bits for |v| <= max_abs.
+int ShiftToFit(uint64_t max_abs, int bits) {
+  int s = 0;
+  while ((max_abs >> s) >= (uint64_t{1} << bits)) s++;
+  return s;
+}
+
+int64_t DivRound(int64_t a, int64_t b) {  // b > 0
+  return a >= 0 ? (a + b / 2) / b : -((-a + b / 2) / b);
+}
+}  // namespace
+
+ParticleFilter::ParticleFilter(const FilterParams& params) : p_(params), rng_(params.seed) {
+  if (p_.n_min < 1 || p_.n_max < p_.n_min || p_.n_max > (1u << 18))
+    throw std::invalid_argument("ParticleFilter: need 1 <= n_min <= n_max <= 2^18");
+  if (p_.alpha_slow < 0 || p_.alpha_fast < 0 || p_.alpha_slow > 65536 || p_.alpha_fast > 65536)
+    throw std::invalid_argument("ParticleFilter: alphas must be in [0, 1]");
+  if (p_.kld && (p_.kld_bin_xy_um <= 0 || p_.kld_theta_bins < 1 || p_.kld_epsilon <= 0))
+    throw std::invalid_argument("ParticleFilter: bad KLD bins or epsilon");
+  auto logs = [](q16_16_t a, q16_16_t* log_a, q16_16_t* log_keep) {
+    *log_a = a > 0 ? Log2OfQ16(a) : fx::kLog2Zero;
+    *log_keep = a < 65536 ? Log2OfQ16(65536 - a) : fx::kLog2Zero;
+  };
+  logs(p_.alpha_slow, &log2_alpha_slow_, &log2_keep_slow_);
+  logs(p_.alpha_fast, &log2_alpha_fast_, &log2_keep_fast_);
+  inv_bin_q32_ = p_.kld ? (int64_t{1} << 32) / p_.kld_bin_xy_um : 0;
+  if (p_.kld) {
+    size_t slots = 16;
+    while (slots < 2 * static_cast<size_t>(p_.n_max)) slots *= 2;
+    bin_keys_.assign(slots, 0);
+    bin_gen_.assign(slots, 0);
+  }
+}
+
+void ParticleFilter::ResetStatistics() {
+  weights_fresh_ = false;
+  ess_ = static_cast<uint32_t>(ps_.size());
+  last_injected_ = 0;
+  averages_valid_ = false;
+}
+
+void ParticleFilter::InitGaussian(const Pose& mean, int32_t sd_xy_um, int64_t sd_theta_urad,
+                                  uint32_t n) {
+  ps_.resize(n);
+  for (uint32_t i = 0; i < n; i++) {
+    const int64_t nx = (static_cast<int64_t>(rng_.Normal()) * sd_xy_um) >> 16;
+    const int64_t ny = (static_cast<int64_t>(rng_.Normal()) * sd_xy_um) >> 16;
+    const int64_t nt = (static_cast<int64_t>(rng_.Normal()) * sd_theta_urad) >> 16;
+    ps_.x_um[i] = static_cast<int32_t>(mean.x_um + nx);
+    ps_.y_um[i] = static_cast<int32_t>(mean.y_um + ny);
+    ps_.theta[i] = mean.theta + static_cast<uint32_t>(Angle32FromUrad(nt));
+    ps_.log_w[i] = 0;
+  }
+  ResetStatistics();
+}
+
+void ParticleFilter::SetParticles(const std::vector<Pose>& poses) {
+  ps_.resize(poses.size());
+  for (size_t i = 0; i < poses.size(); i++) {
+    ps_.set_pose(i, poses[i]);
+    ps_.log_w[i] = 0;
+  }
+  ResetStatistics();
+}
+
+void ParticleFilter::AddLogLikelihood(const q16_16_t* ll, q16_16_t best) {
+  const size_t n = ps_.size();
+  if (n == 0) return;
+  q16_16_t* lw = ps_.log_w.data();
+  if (p_.alpha_fast > 0) {
+    // Marginal likelihood of z relative to the best attainable:
+    // sum_i w_i 2^(ll_i - best) / sum_i w_i, with w_i the prior weights.
+    uint64_t a = 0, b = 0;
+    for (size_t i = 0; i < n; i++) {
+      const int64_t e = static_cast<int64_t>(lw[i]) + ll[i] - best;
+      a += fx::Exp2Neg(e < INT32_MIN ? INT32_MIN : static_cast<q16_16_t>(e));
+      b += fx::Exp2Neg(lw[i]);
+    }
+    const q16_16_t avg = a == 0 ? -(64 << 16) : fx::Log2(a) - fx::Log2(b);
+    if (!averages_valid_) {
+      w_slow_ = w_fast_ = avg;
+      averages_valid_ = true;
+    } else {
+      w_slow_ = fx::Log2Add(w_slow_ + log2_keep_slow_, avg + log2_alpha_slow_);
+      w_fast_ = fx::Log2Add(w_fast_ + log2_keep_fast_, avg + log2_alpha_fast_);
+    }
+  }
+  q16_16_t top = INT32_MIN;
+  for (size_t i = 0; i < n; i++) {
+    const int64_t v = static_cast<int64_t>(lw[i]) + ll[i];
+    lw[i] = v < INT32_MIN / 2 ? INT32_MIN / 2 : static_cast<q16_16_t>(v);
+    top = std::max(top, lw[i]);
+  }
+  const q16_16_t floor = p_.log_w_floor;
+  for (size_t i = 0; i < n; i++) lw[i] = std::max(lw[i] - top, floor);
+  RefreshWeights();
+}
+
+void ParticleFilter::RefreshWeights() {
+  const size_t n = ps_.size();
+  w_.resize(n);
+  uint64_t s1 = 0, s2 = 0;
+  for (size_t i = 0; i < n; i++) {
+    const uint32_t w = fx::Exp2Neg(ps_.log_w[i]);
+    w_[i] = w;
+    const uint64_t w12 = w >> 20;
+    s1 += w12;
+    s2 += w12 * w12;
+  }
+  ess_ = s2 == 0 ? 0 : static_cast<uint32_t>((s1 * s1) / s2);
+  weights_fresh_ = true;
+}
+
+uint32_t ParticleFilter::InjectionProbabilityQ32() const {
+  if (p_.alpha_fast == 0 || !averages_valid_ || w_fast_ >= w_slow_) return 0;
+  const uint64_t keep = fx::Exp2Neg(w_fast_ - w_slow_);  // w_fast / w_slow
+  return static_cast<uint32_t>(0xFFFFFFFFu - keep);
+}
+
+bool ParticleFilter::ResampleDue(uint32_t p_inject) const {
+  if (p_.resample_ess_ratio == 0) return true;
+  const uint64_t n = ps_.size();
+  if (static_cast<uint64_t>(ess_) * 65536u < n * static_cast<uint64_t>(p_.resample_ess_ratio))
+    return true;
+  return p_inject >= (static_cast<uint32_t>(p_.injection_force_min) << 16);
+}
+
+void ParticleFilter::Systematic(uint32_t m, ParticleSet* out) {
+  // Low-variance resampler, Thrun et al., Probabilistic Robotics, Table 4.4,
+  // p. 110: one random offset, then m equally spaced pointers into the
+  // cumulative weights.
+  const size_t n = ps_.size();
+  const uint64_t total = cum_[n - 1];
+  const uint64_t step = total / m;
+  uint64_t u = rng_.Below64(step);
+  size_t i = 0;
+  for (uint32_t k = 0; k < m; k++, u += step) {
+    while (cum_[i] <= u) i++;
+    out->x_um.push_back(ps_.x_um[i]);
+    out->y_um.push_back(ps_.y_um[i]);
+    out->theta.push_back(ps_.theta[i]);
+    out->log_w.push_back(0);
+  }
+}
+
+uint32_t ParticleFilter::CountBins(const ParticleSet& s, size_t from) {
+  if (++gen_ == 0) {
+    std::fill(bin_gen_.begin(), bin_gen_.end(), 0);
+    gen_ = 1;
+  }
+  const size_t mask = bin_keys_.size() - 1;
+  uint32_t k = 0;
+  for (size_t i = from; i < s.size(); i++) {
+    const int64_t bx = (static_cast<int64_t>(s.x_um[i]) * inv_bin_q32_) >> 32;
+    const int64_t by = (static_cast<int64_t>(s.y_um[i]) * inv_bin_q32_) >> 32;
+    const uint64_t bt = (static_cast<uint64_t>(s.theta[i]) * p_.kld_theta_bins) >> 32;
+    const uint64_t key = ((static_cast<uint64_t>(bx) & 0xFFFFFFu) << 40) |
+                         ((static_cast<uint64_t>(by) & 0xFFFFFFu) << 16) | (bt & 0xFFFFu);
+    size_t slot = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 40) & mask;
+    for (;;) {
+      if (bin_gen_[slot] != gen_) {
+        bin_gen_[slot] = gen_;
+        bin_keys_[slot] = key;
+        k++;
+        break;
+      }
+      if (bin_keys_[slot] == key) break;
+      slot = (slot + 1) & mask;
+    }
+  }
+  return k;
+}
+
+void ParticleFilter::ResampleCore(ResampleStats* st) {
+  const size_t n = ps_.size();
+  if (n == 0) return;
+  if (!weights_fresh_) RefreshWeights();
+  cum_.resize(n);
+  uint64_t c = 0;
+  for (size_t i = 0; i < n; i++) {
+    c += w_[i];
+    cum_[i] = c;
+  }
+  uint32_t m = static_cast<uint32_t>(n);
+  if (p_.kld) m = std::clamp(m, p_.n_min, p_.n_max);
+  scratch_.x_um.clear();
+  scratch_.y_um.clear();
+  scratch_.theta.clear();
+  scratch_.log_w.clear();
+  scratch_.reserve(p_.kld ? p_.n_max : m);
+  Systematic(m, &scratch_);
+  if (p_.kld) {
+    const uint32_t k = CountBins(scratch_, 0);
+    st->bins = k;
+    const uint32_t target = std::clamp(KldSampleCount(k, p_.kld_epsilon, p_.kld_z), p_.n_min, p_.n_max);
+    if (target > m) {
+      Systematic(target - m, &scratch_);
+    } else if (target < m) {
+      // Systematic thinning keeps the stratification of the sorted draw.
+      const uint64_t off = rng_.Below(target);
+      for (uint32_t j = 0; j < target; j++) {
+        const size_t idx = static_cast<size_t>((static_cast<uint64_t>(j) * m + off) / target);
+        scratch_.x_um[j] = scratch_.x_um[idx];
+        scratch_.y_um[j] = scratch_.y_um[idx];
+        scratch_.theta[j] = scratch_.theta[idx];
+      }
+      scratch_.resize(target);
+    }
+  }
+  std::swap(ps_, scratch_);
+  weights_fresh_ = false;
+  ess_ = static_cast<uint32_t>(ps_.size());
+}
+
+ResampleStats ParticleFilter::ResampleNoInjection(bool force) {
+  ResampleStats st;
+  st.before = static_cast<uint32_t>(ps_.size());
+  if (!force && !ResampleDue(0)) {
+    st.after = st.before;
+    last_injected_ = 0;
+    return st;
+  }
+  ResampleCore(&st);
+  last_injected_ = 0;
+  st.resampled = true;
+  st.after = static_cast<uint32_t>(ps_.size());
+  return st;
+}
+
+Estimate ParticleFilter::ComputeEstimate(uint32_t t_ms) const {
+  Estimate e;
+  e.t_ms = t_ms;
+  e.particles = static_cast<uint32_t>(ps_.size());
+  e.ess = ess_;
+  e.injected = last_injected_;
+  const size_t n = ps_.size();
+  if (n == 0) return e;
+  // Weights as Q12 (particles below 2^-12 of the best are ignored).
+  std::vector<uint32_t> w(n);
+  size_t ref = 0;
+  for (size_t i = 0; i < n; i++) {
+    w[i] = fx::Exp2Neg(ps_.log_w[i]) >> 20;
+    if (ps_.log_w[i] == 0) ref = i;
+  }
+  const int64_t x0 = ps_.x_um[ref], y0 = ps_.y_um[ref];
+  int64_t sw = 0, sx = 0, sy = 0, sc = 0, ss = 0;
+  uint64_t max_d = 0;
+  for (size_t i = 0; i < n; i++) {
+    const int64_t dx = ps_.x_um[i] - x0, dy = ps_.y_um[i] - y0;
+    sw += w[i];
+    sx += w[i] * dx;
+    sy += w[i] * dy;
+    sc += static_cast<int64_t>(w[i]) * (angle32_cos(ps_.theta[i]) >> 16);
+    ss += static_cast<int64_t>(w[i]) * (angle32_sin(ps_.theta[i]) >> 16);
+    max_d = std::max<uint64_t>(max_d, static_cast<uint64_t>(dx < 0 ? -dx : dx));
+    max_d = std::max<uint64_t>(max_d, static_cast<uint64_t>(dy < 0 ? -dy : dy));
+  }
+  const int64_t mx = DivRound(sx, sw), my = DivRound(sy, sw);
+  e.mean.x_um = static_cast<int32_t>(x0 + mx);
+  e.mean.y_um = static_cast<int32_t>(y0 + my);
+  // Circular mean heading, refined by the mean deviation from it.
+  while (sc > INT32_MAX || sc < -INT32_MAX || ss > INT32_MAX || ss < -INT32_MAX) {
+    sc /= 2;
+    ss /= 2;
+  }
+  const uint32_t coarse =
+      static_cast<uint32_t>(angle16_atan2(static_cast<int32_t>(ss), static_cast<int32_t>(sc))) << 16;
+  int64_t sd = 0;
+  for (size_t i = 0; i < n; i++)
+    sd += static_cast<int64_t>(w[i]) * static_cast<int32_t>(ps_.theta[i] - coarse);
+  e.mean.theta = coarse + static_cast<uint32_t>(static_cast<int32_t>(DivRound(sd, sw)));
+
+  // Second moments about the mean, with deviations scaled to 14 bits.
+  const int s = ShiftToFit(2 * max_d + 1, 14);
+  int64_t cxx = 0, cxy = 0, cyy = 0;
+  uint64_t max_t = 0;
+  for (size_t i = 0; i < n; i++) {
+    const int32_t dt = static_cast<int32_t>(ps_.theta[i] - e.mean.theta);
+    max_t = std::max<uint64_t>(max_t, static_cast<uint64_t>(dt < 0 ? -static_cast<int64_t>(dt) : dt));
+  }
+  const int st = ShiftToFit(max_t + 1, 14);
+  int64_t ctt = 0;
+  for (size_t i = 0; i < n; i++) {
+    const int64_t dx = (ps_.x_um[i] - x0 - mx) >> s;
+    const int64_t dy = (ps_.y_um[i] - y0 - my) >> s;
+    const int64_t dt = static_cast<int64_t>(static_cast<int32_t>(ps_.theta[i] - e.mean.theta)) >> st;
+    cxx += w[i] * dx * dx;
+    cxy += w[i] * dx * dy;
+    cyy += w[i] * dy * dy;
+    ctt += w[i] * dt * dt;
+  }
+  e.cov_xx_um2 = DivRound(cxx, sw) << (2 * s);
+  e.cov_xy_um2 = DivRound(cxy, sw) << (2 * s);
+  e.cov_yy_um2 = DivRound(cyy, sw) << (2 * s);
+  // Heading: standard deviation in angle32 units, then microradians.
+  const int64_t var_units = DivRound(ctt, sw);  // (angle32 >> st)^2, < 2^28
+  const int64_t sd_q8 = static_cast<int64_t>(khep_isqrt64(static_cast<uint64_t>(var_units) << 16));
+  const int64_t sd_a32 = std::min<int64_t>((sd_q8 << st) >> 8, INT32_MAX);
+  const int64_t sd_urad = UradFromAngle32(static_cast<int32_t>(sd_a32));
+  e.var_theta_urad2 = sd_urad * sd_urad;
+
+  const uint64_t var_xy = static_cast<uint64_t>(e.cov_xx_um2 + e.cov_yy_um2);
+  const uint64_t sd_xy = khep_isqrt64(var_xy);
+  e.confident = sd_xy <= static_cast<uint64_t>(p_.confident_sd_xy_um) &&
+                sd_urad <= p_.confident_sd_theta_urad && InjectionProbabilityQ32() == 0;
+  return e;
+}
+
+uint64_t ParticleFilter::Hash() const {
+  uint64_t h = 0xCBF29CE484222325ull;
+  auto mix32 = [&h](uint32_t v) {
+    for (int b = 0; b < 4; b++) {
+      h ^= (v >> (8 * b)) & 0xFFu;
+      h *= 0x100000001B3ull;
+    }
+  };
+  mix32(static_cast<uint32_t>(ps_.size()));
+  for (size_t i = 0; i < ps_.size(); i++) {
+    mix32(static_cast<uint32_t>(ps_.x_um[i]));
+    mix32(static_cast<uint32_t>(ps_.y_um[i]));
+    mix32(ps_.theta[i]);
+    mix32(static_cast<uint32_t>(ps_.log_w[i]));
+  }
+  return h;
+}
+
+}  // namespace khep::localisation

@@ -1,0 +1,217 @@
+// A fixed-point Monte Carlo localisation filter (Thrun et al., Probabilistic
+// Robotics, chapter 8) that is generic in its models: it takes a motion
+// model and a measurement model as arguments, the way AMCL does, and never
+// knows which sensors the robot has.
+//
+//   Predict(motion, u)   motion.Apply(u, &particles, &rng)
+//   Correct(sensor, z)   best = sensor.LogLikelihood(z, particles, out):
+//                        per-particle log2 p(z | x_i) (Q16.16) and the best
+//                        value any pose could score for z
+//   Resample(sampler)    sampler.Sample(&rng) -> Pose, uniform over free
+//                        space (global localisation and injection)
+//
+// What it does with them:
+//  - log-domain weights (base 2, Q16.16), renormalised so the best particle
+//    holds 0 after every correction;
+//  - selective resampling: only when the effective sample size
+//    N_eff = (sum w)^2 / sum w^2 drops below resample_ess_ratio * N (Doucet,
+//    Godsill and Andrieu, Statistics and Computing 10, 2000), or when
+//    injection is due;
+//  - the low-variance (systematic) resampler, O(N) (Thrun et al., Table 4.4,
+//    p. 110);
+//  - KLD-sampling of the particle count (kld.hpp) with bins scaled to a
+//    small arena (default 20 mm x 20 mm x 10 deg). Fox draws until the bound
+//    is met; with a systematic resampler the count is settled around it
+//    instead: resample the current count, count the occupied bins k of the
+//    new set, then top up with a second systematic pass or thin it
+//    systematically to clamp(n(k), n_min, n_max). Both passes are unbiased,
+//    and the cost stays O(N);
+//  - augmented MCL (Thrun et al., Table 8.3, p. 258): short- and long-term
+//    averages of the measurement likelihood (alpha_fast, alpha_slow) and,
+//    while the short one is below the long one, each resampled particle is
+//    replaced with probability max(0, 1 - w_fast / w_slow) by a pose from
+//    the sampler. The averaged likelihood is taken relative to the sensor's
+//    best attainable value, so a reading that is merely less informative
+//    (an IR sensor near a wall) does not look like being lost. After an
+//    injection both averages restart, as in AMCL.
+//  - a pose estimate: weighted mean, circular mean heading, covariance, and
+//    a confidence flag.
+//
+// Determinism: all arithmetic is integer and every random draw comes from
+// the filter's own seeded Rng, so the same inputs and seed give bit-identical
+// particles on every target (Hash() checks it).
+#pragma once
+
+#include <khep/fixed.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "particles.hpp"
+#include "rng.hpp"
+
+namespace khep::localisation {
+
+struct FilterParams {
+  uint64_t seed = 1;
+  // Particle count bounds; with kld off the count stays as initialised.
+  uint32_t n_min = 100;
+  uint32_t n_max = 5000;
+  bool kld = true;
+  q16_16_t kld_epsilon = 3277;  // 0.05
+  q16_16_t kld_z = 152452;      // 2.3263, the upper 1 % normal quantile
+  int32_t kld_bin_xy_um = 20000;
+  uint32_t kld_theta_bins = 36;  // 10 deg
+  // Resample when N_eff < ratio * N (Q16.16; 0.5). Zero means always.
+  q16_16_t resample_ess_ratio = 32768;
+  // Augmented MCL averaging rates (Q16.16); alpha_fast == 0 disables
+  // injection. AMCL's suggested values.
+  q16_16_t alpha_slow = 66;    // 0.001
+  q16_16_t alpha_fast = 6554;  // 0.1
+  // Injection forces a resampling (even with a high N_eff) once its
+  // probability reaches this (Q16.16; 0.01); below it, injection happens only
+  // when the filter resamples anyway.
+  q16_16_t injection_force_min = 655;
+  // Log-weights are floored here (Q16.16, bits below the best particle).
+  q16_16_t log_w_floor = -(60 << 16);
+  // Confidence: position standard deviation sqrt(var x + var y) and heading
+  // standard deviation at most these, and no injection due.
+  int32_t confident_sd_xy_um = 30000;
+  int64_t confident_sd_theta_urad = 174533;  // 10 deg
+};
+
+// The filter's output for the task layer.
+struct Estimate {
+  uint32_t t_ms = 0;  // robot time of the last update
+  Pose mean;          // weighted mean position, circular-mean heading
+  // Covariance of x and y (um^2) and the heading variance (urad^2).
+  int64_t cov_xx_um2 = 0, cov_xy_um2 = 0, cov_yy_um2 = 0;
+  int64_t var_theta_urad2 = 0;
+  uint32_t particles = 0;
+  uint32_t ess = 0;           // effective sample size after the last correction
+  uint32_t injected = 0;      // particles injected by the last resampling
+  bool confident = false;
+};
+
+// What the last Resample() did.
+struct ResampleStats {
+  bool resampled = false;
+  uint32_t before = 0, after = 0;
+  uint32_t bins = 0;      // KLD bins occupied (0 with kld off)
+  uint32_t injected = 0;
+};
+
+class ParticleFilter {
+ public:
+  explicit ParticleFilter(const FilterParams& params = {});
+
+  const FilterParams& params() const { return p_; }
+  const ParticleSet& particles() const { return ps_; }
+  Rng& rng() { return rng_; }
+
+  // A Gaussian cloud of n particles around a pose (equal weights).
+  void InitGaussian(const Pose& mean, int32_t sd_xy_um, int64_t sd_theta_urad, uint32_t n);
+  // n particles uniform over the sampler's space (global localisation).
+  template <class Sampler>
+  void InitUniform(const Sampler& sampler, uint32_t n) {
+    ps_.resize(n);
+    for (uint32_t i = 0; i < n; i++) {
+      ps_.set_pose(i, sampler.Sample(&rng_));
+      ps_.log_w[i] = 0;
+    }
+    ResetStatistics();
+  }
+  // Set particles directly (tests, replays); weights 0.
+  void SetParticles(const std::vector<Pose>& poses);
+
+  template <class Motion>
+  void Predict(const Motion& motion, const typename Motion::Input& u) {
+    motion.Apply(u, &ps_, &rng_);
+  }
+
+  template <class Sensor>
+  void Correct(const Sensor& sensor, const typename Sensor::Input& z) {
+    ll_.resize(ps_.size());
+    const q16_16_t best = sensor.LogLikelihood(z, ps_, ll_.data());
+    AddLogLikelihood(ll_.data(), best);
+  }
+  // The model-independent half of Correct(): fold per-particle
+  // log-likelihoods (Q16.16 base 2, <= best) into the weights.
+  void AddLogLikelihood(const q16_16_t* ll, q16_16_t best);
+
+  // Selective resampling (or forced), KLD count, augmented-MCL injection.
+  template <class Sampler>
+  ResampleStats Resample(const Sampler& sampler, bool force = false) {
+    ResampleStats st;
+    st.before = static_cast<uint32_t>(ps_.size());
+    const uint32_t p_inject = InjectionProbabilityQ32();
+    if (!force && !ResampleDue(p_inject)) {
+      st.after = st.before;
+      last_injected_ = 0;
+      return st;
+    }
+    ResampleCore(&st);
+    if (p_inject > 0) {
+      for (size_t i = 0; i < ps_.size(); i++) {
+        if (rng_.Next() < p_inject) {
+          ps_.set_pose(i, sampler.Sample(&rng_));
+          st.injected++;
+        }
+      }
+      if (st.injected > 0) RestartAverages();
+    }
+    last_injected_ = st.injected;
+    st.resampled = true;
+    st.after = static_cast<uint32_t>(ps_.size());
+    return st;
+  }
+  // Resample without injection (no sampler needed).
+  ResampleStats ResampleNoInjection(bool force = false);
+
+  // Effective sample size of the current weights.
+  uint32_t Ess() const { return ess_; }
+  // Probability (Q0.32) that a resampled particle is replaced now.
+  uint32_t InjectionProbabilityQ32() const;
+  // log2 of the short/long-term likelihood averages (Q16.16), and whether
+  // they have been initialised since the last (re)start.
+  q16_16_t w_slow_log2() const { return w_slow_; }
+  q16_16_t w_fast_log2() const { return w_fast_; }
+  bool averages_valid() const { return averages_valid_; }
+
+  Estimate ComputeEstimate(uint32_t t_ms) const;
+  // FNV-1a 64 over the particle count and every particle's x, y, theta and
+  // log-weight as little-endian bytes: equal on every target iff the sets
+  // are bit-identical.
+  uint64_t Hash() const;
+
+ private:
+  bool ResampleDue(uint32_t p_inject) const;
+  void ResampleCore(ResampleStats* st);
+  void RefreshWeights();  // w_ and ess_ from log_w
+  void ResetStatistics();
+  void RestartAverages() { averages_valid_ = false; }
+  // Systematic draw of m particles from ps_ (cumulative weights cum_) into out.
+  void Systematic(uint32_t m, ParticleSet* out);
+  uint32_t CountBins(const ParticleSet& s, size_t from);
+
+  FilterParams p_;
+  Rng rng_;
+  ParticleSet ps_;
+  ParticleSet scratch_;
+  std::vector<q16_16_t> ll_;
+  std::vector<uint32_t> w_;    // 2^log_w, Q0.32
+  std::vector<uint64_t> cum_;  // running sums of w_
+  bool weights_fresh_ = false;
+  uint32_t ess_ = 0;
+  uint32_t last_injected_ = 0;
+  bool averages_valid_ = false;
+  q16_16_t w_slow_ = 0, w_fast_ = 0;
+  q16_16_t log2_alpha_slow_, log2_keep_slow_, log2_alpha_fast_, log2_keep_fast_;
+  // KLD bin set: open addressing with generation stamps (no clearing).
+  std::vector<uint64_t> bin_keys_;
+  std::vector<uint32_t> bin_gen_;
+  uint32_t gen_ = 0;
+  int64_t inv_bin_q32_;
+};
+
+}  // namespace khep::localisation

@@ -1,0 +1,32 @@
+#include "particles.hpp"
+
+namespace khep::localisation {
+
+namespace {
+// 2^32 / (2 pi 10^6) = 683.5652758... in Q24, and 2 pi 10^6 / 2^32 in Q32
+// (which is 2 pi 10^6 itself, rounded).
+constexpr int64_t kA32PerUradQ24 = 11468322278LL;
+constexpr int64_t kUradPerA32Q32 = 6283185LL;
+
+int64_t MulQ(int64_t a, int64_t q, int shift) {
+  // a * q / 2^shift rounded, halves away from zero, for |a * q| < 2^63.
+  const int64_t h = int64_t{1} << (shift - 1);
+  return a >= 0 ? (a * q + h) >> shift : -((-a * q + h) >> shift);
+}
+}  // namespace
+
+int32_t Angle32FromUrad(int64_t urad) {
+  // Valid for |urad| < 2^63 / kA32PerUradQ24 (about 800 rad); the result
+  // wraps modulo one turn.
+  return static_cast<int32_t>(static_cast<uint32_t>(MulQ(urad, kA32PerUradQ24, 24)));
+}
+
+int64_t UradFromAngle32(int32_t a) { return MulQ(a, kUradPerA32Q32, 32); }
+
+uint32_t Angle32FromMdeg(int64_t mdeg) {
+  int64_t r = mdeg % 360000;
+  if (r < 0) r += 360000;
+  return static_cast<uint32_t>((r * 4294967296LL + 180000) / 360000);
+}
+
+}  // namespace khep::localisation

@@ -1,0 +1,65 @@
+// Poses and the particle set, in the fixed-point units of the localiser.
+//
+// Units (every per-update path is integer):
+//   position   int32 micrometres in the map frame (+-2147 m)
+//   heading    angle32: uint32, 2^32 == one turn, counter-clockwise from +x,
+//              so wrap-around is free
+//   log-weight q16_16_t, base-2 logarithm (65536 == one bit), <= 0 after
+//              normalisation (the best particle holds 0)
+//   time       uint32 robot milliseconds (firmware timestamps)
+#pragma once
+
+#include <khep/fixed.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace khep::localisation {
+
+struct Pose {
+  int32_t x_um = 0;
+  int32_t y_um = 0;
+  uint32_t theta = 0;  // angle32
+};
+
+// Structure of arrays: the sensor model streams x, y and theta of every
+// particle, the resampler the weights; each array is contiguous.
+struct ParticleSet {
+  std::vector<int32_t> x_um;
+  std::vector<int32_t> y_um;
+  std::vector<uint32_t> theta;
+  std::vector<q16_16_t> log_w;
+
+  size_t size() const { return x_um.size(); }
+  void resize(size_t n) {
+    x_um.resize(n);
+    y_um.resize(n);
+    theta.resize(n);
+    log_w.resize(n);
+  }
+  void reserve(size_t n) {
+    x_um.reserve(n);
+    y_um.reserve(n);
+    theta.reserve(n);
+    log_w.reserve(n);
+  }
+  Pose pose(size_t i) const { return {x_um[i], y_um[i], theta[i]}; }
+  void set_pose(size_t i, const Pose& p) {
+    x_um[i] = p.x_um;
+    y_um[i] = p.y_um;
+    theta[i] = p.theta;
+  }
+};
+
+// Angle conversions (integer, rounded to nearest; 2^32 / (2 pi 10^6) =
+// 683.565... angle32 units per microradian).
+// |urad| < 8e8 (about 800 rad); the result wraps modulo one turn, returned
+// as the signed 32-bit pattern (add it to an angle32 to rotate).
+int32_t Angle32FromUrad(int64_t urad);
+// a taken as a signed angle in [-pi, pi), microradians.
+int64_t UradFromAngle32(int32_t a);
+// Milli-degrees, any value, to angle32 modulo one turn.
+uint32_t Angle32FromMdeg(int64_t mdeg);
+
+}  // namespace khep::localisation

@@ -1,0 +1,225 @@
+// khep-bench amcl: W-AMCL-IR of ../shared/bench/WORKLOADS.md.
+//
+// Map amcl-ir-arena.yaml (loaded through khep::mapping's map_server reader),
+// a counter-clockwise circle of 2 mm / 0.5 deg steps, 8 noise-free IR beams
+// from the robot centre (90, 45, 10, -10, -45, -90, 180, 180 deg, 0.06 m),
+// fed to the filter as the raw values the response curve gives for the cast
+// distances (0 for "nothing within range"). Fixed N (no KLD, no injection),
+// start cloud N(truth, 20 mm, 10 deg), seed 1, resampling on every update.
+// 20 warm-up steps, then 720 timed updates; medians per update and phase.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "bench.hpp"
+#include "cell_map.hpp"
+#include "ir_beam_model.hpp"
+#include "ir_response.hpp"
+#include "map_io.hpp"
+#include "odom_motion_model.hpp"
+#include "particle_filter.hpp"
+
+namespace {
+
+using khep::bench::NowUs;
+using khep::bench::Summarise;
+namespace loc = khep::localisation;
+namespace map = khep::mapping;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+std::string DefaultMapPath() {
+  // ../shared relative to the repository root; try the working directory's
+  // view first, then the one next to this source file's checkout.
+  const char* rel = "../shared/bench/amcl-ir-arena.yaml";
+  if (FILE* f = std::fopen(rel, "r")) {
+    std::fclose(f);
+    return rel;
+  }
+  std::string src = __FILE__;  // <root>/tools/bench/bench_amcl.cpp
+  for (int i = 0; i < 3; i++) {
+    const size_t s = src.find_last_of('/');
+    if (s == std::string::npos) return rel;
+    src.resize(s);
+  }
+  return src + "/" + rel;
+}
+
+// Exact ray cast against the map's occupied cells (value 100), metres.
+// Returns < 0 when nothing is hit within max_m. Cell (i, j) spans
+// [i r, (i + 1) r) from the map origin.
+double CastM(const map::MapImage& m, double x, double y, double heading, double max_m) {
+  const double r = m.resolution_m;
+  const double px = (x - m.origin_x_m) / r, py = (y - m.origin_y_m) / r;
+  const double dx = std::cos(heading), dy = std::sin(heading);
+  long ix = static_cast<long>(std::floor(px)), iy = static_cast<long>(std::floor(py));
+  if (m.at(static_cast<int>(ix), static_cast<int>(iy)) == map::kMapOccupied) return 0;
+  const long sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+  const double inf = 1e300;
+  const double tdx = dx == 0 ? inf : 1.0 / std::fabs(dx), tdy = dy == 0 ? inf : 1.0 / std::fabs(dy);
+  double tmx = dx == 0 ? inf : (dx > 0 ? (ix + 1 - px) : (px - ix)) * tdx;
+  double tmy = dy == 0 ? inf : (dy > 0 ? (iy + 1 - py) : (py - iy)) * tdy;
+  for (;;) {
+    double t;
+    if (tmx < tmy) {
+      t = tmx;
+      tmx += tdx;
+      ix += sx;
+    } else {
+      t = tmy;
+      tmy += tdy;
+      iy += sy;
+    }
+    if (t * r > max_m) return -1;
+    if (m.at(static_cast<int>(ix), static_cast<int>(iy)) == map::kMapOccupied) return t * r;
+  }
+}
+
+struct TruthStep {
+  double x, y, theta;
+};
+
+std::vector<TruthStep> TruthPath(int steps) {
+  const double half = 0.25 * kDeg;
+  const double radius = 0.002 / (2 * std::sin(half));
+  std::vector<TruthStep> path;
+  TruthStep s{0.5 + radius, 0.75, 90 * kDeg};
+  path.push_back(s);
+  for (int k = 0; k < steps; k++) {
+    s.x += 0.002 * std::cos(s.theta + half);
+    s.y += 0.002 * std::sin(s.theta + half);
+    s.theta += 0.5 * kDeg;
+    path.push_back(s);
+  }
+  return path;
+}
+
+loc::Pose ToPose(const TruthStep& s) {
+  loc::Pose p;
+  p.x_um = static_cast<int32_t>(std::lround(s.x * 1e6));
+  p.y_um = static_cast<int32_t>(std::lround(s.y * 1e6));
+  const double turns = s.theta / (2 * kPi);
+  p.theta = static_cast<uint32_t>(static_cast<uint64_t>(
+      std::llround((turns - std::floor(turns)) * 4294967296.0)));
+  return p;
+}
+
+void PrintStats(const char* label, const std::vector<double>& v) {
+  const auto s = Summarise(v);
+  std::printf("    %-9s median %9.1f us   min %9.1f   max %9.1f   (runs %zu)\n", label, s.median,
+              s.min, s.max, s.runs);
+}
+
+int RunAmcl(int argc, char** argv) {
+  std::string map_path = DefaultMapPath();
+  std::vector<uint32_t> ns = {100, 1000, 10000};
+  for (int i = 0; i < argc; i++) {
+    if (!std::strcmp(argv[i], "--map") && i + 1 < argc) {
+      map_path = argv[++i];
+    } else if (!std::strcmp(argv[i], "--n") && i + 1 < argc) {
+      ns = {static_cast<uint32_t>(std::strtoul(argv[++i], nullptr, 10))};
+    } else {
+      std::fprintf(stderr, "usage: khep-bench amcl [--map PATH] [--n N]\n");
+      return 2;
+    }
+  }
+  map::MapImage image;
+  try {
+    image = map::LoadMapYaml(map_path);
+  } catch (const map::MapError& e) {
+    std::fprintf(stderr, "khep-bench amcl: %s\n", e.what());
+    return 1;
+  }
+  constexpr int kWarmup = 20, kTimed = 720;
+  constexpr double kMaxRange = 0.06;
+  const double beam_deg[8] = {90, 45, 10, -10, -45, -90, 180, 180};
+
+  const double t_build0 = NowUs();
+  loc::BeamMapParams bp;
+  bp.max_range_um = 60000;
+  const loc::BeamMap beam_map(map::ToCellMap(image), bp);
+  const double t_build = NowUs() - t_build0;
+
+  loc::IrBeamParams ip;
+  ip.sensors.clear();
+  for (double d : beam_deg)
+    ip.sensors.push_back({0, 0, loc::Angle32FromMdeg(std::lround(d * 1000))});
+  ip.max_range_um = 60000;
+  const map::IrResponse curve;
+  const loc::IrBeamModel ir(&beam_map, curve, ip);
+  const loc::OdomMotionModel motion;
+
+  // Readings along the path, in the filter's input form.
+  const std::vector<TruthStep> path = TruthPath(kWarmup + kTimed);
+  std::vector<loc::IrBeamModel::Input> scans(path.size());
+  for (size_t k = 0; k < path.size(); k++) {
+    scans[k].count = 8;
+    for (int j = 0; j < 8; j++) {
+      const double d = CastM(image, path[k].x, path[k].y, path[k].theta + beam_deg[j] * kDeg, kMaxRange);
+      scans[k].raw[j] = d < 0 ? 0 : static_cast<uint16_t>(curve.RawAt(static_cast<int32_t>(std::lround(d * 1e6))));
+    }
+  }
+
+  std::printf("workload W-AMCL-IR (../shared/bench/WORKLOADS.md)\n");
+  std::printf("  map %s: %d x %d cells at %.3f m\n", map_path.c_str(), image.width, image.height,
+              image.resolution_m);
+  std::printf("  path: CCW circle, 2 mm + 0.5 deg per step, R = %.4f m; %d warm-up + %d timed updates\n",
+              0.002 / (2 * std::sin(0.25 * kDeg)), kWarmup, kTimed);
+  std::printf("  beams: 8 from the centre at 90 45 10 -10 -45 -90 180 180 deg, max 0.06 m, noise-free,\n"
+              "         as raw IR values via the rnr-sdk response curve (0 = nothing in range)\n");
+  std::printf("  filter: fixed N (KLD off, injection off), start N(truth, 20 mm, 10 deg), seed 1,\n"
+              "         resample every update (low-variance); motion alphas %.2f %.2f %.2f %.2f\n",
+              motion.params().alpha1 / 65536.0, motion.params().alpha2 / 65536.0,
+              motion.params().alpha3 / 65536.0, motion.params().alpha4 / 65536.0);
+  std::printf("  ray table: %d headings, %.1f MB, built in %.0f ms (not timed below)\n",
+              1 << beam_map.dir_bits(), beam_map.memory_bytes() / 1e6, t_build / 1000);
+
+  for (uint32_t n : ns) {
+    loc::FilterParams fp;
+    fp.seed = 1;
+    fp.kld = false;
+    fp.alpha_fast = 0;
+    fp.n_min = 1;
+    fp.n_max = std::max<uint32_t>(n, 1);
+    loc::ParticleFilter pf(fp);
+    pf.InitGaussian(ToPose(path[0]), 20000, 174533, n);
+    std::vector<double> total, t_motion, t_sensor, t_resample;
+    double err_sum = 0;
+    for (int k = 1; k <= kWarmup + kTimed; k++) {
+      const loc::OdomMotionModel::Input u{ToPose(path[static_cast<size_t>(k - 1)]),
+                                          ToPose(path[static_cast<size_t>(k)])};
+      const double t0 = NowUs();
+      pf.Predict(motion, u);
+      const double t1 = NowUs();
+      pf.Correct(ir, scans[static_cast<size_t>(k)]);
+      const double t2 = NowUs();
+      pf.ResampleNoInjection(true);
+      const double t3 = NowUs();
+      if (k > kWarmup) {
+        t_motion.push_back(t1 - t0);
+        t_sensor.push_back(t2 - t1);
+        t_resample.push_back(t3 - t2);
+        total.push_back(t3 - t0);
+        const loc::Estimate e = pf.ComputeEstimate(0);
+        err_sum += std::hypot(e.mean.x_um * 1e-6 - path[static_cast<size_t>(k)].x,
+                              e.mean.y_um * 1e-6 - path[static_cast<size_t>(k)].y);
+      }
+    }
+    std::printf("  N = %u\n", n);
+    PrintStats("update", total);
+    PrintStats("motion", t_motion);
+    PrintStats("sensor", t_sensor);
+    PrintStats("resample", t_resample);
+    std::printf("    mean position error over the timed updates %.1f mm (sanity, not a target)\n",
+                err_sum / kTimed * 1000);
+  }
+  return 0;
+}
+
+}  // namespace
+
+KHEP_BENCH("amcl", "W-AMCL-IR: fixed-point IR AMCL update at N = 100, 1000, 10000", RunAmcl);
