@@ -1,0 +1,3 @@
+# host/log: .klog format, torn tails, replay, info and export.
+khep_add_test(test_klog SOURCES test_klog.cpp
+  LIBS khep::log khep::cmocka LABELS host)
