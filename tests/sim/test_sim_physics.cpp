@@ -243,6 +243,31 @@ void test_kidnap_and_encoder_preset(void** state) {
   assert_string_equal(ev[0].kind.c_str(), "kidnap");
 }
 
+void test_lamp_and_nest_events(void** state) {
+  (void)state;
+  World w = QuietBox(1.0, 0.8, Pose2{0.2, 0.4, 0});
+  w.nest = khep::sim::Nest{0.2, 0.4, 0.1};
+  w.food.push_back(khep::sim::Lamp{0.6, 0.4, 1.0, 0.1});
+  SimRobot r(w, 1);
+  r.SetWheelCommand(40, 40);  // 0.32 m/s: past the lamp, back home
+  Run(&r, 1.9);  // to x = 0.8: beyond the lamp's exit radius (1.5 x reach)
+  r.SetWheelCommand(-40, -40);
+  Run(&r, 2.2);
+  int lamps = 0, nests = 0;
+  for (const auto& e : r.TakeEvents()) {
+    std::printf("event %.3f %s %s\n", e.t_s, e.kind.c_str(), e.detail.c_str());
+    if (e.kind == "lamp") {
+      ++lamps;
+      assert_non_null(std::strstr(e.detail.c_str(), "index=0"));
+      // 0.3 m to the reach circle at 0.32 m/s; back from x = 0.8 after 1.9 s.
+      assert_true((e.t_s > 0.9 && e.t_s < 1.2) || (e.t_s > 2.2 && e.t_s < 2.5));
+    }
+    if (e.kind == "nest") ++nests;
+  }
+  assert_int_equal(lamps, 2);  // out past it, and back
+  assert_int_equal(nests, 1);  // left at the start (no event), came back once
+}
+
 void test_encoder_wraps_32_bit(void** state) {
   (void)state;
   World w = QuietBox(1.0, 0.8, Pose2{0.5, 0.4, 0});
@@ -268,6 +293,7 @@ int main(void) {
       cmocka_unit_test(test_slip_random_statistics),
       cmocka_unit_test(test_slip_independent_of_step_rate),
       cmocka_unit_test(test_kidnap_and_encoder_preset),
+      cmocka_unit_test(test_lamp_and_nest_events),
       cmocka_unit_test(test_encoder_wraps_32_bit),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
