@@ -162,7 +162,7 @@ int RunCommand(const RunOptions& o) {
   std::string world_file;
   try {
     if (!o.duration.empty()) duration_ms = ParseDurationMs(o.duration);
-    if (!o.wall_limit.empty()) wall_limit_ms = ParseDurationMs(o.wall_limit);
+    if (!o.wall_limit.empty()) wall_limit_ms = ParseDurationMs(o.wall_limit, "--wall-limit");
     std::string world = o.sim && !o.sim_world.empty() ? o.sim_world : o.world;
     if (o.sim && world.empty()) world = "iar2016";
     if (!world.empty()) {

@@ -4,7 +4,9 @@
 #include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <set>
 #include <sstream>
@@ -273,18 +275,19 @@ std::string ResolveWorld(const std::string& w) {
                     (known.empty() ? "none" : known) + ")");
 }
 
-uint64_t ParseDurationMs(const std::string& s) {
-  double v = 0;
-  char unit[8] = {0};
-  int n = std::sscanf(s.c_str(), "%lf%7s", &v, unit);
-  std::string u = unit;
+uint64_t ParseDurationMs(const std::string& s, const std::string& what) {
+  const char* begin = s.c_str();
+  char* end = nullptr;
+  double v = std::strtod(begin, &end);
+  const std::string u = end && end != begin ? std::string(end) : std::string("?");
   double scale = 0;
-  if (n == 1 || u == "s") scale = 1000;
+  if (u.empty() || u == "s") scale = 1000;
   else if (u == "ms") scale = 1;
   else if (u == "m" || u == "min") scale = 60000;
   else if (u == "h") scale = 3600000;
-  if (n < 1 || scale == 0 || !(v > 0) || !std::isfinite(v) || v * scale > 1e12) {
-    throw ConfigError("--duration: '" + s +
+  if (scale == 0 || std::isspace(static_cast<unsigned char>(s[0])) || !(v > 0) ||
+      !std::isfinite(v) || v * scale > 1e12) {
+    throw ConfigError(what + ": '" + s +
                       "' is not a duration (examples: 60s, 500ms, 2m, 1h)");
   }
   return static_cast<uint64_t>(std::llround(v * scale));

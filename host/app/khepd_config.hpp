@@ -92,8 +92,9 @@ void ResolveDefaults(Config* c);
 // ConfigError listing where it looked and which worlds exist.
 std::string ResolveWorld(const std::string& name_or_path);
 
-// "60s", "60", "1.5m", "500ms", "2h" -> milliseconds. Throws ConfigError.
-uint64_t ParseDurationMs(const std::string& s);
+// "60s", "60", "1.5m", "500ms", "2h" -> milliseconds. Throws ConfigError
+// naming what (the option) when s is not a positive duration.
+uint64_t ParseDurationMs(const std::string& s, const std::string& what = "--duration");
 
 }  // namespace khep::app
 

@@ -1,0 +1,8 @@
+# host/app: the pipeline, the configuration, and khepd's command line.
+khep_add_test(test_pipeline SOURCES test_pipeline.cpp
+  LIBS khep::app khep::cmocka LABELS host)
+khep_add_test(test_config SOURCES test_config.cpp
+  LIBS khep::app khep::cmocka LABELS host)
+khep_add_test(test_khepd_cli SOURCES test_khepd_cli.cpp
+  LIBS khep::cmocka LABELS host ARGS $<TARGET_FILE:khepd>)
+add_dependencies(test_khepd_cli khepd)

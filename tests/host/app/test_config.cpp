@@ -1,0 +1,154 @@
+// khepd configuration: files, world robot constants, errors that name the
+// file and the field, the copy stored in a log, durations.
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "khep/robot.h"
+#include "khepd_config.hpp"
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+extern "C" {
+#include <cmocka.h>
+}
+
+namespace {
+
+using khep::app::Config;
+using khep::app::ConfigError;
+
+// The ConfigError message of loading text, or "" when it loads.
+std::string ErrorOf(const std::string& text) {
+  Config c;
+  try {
+    khep::app::LoadConfigText(text, "my.yaml", &c);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+bool Has(const std::string& s, const char* what) {
+  if (s.find(what) != std::string::npos) return true;
+  std::printf("'%s' lacks '%s'\n", s.c_str(), what);
+  return false;
+}
+
+void test_valid_config(void** state) {
+  (void)state;
+  Config c;
+  khep::app::LoadConfigText(
+      "robot: {wheel_base_mm: 52.5, mm_per_pulse: 0.0833}\n"
+      "link: {baud: 38400, protocol: stock, heartbeat_ms: 150, telemetry_period_ms: 40}\n"
+      "drive: {mode: idle, cruise: 30}\nstatus: {every_s: 2}\n",
+      "my.yaml", &c);
+  assert_int_equal(c.wheel_base_um, 52500);
+  assert_int_equal(c.pulse_nm, 83300);
+  assert_int_equal(c.baud, 38400);
+  assert_int_equal(c.protocol, khep::link::Protocol::kStock);
+  assert_int_equal(c.heartbeat_ms, 150);
+  assert_int_equal(c.telemetry_period_ms, 40);
+  assert_int_equal(c.drive_mode, khep::app::DriveMode::kIdle);
+  assert_int_equal(c.cruise, 30);
+  assert_int_equal(c.status_every_s, 2);
+  // The copy stored in a log reads back to the same configuration.
+  Config again;
+  khep::app::LoadConfigText(c.ToYaml(), "log", &again);
+  assert_string_equal(again.ToYaml().c_str(), c.ToYaml().c_str());
+  // Empty file: defaults, robot constants from robot.h.
+  Config d;
+  khep::app::LoadConfigText("", "empty.yaml", &d);
+  khep::app::ResolveDefaults(&d);
+  assert_int_equal(d.wheel_base_um, KHEP_WHEEL_BASE_UM);
+  assert_int_equal(d.pulse_nm, KHEP_PULSE_NM);
+}
+
+void test_errors_name_file_and_field(void** state) {
+  (void)state;
+  assert_true(Has(ErrorOf("link: {buad: 9600}\n"), "my.yaml: field 'link.buad': unknown key"));
+  assert_true(Has(ErrorOf("lnk: {}\n"), "my.yaml: field 'lnk': unknown key"));
+  assert_true(Has(ErrorOf("link: {baud: 12345}\n"), "my.yaml: field 'link.baud': 12345 is not a Khepera II rate"));
+  assert_true(Has(ErrorOf("link: {protocol: morse}\n"), "field 'link.protocol': expected auto, binary or stock"));
+  assert_true(Has(ErrorOf("link: {heartbeat_ms: fast}\n"), "field 'link.heartbeat_ms': expected a number"));
+  assert_true(Has(ErrorOf("link: {heartbeat_ms: 600}\n"), "field 'link.heartbeat_ms': value 600 out of range"));
+  assert_true(Has(ErrorOf("link: {max_retries: 2.5}\n"), "field 'link.max_retries': expected a whole number"));
+  assert_true(Has(ErrorOf("link: {telemetry_period_ms: 25}\n"), "field 'link.telemetry_period_ms': must be a multiple of 10"));
+  assert_true(Has(ErrorOf("drive: {mode: dance}\n"), "field 'drive.mode': expected idle or wander"));
+  assert_true(Has(ErrorOf("robot: {wheel_base_mm: 5000}\n"), "field 'robot.wheel_base_mm': value 5000 out of range"));
+  assert_true(Has(ErrorOf("link: [1, 2]\n"), "field 'link': expected a mapping"));
+  assert_true(Has(ErrorOf("link: {baud: 9600\n"), "my.yaml: not valid YAML"));
+  Config c;
+  try {
+    khep::app::LoadConfigFile("/tmp/khep-no-such-config.yaml", &c);
+    fail_msg("no error");
+  } catch (const ConfigError& e) {
+    assert_true(Has(e.what(), "/tmp/khep-no-such-config.yaml: cannot open the config file"));
+  }
+}
+
+void test_world_robot_constants(void** state) {
+  (void)state;
+  char path[] = "/tmp/khep-world-XXXXXX";
+  int fd = mkstemp(path);
+  close(fd);
+  {
+    std::ofstream f(path);
+    f << "name: t\nmap: m.yaml\nrobot: {wheel_base: 0.052, mm_per_pulse: 0.0833, radius: 0.035}\n";
+  }
+  Config c;
+  khep::app::LoadWorldRobot(path, &c);
+  assert_int_equal(c.wheel_base_um, 52000);
+  assert_int_equal(c.pulse_nm, 83300);
+  {
+    std::ofstream f(path);
+    f << "robot: {wheel_base: 53}\n";  // millimetres by mistake
+  }
+  try {
+    khep::app::LoadWorldRobot(path, &c);
+    fail_msg("no error");
+  } catch (const ConfigError& e) {
+    assert_true(Has(e.what(), "field 'robot.wheel_base': value 53 out of range"));
+    assert_true(Has(e.what(), path));
+  }
+  unlink(path);
+  try {
+    khep::app::ResolveWorld("no-such-world");
+    fail_msg("no error");
+  } catch (const ConfigError& e) {
+    assert_true(Has(e.what(), "world 'no-such-world'"));
+  }
+}
+
+void test_durations(void** state) {
+  (void)state;
+  assert_int_equal(khep::app::ParseDurationMs("60s"), 60000);
+  assert_int_equal(khep::app::ParseDurationMs("60"), 60000);
+  assert_int_equal(khep::app::ParseDurationMs("1.5"), 1500);
+  assert_int_equal(khep::app::ParseDurationMs("500ms"), 500);
+  assert_int_equal(khep::app::ParseDurationMs("2m"), 120000);
+  assert_int_equal(khep::app::ParseDurationMs("1h"), 3600000);
+  for (const char* bad : {"", "abc", "-1s", "0", "10x", "5 s"}) {
+    try {
+      khep::app::ParseDurationMs(bad);
+      fail_msg("'%s' accepted", bad);
+    } catch (const ConfigError& e) {
+      assert_true(Has(e.what(), "--duration"));
+    }
+  }
+}
+
+}  // namespace
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_valid_config),
+      cmocka_unit_test(test_errors_name_file_and_field),
+      cmocka_unit_test(test_world_robot_constants),
+      cmocka_unit_test(test_durations),
+  };
+  return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

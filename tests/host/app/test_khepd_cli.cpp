@@ -1,0 +1,130 @@
+// khepd's command line, run as a program: --help on every command exits 0;
+// bad arguments and bad configuration files exit 2 with a message naming
+// the option, file or field; a missing port is a runtime failure (1).
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+extern "C" {
+#include <cmocka.h>
+}
+
+namespace {
+
+std::string g_khepd;
+std::string g_dir;
+
+struct Result {
+  int code;
+  std::string out;  // stdout and stderr
+};
+
+Result Run(const std::string& args) {
+  std::string capture = g_dir + "/out.txt";
+  std::string cmd = g_khepd + " " + args + " >" + capture + " 2>&1";
+  int status = std::system(cmd.c_str());
+  std::ifstream in(capture);
+  Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1,
+           std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>())};
+  return r;
+}
+
+void Expect(const std::string& args, int code, const char* message) {
+  Result r = Run(args);
+  if (r.code != code || r.out.find(message) == std::string::npos) {
+    fail_msg("khepd %s: exit %d (want %d), output:\n%s\n(want \"%s\")", args.c_str(), r.code,
+             code, r.out.c_str(), message);
+  }
+}
+
+void Write(const std::string& path, const char* text) {
+  std::ofstream f(path);
+  f << text;
+}
+
+void test_help_everywhere(void** state) {
+  (void)state;
+  for (const char* cmd : {"", "run", "replay", "log", "log info", "log export"}) {
+    Expect(std::string(cmd) + " --help", 0, "Usage");
+  }
+  Expect("run --help", 0, "--duration");
+}
+
+void test_usage_errors_exit_2(void** state) {
+  (void)state;
+  Expect("", 2, "A subcommand is required");
+  Expect("fly", 2, "");
+  Expect("run", 2, "give --port DEV or --sim");
+  Expect("run --port /dev/null --sim", 2, "excludes");
+  Expect("run --port /dev/null --fast", 2, "requires --sim");
+  Expect("run --port /dev/null --baud 12345", 2, "--baud: 12345 is not a Khepera II rate");
+  Expect("run --port /dev/null --protocol morse", 2, "--protocol: expected auto, binary or stock");
+  Expect("run --port /dev/null --duration forever", 2, "--duration: 'forever'");
+  Expect("run --port /dev/null --wall-limit -3s", 2, "--wall-limit");
+  Expect("run --port /dev/null --status loud", 2, "loud");
+  Expect("run --sim no-such-world", 2, "world 'no-such-world'");
+  Expect("replay", 2, "LOG is required");
+  Expect("log", 2, "A subcommand is required");
+  Expect("log info " + g_dir + "/none.klog", 2, g_dir.c_str());
+  Write(g_dir + "/text.klog", "hello\n");
+  Expect("log info " + g_dir + "/text.klog", 2, "not a .klog");
+  Expect("replay " + g_dir + "/text.klog", 2, "not a .klog");
+  Expect("log export " + g_dir + "/text.klog --csv --tum", 2, "exactly one of --csv and --tum");
+}
+
+void test_config_errors_exit_2(void** state) {
+  (void)state;
+  std::string bad = g_dir + "/bad.yaml";
+  Write(bad, "link:\n  buad: 9600\n");
+  Expect("run --port /dev/null --config " + bad, 2, (bad + ": field 'link.buad': unknown key").c_str());
+  Write(bad, "link:\n  baud: 300\n");
+  Expect("run --port /dev/null --config " + bad, 2, (bad + ": field 'link.baud'").c_str());
+  Write(bad, "drive: {mode: [1]}\n");
+  Expect("run --port /dev/null --config " + bad, 2, "field 'drive.mode'");
+  Write(bad, "robot: {wheel_base_mm: x}\n");
+  Expect("run --port /dev/null --config " + bad, 2, "field 'robot.wheel_base_mm': expected a number");
+  Write(bad, "link: {baud: 96\n");
+  Expect("run --port /dev/null --config " + bad, 2, "not valid YAML");
+  Expect("run --port /dev/null --config " + g_dir + "/missing.yaml", 2, "cannot open the config file");
+  std::string world = g_dir + "/w.yaml";
+  Write(world, "robot: {wheel_base: 53}\n");
+  Expect("run --port /dev/null --world " + world, 2, (world + ": field 'robot.wheel_base'").c_str());
+}
+
+void test_runtime_failures_exit_1(void** state) {
+  (void)state;
+  Expect("run --port /dev/khep-no-such-port --out " + g_dir + "/r1", 1, "no such port /dev/khep-no-such-port");
+  Expect("run --port /dev/null --out " + g_dir + "/r2", 1, "/dev/null is not a tty");
+  // A second run into the same folder never overwrites its log.
+  Expect("run --port /dev/null --out " + g_dir + "/r2", 2, "already holds a khepd.klog");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: test_khepd_cli PATH-TO-KHEPD\n");
+    return 2;
+  }
+  g_khepd = argv[1];
+  char dir[] = "/tmp/khep-cli-XXXXXX";
+  if (!mkdtemp(dir)) return 2;
+  g_dir = dir;
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_help_everywhere),
+      cmocka_unit_test(test_usage_errors_exit_2),
+      cmocka_unit_test(test_config_errors_exit_2),
+      cmocka_unit_test(test_runtime_failures_exit_1),
+  };
+  int rc = cmocka_run_group_tests(tests, nullptr, nullptr);
+  std::system(("rm -rf " + g_dir).c_str());
+  return rc;
+}
