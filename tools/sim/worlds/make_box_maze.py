@@ -5,8 +5,9 @@
 
 box:  an empty 1.0 x 0.8 m arena inside 20 mm walls.
 maze: 1.5 x 1.0 m inside 20 mm walls, interior 20 mm walls on a 0.25 m grid
-      (corridors 0.23 m wide, about three robot widths), one dead end and a
-      loop, so that localisation meets symmetric places and a planner has to
+      (corridors 0.23 m wide, about three robot widths), dead ends (the
+      bottom-right corridor, the top-right bay) and a loop around a square
+      post, so that localisation meets similar places and a planner has to
       choose. Walls are listed in map metres (interior lower-left corner at
       (0, 0)); the map origin is placed so that holds.
 Both at 10 mm per cell, map_server trinary PGM (254 free, 0 occupied).
@@ -26,7 +27,9 @@ MAZE_WALLS = [  # (x0, y0, x1, y1) centre lines, metres
     (0.75, 0.75, 1.25, 0.75),
     (1.00, 0.75, 1.00, 1.00),
 ]
-MAZE_PILLARS = [(1.375, 0.625, 0.05)]  # (x, y, half side): a square post
+# (x, y, half side): a 60 mm square post with 85 / 95 mm gaps on either side,
+# so the robot (70 mm) can circle it: the loop.
+MAZE_PILLARS = [(1.375, 0.625, 0.03)]
 
 
 def write(name, inner_w, inner_h, walls=(), pillars=(), comment=""):

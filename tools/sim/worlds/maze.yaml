@@ -1,5 +1,5 @@
 # A 1.5 x 1.0 m maze on a 0.25 m grid (make_box_maze.py): corridors 0.23 m
-# wide, a dead end, a loop and a square post. Start and nest in the
+# wide, dead ends and a loop around a square post. Start and nest in the
 # bottom-left corridor; lamps in the far corners of the maze.
 name: maze
 map: maps/maze.yaml
