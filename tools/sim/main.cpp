@@ -1,5 +1,5 @@
-// khep-sim: a simulated Khepera II on a pseudo-terminal (tools/sim/README
-// in runner.hpp). All the work is in khep::sim_app.
+// khep-sim: a simulated Khepera II on a pseudo-terminal (tools/sim/README.md;
+// time model in khep/sim/runner.hpp). All the work is in khep::sim_app.
 #include <iostream>
 
 #include "khep/sim/runner.hpp"
