@@ -1,0 +1,9 @@
+# tests/host/planning: costmap, A* / jump point search, smoothing, tour.
+khep_add_test(test_costmap SOURCES test_costmap.cpp
+  LIBS khep::planning khep::mapping khep::cmocka LABELS host)
+khep_add_test(test_astar SOURCES test_astar.cpp
+  LIBS khep::planning khep::cmocka LABELS host)
+khep_add_test(test_smooth SOURCES test_smooth.cpp
+  LIBS khep::planning khep::cmocka LABELS host)
+khep_add_test(test_tour SOURCES test_tour.cpp
+  LIBS khep::planning khep::cmocka LABELS host)
