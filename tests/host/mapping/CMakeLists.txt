@@ -1,0 +1,5 @@
+# host/mapping: occupancy grid, IR inverse model and response curve, map files.
+khep_add_test(test_occupancy_grid SOURCES test_occupancy_grid.cpp
+  LIBS khep::mapping khep::cmocka LABELS host)
+khep_add_test(test_map_io SOURCES test_map_io.cpp
+  LIBS khep::mapping khep::cmocka LABELS host)
