@@ -143,7 +143,7 @@ FollowOutput PathFollower::Update(const Pose2& pose, const Twist& current) {
                        out.goal_distance_m < params_.final_approach_m)) {
     const Point2 tr = ToRobotFrame(pose, goal);
     const double d = out.goal_distance_m;
-    if (d < params_.goal_tolerance_m || (tr.x_m < 0 && d < 2 * params_.goal_tolerance_m)) {
+    if (d < 0.25 * params_.goal_tolerance_m || (tr.x_m <= 0 && d < params_.goal_tolerance_m)) {
       arrived_ = true;
       out.mode = FollowMode::kArrived;
       return out;

@@ -13,8 +13,9 @@
 //  3. Final approach. Within final_approach_m of the goal the robot steers at
 //     the goal itself on a circular arc (curvature 2 y / d^2) with speed
 //     proportional to the distance, never below min_m_s, and stops for good
-//     ("arrived") within goal_tolerance_m, or when it has just passed the goal
-//     within twice that.
+//     ("arrived") within a quarter of goal_tolerance_m, or within
+//     goal_tolerance_m once the goal is abeam or behind (it would only pass
+//     it further). A goal passed wide of the tolerance is turned back to.
 //
 // Speeds: v <= cruise_m_s, v <= cruise / (1 + curvature_gain_m |kappa|)
 // (slow in turns), |omega| <= omega_max_rad_s, v <= sqrt(min^2 + 2 decel d)
@@ -51,7 +52,7 @@ struct FollowerParams {
   double corner_stop_rad = 0.52;   // vertices bending more (30 deg) are stop points
   double vertex_tolerance_m = 0.01;  // a stop vertex is reached within this
   double final_approach_m = 0.08;  // distance to the goal that starts the approach
-  double goal_tolerance_m = 0.01;  // arrived within this (aim well inside 10 cm)
+  double goal_tolerance_m = 0.01;  // arrival tolerance (file comment; aim well inside 10 cm)
   double final_gain_1_s = 1.5;     // v = gain * distance in the final approach
 };
 
