@@ -218,40 +218,48 @@ void OccupancyGrid::Apply(CellIndex c, const UpdateTable& t) {
   v = t(v);
 }
 
-int OccupancyGrid::IntegrateRay(CellIndex from, CellIndex to, bool hit_at_end) {
-  // Bresenham's line, all octants, with the error term of Zingl's form.
-  const int64_t dx = std::llabs(static_cast<int64_t>(to.x) - from.x);
-  const int64_t dy = -std::llabs(static_cast<int64_t>(to.y) - from.y);
-  const int32_t sx = from.x < to.x ? 1 : -1;
-  const int32_t sy = from.y < to.y ? 1 : -1;
-  int64_t err = dx + dy;
-  int32_t x = from.x, y = from.y;
-  int32_t tx = TileCoord(x), ty = TileCoord(y);
+template <bool kXMajor>
+void OccupancyGrid::TraceFree(CellIndex from, int64_t n, int32_t step, int64_t slope) {
+  int32_t major = kXMajor ? from.x : from.y;
+  int64_t minor_q32 = (static_cast<int64_t>(kXMajor ? from.y : from.x) << 32) + (int64_t{1} << 31);
+  int32_t tx = TileCoord(from.x), ty = TileCoord(from.y);
   Tile* tile = MutableTile(tx, ty);
-  int n = 0;
-  while (x != to.x || y != to.y) {
-    int16_t& v = tile->cells[CellInTile({x, y})];
-    v = miss_(v);
-    n++;
-    const int64_t e2 = 2 * err;
-    if (e2 >= dy) {
-      err += dy;
-      x += sx;
-    }
-    if (e2 <= dx) {
-      err += dx;
-      y += sy;
-    }
-    const int32_t ntx = TileCoord(x), nty = TileCoord(y);
+  for (int64_t k = 0; k < n; k++) {
+    const int32_t minor = static_cast<int32_t>(minor_q32 >> 32);
+    const CellIndex c = kXMajor ? CellIndex{major, minor} : CellIndex{minor, major};
+    const int32_t ntx = TileCoord(c.x), nty = TileCoord(c.y);
     if (ntx != tx || nty != ty) {
       tx = ntx;
       ty = nty;
       tile = MutableTile(tx, ty);
     }
+    int16_t& v = tile->cells[CellInTile(c)];
+    v = miss_(v);
+    major += step;
+    minor_q32 += slope;
   }
-  int16_t& v = tile->cells[CellInTile({x, y})];
-  v = hit_at_end ? hit_(v) : miss_(v);
-  return n + 1;
+}
+
+int OccupancyGrid::IntegrateRay(CellIndex from, CellIndex to, bool hit_at_end) {
+  // A digital differential analyser along the major axis: one cell per
+  // major step, the minor coordinate kept in 32.32 fixed point from the
+  // centre of the first cell. It visits the cells of Bresenham's line (up
+  // to ties) without Bresenham's loop-carried compare-and-correct, so
+  // successive cell updates overlap in the pipeline.
+  const int64_t dx = static_cast<int64_t>(to.x) - from.x;
+  const int64_t dy = static_cast<int64_t>(to.y) - from.y;
+  const bool x_major = std::llabs(dx) >= std::llabs(dy);
+  const int64_t n = x_major ? std::llabs(dx) : std::llabs(dy);  // steps; n + 1 cells
+  const int32_t step = (x_major ? dx : dy) >= 0 ? 1 : -1;
+  const int64_t dminor = x_major ? dy : dx;
+  const int64_t slope = n == 0 ? 0 : (dminor * (int64_t{1} << 32)) / n;  // |slope| <= 2^32
+  if (x_major) {
+    TraceFree<true>(from, n, step, slope);
+  } else {
+    TraceFree<false>(from, n, step, slope);
+  }
+  Apply(to, hit_at_end ? hit_ : miss_);
+  return static_cast<int>(n + 1);
 }
 
 CellBounds OccupancyGrid::AllocatedBounds() const {

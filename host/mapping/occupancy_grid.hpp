@@ -109,9 +109,10 @@ class OccupancyGrid {
   void ApplyMiss(CellIndex c) { Apply(c, miss_); }
   void Apply(CellIndex c, const UpdateTable& t);
 
-  // Trace the straight line of cells from `from` to `to` (Bresenham, each
-  // cell once, both ends included): every cell but the last is a miss; the
-  // last is a hit if hit_at_end, else a miss. Returns the cells updated.
+  // Trace the straight line of cells from `from` to `to` (the cells of
+  // Bresenham's line, each once, both ends included): every cell but the
+  // last is a miss; the last is a hit if hit_at_end, else a miss. Returns
+  // the cells updated. Rays up to 2^30 cells long.
   int IntegrateRay(CellIndex from, CellIndex to, bool hit_at_end);
 
   // Cells covered by allocated tiles (a superset of the observed cells).
@@ -157,6 +158,8 @@ class OccupancyGrid {
   const Tile* FindTile(int32_t tx, int32_t ty) const;
   // Tile for writing: allocates, or clones a shared tile.
   Tile* MutableTile(int32_t tx, int32_t ty);
+  template <bool kXMajor>
+  void TraceFree(CellIndex from, int64_t n, int32_t step, int64_t slope);
   int FindSlot(uint64_t key) const;  // hash slot of key, or -1
   void InsertSlot(uint64_t key, int32_t tile_index);
   void Rehash(size_t slots);
