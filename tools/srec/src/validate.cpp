@@ -65,6 +65,7 @@ FileReport Validate(std::string_view text, const ValidateOptions& options) {
   int end_type = 0;
   unsigned data_types = 0;  // bit t set: an S<t> data record was seen
   size_t header_line = 0;
+  size_t data_seen = 0;  // data records in the file, valid or not (for S5)
 
   size_t pos = 0;
   size_t line_no = 0;
@@ -79,6 +80,7 @@ FileReport Validate(std::string_view text, const ValidateOptions& options) {
 
     ParseResult pr = ParseLine(t);
     if (!pr.ok()) {
+      if (pr.record.is_data() && end_line == 0) data_seen++;
       error(line_no, pr.error, pr.detail);
       continue;
     }
@@ -110,6 +112,7 @@ FileReport Validate(std::string_view text, const ValidateOptions& options) {
       }
     } else if (r.is_data()) {
       data_types |= 1u << r.type;
+      data_seen++;
       const size_t n = r.data.size();
       if (!options.range.Contains(r.address, n)) {
         error(line_no, Error::kAddressRange,
@@ -130,11 +133,11 @@ FileReport Validate(std::string_view text, const ValidateOptions& options) {
               "S" + std::to_string(r.type) + " with " +
                   std::to_string(r.data.size()) + " data bytes");
         good = false;
-      } else if (r.address != rep.data_records) {
+      } else if (r.address != data_seen) {
         error(line_no, Error::kCountMismatch,
               "S" + std::to_string(r.type) + " says " +
                   std::to_string(r.address) + " data records, " +
-                  std::to_string(rep.data_records) + " came before it");
+                  std::to_string(data_seen) + " came before it");
         good = false;
       }
     } else {  // end record
