@@ -15,7 +15,7 @@
 //     ack_timeout_ms: 100
 //     max_retries: 3
 //     silence_ms: 1000       # no frame for this long ends the session
-//     reopen_max_ms: 1000    # reconnect backoff cap
+//     reopen_max_ms: 250     # reconnect backoff cap (an open() a try)
 //     telemetry_period_ms: 0 # 0: the firmware's (if the baud allows)
 //   drive:
 //     mode: wander           # idle | wander (IR avoidance, until the task
@@ -60,7 +60,7 @@ struct Config {
   int ack_timeout_ms = 100;
   int max_retries = 3;
   int silence_ms = 1000;
-  int reopen_max_ms = 1000;
+  int reopen_max_ms = 250;
   int telemetry_period_ms = 0;
   // drive
   DriveMode drive_mode = DriveMode::kWander;

@@ -60,7 +60,7 @@ struct SerialLinkOptions {
   int max_retries = 3;           // resends before a command is given up
   int silence_ms = 1000;         // no valid frame or line: session over
   int reopen_min_ms = 50;        // first reopen delay after a port failure
-  int reopen_max_ms = 1000;      // backoff cap
+  int reopen_max_ms = 250;       // backoff cap: a failed open() is cheap
   uint16_t telemetry_period_ms = 0;  // 0: firmware's, if the baud allows
   int stock_in_flight = 2;       // stock commands sent ahead of replies
   int stats_every_ms = 1000;     // host time between kStats records

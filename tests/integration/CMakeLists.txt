@@ -1,0 +1,12 @@
+# Integration: khepd and khep-sim as real processes over real pseudo-
+# terminals, no mocks (label integration). Registered only when both
+# programs are part of the build.
+if(TARGET khepd AND TARGET khep-sim)
+  foreach(t sim_binary sim_stock restart watchdog log_cut signals)
+    add_test(NAME integration_${t}
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh
+                     $<TARGET_FILE:khepd> $<TARGET_FILE:khep-sim>
+             WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}/tests")
+    set_tests_properties(integration_${t} PROPERTIES LABELS integration TIMEOUT 180)
+  endforeach()
+endif()

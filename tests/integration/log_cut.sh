@@ -1,0 +1,30 @@
+# A log cut at every byte offset of its last record (as after a crash)
+# still replays all complete records: the replay equals the replay of the
+# log without that record, and log info reports the torn tail.
+. "$(dirname "$0")/lib.sh" "$@"
+tool="python3 $(dirname "$0")/klog_tool.py"
+"$KHEPD" run --sim "$WORLD_NAME" --fast --duration 4s --out "$TMP/run" --status off \
+  >"$TMP/stdout" 2>&1 || { cat "$TMP/stdout"; fail "khepd run"; }
+log=$TMP/run/khepd.klog
+# The last record of the cut logs: the 100th TELEMETRY (id 0x10 = 16).
+read -r idx off size <<<"$($tool records "$log" | awk '$4 == 1 && $6 == 16 && ++n == 100 { print $1, $2, $3; exit }')"
+[ -n "${size:-}" ] || fail "no 100th telemetry"
+$tool cut "$log" "$TMP/prefix.klog" "$off"
+$tool cut "$log" "$TMP/whole.klog" $((off + size))
+"$KHEPD" replay "$TMP/prefix.klog" --out "$TMP/prefix" >/dev/null || fail "replay prefix"
+"$KHEPD" replay "$TMP/whole.klog" --out "$TMP/whole" >/dev/null || fail "replay whole"
+[ "$(field "$TMP/prefix/pipeline.txt" telemetry)" = 99 ] || fail "prefix telemetry"
+[ "$(field "$TMP/whole/pipeline.txt" telemetry)" = 100 ] || fail "whole telemetry"
+cuts=0
+for ((cut = off; cut < off + size; cut++)); do
+  $tool cut "$log" "$TMP/cut.klog" "$cut"
+  rm -rf "$TMP/cut"
+  "$KHEPD" replay "$TMP/cut.klog" --out "$TMP/cut" --quiet || fail "replay at cut $cut"
+  for f in pipeline.txt trajectory_host.tum trajectory_firmware.tum; do
+    cmp -s "$TMP/prefix/$f" "$TMP/cut/$f" || fail "cut at $cut: $f differs"
+  done
+  torn=$("$KHEPD" log info "$TMP/cut.klog" | sed -n 's/^ *log_torn_tail_bytes: //p')
+  [ "$torn" = $((cut - off)) ] || fail "cut at $cut: torn tail $torn"
+  cuts=$((cuts + 1))
+done
+pass "$cuts cuts of a $size-byte last record: every replay equals the replay of the complete records"
