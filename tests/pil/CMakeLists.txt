@@ -1,0 +1,41 @@
+# tests/pil: processor in the loop (label pil): the S-loader and ROM word
+# commands, the emulated CPU and kernel on hand-assembled images, and the
+# real robot image against the simulated robot.
+#
+# Until tools/sim/CMakeLists.txt adds pil itself, khep::sim_pil is built
+# from here.
+if(NOT TARGET khep::sim_pil AND EXISTS ${PROJECT_SOURCE_DIR}/tools/sim/pil/CMakeLists.txt)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tools/sim/pil ${CMAKE_BINARY_DIR}/tools/sim/pil-from-tests)
+endif()
+if(NOT TARGET khep::sim_pil OR NOT TARGET khep::cmocka)
+  return()
+endif()
+
+khep_add_test(test_pil_sloader SOURCES test_pil_sloader.cpp
+  LIBS khep::sim_pil khep::srec khep::cmocka LABELS pil)
+khep_add_test(test_pil_cpu SOURCES test_pil_cpu.cpp
+  LIBS khep::sim_pil khep::srec khep::cmocka LABELS pil)
+
+# The real robot image. The host build cannot compile it, so the m68k preset
+# is configured once into ${CMAKE_BINARY_DIR}/m68k-image and rebuilt
+# (incrementally) on every build of this tree; needs m68k-linux-gnu-gcc.
+find_program(KHEP_M68K_GCC m68k-linux-gnu-gcc)
+if(NOT KHEP_M68K_GCC OR NOT TARGET khep::sim OR NOT TARGET khep::fw_core
+   OR NOT TARGET khep::hal_sim OR NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_image.cpp)
+  message(STATUS "tests/pil: no m68k-linux-gnu-gcc or no simulator: image tests skipped")
+  return()
+endif()
+set(KHEP_PIL_IMAGE_DIR ${CMAKE_BINARY_DIR}/m68k-image)
+set(KHEP_PIL_IMAGE ${KHEP_PIL_IMAGE_DIR}/firmware/hal/khepera2/khep-firmware.s37)
+add_custom_target(pil_m68k_image ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DBIN=${KHEP_PIL_IMAGE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/build_image.cmake
+  BYPRODUCTS ${KHEP_PIL_IMAGE}
+  COMMENT "pil: robot image (m68k preset in ${KHEP_PIL_IMAGE_DIR})"
+  USES_TERMINAL
+  VERBATIM)
+
+khep_add_test(test_pil_image SOURCES test_pil_image.cpp
+  LIBS khep::sim_pil khep::srec khep::sim khep::fw_core khep::hal_sim khep::proto khep::cmocka
+  LABELS pil ARGS ${KHEP_PIL_IMAGE} TIMEOUT 300)
+add_dependencies(test_pil_image pil_m68k_image)
