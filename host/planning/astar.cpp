@@ -103,15 +103,17 @@ PlanResult AStar::Plan(const CostGrid& grid, Cell start, Cell goal,
     const bool monotone = options.heuristic_weight <= 1.0;
     r.jump_points = options.jump_points &&
                     (!options.use_cell_costs || grid.costly_cells() == 0);
-    bool found;
+    int found = 0;
     if (r.jump_points) {
-      found = monotone ? JumpSearch(grid, start, goal, options, radix_, &r)
+      found = monotone ? JumpSearch(grid, start, goal, options, fifo_, &r)
                        : JumpSearch(grid, start, goal, options, heap_, &r);
-    } else {
+      if (found < 0) r = PlanResult{};  // cannot happen; never return a broken path
+    }
+    if (!r.jump_points) {
       found = monotone ? Search(grid, start, goal, options, radix_, &r)
                        : Search(grid, start, goal, options, heap_, &r);
     }
-    r.status = found ? PlanStatus::kOk : PlanStatus::kUnreachable;
+    r.status = found > 0 ? PlanStatus::kOk : PlanStatus::kUnreachable;
   }
   return r;
 }
@@ -188,21 +190,25 @@ bool AStar::Search(const CostGrid& grid, Cell start, Cell goal,
 }
 
 template <typename OpenList>
-bool AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
+int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
                        const AStarOptions& options, OpenList& open_list,
                        PlanResult* r) {
   using internal::ScanStop;
   if (jump_closed_.size() != grid.padded_size()) {
     jump_closed_.assign(grid.padded_size(), 0);
+    jump_via_.assign(grid.padded_size(), 0);
     jump_record_.assign(grid.padded_size(), 0);
+    jump_via_record_.assign(grid.padded_size(), 0);
     jump_generation_ = 0;
   }
   if (jump_generation_ >= 255) {
     std::fill(jump_closed_.begin(), jump_closed_.end(), 0);
+    std::fill(jump_via_.begin(), jump_via_.end(), 0);
     jump_generation_ = 0;
   }
   const uint8_t closed = static_cast<uint8_t>(++jump_generation_);
   uint8_t* is_closed = jump_closed_.data();
+  uint8_t* via = jump_via_.data();
   const Octile heuristic(goal, options.heuristic_weight);
   const int stride = grid.stride();
   const uint64_t* rows = grid.row_bits();
@@ -228,25 +234,13 @@ bool AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
     if (x == gx && (dy > 0 ? gy > y && gy <= s.pos : gy < y && gy >= s.pos)) return gy;
     return s.jump ? s.pos : -1;
   };
-  // Diagonal jump: steps to the jump point (the goal, or a cell from which a
-  // straight jump along either component succeeds), or 0.
-  auto jump_diagonal = [&](int x, int y, int dx, int dy) -> int {
-    for (int k = 1;; ++k) {
-      if (!passable(x + dx, y) || !passable(x, y + dy) || !passable(x + dx, y + dy)) {
-        return 0;
-      }
-      x += dx;
-      y += dy;
-      if ((x == gx && y == gy) || jump_x(x, y, dx) >= 0 || jump_y(x, y, dy) >= 0) return k;
-    }
-  };
-
-  uint64_t cur_g = 0;
+  uint64_t cur_g = 0, cur_f = 0;
   auto relax = [&](int x, int y, int dir, uint64_t cost) {
     const uint32_t ni = static_cast<uint32_t>(y * stride + x);
     if (is_closed[ni] == closed) return;
     const uint64_t ng = cur_g + cost;
-    open_list.Push({ng + heuristic(x, y), ni | static_cast<uint32_t>(dir) << 29, Pack(x, y)});
+    open_list.Push({ng + heuristic(x, y), ni | static_cast<uint32_t>(dir) << 29, Pack(x, y)},
+                   cur_f);
     ++r->pushed;
   };
   auto straight = [&](int x, int y, int dx, int dy) {
@@ -262,16 +256,43 @@ bool AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
       }
     }
   };
+  // Diagonal jump. A cell from which a straight jump along either component
+  // succeeds is a jump point; rather than pushing it and rescanning when it
+  // is expanded, it is expanded in place (its straight successors pushed,
+  // the diagonal continued) and remembered in jump_via_ for the unfolding:
+  // the intermediate pruning of Harabor and Grastien 2014. A closed cell
+  // ends the jump, as a push of it would be discarded.
   auto diagonal = [&](int x, int y, int dx, int dy) {
-    const int k = jump_diagonal(x, y, dx, dy);
-    if (k > 0) {
-      relax(x + k * dx, y + k * dy, Direction(dx, dy), kDiagonalCost * static_cast<uint64_t>(k));
+    const int dir = Direction(dx, dy);
+    for (uint64_t run = kDiagonalCost;; run += kDiagonalCost) {
+      if (!passable(x + dx, y) || !passable(x, y + dy) || !passable(x + dx, y + dy)) return;
+      x += dx;
+      y += dy;
+      if (x == gx && y == gy) {
+        relax(x, y, dir, run);
+        return;
+      }
+      const int jx = jump_x(x, y, dx), jy = jump_y(x, y, dy);
+      if (jx < 0 && jy < 0) continue;
+      const uint32_t ci = static_cast<uint32_t>(y * stride + x);
+      if (is_closed[ci] == closed) return;
+      const uint64_t g = cur_g + run;
+      if (via[ci] != closed || (jump_via_record_[ci] & kGMask) > g) {
+        via[ci] = closed;
+        jump_via_record_[ci] = g | static_cast<uint64_t>(dir) << 48;
+      }
+      if (jx >= 0) {
+        relax(jx, y, Direction(dx, 0), run + kStraightCost * static_cast<uint64_t>(std::abs(jx - x)));
+      }
+      if (jy >= 0) {
+        relax(x, jy, Direction(0, dy), run + kStraightCost * static_cast<uint64_t>(std::abs(jy - y)));
+      }
     }
   };
 
   open_list.Clear();
-  open_list.Push({heuristic(start.x + 1, start.y + 1), start_index,
-                  Pack(start.x + 1, start.y + 1)});
+  const uint64_t h0 = heuristic(start.x + 1, start.y + 1);
+  open_list.Push({h0, start_index, Pack(start.x + 1, start.y + 1)}, h0);
   bool found = false;
   while (!open_list.Empty()) {
     const internal::OpenEntry e = open_list.Pop();
@@ -281,6 +302,7 @@ bool AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
     ++r->expanded;
     const int x = static_cast<int>(e.xy & 0xffff), y = static_cast<int>(e.xy >> 16);
     const int d = static_cast<int>(e.index >> 29);
+    cur_f = e.f;
     cur_g = e.f - heuristic(x, y);  // exact: f was built as g + h(x, y)
     jump_record_[index] = cur_g | static_cast<uint64_t>(d) << 48;
     if (index == goal_index) {
@@ -313,20 +335,24 @@ bool AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
       }
     }
   }
-  if (!found) return false;
+  if (!found) return 0;
 
   // Unfold the jump point chain. Only arrival directions are recorded: walk
-  // back from a jump point along its direction to the first closed cell
-  // whose g plus the distance walked equals the jump point's g. The parent
-  // itself qualifies (a closed record never changes), and any earlier match
-  // is an equally cheap predecessor on the same, already scanned, line.
+  // back from a jump point along its direction to the first closed or
+  // intermediate cell whose g plus the distance walked equals the jump
+  // point's g. The predecessor itself qualifies (closed records never change;
+  // an intermediate record only drops, and a drop would have given this jump
+  // point a lower g too), and any earlier match is an equally cheap
+  // predecessor on the same, already scanned, line. The walk is bounded; if
+  // it ever failed the caller falls back to the cell-by-cell search.
   r->cost = jump_record_[goal_index] & kGMask;
   Cell c = goal;
   uint32_t i = goal_index;
+  uint64_t g = r->cost;
+  int d = static_cast<int>(jump_record_[i] >> 48 & 7);
   r->cells.push_back(c);
+  const size_t max_steps = grid.padded_size();
   while (i != start_index) {
-    const uint64_t g = jump_record_[i] & kGMask;
-    const int d = static_cast<int>(jump_record_[i] >> 48 & 7);
     const uint64_t step = d < 4 ? kStraightCost : kDiagonalCost;
     const int offset = kDy[d] * stride + kDx[d];
     for (uint64_t walked = step;; walked += step) {
@@ -334,11 +360,21 @@ bool AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
       i = static_cast<uint32_t>(static_cast<int>(i) - offset);
       r->cells.push_back(c);
       (d < 4 ? r->straight_moves : r->diagonal_moves)++;
-      if (is_closed[i] == closed && (jump_record_[i] & kGMask) + walked == g) break;
+      if (!grid.Contains(c) || walked > g || r->cells.size() > max_steps) return -1;
+      if (is_closed[i] == closed && (jump_record_[i] & kGMask) + walked == g) {
+        g = jump_record_[i] & kGMask;
+        d = static_cast<int>(jump_record_[i] >> 48 & 7);
+        break;
+      }
+      if (via[i] == closed && (jump_via_record_[i] & kGMask) + walked == g) {
+        g = jump_via_record_[i] & kGMask;
+        d = static_cast<int>(jump_via_record_[i] >> 48 & 7);
+        break;
+      }
     }
   }
   std::reverse(r->cells.begin(), r->cells.end());
-  return true;
+  return 1;
 }
 
 }  // namespace khep::planning

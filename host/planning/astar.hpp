@@ -137,10 +137,12 @@ class AStar {
   template <typename OpenList>
   bool Search(const CostGrid& grid, Cell start, Cell goal,
               const AStarOptions& options, OpenList& open_list, PlanResult* r);
+  // 1 found, 0 no path, -1 the unfolding failed (a bug guard: Plan then
+  // falls back to the cell-by-cell search).
   template <typename OpenList>
-  bool JumpSearch(const CostGrid& grid, Cell start, Cell goal,
-                  const AStarOptions& options, OpenList& open_list,
-                  PlanResult* r);
+  int JumpSearch(const CostGrid& grid, Cell start, Cell goal,
+                 const AStarOptions& options, OpenList& open_list,
+                 PlanResult* r);
 
   // Per padded cell: g (bits 0-47), arrival direction (48-50), stamp
   // (51-63: 2 * generation_ open, 2 * generation_ + 1 closed).
@@ -153,8 +155,13 @@ class AStar {
   // entries are skipped as stale.
   std::vector<uint8_t> jump_closed_;
   std::vector<uint64_t> jump_record_;
+  // Intermediate jump points expanded in place during a diagonal jump:
+  // stamp, and the cheapest g | direction << 48 that passed.
+  std::vector<uint8_t> jump_via_;
+  std::vector<uint64_t> jump_via_record_;
   uint32_t jump_generation_ = 0;
   internal::RadixOpenList radix_;  // monotone keys (weight <= 1)
+  internal::FifoOpenList fifo_;    // monotone keys, few distinct increments
   internal::HeapOpenList heap_;    // any keys (weight > 1)
   uint32_t generation_ = 0;
 };

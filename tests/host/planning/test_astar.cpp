@@ -1,6 +1,7 @@
 // A* and jump point search against textbook Dijkstra on many seeded random
 // grids: optimal cost (integer model and real octile length), valid paths
 // (no blocked cell, no corner cut), admissible heuristic, and every status.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -49,6 +50,9 @@ void CheckOptimal(AStar& planner, const CostGrid& g, Cell s, Cell t, const AStar
     fail_msg("grid %d: (%d,%d)->(%d,%d): %s", grid_no, s.x, s.y, t.x, t.y, ToString(r.status));
   }
   const bool costs = opt.use_cell_costs;
+  // Jump point search must not have fallen back to the cell-by-cell search.
+  const bool jump_expected = opt.jump_points && (!costs || g.costly_cells() == 0);
+  if (r.jump_points != jump_expected) fail_msg("grid %d: jump_points %d", grid_no, r.jump_points);
   const char* fault = PathFault(g, r, s, t, costs);
   if (*fault) fail_msg("grid %d jps=%d: %s", grid_no, r.jump_points, fault);
   if (r.cost != want) {
@@ -72,6 +76,37 @@ void test_optimal_vs_dijkstra_uniform(void** state) {
     const Cell s = RandomFreeCell(rng, g);
     const auto dist = DijkstraAll(g, s, false, false);
     for (int q = 0; q < 4; ++q) {
+      const Cell t = RandomFreeCell(rng, g);
+      for (const bool jump : {false, true}) {
+        AStarOptions opt;
+        opt.jump_points = jump;
+        CheckOptimal(planner, g, s, t, opt, dist, n);
+      }
+    }
+  }
+}
+
+// Rooms and corridors (random rectangles of wall on 120 x 90 cells): long
+// straight and diagonal jumps, many forced neighbours at wall ends.
+void test_optimal_vs_dijkstra_structured(void** state) {
+  (void)state;
+  std::mt19937 rng(1234);
+  AStar planner;
+  for (int n = 0; n < 60; ++n) {
+    CostGrid g(120, 90, 0.01);
+    std::uniform_int_distribution<int> ux(0, 119), uy(0, 89), len(1, 40);
+    for (int k = 0; k < 25 + n; ++k) {
+      const int x0 = ux(rng), y0 = uy(rng);
+      const bool horizontal = rng() % 2;
+      const int w = horizontal ? len(rng) : 1 + static_cast<int>(rng() % 3);
+      const int h = horizontal ? 1 + static_cast<int>(rng() % 3) : len(rng);
+      for (int y = y0; y < std::min(90, y0 + h); ++y) {
+        for (int x = x0; x < std::min(120, x0 + w); ++x) g.set(x, y, kLethal);
+      }
+    }
+    const Cell s = RandomFreeCell(rng, g);
+    const auto dist = DijkstraAll(g, s, false, false);
+    for (int q = 0; q < 6; ++q) {
       const Cell t = RandomFreeCell(rng, g);
       for (const bool jump : {false, true}) {
         AStarOptions opt;
@@ -300,6 +335,7 @@ void test_cost_constants(void** state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_optimal_vs_dijkstra_uniform),
+      cmocka_unit_test(test_optimal_vs_dijkstra_structured),
       cmocka_unit_test(test_optimal_vs_dijkstra_with_costs),
       cmocka_unit_test(test_true_octile_length),
       cmocka_unit_test(test_no_corner_cutting),
