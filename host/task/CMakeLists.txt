@@ -1,0 +1,11 @@
+# khep::task: the food-collection mission (state machine, food sensing and
+# sites) on top of khep::control and khep::planning's tour optimiser.
+add_library(khep_task STATIC
+  food.cpp
+  mission.cpp)
+add_library(khep::task ALIAS khep_task)
+target_include_directories(khep_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_features(khep_task PUBLIC cxx_std_17)
+target_link_libraries(khep_task
+  PUBLIC khep::control khep::planning khep::mapping
+  PRIVATE khep::warnings)

@@ -1,0 +1,826 @@
+#include "mission.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "tour.hpp"
+
+namespace khep::task {
+
+using control::Twist;
+
+const char* ToString(State s) {
+  switch (s) {
+    case State::kIdle: return "idle";
+    case State::kExploreFirst: return "explore_first";
+    case State::kHoming: return "homing";
+    case State::kPickUp: return "pick_up";
+    case State::kExplore: return "explore";
+    case State::kGoToFood: return "go_to_food";
+    case State::kReturnToNest: return "return_to_nest";
+    case State::kDropOff: return "drop_off";
+    case State::kRelocalise: return "relocalise";
+    case State::kUnstuck: return "unstuck";
+  }
+  return "?";
+}
+
+const char* ToString(ReplanReason r) {
+  switch (r) {
+    case ReplanReason::kNewLeg: return "new_leg";
+    case ReplanReason::kFoodCollected: return "food_collected";
+    case ReplanReason::kDropOff: return "drop_off";
+    case ReplanReason::kOffPath: return "off_path";
+    case ReplanReason::kLowConfidence: return "low_confidence";
+    case ReplanReason::kUnstuck: return "unstuck";
+    case ReplanReason::kMapChanged: return "map_changed";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr uint32_t kNominalStepMs = 20;  // KHEP_TELEMETRY_PERIOD_MS
+constexpr uint32_t kRetryMs = 1000;      // pause between failed planning attempts
+constexpr uint32_t kLightLostMs = 2000;  // homing gives up when the light is gone this long
+
+double Dist(Point2 a, Point2 b) { return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m); }
+Point2 Pos(const Pose2& p) { return {p.x_m, p.y_m}; }
+// a is at or after b on the wrapping robot clock.
+bool NotBefore(uint32_t a, uint32_t b) { return static_cast<int32_t>(a - b) >= 0; }
+
+}  // namespace
+
+Mission::Mission(const MissionConfig& config, const mapping::MapImage& map)
+    : config_(config),
+      planner_(config.route),
+      follower_(config.follower),
+      limiter_(config.limits),
+      baseline_(config.ir_baseline),
+      avoidance_(config.avoidance),
+      stall_(config.stall),
+      unstuck_(config.unstuck, config.drive),
+      ambient_(config.food_sensing) {
+  SetMap(map);
+  map_changed_ = false;
+  state_ = planner_.has_map() ? State::kExploreFirst : State::kIdle;
+}
+
+planning::OccupancyView Mission::View() const { return planning::ViewOf(map_); }
+
+void Mission::SetMap(const mapping::MapImage& map) {
+  map_ = map;
+  planner_.SetMap(View());
+  control::CoverageGrid fresh = control::CoverageGrid::Like(View());
+  if (coverage_.width() > 0) fresh.CopySeenFrom(coverage_);
+  coverage_ = std::move(fresh);
+  map_changed_ = true;
+  if (state_ == State::kIdle && planner_.has_map()) state_ = State::kExploreFirst;
+}
+
+bool Mission::Driving() const {
+  return state_ == State::kExploreFirst || state_ == State::kHoming ||
+         state_ == State::kExplore || state_ == State::kGoToFood ||
+         state_ == State::kReturnToNest;
+}
+
+void Mission::Enter(State s) {
+  state_ = s;
+  state_ms_ = now_ms_;
+  stall_.Reset();
+}
+
+void Mission::CountReplan(ReplanReason why) {
+  ++counters_.replans;
+  switch (why) {
+    case ReplanReason::kFoodCollected: ++counters_.replans_food_collected; break;
+    case ReplanReason::kDropOff: ++counters_.replans_drop_off; break;
+    case ReplanReason::kOffPath: ++counters_.replans_off_path; break;
+    case ReplanReason::kLowConfidence: ++counters_.replans_low_confidence; break;
+    case ReplanReason::kUnstuck: ++counters_.replans_unstuck; break;
+    default: break;
+  }
+  out_.replanned = why;
+}
+
+bool Mission::Ignored(Point2 p) const {
+  for (const IgnoreZone& z : ignore_) {
+    if (!NotBefore(now_ms_, z.until_ms) && Dist(z.at, p) < config_.known_light_radius_m) {
+      return true;
+    }
+  }
+  return false;
+}
+
+bool Mission::NewLamp() const {
+  const Point2 here = Pos(pose_);
+  if (Ignored(here)) return false;
+  // Near a known site its own light explains what the sensors see.
+  for (const FoodSite& s : sites_.all()) {
+    if (Dist(s.position, here) < config_.known_light_radius_m) return false;
+  }
+  const auto lamp = ambient_.lamp_estimate();
+  return !lamp || (sites_.Near(*lamp, config_.merge_radius_m) == nullptr && !Ignored(*lamp));
+}
+
+void Mission::MarkCoverage() {
+  if (config_.coverage_needs_confidence && !in_.estimate.confident) return;
+  const Point2 p = Pos(pose_);
+  if (covered_once_ && Dist(p, last_cover_at_) < 0.01) return;
+  const planning::OccupancyView view = View();
+  coverage_.MarkDisc(p, config_.explore.sense_radius_m, &view, config_.explore.frontier.classes);
+  last_cover_at_ = p;
+  covered_once_ = true;
+}
+
+Outputs Mission::Step(const Inputs& in) {
+  const uint32_t dt = started_ ? control::ElapsedMs(in.t_ms, now_ms_) : kNominalStepMs;
+  now_ms_ = in.t_ms;
+  in_ = in;
+  pose_ = in.estimate.pose;
+  out_ = Outputs{};
+  if (!started_) {
+    started_ = true;
+    state_ms_ = now_ms_;
+    confident_ = in.estimate.confident;
+    confidence_since_ms_ = now_ms_;
+    retry_ms_ = now_ms_;
+  }
+  if (in.estimate.confident != confident_) {
+    confident_ = in.estimate.confident;
+    confidence_since_ms_ = now_ms_;
+  }
+  baseline_.Update(in.ir, dt);
+  const control::StuckReason stuck =
+      stall_.Update(now_ms_, limiter_.last(), in.left_pulses, in.right_pulses, in.ir);
+  if (in.has_ambient) ambient_.Update(in.ambient, pose_);
+  MarkCoverage();
+  ignore_.erase(std::remove_if(ignore_.begin(), ignore_.end(),
+                               [this](const IgnoreZone& z) { return NotBefore(now_ms_, z.until_ms); }),
+                ignore_.end());
+
+  if (in.key_press) {
+    ++counters_.key_presses;
+    if (Driving()) {
+      const FoodSite* s = sites_.Near(Pos(pose_), config_.merge_radius_m);
+      StartPause(State::kPickUp, s ? s->id : 0, true);
+    }
+  }
+  if (map_changed_ && Driving()) {
+    map_changed_ = false;
+    if (leg_.kind != LegKind::kNone) Replan(ReplanReason::kMapChanged);
+  }
+
+  bool use_avoidance = false;
+  Twist want = Decide(in, stuck, &use_avoidance);
+  if (use_avoidance) {
+    const control::AvoidanceOutput a =
+        avoidance_.Apply(baseline_.Signals(in.ir), want, now_ms_);
+    want = a.twist;
+    out_.avoiding = a.active;
+    recently_avoiding_ = a.recently_active;
+    counters_.avoidance_steps += a.active;
+  } else {
+    recently_avoiding_ = false;
+  }
+  out_.wheels = limiter_.Limit(control::CommandFromTwist(want, config_.drive), dt);
+
+  counters_.food_known = static_cast<int>(sites_.all().size());
+  counters_.food_carried = sites_.carried();
+  out_.state = state_;
+  out_.state_name = ToString(state_);
+  if (leg_.kind != LegKind::kNone && state_ != State::kHoming) out_.goal = leg_.goal;
+  out_.path_version = path_version_;
+  out_.counters = counters_;
+  return out_;
+}
+
+Twist Mission::Decide(const Inputs& in, control::StuckReason stuck, bool* use_avoidance) {
+  (void)in;
+  switch (state_) {
+    case State::kIdle:
+      return {};
+    case State::kPickUp:
+      if (Elapsed(state_ms_) >= config_.pickup_ms) FinishPickUp();
+      return {};
+    case State::kDropOff:
+      if (Elapsed(state_ms_) >= config_.dropoff_ms) FinishDropOff();
+      return {};
+    case State::kUnstuck:
+      return UnstuckStep();
+    case State::kRelocalise:
+      if (stuck != control::StuckReason::kNone) {
+        StartUnstuck();
+        return {};
+      }
+      *use_avoidance = true;
+      return RelocaliseStep();
+    default:
+      break;
+  }
+
+  // Driving states: safety first, then localisation, then food.
+  if (stuck != control::StuckReason::kNone) {
+    StartUnstuck();
+    return {};
+  }
+  if (!confident_ && Elapsed(confidence_since_ms_) >= config_.low_confidence_ms) {
+    StartRelocalise();
+    return {};
+  }
+  *use_avoidance = true;
+  if (state_ != State::kHoming && ambient_.light_near()) {
+    // Passing over a known uncollected site: take it. A light that comes
+    // from no known site is a new lamp: home on it. Known sites are visited
+    // in tour order, not homed on from afar.
+    const FoodSite* under = sites_.Near(Pos(pose_), config_.merge_radius_m);
+    if (ambient_.at_food() && under != nullptr && !under->carried) {
+      StartPause(State::kPickUp, under->id, false);
+      return {};
+    }
+    if (under == nullptr && NewLamp()) {
+      if (ambient_.at_food()) {
+        StartPause(State::kPickUp, 0, false);
+        return {};
+      }
+      StartHoming(0);
+    }
+  }
+
+  switch (state_) {
+    case State::kHoming:
+      return HomingTwist();
+    case State::kExploreFirst:
+    case State::kExplore: {
+      if (leg_.kind != LegKind::kExplore) {
+        if (!NotBefore(now_ms_, retry_ms_) || !NextExploreLeg(ReplanReason::kNewLeg)) return {};
+        if (state_ != State::kExploreFirst && state_ != State::kExplore) return {};
+      }
+      const bool timed_out = Elapsed(leg_.start_ms) >= config_.leg_timeout_ms;
+      const double open = control::OpenArea_m2(View(), &coverage_, leg_.goal,
+                                               config_.explore.sense_radius_m,
+                                               config_.explore.frontier.classes);
+      if (follower_.arrived() || timed_out || open < config_.leg_done_fraction * leg_.gain_m2) {
+        ++counters_.explore_legs;
+        ++round_legs_;
+        if (timed_out) blacklist_.push_back(leg_.goal);
+        ClearLeg();
+        if (!NextExploreLeg(ReplanReason::kNewLeg)) return {};
+        if (state_ != State::kExploreFirst && state_ != State::kExplore) return {};
+      }
+      return Follow();
+    }
+    case State::kGoToFood: {
+      if (leg_.kind != LegKind::kSite) {
+        NextSite(ReplanReason::kNewLeg);
+        if (state_ != State::kGoToFood) return {};
+      }
+      if (follower_.arrived()) {
+        FoodSite* site = sites_.Find(leg_.site);
+        if (site != nullptr && ambient_.light_near()) {
+          StartHoming(site->id);
+          return HomingTwist();
+        }
+        ++counters_.food_missed;
+        if (site != nullptr && ++site->misses >= config_.max_misses) sites_.Remove(site->id);
+        ClearLeg();
+        NextSite(ReplanReason::kNewLeg);
+        return {};
+      }
+      if (Elapsed(leg_.start_ms) >= config_.leg_timeout_ms) {
+        AbandonLeg();
+        return {};
+      }
+      return Follow();
+    }
+    case State::kReturnToNest: {
+      if (leg_.kind != LegKind::kNest) {
+        if (!NotBefore(now_ms_, retry_ms_)) return {};
+        StartReturn(ReplanReason::kNewLeg);
+        if (leg_.kind != LegKind::kNest) return {};
+      }
+      if (follower_.arrived()) {
+        if (!confident_) {
+          StartRelocalise();
+          return {};
+        }
+        if (sites_.carried() == 0) {  // everything was missed: straight on
+          StartRound(ReplanReason::kNewLeg);
+          return {};
+        }
+        StartPause(State::kDropOff, 0, false);
+        return {};
+      }
+      if (Elapsed(leg_.start_ms) >= config_.leg_timeout_ms) {
+        leg_.start_ms = now_ms_;
+        Replan(ReplanReason::kNewLeg);
+      }
+      return Follow();
+    }
+    default:
+      return {};
+  }
+}
+
+Twist Mission::Follow() {
+  const WheelCommand last = limiter_.last();
+  const Twist current = control::TwistFromWheels(last.left, last.right, config_.drive);
+  control::FollowOutput f = follower_.Update(pose_, current);
+  const bool following = f.mode == control::FollowMode::kTrack ||
+                         f.mode == control::FollowMode::kTurn ||
+                         f.mode == control::FollowMode::kFinal;
+  if (following && !recently_avoiding_ && f.cross_track_m > config_.off_path_m &&
+      Elapsed(last_off_path_ms_) >= config_.off_path_interval_ms) {
+    last_off_path_ms_ = now_ms_;
+    if (!Replan(ReplanReason::kOffPath)) return {};
+    f = follower_.Update(pose_, current);
+  }
+  out_.follow = f.mode;
+  return f.twist;
+}
+
+void Mission::UseRoute(const Leg& leg, const control::Route& route, ReplanReason why) {
+  leg_ = leg;
+  follower_.SetPath(route.points);
+  ++path_version_;
+  CountReplan(why);
+}
+
+bool Mission::StartLeg(LegKind kind, Point2 goal, ReplanReason why, int site) {
+  const auto route = planner_.Plan(Pos(pose_), goal);
+  if (!route) {
+    ++counters_.route_failures;
+    return false;
+  }
+  Leg leg;
+  leg.kind = kind;
+  leg.goal = goal;
+  leg.site = site;
+  leg.start_ms = now_ms_;
+  UseRoute(leg, *route, why);
+  return true;
+}
+
+bool Mission::Replan(ReplanReason why) {
+  if (leg_.kind == LegKind::kNone) return false;
+  const auto route = planner_.Plan(Pos(pose_), leg_.goal);
+  if (!route) {
+    ++counters_.route_failures;
+    AbandonLeg();
+    return false;
+  }
+  UseRoute(leg_, *route, why);
+  return true;
+}
+
+void Mission::ClearLeg() {
+  leg_ = Leg{};
+  follower_.Clear();
+}
+
+void Mission::AbandonLeg() {
+  const Leg leg = leg_;
+  ClearLeg();
+  retry_ms_ = now_ms_ + kRetryMs;
+  switch (leg.kind) {
+    case LegKind::kExplore:
+      blacklist_.push_back(leg.goal);
+      break;
+    case LegKind::kSite:
+      ++counters_.food_missed;
+      if (FoodSite* s = sites_.Find(leg.site); s != nullptr && ++s->misses >= config_.max_misses) {
+        sites_.Remove(s->id);
+      }
+      if (state_ == State::kGoToFood) NextSite(ReplanReason::kNewLeg);
+      break;
+    case LegKind::kWall:
+      reloc_tried_.push_back(leg.goal);
+      break;
+    default:
+      break;
+  }
+}
+
+bool Mission::NextExploreLeg(ReplanReason why) {
+  if (state_ == State::kExplore &&
+      (round_legs_ >= config_.round_explore_legs ||
+       Elapsed(round_explore_start_ms_) >= config_.round_explore_ms)) {
+    StartTour(why);
+    return false;
+  }
+  const planning::OccupancyView view = View();
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    frontiers_ = control::FindFrontiers(view, &coverage_, config_.explore.frontier);
+    auto target = control::ChooseFrontier(frontiers_, view, coverage_, planner_, pose_,
+                                          config_.explore, blacklist_);
+    if (target) {
+      Leg leg;
+      leg.kind = LegKind::kExplore;
+      leg.goal = target->goal;
+      leg.gain_m2 = target->gain_m2;
+      leg.start_ms = now_ms_;
+      UseRoute(leg, target->route, why);
+      return true;
+    }
+    if (state_ == State::kExplore) {
+      StartTour(why);
+      return false;
+    }
+    // Searching for the first food and nothing left unseen: look again.
+    if (attempt == 0 && (coverage_.seen_count() > 0 || !blacklist_.empty())) {
+      coverage_.Clear();
+      blacklist_.clear();
+      covered_once_ = false;
+      ++counters_.coverage_resets;
+      MarkCoverage();
+    }
+  }
+  retry_ms_ = now_ms_ + kRetryMs;
+  return false;
+}
+
+void Mission::StartRound(ReplanReason why) {
+  ClearLeg();
+  // StartRound -> explore -> tour -> nothing reachable -> StartRound: stop
+  // the cycle here and try again after a pause.
+  if (in_round_start_) {
+    retry_ms_ = now_ms_ + kRetryMs;
+    task_state_ = sites_.empty() ? State::kExploreFirst : State::kExplore;
+    Enter(task_state_);
+    return;
+  }
+  in_round_start_ = true;
+  round_legs_ = 0;
+  round_explore_start_ms_ = now_ms_;
+  if (sites_.empty()) {
+    round_started_ = false;
+    task_state_ = State::kExploreFirst;
+    Enter(State::kExploreFirst);
+  } else {
+    task_state_ = State::kExplore;
+    Enter(State::kExplore);
+  }
+  NextExploreLeg(why);
+  in_round_start_ = false;
+}
+
+void Mission::StartTour(ReplanReason why) {
+  ClearLeg();
+  task_state_ = State::kGoToFood;
+  Enter(State::kGoToFood);
+  std::vector<int> ids;
+  for (const FoodSite& s : sites_.all()) {
+    if (!s.carried) ids.push_back(s.id);
+  }
+  const Point2 here = Pos(pose_), nest = config_.nest.centre;
+  // Row 0 is the robot, column 0 the nest: the closed tour of the DP is then
+  // exactly the open walk robot -> sites -> nest.
+  std::vector<int> reachable;
+  std::vector<double> from_robot, to_nest;
+  for (int id : ids) {
+    const Point2 p = sites_.Find(id)->position;
+    const double a = planner_.Cost(here, p), b = planner_.Cost(p, nest);
+    if (a == planning::kNoPath || b == planning::kNoPath) {
+      ++counters_.food_missed;
+      continue;
+    }
+    reachable.push_back(id);
+    from_robot.push_back(a);
+    to_nest.push_back(b);
+  }
+  tour_.clear();
+  if (reachable.empty()) {
+    StartReturn(why);
+    return;
+  }
+  const size_t n = reachable.size();
+  planning::CostMatrix cost(n + 1, std::vector<double>(n + 1, 0));
+  for (size_t i = 0; i < n; ++i) {
+    cost[0][i + 1] = from_robot[i];
+    cost[i + 1][0] = to_nest[i];
+    for (size_t j = 0; j < n; ++j) {
+      if (i != j) {
+        cost[i + 1][j + 1] = planner_.Cost(sites_.Find(reachable[i])->position,
+                                           sites_.Find(reachable[j])->position);
+      }
+    }
+  }
+  const planning::Tour tour = planning::OptimalTour(cost);
+  for (int k : tour.order) tour_.push_back(reachable[static_cast<size_t>(k - 1)]);
+  NextSite(why);
+}
+
+void Mission::NextSite(ReplanReason why) {
+  while (!tour_.empty()) {
+    const int id = tour_.front();
+    tour_.erase(tour_.begin());
+    const FoodSite* s = sites_.Find(id);
+    if (s == nullptr || s->carried) continue;
+    if (StartLeg(LegKind::kSite, s->position, why, id)) return;
+    ++counters_.food_missed;
+  }
+  // Nothing to deliver (every site missed): no point going home.
+  if (sites_.carried() == 0) {
+    StartRound(why);
+    return;
+  }
+  StartReturn(why);
+}
+
+void Mission::StartReturn(ReplanReason why) {
+  ClearLeg();
+  tour_.clear();
+  task_state_ = State::kReturnToNest;
+  if (state_ != State::kReturnToNest) Enter(State::kReturnToNest);
+  if (!StartLeg(LegKind::kNest, config_.nest.centre, why)) retry_ms_ = now_ms_ + kRetryMs;
+}
+
+void Mission::StartHoming(int site) {
+  if (state_ != State::kHoming) task_state_ = state_;
+  homing_site_ = site;
+  best_light_ = ambient_.min_value();
+  best_light_at_ = Pos(pose_);
+  light_seen_ms_ = now_ms_;
+  rising_ = 0;
+  follower_.Clear();
+  Enter(State::kHoming);
+}
+
+Twist Mission::HomingTwist() {
+  const FoodSensing& fs = config_.food_sensing;
+  if (in_.has_ambient) {
+    const uint16_t v = ambient_.min_value();
+    if (v < best_light_) {
+      best_light_ = v;
+      best_light_at_ = Pos(pose_);
+    }
+    if (v < fs.detect_below) light_seen_ms_ = now_ms_;
+    if (ambient_.at_food()) {
+      StartPause(State::kPickUp, homing_site_, false);
+      return {};
+    }
+    // A new lamp that turns out to be a site already carried: not food.
+    if (homing_site_ == 0) {
+      const Point2 here = Pos(pose_);
+      const auto lamp = ambient_.lamp_estimate();
+      for (const FoodSite& site : sites_.all()) {
+        const double d = Dist(site.position, here);
+        const bool shining = lamp && Dist(site.position, *lamp) < config_.merge_radius_m &&
+                             d < config_.known_light_radius_m;
+        if (site.carried && (d < config_.merge_radius_m || shining)) {
+          ignore_.push_back({here, now_ms_ + config_.ignore_ms});
+          Resume(task_state_, ReplanReason::kNewLeg);
+          return {};
+        }
+      }
+    }
+    // Clearly past the brightest point, after getting close: the lamp is
+    // behind; take it there (a dim lamp may never read below pickup_below).
+    const int margin = std::max(15, best_light_ / 5);
+    rising_ = v > best_light_ + margin ? rising_ + 1 : 0;
+    if (best_light_ < fs.pickup_below + 40 && rising_ >= 3 &&
+        Dist(best_light_at_, Pos(pose_)) > 0.03) {
+      StartPause(State::kPickUp, homing_site_, false);
+      return {};
+    }
+  }
+  if (Elapsed(state_ms_) >= config_.homing_timeout_ms || Elapsed(light_seen_ms_) >= kLightLostMs) {
+    ignore_.push_back({best_light_at_, now_ms_ + config_.ignore_ms});
+    Resume(task_state_, ReplanReason::kNewLeg);
+    return {};
+  }
+  const auto heading = ambient_.light_heading_rad();
+  if (!heading) return {0.02, 0};
+  const double rel = control::WrapAngle(*heading - pose_.theta_rad);
+  constexpr double kTurnInPlaceRad = 0.6;
+  if (std::fabs(rel) > kTurnInPlaceRad) return {0, std::copysign(1.2, rel)};
+  return {config_.homing_m_s * (1 - 0.5 * std::fabs(rel) / kTurnInPlaceRad), 2.0 * rel};
+}
+
+void Mission::StartPause(State pause, int site, bool key_press) {
+  if (pause == State::kPickUp) {
+    if (state_ != State::kHoming && Driving()) task_state_ = state_;
+    pause_site_ = site;
+    pause_key_ = key_press;
+    // The lamp itself (not where the robot happened to cross the threshold,
+    // which depends on the direction it came from); the operator's key
+    // press means "here".
+    const auto lamp = ambient_.lamp_estimate();
+    pause_at_ = !key_press && lamp ? *lamp : Pos(pose_);
+  }
+  pause_pose_ = pose_;
+  follower_.Clear();
+  Enter(pause);
+}
+
+void Mission::FinishPickUp() {
+  FoodSite* site = pause_site_ != 0 ? sites_.Find(pause_site_) : nullptr;
+  if (site == nullptr) site = sites_.Near(pause_at_, config_.merge_radius_m);
+  const bool is_new = site == nullptr;
+  if (is_new) site = &sites_.Add(pause_at_, now_ms_);
+  if (site->carried) {  // e.g. a key press at food already on board
+    Resume(task_state_, ReplanReason::kNewLeg);
+    return;
+  }
+  if (is_new || pause_key_) {
+    site->position = pause_at_;
+  } else {  // a running mean settles the estimate instead of chasing the last one
+    constexpr double kNew = 0.3;
+    site->position = {(1 - kNew) * site->position.x_m + kNew * pause_at_.x_m,
+                      (1 - kNew) * site->position.y_m + kNew * pause_at_.y_m};
+  }
+  site->carried = true;
+  site->misses = 0;
+  ++site->pickups;
+  ++counters_.pickups;
+  out_.pick_up = PickUp{now_ms_, site->id, site->position, is_new, pause_key_};
+  const int id = site->id;
+  tour_.erase(std::remove(tour_.begin(), tour_.end(), id), tour_.end());
+  ambient_.ResetFlags();
+  if (!round_started_) {
+    round_started_ = true;
+    StartRound(ReplanReason::kFoodCollected);
+    return;
+  }
+  Resume(task_state_, ReplanReason::kFoodCollected);
+}
+
+void Mission::FinishDropOff() {
+  const int food = sites_.carried();
+  counters_.food_delivered += food;
+  ++counters_.rounds;
+  DropOff d;
+  d.t_ms = now_ms_;
+  d.pose = pause_pose_;
+  d.nest_distance_m = Dist(Pos(pause_pose_), config_.nest.centre);
+  d.food = food;
+  d.round = counters_.rounds;
+  drop_offs_.push_back(d);
+  out_.drop_off = d;
+  sites_.ReleaseAll();
+  StartRound(ReplanReason::kDropOff);
+}
+
+void Mission::StartUnstuck() {
+  unstuck_resume_ = state_;
+  const control::IrSignals s = baseline_.Signals(in_.ir);
+  const int left = s[0] + s[1] + s[2], right = s[3] + s[4] + s[5];
+  unstuck_.Start(now_ms_, in_.left_pulses, in_.right_pulses, left > right ? -1 : 1);
+  ++counters_.unstuck;
+  ++leg_.unstucks;
+  Enter(State::kUnstuck);
+}
+
+Twist Mission::UnstuckStep() {
+  const control::IrSignals s = baseline_.Signals(in_.ir);
+  const auto& stop = config_.avoidance.stop;
+  const bool rear_blocked = s[6] >= stop[6] || s[7] >= stop[7];
+  const Twist t = unstuck_.Update(now_ms_, in_.left_pulses, in_.right_pulses, rear_blocked);
+  if (unstuck_.phase() != control::UnstuckPhase::kDone) return t;
+  unstuck_.Clear();
+  if (leg_.unstucks >= config_.max_leg_unstucks && unstuck_resume_ != State::kRelocalise) {
+    AbandonLeg();
+  }
+  Resume(unstuck_resume_, ReplanReason::kUnstuck);
+  return {};
+}
+
+void Mission::StartRelocalise() {
+  reloc_resume_ = state_;
+  saved_leg_ = leg_;
+  ClearLeg();
+  ++counters_.relocalisations;
+  reloc_attempts_ = 0;
+  reloc_tried_.clear();
+  reloc_phase_ = RelocPhase::kSpin;
+  spin_left0_ = in_.left_pulses;
+  spin_right0_ = in_.right_pulses;
+  spin_start_ms_ = now_ms_;
+  Enter(State::kRelocalise);
+}
+
+std::optional<Point2> Mission::WallPlace() const {
+  const planning::CostGrid& g = planner_.costmap();
+  const auto start = g.WorldToCell(Pos(pose_));
+  if (!start || g.width() == 0) return std::nullopt;
+  const int near = std::max(1, static_cast<int>(std::ceil(config_.wall_near_m / g.resolution_m())));
+  const int w = g.width(), h = g.height();
+  std::vector<uint8_t> seen(static_cast<size_t>(w) * h, 0);
+  std::vector<planning::Cell> queue;
+  // A start inside the inflation searches from there outward as well.
+  queue.push_back(*start);
+  seen[static_cast<size_t>(start->y) * w + start->x] = 1;
+  for (size_t q = 0; q < queue.size(); ++q) {
+    const planning::Cell c = queue[q];
+    if (!g.Blocked(c)) {
+      bool by_wall = false;
+      for (int dy = -near; dy <= near && !by_wall; ++dy) {
+        for (int dx = -near; dx <= near && !by_wall; ++dx) {
+          by_wall = g.Blocked({c.x + dx, c.y + dy});
+        }
+      }
+      const Point2 p = g.CellToWorld(c);
+      bool tried = Dist(p, Pos(pose_)) < 0.05;
+      for (const Point2& t : reloc_tried_) tried |= Dist(p, t) < 0.15;
+      if (by_wall && !tried) return p;
+    }
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const planning::Cell n{c.x + dx, c.y + dy};
+        if (!g.Contains(n)) continue;
+        uint8_t& v = seen[static_cast<size_t>(n.y) * w + n.x];
+        // Walk through free cells only, unless still leaving a blocked start.
+        if (v || (g.Blocked(n) && !g.Blocked(c))) continue;
+        v = 1;
+        queue.push_back(n);
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+Twist Mission::RelocaliseStep() {
+  if (confident_ && Elapsed(confidence_since_ms_) >= config_.confident_ms) {
+    ClearLeg();
+    leg_ = saved_leg_;
+    Resume(reloc_resume_, ReplanReason::kLowConfidence);
+    return {};
+  }
+  if (reloc_phase_ == RelocPhase::kDrive) {
+    if (follower_.arrived() || leg_.kind != LegKind::kWall ||
+        Elapsed(leg_.start_ms) >= config_.leg_timeout_ms / 2) {
+      if (leg_.kind == LegKind::kWall) reloc_tried_.push_back(leg_.goal);
+      ++reloc_attempts_;
+      ClearLeg();
+      reloc_phase_ = RelocPhase::kSpin;
+      spin_left0_ = in_.left_pulses;
+      spin_right0_ = in_.right_pulses;
+      spin_start_ms_ = now_ms_;
+      return {};
+    }
+    return Follow();
+  }
+  const double dl = control::PulseDelta(in_.left_pulses, spin_left0_) * config_.drive.mm_per_pulse * 1e-3;
+  const double dr = control::PulseDelta(in_.right_pulses, spin_right0_) * config_.drive.mm_per_pulse * 1e-3;
+  const double turned = std::fabs(dr - dl) / config_.drive.wheel_base_m;
+  const double rate = config_.relocalise_spin_rad_s;
+  const uint32_t spin_timeout_ms = static_cast<uint32_t>(2 * (2 * control::kPi / rate) * 1000);
+  if (turned < 2 * control::kPi && Elapsed(spin_start_ms_) < spin_timeout_ms) return {0, rate};
+  if (reloc_attempts_ >= config_.relocalise_attempts) {
+    ++counters_.relocalise_failures;
+    ClearLeg();
+    leg_ = saved_leg_;
+    Resume(reloc_resume_, ReplanReason::kLowConfidence);
+    return {};
+  }
+  const auto place = WallPlace();
+  if (place && StartLeg(LegKind::kWall, *place, ReplanReason::kNewLeg)) {
+    reloc_phase_ = RelocPhase::kDrive;
+    return Follow();
+  }
+  if (place) reloc_tried_.push_back(*place);
+  ++reloc_attempts_;
+  spin_left0_ = in_.left_pulses;
+  spin_right0_ = in_.right_pulses;
+  spin_start_ms_ = now_ms_;
+  return {};
+}
+
+void Mission::Resume(State s, ReplanReason why) {
+  switch (s) {
+    case State::kExploreFirst:
+    case State::kExplore:
+      Enter(round_started_ ? (s == State::kExploreFirst ? State::kExplore : s) : State::kExploreFirst);
+      task_state_ = state_;
+      if (leg_.kind == LegKind::kExplore && Replan(why)) return;
+      ClearLeg();
+      NextExploreLeg(why);
+      return;
+    case State::kGoToFood:
+      StartTour(why);
+      return;
+    case State::kReturnToNest:
+      Enter(State::kReturnToNest);
+      StartReturn(why);
+      return;
+    case State::kHoming:
+      Enter(State::kHoming);
+      light_seen_ms_ = now_ms_;
+      return;
+    case State::kRelocalise:
+      Enter(State::kRelocalise);
+      if (reloc_phase_ == RelocPhase::kDrive && leg_.kind == LegKind::kWall && Replan(why)) return;
+      ClearLeg();
+      reloc_phase_ = RelocPhase::kSpin;
+      spin_left0_ = in_.left_pulses;
+      spin_right0_ = in_.right_pulses;
+      spin_start_ms_ = now_ms_;
+      return;
+    default:
+      Enter(s);
+      return;
+  }
+}
+
+}  // namespace khep::task
