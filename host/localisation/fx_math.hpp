@@ -19,7 +19,7 @@ q16_16_t Log2(uint64_t x);
 constexpr q16_16_t kLog2Zero = -(1 << 30);
 
 // 2^e for e <= 0 (Q16.16) as Q0.32, i.e. round(2^32 * 2^e), saturated to
-// 0xFFFFFFFF at e == 0; e < -32 bits gives 0. Relative error below 1e-8
+// 0xFFFFFFFF at e == 0; e < -32 bits gives 0. Relative error below 1e-7
 // (a 1025-entry table of 2^(-i/1024), linear interpolation in between).
 uint32_t Exp2Neg(q16_16_t e);
 

@@ -31,6 +31,8 @@ ParticleFilter::ParticleFilter(const FilterParams& params) : p_(params), rng_(pa
     throw std::invalid_argument("ParticleFilter: need 1 <= n_min <= n_max <= 2^18");
   if (p_.alpha_slow < 0 || p_.alpha_fast < 0 || p_.alpha_slow > 65536 || p_.alpha_fast > 65536)
     throw std::invalid_argument("ParticleFilter: alphas must be in [0, 1]");
+  if (p_.injection_max < 0 || p_.injection_max > 65535)
+    throw std::invalid_argument("ParticleFilter: injection_max must be in [0, 1)");
   if (p_.kld && (p_.kld_bin_xy_um <= 0 || p_.kld_theta_bins < 1 || p_.kld_epsilon <= 0))
     throw std::invalid_argument("ParticleFilter: bad KLD bins or epsilon");
   auto logs = [](q16_16_t a, q16_16_t* log_a, q16_16_t* log_keep) {
@@ -130,7 +132,8 @@ void ParticleFilter::RefreshWeights() {
 uint32_t ParticleFilter::InjectionProbabilityQ32() const {
   if (p_.alpha_fast == 0 || !averages_valid_ || w_fast_ >= w_slow_) return 0;
   const uint64_t keep = fx::Exp2Neg(w_fast_ - w_slow_);  // w_fast / w_slow
-  return static_cast<uint32_t>(0xFFFFFFFFu - keep);
+  const uint64_t cap = static_cast<uint64_t>(p_.injection_max) << 16;
+  return static_cast<uint32_t>(std::min<uint64_t>(0xFFFFFFFFu - keep, cap));
 }
 
 bool ParticleFilter::ResampleDue(uint32_t p_inject) const {

@@ -30,10 +30,12 @@
 //    averages of the measurement likelihood (alpha_fast, alpha_slow) and,
 //    while the short one is below the long one, each resampled particle is
 //    replaced with probability max(0, 1 - w_fast / w_slow) by a pose from
-//    the sampler. The averaged likelihood is taken relative to the sensor's
-//    best attainable value, so a reading that is merely less informative
-//    (an IR sensor near a wall) does not look like being lost. After an
-//    injection both averages restart, as in AMCL.
+//    the sampler, capped at injection_max so the weighted set can still
+//    gather around a good injected pose. The averaged likelihood is taken
+//    relative to the sensor's best attainable value, so a reading that is
+//    merely less informative (an IR sensor near a wall) does not look like
+//    being lost. AMCL instead restarts both averages after every injection
+//    (restart_after_injection), which injects only once per drop;
 //  - a pose estimate: weighted mean, circular mean heading, covariance, and
 //    a confidence flag.
 //
@@ -72,6 +74,10 @@ struct FilterParams {
   // probability reaches this (Q16.16; 0.01); below it, injection happens only
   // when the filter resamples anyway.
   q16_16_t injection_force_min = 655;
+  // Largest injection probability per resampling (Q16.16; 0.25).
+  q16_16_t injection_max = 16384;
+  // AMCL's variant: restart both averages after an injection.
+  bool restart_after_injection = false;
   // Log-weights are floored here (Q16.16, bits below the best particle).
   q16_16_t log_w_floor = -(60 << 16);
   // Confidence: position standard deviation sqrt(var x + var y) and heading
@@ -158,7 +164,7 @@ class ParticleFilter {
           st.injected++;
         }
       }
-      if (st.injected > 0) RestartAverages();
+      if (st.injected > 0 && p_.restart_after_injection) RestartAverages();
     }
     last_injected_ = st.injected;
     st.resampled = true;

@@ -1,0 +1,34 @@
+# host/localisation tests.
+#
+# Host build: CMocka unit tests against khep::localisation, plus the portable
+# bit-exactness program test_amcl_hash (label host).
+# m68k-test build (tests/CMakeLists.txt adds this folder; host/ is not
+# configured there): the filter core is compiled directly from its sources
+# (host/localisation/sources.cmake) with m68k-linux-gnu-g++, and
+# test_amcl_hash runs under qemu-m68k (label m68k). Both compare the final
+# particle-set hash with amcl_expected_hash.txt, produced on x86-64.
+if(TARGET khep::localisation)
+  set(khep_loc_lib khep::localisation)
+  set(khep_loc_label host)
+else()
+  include(${PROJECT_SOURCE_DIR}/host/localisation/sources.cmake)
+  add_library(khep_localisation_core STATIC
+    ${KHEP_LOCALISATION_SOURCES} ${KHEP_LOCALISATION_MAPPING_SOURCES})
+  target_include_directories(khep_localisation_core PUBLIC
+    ${KHEP_LOCALISATION_DIR} ${KHEP_LOCALISATION_MAPPING_DIR})
+  target_compile_features(khep_localisation_core PUBLIC cxx_std_17)
+  target_link_libraries(khep_localisation_core PUBLIC khep::fixed PRIVATE khep::warnings)
+  set(khep_loc_lib khep_localisation_core)
+  set(khep_loc_label m68k)
+endif()
+
+khep_add_test(test_amcl_hash SOURCES test_amcl_hash.cpp
+  LIBS ${khep_loc_lib} khep::check
+  ARGS host/localisation/amcl_expected_hash.txt
+  LABELS ${khep_loc_label} TIMEOUT 600)
+
+if(TARGET khep::cmocka AND TARGET khep::localisation)
+  foreach(t test_fx_math test_motion_model test_ir_beam_model test_resampler)
+    khep_add_test(${t} SOURCES ${t}.cpp LIBS khep::localisation khep::cmocka LABELS host)
+  endforeach()
+endif()

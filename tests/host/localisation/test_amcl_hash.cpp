@@ -1,0 +1,184 @@
+// Bit-exactness of the fixed-point localiser across byte orders: the same
+// integer-only scenario runs on x86-64 (label host) and under qemu-m68k
+// (label m68k), and both must print the hash of the final particle set that
+// amcl_expected_hash.txt records (produced on x86-64). Portable harness
+// (tests/support/khep_check.h): CMocka is not built for m68k.
+//
+// The scenario uses integer code only, so its inputs are identical on every
+// target: a 0.6 x 0.4 m arena at 10 mm with two boxes, a truth path of
+// straight runs and turns along the walls, odometry equal to the truth,
+// readings from the exact grid ray cast of each Khepera sensor through the
+// rnr-sdk response curve, KLD-sampling and augmented MCL switched on, and a
+// kidnap half way so injection runs too.
+//
+//   test_amcl_hash <expected-hash-file>     check (exit 1 on mismatch)
+//   test_amcl_hash --print                  print the hash only
+#include <khep/fixed.h>
+
+#include <cinttypes>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "cell_map.hpp"
+#include "khep_check.h"
+#include "localiser.hpp"
+
+namespace {
+
+namespace loc = khep::localisation;
+
+const char* g_expected_path = nullptr;
+bool g_print_only = false;
+uint64_t g_hash = 0;
+
+khep::mapping::CellMap Arena() {
+  khep::mapping::CellMap m;
+  m.width = 60;
+  m.height = 40;
+  m.resolution_um = 10000;
+  m.cells.assign(60 * 40, 0);
+  auto box = [&m](int x0, int y0, int x1, int y1) {
+    for (int y = y0; y <= y1; y++)
+      for (int x = x0; x <= x1; x++) m.cells[static_cast<size_t>(y) * 60 + x] = 100;
+  };
+  box(0, 0, 59, 1);
+  box(0, 38, 59, 39);
+  box(0, 0, 1, 39);
+  box(58, 0, 59, 39);
+  box(20, 14, 27, 19);  // two boxes break the symmetry
+  box(40, 26, 44, 37);
+  return m;
+}
+
+loc::LocaliserConfig Config() {
+  loc::LocaliserConfig c;
+  c.filter.n_min = 60;
+  c.filter.n_max = 300;
+  c.filter.seed = 20240611;
+  c.beam_map.dir_bits = 6;
+  c.start_particles = 200;
+  c.update_min_trans_um = 4000;
+  return c;
+}
+
+// Integer truth path: a list of (forward um, turn angle32) segments in
+// 5 mm / 5 deg steps.
+struct Step {
+  int32_t forward_um;
+  int32_t turn;
+};
+
+std::vector<Step> Path() {
+  const int32_t deg5 = static_cast<int32_t>(loc::Angle32FromMdeg(5000));
+  std::vector<Step> s;
+  auto run = [&s](int n, int32_t fwd, int32_t turn) {
+    for (int i = 0; i < n; i++) s.push_back({fwd, turn});
+  };
+  run(60, 5000, 0);     // 0.3 m along the bottom wall
+  run(18, 0, deg5);     // turn left 90 deg
+  run(30, 5000, 0);
+  run(18, 0, deg5);
+  run(40, 5000, 0);
+  run(9, 2000, -deg5);
+  run(30, 5000, 0);
+  return s;
+}
+
+void test_scenario_runs_and_hashes(void) {
+  const khep::mapping::CellMap map = Arena();
+  loc::Localiser l(map, Config());
+  const loc::BeamMap& bm = l.beam_map();
+  const std::vector<loc::IrSensorPose> sensors = loc::KheperaIrSensorPoses();
+  const khep::mapping::IrResponse curve;
+
+  loc::Pose truth{100000, 60000, 0};  // 100 mm right of the origin, facing +x
+  loc::Pose odom = truth;
+  l.StartAt(truth);
+  uint32_t t_ms = 0;
+  int updates = 0, injected = 0, resamples = 0;
+  const std::vector<Step> path = Path();
+  for (size_t k = 0; k < path.size(); k++) {
+    const Step& st = path[k];
+    // Move the truth and the odometry by the same step; the odometry never
+    // sees the kidnap.
+    auto advance = [&st](loc::Pose* p) {
+      p->theta += static_cast<uint32_t>(st.turn / 2);
+      p->x_um += static_cast<int32_t>((static_cast<int64_t>(st.forward_um) * angle32_cos(p->theta)) >> 30);
+      p->y_um += static_cast<int32_t>((static_cast<int64_t>(st.forward_um) * angle32_sin(p->theta)) >> 30);
+      p->theta += static_cast<uint32_t>(st.turn - st.turn / 2);
+    };
+    advance(&truth);
+    advance(&odom);
+    if (k == path.size() / 2) {  // kidnap
+      truth.x_um += 120000;
+      truth.theta += 0x20000000u;
+    }
+    uint16_t raw[8];
+    for (int j = 0; j < 8; j++) {
+      const loc::IrSensorPose& s = sensors[static_cast<size_t>(j)];
+      const int64_t c = angle32_cos(truth.theta), sn = angle32_sin(truth.theta);
+      const int32_t sx = truth.x_um + static_cast<int32_t>((c * s.x_um - sn * s.y_um) >> 30);
+      const int32_t sy = truth.y_um + static_cast<int32_t>((sn * s.x_um + c * s.y_um) >> 30);
+      const int32_t d = bm.CastExact(sx, sy, truth.theta + s.heading, 60000);
+      raw[j] = d == loc::BeamMap::kNoHit ? 20 : static_cast<uint16_t>(curve.RawAt(d));
+    }
+    t_ms += 50;
+    if (l.Update(t_ms, odom, raw, 8)) {
+      updates++;
+      injected += l.last_resample().injected;
+      resamples += l.last_resample().resampled;
+    }
+  }
+  KCHECK(updates > 100);
+  KCHECK(injected > 0);  // the kidnap exercised augmented MCL
+  printf("  resamplings %d, injected particles %d\n", resamples, injected);
+  const loc::Estimate& e = l.estimate();
+  printf("  updates %d, particles %u, estimate (%" PRId32 ", %" PRId32 ") um, truth (%" PRId32
+         ", %" PRId32 ") um, confident %d\n",
+         updates, e.particles, e.mean.x_um, e.mean.y_um, truth.x_um, truth.y_um,
+         e.confident ? 1 : 0);
+  g_hash = l.filter().Hash();
+  printf("  particle-set hash %016" PRIx64 "\n", g_hash);
+}
+
+void test_hash_matches_x86_64(void) {
+  if (g_print_only) return;
+  FILE* f = std::fopen(g_expected_path, "r");
+  KCHECK(f != nullptr);
+  if (!f) {
+    printf("  cannot open %s\n", g_expected_path);
+    return;
+  }
+  char line[128] = {0};
+  uint64_t want = 0;
+  bool found = false;
+  while (std::fgets(line, sizeof line, f)) {
+    if (line[0] == '#') continue;
+    if (std::sscanf(line, "%" SCNx64, &want) == 1) {
+      found = true;
+      break;
+    }
+  }
+  std::fclose(f);
+  KCHECK(found);
+  if (found && want != g_hash)
+    printf("  expected %016" PRIx64 ", got %016" PRIx64 "\n", want, g_hash);
+  KCHECK(found && want == g_hash);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    printf("usage: test_amcl_hash <expected-hash-file> | --print\n");
+    return 2;
+  }
+  g_print_only = std::strcmp(argv[1], "--print") == 0;
+  g_expected_path = argv[1];
+  static const struct kcheck_case cases[] = {
+      KCASE(test_scenario_runs_and_hashes),
+      KCASE(test_hash_matches_x86_64),
+  };
+  return kcheck_run("test_amcl_hash", cases, KCHECK_COUNT(cases));
+}
