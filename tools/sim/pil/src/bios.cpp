@@ -329,8 +329,9 @@ bool Bios::Boot(uint32_t entry, uint32_t stack_top, uint32_t initial_sr, uint32_
   cpu_->Restore(main.ctx);
   current_ = 0;
   now_ = start_ms;
+  // Zeros until the first RunUntil() writes the simulator's readings.
+  WriteIrBlock();
   next_refresh_ = start_ms;
-  RefreshSensors(start_ms);
   if (faulted_) {
     *err = fault_;
     return false;

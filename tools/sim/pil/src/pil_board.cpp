@@ -23,9 +23,7 @@ PilBoard::~PilBoard() = default;
 bool PilBoard::Load(const srec::Image& image, uint32_t start_ms, std::string* err) {
   bios_.reset();
   cpu_ = std::make_unique<Cpu>();
-  ticks_ = TickStats{};
-  tick_log_.clear();
-  window_open_ = false;
+  ResetTickStats();
   fault_.clear();
   if (!image.entry) {
     *err = "image has no entry address (no end record)";
@@ -103,6 +101,12 @@ bool PilBoard::RunUntil(uint32_t now_ms) {
   if (!bios_) return false;
   Account(now_ms);
   return bios_->RunUntil(now_ms);
+}
+
+void PilBoard::ResetTickStats() {
+  ticks_ = TickStats{};
+  tick_log_.clear();
+  window_open_ = false;
 }
 
 uint64_t PilBoard::TickPercentile(double p) const {

@@ -109,6 +109,8 @@ class PilBoard {
   const TickStats& tick_stats() const { return ticks_; }
   // The logged windows (oldest first, up to window_log_cap).
   const std::vector<uint32_t>& tick_log() const { return tick_log_; }
+  // Forget the windows so far; counting restarts with the next RunUntil().
+  void ResetTickStats();
   // Percentile (0..100) of the logged windows; 0 when none.
   uint64_t TickPercentile(double p) const;
   uint64_t instructions() const;
