@@ -216,7 +216,9 @@ Run RunFlash(const std::vector<std::string>& args, LoaderPeer* peer,
     }
     char buf[4096];
     ssize_t n;
-    while ((n = read(pipefd[0], buf, sizeof buf)) > 0) run.output.append(buf, static_cast<size_t>(n));
+    while ((n = read(pipefd[0], buf, sizeof buf)) > 0) {
+      run.output.append(buf, static_cast<size_t>(n));
+    }
     if (n == 0) eof = true;
     if (peer) {
       peer->Poll();
@@ -378,7 +380,8 @@ void test_bad_files_refused_before_sending(void** state) {
   }
   {
     std::vector<std::string> c = l;
-    c.insert(c.begin() + 2, khep::srec::FormatRecord(3, 0x140000, reinterpret_cast<const uint8_t*>("ab"), 2));
+    const uint8_t two[2] = {0xAB, 0xCD};
+    c.insert(c.begin() + 2, khep::srec::FormatRecord(3, 0x140000, two, 2));
     cases.push_back({"range", c, ": line 3: address out of range: 0x140000..0x140001"});
   }
   {

@@ -234,7 +234,8 @@ void test_stream_parser_errors_and_recovery(void** state) {
   (void)state;
   StreamParser p;
   // Bad checksum, then a good record.
-  StreamLog log = FeedAll(p, std::string("S1130000285F245F2212226A000424290008237C2B\n") + kGood[1]);
+  StreamLog log =
+      FeedAll(p, std::string("S1130000285F245F2212226A000424290008237C2B\n") + kGood[1]);
   assert_int_equal(log.errors.size(), 1);
   assert_int_equal(log.errors[0], Error::kBadChecksum);
   assert_int_equal(log.records.size(), 1);
