@@ -238,17 +238,27 @@ std::optional<ExploreTarget> ChooseFrontier(const std::vector<Frontier>& frontie
     const Frontier& f = frontiers[fi];
     const Point2 mid{map.origin_x_m + (f.middle.x + 0.5) * res,
                      map.origin_y_m + (f.middle.y + 0.5) * res};
+    // Along the outward normal: forward from the middle while the cells are
+    // cheap; or, for a frontier hugging a wall, back inward to the first
+    // cheap cell within half the sensing radius (the strip is seen from there).
+    const planning::CostGrid& cg = planner.costmap();
+    auto along = [&](int k) {
+      return Point2{mid.x_m + f.outward.x_m * k * res, mid.y_m + f.outward.y_m * k * res};
+    };
+    auto cheap = [&](Point2 p) {
+      const auto cell = cg.WorldToCell(p);
+      return cell && cg.at(*cell) <= params.max_goal_cost;
+    };
     std::optional<Point2> goal;
-    if (planner.Free(mid)) {
+    if (cheap(mid)) {
       goal = mid;
       const int steps = static_cast<int>(params.push_m / res);
-      for (int k = 1; k <= steps; ++k) {
-        const Point2 p{mid.x_m + f.outward.x_m * k * res, mid.y_m + f.outward.y_m * k * res};
-        if (!planner.Free(p)) break;
-        goal = p;
-      }
+      for (int k = 1; k <= steps && cheap(along(k)); ++k) goal = along(k);
     } else {
-      goal = planner.Snap(mid);
+      const int back = static_cast<int>(0.5 * params.sense_radius_m / res);
+      for (int k = 1; k <= back && !goal; ++k) {
+        if (cheap(along(-k))) goal = along(-k);
+      }
     }
     if (!goal) continue;
     bool banned = false;

@@ -19,7 +19,10 @@
 // Choice: for at most max_candidates clusters (largest first), a goal is
 // placed at the cluster cell nearest its centroid, pushed up to push_m
 // along the cluster's outward normal (from seen to unseen) while the costmap
-// stays free, so that reaching it uncovers a disc of new space. Its utility
+// stays free and no costlier than max_goal_cost, so that reaching it
+// uncovers a disc of new space; a frontier hugging a wall (its middle
+// costlier than that) gets its goal moved back inward instead, by at most
+// half the sensing radius, or is skipped. Its utility
 // is
 //     info_weight_per_m * gain_m2 - route cost_m - turn_weight_m_per_rad * |turn|
 // where gain_m2 is the open area within sense_radius_m of the goal and turn
@@ -128,6 +131,11 @@ struct ExploreParams {
   size_t max_candidates = 12;         // largest clusters evaluated (one A* each)
   double min_gain_m2 = 0.002;
   double blacklist_radius_m = 0.06;
+  // The push stops before costmap cells costlier than this (the wall cost
+  // of planning/costmap.hpp: about 19 at 1 cm beyond the inflation, 12 at
+  // 2 cm, 7 at 3 cm with the defaults), so goals keep clear of walls and a
+  // small pose error does not put them against one.
+  uint8_t max_goal_cost = 12;
   FrontierParams frontier;
 };
 

@@ -337,11 +337,20 @@ Twist Mission::Follow() {
     f = follower_.Update(pose_, current);
   }
   out_.follow = f.mode;
+  if (f.remaining_m < leg_.best_remaining_m - config_.progress_m) {
+    leg_.best_remaining_m = f.remaining_m;
+    leg_.progress_ms = now_ms_;
+  } else if (following && Elapsed(leg_.progress_ms) >= config_.progress_ms) {
+    StartUnstuck();
+    return {};
+  }
   return f.twist;
 }
 
 void Mission::UseRoute(const Leg& leg, const control::Route& route, ReplanReason why) {
   leg_ = leg;
+  leg_.best_remaining_m = 1e9;
+  leg_.progress_ms = now_ms_;
   follower_.SetPath(route.points);
   ++path_version_;
   CountReplan(why);

@@ -56,9 +56,10 @@
 //
 // Safety layers in every driving state: reactive IR avoidance overrides the
 // follower near obstacles (control/avoidance.hpp); a stall (wheels driven,
-// encoders still) or saturated front IR starts kUnstuck (back off, turn,
-// replan; control/unstuck.hpp); every command passes the speed and
-// acceleration limiter (control/drive.hpp).
+// encoders still), saturated front IR, or no progress along the leg for
+// progress_ms starts kUnstuck (back off, turn, replan; control/unstuck.hpp;
+// a leg that needs it max_leg_unstucks times is given up); every command
+// passes the speed and acceleration limiter (control/drive.hpp).
 #pragma once
 
 #include <array>
@@ -220,6 +221,12 @@ struct MissionConfig {
   int relocalise_attempts = 4;     // wall places tried before giving up
   double wall_near_m = 0.015;      // a relocalisation place: free cell this close to the inflation
   int max_leg_unstucks = 4;        // unstuck this often on one leg: abandon the leg
+  // No progress: when the path length left on a leg has not shrunk by
+  // progress_m for progress_ms (wedged against a wall the pose estimate
+  // does not know about, avoidance and follower undoing each other), the
+  // unstuck manoeuvre runs as for a stall.
+  double progress_m = 0.02;
+  uint32_t progress_ms = 6000;
   bool coverage_needs_confidence = true;
 };
 
@@ -256,6 +263,8 @@ class Mission {
     double gain_m2 = 0;     // kExplore: open area at the goal when chosen
     uint32_t start_ms = 0;
     int unstucks = 0;
+    double best_remaining_m = 1e9;  // progress watchdog
+    uint32_t progress_ms = 0;       // robot time of the last progress
   };
   enum class RelocPhase : uint8_t { kSpin, kDrive };
   struct IgnoreZone {
