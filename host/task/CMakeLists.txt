@@ -2,6 +2,7 @@
 # sites) on top of khep::control and khep::planning's tour optimiser.
 add_library(khep_task STATIC
   food.cpp
+  round_order.cpp
   mission.cpp)
 add_library(khep::task ALIAS khep_task)
 target_include_directories(khep_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

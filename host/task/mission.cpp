@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "round_order.hpp"
 #include "tour.hpp"
 
 namespace khep::task {
@@ -483,8 +484,6 @@ void Mission::StartTour(ReplanReason why) {
     if (!s.carried) ids.push_back(s.id);
   }
   const Point2 here = Pos(pose_), nest = config_.nest.centre;
-  // Row 0 is the robot, column 0 the nest: the closed tour of the DP is then
-  // exactly the open walk robot -> sites -> nest.
   std::vector<int> reachable;
   std::vector<double> from_robot, to_nest;
   for (int id : ids) {
@@ -504,19 +503,17 @@ void Mission::StartTour(ReplanReason why) {
     return;
   }
   const size_t n = reachable.size();
-  planning::CostMatrix cost(n + 1, std::vector<double>(n + 1, 0));
+  planning::CostMatrix between(n, std::vector<double>(n, 0));
   for (size_t i = 0; i < n; ++i) {
-    cost[0][i + 1] = from_robot[i];
-    cost[i + 1][0] = to_nest[i];
     for (size_t j = 0; j < n; ++j) {
       if (i != j) {
-        cost[i + 1][j + 1] = planner_.Cost(sites_.Find(reachable[i])->position,
-                                           sites_.Find(reachable[j])->position);
+        between[i][j] = planner_.Cost(sites_.Find(reachable[i])->position,
+                                      sites_.Find(reachable[j])->position);
       }
     }
   }
-  const planning::Tour tour = planning::OptimalTour(cost);
-  for (int k : tour.order) tour_.push_back(reachable[static_cast<size_t>(k - 1)]);
+  const RoundOrder order = PlanRoundOrder(from_robot, to_nest, between);
+  for (int k : order.order) tour_.push_back(reachable[static_cast<size_t>(k)]);
   NextSite(why);
 }
 

@@ -7,6 +7,18 @@
 //     send SET_SPEED(out.wheels.left, out.wheels.right);
 //     log / print out.state_name, out.counters, out.drop_off, ...
 //
+// Wiring notes for khepd:
+//   - call Step() once per TELEMETRY frame (50 Hz), with that frame's t_ms;
+//   - estimate.pose must be current at t_ms: the localiser only updates
+//     after some motion, so pass its last estimate composed with the
+//     odometry since then (map_from_odom * odom_now), not the stale pose;
+//   - has_ambient/ambient: the latest AMBIENT frame, once (10 Hz);
+//   - key_press: true for one step per space bar press;
+//   - config.nest.centre from the world file (sim) or the khepd config,
+//     config.drive from the robot constants in use (mm_per_pulse, base);
+//   - send out.wheels as SET_SPEED every step, even when unchanged (the
+//     firmware watchdog stops the wheels after 500 ms without a frame).
+//
 // Step() is deterministic and does no I/O: it reads only its Inputs (robot
 // time from the firmware timestamps, never the wall clock) and its own
 // state, so a replayed .klog gives the same wheel commands bit for bit. It
@@ -30,8 +42,8 @@
 //   5. kGoToFood: visit every known uncollected site in the order that
 //      minimises the round's path length: an exact Held-Karp tour
 //      (planning/tour.hpp) over A* route costs, open from the robot's
-//      position and closed at the nest (row 0 of the cost matrix is the robot,
-//      column 0 the nest: an asymmetric matrix gives the open path exactly).
+//      position and ending at the nest (round_order.hpp). The order is
+//      rebuilt from wherever the robot is after every pick-up.
 //      On arrival the lamp must be seen, else the site counts a miss and is
 //      forgotten after max_misses.
 //   6. kReturnToNest: route to the nest centre, final approach within the
