@@ -193,7 +193,6 @@ template <typename OpenList>
 int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
                        const AStarOptions& options, OpenList& open_list,
                        PlanResult* r) {
-  using internal::ScanStop;
   if (jump_closed_.size() != grid.padded_size()) {
     jump_closed_.assign(grid.padded_size(), 0);
     jump_via_.assign(grid.padded_size(), 0);
@@ -213,27 +212,38 @@ int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
   const int stride = grid.stride();
   const uint64_t* rows = grid.row_bits();
   const uint64_t* cols = grid.col_bits();
-  const int rw = grid.row_words(), cw = grid.col_words();
+  const uint64_t* stop_e = grid.stop_bits(CostGrid::kEast);
+  const uint64_t* stop_w = grid.stop_bits(CostGrid::kWest);
+  const uint64_t* stop_n = grid.stop_bits(CostGrid::kNorth);
+  const uint64_t* stop_s = grid.stop_bits(CostGrid::kSouth);
+  const long rw = grid.row_words(), cw = grid.col_words();
   const int gx = goal.x + 1, gy = goal.y + 1;  // padded coordinates
   const uint32_t goal_index = static_cast<uint32_t>(grid.Index(goal.x, goal.y));
   const uint32_t start_index = static_cast<uint32_t>(grid.Index(start.x, start.y));
-  auto passable = [&](int x, int y) { return internal::Passable(rows, rw, x, y); };
+  auto passable = [&](int x, int y) { return internal::Bit(rows + y * rw, x); };
   // Straight jump from (x, y) along x (dx = +-1): the x of the jump point
   // (a cell with a forced neighbour, or the goal), or -1.
   auto jump_x = [&](int x, int y, int dx) -> int {
-    const uint64_t* line = rows + static_cast<long>(y) * rw;
-    const ScanStop s = dx > 0 ? internal::ScanForward(line, line + rw, line - rw, x)
-                              : internal::ScanBackward(line, line + rw, line - rw, x, rw);
-    if (y == gy && (dx > 0 ? gx > x && gx <= s.pos : gx < x && gx >= s.pos)) return gx;
-    return s.jump ? s.pos : -1;
+    if (dx > 0) {
+      const int s = internal::NextStop(stop_e + y * rw, x);
+      if (y == gy && gx > x && gx <= s) return gx;
+      return internal::Bit(rows + y * rw, s) ? s : -1;
+    }
+    const int s = internal::PrevStop(stop_w + y * rw, x);
+    if (y == gy && gx < x && gx >= s) return gx;
+    return internal::Bit(rows + y * rw, s) ? s : -1;
   };
   auto jump_y = [&](int x, int y, int dy) -> int {
-    const uint64_t* line = cols + static_cast<long>(x) * cw;
-    const ScanStop s = dy > 0 ? internal::ScanForward(line, line + cw, line - cw, y)
-                              : internal::ScanBackward(line, line + cw, line - cw, y, cw);
-    if (x == gx && (dy > 0 ? gy > y && gy <= s.pos : gy < y && gy >= s.pos)) return gy;
-    return s.jump ? s.pos : -1;
+    if (dy > 0) {
+      const int s = internal::NextStop(stop_n + x * cw, y);
+      if (x == gx && gy > y && gy <= s) return gy;
+      return internal::Bit(cols + x * cw, s) ? s : -1;
+    }
+    const int s = internal::PrevStop(stop_s + x * cw, y);
+    if (x == gx && gy < y && gy >= s) return gy;
+    return internal::Bit(cols + x * cw, s) ? s : -1;
   };
+
   uint64_t cur_g = 0, cur_f = 0;
   auto relax = [&](int x, int y, int dir, uint64_t cost) {
     const uint32_t ni = static_cast<uint32_t>(y * stride + x);

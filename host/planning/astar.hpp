@@ -33,24 +33,25 @@
 // Jump point search (Harabor and Grastien, "Online Graph Pruning for
 // Pathfinding on Grid Maps", AAAI 2011), in the no-corner-cutting form of
 // their "Improving Jump Point Search" (ICAPS 2014), with straight jumps
-// scanned 64 cells at a time over the CostGrid's passability bitsets: on a
-// grid without cell costs the search expands only jump points and returns a
-// path of the same, optimal, cost (possibly another path of equal cost).
-// With no corner cutting a straight move to n has a forced neighbour on side
-// s when the cell beside n's parent on that side is blocked and the cell
-// beside n is free; a diagonal move has none.
+// scanned 64 cells at a time over the CostGrid's passability bitsets and
+// diagonal jump points expanded in place (that paper's intermediate
+// pruning): on a grid without cell costs the search expands only jump points
+// and returns a path of the same, optimal, cost (possibly another path of
+// equal cost). With no corner cutting a straight move to n has a forced
+// neighbour on side s when the cell beside n's parent on that side is
+// blocked and the cell beside n is free; a diagonal move has none.
 //
 // Implementation: compact per-cell state with generation stamps, so a new
 // query does not clear memory (cell by cell: one 64-bit word holding g in 48
-// bits, the move that reached the cell and the stamp; jump search: a 1-byte
-// closed stamp, see below; the state must stay in cache, and 16 bytes per
-// cell of a 1000 x 1000 grid did not), the CostGrid's blocked ring instead of
-// bounds tests, and an open
-// list with lazy deletion (a re-pushed node's stale entries are skipped on
-// pop): a radix heap when the keys are monotone (weight <= 1, consistent
-// heuristic), else a binary heap; both serve equal f last-in first-out
-// (internal/open_list.hpp). No allocation per node; the open list and the
-// state grow once and are reused.
+// bits, the move that reached the cell and the stamp; jump search: 1-byte
+// stamps, with g and direction carried by the open list entries); the state
+// must stay in cache (16 bytes per cell of a 1000 x 1000 grid did not, and
+// cost 3x). The CostGrid's blocked ring replaces bounds tests. Open lists
+// (internal/open_list.hpp) use lazy deletion (a re-pushed node's stale
+// entries are skipped on pop) and serve equal f newest first: a radix heap
+// for monotone keys with cell costs, FIFO rings per f increment for jump
+// search at weight <= 1, a binary heap for weight > 1 (inconsistent keys).
+// No allocation per node; open lists and state grow once and are reused.
 #pragma once
 
 #include <cstddef>

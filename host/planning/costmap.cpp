@@ -13,12 +13,81 @@ CostGrid::CostGrid(int width, int height, double resolution_m, uint8_t fill,
       origin_x_m_(origin_x_m),
       origin_y_m_(origin_y_m),
       origin_yaw_rad_(origin_yaw_rad),
-      cells_(static_cast<size_t>(width_ + 2) * (height_ + 2), kLethal),
-      row_bits_(static_cast<size_t>(row_words()) * (height_ + 2), 0),
-      col_bits_(static_cast<size_t>(col_words()) * (width_ + 2), 0) {
-  if (fill == kLethal) return;
+      cells_(static_cast<size_t>(width_ + 2) * (height_ + 2), kLethal) {
   for (int iy = 0; iy < height_; ++iy) {
-    for (int ix = 0; ix < width_; ++ix) set(ix, iy, fill);
+    std::fill_n(cells_.begin() + Index(0, iy), width_, fill);
+  }
+  costly_cells_ = fill > 0 && fill < kInflated ? static_cast<size_t>(width_) * height_ : 0;
+  RebuildBits();
+}
+
+void CostGrid::Assign(const std::vector<uint8_t>& values) {
+  if (values.size() != static_cast<size_t>(width_) * height_) return;
+  costly_cells_ = 0;
+  for (int iy = 0; iy < height_; ++iy) {
+    const uint8_t* src = values.data() + static_cast<size_t>(iy) * width_;
+    std::copy_n(src, width_, cells_.begin() + Index(0, iy));
+    for (int ix = 0; ix < width_; ++ix) costly_cells_ += src[ix] > 0 && src[ix] < kInflated;
+  }
+  RebuildBits();
+}
+
+// Stop bit h of padded cell (px, py), from the cells (costmap.hpp).
+void CostGrid::UpdateStopBit(int h, int px, int py) {
+  const bool row = h == kEast || h == kWest;
+  const int line = row ? py : px, pos = row ? px : py;
+  const int last = row ? height_ + 1 : width_ + 1;
+  if (line <= 0 || line >= last) return;  // ring lines stay all ones
+  const int back = h == kEast || h == kNorth ? -1 : 1;
+  bool stop = !P(px, py);
+  for (int side = -1; side <= 1 && !stop; side += 2) {
+    const int sx = row ? px : px + side, sy = row ? py + side : py;
+    const int bx = row ? px + back : sx, by = row ? sy : py + back;
+    const bool behind_ok = bx >= 0 && by >= 0 && bx <= width_ + 1 && by <= height_ + 1 && P(bx, by);
+    stop = P(sx, sy) && !behind_ok;
+  }
+  const int words = row ? row_words() : col_words();
+  uint64_t& w = stop_[h][static_cast<size_t>(line) * words + pos / 64];
+  const uint64_t bit = uint64_t{1} << (pos & 63);
+  w = stop ? (w | bit) : (w & ~bit);
+}
+
+void CostGrid::RebuildBits() {
+  const int rw = row_words(), cw = col_words(), pw = width_ + 2, ph = height_ + 2;
+  row_bits_.assign(static_cast<size_t>(rw) * ph, 0);
+  col_bits_.assign(static_cast<size_t>(cw) * pw, 0);
+  for (int py = 0; py < ph; ++py) {
+    for (int px = 0; px < pw; ++px) {
+      if (!P(px, py)) continue;
+      row_bits_[static_cast<size_t>(py) * rw + px / 64] |= uint64_t{1} << (px & 63);
+      col_bits_[static_cast<size_t>(px) * cw + py / 64] |= uint64_t{1} << (py & 63);
+    }
+  }
+  // Word-parallel stop masks; tail bits are ones (beyond the ring anyway).
+  for (int h = 0; h < 4; ++h) {
+    const bool row = h == kEast || h == kWest;
+    const int words = row ? rw : cw, lines = row ? ph : pw;
+    const std::vector<uint64_t>& bits = row ? row_bits_ : col_bits_;
+    std::vector<uint64_t>& stop = stop_[h];
+    stop.assign(static_cast<size_t>(words) * lines, ~uint64_t{0});
+    const bool forward = h == kEast || h == kNorth;
+    for (int l = 1; l + 1 < lines; ++l) {
+      const uint64_t* self = bits.data() + static_cast<size_t>(l) * words;
+      const uint64_t* a = self + words;  // the lines on either side
+      const uint64_t* b = self - words;
+      for (int k = 0; k < words; ++k) {
+        // behind(c) = side(c - 1) moving forward, side(c + 1) moving back.
+        uint64_t ba, bb;
+        if (forward) {
+          ba = a[k] << 1 | (k > 0 ? a[k - 1] >> 63 : 0);
+          bb = b[k] << 1 | (k > 0 ? b[k - 1] >> 63 : 0);
+        } else {
+          ba = a[k] >> 1 | (k + 1 < words ? a[k + 1] << 63 : 0);
+          bb = b[k] >> 1 | (k + 1 < words ? b[k + 1] << 63 : 0);
+        }
+        stop[static_cast<size_t>(l) * words + k] = ~self[k] | (a[k] & ~ba) | (b[k] & ~bb);
+      }
+    }
   }
 }
 
@@ -27,17 +96,23 @@ void CostGrid::set(int ix, int iy, uint8_t v) {
   uint8_t& cell = cells_[Index(ix, iy)];
   costly_cells_ -= cell > 0 && cell < kInflated;
   costly_cells_ += v > 0 && v < kInflated;
+  const bool was = cell < kInflated, now = v < kInflated;
   cell = v;
+  if (was == now) return;
   const int px = ix + 1, py = iy + 1;
   uint64_t& rw = row_bits_[static_cast<size_t>(py) * row_words() + px / 64];
   uint64_t& cw = col_bits_[static_cast<size_t>(px) * col_words() + py / 64];
   const uint64_t rb = uint64_t{1} << (px & 63), cb = uint64_t{1} << (py & 63);
-  if (v < kInflated) {
-    rw |= rb;
-    cw |= cb;
-  } else {
-    rw &= ~rb;
-    cw &= ~cb;
+  rw = now ? (rw | rb) : (rw & ~rb);
+  cw = now ? (cw | cb) : (cw & ~cb);
+  // Every stop bit that reads this cell: itself, and its neighbours in the
+  // lines beside it (as the side cell, or as the cell behind a side cell).
+  for (int d = -1; d <= 1; ++d) {
+    for (int e = -1; e <= 1; ++e) {
+      const int x = px + d, y = py + e;
+      if (x < 0 || y < 0 || x > width_ + 1 || y > height_ + 1) continue;
+      for (int h = 0; h < 4; ++h) UpdateStopBit(h, x, y);
+    }
   }
 }
 
@@ -203,8 +278,7 @@ CostGrid BuildCostmap(const OccupancyView& map, const CostmapOptions& o) {
   const double range_cells = o.wall_cost_range_m / res_m;
   const double decay_cells = o.wall_cost_decay_m / res_m;
   const double cost0 = o.wall_cost_max * (1 << kCostUnitShift);
-  CostGrid grid(w, h, res_m, 0, map.origin_x_m, map.origin_y_m,
-                map.origin_yaw_rad);
+  std::vector<uint8_t> values(static_cast<size_t>(w) * h, 0);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const size_t i = static_cast<size_t>(y) * w + x;
@@ -224,9 +298,12 @@ CostGrid BuildCostmap(const OccupancyView& map, const CostmapOptions& o) {
           v = std::max<uint8_t>(v, static_cast<uint8_t>(cr));
         }
       }
-      grid.set(x, y, v);
+      values[i] = v;
     }
   }
+  CostGrid grid(w, h, res_m, 0, map.origin_x_m, map.origin_y_m,
+                map.origin_yaw_rad);
+  grid.Assign(values);
   return grid;
 }
 

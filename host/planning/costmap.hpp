@@ -112,17 +112,36 @@ class CostGrid {
   int col_words() const { return (height_ + 2 + 63) / 64; }
   const uint64_t* row_bits() const { return row_bits_.data(); }
   const uint64_t* col_bits() const { return col_bits_.data(); }
+  // Where a straight jump must stop, per direction, in the same layouts
+  // (rows for kEast / kWest, columns for kNorth / kSouth): bit set when the
+  // cell is blocked, or when a cell beside it (up or down for a row, left or
+  // right for a column) is passable while the one behind that is blocked, so
+  // the cell has a forced neighbour for a move in that direction. Rows 0
+  // and height + 1 (columns 0 and width + 1) are all ones.
+  enum Heading { kEast = 0, kWest = 1, kNorth = 2, kSouth = 3 };
+  const uint64_t* stop_bits(Heading h) const { return stop_[h].data(); }
   // Passable cells with a cost above 0. When 0, every move costs its length
   // alone and the planner may use jump point search.
   size_t costly_cells() const { return costly_cells_; }
+
+  // Replace every cell at once (width * height values, row 0 = bottom);
+  // faster than set() cell by cell. Ignored if the size is wrong.
+  void Assign(const std::vector<uint8_t>& values);
 
  private:
   int width_ = 0, height_ = 0;
   double resolution_m_ = 0;
   double origin_x_m_ = 0, origin_y_m_ = 0, origin_yaw_rad_ = 0;
   std::vector<uint8_t> cells_;
+  bool P(int px, int py) const {  // padded passability, from the cells
+    return cells_[static_cast<size_t>(py) * stride() + px] < kInflated;
+  }
+  void UpdateStopBit(int h, int px, int py);
+  void RebuildBits();
+
   std::vector<uint64_t> row_bits_;
   std::vector<uint64_t> col_bits_;
+  std::vector<uint64_t> stop_[4];
   size_t costly_cells_ = 0;
 };
 

@@ -239,6 +239,50 @@ void test_frames_and_nearest_free(void** state) {
   assert_true((g.col_bits()[px * g.col_words() + py / 64] >> (py & 63)) & 1);
 }
 
+// The jump search's bitsets kept up by set() one cell at a time equal the
+// bulk rebuild of Assign(), and mean what costmap.hpp says.
+void test_bitsets_incremental_equals_bulk(void** state) {
+  (void)state;
+  std::mt19937 rng(21);
+  for (int n = 0; n < 20; ++n) {
+    const int w = 1 + static_cast<int>(rng() % 140), h = 1 + static_cast<int>(rng() % 90);
+    CostGrid inc(w, h, 0.01);
+    std::vector<uint8_t> values(static_cast<size_t>(w) * h, 0);
+    for (int k = 0; k < 3 * w * h; ++k) {  // sets, clears and overwrites
+      const int x = static_cast<int>(rng() % w), y = static_cast<int>(rng() % h);
+      const uint8_t v = rng() % 3 == 0 ? kLethal : rng() % 5 == 0 ? kInflated : static_cast<uint8_t>(rng() % 40);
+      inc.set(x, y, v);
+      values[y * w + x] = v;
+    }
+    CostGrid bulk(w, h, 0.01);
+    bulk.Assign(values);
+    assert_int_equal(inc.costly_cells(), bulk.costly_cells());
+    const size_t row_n = static_cast<size_t>(inc.row_words()) * (h + 2);
+    const size_t col_n = static_cast<size_t>(inc.col_words()) * (w + 2);
+    for (size_t i = 0; i < row_n; ++i) {
+      assert_int_equal(inc.row_bits()[i], bulk.row_bits()[i]);
+      assert_int_equal(inc.stop_bits(CostGrid::kEast)[i], bulk.stop_bits(CostGrid::kEast)[i]);
+      assert_int_equal(inc.stop_bits(CostGrid::kWest)[i], bulk.stop_bits(CostGrid::kWest)[i]);
+    }
+    for (size_t i = 0; i < col_n; ++i) {
+      assert_int_equal(inc.col_bits()[i], bulk.col_bits()[i]);
+      assert_int_equal(inc.stop_bits(CostGrid::kNorth)[i], bulk.stop_bits(CostGrid::kNorth)[i]);
+      assert_int_equal(inc.stop_bits(CostGrid::kSouth)[i], bulk.stop_bits(CostGrid::kSouth)[i]);
+    }
+    // The meaning, cell by cell, for an interior row: east stop bit of
+    // padded (px, py) = blocked, or a side free with the cell behind it blocked.
+    auto free = [&](int px, int py) { return bulk.at(px - 1, py - 1) < kInflated; };
+    for (int py = 1; py <= h; ++py) {
+      for (int px = 0; px <= w + 1; ++px) {
+        bool want = !free(px, py);
+        for (int s = -1; s <= 1; s += 2) want = want || (free(px, py + s) && !free(px - 1, py + s));
+        const uint64_t* line = bulk.stop_bits(CostGrid::kEast) + static_cast<size_t>(py) * bulk.row_words();
+        assert_int_equal((line[px / 64] >> (px & 63)) & 1, want);
+      }
+    }
+  }
+}
+
 // A map written by the mapping module and read back through LoadMapYaml
 // gives the costmap of the in-memory map.
 void test_from_map_file(void** state) {
@@ -281,6 +325,7 @@ int main(void) {
       cmocka_unit_test(test_unknown_cells),
       cmocka_unit_test(test_downsampling_keeps_obstacles),
       cmocka_unit_test(test_frames_and_nearest_free),
+      cmocka_unit_test(test_bitsets_incremental_equals_bulk),
       cmocka_unit_test(test_from_map_file),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
