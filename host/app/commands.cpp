@@ -229,6 +229,8 @@ int RunCommand(const RunOptions& o) {
       args.push_back("--protocol");
       args.push_back("stock");
     }
+    args.push_back("--baud");  // the simulator paces its line at this rate
+    args.push_back(std::to_string(config.baud));
     if (!sim.Start(exe, args, out + "/khep-sim.log", &error) ||
         !sim.WaitForPath(port, 10000, &error)) {
       std::cerr << "khepd: " << error << " (see " << out << "/khep-sim.log)\n";
@@ -293,6 +295,15 @@ int RunCommand(const RunOptions& o) {
       if (!std::holds_alternative<link::Received>(*ev)) {
         if (tty) std::cout << "\n";
         std::cout << "khepd: " << link::ToString(*ev) << "\n" << std::flush;
+      }
+      const auto* up = std::get_if<link::SessionUp>(&*ev);
+      if (up && up->protocol == link::Protocol::kBinary &&
+          (up->info.wheel_base_um != config.wheel_base_um ||
+           up->info.pulse_nm != config.pulse_nm)) {
+        std::cout << "khepd: note: the firmware integrates with wheel_base " << up->info.wheel_base_um
+                  << " um, pulse " << up->info.pulse_nm << " nm; host dead reckoning uses "
+                  << config.wheel_base_um << " um, " << config.pulse_nm << " nm (from "
+                  << config.robot_source << ")\n";
       }
     }
     uint64_t host_ms = (io::MonotonicUs() - epoch_us) / 1000u;

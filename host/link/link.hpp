@@ -123,7 +123,8 @@ class LinkInterface {
   virtual bool Send(const Message& m) = 0;
 
   // Stops the wheels before exit: STOP(SHUTDOWN) until acknowledged, or
-  // D,0,0 until answered, within timeout_ms. True when confirmed.
+  // D,0,0 until answered, within timeout_ms. True when confirmed. A binary
+  // link then asks for the firmware's STATS, so they end up in the log.
   virtual bool StopWheels(int timeout_ms) = 0;
 
   // True when no more events will come (replay exhausted, or a fatal

@@ -378,6 +378,10 @@ void SerialLink::OnFrame(const ::khep_frame& f, uint64_t now) {
     }
     return;
   }
+  if (std::holds_alternative<::khep_stats>(*m)) {
+    got_fw_stats_ = true;
+    return;
+  }
   if (const auto* pong = std::get_if<::khep_pong>(&*m)) {
     for (auto it = pings_.begin(); it != pings_.end(); ++it) {
       if (it->first == pong->token) {
@@ -398,11 +402,16 @@ void SerialLink::BinaryTick(uint64_t now) {
   const uint32_t period = info_.period_ms ? info_.period_ms : 20u;
   for (size_t i = 0; i < pending_.size();) {
     Pending& p = pending_[i];
+    // Plus four longest frames' time on the line: at 9600 baud the ACK may
+    // queue behind telemetry in the firmware's TX ring.
+    const uint64_t line_us = 4u * KHEP_MAX_FRAME * 1000000u /
+                             static_cast<uint64_t>(io::BytesPerSecond8N2(opt_.baud));
     bool host_late = now - p.sent_us >=
-                     static_cast<uint64_t>(opt_.ack_timeout_ms) * 1000u;
+                     static_cast<uint64_t>(opt_.ack_timeout_ms) * 1000u + line_us;
     bool robot_late = have_robot_t_ &&
                       robot_t_ms_ - p.sent_robot_t_ms >=
-                          static_cast<uint32_t>(opt_.ack_timeout_ms) + 2u * period;
+                          static_cast<uint32_t>(opt_.ack_timeout_ms) + 2u * period +
+                              static_cast<uint32_t>(line_us / 1000u);
     if (!host_late && !robot_late) {
       i++;
       continue;
@@ -708,6 +717,18 @@ bool SerialLink::StopWheels(int timeout_ms) {
     }
     Poll(5);
     events_.clear();  // the daemon is exiting: events are in the log
+  }
+  if (state_ == State::kUp && attempt_ == Protocol::kBinary) {
+    // The firmware's own link counters, for the log (khepd log info).
+    got_fw_stats_ = false;
+    ::khep_request req{};
+    req.what = KHEP_REQUEST_STATS;
+    SendFrame(Message(req), Now());
+    uint64_t until = Now() + 200000u;
+    while (!got_fw_stats_ && state_ == State::kUp && Now() < until) {
+      Poll(5);
+      events_.clear();
+    }
   }
   Emit(MakeShutdownRecord(stop_confirmed_ ? ShutdownPhase::kConfirmed
                                          : ShutdownPhase::kUnconfirmed));

@@ -56,7 +56,8 @@ struct SerialLinkOptions {
   int handshake_timeout_ms = 300;  // wait per HELLO or B attempt
   int handshake_tries = 2;       // attempts per protocol before auto switches
   int heartbeat_ms = 200;        // PING after this long without sending
-  int ack_timeout_ms = 100;      // host time; robot time adds 2 periods
+  int ack_timeout_ms = 100;      // plus 4 frames' line time (host time);
+                                 // robot time adds 2 telemetry periods
   int max_retries = 3;           // resends before a command is given up
   int silence_ms = 1000;         // no valid frame or line: session over
   int reopen_min_ms = 50;        // first reopen delay after a port failure
@@ -174,6 +175,7 @@ class SerialLink final : public LinkInterface {
   uint32_t ping_token_ = 0;
   std::deque<std::pair<uint32_t, uint64_t>> pings_;  // token, sent_us
   bool stop_confirmed_ = false;
+  bool got_fw_stats_ = false;
 
   // stock driver
   std::string line_;

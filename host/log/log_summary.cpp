@@ -15,8 +15,29 @@ struct Segment {
   uint32_t first_t = 0;
   uint32_t last_t = 0;
   uint64_t count = 0;
-  uint32_t period_ms = 0;  // from INFO; 0 = unknown
+  std::map<uint32_t, uint64_t> intervals;  // robot-time gap -> how often
 };
+
+// Frames missing in a segment: the period is its most common interval
+// (SET_STREAM may change it mid-run; earlier, shorter gaps then count as
+// nothing missing), and a gap of k periods lost k - 1 frames.
+uint64_t Missing(const Segment& seg) {
+  uint32_t period = 0;
+  uint64_t best = 0;
+  for (const auto& [dt, n] : seg.intervals) {
+    if (n > best && dt > 0) {
+      best = n;
+      period = dt;
+    }
+  }
+  uint64_t missing = 0;
+  for (const auto& [dt, n] : seg.intervals) {
+    if (period && dt > period + period / 2) {
+      missing += n * ((dt + period / 2) / period - 1);
+    }
+  }
+  return missing;
+}
 
 }  // namespace
 
@@ -37,11 +58,10 @@ LogSummary Summarise(KlogReader& reader) {
   auto close_segment = [&]() {
     if (seg.open && seg.count > 0) {
       s.telemetry_span_ms += seg.last_t - seg.first_t;
+      s.telemetry_missing += Missing(seg);
       s.segments++;
     }
-    uint32_t period = seg.period_ms;
     seg = Segment{};
-    seg.period_ms = period;
   };
 
   while (std::optional<link::Record> r = reader.Next()) {
@@ -102,12 +122,14 @@ LogSummary Summarise(KlogReader& reader) {
       s.gap_ms_total += up->gap_ms;
       if (up->gap_ms > s.max_gap_ms) s.max_gap_ms = up->gap_ms;
       (up->protocol == link::Protocol::kStock ? saw_stock : saw_binary) = true;
-      seg.period_ms = up->protocol == link::Protocol::kBinary ? up->info.period_ms : 0;
     } else if (std::holds_alternative<link::SessionDown>(*e)) {
       close_segment();
       s.disconnects++;
     } else if (const auto* rx = std::get_if<link::Received>(&*e)) {
-      if (const auto* f = std::get_if<::khep_fault>(&rx->message)) {
+      if (const auto* st = std::get_if<::khep_stats>(&rx->message)) {
+        s.has_fw_stats = true;
+        s.fw_stats = *st;
+      } else if (const auto* f = std::get_if<::khep_fault>(&rx->message)) {
         s.faults++;
         if (f->code == KHEP_FAULT_WATCHDOG) s.watchdog_faults++;
       } else if (const auto* tel = std::get_if<::khep_telemetry>(&rx->message)) {
@@ -118,11 +140,8 @@ LogSummary Summarise(KlogReader& reader) {
         if (!seg.open) {
           seg.open = true;
           seg.first_t = tel->t_ms;
-        } else if (seg.period_ms && !rx->stock) {
-          uint32_t dt = tel->t_ms - seg.last_t;
-          if (dt > seg.period_ms + seg.period_ms / 2) {
-            s.telemetry_missing += (dt + seg.period_ms / 2) / seg.period_ms - 1;
-          }
+        } else if (!rx->stock) {  // stock: host time, no fixed period
+          seg.intervals[tel->t_ms - seg.last_t]++;
         }
         seg.last_t = tel->t_ms;
         seg.count++;
@@ -187,6 +206,13 @@ std::string FormatSummary(const LogSummary& s) {
   out << "  faults: " << s.faults << " (watchdog " << s.watchdog_faults << ")\n";
   out << "  log_torn_tail_bytes: " << s.damage.torn_tail_bytes << "\n";
   out << "  log_corrupt_records: " << s.damage.corrupt_records << "\n";
+  if (s.has_fw_stats) {
+    const ::khep_stats& f = s.fw_stats;
+    out << "firmware_link: rx_ok " << f.rx_ok << ", crc " << f.rx_bad_crc << ", bad_length "
+        << f.rx_bad_len << ", unknown_id " << f.rx_unknown_id << ", seq_gaps "
+        << f.rx_seq_gaps << ", bytes_skipped " << f.rx_skipped << ", tx_drops "
+        << f.tx_drops << ", watchdog_trips " << f.watchdog_trips << "\n";
+  }
   if (s.has_stats && s.stats.rtt.n) {
     std::snprintf(buf, sizeof(buf), "%.2f / %.2f / %.2f",
                   static_cast<double>(s.stats.rtt.min_us) / 1e3,

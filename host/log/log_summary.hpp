@@ -37,6 +37,8 @@ struct LogSummary {
   std::string protocols;            // "binary", "stock", "binary,stock"
   bool has_stats = false;
   link::LinkStats stats;            // the last kStats record
+  bool has_fw_stats = false;
+  ::khep_stats fw_stats{};          // the last STATS from the firmware
   bool has_shutdown = false;
   bool shutdown_confirmed = false;
   KlogDamage damage;
