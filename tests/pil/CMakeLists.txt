@@ -15,6 +15,9 @@ khep_add_test(test_pil_sloader SOURCES test_pil_sloader.cpp
   LIBS khep::sim_pil khep::srec khep::cmocka LABELS pil)
 khep_add_test(test_pil_cpu SOURCES test_pil_cpu.cpp
   LIBS khep::sim_pil khep::srec khep::cmocka LABELS pil)
+# A leak inside libunicorn itself (lsan.supp says which) under the sanitize preset.
+set(KHEP_PIL_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+set_tests_properties(test_pil_sloader test_pil_cpu PROPERTIES ENVIRONMENT "${KHEP_PIL_TEST_ENV}")
 
 # The real robot image. The host build cannot compile it, so the m68k preset
 # is configured once into ${CMAKE_BINARY_DIR}/m68k-image and rebuilt
@@ -39,3 +42,4 @@ khep_add_test(test_pil_image SOURCES test_pil_image.cpp
   LIBS khep::sim_pil khep::srec khep::sim khep::fw_core khep::hal_sim khep::proto khep::cmocka
   LABELS pil ARGS ${KHEP_PIL_IMAGE} TIMEOUT 300)
 add_dependencies(test_pil_image pil_m68k_image)
+set_tests_properties(test_pil_image PROPERTIES ENVIRONMENT "${KHEP_PIL_TEST_ENV}")
