@@ -15,9 +15,15 @@ khep_add_test(test_pil_sloader SOURCES test_pil_sloader.cpp
   LIBS khep::sim_pil khep::srec khep::cmocka LABELS pil)
 khep_add_test(test_pil_cpu SOURCES test_pil_cpu.cpp
   LIBS khep::sim_pil khep::srec khep::cmocka LABELS pil)
+# The ROM in front of the simulator's own stock-protocol emulator.
+if(TARGET khep::sim_app)
+  khep_add_test(test_pil_rom SOURCES test_pil_rom.cpp
+    LIBS khep::sim_pil khep::sim_app khep::sim khep::srec khep::cmocka LABELS pil)
+  set(KHEP_PIL_ROM_TEST test_pil_rom)
+endif()
 # A leak inside libunicorn itself (lsan.supp says which) under the sanitize preset.
 set(KHEP_PIL_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
-set_tests_properties(test_pil_sloader test_pil_cpu PROPERTIES ENVIRONMENT "${KHEP_PIL_TEST_ENV}")
+set_tests_properties(test_pil_sloader test_pil_cpu ${KHEP_PIL_ROM_TEST} PROPERTIES ENVIRONMENT "${KHEP_PIL_TEST_ENV}")
 
 # The real robot image. The host build cannot compile it, so the m68k preset
 # is configured once into ${CMAKE_BINARY_DIR}/m68k-image and rebuilt

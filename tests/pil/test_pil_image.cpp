@@ -29,6 +29,7 @@
 #include "khep/sim/robot.hpp"
 #include "khep/sim/world.hpp"
 #include "khep/srec.hpp"
+#include "pil_world.hpp"
 
 // CMocka last: its fail() macro clashes with <ios>.
 #include <setjmp.h>
@@ -44,41 +45,9 @@ using khep::pil::PilBoard;
 using khep::sim::Pose2;
 using khep::sim::SimRobot;
 using khep::sim::World;
+using khep::pil::testing::TestWorld;
 
 const char* g_image_path = nullptr;
-
-// ---- the world: an empty 1.5 m box, robot at (0.4, 0.75) facing +x ----
-
-khep::mapping::MapImage BoxMap(double w_m, double h_m) {
-  khep::mapping::MapImage m;
-  const int b = 2;
-  m.resolution_m = 0.01;
-  m.width = static_cast<int>(w_m / 0.01 + 0.5) + 2 * b;
-  m.height = static_cast<int>(h_m / 0.01 + 0.5) + 2 * b;
-  m.origin_x_m = -0.02;
-  m.origin_y_m = -0.02;
-  m.cells.assign(static_cast<size_t>(m.width) * m.height, khep::mapping::kMapFree);
-  for (int iy = 0; iy < m.height; ++iy)
-    for (int ix = 0; ix < m.width; ++ix)
-      if (ix < b || iy < b || ix >= m.width - b || iy >= m.height - b)
-        m.cells[static_cast<size_t>(iy) * m.width + ix] = khep::mapping::kMapOccupied;
-  return m;
-}
-
-World TestWorld(bool quiet) {
-  Pose2 start;
-  start.x_m = 0.4;
-  start.y_m = 0.75;
-  World w = khep::sim::MakeWorld(BoxMap(1.5, 1.5), start);
-  w.seed = 7;
-  if (quiet) {  // readings that stay put while the robot does
-    w.ir.mult_noise = 0;
-    w.ir.floor_noise = 0;
-    w.ambient.mult_noise = 0;
-    w.ambient.add_noise = 0;
-  }
-  return w;
-}
 
 // ---- the robot's code: the image (PIL) or the core with hal/sim ----
 
