@@ -119,6 +119,86 @@ void CoverageGrid::CopySeenFrom(const CoverageGrid& other) {
   }
 }
 
+namespace {
+
+int MaxCells(const FrontierParams& params, double res) {
+  return std::max(params.min_cells, static_cast<int>(std::ceil(params.max_length_m / res)));
+}
+
+// Pieces of at most max_cells: repeatedly grow a breadth-first blob
+// (8-connected, inside the cluster) from the first unassigned member, so
+// each piece is one contiguous stretch even when the cluster is a ring.
+std::vector<std::vector<planning::Cell>> Split(const std::vector<planning::Cell>& cluster,
+                                               int max_cells) {
+  std::vector<std::vector<planning::Cell>> pieces;
+  if (static_cast<int>(cluster.size()) <= max_cells) {
+    pieces.push_back(cluster);
+    return pieces;
+  }
+  std::vector<uint8_t> taken(cluster.size(), 0);
+  auto find = [&](planning::Cell c) -> int {
+    for (size_t i = 0; i < cluster.size(); ++i) {
+      if (cluster[i] == c) return static_cast<int>(i);
+    }
+    return -1;
+  };
+  for (size_t seed = 0; seed < cluster.size(); ++seed) {
+    if (taken[seed]) continue;
+    std::vector<planning::Cell> piece(1, cluster[seed]);
+    taken[seed] = 1;
+    for (size_t q = 0; q < piece.size() && static_cast<int>(piece.size()) < max_cells; ++q) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (static_cast<int>(piece.size()) >= max_cells) break;
+          const int k = find({piece[q].x + dx, piece[q].y + dy});
+          if (k < 0 || taken[k]) continue;
+          taken[k] = 1;
+          piece.push_back(cluster[k]);
+        }
+      }
+    }
+    pieces.push_back(std::move(piece));
+  }
+  return pieces;
+}
+
+// Centroid, middle member and outward normal of a set of frontier cells.
+Frontier Describe(const planning::OccupancyView& map, const CoverageGrid* coverage,
+                  const CellClasses& cls, std::vector<planning::Cell> cells) {
+  static constexpr int k4[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  const double res = map.resolution_m;
+  Frontier f;
+  f.cells = std::move(cells);
+  double sx = 0, sy = 0, ox = 0, oy = 0;
+  for (const planning::Cell& c : f.cells) {
+    sx += c.x + 0.5;
+    sy += c.y + 0.5;
+    for (const auto& d : k4) {
+      if (Open(map, coverage, cls, c.x + d[0], c.y + d[1])) {
+        ox += d[0];
+        oy += d[1];
+      }
+    }
+  }
+  const double n = static_cast<double>(f.cells.size());
+  const double mx = sx / n, my = sy / n;
+  f.centroid = {map.origin_x_m + mx * res, map.origin_y_m + my * res};
+  double best = -1;
+  for (const planning::Cell& c : f.cells) {
+    const double d2 = (c.x + 0.5 - mx) * (c.x + 0.5 - mx) + (c.y + 0.5 - my) * (c.y + 0.5 - my);
+    if (best < 0 || d2 < best) {
+      best = d2;
+      f.middle = c;
+    }
+  }
+  const double on = std::hypot(ox, oy);
+  if (on > 0) f.outward = {ox / on, oy / on};
+  f.length_m = n * res;
+  return f;
+}
+
+}  // namespace
+
 std::vector<Frontier> FindFrontiers(const planning::OccupancyView& map,
                                     const CoverageGrid* coverage, const FrontierParams& params) {
   std::vector<Frontier> out;
@@ -167,38 +247,15 @@ std::vector<Frontier> FindFrontiers(const planning::OccupancyView& map,
         }
       }
       if (static_cast<int>(queue.size()) < params.min_cells) continue;
-      Frontier f;
-      f.cells = queue;
-      double sx = 0, sy = 0, ox = 0, oy = 0;
-      for (const planning::Cell& c : f.cells) {
-        sx += c.x + 0.5;
-        sy += c.y + 0.5;
-        for (const auto& d : k4) {
-          if (Open(map, coverage, cls, c.x + d[0], c.y + d[1])) {
-            ox += d[0];
-            oy += d[1];
-          }
-        }
+      for (auto& piece : Split(queue, MaxCells(params, res))) {
+        if (static_cast<int>(piece.size()) < params.min_cells) continue;
+        out.push_back(Describe(map, coverage, cls, std::move(piece)));
       }
-      const double n = static_cast<double>(f.cells.size());
-      const double mx = sx / n, my = sy / n;
-      f.centroid = {map.origin_x_m + mx * res, map.origin_y_m + my * res};
-      double best = -1;
-      for (const planning::Cell& c : f.cells) {
-        const double d2 = (c.x + 0.5 - mx) * (c.x + 0.5 - mx) + (c.y + 0.5 - my) * (c.y + 0.5 - my);
-        if (best < 0 || d2 < best) {
-          best = d2;
-          f.middle = c;
-        }
-      }
-      const double on = std::hypot(ox, oy);
-      if (on > 0) f.outward = {ox / on, oy / on};
-      f.length_m = n * res;
-      out.push_back(std::move(f));
     }
   }
   return out;
 }
+
 
 double OpenArea_m2(const planning::OccupancyView& map, const CoverageGrid* coverage,
                    Point2 centre, double radius_m, const CellClasses& classes) {
@@ -242,13 +299,19 @@ std::optional<ExploreTarget> ChooseFrontier(const std::vector<Frontier>& frontie
     // cheap; or, for a frontier hugging a wall, back inward to the first
     // cheap cell within half the sensing radius (the strip is seen from there).
     const planning::CostGrid& cg = planner.costmap();
+    Point2 outward = f.outward;
     auto along = [&](int k) {
-      return Point2{mid.x_m + f.outward.x_m * k * res, mid.y_m + f.outward.y_m * k * res};
+      return Point2{mid.x_m + outward.x_m * k * res, mid.y_m + outward.y_m * k * res};
     };
     auto cheap = [&](Point2 p) {
       const auto cell = cg.WorldToCell(p);
       return cell && cg.at(*cell) <= params.max_goal_cost;
     };
+    if (f.outward.x_m == 0 && f.outward.y_m == 0) {
+      // No side to push to (a closed loop of frontier): away from the robot.
+      const double dx = mid.x_m - pose.x_m, dy = mid.y_m - pose.y_m, d = std::hypot(dx, dy);
+      if (d > 0) outward = {dx / d, dy / d};
+    }
     std::optional<Point2> goal;
     if (cheap(mid)) {
       goal = mid;

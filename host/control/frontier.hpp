@@ -3,7 +3,8 @@
 //
 // Frontiers (B. Yamauchi, "A Frontier-Based Approach for Autonomous
 // Exploration", IEEE CIRA 1997): a frontier cell is a free, seen cell with
-// an open 4-neighbour; frontier cells are grouped into 8-connected clusters.
+// an open 4-neighbour; frontier cells are grouped into 8-connected clusters,
+// and clusters longer than max_length_m are cut into contiguous pieces.
 //
 // "Seen" has two sources, so the same code explores an unknown arena and
 // searches a known one for food:
@@ -108,12 +109,17 @@ struct Frontier {
 
 struct FrontierParams {
   CellClasses classes;
-  int min_cells = 3;  // smaller clusters are ignored (single noisy cells)
+  int min_cells = 3;  // smaller clusters (and pieces) are ignored (noisy cells)
+  // Longer clusters are split into contiguous pieces of at most this length
+  // (a ring of frontier around the robot has its centroid in the middle of
+  // seen space and no outward direction; its arcs have both).
+  double max_length_m = 0.3;
 };
 
-// All frontier clusters of map. coverage may be null (occupancy alone);
-// otherwise it must have map's geometry (CoverageGrid::Like). Clusters come
-// in scan order of their first cell (bottom row first), deterministically.
+// All frontier clusters (or pieces) of map. coverage may be null (occupancy
+// alone); otherwise it must have map's geometry (CoverageGrid::Like).
+// Clusters come in scan order of their first cell (bottom row first), the
+// pieces of one cluster in breadth-first order: deterministic.
 std::vector<Frontier> FindFrontiers(const planning::OccupancyView& map,
                                     const CoverageGrid* coverage,
                                     const FrontierParams& params = {});

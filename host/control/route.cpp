@@ -2,6 +2,17 @@
 
 namespace khep::control {
 
+planning::CostmapOptions RouteCostmapOptions() {
+  planning::CostmapOptions o;
+  o.inflation_margin_m = 0.02;
+  return o;
+}
+
+bool RoutePlanner::Clear(Point2 a, Point2 b) const {
+  const auto ca = costmap_.WorldToCell(a), cb = costmap_.WorldToCell(b);
+  return ca && cb && planning::LineOfSight(costmap_, *ca, *cb);
+}
+
 void RoutePlanner::SetMap(const planning::OccupancyView& map) {
   costmap_ = planning::BuildCostmap(map, params_.costmap);
 }

@@ -26,8 +26,16 @@
 
 namespace khep::control {
 
+// The costmap options routes use: planning's, with a 20 mm inflation margin
+// (robot radius 35 mm + 20 mm). A path then passes walls with about the
+// error the pose estimate may have; the IR cannot protect the body's flanks
+// (no sensor between -68 and 180 degrees, hardware sheet section 1). With
+// 3 cm of pose error in the simulator, 5 mm of margin grazed walls several
+// times per run, 20 mm about once, and the maze's corridors stay open.
+planning::CostmapOptions RouteCostmapOptions();
+
 struct RouteParams {
-  planning::CostmapOptions costmap;  // inflation (robot radius + margin), wall cost
+  planning::CostmapOptions costmap = RouteCostmapOptions();  // inflation, wall cost
   planning::AStarOptions astar;
   planning::SmoothOptions smooth;
   int snap_radius_cells = 8;         // how far a blocked start/goal may be moved
@@ -60,6 +68,9 @@ class RoutePlanner {
   double Cost(Point2 from, Point2 to);
   // True when p lies on a free (not inflated, not lethal) costmap cell.
   bool Free(Point2 p) const;
+  // True when the straight segment a-b crosses only free costmap cells
+  // (planning::LineOfSight, corners included).
+  bool Clear(Point2 a, Point2 b) const;
   // The free cell centre nearest p within the snap radius, if any.
   std::optional<Point2> Snap(Point2 p) const;
   size_t plans() const { return plans_; }

@@ -584,7 +584,7 @@ Twist Mission::HomingTwist() {
     // Clearly past the brightest point, after getting close: the lamp is
     // behind; take it there (a dim lamp may never read below pickup_below).
     const int margin = std::max(15, best_light_ / 5);
-    rising_ = v > best_light_ + margin ? rising_ + 1 : 0;
+    rising_ = v > best_light_ + margin && !follower_.has_path() ? rising_ + 1 : 0;
     if (best_light_ < fs.pickup_below + 40 && rising_ >= 3 &&
         Dist(best_light_at_, Pos(pose_)) > 0.03) {
       StartPause(State::kPickUp, homing_site_, false);
@@ -595,6 +595,31 @@ Twist Mission::HomingTwist() {
     ignore_.push_back({best_light_at_, now_ms_ + config_.ignore_ms});
     Resume(task_state_, ReplanReason::kNewLeg);
     return {};
+  }
+  // Phototaxis goes straight for the light; when a wall stands between the
+  // robot and where the lamp seems to be, follow a route there instead.
+  const WheelCommand last = limiter_.last();
+  const Twist current = control::TwistFromWheels(last.left, last.right, config_.drive);
+  const auto lamp = ambient_.lamp_estimate();
+  if (lamp && !planner_.Clear(Pos(pose_), *lamp)) {
+    const bool stale = !follower_.has_path() ||
+                       (Dist(*lamp, homing_goal_) > 0.05 && Elapsed(homing_plan_ms_) >= kRetryMs);
+    if (stale) {
+      if (const auto route = planner_.Plan(Pos(pose_), *lamp)) {
+        follower_.SetPath(route->points);
+        ++path_version_;
+        CountReplan(ReplanReason::kNewLeg);
+        homing_goal_ = *lamp;
+        homing_plan_ms_ = now_ms_;
+      }
+    }
+    if (follower_.has_path() && !follower_.arrived()) {
+      const control::FollowOutput f = follower_.Update(pose_, current);
+      out_.follow = f.mode;
+      return f.twist;
+    }
+  } else if (follower_.has_path()) {
+    follower_.Clear();
   }
   const auto heading = ambient_.light_heading_rad();
   if (!heading) return {0.02, 0};

@@ -28,8 +28,10 @@
 // The task (issue 8):
 //   1. kExploreFirst: explore (frontiers of the food-sensing coverage on the
 //      map, control/frontier.hpp) until a lamp is seen or a key is pressed.
-//   2. kHoming: steer toward the light until a sensor reads below
-//      pickup_below (or the brightness peak has been passed), then
+//   2. kHoming: steer toward the light (straight at it, or along a route
+//      to where it seems to be when the map puts a wall in between) until a
+//      sensor reads below pickup_below (or the brightness peak has been
+//      passed), then
 //   3. kPickUp: a 2 s pause (robot time); the site is remembered where the
 //      light says the lamp is (AmbientTracker::lamp_estimate, a running
 //      mean over pick-ups) and marked carried. The first pick-up starts
@@ -369,6 +371,8 @@ class Mission {
   Point2 best_light_at_;
   uint32_t light_seen_ms_ = 0;
   int rising_ = 0;               // consecutive samples clearly darker than the best
+  Point2 homing_goal_;           // the lamp estimate the homing route leads to
+  uint32_t homing_plan_ms_ = 0;
 
   // Pauses.
   int pause_site_ = 0;

@@ -82,13 +82,33 @@ void test_coverage_ring_and_line_of_sight(void** state) {
   assert_true(std::abs(marked - 314) < 12);  // pi r^2 in cells
   assert_int_equal(cov.seen_count(), static_cast<size_t>(marked));
   assert_int_equal(cov.MarkDisc({0.2, 0.2}, 0.1, &view), 0);
+  // The ring of frontier around the disc comes in contiguous arcs of at most
+  // 0.3 m, each with its outward normal pointing away from the centre.
   const auto fs = FindFrontiers(view, &cov);
-  assert_int_equal(fs.size(), 1);
-  for (const auto& c : fs[0].cells) {
-    const double d = std::hypot((c.x + 0.5) * 0.01 - 0.2, (c.y + 0.5) * 0.01 - 0.2);
-    assert_true(d > 0.08 && d <= 0.1);
+  assert_true(fs.size() >= 2 && fs.size() <= 4);
+  size_t ring = 0;
+  for (const auto& f : fs) {
+    ring += f.cells.size();
+    assert_true(f.length_m <= 0.3 + 1e-9);
+    for (const auto& c : f.cells) {
+      const double d = std::hypot((c.x + 0.5) * 0.01 - 0.2, (c.y + 0.5) * 0.01 - 0.2);
+      assert_true(d > 0.08 && d <= 0.1);
+    }
+    const double mx = (f.middle.x + 0.5) * 0.01 - 0.2, my = (f.middle.y + 0.5) * 0.01 - 0.2;
+    assert_true(f.outward.x_m * mx + f.outward.y_m * my > 0.5 * std::hypot(mx, my));
   }
-  assert_true(std::fabs(fs[0].centroid.x_m - 0.2) < 0.005);
+  FrontierParams whole;
+  whole.max_length_m = 10;
+  const auto one = FindFrontiers(view, &cov, whole);
+  assert_int_equal(one.size(), 1);
+  assert_int_equal(one[0].cells.size(), ring);
+  assert_true(std::fabs(one[0].centroid.x_m - 0.2) < 0.005);
+  // From the middle of the disc, the chosen goal lies in the unseen space.
+  RoutePlanner planner;
+  planner.SetMap(view);
+  const auto t = ChooseFrontier(fs, view, cov, planner, {0.2, 0.2, 0}, ExploreParams{});
+  assert_true(t.has_value());
+  assert_true(std::hypot(t->goal.x_m - 0.2, t->goal.y_m - 0.2) > 0.1);
   // A wall at x = 25 cells hides what lies behind it.
   MapImage w = Grid(40, 40, 0);
   for (int y = 0; y < 40; ++y) Set(&w, 25, y, 100);
