@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <termios.h>
@@ -51,6 +52,9 @@ class SimProcess {
     }
     pid_ = fork();
     if (pid_ == 0) {
+      // A failed CMocka assertion longjmps past ~SimProcess: the child must
+      // not outlive the test.
+      prctl(PR_SET_PDEATHSIG, SIGTERM);
       std::vector<char*> argv;
       argv.push_back(const_cast<char*>(bin.c_str()));
       for (auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));

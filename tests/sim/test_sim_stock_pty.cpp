@@ -93,11 +93,15 @@ void test_stock_session_fast(void** state) {
   assert_int_equal(v[0], v[1]);  // encoders count wheel rotation, no slip
   line = Ask(fd, &buf, "E\n");
   v = Values(line);
-  assert_true(v[0] == 10 && v[1] == 10);
+  // Pulses counted in the last 10 ms: 10 commanded, quantised.
+  assert_true(v[0] >= 9 && v[0] <= 11 && v[1] >= 9 && v[1] <= 11);
 
   // Preset and read back.
+  // Stop, and let two idle windows pass (the wheels settle in about 160 ms).
   line = Ask(fd, &buf, "D,0,0\n");
-  simtest::ReadFor(fd, &extra, 0.2);  // let the wheels stop (idle window)
+  simtest::ReadFor(fd, &extra, 0.2);
+  line = Ask(fd, &buf, "K\n");
+  simtest::ReadFor(fd, &extra, 0.2);
   line = Ask(fd, &buf, "G,100,-100\n");
   assert_string_equal(line.c_str(), "g");
   line = Ask(fd, &buf, "H\n");

@@ -75,6 +75,10 @@ void SimRobot::Step(double dt_s) {
   const double alpha = rp.speed_tau_s > 0 ? 1 - std::exp(-dt_s / rp.speed_tau_s) : 1.0;
   v_left_ += (cmd_left_ * unit_m_s - v_left_) * alpha;
   v_right_ += (cmd_right_ * unit_m_s - v_right_) * alpha;
+  // The speed controller settles: within 0.05 units of the set point the
+  // wheel holds it exactly (no endless exponential creep after a stop).
+  if (std::fabs(v_left_ - cmd_left_ * unit_m_s) < 0.05 * unit_m_s) v_left_ = cmd_left_ * unit_m_s;
+  if (std::fabs(v_right_ - cmd_right_ * unit_m_s) < 0.05 * unit_m_s) v_right_ = cmd_right_ * unit_m_s;
   const double dl = v_left_ * dt_s, dr = v_right_ * dt_s;
   // The encoders count wheel rotation, whatever the body does.
   enc_left_ += dl / rp.pulse_m;

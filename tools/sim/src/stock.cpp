@@ -104,11 +104,11 @@ std::string StockProtocol::Execute(const std::string& line) {
       return "d\r\n";
     case 'E':
       if (!Args(line, 0, &a)) break;
-      return "e," + std::to_string(std::lround(robot_->left_speed_units())) + "," +
-             std::to_string(std::lround(robot_->right_speed_units())) + "\r\n";
+      return "e," + std::to_string(measured_[0]) + "," + std::to_string(measured_[1]) + "\r\n";
     case 'G':
       if (!Args(line, 2, &a)) break;
       robot_->SetEncoders(static_cast<int32_t>(a[0]), static_cast<int32_t>(a[1]));
+      for (int k = 0; k < 2; ++k) last_pulses_[k] = static_cast<int32_t>(a[k] - measured_[k]);
       return "g\r\n";
     case 'H':
       if (!Args(line, 0, &a)) break;
@@ -134,8 +134,7 @@ std::string StockProtocol::Execute(const std::string& line) {
       for (int k = 0; k < 2; ++k) {
         const Wheel& w = wheel_[k];
         const long pos = k == 0 ? robot_->left_pulses() : robot_->right_pulses();
-        const double v = k == 0 ? robot_->left_speed_units() : robot_->right_speed_units();
-        const long err = w.position_mode ? w.target - pos : std::lround(w.command - v);
+        const long err = w.position_mode ? w.target - pos : w.command - measured_[k];
         s += "," + std::to_string(w.on_target ? 1 : 0) + "," +
              std::to_string(w.position_mode ? 0 : 1) + "," + std::to_string(err);
       }
@@ -199,6 +198,13 @@ void StockProtocol::RunPosition(Wheel* w, int32_t position) {
 void StockProtocol::Tick(uint32_t now_ms) {
   if (static_cast<int32_t>(now_ms - next_tick_ms_) < 0) return;
   next_tick_ms_ = now_ms + 10;
+  // Speed as the controller measures it: encoder pulses over the last 10 ms
+  // (quantised, hence the noisy E readings of real robots).
+  const int32_t l = robot_->left_pulses(), r = robot_->right_pulses();
+  measured_[0] = static_cast<int32_t>(static_cast<uint32_t>(l) - static_cast<uint32_t>(last_pulses_[0]));
+  measured_[1] = static_cast<int32_t>(static_cast<uint32_t>(r) - static_cast<uint32_t>(last_pulses_[1]));
+  last_pulses_[0] = l;
+  last_pulses_[1] = r;
   if (!wheel_[0].position_mode && !wheel_[1].position_mode) return;
   if (wheel_[0].position_mode) RunPosition(&wheel_[0], robot_->left_pulses());
   if (wheel_[1].position_mode) RunPosition(&wheel_[1], robot_->right_pulses());

@@ -11,7 +11,8 @@
 // arguments is UNCERTAIN).
 //
 // Implemented: A B C D E F G H I J K L N O P R W. Speeds are pulses per
-// 10 ms, positions pulses. Position mode (C) runs a trapezoidal profile per
+// 10 ms, positions pulses; E reports the encoder pulses counted in the last
+// 10 ms, as the speed controller measures them. Position mode (C) runs a trapezoidal profile per
 // wheel with the J parameters (max speed, acceleration; default 20, 64). The
 // acceleration unit is UNCERTAIN; here 64 means 64/256 speed units per
 // 10 ms. P (PWM) is mapped linearly, 255 -> 127 speed units (UNCERTAIN).
@@ -76,6 +77,8 @@ class StockProtocol {
   int acc_[2] = {64, 64};
   bool led_[2] = {false, false};
   uint32_t next_tick_ms_ = 0;
+  int32_t last_pulses_[2] = {0, 0};  // encoder counters at the last 10 ms tick
+  int32_t measured_[2] = {0, 0};     // pulses in the last 10 ms (E, K)
 };
 
 }  // namespace khep::sim
