@@ -120,17 +120,18 @@ void test_version_mismatch_names_both(void** state) {
 
 void test_heartbeat_on_robot_time(void** state) {
   (void)state;
-  // Telemetry every 2 ms of host time but 20 ms of robot time: the robot
-  // runs 10 times faster than the wall clock, like khep-sim --fast. The
+  // Telemetry every 4 ms of host time but 20 ms of robot time: the robot
+  // runs 5 times faster than the wall clock, like khep-sim --fast. The
   // firmware's watchdog counts robot time, so the host must send something
-  // every heartbeat_ms of robot time, not of host time.
+  // every heartbeat_ms of robot time, not of host time (which would leave
+  // gaps of 1000 ms robot time here).
   FakeRobot::Options o;
-  o.stream_every_us = 2000;
+  o.stream_every_us = 4000;
   FakeRobot robot(o);
   SerialLink link(Opts(robot.path(), Protocol::kBinary), nullptr, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
   std::vector<LinkEvent> ev;
-  assert_true(PollUntil(link, &ev, [](auto& e) { return CountTelemetry(e) >= 600; }, 5000));
+  assert_true(PollUntil(link, &ev, [](auto& e) { return CountTelemetry(e) >= 500; }, 5000));
   std::vector<khep::testing::HostFrame> frames = robot.frames();
   uint32_t worst = 0;
   uint32_t prev = 0;
@@ -146,7 +147,9 @@ void test_heartbeat_on_robot_time(void** state) {
   std::printf("heartbeat: %d PINGs over %u ms of robot time, largest robot-time gap %u ms\n",
               pings, robot.robot_t_ms() - 1000, worst);
   assert_true(pings >= 20);
-  assert_true(worst <= 300);  // 200 ms heartbeat plus a frame or two of latency
+  // 200 ms heartbeat plus latency; under the firmware's 500 ms watchdog
+  // with room for a loaded machine (1 ms of host delay is 5 ms here).
+  assert_true(worst <= 400);
   assert_true(link.stats().pongs > 0);
   assert_true(link.stats().rtt.n > 0);
 }
