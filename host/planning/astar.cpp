@@ -17,11 +17,9 @@ constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
 constexpr int kSideX[8] = {0, 0, 0, 0, 0, 1, 0, 1};  // E or W
 constexpr int kSideY[8] = {0, 0, 0, 0, 2, 2, 3, 3};  // N or S
 
-int Direction(int dx, int dy) {
-  if (dy == 0) return dx > 0 ? 0 : 1;
-  if (dx == 0) return dy > 0 ? 2 : 3;
-  return dy > 0 ? (dx > 0 ? 4 : 5) : (dx > 0 ? 6 : 7);
-}
+// Direction index of a unit step (dx, dy), dx, dy in -1..1, not both 0.
+constexpr int kDirOf[9] = {7, 3, 6, 1, -1, 0, 5, 2, 4};  // [(dy + 1) * 3 + dx + 1]
+inline int Direction(int dx, int dy) { return kDirOf[(dy + 1) * 3 + dx + 1]; }
 
 // Node word layout (astar.hpp).
 constexpr uint64_t kGMask = (uint64_t{1} << 48) - 1;
@@ -105,7 +103,7 @@ PlanResult AStar::Plan(const CostGrid& grid, Cell start, Cell goal,
                     (!options.use_cell_costs || grid.costly_cells() == 0);
     int found = 0;
     if (r.jump_points) {
-      found = monotone ? JumpSearch(grid, start, goal, options, fifo_, &r)
+      found = monotone ? JumpSearch(grid, start, goal, options, radix_, &r)
                        : JumpSearch(grid, start, goal, options, heap_, &r);
       if (found < 0) r = PlanResult{};  // cannot happen; never return a broken path
     }

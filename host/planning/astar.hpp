@@ -49,8 +49,9 @@
 // cost 3x). The CostGrid's blocked ring replaces bounds tests. Open lists
 // (internal/open_list.hpp) use lazy deletion (a re-pushed node's stale
 // entries are skipped on pop) and serve equal f newest first: a radix heap
-// for monotone keys with cell costs, FIFO rings per f increment for jump
-// search at weight <= 1, a binary heap for weight > 1 (inconsistent keys).
+// for monotone keys (weight <= 1), a binary heap for weight > 1
+// (inconsistent keys). (A bucket queue and FIFO rings per f increment were
+// tried for jump search and were not faster here.)
 // No allocation per node; open lists and state grow once and are reused.
 #pragma once
 
@@ -162,7 +163,6 @@ class AStar {
   std::vector<uint64_t> jump_via_record_;
   uint32_t jump_generation_ = 0;
   internal::RadixOpenList radix_;  // monotone keys (weight <= 1)
-  internal::FifoOpenList fifo_;    // monotone keys, few distinct increments
   internal::HeapOpenList heap_;    // any keys (weight > 1)
   uint32_t generation_ = 0;
 };
