@@ -180,8 +180,11 @@ int RunSim(const Options& o, std::ostream& log) {
       out_wait.clear();
     }
   };
+  // Polling for the client to read: 0.1 ms at first, 2 ms once it has been
+  // waited for 5 ms (no client at all should not burn a core).
+  int waits = 0;
   auto wait_a_little = [&]() {
-    struct timespec ts = {0, 100000};  // 0.1 ms
+    struct timespec ts = {0, ++waits < 50 ? 100000L : 2000000L};
     nanosleep(&ts, nullptr);
   };
 
@@ -206,6 +209,7 @@ int RunSim(const Options& o, std::ostream& log) {
         nanosleep(&ts, nullptr);
       }
     } else {
+      waits = 0;
       // Rule 1: bounded backlog.
       while (!g_stop && pty.Unread() + static_cast<int>(out_wait.size()) > kFastBacklogBytes) {
         flush_output();
@@ -214,6 +218,7 @@ int RunSim(const Options& o, std::ostream& log) {
       }
       // Rule 2: lockstep after a TELEMETRY frame / reply line.
       if (gate) {
+        waits = 0;
         while (!g_stop && (pty.Unread() > 0 || !out_wait.empty())) {
           flush_output();
           read_input();
