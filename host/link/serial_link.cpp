@@ -489,6 +489,15 @@ void SerialLink::OnLine(const std::string& line, uint64_t now) {
     }
     return;
   }
+  if (reply->letter == 'b' && state_ == State::kHandshake && attempt_ == Protocol::kStock) {
+    // A B reply ends the handshake even if it came after its timeout.
+    in_flight_.clear();
+    stats_.rx_frames++;
+    last_rx_us_ = now;
+    stock_version_ = line;
+    BeginSession(now);
+    return;
+  }
   auto it = std::find_if(in_flight_.begin(), in_flight_.end(),
                          [&](const InFlight& f) { return f.letter == reply->letter; });
   if (it == in_flight_.end()) {
@@ -504,11 +513,6 @@ void SerialLink::OnLine(const std::string& line, uint64_t now) {
   consecutive_timeouts_ = 0;
   if (stop) {
     stop_confirmed_ = true;
-  }
-  if (reply->letter == 'b' && state_ == State::kHandshake &&
-      attempt_ == Protocol::kStock) {
-    stock_version_ = line;
-    BeginSession(now);
   }
 }
 
