@@ -10,6 +10,8 @@ IrBaseline::IrBaseline(const IrBaselineParams& params) : params_(params) {
 }
 
 void IrBaseline::Update(const IrReadings& raw, uint32_t dt_ms) {
+  // Minimum tracking with a slow upward creep: the floor is what a sensor
+  // reads with nothing in range, and nothing in range is the common case.
   const double rise = params_.rise_per_s * dt_ms / 1000.0;
   for (int i = 0; i < kIrCount; ++i) {
     double b = std::min(baseline_[i] + rise, static_cast<double>(params_.max_baseline));
@@ -37,6 +39,9 @@ AvoidanceOutput Avoidance::Apply(const IrSignals& signals, const Twist& want, ui
   out.front_blocked = out.front >= 1;
   out.rear_blocked = std::max(n[6], n[7]) >= 1;
 
+  // Only the motion that can hit something is changed: forward motion by
+  // the front half, backing up by the rear pair; the round body turns
+  // freely in place.
   if (want.v_m_s > 0) {
     const double push_left = std::max({n[0], n[1], n[2]});
     const double push_right = std::max({n[3], n[4], n[5]});
@@ -44,6 +49,8 @@ AvoidanceOutput Avoidance::Apply(const IrSignals& signals, const Twist& want, ui
     if (push > 0) {
       out.active = true;
       double away = push_right - push_left;
+      // Head-on, the front pair cancels out: pick a side by the flanks so
+      // the robot does not stand still facing the wall.
       if (n[2] >= 1 && n[3] >= 1 && std::fabs(away) < 0.25) {
         const double left_sum = n[0] + n[1], right_sum = n[4] + n[5];
         if (left_sum != right_sum) {
@@ -52,6 +59,8 @@ AvoidanceOutput Avoidance::Apply(const IrSignals& signals, const Twist& want, ui
           away = want.omega_rad_s < 0 ? -1 : 1;
         }
       }
+      // Slow down in proportion, never speed up; blend the follower's turn
+      // out as the push grows, so the nearer side always wins.
       out.twist.v_m_s = want.v_m_s * (1 - out.front);
       out.twist.omega_rad_s = params_.turn_rad_s * away + want.omega_rad_s * (1 - push);
     }

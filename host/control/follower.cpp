@@ -108,6 +108,7 @@ FollowOutput PathFollower::Update(const Pose2& pose, const Twist& current) {
   FollowOutput out;
   const Point2 here{pose.x_m, pose.y_m};
   if (path_.empty()) return out;
+  // A lone goal point: make it a segment from here, so the same logic runs.
   if (path_.size() == 1 && !arrived_) {
     if (Dist(here, path_[0]) <= params_.goal_tolerance_m) {
       arrived_ = true;
@@ -156,6 +157,8 @@ FollowOutput PathFollower::Update(const Pose2& pose, const Twist& current) {
       out.twist = TurnInPlace(alpha);
       return out;
     }
+    // The arc through the goal tangent to the heading reaches it exactly;
+    // the speed falls with the distance so the last step overshoots little.
     const double vmin = params_.min_m_s;
     double v = std::clamp(params_.final_gain_1_s * d, vmin, params_.cruise_m_s);
     v = std::min(v, std::sqrt(vmin * vmin + 2 * params_.decel_m_s2 * d));
@@ -169,6 +172,8 @@ FollowOutput PathFollower::Update(const Pose2& pose, const Twist& current) {
     return out;
   }
 
+  // Lookahead grows with speed (stability) and never passes the next stop
+  // point, so the robot brakes onto a sharp vertex instead of cutting it.
   const double lookahead = std::clamp(std::fabs(current.v_m_s) * params_.lookahead_s,
                                       params_.lookahead_min_m, params_.lookahead_max_m);
   const double s_stop = cum_m_[stop_at_];

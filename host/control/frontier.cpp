@@ -210,6 +210,8 @@ std::vector<Frontier> FindFrontiers(const planning::OccupancyView& map,
   const CellClasses& cls = params.classes;
   const int w = map.width, h = map.height;
   static constexpr int k4[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  // Mark first, cluster second: the marking pass is a plain scan, and the
+  // clusters then never depend on the order cells were found in.
   std::vector<uint8_t> is_frontier(static_cast<size_t>(w) * h, 0);
   for (int iy = 0; iy < h; ++iy) {
     for (int ix = 0; ix < w; ++ix) {

@@ -45,6 +45,8 @@ std::optional<Route> RoutePlanner::Plan(Point2 from, Point2 to) {
   const auto b = SnapCell(to, &route.goal_snapped);
   if (!a || !b) return std::nullopt;
   ++plans_;
+  // Cell costs on: the path keeps off walls where there is room, which the
+  // pose error and the IR's blind flanks need more than a shorter path.
   const planning::PlanResult r = astar_.Plan(costmap_, *a, *b, params_.astar);
   if (!r.ok()) return std::nullopt;
   route.cost_m = static_cast<double>(r.cost) / planning::kStraightCost * costmap_.resolution_m();

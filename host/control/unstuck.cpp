@@ -39,6 +39,8 @@ StuckReason StallDetector::Update(uint32_t t_ms, WheelCommand in_effect, int32_t
     return StuckReason::kBlockedAhead;
   }
 
+  // Keep just over one window of samples: the oldest one kept is the
+  // reference the encoders are compared with.
   samples_.push_back({t_ms, in_effect, left_pulses, right_pulses});
   while (samples_.size() >= 2 && ElapsedMs(t_ms, samples_[1].t_ms) >= params_.window_ms) {
     samples_.pop_front();
@@ -58,6 +60,8 @@ StuckReason StallDetector::Update(uint32_t t_ms, WheelCommand in_effect, int32_t
       // One speed unit is one pulse per 10 ms.
       expected += c * static_cast<double>(ElapsedMs(samples_[k].t_ms, samples_[k - 1].t_ms)) / 10.0;
     }
+    // A wheel that was stopped, reversed or crawling at some point in the
+    // window says nothing about a stall (the follower turns and brakes).
     if (!driven) continue;
     const Sample& a = samples_.front();
     const int32_t moved = wheel == 0 ? PulseDelta(left_pulses, a.left)
@@ -68,6 +72,7 @@ StuckReason StallDetector::Update(uint32_t t_ms, WheelCommand in_effect, int32_t
 }
 
 void Unstuck::Start(uint32_t t_ms, int32_t left_pulses, int32_t right_pulses, int turn_sign) {
+  // Stuck again soon after: the same turn would lead to the same place.
   if (started_once_ && ElapsedMs(t_ms, last_start_ms_) <= params_.repeat_window_ms) {
     ++repeats_;
   } else {
@@ -85,6 +90,8 @@ void Unstuck::Start(uint32_t t_ms, int32_t left_pulses, int32_t right_pulses, in
 
 Twist Unstuck::Update(uint32_t t_ms, int32_t left_pulses, int32_t right_pulses,
                       bool rear_blocked) {
+  // Progress from the encoders, not the pose estimate: when stuck, the
+  // estimate is the thing least to be trusted.
   const double dl = PulseDelta(left_pulses, left0_) * drive_.mm_per_pulse * 1e-3;
   const double dr = PulseDelta(right_pulses, right0_) * drive_.mm_per_pulse * 1e-3;
   const uint32_t in_phase = ElapsedMs(t_ms, phase_start_ms_);

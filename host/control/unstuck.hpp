@@ -29,6 +29,14 @@ struct StallParams {
 enum class StuckReason { kNone, kStall, kBlockedAhead };
 const char* ToString(StuckReason r);
 
+// Two signs of being stuck, either enough:
+//   kStall: over the last window_ms every command of one wheel had the same
+//     sign and at least min_command_units, but its encoder moved less than
+//     moved_fraction of the pulses those commands ask for (one unit = one
+//     pulse per 10 ms);
+//   kBlockedAhead: IR 2 or 3 at or above saturated_raw for saturated_ms.
+// Deterministic: robot time and encoder counts only; no allocation beyond a
+// window of samples.
 class StallDetector {
  public:
   explicit StallDetector(const StallParams& params = {}) : params_(params) {}
@@ -70,6 +78,13 @@ const char* ToString(UnstuckPhase p);
 
 // The back-off-and-turn manoeuvre. Start() it, then call Update() every
 // sample until phase() is kDone; the caller then replans and Clear()s.
+//   kBackOff: reverse at backoff_m_s until the encoders show backoff_m of
+//     travel, the rear is blocked, or backoff_timeout_ms passes;
+//   kTurn: turn in place toward turn_sign until the encoders show
+//     turn_goal_rad() of rotation, or turn_timeout_ms passes;
+//   kDone: zero twist until Clear() or the next Start().
+// A Start() within repeat_window_ms of the previous one is a repeat: the
+// turn grows by half of turn_rad per repeat, up to turn_max_rad.
 class Unstuck {
  public:
   Unstuck(const UnstuckParams& params = {}, const DriveParams& drive = {})

@@ -52,6 +52,7 @@ void AmbientTracker::Update(const AmbientReadings& values, const Pose2& pose) {
     heading_.reset();
     lamp_.reset();
   }
+  // Debounce: one noisy sample (3 % noise, 10 Hz) must not start a homing.
   near_count_ = min_value_ < params_.detect_below ? near_count_ + 1 : 0;
   food_count_ = min_value_ < params_.pickup_below ? food_count_ + 1 : 0;
 }

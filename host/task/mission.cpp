@@ -126,6 +126,7 @@ bool Mission::NewLamp() const {
 }
 
 void Mission::MarkCoverage() {
+  // Marking coverage from a wrong pose would hide the very space not seen.
   if (config_.coverage_needs_confidence && !in_.estimate.confident) return;
   const Point2 p = Pos(pose_);
   if (covered_once_ && Dist(p, last_cover_at_) < 0.01) return;
@@ -152,6 +153,7 @@ Outputs Mission::Step(const Inputs& in) {
     confident_ = in.estimate.confident;
     confidence_since_ms_ = now_ms_;
   }
+  // Sensing first, so every decision below sees this sample.
   baseline_.Update(in.ir, dt);
   const control::StuckReason stuck =
       stall_.Update(now_ms_, limiter_.last(), in.left_pulses, in.right_pulses, in.ir);
@@ -168,6 +170,7 @@ Outputs Mission::Step(const Inputs& in) {
       StartPause(State::kPickUp, s ? s->id : 0, true);
     }
   }
+  // A new map invalidates the route, not the goal.
   if (map_changed_ && Driving()) {
     map_changed_ = false;
     if (leg_.kind != LegKind::kNone) Replan(ReplanReason::kMapChanged);
@@ -258,6 +261,8 @@ Twist Mission::Decide(const Inputs& in, control::StuckReason stuck, bool* use_av
         if (!NotBefore(now_ms_, retry_ms_) || !NextExploreLeg(ReplanReason::kNewLeg)) return {};
         if (state_ != State::kExploreFirst && state_ != State::kExplore) return {};
       }
+      // A leg ends when its goal's neighbourhood has been seen, not when the
+      // goal is reached: the next frontier is chosen while still moving.
       const bool timed_out = Elapsed(leg_.start_ms) >= config_.leg_timeout_ms;
       const double open = control::OpenArea_m2(View(), &coverage_, leg_.goal,
                                                config_.explore.sense_radius_m,
@@ -301,6 +306,8 @@ Twist Mission::Decide(const Inputs& in, control::StuckReason stuck, bool* use_av
         StartReturn(ReplanReason::kNewLeg);
         if (leg_.kind != LegKind::kNest) return {};
       }
+      // The drop-off pose is only as good as the estimate: never drop off
+      // on an estimate localisation itself does not trust.
       if (follower_.arrived()) {
         if (!confident_) {
           StartRelocalise();
@@ -331,6 +338,8 @@ Twist Mission::Follow() {
   const bool following = f.mode == control::FollowMode::kTrack ||
                          f.mode == control::FollowMode::kTurn ||
                          f.mode == control::FollowMode::kFinal;
+  // Not right after avoidance: it pushed the robot off on purpose, and the
+  // path is fine again once the obstacle is passed.
   if (following && !recently_avoiding_ && f.cross_track_m > config_.off_path_m &&
       Elapsed(last_off_path_ms_) >= config_.off_path_interval_ms) {
     last_off_path_ms_ = now_ms_;
@@ -437,7 +446,8 @@ bool Mission::NextExploreLeg(ReplanReason why) {
       StartTour(why);
       return false;
     }
-    // Searching for the first food and nothing left unseen: look again.
+    // Searching for the first food and nothing left unseen: look again (a
+    // lamp may have been passed while the estimate was off).
     if (attempt == 0 && (coverage_.seen_count() > 0 || !blacklist_.empty())) {
       coverage_.Clear();
       blacklist_.clear();
@@ -475,6 +485,8 @@ void Mission::StartRound(ReplanReason why) {
   in_round_start_ = false;
 }
 
+// Sites that cannot be reached from here, or from which the nest cannot, are
+// left out of this round (counted as misses) rather than blocking it.
 void Mission::StartTour(ReplanReason why) {
   ClearLeg();
   task_state_ = State::kGoToFood;
@@ -677,6 +689,8 @@ void Mission::FinishPickUp() {
   Resume(task_state_, ReplanReason::kFoodCollected);
 }
 
+// The carried food is delivered as a whole; the sites light up again for
+// the next round, whose exploration leg comes first.
 void Mission::FinishDropOff() {
   const int food = sites_.carried();
   counters_.food_delivered += food;
@@ -693,6 +707,7 @@ void Mission::FinishDropOff() {
   StartRound(ReplanReason::kDropOff);
 }
 
+// Turn away from the side the IR says is more crowded.
 void Mission::StartUnstuck() {
   unstuck_resume_ = state_;
   const control::IrSignals s = baseline_.Signals(in_.ir);
@@ -731,6 +746,8 @@ void Mission::StartRelocalise() {
   Enter(State::kRelocalise);
 }
 
+// Breadth-first over free cells from the robot: the first cell close to the
+// inflation is the nearest place (in steps) where the IR sees a wall.
 std::optional<Point2> Mission::WallPlace() const {
   const planning::CostGrid& g = planner_.costmap();
   const auto start = g.WorldToCell(Pos(pose_));
@@ -818,6 +835,8 @@ Twist Mission::RelocaliseStep() {
   return {};
 }
 
+// Back to an interrupted state, always with a fresh route from wherever the
+// robot is now (the interruption moved it, or moved its estimate).
 void Mission::Resume(State s, ReplanReason why) {
   switch (s) {
     case State::kExploreFirst:
