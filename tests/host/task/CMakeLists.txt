@@ -1,9 +1,15 @@
 # host/task: food sensing, the open round order against brute force, and the
 # mission's state machine on scripted events and in closed loop with the
-# kinematic simulation shared with tests/host/control.
+# kinematic simulation shared with tests/host/control; test_mission_sim runs
+# it against khep::sim's physics and sensor models on the iar2016 world.
 if(TARGET khep::cmocka)
   foreach(t test_food test_round_order test_mission)
     khep_add_test(${t} SOURCES ${t}.cpp LIBS khep::task khep::cmocka LABELS host)
     target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../control)
   endforeach()
+  if(TARGET khep::sim_world)
+    khep_add_test(test_mission_sim SOURCES test_mission_sim.cpp
+      LIBS khep::task khep::sim_world khep::cmocka LABELS host)
+    target_include_directories(test_mission_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../control)
+  endif()
 endif()
