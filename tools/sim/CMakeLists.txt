@@ -2,8 +2,9 @@
 #
 #   khep::sim        physics, sensors, world data (no I/O, no clock)
 #   khep::sim_world  world YAML loading (yaml-cpp, map files via khep::mapping)
-#   khep::sim_app    pty, UART timing, firmware core + hal/sim, stock protocol,
-#                    ground truth, the command line (reusable by khep-eval)
+#   khep::sim_app    pty, UART timing, firmware core + hal/sim, stock protocol
+#                    (+ ROM and --image on khep::sim_pil when built), ground
+#                    truth, the command line (reusable by khep-eval)
 #   khep-sim         main.cpp only
 if(NOT TARGET khep::mapping)
   message(STATUS "tools/sim: khep::mapping not available, khep-sim not built")
@@ -26,17 +27,29 @@ add_library(khep_sim_world STATIC src/world_io.cpp)
 add_library(khep::sim_world ALIAS khep_sim_world)
 target_link_libraries(khep_sim_world PUBLIC khep::sim PRIVATE yaml-cpp khep::warnings)
 
-if(TARGET khep::fw_core AND TARGET khep::hal_sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+# Processor in the loop (khep::sim_pil, needs libunicorn-dev and khep::srec).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pil/CMakeLists.txt)
+  add_subdirectory(pil)
+endif()
+
+if(TARGET khep::fw_core AND TARGET khep::hal_sim)
   add_library(khep_sim_app STATIC
     src/pty.cpp
     src/stock.cpp
     src/ground_truth.cpp
+    src/robot_code.cpp
     src/runner.cpp
     src/options.cpp)
   add_library(khep::sim_app ALIAS khep_sim_app)
   target_link_libraries(khep_sim_app
     PUBLIC khep::sim khep::sim_world
     PRIVATE khep::fw_core khep::hal_sim khep::proto khep::warnings)
+  if(TARGET khep::sim_pil)
+    target_sources(khep_sim_app PRIVATE src/robot_code_pil.cpp)
+    target_link_libraries(khep_sim_app PRIVATE khep::sim_pil)
+  else()
+    target_sources(khep_sim_app PRIVATE src/robot_code_nopil.cpp)
+  endif()
 
   add_executable(khep-sim main.cpp)
   target_link_libraries(khep-sim PRIVATE khep::sim_app khep::warnings)

@@ -52,6 +52,8 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
       ->check(CLI::Range(1, 10000));
   app.add_option("--physics-hz", o->physics_hz, "Physics rate, a multiple of 1000 (default 1000)")
       ->check(CLI::Range(1000, 100000));
+  app.add_option("--image", o->image_path,
+                 "Run this robot image (.s37) on the emulated CPU instead of the firmware core");
   app.add_flag("-v,--verbose", o->verbose, "Print events (collisions, lamps, kidnaps) on stderr");
   try {
     app.parse(argc, argv);

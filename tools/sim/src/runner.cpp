@@ -13,14 +13,12 @@
 #include <ostream>
 #include <sstream>
 
-#include "fw/fw.h"
-#include "hal_sim.h"
 #include "khep/proto.h"
 #include "khep/sim/ground_truth.hpp"
 #include "khep/sim/pty.hpp"
 #include "khep/sim/robot.hpp"
-#include "khep/sim/stock.hpp"
 #include "khep/sim/world_io.hpp"
+#include "robot_code.hpp"
 
 namespace khep::sim {
 namespace {
@@ -51,10 +49,6 @@ class LineRate {
   uint64_t baud_;
   uint64_t acc_ = 0;
 };
-
-// The board and firmware state are process-wide, like the robot's RAM.
-hal_sim_board g_board;
-struct fw g_fw;
 
 }  // namespace
 
@@ -89,6 +83,19 @@ int RunSim(const Options& o, std::ostream& log) {
   robot.RefreshSensors();
 
   std::string err;
+  // The robot image is checked before anything starts (a bad file: exit 2).
+  std::unique_ptr<internal::RobotCode> image;
+  if (!o.image_path.empty()) {
+    if (o.protocol == Protocol::kStock) {
+      log << "khep-sim: --image runs the binary protocol; in stock mode download with khep-flash\n";
+      return 2;
+    }
+    image = internal::MakeImage(o.image_path, &err);
+    if (!image) {
+      log << "khep-sim: --image: " << err << "\n";
+      return 2;
+    }
+  }
   GroundTruth gt;
   if (!o.out_dir.empty()) {
     std::ostringstream extra;
@@ -120,26 +127,17 @@ int RunSim(const Options& o, std::ostream& log) {
   log << "khep-sim: world " << world.name << " (" << world.path << "), seed " << seed << ", "
       << (stock_mode ? "stock" : "binary") << " protocol, " << (o.fast ? "fast" : "real time")
       << ", " << o.baud << " 8N2, pty " << pty.slave_path();
+  if (!o.image_path.empty()) log << ", image " << o.image_path << " on the emulated CPU";
   if (!o.link_path.empty()) log << " (link " << o.link_path << ")";
   log << std::endl;
 
-  std::unique_ptr<StockProtocol> stock;
-  hal_sim_board& board = g_board;
-  auto load_board = [&](uint32_t t_ms) {
-    board.now_ms = t_ms;
-    board.left_pulses = robot.left_pulses();
-    board.right_pulses = robot.right_pulses();
-    std::copy(robot.ir().begin(), robot.ir().end(), board.ir);
-    std::copy(robot.ambient().begin(), robot.ambient().end(), board.ambient);
-  };
-  if (stock_mode) {
-    stock = std::make_unique<StockProtocol>(&robot, StockConfig{});
-    stock->Boot();
-  } else {
-    hal_sim_attach(&board);
-    load_board(0);
-    fw_init(&g_fw);
-  }
+  std::unique_ptr<internal::RobotCode> code;
+  if (stock_mode)
+    code = internal::MakeStock(&robot);
+  else if (!o.image_path.empty())
+    code = std::move(image);
+  else
+    code = internal::MakeFirmwareCore(robot);
   gt.Write(Event{0, "start", "world=" + world.name + " seed=" + std::to_string(seed)});
 
   LineRate rx_rate(o.baud), tx_rate(o.baud);
@@ -195,6 +193,7 @@ int RunSim(const Options& o, std::ostream& log) {
   const double dt_s = 1e-3 / substeps;
   const int refresh_ms = std::max(1, world.ir.refresh_ms);
   size_t next_kidnap = 0;
+  bool code_failed = false;
   bool gate = false;
   uint64_t gate_mark = 0;
   const Clock::time_point start = Clock::now();
@@ -251,31 +250,30 @@ int RunSim(const Options& o, std::ostream& log) {
     // The UART receiver, then the robot's code.
     size_t nrx = rx_rate.BytesThisMs();
     const uint32_t t32 = static_cast<uint32_t>(t);
-    if (stock_mode) {
-      while (nrx-- > 0 && !host_in.empty()) {
-        stock->Feed(host_in.front());
-        host_in.pop_front();
-      }
-      stock->Tick(t32);
-    } else {
-      while (nrx-- > 0 && !host_in.empty()) {
-        const uint8_t b = host_in.front();
-        host_in.pop_front();
-        (void)hal_sim_rx_push(&board, &b, 1);
-      }
-      load_board(t32);
-      fw_step(&g_fw);
-      robot.SetWheelCommand(board.cmd_left, board.cmd_right);
+    while (nrx-- > 0 && !host_in.empty()) {
+      code->Receive(host_in.front());
+      host_in.pop_front();
+    }
+    std::string note;
+    const bool running = code->Run(t32, &robot, &note);
+    if (!note.empty()) {
+      log << "khep-sim: " << t << " ms: " << note << std::endl;
+      gt.Write(Event{static_cast<double>(t) / 1000.0, "robot", note});
+    }
+    if (!running) {
+      code_failed = true;
+      break;
     }
 
     // The UART transmitter.
     uint8_t txb[64];
     const size_t ntx = std::min(tx_rate.BytesThisMs(), sizeof(txb));
-    const size_t n = stock_mode ? stock->PopTx(txb, ntx) : hal_sim_tx_pop(&board, txb, ntx);
+    const size_t n = code->PopTx(txb, ntx);
+    const bool lines = code->gate_on() == internal::GateOn::kLines;
     bool arm = false;
     for (size_t i = 0; i < n; ++i) {
       out_wait.push_back(txb[i]);
-      if (stock_mode) {
+      if (lines) {
         arm = arm || txb[i] == '\n';
       } else {
         struct khep_frame f;
@@ -307,11 +305,11 @@ int RunSim(const Options& o, std::ostream& log) {
   end << "sim_s=" << static_cast<double>(t) / 1000.0
       << " wall_s=" << std::chrono::duration<double>(Clock::now() - start).count()
       << " bytes_in=" << in_total << " bytes_out=" << out_total << " dropped=" << out_dropped
-      << (g_stop ? " reason=signal" : " reason=duration");
+      << (code_failed ? " reason=robot_code" : g_stop ? " reason=signal" : " reason=duration");
   gt.Write(Event{static_cast<double>(t) / 1000.0, "end", end.str()});
   gt.Flush();
   log << "khep-sim: stopped: " << end.str() << std::endl;
-  return 0;
+  return code_failed ? 1 : 0;
 }
 
 }  // namespace khep::sim

@@ -3,6 +3,12 @@
 // command line. One simulator per process (the firmware core's board,
 // hal/sim, is process-wide, as on the robot).
 //
+// The robot's code: the firmware core on hal/sim (default); with --image a
+// robot image on an emulated CPU (processor in the loop); with --protocol
+// stock the K-Team letter protocol behind the ROM's word commands and
+// S-loader (when tools/sim/pil is built), so khep-flash can download a
+// program into the simulator, which then runs it on the emulated CPU.
+//
 // Time. The simulation advances in 1 ms steps of sim time t (physics in
 // physics_hz / 1000 substeps). At each step: due kidnaps, the 20 ms sensor
 // refresh, the UART moves received bytes into the robot at the line rate,
@@ -70,6 +76,9 @@ struct Options {
   int gt_period_ms = 10;              // trajectory.tum line period
   int physics_hz = 1000;              // multiple of 1000
   bool verbose = false;               // events to the log stream too
+  // Robot image (.s37) to run on the emulated CPU instead of the firmware
+  // core (binary protocol; processor in the loop, tools/sim/pil).
+  std::string image_path;
 };
 
 // Parse a command line. Returns std::nullopt to go on and run, or the exit
@@ -81,8 +90,9 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
 bool ParseKidnap(const std::string& s, Kidnap* k);
 
 // Run the simulator. Returns the process exit code: 0 after --duration or a
-// SIGINT/SIGTERM, 1 on a run-time failure (pty, output files), 2 on a bad
-// world, kidnap pose or option (nothing was started). Messages go to log.
+// SIGINT/SIGTERM, 1 on a run-time failure (pty, link, output files, the
+// emulated program stopping), 2 on a bad world, kidnap pose, image or
+// option (nothing was started). Messages go to log.
 int RunSim(const Options& o, std::ostream& log);
 
 // Ask a running RunSim to stop at the next step (async-signal-safe).
