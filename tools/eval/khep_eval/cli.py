@@ -1,0 +1,506 @@
+"""khep-eval command line: run seeded khepd + khep-sim trials, score them,
+write report.json, report.md and plots. Exit codes: 0 every seed ran,
+1 a seed failed (the report is still written), 2 bad usage or setup
+(unknown world or mode, missing program, option khepd does not have)."""
+
+import argparse
+import datetime
+import json
+import os
+import re
+import shlex
+import signal
+import subprocess
+import sys
+import time
+
+from . import mapio, metrics, report, runs
+
+MODES = ("dead-reckoning", "baseline-2016", "localise", "map-only", "slam")
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+class UsageError(Exception):
+    pass
+
+
+def parse_duration_s(text):
+    m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+)\s*(ms|s|m|min|h)?\s*", text)
+    if not m:
+        raise UsageError("--duration: '%s' is not a duration (examples: 60, 60s, 10m)" % text)
+    v = float(m.group(1)) * {"ms": 0.001, "s": 1, None: 1, "m": 60, "min": 60,
+                             "h": 3600}[m.group(2)]
+    if v <= 0:
+        raise UsageError("--duration must be > 0")
+    return v
+
+
+def check_kidnap(text):
+    m = re.fullmatch(r"([0-9.]+):(-?[0-9.]+),(-?[0-9.]+),(-?[0-9.]+)", text)
+    if not m:
+        raise UsageError("--kidnap: '%s' is not T:X,Y,TH (e.g. 60:0.4,0.6,1.57)" % text)
+    try:
+        return [float(g) for g in m.groups()]
+    except ValueError:
+        raise UsageError("--kidnap: '%s' holds a bad number" % text) from None
+
+
+def build_parser():
+    p = argparse.ArgumentParser(
+        prog="khep-eval",
+        description="Seeded mission trials of khepd against khep-sim, with metrics "
+                    "(nest-return error, food per minute, trajectory error, convergence, "
+                    "map accuracy, collisions, CPU, link), report.json, report.md and plots.",
+        epilog="Example: khep-eval --world iar2016 --mode localise --seeds 10 --duration 5m "
+               "--out /tmp/eval-localise. Exit codes: 0 all seeds ran, 1 a seed failed "
+               "(report still written), 2 bad usage or setup.")
+    p.add_argument("--world", required=True, help="world name (iar2016, box, maze) or world file")
+    p.add_argument("--mode", required=True, help="|".join(MODES))
+    p.add_argument("--seeds", type=int, default=10, help="number of seeds (default 10)")
+    p.add_argument("--first-seed", type=int, default=1, help="first seed (default 1)")
+    p.add_argument("--duration", required=True, help="simulated time per seed: 300, 300s, 5m")
+    p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1,
+                   help="seeds run in parallel (default: the core count, %(default)s here)")
+    p.add_argument("--out", help="output folder (default eval-WORLD-MODE-DATE-TIME)")
+    p.add_argument("--kidnap", action="append", default=[], metavar="T:X,Y,TH",
+                   help="teleport the robot at sim time T (repeatable)")
+    p.add_argument("--dead-sensor", action="append", type=int, default=[], metavar="K",
+                   help="IR sensor K reads 0 (repeatable)")
+    p.add_argument("--stuck-sensor", action="append", type=int, default=[], metavar="K",
+                   help="IR sensor K reads 1023 (repeatable)")
+    p.add_argument("--start", choices=("known", "unknown"),
+                   help="filter start: known (khepd's default) or unknown (global localisation)")
+    p.add_argument("--khepd", help="khepd program (default: the build's)")
+    p.add_argument("--khep-sim", help="khep-sim program (default: the build's)")
+    p.add_argument("--build", help="build folder holding host/app/khepd and tools/sim/khep-sim")
+    p.add_argument("--khepd-arg", action="append", default=[], metavar="ARG",
+                   help="extra argument for every khepd run (repeatable)")
+    p.add_argument("--wall-limit", help="khepd --wall-limit per seed (default 4 x duration + 120 s)")
+    p.add_argument("--time-offset", type=float,
+                   help="seconds to add to khepd's mission time to get sim time "
+                        "(default: the robot time of the first TELEMETRY in the log)")
+    p.add_argument("--reuse", action="store_true",
+                   help="keep seed folders that already hold a finished run (score them again)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--progress", choices=("auto", "bar", "plain", "off"), default="auto",
+                   help="a bar on a terminal, plain lines otherwise (default auto)")
+    return p
+
+
+def _exe(p):
+    return p if p and os.path.isfile(p) and os.access(p, os.X_OK) else None
+
+
+def resolve_programs(args, defaults):
+    """khepd and khep-sim paths, from the options, the build folder or the
+    paths CMake wrote into the launcher."""
+    searched = []
+
+    def pick(explicit, rel, default_key, env=None):
+        if explicit:
+            if not _exe(explicit):
+                raise UsageError("%s is not an executable file" % explicit)
+            return os.path.abspath(explicit)
+        cands = []
+        if args.build:
+            cands.append(os.path.join(args.build, rel))
+        if env and os.environ.get(env):
+            cands.append(os.environ[env])
+        if defaults.get(default_key):
+            cands.append(defaults[default_key])
+        for b in defaults.get("build_dirs", []):
+            cands.append(os.path.join(b, rel))
+        for c in cands:
+            if _exe(c):
+                return os.path.abspath(c)
+        searched.extend(cands)
+        return None
+
+    khepd = pick(args.khepd, "host/app/khepd", "khepd")
+    sim = pick(args.khep_sim, "tools/sim/khep-sim", "khep_sim", "KHEP_SIM")
+    if not khepd or not sim:
+        raise UsageError("%s not found (looked at: %s); build it (cmake --build BUILD --target "
+                         "khepd khep-sim) and pass --build BUILD or --khepd/--khep-sim"
+                         % (" and ".join(n for n, v in (("khepd", khepd), ("khep-sim", sim))
+                                         if not v), ", ".join(searched) or "nothing"))
+    return khepd, sim
+
+
+def resolve_world(name, source_dir):
+    if os.path.isfile(name):
+        return os.path.abspath(name)
+    wdir = os.path.join(source_dir, "tools", "sim", "worlds")
+    p = os.path.join(wdir, name + ".yaml")
+    if os.path.isfile(p):
+        return p
+    known = sorted(f[:-5] for f in os.listdir(wdir) if f.endswith(".yaml")) \
+        if os.path.isdir(wdir) else []
+    raise UsageError("world '%s': no such file and no %s.yaml in %s (worlds there: %s)"
+                     % (name, name, wdir, ", ".join(known) or "none"))
+
+
+def khepd_run_options(khepd):
+    """The options 'khepd run --help' lists, and the help text."""
+    try:
+        r = subprocess.run([khepd, "run", "--help"], capture_output=True, text=True, timeout=20)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        raise UsageError("cannot run %s run --help: %s" % (khepd, e)) from None
+    text = r.stdout + r.stderr
+    return set(re.findall(r"(--[a-z][a-z0-9-]*)", text)), text
+
+
+def git_info(source_dir):
+    def git(*a):
+        try:
+            r = subprocess.run(["git", "-C", source_dir] + list(a), capture_output=True,
+                               text=True, timeout=20)
+            return r.stdout.strip() if r.returncode == 0 else None
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+    rev = git("rev-parse", "HEAD")
+    dirty = git("status", "--porcelain", "--untracked-files=no")
+    return {"revision": rev or "unknown", "dirty": bool(dirty)}
+
+
+def tail_time(path):
+    """Time stamp of the last complete line of a TUM file (progress only)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            size = f.tell()
+            f.seek(max(0, size - 512))
+            chunk = f.read().decode("ascii", "replace")
+    except OSError:
+        return 0.0
+    lines = [ln for ln in chunk.split("\n")[:-1] if ln and not ln.startswith("#")]
+    if not lines:
+        return 0.0
+    try:
+        return float(lines[-1].split()[0])
+    except (ValueError, IndexError):
+        return 0.0
+
+
+class Progress:
+    def __init__(self, style, total_seeds, duration_s):
+        if style == "auto":
+            style = "bar" if sys.stderr.isatty() else "plain"
+        self.style, self.n, self.duration_s = style, total_seeds, duration_s
+        self.t0 = time.monotonic()
+        self.last = 0.0
+
+    def line(self, text):
+        if self.style == "off":
+            return
+        if self.style == "bar":
+            sys.stderr.write("\r\033[K")
+        sys.stderr.write("khep-eval: " + text + "\n")
+        sys.stderr.flush()
+
+    def update(self, done, running, sim_s):
+        if self.style != "bar" or time.monotonic() - self.last < 0.25:
+            return
+        self.last = time.monotonic()
+        total = self.n * self.duration_s
+        frac = min(1.0, sim_s / total) if total else 1.0
+        wall = time.monotonic() - self.t0
+        eta = "%d:%02d" % divmod(int(wall / frac - wall), 60) if frac > 0.02 else "?"
+        width = 30
+        fill = int(round(frac * width))
+        sys.stderr.write("\r\033[K[%s%s] %3d%%  seeds %d/%d done, %d running  sim %.0f/%.0f s"
+                         "  wall %d:%02d  eta %s" % ("#" * fill, "-" * (width - fill),
+                                                     int(100 * frac), done, self.n, running,
+                                                     sim_s, total, *divmod(int(wall), 60), eta))
+        sys.stderr.flush()
+
+    def finish(self):
+        if self.style == "bar":
+            sys.stderr.write("\r\033[K")
+            sys.stderr.flush()
+
+
+class Job:
+    def __init__(self, seed, run_dir, cmd):
+        self.seed, self.dir, self.cmd = seed, run_dir, cmd
+        self.proc = None
+        self.t0 = None
+        self.record = None
+
+
+def _start(job, env):
+    os.makedirs(job.dir, exist_ok=True)
+    out = open(os.path.join(job.dir, "khepd.stdout"), "w")
+    err = open(os.path.join(job.dir, "khepd.stderr"), "w")
+    job.t0 = time.monotonic()
+    # Own session: a terminal's Ctrl-C reaches only khep-eval, which then
+    # stops every khepd (each stops its khep-sim) in order.
+    job.proc = subprocess.Popen(job.cmd, stdout=out, stderr=err, stdin=subprocess.DEVNULL,
+                                env=env, start_new_session=True)
+    out.close()
+    err.close()
+
+
+def _reap(job, block=False):
+    if job.record is not None:
+        return True
+    pid, status, ru = os.wait4(job.proc.pid, 0 if block else os.WNOHANG)
+    if pid == 0:
+        return False
+    code = os.waitstatus_to_exitcode(status)
+    job.proc.returncode = code
+    # wait4's usage covers khepd and the khep-sim it waited for.
+    job.record = {"command": job.cmd, "exit_code": code,
+                  "wall_s": time.monotonic() - job.t0,
+                  "cpu_user_s": ru.ru_utime, "cpu_sys_s": ru.ru_stime,
+                  "cpu_s": ru.ru_utime + ru.ru_stime}
+    with open(os.path.join(job.dir, "eval-run.json"), "w") as f:
+        json.dump(job.record, f, indent=2)
+    return True
+
+
+def _stderr_tail(job, n=8):
+    try:
+        with open(os.path.join(job.dir, "khepd.stderr"), encoding="utf-8", errors="replace") as f:
+            lines = [ln.rstrip() for ln in f if ln.strip()]
+    except OSError:
+        return ""
+    return "\n".join("    " + ln for ln in lines[-n:])
+
+
+def run_jobs(jobs, parallel, env, progress, duration_s):
+    """Run the jobs, at most `parallel` at once. Returns the first job
+    that khepd refused as bad usage (exit 2), or None."""
+    pending = list(jobs)
+    running = []
+    done = 0
+    refused = None
+    stop = {"sig": None}
+
+    def on_signal(sig, _frame):
+        stop["sig"] = sig
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        while pending or running:
+            while pending and len(running) < parallel and not refused and not stop["sig"]:
+                j = pending.pop(0)
+                _start(j, env)
+                progress.line("seed %d: %s" % (j.seed, shlex.join(j.cmd)))
+                running.append(j)
+            if stop["sig"] or refused:
+                pending.clear()
+                for j in running:
+                    if j.proc.returncode is None:
+                        os.kill(j.proc.pid, signal.SIGTERM)
+                deadline = time.monotonic() + 10
+                for j in running:
+                    while not _reap(j) and time.monotonic() < deadline:
+                        time.sleep(0.05)
+                    if j.proc.returncode is None:
+                        os.killpg(j.proc.pid, signal.SIGKILL)
+                        _reap(j, block=True)
+                running.clear()
+                break
+            for j in list(running):
+                if _reap(j):
+                    running.remove(j)
+                    done += 1
+                    r = j.record
+                    sim_t = tail_time(os.path.join(j.dir, "sim", "trajectory.tum"))
+                    progress.line("seed %d done: exit %d, %.1f s sim in %.1f s wall, %.2f s CPU%s"
+                                  % (j.seed, r["exit_code"], sim_t, r["wall_s"], r["cpu_s"],
+                                     "" if r["exit_code"] == 0 else
+                                     "\n" + _stderr_tail(j)))
+                    if r["exit_code"] == EXIT_USAGE:
+                        refused = j
+            sim_s = done * duration_s + sum(
+                min(duration_s, tail_time(os.path.join(j.dir, "trajectory_host.tum")))
+                for j in running)
+            progress.update(done, len(running), sim_s)
+            time.sleep(0.2)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        progress.finish()
+    if stop["sig"]:
+        raise KeyboardInterrupt
+    return refused
+
+
+def main(argv, defaults):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return _main(args, argv, defaults)
+    except UsageError as e:
+        print("khep-eval: %s" % e, file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("khep-eval: interrupted; runs stopped", file=sys.stderr)
+        return 130
+
+
+def _main(args, argv, defaults):
+    source_dir = defaults["source_dir"]
+    if args.mode not in MODES:
+        raise UsageError("--mode: unknown mode '%s' (modes: %s)" % (args.mode, ", ".join(MODES)))
+    if args.seeds < 1:
+        raise UsageError("--seeds must be >= 1")
+    if args.jobs < 1:
+        raise UsageError("--jobs must be >= 1")
+    duration_s = parse_duration_s(args.duration)
+    for k in args.kidnap:
+        check_kidnap(k)
+    for k in args.dead_sensor + args.stuck_sensor:
+        if not 0 <= k <= 7:
+            raise UsageError("sensor %d: the Khepera II has IR sensors 0..7" % k)
+    world_path = resolve_world(args.world, source_dir)
+    try:
+        world = mapio.World(world_path)
+        world.map  # noqa: B018  (load now: a bad map is a usage error)
+    except metrics.MetricsError as e:
+        raise UsageError(str(e)) from None
+    khepd, sim = resolve_programs(args, defaults)
+    caps, _help = khepd_run_options(khepd)
+
+    notes = []
+    extra = []
+    if "--mode" in caps:
+        extra += ["--mode", args.mode]
+    elif args.mode == "dead-reckoning":
+        notes.append("this khepd has no --mode: it ran its only behaviour (dead reckoning)")
+    else:
+        raise UsageError("%s has no --mode option yet, so mode '%s' cannot run (only "
+                         "dead-reckoning works with this khepd)" % (khepd, args.mode))
+    if args.start:
+        if "--start" in caps:
+            extra += ["--start", args.start]
+        elif args.start == "unknown":
+            raise UsageError("%s has no --start option: --start unknown cannot run" % khepd)
+        else:
+            notes.append("this khepd has no --start: it starts at the world's start pose")
+    for opt, values in (("--kidnap", args.kidnap), ("--dead-sensor", args.dead_sensor),
+                        ("--stuck-sensor", args.stuck_sensor)):
+        if values and opt not in caps:
+            raise UsageError("%s has no %s option yet (khepd forwards it to khep-sim "
+                             "once it has)" % (khepd, opt))
+        for v in values:
+            extra += [opt, str(v)]
+    wall = args.wall_limit or "%ds" % int(4 * duration_s + 120)
+
+    out = args.out or "eval-%s-%s-%s" % (world.name, args.mode,
+                                         datetime.datetime.now().strftime("%Y%m%d-%H%M%S"))
+    out = os.path.abspath(out)
+    os.makedirs(out, exist_ok=True)
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    jobs, reused = [], []
+    for s in seeds:
+        d = os.path.join(out, "seed-%d" % s)
+        cmd = [khepd, "run", "--sim", world_path, "--fast", "--seed", str(s),
+               "--duration", "%gs" % duration_s, "--out", d, "--status", "off",
+               "--wall-limit", wall] + extra + args.khepd_arg
+        j = Job(s, d, cmd)
+        if os.path.exists(d):
+            rec_path = os.path.join(d, "eval-run.json")
+            if args.reuse and os.path.exists(rec_path):
+                with open(rec_path) as f:
+                    j.record = json.load(f)
+                if j.record.get("command") != cmd:
+                    raise UsageError("--reuse: %s was run with another command:\n  %s"
+                                     % (d, shlex.join(j.record.get("command") or [])))
+                reused.append(s)
+            else:
+                raise UsageError("%s already exists; choose another --out%s" % (
+                    d, " or pass --reuse" if os.path.exists(rec_path) else ""))
+        jobs.append(j)
+
+    env = dict(os.environ, KHEP_SIM=sim)
+    progress = Progress(args.progress, len(seeds), duration_s)
+    t0 = time.monotonic()
+    todo = [j for j in jobs if j.record is None]
+    if reused:
+        progress.line("reusing seeds %s" % ", ".join(map(str, reused)))
+    refused = run_jobs(todo, args.jobs, env, progress, duration_s) if todo else None
+    if refused:
+        raise UsageError("khepd refused the run of seed %d (exit 2):\n%s"
+                         % (refused.seed, _stderr_tail(refused)))
+    wall_s = time.monotonic() - t0
+
+    results = []
+    for j in jobs:
+        try:
+            r = runs.analyse_seed(j.dir, world, args.mode, {
+                "seed": j.seed, "khepd": khepd, "start": args.start or "known",
+                "time_offset_s": args.time_offset, "run": j.record, "keep_errors": True})
+        except metrics.MetricsError as e:
+            r = {k: None for k in runs.SEED_KEYS}
+            r.update({"seed": j.seed, "dir": j.dir, "ok": False,
+                      "exit_code": (j.record or {}).get("exit_code"),
+                      "notes": ["not scored: %s" % e]})
+        if not r.get("ok"):
+            r["notes"].insert(0, "khepd exited with %s (see khepd.stderr)" % r.get("exit_code"))
+        results.append(r)
+
+    rep = {
+        "tool": "khep-eval",
+        "format": 1,
+        "command": [defaults.get("argv0", "khep-eval")] + list(argv),
+        "command_line": shlex.join([defaults.get("argv0", "khep-eval")] + list(argv)),
+        "cwd": os.getcwd(),
+        "git": git_info(source_dir),
+        "date_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "wall_s": wall_s,
+        "world": {"name": world.name, "path": world.path, "map": world.map_path,
+                  "start": list(world.start), "nest": list(world.nest),
+                  "nest_radius_m": world.nest_radius_m},
+        "mode": args.mode,
+        "duration_s": duration_s,
+        "scenario": {"start": args.start or "known", "kidnap": args.kidnap,
+                     "dead_sensor": args.dead_sensor, "stuck_sensor": args.stuck_sensor},
+        "programs": {"khepd": khepd, "khep_sim": sim},
+        "thresholds": {"nest_success_m": metrics.NEST_SUCCESS_M,
+                       "converged_position_m": metrics.CONVERGED_POS_M,
+                       "converged_heading_rad": metrics.CONVERGED_HEADING_RAD,
+                       "converged_hold_s": metrics.CONVERGED_HOLD_S,
+                       "converged_within_s": metrics.CONVERGED_WITHIN_S},
+        "notes": notes,
+        "total": runs.total(results),
+        "seeds": results,
+        "plots": [],
+    }
+    if not args.no_plots:
+        rep["plots"] = make_plots(out, world, results, rep["notes"])
+    for r in results:
+        if r.get("_errors"):
+            write_errors_csv(os.path.join(r["dir"], "errors.csv"), r["_errors"])
+    report.write_json(os.path.join(out, "report.json"), rep)
+    md = report.markdown(rep)
+    report.write_atomic(os.path.join(out, "report.md"), md)
+    print(report.table(rep["seeds"], rep["total"]))
+    print("khep-eval: report in %s (report.json, report.md%s)"
+          % (out, "".join(", " + p for p in rep["plots"])))
+    return EXIT_OK if all(r.get("ok") for r in results) else EXIT_FAILED
+
+
+def write_errors_csv(path, errors):
+    with open(path, "w") as f:
+        f.write("t_s,ex_m,ey_m,eth_rad\n")
+        for t, ex, ey, eth in errors:
+            f.write("%.3f,%.6f,%.6f,%.6f\n" % (t, ex, ey, eth))
+
+
+def make_plots(out, world, results, notes):
+    try:
+        from . import plots
+    except ImportError as e:
+        notes.append("plots skipped: matplotlib not importable (%s; Debian: apt-get install "
+                     "python3-matplotlib)" % e)
+        return []
+    made = [plots.trajectories(out, world, results), plots.errors_over_time(out, results),
+            plots.nest_error(out, results)]
+    for r in results:
+        if r.get("map") and os.path.exists(os.path.join(r["dir"], "map.yaml")):
+            est = mapio.load_map(os.path.join(r["dir"], "map.yaml"))
+            made.append(plots.built_map(out, world, r["seed"], est, "map.png"))
+            break
+    return [m for m in made if m]

@@ -1,0 +1,144 @@
+"""PNG plots with matplotlib (Agg): trajectories over the true map, error
+over time, per-seed nest error. Each function returns the file name it
+wrote, or None when there was nothing to draw."""
+
+import math
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
+
+from . import metrics  # noqa: E402
+
+
+def _map_image(grid):
+    """Grey image of a Grid for imshow (top row first) and its extent."""
+    shade = {metrics.FREE: 1.0, metrics.OCCUPIED: 0.15, metrics.UNKNOWN: 0.75}
+    img = [[shade[grid.cells[iy * grid.width + ix]] for ix in range(grid.width)]
+           for iy in range(grid.height - 1, -1, -1)]
+    ox, oy, _ = grid.origin
+    ext = (ox, ox + grid.width * grid.resolution_m, oy, oy + grid.height * grid.resolution_m)
+    return img, ext
+
+
+def _thin(poses, n=4000):
+    step = max(1, len(poses) // n)
+    return poses[::step]
+
+
+def trajectories(out_dir, world, seeds, name="trajectory.png"):
+    drawn = [s for s in seeds if s.get("_truth")]
+    if not drawn:
+        return None
+    drawn = drawn[:12]
+    cols = min(len(drawn), 3 if len(drawn) > 4 else 2 if len(drawn) > 1 else 1)
+    rows = int(math.ceil(len(drawn) / cols))
+    grid = world.map
+    img, ext = _map_image(grid)
+    aspect = (ext[3] - ext[2]) / (ext[1] - ext[0])
+    fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 5.0 * cols * aspect * rows / cols
+                                                  + 0.6 * rows), squeeze=False)
+    for ax, s in zip([a for r in axes for a in r], drawn):
+        ax.imshow(img, cmap="gray", vmin=0, vmax=1, extent=ext, interpolation="nearest")
+        tr = _thin(s["_truth"])
+        ax.plot([p[1] for p in tr], [p[2] for p in tr], "-", color="tab:green", lw=1.0,
+                label="truth")
+        est = _thin(s.get("_estimate") or [])
+        if est:
+            ax.plot([p[1] for p in est], [p[2] for p in est], "--", color="tab:red", lw=1.0,
+                    label="estimate")
+        ax.add_patch(plt.Circle(world.nest, world.nest_radius_m, fill=False, color="tab:blue",
+                                lw=1.0))
+        for fx, fy in world.food:
+            ax.plot(fx, fy, "*", color="gold", ms=9, mec="k", mew=0.5)
+        for d in s.get("dropoff_list") or []:
+            if d.get("est_x_m") is not None:
+                ax.plot(d["est_x_m"], d["est_y_m"], "x", color="tab:blue", ms=5)
+        for k in s.get("kidnaps") or []:
+            ax.plot(k["to"][0], k["to"][1], "v", color="tab:purple", ms=7)
+        ax.set_title("seed %s" % s["seed"], fontsize=9)
+        ax.set_xlim(ext[0], ext[1])
+        ax.set_ylim(ext[2], ext[3])
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=7)
+    for ax in [a for r in axes for a in r][len(drawn):]:
+        ax.axis("off")
+    axes[0][0].legend(loc="upper right", fontsize=7)
+    fig.suptitle("%s: estimate (dashed) against truth; nest circle, lamps *, drop-offs x"
+                 % world.name, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, name), dpi=110)
+    plt.close(fig)
+    return name
+
+
+def errors_over_time(out_dir, seeds, name="error.png"):
+    drawn = [s for s in seeds if s.get("_errors")]
+    if not drawn:
+        return None
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for s in drawn:
+        e = _thin(s["_errors"], 6000)
+        t = [x[0] for x in e]
+        a1.plot(t, [1000 * math.hypot(x[1], x[2]) for x in e], lw=0.8, label="seed %s" % s["seed"])
+        a2.plot(t, [math.degrees(abs(x[3])) for x in e], lw=0.8)
+        for c in s.get("convergence") or []:
+            if c["from"] == "kidnap":
+                a1.axvline(c["t_ref_s"], color="tab:purple", lw=0.6, ls=":")
+                a2.axvline(c["t_ref_s"], color="tab:purple", lw=0.6, ls=":")
+    a1.axhline(1000 * metrics.CONVERGED_POS_M, color="k", lw=0.6, ls="--")
+    a2.axhline(math.degrees(metrics.CONVERGED_HEADING_RAD), color="k", lw=0.6, ls="--")
+    a1.set_ylabel("position error (mm)")
+    a2.set_ylabel("|heading error| (deg)")
+    a2.set_xlabel("mission time (s)")
+    a1.set_yscale("symlog", linthresh=10)
+    if len(drawn) <= 12:
+        a1.legend(fontsize=7, ncol=4)
+    a1.set_title("estimate error against the ground truth (dashed: 50 mm, 10 deg; dotted: kidnap)",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, name), dpi=110)
+    plt.close(fig)
+    return name
+
+
+def nest_error(out_dir, seeds, name="nest_error.png"):
+    if not any(s.get("dropoff_list") for s in seeds):
+        return None
+    fig, ax = plt.subplots(figsize=(max(4.0, 0.6 * len(seeds) + 2), 4))
+    labels = []
+    for i, s in enumerate(seeds):
+        labels.append(str(s["seed"]))
+        errs = [d["true_nest_error_m"] for d in s.get("dropoff_list") or []
+                if d.get("true_nest_error_m") is not None]
+        if errs:
+            ax.plot([i] * len(errs), [1000 * e for e in errs], "o", ms=4, alpha=0.7,
+                    color="tab:red" if max(errs) > metrics.NEST_SUCCESS_M else "tab:blue")
+    ax.axhline(1000 * metrics.NEST_SUCCESS_M, color="k", lw=0.8, ls="--")
+    ax.set_xticks(range(len(seeds)))
+    ax.set_xticklabels(labels)
+    ax.set_xlabel("seed")
+    ax.set_ylabel("true distance from the nest centre (mm)")
+    ax.set_title("nest error at every drop-off (dashed: 10 cm)", fontsize=10)
+    ax.set_ylim(bottom=0)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, name), dpi=110)
+    plt.close(fig)
+    return name
+
+
+def built_map(out_dir, world, seed, est_map, name):
+    """The estimated map beside the true one (first seed with a map)."""
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2))
+    for ax, g, title in ((a1, world.map, "true map"), (a2, est_map, "map built, seed %s" % seed)):
+        img, ext = _map_image(g)
+        ax.imshow(img, cmap="gray", vmin=0, vmax=1, extent=ext, interpolation="nearest")
+        ax.set_title(title, fontsize=9)
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, name), dpi=110)
+    plt.close(fig)
+    return name

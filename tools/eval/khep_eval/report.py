@@ -1,0 +1,138 @@
+"""report.json and report.md from the analysed seeds."""
+
+import json
+import math
+import os
+import tempfile
+
+
+def _clean(v):
+    """JSON-safe: NaN/inf become null, private keys (leading _) dropped."""
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items() if not str(k).startswith("_")}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    return v
+
+
+def write_atomic(path, text):
+    d = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=d)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path, report):
+    write_atomic(path, json.dumps(_clean(report), indent=2, sort_keys=False) + "\n")
+
+
+def _f(v, scale=1.0, digits=1):
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    return "%.*f" % (digits, v * scale)
+
+
+def _i(v):
+    return "-" if v is None else str(v)
+
+
+def _conv(s):
+    c = s.get("convergence_s")
+    if not s.get("convergence"):
+        return "-"
+    return "never" if c is None else "%.1f" % c
+
+
+COLUMNS = [
+    ("seed", lambda s: _i(s.get("seed"))),
+    ("drop-offs", lambda s: _i(s.get("dropoffs"))),
+    ("<= 10 cm", lambda s: _i(s.get("dropoffs_within_10cm"))),
+    ("nest err max mm", lambda s: _f(s.get("nest_error_max_m"), 1000)),
+    ("food", lambda s: _i(s.get("food_delivered"))),
+    ("food/min", lambda s: _f(s.get("food_per_minute"), 1, 2)),
+    ("ATE pos mm", lambda s: _f(s.get("ate_position_rmse_m"), 1000)),
+    ("ATE head deg", lambda s: _f(s.get("ate_heading_rmse_rad"), 180 / math.pi)),
+    ("conv s", _conv),
+    ("map F1", lambda s: _f(s.get("map_f1"), 1, 3)),
+    ("map F1 +-1", lambda s: _f(s.get("map_f1_within_1_cell"), 1, 3)),
+    ("explored", lambda s: _f(s.get("map_explored_fraction"), 100, 0) +
+     ("%" if s.get("map_explored_fraction") is not None else "")),
+    ("collisions", lambda s: _i(s.get("collisions"))),
+    ("CPU s/sim min", lambda s: _f(s.get("cpu_s_per_sim_min"), 1, 2)),
+    ("link errors", lambda s: _i((s.get("link") or {}).get("errors"))),
+]
+
+
+def table(seeds, tot):
+    head = "| " + " | ".join(c for c, _ in COLUMNS) + " |"
+    rule = "|" + "|".join("---:" for _ in COLUMNS) + "|"
+    rows = [head, rule]
+    for s in seeds:
+        rows.append("| " + " | ".join(fn(s) for _, fn in COLUMNS) + " |")
+    t = dict(tot)
+    t["seed"] = "**all**"
+    t["convergence"] = bool(tot.get("convergence_seeds"))
+    t["convergence_s"] = tot.get("convergence_s_median")
+    rows.append("| " + " | ".join(fn(t) if c != "seed" else "**all**" for c, fn in COLUMNS) + " |")
+    return "\n".join(rows)
+
+
+def markdown(report):
+    r = report
+    tot = r["total"]
+    lines = [
+        "# khep-eval: %s, mode %s, %d seeds x %s s" % (r["world"]["name"], r["mode"],
+                                                       len(r["seeds"]), _f(r["duration_s"], 1, 0)),
+        "",
+        "Command: `%s`  " % r["command_line"],
+        "Revision: `%s`%s  " % (r["git"]["revision"], " (uncommitted changes)" if r["git"]["dirty"]
+                                else ""),
+        "Scenario: start %s%s" % (r["scenario"]["start"], "".join(
+            ", %s %s" % (k, v) for k, v in r["scenario"].items() if k != "start" and v)),
+        "",
+        table(r["seeds"], tot),
+        "",
+    ]
+    summ = []
+    if tot.get("dropoffs"):
+        summ.append("drop-offs within 10 cm of the nest centre: %d of %d (%.1f %%), worst %.1f mm"
+                    % (tot["dropoffs_within_10cm"], tot["dropoffs"], 100 * tot["success_rate"],
+                       1000 * (tot["nest_error_max_m"] or 0)))
+    if tot.get("convergence_seeds"):
+        summ.append("converged (< 50 mm and < 10 deg for 10 s) within 60 s: %d of %d seeds"
+                    % (tot["converged_within_60s"], tot["convergence_seeds"]))
+    if tot.get("ate_position_rmse_m") is not None:
+        summ.append("trajectory error over all seeds: position RMSE %.1f mm, heading RMSE %.2f deg"
+                    % (1000 * tot["ate_position_rmse_m"],
+                       math.degrees(tot["ate_heading_rmse_rad"])))
+    if summ:
+        lines += ["- " + s for s in summ] + [""]
+    lines.append("Columns: nest error is the true distance from the nest centre at each drop-off "
+                 "(simulator ground truth); ATE is the RMSE of the estimate against the truth at "
+                 "the estimate's times (no fit); conv s is the time from the start (or the kidnap) "
+                 "until the error stays under 50 mm and 10 deg for 10 s (median in the total row); "
+                 "map F1 is over occupied cells at the map's resolution (+-1: within one cell); "
+                 "CPU is khepd plus khep-sim.")
+    notes = list(r.get("notes") or [])
+    by_note = {}
+    for s in r["seeds"]:
+        for n in s.get("notes") or []:
+            by_note.setdefault(n, []).append(str(s["seed"]))
+    for n, who in by_note.items():
+        notes.append("%s (seed%s %s)" % (n, "s" if len(who) > 1 else "", ", ".join(who)))
+    if notes:
+        lines += ["", "Notes:"] + ["- " + n for n in notes]
+    plots = r.get("plots") or []
+    if plots:
+        lines += [""] + ["![%s](%s)" % (os.path.splitext(p)[0], p) for p in plots]
+    return "\n".join(lines) + "\n"

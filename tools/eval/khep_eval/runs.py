@@ -1,0 +1,359 @@
+"""One seed's run folder (notes/contract.md) -> its metrics.
+
+Every file but the simulator's ground truth is optional: what is missing
+gives null metrics and a note saying which file was absent, so the tool
+works with older khepd builds and with runs that failed half way.
+"""
+
+import json
+import math
+import os
+import subprocess
+
+from . import mapio, metrics
+
+SEED_KEYS = (
+    "dropoffs", "dropoffs_within_10cm", "nest_error_max_m", "food_per_minute",
+    "ate_position_rmse_m", "ate_heading_rmse_rad", "map_f1", "collisions",
+    "cpu_s_per_sim_min",
+)
+
+# Also in every seed (null when unknown), beside the required keys.
+EXTRA_KEYS = (
+    "success_rate", "nest_error_mean_m", "food_delivered", "food_per_minute_khepd", "rounds",
+    "collisions_while_following", "khepd_cpu_s", "khepd_cpu_s_per_sim_min", "map_built",
+    "map_precision", "map_recall", "map_f1_within_1_cell", "map_explored_fraction", "ate",
+)
+
+
+def parse_events(path):
+    """sim/events.log -> [(t_s, kind, {key: value})]."""
+    out = []
+    with open(path, encoding="utf-8") as f:
+        for n, line in enumerate(f, 1):
+            s = line.strip()
+            if not s or s.startswith("#"):
+                continue
+            parts = s.split()
+            if len(parts) < 2:
+                raise metrics.MetricsError("%s:%d: expected 't_s kind ...'" % (path, n))
+            try:
+                t = float(parts[0])
+            except ValueError:
+                raise metrics.MetricsError("%s:%d: time '%s' is not a number"
+                                           % (path, n, parts[0])) from None
+            kv = {}
+            for p in parts[2:]:
+                k, _, v = p.partition("=")
+                kv[k] = v
+            out.append((t, parts[1], kv))
+    return out
+
+
+def parse_summary_txt(path):
+    """summary.txt 'key: value' lines; the link line's k=v pairs as numbers."""
+    out, link = {}, {}
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            if line.startswith("---"):
+                break
+            k, sep, v = line.partition(":")
+            if not sep:
+                continue
+            k, v = k.strip(), v.strip()
+            if k == "link":
+                for pair in v.split():
+                    a, _, b = pair.partition("=")
+                    try:
+                        link[a] = int(b)
+                    except ValueError:
+                        try:
+                            link[a] = float(b)
+                        except ValueError:
+                            link[a] = b
+            else:
+                out[k] = v
+    out["link"] = link
+    return out
+
+
+def first_telemetry_ms(khepd, klog):
+    """Robot time (ms) of the first TELEMETRY in a .klog, via khepd log
+    export --csv; None when that is not possible. khepd's mission time
+    counts from this telemetry, the simulator's clock from its start."""
+    if not khepd or not os.path.exists(klog):
+        return None
+    try:
+        p = subprocess.Popen([khepd, "log", "export", "--csv", klog], stdout=subprocess.PIPE,
+                             stderr=subprocess.DEVNULL, text=True)
+    except OSError:
+        return None
+    try:
+        header = p.stdout.readline().strip().split(",")
+        row = p.stdout.readline().strip().split(",")
+    finally:
+        p.kill()
+        p.wait()
+    if not header or header[0] != "t_ms" or len(row) < 1:
+        return None
+    try:
+        return int(row[0])
+    except ValueError:
+        return None
+
+
+def _trajectory_frame_note(path):
+    with open(path, encoding="utf-8") as f:
+        first = f.readline()
+    return "odometry frame" in first
+
+
+def analyse_seed(run_dir, world, mode, opts):
+    """Metrics of one seed. opts: dict with khepd (path or None), start
+    ('known'|'unknown'), time_offset_s (None: from the klog), run (the
+    runner's record: exit code, cpu, wall), keep_errors (bool)."""
+    notes = []
+    res = {k: None for k in SEED_KEYS + EXTRA_KEYS}
+    run = opts.get("run") or {}
+    res.update({
+        "seed": opts.get("seed"),
+        "dir": run_dir,
+        "exit_code": run.get("exit_code"),
+        "ok": run.get("exit_code") == 0,
+        "wall_s": run.get("wall_s"),
+        "cpu_s": run.get("cpu_s"),
+    })
+
+    def path(*p):
+        return os.path.join(run_dir, *p)
+
+    # Ground truth and events.
+    truth = None
+    if os.path.exists(path("sim", "trajectory.tum")):
+        poses = metrics.load_tum(path("sim", "trajectory.tum"))
+        if poses:
+            truth = metrics.Truth(poses)
+    if truth is None:
+        notes.append("sim/trajectory.tum missing or empty: no ground truth")
+    events = []
+    if os.path.exists(path("sim", "events.log")):
+        events = parse_events(path("sim", "events.log"))
+    else:
+        notes.append("sim/events.log missing: collisions and kidnaps unknown")
+    ends = [kv for _t, k, kv in events if k == "end"]
+    sim_time_s = None
+    if ends and "sim_s" in ends[-1]:
+        sim_time_s = float(ends[-1]["sim_s"])
+    elif truth is not None:
+        sim_time_s = truth.times[-1]
+    res["sim_time_s"] = sim_time_s
+    sim_min = sim_time_s / 60.0 if sim_time_s else None
+    res["collisions"] = sum(1 for _t, k, _kv in events if k == "collision") if events else None
+    kidnaps = [(t, kv) for t, k, kv in events if k == "kidnap"]
+
+    summary = None
+    if os.path.exists(path("summary.json")):
+        try:
+            with open(path("summary.json"), encoding="utf-8") as f:
+                summary = json.load(f)
+        except (OSError, ValueError) as e:
+            notes.append("summary.json unreadable (%s)" % e)
+    else:
+        notes.append("summary.json missing (khepd without the mission outputs): "
+                     "no drop-offs, food or khepd CPU figures")
+    summary_txt = parse_summary_txt(path("summary.txt")) if os.path.exists(path("summary.txt")) \
+        else {}
+
+    # Clock: estimate times are khepd mission time; truth is sim time.
+    offset_s = opts.get("time_offset_s")
+    if offset_s is None:
+        ms = first_telemetry_ms(opts.get("khepd"), path("khepd.klog"))
+        offset_s = ms / 1000.0 if ms is not None else 0.0
+        if ms is None:
+            notes.append("first telemetry time not read from khepd.klog: offset 0 assumed")
+    res["time_offset_s"] = offset_s
+    restarts = summary_txt.get("robot_restarts")
+    if restarts not in (None, "0"):
+        notes.append("the robot restarted %s times: estimate times after a restart are "
+                     "not on the simulator's clock" % restarts)
+
+    # Drop-offs: the true distance is recomputed from the simulator's
+    # ground truth (khepd's own figure is kept beside it, not trusted).
+    drops = []
+    if summary is not None:
+        nest = world.nest
+        if isinstance(summary.get("nest"), dict):
+            n = summary["nest"]
+            if "x_m" in n and "y_m" in n and math.hypot(n["x_m"] - nest[0], n["y_m"] - nest[1]) > 1e-3:
+                notes.append("summary.json nest (%.3f, %.3f) differs from the world's (%.3f, %.3f);"
+                             " the world's is used" % (n["x_m"], n["y_m"], nest[0], nest[1]))
+        for d in summary.get("dropoffs") or []:
+            t = d.get("t_s")
+            err = None
+            if truth is not None and t is not None:
+                err = metrics.nest_errors([t + offset_s], truth, nest)[0]
+            if err is None and d.get("true_nest_error_m") is not None:
+                err = d["true_nest_error_m"]
+                notes.append("drop-off at %.1f s outside the ground truth: khepd's figure used" % t)
+            drops.append({"t_s": t, "true_nest_error_m": err,
+                          "khepd_true_nest_error_m": d.get("true_nest_error_m"),
+                          "est_x_m": d.get("est_x_m"), "est_y_m": d.get("est_y_m")})
+        errs = [d["true_nest_error_m"] for d in drops if d["true_nest_error_m"] is not None]
+        res["dropoffs"] = len(drops)
+        res["dropoffs_within_10cm"] = sum(1 for e in errs if e <= metrics.NEST_SUCCESS_M)
+        res["nest_error_max_m"] = max(errs) if errs else None
+        res["nest_error_mean_m"] = sum(errs) / len(errs) if errs else None
+        res["success_rate"] = res["dropoffs_within_10cm"] / len(drops) if drops else None
+        res["food_delivered"] = summary.get("food_delivered")
+        res["rounds"] = summary.get("rounds")
+        res["food_per_minute_khepd"] = summary.get("food_per_minute")
+        if res["food_delivered"] is not None and sim_min:
+            res["food_per_minute"] = res["food_delivered"] / sim_min
+        res["collisions_while_following"] = summary.get("collisions_while_following")
+        res["khepd_cpu_s"] = summary.get("cpu_s")
+        res["map_built"] = summary.get("map_built")
+    res["dropoff_list"] = drops
+
+    # CPU: the runner's rusage covers khepd and the khep-sim it waited for.
+    if res["cpu_s"] is not None and sim_min:
+        res["cpu_s_per_sim_min"] = res["cpu_s"] / sim_min
+    if res.get("khepd_cpu_s") is not None and sim_min:
+        res["khepd_cpu_s_per_sim_min"] = res["khepd_cpu_s"] / sim_min
+
+    # Link.
+    link = None
+    if summary is not None and isinstance(summary.get("link"), dict):
+        link = dict(summary["link"])
+    if summary_txt.get("link"):
+        link = dict(summary_txt["link"], **(link or {}))
+    res["link"] = link
+
+    # Trajectory error.
+    est_file = None
+    if os.path.exists(path("trajectory_estimate.tum")):
+        est_file = "trajectory_estimate.tum"
+    elif mode == "dead-reckoning" and os.path.exists(path("trajectory_host.tum")):
+        est_file = "trajectory_host.tum"
+        notes.append("trajectory_estimate.tum missing: dead reckoning (trajectory_host.tum) scored")
+    else:
+        notes.append("trajectory_estimate.tum missing: no trajectory error")
+    res["estimate_file"] = est_file
+    errors = []
+    estimate = []
+    if est_file and truth is not None:
+        estimate = metrics.load_tum(path(est_file))
+        if _trajectory_frame_note(path(est_file)):
+            # Older khepd wrote dead reckoning from (0, 0, 0): put it at the
+            # world's start, as the contract's map frame does.
+            estimate = [metrics.compose(world.start, p) for p in estimate]
+            notes.append("%s is in the odometry frame: the world's start pose applied" % est_file)
+        errors = metrics.align(estimate, truth, offset_s)
+        a = metrics.ate(errors)
+        res["ate"] = a
+        if a:
+            res["ate_position_rmse_m"] = a["position_rmse_m"]
+            res["ate_heading_rmse_rad"] = a["heading_rmse_rad"]
+        if estimate and len(errors) < len(estimate):
+            notes.append("%d of %d estimate samples outside the ground truth's time span"
+                         % (len(estimate) - len(errors), len(estimate)))
+
+    # Convergence (issue 7): from the start when it is unknown, from each
+    # kidnap, and from the start otherwise (a known start should be 0 s).
+    conv = []
+    if errors:
+        refs = [("kidnap", t - offset_s) for t, _kv in kidnaps]
+        if not refs:
+            refs = [("start", 0.0)]
+        for kind, t_ref in refs:
+            c = metrics.convergence_time(errors, t_ref)
+            conv.append({"from": kind, "t_ref_s": t_ref, "seconds": c,
+                         "within_60s": c is not None and c <= metrics.CONVERGED_WITHIN_S})
+    res["convergence"] = conv
+    res["convergence_s"] = conv[0]["seconds"] if conv else None
+    res["converged_within_60s"] = conv[0]["within_60s"] if conv else None
+    res["kidnaps"] = [{"t_s": t, "to": [float(kv.get("to_x", "nan")), float(kv.get("to_y", "nan")),
+                                        float(kv.get("to_theta", "nan"))]} for t, kv in kidnaps]
+
+    # Map.
+    res["map"] = None
+    if os.path.exists(path("map.yaml")):
+        try:
+            est_map = mapio.load_map(path("map.yaml"))
+            exact = metrics.map_scores(est_map, world.map, world.start[:2], 0)
+            tol = metrics.map_scores(est_map, world.map, world.start[:2], 1)
+            res["map"] = {"exact": exact, "within_1_cell": tol}
+            res["map_f1"] = exact["f1"]
+            res["map_precision"] = exact["precision"]
+            res["map_recall"] = exact["recall"]
+            res["map_f1_within_1_cell"] = tol["f1"]
+            res["map_explored_fraction"] = exact["explored_fraction"]
+        except metrics.MetricsError as e:
+            notes.append("map.yaml not scored: %s" % e)
+    elif mode in ("map-only", "baseline-2016", "slam"):
+        notes.append("map.yaml missing although mode %s builds a map" % mode)
+
+    res["notes"] = notes
+    if opts.get("keep_errors"):
+        res["_errors"] = errors
+        res["_estimate"] = estimate
+        res["_truth"] = truth.poses if truth is not None else []
+    return res
+
+
+def total(seeds):
+    """The same keys over all seeds: counts summed, rates over the summed
+    time, RMSE and map scores over the pooled samples and cells."""
+    t = {}
+    with_drops = [s for s in seeds if s.get("dropoffs") is not None]
+    t["seeds"] = len(seeds)
+    t["seeds_ok"] = sum(1 for s in seeds if s.get("ok"))
+    t["dropoffs"] = sum(s["dropoffs"] for s in with_drops) if with_drops else None
+    t["dropoffs_within_10cm"] = (sum(s["dropoffs_within_10cm"] for s in with_drops)
+                                 if with_drops else None)
+    t["success_rate"] = (t["dropoffs_within_10cm"] / t["dropoffs"]
+                         if t["dropoffs"] else None)
+    errs = [s["nest_error_max_m"] for s in seeds if s.get("nest_error_max_m") is not None]
+    t["nest_error_max_m"] = max(errs) if errs else None
+    food = [s for s in seeds if s.get("food_delivered") is not None and s.get("sim_time_s")]
+    t["food_delivered"] = sum(s["food_delivered"] for s in food) if food else None
+    t["food_per_minute"] = (t["food_delivered"] / (sum(s["sim_time_s"] for s in food) / 60.0)
+                            if food else None)
+    a = metrics.pooled_ate([s.get("ate") for s in seeds])
+    t["ate"] = a
+    t["ate_position_rmse_m"] = a["position_rmse_m"] if a else None
+    t["ate_heading_rmse_rad"] = a["heading_rmse_rad"] if a else None
+    m = metrics.pool_map_scores([(s.get("map") or {}).get("exact") for s in seeds])
+    m1 = metrics.pool_map_scores([(s.get("map") or {}).get("within_1_cell") for s in seeds])
+    t["map_f1"] = m["f1"] if m else None
+    t["map_precision"] = m["precision"] if m else None
+    t["map_recall"] = m["recall"] if m else None
+    t["map_f1_within_1_cell"] = m1["f1"] if m1 else None
+    t["map_explored_fraction"] = m["explored_fraction"] if m else None
+    col = [s["collisions"] for s in seeds if s.get("collisions") is not None]
+    t["collisions"] = sum(col) if col else None
+    cpu = [s for s in seeds if s.get("cpu_s") is not None and s.get("sim_time_s")]
+    t["cpu_s"] = sum(s["cpu_s"] for s in cpu) if cpu else None
+    t["cpu_s_per_sim_min"] = (t["cpu_s"] / (sum(s["sim_time_s"] for s in cpu) / 60.0)
+                              if cpu else None)
+    kc = [s for s in seeds if s.get("khepd_cpu_s") is not None and s.get("sim_time_s")]
+    t["khepd_cpu_s_per_sim_min"] = (sum(s["khepd_cpu_s"] for s in kc) /
+                                    (sum(s["sim_time_s"] for s in kc) / 60.0) if kc else None)
+    st = [s["sim_time_s"] for s in seeds if s.get("sim_time_s")]
+    t["sim_time_s"] = sum(st) if st else None
+    conv = [s for s in seeds if s.get("convergence")]
+    t["convergence_seeds"] = len(conv)
+    t["converged_within_60s"] = sum(1 for s in conv if s["converged_within_60s"])
+    secs = sorted(s["convergence_s"] for s in conv if s["convergence_s"] is not None)
+    t["convergence_s_median"] = secs[len(secs) // 2] if secs else None
+    t["convergence_s_max"] = secs[-1] if secs else None
+    links = [s["link"] for s in seeds if s.get("link")]
+    if links:
+        keys = ("rx_frames", "tx_frames", "rx_bad_crc", "rx_bad_len", "rx_seq_gaps", "retries",
+                "cmd_failed", "disconnects", "errors")
+        t["link"] = {k: sum(l.get(k, 0) for l in links if isinstance(l.get(k, 0), (int, float)))
+                     for k in keys}
+        rtts = [l["rtt_mean_us"] for l in links if isinstance(l.get("rtt_mean_us"), (int, float))]
+        t["link"]["rtt_mean_us"] = sum(rtts) / len(rtts) if rtts else None
+    else:
+        t["link"] = None
+    return t
