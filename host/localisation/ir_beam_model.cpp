@@ -33,6 +33,9 @@ IrBeamModel::IrBeamModel(const BeamMap* map, const mapping::IrResponse& curve,
     throw std::invalid_argument("IrBeamModel: bin_shift must be 6..14");
   if (p_.max_range_um <= 0 || p_.max_range_um > map->max_range_um())
     throw std::invalid_argument("IrBeamModel: max_range_um must be within the BeamMap's range");
+  if (p_.weight_pm <= 0 || p_.weight_pm > 1000)
+    throw std::invalid_argument("IrBeamModel: weight_pm must be in (0, 1000]");
+  weight_q16_ = (static_cast<int64_t>(p_.weight_pm) << 16) / 1000;
   const int32_t binw = int32_t{1} << p_.bin_shift;
   bins_ = (p_.max_range_um + binw - 1) / binw;
   if (bins_ > 1024) throw std::invalid_argument("IrBeamModel: more than 1024 bins");
@@ -130,52 +133,59 @@ void IrBeamModel::BuildTable() {
     for (int e = 1; e < n; e++) best = std::max(best, table_[static_cast<size_t>(m) * n + e]);
     row_max_[static_cast<size_t>(m)] = best;
   }
+  // Expected shortfall per bin e: sum_m p(m | e) (row_max(m) - log p(m | e))
+  // / sum_m p(m | e); the weights p are the table's own probabilities.
+  shortfall_.assign(static_cast<size_t>(n), 0);
+  for (int e = 0; e < n; e++) {
+    uint64_t sp = 0;
+    uint64_t sd = 0;
+    for (int m = 0; m < n; m++) {
+      const q16_16_t lp = table_[static_cast<size_t>(m) * n + e];
+      const uint64_t pq = fx::Exp2Neg(lp) >> 8;  // Q0.24, so sums stay in 64 bits
+      sp += pq;
+      sd += pq * static_cast<uint64_t>(row_max_[static_cast<size_t>(m)] - lp);
+    }
+    shortfall_[static_cast<size_t>(e)] = sp == 0 ? 0 : static_cast<q16_16_t>(sd / sp);
+  }
+}
+
+q16_16_t IrBeamModel::TypicalShortfall(const Input& z) const {
+  const int ns = std::min<int>(z.count, static_cast<int>(p_.sensors.size()));
+  q16_16_t s = 0;
+  for (int j = 0; j < ns; j++) s += shortfall_[static_cast<size_t>(MeasuredBin(z.raw[j]))];
+  return static_cast<q16_16_t>((static_cast<int64_t>(s) * weight_q16_) >> 16);
+}
+
+IrBeamModel::Scan IrBeamModel::Prepare(const Input& z) const {
+  Scan s;
+  s.count = std::min<int>(z.count, static_cast<int>(p_.sensors.size()));
+  const size_t n = static_cast<size_t>(bins_ + 1);
+  for (int j = 0; j < s.count; j++) {
+    const int m = MeasuredBin(z.raw[j]);
+    s.rows[j] = table_.data() + static_cast<size_t>(m) * n;
+    s.best += row_max_[static_cast<size_t>(m)];  // scaled below
+    const IrSensorPose& sp = p_.sensors[static_cast<size_t>(j)];
+    s.ox[j] = sp.x_um;
+    s.oy[j] = sp.y_um;
+    s.heading[j] = sp.heading;
+    s.offsets = s.offsets || sp.x_um != 0 || sp.y_um != 0;
+  }
+  s.best = static_cast<q16_16_t>((static_cast<int64_t>(s.best) * weight_q16_) >> 16);
+  return s;
 }
 
 q16_16_t IrBeamModel::LogLikelihood(const Input& z, const ParticleSet& ps, q16_16_t* out) const {
-  const int ns = std::min<int>(z.count, static_cast<int>(p_.sensors.size()));
-  const int n = bins_ + 1;
-  const q16_16_t* rows[kMaxSensors];
-  int64_t ox[kMaxSensors], oy[kMaxSensors];
-  uint32_t heading[kMaxSensors];
-  bool offsets = false;
-  q16_16_t best = 0;
-  for (int j = 0; j < ns; j++) {
-    const int m = MeasuredBin(z.raw[j]);
-    rows[j] = table_.data() + static_cast<size_t>(m) * n;
-    best += row_max_[static_cast<size_t>(m)];
-    ox[j] = p_.sensors[static_cast<size_t>(j)].x_um;
-    oy[j] = p_.sensors[static_cast<size_t>(j)].y_um;
-    heading[j] = p_.sensors[static_cast<size_t>(j)].heading;
-    offsets = offsets || ox[j] != 0 || oy[j] != 0;
-  }
-  const int shift = p_.bin_shift;
-  const int32_t max_range = p_.max_range_um;
+  const Scan s = Prepare(z);
   const size_t count = ps.size();
   const int32_t* xs = ps.x_um.data();
   const int32_t* ys = ps.y_um.data();
   const uint32_t* th = ps.theta.data();
-  for (size_t i = 0; i < count; i++) {
-    const int32_t x = xs[i], y = ys[i];
-    const uint32_t t = th[i];
-    q16_16_t ll = map_->IsFree(x, y) ? 0 : p_.not_free_log2;
-    if (offsets) {
-      const int64_t c = cos_q14_[t >> 20], s = sin_q14_[t >> 20];
-      for (int j = 0; j < ns; j++) {
-        const int32_t sx = x + static_cast<int32_t>((c * ox[j] - s * oy[j]) >> 14);
-        const int32_t sy = y + static_cast<int32_t>((s * ox[j] + c * oy[j]) >> 14);
-        const int32_t r = map_->Range(sx, sy, t + heading[j]);
-        ll += rows[j][r >= max_range ? bins_ : r >> shift];
-      }
-    } else {
-      for (int j = 0; j < ns; j++) {
-        const int32_t r = map_->Range(x, y, t + heading[j]);
-        ll += rows[j][r >= max_range ? bins_ : r >> shift];
-      }
-    }
-    out[i] = ll;
-  }
-  return best;
+  for (size_t i = 0; i < count; i++) out[i] = Evaluate(s, xs[i], ys[i], th[i]);
+  return s.best;
+}
+
+q16_16_t IrBeamModel::PoseLogLikelihood(const Input& z, const Pose& x) const {
+  return Evaluate(Prepare(z), x.x_um, x.y_um, x.theta);
 }
 
 }  // namespace khep::localisation

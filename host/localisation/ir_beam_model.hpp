@@ -66,6 +66,14 @@ struct IrBeamParams {
   int32_t model_sigma_um = 1500;
   int32_t sigma_min_um = 1000;
   q16_16_t not_free_log2 = -(8 << 16);  // 1/256 per update
+  // The scan's log-likelihood is multiplied by this (per mille; 1000 = the
+  // beams taken as independent). They are not: a sensor's gain error biases
+  // every reading it makes, the cone sees the same wall as its neighbour,
+  // and successive scans overlap, so the independent product is far too
+  // sharp and a global cloud collapses onto the first wall it fits. Raising
+  // the likelihood to a power below one is the usual remedy (Thrun et al.,
+  // Probabilistic Robotics, section 6.3.4, on dependent beams).
+  int32_t weight_pm = 1000;
 };
 
 class IrBeamModel {
@@ -86,6 +94,19 @@ class IrBeamModel {
   // maximum): the filter's augmented-MCL statistics use likelihoods relative
   // to it. Readings beyond count are ignored.
   q16_16_t LogLikelihood(const Input& z, const ParticleSet& ps, q16_16_t* out) const;
+  // The same for one pose (the scan-guided injection sampler's test).
+  q16_16_t PoseLogLikelihood(const Input& z, const Pose& x) const;
+  // How far below the best attainable value (above) a pose at the true
+  // position typically scores for this reading, bits Q16.16, >= 0: the sum
+  // over beams of the row's expected shortfall (ShortfallLog2). A hit read
+  // with the model's own noise costs about half a nat against the peak; a
+  // reading of "nothing" costs almost nothing. The filter's augmented-MCL
+  // averages add it back, so a scan with more walls in view does not look
+  // like being lost.
+  q16_16_t TypicalShortfall(const Input& z) const;
+  // Expected shortfall of measured bin m: E over readings z ~ p(. | e = m)
+  // of row_max(z) - log2 p(z | m), Q16.16 bits.
+  q16_16_t ShortfallLog2(int measured) const { return shortfall_[static_cast<size_t>(measured)]; }
 
   // The pieces, exposed for tests.
   int bins() const { return bins_; }                 // bin index bins() == "nothing"
@@ -99,17 +120,56 @@ class IrBeamModel {
   const IrBeamParams& params() const { return p_; }
   const mapping::IrResponse& curve() const { return curve_; }
 
+  // One reading's table rows and the sensor offsets, prepared once per scan
+  // (LogLikelihood does this; the injection sampler tests many poses on one).
+  struct Scan {
+    const q16_16_t* rows[kMaxSensors];
+    int32_t ox[kMaxSensors], oy[kMaxSensors];
+    uint32_t heading[kMaxSensors];
+    int count = 0;
+    bool offsets = false;
+    q16_16_t best = 0;
+  };
+  Scan Prepare(const Input& z) const;
+  q16_16_t Evaluate(const Scan& s, int32_t x, int32_t y, uint32_t t) const {
+    const q16_16_t beams = EvaluateBeams(s, x, y, t);
+    return (map_->IsFree(x, y) ? 0 : p_.not_free_log2) +
+           static_cast<q16_16_t>((static_cast<int64_t>(beams) * weight_q16_) >> 16);
+  }
+
  private:
+  q16_16_t EvaluateBeams(const Scan& s, int32_t x, int32_t y, uint32_t t) const {
+    q16_16_t ll = 0;
+    const int shift = p_.bin_shift;
+    const int32_t max_range = p_.max_range_um;
+    if (s.offsets) {
+      const int64_t c = cos_q14_[t >> 20], sn = sin_q14_[t >> 20];
+      for (int j = 0; j < s.count; j++) {
+        const int32_t sx = x + static_cast<int32_t>((c * s.ox[j] - sn * s.oy[j]) >> 14);
+        const int32_t sy = y + static_cast<int32_t>((sn * s.ox[j] + c * s.oy[j]) >> 14);
+        const int32_t r = map_->Range(sx, sy, t + s.heading[j]);
+        ll += s.rows[j][r >= max_range ? bins_ : r >> shift];
+      }
+    } else {
+      for (int j = 0; j < s.count; j++) {
+        const int32_t r = map_->Range(x, y, t + s.heading[j]);
+        ll += s.rows[j][r >= max_range ? bins_ : r >> shift];
+      }
+    }
+    return ll;
+  }
   void BuildTable();
 
   const BeamMap* map_;
   mapping::IrResponse curve_;
   IrBeamParams p_;
   int bins_;
+  int64_t weight_q16_;                 // weight_pm as Q16.16
   int32_t raw_at_max_;                 // raw values below this read "nothing"
   std::vector<int32_t> sigma_um_;      // per expected bin
   std::vector<q16_16_t> table_;        // [measured][expected], (bins+1)^2
   std::vector<q16_16_t> row_max_;      // per measured bin
+  std::vector<q16_16_t> shortfall_;    // per bin, see ShortfallLog2
   std::vector<int16_t> cos_q14_, sin_q14_;  // 4096-step heading tables
 };
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "fx_math.hpp"
+
 namespace khep::localisation {
 
 namespace {
@@ -12,6 +14,29 @@ BeamMapParams WithRange(BeamMapParams b, int32_t range_um) {
 }
 int32_t AbsA32(int32_t a) { return a == INT32_MIN ? INT32_MAX : (a < 0 ? -a : a); }
 }  // namespace
+
+Pose ScanGuidedSampler::Sample(Rng* rng) const {
+  if (tries_ == 1) return map_->SampleFree(rng);
+  Pose cand[64];
+  q16_16_t ll[64];
+  q16_16_t top = INT32_MIN;
+  for (int k = 0; k < tries_; k++) {
+    cand[k] = map_->SampleFree(rng);
+    ll[k] = ir_->Evaluate(scan_, cand[k].x_um, cand[k].y_um, cand[k].theta);
+    top = std::max(top, ll[k]);
+  }
+  // Draw one in proportion to 2^(ll - top) (Q0.32 weights).
+  uint64_t w[64], total = 0;
+  for (int k = 0; k < tries_; k++) {
+    const int64_t e = static_cast<int64_t>(ll[k]) - top;
+    total += fx::Exp2Neg(e < INT32_MIN ? INT32_MIN : static_cast<q16_16_t>(e));
+    w[k] = total;
+  }
+  const uint64_t u = rng->Below64(total);
+  int k = 0;
+  while (w[k] <= u) k++;
+  return cand[k];
+}
 
 Localiser::Localiser(const mapping::CellMap& map, const LocaliserConfig& config)
     : cfg_(config),
@@ -58,7 +83,7 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   z.count = std::min(n_ir, IrBeamModel::kMaxSensors);
   for (int j = 0; j < z.count; j++) z.raw[j] = ir_raw[j];
   filter_.Correct(*ir_, z);
-  last_resample_ = filter_.Resample(*map_);
+  last_resample_ = filter_.Resample(ScanGuidedSampler(map_.get(), ir_.get(), z, cfg_.injection_tries));
   estimate_ = filter_.ComputeEstimate(t_ms);
   updates_++;
   return true;

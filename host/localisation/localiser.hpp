@@ -30,6 +30,28 @@
 
 namespace khep::localisation {
 
+// Augmented-MCL injection guided by the current scan (sensor resetting,
+// Lenser and Veloso, "Sensor resetting localization for poorly modelled
+// mobile robots", ICRA 2000, done by sampling importance resampling): each
+// injected pose is one of `tries` poses uniform over free space, drawn in
+// proportion to its likelihood for the scan. A uniform pose lands within
+// 2 cm and 10 deg of a lost robot about once in 2 * 10^4 draws in a 1 m^2
+// arena; weighting by the scan puts the few that agree with it first.
+// tries == 1 is plain uniform injection (AMCL's). Integer only.
+class ScanGuidedSampler {
+ public:
+  ScanGuidedSampler(const BeamMap* map, const IrBeamModel* ir, const IrBeamModel::Input& z,
+                    int tries)
+      : map_(map), ir_(ir), scan_(ir->Prepare(z)), tries_(tries < 1 ? 1 : (tries > 64 ? 64 : tries)) {}
+  Pose Sample(Rng* rng) const;
+
+ private:
+  const BeamMap* map_;
+  const IrBeamModel* ir_;
+  IrBeamModel::Scan scan_;
+  int tries_;
+};
+
 struct LocaliserConfig {
   FilterParams filter;
   OdomMotionParams motion;
@@ -39,6 +61,9 @@ struct LocaliserConfig {
   // Update gating (AMCL's update_min_d / update_min_a).
   int32_t update_min_trans_um = 2000;
   int32_t update_min_rot_mdeg = 3000;
+  // Injected poses: the best-agreeing of this many uniform draws (SIR; 1 =
+  // uniform, see ScanGuidedSampler).
+  int injection_tries = 16;
   // Known-start cloud: particle count and spread.
   uint32_t start_particles = 500;
   int32_t start_sd_xy_um = 20000;

@@ -33,6 +33,8 @@ ParticleFilter::ParticleFilter(const FilterParams& params) : p_(params), rng_(pa
     throw std::invalid_argument("ParticleFilter: alphas must be in [0, 1]");
   if (p_.injection_max < 0 || p_.injection_max > 65535)
     throw std::invalid_argument("ParticleFilter: injection_max must be in [0, 1)");
+  if (p_.injection_margin_log2 < 0 || p_.injection_margin_log2 > (16 << 16))
+    throw std::invalid_argument("ParticleFilter: injection_margin_log2 must be in [0, 16] bits");
   if (p_.kld && (p_.kld_bin_xy_um <= 0 || p_.kld_theta_bins < 1 || p_.kld_epsilon <= 0))
     throw std::invalid_argument("ParticleFilter: bad KLD bins or epsilon");
   auto logs = [](q16_16_t a, q16_16_t* log_a, q16_16_t* log_keep) {
@@ -55,6 +57,7 @@ void ParticleFilter::ResetStatistics() {
   ess_ = static_cast<uint32_t>(ps_.size());
   last_injected_ = 0;
   averages_valid_ = false;
+  global_phase_ = false;
 }
 
 void ParticleFilter::InitGaussian(const Pose& mean, int32_t sd_xy_um, int64_t sd_theta_urad,
@@ -81,11 +84,11 @@ void ParticleFilter::SetParticles(const std::vector<Pose>& poses) {
   ResetStatistics();
 }
 
-void ParticleFilter::AddLogLikelihood(const q16_16_t* ll, q16_16_t best) {
+void ParticleFilter::AddLogLikelihood(const q16_16_t* ll, q16_16_t best, q16_16_t typical_shortfall) {
   const size_t n = ps_.size();
   if (n == 0) return;
   q16_16_t* lw = ps_.log_w.data();
-  if (p_.alpha_fast > 0) {
+  if (p_.alpha_fast > 0 && !global_phase_) {
     // Marginal likelihood of z relative to the best attainable:
     // sum_i w_i 2^(ll_i - best) / sum_i w_i, with w_i the prior weights.
     uint64_t a = 0, b = 0;
@@ -94,7 +97,7 @@ void ParticleFilter::AddLogLikelihood(const q16_16_t* ll, q16_16_t best) {
       a += fx::Exp2Neg(e < INT32_MIN ? INT32_MIN : static_cast<q16_16_t>(e));
       b += fx::Exp2Neg(lw[i]);
     }
-    const q16_16_t avg = a == 0 ? -(64 << 16) : fx::Log2(a) - fx::Log2(b);
+    const q16_16_t avg = a == 0 ? -(64 << 16) : fx::Log2(a) - fx::Log2(b) + typical_shortfall;
     if (!averages_valid_) {
       w_slow_ = w_fast_ = avg;
       averages_valid_ = true;
@@ -130,8 +133,9 @@ void ParticleFilter::RefreshWeights() {
 }
 
 uint32_t ParticleFilter::InjectionProbabilityQ32() const {
-  if (p_.alpha_fast == 0 || !averages_valid_ || w_fast_ >= w_slow_) return 0;
-  const uint64_t keep = fx::Exp2Neg(w_fast_ - w_slow_);  // w_fast / w_slow
+  const q16_16_t ref = w_slow_ - p_.injection_margin_log2;
+  if (p_.alpha_fast == 0 || !averages_valid_ || w_fast_ >= ref) return 0;
+  const uint64_t keep = fx::Exp2Neg(w_fast_ - ref);  // w_fast / (w_slow 2^-margin)
   const uint64_t cap = static_cast<uint64_t>(p_.injection_max) << 16;
   return static_cast<uint32_t>(std::min<uint64_t>(0xFFFFFFFFu - keep, cap));
 }
@@ -190,7 +194,7 @@ uint32_t ParticleFilter::CountBins(const ParticleSet& s, size_t from) {
   return k;
 }
 
-void ParticleFilter::ResampleCore(ResampleStats* st) {
+void ParticleFilter::ResampleCore(ResampleStats* st, uint32_t count) {
   const size_t n = ps_.size();
   if (n == 0) return;
   if (!weights_fresh_) RefreshWeights();
@@ -202,13 +206,14 @@ void ParticleFilter::ResampleCore(ResampleStats* st) {
   }
   uint32_t m = static_cast<uint32_t>(n);
   if (p_.kld) m = std::clamp(m, p_.n_min, p_.n_max);
+  if (count > 0) m = count;
   scratch_.x_um.clear();
   scratch_.y_um.clear();
   scratch_.theta.clear();
   scratch_.log_w.clear();
   scratch_.reserve(p_.kld ? p_.n_max : m);
   Systematic(m, &scratch_);
-  if (p_.kld) {
+  if (p_.kld && count == 0) {
     const uint32_t k = CountBins(scratch_, 0);
     st->bins = k;
     const uint32_t target = std::clamp(KldSampleCount(k, p_.kld_epsilon, p_.kld_z), p_.n_min, p_.n_max);
@@ -240,10 +245,110 @@ ResampleStats ParticleFilter::ResampleNoInjection(bool force) {
     return st;
   }
   ResampleCore(&st);
+  if (global_phase_ && CloudTight()) global_phase_ = false;
   last_injected_ = 0;
   st.resampled = true;
   st.after = static_cast<uint32_t>(ps_.size());
   return st;
+}
+
+namespace {
+
+// Weighted moments of a subset of particles (all when idx is empty), with
+// Q12 weights w. Integer-only; see ComputeEstimate for the ranges.
+struct Moments {
+  int64_t weight = 0;
+  Pose mean;
+  int64_t cxx = 0, cxy = 0, cyy = 0;  // um^2
+  int64_t sd_theta_urad = 0;
+};
+
+Moments WeightedMoments(const ParticleSet& ps, const std::vector<uint32_t>& w,
+                        const std::vector<uint32_t>& idx) {
+  Moments m;
+  const size_t n = idx.empty() ? ps.size() : idx.size();
+  auto at = [&idx](size_t k) { return idx.empty() ? k : static_cast<size_t>(idx[k]); };
+  if (n == 0) return m;
+  // Reference: the heaviest particle of the subset.
+  size_t ref = at(0);
+  for (size_t k = 0; k < n; k++)
+    if (w[at(k)] > w[ref]) ref = at(k);
+  const int64_t x0 = ps.x_um[ref], y0 = ps.y_um[ref];
+  int64_t sw = 0, sx = 0, sy = 0, sc = 0, ss = 0;
+  uint64_t max_d = 0;
+  for (size_t k = 0; k < n; k++) {
+    const size_t i = at(k);
+    const int64_t dx = ps.x_um[i] - x0, dy = ps.y_um[i] - y0;
+    sw += w[i];
+    sx += w[i] * dx;
+    sy += w[i] * dy;
+    sc += static_cast<int64_t>(w[i]) * (angle32_cos(ps.theta[i]) >> 16);
+    ss += static_cast<int64_t>(w[i]) * (angle32_sin(ps.theta[i]) >> 16);
+    max_d = std::max<uint64_t>(max_d, static_cast<uint64_t>(dx < 0 ? -dx : dx));
+    max_d = std::max<uint64_t>(max_d, static_cast<uint64_t>(dy < 0 ? -dy : dy));
+  }
+  m.weight = sw;
+  if (sw == 0) return m;
+  const int64_t mx = DivRound(sx, sw), my = DivRound(sy, sw);
+  m.mean.x_um = static_cast<int32_t>(x0 + mx);
+  m.mean.y_um = static_cast<int32_t>(y0 + my);
+  // Circular mean heading, refined by the mean deviation from it.
+  while (sc > INT32_MAX || sc < -INT32_MAX || ss > INT32_MAX || ss < -INT32_MAX) {
+    sc /= 2;
+    ss /= 2;
+  }
+  const uint32_t coarse =
+      static_cast<uint32_t>(angle16_atan2(static_cast<int32_t>(ss), static_cast<int32_t>(sc))) << 16;
+  int64_t sd = 0;
+  uint64_t max_t = 0;
+  for (size_t k = 0; k < n; k++) {
+    const size_t i = at(k);
+    const int32_t dt = static_cast<int32_t>(ps.theta[i] - coarse);
+    sd += static_cast<int64_t>(w[i]) * dt;
+  }
+  m.mean.theta = coarse + static_cast<uint32_t>(static_cast<int32_t>(DivRound(sd, sw)));
+  for (size_t k = 0; k < n; k++) {
+    const int32_t dt = static_cast<int32_t>(ps.theta[at(k)] - m.mean.theta);
+    max_t = std::max<uint64_t>(max_t, static_cast<uint64_t>(dt < 0 ? -static_cast<int64_t>(dt) : dt));
+  }
+  // Second moments about the mean, deviations scaled to 14 bits so that
+  // Q12 weights * 2^28 * 2^18 particles stay below 2^63.
+  const int s = ShiftToFit(2 * max_d + 1, 14);
+  const int st = ShiftToFit(max_t + 1, 14);
+  int64_t cxx = 0, cxy = 0, cyy = 0, ctt = 0;
+  for (size_t k = 0; k < n; k++) {
+    const size_t i = at(k);
+    const int64_t dx = (ps.x_um[i] - x0 - mx) >> s;
+    const int64_t dy = (ps.y_um[i] - y0 - my) >> s;
+    const int64_t dt = static_cast<int64_t>(static_cast<int32_t>(ps.theta[i] - m.mean.theta)) >> st;
+    cxx += w[i] * dx * dx;
+    cxy += w[i] * dx * dy;
+    cyy += w[i] * dy * dy;
+    ctt += w[i] * dt * dt;
+  }
+  m.cxx = DivRound(cxx, sw) << (2 * s);
+  m.cxy = DivRound(cxy, sw) << (2 * s);
+  m.cyy = DivRound(cyy, sw) << (2 * s);
+  // Heading: standard deviation in angle32 units, then microradians.
+  const int64_t var_units = DivRound(ctt, sw);  // (angle32 >> st)^2, < 2^28
+  const int64_t sd_q8 = static_cast<int64_t>(khep_isqrt64(static_cast<uint64_t>(var_units) << 16));
+  const int64_t sd_a32 = std::min<int64_t>((sd_q8 << st) >> 8, INT32_MAX);
+  m.sd_theta_urad = UradFromAngle32(static_cast<int32_t>(sd_a32));
+  return m;
+}
+
+bool Tight(const Moments& m, const FilterParams& p) {
+  const uint64_t sd_xy = khep_isqrt64(static_cast<uint64_t>(m.cxx + m.cyy));
+  return sd_xy <= static_cast<uint64_t>(p.confident_sd_xy_um) &&
+         m.sd_theta_urad <= p.confident_sd_theta_urad;
+}
+
+}  // namespace
+
+bool ParticleFilter::CloudTight() const {
+  // Equal weights: called right after resampling.
+  const std::vector<uint32_t> w(ps_.size(), 4096), all;
+  return Tight(WeightedMoments(ps_, w, all), p_);
 }
 
 Estimate ParticleFilter::ComputeEstimate(uint32_t t_ms) const {
@@ -256,72 +361,59 @@ Estimate ParticleFilter::ComputeEstimate(uint32_t t_ms) const {
   if (n == 0) return e;
   // Weights as Q12 (particles below 2^-12 of the best are ignored).
   std::vector<uint32_t> w(n);
-  size_t ref = 0;
-  for (size_t i = 0; i < n; i++) {
-    w[i] = fx::Exp2Neg(ps_.log_w[i]) >> 20;
-    if (ps_.log_w[i] == 0) ref = i;
+  for (size_t i = 0; i < n; i++) w[i] = fx::Exp2Neg(ps_.log_w[i]) >> 20;
+  const std::vector<uint32_t> all;
+  Moments m = WeightedMoments(ps_, w, all);
+  const int64_t total = m.weight;
+  if (!Tight(m, p_)) {
+    // A spread or multimodal cloud: the estimate is the heaviest cluster,
+    // as AMCL reports its best cluster. Cells of cluster_cell_um; the
+    // cluster is every particle within one cell of the heaviest cell's
+    // weighted mean.
+    const int64_t cell = p_.cluster_cell_um;
+    const int64_t inv = (int64_t{1} << 32) / cell;
+    std::vector<uint64_t> keys(n);
+    std::vector<uint32_t> order(n);
+    for (size_t i = 0; i < n; i++) {
+      const int64_t cx = (static_cast<int64_t>(ps_.x_um[i]) * inv) >> 32;
+      const int64_t cy = (static_cast<int64_t>(ps_.y_um[i]) * inv) >> 32;
+      keys[i] = ((static_cast<uint64_t>(cx) & 0xFFFFFFFFu) << 32) | (static_cast<uint64_t>(cy) & 0xFFFFFFFFu);
+      order[i] = static_cast<uint32_t>(i);
+    }
+    std::sort(order.begin(), order.end(), [&keys](uint32_t a, uint32_t b) {
+      return keys[a] != keys[b] ? keys[a] < keys[b] : a < b;
+    });
+    size_t best_begin = 0, best_end = 0;
+    uint64_t best_w = 0;
+    for (size_t b = 0; b < n;) {
+      size_t end = b;
+      uint64_t sum = 0;
+      while (end < n && keys[order[end]] == keys[order[b]]) sum += w[order[end++]];
+      if (sum > best_w) {
+        best_w = sum;
+        best_begin = b;
+        best_end = end;
+      }
+      b = end;
+    }
+    const std::vector<uint32_t> seed(order.begin() + static_cast<std::ptrdiff_t>(best_begin),
+                                     order.begin() + static_cast<std::ptrdiff_t>(best_end));
+    const Moments c = WeightedMoments(ps_, w, seed);
+    std::vector<uint32_t> near;
+    for (size_t i = 0; i < n; i++) {
+      const int64_t dx = ps_.x_um[i] - c.mean.x_um, dy = ps_.y_um[i] - c.mean.y_um;
+      if (dx * dx + dy * dy <= cell * cell) near.push_back(static_cast<uint32_t>(i));
+    }
+    m = WeightedMoments(ps_, w, near);
   }
-  const int64_t x0 = ps_.x_um[ref], y0 = ps_.y_um[ref];
-  int64_t sw = 0, sx = 0, sy = 0, sc = 0, ss = 0;
-  uint64_t max_d = 0;
-  for (size_t i = 0; i < n; i++) {
-    const int64_t dx = ps_.x_um[i] - x0, dy = ps_.y_um[i] - y0;
-    sw += w[i];
-    sx += w[i] * dx;
-    sy += w[i] * dy;
-    sc += static_cast<int64_t>(w[i]) * (angle32_cos(ps_.theta[i]) >> 16);
-    ss += static_cast<int64_t>(w[i]) * (angle32_sin(ps_.theta[i]) >> 16);
-    max_d = std::max<uint64_t>(max_d, static_cast<uint64_t>(dx < 0 ? -dx : dx));
-    max_d = std::max<uint64_t>(max_d, static_cast<uint64_t>(dy < 0 ? -dy : dy));
-  }
-  const int64_t mx = DivRound(sx, sw), my = DivRound(sy, sw);
-  e.mean.x_um = static_cast<int32_t>(x0 + mx);
-  e.mean.y_um = static_cast<int32_t>(y0 + my);
-  // Circular mean heading, refined by the mean deviation from it.
-  while (sc > INT32_MAX || sc < -INT32_MAX || ss > INT32_MAX || ss < -INT32_MAX) {
-    sc /= 2;
-    ss /= 2;
-  }
-  const uint32_t coarse =
-      static_cast<uint32_t>(angle16_atan2(static_cast<int32_t>(ss), static_cast<int32_t>(sc))) << 16;
-  int64_t sd = 0;
-  for (size_t i = 0; i < n; i++)
-    sd += static_cast<int64_t>(w[i]) * static_cast<int32_t>(ps_.theta[i] - coarse);
-  e.mean.theta = coarse + static_cast<uint32_t>(static_cast<int32_t>(DivRound(sd, sw)));
-
-  // Second moments about the mean, with deviations scaled to 14 bits.
-  const int s = ShiftToFit(2 * max_d + 1, 14);
-  int64_t cxx = 0, cxy = 0, cyy = 0;
-  uint64_t max_t = 0;
-  for (size_t i = 0; i < n; i++) {
-    const int32_t dt = static_cast<int32_t>(ps_.theta[i] - e.mean.theta);
-    max_t = std::max<uint64_t>(max_t, static_cast<uint64_t>(dt < 0 ? -static_cast<int64_t>(dt) : dt));
-  }
-  const int st = ShiftToFit(max_t + 1, 14);
-  int64_t ctt = 0;
-  for (size_t i = 0; i < n; i++) {
-    const int64_t dx = (ps_.x_um[i] - x0 - mx) >> s;
-    const int64_t dy = (ps_.y_um[i] - y0 - my) >> s;
-    const int64_t dt = static_cast<int64_t>(static_cast<int32_t>(ps_.theta[i] - e.mean.theta)) >> st;
-    cxx += w[i] * dx * dx;
-    cxy += w[i] * dx * dy;
-    cyy += w[i] * dy * dy;
-    ctt += w[i] * dt * dt;
-  }
-  e.cov_xx_um2 = DivRound(cxx, sw) << (2 * s);
-  e.cov_xy_um2 = DivRound(cxy, sw) << (2 * s);
-  e.cov_yy_um2 = DivRound(cyy, sw) << (2 * s);
-  // Heading: standard deviation in angle32 units, then microradians.
-  const int64_t var_units = DivRound(ctt, sw);  // (angle32 >> st)^2, < 2^28
-  const int64_t sd_q8 = static_cast<int64_t>(khep_isqrt64(static_cast<uint64_t>(var_units) << 16));
-  const int64_t sd_a32 = std::min<int64_t>((sd_q8 << st) >> 8, INT32_MAX);
-  const int64_t sd_urad = UradFromAngle32(static_cast<int32_t>(sd_a32));
-  e.var_theta_urad2 = sd_urad * sd_urad;
-
-  const uint64_t var_xy = static_cast<uint64_t>(e.cov_xx_um2 + e.cov_yy_um2);
-  const uint64_t sd_xy = khep_isqrt64(var_xy);
-  e.confident = sd_xy <= static_cast<uint64_t>(p_.confident_sd_xy_um) &&
-                sd_urad <= p_.confident_sd_theta_urad && InjectionProbabilityQ32() == 0;
+  e.mean = m.mean;
+  e.cov_xx_um2 = m.cxx;
+  e.cov_xy_um2 = m.cxy;
+  e.cov_yy_um2 = m.cyy;
+  e.var_theta_urad2 = m.sd_theta_urad * m.sd_theta_urad;
+  e.cluster_permille = total > 0 ? static_cast<uint32_t>(m.weight * 1000 / total) : 0;
+  e.confident = Tight(m, p_) && e.cluster_permille >= p_.confident_cluster_permille &&
+                InjectionProbabilityQ32() == 0;
   return e;
 }
 

@@ -31,13 +31,20 @@
 //    while the short one is below the long one, each resampled particle is
 //    replaced with probability max(0, 1 - w_fast / w_slow) by a pose from
 //    the sampler, capped at injection_max so the weighted set can still
-//    gather around a good injected pose. The averaged likelihood is taken
+//    gather around a good injected pose; while injecting, the set is
+//    resampled to n_max particles (a lost filter needs coverage, which the
+//    KLD count of a collapsed cloud would not give). The averaged likelihood is taken
 //    relative to the sensor's best attainable value, so a reading that is
 //    merely less informative (an IR sensor near a wall) does not look like
 //    being lost. AMCL instead restarts both averages after every injection
-//    (restart_after_injection), which injects only once per drop;
-//  - a pose estimate: weighted mean, circular mean heading, covariance, and
-//    a confidence flag.
+//    (restart_after_injection), which injects only once per drop. After a
+//    global initialisation the averages start only once the cloud has
+//    gathered (within the confidence bounds): averaging the likelihood of a
+//    uniform cloud would set w_slow so low that a later wrong convergence
+//    could never trigger injection;
+//  - a pose estimate: weighted mean, circular mean heading and covariance of
+//    the cloud or, when it is spread, of its heaviest cluster; and a
+//    confidence flag.
 //
 // Determinism: all arithmetic is integer and every random draw comes from
 // the filter's own seeded Rng, so the same inputs and seed give bit-identical
@@ -76,26 +83,43 @@ struct FilterParams {
   q16_16_t injection_force_min = 655;
   // Largest injection probability per resampling (Q16.16; 0.25).
   q16_16_t injection_max = 16384;
+  // Dead band: inject only while w_fast < w_slow * 2^-margin, with
+  // probability 1 - w_fast / (w_slow 2^-margin) (Q16.16 bits; 0.5 bit). The
+  // short-term average of a filter that is tracking well still dips below
+  // the long one by chance; without the band each dip replaces good
+  // particles (and sets the budget to n_max).
+  q16_16_t injection_margin_log2 = 32768;
   // AMCL's variant: restart both averages after an injection.
   bool restart_after_injection = false;
   // Log-weights are floored here (Q16.16, bits below the best particle).
   q16_16_t log_w_floor = -(60 << 16);
   // Confidence: position standard deviation sqrt(var x + var y) and heading
-  // standard deviation at most these, and no injection due.
+  // standard deviation of the estimate's cluster at most these, the cluster
+  // holding at least confident_cluster_permille of the weight, and no
+  // injection due.
   int32_t confident_sd_xy_um = 30000;
   int64_t confident_sd_theta_urad = 174533;  // 10 deg
+  uint32_t confident_cluster_permille = 900;
+  // A cloud wider than the confidence bounds is summarised by its heaviest
+  // cluster: particles within this distance of the heaviest cell's mean
+  // (cells of the same size).
+  int32_t cluster_cell_um = 40000;
 };
 
 // The filter's output for the task layer.
 struct Estimate {
   uint32_t t_ms = 0;  // robot time of the last update
-  Pose mean;          // weighted mean position, circular-mean heading
+  // Weighted mean position and circular-mean heading of the whole cloud,
+  // or of its heaviest cluster when the cloud is wider than the confidence
+  // bounds (then cluster_permille < 1000).
+  Pose mean;
   // Covariance of x and y (um^2) and the heading variance (urad^2).
   int64_t cov_xx_um2 = 0, cov_xy_um2 = 0, cov_yy_um2 = 0;
   int64_t var_theta_urad2 = 0;
   uint32_t particles = 0;
   uint32_t ess = 0;           // effective sample size after the last correction
   uint32_t injected = 0;      // particles injected by the last resampling
+  uint32_t cluster_permille = 0;  // share of the weight the estimate stands for
   bool confident = false;
 };
 
@@ -126,6 +150,7 @@ class ParticleFilter {
       ps_.log_w[i] = 0;
     }
     ResetStatistics();
+    global_phase_ = true;
   }
   // Set particles directly (tests, replays); weights 0.
   void SetParticles(const std::vector<Pose>& poses);
@@ -139,11 +164,13 @@ class ParticleFilter {
   void Correct(const Sensor& sensor, const typename Sensor::Input& z) {
     ll_.resize(ps_.size());
     const q16_16_t best = sensor.LogLikelihood(z, ps_, ll_.data());
-    AddLogLikelihood(ll_.data(), best);
+    AddLogLikelihood(ll_.data(), best, sensor.TypicalShortfall(z));
   }
   // The model-independent half of Correct(): fold per-particle
-  // log-likelihoods (Q16.16 base 2, <= best) into the weights.
-  void AddLogLikelihood(const q16_16_t* ll, q16_16_t best);
+  // log-likelihoods (Q16.16 base 2, <= best) into the weights. The
+  // augmented-MCL averages take the marginal likelihood relative to
+  // best - typical_shortfall (what a pose at the truth typically scores).
+  void AddLogLikelihood(const q16_16_t* ll, q16_16_t best, q16_16_t typical_shortfall = 0);
 
   // Selective resampling (or forced), KLD count, augmented-MCL injection.
   template <class Sampler>
@@ -156,7 +183,10 @@ class ParticleFilter {
       last_injected_ = 0;
       return st;
     }
-    ResampleCore(&st);
+    // While injecting, the filter is searching: use the full particle budget
+    // (with KLD off the count stays fixed).
+    ResampleCore(&st, p_inject > 0 && p_.kld ? p_.n_max : 0);
+    if (global_phase_ && CloudTight()) global_phase_ = false;
     if (p_inject > 0) {
       for (size_t i = 0; i < ps_.size(); i++) {
         if (rng_.Next() < p_inject) {
@@ -183,6 +213,7 @@ class ParticleFilter {
   q16_16_t w_slow_log2() const { return w_slow_; }
   q16_16_t w_fast_log2() const { return w_fast_; }
   bool averages_valid() const { return averages_valid_; }
+  bool global_phase() const { return global_phase_; }
 
   Estimate ComputeEstimate(uint32_t t_ms) const;
   // FNV-1a 64 over the particle count and every particle's x, y, theta and
@@ -192,9 +223,11 @@ class ParticleFilter {
 
  private:
   bool ResampleDue(uint32_t p_inject) const;
-  void ResampleCore(ResampleStats* st);
+  // Resample to the KLD count, or to exactly `count` particles when > 0.
+  void ResampleCore(ResampleStats* st, uint32_t count = 0);
   void RefreshWeights();  // w_ and ess_ from log_w
   void ResetStatistics();
+  bool CloudTight() const;  // the whole cloud within the confidence bounds
   void RestartAverages() { averages_valid_ = false; }
   // Systematic draw of m particles from ps_ (cumulative weights cum_) into out.
   void Systematic(uint32_t m, ParticleSet* out);
@@ -211,6 +244,7 @@ class ParticleFilter {
   uint32_t ess_ = 0;
   uint32_t last_injected_ = 0;
   bool averages_valid_ = false;
+  bool global_phase_ = false;  // uniform start, not yet gathered
   q16_16_t w_slow_ = 0, w_fast_ = 0;
   q16_16_t log2_alpha_slow_, log2_keep_slow_, log2_alpha_fast_, log2_keep_fast_;
   // KLD bin set: open addressing with generation stamps (no clearing).

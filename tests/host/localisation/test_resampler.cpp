@@ -185,6 +185,7 @@ void test_augmented_mcl_injects_when_lost(void** state) {
   loc::FilterParams p = Fixed(1);
   p.alpha_slow = 66;
   p.alpha_fast = 6554;
+  p.injection_margin_log2 = 0;  // Thrun's rule as printed; the band is tested below
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
   std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(9 << 16));
