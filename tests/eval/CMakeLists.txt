@@ -1,0 +1,18 @@
+# khep-eval (tools/eval), label eval: the metrics against hand-made
+# trajectories, maps and run folders (Python unittest), and a 2-seed box run
+# of the real khepd + khep-sim through the built launcher.
+if(NOT KHEP_EVAL_PYTHON OR NOT TARGET khep-eval)
+  return()
+endif()
+
+add_test(NAME eval_metrics
+         COMMAND ${KHEP_EVAL_PYTHON} -m unittest -v test_metrics
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(eval_metrics PROPERTIES LABELS eval TIMEOUT 120
+                     ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+
+add_test(NAME eval_box_2seeds
+         COMMAND ${KHEP_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_e2e.py
+                 ${CMAKE_BINARY_DIR}/tools/eval/khep-eval ${CMAKE_CURRENT_BINARY_DIR}/e2e)
+set_tests_properties(eval_box_2seeds PROPERTIES LABELS eval TIMEOUT 300
+                     ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

@@ -1,0 +1,162 @@
+"""khep-eval end to end: 2 seeds in the box world against the real khepd and
+khep-sim (fast mode, 60 s of sim time each, in parallel), then the report's
+keys and values; and the usage errors (exit 2).
+
+  test_e2e.py KHEP_EVAL OUT_DIR"""
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import unittest
+
+sys.dont_write_bytecode = True
+KHEP_EVAL = None
+OUT = None
+
+TOTAL_KEYS = ("dropoffs", "dropoffs_within_10cm", "nest_error_max_m", "food_per_minute",
+              "ate_position_rmse_m", "ate_heading_rmse_rad", "map_f1", "collisions",
+              "cpu_s_per_sim_min")
+
+
+def run(*args):
+    return subprocess.run([KHEP_EVAL] + list(args), capture_output=True, text=True, timeout=600)
+
+
+def khepd_has_modes():
+    with open(os.path.join(OUT, "box", "report.json")) as f:
+        rep = json.load(f)
+    r = subprocess.run([rep["programs"]["khepd"], "run", "--help"], capture_output=True, text=True)
+    return "--mode" in r.stdout + r.stderr
+
+
+class BoxRun(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.out = os.path.join(OUT, "box")
+        shutil.rmtree(cls.out, ignore_errors=True)
+        cls.proc = run("--world", "box", "--mode", "dead-reckoning", "--seeds", "2",
+                       "--duration", "60", "--jobs", "2", "--out", cls.out, "--progress", "plain")
+        sys.stderr.write(cls.proc.stdout + cls.proc.stderr)
+        with open(os.path.join(cls.out, "report.json")) as f:
+            cls.rep = json.load(f)
+
+    def test_exit_and_files(self):
+        self.assertEqual(self.proc.returncode, 0)
+        for name in ("report.json", "report.md", "trajectory.png", "error.png"):
+            self.assertTrue(os.path.exists(os.path.join(self.out, name)), name)
+        for name in ("trajectory.png", "error.png"):
+            with open(os.path.join(self.out, name), "rb") as f:
+                self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n", name)
+        # Plain progress lines off a terminal: one start and one end per seed.
+        self.assertEqual(self.proc.stderr.count("done: exit 0"), 2)
+
+    def test_command_and_revision(self):
+        self.assertIn("--seeds", self.rep["command"])
+        self.assertIn("--world box", self.rep["command_line"])
+        self.assertRegex(self.rep["git"]["revision"], r"^[0-9a-f]{40}$")
+        self.assertEqual(self.rep["mode"], "dead-reckoning")
+        self.assertEqual(self.rep["duration_s"], 60.0)
+
+    def test_keys_total_and_seeds(self):
+        tot = self.rep["total"]
+        for k in TOTAL_KEYS:
+            self.assertIn(k, tot)
+        self.assertEqual([s["seed"] for s in self.rep["seeds"]], [1, 2])
+        for s in self.rep["seeds"]:
+            for k in TOTAL_KEYS:
+                self.assertIn(k, s)
+            self.assertTrue(s["ok"])
+            self.assertEqual(s["exit_code"], 0)
+
+    def test_sane_values(self):
+        tot = self.rep["total"]
+        for s in self.rep["seeds"]:
+            self.assertGreaterEqual(s["sim_time_s"], 59.5)
+            self.assertLess(s["sim_time_s"], 61.0)
+            # Dead reckoning on a real (noisy) robot: off, but inside the arena's scale.
+            self.assertGreater(s["ate_position_rmse_m"], 0.0)
+            self.assertLess(s["ate_position_rmse_m"], 1.5)
+            self.assertGreater(s["ate"]["samples"], 2900)  # 50 Hz for 60 s
+            self.assertLessEqual(s["ate_heading_rmse_rad"], math.pi)
+            self.assertIsInstance(s["collisions"], int)
+            self.assertGreaterEqual(s["collisions"], 0)
+            self.assertGreater(s["cpu_s_per_sim_min"], 0.0)
+            self.assertEqual(s["link"]["errors"], 0)
+            self.assertGreater(s["link"]["rx_frames"], 2900)
+            self.assertEqual(s["convergence"][0]["from"], "start")
+        self.assertEqual(tot["seeds"], 2)
+        self.assertEqual(tot["collisions"], sum(s["collisions"] for s in self.rep["seeds"]))
+        lo = min(s["ate_position_rmse_m"] for s in self.rep["seeds"])
+        hi = max(s["ate_position_rmse_m"] for s in self.rep["seeds"])
+        self.assertTrue(lo <= tot["ate_position_rmse_m"] <= hi)
+        # Without a built map the map score is null, not 0.
+        if not any(s.get("map") for s in self.rep["seeds"]):
+            self.assertIsNone(tot["map_f1"])
+        # The estimate starts at the world's start pose: the first second is
+        # close to the truth whatever happens later.
+        with open(os.path.join(self.out, "seed-1", "errors.csv")) as f:
+            rows = [line.split(",") for line in f.read().splitlines()[1:]]
+        early = [math.hypot(float(r[1]), float(r[2])) for r in rows if float(r[0]) < 1.0]
+        self.assertTrue(early)
+        self.assertLess(max(early), 0.02)
+
+    def test_markdown_table(self):
+        with open(os.path.join(self.out, "report.md")) as f:
+            md = f.read()
+        self.assertIn("| seed | drop-offs |", md)
+        self.assertIn("| **all** |", md)
+        self.assertIn(self.rep["git"]["revision"], md)
+
+    def test_reuse_scores_again_without_running(self):
+        p = run("--world", "box", "--mode", "dead-reckoning", "--seeds", "2", "--duration", "60",
+                "--jobs", "2", "--out", self.out, "--reuse", "--no-plots", "--progress", "plain")
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn("reusing seeds 1, 2", p.stderr)
+        with open(os.path.join(self.out, "report.json")) as f:
+            again = json.load(f)
+        self.assertEqual(again["total"]["ate_position_rmse_m"],
+                         self.rep["total"]["ate_position_rmse_m"])
+        # Without --reuse an existing seed folder is refused.
+        p = run("--world", "box", "--mode", "dead-reckoning", "--seeds", "1", "--duration", "60",
+                "--out", self.out)
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("already exists", p.stderr)
+
+
+class UsageErrors(unittest.TestCase):
+    def test_unknown_world(self):
+        p = run("--world", "nowhere", "--mode", "dead-reckoning", "--seeds", "1", "--duration",
+                "10", "--out", os.path.join(OUT, "x"))
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("world 'nowhere'", p.stderr)
+        self.assertIn("box", p.stderr)  # lists the worlds there are
+
+    def test_unknown_mode(self):
+        p = run("--world", "box", "--mode", "teleport", "--seeds", "1", "--duration", "10",
+                "--out", os.path.join(OUT, "x"))
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("unknown mode 'teleport'", p.stderr)
+
+    def test_missing_program(self):
+        p = run("--world", "box", "--mode", "dead-reckoning", "--seeds", "1", "--duration", "10",
+                "--khepd", "/nonexistent/khepd", "--out", os.path.join(OUT, "x"))
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("/nonexistent/khepd is not an executable file", p.stderr)
+
+    def test_bad_duration_and_kidnap(self):
+        p = run("--world", "box", "--mode", "dead-reckoning", "--duration", "soon")
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("not a duration", p.stderr)
+        p = run("--world", "box", "--mode", "dead-reckoning", "--duration", "10",
+                "--kidnap", "30:0.5")
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("not T:X,Y,TH", p.stderr)
+
+
+if __name__ == "__main__":
+    KHEP_EVAL, OUT = sys.argv[1], sys.argv[2]
+    os.makedirs(OUT, exist_ok=True)
+    unittest.main(argv=[sys.argv[0], "-v"])
