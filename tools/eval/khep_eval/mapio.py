@@ -79,11 +79,13 @@ def load_map(yaml_path):
     if not isinstance(doc, dict):
         raise MetricsError("%s: expected a mapping" % yaml_path)
     image = str(_field(doc, "image", yaml_path))
+    fields = [_field(doc, "resolution", yaml_path), _field(doc, "origin", yaml_path),
+              _field(doc, "occupied_thresh", yaml_path, 0.65),
+              _field(doc, "free_thresh", yaml_path, 0.196)]
     try:
-        res = float(_field(doc, "resolution", yaml_path))
-        origin = [float(v) for v in _field(doc, "origin", yaml_path)]
-        occ_th = float(_field(doc, "occupied_thresh", yaml_path, 0.65))
-        free_th = float(_field(doc, "free_thresh", yaml_path, 0.196))
+        res = float(fields[0])
+        origin = [float(v) for v in fields[1]]
+        occ_th, free_th = float(fields[2]), float(fields[3])
     except (TypeError, ValueError):
         raise MetricsError("%s: resolution, origin, occupied_thresh and free_thresh "
                            "must be numbers" % yaml_path) from None
