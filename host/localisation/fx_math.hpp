@@ -18,10 +18,63 @@ namespace khep::localisation::fx {
 q16_16_t Log2(uint64_t x);
 constexpr q16_16_t kLog2Zero = -(1 << 30);
 
+namespace detail {
+// Floor square root, the same digit-by-digit method as khep_isqrt64, usable
+// at compile time.
+constexpr uint64_t Isqrt64(uint64_t v) {
+  uint64_t res = 0, bit = uint64_t{1} << 62;
+  while (bit > v) bit >>= 2;
+  while (bit != 0) {
+    if (v >= res + bit) {
+      v -= res + bit;
+      res = (res >> 1) + bit;
+    } else {
+      res >>= 1;
+    }
+    bit >>= 2;
+  }
+  return res;
+}
+// T[i] = 2^(-i/1024) * 2^32, i = 0..1024, from the square roots
+// 2^(-2^-k) (k = 1..10) multiplied together bit by bit; built by the
+// compiler, so the inline Exp2Neg needs no initialisation guard.
+struct Exp2Table {
+  uint64_t v[1025];
+};
+constexpr Exp2Table MakeExp2Table() {
+  Exp2Table t{};
+  uint64_t root[11] = {};  // root[k] = 2^(-2^-k) in Q32
+  root[1] = Isqrt64(uint64_t{1} << 63);  // sqrt(1/2) * 2^32
+  for (int k = 2; k <= 10; k++) root[k] = Isqrt64(root[k - 1] << 32);
+  for (int i = 0; i <= 1024; i++) {
+    uint64_t acc = uint64_t{1} << 32;
+    for (int b = 0; b < 10; b++) {
+      if (i & (1 << b)) acc = (acc * root[10 - b] + (uint64_t{1} << 31)) >> 32;
+    }
+    t.v[i] = i == 1024 ? (uint64_t{1} << 31) : acc;
+  }
+  return t;
+}
+inline constexpr Exp2Table kExp2Table = MakeExp2Table();
+}  // namespace detail
+
 // 2^e for e <= 0 (Q16.16) as Q0.32, i.e. round(2^32 * 2^e), saturated to
 // 0xFFFFFFFF at e == 0; e < -32 bits gives 0. Relative error below 1e-7
 // (a 1025-entry table of 2^(-i/1024), linear interpolation in between).
-uint32_t Exp2Neg(q16_16_t e);
+// Inline: the weights call it once or twice per particle per update.
+inline uint32_t Exp2Neg(q16_16_t e) {
+  if (e >= 0) return 0xFFFFFFFFu;
+  if (e <= -(32 << 16)) return 0;
+  const uint32_t m = static_cast<uint32_t>(-e);  // 2^(-m / 65536)
+  const uint32_t ip = m >> 16;
+  const uint32_t fp = m & 0xFFFFu;
+  const uint32_t idx = fp >> 6;
+  const uint32_t rem = fp & 63u;
+  const uint64_t a = detail::kExp2Table.v[idx], b = detail::kExp2Table.v[idx + 1];
+  const uint64_t v = a - (((a - b) * rem + 32) >> 6);  // Q32, <= 2^32
+  const uint64_t r = (v + ((uint64_t{1} << ip) >> 1)) >> ip;
+  return r >= (uint64_t{1} << 32) ? 0xFFFFFFFFu : static_cast<uint32_t>(r);
+}
 
 // log2(2^a + 2^b) for Q16.16 logs (log-sum-exp), within 2 LSB; kLog2Zero
 // acts as log2(0).

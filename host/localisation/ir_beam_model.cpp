@@ -176,11 +176,44 @@ IrBeamModel::Scan IrBeamModel::Prepare(const Input& z) const {
 
 q16_16_t IrBeamModel::LogLikelihood(const Input& z, const ParticleSet& ps, q16_16_t* out) const {
   const Scan s = Prepare(z);
+  // The per-particle body spelled out (not Evaluate()) with the offset test
+  // hoisted: this loop is most of an update's time.
   const size_t count = ps.size();
   const int32_t* xs = ps.x_um.data();
   const int32_t* ys = ps.y_um.data();
   const uint32_t* th = ps.theta.data();
-  for (size_t i = 0; i < count; i++) out[i] = Evaluate(s, xs[i], ys[i], th[i]);
+  const int shift = p_.bin_shift;
+  const int32_t max_range = p_.max_range_um;
+  const int bins = bins_;
+  const int64_t weight = weight_q16_;
+  const q16_16_t not_free = p_.not_free_log2;
+  const BeamMap& map = *map_;
+  if (s.offsets) {
+    for (size_t i = 0; i < count; i++) {
+      const int32_t x = xs[i], y = ys[i];
+      const uint32_t t = th[i];
+      const int64_t c = cos_q14_[t >> 20], sn = sin_q14_[t >> 20];
+      q16_16_t ll = 0;
+      for (int j = 0; j < s.count; j++) {
+        const int32_t sx = x + static_cast<int32_t>((c * s.ox[j] - sn * s.oy[j]) >> 14);
+        const int32_t sy = y + static_cast<int32_t>((sn * s.ox[j] + c * s.oy[j]) >> 14);
+        const int32_t r = map.Range(sx, sy, t + s.heading[j]);
+        ll += s.rows[j][r >= max_range ? bins : r >> shift];
+      }
+      out[i] = (map.IsFree(x, y) ? 0 : not_free) + static_cast<q16_16_t>((static_cast<int64_t>(ll) * weight) >> 16);
+    }
+  } else {
+    for (size_t i = 0; i < count; i++) {
+      const int32_t x = xs[i], y = ys[i];
+      const uint32_t t = th[i];
+      q16_16_t ll = 0;
+      for (int j = 0; j < s.count; j++) {
+        const int32_t r = map.Range(x, y, t + s.heading[j]);
+        ll += s.rows[j][r >= max_range ? bins : r >> shift];
+      }
+      out[i] = (map.IsFree(x, y) ? 0 : not_free) + static_cast<q16_16_t>((static_cast<int64_t>(ll) * weight) >> 16);
+    }
+  }
   return s.best;
 }
 

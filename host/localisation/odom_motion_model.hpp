@@ -69,6 +69,7 @@ class OdomMotionModel {
 
  private:
   OdomMotionParams p_;
+  FastSinCos trig_;
 };
 
 }  // namespace khep::localisation

@@ -1,5 +1,7 @@
 #include "particles.hpp"
 
+#include <vector>
+
 namespace khep::localisation {
 
 namespace {
@@ -27,6 +29,19 @@ uint32_t Angle32FromMdeg(int64_t mdeg) {
   int64_t r = mdeg % 360000;
   if (r < 0) r += 360000;
   return static_cast<uint32_t>((r * 4294967296LL + 180000) / 360000);
+}
+
+namespace {
+std::vector<int32_t> BuildSinTable() {
+  std::vector<int32_t> t(4097);
+  for (uint32_t i = 0; i <= 4096; i++) t[i] = angle32_sin(static_cast<uint32_t>(i << 20));
+  return t;
+}
+}  // namespace
+
+FastSinCos::FastSinCos() {
+  static const std::vector<int32_t> table = BuildSinTable();
+  t_ = table.data();
 }
 
 }  // namespace khep::localisation

@@ -62,4 +62,23 @@ int64_t UradFromAngle32(int32_t a);
 // Milli-degrees, any value, to angle32 modulo one turn.
 uint32_t Angle32FromMdeg(int64_t mdeg);
 
+// sin and cos of an angle32 as Q2.30, equal to angle32_sin/cos (fixed.h)
+// within 2 LSB: a 4096-step table of one turn filled from angle32_sin, whose
+// own linear segments span 4 steps, so interpolating the table reproduces
+// it. Inline and without fixed.c's portable wide multiplies: the motion
+// model needs both for every particle.
+class FastSinCos {
+ public:
+  FastSinCos();
+  int32_t Sin(uint32_t a) const {
+    const uint32_t i = a >> 20, f = a & 0xFFFFFu;
+    const int64_t lo = t_[i], hi = t_[i + 1];
+    return static_cast<int32_t>(lo + (((hi - lo) * f + (1 << 19)) >> 20));
+  }
+  int32_t Cos(uint32_t a) const { return Sin(a + 0x40000000u); }
+
+ private:
+  const int32_t* t_;  // 4097 entries
+};
+
 }  // namespace khep::localisation

@@ -109,18 +109,4 @@ const q16_16_t* NormalTable() {
   return table.data();
 }
 
-q16_16_t Rng::Normal() {
-  static const q16_16_t* const t = NormalTable();
-  // 28 bits: 12 of index, 16 of fraction; position relative to the
-  // midpoints, which sit at i + 0.5.
-  const uint32_t p = (Next() >> 4);
-  const int32_t q = static_cast<int32_t>(p) - 0x8000;  // Q16 position - 0.5
-  if (q < 0) return t[0];
-  const int32_t i = q >> 16;
-  if (i >= kNormalTableSize - 1) return t[kNormalTableSize - 1];
-  const int32_t f = q & 0xFFFF;
-  const int32_t a = t[i], b = t[i + 1];
-  return a + static_cast<int32_t>((static_cast<int64_t>(b - a) * f) >> 16);
-}
-
 }  // namespace khep::localisation

@@ -14,9 +14,13 @@
 
 namespace khep::localisation {
 
+constexpr int kNormalTableBits = 12;
+constexpr int kNormalTableSize = 1 << kNormalTableBits;
+const q16_16_t* NormalTable();
+
 class Rng {
  public:
-  explicit Rng(uint64_t seed = 1) { Seed(seed); }
+  explicit Rng(uint64_t seed = 1) : normal_(NormalTable()) { Seed(seed); }
   void Seed(uint64_t seed);
 
   // Next 32 uniform bits.
@@ -46,21 +50,31 @@ class Rng {
   // A standard normal deviate as Q16.16, from a 4096-entry inverse-CDF
   // table with linear interpolation (one draw each). Unit variance by
   // construction; the tails are cut at about +-3.5 sigma.
-  q16_16_t Normal();
+  q16_16_t Normal() {
+    // 28 bits: 12 of index, 16 of fraction; position relative to the
+    // midpoints, which sit at i + 0.5. Inline: three per particle per update.
+    const uint32_t p = (Next() >> 4);
+    const int32_t q = static_cast<int32_t>(p) - 0x8000;  // Q16 position - 0.5
+    if (q < 0) return normal_[0];
+    const int32_t i = q >> 16;
+    if (i >= kNormalTableSize - 1) return normal_[kNormalTableSize - 1];
+    const int32_t f = q & 0xFFFF;
+    const int32_t a = normal_[i], b = normal_[i + 1];
+    return a + static_cast<int32_t>((static_cast<int64_t>(b - a) * f) >> 16);
+  }
 
   // Raw state, for hashing and snapshots.
   const uint32_t* state() const { return s_; }
 
  private:
   static uint32_t Rotl(uint32_t x, int k) { return (x << k) | (x >> (32 - k)); }
+  const q16_16_t* normal_;  // NormalTable()
   uint32_t s_[4];
 };
 
-// The normal table (exposed for tests): kNormalTableSize values of the
-// inverse normal CDF at (i + 0.5) / size, scaled so that sampling with
-// interpolation has unit variance, Q16.16. Built once from integer code.
-constexpr int kNormalTableBits = 12;
-constexpr int kNormalTableSize = 1 << kNormalTableBits;
-const q16_16_t* NormalTable();
+// NormalTable() (declared above, exposed for tests): kNormalTableSize
+// values of the inverse normal CDF at (i + 0.5) / size, scaled so that
+// sampling with interpolation has unit variance, Q16.16. Built once from
+// integer code.
 
 }  // namespace khep::localisation
