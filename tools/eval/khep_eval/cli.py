@@ -285,7 +285,9 @@ def run_jobs(jobs, parallel, env, progress, duration_s):
             while pending and len(running) < parallel and not refused and not stop["sig"]:
                 j = pending.pop(0)
                 _start(j, env)
-                progress.line("seed %d: %s" % (j.seed, shlex.join(j.cmd)))
+                # The whole command off a terminal (CI logs); the bar keeps it short.
+                progress.line("seed %d: %s" % (j.seed, shlex.join(j.cmd)) if progress.style != "bar"
+                              else "seed %d started in %s" % (j.seed, j.dir))
                 running.append(j)
             if stop["sig"] or refused:
                 pending.clear()
