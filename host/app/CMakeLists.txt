@@ -5,6 +5,8 @@ find_package(yaml-cpp REQUIRED)
 
 add_library(khep_app STATIC
   khepd_config.cpp
+  world_info.cpp
+  sim_truth.cpp
   dead_reckoning.cpp
   pipeline.cpp
   sim_process.cpp
@@ -14,7 +16,8 @@ target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(khep_app PUBLIC cxx_std_17)
 target_compile_definitions(khep_app PRIVATE KHEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(khep_app
-  PUBLIC khep::log khep::link khep::host_io khep::odom
+  PUBLIC khep::log khep::link khep::host_io khep::odom khep::localisation khep::mapping
+         khep::task khep::control
   PRIVATE yaml-cpp khep::warnings)
 
 add_executable(khepd khepd_main.cpp)

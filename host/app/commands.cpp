@@ -1,6 +1,9 @@
 #include "commands.hpp"
 
+#include <limits.h>
 #include <signal.h>
+#include <stdlib.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -18,10 +21,14 @@
 #include "khepd_config.hpp"
 #include "klog.hpp"
 #include "log_summary.hpp"
+#include "map_io.hpp"
 #include "pipeline.hpp"
+#include "png_render.hpp"
 #include "replay_link.hpp"
 #include "serial_link.hpp"
 #include "sim_process.hpp"
+#include "sim_truth.hpp"
+#include "world_info.hpp"
 
 namespace khep::app {
 namespace {
@@ -74,30 +81,26 @@ std::string DefaultOutDir() {
   return buf;
 }
 
-std::string Mm(int32_t um) {
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.1f", um / 1000.0);
-  return b;
-}
-
-std::string Deg(uint16_t h) {
-  char b[32];
-  double d = h * (360.0 / 65536.0);
-  if (d > 180.0) d -= 360.0;
-  std::snprintf(b, sizeof(b), "%.1f", d);
-  return b;
-}
-
 std::string StatusText(const Pipeline& p, const link::LinkStats& s, bool up) {
   std::ostringstream o;
-  char b[32];
+  char b[96];
   std::snprintf(b, sizeof(b), "%.2f", p.mission_t_ms() / 1000.0);
-  PoseUm h = p.host_pose();
-  o << "t " << b << " s  host " << Mm(h.x_um) << "," << Mm(h.y_um) << " mm "
-    << Deg(h.heading) << " deg";
-  if (p.firmware_pose_valid()) {
-    PoseUm f = p.firmware_pose();
-    o << "  fw " << Mm(f.x_um) << "," << Mm(f.y_um) << " mm " << Deg(f.heading) << " deg";
+  o << "t " << b << " s";
+  const NavEstimate& e = p.estimate();
+  std::snprintf(b, sizeof(b), "  pose %.1f,%.1f mm %.1f deg", e.x_m * 1e3, e.y_m * 1e3,
+                e.theta_rad * 180.0 / 3.14159265358979323846);
+  o << b;
+  if (e.from_filter) {
+    std::snprintf(b, sizeof(b), "  sd %.1f mm %.1f deg  n %u %s", e.sd_xy_m * 1e3,
+                  e.sd_theta_rad * 180.0 / 3.14159265358979323846, e.particles,
+                  e.confident ? "ok" : "LOW");
+    o << b;
+  } else {
+    o << "  (odometry)";
+  }
+  if (const task::Mission* m = p.mission()) {
+    o << "  " << task::ToString(m->state()) << " round " << m->counters().rounds << " food "
+      << m->counters().food_delivered;
   }
   std::snprintf(b, sizeof(b), "%.1f", p.telemetry_rate_hz());
   o << "  " << b << " Hz  errors " << s.errors() << "  "
@@ -106,20 +109,37 @@ std::string StatusText(const Pipeline& p, const link::LinkStats& s, bool up) {
   return o.str();
 }
 
-// The TUM files: same header in run and replay, so their bytes compare.
+// The per-TELEMETRY files: same headers in run and replay, so their bytes
+// compare.
 struct TrajectoryFiles {
   std::ofstream host;
   std::ofstream firmware;
+  std::ofstream estimate;
+  std::ofstream csv;
   bool Open(const std::string& dir, std::string* error) {
     host.open(dir + "/trajectory_host.tum", std::ios::trunc);
     firmware.open(dir + "/trajectory_firmware.tum", std::ios::trunc);
-    if (!host || !firmware) {
+    estimate.open(dir + "/trajectory_estimate.tum", std::ios::trunc);
+    csv.open(dir + "/estimate.csv", std::ios::trunc);
+    if (!host || !firmware || !estimate || !csv) {
       *error = "cannot write trajectories in " + dir;
       return false;
     }
-    host << "# khepd host dead reckoning, odometry frame, mission time: t x y z qx qy qz qw\n";
+    host << "# khepd host dead reckoning, map frame (from the start pose), mission time: t x y z qx qy qz qw\n";
     firmware << "# khepd firmware pose (TELEMETRY), odometry frame, mission time: t x y z qx qy qz qw\n";
+    estimate << "# khepd pose in use (localiser estimate or dead reckoning), map frame, mission time: t x y z qx qy qz qw\n";
+    csv << "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident\n";
     return true;
+  }
+  void Attach(Pipeline* p) {
+    p->set_trajectory_outputs(&host, &firmware);
+    p->set_estimate_outputs(&estimate, &csv);
+  }
+  void Flush() {
+    host.flush();
+    firmware.flush();
+    estimate.flush();
+    csv.flush();
   }
 };
 
@@ -127,6 +147,19 @@ bool WriteText(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::trunc);
   f << text;
   return static_cast<bool>(f);
+}
+
+// Written to a temporary file in the same folder and renamed over path, so
+// a reader sees the old file or the whole new one.
+bool WriteTextAtomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::trunc);
+    f << text;
+    f.flush();
+    if (!f) return false;
+  }
+  return std::rename(tmp.c_str(), path.c_str()) == 0;
 }
 
 // Config from the first kConfig record of a log, if any.
@@ -153,6 +186,158 @@ bool OpenLog(const std::string& path, log::KlogReader* reader) {
   return true;
 }
 
+std::string AbsolutePath(const std::string& p) {
+  char buf[PATH_MAX];
+  if (realpath(p.c_str(), buf)) return buf;
+  return p;
+}
+
+std::string DirName(const std::string& p) {
+  size_t s = p.find_last_of('/');
+  return s == std::string::npos ? std::string(".") : p.substr(0, s);
+}
+
+// The world a stored or resolved configuration names (no world: empty).
+WorldInfo WorldFor(const Config& c) {
+  return c.world_path.empty() ? WorldInfo() : LoadWorldInfo(c.world_path);
+}
+
+// Every event of a log through a pipeline, as `khepd replay` does.
+void ReplayInto(log::KlogReader reader, Pipeline* p, log::KlogDamage* damage = nullptr) {
+  log::ReplayLink replay(std::move(reader));
+  std::vector<link::Message> commands;
+  while (std::optional<link::LinkEvent> ev = replay.Poll(0)) {
+    commands.clear();
+    p->OnEvent(*ev, &commands);
+    for (const link::Message& m : commands) replay.Send(m);
+  }
+  if (damage) *damage = replay.reader().damage();
+}
+
+// map.yaml + map.pgm and map.png of the grid the pipeline built. False
+// (nothing written) when it holds no observed cell.
+bool WriteMapFiles(const std::string& dir, const Pipeline& p, std::string* error) {
+  const mapping::OccupancyGrid* g = p.grid();
+  if (!g || g->KnownBounds().empty()) return false;
+  try {
+    mapping::OccupancyGrid::ImageOptions opt;
+    const mapping::MapImage img = g->ToMapImage(opt);
+    mapping::SaveMapYaml(dir + "/map.yaml", img);
+    std::vector<mapping::PngMark> marks;
+    const WorldInfo& w = p.world();
+    if (!w.path.empty()) {
+      mapping::PngMark nest;
+      nest.x_m = w.nest_x_m;
+      nest.y_m = w.nest_y_m;
+      nest.radius_px = 2;
+      nest.r = 0;
+      nest.g = 160;
+      nest.b = 0;
+      marks.push_back(nest);
+    }
+    for (const DropOffRecord& d : p.drop_offs()) {
+      mapping::PngMark m;
+      m.x_m = d.est_x_m;
+      m.y_m = d.est_y_m;
+      m.radius_px = 1;
+      marks.push_back(m);
+    }
+    mapping::WriteMapPng(dir + "/map.png", img, marks, 2);
+  } catch (const std::exception& e) {
+    *error = e.what();
+    return false;
+  }
+  return true;
+}
+
+std::string JsonString(const std::string& s) {
+  std::string o = "\"";
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') {
+      o += '\\';
+      o += ch;
+    } else if (static_cast<unsigned char>(ch) < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof(b), "\\u%04x", ch);
+      o += b;
+    } else {
+      o += ch;
+    }
+  }
+  return o + "\"";
+}
+
+std::string JsonNumber(double v, const char* fmt = "%.6f") {
+  if (!std::isfinite(v)) return "null";
+  char b[64];
+  std::snprintf(b, sizeof(b), fmt, v);
+  return b;
+}
+
+// "K: V" from the first line of a simple YAML file that has key K.
+std::optional<std::string> YamlScalar(const std::string& path, const std::string& key) {
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.compare(0, key.size() + 2, key + ": ") == 0) return line.substr(key.size() + 2);
+  }
+  return std::nullopt;
+}
+
+// The truth about one drop-off, from the simulator's track.
+struct DropOffTruth {
+  bool known = false;
+  double x_m = 0, y_m = 0, nest_error_m = 0;
+};
+
+// "T:X,Y,TH" with numbers; the simulator checks the pose against its map.
+bool ValidKidnap(const std::string& s) {
+  double t, x, y, th;
+  char tail;
+  return std::sscanf(s.c_str(), "%lf:%lf,%lf,%lf%c", &t, &x, &y, &th, &tail) == 4 && t >= 0 &&
+         std::isfinite(t) && std::isfinite(x) && std::isfinite(y) && std::isfinite(th);
+}
+
+// The run's navigation settings from the command line, the config file and
+// the world. Throws ConfigError.
+void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
+  if (o.mode) {
+    std::optional<NavMode> m = ParseNavMode(*o.mode);
+    if (!m) {
+      throw ConfigError("--mode: expected dead-reckoning, map-only, localise or baseline-2016, got '" +
+                        *o.mode + "'");
+    }
+    c->nav_mode = *m;
+  } else if (!c->nav_mode_set) {
+    c->nav_mode = world.has_map ? NavMode::kLocalise : NavMode::kDeadReckoning;
+  }
+  if (o.start) {
+    std::optional<StartKind> k = ParseStartKind(*o.start);
+    if (!k) throw ConfigError("--start: expected known or unknown, got '" + *o.start + "'");
+    c->start = *k;
+  }
+  if (o.task) {
+    std::optional<DriveMode> d = ParseDriveMode(*o.task);
+    if (!d) throw ConfigError("--task: expected mission, wander or idle, got '" + *o.task + "'");
+    c->drive_mode = *d;
+  } else if (!c->drive_mode_set) {
+    c->drive_mode = world.has_map ? DriveMode::kMission : DriveMode::kWander;
+  }
+  if (c->nav_mode == NavMode::kMapOnly && !o.sim) {
+    throw ConfigError("--mode map-only maps from the simulator's true poses: it needs --sim");
+  }
+  for (int k : o.dead_sensors) {
+    if (k < 0 || k > 7) throw ConfigError("--dead-sensor: " + std::to_string(k) + " is not an IR sensor (0..7)");
+  }
+  for (int k : o.stuck_sensors) {
+    if (k < 0 || k > 7) throw ConfigError("--stuck-sensor: " + std::to_string(k) + " is not an IR sensor (0..7)");
+  }
+  for (const std::string& k : o.kidnaps) {
+    if (!ValidKidnap(k)) throw ConfigError("--kidnap: '" + k + "' is not T:X,Y,THETA (seconds, metres, radians)");
+  }
+  c->world_path = world.path.empty() ? std::string() : AbsolutePath(world.path);
+}
+
 }  // namespace
 
 int RunCommand(const RunOptions& o) {
@@ -160,14 +345,17 @@ int RunCommand(const RunOptions& o) {
   uint64_t duration_ms = 0;
   uint64_t wall_limit_ms = 0;
   std::string world_file;
+  WorldInfo world;
+  std::unique_ptr<Pipeline> pipeline_owner;
   try {
     if (!o.duration.empty()) duration_ms = ParseDurationMs(o.duration);
     if (!o.wall_limit.empty()) wall_limit_ms = ParseDurationMs(o.wall_limit, "--wall-limit");
-    std::string world = o.sim && !o.sim_world.empty() ? o.sim_world : o.world;
-    if (o.sim && world.empty()) world = "iar2016";
-    if (!world.empty()) {
-      world_file = ResolveWorld(world);
+    std::string world_name = o.sim && !o.sim_world.empty() ? o.sim_world : o.world;
+    if (o.sim && world_name.empty()) world_name = "iar2016";
+    if (!world_name.empty()) {
+      world_file = ResolveWorld(world_name);
       LoadWorldRobot(world_file, &config);
+      world = LoadWorldInfo(world_file);
     }
     if (!o.config.empty()) LoadConfigFile(o.config, &config);
     if (o.baud) {
@@ -183,10 +371,15 @@ int RunCommand(const RunOptions& o) {
       config.protocol = *p;
     }
     ResolveDefaults(&config);
+    ResolveNavigation(o, world, &config);
+    // Built before anything starts, so a mode the world cannot serve is a
+    // usage error with nothing left behind.
+    pipeline_owner = std::make_unique<Pipeline>(config, world);
   } catch (const ConfigError& e) {
     std::cerr << "khepd: " << e.what() << "\n";
     return kExitUsage;
   }
+  Pipeline& pipeline = *pipeline_owner;
 
   std::string out = o.out.empty() ? DefaultOutDir() : o.out;
   std::string error;
@@ -225,6 +418,18 @@ int RunCommand(const RunOptions& o) {
       args.push_back("--seed");
       args.push_back(std::to_string(*o.seed));
     }
+    for (const std::string& k : o.kidnaps) {
+      args.push_back("--kidnap");
+      args.push_back(k);
+    }
+    for (int k : o.dead_sensors) {
+      args.push_back("--dead-sensor");
+      args.push_back(std::to_string(k));
+    }
+    for (int k : o.stuck_sensors) {
+      args.push_back("--stuck-sensor");
+      args.push_back(std::to_string(k));
+    }
     if (config.protocol == link::Protocol::kStock) {
       args.push_back("--protocol");
       args.push_back("stock");
@@ -262,13 +467,14 @@ int RunCommand(const RunOptions& o) {
     std::cerr << "khepd: " << error << "\n";
     return kExitFailure;
   }
-  Pipeline pipeline(config);
-  pipeline.set_trajectory_outputs(&traj.host, &traj.firmware);
+  traj.Attach(&pipeline);
 
   const bool tty = o.status == "line" || (o.status == "auto" && isatty(STDOUT_FILENO));
   const bool plain = o.status == "plain" || (o.status == "auto" && !tty);
   std::cout << "khepd: " << (o.sim ? "simulator" : "port") << " " << port << ", "
             << config.baud << " baud, protocol " << link::ProtocolName(config.protocol)
+            << ", mode " << NavModeName(config.nav_mode) << " (start "
+            << StartKindName(config.start) << "), task " << DriveModeName(config.drive_mode)
             << ", output in " << out << "\n"
             << std::flush;
 
@@ -358,10 +564,36 @@ int RunCommand(const RunOptions& o) {
               << (link.protocol() == link::Protocol::kStock ? "D,0,0 answered" : "STOP acknowledged")
               << ")\n";
   }
-  if (o.sim) sim.Stop(2000);
-  traj.host.flush();
-  traj.firmware.flush();
+  // The simulator flushes its ground truth when it ends: stop it before
+  // reading sim/.
+  if (o.sim) sim.Stop(5000);
+  traj.Flush();
   writer.Close();
+
+  // Map-only: the map from the true poses, now that they are on disk: the
+  // log replayed through the same pipeline with the truth beside it (the
+  // decisions, and so every other output, are the run's).
+  TruthTrack truth;
+  bool have_truth = false;
+  if (o.sim) {
+    std::string terr;
+    have_truth = truth.Load(out + "/sim/trajectory.tum", &terr) && !truth.empty();
+    if (!have_truth) std::cerr << "khepd: no ground truth: " << terr << "\n";
+  }
+  std::unique_ptr<Pipeline> post;
+  const Pipeline* mapper = &pipeline;
+  if (config.nav_mode == NavMode::kMapOnly && have_truth) {
+    log::KlogReader r;
+    if (r.Open(log_path, &error)) {
+      post = std::make_unique<Pipeline>(config, world);
+      post->set_truth(&truth);
+      ReplayInto(std::move(r), post.get());
+      mapper = post.get();
+    }
+  }
+  std::string map_error;
+  const bool map_built = WriteMapFiles(out, *mapper, &map_error);
+  if (!map_error.empty()) std::cerr << "khepd: map not saved: " << map_error << "\n";
 
   const std::string pipe_text = pipeline.Summary();
   WriteText(out + "/pipeline.txt", pipe_text);
@@ -377,8 +609,128 @@ int RunCommand(const RunOptions& o) {
     summary << "--- khepd log info\n" << log::FormatSummary(ls);
   }
   WriteText(out + "/summary.txt", summary.str());
-  std::cout << pipe_text << "khepd: outputs in " << out << ": khepd.klog, trajectory_host.tum, "
-            << "trajectory_firmware.tum, pipeline.txt, summary.txt\n";
+
+  // The truth about every drop-off and the collisions while following.
+  std::vector<DropOffTruth> truths;
+  for (const DropOffRecord& d : pipeline.drop_offs()) {
+    DropOffTruth t;
+    TruePose p;
+    if (have_truth && truth.At(static_cast<double>(d.t_ms) / 1000.0, &p)) {
+      t.known = true;
+      t.x_m = p.x_m;
+      t.y_m = p.y_m;
+      t.nest_error_m = std::hypot(p.x_m - world.nest_x_m, p.y_m - world.nest_y_m);
+    }
+    truths.push_back(t);
+  }
+  std::optional<int> collisions_following;
+  std::optional<int> collisions_total;
+  if (o.sim) {
+    std::vector<double> hits;
+    std::string cerr_text;
+    if (LoadCollisionTimes(out + "/sim/events.log", &hits, &cerr_text)) {
+      int n = 0;
+      for (double t : hits) {
+        const uint64_t t_ms = static_cast<uint64_t>(std::llround(t * 1000.0));
+        for (const auto& iv : pipeline.following()) {
+          if (t_ms >= iv.first && t_ms < iv.second) {
+            n++;
+            break;
+          }
+        }
+      }
+      collisions_following = n;
+      collisions_total = static_cast<int>(hits.size());
+    }
+  }
+  std::optional<std::string> seed_text;
+  if (o.sim) seed_text = YamlScalar(out + "/sim/params.yaml", "seed");
+
+  const task::Mission* mission = pipeline.mission();
+  const int rounds = mission ? mission->counters().rounds : 0;
+  const int delivered = mission ? mission->counters().food_delivered : 0;
+  const double sim_s = static_cast<double>(pipeline.mission_t_ms()) / 1000.0;
+  const double per_min = sim_s > 0 ? delivered / (sim_s / 60.0) : 0.0;
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  const double cpu_s = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec +
+                       ru.ru_stime.tv_usec * 1e-6;
+  const link::LinkStats& ls = link.stats();
+  std::ostringstream js;
+  js << "{\"mode\": " << JsonString(NavModeName(config.nav_mode))
+     << ", \"start\": " << JsonString(StartKindName(config.start))
+     << ", \"task\": " << JsonString(DriveModeName(config.drive_mode))
+     << ", \"world\": " << (world.path.empty() ? std::string("null") : JsonString(world.name))
+     << ", \"seed\": " << (seed_text ? *seed_text : std::string("null"))
+     << ", \"duration_s\": " << (duration_ms ? JsonNumber(duration_ms / 1000.0, "%.3f") : std::string("null"))
+     << ", \"sim_time_s\": " << JsonNumber(sim_s, "%.3f")
+     << ", \"cpu_s\": " << JsonNumber(cpu_s, "%.3f")
+     << ", \"map_built\": " << (map_built ? "true" : "false")
+     << ", \"rounds\": " << rounds << ", \"food_delivered\": " << delivered
+     << ", \"food_per_minute\": " << JsonNumber(per_min, "%.4f") << ",\n \"dropoffs\": [";
+  for (size_t i = 0; i < pipeline.drop_offs().size(); i++) {
+    const DropOffRecord& d = pipeline.drop_offs()[i];
+    const DropOffTruth& t = truths[i];
+    js << (i ? ",\n   " : "\n   ") << "{\"t_s\": " << JsonNumber(d.t_ms / 1000.0, "%.3f")
+       << ", \"round\": " << d.round << ", \"food\": " << d.food
+       << ", \"est_x_m\": " << JsonNumber(d.est_x_m) << ", \"est_y_m\": " << JsonNumber(d.est_y_m)
+       << ", \"est_nest_error_m\": " << JsonNumber(d.est_nest_distance_m)
+       << ", \"true_x_m\": " << (t.known ? JsonNumber(t.x_m) : "null")
+       << ", \"true_y_m\": " << (t.known ? JsonNumber(t.y_m) : "null")
+       << ", \"true_nest_error_m\": " << (t.known ? JsonNumber(t.nest_error_m) : "null") << "}";
+  }
+  js << "],\n \"nest\": {\"x_m\": " << JsonNumber(world.nest_x_m) << ", \"y_m\": "
+     << JsonNumber(world.nest_y_m) << ", \"radius_m\": " << JsonNumber(world.nest_radius_m)
+     << "},\n \"link\": {\"frames_rx\": " << ls.rx_frames << ", \"frames_tx\": " << ls.tx_frames
+     << ", \"crc_errors\": " << ls.rx_bad_crc << ", \"drops\": " << ls.rx_seq_gaps
+     << ", \"errors\": " << ls.errors()
+     << ", \"rtt_ms_median\": null, \"rtt_ms_mean\": " << JsonNumber(ls.rtt.mean_us() / 1000.0, "%.3f")
+     << "},\n \"collisions_while_following\": "
+     << (collisions_following ? std::to_string(*collisions_following) : std::string("null"))
+     << ", \"collisions_total\": "
+     << (collisions_total ? std::to_string(*collisions_total) : std::string("null"))
+     << ", \"exit_code\": " << exit_code << "}\n";
+  if (!WriteTextAtomic(out + "/summary.json", js.str())) {
+    std::cerr << "khepd: cannot write " << out << "/summary.json\n";
+    if (exit_code == kExitOk) exit_code = kExitFailure;
+  }
+
+  std::cout << pipe_text;
+  if (mission) {
+    char b[256];
+    std::snprintf(b, sizeof(b), "khepd: mission: %d rounds, %d food delivered, %.2f food per minute (%.1f s)\n",
+                  rounds, delivered, per_min, sim_s);
+    std::cout << b;
+    int within = 0, known = 0;
+    for (size_t i = 0; i < pipeline.drop_offs().size(); i++) {
+      const DropOffRecord& d = pipeline.drop_offs()[i];
+      const DropOffTruth& t = truths[i];
+      if (t.known) {
+        std::snprintf(b, sizeof(b),
+                      "khepd: drop-off %zu: t %.2f s, round %d, %d food, TRUE nest distance %.1f mm "
+                      "(estimated %.1f mm)\n",
+                      i + 1, d.t_ms / 1000.0, d.round, d.food, t.nest_error_m * 1e3,
+                      d.est_nest_distance_m * 1e3);
+        known++;
+        within += t.nest_error_m <= 0.10;
+      } else {
+        std::snprintf(b, sizeof(b),
+                      "khepd: drop-off %zu: t %.2f s, round %d, %d food, estimated nest distance "
+                      "%.1f mm (no ground truth)\n",
+                      i + 1, d.t_ms / 1000.0, d.round, d.food, d.est_nest_distance_m * 1e3);
+      }
+      std::cout << b;
+    }
+    if (known) std::cout << "khepd: " << within << " of " << known << " drop-offs within 10 cm of the nest centre (true)\n";
+    if (collisions_following) {
+      std::cout << "khepd: collisions while following a path: " << *collisions_following
+                << " (all collisions " << *collisions_total << ")\n";
+    }
+  }
+  std::cout << "khepd: outputs in " << out << ": khepd.klog, trajectory_host.tum, "
+            << "trajectory_firmware.tum, trajectory_estimate.tum, estimate.csv, "
+            << (map_built ? "map.yaml, map.pgm, map.png, " : "")
+            << "pipeline.txt, summary.txt, summary.json" << (o.sim ? ", sim/" : "") << "\n";
   return exit_code;
 }
 
@@ -386,19 +738,32 @@ int ReplayCommand(const ReplayOptions& o) {
   log::KlogReader reader;
   if (!OpenLog(o.log, &reader)) return kExitUsage;
   Config config;
+  std::unique_ptr<Pipeline> pipeline;
+  WorldInfo world;
   try {
     if (!ConfigFromLog(reader, &config)) {
       std::cerr << "khepd: " << o.log << " holds no configuration; using the defaults\n";
     }
     if (!o.config.empty()) LoadConfigFile(o.config, &config);
     ResolveDefaults(&config);
+    world = WorldFor(config);
+    pipeline = std::make_unique<Pipeline>(config, world);
   } catch (const ConfigError& e) {
     std::cerr << "khepd: " << e.what() << "\n";
     return kExitUsage;
   }
+  TruthTrack truth;
+  if (config.nav_mode == NavMode::kMapOnly) {
+    const std::string path = o.truth.empty() ? DirName(o.log) + "/sim/trajectory.tum" : o.truth;
+    std::string terr;
+    if (truth.Load(path, &terr)) {
+      pipeline->set_truth(&truth);
+    } else if (!o.quiet) {
+      std::cerr << "khepd: map-only log without ground truth (" << terr << "): no map\n";
+    }
+  }
   TrajectoryFiles traj;
   std::string error;
-  Pipeline pipeline(config);
   if (!o.out.empty()) {
     if (!MakeDirs(o.out, &error)) {
       std::cerr << "khepd: --out: " << error << "\n";
@@ -408,27 +773,23 @@ int ReplayCommand(const ReplayOptions& o) {
       std::cerr << "khepd: " << error << "\n";
       return kExitFailure;
     }
-    pipeline.set_trajectory_outputs(&traj.host, &traj.firmware);
+    traj.Attach(pipeline.get());
   }
-  log::ReplayLink replay(std::move(reader));
-  std::vector<link::Message> commands;
-  while (std::optional<link::LinkEvent> ev = replay.Poll(0)) {
-    commands.clear();
-    pipeline.OnEvent(*ev, &commands);
-    for (const link::Message& m : commands) replay.Send(m);
-  }
-  const std::string text = pipeline.Summary();
+  log::KlogDamage damage;
+  ReplayInto(std::move(reader), pipeline.get(), &damage);
+  const std::string text = pipeline->Summary();
   if (!o.out.empty()) {
-    traj.host.flush();
-    traj.firmware.flush();
+    traj.Flush();
     WriteText(o.out + "/pipeline.txt", text);
+    std::string map_error;
+    WriteMapFiles(o.out, *pipeline, &map_error);
+    if (!map_error.empty()) std::cerr << "khepd: map not saved: " << map_error << "\n";
   }
   if (!o.quiet) {
     std::cout << text;
-    const log::KlogDamage& d = replay.reader().damage();
-    if (d.torn_tail_bytes || d.corrupt_records) {
-      std::cerr << "khepd: " << o.log << ": skipped a torn tail of " << d.torn_tail_bytes
-                << " bytes and " << d.corrupt_records << " corrupt records\n";
+    if (damage.torn_tail_bytes || damage.corrupt_records) {
+      std::cerr << "khepd: " << o.log << ": skipped a torn tail of " << damage.torn_tail_bytes
+                << " bytes and " << damage.corrupt_records << " corrupt records\n";
     }
   }
   return kExitOk;
@@ -468,21 +829,22 @@ int LogExportCommand(const ExportOptions& o) {
     log::ExportFirmwareTum(reader, *out);
   } else {
     Config config;
+    WorldInfo world;
     try {
       ConfigFromLog(reader, &config);
       ResolveDefaults(&config);
+      // Only dead reckoning matters here: no localiser, no mission.
+      config.nav_mode = NavMode::kDeadReckoning;
+      config.start = StartKind::kKnown;
+      config.drive_mode = DriveMode::kIdle;
+      world = WorldFor(config);
     } catch (const ConfigError& e) {
       std::cerr << "khepd: " << e.what() << "\n";
       return kExitUsage;
     }
-    Pipeline pipeline(config);
+    Pipeline pipeline(config, world);
     pipeline.set_trajectory_outputs(out, nullptr);
-    log::ReplayLink replay(std::move(reader));
-    std::vector<link::Message> commands;
-    while (std::optional<link::LinkEvent> ev = replay.Poll(0)) {
-      commands.clear();
-      pipeline.OnEvent(*ev, &commands);
-    }
+    ReplayInto(std::move(reader), &pipeline);
   }
   out->flush();
   return *out ? kExitOk : kExitFailure;

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace khep::app {
 
@@ -29,12 +30,19 @@ struct RunOptions {
   bool fast = false;                    // --fast (sim only)
   std::optional<uint64_t> seed;         // --seed (sim only)
   std::string status = "auto";          // --status auto|line|plain|off
+  std::optional<std::string> mode;      // --mode dead-reckoning|map-only|localise|baseline-2016
+  std::optional<std::string> start;     // --start known|unknown
+  std::optional<std::string> task;      // --task mission|wander|idle
+  std::vector<std::string> kidnaps;     // --kidnap T:X,Y,TH (sim only, repeatable)
+  std::vector<int> dead_sensors;        // --dead-sensor K (sim only, repeatable)
+  std::vector<int> stuck_sensors;       // --stuck-sensor K (sim only, repeatable)
 };
 int RunCommand(const RunOptions& o);
 
 struct ReplayOptions {
   std::string log;
-  std::string out;     // write trajectories and pipeline.txt here
+  std::string out;     // write trajectories, estimate, map and pipeline.txt here
+  std::string truth;   // map-only: true poses (default: sim/trajectory.tum beside LOG)
   std::string config;  // applied over the configuration stored in the log
   bool quiet = false;  // no summary on stdout
 };

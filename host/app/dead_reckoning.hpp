@@ -35,6 +35,9 @@ class DeadReckoning {
   void Rebase() { seeded_ = false; }
 
   PoseUm pose() const;
+  // The heading as a 32-bit binary angle (2^32 = one turn): the top bits of
+  // the integrator's 56-bit heading, for the localiser's odometry input.
+  uint32_t heading_a32() const { return static_cast<uint32_t>(odom_.heading_q56 >> 24); }
   uint64_t jumps() const { return jumps_; }
 
  private:

@@ -104,7 +104,7 @@ YAML::Node LoadYamlFile(const std::string& path, const char* what) {
 
 void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
   if (root.IsNull()) return;  // an empty file is a valid, empty config
-  CheckKeys(file, root, "", {"robot", "link", "drive", "status"});
+  CheckKeys(file, root, "", {"robot", "link", "drive", "status", "navigation"});
   if (const YAML::Node r = root["robot"]) {
     CheckKeys(file, r, "robot", {"wheel_base_mm", "mm_per_pulse"});
     if (r["wheel_base_mm"]) {
@@ -156,14 +156,11 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
     CheckKeys(file, d, "drive",
               {"mode", "cruise", "turn", "ir_threshold", "command_period_ms"});
     if (d["mode"]) {
-      std::string m = d["mode"].IsScalar() ? d["mode"].Scalar() : "";
-      if (m == "idle") {
-        c->drive_mode = DriveMode::kIdle;
-      } else if (m == "wander") {
-        c->drive_mode = DriveMode::kWander;
-      } else {
-        Fail(file, "drive.mode", "expected idle or wander, got " + Show(d["mode"]));
-      }
+      std::optional<DriveMode> m =
+          d["mode"].IsScalar() ? ParseDriveMode(d["mode"].Scalar()) : std::nullopt;
+      if (!m) Fail(file, "drive.mode", "expected idle, wander or mission, got " + Show(d["mode"]));
+      c->drive_mode = *m;
+      c->drive_mode_set = true;
     }
     Int(file, d, "drive", "cruise", &c->cruise, 0, 127);
     Int(file, d, "drive", "turn", &c->turn, 0, 127);
@@ -174,6 +171,48 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
     CheckKeys(file, s, "status", {"every_s"});
     Int(file, s, "status", "every_s", &c->status_every_s, 1, 3600);
   }
+  if (const YAML::Node n = root["navigation"]) {
+    CheckKeys(file, n, "navigation",
+              {"mode", "start", "world", "filter_seed", "map_resolution_mm",
+               "baseline_map_period_s"});
+    if (n["mode"]) {
+      std::optional<NavMode> m =
+          n["mode"].IsScalar() ? ParseNavMode(n["mode"].Scalar()) : std::nullopt;
+      if (!m) {
+        Fail(file, "navigation.mode",
+             "expected dead-reckoning, map-only, localise or baseline-2016, got " + Show(n["mode"]));
+      }
+      c->nav_mode = *m;
+      c->nav_mode_set = true;
+    }
+    if (n["start"]) {
+      std::optional<StartKind> k =
+          n["start"].IsScalar() ? ParseStartKind(n["start"].Scalar()) : std::nullopt;
+      if (!k) Fail(file, "navigation.start", "expected known or unknown, got " + Show(n["start"]));
+      c->start = *k;
+    }
+    if (n["world"]) {
+      if (!n["world"].IsScalar()) Fail(file, "navigation.world", "expected a file name");
+      c->world_path = n["world"].Scalar();
+    }
+    if (n["filter_seed"]) {
+      double v = Number(file, n["filter_seed"], "navigation.filter_seed", 0, 4294967295.0);
+      if (v != std::floor(v)) Fail(file, "navigation.filter_seed", "expected a whole number");
+      c->filter_seed = static_cast<uint64_t>(v);
+    }
+    Int(file, n, "navigation", "map_resolution_mm", &c->map_resolution_mm, 1, 100);
+    Int(file, n, "navigation", "baseline_map_period_s", &c->baseline_map_period_s, 1, 3600);
+  }
+}
+
+// A string as a double-quoted YAML scalar (paths may hold ':' or '#').
+std::string YamlQuoted(const std::string& s) {
+  std::string o = "\"";
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') o += '\\';
+    o += ch;
+  }
+  return o + "\"";
 }
 
 bool IsFile(const std::string& p) {
@@ -197,6 +236,48 @@ std::vector<std::string> ListWorlds(const std::string& dir) {
 
 }  // namespace
 
+std::optional<NavMode> ParseNavMode(const std::string& s) {
+  if (s == "dead-reckoning") return NavMode::kDeadReckoning;
+  if (s == "map-only") return NavMode::kMapOnly;
+  if (s == "localise") return NavMode::kLocalise;
+  if (s == "baseline-2016") return NavMode::kBaseline2016;
+  return std::nullopt;
+}
+
+const char* NavModeName(NavMode m) {
+  switch (m) {
+    case NavMode::kDeadReckoning: return "dead-reckoning";
+    case NavMode::kMapOnly: return "map-only";
+    case NavMode::kLocalise: return "localise";
+    case NavMode::kBaseline2016: return "baseline-2016";
+  }
+  return "?";
+}
+
+std::optional<StartKind> ParseStartKind(const std::string& s) {
+  if (s == "known") return StartKind::kKnown;
+  if (s == "unknown") return StartKind::kUnknown;
+  return std::nullopt;
+}
+
+const char* StartKindName(StartKind s) { return s == StartKind::kKnown ? "known" : "unknown"; }
+
+std::optional<DriveMode> ParseDriveMode(const std::string& s) {
+  if (s == "idle") return DriveMode::kIdle;
+  if (s == "wander") return DriveMode::kWander;
+  if (s == "mission") return DriveMode::kMission;
+  return std::nullopt;
+}
+
+const char* DriveModeName(DriveMode m) {
+  switch (m) {
+    case DriveMode::kIdle: return "idle";
+    case DriveMode::kWander: return "wander";
+    case DriveMode::kMission: return "mission";
+  }
+  return "?";
+}
+
 std::string Config::ToYaml() const {
   std::ostringstream o;
   char buf[64];
@@ -215,13 +296,20 @@ std::string Config::ToYaml() const {
   o << "  reopen_max_ms: " << reopen_max_ms << "\n";
   o << "  telemetry_period_ms: " << telemetry_period_ms << "\n";
   o << "drive:\n";
-  o << "  mode: " << (drive_mode == DriveMode::kIdle ? "idle" : "wander") << "\n";
+  o << "  mode: " << DriveModeName(drive_mode) << "\n";
   o << "  cruise: " << cruise << "\n";
   o << "  turn: " << turn << "\n";
   o << "  ir_threshold: " << ir_threshold << "\n";
   o << "  command_period_ms: " << command_period_ms << "\n";
   o << "status:\n";
   o << "  every_s: " << status_every_s << "\n";
+  o << "navigation:\n";
+  o << "  mode: " << NavModeName(nav_mode) << "\n";
+  o << "  start: " << StartKindName(start) << "\n";
+  if (!world_path.empty()) o << "  world: " << YamlQuoted(world_path) << "\n";
+  o << "  filter_seed: " << filter_seed << "\n";
+  o << "  map_resolution_mm: " << map_resolution_mm << "\n";
+  o << "  baseline_map_period_s: " << baseline_map_period_s << "\n";
   return o.str();
 }
 

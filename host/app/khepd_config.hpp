@@ -18,14 +18,28 @@
 //     reopen_max_ms: 250     # reconnect backoff cap (an open() a try)
 //     telemetry_period_ms: 0 # 0: the firmware's (if the baud allows)
 //   drive:
-//     mode: wander           # idle | wander (IR avoidance, until the task
-//                            # and planner of later issues take over)
+//     mode: mission          # idle | wander (IR avoidance) | mission (the
+//                            # food-collection task, needs a map); default
+//                            # mission when the world has a map, else wander
 //     cruise: 20             # wheel speed, pulses per 10 ms (~8 mm/s each)
 //     turn: 12               # added/subtracted when avoiding
 //     ir_threshold: 300      # proximity reading that counts as near
 //     command_period_ms: 100 # robot time between SET_SPEED frames
 //   status:
 //     every_s: 10            # plain status line period (robot time)
+//   navigation:
+//     mode: localise         # dead-reckoning | map-only | localise |
+//                            # baseline-2016 (default: localise when the
+//                            # world has a map, else dead-reckoning)
+//     start: known           # known (the world's start pose) | unknown
+//                            # (global localisation over free space)
+//     world: PATH            # the world whose map, start and nest are used
+//                            # (set by khepd run from --sim/--world)
+//     filter_seed: 1         # the localiser's PRNG seed
+//     map_resolution_mm: 5   # the occupancy grid khepd builds
+//     baseline_map_period_s: 10  # baseline-2016: AMCL takes the built map
+//                            # this often (and restarts around its estimate,
+//                            # as ROS amcl does on a new map)
 //
 // A world file (tools/sim/worlds/*.yaml) contributes robot.wheel_base (m)
 // and robot.mm_per_pulse; the config file's robot section wins over it.
@@ -33,6 +47,7 @@
 #define KHEP_HOST_APP_KHEPD_CONFIG_HPP_
 
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -46,7 +61,25 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class DriveMode { kIdle, kWander };
+enum class DriveMode { kIdle, kWander, kMission };
+
+// Where the pose khepd decides with comes from (and who builds a map).
+enum class NavMode {
+  kDeadReckoning,  // host odometry from the start pose; the grid is mapped from it
+  kMapOnly,        // as localise while running; the map is built from the
+                   // simulator's true poses after the run (tests the mapper)
+  kLocalise,       // the localiser on the world's known map
+  kBaseline2016,   // the localiser on the map being built from its own poses
+};
+enum class StartKind { kKnown, kUnknown };
+
+// "dead-reckoning" ... and back; std::nullopt for anything else.
+std::optional<NavMode> ParseNavMode(const std::string& s);
+const char* NavModeName(NavMode m);
+std::optional<StartKind> ParseStartKind(const std::string& s);
+const char* StartKindName(StartKind s);
+std::optional<DriveMode> ParseDriveMode(const std::string& s);
+const char* DriveModeName(DriveMode m);
 
 struct Config {
   // robot
@@ -70,6 +103,18 @@ struct Config {
   int command_period_ms = 100;
   // status
   int status_every_s = 10;
+  // navigation
+  NavMode nav_mode = NavMode::kDeadReckoning;
+  StartKind start = StartKind::kKnown;
+  std::string world_path;  // empty: no world (no map, start at the origin)
+  uint64_t filter_seed = 1;
+  int map_resolution_mm = 5;
+  int baseline_map_period_s = 10;
+  // Set when a config file gave drive.mode / navigation.mode (so khepd run
+  // knows whether to pick the defaults that depend on the world). Not in
+  // ToYaml: a stored config always holds the resolved values.
+  bool drive_mode_set = false;
+  bool nav_mode_set = false;
 
   // The effective configuration as a config file (stored in the .klog, so
   // a replay can rebuild the same pipeline).

@@ -9,7 +9,7 @@
 
 int main(int argc, char** argv) {
   using namespace khep::app;
-  CLI::App app{"khepd: the Khepera II host daemon (serial link, log, replay)"};
+  CLI::App app{"khepd: the Khepera II host daemon (serial link, log, replay, localisation, mapping, the food mission)"};
   app.require_subcommand(1);
 
   RunOptions run;
@@ -31,14 +31,34 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--config", run.config, "khepd configuration YAML");
   run_cmd->add_option("--out", run.out, "Output folder (default khepd-run-<date>-<time>)");
   run_cmd->add_option("--duration", run.duration,
-                      "Stop after this much robot time (60s, 500ms, 2m, 1h)");
+                      "Stop after this much robot time (600, 600s, 10m, 500ms, 1h; sim time "
+                      "with --sim)");
   run_cmd->add_option("--wall-limit", run.wall_limit,
                       "Give up (exit 1) after this much host time");
   CLI::Option* fast = run_cmd->add_flag("--fast", run.fast, "Simulator: run faster than real time");
   uint64_t seed = 0;
   CLI::Option* seed_opt = run_cmd->add_option("--seed", seed, "Simulator: random seed");
+  std::string mode, start, task;
+  CLI::Option* mode_opt = run_cmd->add_option(
+      "--mode", mode,
+      "Navigation: dead-reckoning, map-only (mapping from the simulator's true poses, --sim "
+      "only), localise (the localiser on the known map; default with a map) or "
+      "baseline-2016 (the localiser on the map it builds itself)");
+  CLI::Option* start_opt = run_cmd->add_option(
+      "--start", start, "known (the world's start pose, default) or unknown (global localisation)");
+  CLI::Option* task_opt = run_cmd->add_option(
+      "--task", task, "mission (food collection; default with a map), wander or idle");
+  CLI::Option* kidnap_opt = run_cmd->add_option(
+      "--kidnap", run.kidnaps, "Simulator: teleport the robot at sim time T, T:X,Y,THETA (repeatable)");
+  CLI::Option* dead_opt = run_cmd->add_option(
+      "--dead-sensor", run.dead_sensors, "Simulator: IR sensor K reads 0 (repeatable)");
+  CLI::Option* stuck_opt = run_cmd->add_option(
+      "--stuck-sensor", run.stuck_sensors, "Simulator: IR sensor K reads 1023 (repeatable)");
   fast->needs(sim);
   seed_opt->needs(sim);
+  kidnap_opt->needs(sim);
+  dead_opt->needs(sim);
+  stuck_opt->needs(sim);
   run_cmd->add_option("--status", run.status,
                       "Status output: auto (a live line on a terminal, else plain "
                       "lines), line, plain or off")
@@ -49,7 +69,9 @@ int main(int argc, char** argv) {
       "replay", "Feed a .klog through the pipeline as fast as possible");
   replay_cmd->add_option("LOG", replay.log, "The .klog")->required();
   replay_cmd->add_option("--out", replay.out,
-                         "Write trajectory_*.tum and pipeline.txt here");
+                         "Write trajectory_*.tum, estimate.csv, the map and pipeline.txt here");
+  replay_cmd->add_option("--truth", replay.truth,
+                         "map-only logs: the true poses (default sim/trajectory.tum beside LOG)");
   replay_cmd->add_option("--config", replay.config,
                          "Override the configuration stored in the log");
   replay_cmd->add_flag("--quiet", replay.quiet, "Print nothing");
@@ -86,6 +108,9 @@ int main(int argc, char** argv) {
     if (baud_opt->count()) run.baud = baud;
     if (proto_opt->count()) run.protocol = protocol;
     if (seed_opt->count()) run.seed = seed;
+    if (mode_opt->count()) run.mode = mode;
+    if (start_opt->count()) run.start = start;
+    if (task_opt->count()) run.task = task;
     return RunCommand(run);
   }
   if (replay_cmd->parsed()) return ReplayCommand(replay);

@@ -6,42 +6,114 @@
 // a run's outputs bit for bit (DESIGN.md 3).
 //
 // Stages per TELEMETRY, in order:
-//   1. mission time     t_ms plus an offset that keeps time increasing when
-//                       the robot restarts (its clock and counters go to 0);
+//   1. mission time     t_ms plus an offset (0 until the robot restarts, so
+//                       mission time is robot time, = sim time in khep-sim)
+//                       that keeps time increasing when the robot restarts
+//                       (its clock and counters go to 0);
 //   2. dead reckoning   host odometry from the encoder counts (khep_odom,
 //                       the firmware's integrator), beside the firmware pose;
-//   3. localisation     (later issue: AMCL on the known map; slot here)
-//   4. mapping          (later issue: occupancy grid update; slot here)
-//   5. behaviour        for now a reactive IR wander or idle; the task
-//                       state machine and planner of later issues replace it
-//   6. command          SET_SPEED on change or every command_period_ms.
-// Nothing here throws; untrusted values are clamped.
+//                       in the map frame it starts at the world's start pose;
+//   3. localisation     by navigation mode (Config::nav_mode):
+//                       dead-reckoning: the pose is the host odometry;
+//                       localise, map-only: the Localiser on the world's
+//                       known map, started at the world's start pose (start
+//                       known) or over all free space (start unknown);
+//                       baseline-2016: the Localiser on the map this
+//                       pipeline is building from the localiser's own
+//                       poses, rebuilt every baseline_map_period_s and
+//                       restarted around its estimate (ROS amcl does the
+//                       same on a new map); dead reckoning until that map
+//                       has free space.
+//                       The pose used for decisions is the last estimate
+//                       composed with the odometry since that update;
+//   4. mapping          the IR inverse model folds the readings into an
+//                       occupancy grid from the pose in use (dead-reckoning
+//                       and baseline-2016 always, localise when confident;
+//                       map-only only from true poses: see set_truth), once
+//                       the robot has moved or turned a little;
+//   5. behaviour        the food-collection Mission (host/task) on the pose
+//                       in use, or the reactive IR wander, or idle;
+//   6. command          mission: SET_SPEED every TELEMETRY (the simulator's
+//                       fast mode then runs in exact lockstep); wander and
+//                       idle: on change or every command_period_ms.
+// The IR readings given to stages 3 and 4 are referred to each sensor's
+// own floor (control::IrBaseline) and put back on the response curve's
+// floor: the per-sensor floors differ by more than the curve's whole far
+// range (hardware sheet section 3), so raw values would read as walls.
+// Nothing here throws after construction; untrusted values are clamped.
 #ifndef KHEP_HOST_APP_PIPELINE_HPP_
 #define KHEP_HOST_APP_PIPELINE_HPP_
 
 #include <cstdint>
 #include <deque>
+#include <memory>
+#include <optional>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "avoidance.hpp"
 #include "dead_reckoning.hpp"
+#include "ir_response.hpp"
 #include "khepd_config.hpp"
 #include "link.hpp"
+#include "localiser.hpp"
+#include "mission.hpp"
+#include "occupancy_grid.hpp"
+#include "sim_truth.hpp"
+#include "world_info.hpp"
 
 namespace khep::app {
 
+// The pose khepd decides with, map frame.
+struct NavEstimate {
+  double x_m = 0, y_m = 0, theta_rad = 0;
+  double sd_xy_m = 0;      // sqrt(var x + var y); 0 for dead reckoning
+  double sd_theta_rad = 0;
+  uint32_t particles = 0;  // 0 without a filter
+  bool confident = false;
+  bool from_filter = false;  // false: dead reckoning
+};
+
+// A drop-off as the pipeline saw it (the true pose is added after a run).
+struct DropOffRecord {
+  uint64_t t_ms = 0;        // mission time at the end of the pause
+  double est_x_m = 0, est_y_m = 0;
+  double est_nest_distance_m = 0;
+  int food = 0;
+  int round = 0;
+};
+
 class Pipeline {
  public:
-  explicit Pipeline(const Config& config);
+  // world: the arena (map, start, nest); it may have no map (then only
+  // dead reckoning with wander or idle runs). Throws ConfigError when the
+  // configuration asks for something the world cannot give (a mission or a
+  // localiser without a map).
+  explicit Pipeline(const Config& config, const WorldInfo& world = WorldInfo());
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
 
   // Pose tracks in TUM format, one line per TELEMETRY (mission time):
-  // host dead reckoning and, for the binary protocol, the firmware pose.
-  // Either may be null. The streams must outlive the pipeline.
+  // host dead reckoning (map frame) and, for the binary protocol, the
+  // firmware pose (odometry frame). Either may be null. The streams must
+  // outlive the pipeline.
   void set_trajectory_outputs(std::ostream* host, std::ostream* firmware) {
     host_tum_ = host;
     firmware_tum_ = firmware;
   }
+  // The pose in use (trajectory_estimate.tum) and estimate.csv rows
+  // (t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident).
+  // Header lines are the caller's. Either may be null.
+  void set_estimate_outputs(std::ostream* tum, std::ostream* csv) {
+    estimate_tum_ = tum;
+    estimate_csv_ = csv;
+  }
+  // True poses for map-only mapping (a post-pass after the run, when the
+  // simulator has written them). Must outlive the pipeline.
+  void set_truth(const TruthTrack* truth) { truth_ = truth; }
 
   // Feeds one event, in link order; appends the commands to send to *out.
   void OnEvent(const link::LinkEvent& e, std::vector<link::Message>* out);
@@ -50,12 +122,27 @@ class Pipeline {
   uint64_t telemetry() const { return telemetry_; }
   bool session_up() const { return session_up_; }
   link::Protocol protocol() const { return protocol_; }
-  PoseUm host_pose() const { return dr_.pose(); }
+  PoseUm host_pose() const { return dr_.pose(); }  // odometry frame
   PoseUm firmware_pose() const { return fw_pose_; }
   bool firmware_pose_valid() const { return fw_pose_valid_; }
   // TELEMETRY per second over the last second of mission time.
   double telemetry_rate_hz() const;
   uint64_t commands() const { return commands_; }
+
+  const Config& config() const { return config_; }
+  const WorldInfo& world() const { return world_; }
+  const NavEstimate& estimate() const { return est_; }
+  // The mission, when the task is one (else null).
+  const task::Mission* mission() const { return mission_.get(); }
+  const std::vector<DropOffRecord>& drop_offs() const { return drop_offs_; }
+  // Mission-time intervals [from, to) in which the mission tracked a path
+  // (follower in track or final approach).
+  const std::vector<std::pair<uint64_t, uint64_t>>& following() const { return following_; }
+  // The occupancy grid built in stage 4 (null when none is kept).
+  const mapping::OccupancyGrid* grid() const { return grid_.get(); }
+  uint64_t map_updates() const { return map_updates_; }
+  uint64_t localiser_updates() const { return loc_ ? loc_->updates() + loc_updates_before_ : 0; }
+  uint64_t localiser_rebuilds() const { return loc_rebuilds_; }
 
   // Deterministic "key: value" lines: counts, final poses, a digest of
   // every command produced (equal for a run and its replays).
@@ -64,13 +151,22 @@ class Pipeline {
  private:
   void OnTelemetry(const ::khep_telemetry& t, bool stock,
                    std::vector<link::Message>* out);
+  void Localise(const ::khep_telemetry& t);
+  void Map(const ::khep_telemetry& t);
+  void RebuildBaselineLocaliser();
   void Decide(const ::khep_telemetry& t, std::vector<link::Message>* out);
+  void Send(int left, int right, bool every_step, std::vector<link::Message>* out);
   void Digest(const link::Message& m);
+  void MapFramePose(const PoseUm& odo, double* x_m, double* y_m, double* theta_rad) const;
 
   Config config_;
+  WorldInfo world_;
   DeadReckoning dr_;
   std::ostream* host_tum_ = nullptr;
   std::ostream* firmware_tum_ = nullptr;
+  std::ostream* estimate_tum_ = nullptr;
+  std::ostream* estimate_csv_ = nullptr;
+  const TruthTrack* truth_ = nullptr;
 
   bool session_up_ = false;
   link::Protocol protocol_ = link::Protocol::kBinary;
@@ -79,10 +175,39 @@ class Pipeline {
   uint32_t last_robot_t_ms_ = 0;
   int64_t offset_ms_ = 0;        // mission time = robot time + offset
   uint64_t mission_t_ms_ = 0;
+  uint32_t dt_ms_ = 0;           // mission time since the previous TELEMETRY
   std::deque<uint64_t> recent_;  // mission times of the last second
 
   PoseUm fw_pose_;
   bool fw_pose_valid_ = false;
+
+  // Stage 3.
+  control::IrBaseline ir_baseline_;
+  mapping::IrResponse ir_curve_;
+  uint16_t ir_ref_[8] = {};      // readings referred to their floors
+  std::unique_ptr<localisation::Localiser> loc_;
+  localisation::LocaliserConfig loc_config_;
+  localisation::Pose loc_odom_;  // odometry at the estimate's update
+  bool loc_have_odom_ = false;
+  uint64_t loc_updates_before_ = 0;  // updates of localisers replaced (baseline)
+  uint64_t loc_rebuilds_ = 0;
+  uint64_t next_rebuild_ms_ = 0;
+  NavEstimate est_;
+
+  // Stage 4.
+  std::unique_ptr<mapping::OccupancyGrid> grid_;
+  bool mapped_once_ = false;
+  double map_last_x_m_ = 0, map_last_y_m_ = 0, map_last_theta_rad_ = 0;
+  uint64_t map_updates_ = 0;
+
+  // Stage 5.
+  std::unique_ptr<task::Mission> mission_;
+  bool have_ambient_ = false;    // an AMBIENT frame since the last TELEMETRY
+  ::khep_ambient ambient_{};
+  std::vector<DropOffRecord> drop_offs_;
+  std::vector<std::pair<uint64_t, uint64_t>> following_;
+  bool following_now_ = false;
+  std::string state_name_ = "-";
 
   bool have_cmd_ = false;
   int16_t cmd_left_ = 0;
@@ -91,7 +216,7 @@ class Pipeline {
   int spin_ = 0;                 // wander: -1 spinning left, +1 right
 
   uint64_t telemetry_ = 0;
-  uint64_t ambient_ = 0;
+  uint64_t ambient_frames_ = 0;
   uint64_t sessions_ = 0;
   uint64_t downs_ = 0;
   uint64_t restarts_ = 0;
