@@ -6,3 +6,7 @@ khep_add_test(test_config SOURCES test_config.cpp
 khep_add_test(test_khepd_cli SOURCES test_khepd_cli.cpp
   LIBS khep::cmocka LABELS host ARGS $<TARGET_FILE:khepd>)
 add_dependencies(test_khepd_cli khepd)
+if(TARGET khep::sim_world)
+  khep_add_test(test_pipeline_sim SOURCES test_pipeline_sim.cpp
+    LIBS khep::app khep::sim_world khep::cmocka LABELS host TIMEOUT 300)
+endif()

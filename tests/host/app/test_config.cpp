@@ -67,6 +67,37 @@ void test_valid_config(void** state) {
   assert_int_equal(d.pulse_nm, KHEP_PULSE_NM);
 }
 
+void test_navigation_section(void** state) {
+  (void)state;
+  Config c;
+  assert_false(c.nav_mode_set);
+  khep::app::LoadConfigText(
+      "navigation: {mode: baseline-2016, start: known, world: \"/w/a b: c.yaml\", "
+      "filter_seed: 7, map_resolution_mm: 10, baseline_map_period_s: 3}\n"
+      "drive: {mode: mission}\n",
+      "nav.yaml", &c);
+  khep::app::ResolveDefaults(&c);
+  assert_int_equal(c.nav_mode, khep::app::NavMode::kBaseline2016);
+  assert_true(c.nav_mode_set);
+  assert_int_equal(c.drive_mode, khep::app::DriveMode::kMission);
+  assert_true(c.drive_mode_set);
+  assert_string_equal(c.world_path.c_str(), "/w/a b: c.yaml");
+  assert_int_equal(c.filter_seed, 7);
+  assert_int_equal(c.map_resolution_mm, 10);
+  assert_int_equal(c.baseline_map_period_s, 3);
+  // Stored in a log and read back: the same (a path with ': ' survives).
+  Config again;
+  khep::app::LoadConfigText(c.ToYaml(), "log", &again);
+  assert_string_equal(again.ToYaml().c_str(), c.ToYaml().c_str());
+  assert_string_equal(again.world_path.c_str(), "/w/a b: c.yaml");
+  for (const char* m : {"dead-reckoning", "map-only", "localise", "baseline-2016"}) {
+    assert_string_equal(khep::app::NavModeName(*khep::app::ParseNavMode(m)), m);
+  }
+  assert_false(khep::app::ParseNavMode("slam").has_value());
+  assert_false(khep::app::ParseStartKind("maybe").has_value());
+  assert_int_equal(*khep::app::ParseStartKind("unknown"), khep::app::StartKind::kUnknown);
+}
+
 void test_errors_name_file_and_field(void** state) {
   (void)state;
   assert_true(Has(ErrorOf("link: {buad: 9600}\n"), "my.yaml: field 'link.buad': unknown key"));
@@ -77,8 +108,11 @@ void test_errors_name_file_and_field(void** state) {
   assert_true(Has(ErrorOf("link: {heartbeat_ms: 600}\n"), "field 'link.heartbeat_ms': value 600 out of range"));
   assert_true(Has(ErrorOf("link: {max_retries: 2.5}\n"), "field 'link.max_retries': expected a whole number"));
   assert_true(Has(ErrorOf("link: {telemetry_period_ms: 25}\n"), "field 'link.telemetry_period_ms': must be a multiple of 10"));
-  assert_true(Has(ErrorOf("drive: {mode: dance}\n"), "field 'drive.mode': expected idle or wander"));
+  assert_true(Has(ErrorOf("drive: {mode: dance}\n"), "field 'drive.mode': expected idle, wander or mission"));
   assert_true(Has(ErrorOf("robot: {wheel_base_mm: 5000}\n"), "field 'robot.wheel_base_mm': value 5000 out of range"));
+  assert_true(Has(ErrorOf("navigation: {mode: slam}\n"), "field 'navigation.mode': expected dead-reckoning, map-only, localise or baseline-2016"));
+  assert_true(Has(ErrorOf("navigation: {start: maybe}\n"), "field 'navigation.start': expected known or unknown"));
+  assert_true(Has(ErrorOf("navigation: {particles: 5}\n"), "field 'navigation.particles': unknown key"));
   assert_true(Has(ErrorOf("link: [1, 2]\n"), "field 'link': expected a mapping"));
   assert_true(Has(ErrorOf("link: {baud: 9600\n"), "my.yaml: not valid YAML"));
   Config c;
@@ -146,6 +180,7 @@ void test_durations(void** state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_valid_config),
+      cmocka_unit_test(test_navigation_section),
       cmocka_unit_test(test_errors_name_file_and_field),
       cmocka_unit_test(test_world_robot_constants),
       cmocka_unit_test(test_durations),

@@ -56,6 +56,9 @@ void test_help_everywhere(void** state) {
     Expect(std::string(cmd) + " --help", 0, "Usage");
   }
   Expect("run --help", 0, "--duration");
+  for (const char* opt : {"--mode", "--start", "--task", "--kidnap", "--dead-sensor", "--stuck-sensor"}) {
+    Expect("run --help", 0, opt);
+  }
 }
 
 void test_usage_errors_exit_2(void** state) {
@@ -71,6 +74,19 @@ void test_usage_errors_exit_2(void** state) {
   Expect("run --port /dev/null --wall-limit -3s", 2, "--wall-limit");
   Expect("run --port /dev/null --status loud", 2, "loud");
   Expect("run --sim no-such-world", 2, "world 'no-such-world'");
+  // Navigation and simulator options: refused before anything starts.
+  Expect("run --sim --mode slam --out " + g_dir + "/n1", 2, "--mode: expected dead-reckoning, map-only, localise or baseline-2016, got 'slam'");
+  Expect("run --sim --start sideways --out " + g_dir + "/n2", 2, "--start: expected known or unknown, got 'sideways'");
+  Expect("run --sim --task dance --out " + g_dir + "/n3", 2, "--task: expected mission, wander or idle, got 'dance'");
+  Expect("run --port /dev/null --mode map-only", 2, "--mode map-only maps from the simulator's true poses: it needs --sim");
+  Expect("run --port /dev/null --mode localise", 2, "--mode localise needs a world with a map");
+  Expect("run --port /dev/null --task mission", 2, "--task mission needs a world with a map");
+  Expect("run --sim --mode dead-reckoning --start unknown --out " + g_dir + "/n4", 2, "--start unknown: global localisation needs the known map");
+  Expect("run --sim --kidnap 30 --out " + g_dir + "/n5", 2, "--kidnap: '30' is not T:X,Y,THETA");
+  Expect("run --sim --dead-sensor 9 --out " + g_dir + "/n6", 2, "--dead-sensor: 9 is not an IR sensor (0..7)");
+  Expect("run --sim --stuck-sensor -1 --out " + g_dir + "/n7", 2, "--stuck-sensor: -1 is not an IR sensor (0..7)");
+  Expect("run --port /dev/null --kidnap 1:0.5,0.5,0", 2, "requires --sim");
+  Expect("run --sim --duration 10q --out " + g_dir + "/n8", 2, "--duration: '10q' is not a duration");
   Expect("replay", 2, "LOG is required");
   Expect("log", 2, "A subcommand is required");
   Expect("log info " + g_dir + "/none.klog", 2, g_dir.c_str());

@@ -1,6 +1,7 @@
 // The pipeline on synthetic events: dead reckoning with khep_odom beside
 // the firmware pose, mission time across a robot restart, the wander
-// behaviour and command rate on robot time, determinism.
+// behaviour and command rate on robot time, determinism. Closed-loop runs
+// of the localisation, mapping and mission stages: test_pipeline_sim.cpp.
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -64,7 +65,8 @@ void test_straight_drive_dead_reckoning(void** state) {
   assert_int_equal(p.host_pose().x_um, 100 * 10 * static_cast<int>(KHEP_PULSE_NM / 1000));
   assert_int_equal(p.host_pose().y_um, 0);
   assert_int_equal(p.host_pose().heading, 0);
-  assert_int_equal(p.mission_t_ms(), 2000);
+  // Mission time is robot time (sim time in khep-sim) until a restart.
+  assert_int_equal(p.mission_t_ms(), 3000);
   assert_true(p.firmware_pose_valid());
   assert_int_equal(p.firmware_pose().x_um, 7);
   assert_true(std::fabs(p.telemetry_rate_hz() - 50.0) < 1e-9);
