@@ -154,6 +154,12 @@ class UsageErrors(unittest.TestCase):
                 "--kidnap", "30:0.5")
         self.assertEqual(p.returncode, 2)
         self.assertIn("not T:X,Y,TH", p.stderr)
+        # A teleport into the wall is refused before anything runs.
+        p = run("--world", "box", "--mode", "dead-reckoning", "--duration", "10",
+                "--kidnap", "5:0.01,0.40,0", "--out", os.path.join(OUT, "x"))
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("overlaps a wall", p.stderr)
+        self.assertFalse(os.path.exists(os.path.join(OUT, "x", "seed-1")))
 
 
 if __name__ == "__main__":

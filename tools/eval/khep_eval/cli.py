@@ -45,6 +45,28 @@ def check_kidnap(text):
         raise UsageError("--kidnap: '%s' holds a bad number" % text) from None
 
 
+def robot_place_problem(world, x_m, y_m):
+    """'' when the robot's disc fits at (x, y) in the true map, else why not
+    (khep-sim refuses such a kidnap only after the run has started)."""
+    g = world.map
+    r = world.robot_radius_m
+    if g.value_at(x_m, y_m) != metrics.FREE:
+        return "(%.3f, %.3f) is not free space in %s" % (x_m, y_m, world.map_path)
+    n = int(r / g.resolution_m) + 1
+    ix0, iy0 = g.index_at(x_m, y_m)
+    for iy in range(iy0 - n, iy0 + n + 1):
+        for ix in range(ix0 - n, ix0 + n + 1):
+            cx, cy = g.centre(ix, iy)
+            # Nearest point of the cell to the centre, for the disc overlap.
+            h = g.resolution_m / 2
+            dx = max(abs(cx - x_m) - h, 0.0)
+            dy = max(abs(cy - y_m) - h, 0.0)
+            if dx * dx + dy * dy < r * r and g.get(ix, iy) != metrics.FREE:
+                return ("the robot (radius %.0f mm) at (%.3f, %.3f) overlaps a wall of %s"
+                        % (1000 * r, x_m, y_m, world.map_path))
+    return ""
+
+
 def build_parser():
     p = argparse.ArgumentParser(
         prog="khep-eval",
@@ -362,6 +384,11 @@ def _main(args, argv, defaults):
         world.map  # noqa: B018  (load now: a bad map is a usage error)
     except metrics.MetricsError as e:
         raise UsageError(str(e)) from None
+    for k in args.kidnap:
+        _t, x, y, _th = check_kidnap(k)
+        problem = robot_place_problem(world, x, y)
+        if problem:
+            raise UsageError("--kidnap %s: %s" % (k, problem))
     khepd, sim = resolve_programs(args, defaults)
     caps, _help = khepd_run_options(khepd)
 
@@ -440,7 +467,9 @@ def _main(args, argv, defaults):
                       "exit_code": (j.record or {}).get("exit_code"),
                       "notes": ["not scored: %s" % e]})
         if not r.get("ok"):
-            r["notes"].insert(0, "khepd exited with %s (see khepd.stderr)" % r.get("exit_code"))
+            tail = _stderr_tail(j, 1).strip()
+            r["notes"].insert(0, "khepd exited with %s%s (%s/khepd.stderr)" % (
+                r.get("exit_code"), ": " + tail if tail else "", j.dir))
         results.append(r)
 
     rep = {

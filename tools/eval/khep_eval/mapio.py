@@ -148,6 +148,8 @@ class World:
         self.nest = xy("nest", ())
         self.nest_radius_m = float(nest.get("radius", 0.10)) if isinstance(nest, dict) else 0.10
         self.food = [(float(f["x"]), float(f["y"])) for f in (doc.get("food") or [])]
+        robot = doc.get("robot") if isinstance(doc.get("robot"), dict) else {}
+        self.robot_radius_m = float(robot.get("radius", 0.035))
         self._map = None
 
     @property

@@ -82,7 +82,9 @@ def errors_over_time(out_dir, seeds, name="error.png"):
     for s in drawn:
         e = _thin(s["_errors"], 6000)
         t = [x[0] for x in e]
-        a1.plot(t, [1000 * math.hypot(x[1], x[2]) for x in e], lw=0.8, label="seed %s" % s["seed"])
+        # Log scale: 1 mm and 1 m both readable; a floor keeps exact zeros drawable.
+        a1.plot(t, [max(0.1, 1000 * math.hypot(x[1], x[2])) for x in e], lw=0.8,
+                label="seed %s" % s["seed"])
         a2.plot(t, [math.degrees(abs(x[3])) for x in e], lw=0.8)
         for c in s.get("convergence") or []:
             if c["from"] == "kidnap":
@@ -93,7 +95,8 @@ def errors_over_time(out_dir, seeds, name="error.png"):
     a1.set_ylabel("position error (mm)")
     a2.set_ylabel("|heading error| (deg)")
     a2.set_xlabel("mission time (s)")
-    a1.set_yscale("symlog", linthresh=10)
+    a1.set_yscale("log")
+    a1.set_ylim(bottom=0.5)
     if len(drawn) <= 12:
         a1.legend(fontsize=7, ncol=4)
     a1.set_title("estimate error against the ground truth (dashed: 50 mm, 10 deg; dotted: kidnap)",
@@ -132,10 +135,15 @@ def nest_error(out_dir, seeds, name="nest_error.png"):
 def built_map(out_dir, world, seed, est_map, name):
     """The estimated map beside the true one (first seed with a map)."""
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2))
+    _img, true_ext = _map_image(world.map)
     for ax, g, title in ((a1, world.map, "true map"), (a2, est_map, "map built, seed %s" % seed)):
         img, ext = _map_image(g)
         ax.imshow(img, cmap="gray", vmin=0, vmax=1, extent=ext, interpolation="nearest")
         ax.set_title(title, fontsize=9)
+        ax.set_facecolor((0.75, 0.75, 0.75))  # beyond the grid: unknown
+        # Both on the true map's extent, so they compare at a glance.
+        ax.set_xlim(true_ext[0], true_ext[1])
+        ax.set_ylim(true_ext[2], true_ext[3])
         ax.set_aspect("equal")
         ax.tick_params(labelsize=7)
     fig.tight_layout()
