@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <time.h>
+
 namespace khep::bench {
 
 // A benchmark entry point: argc/argv after the subcommand name; returns the
@@ -44,6 +46,30 @@ inline double NowUs() {
   return duration<double, std::micro>(steady_clock::now().time_since_epoch())
       .count();
 }
+
+// CPU time consumed by the calling thread so far, in microseconds
+// (CLOCK_THREAD_CPUTIME_ID), for benchmarks only. On a shared machine the
+// wall clock also counts the time other processes held the core; this one
+// does not (though cache and memory-bandwidth contention still show in it,
+// and a hypervisor's steal time may still count). Quote it next to the wall
+// time.
+inline double ThreadCpuUs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
+
+// One timed interval on both clocks: start with Begin(), read with
+// WallUs() / CpuUs() (microseconds since Begin()).
+struct DualTimer {
+  double wall0_us = 0, cpu0_us = 0;
+  void Begin() {
+    cpu0_us = ThreadCpuUs();
+    wall0_us = NowUs();
+  }
+  double WallUs() const { return NowUs() - wall0_us; }
+  double CpuUs() const { return ThreadCpuUs() - cpu0_us; }
+};
 
 }  // namespace khep::bench
 

@@ -44,7 +44,8 @@ std::string MapsDir(const std::string& arg) {
 }
 
 struct Run {
-  Stats ms;
+  Stats wall_ms;  // wall clock per query
+  Stats cpu_ms;   // this thread's CPU time per query (bench.hpp)
   pl::PlanResult last;
 };
 
@@ -53,28 +54,32 @@ Run Time(pl::AStar& planner, const pl::CostGrid& grid, pl::Cell s, pl::Cell g,
   pl::AStarOptions opt;
   opt.heuristic_weight = weight;
   opt.jump_points = jump_points;
-  std::vector<double> ms;
+  std::vector<double> wall_ms, cpu_ms;
   Run run;
   for (int q = 0; q < queries; ++q) {
-    const double t0 = NowUs();
+    DualTimer t;
+    t.Begin();
     run.last = planner.Plan(grid, s, g, opt);
-    ms.push_back((NowUs() - t0) * 1e-3);
+    cpu_ms.push_back(t.CpuUs() * 1e-3);
+    wall_ms.push_back(t.WallUs() * 1e-3);
   }
-  run.ms = Summarise(ms);
+  run.wall_ms = Summarise(wall_ms);
+  run.cpu_ms = Summarise(cpu_ms);
   return run;
 }
 
 void PrintRun(const char* label, const Run& r, double res_m, double optimal_m) {
+  std::printf("  %-14s runs %zu  cpu median %8.3f ms (min %8.3f max %8.3f)"
+              "  wall median %8.3f ms (min %8.3f max %8.3f)",
+              label, r.cpu_ms.runs, r.cpu_ms.median, r.cpu_ms.min, r.cpu_ms.max,
+              r.wall_ms.median, r.wall_ms.min, r.wall_ms.max);
   if (!r.last.ok()) {
-    std::printf("  %-14s runs %zu  median %8.3f ms  min %8.3f  max %8.3f  %s\n", label,
-                r.ms.runs, r.ms.median, r.ms.min, r.ms.max, pl::ToString(r.last.status));
+    std::printf("  %s\n", pl::ToString(r.last.status));
     return;
   }
   const double len_m = r.last.length_cells() * res_m;
-  std::printf("  %-14s runs %zu  median %8.3f ms  min %8.3f  max %8.3f  expanded %7zu"
-              "  path %.4f m (%d straight + %d diagonal)",
-              label, r.ms.runs, r.ms.median, r.ms.min, r.ms.max, r.last.expanded, len_m,
-              r.last.straight_moves, r.last.diagonal_moves);
+  std::printf("  expanded %7zu  path %.4f m (%d straight + %d diagonal)", r.last.expanded,
+              len_m, r.last.straight_moves, r.last.diagonal_moves);
   if (optimal_m > 0) std::printf("  %+.2f%% vs optimal", 100.0 * (len_m / optimal_m - 1));
   std::printf("  (%.1f M pushes)", r.last.pushed * 1e-6);
   std::printf("\n");
