@@ -264,6 +264,20 @@ class MapTest(unittest.TestCase):
         s = metrics.map_scores(fine, self.truth, self.start)
         self.assertEqual((s["precision"], s["recall"]), (1.0, 1.0))
 
+    def test_finer_estimate_counted_on_its_own_cells(self):
+        # One 5 cm hit in the right wall's cell (6, 2), off that cell's centre:
+        # sampling the estimate at the true 10 cm centres would miss it.
+        est = metrics.Grid(14, 12, 0.05)
+        est.set(12, 5, metrics.OCCUPIED)  # centre (0.625, 0.275)
+        s = metrics.map_scores(est, self.truth, self.start)
+        self.assertEqual(s["resolution_m"], 0.05)
+        self.assertEqual((s["predicted_occupied"], s["predicted_correct"]), (1, 1))
+        # Surface at 5 cm: 10 + 10 along the top and bottom walls, 8 + 8 along
+        # the sides, and the pillar's 4 cells (all on its rim).
+        self.assertEqual(s["surface_cells"], 40)
+        self.assertEqual(s["surface_found"], 1)
+        self.assertEqual(s["reachable_free_cells"], 4 * 19)
+
     def test_rotated_origin(self):
         # Estimate grid turned by 90 deg about its origin (0.7, 0): its x axis
         # is the map's +y and its y axis the map's -x, so cell (ix, iy) is

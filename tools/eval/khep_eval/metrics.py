@@ -273,14 +273,48 @@ def reachable_free(truth, start_xy):
     return seen
 
 
-def map_scores(estimate, truth, start_xy, tolerance_cells=0):
-    """Occupied-cell accuracy of an estimated map against the true map, on
-    the true map's cells (each true cell takes the estimate's value at its
-    centre, so origins and resolutions may differ).
+def resample(grid, resolution_m, origin_xy, width, height):
+    """grid sampled at the cell centres of another (unrotated) lattice;
+    outside grid: UNKNOWN."""
+    out = Grid(width, height, resolution_m, (origin_xy[0], origin_xy[1], 0.0))
+    for iy in range(height):
+        for ix in range(width):
+            v = grid.value_at(*out.centre(ix, iy))
+            out.cells[iy * width + ix] = UNKNOWN if v is None else v
+    return out
 
-    - predicted occupied: true-map cells whose estimate is occupied, plus
-      estimated occupied cells outside the true map's extent (in true-cell
-      units), which are always wrong: IR cannot see through the outer wall;
+
+def comparison_truth(estimate, truth):
+    """The true map on the lattice the scores are counted on: the finer of
+    the two maps', so the coarser one is sampled at the finer one's cell
+    centres (lossless when the lattices nest, as a 5 mm map on a 10 mm
+    world does). A finer estimate gets the true map resampled onto its own
+    lattice, over the true map's extent."""
+    if estimate.resolution_m >= truth.resolution_m * (1 - 1e-9) or \
+            estimate.origin[2] != 0.0 or truth.origin[2] != 0.0:
+        return truth
+    r = estimate.resolution_m
+    ex, ey = estimate.origin[0], estimate.origin[1]
+    tx0, ty0 = truth.origin[0], truth.origin[1]
+    tx1 = tx0 + truth.width * truth.resolution_m
+    ty1 = ty0 + truth.height * truth.resolution_m
+    ox = ex + math.floor((tx0 - ex) / r + 1e-9) * r
+    oy = ey + math.floor((ty0 - ey) / r + 1e-9) * r
+    w = int(math.ceil((tx1 - ox) / r - 1e-9))
+    h = int(math.ceil((ty1 - oy) / r - 1e-9))
+    return resample(truth, r, (ox, oy), w, h)
+
+
+def map_scores(estimate, truth, start_xy, tolerance_cells=0):
+    """Occupied-cell accuracy of an estimated map against the true map,
+    counted on the finer of the two lattices (comparison_truth): each cell
+    there takes the estimate's value at its centre, so origins and
+    resolutions may differ.
+
+    - predicted occupied: comparison cells whose estimate is occupied, plus
+      estimated occupied cells outside the true map's extent (in comparison
+      cell units), which are always wrong: IR cannot see through the outer
+      wall;
     - precision: predicted occupied cells with a blocked true cell (occupied
       or unknown, as khep-sim treats them) within tolerance_cells
       (Chebyshev distance);
@@ -291,6 +325,8 @@ def map_scores(estimate, truth, start_xy, tolerance_cells=0):
     - explored: fraction of the reachable free cells the estimate knows
       (free or occupied).
     Returns a dict with counts so runs can be pooled."""
+    true_map = truth
+    truth = comparison_truth(estimate, truth)
     w, h = truth.width, truth.height
     reach = reachable_free(truth, start_xy)
     pred = bytearray(w * h)
@@ -308,7 +344,7 @@ def map_scores(estimate, truth, start_xy, tolerance_cells=0):
     for iy in range(estimate.height):
         for ix in range(estimate.width):
             if estimate.cells[iy * estimate.width + ix] == OCCUPIED and \
-                    truth.value_at(*estimate.centre(ix, iy)) is None:
+                    true_map.value_at(*estimate.centre(ix, iy)) is None:
                 outside += 1
     outside_cells = int(round(outside * (estimate.resolution_m / truth.resolution_m) ** 2))
 
@@ -353,6 +389,7 @@ def map_scores(estimate, truth, start_xy, tolerance_cells=0):
     pred_n += outside_cells
     return finish_map_scores({
         "tolerance_cells": k,
+        "resolution_m": truth.resolution_m,
         "predicted_occupied": pred_n,
         "predicted_correct": pred_ok,
         "predicted_outside_true_map": outside_cells,
@@ -392,4 +429,5 @@ def pool_map_scores(parts):
             "surface_cells", "surface_found", "reachable_free_cells", "reachable_known")
     c = {k: sum(p[k] for p in parts) for k in keys}
     c["tolerance_cells"] = parts[0]["tolerance_cells"]
+    c["resolution_m"] = parts[0].get("resolution_m")
     return finish_map_scores(c)
