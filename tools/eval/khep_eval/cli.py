@@ -74,7 +74,8 @@ def build_parser():
                     "(nest-return error, food per minute, trajectory error, convergence, "
                     "map accuracy, collisions, CPU, link), report.json, report.md and plots.",
         epilog="Example: khep-eval --world iar2016 --mode localise --seeds 10 --duration 5m "
-               "--out /tmp/eval-localise. Exit codes: 0 all seeds ran, 1 a seed failed "
+               "--out /tmp/eval-localise. 'khep-eval compare DIR...' puts several reports' "
+               "totals in one table. Exit codes: 0 all seeds ran, 1 a seed failed "
                "(report still written), 2 bad usage or setup.")
     p.add_argument("--world", required=True, help="world name (iar2016, box, maze) or world file")
     p.add_argument("--mode", required=True, help="|".join(MODES))
@@ -351,7 +352,37 @@ def run_jobs(jobs, parallel, env, progress, duration_s):
     return refused
 
 
+def compare_main(argv):
+    """khep-eval compare DIR|report.json ...: the totals of several runs in
+    one Markdown table (modes and scenarios side by side)."""
+    p = argparse.ArgumentParser(prog="khep-eval compare",
+                                description="Totals of several khep-eval reports in one table")
+    p.add_argument("reports", nargs="+", help="khep-eval output folders or report.json files")
+    p.add_argument("--out", help="also write the table (with the commands) to this file")
+    args = p.parse_args(argv)
+    reps = []
+    for path in args.reports:
+        f = os.path.join(path, "report.json") if os.path.isdir(path) else path
+        try:
+            with open(f, encoding="utf-8") as fh:
+                reps.append(json.load(fh))
+        except (OSError, ValueError) as e:
+            print("khep-eval compare: %s: %s" % (f, e), file=sys.stderr)
+            return EXIT_USAGE
+    text = report.compare_table(reps)
+    print(text)
+    if args.out:
+        cmds = "\n".join("    " + r["command_line"] for r in reps)
+        revs = sorted({r["git"]["revision"] + (" (dirty)" if r["git"]["dirty"] else "")
+                       for r in reps})
+        report.write_atomic(args.out, "%s\n\nCommands:\n\n%s\n\nRevision: %s\n"
+                            % (text, cmds, ", ".join(revs)))
+    return EXIT_OK
+
+
 def main(argv, defaults):
+    if argv and argv[0] == "compare":
+        return compare_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

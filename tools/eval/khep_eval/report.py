@@ -136,3 +136,39 @@ def markdown(report):
     if plots:
         lines += [""] + ["![%s](%s)" % (os.path.splitext(p)[0], p) for p in plots]
     return "\n".join(lines) + "\n"
+
+
+def _scenario_text(r):
+    sc = r.get("scenario") or {}
+    parts = ["start " + sc.get("start", "known")]
+    for k in ("kidnap", "dead_sensor", "stuck_sensor"):
+        if sc.get(k):
+            parts.append("%s %s" % (k.replace("_", "-"), ",".join(str(v) for v in sc[k])))
+    return ", ".join(parts)
+
+
+def compare_table(reports):
+    """One row per report.json: the totals side by side (khep-eval compare)."""
+    cols = [
+        ("world", lambda r, t: r["world"]["name"]),
+        ("mode", lambda r, t: r["mode"]),
+        ("scenario", lambda r, t: _scenario_text(r)),
+        ("seeds x s", lambda r, t: "%d x %s" % (len(r["seeds"]), _f(r["duration_s"], 1, 0))),
+        ("drop-offs <= 10 cm", lambda r, t: "-" if t.get("dropoffs") is None else
+         "%d / %d" % (t["dropoffs_within_10cm"], t["dropoffs"])),
+        ("nest err max mm", lambda r, t: _f(t.get("nest_error_max_m"), 1000)),
+        ("food/min", lambda r, t: _f(t.get("food_per_minute"), 1, 2)),
+        ("ATE pos mm", lambda r, t: _f(t.get("ate_position_rmse_m"), 1000)),
+        ("ATE head deg", lambda r, t: _f(t.get("ate_heading_rmse_rad"), 180 / math.pi)),
+        ("converged <= 60 s", lambda r, t: "-" if not t.get("convergence_seeds") else
+         "%d / %d" % (t["converged_within_60s"], t["convergence_seeds"])),
+        ("map F1", lambda r, t: _f(t.get("map_f1"), 1, 3)),
+        ("map F1 +-1", lambda r, t: _f(t.get("map_f1_within_1_cell"), 1, 3)),
+        ("collisions", lambda r, t: _i(t.get("collisions"))),
+        ("CPU s/sim min", lambda r, t: _f(t.get("cpu_s_per_sim_min"), 1, 2)),
+    ]
+    rows = ["| " + " | ".join(c for c, _ in cols) + " |",
+            "|" + "|".join("---" if i < 3 else "---:" for i in range(len(cols))) + "|"]
+    for r in reports:
+        rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
+    return "\n".join(rows)
