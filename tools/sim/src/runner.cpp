@@ -149,6 +149,7 @@ int RunSim(const Options& o, std::ostream& log) {
 
   uint64_t t = 0;
   uint64_t last_activity_ms = 0;  // sim time of the client's last byte or drain
+  uint64_t last_output_ms = 0;    // sim time of the robot's last output byte
   auto read_input = [&]() {
     uint8_t buf[512];
     size_t n;
@@ -233,7 +234,18 @@ int RunSim(const Options& o, std::ostream& log) {
         last_activity_ms = t;
       }
       // Rule 3: an idle client (nothing sent, nothing read) stops sim time.
-      while (!g_stop && t - last_activity_ms >= kFastIdleMs) {
+      // Bytes it sent that are still on the line keep it active (a download
+      // written in one go must reach the loader at the line rate), and so
+      // does reading what the robot sent without a lockstep frame (a
+      // SELF_TEST report, which takes longer than the idle window).
+      while (!g_stop && host_in.empty() && t - last_activity_ms >= kFastIdleMs) {
+        if (last_output_ms > last_activity_ms) {
+          flush_output();
+          if (out_wait.empty() && pty.Unread() == 0) {
+            last_activity_ms = last_output_ms;
+            continue;
+          }
+        }
         pty.WaitReadable(10);
         read_input();
       }
@@ -250,10 +262,12 @@ int RunSim(const Options& o, std::ostream& log) {
     // The UART receiver, then the robot's code.
     size_t nrx = rx_rate.BytesThisMs();
     const uint32_t t32 = static_cast<uint32_t>(t);
+    const bool line_busy = !host_in.empty();
     while (nrx-- > 0 && !host_in.empty()) {
       code->Receive(host_in.front());
       host_in.pop_front();
     }
+    if (line_busy) last_activity_ms = t;  // rule 3: its last byte arrived now
     std::string note;
     const bool running = code->Run(t32, &robot, &note);
     if (!note.empty()) {
@@ -285,6 +299,7 @@ int RunSim(const Options& o, std::ostream& log) {
       }
     }
     out_total += n;
+    if (n > 0) last_output_ms = t;
     flush_output();
     if (arm && o.fast) {
       gate = true;

@@ -30,8 +30,12 @@
 //     has read everything, then until the client sends a byte or fast_wait_ms
 //     of wall time pass, and only then runs the next step.
 //  3. Idle client: no step runs more than 100 ms of sim time after the
-//     client's last activity (a byte sent, or a lockstep wait ended because
-//     it read everything) until it sends again. This bounds the stock
+//     client's last activity until it sends again. Activity: a byte sent,
+//     a byte of its reaching the robot at the line rate (so a download
+//     written in one go, khep-flash, is carried to the loader), a lockstep
+//     wait ended because it read everything, or the robot's output up to
+//     its last byte read (so a SELF_TEST report, longer than 100 ms and
+//     without TELEMETRY, runs to its end while the client reads it). This bounds the stock
 //     protocol, which has no stream: after a reply the robot runs on for
 //     at most 100 ms of sim time, then waits for the next command.
 // So a host that answers each TELEMETRY within fast_wait_ms (e.g. with
