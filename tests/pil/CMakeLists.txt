@@ -49,3 +49,23 @@ khep_add_test(test_pil_image SOURCES test_pil_image.cpp
   LABELS pil ARGS ${KHEP_PIL_IMAGE} TIMEOUT 300)
 add_dependencies(test_pil_image pil_m68k_image)
 set_tests_properties(test_pil_image PROPERTIES ENVIRONMENT "${KHEP_PIL_TEST_ENV}")
+
+# The real programs over real pseudo-terminals: khep-flash into khep-sim's
+# emulated ROM, khepd against the downloaded image, khep-sim --image.
+if(TARGET khep-sim AND TARGET khep-flash)
+  set(KHEP_PIL_KHEPD "")
+  if(TARGET khepd)
+    set(KHEP_PIL_KHEPD $<TARGET_FILE:khepd>)
+  endif()
+  khep_add_test(test_pil_sim_pty SOURCES test_pil_sim_pty.cpp
+    LIBS khep::srec khep::proto khep::cmocka LABELS pil
+    ARGS $<TARGET_FILE:khep-sim> $<TARGET_FILE:khep-flash> ${KHEP_PIL_IMAGE} ${KHEP_PIL_KHEPD}
+    TIMEOUT 120)
+  target_include_directories(test_pil_sim_pty PRIVATE ${PROJECT_SOURCE_DIR}/tests/sim)
+  add_dependencies(test_pil_sim_pty pil_m68k_image khep-sim khep-flash)
+  if(TARGET khepd)
+    add_dependencies(test_pil_sim_pty khepd)
+  endif()
+  # khep-sim children load libunicorn (its own leak, lsan.supp).
+  set_tests_properties(test_pil_sim_pty PROPERTIES ENVIRONMENT "${KHEP_PIL_TEST_ENV}")
+endif()

@@ -13,6 +13,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -55,6 +56,14 @@ class SimProcess {
       // A failed CMocka assertion longjmps past ~SimProcess: the child must
       // not outlive the test.
       prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (!log_.empty()) {  // its stdout and stderr, for tests that read them
+        const int fd = open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (fd >= 0) {
+          dup2(fd, 1);
+          dup2(fd, 2);
+          close(fd);
+        }
+      }
       std::vector<char*> argv;
       argv.push_back(const_cast<char*>(bin.c_str()));
       for (auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -95,10 +104,13 @@ class SimProcess {
     return Wait(10);
   }
   const std::string& link() const { return link_; }
+  // Send the child's stdout and stderr to this file (call before Start).
+  void set_log(const std::string& path) { log_ = path; }
 
  private:
   pid_t pid_ = -1;
   std::string link_;
+  std::string log_;
 };
 
 // Open a serial device the way a host does: raw, 115200 8N2, non-blocking.
