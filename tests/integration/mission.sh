@@ -1,0 +1,63 @@
+# The food mission end to end: khepd run --sim box (dead reckoning, so the
+# test is about the pipeline, the mission and the link, not the filter's
+# accuracy) delivers at least one food; the outputs of the contract are
+# there (summary.json with the TRUE nest distance of every drop-off, read
+# from sim/trajectory.tum after the sim ended; trajectory_estimate.tum,
+# estimate.csv, map files); two replays give the run's outputs bit for bit.
+. "$(dirname "$0")/lib.sh" "$@"
+out=$TMP/run
+"$KHEPD" run --sim box --fast --seed 1 --duration 60s --mode dead-reckoning --out "$out" \
+  --status plain --wall-limit 120s >"$TMP/stdout" 2>&1 || { cat "$TMP/stdout"; fail "khepd run exited $?"; }
+cat "$TMP/stdout" | grep -E "^khepd: (mission|drop-off|[0-9]+ of|collisions)" || true
+for f in khepd.klog trajectory_host.tum trajectory_estimate.tum estimate.csv map.yaml map.pgm map.png \
+         pipeline.txt summary.txt summary.json sim/trajectory.tum sim/events.log; do
+  [ -s "$out/$f" ] || fail "missing $out/$f"
+done
+[ ! -e "$out/summary.json.tmp" ] || fail "summary.json.tmp left behind"
+grep -q "^khepd: mission: [0-9]* rounds, [0-9]* food delivered, [0-9.]* food per minute" "$TMP/stdout" ||
+  fail "no mission line"
+grep -q "TRUE nest distance" "$TMP/stdout" || fail "no drop-off with its true nest distance"
+python3 - "$out" <<'PY' || fail "summary.json"
+import json, math, sys
+out = sys.argv[1]
+s = json.load(open(out + "/summary.json"))
+for k in ("mode", "world", "seed", "duration_s", "sim_time_s", "cpu_s", "map_built", "rounds",
+          "food_delivered", "food_per_minute", "dropoffs", "nest", "link",
+          "collisions_while_following"):
+    assert k in s, k
+assert s["mode"] == "dead-reckoning" and s["world"] == "box" and s["seed"] == 1, s
+assert s["food_delivered"] >= 1, s["food_delivered"]
+assert s["map_built"] is True
+assert abs(s["sim_time_s"] - 60.0) < 0.1, s["sim_time_s"]
+assert len(s["dropoffs"]) == s["rounds"] >= 1
+# The true nest distance is the ground truth's pose at t_s.
+gt = {}
+for line in open(out + "/sim/trajectory.tum"):
+    if line.startswith("#"):
+        continue
+    f = line.split()
+    gt[round(float(f[0]) * 1000)] = (float(f[1]), float(f[2]))
+n = s["nest"]
+for d in s["dropoffs"]:
+    x, y = gt[round(d["t_s"] * 1000)]
+    assert abs(d["true_x_m"] - x) < 1e-6 and abs(d["true_y_m"] - y) < 1e-6, d
+    assert abs(d["true_nest_error_m"] - math.hypot(x - n["x_m"], y - n["y_m"])) < 1e-6, d
+    print("drop-off t %.2f s: true nest error %.1f mm" % (d["t_s"], d["true_nest_error_m"] * 1e3))
+# One estimate line per TELEMETRY, on sim time.
+rows = open(out + "/estimate.csv").read().splitlines()
+assert rows[0] == "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident", rows[0]
+tel = int([l for l in open(out + "/pipeline.txt") if l.startswith("telemetry: ")][0].split()[1])
+assert len(rows) - 1 == tel, (len(rows), tel)
+tum = [l for l in open(out + "/trajectory_estimate.tum") if not l.startswith("#")]
+assert len(tum) == tel
+t_first = float(tum[0].split()[0])
+assert round(t_first * 1000) in gt
+PY
+for k in 1 2; do
+  "$KHEPD" replay "$out/khepd.klog" --out "$TMP/r$k" >"$TMP/r$k.txt" || fail "replay $k"
+done
+for f in pipeline.txt trajectory_host.tum trajectory_estimate.tum estimate.csv map.yaml map.pgm map.png; do
+  cmp "$TMP/r1/$f" "$TMP/r2/$f" || fail "replays differ in $f"
+  cmp "$out/$f" "$TMP/r1/$f" || fail "replay differs from the run in $f"
+done
+pass "box mission: $(field "$out/pipeline.txt" food_delivered) food delivered in 60 s of sim time; replays identical"
