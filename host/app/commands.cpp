@@ -595,7 +595,9 @@ int RunCommand(const RunOptions& o) {
   const bool map_built = WriteMapFiles(out, *mapper, &map_error);
   if (!map_error.empty()) std::cerr << "khepd: map not saved: " << map_error << "\n";
 
-  const std::string pipe_text = pipeline.Summary();
+  // Map-only: the post-pass is the run with its map (same decisions), so
+  // its summary is the one a replay reproduces.
+  const std::string pipe_text = mapper->Summary();
   WriteText(out + "/pipeline.txt", pipe_text);
   std::ostringstream summary;
   summary << "port: " << port << "\nbaud: " << config.baud
