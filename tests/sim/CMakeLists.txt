@@ -18,7 +18,7 @@ endif()
 
 # Session tests: the real binary, passed as the first argument.
 if(TARGET khep-sim)
-  foreach(t test_sim_stock_pty test_sim_binary_pty test_sim_determinism)
+  foreach(t test_sim_stock_pty test_sim_binary_pty test_sim_determinism test_sim_ir_table)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
       khep_add_test(${t} SOURCES ${t}.cpp
         LIBS khep::proto khep::cmocka LABELS sim

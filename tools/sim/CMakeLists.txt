@@ -38,6 +38,7 @@ if(TARGET khep::fw_core AND TARGET khep::hal_sim)
     src/stock.cpp
     src/ground_truth.cpp
     src/robot_code.cpp
+    src/ir_table.cpp
     src/runner.cpp
     src/options.cpp)
   add_library(khep::sim_app ALIAS khep_sim_app)

@@ -27,8 +27,8 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
   std::string protocol = "binary";
   std::vector<std::string> kidnaps;
   uint64_t seed = 0;
-  app.add_option("--world", o->world_path, "World YAML (e.g. tools/sim/worlds/iar2016.yaml)")
-      ->required();
+  app.add_option("--world", o->world_path,
+                 "World YAML (e.g. tools/sim/worlds/iar2016.yaml); required to run");
   app.add_option("--link", o->link_path, "Make PATH a symlink to the pty slave");
   app.add_option("--protocol", protocol, "binary (firmware core, default) or stock (K-Team ASCII)")
       ->check(CLI::IsMember({"binary", "stock"}));
@@ -55,6 +55,9 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
   app.add_option("--image", o->image_path,
                  "Run this robot image (.s37) on the emulated CPU instead of the firmware core");
   app.add_flag("-v,--verbose", o->verbose, "Print events (collisions, lamps, kidnaps) on stderr");
+  app.add_flag("--ir-table", o->ir_table,
+               "Print the IR model's raw values against the hardware sheet's white-wall table "
+               "(with --seed) and exit; no world needed");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -62,6 +65,10 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
     return 0;
   } catch (const CLI::ParseError& e) {
     err << "khep-sim: " << e.what() << "\n" << "Run with --help for usage.\n";
+    return 2;
+  }
+  if (o->world_path.empty() && !o->ir_table) {
+    err << "khep-sim: --world is required\n" << "Run with --help for usage.\n";
     return 2;
   }
   o->protocol = protocol == "stock" ? Protocol::kStock : Protocol::kBinary;

@@ -83,6 +83,8 @@ struct Options {
   // Robot image (.s37) to run on the emulated CPU instead of the firmware
   // core (binary protocol; processor in the loop, tools/sim/pil).
   std::string image_path;
+  // Print the IR model against the white-wall table (ir_table.hpp), no run.
+  bool ir_table = false;
 };
 
 // Parse a command line. Returns std::nullopt to go on and run, or the exit
