@@ -168,6 +168,40 @@ void test_refuses_what_the_world_cannot_serve(void** state) {
   assert_null(ok.mission());
 }
 
+void test_truth_track(void** state) {
+  (void)state;
+  const std::string path = "/tmp/khep-test-truth-" + std::to_string(getpid()) + ".tum";
+  FILE* f = std::fopen(path.c_str(), "w");
+  assert_non_null(f);
+  // A torn last line (the simulator killed mid-write) is skipped.
+  std::fputs("# khep-sim ground truth\n0.000 0.1 0.2 0 0 0 0 1\n0.010 0.2 0.3 0 0 0 1 0\n0.02", f);
+  std::fclose(f);
+  app::TruthTrack t;
+  std::string error;
+  assert_true(t.Load(path, &error));
+  assert_int_equal(t.size(), 2);
+  app::TruePose p;
+  assert_true(t.At(0.004, &p));
+  assert_true(std::fabs(p.x_m - 0.1) < 1e-12);
+  assert_true(t.At(0.006, &p));
+  assert_true(std::fabs(p.y_m - 0.3) < 1e-12);
+  assert_true(std::fabs(std::fabs(p.theta_rad) - 3.14159265358979) < 1e-9);
+  assert_false(t.At(1.0, &p));  // beyond the track
+  f = std::fopen(path.c_str(), "w");
+  std::fputs("0.000 0.1 0.2 0 0 0 0 1\nnot a pose\n0.010 0.2 0.3 0 0 0 1 0\n", f);
+  std::fclose(f);
+  assert_false(t.Load(path, &error));
+  assert_true(error.find(path + ":2") != std::string::npos);
+  std::vector<double> hits;
+  f = std::fopen(path.c_str(), "w");
+  std::fputs("# events\n0.000 start world=x\n1.250 collision x=1\n2.000 lamp k=1\n3.5 collision x=2\n", f);
+  std::fclose(f);
+  assert_true(app::LoadCollisionTimes(path, &hits, &error));
+  assert_int_equal(hits.size(), 2);
+  assert_true(std::fabs(hits[1] - 3.5) < 1e-12);
+  std::remove(path.c_str());
+}
+
 void test_world_info(void** state) {
   (void)state;
   const app::WorldInfo w = app::LoadWorldInfo(kIar);
@@ -332,6 +366,7 @@ void test_replay_of_the_events_is_identical(void** state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_refuses_what_the_world_cannot_serve),
+      cmocka_unit_test(test_truth_track),
       cmocka_unit_test(test_world_info),
       cmocka_unit_test(test_dead_reckoning_mission_in_the_box),
       cmocka_unit_test(test_localiser_on_the_known_map),
