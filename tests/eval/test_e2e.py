@@ -86,7 +86,7 @@ class BoxRun(unittest.TestCase):
             self.assertGreater(s["cpu_s_per_sim_min"], 0.0)
             self.assertEqual(s["link"]["errors"], 0)
             self.assertGreater(s["link"]["rx_frames"], 2900)
-            self.assertEqual(s["convergence"][0]["from"], "start")
+            self.assertEqual(s["convergence"], [])  # known start, no kidnap
         self.assertEqual(tot["seeds"], 2)
         self.assertEqual(tot["collisions"], sum(s["collisions"] for s in self.rep["seeds"]))
         lo = min(s["ate_position_rmse_m"] for s in self.rep["seeds"])
@@ -102,6 +102,31 @@ class BoxRun(unittest.TestCase):
         early = [math.hypot(float(r[1]), float(r[2])) for r in rows if float(r[0]) < 1.0]
         self.assertTrue(early)
         self.assertLess(max(early), 0.02)
+
+    def test_clocks_agree(self):
+        # The estimate's clock is the simulator's: over the first 5 s (dead
+        # reckoning still good) no time shift of the truth fits better than
+        # none by more than a telemetry period.
+        sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..",
+                                        "tools", "eval"))
+        from khep_eval import metrics
+        d = os.path.join(self.out, "seed-1")
+        est_name = "trajectory_estimate.tum"
+        if not os.path.exists(os.path.join(d, est_name)):
+            est_name = "trajectory_host.tum"
+        est = metrics.load_tum(os.path.join(d, est_name))
+        if "odometry frame" in open(os.path.join(d, est_name)).readline():
+            start = self.rep["world"]["start"]
+            est = [metrics.compose(start, p) for p in est]
+        est = [p for p in est if p[0] < 5.0]
+        truth = metrics.Truth(metrics.load_tum(os.path.join(d, "sim", "trajectory.tum")))
+        moved = math.hypot(est[-1][1] - est[0][1], est[-1][2] - est[0][2])
+        if moved < 0.05:
+            self.skipTest("the robot hardly moved in the first 5 s")
+        fits = {k: metrics.ate(metrics.align(est, truth, k * 0.01))["position_rmse_m"]
+                for k in range(-8, 9)}
+        best = min(fits, key=fits.get)
+        self.assertLessEqual(abs(best), 2, fits)
 
     def test_markdown_table(self):
         with open(os.path.join(self.out, "report.md")) as f:

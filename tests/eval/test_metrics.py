@@ -487,6 +487,24 @@ class RunFolderTest(unittest.TestCase):
             self.assertIn("trajectory_estimate.tum missing", text)
             self.assertIn("map.yaml missing", text)
 
+    def test_convergence_reference(self):
+        with tempfile.TemporaryDirectory() as d:
+            world = self.make_run(d)
+            ev = os.path.join(d, "sim", "events.log")
+            with open(ev) as f:
+                lines = [ln for ln in f if " kidnap " not in ln]
+            with open(ev, "w") as f:
+                f.writelines(lines)
+            known = runs.analyse_seed(d, world, "localise", {"seed": 1, "start": "known"})
+            self.assertEqual(known["convergence"], [])
+            self.assertIsNone(known["converged_within_60s"])
+            # Unknown start: from 0 s. Good (20 mm) for 0 .. 9.98 s only, then
+            # lost, then good from 13 s to the end at 19.98 s: never 10 s.
+            unknown = runs.analyse_seed(d, world, "localise", {"seed": 1, "start": "unknown"})
+            self.assertEqual(unknown["convergence"][0]["from"], "start")
+            self.assertIsNone(unknown["convergence_s"])
+            self.assertIs(unknown["converged_within_60s"], False)
+
     def test_total_pools_seeds(self):
         with tempfile.TemporaryDirectory() as d:
             world = self.make_run(d, est_rows=TRUE_ROWS)

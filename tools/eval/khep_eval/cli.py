@@ -99,9 +99,9 @@ def build_parser():
     p.add_argument("--khepd-arg", action="append", default=[], metavar="ARG",
                    help="extra argument for every khepd run (repeatable)")
     p.add_argument("--wall-limit", help="khepd --wall-limit per seed (default 4 x duration + 120 s)")
-    p.add_argument("--time-offset", type=float,
-                   help="seconds to add to khepd's mission time to get sim time "
-                        "(default: the robot time of the first TELEMETRY in the log)")
+    p.add_argument("--time-offset", type=float, default=0.0,
+                   help="seconds to add to khepd's mission time to get sim time (default 0: "
+                        "mission time is robot time, which is sim time)")
     p.add_argument("--reuse", action="store_true",
                    help="keep seed folders that already hold a finished run (score them again)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -490,7 +490,7 @@ def _main(args, argv, defaults):
     for j in jobs:
         try:
             r = runs.analyse_seed(j.dir, world, args.mode, {
-                "seed": j.seed, "khepd": khepd, "start": args.start or "known",
+                "seed": j.seed, "start": args.start or "known",
                 "time_offset_s": args.time_offset, "run": j.record, "keep_errors": True})
         except metrics.MetricsError as e:
             r = {k: None for k in runs.SEED_KEYS}

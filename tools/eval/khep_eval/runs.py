@@ -8,7 +8,6 @@ works with older khepd builds and with runs that failed half way.
 import json
 import math
 import os
-import subprocess
 
 from . import mapio, metrics
 
@@ -77,31 +76,6 @@ def parse_summary_txt(path):
     return out
 
 
-def first_telemetry_ms(khepd, klog):
-    """Robot time (ms) of the first TELEMETRY in a .klog, via khepd log
-    export --csv; None when that is not possible. khepd's mission time
-    counts from this telemetry, the simulator's clock from its start."""
-    if not khepd or not os.path.exists(klog):
-        return None
-    try:
-        p = subprocess.Popen([khepd, "log", "export", "--csv", klog], stdout=subprocess.PIPE,
-                             stderr=subprocess.DEVNULL, text=True)
-    except OSError:
-        return None
-    try:
-        header = p.stdout.readline().strip().split(",")
-        row = p.stdout.readline().strip().split(",")
-    finally:
-        p.kill()
-        p.wait()
-    if not header or header[0] != "t_ms" or len(row) < 1:
-        return None
-    try:
-        return int(row[0])
-    except ValueError:
-        return None
-
-
 def _trajectory_frame_note(path):
     with open(path, encoding="utf-8") as f:
         first = f.readline()
@@ -109,9 +83,9 @@ def _trajectory_frame_note(path):
 
 
 def analyse_seed(run_dir, world, mode, opts):
-    """Metrics of one seed. opts: dict with khepd (path or None), start
-    ('known'|'unknown'), time_offset_s (None: from the klog), run (the
-    runner's record: exit code, cpu, wall), keep_errors (bool)."""
+    """Metrics of one seed. opts: dict with seed, start ('known'|'unknown'),
+    time_offset_s (added to estimate times to get sim time; default 0), run
+    (the runner's record: exit code, cpu, wall), keep_errors (bool)."""
     notes = []
     res = {k: None for k in SEED_KEYS + EXTRA_KEYS}
     run = opts.get("run") or {}
@@ -164,13 +138,9 @@ def analyse_seed(run_dir, world, mode, opts):
     summary_txt = parse_summary_txt(path("summary.txt")) if os.path.exists(path("summary.txt")) \
         else {}
 
-    # Clock: estimate times are khepd mission time; truth is sim time.
-    offset_s = opts.get("time_offset_s")
-    if offset_s is None:
-        ms = first_telemetry_ms(opts.get("khepd"), path("khepd.klog"))
-        offset_s = ms / 1000.0 if ms is not None else 0.0
-        if ms is None:
-            notes.append("first telemetry time not read from khepd.klog: offset 0 assumed")
+    # Clock: estimate times are khepd mission time, which is robot time =
+    # sim time unless the robot restarted (notes/contract.md).
+    offset_s = opts.get("time_offset_s") or 0.0
     res["time_offset_s"] = offset_s
     restarts = summary_txt.get("robot_restarts")
     if restarts not in (None, "0"):
@@ -257,12 +227,13 @@ def analyse_seed(run_dir, world, mode, opts):
             notes.append("%d of %d estimate samples outside the ground truth's time span"
                          % (len(estimate) - len(errors), len(estimate)))
 
-    # Convergence (issue 7): from the start when it is unknown, from each
-    # kidnap, and from the start otherwise (a known start should be 0 s).
+    # Convergence (issue 7): from each kidnap, else from the start when it
+    # is unknown. A known start is converged at 0 s by construction: the
+    # trajectory error is its figure, not this.
     conv = []
     if errors:
         refs = [("kidnap", t - offset_s) for t, _kv in kidnaps]
-        if not refs:
+        if not refs and opts.get("start") == "unknown":
             refs = [("start", 0.0)]
         for kind, t_ref in refs:
             c = metrics.convergence_time(errors, t_ref)
