@@ -103,8 +103,12 @@ PlanResult AStar::Plan(const CostGrid& grid, Cell start, Cell goal,
                     (!options.use_cell_costs || grid.costly_cells() == 0);
     int found = 0;
     if (r.jump_points) {
-      found = monotone ? JumpSearch(grid, start, goal, options, radix_, &r)
-                       : JumpSearch(grid, start, goal, options, heap_, &r);
+      if (options.heuristic_weight == 1.0) {
+        found = exact_jump_.Run(grid, start, goal, &r);
+      } else {
+        found = monotone ? JumpSearch(grid, start, goal, options, radix_, &r)
+                         : JumpSearch(grid, start, goal, options, heap_, &r);
+      }
       if (found < 0) r = PlanResult{};  // cannot happen; never return a broken path
     }
     if (!r.jump_points) {

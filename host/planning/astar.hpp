@@ -60,6 +60,7 @@
 #include <vector>
 
 #include "costmap.hpp"
+#include "internal/jump_search.hpp"
 #include "internal/open_list.hpp"
 
 namespace khep::planning {
@@ -162,6 +163,7 @@ class AStar {
   std::vector<uint8_t> jump_via_;
   std::vector<uint64_t> jump_via_record_;
   uint32_t jump_generation_ = 0;
+  internal::ExactJumpSearch exact_jump_;  // weight exactly 1
   internal::RadixOpenList radix_;  // monotone keys (weight <= 1)
   internal::HeapOpenList heap_;    // any keys (weight > 1)
   uint32_t generation_ = 0;

@@ -1,0 +1,160 @@
+// Open list keyed by the octile f lattice (private to khep::planning; used by
+// the exact jump point search, jump_search.cpp).
+//
+// Why a lattice: with unit cell costs and the unweighted octile heuristic,
+// every move's reduced cost c(m) + h(to) - h(from) is one of 0, U, V, U + V,
+// 2U + V, 2U + 2V, where U = 2S - D and V = 2D - 2S (S, D the straight and
+// diagonal move costs): h = S (max - min) + D min of the per-axis distances
+// to the goal, and a move changes max - min by an amount of the same parity
+// as its straight count. So f(n) - f(start) = i U + j V with integers
+// i, j >= 0, and A* pops in order of i U + j V. Nodes of one (i, j) share
+// their exact f; the list keeps one LIFO bucket per lattice point (newest
+// first among equal f, as the other open lists) and a small binary heap of
+// the non-empty points, so a push or pop costs a vector append / removal and
+// the heap work is per distinct f, not per node. U / V is a Pell-convergent
+// approximation of sqrt(2) (astar.hpp), so distinct points have distinct f.
+//
+// Points with f excess >= kSpill (i or j could leave the 2-D index) go to a
+// radix heap keyed by the excess instead. Pops are monotone, so every
+// lattice entry (excess < kSpill) comes before every spilled one, and a push
+// below the last pop never happens; the two never interleave.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <functional>
+#include <utility>
+#include <vector>
+
+namespace khep::planning::internal {
+
+// Radix heap (see open_list.hpp) over any entry with a monotone 64-bit key
+// `f`; equal keys come out last in, first out.
+template <typename Entry>
+class RadixHeap {
+ public:
+  void Clear() {
+    for (auto& b : buckets_) b.clear();
+    last_ = 0;
+    size_ = 0;
+  }
+  bool Empty() const { return size_ == 0; }
+  void Push(const Entry& e) {
+    buckets_[Bucket(e.f)].push_back(e);
+    ++size_;
+  }
+  Entry Pop() {  // precondition: !Empty()
+    if (buckets_[0].empty()) {
+      int i = 1;
+      while (buckets_[i].empty()) ++i;
+      std::vector<Entry>& b = buckets_[i];
+      uint64_t m = b[0].f;
+      for (const Entry& e : b) m = std::min(m, e.f);
+      last_ = m;
+      for (const Entry& e : b) buckets_[Bucket(e.f)].push_back(e);
+      b.clear();
+    }
+    const Entry e = buckets_[0].back();
+    buckets_[0].pop_back();
+    --size_;
+    return e;
+  }
+
+ private:
+  int Bucket(uint64_t f) const { return f <= last_ ? 0 : 64 - __builtin_clzll(f ^ last_); }
+  std::vector<Entry> buckets_[65];
+  uint64_t last_ = 0;
+  size_t size_ = 0;
+};
+
+// One open node of the jump search: the padded cell index with the arrival
+// direction in bits 28-31, and the index of its parent's closed record.
+struct JumpEntry {
+  uint32_t word;
+  uint32_t parent;
+};
+
+class LatticeOpenList {
+ public:
+  static constexpr uint64_t kS = 2744210, kD = 3880899;  // astar.hpp's costs
+  static constexpr uint64_t kU = 2 * kS - kD, kV = 2 * kD - 2 * kS;
+  static constexpr uint32_t kSide = 512;  // lattice index is kSide x kSide
+  static constexpr uint64_t kSpill = kSide * (kU < kV ? kU : kV);
+
+  void Clear() {
+    if (index_.empty()) index_.assign(static_cast<size_t>(kSide) * kSide, -1);
+    for (uint32_t p : touched_) index_[p] = -1;
+    touched_.clear();
+    used_ = 0;
+    heap_.clear();
+    spill_.Clear();
+    cur_ = -1;
+    size_ = 0;
+  }
+  bool Empty() const { return size_ == 0; }
+
+  // Push at lattice point (i, j), i.e. f excess i U + j V.
+  void Push(uint32_t i, uint32_t j, JumpEntry e) {
+    ++size_;
+    const uint64_t excess = i * kU + j * kV;
+    if (excess >= kSpill) {
+      spill_.Push(Spilled{excess, e, i, j});
+      return;
+    }
+    const uint32_t point = i * kSide + j;
+    int32_t slot = index_[point];
+    if (slot < 0) {
+      if (used_ == pool_.size()) pool_.emplace_back();
+      slot = static_cast<int32_t>(used_++);
+      pool_[slot].clear();
+      index_[point] = slot;
+      touched_.push_back(point);
+      heap_.push_back({excess, point});
+      std::push_heap(heap_.begin(), heap_.end(), std::greater<>());
+    }
+    pool_[slot].push_back(e);
+  }
+
+  // Precondition: !Empty(). *i, *j: the popped entry's lattice point.
+  JumpEntry Pop(uint32_t* i, uint32_t* j) {
+    --size_;
+    for (;;) {
+      if (cur_ >= 0 && !pool_[cur_].empty()) {
+        const JumpEntry e = pool_[cur_].back();
+        pool_[cur_].pop_back();
+        *i = cur_i_;
+        *j = cur_j_;
+        return e;
+      }
+      if (heap_.empty()) break;
+      std::pop_heap(heap_.begin(), heap_.end(), std::greater<>());
+      const uint32_t point = heap_.back().second;
+      heap_.pop_back();
+      cur_ = index_[point];
+      cur_i_ = point / kSide;
+      cur_j_ = point % kSide;
+    }
+    const Spilled s = spill_.Pop();
+    *i = s.i;
+    *j = s.j;
+    return s.e;
+  }
+
+ private:
+  struct Spilled {
+    uint64_t f;  // excess
+    JumpEntry e;
+    uint32_t i, j;
+  };
+  std::vector<int32_t> index_;  // lattice point -> pool slot, -1 none
+  std::vector<std::vector<JumpEntry>> pool_;
+  std::vector<uint32_t> touched_;
+  size_t used_ = 0;
+  std::vector<std::pair<uint64_t, uint32_t>> heap_;  // (excess, point), min first
+  RadixHeap<Spilled> spill_;
+  int32_t cur_ = -1;
+  uint32_t cur_i_ = 0, cur_j_ = 0;
+  size_t size_ = 0;
+};
+
+}  // namespace khep::planning::internal
