@@ -55,7 +55,9 @@ def trajectories(out_dir, world, seeds, name="trajectory.png"):
             ax.plot(fx, fy, "*", color="gold", ms=9, mec="k", mew=0.5)
         for d in s.get("dropoff_list") or []:
             if d.get("est_x_m") is not None:
-                ax.plot(d["est_x_m"], d["est_y_m"], "x", color="tab:blue", ms=5)
+                ax.plot(d["est_x_m"], d["est_y_m"], "x", color="tab:red", ms=5)
+            if d.get("true_x_m") is not None:
+                ax.plot(d["true_x_m"], d["true_y_m"], "+", color="tab:green", ms=6)
         for k in s.get("kidnaps") or []:
             ax.plot(k["to"][0], k["to"][1], "v", color="tab:purple", ms=7)
         ax.set_title("seed %s" % s["seed"], fontsize=9)
@@ -66,7 +68,8 @@ def trajectories(out_dir, world, seeds, name="trajectory.png"):
     for ax in [a for r in axes for a in r][len(drawn):]:
         ax.axis("off")
     axes[0][0].legend(loc="upper right", fontsize=7)
-    fig.suptitle("%s: estimate (dashed) against truth; nest circle, lamps *, drop-offs x"
+    fig.suptitle("%s: estimate (dashed) against truth; nest circle, lamps *, drop-offs "
+                 "(x where khepd thought, + where the robot was)"
                  % world.name, fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(out_dir, name), dpi=110)
@@ -116,9 +119,9 @@ def nest_error(out_dir, seeds, name="nest_error.png"):
         labels.append(str(s["seed"]))
         errs = [d["true_nest_error_m"] for d in s.get("dropoff_list") or []
                 if d.get("true_nest_error_m") is not None]
-        if errs:
-            ax.plot([i] * len(errs), [1000 * e for e in errs], "o", ms=4, alpha=0.7,
-                    color="tab:red" if max(errs) > metrics.NEST_SUCCESS_M else "tab:blue")
+        for e in errs:
+            ax.plot(i, 1000 * e, "o", ms=4, alpha=0.7,
+                    color="tab:red" if e > metrics.NEST_SUCCESS_M else "tab:blue")
     ax.axhline(1000 * metrics.NEST_SUCCESS_M, color="k", lw=0.8, ls="--")
     ax.set_xticks(range(len(seeds)))
     ax.set_xticklabels(labels)

@@ -160,12 +160,14 @@ def analyse_seed(run_dir, world, mode, opts):
         for d in summary.get("dropoffs") or []:
             t = d.get("t_s")
             err = None
-            if truth is not None and t is not None:
+            at = truth.at(t + offset_s) if truth is not None and t is not None else None
+            if at is not None:
                 err = metrics.nest_errors([t + offset_s], truth, nest)[0]
             if err is None and d.get("true_nest_error_m") is not None:
                 err = d["true_nest_error_m"]
                 notes.append("drop-off at %.1f s outside the ground truth: khepd's figure used" % t)
             drops.append({"t_s": t, "true_nest_error_m": err,
+                          "true_x_m": at[1] if at else None, "true_y_m": at[2] if at else None,
                           "khepd_true_nest_error_m": d.get("true_nest_error_m"),
                           "est_x_m": d.get("est_x_m"), "est_y_m": d.get("est_y_m")})
         errs = [d["true_nest_error_m"] for d in drops if d["true_nest_error_m"] is not None]
