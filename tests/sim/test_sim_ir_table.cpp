@@ -53,7 +53,8 @@ std::map<int, Row> Rows(const std::string& out) {
 
 void test_ir_table(void** state) {
   (void)state;
-  const std::string out = Run("--ir-table --seed 3");
+  // 100 robots keep it quick under the sanitizers (the figure uses 1000).
+  const std::string out = Run("--ir-table --seed 3 --ir-robots 100");
   std::printf("%s", out.c_str());
   const std::map<int, Row> rows = Rows(out);
   const std::map<int, int> sheet = {{8, 1023}, {10, 1000}, {20, 450}, {30, 275},

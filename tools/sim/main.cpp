@@ -9,7 +9,7 @@ int main(int argc, char** argv) {
   khep::sim::Options o;
   if (auto code = khep::sim::ParseOptions(argc, argv, &o, std::cout, std::cerr)) return *code;
   if (o.ir_table) {
-    khep::sim::PrintIrTable(std::cout, o.seed.value_or(1));
+    khep::sim::PrintIrTable(std::cout, o.seed.value_or(1), o.ir_table_robots);
     return 0;
   }
   return khep::sim::RunSim(o, std::cerr);

@@ -22,8 +22,8 @@ constexpr TableRow kTable[] = {{8, 1023}, {10, 1000}, {20, 450}, {30, 275}, {40,
 
 constexpr int kSensor = 2;            // front left; its twin 3 reads the same
 constexpr double kWallX_m = 1.0;      // the box's +x wall face
-constexpr int kNominalRefreshes = 4000;
-constexpr int kRefreshesPerRobot = 20;
+constexpr int kNominalRefreshes = 2000;
+constexpr int kRefreshesPerRobot = 5;
 
 // An empty 1.0 x 0.8 m box, 10 mm cells, 20 mm walls: the wall faces lie
 // exactly on x = 0, 1.0 and y = 0, 0.8.

@@ -58,6 +58,9 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
   app.add_flag("--ir-table", o->ir_table,
                "Print the IR model's raw values against the hardware sheet's white-wall table "
                "(with --seed) and exit; no world needed");
+  app.add_option("--ir-robots", o->ir_table_robots,
+                 "--ir-table: simulated robots for the spread columns (default 1000)")
+      ->check(CLI::Range(1, 100000));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

@@ -85,6 +85,7 @@ struct Options {
   std::string image_path;
   // Print the IR model against the white-wall table (ir_table.hpp), no run.
   bool ir_table = false;
+  int ir_table_robots = 1000;
 };
 
 // Parse a command line. Returns std::nullopt to go on and run, or the exit
