@@ -98,7 +98,7 @@ std::vector<q16_16_t> BuildNormalTable() {
   acc += 3 * end * end;  // two half segments of a^2 each: 2 * 3 * a^2 / 2
   const uint64_t var_q32 = static_cast<uint64_t>(acc / (3 * kNormalTableSize));
   const uint64_t sd_q16 = khep_isqrt64(var_q32);  // sqrt(var) in Q16
-  for (auto& v : t) v = static_cast<q16_16_t>((static_cast<int64_t>(v) << 16) / static_cast<int64_t>(sd_q16));
+  for (auto& v : t) v = static_cast<q16_16_t>((static_cast<int64_t>(v) * 65536) / static_cast<int64_t>(sd_q16));
   return t;
 }
 
