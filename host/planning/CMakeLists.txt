@@ -5,6 +5,7 @@ add_library(khep_planning STATIC
   costmap.cpp
   astar.cpp
   jump_search.cpp
+  canonical_search.cpp
   smooth.cpp
   tour.cpp)
 add_library(khep::planning ALIAS khep_planning)

@@ -70,6 +70,15 @@ const char* ToString(PlanStatus s) {
   return "?";
 }
 
+const char* ToString(SearchMethod m) {
+  switch (m) {
+    case SearchMethod::kCellByCell: return "cell by cell";
+    case SearchMethod::kJumpPoints: return "jump points";
+    case SearchMethod::kCanonical: return "canonical";
+  }
+  return "?";
+}
+
 double PlanResult::length_cells() const {
   return straight_moves + diagonal_moves * std::sqrt(2.0);
 }
@@ -104,8 +113,16 @@ PlanResult AStar::Plan(const CostGrid& grid, Cell start, Cell goal,
     int found = 0;
     if (r.jump_points) {
       if (options.heuristic_weight == 1.0) {
-        found = exact_jump_.Run(grid, start, goal, &r);
+        const bool canonical =
+            options.pruned == PrunedSearch::kCanonical ||
+            (options.pruned == PrunedSearch::kAuto &&
+             static_cast<double>(grid.jump_stops()) >
+                 kDenseJumpStops * static_cast<double>(grid.passable_cells()));
+        r.method = canonical ? SearchMethod::kCanonical : SearchMethod::kJumpPoints;
+        found = canonical ? canonical_.Run(grid, start, goal, &r)
+                          : exact_jump_.Run(grid, start, goal, &r);
       } else {
+        r.method = SearchMethod::kJumpPoints;
         found = monotone ? JumpSearch(grid, start, goal, options, radix_, &r)
                          : JumpSearch(grid, start, goal, options, heap_, &r);
       }

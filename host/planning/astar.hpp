@@ -60,6 +60,7 @@
 #include <vector>
 
 #include "costmap.hpp"
+#include "internal/canonical_search.hpp"
 #include "internal/jump_search.hpp"
 #include "internal/open_list.hpp"
 
@@ -97,15 +98,29 @@ enum class PlanStatus {
 };
 const char* ToString(PlanStatus s);
 
+// Which symmetry-pruned search Plan may use when moves cost their length
+// alone (see the file comment). kAuto: canonical A* at weight 1 when jump
+// points are dense (CostGrid::jump_stops() > kDenseJumpStops *
+// passable_cells()), else jump point search. Canonical A* needs weight 1;
+// at other weights jump point search is used whatever this says.
+enum class PrunedSearch { kAuto, kJumpPoints, kCanonical };
+constexpr double kDenseJumpStops = 1.0;
+
+// What Plan actually ran.
+enum class SearchMethod { kCellByCell, kJumpPoints, kCanonical };
+const char* ToString(SearchMethod m);
+
 struct AStarOptions {
   // Multiplies the heuristic: 1 optimal, > 1 greedier, 0 Dijkstra. >= 0.
   double heuristic_weight = 1.0;
   // Add the grid's cell costs to the moves (false: pure octile length).
   bool use_cell_costs = true;
-  // Allow jump point search when every move costs its length alone (no cell
-  // costs in use, or CostGrid::costly_cells() == 0). Same path cost, far
-  // fewer expansions; false forces the plain cell-by-cell search.
+  // Allow a symmetry-pruned search (jump point search or canonical A*) when
+  // every move costs its length alone (no cell costs in use, or
+  // CostGrid::costly_cells() == 0). Same path cost, less work; false forces
+  // the plain cell-by-cell search.
   bool jump_points = true;
+  PrunedSearch pruned = PrunedSearch::kAuto;
 };
 
 struct PlanResult {
@@ -118,7 +133,8 @@ struct PlanResult {
   int diagonal_moves = 0;
   size_t expanded = 0;    // nodes taken off the open list and expanded
   size_t pushed = 0;      // open list insertions
-  bool jump_points = false;  // true if jump point search was used
+  bool jump_points = false;  // true if a pruned search (jump points or canonical) was used
+  SearchMethod method = SearchMethod::kCellByCell;
 
   bool ok() const { return status == PlanStatus::kOk; }
   // Euclidean (= octile) length of the cell path, in cells.
@@ -164,6 +180,7 @@ class AStar {
   std::vector<uint64_t> jump_via_record_;
   uint32_t jump_generation_ = 0;
   internal::ExactJumpSearch exact_jump_;  // weight exactly 1
+  internal::CanonicalSearch canonical_;   // weight exactly 1
   internal::RadixOpenList radix_;  // monotone keys (weight <= 1)
   internal::HeapOpenList heap_;    // any keys (weight > 1)
   uint32_t generation_ = 0;

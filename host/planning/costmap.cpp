@@ -52,15 +52,34 @@ void CostGrid::UpdateStopBit(int h, int px, int py) {
   w = stop ? (w | bit) : (w & ~bit);
 }
 
+// Stop bits set for padded cell (px, py) over the four headings (0 for a
+// blocked cell: jump_stops() counts passable cells only).
+int CostGrid::StopCount(int px, int py) const {
+  if (px < 0 || py < 0 || px > width_ + 1 || py > height_ + 1 || !P(px, py)) return 0;
+  int n = 0;
+  for (int h = 0; h < 4; ++h) {
+    const bool row = h == kEast || h == kWest;
+    const int line = row ? py : px, pos = row ? px : py;
+    const int words = row ? row_words() : col_words();
+    n += static_cast<int>(stop_[h][static_cast<size_t>(line) * words + pos / 64] >> (pos & 63) & 1);
+  }
+  return n;
+}
+
 void CostGrid::RebuildBits() {
   const int rw = row_words(), cw = col_words(), pw = width_ + 2, ph = height_ + 2;
   row_bits_.assign(static_cast<size_t>(rw) * ph, 0);
   col_bits_.assign(static_cast<size_t>(cw) * pw, 0);
+  flat_bits_.assign((cells_.size() + 63) / 64 + 1, 0);
+  passable_cells_ = 0;
   for (int py = 0; py < ph; ++py) {
     for (int px = 0; px < pw; ++px) {
       if (!P(px, py)) continue;
+      ++passable_cells_;
       row_bits_[static_cast<size_t>(py) * rw + px / 64] |= uint64_t{1} << (px & 63);
       col_bits_[static_cast<size_t>(px) * cw + py / 64] |= uint64_t{1} << (py & 63);
+      const size_t i = static_cast<size_t>(py) * pw + px;
+      flat_bits_[i / 64] |= uint64_t{1} << (i & 63);
     }
   }
   // Word-parallel stop masks; tail bits are ones (beyond the ring anyway).
@@ -89,6 +108,14 @@ void CostGrid::RebuildBits() {
       }
     }
   }
+  // Stop bits on passable cells: a passable bit is 0 in the ring and tails.
+  jump_stops_ = 0;
+  for (int h = 0; h < 4; ++h) {
+    const std::vector<uint64_t>& bits = h == kEast || h == kWest ? row_bits_ : col_bits_;
+    for (size_t k = 0; k < bits.size(); ++k) {
+      jump_stops_ += static_cast<size_t>(__builtin_popcountll(stop_[h][k] & bits[k]));
+    }
+  }
 }
 
 void CostGrid::set(int ix, int iy, uint8_t v) {
@@ -97,22 +124,37 @@ void CostGrid::set(int ix, int iy, uint8_t v) {
   costly_cells_ -= cell > 0 && cell < kInflated;
   costly_cells_ += v > 0 && v < kInflated;
   const bool was = cell < kInflated, now = v < kInflated;
-  cell = v;
-  if (was == now) return;
+  if (was == now) {
+    cell = v;
+    return;
+  }
   const int px = ix + 1, py = iy + 1;
-  uint64_t& rw = row_bits_[static_cast<size_t>(py) * row_words() + px / 64];
-  uint64_t& cw = col_bits_[static_cast<size_t>(px) * col_words() + py / 64];
-  const uint64_t rb = uint64_t{1} << (px & 63), cb = uint64_t{1} << (py & 63);
-  rw = now ? (rw | rb) : (rw & ~rb);
-  cw = now ? (cw | cb) : (cw & ~cb);
   // Every stop bit that reads this cell: itself, and its neighbours in the
   // lines beside it (as the side cell, or as the cell behind a side cell).
+  // Their counts leave jump_stops_ before the change and re-enter after.
+  for (int d = -1; d <= 1; ++d) {
+    for (int e = -1; e <= 1; ++e) jump_stops_ -= static_cast<size_t>(StopCount(px + d, py + e));
+  }
+  cell = v;
+  passable_cells_ = now ? passable_cells_ + 1 : passable_cells_ - 1;
+  uint64_t& rw = row_bits_[static_cast<size_t>(py) * row_words() + px / 64];
+  uint64_t& cw = col_bits_[static_cast<size_t>(px) * col_words() + py / 64];
+  const size_t fi = static_cast<size_t>(Index(ix, iy));
+  uint64_t& fw = flat_bits_[fi / 64];
+  const uint64_t rb = uint64_t{1} << (px & 63), cb = uint64_t{1} << (py & 63);
+  const uint64_t fb = uint64_t{1} << (fi & 63);
+  rw = now ? (rw | rb) : (rw & ~rb);
+  cw = now ? (cw | cb) : (cw & ~cb);
+  fw = now ? (fw | fb) : (fw & ~fb);
   for (int d = -1; d <= 1; ++d) {
     for (int e = -1; e <= 1; ++e) {
       const int x = px + d, y = py + e;
       if (x < 0 || y < 0 || x > width_ + 1 || y > height_ + 1) continue;
       for (int h = 0; h < 4; ++h) UpdateStopBit(h, x, y);
     }
+  }
+  for (int d = -1; d <= 1; ++d) {
+    for (int e = -1; e <= 1; ++e) jump_stops_ += static_cast<size_t>(StopCount(px + d, py + e));
   }
 }
 

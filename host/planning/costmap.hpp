@@ -120,9 +120,20 @@ class CostGrid {
   // and height + 1 (columns 0 and width + 1) are all ones.
   enum Heading { kEast = 0, kWest = 1, kNorth = 2, kSouth = 3 };
   const uint64_t* stop_bits(Heading h) const { return stop_[h].data(); }
+  // Passability as one flat bitset over the padded storage: bit i is 1 when
+  // padded cell i (Index()) is below kInflated. One spare word at the end,
+  // so 64-bit loads at any byte of the set stay inside it.
+  const uint64_t* flat_bits() const { return flat_bits_.data(); }
   // Passable cells with a cost above 0. When 0, every move costs its length
   // alone and the planner may use jump point search.
   size_t costly_cells() const { return costly_cells_; }
+  // Passable cells, and how many (passable cell, heading) pairs have their
+  // stop bit set. jump_stops() / passable_cells() is the density of jump
+  // points (0 on an open floor, 0.43 on 5-cell corridors, 1.36 on 25 %
+  // random obstacles): the planner's cheap measure for choosing between
+  // jump point search and canonical A* (astar.hpp).
+  size_t passable_cells() const { return passable_cells_; }
+  size_t jump_stops() const { return jump_stops_; }
 
   // Replace every cell at once (width * height values, row 0 = bottom);
   // faster than set() cell by cell. Ignored if the size is wrong.
@@ -137,12 +148,16 @@ class CostGrid {
     return cells_[static_cast<size_t>(py) * stride() + px] < kInflated;
   }
   void UpdateStopBit(int h, int px, int py);
+  int StopCount(int px, int py) const;  // stop bits of a passable padded cell
   void RebuildBits();
 
+  std::vector<uint64_t> flat_bits_;
   std::vector<uint64_t> row_bits_;
   std::vector<uint64_t> col_bits_;
   std::vector<uint64_t> stop_[4];
   size_t costly_cells_ = 0;
+  size_t passable_cells_ = 0;
+  size_t jump_stops_ = 0;
 };
 
 // What unknown map cells become.

@@ -82,79 +82,85 @@ class LatticeOpenList {
   static constexpr uint64_t kSpill = kSide * (kU < kV ? kU : kV);
 
   void Clear() {
-    if (index_.empty()) index_.assign(static_cast<size_t>(kSide) * kSide, -1);
-    for (uint32_t p : touched_) index_[p] = -1;
+    if (head_.empty()) head_.assign(static_cast<size_t>(kSide) * kSide, kNone);
+    for (uint32_t p : touched_) head_[p] = kNone;
     touched_.clear();
-    used_ = 0;
+    nodes_.clear();
     heap_.clear();
     spill_.Clear();
-    cur_ = -1;
-    size_ = 0;
+    cur_ = kNone;
+    cur_head_ = kNone;
   }
-  bool Empty() const { return size_ == 0; }
+  bool Empty() const { return cur_head_ == kNone && heap_.empty() && spill_.Empty(); }
 
   // Push at lattice point (i, j), i.e. f excess i U + j V.
   void Push(uint32_t i, uint32_t j, JumpEntry e) {
-    ++size_;
     const uint64_t excess = i * kU + j * kV;
     if (excess >= kSpill) {
       spill_.Push(Spilled{excess, e, i, j});
       return;
     }
     const uint32_t point = i * kSide + j;
-    int32_t slot = index_[point];
-    if (slot < 0) {
-      if (used_ == pool_.size()) pool_.emplace_back();
-      slot = static_cast<int32_t>(used_++);
-      pool_[slot].clear();
-      index_[point] = slot;
+    const uint32_t node = static_cast<uint32_t>(nodes_.size());
+    if (point == cur_) {  // the point being popped: its list is cur_head_
+      nodes_.push_back(Node{e, cur_head_});
+      cur_head_ = node;
+      return;
+    }
+    uint32_t& head = head_[point];
+    if (head == kNone) {  // first entry at this point: schedule it
       touched_.push_back(point);
       heap_.push_back({excess, point});
       std::push_heap(heap_.begin(), heap_.end(), std::greater<>());
     }
-    pool_[slot].push_back(e);
+    nodes_.push_back(Node{e, head});
+    head = node;
   }
 
   // Precondition: !Empty(). *i, *j: the popped entry's lattice point.
   JumpEntry Pop(uint32_t* i, uint32_t* j) {
-    --size_;
-    for (;;) {
-      if (cur_ >= 0 && !pool_[cur_].empty()) {
-        const JumpEntry e = pool_[cur_].back();
-        pool_[cur_].pop_back();
-        *i = cur_i_;
-        *j = cur_j_;
-        return e;
+    if (cur_head_ == kNone) {
+      if (heap_.empty()) {
+        const Spilled s = spill_.Pop();
+        *i = s.i;
+        *j = s.j;
+        return s.e;
       }
-      if (heap_.empty()) break;
       std::pop_heap(heap_.begin(), heap_.end(), std::greater<>());
-      const uint32_t point = heap_.back().second;
+      cur_ = heap_.back().second;
       heap_.pop_back();
-      cur_ = index_[point];
-      cur_i_ = point / kSide;
-      cur_j_ = point % kSide;
+      cur_head_ = head_[cur_];
+      cur_i_ = cur_ / kSide;
+      cur_j_ = cur_ % kSide;
     }
-    const Spilled s = spill_.Pop();
-    *i = s.i;
-    *j = s.j;
-    return s.e;
+    const Node& n = nodes_[cur_head_];
+    cur_head_ = n.next;
+    *i = cur_i_;
+    *j = cur_j_;
+    return n.e;
   }
 
  private:
+  static constexpr uint32_t kNone = 0xffffffffu;
+  struct Node {
+    JumpEntry e;
+    uint32_t next;  // next older entry at the same point, kNone at the end
+  };
   struct Spilled {
     uint64_t f;  // excess
     JumpEntry e;
     uint32_t i, j;
   };
-  std::vector<int32_t> index_;  // lattice point -> pool slot, -1 none
-  std::vector<std::vector<JumpEntry>> pool_;
+  // Per lattice point, its newest entry (LIFO lists threaded through
+  // nodes_, which only grows during a query). head_ of a point already
+  // popped is stale, so the point being popped keeps its list in cur_head_.
+  std::vector<uint32_t> head_;
+  std::vector<Node> nodes_;
   std::vector<uint32_t> touched_;
-  size_t used_ = 0;
   std::vector<std::pair<uint64_t, uint32_t>> heap_;  // (excess, point), min first
   RadixHeap<Spilled> spill_;
-  int32_t cur_ = -1;
+  uint32_t cur_ = kNone, cur_head_ = kNone;
   uint32_t cur_i_ = 0, cur_j_ = 0;
-  size_t size_ = 0;
 };
 
 }  // namespace khep::planning::internal

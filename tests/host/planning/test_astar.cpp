@@ -1,4 +1,5 @@
-// A* and jump point search against textbook Dijkstra on many seeded random
+// A* cell by cell, jump point search and canonical A* (each forced, and the
+// automatic choice) against textbook Dijkstra on many seeded random
 // grids: optimal cost (integer model and real octile length), valid paths
 // (no blocked cell, no corner cut), admissible heuristic, and every status.
 #include <algorithm>
@@ -25,6 +26,25 @@ using khep::planning::testing::DijkstraLength;
 using khep::planning::testing::PathFault;
 using khep::planning::testing::RandomGrid;
 
+// The searches Plan can run, forced one by one (plus the automatic choice).
+struct Search {
+  const char* name;
+  bool jump_points;
+  PrunedSearch pruned;
+};
+constexpr Search kSearches[] = {
+    {"cell by cell", false, PrunedSearch::kAuto},
+    {"jump points", true, PrunedSearch::kJumpPoints},
+    {"canonical", true, PrunedSearch::kCanonical},
+    {"auto", true, PrunedSearch::kAuto},
+};
+AStarOptions OptionsFor(const Search& s) {
+  AStarOptions o;
+  o.jump_points = s.jump_points;
+  o.pruned = s.pruned;
+  return o;
+}
+
 Cell RandomFreeCell(std::mt19937& rng, const CostGrid& g) {
   std::uniform_int_distribution<int> ux(0, g.width() - 1), uy(0, g.height() - 1);
   for (;;) {
@@ -50,9 +70,19 @@ void CheckOptimal(AStar& planner, const CostGrid& g, Cell s, Cell t, const AStar
     fail_msg("grid %d: (%d,%d)->(%d,%d): %s", grid_no, s.x, s.y, t.x, t.y, ToString(r.status));
   }
   const bool costs = opt.use_cell_costs;
-  // Jump point search must not have fallen back to the cell-by-cell search.
+  // A pruned search must not have fallen back to the cell-by-cell search,
+  // and a forced one must be the one that ran.
   const bool jump_expected = opt.jump_points && (!costs || g.costly_cells() == 0);
   if (r.jump_points != jump_expected) fail_msg("grid %d: jump_points %d", grid_no, r.jump_points);
+  if (jump_expected && opt.heuristic_weight == 1.0 && opt.pruned != PrunedSearch::kAuto) {
+    const SearchMethod want_method = opt.pruned == PrunedSearch::kCanonical
+                                         ? SearchMethod::kCanonical
+                                         : SearchMethod::kJumpPoints;
+    if (r.method != want_method) fail_msg("grid %d: ran %s", grid_no, ToString(r.method));
+  }
+  if (!jump_expected && r.method != SearchMethod::kCellByCell) {
+    fail_msg("grid %d: ran %s", grid_no, ToString(r.method));
+  }
   const char* fault = PathFault(g, r, s, t, costs);
   if (*fault) fail_msg("grid %d jps=%d: %s", grid_no, r.jump_points, fault);
   if (r.cost != want) {
@@ -62,8 +92,7 @@ void CheckOptimal(AStar& planner, const CostGrid& g, Cell s, Cell t, const AStar
   }
 }
 
-// Uniform-cost grids: A* cell by cell and jump point search both return the
-// Dijkstra optimum, on 300 grids of 5..60 cells a side and 0..45 % blocked.
+// Uniform-cost grids: every search returns the Dijkstra optimum, on 300 grids of 5..60 cells a side and 0..45 % blocked.
 void test_optimal_vs_dijkstra_uniform(void** state) {
   (void)state;
   std::mt19937 rng(20240611);
@@ -77,10 +106,8 @@ void test_optimal_vs_dijkstra_uniform(void** state) {
     const auto dist = DijkstraAll(g, s, false, false);
     for (int q = 0; q < 4; ++q) {
       const Cell t = RandomFreeCell(rng, g);
-      for (const bool jump : {false, true}) {
-        AStarOptions opt;
-        opt.jump_points = jump;
-        CheckOptimal(planner, g, s, t, opt, dist, n);
+      for (const Search& search : kSearches) {
+        CheckOptimal(planner, g, s, t, OptionsFor(search), dist, n);
       }
     }
   }
@@ -108,10 +135,41 @@ void test_optimal_vs_dijkstra_structured(void** state) {
     const auto dist = DijkstraAll(g, s, false, false);
     for (int q = 0; q < 6; ++q) {
       const Cell t = RandomFreeCell(rng, g);
-      for (const bool jump : {false, true}) {
-        AStarOptions opt;
-        opt.jump_points = jump;
-        CheckOptimal(planner, g, s, t, opt, dist, n);
+      for (const Search& search : kSearches) {
+        CheckOptimal(planner, g, s, t, OptionsFor(search), dist, n);
+      }
+    }
+  }
+}
+
+// A serpentine: the path is many times the octile distance, so f grows far
+// past the lattice buckets (lattice_queue.hpp kSpill) and the searches run
+// on their spill heaps; still the Dijkstra optimum.
+void test_optimal_long_detours(void** state) {
+  (void)state;
+  std::mt19937 rng(77);
+  AStar planner;
+  for (int n = 0; n < 6; ++n) {
+    const int w = 150 + static_cast<int>(rng() % 60), h = 60 + static_cast<int>(rng() % 40);
+    CostGrid g(w, h, 0.01);
+    // Walls every 3rd row, open at alternating ends, a few random holes.
+    for (int y = 2; y < h; y += 3) {
+      const bool open_right = (y / 3) % 2 == 0;
+      for (int x = 0; x < w; ++x) {
+        if (open_right ? x < w - 2 : x > 1) g.set(x, y, kLethal);
+      }
+      if (n % 2 == 1) g.set(static_cast<int>(rng() % w), y, 0);
+    }
+    for (int k = 0; k < w * h / 20; ++k) {  // clutter, as on a random map
+      const int x = static_cast<int>(rng() % w), y = static_cast<int>(rng() % h);
+      if (y % 3 != 2) g.set(x, y, kLethal);
+    }
+    const Cell s = RandomFreeCell(rng, g);
+    const auto dist = DijkstraAll(g, s, false, false);
+    for (int q = 0; q < 4; ++q) {
+      const Cell t = RandomFreeCell(rng, g);
+      for (const Search& search : kSearches) {
+        CheckOptimal(planner, g, s, t, OptionsFor(search), dist, n);
       }
     }
   }
@@ -131,9 +189,11 @@ void test_optimal_vs_dijkstra_with_costs(void** state) {
     for (int q = 0; q < 4; ++q) {
       const Cell t = RandomFreeCell(rng, g);
       CheckOptimal(planner, g, s, t, AStarOptions{}, dist, n);
-      AStarOptions len_only;  // ignoring the costs gives the shortest path
-      len_only.use_cell_costs = false;
-      CheckOptimal(planner, g, s, t, len_only, dist_len, n);
+      for (const Search& search : kSearches) {  // ignoring the costs: shortest path
+        AStarOptions len_only = OptionsFor(search);
+        len_only.use_cell_costs = false;
+        CheckOptimal(planner, g, s, t, len_only, dist_len, n);
+      }
     }
   }
 }
@@ -150,17 +210,15 @@ void test_true_octile_length(void** state) {
     const CostGrid g = RandomGrid(rng, side, side, 0.25, false);
     const Cell s = RandomFreeCell(rng, g), t = RandomFreeCell(rng, g);
     const double want = DijkstraLength(g, s, t);
-    for (const bool jump : {false, true}) {
-      AStarOptions opt;
-      opt.jump_points = jump;
-      const PlanResult r = planner.Plan(g, s, t, opt);
+    for (const Search& search : kSearches) {
+      const PlanResult r = planner.Plan(g, s, t, OptionsFor(search));
       if (want < 0) {
         assert_int_equal(static_cast<int>(r.status), static_cast<int>(PlanStatus::kUnreachable));
         continue;
       }
       assert_true(r.ok());
       if (std::fabs(r.length_cells() - want) > 1e-9 * want) {
-        fail_msg("grid %d jps=%d: length %.12f, Dijkstra %.12f", n, jump, r.length_cells(),
+        fail_msg("grid %d %s: length %.12f, Dijkstra %.12f", n, search.name, r.length_cells(),
                  want);
       }
     }
@@ -171,9 +229,8 @@ void test_true_octile_length(void** state) {
 void test_no_corner_cutting(void** state) {
   (void)state;
   AStar planner;
-  for (const bool jump : {false, true}) {
-    AStarOptions opt;
-    opt.jump_points = jump;
+  for (const Search& search : kSearches) {
+    const AStarOptions opt = OptionsFor(search);
     // . #      (1,1) is free, but (0,1) and (1,0) block the diagonal
     // # .      from (0,0): the goal is unreachable.
     CostGrid g(2, 2, 0.01);
@@ -271,19 +328,19 @@ void test_statuses(void** state) {
   assert_int_equal(status({0, 0}, {3, 3}), static_cast<int>(PlanStatus::kGoalBlocked));
   // A wall splits the grid: unreachable, from either side, either search.
   for (int y = 0; y < 6; ++y) g.set(6, y, kLethal);
-  for (const bool jump : {false, true}) {
-    AStarOptions opt;
-    opt.jump_points = jump;
-    const PlanResult r = planner.Plan(g, {0, 0}, {9, 5}, opt);
+  for (const Search& search : kSearches) {
+    const PlanResult r = planner.Plan(g, {0, 0}, {9, 5}, OptionsFor(search));
     assert_int_equal(static_cast<int>(r.status), static_cast<int>(PlanStatus::kUnreachable));
     assert_true(r.cells.empty());
     assert_true(r.expanded > 0);
   }
   // Start == goal: one cell, cost 0.
-  const PlanResult same = planner.Plan(g, {1, 1}, {1, 1});
-  assert_true(same.ok());
-  assert_int_equal(same.cells.size(), 1);
-  assert_int_equal(same.cost, 0);
+  for (const Search& search : kSearches) {
+    const PlanResult same = planner.Plan(g, {1, 1}, {1, 1}, OptionsFor(search));
+    assert_true(same.ok());
+    assert_int_equal(same.cells.size(), 1);
+    assert_int_equal(same.cost, 0);
+  }
   // Too large.
   CostGrid big(2049, 1025, 0.01);
   assert_int_equal(static_cast<int>(planner.Plan(big, {0, 0}, {1, 1}).status),
@@ -299,8 +356,7 @@ void test_repeated_queries_reuse_memory(void** state) {
   AStar reused;
   for (int q = 0; q < 4500; ++q) {
     const Cell s = RandomFreeCell(rng, g), t = RandomFreeCell(rng, g);
-    AStarOptions opt;
-    opt.jump_points = q % 3 != 0;
+    const AStarOptions opt = OptionsFor(kSearches[q % 4]);
     const PlanResult a = reused.Plan(g, s, t, opt);
     if (q % 97 == 0 || q > 4080) {
       AStar fresh;
@@ -336,6 +392,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_optimal_vs_dijkstra_uniform),
       cmocka_unit_test(test_optimal_vs_dijkstra_structured),
+      cmocka_unit_test(test_optimal_long_detours),
       cmocka_unit_test(test_optimal_vs_dijkstra_with_costs),
       cmocka_unit_test(test_true_octile_length),
       cmocka_unit_test(test_no_corner_cutting),

@@ -257,6 +257,32 @@ void test_bitsets_incremental_equals_bulk(void** state) {
     CostGrid bulk(w, h, 0.01);
     bulk.Assign(values);
     assert_int_equal(inc.costly_cells(), bulk.costly_cells());
+    assert_int_equal(inc.passable_cells(), bulk.passable_cells());
+    assert_int_equal(inc.jump_stops(), bulk.jump_stops());
+    for (size_t i = 0; i < (inc.padded_size() + 63) / 64 + 1; ++i) {
+      assert_int_equal(inc.flat_bits()[i], bulk.flat_bits()[i]);
+    }
+    {  // the counts and the flat bitset mean what costmap.hpp says
+      size_t passable = 0, stops = 0;
+      for (int py = 0; py < h + 2; ++py) {
+        for (int px = 0; px < w + 2; ++px) {
+          const bool p = bulk.at(px - 1, py - 1) < kInflated;
+          const size_t i = static_cast<size_t>(py) * (w + 2) + px;
+          assert_int_equal((bulk.flat_bits()[i / 64] >> (i & 63)) & 1, p);
+          if (!p) continue;
+          ++passable;
+          for (int hd = 0; hd < 4; ++hd) {
+            const bool row = hd < 2;
+            const size_t words = row ? bulk.row_words() : bulk.col_words();
+            const int line = row ? py : px, pos = row ? px : py;
+            const uint64_t* bits = bulk.stop_bits(static_cast<CostGrid::Heading>(hd));
+            stops += (bits[line * words + pos / 64] >> (pos & 63)) & 1;
+          }
+        }
+      }
+      assert_int_equal(bulk.passable_cells(), passable);
+      assert_int_equal(bulk.jump_stops(), stops);
+    }
     const size_t row_n = static_cast<size_t>(inc.row_words()) * (h + 2);
     const size_t col_n = static_cast<size_t>(inc.col_words()) * (w + 2);
     for (size_t i = 0; i < row_n; ++i) {

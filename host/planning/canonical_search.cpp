@@ -1,0 +1,287 @@
+// Canonical A* (internal/canonical_search.hpp): A* cell by cell with the
+// jump point search's neighbour pruning (Sturtevant and Rabin, "Canonical
+// Orderings on Grids", IJCAI 2016) but no jumping. Every cell is a node; a
+// node's successors are the natural and forced neighbours of its arrival
+// direction (astar.hpp's JPS rules, no corner cutting). On 25 % random
+// obstacles jump points are so dense (jump_stops() / passable_cells() about
+// 1.4) that jump scans mostly stop after a cell or two, and this search,
+// whose expansion is a few table lookups, is faster than jump point search
+// although it expands three times the nodes (astar-random: 336 k against
+// 115 k; khep-bench astar and README.md give the times).
+//
+// Per expansion:
+//  - 3 x 3 passability and closed masks from flat bitsets (CostGrid's
+//    flat_bits(), the closed bits here): three unaligned 64-bit loads each.
+//  - successors = kCanon[arrival][passability] & ~closed: one table lookup
+//    for the pruning, corner cutting and blocked cells together.
+//  - the bucket of each successor from a class table: with the octile
+//    heuristic a move's reduced cost is one of six lattice steps
+//    (lattice_queue.hpp), fixed by the move and where the cell lies
+//    relative to the goal (which side of the goal's row, column and
+//    diagonals). The six target buckets of the current lattice point are
+//    looked up once per point, so a push is an append to a linked list.
+// Nothing per cell but a closed bit and the arrival move (1 byte, written
+// when the cell is closed); the path is read back through the arrival moves.
+#include "internal/canonical_search.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+
+#include "astar.hpp"
+
+namespace khep::planning::internal {
+
+namespace {
+
+constexpr uint32_t kNone = 0xffffffffu;
+constexpr uint32_t kIndexMask = 0x0fffffffu;
+constexpr uint64_t kU = LatticeOpenList::kU, kV = LatticeOpenList::kV;
+constexpr uint32_t kSide = LatticeOpenList::kSide;
+constexpr uint64_t kSpill = LatticeOpenList::kSpill;
+
+// Neighbour code of the move (dx, dy): (dy + 1) * 3 + dx + 1; 4 = none (the
+// start, expanded in every direction). Bit k of a 3 x 3 mask is the cell at
+// that code.
+constexpr int CodeDx(int k) { return k % 3 - 1; }
+constexpr int CodeDy(int k) { return k / 3 - 1; }
+constexpr unsigned CodeBit(int dx, int dy) { return 1u << ((dy + 1) * 3 + dx + 1); }
+
+// The six reduced-cost steps (i, j) of lattice_queue.hpp.
+constexpr int kStepI[6] = {0, 1, 0, 1, 2, 2};
+constexpr int kStepJ[6] = {0, 0, 1, 1, 1, 2};
+
+// Where a cell lies relative to the goal, as far as the reduced costs of its
+// moves depend on it: the signs of x - gx and y - gy, and |x - gx| - |y - gy|
+// clamped to -2..2 (h is linear in the cell within each such region and
+// every move changes the clamped difference by at most 2).
+inline int RegionOf(int rx, int ry) {
+  const int sx = (rx > 0) - (rx < 0) + 1, sy = (ry > 0) - (ry < 0) + 1;
+  const int e = std::clamp(std::abs(rx) - std::abs(ry), -2, 2);
+  return sx + 3 * sy + 9 * (e + 2);
+}
+constexpr int kRegions = 45;
+
+struct Tables {
+  // successors[arrival code][3 x 3 passability] -> successor mask.
+  uint16_t successors[9][512];
+  // step[region][move code] -> index into kStepI / kStepJ.
+  uint8_t step[kRegions][9];
+
+  Tables() {
+    for (int m = 0; m < 512; ++m) {
+      auto p = [m](int dx, int dy) { return (m >> ((dy + 1) * 3 + dx + 1)) & 1; };
+      unsigned allowed = 0;  // moves into passable cells, no corner cut
+      for (int k = 0; k < 9; ++k) {
+        const int dx = CodeDx(k), dy = CodeDy(k);
+        if (k == 4 || !p(dx, dy)) continue;
+        if (dx != 0 && dy != 0 && !(p(dx, 0) && p(0, dy))) continue;
+        allowed |= 1u << k;
+      }
+      for (int a = 0; a < 9; ++a) {
+        const int dx = CodeDx(a), dy = CodeDy(a);
+        unsigned want = 0;
+        if (a == 4) {
+          want = 0x1ef;  // the start: everything
+        } else if (dx != 0 && dy != 0) {  // diagonal: its two straights and itself
+          want = CodeBit(dx, 0) | CodeBit(0, dy) | CodeBit(dx, dy);
+        } else if (dx != 0) {  // straight on, plus forced sides
+          want = CodeBit(dx, 0);
+          for (int s = -1; s <= 1; s += 2) {
+            if (!p(-dx, s) && p(0, s)) want |= CodeBit(0, s) | CodeBit(dx, s);
+          }
+        } else {
+          want = CodeBit(0, dy);
+          for (int s = -1; s <= 1; s += 2) {
+            if (!p(s, -dy) && p(s, 0)) want |= CodeBit(s, 0) | CodeBit(s, dy);
+          }
+        }
+        successors[a][m] = static_cast<uint16_t>(want & allowed);
+      }
+    }
+    // Reduced costs from the octile formula on cells around a goal at the
+    // origin; every region occurs within 6 cells of it.
+    const auto h = [](int64_t ax, int64_t ay) {
+      const int64_t mn = std::min(ax, ay), mx = std::max(ax, ay);
+      return static_cast<int64_t>(kStraightCost) * (mx - mn) +
+             static_cast<int64_t>(kDiagonalCost) * mn;
+    };
+    std::memset(step, 0, sizeof step);
+    for (int rx = -6; rx <= 6; ++rx) {
+      for (int ry = -6; ry <= 6; ++ry) {
+        for (int k = 0; k < 9; ++k) {
+          if (k == 4) continue;
+          const int dx = CodeDx(k), dy = CodeDy(k);
+          const int64_t cost = dx != 0 && dy != 0 ? kDiagonalCost : kStraightCost;
+          const int64_t reduced = cost + h(std::abs(rx + dx), std::abs(ry + dy)) -
+                                  h(std::abs(rx), std::abs(ry));
+          for (int q = 0; q < 6; ++q) {
+            if (reduced == static_cast<int64_t>(kStepI[q] * kU + kStepJ[q] * kV)) {
+              step[RegionOf(rx, ry)][k] = static_cast<uint8_t>(q);
+            }
+          }
+        }
+      }
+    }
+  }
+};
+
+const Tables& GetTables() {
+  static const Tables tables;
+  return tables;
+}
+
+// Bits p .. p + 2 of a bitset, by one unaligned load (the sets have a spare
+// word at the end).
+inline unsigned Bits3(const uint8_t* set, uint32_t p) {
+  uint64_t w;
+  std::memcpy(&w, set + (p >> 3), sizeof w);
+  return static_cast<unsigned>(w >> (p & 7)) & 7;
+}
+
+}  // namespace
+
+int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult* r) {
+  const Tables& tables = GetTables();
+  const int stride = grid.stride();
+  const size_t n = grid.padded_size();
+  closed_.assign((n + 63) / 64 + 1, 0);
+  if (arrival_.size() != n) arrival_.assign(n, 0);
+  if (head_.empty()) head_.assign(static_cast<size_t>(kSide) * kSide, kNone);
+  for (uint32_t p : touched_) head_[p] = kNone;
+  touched_.clear();
+  nodes_.clear();
+  heap_.clear();
+  spill_.Clear();
+
+  const uint8_t* pass = reinterpret_cast<const uint8_t*>(grid.flat_bits());
+  const uint8_t* closed_bytes = reinterpret_cast<const uint8_t*>(closed_.data());
+  const int gx = goal.x + 1, gy = goal.y + 1;
+  const uint32_t goal_index = static_cast<uint32_t>(grid.Index(goal.x, goal.y));
+  const uint32_t start_index = static_cast<uint32_t>(grid.Index(start.x, start.y));
+  int offset[9];
+  for (int k = 0; k < 9; ++k) offset[k] = CodeDy(k) * stride + CodeDx(k);
+  // y = index / stride by multiply and shift (exact for AStar's grid sizes).
+  const uint64_t inv_stride = (uint64_t{1} << 42) / static_cast<uint64_t>(stride) + 1;
+
+  // The lattice point being popped and where its successors go: target[q]
+  // is the list head of point + step q, or nullptr when that point spills.
+  uint32_t cur_i = 0, cur_j = 0, cur_head = kNone;
+  bool spilling = false;
+  uint32_t* target[6];
+  uint32_t target_point[6];
+  uint64_t target_excess[6];
+  auto retarget = [&]() {
+    for (int q = 0; q < 6; ++q) {
+      const uint32_t i = cur_i + kStepI[q], j = cur_j + kStepJ[q];
+      target_excess[q] = i * kU + j * kV;
+      target_point[q] = i * kSide + j;
+      if (spilling || target_excess[q] >= kSpill) {
+        target[q] = nullptr;
+      } else {
+        target[q] = q == 0 ? &cur_head : &head_[target_point[q]];
+      }
+    }
+  };
+  auto push = [&](int q, uint32_t entry) {
+    uint32_t* head = target[q];
+    if (head == nullptr) {
+      spill_.Push(Spilled{target_excess[q], entry, cur_i + kStepI[q], cur_j + kStepJ[q]});
+      return;
+    }
+    if (q != 0 && *head == kNone) {  // first entry at a later point: schedule it
+      touched_.push_back(target_point[q]);
+      heap_.push_back({target_excess[q], target_point[q]});
+      std::push_heap(heap_.begin(), heap_.end(), std::greater<>());
+    }
+    nodes_.push_back(Node{entry, *head});
+    *head = static_cast<uint32_t>(nodes_.size() - 1);
+  };
+
+  retarget();
+  push(0, start_index | 4u << 28);
+  size_t pushed = 1;
+  for (;;) {
+    uint32_t entry;
+    if (cur_head != kNone) {
+      const Node node = nodes_[cur_head];
+      cur_head = node.next;
+      entry = node.entry;
+    } else if (!heap_.empty()) {
+      std::pop_heap(heap_.begin(), heap_.end(), std::greater<>());
+      const uint32_t point = heap_.back().second;
+      heap_.pop_back();
+      cur_i = point / kSide;
+      cur_j = point % kSide;
+      cur_head = head_[point];
+      retarget();
+      continue;
+    } else if (!spill_.Empty()) {  // past the lattice: every pop re-targets
+      const Spilled s = spill_.Pop();
+      spilling = true;
+      cur_i = s.i;
+      cur_j = s.j;
+      retarget();
+      entry = s.entry;
+    } else {
+      r->pushed = pushed;
+      return 0;
+    }
+    const uint32_t index = entry & kIndexMask;
+    uint64_t& word = closed_[index >> 6];
+    const uint64_t bit = uint64_t{1} << (index & 63);
+    if (word & bit) continue;  // stale duplicate
+    word |= bit;
+    const uint32_t arrival = entry >> 28;
+    arrival_[index] = static_cast<uint8_t>(arrival);
+    ++r->expanded;
+    if (index == goal_index) break;
+    const int y = static_cast<int>((index * inv_stride) >> 42);
+    const int x = static_cast<int>(index) - y * stride;
+    const uint8_t* step = tables.step[RegionOf(x - gx, y - gy)];
+    const uint32_t below = index - static_cast<uint32_t>(stride) - 1;
+    const unsigned pass9 = Bits3(pass, below) | Bits3(pass, index - 1) << 3 |
+                           Bits3(pass, index + static_cast<uint32_t>(stride) - 1) << 6;
+    const unsigned closed9 = Bits3(closed_bytes, below) | Bits3(closed_bytes, index - 1) << 3 |
+                             Bits3(closed_bytes, index + static_cast<uint32_t>(stride) - 1) << 6;
+    unsigned next = tables.successors[arrival][pass9] & ~closed9;
+    while (next != 0) {
+      const int k = __builtin_ctz(next);
+      next &= next - 1;
+      push(step[k], (index + static_cast<uint32_t>(offset[k])) | static_cast<uint32_t>(k) << 28);
+      ++pushed;
+    }
+  }
+  r->pushed = pushed;
+
+  // g(goal) = f(goal) = h(start) + the lattice excess; the path walks the
+  // arrival moves back. The counts must give that cost (a bug guard).
+  {
+    const int ax = std::abs(start.x + 1 - gx), ay = std::abs(start.y + 1 - gy);
+    r->cost = kStraightCost * static_cast<uint64_t>(std::max(ax, ay) - std::min(ax, ay)) +
+              kDiagonalCost * static_cast<uint64_t>(std::min(ax, ay)) + cur_i * kU + cur_j * kV;
+  }
+  std::vector<Cell>& out = r->cells;
+  out.clear();
+  int straight = 0, diagonal = 0;
+  uint32_t i = goal_index;
+  for (;;) {
+    const int y = static_cast<int>((i * inv_stride) >> 42);
+    out.push_back(Cell{static_cast<int>(i) - y * stride - 1, y - 1});
+    if (i == start_index) break;
+    const int k = arrival_[i];
+    if (k == 4 || out.size() > n) return -1;
+    (CodeDx(k) != 0 && CodeDy(k) != 0 ? diagonal : straight)++;
+    i = static_cast<uint32_t>(static_cast<int>(i) - offset[k]);
+    if (!(closed_[i >> 6] >> (i & 63) & 1)) return -1;
+  }
+  std::reverse(out.begin(), out.end());
+  r->straight_moves = straight;
+  r->diagonal_moves = diagonal;
+  const uint64_t cost = static_cast<uint64_t>(straight) * kStraightCost +
+                        static_cast<uint64_t>(diagonal) * kDiagonalCost;
+  return cost == r->cost ? 1 : -1;
+}
+
+}  // namespace khep::planning::internal
