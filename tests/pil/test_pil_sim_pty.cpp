@@ -375,7 +375,7 @@ void test_khepd_drives_the_downloaded_image(void** state) {
   std::string out;
   assert_int_equal(Flash(s.sim.link(), {}, &out), 0);
   const std::string dir = TmpPath("khepd");
-  assert_int_equal(RunTool({g_khepd, "run", "--port", s.sim.link(), "--duration", "5s", "--out",
+  assert_int_equal(RunTool({g_khepd, "run", "--port", s.sim.link(), "--duration", "2s", "--out",
                             dir, "--status", "off"},
                            60, &out),
                    0);
@@ -396,9 +396,9 @@ void test_khepd_drives_the_downloaded_image(void** state) {
     y1 = y;
   }
   const double moved_m = std::hypot(x1 - x0, y1 - y0);
-  std::printf("  khepd: %ld TELEMETRY in 5 s of robot time; the true robot moved %.3f m\n",
+  std::printf("  khepd: %ld TELEMETRY in 2 s of robot time; the true robot moved %.3f m\n",
               telemetry, moved_m);
-  assert_true(telemetry >= 245 && telemetry <= 255);  // 50 Hz
+  assert_true(telemetry >= 98 && telemetry <= 102);  // 50 Hz
   assert_true(moved_m > 0.02);
   std::system(("rm -rf '" + gt + "' '" + dir + "'").c_str());
 }
