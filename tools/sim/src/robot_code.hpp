@@ -35,6 +35,8 @@ class RobotCode {
   // UART transmitter: take up to cap bytes to send.
   virtual size_t PopTx(uint8_t* buf, size_t cap) = 0;
   virtual GateOn gate_on() const = 0;
+  // Lines for the log at exit (the emulated CPU's figures), "" if none.
+  virtual std::string Report() const { return std::string(); }
 };
 
 // The firmware core on hal/sim (one per process: the board is global).

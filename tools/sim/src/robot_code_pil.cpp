@@ -2,7 +2,9 @@
 // protocol, and robot images on the emulated CPU. The glue follows
 // tools/sim/pil/README.md.
 #include <algorithm>
+#include <cstdio>
 #include <deque>
+#include <vector>
 
 #include "khep/pil/pil_board.hpp"
 #include "khep/pil/rom.hpp"
@@ -32,6 +34,34 @@ bool RunBoard(pil::PilBoard* board, uint32_t t_ms, SimRobot* robot, std::string*
   return ok;
 }
 
+// Instructions per 10 ms firmware tick, and the load they would put on
+// the robot's 25 MHz CPU32 at an assumed 4..6 clocks per instruction
+// (UNCERTAIN: no cycle timing is emulated; sheet 6 for the clock).
+std::string TickReport(const pil::PilBoard& board) {
+  const pil::TickStats& s = board.tick_stats();
+  char b[512];
+  std::snprintf(b, sizeof(b),
+                "emulated CPU: %llu instructions; per 10 ms tick (%llu windows): mean %.0f, "
+                "median %llu, p99 %llu, max %llu; on a 25 MHz CPU32 at 4..6 clocks per "
+                "instruction (assumed): mean load %.1f..%.1f %%, worst tick %.1f..%.1f %%",
+                static_cast<unsigned long long>(board.instructions()),
+                static_cast<unsigned long long>(s.windows), s.mean(),
+                static_cast<unsigned long long>(board.TickPercentile(50)),
+                static_cast<unsigned long long>(board.TickPercentile(99)),
+                static_cast<unsigned long long>(s.max), 100.0 * s.mean() * 4 / 250000.0,
+                100.0 * s.mean() * 6 / 250000.0, 100.0 * static_cast<double>(s.max) * 4 / 250000.0,
+                100.0 * static_cast<double>(s.max) * 6 / 250000.0);
+  std::string r = b;
+  if (const pil::Bios* bios = board.bios()) {
+    r += "\nkernel calls: " + std::to_string(bios->total_calls());
+    const std::vector<uint64_t>& counts = bios->call_counts();
+    for (size_t i = 0; i < counts.size(); ++i)
+      if (counts[i] > 0)
+        r += std::string(" ") + pil::BiosCalls()[i].name + " " + std::to_string(counts[i]);
+  }
+  return r;
+}
+
 class Image : public RobotCode {
  public:
   bool Load(const std::string& path, std::string* err) { return board_.LoadFile(path, 0, err); }
@@ -41,6 +71,7 @@ class Image : public RobotCode {
   }
   size_t PopTx(uint8_t* buf, size_t cap) override { return board_.PopTx(buf, cap); }
   GateOn gate_on() const override { return GateOn::kTelemetry; }
+  std::string Report() const override { return TickReport(board_); }
 
  private:
   pil::PilBoard board_;
@@ -109,6 +140,7 @@ class RomStock : public RobotCode {
     return n;
   }
   GateOn gate_on() const override { return board_ ? GateOn::kTelemetry : GateOn::kLines; }
+  std::string Report() const override { return board_ ? TickReport(*board_) : std::string(); }
 
  private:
   StockProtocol stock_;

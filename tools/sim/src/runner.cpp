@@ -324,6 +324,12 @@ int RunSim(const Options& o, std::ostream& log) {
   gt.Write(Event{static_cast<double>(t) / 1000.0, "end", end.str()});
   gt.Flush();
   log << "khep-sim: stopped: " << end.str() << std::endl;
+  const std::string report = code->Report();
+  if (!report.empty()) {
+    std::istringstream lines(report);
+    for (std::string l; std::getline(lines, l);) log << "khep-sim: " << l << "\n";
+    log << std::flush;
+  }
   return code_failed ? 1 : 0;
 }
 
