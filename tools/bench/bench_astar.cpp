@@ -2,10 +2,18 @@
 // Start = the lower-left cell (world (0.025, 0.025)), goal = the upper-right
 // cell (world (49.975, 49.975)); 8-connected, no corner cutting, octile move
 // costs, no inflation (the maps are already C-space), heuristic weight 1.
-// 20 timed queries per map, reusing one planner (as a daemon would). Also
-// printed, not part of the workload: the same queries at weight 10 (the
-// 2016 system's setting), and a check that the weight-1 path costs exactly
-// what a Dijkstra search (weight 0) finds.
+// 20 timed queries per map, reusing one planner (as a daemon would).
+//
+// Printed per map: the map's one-off preparation, timed apart from the
+// queries (costmap build, and inside it the planner's bitsets and neighbour
+// masks: CostGrid::Assign); the jump-stop density the planner chooses its
+// search by (astar.hpp); a Dijkstra reference cost; then every search at
+// weight 1, each checked to cost exactly the Dijkstra optimum (exit status 1
+// if not), and the same at weight 10 (the 2016 system's setting, not part
+// of the workload) with its path excess. The "W-ASTAR" line is the
+// workload's figure: the automatic choice at weight 1. Times are per query:
+// this thread's CPU time (CLOCK_THREAD_CPUTIME_ID) and wall time; on a
+// shared machine quote both.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -49,11 +57,25 @@ struct Run {
   pl::PlanResult last;
 };
 
+// One search configuration of the table.
+struct Variant {
+  const char* label;
+  bool jump_points;
+  pl::PrunedSearch pruned;
+};
+constexpr Variant kVariants[] = {
+    {"A* cell by cell", false, pl::PrunedSearch::kAuto},
+    {"A*+JPS", true, pl::PrunedSearch::kJumpPoints},
+    {"canonical A*", true, pl::PrunedSearch::kCanonical},
+    {"auto", true, pl::PrunedSearch::kAuto},
+};
+
 Run Time(pl::AStar& planner, const pl::CostGrid& grid, pl::Cell s, pl::Cell g,
-         double weight, bool jump_points, int queries) {
+         double weight, const Variant& v, int queries) {
   pl::AStarOptions opt;
   opt.heuristic_weight = weight;
-  opt.jump_points = jump_points;
+  opt.jump_points = v.jump_points;
+  opt.pruned = v.pruned;
   std::vector<double> wall_ms, cpu_ms;
   Run run;
   for (int q = 0; q < queries; ++q) {
@@ -69,7 +91,7 @@ Run Time(pl::AStar& planner, const pl::CostGrid& grid, pl::Cell s, pl::Cell g,
 }
 
 void PrintRun(const char* label, const Run& r, double res_m, double optimal_m) {
-  std::printf("  %-14s runs %zu  cpu median %8.3f ms (min %8.3f max %8.3f)"
+  std::printf("  %-22s runs %zu  cpu median %8.3f ms (min %8.3f max %8.3f)"
               "  wall median %8.3f ms (min %8.3f max %8.3f)",
               label, r.cpu_ms.runs, r.cpu_ms.median, r.cpu_ms.min, r.cpu_ms.max,
               r.wall_ms.median, r.wall_ms.min, r.wall_ms.max);
@@ -81,8 +103,7 @@ void PrintRun(const char* label, const Run& r, double res_m, double optimal_m) {
   std::printf("  expanded %7zu  path %.4f m (%d straight + %d diagonal)", r.last.expanded,
               len_m, r.last.straight_moves, r.last.diagonal_moves);
   if (optimal_m > 0) std::printf("  %+.2f%% vs optimal", 100.0 * (len_m / optimal_m - 1));
-  std::printf("  (%.1f M pushes)", r.last.pushed * 1e-6);
-  std::printf("\n");
+  std::printf("  pushes %zu  [%s]\n", r.last.pushed, pl::ToString(r.last.method));
 }
 
 int BenchAstar(int argc, char** argv) {
@@ -98,8 +119,10 @@ int BenchAstar(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: khep-bench astar [--maps DIR] [--queries N] [--only open|random|maze]\n"
-                   "  DIR holds astar-{open,random,maze}.yaml (default ../shared/bench\n"
-                   "  from the repository root)\n");
+                   "  W-ASTAR (shared/bench/WORKLOADS.md): corner-to-corner queries on\n"
+                   "  1000x1000 grids, every search at weights 1 and 10, CPU and wall\n"
+                   "  medians per query. DIR holds astar-{open,random,maze}.yaml (default\n"
+                   "  ../shared/bench from the repository root); N queries per row (20).\n");
       return 2;
     }
   }
@@ -125,7 +148,10 @@ int BenchAstar(int argc, char** argv) {
     copt.robot_radius_m = 0;
     copt.inflation_margin_m = 0;
     copt.wall_cost_max = 0;
+    DualTimer build;
+    build.Begin();
     const pl::CostGrid grid = pl::BuildCostmap(map, copt);
+    const double build_cpu_ms = build.CpuUs() * 1e-3, build_wall_ms = build.WallUs() * 1e-3;
     const auto s = grid.WorldToCell({0.025, 0.025});
     const auto g = grid.WorldToCell({49.975, 49.975});
     if (!s || !g) {
@@ -136,6 +162,26 @@ int BenchAstar(int argc, char** argv) {
     std::printf("astar-%s: %s, %dx%d cells at %.3f m, start (%d,%d) goal (%d,%d)\n", name,
                 path.c_str(), grid.width(), grid.height(), grid.resolution_m(), s->x, s->y,
                 g->x, g->y);
+    {  // the planner's share of the preparation: bitsets and masks alone
+      std::vector<uint8_t> values(static_cast<size_t>(grid.width()) * grid.height());
+      for (int y = 0; y < grid.height(); ++y) {
+        for (int x = 0; x < grid.width(); ++x) values[y * grid.width() + x] = grid.at(x, y);
+      }
+      pl::CostGrid copy(grid.width(), grid.height(), grid.resolution_m());
+      DualTimer t;
+      t.Begin();
+      copy.Assign(values);
+      std::printf("  preparation (once per map, not in the query times): costmap build"
+                  " cpu %.3f ms wall %.3f ms, of which planner bitsets + neighbour masks"
+                  " (CostGrid::Assign) cpu %.3f ms wall %.3f ms\n",
+                  build_cpu_ms, build_wall_ms, t.CpuUs() * 1e-3, t.WallUs() * 1e-3);
+    }
+    const double density = grid.passable_cells() > 0
+                               ? static_cast<double>(grid.jump_stops()) /
+                                     static_cast<double>(grid.passable_cells())
+                               : 0.0;
+    std::printf("  jump stops per passable cell %.3f (auto: %s above %.2f, else jump points)\n",
+                density, "canonical A*", pl::kDenseJumpStops);
     pl::AStarOptions dijkstra;
     dijkstra.heuristic_weight = 0;
     dijkstra.jump_points = false;
@@ -143,30 +189,51 @@ int BenchAstar(int argc, char** argv) {
     const double opt_m = ref.ok() ? ref.length_cells() * grid.resolution_m() : 0;
     std::printf("  reference: Dijkstra (weight 0, cell by cell) cost %llu, expanded %zu\n",
                 static_cast<unsigned long long>(ref.cost), ref.expanded);
-    Run w1;
-    for (const bool jump : {false, true}) {
-      const char* algo = jump ? "A*+JPS" : "A*";
-      for (const double weight : {1.0, 10.0}) {
-        const Run run = Time(planner, grid, *s, *g, weight, jump, queries);
-        char label[32];
-        std::snprintf(label, sizeof label, "%s w=%g", algo, weight);
+    Run auto_w1, auto_w10, cell_w1;
+    for (const double weight : {1.0, 10.0}) {
+      for (const Variant& v : kVariants) {
+        // Canonical A* needs weight 1 (at 10 Plan runs jump points anyway).
+        if (weight != 1.0 && v.pruned == pl::PrunedSearch::kCanonical) continue;
+        const Run run = Time(planner, grid, *s, *g, weight, v, queries);
+        char label[40];
+        std::snprintf(label, sizeof label, "%s w=%g", v.label, weight);
         PrintRun(label, run, grid.resolution_m(), opt_m);
         if (weight == 1.0) {
           const bool optimal = ref.ok() == run.last.ok() && ref.cost == run.last.cost;
           if (!optimal) {
-            std::printf("  %s w=1: NOT OPTIMAL (cost %llu)\n", algo,
+            std::printf("  %s w=1: NOT OPTIMAL (cost %llu)\n", v.label,
                         static_cast<unsigned long long>(run.last.cost));
             status = 1;
           }
-          if (!jump) w1 = run;
+          if (!v.jump_points) cell_w1 = run;
+        }
+        if (v.jump_points && v.pruned == pl::PrunedSearch::kAuto) {
+          (weight == 1.0 ? auto_w1 : auto_w10) = run;
         }
       }
     }
-    if (w1.last.ok()) {
+    if (auto_w1.last.ok()) {
+      std::printf("W-ASTAR astar-%s: %s, cpu median %.3f ms, wall median %.3f ms, expanded %zu,"
+                  " path %.4f m (optimal)\n",
+                  name, pl::ToString(auto_w1.last.method), auto_w1.cpu_ms.median,
+                  auto_w1.wall_ms.median, auto_w1.last.expanded,
+                  auto_w1.last.length_cells() * grid.resolution_m());
+    }
+    if (auto_w1.last.ok() && auto_w10.last.ok()) {
+      std::printf("  weight 10 vs 1 (auto): expanded %zu vs %zu (%.1fx fewer), path %+.2f%%,"
+                  " cpu median %.3f vs %.3f ms\n",
+                  auto_w10.last.expanded, auto_w1.last.expanded,
+                  auto_w10.last.expanded > 0 ? static_cast<double>(auto_w1.last.expanded) /
+                                                   static_cast<double>(auto_w10.last.expanded)
+                                             : 0.0,
+                  100.0 * (auto_w10.last.length_cells() / auto_w1.last.length_cells() - 1),
+                  auto_w10.cpu_ms.median, auto_w1.cpu_ms.median);
+    }
+    if (cell_w1.last.ok()) {
       const double t0 = NowUs();
-      const auto wp = pl::SmoothPath(grid, w1.last.cells);
+      const auto wp = pl::SmoothPath(grid, cell_w1.last.cells);
       const double t_ms = (NowUs() - t0) * 1e-3;
-      std::printf("            smoothed (weight-1 path): %zu waypoints, %.4f m, %.3f ms\n",
+      std::printf("  smoothed (weight-1 cell-by-cell path): %zu waypoints, %.4f m, %.3f ms\n",
                   wp.size(), pl::PolylineLength_m(pl::ToWorld(grid, wp)), t_ms);
     }
   }
