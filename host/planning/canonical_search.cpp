@@ -64,13 +64,15 @@ inline int RegionOf(int rx, int ry) {
 constexpr int kRegions = 45;
 
 struct Tables {
-  // successors[arrival code][3 x 3 passability] -> successor mask.
-  uint16_t successors[9][512];
+  // successors[arrival code][neighbour mask (CostGrid::neighbour_masks())]
+  // -> successor mask, in move codes.
+  uint16_t successors[9][256];
   // step[region][move code] -> index into kStepI / kStepJ.
   uint8_t step[kRegions][9];
 
   Tables() {
-    for (int m = 0; m < 512; ++m) {
+    for (int m8 = 0; m8 < 256; ++m8) {
+      const int m = (m8 & 0x0f) | 0x10 | (m8 & 0xf0) << 1;  // codes, centre set
       auto p = [m](int dx, int dy) { return (m >> ((dy + 1) * 3 + dx + 1)) & 1; };
       unsigned allowed = 0;  // moves into passable cells, no corner cut
       for (int k = 0; k < 9; ++k) {
@@ -97,7 +99,7 @@ struct Tables {
             if (!p(s, -dy) && p(s, 0)) want |= CodeBit(s, 0) | CodeBit(s, dy);
           }
         }
-        successors[a][m] = static_cast<uint16_t>(want & allowed);
+        successors[a][m8] = static_cast<uint16_t>(want & allowed);
       }
     }
     // Reduced costs from the octile formula on cells around a goal at the
@@ -155,13 +157,28 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   heap_.clear();
   spill_.Clear();
 
-  const uint8_t* pass = reinterpret_cast<const uint8_t*>(grid.flat_bits());
+  const uint8_t* neighbours = grid.neighbour_masks();
   const uint8_t* closed_bytes = reinterpret_cast<const uint8_t*>(closed_.data());
   const int gx = goal.x + 1, gy = goal.y + 1;
   const uint32_t goal_index = static_cast<uint32_t>(grid.Index(goal.x, goal.y));
   const uint32_t start_index = static_cast<uint32_t>(grid.Index(start.x, start.y));
   int offset[9];
   for (int k = 0; k < 9; ++k) offset[k] = CodeDy(k) * stride + CodeDx(k);
+  // RegionOf(x - gx, y - gy) by table: per column |x - gx| and the x sign
+  // term, per row the same for y, and the clamped difference term.
+  const int w = grid.width() + 2, h = grid.height() + 2;
+  col_.resize(static_cast<size_t>(w));
+  row_.resize(static_cast<size_t>(h));
+  for (int x = 0; x < w; ++x) {
+    col_[x] = Axis{std::abs(x - gx), static_cast<int>((x > gx) - (x < gx) + 1)};
+  }
+  for (int y = 0; y < h; ++y) {
+    row_[y] = Axis{std::abs(y - gy), 3 * static_cast<int>((y > gy) - (y < gy) + 1)};
+  }
+  const int span = std::max(w, h);
+  region_e_.resize(2 * static_cast<size_t>(span) + 1);
+  for (int e = -span; e <= span; ++e) region_e_[e + span] = 9 * (std::clamp(e, -2, 2) + 2);
+  const int* region_e = region_e_.data() + span;
   // y = index / stride by multiply and shift (exact for AStar's grid sizes).
   const uint64_t inv_stride = (uint64_t{1} << 42) / static_cast<uint64_t>(stride) + 1;
 
@@ -239,17 +256,17 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
     if (index == goal_index) break;
     const int y = static_cast<int>((index * inv_stride) >> 42);
     const int x = static_cast<int>(index) - y * stride;
-    const uint8_t* step = tables.step[RegionOf(x - gx, y - gy)];
+    const uint8_t* step = tables.step[col_[x].side + row_[y].side + region_e[col_[x].dist - row_[y].dist]];
     const uint32_t below = index - static_cast<uint32_t>(stride) - 1;
-    const unsigned pass9 = Bits3(pass, below) | Bits3(pass, index - 1) << 3 |
-                           Bits3(pass, index + static_cast<uint32_t>(stride) - 1) << 6;
     const unsigned closed9 = Bits3(closed_bytes, below) | Bits3(closed_bytes, index - 1) << 3 |
                              Bits3(closed_bytes, index + static_cast<uint32_t>(stride) - 1) << 6;
-    unsigned next = tables.successors[arrival][pass9] & ~closed9;
+    unsigned next = tables.successors[arrival][neighbours[index]] & ~closed9;
     while (next != 0) {
       const int k = __builtin_ctz(next);
       next &= next - 1;
-      push(step[k], (index + static_cast<uint32_t>(offset[k])) | static_cast<uint32_t>(k) << 28);
+      const uint32_t child = index + static_cast<uint32_t>(offset[k]);
+      __builtin_prefetch(neighbours + child);
+      push(step[k], child | static_cast<uint32_t>(k) << 28);
       ++pushed;
     }
   }

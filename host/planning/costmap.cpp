@@ -66,6 +66,21 @@ int CostGrid::StopCount(int px, int py) const {
   return n;
 }
 
+// neighbour_masks() of the in-grid cells around padded cell (px, py).
+void CostGrid::UpdateNeighbourMasks(int px, int py) {
+  for (int cy = py - 1; cy <= py + 1; ++cy) {
+    for (int cx = px - 1; cx <= px + 1; ++cx) {
+      if (cx < 1 || cy < 1 || cx > width_ || cy > height_) continue;
+      unsigned m = 0;
+      for (int k = 0, b = 0; k < 9; ++k) {
+        if (k == 4) continue;
+        m |= static_cast<unsigned>(P(cx + k % 3 - 1, cy + k / 3 - 1)) << b++;
+      }
+      neighbours_[static_cast<size_t>(cy) * stride() + cx] = static_cast<uint8_t>(m);
+    }
+  }
+}
+
 void CostGrid::RebuildBits() {
   const int rw = row_words(), cw = col_words(), pw = width_ + 2, ph = height_ + 2;
   row_bits_.assign(static_cast<size_t>(rw) * ph, 0);
@@ -80,6 +95,20 @@ void CostGrid::RebuildBits() {
       col_bits_[static_cast<size_t>(px) * cw + py / 64] |= uint64_t{1} << (py & 63);
       const size_t i = static_cast<size_t>(py) * pw + px;
       flat_bits_[i / 64] |= uint64_t{1} << (i & 63);
+    }
+  }
+  neighbours_.assign(cells_.size(), 0);
+  for (int py = 1; py <= height_; ++py) {
+    const uint8_t* below = cells_.data() + static_cast<size_t>(py - 1) * pw;
+    const uint8_t* here = below + pw;
+    const uint8_t* above = here + pw;
+    uint8_t* out = neighbours_.data() + static_cast<size_t>(py) * pw;
+    for (int px = 1; px <= width_; ++px) {
+      out[px] = static_cast<uint8_t>(
+          (below[px - 1] < kInflated) | (below[px] < kInflated) << 1 |
+          (below[px + 1] < kInflated) << 2 | (here[px - 1] < kInflated) << 3 |
+          (here[px + 1] < kInflated) << 4 | (above[px - 1] < kInflated) << 5 |
+          (above[px] < kInflated) << 6 | (above[px + 1] < kInflated) << 7);
     }
   }
   // Word-parallel stop masks; tail bits are ones (beyond the ring anyway).
@@ -146,6 +175,7 @@ void CostGrid::set(int ix, int iy, uint8_t v) {
   rw = now ? (rw | rb) : (rw & ~rb);
   cw = now ? (cw | cb) : (cw & ~cb);
   fw = now ? (fw | fb) : (fw & ~fb);
+  UpdateNeighbourMasks(px, py);
   for (int d = -1; d <= 1; ++d) {
     for (int e = -1; e <= 1; ++e) {
       const int x = px + d, y = py + e;

@@ -124,6 +124,10 @@ class CostGrid {
   // padded cell i (Index()) is below kInflated. One spare word at the end,
   // so 64-bit loads at any byte of the set stay inside it.
   const uint64_t* flat_bits() const { return flat_bits_.data(); }
+  // Per padded cell, which of its 8 neighbours are passable: bit b for the
+  // neighbour (dx, dy) with code k = (dy + 1) * 3 + dx + 1, b = k - (k > 4).
+  // Meaningful for in-grid cells (the ring's own entries are 0).
+  const uint8_t* neighbour_masks() const { return neighbours_.data(); }
   // Passable cells with a cost above 0. When 0, every move costs its length
   // alone and the planner may use jump point search.
   size_t costly_cells() const { return costly_cells_; }
@@ -151,7 +155,9 @@ class CostGrid {
   int StopCount(int px, int py) const;  // stop bits of a passable padded cell
   void RebuildBits();
 
+  void UpdateNeighbourMasks(int px, int py);
   std::vector<uint64_t> flat_bits_;
+  std::vector<uint8_t> neighbours_;
   std::vector<uint64_t> row_bits_;
   std::vector<uint64_t> col_bits_;
   std::vector<uint64_t> stop_[4];

@@ -269,6 +269,15 @@ void test_bitsets_incremental_equals_bulk(void** state) {
           const bool p = bulk.at(px - 1, py - 1) < kInflated;
           const size_t i = static_cast<size_t>(py) * (w + 2) + px;
           assert_int_equal((bulk.flat_bits()[i / 64] >> (i & 63)) & 1, p);
+          if (px >= 1 && py >= 1 && px <= w && py <= h) {
+            unsigned want = 0;
+            for (int k = 0, b = 0; k < 9; ++k) {
+              if (k == 4) continue;
+              want |= static_cast<unsigned>(bulk.at(px - 1 + k % 3 - 1, py - 1 + k / 3 - 1) < kInflated) << b++;
+            }
+            assert_int_equal(bulk.neighbour_masks()[i], want);
+            assert_int_equal(inc.neighbour_masks()[i], want);
+          }
           if (!p) continue;
           ++passable;
           for (int hd = 0; hd < 4; ++hd) {
