@@ -106,7 +106,17 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
   if (root.IsNull()) return;  // an empty file is a valid, empty config
   CheckKeys(file, root, "", {"robot", "link", "drive", "status", "navigation"});
   if (const YAML::Node r = root["robot"]) {
-    CheckKeys(file, r, "robot", {"wheel_base_mm", "mm_per_pulse"});
+    CheckKeys(file, r, "robot", {"wheel_base_mm", "mm_per_pulse", "ir_geometry"});
+    if (r["ir_geometry"]) {
+      const std::string g = r["ir_geometry"].IsScalar() ? r["ir_geometry"].Scalar() : "";
+      if (g == "webots") {
+        c->ir_geometry = IrGeometry::kWebots;
+      } else if (g == "player") {
+        c->ir_geometry = IrGeometry::kPlayer;
+      } else {
+        Fail(file, "robot.ir_geometry", "expected webots or player, got " + Show(r["ir_geometry"]));
+      }
+    }
     if (r["wheel_base_mm"]) {
       double mm = Number(file, r["wheel_base_mm"], "robot.wheel_base_mm", 20, 200);
       c->wheel_base_um = static_cast<uint32_t>(std::lround(mm * 1000.0));
@@ -286,6 +296,7 @@ std::string Config::ToYaml() const {
   o << "  wheel_base_mm: " << buf << "\n";
   std::snprintf(buf, sizeof(buf), "%.6f", pulse_nm / 1e6);
   o << "  mm_per_pulse: " << buf << "\n";
+  o << "  ir_geometry: " << (ir_geometry == IrGeometry::kWebots ? "webots" : "player") << "\n";
   o << "link:\n";
   o << "  baud: " << baud << "\n";
   o << "  protocol: " << link::ProtocolName(protocol) << "\n";

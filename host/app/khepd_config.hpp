@@ -8,6 +8,12 @@
 //   robot:                   # host dead reckoning (default: khep/robot.h)
 //     wheel_base_mm: 53.0    # UNCERTAIN (hardware sheet 1): 50..56
 //     mm_per_pulse: 0.08     # UNCERTAIN (hardware sheet 2): 0.08..0.0833
+//     ir_geometry: webots    # IR sensor poses for the localiser and the
+//                            # mapper: webots | player (hardware sheet 1;
+//                            # UNCERTAIN). webots: sensors 0/5 aim at about
+//                            # +-65 deg, as nihakue's notes and KiKS's rim
+//                            # bearings say too; Player's 90 deg defaults are
+//                            # the ones the sheet doubts
 //   link:
 //     baud: 115200           # 9600, 19200, 38400, 57600 or 115200
 //     protocol: auto         # auto | binary | stock
@@ -72,6 +78,7 @@ enum class NavMode {
   kBaseline2016,   // the localiser on the map being built from its own poses
 };
 enum class StartKind { kKnown, kUnknown };
+enum class IrGeometry { kWebots, kPlayer };
 
 // "dead-reckoning" ... and back; std::nullopt for anything else.
 std::optional<NavMode> ParseNavMode(const std::string& s);
@@ -86,6 +93,7 @@ struct Config {
   uint32_t wheel_base_um = 0;  // 0 until resolved: then khep/robot.h
   uint32_t pulse_nm = 0;
   std::string robot_source = "khep/robot.h";  // where the constants came from
+  IrGeometry ir_geometry = IrGeometry::kWebots;
   // link
   int baud = 115200;
   link::Protocol protocol = link::Protocol::kAuto;

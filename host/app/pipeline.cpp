@@ -70,6 +70,23 @@ std::string TimeText(uint64_t t_ms) {
   return buf;
 }
 
+// The IR sensors' mounting poses (hardware sheet section 1, UNCERTAIN).
+// Player's defaults (sensors 0/5 at 90 deg) are the localiser's built-in
+// ones; the Webots column is derived from the Khepera2 proto.
+std::vector<localisation::IrSensorPose> IrPoses(IrGeometry g) {
+  if (g == IrGeometry::kPlayer) return localisation::KheperaIrSensorPoses();
+  const struct {
+    int32_t x_mm, y_mm;
+    double deg;
+  } webots[8] = {{15, 27, 63},   {22, 21, 34},   {29, 7, 0},    {29, -7, 0},
+                 {22, -21, -36}, {15, -27, -68}, {-29, -7, 180}, {-29, 7, 180}};
+  std::vector<localisation::IrSensorPose> v;
+  for (const auto& s : webots) {
+    v.push_back({s.x_mm * 1000, s.y_mm * 1000, A32FromRad(s.deg * kPi / 180.0)});
+  }
+  return v;
+}
+
 task::MissionConfig MissionConfigFor(const Config& c, const WorldInfo& w) {
   task::MissionConfig m;
   m.drive.mm_per_pulse = c.pulse_nm * 1e-6;
@@ -97,6 +114,7 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
                       NavModeName(mode));
   }
   loc_config_.filter.seed = config_.filter_seed;
+  loc_config_.ir.sensors = IrPoses(config_.ir_geometry);
   if (wants_known_map) {
     try {
       loc_ = std::make_unique<localisation::Localiser>(mapping::ToCellMap(world_.map), loc_config_);

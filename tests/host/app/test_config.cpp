@@ -74,8 +74,9 @@ void test_navigation_section(void** state) {
   khep::app::LoadConfigText(
       "navigation: {mode: baseline-2016, start: known, world: \"/w/a b: c.yaml\", "
       "filter_seed: 7, map_resolution_mm: 10, baseline_map_period_s: 3}\n"
-      "drive: {mode: mission}\n",
+      "drive: {mode: mission}\nrobot: {ir_geometry: player}\n",
       "nav.yaml", &c);
+  assert_int_equal(c.ir_geometry, khep::app::IrGeometry::kPlayer);
   khep::app::ResolveDefaults(&c);
   assert_int_equal(c.nav_mode, khep::app::NavMode::kBaseline2016);
   assert_true(c.nav_mode_set);
@@ -110,6 +111,7 @@ void test_errors_name_file_and_field(void** state) {
   assert_true(Has(ErrorOf("link: {telemetry_period_ms: 25}\n"), "field 'link.telemetry_period_ms': must be a multiple of 10"));
   assert_true(Has(ErrorOf("drive: {mode: dance}\n"), "field 'drive.mode': expected idle, wander or mission"));
   assert_true(Has(ErrorOf("robot: {wheel_base_mm: 5000}\n"), "field 'robot.wheel_base_mm': value 5000 out of range"));
+  assert_true(Has(ErrorOf("robot: {ir_geometry: kiks}\n"), "field 'robot.ir_geometry': expected webots or player"));
   assert_true(Has(ErrorOf("navigation: {mode: slam}\n"), "field 'navigation.mode': expected dead-reckoning, map-only, localise or baseline-2016"));
   assert_true(Has(ErrorOf("navigation: {start: maybe}\n"), "field 'navigation.start': expected known or unknown"));
   assert_true(Has(ErrorOf("navigation: {particles: 5}\n"), "field 'navigation.particles': unknown key"));
