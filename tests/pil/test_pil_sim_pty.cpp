@@ -362,6 +362,33 @@ void test_corrupted_images(void** state) {
   }
 }
 
+// Real time at 38400 baud: khep-flash's writes end long before the line
+// has carried them (the pty takes about 20 KB), so its wait for the end of
+// the download must count from the line time, not from the last write.
+// A 6 KB image: 1.7 s on the line, more than the 4096-byte drain allowance
+// plus the 200 ms end timeout.
+void test_real_time_download_waits_for_the_line(void** state) {
+  (void)state;
+  khep::pil::testing::Asm a = khep::pil::testing::EchoPlusOne();
+  while (a.b.size() < 6000) a.w(0x4E71);  // nop padding after the loop
+  const std::string path = TmpPath("echo.s37");
+  std::string text;
+  for (const std::string& l : khep::srec::WriteImage(a.image())) text += l + "\n";
+  WriteText(path, text);
+  simtest::SimProcess sim;
+  const std::string log = TmpPath("sim.log");
+  sim.set_log(log);
+  assert_true(sim.Start(g_sim, {"--world", kWorld, "--protocol", "stock", "--baud", "38400"}));
+  std::string out;
+  assert_int_equal(
+      Flash(sim.link(), {"--baud", "38400", "--end-timeout-ms", "200"}, &out, path), 0);
+  assert_true(Contains(out, "robot: S: download terminated"));
+  assert_int_equal(sim.Stop(), 0);
+  assert_true(Contains(ReadText(log), "downloaded program started at"));
+  unlink(log.c_str());
+  unlink(path.c_str());
+}
+
 // The acceptance path of issue 6: khep-flash downloads into the sim's ROM,
 // then khepd talks to the program and drives the robot.
 void test_khepd_drives_the_downloaded_image(void** state) {
@@ -506,6 +533,7 @@ int main(int argc, char** argv) {
       cmocka_unit_test(test_flash_ram_route_then_hello_and_telemetry),
       cmocka_unit_test(test_flash_route),
       cmocka_unit_test(test_corrupted_images),
+      cmocka_unit_test(test_real_time_download_waits_for_the_line),
       cmocka_unit_test(test_khepd_drives_the_downloaded_image),
       cmocka_unit_test(test_self_test_on_sim_image),
       cmocka_unit_test(test_unknown_trap_stops_the_sim),

@@ -240,9 +240,16 @@ DownloadResult Download(io::SerialPort& port,
   res.elapsed_us = io::MonotonicUs() - t0;
 
   if (!res.saw_done) {
-    const int drain_ms =
-        static_cast<int>(kTtyBufferBytes * 11 * 1000 / static_cast<size_t>(std::max(baud, 1)));
-    Session::Wait w = s.Pump(o.end_timeout_ms + drain_ms, judge_stream);
+    // The writes may finish long before the last byte is on the line: a
+    // kernel tty buffer holds 4096 bytes, a pseudo-terminal about 20 KB.
+    // So the wait counts from when the line can have carried everything
+    // (8N2 at the port's baud since the first record), at the earliest.
+    const uint64_t per_byte_us = 11ull * 1000000 / static_cast<uint64_t>(std::max(baud, 1));
+    const int drain_ms = static_cast<int>(kTtyBufferBytes * per_byte_us / 1000);
+    const uint64_t line_done_us = t0 + res.bytes_sent * per_byte_us;
+    const uint64_t now_us = io::MonotonicUs();
+    const int line_ms = line_done_us > now_us ? static_cast<int>((line_done_us - now_us) / 1000) : 0;
+    Session::Wait w = s.Pump(o.end_timeout_ms + std::max(drain_ms, line_ms), judge_stream);
     if (w == Session::Wait::kError) return res;
     res.saw_done = (w == Session::Wait::kDone || w == Session::Wait::kDoneOutput);
   }

@@ -68,8 +68,10 @@ struct DownloadOptions {
   bool wait_banner = false;      // wait for the reset banner first
   int banner_timeout_ms = 60000;
   int loader_wait_ms = 1000;     // for the loader banner; then carry on
-  // After the last record, for "S: download terminated". The time to drain
-  // a full kernel tty buffer (4096 bytes) at the port's baud is added.
+  // After the last record, for "S: download terminated". Counted from when
+  // the line can have carried the whole download at the port's baud (the
+  // writes end early when a driver or pty buffer takes them), and at least
+  // the time to drain a full kernel tty buffer (4096 bytes).
   int end_timeout_ms = 5000;
   // Flash route: time given to each of flash E and flash W before the next
   // command (UNCERTAIN: what they print and how long they take is unknown;
