@@ -219,6 +219,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   retarget();
   push(0, start_index | 4u << 28);
   size_t pushed = 1;
+  bool found = false;
   for (;;) {
     uint32_t entry;
     if (cur_head != kNone) {
@@ -245,30 +246,49 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
       r->pushed = pushed;
       return 0;
     }
-    const uint32_t index = entry & kIndexMask;
-    uint64_t& word = closed_[index >> 6];
-    const uint64_t bit = uint64_t{1} << (index & 63);
-    if (word & bit) continue;  // stale duplicate
-    word |= bit;
-    const uint32_t arrival = entry >> 28;
-    arrival_[index] = static_cast<uint8_t>(arrival);
-    ++r->expanded;
-    if (index == goal_index) break;
-    const int y = static_cast<int>((index * inv_stride) >> 42);
-    const int x = static_cast<int>(index) - y * stride;
-    const uint8_t* step = tables.step[col_[x].side + row_[y].side + region_e[col_[x].dist - row_[y].dist]];
-    const uint32_t below = index - static_cast<uint32_t>(stride) - 1;
-    const unsigned closed9 = Bits3(closed_bytes, below) | Bits3(closed_bytes, index - 1) << 3 |
-                             Bits3(closed_bytes, index + static_cast<uint32_t>(stride) - 1) << 6;
-    unsigned next = tables.successors[arrival][neighbours[index]] & ~closed9;
-    while (next != 0) {
-      const int k = __builtin_ctz(next);
-      next &= next - 1;
-      const uint32_t child = index + static_cast<uint32_t>(offset[k]);
-      __builtin_prefetch(neighbours + child);
-      push(step[k], child | static_cast<uint32_t>(k) << 28);
-      ++pushed;
+    // Expand entry; a successor with the same f (reduced cost 0) would be
+    // pushed onto the list being popped and come straight back, so the first
+    // such one is expanded next in place instead (same order class, no list
+    // traffic; on astar-random about half the successors).
+    for (;;) {
+      const uint32_t index = entry & kIndexMask;
+      uint64_t& word = closed_[index >> 6];
+      const uint64_t bit = uint64_t{1} << (index & 63);
+      if (word & bit) break;  // stale duplicate
+      word |= bit;
+      const uint32_t arrival = entry >> 28;
+      arrival_[index] = static_cast<uint8_t>(arrival);
+      ++r->expanded;
+      if (index == goal_index) {
+        found = true;
+        break;
+      }
+      const int y = static_cast<int>((index * inv_stride) >> 42);
+      const int x = static_cast<int>(index) - y * stride;
+      const uint8_t* step =
+          tables.step[col_[x].side + row_[y].side + region_e[col_[x].dist - row_[y].dist]];
+      const uint32_t below = index - static_cast<uint32_t>(stride) - 1;
+      const unsigned closed9 = Bits3(closed_bytes, below) | Bits3(closed_bytes, index - 1) << 3 |
+                               Bits3(closed_bytes, index + static_cast<uint32_t>(stride) - 1) << 6;
+      unsigned next = tables.successors[arrival][neighbours[index]] & ~closed9;
+      uint32_t kept = kNone;
+      while (next != 0) {
+        const int k = __builtin_ctz(next);
+        next &= next - 1;
+        const uint32_t child = index + static_cast<uint32_t>(offset[k]);
+        __builtin_prefetch(neighbours + child);
+        const int q = step[k];
+        if (q == 0 && kept == kNone) {
+          kept = child | static_cast<uint32_t>(k) << 28;
+          continue;
+        }
+        push(q, child | static_cast<uint32_t>(k) << 28);
+        ++pushed;
+      }
+      if (kept == kNone) break;
+      entry = kept;
     }
+    if (found) break;
   }
   r->pushed = pushed;
 
