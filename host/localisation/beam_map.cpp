@@ -5,9 +5,13 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "fx_math.hpp"
+
 namespace khep::localisation {
 
-BeamMap::BeamMap(const mapping::CellMap& map, const BeamMapParams& params) : params_(params) {
+BeamMap::BeamMap(const mapping::CellMap& map, const BeamMapParams& params,
+                 const mapping::IrResponse* curve)
+    : params_(params) {
   if (map.width <= 1 || map.height <= 1 || map.resolution_um <= 0 ||
       map.cells.size() != static_cast<size_t>(map.width) * static_cast<size_t>(map.height))
     throw std::invalid_argument("BeamMap: empty map or cells.size() != width * height");
@@ -15,6 +19,11 @@ BeamMap::BeamMap(const mapping::CellMap& map, const BeamMapParams& params) : par
     throw std::invalid_argument("BeamMap: dir_bits must be 4..10");
   if (params.max_range_um <= 0 || params.max_range_um > 1000000)
     throw std::invalid_argument("BeamMap: max_range_um must be in (0, 1 m]");
+  if (params.cone_rays < 1 || params.cone_rays > 15 || (params.cone_rays > 1 && !curve) ||
+      params.cone_half_mdeg < 0 || params.cone_half_mdeg > 45000 ||
+      params.cone_reach_um < params.max_range_um)
+    throw std::invalid_argument("BeamMap: cone needs 1..15 rays, a half-angle of 0..45 deg, "
+                                "cone_reach_um >= max_range_um and a response curve");
   width_ = map.width;
   height_ = map.height;
   resolution_um_ = map.resolution_um;
@@ -24,7 +33,8 @@ BeamMap::BeamMap(const mapping::CellMap& map, const BeamMapParams& params) : par
   max_range_um_ = params.max_range_um;
   table_range_um_ = max_range_um_ + resolution_um_;
   lut_shift_ = 0;
-  while ((table_range_um_ >> lut_shift_) > 65535) lut_shift_++;
+  const int32_t reach = params.cone_rays > 1 ? std::max(table_range_um_, params.cone_reach_um) : table_range_um_;
+  while ((reach >> lut_shift_) > 65535) lut_shift_++;
   dir_shift_ = 32 - params.dir_bits;
   dir_round_ = 1u << (dir_shift_ - 1);
   plane_ = static_cast<size_t>(width_) * static_cast<size_t>(height_);
@@ -32,7 +42,7 @@ BeamMap::BeamMap(const mapping::CellMap& map, const BeamMapParams& params) : par
   for (size_t i = 0; i < plane_; i++)
     occ_[i] = map.cells[i] >= params.occupied_min && map.cells[i] <= 100;
   BuildFreeSpace(map);
-  BuildTable();
+  BuildTable(curve);
 }
 
 void BeamMap::BuildFreeSpace(const mapping::CellMap& map) {
@@ -63,10 +73,66 @@ void BeamMap::BuildFreeSpace(const mapping::CellMap& map) {
     if (free_[i]) free_cells_.push_back(static_cast<uint32_t>(i));
 }
 
-void BeamMap::BuildTable() {
+void BeamMap::BuildTable(const mapping::IrResponse* curve) {
+  if (params_.cone_rays <= 1) {
+    CastPlanes(table_range_um_, &lut_);
+    return;
+  }
+  // Cone: combine single-ray planes cast to cone_reach_um.
+  std::vector<uint16_t> single;
+  const int64_t reach = std::max(table_range_um_, params_.cone_reach_um);
+  CastPlanes(reach, &single);
   const int dirs = 1 << params_.dir_bits;
-  lut_.assign(plane_ * static_cast<size_t>(dirs), 0);
-  const int64_t limit = table_range_um_;
+  const int n = params_.cone_rays;
+  const uint32_t half = Angle32FromMdeg(params_.cone_half_mdeg);
+  const uint32_t step = 1u << dir_shift_;
+  int offset[15];
+  int64_t cos_q30[15], weight_q16[15], weight_sum = 0;
+  for (int j = 0; j < n; j++) {
+    // Offset in heading steps, rounded; weight exp(-2 (a / half)^2) at the
+    // rounded angle a.
+    const int64_t a = -static_cast<int64_t>(half) + 2 * static_cast<int64_t>(half) * j / (n - 1);
+    offset[j] = static_cast<int>((a >= 0 ? a + step / 2 : a - static_cast<int64_t>(step / 2)) /
+                                 static_cast<int64_t>(step));
+    const int64_t ar = static_cast<int64_t>(offset[j]) * step;
+    cos_q30[j] = angle32_cos(static_cast<uint32_t>(ar));
+    const int64_t u_q16 = half == 0 ? 0 : (ar << 16) / static_cast<int64_t>(half);  // a / half
+    const int64_t e = -((((2 * u_q16 * u_q16) >> 16) * fx::kLog2E) >> 16);
+    weight_q16[j] = fx::Exp2Neg(e < INT32_MIN ? INT32_MIN : static_cast<q16_16_t>(e)) >> 16;
+    weight_sum += weight_q16[j];
+  }
+  const int32_t far = curve->points().back().raw;
+  const uint16_t saturated = static_cast<uint16_t>(table_range_um_ >> lut_shift_);
+  const uint16_t single_none = static_cast<uint16_t>(reach >> lut_shift_);
+  lut_.assign(plane_ * static_cast<size_t>(dirs), saturated);
+  for (int k = 0; k < dirs; k++) {
+    uint16_t* plane = lut_.data() + static_cast<size_t>(k) * plane_;
+    for (size_t c = 0; c < plane_; c++) {
+      if (occ_[c]) {
+        plane[c] = 0;
+        continue;
+      }
+      int64_t signal_q16 = 0;
+      for (int j = 0; j < n; j++) {
+        const uint16_t r = single[static_cast<size_t>((k + offset[j]) & (dirs - 1)) * plane_ + c];
+        if (r >= single_none) continue;
+        const int64_t along = ((static_cast<int64_t>(r) << lut_shift_) * cos_q30[j]) >> 30;
+        const int64_t sig = curve->RawAt(static_cast<int32_t>(along)) - far;
+        if (sig > 0) signal_q16 += sig * weight_q16[j];
+      }
+      if (signal_q16 <= 0) continue;
+      const int64_t mean = (signal_q16 + weight_sum / 2) / weight_sum;  // counts
+      if (mean <= 0) continue;
+      const int32_t d = curve->DistanceAt(static_cast<int32_t>(far + mean));
+      if (d < table_range_um_) plane[c] = static_cast<uint16_t>(d >> lut_shift_);
+    }
+  }
+}
+
+void BeamMap::CastPlanes(int64_t limit, std::vector<uint16_t>* planes) const {
+  const int dirs = 1 << params_.dir_bits;
+  std::vector<uint16_t>& lut = *planes;
+  lut.assign(plane_ * static_cast<size_t>(dirs), 0);
   const uint16_t saturated = static_cast<uint16_t>(limit >> lut_shift_);
   for (int k = 0; k < dirs; k++) {
     const uint32_t heading = static_cast<uint32_t>(k) << dir_shift_;
@@ -77,7 +143,7 @@ void BeamMap::BuildTable() {
     const int64_t tdx = cx == 0 ? inf : (static_cast<int64_t>(resolution_um_) << 30) / std::abs(cx);
     const int64_t tdy = cy == 0 ? inf : (static_cast<int64_t>(resolution_um_) << 30) / std::abs(cy);
     const int32_t sx = cx > 0 ? 1 : -1, sy = cy > 0 ? 1 : -1;
-    uint16_t* plane = lut_.data() + static_cast<size_t>(k) * plane_;
+    uint16_t* plane = lut.data() + static_cast<size_t>(k) * plane_;
     for (int32_t iy = 0; iy < height_; iy++) {
       for (int32_t ix = 0; ix < width_; ix++) {
         uint16_t out = saturated;

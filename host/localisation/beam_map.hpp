@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "cell_map.hpp"
+#include "ir_response.hpp"
 #include "particles.hpp"
 #include "rng.hpp"
 
@@ -42,14 +43,28 @@ struct BeamMapParams {
   // Cells with a map value in [occupied_min, 100] are obstacles (100 in a
   // trinary map; 65 matches map_server's occupied_thresh for scale maps).
   uint8_t occupied_min = 65;
+  // The sensor's cone. 1: each entry is the single ray along the heading.
+  // n > 1: n rays spread evenly over +-cone_half_mdeg with Gaussian weights
+  // (sigma = half a half-cone), each ray's hit distance projected on the
+  // axis and turned into reflected signal through the response curve; the
+  // entry is the distance at which a flat wall square to the sensor would
+  // give the weighted mean signal. That is how the simulator and rnr-sdk
+  // model a reading (30 deg cone), and it is what makes corners and oblique
+  // walls read nearer than the axis ray says. Off-axis rays use the nearest
+  // tabulated heading. Needs the curve (BeamMap constructor).
+  int cone_rays = 1;
+  int32_t cone_half_mdeg = 15000;
+  int32_t cone_reach_um = 110000;  // rays are cast this far (the signal ends near 100 mm)
 };
 
 class BeamMap {
  public:
   static constexpr int32_t kNoHit = INT32_MAX;
 
-  // Throws std::invalid_argument for an empty map or bad parameters.
-  BeamMap(const mapping::CellMap& map, const BeamMapParams& params = {});
+  // Throws std::invalid_argument for an empty map or bad parameters (a
+  // cone without a curve).
+  BeamMap(const mapping::CellMap& map, const BeamMapParams& params = {},
+          const mapping::IrResponse* curve = nullptr);
 
   // Expected range in micrometres of a beam from (x_um, y_um) along
   // `heading` (angle32), or kNoHit when nothing lies within max_range_um
@@ -102,7 +117,10 @@ class BeamMap {
     return ix >= 0 && iy >= 0 && ix < width_ && iy < height_ &&
            occ_[static_cast<size_t>(iy) * static_cast<size_t>(width_) + static_cast<size_t>(ix)];
   }
-  void BuildTable();
+  void BuildTable(const mapping::IrResponse* curve);
+  // Single-ray lengths for every heading into planes (units of 2^lut_shift_
+  // um, saturated at limit_um).
+  void CastPlanes(int64_t limit_um, std::vector<uint16_t>* planes) const;
   void BuildFreeSpace(const mapping::CellMap& map);
 
   BeamMapParams params_;

@@ -7,15 +7,28 @@
 
 namespace khep::localisation {
 
-std::vector<IrSensorPose> KheperaIrSensorPoses() {
-  const struct {
-    int32_t x_mm, y_mm, deg;
-  } player[8] = {{10, 24, 90},  {19, 17, 45},   {25, 6, 0},     {25, -6, 0},
-                 {19, -17, -45}, {10, -24, -90}, {-24, -10, 180}, {-24, 10, 180}};
+namespace {
+struct PoseMmDeg {
+  int32_t x_mm, y_mm, deg;
+};
+std::vector<IrSensorPose> FromTable(const PoseMmDeg (&t)[8]) {
   std::vector<IrSensorPose> v;
-  for (const auto& s : player)
+  for (const auto& s : t)
     v.push_back({s.x_mm * 1000, s.y_mm * 1000, Angle32FromMdeg(static_cast<int64_t>(s.deg) * 1000)});
   return v;
+}
+}  // namespace
+
+std::vector<IrSensorPose> KheperaIrSensorPoses() {
+  static const PoseMmDeg webots[8] = {{15, 27, 63},   {22, 21, 34},   {29, 7, 0},      {29, -7, 0},
+                                      {22, -21, -36}, {15, -27, -68}, {-29, -7, 180}, {-29, 7, 180}};
+  return FromTable(webots);
+}
+
+std::vector<IrSensorPose> PlayerIrSensorPoses() {
+  static const PoseMmDeg player[8] = {{10, 24, 90},   {19, 17, 45},   {25, 6, 0},       {25, -6, 0},
+                                      {19, -17, -45}, {10, -24, -90}, {-24, -10, 180}, {-24, 10, 180}};
+  return FromTable(player);
 }
 
 IrBeamModel::IrBeamModel(const BeamMap* map, const mapping::IrResponse& curve,
@@ -29,6 +42,8 @@ IrBeamModel::IrBeamModel(const BeamMap* map, const mapping::IrResponse& curve,
     throw std::invalid_argument("IrBeamModel: z_hit + z_rand + z_miss must be 1000 per mille");
   if (p_.z_false_pm < 0 || p_.z_false_pm >= 1000)
     throw std::invalid_argument("IrBeamModel: z_false must be in [0, 1000) per mille");
+  if (p_.raw_noise_pm < 0 || p_.floor_noise_raw < 0 || p_.model_sigma_um < 0 || p_.sigma_min_um <= 0)
+    throw std::invalid_argument("IrBeamModel: noise terms must be >= 0 and sigma_min_um > 0");
   if (p_.bin_shift < 6 || p_.bin_shift > 14)
     throw std::invalid_argument("IrBeamModel: bin_shift must be 6..14");
   if (p_.max_range_um <= 0 || p_.max_range_um > map->max_range_um())
@@ -86,9 +101,14 @@ void IrBeamModel::BuildTable() {
 
   for (int e = 0; e < bins_; e++) {
     const int32_t r = std::max(e * binw + binw / 2, near_um);
-    const int64_t raw = curve_.RawAt(r);
+    const int64_t signal = std::max<int64_t>(0, curve_.RawAt(r) - curve_.points().back().raw);
     const int64_t slope = std::max<int64_t>(1, curve_.SlopeRawPerM(r));
-    const int64_t noise = p_.raw_noise_pm * raw * 1000 / slope;  // um
+    // Raw-value noise in milli-counts, then micrometres through the slope.
+    const int64_t rel_mc = p_.raw_noise_pm * signal;
+    const int64_t floor_mc = static_cast<int64_t>(p_.floor_noise_raw) * 1000;
+    const int64_t raw_sd_mc = static_cast<int64_t>(
+        khep_isqrt64(static_cast<uint64_t>(rel_mc * rel_mc + floor_mc * floor_mc)));
+    const int64_t noise = raw_sd_mc * 1000 / slope;  // um
     const int64_t model = p_.model_sigma_um;
     int64_t sigma = static_cast<int64_t>(
         khep_isqrt64(static_cast<uint64_t>(noise * noise + model * model)));
@@ -152,22 +172,26 @@ void IrBeamModel::BuildTable() {
 q16_16_t IrBeamModel::TypicalShortfall(const Input& z) const {
   const int ns = std::min<int>(z.count, static_cast<int>(p_.sensors.size()));
   q16_16_t s = 0;
-  for (int j = 0; j < ns; j++) s += shortfall_[static_cast<size_t>(MeasuredBin(z.raw[j]))];
+  for (int j = 0; j < ns; j++)
+    if (z.raw[j] != kIgnore) s += shortfall_[static_cast<size_t>(MeasuredBin(z.raw[j]))];
   return static_cast<q16_16_t>((static_cast<int64_t>(s) * weight_q16_) >> 16);
 }
 
 IrBeamModel::Scan IrBeamModel::Prepare(const Input& z) const {
   Scan s;
-  s.count = std::min<int>(z.count, static_cast<int>(p_.sensors.size()));
+  const int ns = std::min<int>(z.count, static_cast<int>(p_.sensors.size()));
   const size_t n = static_cast<size_t>(bins_ + 1);
-  for (int j = 0; j < s.count; j++) {
+  s.count = 0;
+  for (int j = 0; j < ns; j++) {
+    if (z.raw[j] == kIgnore) continue;
     const int m = MeasuredBin(z.raw[j]);
-    s.rows[j] = table_.data() + static_cast<size_t>(m) * n;
+    const int k = s.count++;
+    s.rows[k] = table_.data() + static_cast<size_t>(m) * n;
     s.best += row_max_[static_cast<size_t>(m)];  // scaled below
     const IrSensorPose& sp = p_.sensors[static_cast<size_t>(j)];
-    s.ox[j] = sp.x_um;
-    s.oy[j] = sp.y_um;
-    s.heading[j] = sp.heading;
+    s.ox[k] = sp.x_um;
+    s.oy[k] = sp.y_um;
+    s.heading[k] = sp.heading;
     s.offsets = s.offsets || sp.x_um != 0 || sp.y_um != 0;
   }
   s.best = static_cast<q16_16_t>((static_cast<int64_t>(s.best) * weight_q16_) >> 16);

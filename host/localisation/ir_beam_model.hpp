@@ -45,10 +45,16 @@ struct IrSensorPose {
 };
 
 // The Khepera II's eight proximity sensors in read-out order (0 left side ..
-// 5 right side, 6 rear right, 7 rear left), Player's default poses (hardware
-// sheet section 1). UNCERTAIN: sources differ by a few mm and the Webots
-// model aims sensors 0/5 at about +-65 deg, not 90.
+// 5 right side, 6 rear right, 7 rear left). Default: the Webots Khepera2
+// column of hardware sheet section 1 (mm, deg: 0 (15, 27) 63, 1 (22, 21) 34,
+// 2 (29, 7) 0, 3 (29, -7) 0, 4 (22, -21) -36, 5 (15, -27) -68, 6 (-29, -7)
+// 180, 7 (-29, 7) 180): the only column measured off a Khepera II body
+// model, and nihakue's notes agree that sensors 0 and 5 do not point at
+// 90 deg. khep-sim uses the same column. UNCERTAIN for a given robot.
 std::vector<IrSensorPose> KheperaIrSensorPoses();
+// Player's default poses (90 / 45 / 0 deg, about 26 mm from the centre),
+// the column the sheet lists first; for tests and comparison.
+std::vector<IrSensorPose> PlayerIrSensorPoses();
 
 struct IrBeamParams {
   std::vector<IrSensorPose> sensors = KheperaIrSensorPoses();
@@ -60,9 +66,15 @@ struct IrBeamParams {
   int32_t z_miss_pm = 100;   // obstacle expected but not seen (dark, oblique)
   int32_t z_false_pm = 30;   // nothing expected but something read
   // sigma(r*) = max(sigma_min, sqrt(noise(r*)^2 + model^2)), where noise =
-  // raw_noise_pm / 1000 * raw(r*) / |slope(r*)|. UNCERTAIN: the simulators
-  // use 10..25 % raw noise (hardware sheet section 3).
-  int32_t raw_noise_pm = 100;
+  // sqrt((raw_noise_pm / 1000 * signal(r*))^2 + floor_noise_raw^2) /
+  // |slope(r*)| and signal(r*) = raw(r*) - the curve's far value (the
+  // reflected part). Relative noise acts on the reflected signal: 10 % per
+  // reading (Michel's and our simulator) and a per-sensor gain spread of
+  // about 15 % that no calibration here removes, 18 % together; the floor
+  // adds a few counts whatever the distance (hardware sheet section 3).
+  // UNCERTAIN: KiKS uses 10..25 %.
+  int32_t raw_noise_pm = 180;
+  int32_t floor_noise_raw = 6;
   int32_t model_sigma_um = 1500;
   int32_t sigma_min_um = 1000;
   q16_16_t not_free_log2 = -(8 << 16);  // 1/256 per update
@@ -73,12 +85,15 @@ struct IrBeamParams {
   // sharp and a global cloud collapses onto the first wall it fits. Raising
   // the likelihood to a power below one is the usual remedy (Thrun et al.,
   // Probabilistic Robotics, section 6.3.4, on dependent beams).
-  int32_t weight_pm = 1000;
+  int32_t weight_pm = 500;
 };
 
 class IrBeamModel {
  public:
   static constexpr int kMaxSensors = 16;
+  // A reading to leave out (saturated, dead, unknown): it adds nothing to
+  // any particle's likelihood.
+  static constexpr uint16_t kIgnore = 0xFFFF;
   // One scan: a raw reading per configured sensor, in the same order.
   struct Input {
     uint16_t raw[kMaxSensors] = {};
@@ -92,7 +107,7 @@ class IrBeamModel {
   // Per-particle log2 p(z | x_i) into out[0..n). Returns the best value any
   // pose could score for this reading (the sum over beams of each row's
   // maximum): the filter's augmented-MCL statistics use likelihoods relative
-  // to it. Readings beyond count are ignored.
+  // to it. Readings beyond count, and kIgnore readings, are left out.
   q16_16_t LogLikelihood(const Input& z, const ParticleSet& ps, q16_16_t* out) const;
   // The same for one pose (the scan-guided injection sampler's test).
   q16_16_t PoseLogLikelihood(const Input& z, const Pose& x) const;

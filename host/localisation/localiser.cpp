@@ -40,14 +40,56 @@ Pose ScanGuidedSampler::Sample(Rng* rng) const {
 
 Localiser::Localiser(const mapping::CellMap& map, const LocaliserConfig& config)
     : cfg_(config),
-      map_(std::make_unique<BeamMap>(map, WithRange(config.beam_map, config.ir.max_range_um))),
-      ir_(std::make_unique<IrBeamModel>(map_.get(), mapping::IrResponse(config.ir_curve),
-                                        config.ir)),
+      curve_(config.ir_curve),
+      map_(std::make_unique<BeamMap>(map, WithRange(config.beam_map, config.ir.max_range_um), &curve_)),
+      ir_(std::make_unique<IrBeamModel>(map_.get(), curve_, config.ir)),
       motion_(config.motion),
       filter_(config.filter),
       min_rot_a32_(Angle32FromMdeg(config.update_min_rot_mdeg)) {
   if (map_->free_cell_count() == 0)
     throw std::invalid_argument("Localiser: the map has no free space for the robot");
+  const IrFloorParams& f = cfg_.ir_floor;
+  if (f.max_raw < 0 || f.max_raw > 1023 || f.initial_raw < 0 || f.initial_raw > f.max_raw ||
+      f.ema_shift < 0 || f.ema_shift > 12 || f.rise_q8 < 0 || f.fall_q8 < 0 || f.clear_um < 0)
+    throw std::invalid_argument("Localiser: bad ir_floor parameters");
+  far_raw_ = ir_->curve().points().back().raw;
+  for (int32_t& v : floor_q8_) v = f.initial_raw * 256;
+}
+
+uint16_t Localiser::Calibrated(int j, uint16_t raw) const {
+  const IrFloorParams& f = cfg_.ir_floor;
+  if (raw >= f.saturated_raw) return IrBeamModel::kIgnore;
+  if (!f.enabled) return raw;
+  const int32_t v = static_cast<int32_t>(raw) - ((floor_q8_[j] + 128) >> 8) + far_raw_;
+  return static_cast<uint16_t>(std::clamp(v, 0, 1022));
+}
+
+void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
+  const IrFloorParams& f = cfg_.ir_floor;
+  const Pose& at = estimate_.mean;
+  const int64_t c = angle32_cos(at.theta), sn = angle32_sin(at.theta);
+  // The sensor's cone: the simulator's and rnr-sdk's 30 deg.
+  const uint32_t half_cone = Angle32FromMdeg(15000);
+  for (int j = 0; j < n; j++) {
+    const int32_t raw_q8 = static_cast<int32_t>(ir_raw[j]) * 256;
+    int32_t& fl = floor_q8_[j];
+    if (estimate_.confident) {
+      const IrSensorPose& sp = cfg_.ir.sensors[static_cast<size_t>(j)];
+      const int32_t sx = at.x_um + static_cast<int32_t>((c * sp.x_um - sn * sp.y_um) >> 30);
+      const int32_t sy = at.y_um + static_cast<int32_t>((sn * sp.x_um + c * sp.y_um) >> 30);
+      const uint32_t h = at.theta + sp.heading;
+      bool clear = true;
+      for (uint32_t a : {h - half_cone, h, h + half_cone})
+        clear = clear && map_->CastExact(sx, sy, a, f.clear_um) == BeamMap::kNoHit;
+      if (!clear) continue;
+      fl += (raw_q8 - fl) / (1 << f.ema_shift);
+    } else if (raw_q8 < fl) {
+      fl -= f.fall_q8;
+    } else if (raw_q8 > fl) {
+      fl += f.rise_q8;
+    }
+    fl = std::clamp(fl, 0, f.max_raw * 256);
+  }
 }
 
 void Localiser::StartAt(const Pose& pose) {
@@ -81,10 +123,12 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   last_odom_ = odom;
   IrBeamModel::Input z;
   z.count = std::min(n_ir, IrBeamModel::kMaxSensors);
-  for (int j = 0; j < z.count; j++) z.raw[j] = ir_raw[j];
+  for (int j = 0; j < z.count; j++) z.raw[j] = Calibrated(j, ir_raw[j]);
   filter_.Correct(*ir_, z);
   last_resample_ = filter_.Resample(ScanGuidedSampler(map_.get(), ir_.get(), z, cfg_.injection_tries));
   estimate_ = filter_.ComputeEstimate(t_ms);
+  if (cfg_.ir_floor.enabled)
+    TrackFloors(ir_raw, std::min(z.count, static_cast<int>(cfg_.ir.sensors.size())));
   updates_++;
   return true;
 }

@@ -52,12 +52,57 @@ class ScanGuidedSampler {
   int tries_;
 };
 
+// Per-sensor far-field floor and saturation (hardware sheet section 3: with
+// nothing in range one sensor reads 0..68, another 136..164, and values
+// drift from day to day; the response curve assumes a floor of about 80).
+// A sensor whose floor sits above the curve's value at max range would
+// read "wall at 45 mm" for ever. So each sensor's floor is estimated on
+// line and every reading is shifted by (curve far value - floor) before the
+// beam model sees it:
+//  - while the estimate is confident and the map shows no obstacle within
+//    clear_um of the sensor (over its cone), the reading is floor plus
+//    noise: floor += (reading - floor) / 2^ema_shift;
+//  - otherwise, while the estimate is not confident, a quantile tracker:
+//    down by fall_q8 / 256 counts when the reading is below the floor, up
+//    by rise_q8 / 256 when above, so the floor settles near the
+//    rise / (rise + fall) quantile of the readings (a sensor sees nothing
+//    most of the time);
+//  - confident with an obstacle in view: no change.
+// Only updates that run the filter (motion-gated) move the floors, so a
+// robot parked beside a wall does not learn the wall as floor. Readings at
+// or above saturated_raw are left out (IrBeamModel::kIgnore): near contact
+// the value says little about the distance and depends most on the gain.
+struct IrFloorParams {
+  bool enabled = true;
+  int32_t saturated_raw = 1000;
+  int32_t initial_raw = 80;  // start floor of every sensor
+  int32_t max_raw = 300;     // floors are clamped to [0, max_raw]
+  int32_t clear_um = 110000;
+  int ema_shift = 3;
+  int32_t rise_q8 = 96;
+  int32_t fall_q8 = 256;
+};
+
 struct LocaliserConfig {
-  FilterParams filter;
+  // The filter, with at least 300 particles while tracking: a cloud at the
+  // KLD minimum of 100 sits in one or two bins and cannot cover the few
+  // millimetres of bias that sensor gain errors leave.
+  FilterParams filter = [] {
+    FilterParams f;
+    f.n_min = 300;
+    return f;
+  }();
   OdomMotionParams motion;
   IrBeamParams ir;
-  BeamMapParams beam_map;  // max_range_um is raised to ir.max_range_um if lower
+  // The ray table, with the sensor's 30 deg cone (5 rays, BeamMapParams);
+  // max_range_um is raised to ir.max_range_um if lower.
+  BeamMapParams beam_map = [] {
+    BeamMapParams b;
+    b.cone_rays = 5;
+    return b;
+  }();
   std::vector<mapping::IrCurvePoint> ir_curve = mapping::IrResponse::RnrSdkWhiteTable();
+  IrFloorParams ir_floor;
   // Update gating (AMCL's update_min_d / update_min_a).
   int32_t update_min_trans_um = 2000;
   int32_t update_min_rot_mdeg = 3000;
@@ -93,9 +138,12 @@ class Localiser {
   const IrBeamModel& ir_model() const { return *ir_; }
   const ResampleStats& last_resample() const { return last_resample_; }
   uint32_t updates() const { return updates_; }
+  // Sensor j's current floor estimate, raw counts * 256 (IrFloorParams).
+  int32_t ir_floor_q8(int j) const { return floor_q8_[j]; }
 
  private:
   LocaliserConfig cfg_;
+  mapping::IrResponse curve_;
   std::unique_ptr<BeamMap> map_;
   std::unique_ptr<IrBeamModel> ir_;
   OdomMotionModel motion_;
@@ -106,6 +154,11 @@ class Localiser {
   Pose last_odom_;  // odometry at the last correction
   uint32_t updates_ = 0;
   uint32_t min_rot_a32_;
+  int32_t far_raw_;  // the curve's value with nothing in range
+  int32_t floor_q8_[IrBeamModel::kMaxSensors];
+
+  uint16_t Calibrated(int j, uint16_t raw) const;
+  void TrackFloors(const uint16_t* ir_raw, int n);
 };
 
 }  // namespace khep::localisation

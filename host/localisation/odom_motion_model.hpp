@@ -32,9 +32,15 @@ namespace khep::localisation {
 
 struct OdomMotionParams {
   // Q16.16, each in [0, 4] (larger values are clamped). UNCERTAIN defaults
-  // for a Khepera II on a smooth floor; tune per robot.
-  q16_16_t alpha1 = 13107;  // 0.2  rotation noise from rotation
-  q16_16_t alpha2 = 13107;  // 0.2  rotation noise from translation, rad^2/m^2
+  // for a Khepera II on a smooth floor; tune per robot. They cover the
+  // spread of hardware sheet sections 1-2 as khep-sim draws it: a wheel
+  // base 2 % off turns every rotation by 2 % (sd 45 % per update, since a
+  // systematic error grows linearly, not as a random walk), 1 % per-wheel
+  // scale errors and 3 mm/sqrt(m) slip turn the heading by about 0.2 deg
+  // per 2 mm driven (alpha2 = 2: sqrt(2 alpha2) * 2 mm = 4 mrad), and the
+  // translation is generous (22 %).
+  q16_16_t alpha1 = 13107;   // 0.2  rotation noise from rotation
+  q16_16_t alpha2 = 131072;  // 2.0  rotation noise from translation, rad^2/m^2
   q16_16_t alpha3 = 3277;   // 0.05 translation noise from translation
   q16_16_t alpha4 = 655;    // 0.01 translation noise from rotation, m^2/rad^2
   // Shorter translations have no meaningful direction: rot1 = 0.

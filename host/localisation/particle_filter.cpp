@@ -33,6 +33,8 @@ ParticleFilter::ParticleFilter(const FilterParams& params) : p_(params), rng_(pa
     throw std::invalid_argument("ParticleFilter: alphas must be in [0, 1]");
   if (p_.injection_max < 0 || p_.injection_max > 65535)
     throw std::invalid_argument("ParticleFilter: injection_max must be in [0, 1)");
+  if (p_.injected_log_w > 0 || p_.injected_log_w < p_.log_w_floor)
+    throw std::invalid_argument("ParticleFilter: injected_log_w must be in [log_w_floor, 0]");
   if (p_.injection_margin_log2 < 0 || p_.injection_margin_log2 > (16 << 16))
     throw std::invalid_argument("ParticleFilter: injection_margin_log2 must be in [0, 16] bits");
   if (p_.kld && (p_.kld_bin_xy_um <= 0 || p_.kld_theta_bins < 1 || p_.kld_epsilon <= 0))

@@ -81,16 +81,27 @@ struct FilterParams {
   // probability reaches this (Q16.16; 0.01); below it, injection happens only
   // when the filter resamples anyway.
   q16_16_t injection_force_min = 655;
-  // Largest injection probability per resampling (Q16.16; 0.25).
-  q16_16_t injection_max = 16384;
+  // Largest injection probability per resampling (Q16.16; 0.1). Every
+  // injection forces a resampling, which resets the weights the good
+  // particles had earned; a large cap lets a few updates of a false alarm
+  // replace most of a correct cloud.
+  q16_16_t injection_max = 6554;
   // Dead band: inject only while w_fast < w_slow * 2^-margin, with
-  // probability 1 - w_fast / (w_slow 2^-margin) (Q16.16 bits; 0.5 bit). The
+  // probability 1 - w_fast / (w_slow 2^-margin) (Q16.16 bits; 1.5 bits). The
   // short-term average of a filter that is tracking well still dips below
   // the long one by chance; without the band each dip replaces good
   // particles (and sets the budget to n_max).
-  q16_16_t injection_margin_log2 = 32768;
+  q16_16_t injection_margin_log2 = 98304;
   // AMCL's variant: restart both averages after an injection.
   bool restart_after_injection = false;
+  // Log-weight an injected particle starts with, against 0 for the
+  // resampled ones (Q16.16 bits; -4). The sampler may pick poses that fit
+  // the current scan (ScanGuidedSampler); without a handicap one scan that
+  // the cloud explains a little worse than usual would hand the estimate to
+  // them at once. A lost cloud is beaten by more than this within an update
+  // or two. (Mixture MCL weights such samples by the prior belief for the
+  // same reason.)
+  q16_16_t injected_log_w = -(4 << 16);
   // Log-weights are floored here (Q16.16, bits below the best particle).
   q16_16_t log_w_floor = -(60 << 16);
   // Confidence: position standard deviation sqrt(var x + var y) and heading
@@ -191,6 +202,7 @@ class ParticleFilter {
       for (size_t i = 0; i < ps_.size(); i++) {
         if (rng_.Next() < p_inject) {
           ps_.set_pose(i, sampler.Sample(&rng_));
+          ps_.log_w[i] = p_.injected_log_w;
           st.injected++;
         }
       }

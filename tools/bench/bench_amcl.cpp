@@ -141,6 +141,7 @@ int RunAmcl(int argc, char** argv) {
   const double t_build0 = NowUs();
   loc::BeamMapParams bp;
   bp.max_range_um = 60000;
+  bp.cone_rays = 1;  // the workload's beams are single noise-free rays
   const loc::BeamMap beam_map(map::ToCellMap(image), bp);
   const double t_build = NowUs() - t_build0;
 

@@ -111,12 +111,13 @@ void test_measurement_table_by_hand(void** state) {
 
   const double lsb = 1.0 / 65536;
   for (int e : {12, 29, 45, 58}) {
-    // sigma: 10 % of the raw value over the curve's slope, with 1.5 mm of
-    // model error in quadrature, at the bin centre.
+    // sigma: 18 % of the reflected signal (raw - the far value 80) and 6
+    // counts of floor noise in quadrature, over the curve's slope, with
+    // 1.5 mm of model error in quadrature, at the bin centre.
     const double r = (e + 0.5) * 1.024;  // mm
-    const double raw = curve.RawAt(static_cast<int32_t>(std::lround(r * 1000)));
+    const double signal = curve.RawAt(static_cast<int32_t>(std::lround(r * 1000))) - 80.0;
     const double slope = curve.SlopeRawPerM(static_cast<int32_t>(std::lround(r * 1000))) / 1000.0;
-    const double sigma = std::max(1.0, std::hypot(0.1 * raw / slope, 1.5));
+    const double sigma = std::max(1.0, std::hypot(std::hypot(0.18 * signal, 6.0) / slope, 1.5));
     assert_true(std::fabs(m.SigmaUm(e) / 1000.0 - sigma) < 0.002);
     // p(measured bin e | expected e): the binned Gaussian (mass below 0
     // folded into bin 0) and the uniform share of z_rand.
@@ -153,7 +154,9 @@ void test_particle_likelihood_uses_sensor_poses(void** state) {
   (void)state;
   const loc::BeamMap bm(TestMap());
   const IrResponse curve;
-  loc::IrBeamParams p;  // the Khepera's eight sensors
+  loc::IrBeamParams p;
+  p.sensors = loc::PlayerIrSensorPoses();  // the geometry below
+  p.weight_pm = 1000;                      // the sums below are of whole table entries
   const loc::IrBeamModel m(&bm, curve, p);
   // Robot at (250, 250) mm facing +x, 50 mm from the wall block. Sensors 2
   // and 3 sit 25 mm ahead (y +-6 mm) looking forward: 25 mm from the wall.

@@ -186,6 +186,7 @@ void test_augmented_mcl_injects_when_lost(void** state) {
   p.alpha_slow = 66;
   p.alpha_fast = 6554;
   p.injection_margin_log2 = 0;  // Thrun's rule as printed; the band is tested below
+  p.injection_max = 16384;      // 0.25
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
   std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(9 << 16));
@@ -218,6 +219,39 @@ void test_augmented_mcl_injects_when_lost(void** state) {
   }
   print_message("injection stopped after %d good updates\n", k);
   assert_true(k < 200);
+}
+
+void test_injection_dead_band(void** state) {
+  (void)state;
+  loc::FilterParams p = Fixed(1);  // default margin (1.5 bits) and cap (0.1)
+  p.alpha_slow = 66;
+  p.alpha_fast = 6554;
+  loc::ParticleFilter f(p);
+  f.SetParticles(Line(500));
+  std::vector<q16_16_t> good(500, -(1 << 16)), mild(500, -(2 << 16)), bad(500, -(9 << 16));
+  for (int k = 0; k < 200; k++) {
+    f.AddLogLikelihood(good.data(), 0);
+    f.Resample(MarkerSampler());
+  }
+  // A long stretch one bit worse: w_fast settles 1 bit below w_slow, inside
+  // the band, so nothing is injected.
+  for (int k = 0; k < 100; k++) {
+    f.AddLogLikelihood(mild.data(), 0);
+    assert_int_equal(f.InjectionProbabilityQ32(), 0);
+    assert_int_equal(f.Resample(MarkerSampler()).injected, 0);
+  }
+  // Eight bits worse: w_fast leaves the band within a few updates, and the
+  // probability is 1 - 2^(w_fast - w_slow + 1.5), capped at 0.1.
+  int k = 0;
+  while (f.InjectionProbabilityQ32() == 0 && k < 50) {
+    f.AddLogLikelihood(bad.data(), 0);
+    k++;
+  }
+  print_message("injection starts after %d bad updates\n", k);
+  assert_true(k > 1 && k < 50);
+  const double gap = (f.w_slow_log2() - f.w_fast_log2()) / 65536.0;
+  const double want = std::min(0.1, 1 - std::exp2(-(gap - 1.5)));
+  assert_true(std::fabs(f.InjectionProbabilityQ32() / 4294967296.0 - want) < 1e-3);
 }
 
 void test_estimate_mean_and_covariance(void** state) {
@@ -276,6 +310,7 @@ int main(void) {
       cmocka_unit_test(test_kld_bound_values),
       cmocka_unit_test(test_kld_adapts_the_count),
       cmocka_unit_test(test_augmented_mcl_injects_when_lost),
+      cmocka_unit_test(test_injection_dead_band),
       cmocka_unit_test(test_estimate_mean_and_covariance),
       cmocka_unit_test(test_same_seed_same_particles),
   };

@@ -1,0 +1,294 @@
+#include "loc_trial.hpp"
+
+#include <khep/odom.h>
+#include <khep/robot.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "cell_map.hpp"
+#include "khep/sim/grid.hpp"
+#include "khep/sim/rng.hpp"
+#include "khep/sim/robot.hpp"
+
+namespace khep::localisation::trial {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kTwoPi = 2 * kPi;
+constexpr uint64_t kStreamDriver = 101, kStreamKidnap = 102;
+
+double Wrap(double a) { return std::remainder(a, kTwoPi); }
+
+uint32_t Angle32(double rad) {
+  const double turns = rad / kTwoPi;
+  return static_cast<uint32_t>(
+      static_cast<uint64_t>(std::llround((turns - std::floor(turns)) * 4294967296.0)));
+}
+double Rad(uint32_t a32) { return static_cast<int32_t>(a32) * (kTwoPi / 4294967296.0); }
+
+Pose ToPose(const sim::Pose2& p) {
+  return {static_cast<int32_t>(std::lround(p.x_m * 1e6)), static_cast<int32_t>(std::lround(p.y_m * 1e6)),
+          Angle32(p.theta_rad)};
+}
+
+// The seeded wall-following driver (see loc_trial.hpp).
+class Driver {
+ public:
+  Driver(const sim::Grid& grid, const TrialConfig& cfg, uint64_t seed)
+      : grid_(grid), cfg_(cfg), rng_(seed) {
+    side_ = rng_.Uniform() < 0.5 ? 1 : -1;
+    state_ = State::kCross;
+    until_s_ = 0;
+  }
+
+  // Wheel commands (speed units, pulses per 10 ms) for the next frame.
+  void Command(const sim::Pose2& p, double t_s, int16_t* left, int16_t* right) {
+    const double body = KHEP_BODY_RADIUS_UM * 1e-6;
+    const double front = MinCast(p, 0, 0.6, 5);
+    double v = 0, w = 0;  // m/s, rad/s
+    switch (state_) {
+      case State::kFollow: {
+        const double gap_now = MinCast(p, side_ * kPi / 2, 0.9, 5) - body;
+        if (t_s >= until_s_ && gap_now < 0.06) {  // spin beside the wall, not in the open
+          state_ = State::kSpin;
+          spin_left_rad_ = (kPi / 2 + rng_.Uniform() * 2.5 * kPi) * (rng_.Uniform() < 0.5 ? 1 : -1);
+          break;
+        }
+        if (front < body + 0.045) {  // wall ahead: turn away from the followed side
+          w = -side_ * 1.0;
+          break;
+        }
+        const double gap = gap_now;
+        v = cfg_.speed_m_s;
+        if (gap > 0.12) {
+          // Lost the wall (an outside corner): arc towards it, and after
+          // 2.5 s (about 130 deg) without finding it cross to the next wall.
+          if (lost_since_s_ < 0) lost_since_s_ = t_s;
+          if (t_s - lost_since_s_ > 2.5) {
+            state_ = State::kCross;
+            lost_since_s_ = -1;
+            break;
+          }
+          w = side_ * 0.9;
+        } else {
+          lost_since_s_ = -1;
+          w = std::clamp(side_ * 12.0 * (gap - cfg_.wall_gap_m), -1.2, 1.2);
+        }
+        break;
+      }
+      case State::kSpin: {
+        const double step = std::copysign(std::min(0.9, std::fabs(spin_left_rad_) / 0.02), spin_left_rad_);
+        w = step;
+        spin_left_rad_ -= step * 0.02;
+        if (std::fabs(spin_left_rad_) < 1e-3) state_ = State::kCross;
+        break;
+      }
+      case State::kCross: {
+        if (front < body + 0.05) {
+          state_ = State::kFollow;
+          side_ = rng_.Uniform() < 0.5 ? 1 : -1;
+          until_s_ = t_s + 15 + 25 * rng_.Uniform();
+          w = -side_ * 1.0;
+          break;
+        }
+        v = cfg_.speed_m_s;
+        break;
+      }
+    }
+    // Differential drive: wheel speeds in units of 8 mm/s (1 pulse / 10 ms).
+    const double unit = KHEP_PULSE_NM * 1e-9 / 0.01;
+    const double half_base = KHEP_WHEEL_BASE_UM * 1e-6 / 2;
+    *left = static_cast<int16_t>(std::lround((v - w * half_base) / unit));
+    *right = static_cast<int16_t>(std::lround((v + w * half_base) / unit));
+  }
+
+ private:
+  enum class State { kFollow, kSpin, kCross };
+
+  // Shortest ray from the centre over a fan of n rays around `dir` (robot
+  // frame), half-width `half` rad.
+  double MinCast(const sim::Pose2& p, double dir, double half, int n) const {
+    double best = 1.0;
+    for (int k = 0; k < n; k++) {
+      const double a = dir - half + 2 * half * k / (n - 1);
+      best = std::min(best, grid_.Cast(p.x_m, p.y_m, p.theta_rad + a, 1.0));
+    }
+    return best;
+  }
+
+  const sim::Grid& grid_;
+  const TrialConfig& cfg_;
+  sim::Rng rng_;
+  State state_;
+  int side_;
+  double until_s_;
+  double spin_left_rad_ = 0;
+  double lost_since_s_ = -1;
+};
+
+sim::Pose2 RandomFreePose(const sim::Grid& grid, sim::Rng* rng, const sim::Pose2& away_from) {
+  const double w = grid.width() * grid.resolution_m(), h = grid.height() * grid.resolution_m();
+  for (int tries = 0; tries < 100000; tries++) {
+    sim::Pose2 p{rng->Uniform() * w, rng->Uniform() * h, rng->Uniform(-kPi, kPi)};
+    // Inside the arena (the driver casts rays from it) and 6 cm off walls.
+    if (grid.BlockedAt(p.x_m, p.y_m) || grid.DiscContact(p.x_m, p.y_m, 0.06).penetration_m > 0) continue;
+    if (std::hypot(p.x_m - away_from.x_m, p.y_m - away_from.y_m) < 0.3) continue;
+    bool enclosed = true;  // every direction meets a wall within 3 m
+    for (int k = 0; k < 8 && enclosed; k++) enclosed = grid.Cast(p.x_m, p.y_m, k * kPi / 4, 3.0) < 3.0;
+    if (enclosed) return p;
+  }
+  throw std::runtime_error("loc_trial: no free pose for the kidnap");
+}
+
+// The first time from which `ok` holds for hold_s (or to the end, if at
+// least hold_s remains); -1 if none.
+double ConvergedAt(const std::vector<double>& t, const std::vector<bool>& ok, double from_s,
+                   double hold_s) {
+  const double end = t.empty() ? 0 : t.back();
+  for (size_t i = 0; i < t.size(); i++) {
+    if (t[i] < from_s || !ok[i]) continue;
+    if (end - t[i] < hold_s) return -1;
+    size_t j = i;
+    while (j < t.size() && ok[j] && t[j] - t[i] < hold_s) j++;
+    if (j == t.size() || t[j] - t[i] >= hold_s) return t[i] - from_s;
+    i = j;
+  }
+  return -1;
+}
+
+}  // namespace
+
+std::vector<IrSensorPose> SensorPoses(const sim::World& world) {
+  std::vector<IrSensorPose> v;
+  for (const sim::IrPose& p : world.ir.poses)
+    v.push_back({static_cast<int32_t>(std::lround(p.x_m * 1e6)), static_cast<int32_t>(std::lround(p.y_m * 1e6)),
+                 Angle32(p.angle_rad)});
+  return v;
+}
+
+TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
+  TrialResult res;
+  sim::SimRobot robot(world, cfg.seed);
+  Localiser loc(mapping::ToCellMap(world.map), cfg.loc);
+  Driver driver(robot.grid(), cfg, sim::StreamSeed(cfg.seed, kStreamDriver));
+  sim::Rng kidnap_rng(sim::StreamSeed(cfg.seed, kStreamKidnap));
+
+  khep_odom_params op{KHEP_WHEEL_BASE_UM, KHEP_PULSE_NM};
+  khep_odom odom;
+  khep_odom_init(&odom, &op, robot.left_pulses(), robot.right_pulses());
+  const sim::Pose2 start = robot.pose();
+  if (cfg.kind == Kind::kGlobal) loc.StartGlobal();
+  else loc.StartAt(ToPose(start));
+
+  std::vector<double> ts;
+  std::vector<bool> ok;
+  std::vector<double> err_pos, err_th;
+  double from_s = 0;  // scoring of convergence starts here
+  bool kidnapped = false;
+  double us_sum = 0;
+  double dr_se = 0, dr_sh = 0;
+  int dr_n = 0;
+  sim::Pose2 last = robot.pose();
+  const int frames = static_cast<int>(std::lround(cfg.duration_s / 0.02));
+  for (int f = 0; f <= frames; f++) {
+    const uint32_t t_ms = static_cast<uint32_t>(f) * 20u;
+    const double t_s = t_ms / 1000.0;
+    if (cfg.kind == Kind::kKidnap && !kidnapped && t_s >= cfg.kidnap_at_s) {
+      robot.Teleport(RandomFreePose(robot.grid(), &kidnap_rng, robot.pose()));
+      kidnapped = true;
+      from_s = t_s;
+      last = robot.pose();
+    }
+    robot.RefreshSensors();
+    if (khep_odom_update(&odom, robot.left_pulses(), robot.right_pulses()) != 0) {
+      // A jump the integrator refused cannot happen at 20 ms frames.
+      throw std::runtime_error("loc_trial: odometry step refused");
+    }
+    int32_t ox = 0, oy = 0;
+    angle16_t oh = 0;
+    khep_odom_pose(&odom, &ox, &oy, &oh);
+    const Pose odom_pose{ox, oy, static_cast<uint32_t>(oh) << 16};
+    uint16_t ir[8];
+    for (int k = 0; k < 8; k++) ir[k] = robot.ir()[static_cast<size_t>(k)];
+
+    const auto c0 = std::chrono::steady_clock::now();
+    const bool ran = loc.Update(t_ms, odom_pose, ir, 8);
+    const auto c1 = std::chrono::steady_clock::now();
+    if (ran) {
+      res.updates++;
+      us_sum += std::chrono::duration<double, std::micro>(c1 - c0).count();
+    }
+    const Estimate& e = loc.estimate();
+    res.max_particles = std::max(res.max_particles, e.particles);
+    const sim::Pose2& p = robot.pose();
+    res.distance_m += std::hypot(p.x_m - last.x_m, p.y_m - last.y_m);
+    last = p;
+    const double ep = std::hypot(e.mean.x_um * 1e-6 - p.x_m, e.mean.y_um * 1e-6 - p.y_m);
+    const double eh = std::fabs(Wrap(Rad(e.mean.theta) - p.theta_rad));
+    ts.push_back(t_s);
+    ok.push_back(ep <= cfg.converge_pos_m && eh <= cfg.converge_theta_rad);
+    err_pos.push_back(ep);
+    err_th.push_back(eh);
+    res.frames++;
+    if (e.confident) {
+      res.confident_frames++;
+      if (ep > 0.05 || eh > 10 * kPi / 180) {
+        res.confident_wrong_frames++;
+        res.worst_confident_err_m = std::max(res.worst_confident_err_m, ep);
+      }
+      if (res.first_confident_s < 0 && t_s >= from_s && (cfg.kind != Kind::kKidnap || kidnapped))
+        res.first_confident_s = t_s - from_s;
+    }
+    if (cfg.kind == Kind::kKnown) {
+      // Dead reckoning: the odometry pose placed at the true start.
+      const double c = std::cos(start.theta_rad), s = std::sin(start.theta_rad);
+      const double dx = start.x_m + c * ox * 1e-6 - s * oy * 1e-6;
+      const double dy = start.y_m + s * ox * 1e-6 + c * oy * 1e-6;
+      const double dth = start.theta_rad + oh * (kTwoPi / 65536.0);
+      const double de = std::hypot(dx - p.x_m, dy - p.y_m);
+      dr_se += de * de;
+      dr_sh += Wrap(dth - p.theta_rad) * Wrap(dth - p.theta_rad);
+      dr_n++;
+      res.dr_final_pos_m = de;
+    }
+    if (cfg.trace) {
+      std::fprintf(cfg.trace, "%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%u,%u,%u,%.1f", t_s, p.x_m, p.y_m,
+                   p.theta_rad, e.mean.x_um * 1e-6, e.mean.y_um * 1e-6, Rad(e.mean.theta),
+                   e.confident ? 1 : 0, e.particles, e.cluster_permille, e.injected, ep * 1000);
+      for (int k = 0; k < 8; k++) std::fprintf(cfg.trace, ",%u", ir[k]);
+      std::fprintf(cfg.trace, ",%.3f,%.3f", loc.filter().w_slow_log2() / 65536.0,
+                   loc.filter().w_fast_log2() / 65536.0);
+      for (int k = 0; k < 8; k++) std::fprintf(cfg.trace, ",%d", loc.ir_floor_q8(k) >> 8);
+      std::fprintf(cfg.trace, "\n");
+    }
+
+    int16_t l = 0, r = 0;
+    driver.Command(p, t_s, &l, &r);
+    robot.SetWheelCommand(l, r);
+    for (int k = 0; k < 20; k++) robot.Step(0.001);
+  }
+  res.mean_update_us = res.updates ? us_sum / res.updates : 0;
+  if (cfg.kind != Kind::kKnown) res.converged_s = ConvergedAt(ts, ok, from_s, cfg.hold_s);
+  // Error statistics over the scored frames.
+  const double score_from = cfg.kind == Kind::kKnown ? 0 : (res.converged_s < 0 ? 1e300 : from_s + res.converged_s);
+  double se = 0, sh = 0;
+  int n = 0;
+  for (size_t i = 0; i < ts.size(); i++) {
+    if (ts[i] < score_from) continue;
+    se += err_pos[i] * err_pos[i];
+    sh += err_th[i] * err_th[i];
+    res.max_pos_m = std::max(res.max_pos_m, err_pos[i]);
+    n++;
+  }
+  res.rmse_pos_m = n ? std::sqrt(se / n) : 0;
+  res.rmse_theta_rad = n ? std::sqrt(sh / n) : 0;
+  res.dr_rmse_pos_m = dr_n ? std::sqrt(dr_se / dr_n) : 0;
+  res.dr_rmse_theta_rad = dr_n ? std::sqrt(dr_sh / dr_n) : 0;
+  return res;
+}
+
+}  // namespace khep::localisation::trial
