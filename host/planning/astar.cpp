@@ -116,8 +116,8 @@ PlanResult AStar::Plan(const CostGrid& grid, Cell start, Cell goal,
         const bool canonical =
             options.pruned == PrunedSearch::kCanonical ||
             (options.pruned == PrunedSearch::kAuto &&
-             static_cast<double>(grid.jump_stops()) >
-                 kDenseJumpStops * static_cast<double>(grid.passable_cells()));
+             static_cast<double>(grid.isolated_blocked_cells()) >
+                 kClutteredFraction * static_cast<double>(grid.blocked_cells()));
         r.method = canonical ? SearchMethod::kCanonical : SearchMethod::kJumpPoints;
         found = canonical ? canonical_.Run(grid, start, goal, &r)
                           : exact_jump_.Run(grid, start, goal, &r);

@@ -99,12 +99,13 @@ enum class PlanStatus {
 const char* ToString(PlanStatus s);
 
 // Which symmetry-pruned search Plan may use when moves cost their length
-// alone (see the file comment). kAuto: canonical A* at weight 1 when jump
-// points are dense (CostGrid::jump_stops() > kDenseJumpStops *
-// passable_cells()), else jump point search. Canonical A* needs weight 1;
-// at other weights jump point search is used whatever this says.
+// alone (see the file comment). kAuto: canonical A* at weight 1 on a
+// cluttered grid (CostGrid::isolated_blocked_cells() > kClutteredFraction *
+// blocked_cells(): many single-cell obstacles), else jump point search.
+// Canonical A* needs weight 1; at other weights jump point search is used
+// whatever this says.
 enum class PrunedSearch { kAuto, kJumpPoints, kCanonical };
-constexpr double kDenseJumpStops = 1.0;
+constexpr double kClutteredFraction = 0.05;
 
 // What Plan actually ran.
 enum class SearchMethod { kCellByCell, kJumpPoints, kCanonical };

@@ -2,12 +2,14 @@
 // jump point search's neighbour pruning (Sturtevant and Rabin, "Canonical
 // Orderings on Grids", IJCAI 2016) but no jumping. Every cell is a node; a
 // node's successors are the natural and forced neighbours of its arrival
-// direction (astar.hpp's JPS rules, no corner cutting). On 25 % random
-// obstacles jump points are so dense (jump_stops() / passable_cells() about
-// 1.4) that jump scans mostly stop after a cell or two, and this search,
-// whose expansion is a few table lookups, is faster than jump point search
-// although it expands three times the nodes (astar-random: 336 k against
-// 115 k; khep-bench astar and README.md give the times).
+// direction (astar.hpp's JPS rules, no corner cutting). Among scattered
+// single-cell obstacles jump points are dense (1.4 stop bits per passable
+// cell at 25 %) and jump point search spends its time in short scans and
+// cell-by-cell diagonal walks with two scans per step; this search, whose
+// expansion is a few table lookups, is faster there although it expands
+// three times the nodes (astar-random: 336 k against 115 k), and on random
+// clutter from 2 % to 30 % (README.md). Along walls and corridors jump
+// point search skips whole runs and wins by far (astar-maze: 25x).
 //
 // Per expansion:
 //  - 3 x 3 passability and closed masks from flat bitsets (CostGrid's

@@ -81,6 +81,16 @@ void CostGrid::UpdateNeighbourMasks(int px, int py) {
   }
 }
 
+bool CostGrid::Isolated(int ix, int iy) const {
+  if (!Contains({ix, iy}) || at(ix, iy) < kInflated) return false;
+  const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
+  for (int k = 0; k < 4; ++k) {
+    const Cell n{ix + dx[k], iy + dy[k]};
+    if (Contains(n) && at(n) >= kInflated) return false;
+  }
+  return true;
+}
+
 void CostGrid::RebuildBits() {
   const int rw = row_words(), cw = col_words(), pw = width_ + 2, ph = height_ + 2;
   row_bits_.assign(static_cast<size_t>(rw) * ph, 0);
@@ -137,6 +147,11 @@ void CostGrid::RebuildBits() {
       }
     }
   }
+  blocked_cells_ = static_cast<size_t>(width_) * height_ - (passable_cells_);
+  isolated_blocked_ = 0;
+  for (int iy = 0; iy < height_; ++iy) {
+    for (int ix = 0; ix < width_; ++ix) isolated_blocked_ += Isolated(ix, iy);
+  }
   // Stop bits on passable cells: a passable bit is 0 in the ring and tails.
   jump_stops_ = 0;
   for (int h = 0; h < 4; ++h) {
@@ -164,7 +179,11 @@ void CostGrid::set(int ix, int iy, uint8_t v) {
   for (int d = -1; d <= 1; ++d) {
     for (int e = -1; e <= 1; ++e) jump_stops_ -= static_cast<size_t>(StopCount(px + d, py + e));
   }
+  const int nx[5] = {ix, ix + 1, ix - 1, ix, ix}, ny[5] = {iy, iy, iy, iy + 1, iy - 1};
+  for (int k = 0; k < 5; ++k) isolated_blocked_ -= Isolated(nx[k], ny[k]);
   cell = v;
+  for (int k = 0; k < 5; ++k) isolated_blocked_ += Isolated(nx[k], ny[k]);
+  blocked_cells_ = now ? blocked_cells_ - 1 : blocked_cells_ + 1;
   passable_cells_ = now ? passable_cells_ + 1 : passable_cells_ - 1;
   uint64_t& rw = row_bits_[static_cast<size_t>(py) * row_words() + px / 64];
   uint64_t& cw = col_bits_[static_cast<size_t>(px) * col_words() + py / 64];

@@ -138,6 +138,12 @@ class CostGrid {
   // jump point search and canonical A* (astar.hpp).
   size_t passable_cells() const { return passable_cells_; }
   size_t jump_stops() const { return jump_stops_; }
+  // In-grid blocked cells, and those of them whose in-grid 4-neighbours are
+  // all passable. isolated / blocked measures clutter: 0 for walls and
+  // boxes, 0.32 at 25 % random obstacles, 0.92 at 2 %. The planner chooses
+  // canonical A* over jump point search on cluttered grids (astar.hpp).
+  size_t blocked_cells() const { return blocked_cells_; }
+  size_t isolated_blocked_cells() const { return isolated_blocked_; }
 
   // Replace every cell at once (width * height values, row 0 = bottom);
   // faster than set() cell by cell. Ignored if the size is wrong.
@@ -153,6 +159,7 @@ class CostGrid {
   }
   void UpdateStopBit(int h, int px, int py);
   int StopCount(int px, int py) const;  // stop bits of a passable padded cell
+  bool Isolated(int ix, int iy) const;   // blocked, no blocked 4-neighbour (in grid)
   void RebuildBits();
 
   void UpdateNeighbourMasks(int px, int py);
@@ -164,6 +171,8 @@ class CostGrid {
   size_t costly_cells_ = 0;
   size_t passable_cells_ = 0;
   size_t jump_stops_ = 0;
+  size_t blocked_cells_ = 0;
+  size_t isolated_blocked_ = 0;
 };
 
 // What unknown map cells become.

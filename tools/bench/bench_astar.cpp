@@ -180,8 +180,13 @@ int BenchAstar(int argc, char** argv) {
                                ? static_cast<double>(grid.jump_stops()) /
                                      static_cast<double>(grid.passable_cells())
                                : 0.0;
-    std::printf("  jump stops per passable cell %.3f (auto: %s above %.2f, else jump points)\n",
-                density, "canonical A*", pl::kDenseJumpStops);
+    const double clutter = grid.blocked_cells() > 0
+                               ? static_cast<double>(grid.isolated_blocked_cells()) /
+                                     static_cast<double>(grid.blocked_cells())
+                               : 0.0;
+    std::printf("  jump stops per passable cell %.3f; isolated blocked cells %.3f of blocked"
+                " (auto: canonical A* above %.2f, else jump points)\n",
+                density, clutter, pl::kClutteredFraction);
     pl::AStarOptions dijkstra;
     dijkstra.heuristic_weight = 0;
     dijkstra.jump_points = false;

@@ -259,6 +259,24 @@ void test_bitsets_incremental_equals_bulk(void** state) {
     assert_int_equal(inc.costly_cells(), bulk.costly_cells());
     assert_int_equal(inc.passable_cells(), bulk.passable_cells());
     assert_int_equal(inc.jump_stops(), bulk.jump_stops());
+    assert_int_equal(inc.blocked_cells(), bulk.blocked_cells());
+    assert_int_equal(inc.isolated_blocked_cells(), bulk.isolated_blocked_cells());
+    {
+      size_t blocked = 0, isolated = 0;
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+          if (!bulk.Blocked({x, y})) continue;
+          ++blocked;
+          bool alone = true;
+          for (const Cell nb : {Cell{x + 1, y}, Cell{x - 1, y}, Cell{x, y + 1}, Cell{x, y - 1}}) {
+            alone = alone && !(bulk.Contains(nb) && bulk.Blocked(nb));
+          }
+          isolated += alone;
+        }
+      }
+      assert_int_equal(bulk.blocked_cells(), blocked);
+      assert_int_equal(bulk.isolated_blocked_cells(), isolated);
+    }
     for (size_t i = 0; i < (inc.padded_size() + 63) / 64 + 1; ++i) {
       assert_int_equal(inc.flat_bits()[i], bulk.flat_bits()[i]);
     }
