@@ -104,9 +104,10 @@ class BoxRun(unittest.TestCase):
         self.assertLess(max(early), 0.02)
 
     def test_clocks_agree(self):
-        # The estimate's clock is the simulator's: over the first 5 s (dead
-        # reckoning still good) no time shift of the truth fits better than
-        # none by more than a telemetry period.
+        # The estimate's clock is the simulator's: the robot starts from rest,
+        # so the moment it has moved 2 mm is a timing mark in both tracks
+        # that odometry scale errors hardly move (2 % of 2 mm). They must
+        # agree within a telemetry period plus a ground-truth period.
         sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..",
                                         "tools", "eval"))
         from khep_eval import metrics
@@ -115,18 +116,19 @@ class BoxRun(unittest.TestCase):
         if not os.path.exists(os.path.join(d, est_name)):
             est_name = "trajectory_host.tum"
         est = metrics.load_tum(os.path.join(d, est_name))
-        if "odometry frame" in open(os.path.join(d, est_name)).readline():
-            start = self.rep["world"]["start"]
-            est = [metrics.compose(start, p) for p in est]
-        est = [p for p in est if p[0] < 5.0]
-        truth = metrics.Truth(metrics.load_tum(os.path.join(d, "sim", "trajectory.tum")))
-        moved = math.hypot(est[-1][1] - est[0][1], est[-1][2] - est[0][2])
-        if moved < 0.05:
-            self.skipTest("the robot hardly moved in the first 5 s")
-        fits = {k: metrics.ate(metrics.align(est, truth, k * 0.01))["position_rmse_m"]
-                for k in range(-8, 9)}
-        best = min(fits, key=fits.get)
-        self.assertLessEqual(abs(best), 2, fits)
+        truth = metrics.load_tum(os.path.join(d, "sim", "trajectory.tum"))
+
+        def onset(track):
+            x0, y0 = track[0][1], track[0][2]
+            for t, x, y, _th in track:
+                if math.hypot(x - x0, y - y0) > 0.002:
+                    return t
+            return None
+
+        t_est, t_true = onset(est), onset(truth)
+        if t_est is None or t_true is None:
+            self.skipTest("the robot did not move")
+        self.assertLessEqual(abs(t_est - t_true), 0.03, (t_est, t_true))
 
     def test_markdown_table(self):
         with open(os.path.join(self.out, "report.md")) as f:

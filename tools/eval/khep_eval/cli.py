@@ -245,16 +245,18 @@ class Progress:
 class Job:
     def __init__(self, seed, run_dir, cmd):
         self.seed, self.dir, self.cmd = seed, run_dir, cmd
+        self.git = None
         self.proc = None
         self.t0 = None
         self.record = None
 
 
-def _start(job, env):
+def _start(job, env, git):
     os.makedirs(job.dir, exist_ok=True)
     out = open(os.path.join(job.dir, "khepd.stdout"), "w")
     err = open(os.path.join(job.dir, "khepd.stderr"), "w")
     job.t0 = time.monotonic()
+    job.git = git
     # Own session: a terminal's Ctrl-C reaches only khep-eval, which then
     # stops every khepd (each stops its khep-sim) in order.
     job.proc = subprocess.Popen(job.cmd, stdout=out, stderr=err, stdin=subprocess.DEVNULL,
@@ -275,7 +277,7 @@ def _reap(job, block=False):
     job.record = {"command": job.cmd, "exit_code": code,
                   "wall_s": time.monotonic() - job.t0,
                   "cpu_user_s": ru.ru_utime, "cpu_sys_s": ru.ru_stime,
-                  "cpu_s": ru.ru_utime + ru.ru_stime}
+                  "cpu_s": ru.ru_utime + ru.ru_stime, "git": job.git}
     with open(os.path.join(job.dir, "eval-run.json"), "w") as f:
         json.dump(job.record, f, indent=2)
     return True
@@ -290,7 +292,7 @@ def _stderr_tail(job, n=8):
     return "\n".join("    " + ln for ln in lines[-n:])
 
 
-def run_jobs(jobs, parallel, env, progress, duration_s):
+def run_jobs(jobs, parallel, env, progress, duration_s, git):
     """Run the jobs, at most `parallel` at once. Returns the first job
     that khepd refused as bad usage (exit 2), or None."""
     pending = list(jobs)
@@ -307,7 +309,7 @@ def run_jobs(jobs, parallel, env, progress, duration_s):
         while pending or running:
             while pending and len(running) < parallel and not refused and not stop["sig"]:
                 j = pending.pop(0)
-                _start(j, env)
+                _start(j, env, git)
                 # The whole command off a terminal (CI logs); the bar keeps it short.
                 progress.line("seed %d: %s" % (j.seed, shlex.join(j.cmd)) if progress.style != "bar"
                               else "seed %d started in %s" % (j.seed, j.dir))
@@ -480,7 +482,8 @@ def _main(args, argv, defaults):
     todo = [j for j in jobs if j.record is None]
     if reused:
         progress.line("reusing seeds %s" % ", ".join(map(str, reused)))
-    refused = run_jobs(todo, args.jobs, env, progress, duration_s) if todo else None
+    git_now = git_info(source_dir)
+    refused = run_jobs(todo, args.jobs, env, progress, duration_s, git_now) if todo else None
     if refused:
         raise UsageError("khepd refused the run of seed %d (exit 2):\n%s"
                          % (refused.seed, _stderr_tail(refused)))
@@ -509,7 +512,9 @@ def _main(args, argv, defaults):
         "command": [defaults.get("argv0", "khep-eval")] + list(argv),
         "command_line": shlex.join([defaults.get("argv0", "khep-eval")] + list(argv)),
         "cwd": os.getcwd(),
-        "git": git_info(source_dir),
+        # The revision the seeds ran at (a --reuse run scores older runs).
+        "git": run_git(jobs, git_now),
+        "scored_at_git": git_now,
         "date_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "wall_s": wall_s,
         "world": {"name": world.name, "path": world.path, "map": world.map_path,
@@ -542,6 +547,17 @@ def _main(args, argv, defaults):
     print("khep-eval: report in %s (report.json, report.md%s)"
           % (out, "".join(", " + p for p in rep["plots"])))
     return EXIT_OK if all(r.get("ok") for r in results) else EXIT_FAILED
+
+
+def run_git(jobs, fallback):
+    revs = {}
+    for j in jobs:
+        g = (j.record or {}).get("git") or fallback
+        revs[(g["revision"], g["dirty"])] = g
+    if len(revs) == 1:
+        return next(iter(revs.values()))
+    return {"revision": ",".join(sorted(r for r, _d in revs)),
+            "dirty": any(d for _r, d in revs), "mixed": True}
 
 
 def write_errors_csv(path, errors):
