@@ -97,8 +97,7 @@ def markdown(report):
         "Command: `%s`  " % r["command_line"],
         "Revision: `%s`%s  " % (r["git"]["revision"], " (uncommitted changes)" if r["git"]["dirty"]
                                 else ""),
-        "Scenario: start %s%s" % (r["scenario"]["start"], "".join(
-            ", %s %s" % (k, v) for k, v in r["scenario"].items() if k != "start" and v)),
+        "Scenario: %s" % _scenario_text(r),
         "",
         table(r["seeds"], tot),
         "",

@@ -1,0 +1,10 @@
+"""khep-eval: seeded khepd + khep-sim mission trials and their metrics.
+
+metrics  pure functions: TUM tracks, time alignment, ATE, convergence,
+         nest error, occupancy-grid scores
+mapio    map_server YAML + PGM and world files
+runs     one seed's run folder -> metrics; totals over seeds
+report   report.json, report.md, the compare table
+plots    matplotlib (Agg) PNGs
+cli      the command line, the parallel runner and its progress bar
+"""
