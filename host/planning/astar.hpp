@@ -41,18 +41,36 @@
 // neighbour on side s when the cell beside n's parent on that side is
 // blocked and the cell beside n is free; a diagonal move has none.
 //
-// Implementation: compact per-cell state with generation stamps, so a new
-// query does not clear memory (cell by cell: one 64-bit word holding g in 48
-// bits, the move that reached the cell and the stamp; jump search: 1-byte
-// stamps, with g and direction carried by the open list entries); the state
-// must stay in cache (16 bytes per cell of a 1000 x 1000 grid did not, and
-// cost 3x). The CostGrid's blocked ring replaces bounds tests. Open lists
-// (internal/open_list.hpp) use lazy deletion (a re-pushed node's stale
-// entries are skipped on pop) and serve equal f newest first: a radix heap
-// for monotone keys (weight <= 1), a binary heap for weight > 1
-// (inconsistent keys). (A bucket queue and FIFO rings per f increment were
-// tried for jump search and were not faster here.)
-// No allocation per node; open lists and state grow once and are reused.
+// Canonical A* (Sturtevant and Rabin, "Canonical Orderings on Grids", IJCAI
+// 2016): the same neighbour pruning without the jumps, every cell a node,
+// each expansion a few table lookups (canonical_search.cpp). Among scattered
+// single-cell obstacles jump points are so dense that the jumps buy little
+// and cost scans; there canonical A* is faster (README.md).
+//
+// Which search runs (Plan): jump_points false, or cell costs in use on a
+// grid that has costly cells -> cell by cell (Search). Otherwise, at weight
+// 1: canonical A* on a cluttered grid (PrunedSearch::kAuto,
+// kClutteredFraction), else the exact jump point search (jump_search.cpp);
+// at any other weight: JumpSearch. PlanResult::method says which ran.
+//
+// Implementation. Weight 1 without cell costs (internal/jump_search.hpp,
+// internal/canonical_search.hpp): the open list is keyed by the f lattice
+// (internal/lattice_queue.hpp: with the octile heuristic every f is
+// f(start) + i U + j V, i, j >= 0, so equal f are exactly equal lattice
+// points, one LIFO list each, and only the distinct f go through a heap);
+// per cell only a closed bit (and, for canonical A*, the arrival move), so
+// the working set stays in cache and a query clears 128 KB. Other cases
+// (this file's Search and JumpSearch): compact per-cell state with
+// generation stamps, so a new query does not clear memory (cell by cell: one
+// 64-bit word holding g in 48 bits, the move that reached the cell and the
+// stamp; jump search: 1-byte stamps, with g and direction carried by the
+// open list entries); 16 bytes per cell of a 1000 x 1000 grid did not stay
+// in cache and cost 3x. The CostGrid's blocked ring replaces bounds tests.
+// Open lists use lazy deletion (a re-pushed node's stale entries are
+// skipped on pop) and serve equal f newest first: a radix heap for
+// monotone keys (weight <= 1), a binary heap for weight > 1 (inconsistent
+// keys). No allocation per node; open lists and state grow once and are
+// reused.
 #pragma once
 
 #include <cstddef>
