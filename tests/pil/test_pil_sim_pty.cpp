@@ -365,23 +365,28 @@ void test_corrupted_images(void** state) {
 // Real time at 38400 baud: khep-flash's writes end long before the line
 // has carried them (the pty takes about 20 KB), so its wait for the end of
 // the download must count from the line time, not from the last write.
-// A 6 KB image: 1.7 s on the line, more than the 4096-byte drain allowance
-// plus the 200 ms end timeout.
+// A 4.5 KB image, about 13 KB of records: 3.8 s on the line, more than the
+// 4096-byte drain allowance (1.2 s) plus the 1.5 s end timeout, which is
+// the margin left for a slow simulator.
 void test_real_time_download_waits_for_the_line(void** state) {
   (void)state;
   khep::pil::testing::Asm a = khep::pil::testing::EchoPlusOne();
-  while (a.b.size() < 6000) a.w(0x4E71);  // nop padding after the loop
+  while (a.b.size() < 4500) a.w(0x4E71);  // nop padding after the loop
   const std::string path = TmpPath("echo.s37");
   std::string text;
   for (const std::string& l : khep::srec::WriteImage(a.image())) text += l + "\n";
   WriteText(path, text);
+  const double line_s = khep::srec::DownloadSeconds(text.size(), 38400);
+  std::printf("  %zu characters: %.1f s at 38400\n", text.size(), line_s);
+  assert_true(line_s > 4096 * 11.0 / 38400 + 1.5 + 0.5);
   simtest::SimProcess sim;
   const std::string log = TmpPath("sim.log");
   sim.set_log(log);
   assert_true(sim.Start(g_sim, {"--world", kWorld, "--protocol", "stock", "--baud", "38400"}));
   std::string out;
   assert_int_equal(
-      Flash(sim.link(), {"--baud", "38400", "--end-timeout-ms", "200"}, &out, path), 0);
+      Flash(sim.link(), {"--baud", "38400", "--end-timeout-ms", "1500"}, &out, path), 0);
+  if (!Contains(out, "robot: S: download terminated")) std::printf("%s", out.c_str());
   assert_true(Contains(out, "robot: S: download terminated"));
   assert_int_equal(sim.Stop(), 0);
   assert_true(Contains(ReadText(log), "downloaded program started at"));
