@@ -9,7 +9,7 @@
 // expansion is a few table lookups, is faster there although it expands
 // three times the nodes (astar-random: 336 k against 115 k), and on random
 // clutter from 2 % to 30 % (README.md). Along walls and corridors jump
-// point search skips whole runs and wins by far (astar-maze: 25x).
+// point search skips whole runs and wins by far (astar-maze: about 20x).
 //
 // Per expansion:
 //  - 3 x 3 passability and closed masks from flat bitsets (CostGrid's
