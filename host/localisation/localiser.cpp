@@ -73,20 +73,20 @@ void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
   for (int j = 0; j < n; j++) {
     const int32_t raw_q8 = static_cast<int32_t>(ir_raw[j]) * 256;
     int32_t& fl = floor_q8_[j];
-    if (estimate_.confident) {
-      const IrSensorPose& sp = cfg_.ir.sensors[static_cast<size_t>(j)];
-      const int32_t sx = at.x_um + static_cast<int32_t>((c * sp.x_um - sn * sp.y_um) >> 30);
-      const int32_t sy = at.y_um + static_cast<int32_t>((sn * sp.x_um + c * sp.y_um) >> 30);
-      const uint32_t h = at.theta + sp.heading;
-      bool clear = true;
-      for (uint32_t a : {h - half_cone, h, h + half_cone})
-        clear = clear && map_->CastExact(sx, sy, a, f.clear_um) == BeamMap::kNoHit;
-      if (!clear) continue;
-      fl += (raw_q8 - fl) / (1 << f.ema_shift);
-    } else if (raw_q8 < fl) {
-      fl -= f.fall_q8;
+    if (raw_q8 < fl) {
+      fl -= std::max(f.fall_q8, (fl - raw_q8) / 4);
     } else if (raw_q8 > fl) {
-      fl += f.rise_q8;
+      if (estimate_.confident) {
+        const IrSensorPose& sp = cfg_.ir.sensors[static_cast<size_t>(j)];
+        const int32_t sx = at.x_um + static_cast<int32_t>((c * sp.x_um - sn * sp.y_um) >> 30);
+        const int32_t sy = at.y_um + static_cast<int32_t>((sn * sp.x_um + c * sp.y_um) >> 30);
+        const uint32_t h = at.theta + sp.heading;
+        bool clear = true;
+        for (uint32_t a : {h - half_cone, h, h + half_cone})
+          clear = clear && map_->CastExact(sx, sy, a, f.clear_um) == BeamMap::kNoHit;
+        if (!clear) continue;  // an obstacle in view explains the reading
+      }
+      fl += std::min(f.rise_q8, (raw_q8 - fl) >> f.ema_shift);
     }
     fl = std::clamp(fl, 0, f.max_raw * 256);
   }
@@ -97,15 +97,23 @@ void Localiser::StartAt(const Pose& pose) {
   filter_.InitGaussian(pose, cfg_.start_sd_xy_um,
                        UradFromAngle32(static_cast<int32_t>(Angle32FromMdeg(cfg_.start_sd_theta_mdeg))),
                        n);
+  settled_ = cfg_.confident_after_updates;
   estimate_ = filter_.ComputeEstimate(estimate_.t_ms);
 }
 
 void Localiser::StartGlobal() {
   filter_.InitUniform(*map_, cfg_.filter.n_max);
+  settled_ = 0;
   estimate_ = filter_.ComputeEstimate(estimate_.t_ms);
 }
 
 bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, int n_ir) {
+  if (!floors_seeded_ && cfg_.ir_floor.enabled && n_ir > 0) {
+    floors_seeded_ = true;
+    const int n = std::min(n_ir, static_cast<int>(cfg_.ir.sensors.size()));
+    for (int j = 0; j < n; j++)
+      floor_q8_[j] = std::min<int32_t>(ir_raw[j], cfg_.ir_floor.max_raw) * 256;
+  }
   if (!have_odom_) {
     have_odom_ = true;
     last_odom_ = odom;
@@ -125,8 +133,12 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   z.count = std::min(n_ir, IrBeamModel::kMaxSensors);
   for (int j = 0; j < z.count; j++) z.raw[j] = Calibrated(j, ir_raw[j]);
   filter_.Correct(*ir_, z);
-  last_resample_ = filter_.Resample(ScanGuidedSampler(map_.get(), ir_.get(), z, cfg_.injection_tries));
+  const int tries = filter_.global_phase() ? cfg_.global_injection_tries : cfg_.injection_tries;
+  last_resample_ = filter_.Resample(ScanGuidedSampler(map_.get(), ir_.get(), z, tries));
   estimate_ = filter_.ComputeEstimate(t_ms);
+  if (!estimate_.confident || last_resample_.injected > 0) settled_ = 0;
+  else if (settled_ < cfg_.confident_after_updates) settled_++;
+  estimate_.confident = estimate_.confident && settled_ >= cfg_.confident_after_updates;
   if (cfg_.ir_floor.enabled)
     TrackFloors(ir_raw, std::min(z.count, static_cast<int>(cfg_.ir.sensors.size())));
   updates_++;

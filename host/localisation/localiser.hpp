@@ -59,23 +59,27 @@ class ScanGuidedSampler {
 // read "wall at 45 mm" for ever. So each sensor's floor is estimated on
 // line and every reading is shifted by (curve far value - floor) before the
 // beam model sees it:
-//  - while the estimate is confident and the map shows no obstacle within
-//    clear_um of the sensor (over its cone), the reading is floor plus
-//    noise: floor += (reading - floor) / 2^ema_shift;
-//  - otherwise, while the estimate is not confident, a quantile tracker:
-//    down by fall_q8 / 256 counts when the reading is below the floor, up
-//    by rise_q8 / 256 when above, so the floor settles near the
-//    rise / (rise + fall) quantile of the readings (a sensor sees nothing
-//    most of the time);
-//  - confident with an obstacle in view: no change.
-// Only updates that run the filter (motion-gated) move the floors, so a
-// robot parked beside a wall does not learn the wall as floor. Readings at
+//  - a lower envelope: a reading below the floor pulls it down by a
+//    quarter of the difference (at least fall_q8 / 256 counts), one above
+//    lifts it by rise_q8 / 256 (or 1 / 2^ema_shift of the difference, if
+//    less); a sensor sees nothing often enough that the envelope sits near
+//    its floor, a little below it;
+//  - confident with an obstacle in view: no rise (falls as above).
+// (So the floor only ever rises slowly: a confident but wrong estimate that
+// expects open space beside a wall must not teach the sensor that the wall
+// is floor.)
+// The first readings seed the floors (capped at max_raw): a sensor that
+// starts beside a wall is then blind to it until it has seen open space
+// once, which is better than reading a phantom wall at 45 mm while a
+// global start is still looking for the robot. Only updates that run the
+// filter (motion-gated) move the floors after that, so a robot parked
+// beside a wall does not learn the wall as floor. Readings at
 // or above saturated_raw are left out (IrBeamModel::kIgnore): near contact
 // the value says little about the distance and depends most on the gain.
 struct IrFloorParams {
   bool enabled = true;
   int32_t saturated_raw = 1000;
-  int32_t initial_raw = 80;  // start floor of every sensor
+  int32_t initial_raw = 80;  // floor of a sensor with no reading yet
   int32_t max_raw = 300;     // floors are clamped to [0, max_raw]
   int32_t clear_um = 110000;
   int ema_shift = 3;
@@ -103,12 +107,24 @@ struct LocaliserConfig {
   }();
   std::vector<mapping::IrCurvePoint> ir_curve = mapping::IrResponse::RnrSdkWhiteTable();
   IrFloorParams ir_floor;
+  // The estimate is reported confident only after the filter's own test
+  // (ParticleFilter::ComputeEstimate) has held for this many updates in a
+  // row without an injection (about 10 cm or 150 deg of motion): a cloud
+  // that has just gathered after a global start or a kidnap, or just jumped
+  // to another cluster, has not yet been checked against the next walls.
+  // A known start (StartAt) counts as settled.
+  uint32_t confident_after_updates = 50;
   // Update gating (AMCL's update_min_d / update_min_a).
   int32_t update_min_trans_um = 2000;
   int32_t update_min_rot_mdeg = 3000;
-  // Injected poses: the best-agreeing of this many uniform draws (SIR; 1 =
-  // uniform, see ScanGuidedSampler).
-  int injection_tries = 16;
+  // Injected poses: one of this many uniform draws, picked in proportion to
+  // its likelihood for the scan (SIR; 1 = uniform, see ScanGuidedSampler).
+  // While a global start gathers, many: the cloud must find the robot.
+  // Later (augmented MCL after a drop), few: most drops are a slightly
+  // biased cloud meeting a corner, and strongly guided poses would take
+  // the estimate away from a cloud that was right.
+  int injection_tries = 4;
+  int global_injection_tries = 16;
   // Known-start cloud: particle count and spread.
   uint32_t start_particles = 500;
   int32_t start_sd_xy_um = 20000;
@@ -156,6 +172,8 @@ class Localiser {
   uint32_t min_rot_a32_;
   int32_t far_raw_;  // the curve's value with nothing in range
   int32_t floor_q8_[IrBeamModel::kMaxSensors];
+  bool floors_seeded_ = false;
+  uint32_t settled_ = 0;  // consecutive updates confident by the filter's test
 
   uint16_t Calibrated(int j, uint16_t raw) const;
   void TrackFloors(const uint16_t* ir_raw, int n);

@@ -31,8 +31,9 @@ ParticleFilter::ParticleFilter(const FilterParams& params) : p_(params), rng_(pa
     throw std::invalid_argument("ParticleFilter: need 1 <= n_min <= n_max <= 2^18");
   if (p_.alpha_slow < 0 || p_.alpha_fast < 0 || p_.alpha_slow > 65536 || p_.alpha_fast > 65536)
     throw std::invalid_argument("ParticleFilter: alphas must be in [0, 1]");
-  if (p_.injection_max < 0 || p_.injection_max > 65535)
-    throw std::invalid_argument("ParticleFilter: injection_max must be in [0, 1)");
+  if (p_.injection_max < 0 || p_.injection_max > 65535 || p_.global_injection < 0 ||
+      p_.global_injection > 65535)
+    throw std::invalid_argument("ParticleFilter: injection_max and global_injection must be in [0, 1)");
   if (p_.injected_log_w > 0 || p_.injected_log_w < p_.log_w_floor)
     throw std::invalid_argument("ParticleFilter: injected_log_w must be in [log_w_floor, 0]");
   if (p_.injection_margin_log2 < 0 || p_.injection_margin_log2 > (16 << 16))
@@ -142,6 +143,12 @@ uint32_t ParticleFilter::InjectionProbabilityQ32() const {
   return static_cast<uint32_t>(std::min<uint64_t>(0xFFFFFFFFu - keep, cap));
 }
 
+q16_16_t ParticleFilter::InjectedLogWeight() const {
+  if (global_phase_ || !averages_valid_) return 0;
+  const int64_t excess = static_cast<int64_t>(w_slow_) - p_.injection_margin_log2 - w_fast_;
+  return static_cast<q16_16_t>(std::min<int64_t>(0, p_.injected_log_w + 2 * std::max<int64_t>(0, excess)));
+}
+
 bool ParticleFilter::ResampleDue(uint32_t p_inject) const {
   if (p_.resample_ess_ratio == 0) return true;
   const uint64_t n = ps_.size();
@@ -246,7 +253,7 @@ ResampleStats ParticleFilter::ResampleNoInjection(bool force) {
     last_injected_ = 0;
     return st;
   }
-  ResampleCore(&st);
+  ResampleCore(&st, global_phase_ && p_.kld ? p_.n_max : 0);
   if (global_phase_ && CloudTight()) global_phase_ = false;
   last_injected_ = 0;
   st.resampled = true;

@@ -41,7 +41,7 @@
 //    global initialisation the averages start only once the cloud has
 //    gathered (within the confidence bounds): averaging the likelihood of a
 //    uniform cloud would set w_slow so low that a later wrong convergence
-//    could never trigger injection;
+//    could never trigger injection; until then the count stays at n_max;
 //  - a pose estimate: weighted mean, circular mean heading and covariance of
 //    the cloud or, when it is spread, of its heaviest cluster; and a
 //    confidence flag.
@@ -94,14 +94,23 @@ struct FilterParams {
   q16_16_t injection_margin_log2 = 98304;
   // AMCL's variant: restart both averages after an injection.
   bool restart_after_injection = false;
+  // Injection probability per resampling while a global start is still
+  // gathering (Q16.16; 0.05): the uniform cloud is sparse (5000 particles
+  // over 10^5 pose bins of a 1 m^2 arena), so it keeps drawing poses that
+  // agree with the scan, and a place that the first readings happened to
+  // favour does not win by default.
+  q16_16_t global_injection = 3277;
   // Log-weight an injected particle starts with, against 0 for the
-  // resampled ones (Q16.16 bits; -4). The sampler may pick poses that fit
-  // the current scan (ScanGuidedSampler); without a handicap one scan that
-  // the cloud explains a little worse than usual would hand the estimate to
-  // them at once. A lost cloud is beaten by more than this within an update
-  // or two. (Mixture MCL weights such samples by the prior belief for the
-  // same reason.)
-  q16_16_t injected_log_w = -(4 << 16);
+  // resampled ones (Q16.16 bits; -8), raised by 2 bits for every bit that
+  // w_fast lies below the injection band (up to 0), and 0 while a global
+  // start gathers. The sampler may pick poses that fit the current scan
+  // (ScanGuidedSampler); without a handicap one scan that a slightly biased
+  // cloud explains worse than usual (a corner, a sensor's gain) would hand
+  // the estimate to them at once. The deeper the drop, the likelier the
+  // robot really is lost and the smaller the handicap, so a kidnap is still
+  // answered within a few updates. (Mixture MCL weights such samples by
+  // the prior belief for the same reason.)
+  q16_16_t injected_log_w = -(8 << 16);
   // Log-weights are floored here (Q16.16, bits below the best particle).
   q16_16_t log_w_floor = -(60 << 16);
   // Confidence: position standard deviation sqrt(var x + var y) and heading
@@ -188,21 +197,26 @@ class ParticleFilter {
   ResampleStats Resample(const Sampler& sampler, bool force = false) {
     ResampleStats st;
     st.before = static_cast<uint32_t>(ps_.size());
-    const uint32_t p_inject = InjectionProbabilityQ32();
+    const uint32_t p_inject =
+        global_phase_ ? static_cast<uint32_t>(p_.global_injection) << 16 : InjectionProbabilityQ32();
     if (!force && !ResampleDue(p_inject)) {
       st.after = st.before;
       last_injected_ = 0;
       return st;
     }
-    // While injecting, the filter is searching: use the full particle budget
-    // (with KLD off the count stays fixed).
-    ResampleCore(&st, p_inject > 0 && p_.kld ? p_.n_max : 0);
+    // While injecting or still gathering after a global start, the filter is
+    // searching: use the full particle budget (with KLD off the count stays
+    // fixed). KLD would shrink a uniform cloud as resampling thins it, and
+    // the smaller set thins faster: it collapses onto one place within a
+    // second or two, before the readings have told the places apart.
+    ResampleCore(&st, (p_inject > 0 || global_phase_) && p_.kld ? p_.n_max : 0);
     if (global_phase_ && CloudTight()) global_phase_ = false;
     if (p_inject > 0) {
+      const q16_16_t lw = InjectedLogWeight();
       for (size_t i = 0; i < ps_.size(); i++) {
         if (rng_.Next() < p_inject) {
           ps_.set_pose(i, sampler.Sample(&rng_));
-          ps_.log_w[i] = p_.injected_log_w;
+          ps_.log_w[i] = lw;
           st.injected++;
         }
       }
@@ -215,6 +229,8 @@ class ParticleFilter {
   }
   // Resample without injection (no sampler needed).
   ResampleStats ResampleNoInjection(bool force = false);
+  // The log-weight injected particles start with now (see injected_log_w).
+  q16_16_t InjectedLogWeight() const;
 
   // Effective sample size of the current weights.
   uint32_t Ess() const { return ess_; }

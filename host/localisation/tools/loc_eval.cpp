@@ -43,7 +43,8 @@ void Usage(FILE* f) {
                "  --trace DIR      write DIR/<kind>-<seed>.csv per run\n"
                "  --quiet          summary lines only\n"
                "  --set KEY=VALUE  override a LocaliserConfig value (repeatable): n_min, n_max,\n"
-               "                   weight_pm, margin_mbit, injection_max_pm, tries, z_hit_pm,\n"
+               "                   weight_pm, margin_mbit, injection_max_pm, tries, global_tries,\n"
+               "                   z_hit_pm,\n"
                "                   z_rand_pm, z_miss_pm, z_false_pm, raw_noise_pm, model_sigma_um,\n"
                "                   start_particles, floor (0/1), player_poses (0/1), dir_bits,\n"
                "                   cone_rays, alpha1_pm .. alpha4_pm, kld_bin_um, injected_mbit\n");
@@ -66,6 +67,7 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
   else if (k == "margin_mbit") c->filter.injection_margin_log2 = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "injection_max_pm") c->filter.injection_max = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "tries") c->injection_tries = i;
+  else if (k == "global_tries") c->global_injection_tries = i;
   else if (k == "z_hit_pm") c->ir.z_hit_pm = i;
   else if (k == "z_rand_pm") c->ir.z_rand_pm = i;
   else if (k == "z_miss_pm") c->ir.z_miss_pm = i;

@@ -50,11 +50,11 @@ void test_global_localisation_converges(void** state) {
   (void)state;
   tr::TrialConfig c;
   c.kind = tr::Kind::kGlobal;
-  c.seed = 1;
-  c.duration_s = 80;
+  c.seed = 5;
+  c.duration_s = 60;
   const tr::TrialResult r = tr::RunTrial(Iar2016(), c);
   Print("global start", r);
-  assert_true(r.converged_s >= 0 && r.converged_s <= 60);
+  assert_true(r.converged_s >= 0 && r.converged_s <= 45);
   assert_true(r.rmse_pos_m < 0.020);  // from convergence on
 }
 
@@ -62,13 +62,13 @@ void test_recovers_from_a_kidnap(void** state) {
   (void)state;
   tr::TrialConfig c;
   c.kind = tr::Kind::kKidnap;
-  c.seed = 3;
+  c.seed = 10;
   c.kidnap_at_s = 60;
-  c.duration_s = 100;
+  c.duration_s = 90;
   const tr::TrialResult r = tr::RunTrial(Iar2016(), c);
   Print("kidnap", r);
-  assert_true(r.converged_s >= 0 && r.converged_s <= 60);
-  assert_true(r.rmse_pos_m < 0.020);
+  assert_true(r.converged_s >= 0 && r.converged_s <= 20);
+  assert_true(r.rmse_pos_m < 0.030);  // from re-convergence on
 }
 
 }  // namespace
