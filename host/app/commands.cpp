@@ -413,7 +413,17 @@ int RunCommand(const RunOptions& o) {
     port = out + "/sim.pty";
     std::vector<std::string> args = {"--world", world_file, "--link", port,
                                      "--out", out + "/sim"};
-    if (o.fast) args.push_back("--fast");
+    if (o.fast) {
+      args.push_back("--fast");
+      if (config.drive_mode == DriveMode::kMission && config.protocol != link::Protocol::kStock) {
+        // The mission answers every TELEMETRY, but planning and the
+        // localiser take up to a few tens of ms now and then (khep-sim's
+        // default wait is 5 ms): waiting for the answer keeps the run in
+        // exact lockstep, so a seed reproduces its run. No cost otherwise.
+        args.push_back("--fast-wait-ms");
+        args.push_back("200");
+      }
+    }
     if (o.seed) {
       args.push_back("--seed");
       args.push_back(std::to_string(*o.seed));
