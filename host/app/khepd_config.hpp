@@ -9,11 +9,11 @@
 //     wheel_base_mm: 53.0    # UNCERTAIN (hardware sheet 1): 50..56
 //     mm_per_pulse: 0.08     # UNCERTAIN (hardware sheet 2): 0.08..0.0833
 //     ir_geometry: webots    # IR sensor poses for the localiser and the
-//                            # mapper: webots | player (hardware sheet 1;
-//                            # UNCERTAIN). webots: sensors 0/5 aim at about
-//                            # +-65 deg, as nihakue's notes and KiKS's rim
-//                            # bearings say too; Player's 90 deg defaults are
-//                            # the ones the sheet doubts
+//                            # mapper: webots (the localiser's default) |
+//                            # player (hardware sheet 1; UNCERTAIN). webots:
+//                            # sensors 0/5 aim at about +-65 deg, as
+//                            # nihakue's notes and KiKS's rim bearings say
+//                            # too; Player's 90 deg are the ones the sheet doubts
 //   link:
 //     baud: 115200           # 9600, 19200, 38400, 57600 or 115200
 //     protocol: auto         # auto | binary | stock

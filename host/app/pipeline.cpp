@@ -70,21 +70,11 @@ std::string TimeText(uint64_t t_ms) {
   return buf;
 }
 
-// The IR sensors' mounting poses (hardware sheet section 1, UNCERTAIN).
-// Player's defaults (sensors 0/5 at 90 deg) are the localiser's built-in
-// ones; the Webots column is derived from the Khepera2 proto.
+// The IR sensors' mounting poses (hardware sheet section 1, UNCERTAIN):
+// the localiser's default (the Webots column) or Player's.
 std::vector<localisation::IrSensorPose> IrPoses(IrGeometry g) {
-  if (g == IrGeometry::kPlayer) return localisation::KheperaIrSensorPoses();
-  const struct {
-    int32_t x_mm, y_mm;
-    double deg;
-  } webots[8] = {{15, 27, 63},   {22, 21, 34},   {29, 7, 0},    {29, -7, 0},
-                 {22, -21, -36}, {15, -27, -68}, {-29, -7, 180}, {-29, 7, 180}};
-  std::vector<localisation::IrSensorPose> v;
-  for (const auto& s : webots) {
-    v.push_back({s.x_mm * 1000, s.y_mm * 1000, A32FromRad(s.deg * kPi / 180.0)});
-  }
-  return v;
+  return g == IrGeometry::kPlayer ? localisation::PlayerIrSensorPoses()
+                                  : localisation::KheperaIrSensorPoses();
 }
 
 task::MissionConfig MissionConfigFor(const Config& c, const WorldInfo& w) {
@@ -284,7 +274,6 @@ void Pipeline::OnTelemetry(const ::khep_telemetry& t, bool stock,
 }
 
 void Pipeline::Localise(const ::khep_telemetry& t) {
-  (void)t;
   const PoseUm h = dr_.pose();
   const localisation::Pose odom{h.x_um, h.y_um, dr_.heading_a32()};
   if (config_.nav_mode == NavMode::kBaseline2016 && mission_t_ms_ >= next_rebuild_ms_) {
@@ -300,7 +289,11 @@ void Pipeline::Localise(const ::khep_telemetry& t) {
     est_.from_filter = false;
     return;
   }
-  const bool ran = loc_->Update(static_cast<uint32_t>(mission_t_ms_), odom, ir_ref_, 8);
+  // Raw readings: the localiser tracks each sensor's floor itself, against
+  // the map (IrFloorParams), better than a lower envelope can.
+  uint16_t raw[8];
+  for (int i = 0; i < 8; i++) raw[i] = t.ir[i];
+  const bool ran = loc_->Update(static_cast<uint32_t>(mission_t_ms_), odom, raw, 8);
   if (ran || !loc_have_odom_) {
     loc_odom_ = odom;
     loc_have_odom_ = true;

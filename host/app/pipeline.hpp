@@ -36,10 +36,11 @@
 //   6. command          mission: SET_SPEED every TELEMETRY (the simulator's
 //                       fast mode then runs in exact lockstep); wander and
 //                       idle: on change or every command_period_ms.
-// The IR readings given to stages 3 and 4 are referred to each sensor's
-// own floor (control::IrBaseline) and put back on the response curve's
-// floor: the per-sensor floors differ by more than the curve's whole far
-// range (hardware sheet section 3), so raw values would read as walls.
+// The per-sensor IR floors differ by more than the response curve's whole
+// far range (hardware sheet section 3), so raw values would read as walls:
+// the localiser tracks the floors itself (against the map); the mapper
+// gets readings referred to each sensor's lower envelope
+// (control::IrBaseline) and put back on the curve's floor.
 // Nothing here throws after construction; untrusted values are clamped.
 #ifndef KHEP_HOST_APP_PIPELINE_HPP_
 #define KHEP_HOST_APP_PIPELINE_HPP_
@@ -184,7 +185,7 @@ class Pipeline {
   // Stage 3.
   control::IrBaseline ir_baseline_;
   mapping::IrResponse ir_curve_;
-  uint16_t ir_ref_[8] = {};      // readings referred to their floors
+  uint16_t ir_ref_[8] = {};      // readings referred to their floors (mapper)
   std::unique_ptr<localisation::Localiser> loc_;
   localisation::LocaliserConfig loc_config_;
   localisation::Pose loc_odom_;  // odometry at the estimate's update
