@@ -181,8 +181,17 @@ def git_info(source_dir):
         except (OSError, subprocess.TimeoutExpired):
             return None
     rev = git("rev-parse", "HEAD")
+    if rev is None:
+        # A tree exported with git archive has no .git; whoever exported it
+        # may leave the revision in .git-revision.
+        try:
+            with open(os.path.join(source_dir, ".git-revision"), encoding="utf-8") as f:
+                return {"revision": f.read().strip() or "unknown", "dirty": False,
+                        "from": ".git-revision"}
+        except OSError:
+            return {"revision": "unknown", "dirty": False}
     dirty = git("status", "--porcelain", "--untracked-files=no")
-    return {"revision": rev or "unknown", "dirty": bool(dirty)}
+    return {"revision": rev, "dirty": bool(dirty)}
 
 
 def tail_time(path):
