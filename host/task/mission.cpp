@@ -153,6 +153,12 @@ Outputs Mission::Step(const Inputs& in) {
     confident_ = in.estimate.confident;
     confidence_since_ms_ = now_ms_;
   }
+  {
+    const auto& c = in.estimate.covariance;
+    const double var_xy = c[0] + c[4];
+    const bool known = var_xy > 0 || c[8] > 0;
+    tight_ = known && var_xy <= config_.tight_sd_xy_m * config_.tight_sd_xy_m;
+  }
   // Sensing first, so every decision below sees this sample.
   baseline_.Update(in.ir, dt);
   const control::StuckReason stuck =
@@ -229,7 +235,8 @@ Twist Mission::Decide(const Inputs& in, control::StuckReason stuck, bool* use_av
     StartUnstuck();
     return {};
   }
-  if (!confident_ && Elapsed(confidence_since_ms_) >= config_.low_confidence_ms) {
+  if (!confident_ && Elapsed(confidence_since_ms_) >= (tight_ ? config_.low_confidence_tight_ms
+                                                             : config_.low_confidence_ms)) {
     StartRelocalise();
     return {};
   }

@@ -61,7 +61,8 @@
 // pushed it), after an unstuck manoeuvre, and after relocalisation.
 //
 // Relocalisation (kRelocalise), when the pose estimate has not been
-// confident for low_confidence_ms in a driving state: spin once in place
+// confident for low_confidence_ms in a driving state (low_confidence_tight_ms
+// while its covariance stays tight): spin once in place
 // (IR sees all around), then drive to the nearest free cell beside a wall
 // (where the IR model is informative) and spin again, up to
 // relocalise_attempts places; it ends as soon as the estimate has been
@@ -229,7 +230,14 @@ struct MissionConfig {
   uint32_t leg_timeout_ms = 60000;  // any leg taking longer is abandoned
   double off_path_m = 0.05;        // replan beyond this distance from the path
   uint32_t off_path_interval_ms = 1000;  // at most one off-path replan per this
-  uint32_t low_confidence_ms = 1000;  // not confident this long: relocalise
+  uint32_t low_confidence_ms = 1000;  // not confident this long: relocalise...
+  // ...unless the estimate's cloud is tight (position standard deviation
+  // sqrt(var x + var y) at most tight_sd_xy_m): then driving on, which the
+  // filter needs to settle, beats stopping to spin, and relocalisation
+  // waits low_confidence_tight_ms. An all-zero covariance counts as unknown
+  // (wide). The drop-off still needs the confident flag.
+  double tight_sd_xy_m = 0.03;
+  uint32_t low_confidence_tight_ms = 15000;
   uint32_t confident_ms = 1000;    // confident this long: relocalised
   double relocalise_spin_rad_s = 1.2;
   int relocalise_attempts = 4;     // wall places tried before giving up
@@ -363,6 +371,7 @@ class Mission {
 
   // Confidence tracking (robot time of the last change).
   bool confident_ = false;
+  bool tight_ = false;           // the estimate's covariance is tight now
   uint32_t confidence_since_ms_ = 0;
 
   // Homing.

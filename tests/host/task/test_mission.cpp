@@ -57,6 +57,7 @@ struct World {
   std::vector<Point2> lamps;
   uint32_t t_ms = 1000;
   bool confident = true;
+  double sd_xy_m = 0;      // the estimate's spread (0: no covariance given)
   Point2 estimate_offset;  // added to the true pose to make the estimate
   bool key = false;
   Outputs out;
@@ -113,6 +114,7 @@ struct World {
     in.estimate.pose.x_m += estimate_offset.x_m;
     in.estimate.pose.y_m += estimate_offset.y_m;
     in.estimate.confident = confident;
+    in.estimate.covariance[0] = in.estimate.covariance[4] = sd_xy_m * sd_xy_m / 2;
     in.key_press = key;
     key = false;
     out = mission.Step(in);
@@ -300,6 +302,28 @@ void test_low_confidence_relocalises_then_resumes(void** state) {
   assert_int_equal(w.out.counters.relocalise_failures, 0);
 }
 
+void test_tight_cloud_keeps_driving_before_relocalising(void** state) {
+  (void)state;
+  World w;
+  w.Run(3000);
+  assert_string_equal(w.out.state_name, "explore_first");
+  // Not confident, but a tight cloud: the filter needs motion to settle, so
+  // the mission drives on for low_confidence_tight_ms...
+  w.confident = false;
+  w.sd_xy_m = 0.02;
+  w.Run(10000);
+  assert_string_equal(w.out.state_name, "explore_first");
+  assert_int_equal(w.out.counters.relocalisations, 0);
+  // ...and relocalises once that has passed.
+  assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "relocalise"; }, 6000));
+  // A wide cloud relocalises after the short hysteresis.
+  World v;
+  v.Run(3000);
+  v.confident = false;
+  v.sd_xy_m = 0.05;
+  assert_true(v.RunUntil([&] { return std::string(v.out.state_name) == "relocalise"; }, 1500));
+}
+
 void test_stall_triggers_unstuck_then_replan(void** state) {
   (void)state;
   World w;
@@ -361,6 +385,7 @@ int main(void) {
       cmocka_unit_test(test_lamps_collected_round_after_round),
       cmocka_unit_test(test_off_path_triggers_a_replan),
       cmocka_unit_test(test_low_confidence_relocalises_then_resumes),
+      cmocka_unit_test(test_tight_cloud_keeps_driving_before_relocalising),
       cmocka_unit_test(test_stall_triggers_unstuck_then_replan),
       cmocka_unit_test(test_no_drop_off_until_confident),
       cmocka_unit_test(test_deterministic),
