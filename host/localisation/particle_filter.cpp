@@ -61,6 +61,7 @@ void ParticleFilter::ResetStatistics() {
   last_injected_ = 0;
   averages_valid_ = false;
   global_phase_ = false;
+  hold_ = 0;
 }
 
 void ParticleFilter::InitGaussian(const Pose& mean, int32_t sd_xy_um, int64_t sd_theta_urad,
@@ -147,6 +148,11 @@ q16_16_t ParticleFilter::InjectedLogWeight() const {
   if (global_phase_ || !averages_valid_) return 0;
   const int64_t excess = static_cast<int64_t>(w_slow_) - p_.injection_margin_log2 - w_fast_;
   return static_cast<q16_16_t>(std::min<int64_t>(0, p_.injected_log_w + 2 * std::max<int64_t>(0, excess)));
+}
+
+bool ParticleFilter::Lost() const {
+  if (global_phase_ || !averages_valid_ || p_.lost_log2 <= 0 || p_.alpha_fast == 0) return false;
+  return static_cast<int64_t>(w_slow_) - p_.injection_margin_log2 - w_fast_ > p_.lost_log2;
 }
 
 bool ParticleFilter::ResampleDue(uint32_t p_inject) const {

@@ -94,6 +94,19 @@ struct FilterParams {
   q16_16_t injection_margin_log2 = 98304;
   // AMCL's variant: restart both averages after an injection.
   bool restart_after_injection = false;
+  // Lost: once w_fast lies this far below the injection band (Q16.16 bits;
+  // 0.5, i.e. w_fast < w_slow 2^-2), half the cloud is replaced by the
+  // sampler's poses and the filter searches as after a global start (full
+  // budget, global_injection, averages restarted once gathered). 0 = never.
+  // Augmented MCL's trickle of injected poses is enough for a cloud that is
+  // merely a little off; after a kidnap it only ever offers a few poses at
+  // a time, and a wrong one that fits a few scans takes over.
+  q16_16_t lost_log2 = 32768;
+  // After an injection the count stays at n_max for this many updates: the
+  // injected poses form several small clusters, and KLD would cut the set
+  // back to n_min as soon as one of them looks best, before the next walls
+  // have told them apart.
+  uint32_t search_hold_updates = 100;
   // Injection probability per resampling while a global start is still
   // gathering (Q16.16; 0.05): the uniform cloud is sparse (5000 particles
   // over 10^5 pose bins of a 1 m^2 arena), so it keeps drawing poses that
@@ -197,6 +210,24 @@ class ParticleFilter {
   ResampleStats Resample(const Sampler& sampler, bool force = false) {
     ResampleStats st;
     st.before = static_cast<uint32_t>(ps_.size());
+    if (hold_ > 0) hold_--;
+    if (Lost()) {
+      // Far below the band: search again as after a global start, keeping
+      // half the cloud in case it was right after all.
+      ResampleCore(&st, p_.kld ? p_.n_max : 0);
+      for (size_t i = 0; i < ps_.size(); i++) {
+        if (rng_.Next() < 0x80000000u) {
+          ps_.set_pose(i, sampler.Sample(&rng_));
+          st.injected++;
+        }
+      }
+      global_phase_ = true;
+      averages_valid_ = false;
+      last_injected_ = st.injected;
+      st.resampled = true;
+      st.after = static_cast<uint32_t>(ps_.size());
+      return st;
+    }
     const uint32_t p_inject =
         global_phase_ ? static_cast<uint32_t>(p_.global_injection) << 16 : InjectionProbabilityQ32();
     if (!force && !ResampleDue(p_inject)) {
@@ -209,7 +240,7 @@ class ParticleFilter {
     // fixed). KLD would shrink a uniform cloud as resampling thins it, and
     // the smaller set thins faster: it collapses onto one place within a
     // second or two, before the readings have told the places apart.
-    ResampleCore(&st, (p_inject > 0 || global_phase_) && p_.kld ? p_.n_max : 0);
+    ResampleCore(&st, (p_inject > 0 || global_phase_ || hold_ > 0) && p_.kld ? p_.n_max : 0);
     if (global_phase_ && CloudTight()) global_phase_ = false;
     if (p_inject > 0) {
       const q16_16_t lw = InjectedLogWeight();
@@ -220,6 +251,7 @@ class ParticleFilter {
           st.injected++;
         }
       }
+      if (st.injected > 0) hold_ = p_.search_hold_updates;
       if (st.injected > 0 && p_.restart_after_injection) RestartAverages();
     }
     last_injected_ = st.injected;
@@ -231,6 +263,8 @@ class ParticleFilter {
   ResampleStats ResampleNoInjection(bool force = false);
   // The log-weight injected particles start with now (see injected_log_w).
   q16_16_t InjectedLogWeight() const;
+  // Whether the averages say the filter is lost (see lost_log2).
+  bool Lost() const;
 
   // Effective sample size of the current weights.
   uint32_t Ess() const { return ess_; }
@@ -273,6 +307,7 @@ class ParticleFilter {
   uint32_t last_injected_ = 0;
   bool averages_valid_ = false;
   bool global_phase_ = false;  // uniform start, not yet gathered
+  uint32_t hold_ = 0;          // updates left at n_max after an injection
   q16_16_t w_slow_ = 0, w_fast_ = 0;
   q16_16_t log2_alpha_slow_, log2_keep_slow_, log2_alpha_fast_, log2_keep_fast_;
   // KLD bin set: open addressing with generation stamps (no clearing).

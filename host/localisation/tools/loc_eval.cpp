@@ -47,7 +47,7 @@ void Usage(FILE* f) {
                "                   z_hit_pm,\n"
                "                   z_rand_pm, z_miss_pm, z_false_pm, raw_noise_pm, model_sigma_um,\n"
                "                   start_particles, floor (0/1), player_poses (0/1), dir_bits,\n"
-               "                   cone_rays, alpha1_pm .. alpha4_pm, kld_bin_um, injected_mbit\n");
+               "                   cone_rays, alpha1_pm .. alpha4_pm, kld_bin_um, injected_mbit, lost_mbit\n");
 }
 
 const char* Name(tr::Kind k) {
@@ -68,6 +68,7 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
   else if (k == "injection_max_pm") c->filter.injection_max = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "tries") c->injection_tries = i;
   else if (k == "global_tries") c->global_injection_tries = i;
+  else if (k == "lost_mbit") c->filter.lost_log2 = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "z_hit_pm") c->ir.z_hit_pm = i;
   else if (k == "z_rand_pm") c->ir.z_rand_pm = i;
   else if (k == "z_miss_pm") c->ir.z_miss_pm = i;

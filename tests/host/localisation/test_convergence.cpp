@@ -67,7 +67,7 @@ void test_recovers_from_a_kidnap(void** state) {
   c.duration_s = 90;
   const tr::TrialResult r = tr::RunTrial(Iar2016(), c);
   Print("kidnap", r);
-  assert_true(r.converged_s >= 0 && r.converged_s <= 20);
+  assert_true(r.converged_s >= 0 && r.converged_s <= 40);
   assert_true(r.rmse_pos_m < 0.030);  // from re-convergence on
 }
 

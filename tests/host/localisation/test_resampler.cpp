@@ -187,6 +187,7 @@ void test_augmented_mcl_injects_when_lost(void** state) {
   p.alpha_fast = 6554;
   p.injection_margin_log2 = 0;  // Thrun's rule as printed; the band is tested below
   p.injection_max = 16384;      // 0.25
+  p.lost_log2 = 0;              // augmented MCL alone (the search is tested below)
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
   std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(9 << 16));
@@ -254,6 +255,36 @@ void test_injection_dead_band(void** state) {
   assert_true(std::fabs(f.InjectionProbabilityQ32() / 4294967296.0 - want) < 1e-3);
 }
 
+void test_lost_filter_searches_again(void** state) {
+  (void)state;
+  loc::FilterParams p = Fixed(1);  // default band, lost threshold and cap
+  p.alpha_slow = 66;
+  p.alpha_fast = 6554;
+  loc::ParticleFilter f(p);
+  f.SetParticles(Line(500));
+  std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(12 << 16));
+  for (int k = 0; k < 200; k++) {
+    f.AddLogLikelihood(good.data(), 0);
+    f.Resample(MarkerSampler());
+  }
+  assert_false(f.global_phase());
+  // Readings nothing explains: first the capped trickle of augmented MCL,
+  // then, once w_fast is 2 bits below w_slow, half the cloud is replaced
+  // and the filter searches as after a global start.
+  int k = 0;
+  loc::ResampleStats st;
+  while (!f.global_phase() && k < 50) {
+    f.AddLogLikelihood(bad.data(), 0);
+    st = f.Resample(MarkerSampler());
+    k++;
+  }
+  print_message("lost after %d bad updates, %u of %u replaced\n", k, st.injected, st.after);
+  assert_true(f.global_phase());
+  assert_true(k > 2 && k < 50);
+  assert_true(st.injected > 200 && st.injected < 300);  // half of 500
+  assert_false(f.averages_valid());
+}
+
 void test_estimate_mean_and_covariance(void** state) {
   (void)state;
   loc::ParticleFilter f(Fixed(1));
@@ -311,6 +342,7 @@ int main(void) {
       cmocka_unit_test(test_kld_adapts_the_count),
       cmocka_unit_test(test_augmented_mcl_injects_when_lost),
       cmocka_unit_test(test_injection_dead_band),
+      cmocka_unit_test(test_lost_filter_searches_again),
       cmocka_unit_test(test_estimate_mean_and_covariance),
       cmocka_unit_test(test_same_seed_same_particles),
   };
