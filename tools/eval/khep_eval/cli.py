@@ -335,6 +335,10 @@ def run_jobs(jobs, parallel, env, progress, duration_s, git):
                     if j.proc.returncode is None:
                         os.killpg(j.proc.pid, signal.SIGKILL)
                         _reap(j, block=True)
+                    # Stopped early: never to be taken for a finished run.
+                    j.record["interrupted"] = True
+                    with open(os.path.join(j.dir, "eval-run.json"), "w") as f:
+                        json.dump(j.record, f, indent=2)
                 running.clear()
                 break
             for j in list(running):
@@ -476,6 +480,9 @@ def _main(args, argv, defaults):
             if args.reuse and os.path.exists(rec_path):
                 with open(rec_path) as f:
                     j.record = json.load(f)
+                if j.record.get("interrupted"):
+                    raise UsageError("--reuse: %s holds a run that was stopped early; remove "
+                                     "that folder to run the seed again" % d)
                 if j.record.get("command") != cmd:
                     raise UsageError("--reuse: %s was run with another command:\n  %s"
                                      % (d, shlex.join(j.record.get("command") or [])))
