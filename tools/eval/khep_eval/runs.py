@@ -1,4 +1,4 @@
-"""One seed's run folder (notes/contract.md) -> its metrics.
+"""One seed's run folder (host/app/OUTPUTS.md) -> its metrics.
 
 Every file but the simulator's ground truth is optional: what is missing
 gives null metrics and a note saying which file was absent, so the tool
@@ -139,7 +139,7 @@ def analyse_seed(run_dir, world, mode, opts):
         else {}
 
     # Clock: estimate times are khepd mission time, which is robot time =
-    # sim time unless the robot restarted (notes/contract.md).
+    # sim time unless the robot restarted (host/app/OUTPUTS.md).
     offset_s = opts.get("time_offset_s") or 0.0
     res["time_offset_s"] = offset_s
     restarts = summary_txt.get("robot_restarts")
