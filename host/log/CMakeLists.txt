@@ -2,6 +2,7 @@
 # `log info` summaries and CSV / TUM export.
 add_library(khep_log STATIC
   klog.cpp
+  input_record.cpp
   replay_link.cpp
   log_summary.cpp
   export.cpp)

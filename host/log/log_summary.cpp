@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "input_record.hpp"
 #include "record.hpp"
 #include "replay_link.hpp"
 
@@ -103,6 +104,8 @@ LogSummary Summarise(KlogReader& reader) {
           s.stats = ParseStatsText(link::EventText(*r));
         } else if (t == link::EventType::kNote) {
           s.notes++;
+        } else if (KeyOf(*r)) {
+          s.key_presses++;
         } else if (std::optional<link::ShutdownPhase> ph = link::ShutdownPhaseOf(*r)) {
           if (*ph != link::ShutdownPhase::kBegin) {
             s.has_shutdown = true;
@@ -180,6 +183,7 @@ std::string FormatSummary(const LogSummary& s) {
   std::snprintf(buf, sizeof(buf), "%.2f", s.telemetry_hz());
   out << "telemetry_rate_hz: " << buf << " (robot time)\n";
   out << "telemetry_missing: " << s.telemetry_missing << "\n";
+  out << "key_presses: " << s.key_presses << "\n";
   out << "frames:\n";
   for (const auto& [name, c] : s.by_message) {
     std::snprintf(buf, sizeof(buf), "  %-16s rx %8llu  tx %8llu\n", name.c_str(),

@@ -34,6 +34,7 @@ struct LogSummary {
   uint64_t faults = 0;              // FAULT messages
   uint64_t watchdog_faults = 0;     // FAULT code WATCHDOG
   uint64_t notes = 0;               // kNote records (port errors, ...)
+  uint64_t key_presses = 0;         // operator key records (input_record.hpp)
   std::string protocols;            // "binary", "stock", "binary,stock"
   bool has_stats = false;
   link::LinkStats stats;            // the last kStats record

@@ -1,10 +1,14 @@
 // The .klog: records round-trip, bad headers are refused with the file
 // named, a torn tail is skipped at every cut of the last record, a corrupt
 // record mid-file is skipped, ReplayLink stops at the shutdown mark, and
-// log info / export count and format what is there.
+// log info / export count and format what is there; the operator's key
+// records round-trip and older readers' view of them (an unknown event) is
+// kept; a v1 log encoded by hand from the documented layout, without any
+// key record, still reads.
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -14,6 +18,7 @@
 #include <vector>
 
 #include "export.hpp"
+#include "input_record.hpp"
 #include "klog.hpp"
 #include "log_summary.hpp"
 #include "protocol.hpp"
@@ -304,6 +309,112 @@ void test_export_csv_and_tum(void** state) {
   assert_string_equal(one.str().c_str(), "1234.567 -1.500000 0.000250 0 0 0 0.707106781 0.707106781\n");
 }
 
+
+void test_key_record_roundtrip(void** state) {
+  (void)state;
+  std::vector<Record> recs = Session(10);
+  const size_t at = 8;  // among the TELEMETRY records
+  recs.insert(recs.begin() + static_cast<std::ptrdiff_t>(at),
+              khep::log::MakeKeyRecord(khep::log::kFoodKey, 123456));
+  std::string path = WriteLog(recs);
+  KlogReader r;
+  std::string err;
+  assert_true(r.Open(path, &err));
+  size_t i = 0;
+  size_t keys = 0;
+  while (std::optional<Record> got = r.Next()) {
+    assert_true(i < recs.size());
+    assert_true(Same(*got, recs[i]));
+    if (std::optional<uint8_t> k = khep::log::KeyOf(*got)) {
+      assert_int_equal(i, at);
+      assert_int_equal(*k, ' ');
+      assert_int_equal(got->host_us, 123456);
+      assert_false(got->has_robot_t);
+      // What a reader that does not know input records sees: an event of
+      // no known type, which it skips.
+      assert_false(khep::link::EventTypeOf(*got).has_value());
+      keys++;
+    }
+    i++;
+  }
+  assert_int_equal(i, recs.size());
+  assert_int_equal(keys, 1);
+  assert_int_equal(r.damage().torn_tail_bytes + r.damage().corrupt_records, 0);
+  // Other records are not key records.
+  assert_false(khep::log::KeyOf(recs[0]).has_value());
+  assert_false(khep::log::KeyOf(khep::link::MakeTextEvent(khep::link::EventType::kNote, "x")).has_value());
+
+  // log info counts it; the link events around it are unchanged.
+  r.Rewind();
+  khep::log::LogSummary s = khep::log::Summarise(r);
+  assert_int_equal(s.key_presses, 1);
+  assert_int_equal(s.telemetry, 10);
+  assert_true(khep::log::FormatSummary(s).find("key_presses: 1\n") != std::string::npos);
+  unlink(path.c_str());
+}
+
+// CRC-32 bit by bit, independent of the reader's table.
+uint32_t SlowCrc32(const std::vector<uint8_t>& b, size_t from, size_t to) {
+  uint32_t c = 0xFFFFFFFFu;
+  for (size_t i = from; i < to; i++) {
+    c ^= b[i];
+    for (int k = 0; k < 8; k++) c = (c & 1u) ? (c >> 1) ^ 0xEDB88320u : c >> 1;
+  }
+  return ~c;
+}
+
+void PutLe(std::vector<uint8_t>* b, uint64_t v, int bytes) {
+  for (int i = 0; i < bytes; i++) b->push_back(static_cast<uint8_t>(v >> (8 * i)));
+}
+
+void test_v1_log_without_inputs_reads(void** state) {
+  (void)state;
+  // Version 1 as klog.hpp documents it, byte by byte: the logs written
+  // before key records existed.
+  std::vector<uint8_t> b = {'K', 'L', 'O', 'G', '\r', '\n', 0x1a, '\n'};
+  PutLe(&b, 1, 2);                   // format version
+  PutLe(&b, 32, 2);                  // header length
+  PutLe(&b, KHEP_PROTO_VERSION, 2);
+  PutLe(&b, 0, 2);
+  PutLe(&b, KHEP_SCHEMA_HASH, 4);
+  PutLe(&b, 1700000000000000ull, 8);
+  PutLe(&b, SlowCrc32(b, 0, 28), 4);
+  std::vector<Record> recs = Session(20);
+  for (const Record& r : recs) {
+    const size_t start = b.size();
+    PutLe(&b, 14 + r.data.size(), 2);
+    b.push_back(static_cast<uint8_t>(r.kind));
+    b.push_back(r.has_robot_t ? 1 : 0);
+    PutLe(&b, r.host_us, 8);
+    PutLe(&b, r.robot_t_ms, 4);
+    b.insert(b.end(), r.data.begin(), r.data.end());
+    PutLe(&b, SlowCrc32(b, start, b.size()), 4);
+  }
+  // The writer of this build still writes exactly these bytes (but the
+  // header's start time).
+  std::string path = WriteLog(recs);
+  std::vector<uint8_t> written = ReadAll(path);
+  unlink(path.c_str());
+  assert_int_equal(written.size(), b.size());
+  assert_true(std::equal(written.begin() + 32, written.end(), b.begin() + 32));
+
+  KlogReader r;
+  std::string err;
+  assert_true(r.OpenBytes(b, &err));
+  assert_int_equal(r.header().format_version, 1);
+  size_t n = 0;
+  while (std::optional<Record> got = r.Next()) {
+    assert_true(Same(*got, recs[n]));
+    assert_false(khep::log::KeyOf(*got).has_value());
+    n++;
+  }
+  assert_int_equal(n, recs.size());
+  r.Rewind();
+  khep::log::LogSummary s = khep::log::Summarise(r);
+  assert_int_equal(s.key_presses, 0);
+  assert_int_equal(s.telemetry, 20);
+}
+
 }  // namespace
 
 int main(void) {
@@ -316,6 +427,8 @@ int main(void) {
       cmocka_unit_test(test_summary_counts_and_rate),
       cmocka_unit_test(test_missing_telemetry_counted_on_robot_time),
       cmocka_unit_test(test_export_csv_and_tum),
+      cmocka_unit_test(test_key_record_roundtrip),
+      cmocka_unit_test(test_v1_log_without_inputs_reads),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
