@@ -133,7 +133,8 @@ struct LocaliserConfig {
 
 class Localiser {
  public:
-  // Builds the ray table (about 0.2 s for a 1 x 1.5 m arena at 5 mm).
+  // Builds the ray table (about 0.4 s and 4.6 MB for iar2016, 175 x 102
+  // cells at 10 mm, with the 5-ray cone; 0.13 s with a single ray).
   // Throws std::invalid_argument for a bad map or configuration.
   Localiser(const mapping::CellMap& map, const LocaliserConfig& config);
 
