@@ -96,7 +96,7 @@ void BeamMap::BuildTable(const mapping::IrResponse* curve) {
                                  static_cast<int64_t>(step));
     const int64_t ar = static_cast<int64_t>(offset[j]) * step;
     cos_q30[j] = angle32_cos(static_cast<uint32_t>(ar));
-    const int64_t u_q16 = half == 0 ? 0 : (ar << 16) / static_cast<int64_t>(half);  // a / half
+    const int64_t u_q16 = half == 0 ? 0 : (ar * 65536) / static_cast<int64_t>(half);  // a / half
     const int64_t e = -((((2 * u_q16 * u_q16) >> 16) * fx::kLog2E) >> 16);
     weight_q16[j] = fx::Exp2Neg(e < INT32_MIN ? INT32_MIN : static_cast<q16_16_t>(e)) >> 16;
     weight_sum += weight_q16[j];
