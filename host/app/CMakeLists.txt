@@ -9,6 +9,8 @@ add_library(khep_app STATIC
   sim_truth.cpp
   dead_reckoning.cpp
   pipeline.cpp
+  replay.cpp
+  key_input.cpp
   sim_process.cpp
   commands.cpp)
 add_library(khep::app ALIAS khep_app)

@@ -19,11 +19,14 @@
 
 #include "export.hpp"
 #include "khepd_config.hpp"
+#include "input_record.hpp"
+#include "key_input.hpp"
 #include "klog.hpp"
 #include "log_summary.hpp"
 #include "map_io.hpp"
 #include "pipeline.hpp"
 #include "png_render.hpp"
+#include "replay.hpp"
 #include "replay_link.hpp"
 #include "serial_link.hpp"
 #include "sim_process.hpp"
@@ -200,18 +203,6 @@ std::string DirName(const std::string& p) {
 // The world a stored or resolved configuration names (no world: empty).
 WorldInfo WorldFor(const Config& c) {
   return c.world_path.empty() ? WorldInfo() : LoadWorldInfo(c.world_path);
-}
-
-// Every event of a log through a pipeline, as `khepd replay` does.
-void ReplayInto(log::KlogReader reader, Pipeline* p, log::KlogDamage* damage = nullptr) {
-  log::ReplayLink replay(std::move(reader));
-  std::vector<link::Message> commands;
-  while (std::optional<link::LinkEvent> ev = replay.Poll(0)) {
-    commands.clear();
-    p->OnEvent(*ev, &commands);
-    for (const link::Message& m : commands) replay.Send(m);
-  }
-  if (damage) *damage = replay.reader().damage();
 }
 
 // map.yaml + map.pgm and map.png of the grid the pipeline built. False
@@ -493,6 +484,30 @@ int RunCommand(const RunOptions& o) {
   uint64_t last_line_us = 0;
   bool warned_silent = false;
   int exit_code = kExitOk;
+  // One event from the link: through the pipeline, its commands out.
+  auto on_event = [&](const link::LinkEvent& e) {
+    commands.clear();
+    pipeline.OnEvent(e, &commands);
+    for (const link::Message& m : commands) link.Send(m);
+    if (!std::holds_alternative<link::Received>(e)) {
+      if (tty) std::cout << "\n";
+      std::cout << "khepd: " << link::ToString(e) << "\n" << std::flush;
+    }
+    const auto* up = std::get_if<link::SessionUp>(&e);
+    if (up && up->protocol == link::Protocol::kBinary &&
+        (up->info.wheel_base_um != config.wheel_base_um ||
+         up->info.pulse_nm != config.pulse_nm)) {
+      std::cout << "khepd: note: the firmware integrates with wheel_base " << up->info.wheel_base_um
+                << " um, pulse " << up->info.pulse_nm << " nm; host dead reckoning uses "
+                << config.wheel_base_um << " um, " << config.pulse_nm << " nm (from "
+                << config.robot_source << ")\n";
+    }
+  };
+  // The space bar on khepd's terminal: "food here" (stdin a tty only).
+  TerminalKeys keys;
+  if (keys.Start(STDIN_FILENO)) {
+    std::cout << "khepd: press space for \"food here\"\n" << std::flush;
+  }
   for (;;) {
     if (g_stop_signal) {
       link.Note(std::string("stop requested by signal ") + std::to_string(g_stop_signal));
@@ -504,23 +519,19 @@ int RunCommand(const RunOptions& o) {
       exit_code = kExitFailure;
       break;
     }
-    if (ev) {
-      commands.clear();
-      pipeline.OnEvent(*ev, &commands);
-      for (const link::Message& m : commands) link.Send(m);
-      if (!std::holds_alternative<link::Received>(*ev)) {
-        if (tty) std::cout << "\n";
-        std::cout << "khepd: " << link::ToString(*ev) << "\n" << std::flush;
-      }
-      const auto* up = std::get_if<link::SessionUp>(&*ev);
-      if (up && up->protocol == link::Protocol::kBinary &&
-          (up->info.wheel_base_um != config.wheel_base_um ||
-           up->info.pulse_nm != config.pulse_nm)) {
-        std::cout << "khepd: note: the firmware integrates with wheel_base " << up->info.wheel_base_um
-                  << " um, pulse " << up->info.pulse_nm << " nm; host dead reckoning uses "
-                  << config.wheel_base_um << " um, " << config.pulse_nm << " nm (from "
-                  << config.robot_source << ")\n";
-      }
+    if (ev) on_event(*ev);
+    for (char key : keys.Read()) {
+      if (static_cast<uint8_t>(key) != log::kFoodKey) continue;
+      // Events already queued were logged before the press: the pipeline
+      // takes them first, so its order is the log's (Poll(0) reads
+      // nothing new) and a replay gives the press at the same place.
+      while (std::optional<link::LinkEvent> q = link.Poll(0)) on_event(*q);
+      writer.OnRecord(log::MakeKeyRecord(log::kFoodKey, io::MonotonicUs() - epoch_us));
+      pipeline.OnKeyPress();
+      if (tty) std::cout << "\n";
+      std::cout << "khepd: food key (space) at mission time "
+                << JsonNumber(pipeline.mission_t_ms() / 1000.0, "%.2f") << " s\n"
+                << std::flush;
     }
     uint64_t host_ms = (io::MonotonicUs() - epoch_us) / 1000u;
     if (!warned_silent && !pipeline.session_up() && link.stats().sessions == 0 &&
@@ -555,6 +566,7 @@ int RunCommand(const RunOptions& o) {
       break;
     }
   }
+  keys.Stop();
   if (tty) std::cout << "\n";
 
   // Events already queued were logged: the pipeline takes them too, so a
@@ -597,7 +609,7 @@ int RunCommand(const RunOptions& o) {
     if (r.Open(log_path, &error)) {
       post = std::make_unique<Pipeline>(config, world);
       post->set_truth(&truth);
-      ReplayInto(std::move(r), post.get());
+      ReplayLogInto(std::move(r), post.get());
       mapper = post.get();
     }
   }
@@ -788,7 +800,7 @@ int ReplayCommand(const ReplayOptions& o) {
     traj.Attach(pipeline.get());
   }
   log::KlogDamage damage;
-  ReplayInto(std::move(reader), pipeline.get(), &damage);
+  ReplayLogInto(std::move(reader), pipeline.get(), &damage);
   const std::string text = pipeline->Summary();
   if (!o.out.empty()) {
     traj.Flush();
@@ -856,7 +868,7 @@ int LogExportCommand(const ExportOptions& o) {
     }
     Pipeline pipeline(config, world);
     pipeline.set_trajectory_outputs(out, nullptr);
-    ReplayInto(std::move(reader), &pipeline);
+    ReplayLogInto(std::move(reader), &pipeline);
   }
   out->flush();
   return *out ? kExitOk : kExitFailure;

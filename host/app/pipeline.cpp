@@ -415,6 +415,11 @@ void Pipeline::Send(int left, int right, bool every_step, std::vector<link::Mess
   cmd_t_ms_ = mission_t_ms_;
 }
 
+void Pipeline::OnKeyPress() {
+  key_presses_++;
+  if (mission_) keys_pending_++;
+}
+
 void Pipeline::Decide(const ::khep_telemetry& t, std::vector<link::Message>* out) {
   if (mission_) {
     task::Inputs in;
@@ -428,6 +433,10 @@ void Pipeline::Decide(const ::khep_telemetry& t, std::vector<link::Message>* out
     in.estimate.covariance[0] = in.estimate.covariance[4] = est_.sd_xy_m * est_.sd_xy_m / 2;
     in.estimate.covariance[8] = est_.sd_theta_rad * est_.sd_theta_rad;
     in.estimate.confident = est_.confident;
+    if (keys_pending_) {
+      in.key_press = true;
+      keys_pending_--;
+    }
     const task::Outputs o = mission_->Step(in);
     state_name_ = o.state_name;
     if (o.drop_off) {
@@ -498,6 +507,7 @@ std::string Pipeline::Summary() const {
   o << "commands: " << commands_ << "\n";
   std::snprintf(buf, sizeof(buf), "0x%016llx", static_cast<unsigned long long>(digest_));
   o << "command_digest: " << buf << "\n";
+  o << "key_presses: " << key_presses_ << "\n";
   o << "robot_constants: wheel_base_um=" << config_.wheel_base_um
     << " pulse_nm=" << config_.pulse_nm << "\n";
   o << "mode: " << NavModeName(config_.nav_mode) << "\n";
@@ -536,6 +546,7 @@ std::string Pipeline::Summary() const {
       << c.replans_low_confidence << ", unstuck " << c.replans_unstuck << ")\n";
     o << "relocalisations: " << c.relocalisations << " (failed " << c.relocalise_failures << ")\n";
     o << "unstuck: " << c.unstuck << "\n";
+    o << "mission_key_presses: " << c.key_presses << "\n";
     for (const DropOffRecord& d : drop_offs_) {
       std::snprintf(buf, sizeof(buf), "t_s=%s round=%d food=%d est_x_m=%.4f est_y_m=%.4f est_nest_mm=%.1f",
                     TimeText(d.t_ms).c_str(), d.round, d.food, d.est_x_m, d.est_y_m,

@@ -32,7 +32,9 @@
 //                       map-only only from true poses: see set_truth), once
 //                       the robot has moved or turned a little;
 //   5. behaviour        the food-collection Mission (host/task) on the pose
-//                       in use, or the reactive IR wander, or idle;
+//                       in use, or the reactive IR wander, or idle; an
+//                       operator key press (OnKeyPress) is the mission's
+//                       Inputs::key_press on the next TELEMETRY;
 //   6. command          mission: SET_SPEED every TELEMETRY (the simulator's
 //                       fast mode then runs in exact lockstep); wander and
 //                       idle: on change or every command_period_ms.
@@ -118,6 +120,13 @@ class Pipeline {
 
   // Feeds one event, in link order; appends the commands to send to *out.
   void OnEvent(const link::LinkEvent& e, std::vector<link::Message>* out);
+  // The operator pressed the food key ("food here"), between two events:
+  // the mission sees Inputs::key_press on the next TELEMETRY, one step per
+  // press, in order. The caller logs the press at this place among the
+  // events (log::MakeKeyRecord) so a replay calls this at the same place.
+  // Ignored (only counted) without a mission.
+  void OnKeyPress();
+  uint64_t key_presses() const { return key_presses_; }
 
   uint64_t mission_t_ms() const { return mission_t_ms_; }
   uint64_t telemetry() const { return telemetry_; }
@@ -209,6 +218,8 @@ class Pipeline {
   std::vector<std::pair<uint64_t, uint64_t>> following_;
   bool following_now_ = false;
   std::string state_name_ = "-";
+  uint64_t key_presses_ = 0;
+  uint64_t keys_pending_ = 0;    // presses the mission has not seen yet
 
   bool have_cmd_ = false;
   int16_t cmd_left_ = 0;

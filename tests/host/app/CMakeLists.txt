@@ -10,3 +10,5 @@ if(TARGET khep::sim_world)
   khep_add_test(test_pipeline_sim SOURCES test_pipeline_sim.cpp
     LIBS khep::app khep::sim_world khep::cmocka LABELS host TIMEOUT 300)
 endif()
+khep_add_test(test_keys SOURCES test_keys.cpp
+  LIBS khep::app khep::cmocka LABELS host)

@@ -1,0 +1,28 @@
+#include "replay.hpp"
+
+#include <utility>
+#include <vector>
+
+#include "input_record.hpp"
+#include "replay_link.hpp"
+
+namespace khep::app {
+
+void ReplayLogInto(log::KlogReader reader, Pipeline* p, log::KlogDamage* damage) {
+  log::ReplayLink replay(std::move(reader));
+  // The hook sees each record before the event it yields; a key record
+  // yields none, so the press reaches the pipeline after every event logged
+  // before it and before the next one: where the live loop gave it.
+  replay.set_record_hook([p](const link::Record& r) {
+    if (log::KeyOf(r) == log::kFoodKey) p->OnKeyPress();
+  });
+  std::vector<link::Message> commands;
+  while (std::optional<link::LinkEvent> ev = replay.Poll(0)) {
+    commands.clear();
+    p->OnEvent(*ev, &commands);
+    for (const link::Message& m : commands) replay.Send(m);
+  }
+  if (damage) *damage = replay.reader().damage();
+}
+
+}  // namespace khep::app
