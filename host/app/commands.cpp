@@ -28,6 +28,7 @@
 #include "png_render.hpp"
 #include "replay.hpp"
 #include "replay_link.hpp"
+#include "rtt_window.hpp"
 #include "serial_link.hpp"
 #include "sim_process.hpp"
 #include "sim_truth.hpp"
@@ -508,6 +509,7 @@ int RunCommand(const RunOptions& o) {
   if (keys.Start(STDIN_FILENO)) {
     std::cout << "khepd: press space for \"food here\"\n" << std::flush;
   }
+  RttWindow rtt;
   for (;;) {
     if (g_stop_signal) {
       link.Note(std::string("stop requested by signal ") + std::to_string(g_stop_signal));
@@ -520,6 +522,7 @@ int RunCommand(const RunOptions& o) {
       break;
     }
     if (ev) on_event(*ev);
+    rtt.Observe(link.stats().rtt);
     for (char key : keys.Read()) {
       if (static_cast<uint8_t>(key) != log::kFoodKey) continue;
       // Events already queued were logged before the press: the pipeline
@@ -708,7 +711,9 @@ int RunCommand(const RunOptions& o) {
      << "},\n \"link\": {\"frames_rx\": " << ls.rx_frames << ", \"frames_tx\": " << ls.tx_frames
      << ", \"crc_errors\": " << ls.rx_bad_crc << ", \"drops\": " << ls.rx_seq_gaps
      << ", \"errors\": " << ls.errors()
-     << ", \"rtt_ms_median\": null, \"rtt_ms_mean\": " << JsonNumber(ls.rtt.mean_us() / 1000.0, "%.3f")
+     << ", \"rtt_ms_median\": "
+     << (rtt.median_us() ? JsonNumber(*rtt.median_us() / 1000.0, "%.3f") : std::string("null"))
+     << ", \"rtt_ms_mean\": " << JsonNumber(ls.rtt.mean_us() / 1000.0, "%.3f")
      << "},\n \"collisions_while_following\": "
      << (collisions_following ? std::to_string(*collisions_following) : std::string("null"))
      << ", \"collisions_total\": "

@@ -28,6 +28,10 @@ for k in ("mode", "world", "seed", "duration_s", "sim_time_s", "cpu_s", "map_bui
 assert s["mode"] == "dead-reckoning" and s["world"] == "box" and s["seed"] == 1, s
 assert s["food_delivered"] >= 1, s["food_delivered"]
 assert s["map_built"] is True
+# The median of the sampled RTTs (ACK and PONG), beside the link's mean.
+l = s["link"]
+assert isinstance(l["rtt_ms_median"], float) and 0 < l["rtt_ms_median"] <= 1000, l
+print("rtt median %.3f ms, mean %.3f ms" % (l["rtt_ms_median"], l["rtt_ms_mean"]))
 assert abs(s["sim_time_s"] - 60.0) < 0.1, s["sim_time_s"]
 assert len(s["dropoffs"]) == s["rounds"] >= 1
 # The true nest distance is the ground truth's pose at t_s.

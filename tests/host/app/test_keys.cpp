@@ -2,7 +2,8 @@
 // between two events reaches the mission (Inputs::key_press) and changes its
 // outputs; the same run recorded as a .klog, with the key record at the
 // press's place, replays to the identical summary; a log without key
-// records replays as before.
+// records replays as before. Also the RTT window behind summary.json's
+// rtt_ms_median.
 #include <unistd.h>
 
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include "pipeline.hpp"
 #include "protocol.hpp"
 #include "replay.hpp"
+#include "rtt_window.hpp"
 
 #include <setjmp.h>
 #include <stdarg.h>
@@ -178,6 +180,33 @@ void test_key_press_without_mission_is_counted_only(void** state) {
   assert_string_equal(Line("\n" + p.Summary(), "key_presses").c_str(), "key_presses: 1");
 }
 
+void test_rtt_window_median(void** state) {
+  (void)state;
+  app::RttWindow w;
+  link::RttStats s;
+  assert_false(w.median_us().has_value());
+  w.Observe(s);  // n = 0: nothing
+  assert_int_equal(w.size(), 0);
+  const uint64_t rtts[] = {900, 5000, 1000, 1100, 1200};
+  for (uint64_t v : rtts) {
+    s.Add(v);
+    w.Observe(s);
+    w.Observe(s);  // unchanged n: not sampled twice
+  }
+  assert_int_equal(w.size(), 5);
+  assert_true(*w.median_us() == 1100.0);
+  s.Add(800);
+  w.Observe(s);
+  assert_true(*w.median_us() == 1050.0);  // 800 900 1000 1100 1200 5000
+  // Bounded: only the newest kCapacity samples count.
+  for (size_t i = 0; i < app::RttWindow::kCapacity; i++) {
+    s.Add(2000);
+    w.Observe(s);
+  }
+  assert_int_equal(w.size(), app::RttWindow::kCapacity);
+  assert_true(*w.median_us() == 2000.0);
+}
+
 }  // namespace
 
 int main(void) {
@@ -185,6 +214,7 @@ int main(void) {
       cmocka_unit_test(test_key_press_reaches_mission_and_replays),
       cmocka_unit_test(test_key_press_place_matters),
       cmocka_unit_test(test_key_press_without_mission_is_counted_only),
+      cmocka_unit_test(test_rtt_window_median),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
