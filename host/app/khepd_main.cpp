@@ -15,6 +15,9 @@ int main(int argc, char** argv) {
   RunOptions run;
   CLI::App* run_cmd = app.add_subcommand(
       "run", "Talk to a robot (or to khep-sim) and record everything in a .klog");
+  run_cmd->footer(
+      "Keys: when stdin is a terminal, the space bar means \"food here\": while driving, the "
+      "mission picks up food at the robot's position. Each press is logged and replayed.");
   CLI::Option* port = run_cmd->add_option("--port", run.port, "Serial port, e.g. /dev/ttyUSB0");
   CLI::Option* sim = run_cmd->add_option(
       "--sim", run.sim_world,
