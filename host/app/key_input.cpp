@@ -68,6 +68,10 @@ void OnTstp(int sig) {
   raise(SIGTSTP);
   sigprocmask(SIG_UNBLOCK, &set, nullptr);  // stops here until SIGCONT
   sigaction(SIGTSTP, &mine, nullptr);
+  // SIGCONT already put cbreak back; but in an orphaned process group (no
+  // job control: khepd started by a program, not a shell) the kernel
+  // discards the stop, there is no SIGCONT, and this does it.
+  EnterCbreak();
   errno = saved_errno;
 }
 

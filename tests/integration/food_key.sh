@@ -4,7 +4,10 @@
 # (pipeline.txt mission_key_presses), a replay reproduces the run's
 # pipeline.txt bit for bit, and the terminal's modes are back as they were
 # after a normal end and after SIGQUIT (a fatal signal). While khepd runs,
-# the terminal is in cbreak mode (no ICANON, no ECHO, ISIG kept).
+# the terminal is in cbreak mode (no ICANON, no ECHO, ISIG kept). Under a
+# minimal job-control shell, ^Z stops khepd with the terminal's modes
+# restored, and after fg (SIGCONT in the foreground) cbreak is back and a
+# press still counts.
 . "$(dirname "$0")/lib.sh" "$@"
 python3 - "$KHEPD" "$TMP" <<'PY' || fail "food key on a pty"
 import fcntl, os, select, signal, subprocess, sys, termios, time
@@ -28,7 +31,7 @@ def spawn(out, duration):
 def wait_text(path, text, limit_s):
     end = time.time() + limit_s
     while time.time() < end:
-        if text in open(path).read():
+        if os.path.exists(path) and text in open(path).read():
             return True
         time.sleep(0.05)
     return False
@@ -95,5 +98,68 @@ except ProcessLookupError:
 assert rc == -signal.SIGQUIT, rc
 assert termios.tcgetattr(slave) == before, "terminal modes not restored after SIGQUIT"
 print("SIGQUIT: died of the signal, modes restored")
+os.close(master); os.close(slave)
+
+# 3. ^Z and fg under a job-control "shell": khepd in its own process group,
+# the terminal's foreground, with the shell as its parent (so the group is
+# not orphaned and a stop really stops it).
+SHELL = r"""
+import os, signal, subprocess, sys, time
+signal.signal(signal.SIGTTOU, signal.SIG_IGN)  # the shell may take the terminal back
+status, go = sys.argv[1], sys.argv[2]
+def child():
+    os.setpgid(0, 0)
+    os.tcsetpgrp(0, os.getpid())
+    signal.signal(signal.SIGTTOU, signal.SIG_DFL)
+p = subprocess.Popen(sys.argv[3:], stdout=open(status + ".stdout", "w"),
+                     stderr=subprocess.STDOUT, preexec_fn=child)
+_, st = os.waitpid(p.pid, os.WUNTRACED)
+if not os.WIFSTOPPED(st):
+    sys.exit(90)
+os.tcsetpgrp(0, os.getpgrp())
+open(status, "w").write("stopped\n")
+while not os.path.exists(go):
+    time.sleep(0.02)
+os.tcsetpgrp(0, p.pid)
+os.killpg(p.pid, signal.SIGCONT)
+_, st = os.waitpid(p.pid, 0)
+sys.exit(os.waitstatus_to_exitcode(st) & 0xff)
+"""
+out = tmp + "/stop"
+master, slave = os.openpty()
+before = termios.tcgetattr(slave)
+def ctty():
+    fcntl.ioctl(0, termios.TIOCSCTTY, 0)
+status, go = out + ".status", out + ".go"
+sh = subprocess.Popen([sys.executable, "-c", SHELL, status, go, khepd, "run", "--sim", "box",
+                       "--seed", "3", "--duration", "4s", "--mode", "dead-reckoning", "--out", out,
+                       "--status", "plain", "--wall-limit", "60s"],
+                      stdin=slave, start_new_session=True, preexec_fn=ctty)
+assert wait_text(status + ".stdout", "session up", 20), "no session"
+deadline = time.time() + 5
+while not cbreak(slave) and time.time() < deadline:
+    time.sleep(0.02)
+assert cbreak(slave), "not in cbreak mode in the foreground"
+os.write(master, b"\x1a")  # ^Z: the terminal sends SIGTSTP to the foreground group
+end = time.time() + 10
+while not os.path.exists(status) and time.time() < end:
+    time.sleep(0.02)
+assert os.path.exists(status), "khepd did not stop on ^Z"
+assert termios.tcgetattr(slave) == before, "terminal modes not restored while stopped"
+open(go, "w").close()
+deadline = time.time() + 5
+while not cbreak(slave) and time.time() < deadline:
+    time.sleep(0.02)
+assert cbreak(slave), "cbreak not back after fg"
+os.write(master, b" ")
+rc = sh.wait(60)
+try:
+    os.killpg(sh.pid, signal.SIGKILL)
+except ProcessLookupError:
+    pass
+assert rc == 0, (rc, open(status + ".stdout").read())
+assert termios.tcgetattr(slave) == before, "terminal modes not restored after the end"
+assert kv(out + "/pipeline.txt")["key_presses"] == "1"
+print("^Z: stopped with modes restored, cbreak again after fg, the press counted")
 PY
 pass "food key: logged, given to the mission, replayed; terminal restored"
