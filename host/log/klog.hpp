@@ -25,6 +25,11 @@
 //    16  data[len - 14]
 //     .  u32        CRC-32 (IEEE 802.3, reflected, as zlib) of len..data
 //
+// Record kinds are link::RecordKind (1..5); kEvent records carry a
+// link::EventType (1..6) or, written by khepd's run loop, an operator input
+// (type 7: the food key, input_record.hpp), which readers that do not know
+// it skip as an event of no known type.
+//
 // Each record is written with one write(2), so a crash can tear only the
 // last one. The reader detects a torn tail (the record does not fit or its
 // CRC fails and nothing valid follows) and skips it; a corrupt record in

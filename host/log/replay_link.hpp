@@ -4,6 +4,9 @@
 // SerialLink used, so the pipeline sees exactly what it saw live.
 // Commands the pipeline sends are counted and dropped (the recorded run's
 // own commands are in the log as kTxFrame / kTxLine records).
+// Operator key records (input_record.hpp) yield no link event: the record
+// hook sees them at their place (app::ReplayLogInto gives them to the
+// pipeline there).
 #ifndef KHEP_HOST_LOG_REPLAY_LINK_HPP_
 #define KHEP_HOST_LOG_REPLAY_LINK_HPP_
 
