@@ -52,15 +52,22 @@ Localiser::Localiser(const mapping::CellMap& map, const LocaliserConfig& config)
   if (f.max_raw < 0 || f.max_raw > 1023 || f.initial_raw < 0 || f.initial_raw > f.max_raw ||
       f.ema_shift < 0 || f.ema_shift > 12 || f.rise_q8 < 0 || f.fall_q8 < 0 || f.clear_um < 0)
     throw std::invalid_argument("Localiser: bad ir_floor parameters");
+  const IrGainParams& g = cfg_.ir_gain;
+  if (g.shift < 0 || g.shift > 12 || g.min_q8 < 1 || g.max_q8 < g.min_q8 || g.max_q8 > 1024 ||
+      g.min_signal_raw < 1 || g.max_range_um < 0)
+    throw std::invalid_argument("Localiser: bad ir_gain parameters");
   far_raw_ = ir_->curve().points().back().raw;
   for (int32_t& v : floor_q8_) v = f.initial_raw * 256;
+  for (int32_t& v : gain_q16_) v = 65536;
 }
 
 uint16_t Localiser::Calibrated(int j, uint16_t raw) const {
   const IrFloorParams& f = cfg_.ir_floor;
   if (raw >= f.saturated_raw) return IrBeamModel::kIgnore;
   if (!f.enabled) return raw;
-  const int32_t v = static_cast<int32_t>(raw) - ((floor_q8_[j] + 128) >> 8) + far_raw_;
+  int32_t reflected = static_cast<int32_t>(raw) - ((floor_q8_[j] + 128) >> 8);
+  if (cfg_.ir_gain.enabled) reflected = reflected * 65536 / gain_q16_[j];
+  const int32_t v = reflected + far_raw_;
   return static_cast<uint16_t>(std::clamp(v, 0, 1022));
 }
 
@@ -70,9 +77,25 @@ void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
   const int64_t c = angle32_cos(at.theta), sn = angle32_sin(at.theta);
   // The sensor's cone: the simulator's and rnr-sdk's 30 deg.
   const uint32_t half_cone = Angle32FromMdeg(15000);
+  const IrGainParams& g = cfg_.ir_gain;
   for (int j = 0; j < n; j++) {
     const int32_t raw_q8 = static_cast<int32_t>(ir_raw[j]) * 256;
     int32_t& fl = floor_q8_[j];
+    if (g.enabled && estimate_.confident && ir_raw[j] < f.saturated_raw) {
+      const IrSensorPose& sp = cfg_.ir.sensors[static_cast<size_t>(j)];
+      const int32_t sx = at.x_um + static_cast<int32_t>((c * sp.x_um - sn * sp.y_um) >> 30);
+      const int32_t sy = at.y_um + static_cast<int32_t>((sn * sp.x_um + c * sp.y_um) >> 30);
+      const int32_t r = map_->Range(sx, sy, at.theta + sp.heading);
+      if (r != BeamMap::kNoHit && r <= g.max_range_um) {
+        const int32_t expected = curve_.RawAt(r) - far_raw_;
+        if (expected >= g.min_signal_raw) {
+          const int32_t measured_q8 = raw_q8 - fl;
+          const int32_t ratio_q16 =
+              std::clamp(measured_q8 * 256 / expected, g.min_q8 * 256, g.max_q8 * 256);
+          gain_q16_[j] += (ratio_q16 - gain_q16_[j]) / (1 << g.shift);
+        }
+      }
+    }
     if (raw_q8 < fl) {
       fl -= std::max(f.fall_q8, (fl - raw_q8) / 4);
     } else if (raw_q8 > fl) {
@@ -98,11 +121,13 @@ void Localiser::StartAt(const Pose& pose) {
                        UradFromAngle32(static_cast<int32_t>(Angle32FromMdeg(cfg_.start_sd_theta_mdeg))),
                        n);
   settled_ = cfg_.confident_after_updates;
+  global_start_ = false;
   estimate_ = filter_.ComputeEstimate(estimate_.t_ms);
 }
 
 void Localiser::StartGlobal() {
   filter_.InitUniform(*map_, cfg_.filter.n_max);
+  global_start_ = true;
   settled_ = 0;
   estimate_ = filter_.ComputeEstimate(estimate_.t_ms);
 }
@@ -133,7 +158,10 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   z.count = std::min(n_ir, IrBeamModel::kMaxSensors);
   for (int j = 0; j < z.count; j++) z.raw[j] = Calibrated(j, ir_raw[j]);
   filter_.Correct(*ir_, z);
-  const int tries = filter_.global_phase() ? cfg_.global_injection_tries : cfg_.injection_tries;
+  global_start_ = global_start_ && filter_.global_phase();
+  const int tries = global_start_ ? cfg_.start_injection_tries
+                    : filter_.global_phase() ? cfg_.global_injection_tries
+                                             : cfg_.injection_tries;
   last_resample_ = filter_.Resample(ScanGuidedSampler(map_.get(), ir_.get(), z, tries));
   estimate_ = filter_.ComputeEstimate(t_ms);
   if (!estimate_.confident || last_resample_.injected > 0) settled_ = 0;

@@ -44,9 +44,10 @@ void Usage(FILE* f) {
                "  --quiet          summary lines only\n"
                "  --set KEY=VALUE  override a LocaliserConfig value (repeatable): n_min, n_max,\n"
                "                   weight_pm, margin_mbit, injection_max_pm, tries, global_tries,\n"
-               "                   z_hit_pm,\n"
+               "                   start_tries, z_hit_pm,\n"
                "                   z_rand_pm, z_miss_pm, z_false_pm, raw_noise_pm, model_sigma_um,\n"
-               "                   start_particles, floor (0/1), player_poses (0/1), dir_bits,\n"
+               "                   start_particles, floor (0/1), gain (0/1), gain_shift, gain_range_um,\n"
+               "                   gain_min_signal, player_poses (0/1), dir_bits,\n"
                "                   cone_rays, alpha1_pm .. alpha4_pm, kld_bin_um, injected_mbit, lost_mbit\n");
 }
 
@@ -68,6 +69,7 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
   else if (k == "injection_max_pm") c->filter.injection_max = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "tries") c->injection_tries = i;
   else if (k == "global_tries") c->global_injection_tries = i;
+  else if (k == "start_tries") c->start_injection_tries = i;
   else if (k == "lost_mbit") c->filter.lost_log2 = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "z_hit_pm") c->ir.z_hit_pm = i;
   else if (k == "z_rand_pm") c->ir.z_rand_pm = i;
@@ -77,6 +79,10 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
   else if (k == "model_sigma_um") c->ir.model_sigma_um = i;
   else if (k == "start_particles") c->start_particles = static_cast<uint32_t>(v);
   else if (k == "floor") c->ir_floor.enabled = v != 0;
+  else if (k == "gain") c->ir_gain.enabled = v != 0;
+  else if (k == "gain_shift") c->ir_gain.shift = i;
+  else if (k == "gain_range_um") c->ir_gain.max_range_um = i;
+  else if (k == "gain_min_signal") c->ir_gain.min_signal_raw = i;
   else if (k == "dir_bits") c->beam_map.dir_bits = i;
   else if (k == "cone_rays") c->beam_map.cone_rays = i;
   else if (k == "alpha1_pm") c->motion.alpha1 = static_cast<q16_16_t>(v * 65536 / 1000);
