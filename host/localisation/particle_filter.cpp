@@ -341,9 +341,12 @@ Moments WeightedMoments(const ParticleSet& ps, const std::vector<uint32_t>& w,
     cyy += w[i] * dy * dy;
     ctt += w[i] * dt * dt;
   }
-  m.cxx = DivRound(cxx, sw) << (2 * s);
-  m.cxy = DivRound(cxy, sw) << (2 * s);
-  m.cyy = DivRound(cyy, sw) << (2 * s);
+  // Scaled back by multiplication: cxy may be negative, and a negative
+  // left shift is undefined (UBSan); the product is the same value.
+  const int64_t scale = int64_t{1} << (2 * s);
+  m.cxx = DivRound(cxx, sw) * scale;
+  m.cxy = DivRound(cxy, sw) * scale;
+  m.cyy = DivRound(cyy, sw) * scale;
   // Heading: standard deviation in angle32 units, then microradians.
   const int64_t var_units = DivRound(ctt, sw);  // (angle32 >> st)^2, < 2^28
   const int64_t sd_q8 = static_cast<int64_t>(khep_isqrt64(static_cast<uint64_t>(var_units) << 16));
