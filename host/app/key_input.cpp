@@ -1,7 +1,9 @@
 #include "key_input.hpp"
 
+#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <termios.h>
 
 #include <cerrno>
@@ -19,6 +21,7 @@ int g_fd = -1;
 struct termios g_saved;
 struct termios g_cbreak_modes;
 bool g_atexit_registered = false;
+int g_lock_fd = -1;  // the terminal opened anew, flock()ed while we own it
 
 const int kFatalSignals[] = {SIGHUP, SIGQUIT, SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL};
 struct sigaction g_old_fatal[sizeof(kFatalSignals) / sizeof(kFatalSignals[0])];
@@ -87,7 +90,21 @@ void AtExit() { RestoreModes(); }
 }  // namespace
 
 bool TerminalKeys::Start(int fd) {
-  if (started_ || g_active || !isatty(fd) || tcgetattr(fd, &g_saved) != 0) return false;
+  if (started_ || g_active || !isatty(fd)) return false;
+  // One khepd per terminal: two would save each other's cbreak modes as
+  // the terminal's and one would leave it without echo (khepd runs started
+  // side by side from one shell, e.g. by a test runner). The lock is on a
+  // new open file description, so processes that share the inherited
+  // stdin still exclude each other; the kernel drops it when we die.
+  const char* name = ttyname(fd);
+  if (!name) return false;
+  g_lock_fd = open(name, O_RDONLY | O_NOCTTY | O_CLOEXEC);
+  if (g_lock_fd < 0 || flock(g_lock_fd, LOCK_EX | LOCK_NB) != 0 ||
+      tcgetattr(fd, &g_saved) != 0) {
+    if (g_lock_fd >= 0) close(g_lock_fd);
+    g_lock_fd = -1;
+    return false;
+  }
   g_fd = fd;
   g_cbreak_modes = g_saved;
   g_cbreak_modes.c_lflag &= ~static_cast<tcflag_t>(ICANON | ECHO);
@@ -126,6 +143,8 @@ void TerminalKeys::Stop() {
   }
   sigaction(SIGTSTP, &g_old_tstp, nullptr);
   sigaction(SIGCONT, &g_old_cont, nullptr);
+  close(g_lock_fd);
+  g_lock_fd = -1;
   started_ = false;
 }
 

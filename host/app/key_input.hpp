@@ -9,7 +9,9 @@
 // the background never changes the modes or reads (that would stop it with
 // SIGTTOU / SIGTTIN). SIGINT and SIGTERM stay the daemon's: its loop ends
 // and the destructor restores. Not a tty: Start() returns false and Read()
-// is always empty. One instance at a time (the handlers share its state).
+// is always empty. One instance at a time (the handlers share its state),
+// and one process per terminal (an flock on the tty device: a second khepd
+// on the same terminal reads no keys and leaves the modes alone).
 #ifndef KHEP_HOST_APP_KEY_INPUT_HPP_
 #define KHEP_HOST_APP_KEY_INPUT_HPP_
 
@@ -27,7 +29,7 @@ class TerminalKeys {
   TerminalKeys& operator=(const TerminalKeys&) = delete;
 
   // True when fd is a terminal and keys will be read (false: not a tty,
-  // or another instance is active).
+  // another instance is active, or another process holds the terminal).
   bool Start(int fd = STDIN_FILENO);
   // Restores the terminal and the signal handlers (idempotent).
   void Stop();

@@ -7,7 +7,7 @@
 # the terminal is in cbreak mode (no ICANON, no ECHO, ISIG kept). Under a
 # minimal job-control shell, ^Z stops khepd with the terminal's modes
 # restored, and after fg (SIGCONT in the foreground) cbreak is back and a
-# press still counts.
+# press still counts. A second khepd on the same terminal reads no keys.
 . "$(dirname "$0")/lib.sh" "$@"
 python3 - "$KHEPD" "$TMP" <<'PY' || fail "food key on a pty"
 import fcntl, os, select, signal, subprocess, sys, termios, time
@@ -161,5 +161,23 @@ assert rc == 0, (rc, open(status + ".stdout").read())
 assert termios.tcgetattr(slave) == before, "terminal modes not restored after the end"
 assert kv(out + "/pipeline.txt")["key_presses"] == "1"
 print("^Z: stopped with modes restored, cbreak again after fg, the press counted")
+os.close(master); os.close(slave)
+
+# 4. Two khepd on one terminal: the second leaves its keys and modes alone.
+out = tmp + "/first"
+p, master, slave, before = spawn(out, "3s")
+deadline = time.time() + 20
+while not cbreak(slave) and time.time() < deadline:
+    time.sleep(0.02)
+assert cbreak(slave), "first khepd not in cbreak mode"
+log2 = open(tmp + "/second.stdout", "w")
+q = subprocess.Popen([khepd, "run", "--sim", "box", "--seed", "4", "--duration", "2s",
+                      "--mode", "dead-reckoning", "--out", tmp + "/second", "--status", "plain",
+                      "--wall-limit", "60s"], stdin=slave, stdout=log2, stderr=subprocess.STDOUT)
+assert q.wait(60) == 0 and p.wait(60) == 0
+assert "press space" in open(out + ".stdout").read()
+assert "press space" not in open(tmp + "/second.stdout").read(), "the second khepd took the keys"
+assert termios.tcgetattr(slave) == before, "terminal modes not restored after two khepd"
+print("two khepd on one terminal: the second reads no keys; modes restored")
 PY
 pass "food key: logged, given to the mission, replayed; terminal restored"

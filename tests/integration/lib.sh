@@ -1,6 +1,9 @@
 # Shared by the integration tests: khepd and khep-sim as real processes on
 # real pseudo-terminals, no mocks. Usage: . lib.sh KHEPD KHEP_SIM
 set -uo pipefail
+# Not the caller's terminal: khepd reads keys from a terminal on stdin
+# (food_key.sh gives it a pseudo-terminal of its own).
+exec </dev/null
 KHEPD=$1
 SIM=$2
 WORLD_NAME=iar2016
