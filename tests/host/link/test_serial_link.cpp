@@ -147,9 +147,13 @@ void test_heartbeat_on_robot_time(void** state) {
   std::printf("heartbeat: %d PINGs over %u ms of robot time, largest robot-time gap %u ms\n",
               pings, robot.robot_t_ms() - 1000, worst);
   assert_true(pings >= 20);
-  // 200 ms heartbeat plus latency; under the firmware's 500 ms watchdog
-  // with room for a loaded machine (1 ms of host delay is 5 ms here).
-  assert_true(worst <= 400);
+  // 200 ms heartbeat plus latency. A heartbeat on host time would leave
+  // gaps of 1000 ms robot time here; the bound keeps room for a loaded
+  // machine under the sanitizers (1 ms of host delay is 5 ms of robot time
+  // here, and this fake robot, unlike khep-sim --fast, never waits for the
+  // host). The firmware watchdog (500 ms) is not what is tested: that the
+  // real sim's lockstep keeps the gaps at the heartbeat is integration_*.
+  assert_true(worst <= 700);
   assert_true(link.stats().pongs > 0);
   assert_true(link.stats().rtt.n > 0);
 }
