@@ -208,9 +208,11 @@ int main(int argc, char** argv) {
           std::printf(", dead reckoning %6.1f mm %5.2f deg", r.dr_rmse_pos_m * 1000, r.dr_rmse_theta_rad * kRadToDeg);
         else
           std::printf(", converged %6.1f s (first confident %6.1f s)", r.converged_s, r.first_confident_s);
-        std::printf(", confident %4.1f %% (wrong %d frames, worst %.0f mm), %4.0f us/update, <= %u particles\n",
+        std::printf(", confident %4.1f %% (wrong %d frames, worst %.0f mm), %4.0f us/update, <= %u particles"
+                    ", IR gain error %.1f %% (nominal %.1f %%)\n",
                     100.0 * r.confident_frames / r.frames, r.confident_wrong_frames,
-                    r.worst_confident_err_m * 1000, r.mean_update_us, r.max_particles);
+                    r.worst_confident_err_m * 1000, r.mean_update_us, r.max_particles,
+                    100 * r.gain_rms_err, 100 * r.gain_rms_err_nominal);
         std::fflush(stdout);
       }
     }

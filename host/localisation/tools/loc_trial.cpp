@@ -288,6 +288,16 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
   res.rmse_theta_rad = n ? std::sqrt(sh / n) : 0;
   res.dr_rmse_pos_m = dr_n ? std::sqrt(dr_se / dr_n) : 0;
   res.dr_rmse_theta_rad = dr_n ? std::sqrt(dr_sh / dr_n) : 0;
+  const int n_ir = std::min<int>(static_cast<int>(cfg.loc.ir.sensors.size()), sim::kIrCount);
+  double ge = 0, gn = 0;
+  for (int j = 0; j < n_ir; j++) {
+    const double truth = robot.drawn().ir_gain[static_cast<size_t>(j)];
+    const double est = loc.ir_gain_q16(j) / 65536.0;
+    ge += (est - truth) * (est - truth) / (truth * truth);
+    gn += (1 - truth) * (1 - truth) / (truth * truth);
+  }
+  res.gain_rms_err = n_ir ? std::sqrt(ge / n_ir) : 0;
+  res.gain_rms_err_nominal = n_ir ? std::sqrt(gn / n_ir) : 0;
   return res;
 }
 

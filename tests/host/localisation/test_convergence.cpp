@@ -46,6 +46,20 @@ void test_tracks_from_a_known_start(void** state) {
   assert_true(r.dr_rmse_pos_m > 2 * r.rmse_pos_m);  // better than the odometry alone
 }
 
+// The per-sensor gain estimates (IrGainParams) end nearer the simulator's
+// drawn gains than the nominal gain they start from.
+void test_learns_the_ir_gains(void** state) {
+  (void)state;
+  tr::TrialConfig c;
+  c.kind = tr::Kind::kKnown;
+  c.seed = 3;
+  c.duration_s = 300;
+  const tr::TrialResult r = tr::RunTrial(Iar2016(), c);
+  print_message("IR gain error %.1f %% (nominal %.1f %%)\n", 100 * r.gain_rms_err,
+                100 * r.gain_rms_err_nominal);
+  assert_true(r.gain_rms_err < r.gain_rms_err_nominal);
+}
+
 void test_global_localisation_converges(void** state) {
   (void)state;
   tr::TrialConfig c;
@@ -78,6 +92,7 @@ void test_recovers_from_a_kidnap(void** state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_tracks_from_a_known_start),
+      cmocka_unit_test(test_learns_the_ir_gains),
       cmocka_unit_test(test_global_localisation_converges),
       cmocka_unit_test(test_recovers_from_a_kidnap),
   };
