@@ -158,6 +158,8 @@ Outputs Mission::Step(const Inputs& in) {
     const double var_xy = c[0] + c[4];
     const bool known = var_xy > 0 || c[8] > 0;
     tight_ = known && var_xy <= config_.tight_sd_xy_m * config_.tight_sd_xy_m;
+    dropoff_sure_ = confident_ ||
+                    (known && var_xy <= config_.dropoff_sd_xy_m * config_.dropoff_sd_xy_m);
   }
   // Sensing first, so every decision below sees this sample.
   baseline_.Update(in.ir, dt);
@@ -316,7 +318,7 @@ Twist Mission::Decide(const Inputs& in, control::StuckReason stuck, bool* use_av
       // The drop-off pose is only as good as the estimate: never drop off
       // on an estimate localisation itself does not trust.
       if (follower_.arrived()) {
-        if (!confident_) {
+        if (!dropoff_sure_) {
           StartRelocalise();
           return {};
         }

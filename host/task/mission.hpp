@@ -235,9 +235,16 @@ struct MissionConfig {
   // sqrt(var x + var y) at most tight_sd_xy_m): then driving on, which the
   // filter needs to settle, beats stopping to spin, and relocalisation
   // waits low_confidence_tight_ms. An all-zero covariance counts as unknown
-  // (wide). The drop-off still needs the confident flag.
+  // (wide). The drop-off has its own gate (dropoff_sd_xy_m).
   double tight_sd_xy_m = 0.03;
   uint32_t low_confidence_tight_ms = 15000;
+  // The drop-off needs the confident flag, or a position standard deviation
+  // sqrt(var x + var y) of at most this. The nest is a position: heading
+  // uncertainty does not move the robot off its centre, and a nest in open
+  // floor beyond the IR sensors' reach (about 6 cm) lets the heading spread
+  // grow on the way there, so the flag (which also bounds the heading)
+  // might never come while the robot stands on the nest.
+  double dropoff_sd_xy_m = 0.025;
   uint32_t confident_ms = 1000;    // confident this long: relocalised
   double relocalise_spin_rad_s = 1.2;
   int relocalise_attempts = 4;     // wall places tried before giving up
@@ -371,6 +378,7 @@ class Mission {
 
   // Confidence tracking (robot time of the last change).
   bool confident_ = false;
+  bool dropoff_sure_ = false;  // position tight enough to drop off (dropoff_sd_xy_m)
   bool tight_ = false;           // the estimate's covariance is tight now
   uint32_t confidence_since_ms_ = 0;
 

@@ -360,6 +360,29 @@ void test_no_drop_off_until_confident(void** state) {
   assert_int_equal(w.out.counters.relocalisations, 1);
 }
 
+// Not confident (say the heading spread is wide) but the position is tight:
+// the nest is a position, so it drops off; a wide position relocalises.
+void test_drop_off_on_a_tight_position(void** state) {
+  (void)state;
+  for (const double sd_m : {0.02, 0.05}) {
+    World w;
+    w.Run(4000);
+    w.key = true;
+    w.Step();
+    assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "return_to_nest"; }, 120000));
+    w.confident = false;
+    w.sd_xy_m = sd_m;
+    const bool dropped = w.RunUntil([&] { return w.out.drop_off.has_value(); }, 60000);
+    if (sd_m < 0.025) {
+      assert_true(dropped);
+      assert_true(w.true_dropoff_m.back() < 0.1);
+    } else {
+      assert_false(dropped);
+      assert_true(w.out.counters.relocalisations >= 1);
+    }
+  }
+}
+
 // Same inputs, same outputs: two runs give identical wheel commands.
 void test_deterministic(void** state) {
   (void)state;
@@ -388,6 +411,7 @@ int main(void) {
       cmocka_unit_test(test_tight_cloud_keeps_driving_before_relocalising),
       cmocka_unit_test(test_stall_triggers_unstuck_then_replan),
       cmocka_unit_test(test_no_drop_off_until_confident),
+      cmocka_unit_test(test_drop_off_on_a_tight_position),
       cmocka_unit_test(test_deterministic),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
