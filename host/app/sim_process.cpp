@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -75,6 +76,7 @@ bool SimProcess::Start(const std::string& exe, const std::vector<std::string>& a
     *error = "cannot create " + log_path + ": " + std::strerror(errno);
     return false;
   }
+  const pid_t parent = getpid();
   pid_t pid = fork();
   if (pid < 0) {
     *error = std::string("fork: ") + std::strerror(errno);
@@ -82,6 +84,11 @@ bool SimProcess::Start(const std::string& exe, const std::vector<std::string>& a
     return false;
   }
   if (pid == 0) {
+    // The simulator belongs to this khepd: when khepd dies, even of SIGKILL
+    // or a crash, the kernel sends the simulator SIGTERM (Linux), so no
+    // simulated robot is left running. If khepd is already gone, stop.
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(127);
     setpgid(0, 0);
     dup2(log_fd, STDOUT_FILENO);
     dup2(log_fd, STDERR_FILENO);

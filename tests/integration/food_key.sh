@@ -91,11 +91,26 @@ while not cbreak(slave) and time.time() < deadline:
 assert cbreak(slave), "not in cbreak mode while running"
 os.kill(p.pid, signal.SIGQUIT)
 rc = p.wait(30)
-try:
-    os.killpg(p.pid, signal.SIGKILL)  # khep-sim, left behind by the crash
-except ProcessLookupError:
-    pass
 assert rc == -signal.SIGQUIT, rc
+# khepd's simulator dies with it (parent-death signal), even after a crash.
+def sims_left():
+    pids = []
+    for d in os.listdir("/proc"):
+        try:
+            with open("/proc/%s/cmdline" % d, "rb") as f:
+                cmd = f.read()
+        except (OSError, ValueError):
+            continue
+        if (out + "/sim.pty").encode() in cmd and d.isdigit():
+            pids.append(int(d))
+    return pids
+deadline = time.time() + 10
+while sims_left() and time.time() < deadline:
+    time.sleep(0.05)
+left = sims_left()
+for pid in left:
+    os.kill(pid, signal.SIGKILL)
+assert not left, "khep-sim still running after khepd died of SIGQUIT"
 assert termios.tcgetattr(slave) == before, "terminal modes not restored after SIGQUIT"
 print("SIGQUIT: died of the signal, modes restored")
 os.close(master); os.close(slave)
