@@ -13,13 +13,14 @@
 
 #include "khep/robot.h"
 #include "serial_port.hpp"
+#include "yaml_fields.hpp"
 
 #ifndef KHEP_SOURCE_DIR
 #define KHEP_SOURCE_DIR "."
 #endif
 
 namespace khep::app {
-namespace {
+namespace yaml_fields {
 
 [[noreturn]] void Fail(const std::string& file, const std::string& field,
                        const std::string& problem) {
@@ -31,23 +32,6 @@ std::string Show(const YAML::Node& n) {
   if (n.IsSequence()) return "a list";
   if (n.IsMap()) return "a mapping";
   return "nothing";
-}
-
-void CheckKeys(const std::string& file, const YAML::Node& n,
-               const std::string& field, const std::set<std::string>& allowed) {
-  if (!n.IsMap()) {
-    Fail(file, field.empty() ? "(top level)" : field,
-         "expected a mapping, got " + Show(n));
-  }
-  for (const auto& kv : n) {
-    const std::string k = kv.first.as<std::string>();
-    if (!allowed.count(k)) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      Fail(file, field.empty() ? k : field + "." + k,
-           "unknown key (expected one of: " + list + ")");
-    }
-  }
 }
 
 double Number(const std::string& file, const YAML::Node& n,
@@ -71,6 +55,31 @@ double Number(const std::string& file, const YAML::Node& n,
     Fail(file, field, s.str());
   }
   return v;
+}
+
+}  // namespace yaml_fields
+
+namespace {
+
+using yaml_fields::Fail;
+using yaml_fields::Number;
+using yaml_fields::Show;
+
+void CheckKeys(const std::string& file, const YAML::Node& n,
+               const std::string& field, const std::set<std::string>& allowed) {
+  if (!n.IsMap()) {
+    Fail(file, field.empty() ? "(top level)" : field,
+         "expected a mapping, got " + Show(n));
+  }
+  for (const auto& kv : n) {
+    const std::string k = kv.first.as<std::string>();
+    if (!allowed.count(k)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      Fail(file, field.empty() ? k : field + "." + k,
+           "unknown key (expected one of: " + list + ")");
+    }
+  }
 }
 
 void Int(const std::string& file, const YAML::Node& parent,

@@ -5,15 +5,15 @@
 #include <cmath>
 
 #include "khepd_config.hpp"
+#include "yaml_fields.hpp"
 
 namespace khep::app {
 namespace {
 
-[[noreturn]] void Fail(const std::string& file, const std::string& field,
-                       const std::string& problem) {
-  throw ConfigError(file + ": field '" + field + "': " + problem);
-}
+using yaml_fields::Fail;
 
+// parent[key] as a number (any finite value); fallback when absent and not
+// required.
 double Num(const std::string& file, const YAML::Node& parent, const std::string& section,
            const char* key, bool required, double fallback) {
   const YAML::Node n = parent[key];
@@ -22,18 +22,7 @@ double Num(const std::string& file, const YAML::Node& parent, const std::string&
     if (required) Fail(file, field, "missing");
     return fallback;
   }
-  double v = 0;
-  bool ok = n.IsScalar();
-  if (ok) {
-    try {
-      v = n.as<double>();
-      ok = std::isfinite(v);
-    } catch (const YAML::Exception&) {
-      ok = false;
-    }
-  }
-  if (!ok) Fail(file, field, "expected a number, got '" + (n.IsScalar() ? n.Scalar() : "?") + "'");
-  return v;
+  return yaml_fields::Number(file, n, field, -HUGE_VAL, HUGE_VAL);
 }
 
 std::string DirOf(const std::string& p) {
