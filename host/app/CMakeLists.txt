@@ -8,6 +8,7 @@ add_library(khep_app STATIC
   world_info.cpp
   sim_truth.cpp
   dead_reckoning.cpp
+  sensor_health.cpp
   pipeline.cpp
   replay.cpp
   key_input.cpp

@@ -266,6 +266,40 @@ std::string JsonNumber(double v, const char* fmt = "%.6f") {
   return b;
 }
 
+// summary.json "ir_health" (host/app/OUTPUTS.md).
+std::string IrHealthJson(const IrHealthMonitor& h) {
+  std::ostringstream js;
+  uint32_t stuck = 0, dead = 0, rec = 0;
+  for (int k = 0; k < kIrSensors; k++) {
+    stuck += h.stuck_flags(k);
+    dead += h.dead_flags(k);
+    rec += h.recoveries(k);
+  }
+  js << "{\"stuck\": " << stuck << ", \"dead\": " << dead << ", \"recovered\": " << rec
+     << ", \"ignored_at_end\": [";
+  bool first = true;
+  for (int k = 0; k < kIrSensors; k++) {
+    if (!((h.ignored_mask() >> k) & 1u)) continue;
+    js << (first ? "" : ", ") << k;
+    first = false;
+  }
+  js << "], \"sensors\": [";
+  for (int k = 0; k < kIrSensors; k++) {
+    js << (k ? ", " : "") << "{\"stuck\": " << h.stuck_flags(k) << ", \"dead\": " << h.dead_flags(k)
+       << ", \"recovered\": " << h.recoveries(k)
+       << ", \"flagged_s\": " << JsonNumber(h.flagged_ms(k) / 1000.0, "%.3f") << "}";
+  }
+  js << "], \"events\": [";
+  for (size_t i = 0; i < h.events().size(); i++) {
+    const IrHealthEvent& e = h.events()[i];
+    js << (i ? ", " : "") << "{\"t_s\": " << JsonNumber(e.t_ms / 1000.0, "%.3f")
+       << ", \"sensor\": " << e.sensor << ", \"state\": " << JsonString(IrFaultName(e.fault))
+       << ", \"value\": " << e.value_raw << "}";
+  }
+  js << "]}";
+  return js.str();
+}
+
 // "K: V" from the first line of a simple YAML file that has key K.
 std::optional<std::string> YamlScalar(const std::string& path, const std::string& key) {
   std::ifstream in(path);
@@ -486,10 +520,16 @@ int RunCommand(const RunOptions& o) {
   bool warned_silent = false;
   int exit_code = kExitOk;
   // One event from the link: through the pipeline, its commands out.
+  size_t health_printed = 0;  // IR health events already printed
   auto on_event = [&](const link::LinkEvent& e) {
     commands.clear();
     pipeline.OnEvent(e, &commands);
     for (const link::Message& m : commands) link.Send(m);
+    const std::vector<IrHealthEvent>& he = pipeline.ir_health().events();
+    for (; health_printed < he.size(); health_printed++) {
+      if (tty) std::cout << "\n";
+      std::cout << "khepd: " << IrHealthEventText(he[health_printed]) << "\n" << std::flush;
+    }
     if (!std::holds_alternative<link::Received>(e)) {
       if (tty) std::cout << "\n";
       std::cout << "khepd: " << link::ToString(e) << "\n" << std::flush;
@@ -718,7 +758,8 @@ int RunCommand(const RunOptions& o) {
      << (collisions_following ? std::to_string(*collisions_following) : std::string("null"))
      << ", \"collisions_total\": "
      << (collisions_total ? std::to_string(*collisions_total) : std::string("null"))
-     << ", \"exit_code\": " << exit_code << "}\n";
+     << ",\n \"ir_health\": " << IrHealthJson(pipeline.ir_health())
+     << ",\n \"exit_code\": " << exit_code << "}\n";
   if (!WriteTextAtomic(out + "/summary.json", js.str())) {
     std::cerr << "khepd: cannot write " << out << "/summary.json\n";
     if (exit_code == kExitOk) exit_code = kExitFailure;

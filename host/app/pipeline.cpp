@@ -243,9 +243,24 @@ void Pipeline::OnTelemetry(const ::khep_telemetry& t, bool stock,
     log::WriteTumLine(*firmware_tum_, mission_t_ms_, t.x_um, t.y_um, t.heading);
   }
 
+  // IR health on the odometry, then the readings the behaviours see: a
+  // flagged sensor reads its current floor, i.e. nothing (see the header).
+  uint16_t raw_ir[8];
+  for (int i = 0; i < 8; i++) raw_ir[i] = t.ir[i];
+  {
+    const PoseUm h = dr_.pose();
+    health_.Update(mission_t_ms_, h.x_um, h.y_um, dr_.heading_a32(), raw_ir, WallExpectedMask());
+  }
+  const uint8_t ignored = health_.ignored_mask();
+  for (int i = 0; i < 8; i++) {
+    ir_used_[i] = (ignored >> i) & 1u
+                      ? static_cast<uint16_t>(std::max(0.0, std::floor(ir_baseline_.baseline(i))))
+                      : raw_ir[i];
+  }
+
   // The IR readings on the response curve's floor (see the header).
   control::IrReadings ir{};
-  for (int i = 0; i < 8; i++) ir[i] = t.ir[i];
+  for (int i = 0; i < 8; i++) ir[i] = ir_used_[i];
   ir_baseline_.Update(ir, dt_ms_);
   const control::IrSignals sig = ir_baseline_.Signals(ir);
   const int curve_floor = ir_curve_.points().back().raw;
@@ -273,6 +288,28 @@ void Pipeline::OnTelemetry(const ::khep_telemetry& t, bool stock,
   have_ambient_ = false;
 }
 
+// Bit k: the map, at the confident estimate in use, has a wall within
+// kWallExpectedUm in front of sensor k (the IR health monitor's evidence
+// that a sensor reading nothing should see something). 0 without a filter.
+uint8_t Pipeline::WallExpectedMask() const {
+  if (!loc_ || !est_.from_filter || !est_.confident) return 0;
+  constexpr int32_t kWallExpectedUm = 25000;
+  const double c = std::cos(est_.theta_rad), s = std::sin(est_.theta_rad);
+  const uint32_t th_a32 = A32FromRad(est_.theta_rad);
+  const std::vector<localisation::IrSensorPose>& mounts = loc_config_.ir.sensors;
+  uint8_t mask = 0;
+  for (size_t k = 0; k < mounts.size() && k < 8; k++) {
+    const double mx = mounts[k].x_um * 1e-6, my = mounts[k].y_um * 1e-6;
+    const int32_t r = loc_->beam_map().Range(UmFromM(est_.x_m + c * mx - s * my),
+                                             UmFromM(est_.y_m + s * mx + c * my),
+                                             th_a32 + mounts[k].heading);
+    if (r != localisation::BeamMap::kNoHit && r <= kWallExpectedUm) {
+      mask = static_cast<uint8_t>(mask | (1u << k));
+    }
+  }
+  return mask;
+}
+
 void Pipeline::Localise(const ::khep_telemetry& t) {
   const PoseUm h = dr_.pose();
   const localisation::Pose odom{h.x_um, h.y_um, dr_.heading_a32()};
@@ -293,6 +330,7 @@ void Pipeline::Localise(const ::khep_telemetry& t) {
   // the map (IrFloorParams), better than a lower envelope can.
   uint16_t raw[8];
   for (int i = 0; i < 8; i++) raw[i] = t.ir[i];
+  loc_->SetIgnoredSensors(health_.ignored_mask());
   const bool ran = loc_->Update(static_cast<uint32_t>(mission_t_ms_), odom, raw, 8);
   if (ran || !loc_have_odom_) {
     loc_odom_ = odom;
@@ -382,6 +420,7 @@ void Pipeline::Map(const ::khep_telemetry& t) {
   const int32_t raw_at_max = ir_curve_.RawAt(params.max_range_um);
   const std::vector<localisation::IrSensorPose>& mounts = loc_config_.ir.sensors;
   for (size_t k = 0; k < mounts.size() && k < 8; k++) {
+    if ((health_.ignored_mask() >> k) & 1u) continue;  // a flagged sensor maps nothing
     const double mx = mounts[k].x_um * 1e-6, my = mounts[k].y_um * 1e-6;
     mapping::SensorPoseUm sp;
     sp.x_um = UmFromM(x + c * mx - s * my);
@@ -426,7 +465,7 @@ void Pipeline::Decide(const ::khep_telemetry& t, std::vector<link::Message>* out
     in.t_ms = static_cast<uint32_t>(mission_t_ms_);
     in.left_pulses = t.left_pulses;
     in.right_pulses = t.right_pulses;
-    for (int i = 0; i < 8; i++) in.ir[i] = t.ir[i];
+    for (int i = 0; i < 8; i++) in.ir[i] = ir_used_[i];
     in.has_ambient = have_ambient_;
     for (int i = 0; i < 8; i++) in.ambient[i] = ambient_.ambient[i];
     in.estimate.pose = {est_.x_m, est_.y_m, est_.theta_rad};
@@ -471,10 +510,11 @@ void Pipeline::Decide(const ::khep_telemetry& t, std::vector<link::Message>* out
     // 5 right side, hardware sheet 1), with a spin that persists until the
     // front is clear so corners do not cause dithering.
     const int thr = config_.ir_threshold;
-    const int l = std::max({t.ir[0], t.ir[1], t.ir[2]});
-    const int r = std::max({t.ir[3], t.ir[4], t.ir[5]});
-    const int front = std::max(t.ir[2], t.ir[3]);
-    if (front > thr || (spin_ != 0 && std::max({t.ir[1], t.ir[2], t.ir[3], t.ir[4]}) > thr / 2)) {
+    const uint16_t* ir = ir_used_;
+    const int l = std::max({ir[0], ir[1], ir[2]});
+    const int r = std::max({ir[3], ir[4], ir[5]});
+    const int front = std::max(ir[2], ir[3]);
+    if (front > thr || (spin_ != 0 && std::max({ir[1], ir[2], ir[3], ir[4]}) > thr / 2)) {
       if (spin_ == 0) spin_ = l >= r ? 1 : -1;
       left = spin_ * config_.turn;
       right = -spin_ * config_.turn;
@@ -535,6 +575,25 @@ std::string Pipeline::Summary() const {
     o << "localiser_rebuilds: " << loc_rebuilds_ << "\n";
   }
   o << "map_updates: " << map_updates_ << "\n";
+  {
+    // IR health: per sensor stuck/dead flags, recoveries, time flagged.
+    uint32_t stuck = 0, dead = 0, rec = 0;
+    std::string per;
+    for (int k = 0; k < kIrSensors; k++) {
+      stuck += health_.stuck_flags(k);
+      dead += health_.dead_flags(k);
+      rec += health_.recoveries(k);
+      if (health_.stuck_flags(k) + health_.dead_flags(k) == 0) continue;
+      std::snprintf(buf, sizeof(buf), " %d:stuck=%u,dead=%u,recovered=%u,flagged_s=%s,now=%s", k,
+                    health_.stuck_flags(k), health_.dead_flags(k), health_.recoveries(k),
+                    TimeText(health_.flagged_ms(k)).c_str(), IrFaultName(health_.fault(k)));
+      per += buf;
+    }
+    o << "ir_health: stuck " << stuck << ", dead " << dead << ", recovered " << rec
+      << ", ignored_now 0x" << std::hex << static_cast<unsigned>(health_.ignored_mask())
+      << std::dec << per << "\n";
+    for (const IrHealthEvent& e : health_.events()) o << "ir_health_event: " << IrHealthEventText(e) << "\n";
+  }
   if (mission_) {
     const task::Counters& c = mission_->counters();
     o << "mission_state: " << state_name_ << "\n";

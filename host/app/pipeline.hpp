@@ -43,6 +43,11 @@
 // the localiser tracks the floors itself (against the map); the mapper
 // gets readings referred to each sensor's lower envelope
 // (control::IrBaseline) and put back on the curve's floor.
+// IR sensor health (sensor_health.hpp) comes before all of these: a sensor
+// the monitor has flagged stuck or dead reads "nothing seen" for the
+// behaviours (its value is replaced by its current IrBaseline floor, so the
+// mission's own baseline gives it no signal), is left out of the map, and
+// is masked in the localiser (Localiser::SetIgnoredSensors).
 // Nothing here throws after construction; untrusted values are clamped.
 #ifndef KHEP_HOST_APP_PIPELINE_HPP_
 #define KHEP_HOST_APP_PIPELINE_HPP_
@@ -64,6 +69,7 @@
 #include "localiser.hpp"
 #include "mission.hpp"
 #include "occupancy_grid.hpp"
+#include "sensor_health.hpp"
 #include "sim_truth.hpp"
 #include "world_info.hpp"
 
@@ -153,6 +159,9 @@ class Pipeline {
   uint64_t map_updates() const { return map_updates_; }
   uint64_t localiser_updates() const { return loc_ ? loc_->updates() + loc_updates_before_ : 0; }
   uint64_t localiser_rebuilds() const { return loc_rebuilds_; }
+  // The IR sensor health monitor (its events are the log lines khepd
+  // prints, and they are in Summary()).
+  const IrHealthMonitor& ir_health() const { return health_; }
 
   // Deterministic "key: value" lines: counts, final poses, a digest of
   // every command produced (equal for a run and its replays).
@@ -161,6 +170,7 @@ class Pipeline {
  private:
   void OnTelemetry(const ::khep_telemetry& t, bool stock,
                    std::vector<link::Message>* out);
+  uint8_t WallExpectedMask() const;
   void Localise(const ::khep_telemetry& t);
   void Map(const ::khep_telemetry& t);
   void RebuildBaselineLocaliser();
@@ -190,6 +200,10 @@ class Pipeline {
 
   PoseUm fw_pose_;
   bool fw_pose_valid_ = false;
+
+  // IR health, before stage 3.
+  IrHealthMonitor health_;
+  uint16_t ir_used_[8] = {};     // readings the behaviours see (flagged: "nothing")
 
   // Stage 3.
   control::IrBaseline ir_baseline_;

@@ -79,6 +79,7 @@ void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
   const uint32_t half_cone = Angle32FromMdeg(15000);
   const IrGainParams& g = cfg_.ir_gain;
   for (int j = 0; j < n; j++) {
+    if ((ignored_mask_ >> j) & 1u) continue;  // a reading not believed teaches nothing
     const int32_t raw_q8 = static_cast<int32_t>(ir_raw[j]) * 256;
     int32_t& fl = floor_q8_[j];
     if (g.enabled && estimate_.confident && ir_raw[j] < f.saturated_raw) {
@@ -156,7 +157,8 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   last_odom_ = odom;
   IrBeamModel::Input z;
   z.count = std::min(n_ir, IrBeamModel::kMaxSensors);
-  for (int j = 0; j < z.count; j++) z.raw[j] = Calibrated(j, ir_raw[j]);
+  for (int j = 0; j < z.count; j++)
+    z.raw[j] = (ignored_mask_ >> j) & 1u ? IrBeamModel::kIgnore : Calibrated(j, ir_raw[j]);
   filter_.Correct(*ir_, z);
   global_start_ = global_start_ && filter_.global_phase();
   const int tries = global_start_ ? cfg_.start_injection_tries

@@ -181,6 +181,13 @@ class Localiser {
   // the filter ran a correction (the estimate then changed).
   bool Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, int n_ir);
 
+  // Sensors the caller no longer believes (bit j: sensor j; khepd's IR
+  // health monitor): their readings are left out of the correction, as a
+  // saturated one is, and their floor and gain estimates stay as they are.
+  // 0 (the default) changes nothing.
+  void SetIgnoredSensors(uint32_t mask) { ignored_mask_ = mask; }
+  uint32_t ignored_sensors() const { return ignored_mask_; }
+
   const Estimate& estimate() const { return estimate_; }
   const ParticleFilter& filter() const { return filter_; }
   const BeamMap& beam_map() const { return *map_; }
@@ -211,6 +218,7 @@ class Localiser {
   bool floors_seeded_ = false;
   bool global_start_ = false;  // StartGlobal's search has not gathered yet
   uint32_t settled_ = 0;  // consecutive updates confident by the filter's test
+  uint32_t ignored_mask_ = 0;  // SetIgnoredSensors
 
   uint16_t Calibrated(int j, uint16_t raw) const;
   void TrackFloors(const uint16_t* ir_raw, int n);
