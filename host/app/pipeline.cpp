@@ -290,10 +290,12 @@ void Pipeline::OnTelemetry(const ::khep_telemetry& t, bool stock,
 
 // Bit k: the map, at the confident estimate in use, has a wall within
 // kWallExpectedUm in front of sensor k (the IR health monitor's evidence
-// that a sensor reading nothing should see something). 0 without a filter.
+// that a sensor reading nothing should see something: a wall at 40 mm
+// reflects about 110 counts, 55 at the sheet's lowest gain, far above the
+// floor noise). 0 without a filter.
 uint8_t Pipeline::WallExpectedMask() const {
   if (!loc_ || !est_.from_filter || !est_.confident) return 0;
-  constexpr int32_t kWallExpectedUm = 25000;
+  constexpr int32_t kWallExpectedUm = 40000;
   const double c = std::cos(est_.theta_rad), s = std::sin(est_.theta_rad);
   const uint32_t th_a32 = A32FromRad(est_.theta_rad);
   const std::vector<localisation::IrSensorPose>& mounts = loc_config_.ir.sensors;

@@ -50,7 +50,7 @@ struct IrHealthParams {
   int32_t stuck_min_raw = 250;       // frozen at or above: stuck, below: dead
   uint32_t turn_mdeg = 360000;       // a frozen run proves a fault after this turn
   int64_t drive_um = 1000000;        // ... or this much driving
-  int32_t neighbour_signal_raw = 200;  // a neighbour this far above its floor sees a wall
+  int32_t neighbour_signal_raw = 120;  // a neighbour this far above its floor sees a wall
   uint32_t wall_samples = 50;        // dead: samples with a wall in view during the run
   int32_t recover_changes = 8;       // changes that make a flagged sensor trusted again
   uint32_t recover_window_ms = 1000;  // ... each within this of the previous one
