@@ -1,5 +1,5 @@
 # khep::control: path follower, reactive IR avoidance, unstuck, routes in
-# metres and frontier exploration. Depends on khep::planning (costmap, A*,
+# metres, frontier exploration and IR wall following. Depends on khep::planning (costmap, A*,
 # smoothing) and, through it, khep::mapping and common/'s robot.h.
 add_library(khep_control STATIC
   drive.cpp
@@ -7,7 +7,8 @@ add_library(khep_control STATIC
   avoidance.cpp
   unstuck.cpp
   route.cpp
-  frontier.cpp)
+  frontier.cpp
+  wall_follow.cpp)
 add_library(khep::control ALIAS khep_control)
 target_include_directories(khep_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(khep_control PUBLIC cxx_std_17)

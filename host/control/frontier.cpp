@@ -307,7 +307,8 @@ std::optional<ExploreTarget> ChooseFrontier(const std::vector<Frontier>& frontie
     };
     auto cheap = [&](Point2 p) {
       const auto cell = cg.WorldToCell(p);
-      return cell && cg.at(*cell) <= params.max_goal_cost;
+      // Open floor has its own (higher) cost but is far from every wall.
+      return cell && (cg.at(*cell) <= params.max_goal_cost || planner.OpenFloor(p));
     };
     if (f.outward.x_m == 0 && f.outward.y_m == 0) {
       // No side to push to (a closed loop of frontier): away from the robot.

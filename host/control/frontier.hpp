@@ -141,7 +141,7 @@ struct ExploreParams {
   // of planning/costmap.hpp: about 19 at 1 cm beyond the inflation, 12 at
   // 2 cm, 7 at 3 cm with the defaults), so goals keep clear of walls and a
   // small pose error does not put them against one.
-  uint8_t max_goal_cost = 12;
+  uint8_t max_goal_cost = 12;  // (open floor, RouteParams::open_floor_cost, counts as cheap)
   FrontierParams frontier;
 };
 

@@ -1,5 +1,8 @@
 #include "route.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace khep::control {
 
 planning::CostmapOptions RouteCostmapOptions() {
@@ -15,6 +18,35 @@ bool RoutePlanner::Clear(Point2 a, Point2 b) const {
 
 void RoutePlanner::SetMap(const planning::OccupancyView& map) {
   costmap_ = planning::BuildCostmap(map, params_.costmap);
+  open_floor_.clear();
+  const planning::CostmapOptions& o = params_.costmap;
+  if (params_.open_floor_cost == 0 || costmap_.width() == 0 || o.wall_cost_max <= 0 ||
+      o.wall_cost_decay_m <= 0 || params_.open_floor_beyond_m > o.wall_cost_range_m) {
+    return;
+  }
+  // The wall cost at open_floor_beyond_m past the inflation: every cell
+  // cheaper than that lies farther from the walls.
+  const double edge = o.wall_cost_max * (1 << planning::kCostUnitShift) *
+                      std::exp(-params_.open_floor_beyond_m / o.wall_cost_decay_m);
+  const int edge_cost = static_cast<int>(std::lround(edge));
+  const uint8_t open = std::min(params_.open_floor_cost, planning::kMaxCost);
+  std::vector<uint8_t> v(static_cast<size_t>(costmap_.width()) * costmap_.height());
+  open_floor_.assign(v.size(), 0);
+  for (int iy = 0; iy < costmap_.height(); ++iy) {
+    for (int ix = 0; ix < costmap_.width(); ++ix) {
+      const size_t i = static_cast<size_t>(iy) * costmap_.width() + ix;
+      const uint8_t c = costmap_.at(ix, iy);
+      open_floor_[i] = c < planning::kInflated && c < edge_cost;
+      v[i] = open_floor_[i] ? std::max(c, open) : c;
+    }
+  }
+  costmap_.Assign(v);
+}
+
+bool RoutePlanner::OpenFloor(Point2 p) const {
+  if (open_floor_.empty()) return false;
+  const auto c = costmap_.WorldToCell(p);
+  return c && open_floor_[static_cast<size_t>(c->y) * costmap_.width() + c->x] != 0;
 }
 
 std::optional<planning::Cell> RoutePlanner::SnapCell(Point2 p, bool* snapped) const {

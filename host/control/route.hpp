@@ -39,6 +39,20 @@ struct RouteParams {
   planning::AStarOptions astar;
   planning::SmoothOptions smooth;
   int snap_radius_cells = 8;         // how far a blocked start/goal may be moved
+  // Open floor: a cell farther than open_floor_beyond_m beyond the
+  // inflation radius (the body more than about 45 mm off every wall, where
+  // the IR's ~6 cm reach sees nothing) costs at least open_floor_cost (the
+  // costmap's 1/16ths: 24 makes a move there 2.5x its length). Only the
+  // odometry carries the pose across open floor, and in a featureless or
+  // symmetric arena the filter loses track there; with this cost routes
+  // run along walls when the detour is modest, and cross open floor
+  // straight, where they must. Smoothing respects cell costs
+  // (SmoothOptions::respect_cost), so it does not cut the corners back
+  // across the floor. 0 turns it off. The distance is read back from the
+  // wall cost (planning's exponential), so it needs wall_cost_max > 0 and
+  // open_floor_beyond_m <= wall_cost_range_m.
+  uint8_t open_floor_cost = 24;
+  double open_floor_beyond_m = 0.025;
 };
 
 struct Route {
@@ -71,6 +85,9 @@ class RoutePlanner {
   // True when the straight segment a-b crosses only free costmap cells
   // (planning::LineOfSight, corners included).
   bool Clear(Point2 a, Point2 b) const;
+  // True when p lies on open floor (RouteParams::open_floor_cost; always
+  // false when that is off).
+  bool OpenFloor(Point2 p) const;
   // The free cell centre nearest p within the snap radius, if any.
   std::optional<Point2> Snap(Point2 p) const;
   size_t plans() const { return plans_; }
@@ -80,6 +97,7 @@ class RoutePlanner {
 
   RouteParams params_;
   planning::CostGrid costmap_;
+  std::vector<uint8_t> open_floor_;  // per cell: 1 on open floor (empty when off)
   planning::AStar astar_;
   size_t plans_ = 0;
 };

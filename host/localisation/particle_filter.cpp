@@ -92,7 +92,7 @@ void ParticleFilter::AddLogLikelihood(const q16_16_t* ll, q16_16_t best, q16_16_
   const size_t n = ps_.size();
   if (n == 0) return;
   q16_16_t* lw = ps_.log_w.data();
-  if (p_.alpha_fast > 0 && !global_phase_) {
+  if (p_.alpha_fast > 0 && !global_phase_ && scan_informative_) {
     // Marginal likelihood of z relative to the best attainable:
     // sum_i w_i 2^(ll_i - best) / sum_i w_i, with w_i the prior weights.
     uint64_t a = 0, b = 0;

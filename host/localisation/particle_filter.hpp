@@ -211,6 +211,20 @@ class ParticleFilter {
     ResampleStats st;
     st.before = static_cast<uint32_t>(ps_.size());
     if (hold_ > 0) hold_--;
+    if (!scan_informative_) {
+      // Nothing to guide an injection: resample only (keeping the search
+      // budget while a search is on), no injection, no lost decision.
+      last_injected_ = 0;
+      if (!force && !ResampleDue(0)) {
+        st.after = st.before;
+        return st;
+      }
+      ResampleCore(&st, (global_phase_ || hold_ > 0) && p_.kld ? p_.n_max : 0);
+      if (global_phase_ && CloudTight()) global_phase_ = false;
+      st.resampled = true;
+      st.after = static_cast<uint32_t>(ps_.size());
+      return st;
+    }
     if (Lost()) {
       // Far below the band: search again as after a global start, keeping
       // half the cloud in case it was right after all.
@@ -259,6 +273,19 @@ class ParticleFilter {
     st.after = static_cast<uint32_t>(ps_.size());
     return st;
   }
+  // Whether the next scan(s) can tell places apart, as the caller (who knows
+  // the sensors) judges it; true until said otherwise. A scan in which no
+  // sensor sees anything (open floor beyond the IR's reach) fits every pose
+  // in the open alike: injected poses drawn for it would be spread over all
+  // of the open floor, with nothing to prefer the right one, and a cloud
+  // that expected a wall nearby scores low for a reason that says little
+  // about being lost. While false: Correct() still weights the particles
+  // (a cloud expecting a wall that is not there loses those particles), but
+  // the augmented-MCL averages are left as they are, and Resample() injects
+  // nothing and does not declare the filter lost (it resamples as
+  // ResampleNoInjection does). Filters that never call this are unchanged.
+  void SetScanInformative(bool informative) { scan_informative_ = informative; }
+  bool scan_informative() const { return scan_informative_; }
   // Resample without injection (no sampler needed).
   ResampleStats ResampleNoInjection(bool force = false);
   // The log-weight injected particles start with now (see injected_log_w).
@@ -307,6 +334,7 @@ class ParticleFilter {
   uint32_t last_injected_ = 0;
   bool averages_valid_ = false;
   bool global_phase_ = false;  // uniform start, not yet gathered
+  bool scan_informative_ = true;  // SetScanInformative()
   uint32_t hold_ = 0;          // updates left at n_max after an injection
   q16_16_t w_slow_ = 0, w_fast_ = 0;
   q16_16_t log2_alpha_slow_, log2_keep_slow_, log2_alpha_fast_, log2_keep_fast_;

@@ -62,6 +62,7 @@ Mission::Mission(const MissionConfig& config, const mapping::MapImage& map)
       avoidance_(config.avoidance),
       stall_(config.stall),
       unstuck_(config.unstuck, config.drive),
+      wall_(config.wall_follow, config.drive),
       ambient_(config.food_sensing) {
   SetMap(map);
   map_changed_ = false;
@@ -163,6 +164,12 @@ Outputs Mission::Step(const Inputs& in) {
   }
   // Sensing first, so every decision below sees this sample.
   baseline_.Update(in.ir, dt);
+  if (control::WallFollower::SeesWall(baseline_.Signals(in.ir), config_.wall_follow.seen_signal)) {
+    wall_seen_ = true;
+    wall_seen_ms_ = now_ms_;
+  } else if (wall_seen_ && Elapsed(wall_seen_ms_) >= config_.wall_seen_hold_ms) {
+    wall_seen_ = false;
+  }
   const control::StuckReason stuck =
       stall_.Update(now_ms_, limiter_.last(), in.left_pulses, in.right_pulses, in.ir);
   if (in.has_ambient) ambient_.Update(in.ambient, pose_);
@@ -237,8 +244,10 @@ Twist Mission::Decide(const Inputs& in, control::StuckReason stuck, bool* use_av
     StartUnstuck();
     return {};
   }
-  if (!confident_ && Elapsed(confidence_since_ms_) >= (tight_ ? config_.low_confidence_tight_ms
-                                                             : config_.low_confidence_ms)) {
+  const uint32_t patience_ms = tight_       ? config_.low_confidence_tight_ms
+                               : wall_seen_ ? config_.low_confidence_wall_ms
+                                            : config_.low_confidence_ms;
+  if (!confident_ && Elapsed(confidence_since_ms_) >= patience_ms) {
     StartRelocalise();
     return {};
   }
@@ -421,9 +430,6 @@ void Mission::AbandonLeg() {
         sites_.Remove(s->id);
       }
       if (state_ == State::kGoToFood) NextSite(ReplanReason::kNewLeg);
-      break;
-    case LegKind::kWall:
-      reloc_tried_.push_back(leg.goal);
       break;
     default:
       break;
@@ -747,54 +753,17 @@ void Mission::StartRelocalise() {
   ClearLeg();
   ++counters_.relocalisations;
   reloc_attempts_ = 0;
-  reloc_tried_.clear();
-  reloc_phase_ = RelocPhase::kSpin;
-  spin_left0_ = in_.left_pulses;
-  spin_right0_ = in_.right_pulses;
-  spin_start_ms_ = now_ms_;
   Enter(State::kRelocalise);
+  StartWallBout();
 }
 
-// Breadth-first over free cells from the robot: the first cell close to the
-// inflation is the nearest place (in steps) where the IR sees a wall.
-std::optional<Point2> Mission::WallPlace() const {
-  const planning::CostGrid& g = planner_.costmap();
-  const auto start = g.WorldToCell(Pos(pose_));
-  if (!start || g.width() == 0) return std::nullopt;
-  const int near = std::max(1, static_cast<int>(std::ceil(config_.wall_near_m / g.resolution_m())));
-  const int w = g.width(), h = g.height();
-  std::vector<uint8_t> seen(static_cast<size_t>(w) * h, 0);
-  std::vector<planning::Cell> queue;
-  // A start inside the inflation searches from there outward as well.
-  queue.push_back(*start);
-  seen[static_cast<size_t>(start->y) * w + start->x] = 1;
-  for (size_t q = 0; q < queue.size(); ++q) {
-    const planning::Cell c = queue[q];
-    if (!g.Blocked(c)) {
-      bool by_wall = false;
-      for (int dy = -near; dy <= near && !by_wall; ++dy) {
-        for (int dx = -near; dx <= near && !by_wall; ++dx) {
-          by_wall = g.Blocked({c.x + dx, c.y + dy});
-        }
-      }
-      const Point2 p = g.CellToWorld(c);
-      bool tried = Dist(p, Pos(pose_)) < 0.05;
-      for (const Point2& t : reloc_tried_) tried |= Dist(p, t) < 0.15;
-      if (by_wall && !tried) return p;
-    }
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        const planning::Cell n{c.x + dx, c.y + dy};
-        if (!g.Contains(n)) continue;
-        uint8_t& v = seen[static_cast<size_t>(n.y) * w + n.x];
-        // Walk through free cells only, unless still leaving a blocked start.
-        if (v || (g.Blocked(n) && !g.Blocked(c))) continue;
-        v = 1;
-        queue.push_back(n);
-      }
-    }
-  }
-  return std::nullopt;
+// One bout: follow the wall the IR sees now, or seek one straight ahead.
+void Mission::StartWallBout() {
+  const control::IrSignals s = baseline_.Signals(in_.ir);
+  const bool sees = control::WallFollower::SeesWall(s, config_.wall_follow.seen_signal);
+  wall_.Start(in_.left_pulses, in_.right_pulses, sees ? control::WallFollower::NearerSide(s) : 0);
+  reloc_phase_ = RelocPhase::kWalls;
+  phase_start_ms_ = now_ms_;
 }
 
 Twist Mission::RelocaliseStep() {
@@ -804,44 +773,36 @@ Twist Mission::RelocaliseStep() {
     Resume(reloc_resume_, ReplanReason::kLowConfidence);
     return {};
   }
-  if (reloc_phase_ == RelocPhase::kDrive) {
-    if (follower_.arrived() || leg_.kind != LegKind::kWall ||
-        Elapsed(leg_.start_ms) >= config_.leg_timeout_ms / 2) {
-      if (leg_.kind == LegKind::kWall) reloc_tried_.push_back(leg_.goal);
-      ++reloc_attempts_;
+  if (reloc_phase_ == RelocPhase::kWalls) {
+    if (!wall_.done() && Elapsed(phase_start_ms_) < config_.relocalise_bout_ms) {
+      return wall_.Update(baseline_.Signals(in_.ir), in_.left_pulses, in_.right_pulses);
+    }
+    // Still lost after that much wall: give up, or try another wall.
+    if (++reloc_attempts_ >= config_.relocalise_attempts) {
+      ++counters_.relocalise_failures;
       ClearLeg();
-      reloc_phase_ = RelocPhase::kSpin;
-      spin_left0_ = in_.left_pulses;
-      spin_right0_ = in_.right_pulses;
-      spin_start_ms_ = now_ms_;
+      leg_ = saved_leg_;
+      Resume(reloc_resume_, ReplanReason::kLowConfidence);
       return {};
     }
-    return Follow();
+    reloc_phase_ = RelocPhase::kTurnAway;
+    turn_sign_ = wall_.side() > 0 ? -1 : 1;  // away from the wall followed
+    turn_left0_ = in_.left_pulses;
+    turn_right0_ = in_.right_pulses;
+    phase_start_ms_ = now_ms_;
   }
-  const double dl = control::PulseDelta(in_.left_pulses, spin_left0_) * config_.drive.mm_per_pulse * 1e-3;
-  const double dr = control::PulseDelta(in_.right_pulses, spin_right0_) * config_.drive.mm_per_pulse * 1e-3;
+  const double dl = control::PulseDelta(in_.left_pulses, turn_left0_) * config_.drive.mm_per_pulse * 1e-3;
+  const double dr = control::PulseDelta(in_.right_pulses, turn_right0_) * config_.drive.mm_per_pulse * 1e-3;
   const double turned = std::fabs(dr - dl) / config_.drive.wheel_base_m;
-  const double rate = config_.relocalise_spin_rad_s;
-  const uint32_t spin_timeout_ms = static_cast<uint32_t>(2 * (2 * control::kPi / rate) * 1000);
-  if (turned < 2 * control::kPi && Elapsed(spin_start_ms_) < spin_timeout_ms) return {0, rate};
-  if (reloc_attempts_ >= config_.relocalise_attempts) {
-    ++counters_.relocalise_failures;
-    ClearLeg();
-    leg_ = saved_leg_;
-    Resume(reloc_resume_, ReplanReason::kLowConfidence);
-    return {};
+  const double rate = config_.relocalise_turn_rad_s;
+  const uint32_t timeout_ms = static_cast<uint32_t>(2 * config_.relocalise_turn_rad / rate * 1000);
+  if (turned < config_.relocalise_turn_rad && Elapsed(phase_start_ms_) < timeout_ms) {
+    return {0, turn_sign_ * rate};
   }
-  const auto place = WallPlace();
-  if (place && StartLeg(LegKind::kWall, *place, ReplanReason::kNewLeg)) {
-    reloc_phase_ = RelocPhase::kDrive;
-    return Follow();
-  }
-  if (place) reloc_tried_.push_back(*place);
-  ++reloc_attempts_;
-  spin_left0_ = in_.left_pulses;
-  spin_right0_ = in_.right_pulses;
-  spin_start_ms_ = now_ms_;
-  return {};
+  wall_.Start(in_.left_pulses, in_.right_pulses, 0);  // straight on to another wall
+  reloc_phase_ = RelocPhase::kWalls;
+  phase_start_ms_ = now_ms_;
+  return wall_.Update(baseline_.Signals(in_.ir), in_.left_pulses, in_.right_pulses);
 }
 
 // Back to an interrupted state, always with a fresh route from wherever the
@@ -868,13 +829,10 @@ void Mission::Resume(State s, ReplanReason why) {
       light_seen_ms_ = now_ms_;
       return;
     case State::kRelocalise:
+      (void)why;
       Enter(State::kRelocalise);
-      if (reloc_phase_ == RelocPhase::kDrive && leg_.kind == LegKind::kWall && Replan(why)) return;
       ClearLeg();
-      reloc_phase_ = RelocPhase::kSpin;
-      spin_left0_ = in_.left_pulses;
-      spin_right0_ = in_.right_pulses;
-      spin_start_ms_ = now_ms_;
+      StartWallBout();  // after an unstuck manoeuvre: the IR decides afresh
       return;
     default:
       Enter(s);

@@ -62,12 +62,17 @@
 //
 // Relocalisation (kRelocalise), when the pose estimate has not been
 // confident for low_confidence_ms in a driving state (low_confidence_tight_ms
-// while its covariance stays tight): spin once in place
-// (IR sees all around), then drive to the nearest free cell beside a wall
-// (where the IR model is informative) and spin again, up to
-// relocalise_attempts places; it ends as soon as the estimate has been
-// confident for confident_ms, and the interrupted state resumes with a
-// replan. Coverage is only marked while the estimate is confident.
+// while its covariance stays tight, low_confidence_wall_ms while the IR sees
+// a wall: the filter is getting evidence there and usually settles by
+// itself): the lost robot does not use its pose estimate at all (a place
+// chosen on the map from a wrong pose leads anywhere). It finds a wall with
+// the IR and follows it (control/wall_follow.hpp): straight on until a
+// front or side sensor sees something, then along it at about 2 cm, turning
+// at corners, for up to wall_follow.follow_max_m; then it turns away
+// (relocalise_turn_rad) and seeks another wall, up to relocalise_attempts
+// bouts. It ends as soon as the estimate has been confident for
+// confident_ms, and the interrupted state resumes with a replan. Coverage
+// is only marked while the estimate is confident.
 //
 // Safety layers in every driving state: reactive IR avoidance overrides the
 // follower near obstacles (control/avoidance.hpp); a stall (wheels driven,
@@ -91,6 +96,7 @@
 #include "map_io.hpp"
 #include "route.hpp"
 #include "unstuck.hpp"
+#include "wall_follow.hpp"
 
 namespace khep::task {
 
@@ -124,7 +130,7 @@ enum class State : uint8_t {
   kGoToFood,      // visiting the known food, tour order
   kReturnToNest,  // going home
   kDropOff,       // drop-off pause at the nest
-  kRelocalise,    // pose estimate not confident: spin, go near walls
+  kRelocalise,    // pose estimate not confident: find a wall (IR) and follow it
   kUnstuck,       // back off and turn, then replan
 };
 // snake_case names: "explore_first", "homing", "pick_up", ...
@@ -211,6 +217,7 @@ struct MissionConfig {
   control::UnstuckParams unstuck;
   control::RouteParams route;
   control::ExploreParams explore;
+  control::WallFollowParams wall_follow;
   FoodSensing food_sensing;
   NestConfig nest;
 
@@ -238,6 +245,11 @@ struct MissionConfig {
   // (wide). The drop-off has its own gate (dropoff_sd_xy_m).
   double tight_sd_xy_m = 0.03;
   uint32_t low_confidence_tight_ms = 15000;
+  // Not confident while a front or side sensor sees a wall (signal at least
+  // wall_follow.seen_signal within the last wall_seen_hold_ms): the task
+  // drives on this long before relocalising (the IR is informative there).
+  uint32_t low_confidence_wall_ms = 5000;
+  uint32_t wall_seen_hold_ms = 1000;
   // The drop-off needs the confident flag, or a position standard deviation
   // sqrt(var x + var y) of at most this. The nest is a position: heading
   // uncertainty does not move the robot off its centre, and a nest in open
@@ -246,9 +258,10 @@ struct MissionConfig {
   // might never come while the robot stands on the nest.
   double dropoff_sd_xy_m = 0.025;
   uint32_t confident_ms = 1000;    // confident this long: relocalised
-  double relocalise_spin_rad_s = 1.2;
-  int relocalise_attempts = 4;     // wall places tried before giving up
-  double wall_near_m = 0.015;      // a relocalisation place: free cell this close to the inflation
+  int relocalise_attempts = 4;     // wall-following bouts before giving up
+  uint32_t relocalise_bout_ms = 60000;  // one bout (seek + follow) at most this long
+  double relocalise_turn_rad = 1.9;  // between bouts: turn this far away from the wall
+  double relocalise_turn_rad_s = 1.2;
   int max_leg_unstucks = 4;        // unstuck this often on one leg: abandon the leg
   // No progress: when the path length left on a leg has not shrunk by
   // progress_m for progress_ms (wedged against a wall the pose estimate
@@ -284,7 +297,7 @@ class Mission {
   const std::vector<int>& tour() const { return tour_; }
 
  private:
-  enum class LegKind : uint8_t { kNone, kExplore, kSite, kNest, kWall };
+  enum class LegKind : uint8_t { kNone, kExplore, kSite, kNest };
   struct Leg {
     LegKind kind = LegKind::kNone;
     Point2 goal;
@@ -295,7 +308,7 @@ class Mission {
     double best_remaining_m = 1e9;  // progress watchdog
     uint32_t progress_ms = 0;       // robot time of the last progress
   };
-  enum class RelocPhase : uint8_t { kSpin, kDrive };
+  enum class RelocPhase : uint8_t { kWalls, kTurnAway };
   struct IgnoreZone {
     Point2 at;
     uint32_t until_ms;
@@ -323,7 +336,7 @@ class Mission {
   control::Twist UnstuckStep();
   void StartRelocalise();
   control::Twist RelocaliseStep();
-  std::optional<Point2> WallPlace() const;
+  void StartWallBout();
   void Resume(State s, ReplanReason why);
   void AbandonLeg();
   bool Ignored(Point2 p) const;
@@ -342,6 +355,7 @@ class Mission {
   control::Avoidance avoidance_;
   control::StallDetector stall_;
   control::Unstuck unstuck_;
+  control::WallFollower wall_;
   control::CoverageGrid coverage_;
   AmbientTracker ambient_;
   FoodSites sites_;
@@ -399,12 +413,14 @@ class Mission {
   uint32_t retry_ms_ = 0;        // no new attempt at planning before this
 
   // Relocalisation.
-  RelocPhase reloc_phase_ = RelocPhase::kSpin;
-  int32_t spin_left0_ = 0, spin_right0_ = 0;
-  uint32_t spin_start_ms_ = 0;
+  RelocPhase reloc_phase_ = RelocPhase::kWalls;
+  int32_t turn_left0_ = 0, turn_right0_ = 0;  // encoders at the turn's start
+  int turn_sign_ = 1;
+  uint32_t phase_start_ms_ = 0;
   Leg saved_leg_;                // the leg relocalisation interrupted
   int reloc_attempts_ = 0;
-  std::vector<Point2> reloc_tried_;
+  bool wall_seen_ = false;       // a front or side sensor saw a wall lately
+  uint32_t wall_seen_ms_ = 0;
 
   Point2 last_cover_at_;
   bool covered_once_ = false;

@@ -2,7 +2,7 @@
 # avoidance, stall + unstuck, frontiers + routes. unicycle_sim.hpp is shared
 # with tests/host/task.
 if(TARGET khep::cmocka)
-  foreach(t test_drive test_follower test_avoidance test_unstuck test_frontier)
+  foreach(t test_drive test_follower test_avoidance test_unstuck test_frontier test_wall_follow)
     khep_add_test(${t} SOURCES ${t}.cpp LIBS khep::control khep::cmocka LABELS host)
   endforeach()
 endif()

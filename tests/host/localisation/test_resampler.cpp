@@ -285,6 +285,43 @@ void test_lost_filter_searches_again(void** state) {
   assert_false(f.averages_valid());
 }
 
+// A scan the caller marks as not telling places apart (no sensor sees
+// anything): the same bad readings that make the filter inject and then
+// search (test_lost_filter_searches_again) change neither the averages nor
+// the cloud's members; marked informative again, it injects as before.
+void test_uninformative_scan_injects_nothing(void** state) {
+  (void)state;
+  loc::FilterParams p = Fixed(1);
+  p.alpha_slow = 66;
+  p.alpha_fast = 6554;
+  loc::ParticleFilter f(p);
+  f.SetParticles(Line(500));
+  std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(12 << 16));
+  for (int k = 0; k < 200; k++) {
+    f.AddLogLikelihood(good.data(), 0);
+    f.Resample(MarkerSampler());
+  }
+  assert_true(f.scan_informative());
+  const q16_16_t slow = f.w_slow_log2(), fast = f.w_fast_log2();
+  f.SetScanInformative(false);
+  for (int k = 0; k < 50; k++) {
+    f.AddLogLikelihood(bad.data(), 0);
+    const loc::ResampleStats st = f.Resample(MarkerSampler(), k % 10 == 0);
+    assert_int_equal(st.injected, 0);
+  }
+  assert_int_equal(f.w_slow_log2(), slow);
+  assert_int_equal(f.w_fast_log2(), fast);
+  assert_false(f.global_phase());
+  for (size_t i = 0; i < f.particles().size(); i++) assert_true(f.particles().x_um[i] != -777000);
+  f.SetScanInformative(true);
+  int injected = 0;
+  for (int k = 0; k < 20; k++) {
+    f.AddLogLikelihood(bad.data(), 0);
+    injected += static_cast<int>(f.Resample(MarkerSampler()).injected);
+  }
+  assert_true(injected > 0);
+}
+
 void test_estimate_mean_and_covariance(void** state) {
   (void)state;
   loc::ParticleFilter f(Fixed(1));
@@ -343,6 +380,7 @@ int main(void) {
       cmocka_unit_test(test_augmented_mcl_injects_when_lost),
       cmocka_unit_test(test_injection_dead_band),
       cmocka_unit_test(test_lost_filter_searches_again),
+      cmocka_unit_test(test_uninformative_scan_injects_nothing),
       cmocka_unit_test(test_estimate_mean_and_covariance),
       cmocka_unit_test(test_same_seed_same_particles),
   };

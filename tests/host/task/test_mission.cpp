@@ -274,32 +274,91 @@ void test_off_path_triggers_a_replan(void** state) {
   assert_int_equal(w.out.counters.replans_off_path, before + 1);  // once, not every step
 }
 
-void test_low_confidence_relocalises_then_resumes(void** state) {
+// Lost: the mission stops using its pose estimate. It drives straight on
+// to a wall the IR sees and follows it; wrong estimates change nothing it
+// does; once confident again it resumes the interrupted state with a replan.
+void test_low_confidence_follows_a_wall_then_resumes(void** state) {
   (void)state;
-  World w;
+  std::vector<control::WheelCommand> cmds[2];
+  for (int k = 0; k < 2; ++k) {
+    World w;
+    w.Run(3000);
+    assert_string_equal(w.out.state_name, "explore_first");
+    w.confident = false;
+    w.Run(900);
+    assert_string_equal(w.out.state_name, "explore_first");  // not yet: 1 s hysteresis
+    assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "relocalise"; }, 500));
+    assert_int_equal(w.out.counters.relocalisations, 1);
+    // The estimate is wrong in a different way in each run.
+    w.estimate_offset = k == 0 ? Point2{0.3, -0.1} : Point2{-0.2, 0.25};
+    const size_t seen = w.mission.coverage().seen_count();
+    double moved_m = 0, near_wall_s = 0;
+    for (int i = 0; i < 1500; ++i) {  // 30 s
+      const control::Pose2 before = w.sim.pose;
+      w.Step();
+      cmds[k].push_back(w.out.wheels);
+      assert_string_equal(w.out.state_name, "relocalise");
+      assert_false(w.out.goal.has_value());  // no place chosen from the estimate
+      moved_m += std::hypot(w.sim.pose.x_m - before.x_m, w.sim.pose.y_m - before.y_m);
+      if (w.sim.Clearance() < 0.04) near_wall_s += kStepMs * 1e-3;
+    }
+    std::printf("lost %d: moved %.2f m, %.1f s of 30 within 40 mm of a wall, min clearance %.1f mm\n",
+                k, moved_m, near_wall_s, w.sim.min_wall_clearance_m * 1e3);
+    assert_int_equal(w.mission.coverage().seen_count(), seen);  // no coverage while lost
+    assert_true(moved_m > 1.0);        // driving, not spinning on the spot
+    assert_true(near_wall_s > 15);     // mostly along the walls
+    assert_true(w.sim.min_wall_clearance_m > 0.004);
+    w.estimate_offset = {};  // found again
+    w.confident = true;
+    w.Run(900);
+    assert_string_equal(w.out.state_name, "relocalise");
+    assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "explore_first"; }, 500));
+    assert_int_equal(w.out.counters.replans_low_confidence, 1);
+    assert_int_equal(w.out.counters.relocalise_failures, 0);
+  }
+  assert_true(cmds[0] == cmds[1]);  // the IR decides, not the estimate
+}
+
+// Still lost after every bout along the walls: a turn away from the wall
+// between bouts, then give up (counted) and resume the task, which finds
+// itself lost again after the usual hysteresis.
+void test_relocalise_bouts_then_gives_up(void** state) {
+  (void)state;
+  MissionConfig c = World::Config();
+  c.wall_follow.follow_max_m = 0.3;
+  c.relocalise_attempts = 2;
+  World w(c);
+  w.Run(3000);
+  w.confident = false;
+  assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "relocalise"; }, 1500));
+  bool turned_in_place = false;
+  assert_true(w.RunUntil([&] {
+    turned_in_place |= w.out.wheels.left == -w.out.wheels.right && w.out.wheels.left != 0;
+    return w.out.counters.relocalise_failures == 1;
+  }, 90000));
+  assert_true(turned_in_place);
+  assert_true(std::string(w.out.state_name) != "relocalise");
+  assert_true(w.RunUntil([&] { return w.out.counters.relocalisations == 2; }, 2000));
+}
+
+// Not confident beside a wall: the IR is informative there, so the task
+// drives on for low_confidence_wall_ms before relocalising; in open floor
+// it relocalises after low_confidence_ms.
+void test_not_confident_beside_a_wall_drives_on(void** state) {
+  (void)state;
+  MissionConfig c = World::Config();
+  c.low_confidence_wall_ms = 4000;
+  c.wall_follow.seen_signal = 0;  // every reading counts: always "beside a wall"
+  World w(c);
+  w.Run(3000);
+  w.confident = false;
   w.Run(3000);
   assert_string_equal(w.out.state_name, "explore_first");
-  w.confident = false;
-  w.Run(900);
-  assert_string_equal(w.out.state_name, "explore_first");  // not yet: 1 s hysteresis
-  assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "relocalise"; }, 500));
-  assert_int_equal(w.out.counters.relocalisations, 1);
-  const size_t seen = w.mission.coverage().seen_count();
-  w.Run(1000);
-  assert_true(w.out.wheels.left == -w.out.wheels.right && w.out.wheels.right > 0);  // spinning
-  assert_int_equal(w.mission.coverage().seen_count(), seen);  // no coverage while lost
-  // The spin, then a drive to a place beside a wall.
-  assert_true(w.RunUntil([&] { return w.out.goal.has_value(); }, 15000));
-  const Point2 g = *w.out.goal;
-  const double wall = std::fmin(std::fmin(g.x_m - 0.02, kW - 0.02 - g.x_m),
-                                std::fmin(g.y_m - 0.02, kH - 0.02 - g.y_m));
-  assert_true(wall < 0.07);
-  w.confident = true;
-  w.Run(900);
-  assert_string_equal(w.out.state_name, "relocalise");
-  assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "explore_first"; }, 500));
-  assert_int_equal(w.out.counters.replans_low_confidence, 1);
-  assert_int_equal(w.out.counters.relocalise_failures, 0);
+  assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "relocalise"; }, 2000));
+  World v;  // seen_signal as usual: in open floor at the nest
+  v.Run(3000);
+  v.confident = false;
+  assert_true(v.RunUntil([&] { return std::string(v.out.state_name) == "relocalise"; }, 1500));
 }
 
 void test_tight_cloud_keeps_driving_before_relocalising(void** state) {
@@ -407,7 +466,9 @@ int main(void) {
       cmocka_unit_test(test_key_press_food_pickup_pause_and_delivery),
       cmocka_unit_test(test_lamps_collected_round_after_round),
       cmocka_unit_test(test_off_path_triggers_a_replan),
-      cmocka_unit_test(test_low_confidence_relocalises_then_resumes),
+      cmocka_unit_test(test_low_confidence_follows_a_wall_then_resumes),
+      cmocka_unit_test(test_relocalise_bouts_then_gives_up),
+      cmocka_unit_test(test_not_confident_beside_a_wall_drives_on),
       cmocka_unit_test(test_tight_cloud_keeps_driving_before_relocalising),
       cmocka_unit_test(test_stall_triggers_unstuck_then_replan),
       cmocka_unit_test(test_no_drop_off_until_confident),

@@ -1,0 +1,85 @@
+#include "wall_follow.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace khep::control {
+
+const char* ToString(WallPhase p) {
+  switch (p) {
+    case WallPhase::kSeek: return "seek";
+    case WallPhase::kFollow: return "follow";
+    case WallPhase::kCorner: return "corner";
+    case WallPhase::kLost: return "lost";
+  }
+  return "?";
+}
+
+int WallFollower::NearerSide(const IrSignals& s) {
+  return s[0] + s[1] + s[2] >= s[3] + s[4] + s[5] ? 1 : -1;
+}
+
+bool WallFollower::SeesWall(const IrSignals& s, int signal) {
+  for (int i = 0; i < 6; ++i) {
+    if (s[i] >= signal) return true;
+  }
+  return false;
+}
+
+void WallFollower::Start(int32_t left_pulses, int32_t right_pulses, int side) {
+  left_ = left_pulses;
+  right_ = right_pulses;
+  side_ = side > 0 ? 1 : side < 0 ? -1 : 0;
+  phase_ = side_ == 0 ? WallPhase::kSeek : WallPhase::kFollow;
+  followed_m_ = seek_m_ = lost_m_ = 0;
+}
+
+double WallFollower::Travel(int32_t left_pulses, int32_t right_pulses) {
+  const int32_t dl = PulseDelta(left_pulses, left_), dr = PulseDelta(right_pulses, right_);
+  left_ = left_pulses;
+  right_ = right_pulses;
+  return 0.5 * (static_cast<double>(dl) + dr) * drive_.mm_per_pulse * 1e-3;
+}
+
+Twist WallFollower::Update(const IrSignals& s, int32_t left_pulses, int32_t right_pulses) {
+  const WallFollowParams& p = params_;
+  const double moved = Travel(left_pulses, right_pulses);
+  const int front = std::max(s[2], s[3]);
+  if (phase_ == WallPhase::kSeek) {
+    seek_m_ += std::max(0.0, moved);
+    if (!SeesWall(s, p.seen_signal)) return {p.seek_m_s, 0};
+    side_ = NearerSide(s);
+    phase_ = WallPhase::kFollow;
+  } else {
+    followed_m_ += std::fabs(moved);
+  }
+  const int m = side_ > 0 ? s[0] + s[1] : s[5] + s[4];
+  // Inner corner, or a wall ahead and none beside (met head-on): turn in
+  // place away from the side until the front is clear.
+  if (front >= p.corner_signal || (m < p.lost_signal && front >= p.seen_signal) ||
+      (phase_ == WallPhase::kCorner && front >= p.corner_clear_signal)) {
+    phase_ = WallPhase::kCorner;
+    return {0, -side_ * p.corner_turn_rad_s};
+  }
+  if (m < p.lost_signal) {
+    if (phase_ != WallPhase::kLost) lost_m_ = 0;
+    phase_ = WallPhase::kLost;
+    lost_m_ += std::fabs(moved);
+    if (lost_m_ >= p.lost_max_m) {  // no wall there any more: look for another
+      phase_ = WallPhase::kSeek;
+      side_ = 0;
+      return {p.seek_m_s, 0};
+    }
+    if (lost_m_ < p.lost_straight_m) return {p.follow_m_s, 0};
+    return {p.follow_m_s, side_ * p.follow_m_s / p.lost_arc_radius_m};
+  }
+  phase_ = WallPhase::kFollow;
+  const double e = std::log(static_cast<double>(m) / p.target_signal);
+  const double omega = std::clamp(-side_ * p.gain_rad_s * e, -p.omega_max_rad_s, p.omega_max_rad_s);
+  // Slower while steering hard, so a wall turning toward the robot is not hit.
+  const double v = p.follow_m_s * (1 - 0.5 * std::min(1.0, std::fabs(omega) / p.omega_max_rad_s));
+  return {v, omega};
+}
+
+}  // namespace khep::control
