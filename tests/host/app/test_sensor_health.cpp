@@ -13,7 +13,10 @@
 #include <functional>
 #include <string>
 
+#include "cell_map.hpp"
+#include "localiser.hpp"
 #include "sensor_health.hpp"
+#include "world_info.hpp"
 
 #include <setjmp.h>
 #include <stdarg.h>
@@ -328,6 +331,52 @@ void test_deterministic(void** state) {
   assert_string_equal(a[0].c_str(), a[1].c_str());
 }
 
+// Localiser::SetIgnoredSensors: a masked sensor is left out exactly as a
+// saturated reading is (the same estimates, update by update, whatever the
+// masked sensor reads), and leaving it unmasked with a dead reading gives
+// other estimates.
+void test_localiser_mask(void** state) {
+  (void)state;
+  namespace loc = khep::localisation;
+  const khep::app::WorldInfo w = khep::app::LoadWorldInfo("../tools/sim/worlds/iar2016.yaml");
+  const khep::mapping::CellMap map = khep::mapping::ToCellMap(w.map);
+  loc::LocaliserConfig cfg;
+  loc::Localiser masked(map, cfg), saturated(map, cfg), unmasked(map, cfg);
+  const loc::Pose start{static_cast<int32_t>(std::lround(w.start_x_m * 1e6)),
+                        static_cast<int32_t>(std::lround(w.start_y_m * 1e6)), 0};
+  for (loc::Localiser* l : {&masked, &saturated, &unmasked}) l->StartAt(start);
+  masked.SetIgnoredSensors(1u << 3);
+  assert_int_equal(masked.ignored_sensors(), 1u << 3);
+  assert_int_equal(saturated.ignored_sensors(), 0);
+  Noise n(3);
+  bool differs = false;
+  for (uint32_t i = 0; i < 400; i++) {
+    // Odometry: 1 mm forward per step in the start heading, a slow turn.
+    const loc::Pose odom{static_cast<int32_t>(i * 1000), 0, i * (1u << 22)};
+    uint16_t a[8], b[8], c[8];
+    for (int k = 0; k < 8; k++) a[k] = b[k] = c[k] = Reading(k, 0, &n);
+    a[3] = 0;
+    b[3] = 1023;
+    c[3] = 0;
+    const bool ra = masked.Update(i * 20, odom, a, 8);
+    const bool rb = saturated.Update(i * 20, odom, b, 8);
+    unmasked.Update(i * 20, odom, c, 8);
+    assert_int_equal(ra, rb);
+    const loc::Estimate& ea = masked.estimate();
+    const loc::Estimate& eb = saturated.estimate();
+    assert_int_equal(ea.mean.x_um, eb.mean.x_um);
+    assert_int_equal(ea.mean.y_um, eb.mean.y_um);
+    assert_int_equal(ea.mean.theta, eb.mean.theta);
+    assert_int_equal(ea.cov_xx_um2, eb.cov_xx_um2);
+    assert_int_equal(ea.particles, eb.particles);
+    const loc::Estimate& ec = unmasked.estimate();
+    differs = differs || ec.mean.x_um != ea.mean.x_um || ec.mean.theta != ea.mean.theta ||
+              ec.cov_xx_um2 != ea.cov_xx_um2;
+  }
+  assert_true(masked.updates() > 100);
+  assert_true(differs);
+}
+
 }  // namespace
 
 int main() {
@@ -341,6 +390,7 @@ int main() {
       cmocka_unit_test(test_recovery),
       cmocka_unit_test(test_flicker_does_not_recover),
       cmocka_unit_test(test_deterministic),
+      cmocka_unit_test(test_localiser_mask),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
