@@ -104,26 +104,31 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
       s.run_turn_a32 = 0;
       s.run_drive_um = 0;
       s.run_wall_samples = 0;
+      s.run_samples = 0;
     } else {
       s.run_turn_a32 += turn;
       s.run_drive_um += drive;
-      if (s.run_value < p_.stuck_min_raw) {
-        bool wall = (wall_expected_mask >> k) & 1u;
-        for (int n : {(k + kIrSensors - 1) % kIrSensors, (k + 1) % kIrSensors}) {
-          if (s_[n].fault != IrFault::kNone) continue;
-          const int32_t signal = static_cast<int32_t>(raw[n]) - ((s_[n].floor_q8 + 128) >> 8);
-          wall = wall || signal >= p_.neighbour_signal_raw;
-        }
-        if (wall) s.run_wall_samples++;
+      s.run_samples++;
+      bool wall = (wall_expected_mask >> k) & 1u;
+      for (int n : {(k + kIrSensors - 1) % kIrSensors, (k + 1) % kIrSensors}) {
+        if (s_[n].fault != IrFault::kNone) continue;
+        const int32_t signal = static_cast<int32_t>(raw[n]) - ((s_[n].floor_q8 + 128) >> 8);
+        wall = wall || signal >= p_.neighbour_signal_raw;
       }
+      if (wall) s.run_wall_samples++;
     }
 
     if (s.fault == IrFault::kNone) {
-      const bool moved = s.run_turn_a32 >= turn_a32_needed_ || s.run_drive_um >= p_.drive_um;
+      const bool turned = s.run_turn_a32 >= turn_a32_needed_;
+      const bool moved = turned || s.run_drive_um >= p_.drive_um;
       IrFault f = IrFault::kNone;
-      if (moved && s.run_value >= p_.stuck_min_raw) {
+      // Driving alone (no full turn) proves a stuck sensor only if its
+      // neighbours mostly disagree: a sensor pressed against a wall the
+      // robot slides along has a neighbour that sees the wall too.
+      const bool neighbours_disagree = 2 * s.run_wall_samples <= s.run_samples;
+      if (s.run_value >= p_.stuck_min_raw && (turned || (moved && neighbours_disagree))) {
         f = IrFault::kStuck;
-      } else if (moved && s.run_wall_samples >= p_.wall_samples) {
+      } else if (s.run_value < p_.stuck_min_raw && moved && s.run_wall_samples >= p_.wall_samples) {
         f = IrFault::kDead;
       }
       if (f != IrFault::kNone) {

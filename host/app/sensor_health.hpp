@@ -20,7 +20,10 @@
 //    a wall within a centimetre while the robot turns a full circle is not
 //    seeing a wall. Driving counts too but needs a longer run: the encoders
 //    count wheel rotation, so a robot pushing a wall "drives" on the spot
-//    (the mission's unstuck backs off long before a metre of that).
+//    (the mission's unstuck backs off long before a metre of that), and a
+//    robot sliding along a wall keeps its side sensor on it; so a run
+//    proved by driving alone needs the neighbours to disagree (no wall in
+//    their view, see DEAD, on at least half of its samples).
 //  - DEAD when the frozen value is below stuck_min_raw and, during the run,
 //    walls were there to see: a trusted neighbour (ring order 0..7) read at
 //    least neighbour_signal_raw above its own floor, or the map at a
@@ -103,7 +106,8 @@ class IrHealthMonitor {
     int32_t run_value = -1;  // -1: no sample yet
     uint64_t run_turn_a32 = 0;  // sum of |heading increments|, binary angle units
     int64_t run_drive_um = 0;
-    uint32_t run_wall_samples = 0;
+    uint32_t run_wall_samples = 0;  // samples with a wall in view (neighbour or map)
+    uint32_t run_samples = 0;
     // Lower envelope (floor) for the neighbour test, raw * 256.
     int32_t floor_q8 = 0;
     // Flagged state and recovery.

@@ -187,6 +187,33 @@ void test_pushing_a_wall_not_stuck(void** state) {
   ExpectNoFlags(m);
 }
 
+// Sliding along a wall on the left for 30 s (1.8 m, no turn): sensor 0
+// saturated and unchanged, its neighbour 1 seeing the wall: not stuck. The
+// same drive with 1 in open space: sensor 0 is stuck (proved by a metre of
+// driving while the neighbours disagree).
+void test_sliding_along_a_wall_not_stuck(void** state) {
+  (void)state;
+  {
+    IrHealthMonitor m;
+    Robot r;
+    Noise n(19);
+    Run(
+        &m, &r, 30000, [](uint64_t, double* v, double* w) { *v = 60; *w = 0; },
+        [](int k, uint64_t, Noise* nz) { return Reading(k, k == 0 ? 3000 : (k == 1 ? 450 : 0), nz); },
+        &n);
+    ExpectNoFlags(m);
+  }
+  IrHealthMonitor m;
+  Robot r;
+  Noise n(19);
+  const uint64_t t = Run(
+      &m, &r, 30000, [](uint64_t, double* v, double* w) { *v = 60; *w = 0; },
+      [](int k, uint64_t, Noise* nz) { return k == 0 ? uint16_t{1023} : Reading(k, 0, nz); }, &n,
+      [&m] { return m.ignored_mask() != 0; });
+  assert_int_equal(m.fault(0), static_cast<int>(IrFault::kStuck));
+  assert_true(t >= 16000 && t <= 17500);  // a metre at 60 mm/s
+}
+
 // A stuck sensor while the robot turns and drives (the mission with a
 // phantom wall turns away from it): flagged within 20 s of robot time
 // (this drive turns 360 deg in about 12 s),
@@ -384,6 +411,7 @@ int main() {
       cmocka_unit_test(test_healthy_never_flagged),
       cmocka_unit_test(test_floor_zero_open_space_not_dead),
       cmocka_unit_test(test_pushing_a_wall_not_stuck),
+      cmocka_unit_test(test_sliding_along_a_wall_not_stuck),
       cmocka_unit_test(test_stuck_detected),
       cmocka_unit_test(test_dead_detected),
       cmocka_unit_test(test_dead_without_evidence_not_flagged),
