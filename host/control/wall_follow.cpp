@@ -32,7 +32,8 @@ void WallFollower::Start(int32_t left_pulses, int32_t right_pulses, int side) {
   right_ = right_pulses;
   side_ = side > 0 ? 1 : side < 0 ? -1 : 0;
   phase_ = side_ == 0 ? WallPhase::kSeek : WallPhase::kFollow;
-  followed_m_ = seek_m_ = lost_m_ = 0;
+  followed_m_ = seek_m_ = lost_m_ = since_lost_m_ = 0;
+  was_lost_ = false;
 }
 
 double WallFollower::Travel(int32_t left_pulses, int32_t right_pulses) {
@@ -63,18 +64,45 @@ Twist WallFollower::Update(const IrSignals& s, int32_t left_pulses, int32_t righ
     return {0, -side_ * p.corner_turn_rad_s};
   }
   if (m < p.lost_signal) {
-    if (phase_ != WallPhase::kLost) lost_m_ = 0;
-    phase_ = WallPhase::kLost;
-    lost_m_ += std::fabs(moved);
-    if (lost_m_ >= p.lost_max_m) {  // no wall there any more: look for another
-      phase_ = WallPhase::kSeek;
-      side_ = 0;
-      return {p.seek_m_s, 0};
+    // Outer corner: only straight moves (the front sensors watch those)
+    // and turns in place (the body is round) near the corner; an arc would
+    // sweep the flank behind the side sensor (no sensor between -68 and
+    // 180 degrees) into the corner it is going round.
+    // A glimpse of the wall during the manoeuvre (a turn sweeps the side
+    // sensor over the wall's end) does not restart it.
+    if (phase_ != WallPhase::kLost && (!was_lost_ || since_lost_m_ >= p.lost_straight_m)) {
+      lost_stage_ = 0;
+      lost_m_ = 0;
+      lost_turns_ = 0;
     }
-    if (lost_m_ < p.lost_straight_m) return {p.follow_m_s, 0};
-    return {p.follow_m_s, side_ * p.follow_m_s / p.lost_arc_radius_m};
+    phase_ = WallPhase::kLost;
+    was_lost_ = true;
+    since_lost_m_ = 0;
+    const double turned = std::fabs(PulseDelta(right_pulses, turn_right0_) -
+                                    PulseDelta(left_pulses, turn_left0_)) *
+                          drive_.mm_per_pulse * 1e-3 / drive_.wheel_base_m;
+    if (lost_stage_ == 1 && turned >= p.lost_turn_rad) {
+      lost_stage_ = 2;
+      lost_m_ = 0;
+    }
+    if (lost_stage_ != 1) lost_m_ += std::max(0.0, moved);
+    const double leg_m = lost_stage_ == 0 ? p.lost_straight_m : p.lost_after_turn_m;
+    if (lost_stage_ != 1 && lost_m_ >= leg_m) {
+      if (lost_turns_ >= p.lost_max_turns) {  // round and round: no wall there
+        phase_ = WallPhase::kSeek;
+        side_ = 0;
+        return {p.seek_m_s, 0};
+      }
+      ++lost_turns_;
+      lost_stage_ = 1;
+      turn_left0_ = left_pulses;
+      turn_right0_ = right_pulses;
+    }
+    if (lost_stage_ == 1) return {0, side_ * p.corner_turn_rad_s};
+    return {p.follow_m_s, 0};
   }
   phase_ = WallPhase::kFollow;
+  since_lost_m_ += std::fabs(moved);
   const double e = std::log(static_cast<double>(m) / p.target_signal);
   const double omega = std::clamp(-side_ * p.gain_rad_s * e, -p.omega_max_rad_s, p.omega_max_rad_s);
   // Slower while steering hard, so a wall turning toward the robot is not hit.

@@ -21,12 +21,16 @@
 //            looks ahead: a wall turning toward the robot raises it before
 //            the side sensor.
 //            Inner corner: a front sensor (2 or 3) at or above
-//            corner_signal turns the robot in place away from the wall until
+//            corner_signal (or at seen_signal with nothing beside: a wall
+//            met head-on) turns the robot in place away from the wall until
 //            both front sensors are below corner_clear_signal.
 //            Outer corner or a gap: m below lost_signal drives on for
-//            lost_straight_m (the body clears the wall's end), then arcs
-//            toward the side at lost_arc_radius_m; a wall not found again
-//            within lost_max_m of such driving ends the follow (kSeek).
+//            lost_straight_m (the body clears the wall's end), then turns
+//            in place toward the side and drives on (a thin wall's end
+//            needs two such turns); a wall not found again after
+//            lost_max_turns turns ends the follow (kSeek). No arcs: the
+//            flank behind the side sensor is blind, and an arc round a
+//            corner swings it into the corner.
 //   The follow is bounded: after follow_max_m along walls the follower
 //   reports done() (the caller decides what next: it is still lost after
 //   that much evidence, e.g. turn away and seek another wall).
@@ -60,9 +64,14 @@ struct WallFollowParams {
   int corner_clear_signal = 70;
   double corner_turn_rad_s = 1.5;
   int lost_signal = 40;        // side + diagonal below this: the wall has ended
-  double lost_straight_m = 0.03;
-  double lost_arc_radius_m = 0.06;
-  double lost_max_m = 0.35;    // arcing this far without the wall: seek again
+  // Then: straight on lost_straight_m (the flank clears the corner by about
+  // that much less the body radius), turn in place by lost_turn_rad toward
+  // the side, straight on lost_after_turn_m, turn again, ...; after
+  // lost_max_turns turns without the wall, seek another.
+  double lost_straight_m = 0.06;
+  double lost_turn_rad = 1.5708;
+  double lost_after_turn_m = 0.10;
+  int lost_max_turns = 3;
   double follow_max_m = 2.0;   // bounded follow: done() after this much
 };
 
@@ -101,6 +110,11 @@ class WallFollower {
   int side_ = 0;
   int32_t left_ = 0, right_ = 0;  // encoders at the previous update
   double followed_m_ = 0, seek_m_ = 0, lost_m_ = 0;
+  int lost_stage_ = 0;  // 0 straight, 1 turning, 2 straight after a turn
+  int lost_turns_ = 0;
+  bool was_lost_ = false;     // a corner manoeuvre ran since Start()...
+  double since_lost_m_ = 0;   // ...and this much wall has been followed since
+  int32_t turn_left0_ = 0, turn_right0_ = 0;  // encoders at the turn's start
 };
 
 }  // namespace khep::control

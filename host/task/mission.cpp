@@ -159,8 +159,13 @@ Outputs Mission::Step(const Inputs& in) {
     const double var_xy = c[0] + c[4];
     const bool known = var_xy > 0 || c[8] > 0;
     tight_ = known && var_xy <= config_.tight_sd_xy_m * config_.tight_sd_xy_m;
+    if (confident_) {
+      was_confident_ = true;
+      last_confident_ms_ = now_ms_;
+    }
+    const bool recent = was_confident_ && Elapsed(last_confident_ms_) <= config_.dropoff_recent_ms;
     dropoff_sure_ = confident_ ||
-                    (known && var_xy <= config_.dropoff_sd_xy_m * config_.dropoff_sd_xy_m);
+                    (recent && known && var_xy <= config_.dropoff_sd_xy_m * config_.dropoff_sd_xy_m);
   }
   // Sensing first, so every decision below sees this sample.
   baseline_.Update(in.ir, dt);

@@ -256,7 +256,16 @@ struct MissionConfig {
   // floor beyond the IR sensors' reach (about 6 cm) lets the heading spread
   // grow on the way there, so the flag (which also bounds the heading)
   // might never come while the robot stands on the nest.
+  // The spread alone is not enough: the estimate's covariance is that of
+  // the heaviest cluster when the cloud is split, so a cloud that has lost
+  // track can show 25 mm on a cluster 250 mm from the truth (box world: 11
+  // of 32 drop-offs beyond 10 cm, every one on this clause). So the
+  // clause also needs the flag seen within the last dropoff_recent_ms: a
+  // robot that was confident beside a wall a few seconds ago and drove
+  // straight to the nest carries only that stretch's odometry error.
+  // Otherwise it relocalises (along the walls) and comes back.
   double dropoff_sd_xy_m = 0.025;
+  uint32_t dropoff_recent_ms = 20000;
   uint32_t confident_ms = 1000;    // confident this long: relocalised
   int relocalise_attempts = 4;     // wall-following bouts before giving up
   uint32_t relocalise_bout_ms = 60000;  // one bout (seek + follow) at most this long
@@ -393,6 +402,8 @@ class Mission {
   // Confidence tracking (robot time of the last change).
   bool confident_ = false;
   bool dropoff_sure_ = false;  // position tight enough to drop off (dropoff_sd_xy_m)
+  bool was_confident_ = false;   // the flag was seen at least once...
+  uint32_t last_confident_ms_ = 0;  // ...last at this robot time
   bool tight_ = false;           // the estimate's covariance is tight now
   uint32_t confidence_since_ms_ = 0;
 

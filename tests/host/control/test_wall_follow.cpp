@@ -66,25 +66,36 @@ void test_phases_on_signals(void** state) {
   assert_true(f.Update(s, 400, 400).v_m_s == 0);
   s[2] = s[3] = 0;
   assert_true(f.Update(s, 400, 400).v_m_s > 0);
-  // The wall ends: straight a little, then an arc toward the side.
+  // The wall ends: straight on past the corner, then turns in place toward
+  // the side (right) with straight stretches between, never an arc; after
+  // lost_max_turns turns without the wall, seek straight on.
   s[5] = s[4] = 0;
-  int32_t p = 400;
-  t = f.Update(s, p, p);
+  int32_t left = 400, right = 400;
+  t = f.Update(s, left, right);
   assert_true(f.phase() == WallPhase::kLost);
-  assert_true(t.omega_rad_s == 0);
-  for (int i = 0; i < 10; ++i) {  // 8 cm
-    p += 100;
-    t = f.Update(s, p, p);
-  }
-  assert_true(f.phase() == WallPhase::kLost);
-  assert_true(t.omega_rad_s < 0 && t.v_m_s > 0);
-  // No wall found again: seek straight on.
-  for (int i = 0; i < 60 && f.phase() == WallPhase::kLost; ++i) {
-    p += 100;
-    t = f.Update(s, p, p);
+  assert_true(t.omega_rad_s == 0 && t.v_m_s > 0);
+  int turns = 0, straight_steps = 0;
+  bool turning = false;
+  for (int i = 0; i < 400 && f.phase() == WallPhase::kLost; ++i) {
+    assert_true(t.v_m_s == 0 || t.omega_rad_s == 0);  // straight or in place
+    if (t.v_m_s == 0) {
+      assert_true(t.omega_rad_s < 0);
+      turns += !turning;
+      turning = true;
+      left += 20;  // clockwise in place
+      right -= 20;
+    } else {
+      turning = false;
+      ++straight_steps;
+      left += 100;  // 8 mm
+      right += 100;
+    }
+    t = f.Update(s, left, right);
   }
   assert_true(f.phase() == WallPhase::kSeek);
   assert_int_equal(f.side(), 0);
+  assert_int_equal(turns, f.params().lost_max_turns);
+  assert_true(straight_steps >= 8 + 2 * 12);  // 6 cm, then 10 cm after each turn but the last
   // The follow is bounded by travel along walls.
   assert_true(f.followed_m() > 0.3);
   assert_false(f.done());
@@ -191,6 +202,26 @@ void test_outer_corner_and_off_nominal_robot(void** state) {
   assert_true(l.far_steps * 5 < l.follow_steps);
 }
 
+// The end of a 1 cm wall (a stub, a door post): round it with turns in
+// place and straight stretches, on to its far face, without contact.
+void test_rounds_the_end_of_a_thin_wall(void** state) {
+  (void)state;
+  Loop l;
+  l.sim.walls = {{0.5, 0, 1.5, 0}, {1.5, 0, 1.5, -0.01}, {1.5, -0.01, 0.5, -0.01}};
+  l.sim.pose = {1.3, 0.065, 0};
+  for (int k = 0; k < 50; ++k) l.baseline.Update(l.sim.Ir(), kStepMs);
+  l.follower.Start(l.sim.left_pulses(), l.sim.right_pulses(), -1);  // wall on the right
+  l.Run(12000);
+  const Pose2& p = l.sim.pose;
+  std::printf("thin wall: at (%.3f, %.3f, %.2f), %s, min clearance %.1f mm\n", p.x_m, p.y_m,
+              p.theta_rad, ToString(l.follower.phase()), l.min_clearance_following_m * 1e3);
+  assert_true(l.min_clearance_following_m > 0.004);
+  assert_true(p.y_m < -0.03 && p.x_m < 1.45);         // on the far side...
+  assert_true(std::fabs(WrapAngle(p.theta_rad - kPi)) < 0.5);  // ...going back along it
+  assert_true(l.follower.phase() == WallPhase::kFollow);
+  assert_int_equal(l.follower.side(), -1);
+}
+
 }  // namespace
 
 int main(void) {
@@ -199,6 +230,7 @@ int main(void) {
       cmocka_unit_test(test_phases_on_signals),
       cmocka_unit_test(test_follows_a_room_round_its_corners),
       cmocka_unit_test(test_outer_corner_and_off_nominal_robot),
+      cmocka_unit_test(test_rounds_the_end_of_a_thin_wall),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -419,20 +419,33 @@ void test_no_drop_off_until_confident(void** state) {
   assert_int_equal(w.out.counters.relocalisations, 1);
 }
 
-// Not confident (say the heading spread is wide) but the position is tight:
-// the nest is a position, so it drops off; a wide position relocalises.
+// Not confident (say the heading spread is wide) but the position is tight,
+// shortly after the flag was last seen: the nest is a position, so it drops
+// off; a wide position relocalises; and so does a tight one when the flag
+// has not been seen for dropoff_recent_ms (a tight cluster of a cloud that
+// has lost track may be anywhere).
 void test_drop_off_on_a_tight_position(void** state) {
   (void)state;
-  for (const double sd_m : {0.02, 0.05}) {
-    World w;
+  struct Case {
+    double sd_m;
+    uint32_t recent_ms;
+    bool drops;
+  };
+  for (const Case k : {Case{0.02, 20000, true}, Case{0.05, 20000, false}, Case{0.02, 0, false}}) {
+    MissionConfig c = World::Config();
+    c.dropoff_recent_ms = k.recent_ms;
+    World w(c);
     w.Run(4000);
     w.key = true;
     w.Step();
     assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "return_to_nest"; }, 120000));
+    assert_true(w.RunUntil([&] {
+      return std::hypot(w.sim.pose.x_m - kNest.x_m, w.sim.pose.y_m - kNest.y_m) < 0.1;
+    }, 60000));
     w.confident = false;
-    w.sd_xy_m = sd_m;
-    const bool dropped = w.RunUntil([&] { return w.out.drop_off.has_value(); }, 60000);
-    if (sd_m < 0.025) {
+    w.sd_xy_m = k.sd_m;
+    const bool dropped = w.RunUntil([&] { return w.out.drop_off.has_value(); }, 15000);
+    if (k.drops) {
       assert_true(dropped);
       assert_true(w.true_dropoff_m.back() < 0.1);
     } else {
