@@ -155,7 +155,6 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   if (head_.empty()) head_.assign(static_cast<size_t>(kSide) * kSide, kNone);
   for (uint32_t p : touched_) head_[p] = kNone;
   touched_.clear();
-  nodes_.clear();
   heap_.clear();
   spill_.Clear();
 
@@ -184,69 +183,79 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   // y = index / stride by multiply and shift (exact for AStar's grid sizes).
   const uint64_t inv_stride = (uint64_t{1} << 42) / static_cast<uint64_t>(stride) + 1;
 
-  // The lattice point being popped and where its successors go: target[q]
-  // is the list head of point + step q, or nullptr when that point spills.
-  uint32_t cur_i = 0, cur_j = 0, cur_head = kNone;
-  bool spilling = false;
-  uint32_t* target[6];
-  uint32_t target_point[6];
-  uint64_t target_excess[6];
-  auto retarget = [&]() {
-    for (int q = 0; q < 6; ++q) {
-      const uint32_t i = cur_i + kStepI[q], j = cur_j + kStepJ[q];
-      target_excess[q] = i * kU + j * kV;
-      target_point[q] = i * kSide + j;
-      if (spilling || target_excess[q] >= kSpill) {
-        target[q] = nullptr;
-      } else {
-        target[q] = q == 0 ? &cur_head : &head_[target_point[q]];
-      }
-    }
-  };
-  auto push = [&](int q, uint32_t entry) {
-    uint32_t* head = target[q];
-    if (head == nullptr) {
-      spill_.Push(Spilled{target_excess[q], entry, cur_i + kStepI[q], cur_j + kStepJ[q]});
-      return;
-    }
-    if (q != 0 && *head == kNone) {  // first entry at a later point: schedule it
-      touched_.push_back(target_point[q]);
-      heap_.push_back({target_excess[q], target_point[q]});
-      std::push_heap(heap_.begin(), heap_.end(), std::greater<>());
-    }
-    nodes_.push_back(Node{entry, *head});
-    *head = static_cast<uint32_t>(nodes_.size() - 1);
-  };
-
-  retarget();
-  push(0, start_index | 4u << 28);
-  size_t pushed = 1;
+  // The lattice point being popped (cur_i, cur_j) and where its successors
+  // go: point + step q (tp[q], f excess tex[q]) has its list head in hv[q],
+  // a local (hv[0] is the list being popped); hv[1..5] are read from head_
+  // when the point is taken and written back before the next one is. `fast`:
+  // all six targets lie inside the lattice and the search has not spilled.
+  uint32_t cur_i = 0, cur_j = 0;
+  uint32_t hv[6], tp[6];
+  uint64_t tex[6];
+  bool spilling = false, fast = true;
+  for (int q = 0; q < 6; ++q) {
+    tex[q] = kStepI[q] * kU + kStepJ[q] * kV;
+    tp[q] = kStepI[q] * kSide + kStepJ[q];
+    hv[q] = kNone;
+  }
+  // Nodes as a raw array and a count (the vector's size is only ever grown,
+  // so a query reuses the previous one's memory); an expansion pushes at
+  // most 8, so the room is checked once per expansion.
+  if (nodes_.size() < 4096) nodes_.resize(4096);
+  Node* nodes = nodes_.data();
+  size_t used = 0, room = nodes_.size();
+  nodes[used] = Node{start_index | 4u << 28, kNone};
+  hv[0] = static_cast<uint32_t>(used++);
+  size_t pushed = 1, expanded = 0;
   bool found = false;
+  // The loop's state is all in locals: the arrival store is a byte store,
+  // which may alias any memory reachable through a pointer.
+  uint64_t* const closed = closed_.data();
+  uint8_t* const arrival_of = arrival_.data();
+  const Axis* const col = col_.data();
+  const Axis* const row = row_.data();
+  const uint16_t* const successors = &tables.successors[0][0];
   for (;;) {
     uint32_t entry;
-    if (cur_head != kNone) {
-      const Node node = nodes_[cur_head];
-      cur_head = node.next;
+    if (hv[0] != kNone) {
+      const Node node = nodes[hv[0]];
+      hv[0] = node.next;
       entry = node.entry;
-    } else if (!heap_.empty()) {
-      std::pop_heap(heap_.begin(), heap_.end(), std::greater<>());
-      const uint32_t point = heap_.back().second;
-      heap_.pop_back();
-      cur_i = point / kSide;
-      cur_j = point % kSide;
-      cur_head = head_[point];
-      retarget();
-      continue;
-    } else if (!spill_.Empty()) {  // past the lattice: every pop re-targets
-      const Spilled s = spill_.Pop();
-      spilling = true;
-      cur_i = s.i;
-      cur_j = s.j;
-      retarget();
-      entry = s.entry;
     } else {
-      r->pushed = pushed;
-      return 0;
+      if (!spilling) {
+        for (int q = 1; q < 6; ++q) {
+          if (tex[q] < kSpill) head_[tp[q]] = hv[q];
+        }
+      }
+      bool have_entry = false;
+      if (!heap_.empty()) {
+        std::pop_heap(heap_.begin(), heap_.end(), std::greater<>());
+        const uint32_t point = heap_.back().second;
+        heap_.pop_back();
+        cur_i = point / kSide;
+        cur_j = point % kSide;
+        hv[0] = head_[point];
+      } else if (!spill_.Empty()) {  // past the lattice: every pop re-targets
+        const Spilled s = spill_.Pop();
+        spilling = true;
+        cur_i = s.i;
+        cur_j = s.j;
+        entry = s.entry;
+        have_entry = true;
+        hv[0] = kNone;
+      } else {
+        r->pushed = pushed;
+        r->expanded = expanded;
+        return 0;
+      }
+      for (int q = 1; q < 6; ++q) {
+        const uint32_t i = cur_i + kStepI[q], j = cur_j + kStepJ[q];
+        tex[q] = i * kU + j * kV;
+        tp[q] = i * kSide + j;
+        hv[q] = !spilling && tex[q] < kSpill ? head_[tp[q]] : kNone;
+      }
+      tex[0] = cur_i * kU + cur_j * kV;
+      fast = !spilling && tex[5] < kSpill;  // step 5 is the largest
+      if (!have_entry) continue;
     }
     // Expand entry; a successor with the same f (reduced cost 0) would be
     // pushed onto the list being popped and come straight back, so the first
@@ -254,13 +263,13 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
     // traffic; on astar-random about half the successors).
     for (;;) {
       const uint32_t index = entry & kIndexMask;
-      uint64_t& word = closed_[index >> 6];
+      const uint64_t word = closed[index >> 6];
       const uint64_t bit = uint64_t{1} << (index & 63);
       if (word & bit) break;  // stale duplicate
-      word |= bit;
+      closed[index >> 6] = word | bit;
       const uint32_t arrival = entry >> 28;
-      arrival_[index] = static_cast<uint8_t>(arrival);
-      ++r->expanded;
+      arrival_of[index] = static_cast<uint8_t>(arrival);
+      ++expanded;
       if (index == goal_index) {
         found = true;
         break;
@@ -268,11 +277,16 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
       const int y = static_cast<int>((index * inv_stride) >> 42);
       const int x = static_cast<int>(index) - y * stride;
       const uint8_t* step =
-          tables.step[col_[x].side + row_[y].side + region_e[col_[x].dist - row_[y].dist]];
+          tables.step[col[x].side + row[y].side + region_e[col[x].dist - row[y].dist]];
       const uint32_t below = index - static_cast<uint32_t>(stride) - 1;
       const unsigned closed9 = Bits3(closed_bytes, below) | Bits3(closed_bytes, index - 1) << 3 |
                                Bits3(closed_bytes, index + static_cast<uint32_t>(stride) - 1) << 6;
-      unsigned next = tables.successors[arrival][neighbours[index]] & ~closed9;
+      unsigned next = successors[arrival * 256 + neighbours[index]] & ~closed9;
+      if (used + 8 > room) {
+        nodes_.resize(2 * room);
+        nodes = nodes_.data();
+        room = nodes_.size();
+      }
       uint32_t kept = kNone;
       while (next != 0) {
         const int k = __builtin_ctz(next);
@@ -280,12 +294,24 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
         const uint32_t child = index + static_cast<uint32_t>(offset[k]);
         __builtin_prefetch(neighbours + child);
         const int q = step[k];
+        const uint32_t e = child | static_cast<uint32_t>(k) << 28;
         if (q == 0 && kept == kNone) {
-          kept = child | static_cast<uint32_t>(k) << 28;
+          kept = e;
           continue;
         }
-        push(q, child | static_cast<uint32_t>(k) << 28);
         ++pushed;
+        if (fast || (!spilling && tex[q] < kSpill)) {
+          const uint32_t old = hv[q];
+          if (q != 0 && old == kNone) {  // first entry at a later point: schedule it
+            touched_.push_back(tp[q]);
+            heap_.push_back({tex[q], tp[q]});
+            std::push_heap(heap_.begin(), heap_.end(), std::greater<>());
+          }
+          nodes[used] = Node{e, old};
+          hv[q] = static_cast<uint32_t>(used++);
+        } else {
+          spill_.Push(Spilled{tex[q], e, cur_i + kStepI[q], cur_j + kStepJ[q]});
+        }
       }
       if (kept == kNone) break;
       entry = kept;
@@ -293,6 +319,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
     if (found) break;
   }
   r->pushed = pushed;
+  r->expanded = expanded;
 
   // g(goal) = f(goal) = h(start) + the lattice excess; the path walks the
   // arrival moves back. The counts must give that cost (a bug guard).
