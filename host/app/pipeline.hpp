@@ -43,11 +43,15 @@
 // the localiser tracks the floors itself (against the map); the mapper
 // gets readings referred to each sensor's lower envelope
 // (control::IrBaseline) and put back on the curve's floor.
-// IR sensor health (sensor_health.hpp) comes before all of these: a sensor
-// the monitor has flagged stuck or dead reads "nothing seen" for the
+// IR sensor health (sensor_health.hpp) comes before stages 3..6, after 2:
+// the monitor sees the raw readings, the host odometry and, at the last
+// confident estimate, which sensors the known map puts within 40 mm of a
+// wall. A sensor it has flagged stuck or dead reads "nothing seen" for the
 // behaviours (its value is replaced by its current IrBaseline floor, so the
-// mission's own baseline gives it no signal), is left out of the map, and
-// is masked in the localiser (Localiser::SetIgnoredSensors).
+// mission's own baseline, fed the same values, gives it no signal), is left
+// out of the map, and is masked in the localiser
+// (Localiser::SetIgnoredSensors). With nothing flagged nothing changes: the
+// commands are those of a pipeline without the monitor.
 // Nothing here throws after construction; untrusted values are clamped.
 #ifndef KHEP_HOST_APP_PIPELINE_HPP_
 #define KHEP_HOST_APP_PIPELINE_HPP_
