@@ -33,7 +33,11 @@ enum class EventType : uint8_t {
   kStats = 4,        // LinkStats::ToString()
   kNote = 5,         // free text (port errors, reconnect attempts)
   kShutdown = 6,     // one byte, a ShutdownPhase
+  // 7 is taken: operator input written by khepd's run loop
+  // (log/input_record.hpp). A new link event type starts at 8.
 };
+// The event type the link never writes, reserved for operator input records.
+inline constexpr uint8_t kOperatorInputEventType = 7;
 
 // Payload of a kShutdown record.
 enum class ShutdownPhase : uint8_t {

@@ -22,9 +22,9 @@
 
 namespace khep::log {
 
-// data[0] of an input kEvent record. Never renumber; link::EventType must
-// not take this value.
-inline constexpr uint8_t kInputEventType = 7;
+// data[0] of an input kEvent record. Never renumber; link::EventType
+// reserves this value.
+inline constexpr uint8_t kInputEventType = link::kOperatorInputEventType;
 
 // data[1] of an input record. Never renumber.
 enum class InputKind : uint8_t {
