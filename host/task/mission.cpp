@@ -163,9 +163,26 @@ Outputs Mission::Step(const Inputs& in) {
       was_confident_ = true;
       last_confident_ms_ = now_ms_;
     }
+    // A jump: the estimate moved farther than the wheels did.
+    if (have_last_) {
+      const double wheels_m =
+          0.5 *
+          (std::abs(control::PulseDelta(in.left_pulses, last_left_)) +
+           std::abs(control::PulseDelta(in.right_pulses, last_right_))) *
+          config_.drive.mm_per_pulse * 1e-3;
+      if (Dist(Pos(pose_), Pos(last_pose_)) > wheels_m + config_.jump_m) {
+        jumped_ = true;
+        last_jump_ms_ = now_ms_;
+      }
+    }
+    have_last_ = true;
+    last_pose_ = pose_;
+    last_left_ = in.left_pulses;
+    last_right_ = in.right_pulses;
+    const bool settled = !jumped_ || Elapsed(last_jump_ms_) >= config_.dropoff_settled_ms;
     const bool recent = was_confident_ && Elapsed(last_confident_ms_) <= config_.dropoff_recent_ms;
-    dropoff_sure_ = confident_ ||
-                    (recent && known && var_xy <= config_.dropoff_sd_xy_m * config_.dropoff_sd_xy_m);
+    dropoff_sure_ = settled && (confident_ || (recent && known && var_xy <= config_.dropoff_sd_xy_m *
+                                                                            config_.dropoff_sd_xy_m));
   }
   // Sensing first, so every decision below sees this sample.
   baseline_.Update(in.ir, dt);

@@ -266,6 +266,13 @@ struct MissionConfig {
   // Otherwise it relocalises (along the walls) and comes back.
   double dropoff_sd_xy_m = 0.025;
   uint32_t dropoff_recent_ms = 20000;
+  // Either way, no drop-off within dropoff_settled_ms of a jump of the
+  // estimate: a step in which it moved more than jump_m beyond what the
+  // encoders moved (the filter switched clusters; it may say "confident"
+  // on the new one at once, and in a symmetric arena the new one can be
+  // wrong: iar2016, one drop-off 381 mm off, 1 s after an 8 cm jump).
+  double jump_m = 0.02;
+  uint32_t dropoff_settled_ms = 5000;
   uint32_t confident_ms = 1000;    // confident this long: relocalised
   int relocalise_attempts = 4;     // wall-following bouts before giving up
   uint32_t relocalise_bout_ms = 60000;  // one bout (seek + follow) at most this long
@@ -404,6 +411,11 @@ class Mission {
   bool dropoff_sure_ = false;  // position tight enough to drop off (dropoff_sd_xy_m)
   bool was_confident_ = false;   // the flag was seen at least once...
   uint32_t last_confident_ms_ = 0;  // ...last at this robot time
+  bool jumped_ = false;          // the estimate jumped (jump_m)...
+  uint32_t last_jump_ms_ = 0;    // ...last at this robot time
+  bool have_last_ = false;       // last_pose_ and the encoders below are set
+  Pose2 last_pose_;
+  int32_t last_left_ = 0, last_right_ = 0;
   bool tight_ = false;           // the estimate's covariance is tight now
   uint32_t confidence_since_ms_ = 0;
 

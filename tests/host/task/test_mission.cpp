@@ -455,6 +455,38 @@ void test_drop_off_on_a_tight_position(void** state) {
   }
 }
 
+// The estimate jumps (the filter switched clusters) just before the nest:
+// no drop-off for dropoff_settled_ms after it, however confident; then it
+// drops off as usual.
+void test_no_drop_off_right_after_a_jump(void** state) {
+  (void)state;
+  for (const uint32_t settled_ms : {5000u, 0u}) {  // 0: the gate off, for contrast
+    MissionConfig c = World::Config();
+    c.dropoff_settled_ms = settled_ms;
+    World w(c);
+    w.Run(4000);
+    w.key = true;
+    w.Step();
+    assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "return_to_nest"; }, 120000));
+    assert_true(w.RunUntil([&] {
+      return std::hypot(w.sim.pose.x_m - kNest.x_m, w.sim.pose.y_m - kNest.y_m) < 0.05;
+    }, 60000));
+    w.estimate_offset = {0.05, 0};  // one step 5 cm away, then back
+    w.Step();
+    w.estimate_offset = {};
+    const uint32_t jump_ms = w.t_ms;
+    assert_true(w.RunUntil([&] { return w.out.drop_off.has_value(); }, 60000));
+    const uint32_t after_ms = w.t_ms - jump_ms;
+    std::printf("jump: settle %u ms: drop-off %u ms after the jump\n", settled_ms, after_ms);
+    if (settled_ms > 0) {
+      assert_true(after_ms >= settled_ms + c.dropoff_ms);
+    } else {
+      assert_true(after_ms < 5000 + c.dropoff_ms);
+    }
+    assert_true(w.true_dropoff_m.back() < 0.02);
+  }
+}
+
 // Same inputs, same outputs: two runs give identical wheel commands.
 void test_deterministic(void** state) {
   (void)state;
@@ -486,6 +518,7 @@ int main(void) {
       cmocka_unit_test(test_stall_triggers_unstuck_then_replan),
       cmocka_unit_test(test_no_drop_off_until_confident),
       cmocka_unit_test(test_drop_off_on_a_tight_position),
+      cmocka_unit_test(test_no_drop_off_right_after_a_jump),
       cmocka_unit_test(test_deterministic),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
