@@ -111,7 +111,9 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
       s.run_samples++;
       bool wall = (wall_expected_mask >> k) & 1u;
       for (int n : {(k + kIrSensors - 1) % kIrSensors, (k + 1) % kIrSensors}) {
-        if (s_[n].fault != IrFault::kNone) continue;
+        // Only a live neighbour is evidence: not flagged, and its reading
+        // changed lately (a stuck one not yet flagged reads "wall" too).
+        if (s_[n].fault != IrFault::kNone || s_[n].run_samples >= p_.live_samples) continue;
         const int32_t signal = static_cast<int32_t>(raw[n]) - ((s_[n].floor_q8 + 128) >> 8);
         wall = wall || signal >= p_.neighbour_signal_raw;
       }

@@ -26,7 +26,8 @@
 //    their view, see DEAD, on at least half of its samples).
 //  - DEAD when the frozen value is below stuck_min_raw and, during the run,
 //    walls were there to see: a trusted neighbour (ring order 0..7) read at
-//    least neighbour_signal_raw above its own floor, or the map at a
+//    least neighbour_signal_raw above its own floor (and its reading changed
+//    within live_samples: a stuck neighbour is no witness), or the map at a
 //    confident estimate put a wall close in front of the sensor, on at least
 //    wall_samples samples. A healthy sensor with a floor near 0 reads
 //    exactly 0 in open space too, but not next to a wall its neighbours see.
@@ -55,6 +56,7 @@ struct IrHealthParams {
   int64_t drive_um = 1000000;        // ... or this much driving
   int32_t neighbour_signal_raw = 120;  // a neighbour this far above its floor sees a wall
   uint32_t wall_samples = 50;        // dead: samples with a wall in view during the run
+  uint32_t live_samples = 25;        // a neighbour unchanged this long is no evidence
   int32_t recover_changes = 8;       // changes that make a flagged sensor trusted again
   uint32_t recover_window_ms = 1000;  // ... each within this of the previous one
   int32_t floor_max_raw = 220;       // neighbour floors: lower envelope, capped here

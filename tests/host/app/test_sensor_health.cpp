@@ -265,6 +265,28 @@ void test_dead_detected(void** state) {
   }
 }
 
+// A sensor that reads 0 in open space (a floor of 0 and no noise: it could
+// be dead, nothing shows it) beside a stuck neighbour that reads 1023 (a
+// "wall" that is not there): the stuck one is flagged (late here: ten
+// turns), the quiet one is not taken for dead on the stuck one's word.
+void test_stuck_neighbour_is_no_witness(void** state) {
+  (void)state;
+  khep::app::IrHealthParams p;
+  p.turn_mdeg = 3600000;  // the stuck one flagged late: ten turns
+  IrHealthMonitor m(p);
+  Robot r;
+  Noise n(23);
+  Run(&m, &r, 120000, Mission,
+      [](int k, uint64_t, Noise* nz) {
+        if (k == 2) return uint16_t{1023};
+        return k == 3 ? uint16_t{0} : Reading(k, 0, nz);
+      },
+      &n);
+  assert_int_equal(m.fault(2), static_cast<int>(IrFault::kStuck));
+  assert_int_equal(m.fault(3), static_cast<int>(IrFault::kNone));
+  assert_int_equal(m.dead_flags(3), 0);
+}
+
 // A dead sensor with no wall in view of anything, and no map: nothing to
 // judge it by, so not flagged (a healthy floor-0 sensor could read so too,
 // if its noise were smaller).
@@ -414,6 +436,7 @@ int main() {
       cmocka_unit_test(test_sliding_along_a_wall_not_stuck),
       cmocka_unit_test(test_stuck_detected),
       cmocka_unit_test(test_dead_detected),
+      cmocka_unit_test(test_stuck_neighbour_is_no_witness),
       cmocka_unit_test(test_dead_without_evidence_not_flagged),
       cmocka_unit_test(test_recovery),
       cmocka_unit_test(test_flicker_does_not_recover),
