@@ -106,9 +106,11 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
       s.run_wall_samples = 0;
       s.run_samples = 0;
     } else {
-      s.run_turn_a32 += turn;
-      s.run_drive_um += drive;
-      s.run_samples++;
+      // Saturating: a sensor may stay frozen for hours (flagged, or with
+      // nothing to judge it by); the sums only need to pass the thresholds.
+      s.run_turn_a32 = std::min<uint64_t>(s.run_turn_a32 + turn, uint64_t{1} << 48);
+      s.run_drive_um = std::min<int64_t>(s.run_drive_um + drive, int64_t{1} << 48);
+      if (s.run_samples < UINT32_MAX) s.run_samples++;
       bool wall = (wall_expected_mask >> k) & 1u;
       for (int n : {(k + kIrSensors - 1) % kIrSensors, (k + 1) % kIrSensors}) {
         // Only a live neighbour is evidence: not flagged, and its reading
@@ -117,7 +119,7 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
         const int32_t signal = static_cast<int32_t>(raw[n]) - ((s_[n].floor_q8 + 128) >> 8);
         wall = wall || signal >= p_.neighbour_signal_raw;
       }
-      if (wall) s.run_wall_samples++;
+      if (wall && s.run_wall_samples < s.run_samples) s.run_wall_samples++;
     }
 
     if (s.fault == IrFault::kNone) {
@@ -127,7 +129,7 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
       // Driving alone (no full turn) proves a stuck sensor only if its
       // neighbours mostly disagree: a sensor pressed against a wall the
       // robot slides along has a neighbour that sees the wall too.
-      const bool neighbours_disagree = 2 * s.run_wall_samples <= s.run_samples;
+      const bool neighbours_disagree = uint64_t{2} * s.run_wall_samples <= s.run_samples;
       if (s.run_value >= p_.stuck_min_raw && (turned || (moved && neighbours_disagree))) {
         f = IrFault::kStuck;
       } else if (s.run_value < p_.stuck_min_raw && moved && s.run_wall_samples >= p_.wall_samples) {
