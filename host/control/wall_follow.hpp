@@ -20,15 +20,10 @@
 //            gain only moves the robot a millimetre or two. The diagonal
 //            looks ahead: a wall turning toward the robot raises it before
 //            the side sensor.
-//            Too near (turning away at omega_max_rad_s): in place.
 //            Inner corner: a front sensor (2 or 3) at or above
 //            corner_signal (or at seen_signal with nothing beside: a wall
-//            met head-on), or the side's diagonal at diagonal_corner_signal
-//            (a corner met at an angle), turns the robot in place away from
-//            the wall until both front sensors are below corner_clear_signal
-//            and the diagonal below diagonal_clear_signal: whatever is ahead
-//            of abeam must be seen, not left to the blind flank (no sensor
-//            between -68 and 180 degrees).
+//            met head-on) turns the robot in place away from the wall until
+//            both front sensors are below corner_clear_signal.
 //            Outer corner or a gap: m below lost_signal drives on for
 //            lost_straight_m (the body clears the wall's end), then turns
 //            in place toward the side and drives on (a thin wall's end
@@ -59,21 +54,17 @@ struct WallFollowParams {
   double seek_m_s = 0.08;
   double follow_m_s = 0.06;
   int seen_signal = 80;        // a wall within about 5 cm of a front or side sensor
-  // Side + diagonal signal kept along the wall: about 35 mm between the
-  // side sensor and the wall (nominal gain: body about 25 mm off it; 10 mm
-  // less in khep-sim's 30 deg cone on a sensor of low gain), inside the
-  // reach where the IR model tells distances apart, outside avoidance's
-  // side band. Closer (260: 10 mm in the simulator) the blind flank behind
-  // the side sensor caught the corner at the end of a wall stub.
-  int target_signal = 150;
+  // Side + diagonal signal kept along the wall: about 25 mm between the
+  // side sensor and the wall (body about 20 mm off it with nominal gains;
+  // khep-sim's cone on a low-gain sensor: 10 mm), inside the reach where the
+  // IR model tells distances apart, outside avoidance's side band. 150
+  // (10 mm farther out) cost the localiser its evidence: iar2016 10 x 10
+  // min, ATE 90.6 -> 284.6 mm, drop-offs 76 -> 47.
+  int target_signal = 260;
   double gain_rad_s = 1.6;     // turn rate per unit of ln(m / target)
   double omega_max_rad_s = 1.5;
   int corner_signal = 140;     // front (2, 3) this high: inner corner, turn in place
   int corner_clear_signal = 70;
-  // The followed side's diagonal (1 or 4) this high: a corner met at an
-  // angle, turn in place as for an inner corner until below the clear value.
-  int diagonal_corner_signal = 300;
-  int diagonal_clear_signal = 150;
   double corner_turn_rad_s = 1.5;
   int lost_signal = 40;        // side + diagonal below this: the wall has ended
   // Then: straight on lost_straight_m (the flank clears the corner by about

@@ -43,8 +43,8 @@ void test_phases_on_signals(void** state) {
   assert_true(f.phase() == WallPhase::kSeek);
   assert_true(t.v_m_s > 0 && t.omega_rad_s == 0);  // straight on
   // A wall on the right at the target nearness: follow it, straight.
-  s[5] = 110;
-  s[4] = 40;
+  s[5] = 200;
+  s[4] = 60;
   t = f.Update(s, 100, 100);
   assert_true(f.phase() == WallPhase::kFollow);
   assert_int_equal(f.side(), -1);
@@ -52,12 +52,12 @@ void test_phases_on_signals(void** state) {
   // Too near: turn away (left, for a wall on the right); too far: toward it.
   s[5] = 500;
   assert_true(f.Update(s, 200, 200).omega_rad_s > 0.3);
-  s[5] = 70;
-  s[4] = 10;
+  s[5] = 90;
+  s[4] = 20;
   assert_true(f.Update(s, 300, 300).omega_rad_s < -0.3);
   // Inner corner: turn in place away from the wall until the front clears.
-  s[5] = 110;
-  s[4] = 40;
+  s[5] = 200;
+  s[4] = 60;
   s[2] = s[3] = 300;
   t = f.Update(s, 400, 400);
   assert_true(f.phase() == WallPhase::kCorner);
