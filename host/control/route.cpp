@@ -43,6 +43,33 @@ void RoutePlanner::SetMap(const planning::OccupancyView& map) {
   costmap_.Assign(v);
 }
 
+// Smoothing respects cell costs only up to the costliest cell of the
+// stretch it replaces; a path that starts on open floor, runs along a wall
+// and ends on open floor would be pulled straight back across the floor.
+// So the path is smoothed in runs: open floor and the rest apart, each run
+// ending on the first cell of the next (the path stays connected).
+std::vector<planning::Cell> RoutePlanner::Smooth(const std::vector<planning::Cell>& cells) const {
+  if (open_floor_.empty() || cells.size() < 3) return planning::SmoothPath(costmap_, cells, params_.smooth);
+  auto open = [&](planning::Cell c) {
+    return open_floor_[static_cast<size_t>(c.y) * costmap_.width() + c.x] != 0;
+  };
+  std::vector<planning::Cell> out;
+  size_t begin = 0;
+  while (begin < cells.size()) {
+    size_t end = begin + 1;  // one past the run
+    while (end < cells.size() && open(cells[end]) == open(cells[begin])) ++end;
+    const size_t last = std::min(end, cells.size() - 1);  // the next run's first cell
+    const std::vector<planning::Cell> run(cells.begin() + static_cast<std::ptrdiff_t>(begin),
+                                          cells.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+    const std::vector<planning::Cell> smooth = planning::SmoothPath(costmap_, run, params_.smooth);
+    for (const planning::Cell& c : smooth) {
+      if (out.empty() || out.back() != c) out.push_back(c);
+    }
+    begin = end;
+  }
+  return out;
+}
+
 bool RoutePlanner::OpenFloor(Point2 p) const {
   if (open_floor_.empty()) return false;
   const auto c = costmap_.WorldToCell(p);
@@ -82,7 +109,7 @@ std::optional<Route> RoutePlanner::Plan(Point2 from, Point2 to) {
   const planning::PlanResult r = astar_.Plan(costmap_, *a, *b, params_.astar);
   if (!r.ok()) return std::nullopt;
   route.cost_m = static_cast<double>(r.cost) / planning::kStraightCost * costmap_.resolution_m();
-  route.points = planning::ToWorld(costmap_, planning::SmoothPath(costmap_, r.cells, params_.smooth));
+  route.points = planning::ToWorld(costmap_, Smooth(r.cells));
   if (route.points.size() == 1) route.points.push_back(route.points.front());
   // The exact ends: a robot pose is inside its start cell, and the goal cell
   // holds the goal, so the end segments stay within half a cell of the

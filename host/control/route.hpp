@@ -46,9 +46,9 @@ struct RouteParams {
   // odometry carries the pose across open floor, and in a featureless or
   // symmetric arena the filter loses track there; with this cost routes
   // run along walls when the detour is modest, and cross open floor
-  // straight, where they must. Smoothing respects cell costs
-  // (SmoothOptions::respect_cost), so it does not cut the corners back
-  // across the floor. 0 turns it off. The distance is read back from the
+  // straight, where they must. The path is smoothed in runs (open floor
+  // and the rest apart), so smoothing does not pull it back across the
+  // floor. 0 turns it off. The distance is read back from the
   // wall cost (planning's exponential), so it needs wall_cost_max > 0 and
   // open_floor_beyond_m <= wall_cost_range_m.
   uint8_t open_floor_cost = 24;
@@ -94,6 +94,7 @@ class RoutePlanner {
 
  private:
   std::optional<planning::Cell> SnapCell(Point2 p, bool* snapped) const;
+  std::vector<planning::Cell> Smooth(const std::vector<planning::Cell>& cells) const;
 
   RouteParams params_;
   planning::CostGrid costmap_;

@@ -263,7 +263,10 @@ struct MissionConfig {
   // clause also needs the flag seen within the last dropoff_recent_ms: a
   // robot that was confident beside a wall a few seconds ago and drove
   // straight to the nest carries only that stretch's odometry error.
-  // Otherwise it relocalises (along the walls) and comes back.
+  // Otherwise it relocalises (along the walls) and comes back. (In the box
+  // runs this changed nothing: there the flag itself had been seen, on a
+  // wrong cluster, shortly before each bad drop-off. The symmetric box
+  // needs a confidence flag that knows about symmetric clusters.)
   double dropoff_sd_xy_m = 0.025;
   uint32_t dropoff_recent_ms = 20000;
   // Either way, no drop-off within dropoff_settled_ms of a jump of the

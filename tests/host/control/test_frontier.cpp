@@ -187,6 +187,44 @@ void test_route_goes_around_a_wall_and_keeps_exact_ends(void** state) {
   assert_true(planner.Free(s->points.back()));
 }
 
+// Open floor costs more (RouteParams::open_floor_cost): from corner to
+// corner of an empty room the route runs along the walls, where the IR sees
+// them, instead of across the middle; with the cost off it cuts across.
+void test_route_keeps_to_the_walls_over_open_floor(void** state) {
+  (void)state;
+  MapImage m = Grid(100, 80, 0);
+  Box(&m);
+  const Point2 from{0.10, 0.10}, to{0.90, 0.70};
+  double open_share[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    RouteParams rp;
+    if (k == 1) rp.open_floor_cost = 0;
+    RoutePlanner planner(rp);
+    planner.SetMap(planning::ViewOf(m));
+    assert_true(planner.OpenFloor({0.5, 0.4}) == (k == 0));
+    assert_false(planner.OpenFloor({0.07, 0.4}));  // within the IR's reach of a wall
+    const auto r = planner.Plan(from, to);
+    assert_true(r.has_value());
+    // Share of the route's length over cells more than 10 cm from every wall.
+    double open_m = 0;
+    for (size_t i = 1; i < r->points.size(); ++i) {
+      const Point2 a = r->points[i - 1], b = r->points[i];
+      const double len = std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
+      for (int j = 0; j < 100; ++j) {
+        const double t = (j + 0.5) / 100;
+        const double x = a.x_m + t * (b.x_m - a.x_m), y = a.y_m + t * (b.y_m - a.y_m);
+        const double wall = std::fmin(std::fmin(x - 0.01, 0.99 - x), std::fmin(y - 0.01, 0.79 - y));
+        if (wall > 0.10) open_m += len / 100;
+      }
+    }
+    open_share[k] = open_m / r->length_m;
+    std::printf("open floor cost %d: route %.2f m, %.0f %% of it over open floor\n",
+                static_cast<int>(rp.open_floor_cost), r->length_m, 100 * open_share[k]);
+  }
+  assert_true(open_share[0] < 0.1);
+  assert_true(open_share[1] > 0.5);
+}
+
 }  // namespace
 
 int main(void) {
@@ -196,6 +234,7 @@ int main(void) {
       cmocka_unit_test(test_coverage_ring_and_line_of_sight),
       cmocka_unit_test(test_choose_prefers_near_and_honours_blacklist),
       cmocka_unit_test(test_route_goes_around_a_wall_and_keeps_exact_ends),
+      cmocka_unit_test(test_route_keeps_to_the_walls_over_open_floor),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
