@@ -51,7 +51,12 @@ struct RouteParams {
   // floor. 0 turns it off. The distance is read back from the
   // wall cost (planning's exponential), so it needs wall_cost_max > 0 and
   // open_floor_beyond_m <= wall_cost_range_m.
-  uint8_t open_floor_cost = 24;
+  // Off by default: measured with khep-eval (localise, 10 seeds x 10 min),
+  // 24 against 0: box 7 of 12 drop-offs within 10 cm against 12 of 14,
+  // iar2016 70 of 71 against 68 of 69, food per minute 2.21 against 2.04.
+  // The bad drop-offs came from the filter's false confidence (after a
+  // cluster switch or a global search), not from open-floor legs.
+  uint8_t open_floor_cost = 0;
   double open_floor_beyond_m = 0.025;
 };
 

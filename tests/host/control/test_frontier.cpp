@@ -198,7 +198,7 @@ void test_route_keeps_to_the_walls_over_open_floor(void** state) {
   double open_share[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
     RouteParams rp;
-    if (k == 1) rp.open_floor_cost = 0;
+    rp.open_floor_cost = k == 0 ? 24 : 0;
     RoutePlanner planner(rp);
     planner.SetMap(planning::ViewOf(m));
     assert_true(planner.OpenFloor({0.5, 0.4}) == (k == 0));
