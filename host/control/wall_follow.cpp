@@ -56,10 +56,15 @@ Twist WallFollower::Update(const IrSignals& s, int32_t left_pulses, int32_t righ
     followed_m_ += std::fabs(moved);
   }
   const int m = side_ > 0 ? s[0] + s[1] : s[5] + s[4];
-  // Inner corner, or a wall ahead and none beside (met head-on): turn in
-  // place away from the side until the front is clear.
-  if (front >= p.corner_signal || (m < p.lost_signal && front >= p.seen_signal) ||
-      (phase_ == WallPhase::kCorner && front >= p.corner_clear_signal)) {
+  const int diagonal = side_ > 0 ? s[1] : s[4];
+  // Inner corner, a wall ahead and none beside (met head-on), or something
+  // close ahead on the side (a corner met at an angle): turn in place away
+  // from the side until the front and that diagonal are clear. Driving on
+  // with an obstacle ahead of abeam would bring it to the blind flank.
+  if (front >= p.corner_signal || diagonal >= p.diagonal_corner_signal ||
+      (m < p.lost_signal && front >= p.seen_signal) ||
+      (phase_ == WallPhase::kCorner &&
+       (front >= p.corner_clear_signal || diagonal >= p.diagonal_clear_signal))) {
     phase_ = WallPhase::kCorner;
     return {0, -side_ * p.corner_turn_rad_s};
   }
@@ -105,8 +110,10 @@ Twist WallFollower::Update(const IrSignals& s, int32_t left_pulses, int32_t righ
   since_lost_m_ += std::fabs(moved);
   const double e = std::log(static_cast<double>(m) / p.target_signal);
   const double omega = std::clamp(-side_ * p.gain_rad_s * e, -p.omega_max_rad_s, p.omega_max_rad_s);
-  // Slower while steering hard, so a wall turning toward the robot is not hit.
-  const double v = p.follow_m_s * (1 - 0.5 * std::min(1.0, std::fabs(omega) / p.omega_max_rad_s));
+  // Slower while steering hard; too near (turning away at the limit): in
+  // place, so the wall does not slide along the blind flank.
+  const double hard = std::min(1.0, std::fabs(omega) / p.omega_max_rad_s);
+  const double v = p.follow_m_s * (e > 0 ? 1 - hard : 1 - 0.5 * hard);
   return {v, omega};
 }
 

@@ -20,10 +20,15 @@
 //            gain only moves the robot a millimetre or two. The diagonal
 //            looks ahead: a wall turning toward the robot raises it before
 //            the side sensor.
+//            Too near (turning away at omega_max_rad_s): in place.
 //            Inner corner: a front sensor (2 or 3) at or above
 //            corner_signal (or at seen_signal with nothing beside: a wall
-//            met head-on) turns the robot in place away from the wall until
-//            both front sensors are below corner_clear_signal.
+//            met head-on), or the side's diagonal at diagonal_corner_signal
+//            (a corner met at an angle), turns the robot in place away from
+//            the wall until both front sensors are below corner_clear_signal
+//            and the diagonal below diagonal_clear_signal: whatever is ahead
+//            of abeam must be seen, not left to the blind flank (no sensor
+//            between -68 and 180 degrees).
 //            Outer corner or a gap: m below lost_signal drives on for
 //            lost_straight_m (the body clears the wall's end), then turns
 //            in place toward the side and drives on (a thin wall's end
@@ -65,6 +70,10 @@ struct WallFollowParams {
   double omega_max_rad_s = 1.5;
   int corner_signal = 140;     // front (2, 3) this high: inner corner, turn in place
   int corner_clear_signal = 70;
+  // The followed side's diagonal (1 or 4) this high: a corner met at an
+  // angle, turn in place as for an inner corner until below the clear value.
+  int diagonal_corner_signal = 300;
+  int diagonal_clear_signal = 150;
   double corner_turn_rad_s = 1.5;
   int lost_signal = 40;        // side + diagonal below this: the wall has ended
   // Then: straight on lost_straight_m (the flank clears the corner by about
