@@ -104,6 +104,7 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
                       NavModeName(mode));
   }
   loc_config_.filter.seed = config_.filter_seed;
+  loc_config_.gate_injection_on_scan = true;  // no injection from scans of open floor
   loc_config_.ir.sensors = IrPoses(config_.ir_geometry);
   if (wants_known_map) {
     try {

@@ -159,6 +159,12 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   z.count = std::min(n_ir, IrBeamModel::kMaxSensors);
   for (int j = 0; j < z.count; j++)
     z.raw[j] = (ignored_mask_ >> j) & 1u ? IrBeamModel::kIgnore : Calibrated(j, ir_raw[j]);
+  if (cfg_.gate_injection_on_scan) {
+    bool sees = false;
+    for (int j = 0; j < z.count; j++)
+      sees = sees || (z.raw[j] != IrBeamModel::kIgnore && z.raw[j] >= far_raw_ + cfg_.scan_seen_counts);
+    filter_.SetScanInformative(sees);
+  }
   filter_.Correct(*ir_, z);
   global_start_ = global_start_ && filter_.global_phase();
   const int tries = global_start_ ? cfg_.start_injection_tries

@@ -157,6 +157,14 @@ struct LocaliserConfig {
   int injection_tries = 4;
   int global_injection_tries = 16;
   int start_injection_tries = 64;
+  // Inject only when the scan can tell places apart: while no sensor reads
+  // scan_seen_counts or more above the far end of the response curve (open
+  // floor, beyond the IR's reach), the filter neither injects nor decides
+  // it is lost (ParticleFilter::SetScanInformative). Off by default, so the
+  // recorded particle hash (test_amcl_hash) follows the plain path; khepd
+  // turns it on.
+  bool gate_injection_on_scan = false;
+  int32_t scan_seen_counts = 25;
   // Known-start cloud: particle count and spread.
   uint32_t start_particles = 500;
   int32_t start_sd_xy_um = 20000;
