@@ -23,7 +23,9 @@
 // driver's buffer overrunning).
 //
 // Fast (--fast): steps run back to back, but sim time may never outrun the
-// client unboundedly. Three rules:
+// client unboundedly. Rule 0: step 0 waits for the client's first byte (at
+// most 2 s of wall time, for a client that only reads), so the robot's boot
+// output never races the client opening the line. Then three rules:
 //  1. Backlog: no step runs while more than 1024 output bytes are unread.
 //  2. Lockstep at every TELEMETRY frame (binary) or reply line (stock):
 //     once its last byte is on the pty, the simulator waits until the client
