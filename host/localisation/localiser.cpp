@@ -50,7 +50,8 @@ Localiser::Localiser(const mapping::CellMap& map, const LocaliserConfig& config)
     throw std::invalid_argument("Localiser: the map has no free space for the robot");
   const IrFloorParams& f = cfg_.ir_floor;
   if (f.max_raw < 0 || f.max_raw > 1023 || f.initial_raw < 0 || f.initial_raw > f.max_raw ||
-      f.ema_shift < 0 || f.ema_shift > 12 || f.rise_q8 < 0 || f.fall_q8 < 0 || f.clear_um < 0)
+      f.ema_shift < 0 || f.ema_shift > 12 || f.rise_q8 < 0 || f.fall_q8 < 0 ||
+      f.rise_window_raw < 0 || f.settle_readings < 0 || f.clear_um < 0)
     throw std::invalid_argument("Localiser: bad ir_floor parameters");
   const IrGainParams& g = cfg_.ir_gain;
   if (g.shift < 0 || g.shift > 12 || g.min_q8 < 1 || g.max_q8 < g.min_q8 || g.max_q8 > 1024 ||
@@ -97,9 +98,12 @@ void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
         }
       }
     }
+    const bool near = std::abs(raw_q8 - fl) <= f.rise_window_raw * 256;
+    if (near && floor_near_[j] < f.settle_readings) floor_near_[j]++;
     if (raw_q8 < fl) {
       fl -= std::max(f.fall_q8, (fl - raw_q8) / 4);
     } else if (raw_q8 > fl) {
+      if (!near && floor_near_[j] >= f.settle_readings) continue;  // an obstacle, not floor
       if (estimate_.confident) {
         const IrSensorPose& sp = cfg_.ir.sensors[static_cast<size_t>(j)];
         const int32_t sx = at.x_um + static_cast<int32_t>((c * sp.x_um - sn * sp.y_um) >> 30);

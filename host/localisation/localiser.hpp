@@ -64,7 +64,16 @@ class ScanGuidedSampler {
 //    lifts it by rise_q8 / 256 (or 1 / 2^ema_shift of the difference, if
 //    less); a sensor sees nothing often enough that the envelope sits near
 //    its floor, a little below it;
-//  - confident with an obstacle in view: no rise (falls as above).
+//  - confident with an obstacle in view: no rise (falls as above);
+//  - a reading more than rise_window_raw above a settled floor: no rise,
+//    confident or not. The floor noise is a few counts (5 in khep-sim,
+//    section 3), so such a reading is an obstacle; without this a robot
+//    driving along a wall while not confident lifted the wall-facing
+//    sensor's floor by 0.375 counts per update (about 190 counts per metre)
+//    until the wall read as open floor and the estimate slid away from it.
+//    A floor is settled once settle_readings readings have come within
+//    rise_window_raw of it (a first reading of 0, before the sensor's first
+//    refresh, must still be able to climb to the real floor).
 // (So the floor only ever rises slowly: a confident but wrong estimate that
 // expects open space beside a wall must not teach the sensor that the wall
 // is floor.)
@@ -84,6 +93,8 @@ struct IrFloorParams {
   int32_t clear_um = 110000;
   int ema_shift = 3;
   int32_t rise_q8 = 96;
+  int32_t rise_window_raw = 30;  // UNCERTAIN: 6 x khep-sim's floor noise
+  int settle_readings = 8;
   int32_t fall_q8 = 256;
 };
 
@@ -223,6 +234,7 @@ class Localiser {
   int32_t far_raw_;  // the curve's value with nothing in range
   int32_t floor_q8_[IrBeamModel::kMaxSensors];
   int32_t gain_q16_[IrBeamModel::kMaxSensors];
+  int floor_near_[IrBeamModel::kMaxSensors] = {};  // readings near the floor, up to settle_readings
   bool floors_seeded_ = false;
   bool global_start_ = false;  // StartGlobal's search has not gathered yet
   uint32_t settled_ = 0;  // consecutive updates confident by the filter's test

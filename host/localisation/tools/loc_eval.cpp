@@ -46,7 +46,8 @@ void Usage(FILE* f) {
                "                   weight_pm, margin_mbit, injection_max_pm, tries, global_tries,\n"
                "                   start_tries, z_hit_pm,\n"
                "                   z_rand_pm, z_miss_pm, z_false_pm, raw_noise_pm, model_sigma_um,\n"
-               "                   start_particles, floor (0/1), gain (0/1), gain_shift, gain_range_um,\n"
+               "                   start_particles, floor (0/1), floor_window (counts), gain (0/1),\n"
+               "                   gain_shift, gain_range_um,\n"
                "                   gain_min_signal, player_poses (0/1), dir_bits,\n"
                "                   cone_rays, alpha1_pm .. alpha4_pm, kld_bin_um, injected_mbit, lost_mbit\n");
 }
@@ -79,6 +80,7 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
   else if (k == "model_sigma_um") c->ir.model_sigma_um = i;
   else if (k == "start_particles") c->start_particles = static_cast<uint32_t>(v);
   else if (k == "floor") c->ir_floor.enabled = v != 0;
+  else if (k == "floor_window") c->ir_floor.rise_window_raw = i;
   else if (k == "gain") c->ir_gain.enabled = v != 0;
   else if (k == "gain_shift") c->ir_gain.shift = i;
   else if (k == "gain_range_um") c->ir_gain.max_range_um = i;

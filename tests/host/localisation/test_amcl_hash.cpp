@@ -110,8 +110,9 @@ void test_scenario_runs_and_hashes(void) {
     };
     advance(&truth);
     advance(&odom);
-    if (k == path.size() / 2) {  // kidnap
+    if (k == path.size() / 2) {  // kidnap: 120 mm right, 150 mm up, 45 deg left
       truth.x_um += 120000;
+      truth.y_um += 150000;
       truth.theta += 0x20000000u;
     }
     uint16_t raw[8];
