@@ -9,4 +9,7 @@ if(TARGET khepd AND TARGET khep-sim)
              WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}/tests")
     set_tests_properties(integration_${t} PROPERTIES LABELS integration TIMEOUT 180)
   endforeach()
+  # log_cut runs two full sessions; under the sanitize preset it takes about
+  # 120 s on 2 idle cores, and timed out at 180 s with another job running.
+  set_tests_properties(integration_log_cut PROPERTIES TIMEOUT 360)
 endif()

@@ -34,7 +34,9 @@ if(TARGET khep::cmocka AND TARGET khep::localisation)
   # In the simulator (khep::sim), through the trial harness of
   # host/localisation/tools; runs from tests/ like test_mission_sim.
   if(TARGET khep::loc_trial AND TARGET khep::sim_world)
+    # Three seeds per case: about 20 s on the host preset, 3 minutes under
+    # sanitize.
     khep_add_test(test_convergence SOURCES test_convergence.cpp
-      LIBS khep::loc_trial khep::sim_world khep::cmocka LABELS host)
+      LIBS khep::loc_trial khep::sim_world khep::cmocka LABELS host TIMEOUT 400)
   endif()
 endif()
