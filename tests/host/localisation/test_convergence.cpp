@@ -8,6 +8,8 @@
 // a few seconds each. khep-loc-eval measures the same over 10 seeds and
 // 5 minutes.
 #include <cmath>
+#include <cstdint>
+#include <initializer_list>
 
 #include "cmocka_cpp.hpp"
 #include "khep/sim/world_io.hpp"
@@ -63,45 +65,47 @@ void test_learns_the_ir_gains(void** state) {
 // Global start and kidnap: the filter's random path changes with any change
 // to it, and one seed's run can fall either side of a threshold by chance
 // (khep-loc-eval over 30 seeds: 28 of 30 kidnaps recovered within 60 s), so
-// each case runs three seeds and needs two of them.
+// each case runs three seeds and needs two of them. `good` judges a run.
+template <class Good>
+int SeedsGood(const char* what, tr::TrialConfig c, std::initializer_list<uint64_t> seeds, Good good) {
+  int n = 0;
+  for (uint64_t seed : seeds) {
+    c.seed = seed;
+    const tr::TrialResult r = tr::RunTrial(Iar2016(), c);
+    Print(what, r);
+    if (good(r)) n++;
+  }
+  print_message("%s: %d of %zu seeds good\n", what, n, seeds.size());
+  return n;
+}
+
 void test_global_localisation_converges(void** state) {
   (void)state;
-  int good = 0;
-  for (uint64_t seed : {5, 6, 7}) {
-    tr::TrialConfig c;
-    c.kind = tr::Kind::kGlobal;
-    c.seed = seed;
-    c.duration_s = 60;
-    const tr::TrialResult r = tr::RunTrial(Iar2016(), c);
-    Print("global start", r);
-    // Found within 45 s, and never confident while more than 50 mm or
-    // 10 deg off (at most 1 % of the frames). Not the RMSE from convergence
-    // on: a search that has found the robot may go on for a while (the
-    // cloud is at n_max and keeps injecting until one resampling leaves it
-    // tight), and its estimate then jumps to other clusters now and again
-    // while it says it is not confident, which the mission does not trust.
-    if (r.converged_s >= 0 && r.converged_s <= 45 && r.confident_wrong_frames * 100 <= r.frames)
-      good++;
-  }
-  print_message("global start: %d of 3 seeds converged\n", good);
+  tr::TrialConfig c;
+  c.kind = tr::Kind::kGlobal;
+  c.duration_s = 60;
+  // Found within 45 s, and never confident while more than 50 mm or
+  // 10 deg off (at most 1 % of the frames). Not the RMSE from convergence
+  // on: a search that has found the robot may go on for a while (the
+  // cloud is at n_max and keeps injecting until one resampling leaves it
+  // tight), and its estimate then jumps to other clusters now and again
+  // while it says it is not confident, which the mission does not trust.
+  const int good = SeedsGood("global start", c, {5, 6, 7}, [](const tr::TrialResult& r) {
+    return r.converged_s >= 0 && r.converged_s <= 45 && r.confident_wrong_frames * 100 <= r.frames;
+  });
   assert_true(good >= 2);
 }
 
 void test_recovers_from_a_kidnap(void** state) {
   (void)state;
-  int good = 0;
-  for (uint64_t seed : {10, 11, 12}) {
-    tr::TrialConfig c;
-    c.kind = tr::Kind::kKidnap;
-    c.seed = seed;
-    c.kidnap_at_s = 60;
-    c.duration_s = 125;
-    const tr::TrialResult r = tr::RunTrial(Iar2016(), c);
-    Print("kidnap", r);
-    // The criterion: recovered within 60 s of the kidnap.
-    if (r.converged_s >= 0 && r.converged_s <= 60 && r.rmse_pos_m < 0.030) good++;
-  }
-  print_message("kidnap: %d of 3 seeds recovered\n", good);
+  tr::TrialConfig c;
+  c.kind = tr::Kind::kKidnap;
+  c.kidnap_at_s = 60;
+  c.duration_s = 125;
+  // The criterion: recovered within 60 s of the kidnap.
+  const int good = SeedsGood("kidnap", c, {10, 11, 12}, [](const tr::TrialResult& r) {
+    return r.converged_s >= 0 && r.converged_s <= 60 && r.rmse_pos_m < 0.030;
+  });
   assert_true(good >= 2);
 }
 

@@ -9,39 +9,19 @@
 
 #include "cmocka_cpp.hpp"
 #include "localiser.hpp"
+#include "small_room.hpp"
 
 namespace {
 
 namespace loc = khep::localisation;
-
-khep::mapping::CellMap Room() {
-  khep::mapping::CellMap m;
-  m.width = 60;
-  m.height = 40;
-  m.resolution_um = 10000;
-  m.cells.assign(60 * 40, 0);
-  for (int y = 0; y < 40; y++) {
-    for (int x = 0; x < 60; x++) {
-      if (x < 2 || y < 2 || x > 57 || y > 37) m.cells[static_cast<size_t>(y) * 60 + x] = 100;
-    }
-  }
-  return m;
-}
-
-loc::LocaliserConfig Config() {
-  loc::LocaliserConfig c;
-  c.filter.n_min = 60;
-  c.filter.n_max = 300;
-  c.filter.seed = 7;
-  c.beam_map.dir_bits = 6;
-  return c;
-}
+using loc::testing::SmallRoom;
+using loc::testing::SmallRoomConfig;
 
 // Sensor 5's floor (raw counts) after `updates` motion-gated updates of 5 mm
 // straight moves from a global start: 11 readings of 60 on every sensor
 // (open floor) first, then sensor 5 reads `side_raw`.
 double FloorAfter(uint16_t side_raw, int updates) {
-  loc::Localiser l(Room(), Config());
+  loc::Localiser l(SmallRoom(), SmallRoomConfig());
   l.StartGlobal();
   loc::Pose odom{300000, 60000, 0};
   uint16_t raw[8] = {60, 60, 60, 60, 60, 60, 60, 60};
@@ -85,7 +65,7 @@ void test_a_lower_floor_pulls_it_down(void** state) {
 
 void test_a_floor_seeded_at_zero_climbs(void** state) {
   (void)state;
-  loc::Localiser l(Room(), Config());
+  loc::Localiser l(SmallRoom(), SmallRoomConfig());
   l.StartGlobal();
   loc::Pose odom{300000, 200000, 0};
   uint16_t raw[8] = {0, 0, 0, 0, 0, 0, 0, 0};

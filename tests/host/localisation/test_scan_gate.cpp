@@ -6,31 +6,16 @@
 
 #include "cmocka_cpp.hpp"
 #include "localiser.hpp"
+#include "small_room.hpp"
 
 namespace {
 
 namespace loc = khep::localisation;
-
-khep::mapping::CellMap Room() {
-  khep::mapping::CellMap m;
-  m.width = 60;
-  m.height = 40;
-  m.resolution_um = 10000;
-  m.cells.assign(60 * 40, 0);
-  for (int y = 0; y < 40; y++) {
-    for (int x = 0; x < 60; x++) {
-      if (x < 2 || y < 2 || x > 57 || y > 37) m.cells[static_cast<size_t>(y) * 60 + x] = 100;
-    }
-  }
-  return m;
-}
+using loc::testing::SmallRoom;
+using loc::testing::SmallRoomConfig;
 
 loc::LocaliserConfig Config(bool gate) {
-  loc::LocaliserConfig c;
-  c.filter.n_min = 60;
-  c.filter.n_max = 300;
-  c.filter.seed = 7;
-  c.beam_map.dir_bits = 6;
+  loc::LocaliserConfig c = SmallRoomConfig();
   c.gate_injection_on_scan = gate;
   return c;
 }
@@ -38,7 +23,7 @@ loc::LocaliserConfig Config(bool gate) {
 // Injected particles over 60 updates of 5 mm straight moves from a global
 // start, every sensor reading `raw` (20: the floor, nothing seen).
 int InjectedAfterGlobalStart(bool gate, uint16_t front_raw) {
-  loc::Localiser l(Room(), Config(gate));
+  loc::Localiser l(SmallRoom(), Config(gate));
   l.StartGlobal();
   loc::Pose odom{300000, 200000, 0};
   uint16_t raw[8] = {20, 20, 20, 20, 20, 20, 20, 20};
