@@ -574,6 +574,15 @@ std::string Pipeline::Summary() const {
   o << "estimate: " << buf << " particles=" << est_.particles
     << " confident=" << (est_.confident ? "yes" : "no") << "\n";
   o << "localiser_updates: " << localiser_updates() << "\n";
+  if (loc_ && loc_config_.odom_calibration.enabled) {
+    // The online odometry calibration's fit (localisation/odom_calibration.hpp).
+    const localisation::OdomCalibration& c = loc_->odom_calibration();
+    std::snprintf(buf, sizeof(buf),
+                  "turn_scale=%.4f drift_deg_per_m=%.2f equations=%u rejected=%u",
+                  c.rot_q16() / 65536.0, c.drift_urad_per_m() * 1e-6 * 180.0 / kPi, c.equations(),
+                  c.rejected());
+    o << "odom_calibration: " << buf << "\n";
+  }
   if (config_.nav_mode == NavMode::kBaseline2016) {
     o << "localiser_rebuilds: " << loc_rebuilds_ << "\n";
   }

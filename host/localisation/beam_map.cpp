@@ -221,4 +221,16 @@ Pose BeamMap::SampleFree(Rng* rng) const {
   return p;
 }
 
+Pose BeamMap::SampleNear(const Pose& c, int32_t sd_xy_um, int64_t sd_theta_urad, Rng* rng) const {
+  for (int k = 0; k < 8; k++) {
+    Pose p;
+    p.x_um = static_cast<int32_t>(c.x_um + ((static_cast<int64_t>(rng->Normal()) * sd_xy_um) >> 16));
+    p.y_um = static_cast<int32_t>(c.y_um + ((static_cast<int64_t>(rng->Normal()) * sd_xy_um) >> 16));
+    const int64_t dt = (static_cast<int64_t>(rng->Normal()) * sd_theta_urad) >> 16;
+    p.theta = c.theta + static_cast<uint32_t>(Angle32FromUrad(dt));
+    if (IsFree(p.x_um, p.y_um)) return p;
+  }
+  return SampleFree(rng);
+}
+
 }  // namespace khep::localisation

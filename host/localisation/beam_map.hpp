@@ -103,6 +103,10 @@ class BeamMap {
   Pose SampleFree(Rng* rng) const;
   // The same, as the sampler a ParticleFilter takes.
   Pose Sample(Rng* rng) const { return SampleFree(rng); }
+  // A pose from a normal distribution around c (standard deviations sd_xy_um
+  // per axis, sd_theta_urad) whose position is free space; after 8 draws
+  // in obstacles, one uniform over free space.
+  Pose SampleNear(const Pose& c, int32_t sd_xy_um, int64_t sd_theta_urad, Rng* rng) const;
   size_t free_cell_count() const { return free_cells_.size(); }
 
   int32_t width() const { return width_; }

@@ -15,13 +15,14 @@ BeamMapParams WithRange(BeamMapParams b, int32_t range_um) {
 int32_t AbsA32(int32_t a) { return a == INT32_MIN ? INT32_MAX : (a < 0 ? -a : a); }
 }  // namespace
 
-Pose ScanGuidedSampler::Sample(Rng* rng) const {
-  if (tries_ == 1) return map_->SampleFree(rng);
+template <class Draw>
+Pose ScanGuidedSampler::Pick(Draw draw, Rng* rng) const {
+  if (tries_ == 1) return draw();
   Pose cand[64];
   q16_16_t ll[64];
   q16_16_t top = INT32_MIN;
   for (int k = 0; k < tries_; k++) {
-    cand[k] = map_->SampleFree(rng);
+    cand[k] = draw();
     ll[k] = ir_->Evaluate(scan_, cand[k].x_um, cand[k].y_um, cand[k].theta);
     top = std::max(top, ll[k]);
   }
@@ -38,6 +39,15 @@ Pose ScanGuidedSampler::Sample(Rng* rng) const {
   return cand[k];
 }
 
+Pose ScanGuidedSampler::Sample(Rng* rng) const {
+  return Pick([this, rng] { return map_->SampleFree(rng); }, rng);
+}
+
+Pose ScanGuidedSampler::SampleNear(const Pose& c, int32_t sd_xy_um, int64_t sd_theta_urad,
+                                   Rng* rng) const {
+  return Pick([&] { return map_->SampleNear(c, sd_xy_um, sd_theta_urad, rng); }, rng);
+}
+
 Localiser::Localiser(const mapping::CellMap& map, const LocaliserConfig& config)
     : cfg_(config),
       curve_(config.ir_curve),
@@ -45,6 +55,7 @@ Localiser::Localiser(const mapping::CellMap& map, const LocaliserConfig& config)
       ir_(std::make_unique<IrBeamModel>(map_.get(), curve_, config.ir)),
       motion_(config.motion),
       filter_(config.filter),
+      calibration_(config.odom_calibration),
       min_rot_a32_(Angle32FromMdeg(config.update_min_rot_mdeg)) {
   if (map_->free_cell_count() == 0)
     throw std::invalid_argument("Localiser: the map has no free space for the robot");
@@ -127,6 +138,7 @@ void Localiser::StartAt(const Pose& pose) {
                        n);
   settled_ = cfg_.confident_after_updates;
   global_start_ = false;
+  calibration_.DropAnchor();  // the fit is the robot's and stays
   estimate_ = filter_.ComputeEstimate(estimate_.t_ms);
 }
 
@@ -134,6 +146,7 @@ void Localiser::StartGlobal() {
   filter_.InitUniform(*map_, cfg_.filter.n_max);
   global_start_ = true;
   settled_ = 0;
+  calibration_.DropAnchor();
   estimate_ = filter_.ComputeEstimate(estimate_.t_ms);
 }
 
@@ -147,6 +160,7 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   if (!have_odom_) {
     have_odom_ = true;
     last_odom_ = odom;
+    calibrated_odom_ = odom;
     estimate_.t_ms = t_ms;
     return false;
   }
@@ -157,7 +171,35 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   if (dx * dx + dy * dy < min_d * min_d && static_cast<uint32_t>(AbsA32(dth)) < min_rot_a32_)
     return false;
 
-  filter_.Predict(motion_, OdomMotionModel::Input{last_odom_, odom});
+  if (cfg_.odom_calibration.enabled) {
+    // The step as a turn and a signed travel (the sign of its projection
+    // on the mid heading: backwards is negative) for the calibration; the
+    // motion model gets the step turned by the calibrated heading's offset
+    // from the raw one (phi), so a zero correction passes it unchanged.
+    const uint32_t mid = last_odom_.theta + static_cast<uint32_t>(dth / 2);
+    const int64_t along = dx * angle32_cos(mid) + dy * angle32_sin(mid);
+    uint64_t len = khep_isqrt64(static_cast<uint64_t>(dx * dx + dy * dy));
+    if (static_cast<uint64_t>(dx * dx + dy * dy) - len * len > len) len++;
+    const int64_t ds = along < 0 ? -static_cast<int64_t>(len) : static_cast<int64_t>(len);
+    const int64_t info = calibration_.turn_information_rad2();
+    if (info > cfg_.calibrated_turn_rad2) {
+      motion_.SetAlpha1(static_cast<q16_16_t>(std::max<int64_t>(
+          cfg_.calibrated_alpha1, int64_t{cfg_.motion.alpha1} * cfg_.calibrated_turn_rad2 / info)));
+    }
+    const int32_t turn = calibration_.Corrected(dth, ds);
+    calibration_.Step(dth, ds);
+    const uint32_t phi = calibrated_odom_.theta - last_odom_.theta;
+    const uint32_t phi_mid = phi + static_cast<uint32_t>((turn - dth) / 2);
+    const int64_t c = angle32_cos(phi_mid), sn = angle32_sin(phi_mid);
+    Pose next = calibrated_odom_;
+    next.x_um = static_cast<int32_t>(next.x_um + ((dx * c - dy * sn) >> 30));
+    next.y_um = static_cast<int32_t>(next.y_um + ((dx * sn + dy * c) >> 30));
+    next.theta += static_cast<uint32_t>(turn);
+    filter_.Predict(motion_, OdomMotionModel::Input{calibrated_odom_, next});
+    calibrated_odom_ = next;
+  } else {
+    filter_.Predict(motion_, OdomMotionModel::Input{last_odom_, odom});
+  }
   last_odom_ = odom;
   IrBeamModel::Input z;
   z.count = std::min(n_ir, IrBeamModel::kMaxSensors);
@@ -179,6 +221,15 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   if (!estimate_.confident || last_resample_.injected > 0) settled_ = 0;
   else if (settled_ < cfg_.confident_after_updates) settled_++;
   estimate_.confident = estimate_.confident && settled_ >= cfg_.confident_after_updates;
+  if (filter_.global_phase()) {
+    calibration_.DropAnchor();
+  } else {
+    const OdomCalibrationParams& c = cfg_.odom_calibration;
+    const uint64_t sd_xy = khep_isqrt64(static_cast<uint64_t>(estimate_.cov_xx_um2 + estimate_.cov_yy_um2));
+    calibration_.Observe(estimate_.mean.theta,
+                         estimate_.confident && sd_xy <= static_cast<uint64_t>(c.anchor_sd_xy_um) &&
+                             estimate_.var_theta_urad2 <= c.anchor_sd_theta_urad * c.anchor_sd_theta_urad);
+  }
   if (cfg_.ir_floor.enabled)
     TrackFloors(ir_raw, std::min(z.count, static_cast<int>(cfg_.ir.sensors.size())));
   updates_++;

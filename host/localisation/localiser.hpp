@@ -25,6 +25,7 @@
 #include "cell_map.hpp"
 #include "ir_beam_model.hpp"
 #include "ir_response.hpp"
+#include "odom_calibration.hpp"
 #include "odom_motion_model.hpp"
 #include "particle_filter.hpp"
 
@@ -44,8 +45,12 @@ class ScanGuidedSampler {
                     int tries)
       : map_(map), ir_(ir), scan_(ir->Prepare(z)), tries_(tries < 1 ? 1 : (tries > 64 ? 64 : tries)) {}
   Pose Sample(Rng* rng) const;
+  // The same with the candidates drawn around c (BeamMap::SampleNear).
+  Pose SampleNear(const Pose& c, int32_t sd_xy_um, int64_t sd_theta_urad, Rng* rng) const;
 
  private:
+  template <class Draw>
+  Pose Pick(Draw draw, Rng* rng) const;
   const BeamMap* map_;
   const IrBeamModel* ir_;
   IrBeamModel::Scan scan_;
@@ -133,6 +138,21 @@ struct LocaliserConfig {
     return f;
   }();
   OdomMotionParams motion;
+  // Online heading calibration of the odometry (odom_calibration.hpp): the
+  // motion model sees the odometry re-integrated with the fitted turn
+  // scale and drift. Off: it sees the odometry poses as given.
+  OdomCalibrationParams odom_calibration;
+  // motion.alpha1 covers a wheel base a few per cent off the nominal (a
+  // systematic error, OdomMotionParams). The fit's turn scale has a
+  // standard deviation of about sigma / sqrt(I), with sigma the anchors'
+  // heading noise (about 2 deg, 0.035 rad) and I the sum of the squared
+  // turns of its equations (one turn on the spot: 39.5 rad^2). Once I
+  // exceeds calibrated_turn_rad2 (12 rad^2: the fit within 1 %, half of
+  // what alpha1 covers), alpha1 falls as 1 / I (as that variance) down to
+  // calibrated_alpha1, which covers the sheet's slip (about 2 deg per turn)
+  // and a fit 1 % off.
+  int32_t calibrated_turn_rad2 = 12;
+  q16_16_t calibrated_alpha1 = 1311;  // 0.02
   IrBeamParams ir;
   // The ray table, with the sensor's 30 deg cone (5 rays, BeamMapParams);
   // max_range_um is raised to ir.max_range_um if lower.
@@ -212,6 +232,9 @@ class Localiser {
   const BeamMap& beam_map() const { return *map_; }
   const IrBeamModel& ir_model() const { return *ir_; }
   const ResampleStats& last_resample() const { return last_resample_; }
+  const OdomCalibration& odom_calibration() const { return calibration_; }
+  // The motion model in use (its alpha1 follows the calibration).
+  const OdomMotionModel& motion_model() const { return motion_; }
   uint32_t updates() const { return updates_; }
   // Sensor j's current floor estimate, raw counts * 256 (IrFloorParams).
   int32_t ir_floor_q8(int j) const { return floor_q8_[j]; }
@@ -229,6 +252,8 @@ class Localiser {
   ResampleStats last_resample_;
   bool have_odom_ = false;
   Pose last_odom_;  // odometry at the last correction
+  OdomCalibration calibration_;
+  Pose calibrated_odom_;  // the odometry re-integrated by calibration_
   uint32_t updates_ = 0;
   uint32_t min_rot_a32_;
   int32_t far_raw_;  // the curve's value with nothing in range

@@ -35,6 +35,8 @@ OdomMotionModel::OdomMotionModel(const OdomMotionParams& p) : p_(p) {
   p_.alpha4 = std::clamp(p_.alpha4, 0, kAlphaMax);
 }
 
+void OdomMotionModel::SetAlpha1(q16_16_t alpha1) { p_.alpha1 = std::clamp(alpha1, 0, kAlphaMax); }
+
 OdomMotionModel::Decomposition OdomMotionModel::Decompose(const Input& u) const {
   Decomposition d;
   const int64_t dx = static_cast<int64_t>(u.cur.x_um) - u.prev.x_um;

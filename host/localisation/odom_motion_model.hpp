@@ -38,11 +38,18 @@ struct OdomMotionParams {
   // systematic error grows linearly, not as a random walk), 1 % per-wheel
   // scale errors and 3 mm/sqrt(m) slip turn the heading by about 0.2 deg
   // per 2 mm driven (alpha2 = 2: sqrt(2 alpha2) * 2 mm = 4 mrad), and the
-  // translation is generous (22 %).
+  // translation is generous (22 %). Turning on the spot moves the robot
+  // very little: with the sheet's slip (3 mm per sqrt(m) of wheel travel,
+  // 166 mm per wheel per turn) and scale errors, about 1 to 2 mm per turn;
+  // alpha4 = 1.1e-4 gives a standard deviation of 10.5 mm per radian of an
+  // update's turn, about 6 mm per full turn in LocaliserConfig's 3 deg
+  // updates. (0.01, as first set,
+  // gave 56 mm per turn: a robot spinning at an open nest saw its cloud
+  // spread by centimetres and its estimate wander while it stood still.)
   q16_16_t alpha1 = 13107;   // 0.2  rotation noise from rotation
   q16_16_t alpha2 = 131072;  // 2.0  rotation noise from translation, rad^2/m^2
   q16_16_t alpha3 = 3277;   // 0.05 translation noise from translation
-  q16_16_t alpha4 = 655;    // 0.01 translation noise from rotation, m^2/rad^2
+  q16_16_t alpha4 = 7;      // 1.1e-4 translation noise from rotation, m^2/rad^2
   // Shorter translations have no meaningful direction: rot1 = 0.
   int32_t min_trans_for_heading_um = 200;
 };
@@ -67,6 +74,9 @@ class OdomMotionModel {
 
   explicit OdomMotionModel(const OdomMotionParams& p = {});
   const OdomMotionParams& params() const { return p_; }
+  // Change alpha1 (clamped as in the constructor): the localiser lowers it
+  // as the odometry calibration learns the turn scale.
+  void SetAlpha1(q16_16_t alpha1);
 
   Decomposition Decompose(const Input& u) const;
   // Move every particle by one noisy sample of the motion. Draws exactly

@@ -61,6 +61,7 @@ void ParticleFilter::ResetStatistics() {
   last_injected_ = 0;
   averages_valid_ = false;
   global_phase_ = false;
+  lost_prior_ = false;
   hold_ = 0;
 }
 
@@ -153,6 +154,19 @@ q16_16_t ParticleFilter::InjectedLogWeight() const {
 bool ParticleFilter::Lost() const {
   if (global_phase_ || !averages_valid_ || p_.lost_log2 <= 0 || p_.alpha_fast == 0) return false;
   return static_cast<int64_t>(w_slow_) - p_.injection_margin_log2 - w_fast_ > p_.lost_log2;
+}
+
+q16_16_t ParticleFilter::LostPriorLogWeight(const Pose& q) const {
+  if (!lost_prior_) return 0;
+  const int64_t cap = p_.lost_prior_cap_log2;
+  // Clamped to 16 m per axis (no overflow); the cap is reached far sooner.
+  const int64_t dx = std::clamp<int64_t>(int64_t{q.x_um} - prior_.x_um[0], -(1 << 24), 1 << 24);
+  const int64_t dy = std::clamp<int64_t>(int64_t{q.y_um} - prior_.y_um[0], -(1 << 24), 1 << 24);
+  const int64_t d2 = dx * dx + dy * dy;
+  // d^2 / (2 sd^2) nats in Q16.16 bits: times log2(e) = 94548 / 65536.
+  const int64_t two_var = 2 * static_cast<int64_t>(p_.lost_prior_sd_um) * p_.lost_prior_sd_um;
+  const int64_t bits = d2 / two_var * 94548 + (d2 % two_var) * 94548 / two_var;
+  return static_cast<q16_16_t>(-std::min(bits, cap));
 }
 
 bool ParticleFilter::ResampleDue(uint32_t p_inject) const {
@@ -260,7 +274,7 @@ ResampleStats ParticleFilter::ResampleNoInjection(bool force) {
     return st;
   }
   ResampleCore(&st, global_phase_ && p_.kld ? p_.n_max : 0);
-  if (global_phase_ && CloudTight()) global_phase_ = false;
+  EndGlobalPhaseIfTight();
   last_injected_ = 0;
   st.resampled = true;
   st.after = static_cast<uint32_t>(ps_.size());
@@ -367,6 +381,16 @@ bool ParticleFilter::CloudTight() const {
   // Equal weights: called right after resampling.
   const std::vector<uint32_t> w(ps_.size(), 4096), all;
   return Tight(WeightedMoments(ps_, w, all), p_);
+}
+
+void ParticleFilter::StartLostPrior() {
+  lost_prior_ = p_.lost_prior_cap_log2 > 0 && p_.lost_prior_sd_um > 0 && ps_.size() > 0;
+  if (!lost_prior_) return;
+  // Equal weights: called right after resampling.
+  const std::vector<uint32_t> w(ps_.size(), 4096), all;
+  prior_.resize(1);
+  prior_.set_pose(0, WeightedMoments(ps_, w, all).mean);
+  prior_.log_w[0] = 0;
 }
 
 Estimate ParticleFilter::ComputeEstimate(uint32_t t_ms) const {

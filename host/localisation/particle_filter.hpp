@@ -54,6 +54,10 @@
 #include <khep/fixed.h>
 
 #include <cstdint>
+#include <type_traits>
+#include <utility>
+#include <cstdio>
+#include <cstdlib>
 #include <vector>
 
 #include "particles.hpp"
@@ -102,6 +106,25 @@ struct FilterParams {
   // merely a little off; after a kidnap it only ever offers a few poses at
   // a time, and a wrong one that fits a few scans takes over.
   q16_16_t lost_log2 = 32768;
+  // Prior on where a lost robot is: the poses drawn when the filter counts
+  // as lost start with a log-weight of -min(cap, d^2 / (2 sd^2)) nats (as
+  // bits), d the distance from the lost cloud's mean. A loss is far more
+  // often an estimate that slid along a wall (a straight wall says nothing
+  // along it) than a kidnap, and in a rectangle, or any arena with alike
+  // corners, the scan alone cannot tell the near corner from the far ones:
+  // without a prior the search settles in whichever the first scans favour
+  // (box world: the diagonally opposite corner, heading 180 deg off). The
+  // cap keeps far places in the running, so a real kidnap is still found
+  // once the readings disagree with the near ones (Mixture MCL weights
+  // such samples by the prior belief for the same reason). cap 0 = none.
+  int32_t lost_prior_sd_um = 150000;
+  q16_16_t lost_prior_cap_log2 = 3 << 16;
+  // ...and that share of them (Q16.16; 0.5) is drawn around the prior
+  // (sampler.SampleNear: lost_prior_sd_um per axis, lost_local_sd_theta_urad),
+  // the rest over the whole map: a weight alone cannot favour the near
+  // place if no drawn pose there fits the scan as well as one far away.
+  q16_16_t lost_local_share = 32768;
+  int64_t lost_local_sd_theta_urad = 523599;  // 30 deg
   // After an injection the count stays at n_max for this many updates: the
   // injected poses form several small clusters, and KLD would cut the set
   // back to n_min as soon as one of them looks best, before the next walls
@@ -191,6 +214,7 @@ class ParticleFilter {
   template <class Motion>
   void Predict(const Motion& motion, const typename Motion::Input& u) {
     motion.Apply(u, &ps_, &rng_);
+    if (lost_prior_) motion.Apply(u, &prior_, &rng_);
   }
 
   template <class Sensor>
@@ -220,18 +244,22 @@ class ParticleFilter {
         return st;
       }
       ResampleCore(&st, (global_phase_ || hold_ > 0) && p_.kld ? p_.n_max : 0);
-      if (global_phase_ && CloudTight()) global_phase_ = false;
+      EndGlobalPhaseIfTight();
       st.resampled = true;
       st.after = static_cast<uint32_t>(ps_.size());
       return st;
     }
     if (Lost()) {
       // Far below the band: search again as after a global start, keeping
-      // half the cloud in case it was right after all.
+      // half the cloud in case it was right after all, the new poses
+      // weighted by their distance from it (lost_prior_sd_um).
       ResampleCore(&st, p_.kld ? p_.n_max : 0);
+      StartLostPrior();
       for (size_t i = 0; i < ps_.size(); i++) {
         if (rng_.Next() < 0x80000000u) {
-          ps_.set_pose(i, sampler.Sample(&rng_));
+          const Pose q = DrawSearchPose(sampler);
+          ps_.set_pose(i, q);
+          ps_.log_w[i] = LostPriorLogWeight(q);
           st.injected++;
         }
       }
@@ -255,13 +283,14 @@ class ParticleFilter {
     // the smaller set thins faster: it collapses onto one place within a
     // second or two, before the readings have told the places apart.
     ResampleCore(&st, (p_inject > 0 || global_phase_ || hold_ > 0) && p_.kld ? p_.n_max : 0);
-    if (global_phase_ && CloudTight()) global_phase_ = false;
+    EndGlobalPhaseIfTight();
     if (p_inject > 0) {
       const q16_16_t lw = InjectedLogWeight();
       for (size_t i = 0; i < ps_.size(); i++) {
         if (rng_.Next() < p_inject) {
-          ps_.set_pose(i, sampler.Sample(&rng_));
-          ps_.log_w[i] = lw;
+          const Pose q = lost_prior_ ? DrawSearchPose(sampler) : sampler.Sample(&rng_);
+          ps_.set_pose(i, q);
+          ps_.log_w[i] = lost_prior_ ? LostPriorLogWeight(q) : lw;
           st.injected++;
         }
       }
@@ -292,6 +321,9 @@ class ParticleFilter {
   q16_16_t InjectedLogWeight() const;
   // Whether the averages say the filter is lost (see lost_log2).
   bool Lost() const;
+  // The start log-weight of a pose drawn while searching after a loss (see
+  // lost_prior_sd_um); 0 when there is no prior.
+  q16_16_t LostPriorLogWeight(const Pose& q) const;
 
   // Effective sample size of the current weights.
   uint32_t Ess() const { return ess_; }
@@ -317,6 +349,37 @@ class ParticleFilter {
   void RefreshWeights();  // w_ and ess_ from log_w
   void ResetStatistics();
   bool CloudTight() const;  // the whole cloud within the confidence bounds
+  // A search ends once the whole cloud is tight (and with it the prior).
+  void EndGlobalPhaseIfTight() {
+    if (global_phase_ && CloudTight()) {
+      global_phase_ = false;
+      lost_prior_ = false;
+    }
+  }
+  // A pose for the search after a loss: near the prior (lost_local_share)
+  // or anywhere. A sampler without SampleNear only ever draws anywhere.
+  template <class Sampler>
+  Pose DrawSearchPose(const Sampler& sampler) {
+    if constexpr (HasSampleNear<Sampler>::value) {
+      if (lost_prior_ && rng_.Next() < static_cast<uint32_t>(p_.lost_local_share) << 16) {
+        Pose c;
+        c.x_um = prior_.x_um[0];
+        c.y_um = prior_.y_um[0];
+        c.theta = prior_.theta[0];
+        return sampler.SampleNear(c, p_.lost_prior_sd_um, p_.lost_local_sd_theta_urad, &rng_);
+      }
+    }
+    return sampler.Sample(&rng_);
+  }
+  template <class S, class = void>
+  struct HasSampleNear : std::false_type {};
+  template <class S>
+  struct HasSampleNear<S, std::void_t<decltype(std::declval<const S&>().SampleNear(
+                              Pose{}, int32_t{}, int64_t{}, static_cast<Rng*>(nullptr)))>>
+      : std::true_type {};
+  // The prior of a search after a loss: the mean of the (resampled) lost
+  // cloud, moved on by every Predict() as one more particle.
+  void StartLostPrior();
   void RestartAverages() { averages_valid_ = false; }
   // Systematic draw of m particles from ps_ (cumulative weights cum_) into out.
   void Systematic(uint32_t m, ParticleSet* out);
@@ -334,6 +397,8 @@ class ParticleFilter {
   uint32_t last_injected_ = 0;
   bool averages_valid_ = false;
   bool global_phase_ = false;  // uniform start, not yet gathered
+  bool lost_prior_ = false;    // searching after a loss, prior_ valid
+  ParticleSet prior_;          // one pose: the lost cloud's mean
   bool scan_informative_ = true;  // SetScanInformative()
   uint32_t hold_ = 0;          // updates left at n_max after an injection
   q16_16_t w_slow_ = 0, w_fast_ = 0;

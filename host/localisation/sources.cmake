@@ -10,6 +10,7 @@ set(KHEP_LOCALISATION_SOURCES
   ${KHEP_LOCALISATION_DIR}/ir_beam_model.cpp
   ${KHEP_LOCALISATION_DIR}/kld.cpp
   ${KHEP_LOCALISATION_DIR}/localiser.cpp
+  ${KHEP_LOCALISATION_DIR}/odom_calibration.cpp
   ${KHEP_LOCALISATION_DIR}/odom_motion_model.cpp
   ${KHEP_LOCALISATION_DIR}/particle_filter.cpp
   ${KHEP_LOCALISATION_DIR}/particles.cpp

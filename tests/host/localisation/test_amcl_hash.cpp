@@ -6,10 +6,12 @@
 //
 // The scenario uses integer code only, so its inputs are identical on every
 // target: a 0.6 x 0.4 m arena at 10 mm with two boxes, a truth path of
-// straight runs and turns along the walls, odometry equal to the truth,
-// readings from the exact grid ray cast of each Khepera sensor through the
-// rnr-sdk response curve, KLD-sampling and augmented MCL switched on, and a
-// kidnap half way so injection runs too.
+// straight runs and turns along the walls (one a turn on the spot),
+// odometry equal to the truth but for turns 4 % too large (so the online
+// odometry calibration fits something), readings from the exact grid ray
+// cast of each Khepera sensor through the rnr-sdk response curve,
+// KLD-sampling and augmented MCL switched on, and a kidnap half way so
+// injection and the search after a loss run too.
 //
 //   test_amcl_hash <expected-hash-file>     check (exit 1 on mismatch)
 //   test_amcl_hash --print                  print the hash only
@@ -21,6 +23,7 @@
 #include <vector>
 
 #include "cell_map.hpp"
+#include "exact_scan.hpp"
 #include "khep_check.h"
 #include "localiser.hpp"
 
@@ -59,6 +62,7 @@ loc::LocaliserConfig Config() {
   c.beam_map.dir_bits = 6;
   c.start_particles = 200;
   c.update_min_trans_um = 4000;
+  c.calibrated_turn_rad2 = 4;  // the calibration lowers alpha1 here too
   return c;
 }
 
@@ -76,6 +80,8 @@ std::vector<Step> Path() {
     for (int i = 0; i < n; i++) s.push_back({fwd, turn});
   };
   run(60, 5000, 0);     // 0.3 m along the bottom wall
+  run(72, 0, deg5);     // a turn on the spot there (the calibration's equation)
+  run(10, 5000, 0);
   run(18, 0, deg5);     // turn left 90 deg
   run(30, 5000, 0);
   run(18, 0, deg5);
@@ -100,30 +106,24 @@ void test_scenario_runs_and_hashes(void) {
   const std::vector<Step> path = Path();
   for (size_t k = 0; k < path.size(); k++) {
     const Step& st = path[k];
-    // Move the truth and the odometry by the same step; the odometry never
-    // sees the kidnap.
-    auto advance = [&st](loc::Pose* p) {
-      p->theta += static_cast<uint32_t>(st.turn / 2);
+    // Move the truth and the odometry by the same step, the odometry's
+    // turns 4 % too large (a wheel base 4 % short), so the online
+    // calibration has something to fit; the odometry never sees the kidnap.
+    auto advance = [&st](loc::Pose* p, int32_t turn) {
+      p->theta += static_cast<uint32_t>(turn / 2);
       p->x_um += static_cast<int32_t>((static_cast<int64_t>(st.forward_um) * angle32_cos(p->theta)) >> 30);
       p->y_um += static_cast<int32_t>((static_cast<int64_t>(st.forward_um) * angle32_sin(p->theta)) >> 30);
-      p->theta += static_cast<uint32_t>(st.turn - st.turn / 2);
+      p->theta += static_cast<uint32_t>(turn - turn / 2);
     };
-    advance(&truth);
-    advance(&odom);
+    advance(&truth, st.turn);
+    advance(&odom, st.turn + st.turn / 25);
     if (k == path.size() / 2) {  // kidnap: 120 mm right, 150 mm up, 45 deg left
       truth.x_um += 120000;
       truth.y_um += 150000;
       truth.theta += 0x20000000u;
     }
     uint16_t raw[8];
-    for (int j = 0; j < 8; j++) {
-      const loc::IrSensorPose& s = sensors[static_cast<size_t>(j)];
-      const int64_t c = angle32_cos(truth.theta), sn = angle32_sin(truth.theta);
-      const int32_t sx = truth.x_um + static_cast<int32_t>((c * s.x_um - sn * s.y_um) >> 30);
-      const int32_t sy = truth.y_um + static_cast<int32_t>((sn * s.x_um + c * s.y_um) >> 30);
-      const int32_t d = bm.CastExact(sx, sy, truth.theta + s.heading, 60000);
-      raw[j] = d == loc::BeamMap::kNoHit ? 20 : static_cast<uint16_t>(curve.RawAt(d));
-    }
+    loc::testing::ExactScan(bm, sensors, curve, truth, 20, raw);
     t_ms += 50;
     if (l.Update(t_ms, odom, raw, 8)) {
       updates++;
@@ -139,6 +139,11 @@ void test_scenario_runs_and_hashes(void) {
          ", %" PRId32 ") um, confident %d\n",
          updates, e.particles, e.mean.x_um, e.mean.y_um, truth.x_um, truth.y_um,
          e.confident ? 1 : 0);
+  KCHECK(l.odom_calibration().equations() > 0);  // and the odometry calibration
+  printf("  odometry calibration: %u equations, turn scale %" PRId32 " / 65536, alpha1 %" PRId32
+         " / 65536\n",
+         l.odom_calibration().equations(), l.odom_calibration().rot_q16(),
+         l.motion_model().params().alpha1);
   g_hash = l.filter().Hash();
   printf("  particle-set hash %016" PRIx64 "\n", g_hash);
 }
