@@ -386,6 +386,7 @@ bool ParticleFilter::CloudTight() const {
 void ParticleFilter::StartLostPrior() {
   lost_prior_ = p_.lost_prior_cap_log2 > 0 && p_.lost_prior_sd_um > 0 && ps_.size() > 0;
   if (!lost_prior_) return;
+  prior_left_ = p_.lost_prior_updates;
   // Equal weights: called right after resampling.
   const std::vector<uint32_t> w(ps_.size(), 4096), all;
   prior_.resize(1);

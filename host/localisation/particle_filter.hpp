@@ -125,6 +125,10 @@ struct FilterParams {
   // place if no drawn pose there fits the scan as well as one far away.
   q16_16_t lost_local_share = 32768;
   int64_t lost_local_sd_theta_urad = 523599;  // 30 deg
+  // The prior holds for this many updates of the search (0: all of it);
+  // a search still going by then is treated as a kidnap: poses anywhere,
+  // at no handicap.
+  uint32_t lost_prior_updates = 25;
   // After an injection the count stays at n_max for this many updates: the
   // injected poses form several small clusters, and KLD would cut the set
   // back to n_min as soon as one of them looks best, before the next walls
@@ -235,6 +239,7 @@ class ParticleFilter {
     ResampleStats st;
     st.before = static_cast<uint32_t>(ps_.size());
     if (hold_ > 0) hold_--;
+    if (lost_prior_ && p_.lost_prior_updates > 0 && --prior_left_ == 0) lost_prior_ = false;
     if (!scan_informative_) {
       // Nothing to guide an injection: resample only (keeping the search
       // budget while a search is on), no injection, no lost decision.
@@ -398,6 +403,7 @@ class ParticleFilter {
   bool averages_valid_ = false;
   bool global_phase_ = false;  // uniform start, not yet gathered
   bool lost_prior_ = false;    // searching after a loss, prior_ valid
+  uint32_t prior_left_ = 0;    // updates the prior still holds (lost_prior_updates)
   ParticleSet prior_;          // one pose: the lost cloud's mean
   bool scan_informative_ = true;  // SetScanInformative()
   uint32_t hold_ = 0;          // updates left at n_max after an injection

@@ -11,7 +11,8 @@
 // odometry calibration fits something), readings from the exact grid ray
 // cast of each Khepera sensor through the rnr-sdk response curve,
 // KLD-sampling and augmented MCL switched on, and a kidnap half way so
-// injection and the search after a loss run too.
+// injection runs too (augmented MCL recovers from it without counting as
+// lost; test_resampler covers the search after a loss).
 //
 //   test_amcl_hash <expected-hash-file>     check (exit 1 on mismatch)
 //   test_amcl_hash --print                  print the hash only

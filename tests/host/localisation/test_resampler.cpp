@@ -285,6 +285,87 @@ void test_lost_filter_searches_again(void** state) {
   assert_false(f.averages_valid());
 }
 
+// A sampler that also draws near a pose: there it marks y = -555 mm (the
+// centre's x kept), anywhere else (-777, -777) mm.
+struct NearMarkerSampler {
+  loc::Pose Sample(loc::Rng* rng) const {
+    (void)rng;
+    return {-777000, -777000, 0};
+  }
+  loc::Pose SampleNear(const loc::Pose& c, int32_t sd_xy_um, int64_t sd_theta_urad,
+                       loc::Rng* rng) const {
+    (void)sd_xy_um;
+    (void)sd_theta_urad;
+    (void)rng;
+    return {c.x_um, -555000, c.theta};
+  }
+};
+
+// FilterParams::lost_prior_sd_um: the search after a loss draws half its
+// poses near the lost cloud's mean ((250, 0) mm, the middle of the line of
+// particles), and each starts at -min(3 bits, d^2 / 2 sd^2) for its distance
+// d from it; after lost_prior_updates the search draws anywhere at no
+// handicap.
+void test_lost_search_prefers_the_near_place(void** state) {
+  (void)state;
+  loc::FilterParams p = Fixed(1);
+  p.alpha_slow = 66;
+  p.alpha_fast = 6554;
+  p.lost_prior_sd_um = 600000;  // so that the near marker (555 mm) is inside the cap
+  loc::ParticleFilter f(p);
+  f.SetParticles(Line(500));
+  std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(12 << 16));
+  for (int k = 0; k < 200; k++) {
+    f.AddLogLikelihood(good.data(), 0);
+    f.Resample(NearMarkerSampler());
+  }
+  loc::ResampleStats st;
+  int k = 0;
+  while (!f.global_phase() && k < 50) {
+    f.AddLogLikelihood(bad.data(), 0);
+    st = f.Resample(NearMarkerSampler());
+    k++;
+  }
+  assert_true(f.global_phase());
+  int near = 0, far = 0;
+  q16_16_t near_w = 0, far_w = 0;
+  const loc::ParticleSet& ps = f.particles();
+  for (size_t i = 0; i < ps.size(); i++) {
+    if (ps.y_um[i] == -555000) {
+      near++;
+      near_w = ps.log_w[i];
+    } else if (ps.x_um[i] == -777000) {
+      far++;
+      far_w = ps.log_w[i];
+    }
+  }
+  // Near: d = 555 mm at sd 600 mm, 0.428 nats = 0.617 bits. Far: 1.29 m,
+  // 3.3 bits, so the 3-bit cap.
+  print_message("lost: %d near (log-w %.3f bits), %d far (%.3f bits) of %zu\n", near,
+                near_w / 65536.0, far, far_w / 65536.0, ps.size());
+  assert_true(near > 80 && near < 170);
+  assert_true(far > 80 && far < 170);
+  assert_true(std::fabs(near_w / 65536.0 + 0.617) < 0.01);
+  assert_int_equal(far_w, -(3 << 16));
+  // The search goes on (bad readings): once the prior has lapsed, new poses
+  // come from anywhere at weight 0.
+  for (uint32_t u = 0; u < p.lost_prior_updates; u++) {
+    f.AddLogLikelihood(bad.data(), 0);
+    f.Resample(NearMarkerSampler(), true);
+  }
+  f.AddLogLikelihood(bad.data(), 0);
+  st = f.Resample(NearMarkerSampler(), true);
+  int fresh_near = 0, fresh_far_at_zero = 0;
+  for (size_t i = 0; i < ps.size(); i++) {
+    fresh_near += ps.y_um[i] == -555000 && ps.log_w[i] != 0;
+    fresh_far_at_zero += ps.x_um[i] == -777000 && ps.log_w[i] == 0;
+  }
+  print_message("after the prior: %u injected, %d far at weight 0\n", st.injected, fresh_far_at_zero);
+  assert_true(st.injected > 0);
+  assert_int_equal(fresh_near, 0);
+  assert_true(fresh_far_at_zero > 0);
+}
+
 // A scan the caller marks as not telling places apart (no sensor sees
 // anything): the same bad readings that make the filter inject and then
 // search (test_lost_filter_searches_again) change neither the averages nor
@@ -380,6 +461,7 @@ int main(void) {
       cmocka_unit_test(test_augmented_mcl_injects_when_lost),
       cmocka_unit_test(test_injection_dead_band),
       cmocka_unit_test(test_lost_filter_searches_again),
+      cmocka_unit_test(test_lost_search_prefers_the_near_place),
       cmocka_unit_test(test_uninformative_scan_injects_nothing),
       cmocka_unit_test(test_estimate_mean_and_covariance),
       cmocka_unit_test(test_same_seed_same_particles),
