@@ -116,9 +116,14 @@ struct FilterParams {
   // (box world: the diagonally opposite corner, heading 180 deg off). The
   // cap keeps far places in the running, so a real kidnap is still found
   // once the readings disagree with the near ones (Mixture MCL weights
-  // such samples by the prior belief for the same reason). cap 0 = none.
+  // such samples by the prior belief for the same reason). cap 0 = none,
+  // the default: measured (host/localisation/README.md, "Open arenas"), the
+  // prior gives more and better drop-offs in arenas with alike corners but
+  // slower recovery from a real kidnap (khep-loc-eval, 30 seeds: 25 of 30
+  // within 60 s against 29 of 30), and the kidnap target comes first until
+  // the prior can tell a kidnap from a slide. 3 << 16 turns it on.
   int32_t lost_prior_sd_um = 150000;
-  q16_16_t lost_prior_cap_log2 = 3 << 16;
+  q16_16_t lost_prior_cap_log2 = 0;
   // ...and that share of them (Q16.16; 0.5) is drawn around the prior
   // (sampler.SampleNear: lost_prior_sd_um per axis, lost_local_sd_theta_urad),
   // the rest over the whole map: a weight alone cannot favour the near

@@ -49,7 +49,10 @@ void Usage(FILE* f) {
                "                   start_particles, floor (0/1), floor_window (counts), gain (0/1),\n"
                "                   gain_shift, gain_range_um,\n"
                "                   gain_min_signal, player_poses (0/1), dir_bits,\n"
-               "                   cone_rays, alpha1_pm .. alpha4_pm, kld_bin_um, injected_mbit, lost_mbit\n");
+               "                   cone_rays, alpha1_pm .. alpha4_pm, kld_bin_um, injected_mbit, lost_mbit,\n"
+               "                   lost_prior_mbit (0 = no prior, the default), lost_prior_updates,\n"
+               "                   lost_local_pm,\n"
+               "                   calibration (0/1), calibrated_alpha1_pm\n");
 }
 
 const char* Name(tr::Kind k) {
@@ -92,6 +95,11 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
   else if (k == "alpha3_pm") c->motion.alpha3 = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "alpha4_pm") c->motion.alpha4 = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "kld_bin_um") c->filter.kld_bin_xy_um = i;
+  else if (k == "lost_prior_mbit") c->filter.lost_prior_cap_log2 = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "lost_prior_updates") c->filter.lost_prior_updates = static_cast<uint32_t>(v);
+  else if (k == "lost_local_pm") c->filter.lost_local_share = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "calibration") c->odom_calibration.enabled = v != 0;
+  else if (k == "calibrated_alpha1_pm") c->calibrated_alpha1 = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "injected_mbit") c->filter.injected_log_w = static_cast<q16_16_t>(-v * 65536 / 1000);
   else if (k == "player_poses") c->ir.sensors = v ? khep::localisation::PlayerIrSensorPoses()
                                                   : khep::localisation::KheperaIrSensorPoses();

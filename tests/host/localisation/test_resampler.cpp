@@ -311,6 +311,7 @@ void test_lost_search_prefers_the_near_place(void** state) {
   loc::FilterParams p = Fixed(1);
   p.alpha_slow = 66;
   p.alpha_fast = 6554;
+  p.lost_prior_cap_log2 = 3 << 16;  // on (off by default)
   p.lost_prior_sd_um = 600000;  // so that the near marker (555 mm) is inside the cap
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
