@@ -375,22 +375,23 @@ bool Tight(const Moments& m, const FilterParams& p) {
          m.sd_theta_urad <= p.confident_sd_theta_urad;
 }
 
+// Moments of the whole set with equal weights: for the callers that run
+// right after a resampling (CloudTight, StartLostPrior).
+Moments EqualWeightMoments(const ParticleSet& ps) {
+  const std::vector<uint32_t> w(ps.size(), 4096), all;
+  return WeightedMoments(ps, w, all);
+}
+
 }  // namespace
 
-bool ParticleFilter::CloudTight() const {
-  // Equal weights: called right after resampling.
-  const std::vector<uint32_t> w(ps_.size(), 4096), all;
-  return Tight(WeightedMoments(ps_, w, all), p_);
-}
+bool ParticleFilter::CloudTight() const { return Tight(EqualWeightMoments(ps_), p_); }
 
 void ParticleFilter::StartLostPrior() {
   lost_prior_ = p_.lost_prior_cap_log2 > 0 && p_.lost_prior_sd_um > 0 && ps_.size() > 0;
   if (!lost_prior_) return;
   prior_left_ = p_.lost_prior_updates;
-  // Equal weights: called right after resampling.
-  const std::vector<uint32_t> w(ps_.size(), 4096), all;
   prior_.resize(1);
-  prior_.set_pose(0, WeightedMoments(ps_, w, all).mean);
+  prior_.set_pose(0, EqualWeightMoments(ps_).mean);
   prior_.log_w[0] = 0;
 }
 

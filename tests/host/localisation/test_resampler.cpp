@@ -180,6 +180,30 @@ struct MarkerSampler {
   }
 };
 
+// A long run of good agreement: 200 updates of `good` readings, each
+// followed by a resampling with `sampler`.
+template <class Sampler>
+void Track(loc::ParticleFilter* f, const std::vector<q16_16_t>& good, const Sampler& sampler) {
+  for (int k = 0; k < 200; k++) {
+    f->AddLogLikelihood(good.data(), 0);
+    f->Resample(sampler);
+  }
+}
+
+// `bad` readings until the filter counts as lost and searches (at most 50
+// updates); returns how many it took, the last resampling in *last.
+template <class Sampler>
+int UntilLost(loc::ParticleFilter* f, const std::vector<q16_16_t>& bad, const Sampler& sampler,
+              loc::ResampleStats* last) {
+  int k = 0;
+  while (!f->global_phase() && k < 50) {
+    f->AddLogLikelihood(bad.data(), 0);
+    *last = f->Resample(sampler);
+    k++;
+  }
+  return k;
+}
+
 void test_augmented_mcl_injects_when_lost(void** state) {
   (void)state;
   loc::FilterParams p = Fixed(1);
@@ -230,10 +254,7 @@ void test_injection_dead_band(void** state) {
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
   std::vector<q16_16_t> good(500, -(1 << 16)), mild(500, -(2 << 16)), bad(500, -(9 << 16));
-  for (int k = 0; k < 200; k++) {
-    f.AddLogLikelihood(good.data(), 0);
-    f.Resample(MarkerSampler());
-  }
+  Track(&f, good, MarkerSampler());
   // A long stretch one bit worse: w_fast settles 1 bit below w_slow, inside
   // the band, so nothing is injected.
   for (int k = 0; k < 100; k++) {
@@ -263,21 +284,13 @@ void test_lost_filter_searches_again(void** state) {
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
   std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(12 << 16));
-  for (int k = 0; k < 200; k++) {
-    f.AddLogLikelihood(good.data(), 0);
-    f.Resample(MarkerSampler());
-  }
+  Track(&f, good, MarkerSampler());
   assert_false(f.global_phase());
   // Readings nothing explains: first the capped trickle of augmented MCL,
   // then, once w_fast is 2 bits below w_slow, half the cloud is replaced
   // and the filter searches as after a global start.
-  int k = 0;
   loc::ResampleStats st;
-  while (!f.global_phase() && k < 50) {
-    f.AddLogLikelihood(bad.data(), 0);
-    st = f.Resample(MarkerSampler());
-    k++;
-  }
+  const int k = UntilLost(&f, bad, MarkerSampler(), &st);
   print_message("lost after %d bad updates, %u of %u replaced\n", k, st.injected, st.after);
   assert_true(f.global_phase());
   assert_true(k > 2 && k < 50);
@@ -316,17 +329,9 @@ void test_lost_search_prefers_the_near_place(void** state) {
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
   std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(12 << 16));
-  for (int k = 0; k < 200; k++) {
-    f.AddLogLikelihood(good.data(), 0);
-    f.Resample(NearMarkerSampler());
-  }
+  Track(&f, good, NearMarkerSampler());
   loc::ResampleStats st;
-  int k = 0;
-  while (!f.global_phase() && k < 50) {
-    f.AddLogLikelihood(bad.data(), 0);
-    st = f.Resample(NearMarkerSampler());
-    k++;
-  }
+  UntilLost(&f, bad, NearMarkerSampler(), &st);
   assert_true(f.global_phase());
   int near = 0, far = 0;
   q16_16_t near_w = 0, far_w = 0;
@@ -379,10 +384,7 @@ void test_uninformative_scan_injects_nothing(void** state) {
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
   std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(12 << 16));
-  for (int k = 0; k < 200; k++) {
-    f.AddLogLikelihood(good.data(), 0);
-    f.Resample(MarkerSampler());
-  }
+  Track(&f, good, MarkerSampler());
   assert_true(f.scan_informative());
   const q16_16_t slow = f.w_slow_log2(), fast = f.w_fast_log2();
   f.SetScanInformative(false);
