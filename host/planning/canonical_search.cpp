@@ -159,7 +159,6 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   spill_.Clear();
 
   const uint8_t* neighbours = grid.neighbour_masks();
-  const uint8_t* closed_bytes = reinterpret_cast<const uint8_t*>(closed_.data());
   const int gx = goal.x + 1, gy = goal.y + 1;
   const uint32_t goal_index = static_cast<uint32_t>(grid.Index(goal.x, goal.y));
   const uint32_t start_index = static_cast<uint32_t>(grid.Index(start.x, start.y));
@@ -171,15 +170,15 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   col_.resize(static_cast<size_t>(w));
   row_.resize(static_cast<size_t>(h));
   for (int x = 0; x < w; ++x) {
-    col_[x] = Axis{std::abs(x - gx), static_cast<int>((x > gx) - (x < gx) + 1)};
+    col_[x] = std::abs(x - gx) * 256 + ((x > gx) - (x < gx) + 1);
   }
   for (int y = 0; y < h; ++y) {
-    row_[y] = Axis{std::abs(y - gy), 3 * static_cast<int>((y > gy) - (y < gy) + 1)};
+    row_[y] = std::abs(y - gy) * 256 - 3 * ((y > gy) - (y < gy) + 1);
   }
   const int span = std::max(w, h);
   region_e_.resize(2 * static_cast<size_t>(span) + 1);
-  for (int e = -span; e <= span; ++e) region_e_[e + span] = 9 * (std::clamp(e, -2, 2) + 2);
-  const int* region_e = region_e_.data() + span;
+  for (int e = -span; e <= span; ++e) region_e_[e + span] = static_cast<uint8_t>(9 * (std::clamp(e, -2, 2) + 2));
+  const uint8_t* region_e = region_e_.data() + span;
   // y = index / stride by multiply and shift (exact for AStar's grid sizes).
   const uint64_t inv_stride = (uint64_t{1} << 42) / static_cast<uint64_t>(stride) + 1;
 
@@ -192,6 +191,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   uint32_t hv[6], tp[6];
   uint64_t tex[6];
   bool spilling = false, fast = true;
+  unsigned fresh = 0;  // bit q: hv[q] went from empty to non-empty
   for (int q = 0; q < 6; ++q) {
     tex[q] = kStepI[q] * kU + kStepJ[q] * kV;
     tp[q] = kStepI[q] * kSide + kStepJ[q];
@@ -205,14 +205,14 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   size_t used = 0, room = nodes_.size();
   nodes[used] = Node{start_index | 4u << 28, kNone};
   hv[0] = static_cast<uint32_t>(used++);
-  size_t pushed = 1, expanded = 0;
+  size_t spilled = 0, expanded = 0;  // pushes: used + spilled
   bool found = false;
   // The loop's state is all in locals: the arrival store is a byte store,
   // which may alias any memory reachable through a pointer.
   uint64_t* const closed = closed_.data();
   uint8_t* const arrival_of = arrival_.data();
-  const Axis* const col = col_.data();
-  const Axis* const row = row_.data();
+  const int32_t* const col = col_.data();
+  const int32_t* const row = row_.data();
   const uint16_t* const successors = &tables.successors[0][0];
   for (;;) {
     uint32_t entry;
@@ -220,11 +220,22 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
       const Node node = nodes[hv[0]];
       hv[0] = node.next;
       entry = node.entry;
+      if (node.next != kNone) {  // the list's next: its closed word and mask
+        const uint32_t ahead = nodes[node.next].entry & kIndexMask;
+        __builtin_prefetch(closed + (ahead >> 6));
+        __builtin_prefetch(neighbours + ahead);
+      }
     } else {
       if (!spilling) {
         for (int q = 1; q < 6; ++q) {
           if (tex[q] < kSpill) head_[tp[q]] = hv[q];
+          if (fresh >> q & 1) {  // first entries at this point: schedule it
+            touched_.push_back(tp[q]);
+            heap_.push_back({tex[q], tp[q]});
+            std::push_heap(heap_.begin(), heap_.end(), std::greater<>());
+          }
         }
+        fresh = 0;
       }
       bool have_entry = false;
       if (!heap_.empty()) {
@@ -243,7 +254,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
         have_entry = true;
         hv[0] = kNone;
       } else {
-        r->pushed = pushed;
+        r->pushed = used + spilled;
         r->expanded = expanded;
         return 0;
       }
@@ -276,12 +287,10 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
       }
       const int y = static_cast<int>((index * inv_stride) >> 42);
       const int x = static_cast<int>(index) - y * stride;
-      const uint8_t* step =
-          tables.step[col[x].side + row[y].side + region_e[col[x].dist - row[y].dist]];
-      const uint32_t below = index - static_cast<uint32_t>(stride) - 1;
-      const unsigned closed9 = Bits3(closed_bytes, below) | Bits3(closed_bytes, index - 1) << 3 |
-                               Bits3(closed_bytes, index + static_cast<uint32_t>(stride) - 1) << 6;
-      unsigned next = successors[arrival * 256 + neighbours[index]] & ~closed9;
+      // col - row: (|x - gx| - |y - gy|) * 256 + the two sign terms (0..8).
+      const int32_t d = col[x] - row[y];
+      const uint8_t* step = tables.step[(d & 255) + region_e[d >> 8]];
+      unsigned next = successors[arrival * 256 + neighbours[index]];
       if (used + 8 > room) {
         nodes_.resize(2 * room);
         nodes = nodes_.data();
@@ -295,22 +304,21 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
         __builtin_prefetch(neighbours + child);
         const int q = step[k];
         const uint32_t e = child | static_cast<uint32_t>(k) << 28;
+        if (closed[child >> 6] >> (child & 63) & 1) continue;
         if (q == 0 && kept == kNone) {
           kept = e;
           continue;
         }
-        ++pushed;
         if (fast || (!spilling && tex[q] < kSpill)) {
           const uint32_t old = hv[q];
-          if (q != 0 && old == kNone) {  // first entry at a later point: schedule it
-            touched_.push_back(tp[q]);
-            heap_.push_back({tex[q], tp[q]});
-            std::push_heap(heap_.begin(), heap_.end(), std::greater<>());
-          }
+          // The first entry at a later point: scheduled when the current
+          // point is done (nothing pops before).
+          fresh |= static_cast<unsigned>(old == kNone) << q;
           nodes[used] = Node{e, old};
           hv[q] = static_cast<uint32_t>(used++);
         } else {
           spill_.Push(Spilled{tex[q], e, cur_i + kStepI[q], cur_j + kStepJ[q]});
+          ++spilled;
         }
       }
       if (kept == kNone) break;
@@ -318,7 +326,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
     }
     if (found) break;
   }
-  r->pushed = pushed;
+  r->pushed = used + spilled;
   r->expanded = expanded;
 
   // g(goal) = f(goal) = h(start) + the lattice excess; the path walks the

@@ -33,11 +33,11 @@ class CanonicalSearch {
     uint32_t i, j;
   };
   struct Axis {
-    int dist;  // |x - gx| (or y)
-    int side;  // the sign term of the region index
+    int16_t dist;  // |x - gx| (or y)
+    int16_t side;  // the sign term of the region index
   };
-  std::vector<Axis> col_, row_;    // per padded column / row, per query
-  std::vector<int> region_e_;      // clamped |dx| - |dy| term, offset by span
+  std::vector<int32_t> col_, row_;    // per padded column / row, per query
+  std::vector<uint8_t> region_e_;      // clamped |dx| - |dy| term, offset by span
   std::vector<uint64_t> closed_;   // one bit per padded cell (flat)
   std::vector<uint8_t> arrival_;   // per padded cell, set when closed
   std::vector<uint32_t> head_;     // lattice point -> newest node, or none
