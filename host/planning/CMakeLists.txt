@@ -6,6 +6,7 @@ add_library(khep_planning STATIC
   astar.cpp
   jump_search.cpp
   canonical_search.cpp
+  canonical_moves.cpp
   smooth.cpp
   tour.cpp)
 add_library(khep::planning ALIAS khep_planning)

@@ -32,6 +32,7 @@
 #include <functional>
 
 #include "astar.hpp"
+#include "internal/canonical_moves.hpp"
 
 namespace khep::planning::internal {
 
@@ -42,13 +43,6 @@ constexpr uint32_t kIndexMask = 0x0fffffffu;
 constexpr uint64_t kU = LatticeOpenList::kU, kV = LatticeOpenList::kV;
 constexpr uint32_t kSide = LatticeOpenList::kSide;
 constexpr uint64_t kSpill = LatticeOpenList::kSpill;
-
-// Neighbour code of the move (dx, dy): (dy + 1) * 3 + dx + 1; 4 = none (the
-// start, expanded in every direction). Bit k of a 3 x 3 mask is the cell at
-// that code.
-constexpr int CodeDx(int k) { return k % 3 - 1; }
-constexpr int CodeDy(int k) { return k / 3 - 1; }
-constexpr unsigned CodeBit(int dx, int dy) { return 1u << ((dy + 1) * 3 + dx + 1); }
 
 // The six reduced-cost steps (i, j) of lattice_queue.hpp.
 constexpr int kStepI[6] = {0, 1, 0, 1, 2, 2};
@@ -66,44 +60,10 @@ inline int RegionOf(int rx, int ry) {
 constexpr int kRegions = 45;
 
 struct Tables {
-  // successors[arrival code][neighbour mask (CostGrid::neighbour_masks())]
-  // -> successor mask, in move codes.
-  uint16_t successors[9][256];
   // step[region][move code] -> index into kStepI / kStepJ.
   uint8_t step[kRegions][9];
 
   Tables() {
-    for (int m8 = 0; m8 < 256; ++m8) {
-      const int m = (m8 & 0x0f) | 0x10 | (m8 & 0xf0) << 1;  // codes, centre set
-      auto p = [m](int dx, int dy) { return (m >> ((dy + 1) * 3 + dx + 1)) & 1; };
-      unsigned allowed = 0;  // moves into passable cells, no corner cut
-      for (int k = 0; k < 9; ++k) {
-        const int dx = CodeDx(k), dy = CodeDy(k);
-        if (k == 4 || !p(dx, dy)) continue;
-        if (dx != 0 && dy != 0 && !(p(dx, 0) && p(0, dy))) continue;
-        allowed |= 1u << k;
-      }
-      for (int a = 0; a < 9; ++a) {
-        const int dx = CodeDx(a), dy = CodeDy(a);
-        unsigned want = 0;
-        if (a == 4) {
-          want = 0x1ef;  // the start: everything
-        } else if (dx != 0 && dy != 0) {  // diagonal: its two straights and itself
-          want = CodeBit(dx, 0) | CodeBit(0, dy) | CodeBit(dx, dy);
-        } else if (dx != 0) {  // straight on, plus forced sides
-          want = CodeBit(dx, 0);
-          for (int s = -1; s <= 1; s += 2) {
-            if (!p(-dx, s) && p(0, s)) want |= CodeBit(0, s) | CodeBit(dx, s);
-          }
-        } else {
-          want = CodeBit(0, dy);
-          for (int s = -1; s <= 1; s += 2) {
-            if (!p(s, -dy) && p(s, 0)) want |= CodeBit(s, 0) | CodeBit(s, dy);
-          }
-        }
-        successors[a][m8] = static_cast<uint16_t>(want & allowed);
-      }
-    }
     // Reduced costs from the octile formula on cells around a goal at the
     // origin; every region occurs within 6 cells of it.
     const auto h = [](int64_t ax, int64_t ay) {
@@ -158,7 +118,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   heap_.clear();
   spill_.Clear();
 
-  const uint8_t* neighbours = grid.neighbour_masks();
+  const uint16_t* neighbours = grid.neighbour_masks();
   const int gx = goal.x + 1, gy = goal.y + 1;
   const uint32_t goal_index = static_cast<uint32_t>(grid.Index(goal.x, goal.y));
   const uint32_t start_index = static_cast<uint32_t>(grid.Index(start.x, start.y));
@@ -191,7 +151,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   uint32_t hv[6], tp[6];
   uint64_t tex[6];
   bool spilling = false, fast = true;
-  unsigned fresh = 0;  // bit q: hv[q] went from empty to non-empty
+  uint32_t was_empty = 0x3e;  // bit q: hv[q] was empty when the point was taken
   for (int q = 0; q < 6; ++q) {
     tex[q] = kStepI[q] * kU + kStepJ[q] * kV;
     tp[q] = kStepI[q] * kSide + kStepJ[q];
@@ -213,7 +173,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   uint8_t* const arrival_of = arrival_.data();
   const int32_t* const col = col_.data();
   const int32_t* const row = row_.data();
-  const uint16_t* const successors = &tables.successors[0][0];
+  const uint16_t* const successors = &GetCanonicalMoves().successors[0][0];
   for (;;) {
     uint32_t entry;
     if (hv[0] != kNone) {
@@ -229,13 +189,12 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
       if (!spilling) {
         for (int q = 1; q < 6; ++q) {
           if (tex[q] < kSpill) head_[tp[q]] = hv[q];
-          if (fresh >> q & 1) {  // first entries at this point: schedule it
+          if ((was_empty >> q & 1) && hv[q] != kNone) {  // first entries: schedule it
             touched_.push_back(tp[q]);
             heap_.push_back({tex[q], tp[q]});
             std::push_heap(heap_.begin(), heap_.end(), std::greater<>());
           }
         }
-        fresh = 0;
       }
       bool have_entry = false;
       if (!heap_.empty()) {
@@ -258,11 +217,13 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
         r->expanded = expanded;
         return 0;
       }
+      was_empty = 0;
       for (int q = 1; q < 6; ++q) {
         const uint32_t i = cur_i + kStepI[q], j = cur_j + kStepJ[q];
         tex[q] = i * kU + j * kV;
         tp[q] = i * kSide + j;
         hv[q] = !spilling && tex[q] < kSpill ? head_[tp[q]] : kNone;
+        was_empty |= static_cast<uint32_t>(hv[q] == kNone) << q;
       }
       tex[0] = cur_i * kU + cur_j * kV;
       fast = !spilling && tex[5] < kSpill;  // step 5 is the largest
@@ -290,7 +251,12 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
       // col - row: (|x - gx| - |y - gy|) * 256 + the two sign terms (0..8).
       const int32_t d = col[x] - row[y];
       const uint8_t* step = tables.step[(d & 255) + region_e[d >> 8]];
-      unsigned next = successors[arrival * 256 + neighbours[index]];
+      // The canonical moves, less those into dead ends (CostGrid's high
+      // byte: cells that would expand nothing), except next to the goal.
+      const unsigned here = neighbours[index];
+      unsigned next = successors[arrival * 256 + (here & 0xffu)];
+      const uint32_t to_goal = index > goal_index ? index - goal_index : goal_index - index;
+      if (to_goal > static_cast<uint32_t>(stride) + 1) next &= ~MovesOf(here >> 8);
       if (used + 8 > room) {
         nodes_.resize(2 * room);
         nodes = nodes_.data();
@@ -311,9 +277,6 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
         }
         if (fast || (!spilling && tex[q] < kSpill)) {
           const uint32_t old = hv[q];
-          // The first entry at a later point: scheduled when the current
-          // point is done (nothing pops before).
-          fresh |= static_cast<unsigned>(old == kNone) << q;
           nodes[used] = Node{e, old};
           hv[q] = static_cast<uint32_t>(used++);
         } else {

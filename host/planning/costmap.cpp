@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "internal/canonical_moves.hpp"
+
 namespace khep::planning {
 
 CostGrid::CostGrid(int width, int height, double resolution_m, uint8_t fill,
@@ -66,7 +68,25 @@ int CostGrid::StopCount(int px, int py) const {
   return n;
 }
 
-// neighbour_masks() of the in-grid cells around padded cell (px, py).
+// Dead-end bits of in-grid padded cell i from the low bytes around it
+// (costmap.hpp): neighbour b is passable, and canonical A* entering it by
+// that move would expand nothing.
+unsigned CostGrid::DeadEnds(size_t i) const {
+  const uint16_t* const succ = &internal::GetCanonicalMoves().successors[0][0];
+  const unsigned mask = neighbours_[i] & 0xffu;
+  unsigned dead = 0;
+  for (int k = 0, b = 0; k < 9; ++k) {
+    if (k == 4) continue;
+    const size_t j = i + static_cast<size_t>(internal::CodeDy(k) * stride() + internal::CodeDx(k));
+    if ((mask >> b & 1) && succ[k * 256 + (neighbours_[j] & 0xffu)] == 0) dead |= 1u << b;
+    ++b;
+  }
+  return dead;
+}
+
+// neighbour_masks() of the in-grid cells around padded cell (px, py): the
+// passability bits within one cell, the dead-end bits (which read the
+// neighbours' passability bits) within two.
 void CostGrid::UpdateNeighbourMasks(int px, int py) {
   for (int cy = py - 1; cy <= py + 1; ++cy) {
     for (int cx = px - 1; cx <= px + 1; ++cx) {
@@ -76,7 +96,15 @@ void CostGrid::UpdateNeighbourMasks(int px, int py) {
         if (k == 4) continue;
         m |= static_cast<unsigned>(P(cx + k % 3 - 1, cy + k / 3 - 1)) << b++;
       }
-      neighbours_[static_cast<size_t>(cy) * stride() + cx] = static_cast<uint8_t>(m);
+      uint16_t& v = neighbours_[static_cast<size_t>(cy) * stride() + cx];
+      v = static_cast<uint16_t>((v & 0xff00u) | m);
+    }
+  }
+  for (int cy = py - 2; cy <= py + 2; ++cy) {
+    for (int cx = px - 2; cx <= px + 2; ++cx) {
+      if (cx < 1 || cy < 1 || cx > width_ || cy > height_) continue;
+      const size_t i = static_cast<size_t>(cy) * stride() + cx;
+      neighbours_[i] = static_cast<uint16_t>((neighbours_[i] & 0xffu) | DeadEnds(i) << 8);
     }
   }
 }
@@ -112,13 +140,19 @@ void CostGrid::RebuildBits() {
     const uint8_t* below = cells_.data() + static_cast<size_t>(py - 1) * pw;
     const uint8_t* here = below + pw;
     const uint8_t* above = here + pw;
-    uint8_t* out = neighbours_.data() + static_cast<size_t>(py) * pw;
+    uint16_t* out = neighbours_.data() + static_cast<size_t>(py) * pw;
     for (int px = 1; px <= width_; ++px) {
-      out[px] = static_cast<uint8_t>(
+      out[px] = static_cast<uint16_t>(
           (below[px - 1] < kInflated) | (below[px] < kInflated) << 1 |
           (below[px + 1] < kInflated) << 2 | (here[px - 1] < kInflated) << 3 |
           (here[px + 1] < kInflated) << 4 | (above[px - 1] < kInflated) << 5 |
           (above[px] < kInflated) << 6 | (above[px + 1] < kInflated) << 7);
+    }
+  }
+  for (int py = 1; py <= height_; ++py) {
+    for (int px = 1; px <= width_; ++px) {
+      const size_t i = static_cast<size_t>(py) * pw + px;
+      neighbours_[i] = static_cast<uint16_t>(neighbours_[i] | DeadEnds(i) << 8);
     }
   }
   // Word-parallel stop masks; tail bits are ones (beyond the ring anyway).

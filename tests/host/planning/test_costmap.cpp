@@ -293,8 +293,8 @@ void test_bitsets_incremental_equals_bulk(void** state) {
               if (k == 4) continue;
               want |= static_cast<unsigned>(bulk.at(px - 1 + k % 3 - 1, py - 1 + k / 3 - 1) < kInflated) << b++;
             }
-            assert_int_equal(bulk.neighbour_masks()[i], want);
-            assert_int_equal(inc.neighbour_masks()[i], want);
+            assert_int_equal(bulk.neighbour_masks()[i] & 0xff, want);
+            assert_int_equal(inc.neighbour_masks()[i] & 0xff, want);
           }
           if (!p) continue;
           ++passable;
