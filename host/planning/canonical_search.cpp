@@ -174,6 +174,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   const int32_t* const col = col_.data();
   const int32_t* const row = row_.data();
   const uint16_t* const successors = &GetCanonicalMoves().successors[0][0];
+  const uint32_t dead_end_reach = static_cast<uint32_t>(CostGrid::kDeadEndDepth) * (static_cast<uint32_t>(stride) + 1);
   for (;;) {
     uint32_t entry;
     if (hv[0] != kNone) {
@@ -252,11 +253,13 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
       const int32_t d = col[x] - row[y];
       const uint8_t* step = tables.step[(d & 255) + region_e[d >> 8]];
       // The canonical moves, less those into dead ends (CostGrid's high
-      // byte: cells that would expand nothing), except next to the goal.
+      // byte), unless the goal may be among what they would reach: an index
+      // difference above depth * (stride + 1) puts it more than depth cells
+      // away in x or y.
       const unsigned here = neighbours[index];
       unsigned next = successors[arrival * 256 + (here & 0xffu)];
       const uint32_t to_goal = index > goal_index ? index - goal_index : goal_index - index;
-      if (to_goal > static_cast<uint32_t>(stride) + 1) next &= ~MovesOf(here >> 8);
+      if (to_goal > dead_end_reach) next &= ~MovesOf(here >> 8);
       if (used + 8 > room) {
         nodes_.resize(2 * room);
         nodes = nodes_.data();

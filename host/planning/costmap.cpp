@@ -68,25 +68,9 @@ int CostGrid::StopCount(int px, int py) const {
   return n;
 }
 
-// Dead-end bits of in-grid padded cell i from the low bytes around it
-// (costmap.hpp): neighbour b is passable, and canonical A* entering it by
-// that move would expand nothing.
-unsigned CostGrid::DeadEnds(size_t i) const {
-  const uint16_t* const succ = &internal::GetCanonicalMoves().successors[0][0];
-  const unsigned mask = neighbours_[i] & 0xffu;
-  unsigned dead = 0;
-  for (int k = 0, b = 0; k < 9; ++k) {
-    if (k == 4) continue;
-    const size_t j = i + static_cast<size_t>(internal::CodeDy(k) * stride() + internal::CodeDx(k));
-    if ((mask >> b & 1) && succ[k * 256 + (neighbours_[j] & 0xffu)] == 0) dead |= 1u << b;
-    ++b;
-  }
-  return dead;
-}
-
 // neighbour_masks() of the in-grid cells around padded cell (px, py): the
-// passability bits within one cell, the dead-end bits (which read the
-// neighbours' passability bits) within two.
+// passability bits within one cell, the dead-end bits within
+// kDeadEndDepth + 1 (UpdateDeadEnds).
 void CostGrid::UpdateNeighbourMasks(int px, int py) {
   for (int cy = py - 1; cy <= py + 1; ++cy) {
     for (int cx = px - 1; cx <= px + 1; ++cx) {
@@ -100,11 +84,99 @@ void CostGrid::UpdateNeighbourMasks(int px, int py) {
       v = static_cast<uint16_t>((v & 0xff00u) | m);
     }
   }
-  for (int cy = py - 2; cy <= py + 2; ++cy) {
-    for (int cx = px - 2; cx <= px + 2; ++cx) {
-      if (cx < 1 || cy < 1 || cx > width_ || cy > height_) continue;
-      const size_t i = static_cast<size_t>(cy) * stride() + cx;
-      neighbours_[i] = static_cast<uint16_t>((neighbours_[i] & 0xffu) | DeadEnds(i) << 8);
+  // The dead-end bits within kDeadEndDepth + 1 may have changed; there they
+  // become the level-1 bits (exact, and a subset of the full ones), so set()
+  // stays cheap and the bits stay true. Assign() restores all levels.
+  UpdateDeadEnds(px, py, kDeadEndDepth + 1, 1);
+}
+
+// Every cell's dead-end bits at all levels (as UpdateDeadEnds, on the padded
+// layout: the ring's bytes are 0 and never read, being impassable).
+void CostGrid::RebuildDeadEnds() {
+  const size_t n = neighbours_.size();
+  const int pw = stride();
+  std::vector<uint8_t> prev(n, 0), cur(n, 0);
+  const uint16_t* const succ = &internal::GetCanonicalMoves().successors[0][0];
+  ptrdiff_t offset[8];
+  int code[8];
+  for (int k = 0, b = 0; k < 9; ++k) {
+    if (k == 4) continue;
+    offset[b] = internal::CodeDy(k) * pw + internal::CodeDx(k);
+    code[b++] = k;
+  }
+  for (int level = 1; level <= kDeadEndDepth; ++level) {
+    for (int py = 1; py <= height_; ++py) {
+      const size_t row = static_cast<size_t>(py) * pw;
+      for (size_t i = row + 1; i <= row + static_cast<size_t>(width_); ++i) {
+        unsigned mask = neighbours_[i] & 0xffu, dead = 0;
+        while (mask != 0) {
+          const int b = __builtin_ctz(mask);
+          mask &= mask - 1;
+          const size_t j = static_cast<size_t>(static_cast<ptrdiff_t>(i) + offset[b]);
+          const unsigned moves = succ[code[b] * 256 + (neighbours_[j] & 0xffu)];
+          if ((moves & ~internal::MovesOf(prev[j])) == 0) dead |= 1u << b;
+        }
+        cur[i] = static_cast<uint8_t>(dead);
+      }
+    }
+    prev.swap(cur);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    neighbours_[i] = static_cast<uint16_t>((neighbours_[i] & 0xffu) | prev[i] << 8);
+  }
+}
+
+// Dead-end bits (costmap.hpp) from the passability bytes, by levels: level 1
+// marks a passable neighbour whose canonical moves for that arrival are
+// none, level l one whose moves all go to cells marked at level l - 1 (from
+// that neighbour); levels up to `depth` are stored. A cell's level l reads
+// its neighbours' level l - 1, so the levels are computed on a window
+// depth - 1 cells wider than the cells to store (those within `radius` of
+// padded cell (px, py); radius < 0: every cell).
+void CostGrid::UpdateDeadEnds(int px, int py, int radius, int depth) {
+  const int grow = radius < 0 ? 0 : depth - 1;
+  const int x0 = radius < 0 ? 1 : std::max(1, px - radius - grow);
+  const int x1 = radius < 0 ? width_ : std::min(width_, px + radius + grow);
+  const int y0 = radius < 0 ? 1 : std::max(1, py - radius - grow);
+  const int y1 = radius < 0 ? height_ : std::min(height_, py + radius + grow);
+  if (x0 > x1 || y0 > y1) return;
+  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  // Levels in two window buffers (cells outside the window read as 0: they
+  // are either outside the grid, so never a passable neighbour, or at the
+  // window's rim, whose wrong values only reach cells not stored).
+  std::vector<uint8_t> prev(static_cast<size_t>(bw) * bh, 0), cur(prev.size(), 0);
+  const uint16_t* const succ = &internal::GetCanonicalMoves().successors[0][0];
+  auto at = [&](const std::vector<uint8_t>& buf, int x, int y) -> unsigned {
+    if (x < x0 || x > x1 || y < y0 || y > y1) return 0;
+    return buf[static_cast<size_t>(y - y0) * bw + (x - x0)];
+  };
+  for (int level = 1; level <= depth; ++level) {
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x) {
+        const unsigned mask = neighbours_[static_cast<size_t>(y) * stride() + x] & 0xffu;
+        unsigned dead = 0;
+        for (int k = 0, b = 0; k < 9; ++k) {
+          if (k == 4) continue;
+          if (mask >> b & 1) {
+            const int nx = x + internal::CodeDx(k), ny = y + internal::CodeDy(k);
+            const unsigned moves =
+                succ[k * 256 + (neighbours_[static_cast<size_t>(ny) * stride() + nx] & 0xffu)];
+            const unsigned ends = level == 1 ? 0 : internal::MovesOf(at(prev, nx, ny));
+            if ((moves & ~ends) == 0) dead |= 1u << b;
+          }
+          ++b;
+        }
+        cur[static_cast<size_t>(y - y0) * bw + (x - x0)] = static_cast<uint8_t>(dead);
+      }
+    }
+    prev.swap(cur);
+  }
+  const int sx0 = radius < 0 ? x0 : std::max(1, px - radius), sx1 = radius < 0 ? x1 : std::min(width_, px + radius);
+  const int sy0 = radius < 0 ? y0 : std::max(1, py - radius), sy1 = radius < 0 ? y1 : std::min(height_, py + radius);
+  for (int y = sy0; y <= sy1; ++y) {
+    for (int x = sx0; x <= sx1; ++x) {
+      uint16_t& v = neighbours_[static_cast<size_t>(y) * stride() + x];
+      v = static_cast<uint16_t>((v & 0xffu) | at(prev, x, y) << 8);
     }
   }
 }
@@ -149,12 +221,7 @@ void CostGrid::RebuildBits() {
           (above[px] < kInflated) << 6 | (above[px + 1] < kInflated) << 7);
     }
   }
-  for (int py = 1; py <= height_; ++py) {
-    for (int px = 1; px <= width_; ++px) {
-      const size_t i = static_cast<size_t>(py) * pw + px;
-      neighbours_[i] = static_cast<uint16_t>(neighbours_[i] | DeadEnds(i) << 8);
-    }
-  }
+  RebuildDeadEnds();
   // Word-parallel stop masks; tail bits are ones (beyond the ring anyway).
   for (int h = 0; h < 4; ++h) {
     const bool row = h == kEast || h == kWest;

@@ -126,12 +126,18 @@ class CostGrid {
   const uint64_t* flat_bits() const { return flat_bits_.data(); }
   // Per padded cell, low byte: which of its 8 neighbours are passable, bit b
   // for the neighbour (dx, dy) with code k = (dy + 1) * 3 + dx + 1,
-  // b = k - (k > 4). High byte, the same bits: that neighbour is passable but
-  // a dead end when entered by that move, i.e. canonical A* would expand
-  // nothing from it (internal/canonical_moves.hpp: no natural or forced
-  // neighbour it may move to). The search does not push such cells unless
-  // they are the goal: a fifth of astar-random's cells, with the search
-  // about 11 % faster. Meaningful for in-grid cells (the ring's are 0).
+  // b = k - (k > 4). High byte, the same bits: that neighbour is passable
+  // but a dead end when entered by that move. Canonical A* entering it would
+  // expand nothing (internal/canonical_moves.hpp: no natural or forced
+  // neighbour to move to), or only cells that are themselves dead ends that
+  // way, to kDeadEndDepth generations: everything it would ever push lies
+  // within kDeadEndDepth cells (Chebyshev) of this cell. Canonical A* does
+  // not push such neighbours unless the goal is that close (astar-random:
+  // 336196 -> 241148 cells expanded, same paths). Every level is computed on
+  // construction and by Assign(); set() recomputes the bits around the cell
+  // at the first level only (true, but fewer). Meaningful for in-grid cells
+  // (the ring's are 0).
+  static constexpr int kDeadEndDepth = 4;
   const uint16_t* neighbour_masks() const { return neighbours_.data(); }
   // Passable cells with a cost above 0. When 0, every move costs its length
   // alone and the planner may use jump point search.
@@ -168,7 +174,8 @@ class CostGrid {
   void RebuildBits();
 
   void UpdateNeighbourMasks(int px, int py);
-  unsigned DeadEnds(size_t i) const;  // the high byte of neighbours_[i]
+  void UpdateDeadEnds(int px, int py, int radius, int depth);
+  void RebuildDeadEnds();
   std::vector<uint64_t> flat_bits_;
   std::vector<uint16_t> neighbours_;
   std::vector<uint64_t> row_bits_;
