@@ -12,16 +12,26 @@
 // point search skips whole runs and wins by far (astar-maze: about 20x).
 //
 // Per expansion:
-//  - 3 x 3 passability and closed masks from flat bitsets (CostGrid's
-//    flat_bits(), the closed bits here): three unaligned 64-bit loads each.
-//  - successors = kCanon[arrival][passability] & ~closed: one table lookup
-//    for the pruning, corner cutting and blocked cells together.
-//  - the bucket of each successor from a class table: with the octile
+//  - the cell's closed bit (a flat bitset here), tested and set.
+//  - successors = canonical[arrival][passability] less the dead ends: one
+//    table lookup (internal/canonical_moves.hpp) for the pruning, corner
+//    cutting and blocked cells together, on the low byte of CostGrid's
+//    neighbour mask; its high byte removes the neighbours that would expand
+//    nothing, or only more dead ends (costmap.hpp, kDeadEndDepth), unless
+//    the goal is that close. astar-random: 241 k cells expanded instead of
+//    336 k, same paths.
+//  - per successor one closed-bit test (pushing closed cells only makes
+//    stale entries) and the bucket from a class table: with the octile
 //    heuristic a move's reduced cost is one of six lattice steps
 //    (lattice_queue.hpp), fixed by the move and where the cell lies
 //    relative to the goal (which side of the goal's row, column and
-//    diagonals). The six target buckets of the current lattice point are
-//    looked up once per point, so a push is an append to a linked list.
+//    diagonals; one table load per axis). The six target buckets of the
+//    current lattice point are looked up once per point, so a push is an
+//    append to a linked list, and a point reached for the first time is
+//    scheduled when the current one is done.
+//  - prefetches: each successor's neighbour mask, and for the entry after
+//    the one popped, its closed word and mask (both are needed before the
+//    next expansion can start; about 10 % of the time each on astar-random).
 // Nothing per cell but a closed bit and the arrival move (1 byte, written
 // when the cell is closed); the path is read back through the arrival moves.
 #include "internal/canonical_search.hpp"
@@ -94,14 +104,6 @@ struct Tables {
 const Tables& GetTables() {
   static const Tables tables;
   return tables;
-}
-
-// Bits p .. p + 2 of a bitset, by one unaligned load (the sets have a spare
-// word at the end).
-inline unsigned Bits3(const uint8_t* set, uint32_t p) {
-  uint64_t w;
-  std::memcpy(&w, set + (p >> 3), sizeof w);
-  return static_cast<unsigned>(w >> (p & 7)) & 7;
 }
 
 }  // namespace

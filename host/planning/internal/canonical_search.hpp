@@ -32,12 +32,11 @@ class CanonicalSearch {
     uint32_t entry;
     uint32_t i, j;
   };
-  struct Axis {
-    int16_t dist;  // |x - gx| (or y)
-    int16_t side;  // the sign term of the region index
-  };
-  std::vector<int32_t> col_, row_;    // per padded column / row, per query
-  std::vector<uint8_t> region_e_;      // clamped |dx| - |dy| term, offset by span
+  // Per padded column, |x - gx| * 256 + the x sign term of the region index
+  // (canonical_search.cpp); per row |y - gy| * 256 - the y sign term. Per
+  // query.
+  std::vector<int32_t> col_, row_;
+  std::vector<uint8_t> region_e_;  // clamped |dx| - |dy| term, offset by span
   std::vector<uint64_t> closed_;   // one bit per padded cell (flat)
   std::vector<uint8_t> arrival_;   // per padded cell, set when closed
   std::vector<uint32_t> head_;     // lattice point -> newest node, or none

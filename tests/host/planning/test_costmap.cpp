@@ -336,6 +336,97 @@ void test_bitsets_incremental_equals_bulk(void** state) {
   }
 }
 
+// costmap.hpp's dead-end bits, from their definition: the canonical moves
+// of a cell entered by (dx, dy) are its natural and forced neighbours
+// (diagonal arrival: the two straights and the diagonal; straight arrival:
+// straight on, plus the side and the side diagonal where the cell behind
+// the side is blocked and the side is free), restricted to free cells and to
+// diagonals with both side cells free. A cell is a dead end within d
+// generations when it has no such move, or every one leads to a cell that
+// is a dead end within d - 1.
+struct DeadEndSpec {
+  const CostGrid& g;
+  bool Free(int x, int y) const { return g.Contains({x, y}) && !g.Blocked({x, y}); }
+  bool Dead(int x, int y, int dx, int dy, int depth) const {
+    std::vector<std::pair<int, int>> want;
+    if (dx != 0 && dy != 0) {
+      want = {{dx, 0}, {0, dy}, {dx, dy}};
+    } else if (dx != 0) {
+      want = {{dx, 0}};
+      for (int s = -1; s <= 1; s += 2) {
+        if (!Free(x - dx, y + s) && Free(x, y + s)) want.insert(want.end(), {{0, s}, {dx, s}});
+      }
+    } else {
+      want = {{0, dy}};
+      for (int s = -1; s <= 1; s += 2) {
+        if (!Free(x + s, y - dy) && Free(x + s, y)) want.insert(want.end(), {{s, 0}, {s, dy}});
+      }
+    }
+    for (const auto& [mx, my] : want) {
+      if (!Free(x + mx, y + my)) continue;
+      if (mx != 0 && my != 0 && !(Free(x + mx, y) && Free(x, y + my))) continue;
+      if (depth <= 1 || !Dead(x + mx, y + my, mx, my, depth - 1)) return false;
+    }
+    return true;
+  }
+  // The high byte costmap.hpp describes, for cell (x, y), at a depth.
+  unsigned Bits(int x, int y, int depth) const {
+    unsigned bits = 0;
+    for (int k = 0, b = 0; k < 9; ++k) {
+      if (k == 4) continue;
+      const int dx = k % 3 - 1, dy = k / 3 - 1;
+      if (Free(x + dx, y + dy) && Dead(x + dx, y + dy, dx, dy, depth)) bits |= 1u << b;
+      ++b;
+    }
+    return bits;
+  }
+};
+
+// Construction and Assign() give every level of the dead-end bits; set()
+// leaves true bits only (at least the first level's) around what it changes.
+void test_dead_end_bits(void** state) {
+  (void)state;
+  std::mt19937 rng(5);
+  int dead_seen = 0, deep_seen = 0;
+  for (int n = 0; n < 8; ++n) {
+    const int w = 2 + static_cast<int>(rng() % 50), h = 2 + static_cast<int>(rng() % 40);
+    const double p = 0.1 + 0.05 * n;
+    std::vector<uint8_t> values(static_cast<size_t>(w) * h, 0);
+    CostGrid inc(w, h, 0.01);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (rng() % 1000 < p * 1000) {
+          values[y * w + x] = kLethal;
+          inc.set(x, y, kLethal);
+        }
+      }
+    }
+    CostGrid bulk(w, h, 0.01);
+    bulk.Assign(values);
+    const DeadEndSpec spec{bulk};
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const size_t i = static_cast<size_t>(bulk.Index(x, y));
+        const unsigned want = spec.Bits(x, y, CostGrid::kDeadEndDepth);
+        const unsigned first = spec.Bits(x, y, 1);
+        assert_int_equal(bulk.neighbour_masks()[i] >> 8, want);
+        const unsigned got = inc.neighbour_masks()[i] >> 8;
+        if ((got & ~want) != 0) fail_msg("grid %d cell (%d,%d): set() left a false dead end", n, x, y);
+        if ((first & ~got) != 0) fail_msg("grid %d cell (%d,%d): set() lost a first-level dead end", n, x, y);
+        dead_seen += __builtin_popcount(want);
+        deep_seen += __builtin_popcount(want & ~first);
+      }
+    }
+    inc.Assign(values);
+    for (size_t i = 0; i < inc.padded_size(); ++i) {
+      assert_int_equal(inc.neighbour_masks()[i], bulk.neighbour_masks()[i]);
+    }
+  }
+  // The grids do have dead ends, and some beyond the first level.
+  assert_true(dead_seen > 100);
+  assert_true(deep_seen > 10);
+}
+
 // A map written by the mapping module and read back through LoadMapYaml
 // gives the costmap of the in-memory map.
 void test_from_map_file(void** state) {
@@ -379,6 +470,7 @@ int main(void) {
       cmocka_unit_test(test_downsampling_keeps_obstacles),
       cmocka_unit_test(test_frames_and_nearest_free),
       cmocka_unit_test(test_bitsets_incremental_equals_bulk),
+      cmocka_unit_test(test_dead_end_bits),
       cmocka_unit_test(test_from_map_file),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
