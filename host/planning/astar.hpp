@@ -43,9 +43,11 @@
 //
 // Canonical A* (Sturtevant and Rabin, "Canonical Orderings on Grids", IJCAI
 // 2016): the same neighbour pruning without the jumps, every cell a node,
-// each expansion a few table lookups (canonical_search.cpp). Among scattered
-// single-cell obstacles jump points are so dense that the jumps buy little
-// and cost scans; there canonical A* is faster (README.md).
+// each expansion a few table lookups (canonical_search.cpp), and no push of
+// a neighbour that would lead nowhere (CostGrid's dead-end bits,
+// costmap.hpp). Among scattered single-cell obstacles jump points are so
+// dense that the jumps buy little and cost scans; there canonical A* is
+// faster (README.md).
 //
 // Which search runs (Plan): jump_points false, or cell costs in use on a
 // grid that has costly cells -> cell by cell (Search). Otherwise, at weight
