@@ -69,8 +69,7 @@ int CostGrid::StopCount(int px, int py) const {
 }
 
 // neighbour_masks() of the in-grid cells around padded cell (px, py): the
-// passability bits within one cell, the dead-end bits within
-// kDeadEndDepth + 1 (UpdateDeadEnds).
+// passability bits within one cell, then the dead-end bits.
 void CostGrid::UpdateNeighbourMasks(int px, int py) {
   for (int cy = py - 1; cy <= py + 1; ++cy) {
     for (int cx = px - 1; cx <= px + 1; ++cx) {
@@ -84,14 +83,41 @@ void CostGrid::UpdateNeighbourMasks(int px, int py) {
       v = static_cast<uint16_t>((v & 0xff00u) | m);
     }
   }
-  // The dead-end bits within kDeadEndDepth + 1 may have changed; there they
-  // become the level-1 bits (exact, and a subset of the full ones), so set()
-  // stays cheap and the bits stay true. Assign() restores all levels.
-  UpdateDeadEnds(px, py, kDeadEndDepth + 1, 1);
+  // Deeper levels would need a window of 2 kDeadEndDepth + 1 cells per
+  // set(); instead set() keeps the first level only (exact, and a subset of
+  // every level's, so the bits stay true): at the first set() after
+  // construction or Assign() over the whole grid, then within two cells of
+  // the change, the first level's reach. Assign() restores all levels.
+  const int reach = dead_ends_deep_ ? std::max(width_, height_) : 2;
+  dead_ends_deep_ = false;
+  for (int cy = std::max(1, py - reach); cy <= std::min(height_, py + reach); ++cy) {
+    for (int cx = std::max(1, px - reach); cx <= std::min(width_, px + reach); ++cx) {
+      uint16_t& v = neighbours_[static_cast<size_t>(cy) * stride() + cx];
+      v = static_cast<uint16_t>((v & 0xffu) | FirstDeadEnds(static_cast<size_t>(cy) * stride() + cx) << 8);
+    }
+  }
 }
 
-// Every cell's dead-end bits at all levels (as UpdateDeadEnds, on the padded
-// layout: the ring's bytes are 0 and never read, being impassable).
+// The first level of the dead-end bits of in-grid padded cell i: passable
+// neighbours whose canonical moves, entered from i, are none.
+unsigned CostGrid::FirstDeadEnds(size_t i) const {
+  const uint16_t* const succ = &internal::GetCanonicalMoves().successors[0][0];
+  const unsigned mask = neighbours_[i] & 0xffu;
+  unsigned dead = 0;
+  for (int k = 0, b = 0; k < 9; ++k) {
+    if (k == 4) continue;
+    const size_t j = i + static_cast<size_t>(internal::CodeDy(k) * stride() + internal::CodeDx(k));
+    if ((mask >> b & 1) && succ[k * 256 + (neighbours_[j] & 0xffu)] == 0) dead |= 1u << b;
+    ++b;
+  }
+  return dead;
+}
+
+// Every cell's dead-end bits (costmap.hpp), by levels: level 1 marks a
+// passable neighbour whose canonical moves for that arrival are none, level
+// l one whose moves all go to cells marked at level l - 1 (from that
+// neighbour); each level reads the previous one of the neighbours, over the
+// padded layout (the ring's entries are 0 and never read: impassable).
 void CostGrid::RebuildDeadEnds() {
   const size_t n = neighbours_.size();
   const int pw = stride();
@@ -123,62 +149,7 @@ void CostGrid::RebuildDeadEnds() {
   }
   for (size_t i = 0; i < n; ++i) {
     neighbours_[i] = static_cast<uint16_t>((neighbours_[i] & 0xffu) | prev[i] << 8);
-  }
-}
-
-// Dead-end bits (costmap.hpp) from the passability bytes, by levels: level 1
-// marks a passable neighbour whose canonical moves for that arrival are
-// none, level l one whose moves all go to cells marked at level l - 1 (from
-// that neighbour); levels up to `depth` are stored. A cell's level l reads
-// its neighbours' level l - 1, so the levels are computed on a window
-// depth - 1 cells wider than the cells to store (those within `radius` of
-// padded cell (px, py); radius < 0: every cell).
-void CostGrid::UpdateDeadEnds(int px, int py, int radius, int depth) {
-  const int grow = radius < 0 ? 0 : depth - 1;
-  const int x0 = radius < 0 ? 1 : std::max(1, px - radius - grow);
-  const int x1 = radius < 0 ? width_ : std::min(width_, px + radius + grow);
-  const int y0 = radius < 0 ? 1 : std::max(1, py - radius - grow);
-  const int y1 = radius < 0 ? height_ : std::min(height_, py + radius + grow);
-  if (x0 > x1 || y0 > y1) return;
-  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
-  // Levels in two window buffers (cells outside the window read as 0: they
-  // are either outside the grid, so never a passable neighbour, or at the
-  // window's rim, whose wrong values only reach cells not stored).
-  std::vector<uint8_t> prev(static_cast<size_t>(bw) * bh, 0), cur(prev.size(), 0);
-  const uint16_t* const succ = &internal::GetCanonicalMoves().successors[0][0];
-  auto at = [&](const std::vector<uint8_t>& buf, int x, int y) -> unsigned {
-    if (x < x0 || x > x1 || y < y0 || y > y1) return 0;
-    return buf[static_cast<size_t>(y - y0) * bw + (x - x0)];
-  };
-  for (int level = 1; level <= depth; ++level) {
-    for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x) {
-        const unsigned mask = neighbours_[static_cast<size_t>(y) * stride() + x] & 0xffu;
-        unsigned dead = 0;
-        for (int k = 0, b = 0; k < 9; ++k) {
-          if (k == 4) continue;
-          if (mask >> b & 1) {
-            const int nx = x + internal::CodeDx(k), ny = y + internal::CodeDy(k);
-            const unsigned moves =
-                succ[k * 256 + (neighbours_[static_cast<size_t>(ny) * stride() + nx] & 0xffu)];
-            const unsigned ends = level == 1 ? 0 : internal::MovesOf(at(prev, nx, ny));
-            if ((moves & ~ends) == 0) dead |= 1u << b;
-          }
-          ++b;
-        }
-        cur[static_cast<size_t>(y - y0) * bw + (x - x0)] = static_cast<uint8_t>(dead);
-      }
-    }
-    prev.swap(cur);
-  }
-  const int sx0 = radius < 0 ? x0 : std::max(1, px - radius), sx1 = radius < 0 ? x1 : std::min(width_, px + radius);
-  const int sy0 = radius < 0 ? y0 : std::max(1, py - radius), sy1 = radius < 0 ? y1 : std::min(height_, py + radius);
-  for (int y = sy0; y <= sy1; ++y) {
-    for (int x = sx0; x <= sx1; ++x) {
-      uint16_t& v = neighbours_[static_cast<size_t>(y) * stride() + x];
-      v = static_cast<uint16_t>((v & 0xffu) | at(prev, x, y) << 8);
-    }
-  }
+  }  dead_ends_deep_ = true;
 }
 
 bool CostGrid::Isolated(int ix, int iy) const {

@@ -134,9 +134,10 @@ class CostGrid {
   // within kDeadEndDepth cells (Chebyshev) of this cell. Canonical A* does
   // not push such neighbours unless the goal is that close (astar-random:
   // 336196 -> 241148 cells expanded, same paths). Every level is computed on
-  // construction and by Assign(); set() recomputes the bits around the cell
-  // at the first level only (true, but fewer). Meaningful for in-grid cells
-  // (the ring's are 0).
+  // construction and by Assign(); set() turns the bits into the first
+  // level's (true, but fewer: over the whole grid at the first set(), then
+  // around each change), until the next Assign(). Meaningful for in-grid
+  // cells (the ring's are 0).
   static constexpr int kDeadEndDepth = 4;
   const uint16_t* neighbour_masks() const { return neighbours_.data(); }
   // Passable cells with a cost above 0. When 0, every move costs its length
@@ -174,7 +175,8 @@ class CostGrid {
   void RebuildBits();
 
   void UpdateNeighbourMasks(int px, int py);
-  void UpdateDeadEnds(int px, int py, int radius, int depth);
+  unsigned FirstDeadEnds(size_t i) const;
+  bool dead_ends_deep_ = false;  // neighbours_'s high bytes hold every level
   void RebuildDeadEnds();
   std::vector<uint64_t> flat_bits_;
   std::vector<uint16_t> neighbours_;

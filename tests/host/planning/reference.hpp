@@ -129,19 +129,23 @@ inline const char* PathFault(const CostGrid& g, const PlanResult& r, Cell s, Cel
 
 // A w x h grid with each cell kLethal with probability p_blocked, else cost
 // 0 or (with_costs) a random cost 0..kMaxCost.
+// Built by Assign() (every level of the dead-end bits, as BuildCostmap's
+// grids have; set() is covered by test_costmap).
 inline CostGrid RandomGrid(std::mt19937& rng, int w, int h, double p_blocked, bool with_costs) {
   CostGrid g(w, h, 0.01);
+  std::vector<uint8_t> values(static_cast<size_t>(w) * h, 0);
   std::uniform_real_distribution<double> u(0, 1);
   std::uniform_int_distribution<int> cost(0, kMaxCost);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       if (u(rng) < p_blocked) {
-        g.set(x, y, kLethal);
+        values[static_cast<size_t>(y) * w + x] = kLethal;
       } else if (with_costs && u(rng) < 0.5) {
-        g.set(x, y, static_cast<uint8_t>(cost(rng)));
+        values[static_cast<size_t>(y) * w + x] = static_cast<uint8_t>(cost(rng));
       }
     }
   }
+  g.Assign(values);
   return g;
 }
 

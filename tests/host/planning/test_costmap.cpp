@@ -382,8 +382,8 @@ struct DeadEndSpec {
   }
 };
 
-// Construction and Assign() give every level of the dead-end bits; set()
-// leaves true bits only (at least the first level's) around what it changes.
+// Construction and Assign() give every level of the dead-end bits; after
+// set() they are the first level's, until Assign().
 void test_dead_end_bits(void** state) {
   (void)state;
   std::mt19937 rng(5);
@@ -410,9 +410,10 @@ void test_dead_end_bits(void** state) {
         const unsigned want = spec.Bits(x, y, CostGrid::kDeadEndDepth);
         const unsigned first = spec.Bits(x, y, 1);
         assert_int_equal(bulk.neighbour_masks()[i] >> 8, want);
-        const unsigned got = inc.neighbour_masks()[i] >> 8;
-        if ((got & ~want) != 0) fail_msg("grid %d cell (%d,%d): set() left a false dead end", n, x, y);
-        if ((first & ~got) != 0) fail_msg("grid %d cell (%d,%d): set() lost a first-level dead end", n, x, y);
+        if ((inc.neighbour_masks()[i] >> 8) != first) {
+          fail_msg("grid %d cell (%d,%d): after set() %#x, first level %#x", n, x, y,
+                   inc.neighbour_masks()[i] >> 8, first);
+        }
         dead_seen += __builtin_popcount(want);
         deep_seen += __builtin_popcount(want & ~first);
       }
