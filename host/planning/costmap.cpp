@@ -93,22 +93,25 @@ void CostGrid::UpdateNeighbourMasks(int px, int py) {
   for (int cy = std::max(1, py - reach); cy <= std::min(height_, py + reach); ++cy) {
     for (int cx = std::max(1, px - reach); cx <= std::min(width_, px + reach); ++cx) {
       uint16_t& v = neighbours_[static_cast<size_t>(cy) * stride() + cx];
-      v = static_cast<uint16_t>((v & 0xffu) | FirstDeadEnds(static_cast<size_t>(cy) * stride() + cx) << 8);
+      v = static_cast<uint16_t>((v & 0xffu) | DeadEnds(static_cast<size_t>(cy) * stride() + cx, nullptr) << 8);
     }
   }
 }
 
-// The first level of the dead-end bits of in-grid padded cell i: passable
-// neighbours whose canonical moves, entered from i, are none.
-unsigned CostGrid::FirstDeadEnds(size_t i) const {
+// Dead-end bits of in-grid padded cell i at one level: the passable
+// neighbours whose canonical moves, entered from i, all go to cells marked in
+// `below` (those cells' bits one level down; nullptr at level 1: none).
+unsigned CostGrid::DeadEnds(size_t i, const uint8_t* below) const {
   const uint16_t* const succ = &internal::GetCanonicalMoves().successors[0][0];
-  const unsigned mask = neighbours_[i] & 0xffu;
-  unsigned dead = 0;
-  for (int k = 0, b = 0; k < 9; ++k) {
-    if (k == 4) continue;
+  unsigned mask = neighbours_[i] & 0xffu, dead = 0;
+  while (mask != 0) {
+    const int b = __builtin_ctz(mask);
+    mask &= mask - 1;
+    const int k = b + (b >= 4);
     const size_t j = i + static_cast<size_t>(internal::CodeDy(k) * stride() + internal::CodeDx(k));
-    if ((mask >> b & 1) && succ[k * 256 + (neighbours_[j] & 0xffu)] == 0) dead |= 1u << b;
-    ++b;
+    const unsigned moves = succ[k * 256 + (neighbours_[j] & 0xffu)];
+    const unsigned ends = below != nullptr ? internal::MovesOf(below[j]) : 0;
+    if ((moves & ~ends) == 0) dead |= 1u << b;
   }
   return dead;
 }
@@ -122,34 +125,19 @@ void CostGrid::RebuildDeadEnds() {
   const size_t n = neighbours_.size();
   const int pw = stride();
   std::vector<uint8_t> prev(n, 0), cur(n, 0);
-  const uint16_t* const succ = &internal::GetCanonicalMoves().successors[0][0];
-  ptrdiff_t offset[8];
-  int code[8];
-  for (int k = 0, b = 0; k < 9; ++k) {
-    if (k == 4) continue;
-    offset[b] = internal::CodeDy(k) * pw + internal::CodeDx(k);
-    code[b++] = k;
-  }
   for (int level = 1; level <= kDeadEndDepth; ++level) {
     for (int py = 1; py <= height_; ++py) {
       const size_t row = static_cast<size_t>(py) * pw;
       for (size_t i = row + 1; i <= row + static_cast<size_t>(width_); ++i) {
-        unsigned mask = neighbours_[i] & 0xffu, dead = 0;
-        while (mask != 0) {
-          const int b = __builtin_ctz(mask);
-          mask &= mask - 1;
-          const size_t j = static_cast<size_t>(static_cast<ptrdiff_t>(i) + offset[b]);
-          const unsigned moves = succ[code[b] * 256 + (neighbours_[j] & 0xffu)];
-          if ((moves & ~internal::MovesOf(prev[j])) == 0) dead |= 1u << b;
-        }
-        cur[i] = static_cast<uint8_t>(dead);
+        cur[i] = static_cast<uint8_t>(DeadEnds(i, level == 1 ? nullptr : prev.data()));
       }
     }
     prev.swap(cur);
   }
   for (size_t i = 0; i < n; ++i) {
     neighbours_[i] = static_cast<uint16_t>((neighbours_[i] & 0xffu) | prev[i] << 8);
-  }  dead_ends_deep_ = true;
+  }
+  dead_ends_deep_ = true;
 }
 
 bool CostGrid::Isolated(int ix, int iy) const {

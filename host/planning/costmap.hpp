@@ -175,7 +175,7 @@ class CostGrid {
   void RebuildBits();
 
   void UpdateNeighbourMasks(int px, int py);
-  unsigned FirstDeadEnds(size_t i) const;
+  unsigned DeadEnds(size_t i, const uint8_t* below) const;
   bool dead_ends_deep_ = false;  // neighbours_'s high bytes hold every level
   void RebuildDeadEnds();
   std::vector<uint64_t> flat_bits_;
