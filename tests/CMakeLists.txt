@@ -15,23 +15,30 @@ add_library(khep_check INTERFACE)
 add_library(khep::check ALIAS khep_check)
 target_include_directories(khep_check INTERFACE support)
 
-# The robot build runs only the image checks (host-side scripts over the .s37).
+# The robot build runs only the image checks (host-side scripts over the .s37);
+# the m68k-test build only the portable programs (CMocka is not built for
+# m68k; their folders skip CMocka targets when khep::cmocka does not exist).
 if(KHEP_TARGET STREQUAL "robot")
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/image/CMakeLists.txt)
-    add_subdirectory(image)
-  endif()
-  return()
-endif()
-
-# The m68k-test build runs only the portable programs (CMocka is not built for
-# m68k); their folders skip CMocka targets when khep::cmocka does not exist.
-if(KHEP_TARGET STREQUAL "m68k-test")
+  set(khep_test_dirs image)
+elseif(KHEP_TARGET STREQUAL "m68k-test")
   set(khep_test_dirs common firmware host/localisation)
 else()
   set(khep_test_dirs common firmware host sim integration fuzz flash pil eval)
 endif()
 foreach(dir ${khep_test_dirs})
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+  add_subdirectory(${dir})
 endforeach()
+
+# A test that could not be built because a tool is missing fails here, with
+# its reason, instead of passing by its absence.
+get_property(khep_not_built GLOBAL PROPERTY KHEP_TESTS_NOT_BUILT)
+if(khep_not_built)
+  list(JOIN khep_not_built "\n" khep_not_built_text)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/tests-not-built.txt "${khep_not_built_text}\n")
+  add_test(NAME tests_not_built
+    COMMAND ${CMAKE_COMMAND} -DLIST=${CMAKE_CURRENT_BINARY_DIR}/tests-not-built.txt
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/not_built.cmake)
+  set_tests_properties(tests_not_built PROPERTIES LABELS "common;build")
+else()
+  file(REMOVE ${CMAKE_CURRENT_BINARY_DIR}/tests-not-built.txt)
+endif()

@@ -1,7 +1,15 @@
 # khep-eval (tools/eval), label eval: the metrics against hand-made
 # trajectories, maps and run folders (Python unittest), and a 2-seed box run
 # of the real khepd + khep-sim through the built launcher.
-if(NOT KHEP_EVAL_PYTHON OR NOT TARGET khep-eval)
+if(NOT KHEP_EVAL_PYTHON)
+  khep_test_not_built("eval_metrics, eval_box_2seeds" "python3 not found (Debian: python3)")
+  return()
+endif()
+execute_process(COMMAND ${KHEP_EVAL_PYTHON} -c "import yaml, matplotlib"
+                RESULT_VARIABLE khep_eval_modules OUTPUT_QUIET ERROR_QUIET)
+if(NOT khep_eval_modules EQUAL 0)
+  khep_test_not_built("eval_metrics, eval_box_2seeds"
+    "${KHEP_EVAL_PYTHON} cannot import yaml and matplotlib (Debian: python3-yaml python3-matplotlib)")
   return()
 endif()
 

@@ -25,13 +25,6 @@ def run(*args):
     return subprocess.run([KHEP_EVAL] + list(args), capture_output=True, text=True, timeout=600)
 
 
-def khepd_has_modes():
-    with open(os.path.join(OUT, "box", "report.json")) as f:
-        rep = json.load(f)
-    r = subprocess.run([rep["programs"]["khepd"], "run", "--help"], capture_output=True, text=True)
-    return "--mode" in r.stdout + r.stderr
-
-
 class BoxRun(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -127,7 +120,8 @@ class BoxRun(unittest.TestCase):
 
         t_est, t_true = onset(est), onset(truth)
         if t_est is None or t_true is None:
-            self.skipTest("the robot did not move")
+            self.fail("the robot did not move in %s (estimate onset %s, true onset %s): "
+                      "nothing to compare" % (d, t_est, t_true))
         self.assertLessEqual(abs(t_est - t_true), 0.03, (t_est, t_true))
 
     def test_markdown_table(self):

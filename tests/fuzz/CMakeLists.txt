@@ -8,7 +8,7 @@ if(NOT KHEP_TARGET STREQUAL "host" OR KHEP_SANITIZE)
 endif()
 find_program(KHEP_CLANG clang)
 if(NOT KHEP_CLANG)
-  message(STATUS "clang not found: fuzz_parser is not built")
+  khep_test_not_built(fuzz_parser "clang not found (Debian: clang libclang-rt-14-dev libfuzzer-14-dev)")
   return()
 endif()
 

@@ -10,7 +10,9 @@ add_test(NAME image_codes
           --readme ${k2}/README.md)
 
 find_program(KHEP_QEMU_M68K qemu-m68k)
-if(KHEP_QEMU_M68K)
+if(NOT KHEP_QEMU_M68K)
+  khep_test_not_built(image_libgcc "qemu-m68k not found (Debian: qemu-user)")
+else()
   add_test(NAME image_libgcc
     COMMAND Python3::Interpreter ${img}/check_libgcc.py --cc ${CMAKE_C_COMPILER}
             --qemu ${KHEP_QEMU_M68K} --impl ${k2}/k2_libgcc.c

@@ -7,7 +7,9 @@
 if(NOT TARGET khep::sim_pil AND EXISTS ${PROJECT_SOURCE_DIR}/tools/sim/pil/CMakeLists.txt)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tools/sim/pil ${CMAKE_BINARY_DIR}/tools/sim/pil-from-tests)
 endif()
-if(NOT TARGET khep::sim_pil OR NOT TARGET khep::cmocka)
+if(NOT TARGET khep::sim_pil)
+  khep_test_not_built("the pil tests (label pil)"
+                      "khep::sim_pil needs Unicorn (Debian: libunicorn-dev), see tools/sim/pil")
   return()
 endif()
 
@@ -29,15 +31,15 @@ set_tests_properties(test_pil_sloader test_pil_cpu ${KHEP_PIL_ROM_TEST} PROPERTI
 # is configured once into ${CMAKE_BINARY_DIR}/m68k-image and rebuilt
 # (incrementally) on every build of this tree; needs m68k-linux-gnu-gcc.
 find_program(KHEP_M68K_GCC m68k-linux-gnu-gcc)
-if(NOT KHEP_M68K_GCC OR NOT TARGET khep::sim OR NOT TARGET khep::fw_core
-   OR NOT TARGET khep::hal_sim OR NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_image.cpp)
-  message(STATUS "tests/pil: no m68k-linux-gnu-gcc or no simulator: image tests skipped")
+if(NOT KHEP_M68K_GCC)
+  khep_test_not_built("test_pil_image, test_pil_sim_pty"
+                      "m68k-linux-gnu-gcc not found (Debian: gcc-m68k-linux-gnu)")
   return()
 endif()
 set(KHEP_PIL_IMAGE_DIR ${CMAKE_BINARY_DIR}/m68k-image)
 set(KHEP_PIL_IMAGE ${KHEP_PIL_IMAGE_DIR}/firmware/hal/khepera2/khep-firmware.s37)
 add_custom_target(pil_m68k_image ALL
-  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DBIN=${KHEP_PIL_IMAGE_DIR}
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DBIN=${KHEP_PIL_IMAGE_DIR} -DWERROR=${KHEP_WERROR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/build_image.cmake
   BYPRODUCTS ${KHEP_PIL_IMAGE}
   COMMENT "pil: robot image (m68k preset in ${KHEP_PIL_IMAGE_DIR})"

@@ -18,3 +18,24 @@ function(khep_add_test name)
     set_tests_properties(${name} PROPERTIES WILL_FAIL TRUE)
   endif()
 endfunction()
+
+# khep_test_not_built(WHAT WHY): a test this build cannot make because a tool
+# or library it needs is missing. Never a silent pass: configuring warns, and
+# the test tests_not_built (added by tests/CMakeLists.txt) fails naming each
+# one, so tools/test and CI fail until the tool is installed (tools/setup.sh
+# lists the Debian packages).
+function(khep_test_not_built what why)
+  set_property(GLOBAL APPEND PROPERTY KHEP_TESTS_NOT_BUILT "${what}: ${why}")
+  message(WARNING "not built: ${what}: ${why}")
+endfunction()
+
+# khep_slow_when_sanitized(TEST...): label these tests slow in the sanitize
+# preset. For closed-loop trials (whole simulated missions, minutes of robot
+# time) that take one to three minutes each under ASan + UBSan: tools/test
+# runs them there only with --slow, while the host preset runs every one of
+# them in CI, so each behaviour keeps a test that CI runs.
+function(khep_slow_when_sanitized)
+  if(KHEP_SANITIZE)
+    set_property(TEST ${ARGN} APPEND PROPERTY LABELS slow)
+  endif()
+endfunction()
