@@ -1,10 +1,15 @@
 # Build the robot image for the pil tests: configure the m68k preset into
-# BIN once (cmake -S SRC -B BIN --preset m68k), then build khep_firmware
-# (incremental, so a no-op when the firmware did not change).
-#   cmake -DSRC=<repo> -DBIN=<dir> -P build_image.cmake
-if(NOT EXISTS "${BIN}/CMakeCache.txt")
+# BIN once (cmake -S SRC -B BIN --preset m68k), with the outer build's
+# KHEP_WERROR, then build khep_firmware (incremental, so a no-op when the
+# firmware did not change).
+#   cmake -DSRC=<repo> -DBIN=<dir> -DWERROR=ON|OFF -P build_image.cmake
+set(configured "")
+if(EXISTS "${BIN}/CMakeCache.txt")
+  file(STRINGS "${BIN}/CMakeCache.txt" configured REGEX "^KHEP_WERROR:BOOL=")
+endif()
+if(NOT configured STREQUAL "KHEP_WERROR:BOOL=${WERROR}")
   execute_process(
-    COMMAND ${CMAKE_COMMAND} -S "${SRC}" -B "${BIN}" --preset m68k
+    COMMAND ${CMAKE_COMMAND} -S "${SRC}" -B "${BIN}" --preset m68k "-DKHEP_WERROR=${WERROR}"
     WORKING_DIRECTORY "${SRC}"
     RESULT_VARIABLE rc)
   if(NOT rc EQUAL 0)

@@ -1,0 +1,71 @@
+# Sourced by tools/demo and tools/test (after they cd to the source tree):
+# the Debian packages khep needs, and where each preset builds.
+#
+# khep_install_deps installs the packages that are missing. It needs root (or
+# passwordless sudo) only when something is missing; otherwise it does nothing
+# and costs a few dpkg queries.
+KHEP_DEBS=(
+  cmake ninja-build g++ pkg-config          # build
+  libeigen3-dev libcli11-dev libyaml-cpp-dev libpng-dev   # host libraries
+  libcmocka-dev                             # unit tests
+  gcc-m68k-linux-gnu g++-m68k-linux-gnu qemu-user   # robot image, big-endian proof
+  clang libclang-rt-14-dev libfuzzer-14-dev # fuzzing
+  libunicorn-dev                            # processor-in-the-loop simulator
+  python3 python3-matplotlib python3-yaml   # khep-eval report and plots
+)
+
+khep_install_deps() {
+  local missing=() p
+  for p in "${KHEP_DEBS[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' ||
+      missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  echo "khep: installing missing Debian packages: ${missing[*]}"
+  local sudo=()
+  if [ "$(id -u)" -ne 0 ]; then
+    if command -v sudo >/dev/null && sudo -n true 2>/dev/null; then
+      sudo=(sudo -n)
+    else
+      echo "khep: not root and no passwordless sudo; install them with:" >&2
+      echo "  sudo apt-get install ${missing[*]}" >&2
+      return 1
+    fi
+  fi
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq &&
+    "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive \
+      apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+# KHEP_BUILD_DIR: the folder that holds one build folder per preset (default
+# build, so preset P builds in build/P as CMakePresets.json says). tools/demo
+# and tools/test share it, so the tests reuse the demo's host build. The
+# scripts make a relative KHEP_BUILD_DIR absolute (from where they were
+# started) before they change to the source tree.
+khep_build_dir() { printf '%s/%s\n' "${KHEP_BUILD_DIR:-build}" "$1"; }
+
+khep_known_preset() {
+  case $1 in host|sanitize|m68k|m68k-test) return 0 ;; *) return 1 ;; esac
+}
+
+khep_jobs() { echo "${KHEP_JOBS:-$(nproc 2>/dev/null || echo 2)}"; }
+
+# khep_configure PRESET DIR WERROR(ON|OFF): configure PRESET into DIR (made if
+# missing, with its parents), warnings as errors or not, said explicitly on
+# the command line so that no stale cache or environment decides it. The
+# output goes to DIR/configure.log and is shown only when configuring fails.
+khep_configure() {
+  local preset=$1 dir=$2 werror=$3 log
+  mkdir -p "$dir" || { echo "khep: cannot create the build folder $dir" >&2; return 1; }
+  log="$dir/configure.log"
+  if ! cmake --preset "$preset" -B "$dir" -DKHEP_WERROR="$werror" >"$log" 2>&1; then
+    cat "$log" >&2
+    echo "khep: configuring preset $preset in $dir failed (log: $log)" >&2
+    return 1
+  fi
+  # What the build will really use, read back from the cache.
+  if ! grep -qx "KHEP_WERROR:BOOL=$werror" "$dir/CMakeCache.txt"; then
+    echo "khep: $dir/CMakeCache.txt does not say KHEP_WERROR:BOOL=$werror" >&2
+    return 1
+  fi
+}
