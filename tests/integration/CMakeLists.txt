@@ -12,4 +12,5 @@ if(TARGET khepd AND TARGET khep-sim)
   # log_cut runs two full sessions; under the sanitize preset it takes about
   # 120 s on 2 idle cores, and timed out at 180 s with another job running.
   set_tests_properties(integration_log_cut PROPERTIES TIMEOUT 360)
+  khep_slow_when_sanitized(integration_log_cut integration_modes)
 endif()

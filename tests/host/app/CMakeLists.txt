@@ -9,6 +9,7 @@ add_dependencies(test_khepd_cli khepd)
 if(TARGET khep::sim_world)
   khep_add_test(test_pipeline_sim SOURCES test_pipeline_sim.cpp
     LIBS khep::app khep::sim_world khep::cmocka LABELS host TIMEOUT 300)
+  khep_slow_when_sanitized(test_pipeline_sim)
 endif()
 khep_add_test(test_keys SOURCES test_keys.cpp
   LIBS khep::app khep::cmocka LABELS host)

@@ -39,5 +39,6 @@ if(TARGET khep::cmocka AND TARGET khep::localisation)
     # sanitize.
     khep_add_test(test_convergence SOURCES test_convergence.cpp
       LIBS khep::loc_trial khep::sim_world khep::cmocka LABELS host TIMEOUT 400)
+    khep_slow_when_sanitized(test_convergence)
   endif()
 endif()

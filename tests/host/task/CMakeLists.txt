@@ -10,6 +10,7 @@ if(TARGET khep::cmocka)
   if(TARGET khep::sim_world)
     khep_add_test(test_mission_sim SOURCES test_mission_sim.cpp
       LIBS khep::task khep::sim_world khep::cmocka LABELS host)
+    khep_slow_when_sanitized(test_mission_sim)
     target_include_directories(test_mission_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../control)
   endif()
 endif()
