@@ -108,11 +108,11 @@ int RunTool(const std::vector<std::string>& argv, double timeout_s, std::string*
 
 // A stock-protocol simulator (ROM + letter commands) with its log captured.
 struct StockSim {
-  explicit StockSim(std::vector<std::string> extra = {}) {
+  explicit StockSim(std::vector<std::string> extra = {}, bool fast = true) {
     log = TmpPath("sim.log");
     sim.set_log(log);
-    std::vector<std::string> args = {"--world", kWorld, "--protocol", "stock", "--fast",
-                                     "--seed", "5"};
+    std::vector<std::string> args = {"--world", kWorld, "--protocol", "stock", "--seed", "5"};
+    if (fast) args.push_back("--fast");
     args.insert(args.end(), extra.begin(), extra.end());
     assert_true(sim.Start(g_sim, args));
   }
@@ -271,6 +271,33 @@ void test_flash_ram_route_then_hello_and_telemetry(void** state) {
   assert_true(Contains(log, "downloaded program started at"));
 }
 
+// What a robot owner runs first: download, then the self-test, in one
+// khep-flash call. Real time (the self-test pauses with nothing on the
+// line, which --fast would take for an idle client). Every KTEST line is
+// named from kbios_codes.h with its confidence; none FAILED; DONE counts
+// the lines; the GUESSED codes that answered are pointed out.
+void test_flash_then_self_test(void** state) {
+  (void)state;
+  std::string out;
+  // Usage first: the self-test needs --attach (nothing is sent).
+  assert_int_equal(Flash("/nonexistent", {"--self-test", "3"}, &out), 2);
+  assert_true(Contains(out, "--self-test needs --attach"));
+
+  StockSim s({}, /*fast=*/false);
+  assert_int_equal(Flash(s.sim.link(), {"--attach", "20", "--self-test", "3"}, &out), 0);
+  std::printf("%s", out.c_str());
+  assert_true(Contains(out, "sent SELF_TEST flags 3"));
+  assert_true(Contains(out, "KTEST trap #0 0x13 tim_suspend_task       CONFIRMED OK"));
+  assert_true(Contains(out, "KTEST trap #0 0x17 tim_get_ticcount       GUESSED   OK"));
+  assert_true(Contains(out, "KTEST trap #0 0x33 mot_get_position       GUESSED   OK"));
+  assert_true(Contains(out, "KTEST trap #6 0x00 com_reset              CONFIRMED OK"));
+  assert_true(Contains(out, "KTEST DONE: "));
+  assert_true(Contains(out, " SKIPPED, 0 FAILED; "));
+  assert_true(Contains(out, "line(s) from GUESSED codes: check them by hand"));
+  assert_false(Contains(out, "(not in kbios_codes.h)"));
+  s.Stop();
+}
+
 // Flash route: sfill, records, flash E, flash W, run user-flash.
 void test_flash_route(void** state) {
   (void)state;
@@ -399,8 +426,7 @@ void test_real_time_download_waits_for_the_line(void** state) {
 void test_khepd_drives_the_downloaded_image(void** state) {
   (void)state;
   if (g_khepd == nullptr || g_khepd[0] == '\0') {
-    std::printf("  khepd not built: skipped\n");
-    skip();
+    fail_msg("no khepd given (fourth argument): this build did not make khepd");
   }
   const std::string gt = TmpPath("gt");
   StockSim s({"--out", gt});
@@ -536,6 +562,7 @@ int main(int argc, char** argv) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_image_stream_equals_core),
       cmocka_unit_test(test_flash_ram_route_then_hello_and_telemetry),
+      cmocka_unit_test(test_flash_then_self_test),
       cmocka_unit_test(test_flash_route),
       cmocka_unit_test(test_corrupted_images),
       cmocka_unit_test(test_real_time_download_waits_for_the_line),

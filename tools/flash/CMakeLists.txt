@@ -19,7 +19,8 @@ add_library(khep_flash STATIC
   src/loader.cpp
   src/monitor.cpp)
 add_library(khep::flash ALIAS khep_flash)
-target_include_directories(khep_flash PUBLIC include)
+target_include_directories(khep_flash PUBLIC include
+  PRIVATE ${PROJECT_SOURCE_DIR}/firmware/hal/khepera2)  # kbios_codes.h: KTEST names
 target_compile_features(khep_flash PUBLIC cxx_std_17)
 target_link_libraries(khep_flash PUBLIC khep::host_io khep::link khep::srec
   PRIVATE khep::warnings)

@@ -55,6 +55,7 @@ struct Args {
   bool force = false;
   double attach_s = 0;
   bool expect_hello = false;
+  int self_test = -1;  // SELF_TEST flags, -1: none
   bool quiet = false;
   std::string progress = "auto";
 };
@@ -124,6 +125,38 @@ std::vector<std::string> RawLines(const std::string& path, bool* ok) {
   return out;
 }
 
+// The self-test's verdict (firmware/hal/khepera2/README.md, "Self-test").
+int SelfTestVerdict(const khep::flash::SelfTestTally& st, bool sent, const Args& a) {
+  if (!sent) {
+    std::cerr << "khep-flash: --self-test: the program sent no INFO within " << a.attach_s
+              << " s, so SELF_TEST was not sent\n";
+    return kExitFailure;
+  }
+  std::cout << "self-test (flags " << a.self_test << "): " << st.ok << " OK, " << st.skipped
+            << " SKIPPED, " << st.failed << " FAILED";
+  if (st.guessed_called > 0) {
+    std::cout << "; " << st.guessed_called << " line(s) from GUESSED codes: check them by hand "
+              << "(firmware/hal/khepera2/README.md, Self-test)";
+  }
+  std::cout << "\n";
+  if (st.nacked) {
+    std::cerr << "khep-flash: --self-test: the program refused SELF_TEST (NACK)\n";
+    return kExitFailure;
+  }
+  if (!st.done || !st.acked) {
+    std::cerr << "khep-flash: --self-test: no " << (st.done ? "ACK" : "DONE line")
+              << " within " << a.attach_s << " s (raise --attach)\n";
+    return kExitFailure;
+  }
+  const int lines = st.ok + st.skipped + st.failed;
+  if (st.done_calls != lines) {
+    std::cerr << "khep-flash: --self-test: DONE counts " << st.done_calls << " lines, "
+              << lines << " arrived (lost on the line?)\n";
+    return kExitFailure;
+  }
+  return st.failed > 0 ? kExitFailure : kExitOk;
+}
+
 int Attach(khep::io::SerialPort& port, const khep::flash::DownloadResult& res,
            const Args& a) {
   std::cout << "attached for " << a.attach_s << " s; program output:\n" << std::flush;
@@ -131,9 +164,24 @@ int Attach(khep::io::SerialPort& port, const khep::flash::DownloadResult& res,
   const uint64_t t0 = khep::io::MonotonicUs();
   mon.Feed(res.program_output.data(), res.program_output.size(), 0);
   const uint64_t end = t0 + static_cast<uint64_t>(a.attach_s * 1e6);
+  bool self_test_sent = false;
   while (!g_cancel.load()) {
     const uint64_t now = khep::io::MonotonicUs();
     if (now >= end) break;
+    if (a.self_test >= 0 && !self_test_sent && mon.saw_info()) {
+      ::khep_self_test m{static_cast<uint8_t>(a.self_test)};
+      const khep::link::EncodedFrame f = khep::link::Encode(m, 1);
+      const khep::io::IoError we = port.Write(f.data(), f.size, 1000);
+      if (!we.ok()) {
+        std::cerr << "khep-flash: --self-test: writing SELF_TEST to " << a.port
+                  << " failed: " << we.message << "\n";
+        return kExitFailure;
+      }
+      std::cout << "sent SELF_TEST flags " << a.self_test << "\n" << std::flush;
+      self_test_sent = true;
+    }
+    const khep::flash::SelfTestTally& st = mon.self_test();
+    if (self_test_sent && ((st.done && st.acked) || st.nacked)) break;
     port.WaitReadable(static_cast<int>(std::min<uint64_t>((end - now) / 1000 + 1, 100)));
     uint8_t buf[512];
     khep::io::ReadResult r = port.Read(buf, sizeof buf);
@@ -145,6 +193,10 @@ int Attach(khep::io::SerialPort& port, const khep::flash::DownloadResult& res,
   }
   mon.Finish();
   std::cout << std::flush;
+  if (a.self_test >= 0) {
+    const int rc = SelfTestVerdict(mon.self_test(), self_test_sent, a);
+    if (rc != kExitOk) return rc;
+  }
   if (a.expect_hello && !mon.saw_hello()) {
     std::cerr << "khep-flash: no HELLO from the program within " << a.attach_s << " s\n";
     return kExitFailure;
@@ -174,7 +226,8 @@ int main(int argc, char** argv) {
       "Modes (UNCERTAIN, from NRS download.cc; --baud overrides): 1=9600 2=19200 "
       "3=38400 8=57600 9=115200; default mode 9.\n"
       "Exit codes: 0 success; 1 link or loader failure (port, timeout, loader "
-      "error, no banner, no HELLO with --expect-hello); 2 usage error or bad image "
+      "error, no banner, no HELLO with --expect-hello, a self-test that FAILED or did "
+      "not end); 2 usage error or bad image "
       "file (nothing sent).\n");
   app.add_option("image", a.image, "S-record file (.s37)")->required();
   app.add_option("--port", a.port, "Serial device, e.g. /dev/ttyUSB0 or a khep-sim pty");
@@ -207,8 +260,16 @@ int main(int argc, char** argv) {
   app.add_option("--attach", a.attach_s,
                  "After success stay attached SECONDS and decode the program's output")
       ->check(CLI::Range(0.0, 86400.0));
-  app.add_flag("--expect-hello", a.expect_hello,
-               "With --attach: exit 1 unless the program sends a khep HELLO");
+  auto* expect = app.add_flag("--expect-hello", a.expect_hello,
+                              "With --attach: exit 1 unless the program sends a khep HELLO");
+  auto* self_test =
+      app.add_option("--self-test", a.self_test,
+                     "With --attach: once the program has sent INFO, send SELF_TEST with "
+                     "these flags and print each KTEST line with the kernel call's name and "
+                     "how sure its code is (bit 0: move the wheels, LIFT THE ROBOT; bit 1: "
+                     "the GUESSED tim_get_ticcount; bit 2: the IR block words). Exit 1 "
+                     "if a call FAILED or the test did not end")
+          ->check(CLI::Range(0, 7));
   app.add_flag("-q,--quiet", a.quiet, "No notes and no progress");
   app.add_option("--progress", a.progress, "auto (bar on a terminal), bar or lines")
       ->check(CLI::IsMember({"auto", "bar", "lines"}));
@@ -217,6 +278,11 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? kExitOk : kExitUsage;
+  }
+  if ((expect->count() > 0 || self_test->count() > 0) && a.attach_s <= 0) {
+    std::cerr << "khep-flash: " << (self_test->count() > 0 ? "--self-test" : "--expect-hello")
+              << " needs --attach SECONDS\n";
+    return kExitUsage;
   }
   if (a.port.empty() && !a.dry_run) {
     std::cerr << "khep-flash: --port is required (or use --dry-run)\n";

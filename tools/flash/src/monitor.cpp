@@ -5,6 +5,8 @@
 #include <optional>
 #include <variant>
 
+#include "kbios_codes.h"
+
 namespace khep::flash {
 namespace {
 
@@ -32,7 +34,66 @@ std::string Escaped(const std::string& s) {
   return out;
 }
 
+struct KernelCall {
+  unsigned trap;
+  unsigned code;
+  const char* name;
+  int confidence;
+};
+
+#define KHEP_X_CALL(trap, code, name, nargs, conf, src) {trap, code, #name, conf},
+constexpr KernelCall kKernelCalls[] = {KHEP_K2_BIOS_CALLS(KHEP_X_CALL)};
+#undef KHEP_X_CALL
+
+const char* ConfidenceName(int c) {
+  switch (c) {
+    case KHEP_K2_CONFIRMED: return "CONFIRMED";
+    case KHEP_K2_INFERRED: return "INFERRED";
+    case KHEP_K2_GUESSED: return "GUESSED";
+  }
+  return "?";
+}
+
+const KernelCall* FindCall(unsigned trap, unsigned code) {
+  for (const KernelCall& c : kKernelCalls) {
+    if (c.trap == trap && c.code == code) return &c;
+  }
+  return nullptr;
+}
+
+const char* KtestStatusName(unsigned s) {
+  switch (s) {
+    case KHEP_KTEST_OK: return "OK";
+    case KHEP_KTEST_SKIPPED: return "SKIPPED";
+    case KHEP_KTEST_FAILED: return "FAILED";
+    case KHEP_KTEST_DONE: return "DONE";
+  }
+  return "status ?";
+}
+
 }  // namespace
+
+std::string DescribeKtest(const ::khep_ktest& k) {
+  char buf[160];
+  if (k.status == KHEP_KTEST_DONE) {
+    std::snprintf(buf, sizeof buf, "KTEST DONE: %ld lines before this one",
+                  static_cast<long>(k.result));
+    return buf;
+  }
+  if (k.trap == 0xFF && (k.fn_code & 0xFF00) == 0x4300) {
+    std::snprintf(buf, sizeof buf, "KTEST IR block word %2u: %-7s 0x%08lx (%ld)",
+                  k.fn_code & 0xFFu, KtestStatusName(k.status),
+                  static_cast<unsigned long>(static_cast<uint32_t>(k.result)),
+                  static_cast<long>(k.result));
+    return buf;
+  }
+  const KernelCall* c = FindCall(k.trap, k.fn_code);
+  std::snprintf(buf, sizeof buf, "KTEST trap #%u 0x%02X %-22s %-9s %-7s result %ld",
+                static_cast<unsigned>(k.trap), static_cast<unsigned>(k.fn_code),
+                c ? c->name : "(not in kbios_codes.h)", c ? ConfidenceName(c->confidence) : "",
+                KtestStatusName(k.status), static_cast<long>(k.result));
+  return buf;
+}
 
 std::string BoardName(unsigned board) {
   switch (board) {
@@ -94,6 +155,28 @@ void ProgramMonitor::OnFrame(const ::khep_frame& f, uint64_t elapsed_ms) {
                      h->schema_hash == KHEP_SCHEMA_HASH;
     out_ << stamp << DescribeHello(*h) << "\n";
     return;
+  }
+  if (std::holds_alternative<::khep_info>(*m)) info_seen_ = true;
+  if (const auto* k = std::get_if<::khep_ktest>(&*m)) {
+    SelfTestTally& st = self_test_;
+    if (k->status == KHEP_KTEST_DONE) {
+      st.done = true;
+      st.done_calls = k->result;
+    } else {
+      st.ok += k->status == KHEP_KTEST_OK;
+      st.skipped += k->status == KHEP_KTEST_SKIPPED;
+      st.failed += k->status == KHEP_KTEST_FAILED;
+      const KernelCall* c = FindCall(k->trap, k->fn_code);
+      st.guessed_called += k->status == KHEP_KTEST_OK && c && c->confidence == KHEP_K2_GUESSED;
+    }
+    out_ << stamp << DescribeKtest(*k) << "\n";
+    return;
+  }
+  if (const auto* a = std::get_if<::khep_ack>(&*m)) {
+    if (a->id == KHEP_MSG_SELF_TEST) self_test_.acked = true;
+  }
+  if (const auto* n = std::get_if<::khep_nack>(&*m)) {
+    if (n->id == KHEP_MSG_SELF_TEST) self_test_.nacked = true;
   }
   if (const auto* t = std::get_if<::khep_text>(&*m)) {
     out_ << stamp << "TEXT: " << std::string(t->text, t->len) << "\n";
