@@ -15,7 +15,7 @@ sys.dont_write_bytecode = True
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..",
                                 "tools", "eval"))
 
-from khep_eval import mapio, metrics, runs  # noqa: E402
+from khep_eval import mapio, metrics, report, runs  # noqa: E402
 
 
 def tum_line(t, x, y, th):
@@ -521,6 +521,21 @@ class RunFolderTest(unittest.TestCase):
             self.assertEqual(t["converged_within_60s"], 0)
             for k in runs.SEED_KEYS:
                 self.assertIn(k, t)
+
+
+class CompareTableTest(unittest.TestCase):
+    def rep(self, seeds):
+        return {"world": {"name": "box"}, "mode": "localise", "scenario": {"start": "known"},
+                "duration_s": 300.0, "seeds": [{"seed": s} for s in seeds], "total": {}}
+
+    def test_rows_name_their_seeds(self):
+        # A row says which seeds it is of, so report seeds (1-10) and tuning
+        # seeds (101-110) cannot be mixed up in a table.
+        rows = report.compare_table([self.rep(range(1, 11)), self.rep([103, 101, 102]),
+                                     self.rep([1, 3])]).splitlines()
+        self.assertIn("| box | localise | start known | 1-10 x 300 |", rows[2])
+        self.assertIn("| 101-103 x 300 |", rows[3])
+        self.assertIn("| 1,3 x 300 |", rows[4])
 
 
 if __name__ == "__main__":

@@ -146,13 +146,23 @@ def _scenario_text(r):
     return ", ".join(parts)
 
 
+def _seed_range(seeds):
+    """'1-10' for consecutive seeds, else the list: which seeds a row is of."""
+    ids = sorted(s["seed"] for s in seeds)
+    if not ids:
+        return "0"
+    if ids == list(range(ids[0], ids[-1] + 1)) and len(ids) > 1:
+        return "%d-%d" % (ids[0], ids[-1])
+    return ",".join(str(i) for i in ids)
+
+
 def compare_table(reports):
     """One row per report.json: the totals side by side (khep-eval compare)."""
     cols = [
         ("world", lambda r, t: r["world"]["name"]),
         ("mode", lambda r, t: r["mode"]),
         ("scenario", lambda r, t: _scenario_text(r)),
-        ("seeds x s", lambda r, t: "%d x %s" % (len(r["seeds"]), _f(r["duration_s"], 1, 0))),
+        ("seeds x s", lambda r, t: "%s x %s" % (_seed_range(r["seeds"]), _f(r["duration_s"], 1, 0))),
         ("drop-offs <= 10 cm", lambda r, t: "-" if t.get("dropoffs") is None else
          "%d / %d" % (t["dropoffs_within_10cm"], t["dropoffs"])),
         ("nest err max mm", lambda r, t: _f(t.get("nest_error_max_m"), 1000)),
