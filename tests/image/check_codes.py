@@ -123,7 +123,8 @@ def main():
         for cc, std, lang in (("cc", "-std=c99", "c"), ("c++", "-std=c++17", "c++")):
             exe = shutil.which(cc)
             if exe is None:
-                print(f"  host {cc} not found: compile check skipped")
+                problems.append(f"host {cc} not found: cannot check that the table "
+                                f"compiles as {lang} ({std}); install g++")
                 continue
             r = subprocess.run([exe, std, "-x", lang, "-Wall", "-Wextra", "-Werror",
                                 "-pedantic", "-I", inc, "-c", src, "-o",
