@@ -8,7 +8,9 @@ if(KHEP_TARGET STREQUAL "host")
   add_library(khep_cmocka INTERFACE)
   add_library(khep::cmocka ALIAS khep_cmocka)
   target_link_libraries(khep_cmocka INTERFACE ${CMOCKA_LIBRARY})
-  target_include_directories(khep_cmocka INTERFACE ${CMOCKA_INCLUDE_DIR})
+  # cmocka_cpp.hpp (tests/support): CMocka from C++, for every C++ test.
+  target_include_directories(khep_cmocka INTERFACE ${CMOCKA_INCLUDE_DIR}
+                             ${CMAKE_CURRENT_SOURCE_DIR}/support)
 endif()
 
 add_library(khep_check INTERFACE)

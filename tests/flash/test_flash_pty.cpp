@@ -14,9 +14,7 @@
 #include <stddef.h>
 #include <sys/wait.h>
 #include <unistd.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 #include <cstdio>
 #include <cstdlib>

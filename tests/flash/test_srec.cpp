@@ -10,9 +10,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 #include <cstdio>
 #include <cstdlib>

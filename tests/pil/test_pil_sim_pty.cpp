@@ -30,12 +30,7 @@
 #include "sim_session.hpp"
 
 // CMocka last: its fail() macro clashes with <ios>.
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 namespace {
 

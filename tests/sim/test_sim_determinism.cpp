@@ -12,12 +12,7 @@
 #include "sim_session.hpp"
 
 // CMocka last: its fail() macro clashes with <ios>.
-#include <stdarg.h>
-#include <stddef.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 namespace {
 

@@ -10,12 +10,7 @@
 #include <string>
 
 // CMocka last: its fail() macro clashes with <ios>.
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 namespace {
 

@@ -11,12 +11,7 @@
 #include "sim_test_world.hpp"
 
 // CMocka last: its fail() macro clashes with <ios>.
-#include <stdarg.h>
-#include <stddef.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 using khep::sim::Pose2;
 using khep::sim::SimRobot;

@@ -18,12 +18,7 @@
 #include "khep/sim/world_io.hpp"
 #include "pipeline.hpp"
 
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 namespace {
 

@@ -18,12 +18,7 @@
 #include "sensor_health.hpp"
 #include "world_info.hpp"
 
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 namespace {
 

@@ -14,12 +14,7 @@
 #include "pty.hpp"
 #include "serial_port.hpp"
 
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 namespace {
 

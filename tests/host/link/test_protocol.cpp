@@ -14,12 +14,7 @@
 #include "protocol.hpp"
 
 // CMocka last: its fail() macro would break the iostream headers.
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 namespace {
 

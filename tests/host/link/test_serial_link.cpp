@@ -16,12 +16,7 @@
 #include "record.hpp"
 #include "serial_link.hpp"
 
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 namespace {
 

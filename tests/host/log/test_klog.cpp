@@ -24,12 +24,7 @@
 #include "protocol.hpp"
 #include "replay_link.hpp"
 
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 namespace {
 

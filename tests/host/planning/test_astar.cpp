@@ -11,12 +11,7 @@
 #include "astar.hpp"
 #include "reference.hpp"
 
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "cmocka_cpp.hpp"
 
 namespace {
 
