@@ -17,6 +17,7 @@
 #include <memory>
 #include <sstream>
 
+#include "atomic_file.hpp"
 #include "export.hpp"
 #include "khepd_config.hpp"
 #include "input_record.hpp"
@@ -153,17 +154,9 @@ bool WriteText(const std::string& path, const std::string& text) {
   return static_cast<bool>(f);
 }
 
-// Written to a temporary file in the same folder and renamed over path, so
-// a reader sees the old file or the whole new one.
+// A reader sees the old file or the whole new one (io::WriteFileAtomically).
 bool WriteTextAtomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::trunc);
-    f << text;
-    f.flush();
-    if (!f) return false;
-  }
-  return std::rename(tmp.c_str(), path.c_str()) == 0;
+  return io::WriteFileAtomically(path, text).ok();
 }
 
 // Config from the first kConfig record of a log, if any.

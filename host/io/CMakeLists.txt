@@ -1,6 +1,8 @@
 # khep::host_io: the serial port (termios only: raw 8N2, exclusive open,
-# non-blocking) and pseudo-terminal helpers. Depends on nothing of khep.
+# non-blocking), pseudo-terminal helpers and atomic file writes. Depends on
+# nothing of khep.
 add_library(khep_host_io STATIC
+  atomic_file.cpp
   serial_port.cpp
   pty.cpp)
 add_library(khep::host_io ALIAS khep_host_io)

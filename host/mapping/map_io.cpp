@@ -1,5 +1,7 @@
 #include "map_io.hpp"
 
+#include "atomic_file.hpp"
+
 #include <png.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -195,32 +197,9 @@ double NumberField(const YAML::Node& doc, const std::string& file, const char* k
   }
 }
 
-// Writes data to path atomically: a temporary file in the same folder, then
-// rename(2), which replaces the target in one step.
 void WriteAtomically(const std::string& path, const std::string& data) {
-  std::string tmp = path + ".XXXXXX";
-  const int fd = mkstemp(tmp.data());
-  if (fd < 0) Fail(path, std::string("cannot create temporary file: ") + std::strerror(errno));
-  FILE* f = fdopen(fd, "wb");
-  if (!f) {
-    close(fd);
-    unlink(tmp.c_str());
-    Fail(tmp, "fdopen failed");
-  }
-  const bool ok = std::fwrite(data.data(), 1, data.size(), f) == data.size();
-  const bool flushed = std::fflush(f) == 0 && fsync(fd) == 0;
-  const bool closed = std::fclose(f) == 0;
-  if (!ok || !flushed || !closed) {
-    unlink(tmp.c_str());
-    Fail(tmp, "write failed");
-  }
-  // mkstemp creates 0600; a map is an ordinary document.
-  chmod(tmp.c_str(), 0644);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    unlink(tmp.c_str());
-    Fail(path, std::string("rename failed: ") + std::strerror(e));
-  }
+  const io::IoError e = io::WriteFileAtomically(path, data);
+  if (!e.ok()) throw MapError(e.message);
 }
 
 std::string FormatDouble(double v) {

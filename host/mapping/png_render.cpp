@@ -1,5 +1,7 @@
 #include "png_render.hpp"
 
+#include "atomic_file.hpp"
+
 #include <png.h>
 #include <unistd.h>
 
@@ -85,26 +87,9 @@ void WriteMapPng(const std::string& path, const MapImage& m, const std::vector<P
   std::vector<png_bytep> rows(static_cast<size_t>(h));
   for (int y = 0; y < h; y++) rows[static_cast<size_t>(y)] = &rgb[static_cast<size_t>(y) * w * 3];
 
-  std::string tmp = path + ".XXXXXX";
-  const int fd = mkstemp(tmp.data());
-  if (fd < 0) Fail(path, std::string("cannot create temporary file: ") + std::strerror(errno));
-  FILE* f = fdopen(fd, "wb");
-  if (!f) {
-    close(fd);
-    unlink(tmp.c_str());
-    Fail(path, "fdopen failed");
-  }
-  const bool ok = EncodePng(f, w, h, rows.data());
-  const bool closed = std::fclose(f) == 0;
-  if (!ok || !closed) {
-    unlink(tmp.c_str());
-    Fail(path, "PNG encoding or write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    unlink(tmp.c_str());
-    Fail(path, std::string("rename failed: ") + std::strerror(e));
-  }
+  const io::IoError e = io::WriteFileAtomically(
+      path, [w, h, &rows](std::FILE* f) { return EncodePng(f, w, h, rows.data()); });
+  if (!e.ok()) throw MapError(e.message + " (PNG)");
 }
 
 }  // namespace khep::mapping
