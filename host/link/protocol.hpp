@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -105,19 +106,11 @@ class FrameDecoder {
   // of a rejected one). Returns the number of frames delivered.
   template <typename OnFrame>
   size_t Feed(const uint8_t* data, size_t len, OnFrame&& on_frame) {
-    size_t delivered = 0;
-    ::khep_frame f;
-    for (size_t i = 0; i < len; i++) {
-      ::khep_parse r = khep_parse_byte(&parser_, data[i], &f);
-      while (r != KHEP_PARSE_MORE) {
-        if (r == KHEP_PARSE_FRAME) {
-          delivered++;
-          on_frame(static_cast<const ::khep_frame&>(f));
-        }
-        r = khep_parse_resume(&parser_, &f);
-      }
-    }
-    return delivered;
+    using Fn = std::remove_reference_t<OnFrame>;
+    return khep_parse_buffer(
+        &parser_, data, len,
+        [](const ::khep_frame* f, void* ctx) { (*static_cast<Fn*>(ctx))(*f); },
+        const_cast<void*>(static_cast<const void*>(&on_frame)));
   }
 
   const ::khep_parser& counters() const { return parser_; }

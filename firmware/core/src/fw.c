@@ -188,30 +188,24 @@ static void run_due_ticks(struct fw *fw)
 	}
 }
 
+static void dispatch_frame(const struct khep_frame *f, void *ctx)
+{
+	fw_dispatch((struct fw *)ctx, f);
+}
+
 static void handle_rx(struct fw *fw)
 {
 	uint8_t chunk[FW_RX_CHUNK_BYTES];
-	struct khep_frame frame;
 	size_t total = 0;
 
 	while (total < FW_RX_MAX_PER_STEP) {
 		size_t n = hal_serial_read(chunk, sizeof(chunk));
-		size_t i;
 
 		if (n > sizeof(chunk)) {
 			n = sizeof(chunk);
 		}
-		for (i = 0; i < n; i++) {
-			enum khep_parse r = khep_parse_byte(&fw->rx, chunk[i], &frame);
-
-			/* A rejected frame's bytes are rescanned; more frames may wait. */
-			while (r != KHEP_PARSE_MORE) {
-				if (r == KHEP_PARSE_FRAME) {
-					fw_dispatch(fw, &frame);
-				}
-				r = khep_parse_resume(&fw->rx, &frame);
-			}
-		}
+		/* Every frame in order, rescanned ones included. */
+		khep_parse_buffer(&fw->rx, chunk, n, dispatch_frame, fw);
 		total += n;
 		if (n < sizeof(chunk)) {
 			return;

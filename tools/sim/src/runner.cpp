@@ -300,16 +300,15 @@ int RunSim(const Options& o, std::ostream& log) {
     bool arm = false;
     for (size_t i = 0; i < n; ++i) {
       out_wait.push_back(txb[i]);
-      if (lines) {
-        arm = arm || txb[i] == '\n';
-      } else {
-        struct khep_frame f;
-        enum khep_parse r = khep_parse_byte(&out_parser, txb[i], &f);
-        while (r != KHEP_PARSE_MORE) {
-          if (r == KHEP_PARSE_FRAME && f.id == KHEP_MSG_TELEMETRY) arm = true;
-          r = khep_parse_resume(&out_parser, &f);
-        }
-      }
+      if (lines) arm = arm || txb[i] == '\n';
+    }
+    if (!lines) {
+      khep_parse_buffer(
+          &out_parser, txb, n,
+          [](const khep_frame* f, void* armed) {
+            if (f->id == KHEP_MSG_TELEMETRY) *static_cast<bool*>(armed) = true;
+          },
+          &arm);
     }
     out_total += n;
     if (n > 0) last_output_ms = t;
