@@ -150,25 +150,8 @@ void BeamMap::CastPlanes(int64_t limit, std::vector<uint16_t>* planes) const {
         if (occ_[static_cast<size_t>(iy) * width_ + ix]) {
           out = 0;
         } else {
-          int64_t tmx = tdx / 2, tmy = tdy / 2;
-          int32_t x = ix, y = iy;
-          for (;;) {
-            int64_t t;
-            if (tmx < tmy) {
-              t = tmx;
-              tmx += tdx;
-              x += sx;
-            } else {
-              t = tmy;
-              tmy += tdy;
-              y += sy;
-            }
-            if (t >= limit) break;
-            if (Occupied(x, y)) {
-              out = static_cast<uint16_t>(t >> lut_shift_);
-              break;
-            }
-          }
+          const int64_t t = MarchToWall({ix, iy, tdx / 2, tdy / 2, tdx, tdy, sx, sy}, limit);
+          if (t >= 0) out = static_cast<uint16_t>(t >> lut_shift_);
         }
         plane[static_cast<size_t>(iy) * width_ + ix] = out;
       }
@@ -190,21 +173,27 @@ int32_t BeamMap::CastExact(int32_t x_um, int32_t y_um, uint32_t heading, int32_t
   const int64_t tdy = cy == 0 ? inf : (r << 30) / std::abs(cy);
   const int64_t bx = cx > 0 ? (x + 1) * r - px : px - x * r;  // to the first boundary, um
   const int64_t by = cy > 0 ? (y + 1) * r - py : py - y * r;
-  int64_t tmx = cx == 0 ? inf : (bx << 30) / std::abs(cx);
-  int64_t tmy = cy == 0 ? inf : (by << 30) / std::abs(cy);
+  const int64_t tmx = cx == 0 ? inf : (bx << 30) / std::abs(cx);
+  const int64_t tmy = cy == 0 ? inf : (by << 30) / std::abs(cy);
+  // A wall exactly at limit_um is a hit.
+  const int64_t t = MarchToWall({x, y, tmx, tmy, tdx, tdy, sx, sy}, int64_t{limit_um} + 1);
+  return t < 0 ? kNoHit : static_cast<int32_t>(t);
+}
+
+int64_t BeamMap::MarchToWall(Ray r, int64_t stop_um) const {
   for (;;) {
     int64_t t;
-    if (tmx < tmy) {
-      t = tmx;
-      tmx += tdx;
-      x += sx;
+    if (r.tmx < r.tmy) {
+      t = r.tmx;
+      r.tmx += r.tdx;
+      r.x += r.sx;
     } else {
-      t = tmy;
-      tmy += tdy;
-      y += sy;
+      t = r.tmy;
+      r.tmy += r.tdy;
+      r.y += r.sy;
     }
-    if (t > limit_um) return kNoHit;
-    if (Occupied(x, y)) return static_cast<int32_t>(t);
+    if (t >= stop_um) return -1;
+    if (Occupied(r.x, r.y)) return t;
   }
 }
 

@@ -121,6 +121,16 @@ class BeamMap {
     return ix >= 0 && iy >= 0 && ix < width_ && iy < height_ &&
            occ_[static_cast<size_t>(iy) * static_cast<size_t>(width_) + static_cast<size_t>(ix)];
   }
+  // One ray through the grid, cell boundary by cell boundary (a DDA): the
+  // cell (x, y) it starts in, the ray lengths tmx, tmy to its first x and y
+  // boundaries and tdx, tdy per cell crossed (um, Q30 divided out), the
+  // steps sx, sy. Returns the length at which it enters an occupied cell,
+  // or -1 once that length would be stop_um or more.
+  struct Ray {
+    int64_t x, y, tmx, tmy, tdx, tdy;
+    int32_t sx, sy;
+  };
+  int64_t MarchToWall(Ray r, int64_t stop_um) const;
   void BuildTable(const mapping::IrResponse* curve);
   // Single-ray lengths for every heading into planes (units of 2^lut_shift_
   // um, saturated at limit_um).
