@@ -7,8 +7,5 @@ add_library(khep::localisation ALIAS khep_localisation)
 target_include_directories(khep_localisation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(khep_localisation PUBLIC cxx_std_17)
 target_link_libraries(khep_localisation PUBLIC khep::mapping khep::fixed PRIVATE khep::warnings)
-
-# khep-loc-eval and the trial library need the simulator (tools/sim).
-if(EXISTS ${PROJECT_SOURCE_DIR}/tools/sim/CMakeLists.txt)
-  add_subdirectory(tools)
-endif()
+# khep-loc-eval and its trial harness (scored against the simulator's
+# ground truth) live in tools/eval/loc.

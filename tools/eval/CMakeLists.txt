@@ -2,6 +2,10 @@
 # python3-yaml). The build writes <build>/tools/eval/khep-eval, a launcher
 # that runs the code in this folder against the build's khepd and khep-sim;
 # `cmake --build B --target khep-eval` builds those two programs.
+# The localiser's own trials (khep-loc-eval, the trial harness of
+# test_convergence): C++ on khep::sim, no Python.
+add_subdirectory(loc)
+
 if(NOT TARGET khepd OR NOT TARGET khep-sim)
   message(STATUS "tools/eval: khepd or khep-sim not built, khep-eval not set up")
   return()

@@ -33,7 +33,7 @@ if(TARGET khep::cmocka AND TARGET khep::localisation)
     khep_add_test(${t} SOURCES ${t}.cpp LIBS khep::localisation khep::cmocka LABELS host)
   endforeach()
   # In the simulator (khep::sim), through the trial harness of
-  # host/localisation/tools; runs from tests/ like test_mission_sim.
+  # tools/eval/loc; runs from tests/ like test_mission_sim.
   if(TARGET khep::loc_trial AND TARGET khep::sim_world)
     # Three seeds per case: about 20 s on the host preset, 3 minutes under
     # sanitize.

@@ -1,7 +1,7 @@
 // host/localisation end to end in the simulator: khep::sim's robot (physics,
 // wheel slip and odometry error, IR cones with per-sensor gain and floor,
 // all from the hardware sheet) drives the iar2016 arena under the trial
-// harness's wall-following driver (host/localisation/tools/loc_trial.hpp),
+// harness's wall-following driver (tools/eval/loc/loc_trial.hpp),
 // and the Localiser, fed the host odometry and the raw IR readings every
 // 20 ms, must track it from a known start, find it from an unknown start
 // and recover after a kidnap. Short runs with fixed seeds: deterministic,

@@ -1,5 +1,5 @@
 # Measuring programs for khep::localisation in the simulator (khep::sim,
-# tools/sim, configured after host/: target names resolve at generate time).
+# tools/sim); added by tools/eval/CMakeLists.txt.
 #   khep_loc_trial   one seeded trial: sim robot + driver + odometry + Localiser
 #   khep-loc-eval    the issue's accuracy figures over seeds (see loc_eval.cpp)
 add_library(khep_loc_trial STATIC loc_trial.cpp)
