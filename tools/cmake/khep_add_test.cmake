@@ -33,9 +33,13 @@ endfunction()
 # preset. For closed-loop trials (whole simulated missions, minutes of robot
 # time) that take one to three minutes each under ASan + UBSan: tools/test
 # runs them there only with --slow, while the host preset runs every one of
-# them in CI, so each behaviour keeps a test that CI runs.
+# them in CI, so each behaviour keeps a test that CI runs. They also run one
+# at a time with nothing beside them (RUN_SERIAL): five of them at once kept
+# both cores busy for minutes, and the real-time pty tests beside them then
+# saw their peers late (integration_restart, integration_food_key failed so).
 function(khep_slow_when_sanitized)
   if(KHEP_SANITIZE)
     set_property(TEST ${ARGN} APPEND PROPERTY LABELS slow)
+    set_property(TEST ${ARGN} PROPERTY RUN_SERIAL TRUE)
   endif()
 endfunction()
