@@ -48,7 +48,10 @@ khep_known_preset() {
   case $1 in host|sanitize|m68k|m68k-test) return 0 ;; *) return 1 ;; esac
 }
 
-khep_jobs() { echo "${KHEP_JOBS:-$(nproc 2>/dev/null || echo 2)}"; }
+khep_cores() { nproc 2>/dev/null || echo 2; }
+khep_jobs() { echo "${KHEP_JOBS:-$(khep_cores)}"; }
+# Tests at once: 3 per core, since most wait on pseudo-terminals and children.
+khep_test_jobs() { echo "${KHEP_TEST_JOBS:-$(( 3 * $(khep_cores) ))}"; }
 
 # khep_configure PRESET DIR WERROR(ON|OFF): configure PRESET into DIR (made if
 # missing, with its parents), warnings as errors or not, said explicitly on

@@ -154,11 +154,6 @@ bool WriteText(const std::string& path, const std::string& text) {
   return static_cast<bool>(f);
 }
 
-// A reader sees the old file or the whole new one (io::WriteFileAtomically).
-bool WriteTextAtomic(const std::string& path, const std::string& text) {
-  return io::WriteFileAtomically(path, text).ok();
-}
-
 // Config from the first kConfig record of a log, if any.
 bool ConfigFromLog(log::KlogReader& reader, Config* c) {
   reader.Rewind();
@@ -753,8 +748,9 @@ int RunCommand(const RunOptions& o) {
      << (collisions_total ? std::to_string(*collisions_total) : std::string("null"))
      << ",\n \"ir_health\": " << IrHealthJson(pipeline.ir_health())
      << ",\n \"exit_code\": " << exit_code << "}\n";
-  if (!WriteTextAtomic(out + "/summary.json", js.str())) {
-    std::cerr << "khepd: cannot write " << out << "/summary.json\n";
+  // A reader sees the old file or the whole new one.
+  if (const io::IoError e = io::WriteFileAtomically(out + "/summary.json", js.str()); !e.ok()) {
+    std::cerr << "khepd: summary not saved: " << e.message << "\n";
     if (exit_code == kExitOk) exit_code = kExitFailure;
   }
 
