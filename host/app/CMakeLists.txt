@@ -15,7 +15,7 @@ add_library(khep_app STATIC
   sim_process.cpp
   commands.cpp)
 add_library(khep::app ALIAS khep_app)
-target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_app PUBLIC cxx_std_17)
 target_compile_definitions(khep_app PRIVATE KHEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(khep_app

@@ -1,4 +1,4 @@
-#include "commands.hpp"
+#include "khep/app/commands.hpp"
 
 #include <limits.h>
 #include <signal.h>
@@ -17,23 +17,23 @@
 #include <memory>
 #include <sstream>
 
-#include "atomic_file.hpp"
-#include "export.hpp"
-#include "khepd_config.hpp"
-#include "input_record.hpp"
-#include "key_input.hpp"
-#include "klog.hpp"
-#include "log_summary.hpp"
-#include "map_io.hpp"
-#include "pipeline.hpp"
-#include "png_render.hpp"
-#include "replay.hpp"
-#include "replay_link.hpp"
-#include "rtt_window.hpp"
-#include "serial_link.hpp"
-#include "sim_process.hpp"
-#include "sim_truth.hpp"
-#include "world_info.hpp"
+#include "khep/io/atomic_file.hpp"
+#include "khep/log/export.hpp"
+#include "khep/app/khepd_config.hpp"
+#include "khep/log/input_record.hpp"
+#include "khep/app/key_input.hpp"
+#include "khep/log/klog.hpp"
+#include "khep/log/log_summary.hpp"
+#include "khep/mapping/map_io.hpp"
+#include "khep/app/pipeline.hpp"
+#include "khep/mapping/png_render.hpp"
+#include "khep/app/replay.hpp"
+#include "khep/log/replay_link.hpp"
+#include "khep/app/rtt_window.hpp"
+#include "khep/link/serial_link.hpp"
+#include "khep/app/sim_process.hpp"
+#include "khep/app/sim_truth.hpp"
+#include "khep/app/world_info.hpp"
 
 namespace khep::app {
 namespace {

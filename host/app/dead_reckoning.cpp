@@ -1,4 +1,4 @@
-#include "dead_reckoning.hpp"
+#include "khep/app/dead_reckoning.hpp"
 
 #include <cstring>
 

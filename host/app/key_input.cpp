@@ -1,4 +1,4 @@
-#include "key_input.hpp"
+#include "khep/app/key_input.hpp"
 
 #include <fcntl.h>
 #include <poll.h>

@@ -1,4 +1,4 @@
-#include "khepd_config.hpp"
+#include "khep/app/khepd_config.hpp"
 
 #include <dirent.h>
 #include <sys/stat.h>
@@ -12,8 +12,8 @@
 #include <sstream>
 
 #include "khep/robot.h"
-#include "serial_port.hpp"
-#include "yaml_fields.hpp"
+#include "khep/io/serial_port.hpp"
+#include "khep/app/yaml_fields.hpp"
 
 #ifndef KHEP_SOURCE_DIR
 #define KHEP_SOURCE_DIR "."

@@ -5,7 +5,7 @@
 
 #include <iostream>
 
-#include "commands.hpp"
+#include "khep/app/commands.hpp"
 
 int main(int argc, char** argv) {
   using namespace khep::app;

@@ -1,4 +1,4 @@
-#include "pipeline.hpp"
+#include "khep/app/pipeline.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,9 +6,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "cell_map.hpp"
-#include "export.hpp"
-#include "ir_inverse_model.hpp"
+#include "khep/mapping/cell_map.hpp"
+#include "khep/log/export.hpp"
+#include "khep/mapping/ir_inverse_model.hpp"
 #include "khep/robot.h"
 
 namespace khep::app {

@@ -1,10 +1,10 @@
-#include "replay.hpp"
+#include "khep/app/replay.hpp"
 
 #include <utility>
 #include <vector>
 
-#include "input_record.hpp"
-#include "replay_link.hpp"
+#include "khep/log/input_record.hpp"
+#include "khep/log/replay_link.hpp"
 
 namespace khep::app {
 

@@ -1,4 +1,4 @@
-#include "sensor_health.hpp"
+#include "khep/app/sensor_health.hpp"
 
 #include <algorithm>
 #include <cmath>

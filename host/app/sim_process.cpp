@@ -1,4 +1,4 @@
-#include "sim_process.hpp"
+#include "khep/app/sim_process.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -11,7 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "serial_port.hpp"
+#include "khep/io/serial_port.hpp"
 
 namespace khep::app {
 namespace {

@@ -1,4 +1,4 @@
-#include "sim_truth.hpp"
+#include "khep/app/sim_truth.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,11 +1,11 @@
-#include "world_info.hpp"
+#include "khep/app/world_info.hpp"
 
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 
-#include "khepd_config.hpp"
-#include "yaml_fields.hpp"
+#include "khep/app/khepd_config.hpp"
+#include "khep/app/yaml_fields.hpp"
 
 namespace khep::app {
 namespace {

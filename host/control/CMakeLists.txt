@@ -10,7 +10,7 @@ add_library(khep_control STATIC
   frontier.cpp
   wall_follow.cpp)
 add_library(khep::control ALIAS khep_control)
-target_include_directories(khep_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(khep_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_control PUBLIC cxx_std_17)
 target_link_libraries(khep_control
   PUBLIC khep::planning khep::proto

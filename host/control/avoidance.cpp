@@ -1,4 +1,4 @@
-#include "avoidance.hpp"
+#include "khep/control/avoidance.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "drive.hpp"
+#include "khep/control/drive.hpp"
 
 #include <algorithm>
 #include <cmath>

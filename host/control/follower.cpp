@@ -1,4 +1,4 @@
-#include "follower.hpp"
+#include "khep/control/follower.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "frontier.hpp"
+#include "khep/control/frontier.hpp"
 
 #include <algorithm>
 #include <cmath>

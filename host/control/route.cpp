@@ -1,4 +1,4 @@
-#include "route.hpp"
+#include "khep/control/route.hpp"
 
 #include <algorithm>
 #include <cmath>

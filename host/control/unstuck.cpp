@@ -1,4 +1,4 @@
-#include "unstuck.hpp"
+#include "khep/control/unstuck.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "wall_follow.hpp"
+#include "khep/control/wall_follow.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -6,6 +6,6 @@ add_library(khep_host_io STATIC
   serial_port.cpp
   pty.cpp)
 add_library(khep::host_io ALIAS khep_host_io)
-target_include_directories(khep_host_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(khep_host_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_host_io PUBLIC cxx_std_17)
 target_link_libraries(khep_host_io PRIVATE khep::warnings)

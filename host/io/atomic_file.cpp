@@ -1,5 +1,5 @@
 // Atomic file writes (see atomic_file.hpp).
-#include "atomic_file.hpp"
+#include "khep/io/atomic_file.hpp"
 
 #include <sys/stat.h>
 #include <unistd.h>

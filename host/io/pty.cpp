@@ -1,4 +1,4 @@
-#include "pty.hpp"
+#include "khep/io/pty.hpp"
 
 #include <fcntl.h>
 #include <poll.h>

@@ -1,4 +1,4 @@
-#include "serial_port.hpp"
+#include "khep/io/serial_port.hpp"
 
 #include <fcntl.h>
 #include <poll.h>

@@ -6,7 +6,7 @@ add_library(khep_link STATIC
   record.cpp
   serial_link.cpp)
 add_library(khep::link ALIAS khep_link)
-target_include_directories(khep_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(khep_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_link PUBLIC cxx_std_17)
 target_link_libraries(khep_link PUBLIC khep::proto khep::host_io
   PRIVATE khep::warnings)

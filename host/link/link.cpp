@@ -1,4 +1,4 @@
-#include "link.hpp"
+#include "khep/link/link.hpp"
 
 #include <sstream>
 #include <type_traits>

@@ -1,4 +1,4 @@
-#include "protocol.hpp"
+#include "khep/link/protocol.hpp"
 
 #include <cstring>
 #include <sstream>

@@ -1,4 +1,4 @@
-#include "record.hpp"
+#include "khep/link/record.hpp"
 
 #include <cctype>
 #include <cstdlib>

@@ -1,4 +1,4 @@
-#include "serial_link.hpp"
+#include "khep/link/serial_link.hpp"
 
 #include "khep/robot.h"
 

@@ -1,11 +1,11 @@
-#include "beam_map.hpp"
+#include "khep/localisation/beam_map.hpp"
 
 #include <khep/fixed.h>
 
 #include <algorithm>
 #include <stdexcept>
 
-#include "fx_math.hpp"
+#include "khep/localisation/fx_math.hpp"
 
 namespace khep::localisation {
 

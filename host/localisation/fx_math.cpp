@@ -1,4 +1,4 @@
-#include "fx_math.hpp"
+#include "khep/localisation/fx_math.hpp"
 
 
 namespace khep::localisation::fx {

@@ -1,9 +1,9 @@
-#include "ir_beam_model.hpp"
+#include "khep/localisation/ir_beam_model.hpp"
 
 #include <algorithm>
 #include <stdexcept>
 
-#include "fx_math.hpp"
+#include "khep/localisation/fx_math.hpp"
 
 namespace khep::localisation {
 

@@ -1,4 +1,4 @@
-#include "kld.hpp"
+#include "khep/localisation/kld.hpp"
 
 namespace khep::localisation {
 

@@ -1,9 +1,9 @@
-#include "localiser.hpp"
+#include "khep/localisation/localiser.hpp"
 
 #include <algorithm>
 #include <stdexcept>
 
-#include "fx_math.hpp"
+#include "khep/localisation/fx_math.hpp"
 
 namespace khep::localisation {
 

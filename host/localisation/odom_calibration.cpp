@@ -1,4 +1,4 @@
-#include "odom_calibration.hpp"
+#include "khep/localisation/odom_calibration.hpp"
 
 #include <algorithm>
 

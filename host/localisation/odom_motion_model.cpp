@@ -1,4 +1,4 @@
-#include "odom_motion_model.hpp"
+#include "khep/localisation/odom_motion_model.hpp"
 
 #include <algorithm>
 

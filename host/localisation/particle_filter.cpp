@@ -1,10 +1,10 @@
-#include "particle_filter.hpp"
+#include "khep/localisation/particle_filter.hpp"
 
 #include <algorithm>
 #include <stdexcept>
 
-#include "fx_math.hpp"
-#include "kld.hpp"
+#include "khep/localisation/fx_math.hpp"
+#include "khep/localisation/kld.hpp"
 
 namespace khep::localisation {
 

@@ -1,4 +1,4 @@
-#include "particles.hpp"
+#include "khep/localisation/particles.hpp"
 
 #include <vector>
 

@@ -1,10 +1,10 @@
-#include "rng.hpp"
+#include "khep/localisation/rng.hpp"
 
 #include <array>
 #include <cstddef>
 #include <vector>
 
-#include "fx_math.hpp"
+#include "khep/localisation/fx_math.hpp"
 
 namespace khep::localisation {
 

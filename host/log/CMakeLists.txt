@@ -7,6 +7,6 @@ add_library(khep_log STATIC
   log_summary.cpp
   export.cpp)
 add_library(khep::log ALIAS khep_log)
-target_include_directories(khep_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(khep_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_log PUBLIC cxx_std_17)
 target_link_libraries(khep_log PUBLIC khep::link PRIVATE khep::warnings)

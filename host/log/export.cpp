@@ -1,9 +1,9 @@
-#include "export.hpp"
+#include "khep/log/export.hpp"
 
 #include <cmath>
 #include <cstdio>
 
-#include "record.hpp"
+#include "khep/link/record.hpp"
 
 namespace khep::log {
 

@@ -1,4 +1,4 @@
-#include "input_record.hpp"
+#include "khep/log/input_record.hpp"
 
 namespace khep::log {
 

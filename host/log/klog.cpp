@@ -1,4 +1,4 @@
-#include "klog.hpp"
+#include "khep/log/klog.hpp"
 
 #include <fcntl.h>
 #include <sys/time.h>

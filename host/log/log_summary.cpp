@@ -1,11 +1,11 @@
-#include "log_summary.hpp"
+#include "khep/log/log_summary.hpp"
 
 #include <cstdio>
 #include <sstream>
 
-#include "input_record.hpp"
-#include "record.hpp"
-#include "replay_link.hpp"
+#include "khep/log/input_record.hpp"
+#include "khep/link/record.hpp"
+#include "khep/log/replay_link.hpp"
 
 namespace khep::log {
 namespace {

@@ -1,4 +1,4 @@
-#include "replay_link.hpp"
+#include "khep/log/replay_link.hpp"
 
 #include <cstdlib>
 #include <sstream>

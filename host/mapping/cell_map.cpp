@@ -1,9 +1,9 @@
-#include "cell_map.hpp"
+#include "khep/mapping/cell_map.hpp"
 
 #include <cmath>
 #include <string>
 
-#include "map_io.hpp"
+#include "khep/mapping/map_io.hpp"
 
 namespace khep::mapping {
 

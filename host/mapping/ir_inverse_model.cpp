@@ -1,4 +1,4 @@
-#include "ir_inverse_model.hpp"
+#include "khep/mapping/ir_inverse_model.hpp"
 
 #include <khep/fixed.h>
 

@@ -1,4 +1,4 @@
-#include "ir_response.hpp"
+#include "khep/mapping/ir_response.hpp"
 
 #include <stdexcept>
 

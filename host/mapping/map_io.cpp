@@ -1,6 +1,6 @@
-#include "map_io.hpp"
+#include "khep/mapping/map_io.hpp"
 
-#include "atomic_file.hpp"
+#include "khep/io/atomic_file.hpp"
 
 #include <png.h>
 #include <sys/stat.h>

@@ -1,4 +1,4 @@
-#include "occupancy_grid.hpp"
+#include "khep/mapping/occupancy_grid.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
-#include "png_render.hpp"
+#include "khep/mapping/png_render.hpp"
 
-#include "atomic_file.hpp"
+#include "khep/io/atomic_file.hpp"
 
 #include <png.h>
 #include <unistd.h>

@@ -10,7 +10,7 @@ add_library(khep_planning STATIC
   smooth.cpp
   tour.cpp)
 add_library(khep::planning ALIAS khep_planning)
-target_include_directories(khep_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(khep_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_planning PUBLIC cxx_std_17)
 target_link_libraries(khep_planning
   PUBLIC khep::mapping khep::proto

@@ -1,10 +1,10 @@
-#include "astar.hpp"
+#include "khep/planning/astar.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
-#include "internal/jump.hpp"
+#include "khep/planning/internal/jump.hpp"
 
 namespace khep::planning {
 

@@ -1,5 +1,5 @@
 // The canonical successor table (internal/canonical_moves.hpp).
-#include "internal/canonical_moves.hpp"
+#include "khep/planning/internal/canonical_moves.hpp"
 
 namespace khep::planning::internal {
 

@@ -34,15 +34,15 @@
 //    next expansion can start; about 10 % of the time each on astar-random).
 // Nothing per cell but a closed bit and the arrival move (1 byte, written
 // when the cell is closed); the path is read back through the arrival moves.
-#include "internal/canonical_search.hpp"
+#include "khep/planning/internal/canonical_search.hpp"
 
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
 
-#include "astar.hpp"
-#include "internal/canonical_moves.hpp"
+#include "khep/planning/astar.hpp"
+#include "khep/planning/internal/canonical_moves.hpp"
 
 namespace khep::planning::internal {
 

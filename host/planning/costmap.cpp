@@ -1,9 +1,9 @@
-#include "costmap.hpp"
+#include "khep/planning/costmap.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "internal/canonical_moves.hpp"
+#include "khep/planning/internal/canonical_moves.hpp"
 
 namespace khep::planning {
 

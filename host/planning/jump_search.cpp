@@ -16,13 +16,13 @@
 //    floating point.
 //  - Each direction is a template instance, so the scans and side tests have
 //    constant offsets and no direction branches.
-#include "internal/jump_search.hpp"
+#include "khep/planning/internal/jump_search.hpp"
 
 #include <algorithm>
 #include <cstdlib>
 
-#include "astar.hpp"
-#include "internal/jump.hpp"
+#include "khep/planning/astar.hpp"
+#include "khep/planning/internal/jump.hpp"
 
 namespace khep::planning::internal {
 

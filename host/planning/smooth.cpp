@@ -1,4 +1,4 @@
-#include "smooth.hpp"
+#include "khep/planning/smooth.hpp"
 
 #include <algorithm>
 #include <cmath>

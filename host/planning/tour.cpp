@@ -1,4 +1,4 @@
-#include "tour.hpp"
+#include "khep/planning/tour.hpp"
 
 #include <algorithm>
 

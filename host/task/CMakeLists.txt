@@ -5,7 +5,7 @@ add_library(khep_task STATIC
   round_order.cpp
   mission.cpp)
 add_library(khep::task ALIAS khep_task)
-target_include_directories(khep_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(khep_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_task PUBLIC cxx_std_17)
 target_link_libraries(khep_task
   PUBLIC khep::control khep::planning khep::mapping

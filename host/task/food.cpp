@@ -1,4 +1,4 @@
-#include "food.hpp"
+#include "khep/task/food.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,11 +1,11 @@
-#include "mission.hpp"
+#include "khep/task/mission.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
-#include "round_order.hpp"
-#include "tour.hpp"
+#include "khep/task/round_order.hpp"
+#include "khep/planning/tour.hpp"
 
 namespace khep::task {
 

@@ -1,4 +1,4 @@
-#include "round_order.hpp"
+#include "khep/task/round_order.hpp"
 
 namespace khep::task {
 

@@ -22,8 +22,8 @@
 #include <vector>
 
 #include "khep/srec.hpp"
-#include "protocol.hpp"
-#include "pty.hpp"
+#include "khep/link/protocol.hpp"
+#include "khep/io/pty.hpp"
 
 namespace {
 

@@ -1,4 +1,4 @@
-"""Minimal .klog reader for the integration tests (format: host/log/klog.hpp).
+"""Minimal .klog reader for the integration tests (format: host/log/include/khep/log/klog.hpp).
 
   klog_tool.py records LOG         one line per record:
                                    index offset size kind robot_t id host_us

@@ -15,12 +15,12 @@
 #include <vector>
 
 #include "bench.hpp"
-#include "cell_map.hpp"
-#include "ir_beam_model.hpp"
-#include "ir_response.hpp"
-#include "map_io.hpp"
-#include "odom_motion_model.hpp"
-#include "particle_filter.hpp"
+#include "khep/mapping/cell_map.hpp"
+#include "khep/localisation/ir_beam_model.hpp"
+#include "khep/mapping/ir_response.hpp"
+#include "khep/mapping/map_io.hpp"
+#include "khep/localisation/odom_motion_model.hpp"
+#include "khep/localisation/particle_filter.hpp"
 
 namespace {
 

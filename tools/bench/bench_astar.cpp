@@ -20,11 +20,11 @@
 #include <string>
 #include <vector>
 
-#include "astar.hpp"
+#include "khep/planning/astar.hpp"
 #include "bench.hpp"
-#include "costmap.hpp"
-#include "map_io.hpp"
-#include "smooth.hpp"
+#include "khep/planning/costmap.hpp"
+#include "khep/mapping/map_io.hpp"
+#include "khep/planning/smooth.hpp"
 
 namespace khep::bench {
 namespace {

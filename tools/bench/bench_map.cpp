@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "bench.hpp"
-#include "occupancy_grid.hpp"
+#include "khep/mapping/occupancy_grid.hpp"
 
 namespace {
 

@@ -15,7 +15,7 @@
 #include "khep/flash/loader.hpp"
 #include "khep/flash/monitor.hpp"
 #include "khep/srec.hpp"
-#include "serial_port.hpp"
+#include "khep/io/serial_port.hpp"
 
 namespace {
 

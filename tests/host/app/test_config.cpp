@@ -7,7 +7,7 @@
 #include <string>
 
 #include "khep/robot.h"
-#include "khepd_config.hpp"
+#include "khep/app/khepd_config.hpp"
 
 #include "cmocka_cpp.hpp"
 

@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "input_record.hpp"
-#include "klog.hpp"
-#include "pipeline.hpp"
-#include "protocol.hpp"
-#include "replay.hpp"
-#include "rtt_window.hpp"
+#include "khep/log/input_record.hpp"
+#include "khep/log/klog.hpp"
+#include "khep/app/pipeline.hpp"
+#include "khep/link/protocol.hpp"
+#include "khep/app/replay.hpp"
+#include "khep/app/rtt_window.hpp"
 
 #include "cmocka_cpp.hpp"
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "khep/robot.h"
-#include "pipeline.hpp"
+#include "khep/app/pipeline.hpp"
 
 #include "cmocka_cpp.hpp"
 

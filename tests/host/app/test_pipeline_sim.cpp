@@ -16,7 +16,7 @@
 
 #include "khep/sim/robot.hpp"
 #include "khep/sim/world_io.hpp"
-#include "pipeline.hpp"
+#include "khep/app/pipeline.hpp"
 
 #include "cmocka_cpp.hpp"
 

@@ -13,10 +13,10 @@
 #include <functional>
 #include <string>
 
-#include "cell_map.hpp"
-#include "localiser.hpp"
-#include "sensor_health.hpp"
-#include "world_info.hpp"
+#include "khep/mapping/cell_map.hpp"
+#include "khep/localisation/localiser.hpp"
+#include "khep/app/sensor_health.hpp"
+#include "khep/app/world_info.hpp"
 
 #include "cmocka_cpp.hpp"
 

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "avoidance.hpp"
+#include "khep/control/avoidance.hpp"
 #include "cmocka_cpp.hpp"
-#include "follower.hpp"
+#include "khep/control/follower.hpp"
 #include "unicycle_sim.hpp"
 
 namespace {

@@ -4,7 +4,7 @@
 #include <random>
 
 #include "cmocka_cpp.hpp"
-#include "drive.hpp"
+#include "khep/control/drive.hpp"
 
 namespace {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "cmocka_cpp.hpp"
-#include "follower.hpp"
+#include "khep/control/follower.hpp"
 #include "unicycle_sim.hpp"
 
 namespace {

@@ -5,9 +5,9 @@
 #include <cstdio>
 
 #include "cmocka_cpp.hpp"
-#include "frontier.hpp"
-#include "map_io.hpp"
-#include "route.hpp"
+#include "khep/control/frontier.hpp"
+#include "khep/mapping/map_io.hpp"
+#include "khep/control/route.hpp"
 
 namespace {
 

@@ -5,7 +5,7 @@
 
 #include "cmocka_cpp.hpp"
 #include "unicycle_sim.hpp"
-#include "unstuck.hpp"
+#include "khep/control/unstuck.hpp"
 
 namespace {
 

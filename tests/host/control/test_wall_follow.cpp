@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <vector>
 
-#include "avoidance.hpp"
+#include "khep/control/avoidance.hpp"
 #include "cmocka_cpp.hpp"
 #include "unicycle_sim.hpp"
-#include "wall_follow.hpp"
+#include "khep/control/wall_follow.hpp"
 
 namespace {
 

@@ -11,8 +11,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "avoidance.hpp"
-#include "drive.hpp"
+#include "khep/control/avoidance.hpp"
+#include "khep/control/drive.hpp"
 
 namespace khep::testing {
 

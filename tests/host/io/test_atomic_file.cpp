@@ -11,7 +11,7 @@
 #include <sstream>
 #include <string>
 
-#include "atomic_file.hpp"
+#include "khep/io/atomic_file.hpp"
 
 #include "cmocka_cpp.hpp"
 

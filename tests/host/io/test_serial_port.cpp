@@ -11,8 +11,8 @@
 #include <cstring>
 #include <string>
 
-#include "pty.hpp"
-#include "serial_port.hpp"
+#include "khep/io/pty.hpp"
+#include "khep/io/serial_port.hpp"
 
 #include "cmocka_cpp.hpp"
 

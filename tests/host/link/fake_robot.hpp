@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "khep/proto.h"
-#include "pty.hpp"
+#include "khep/io/pty.hpp"
 
 namespace khep::testing {
 

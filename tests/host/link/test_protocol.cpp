@@ -1,4 +1,4 @@
-// The C++ protocol wrapper (host/link/protocol.hpp) against every packet
+// The C++ protocol wrapper (host/link/include/khep/link/protocol.hpp) against every packet
 // fixture: it delivers the frames and counters MANIFEST.txt lists, decodes
 // each frame into the fields the fixture's .txt shows, re-encodes it byte
 // for byte, and agrees with the C codec (parser, unpack/pack, encoder).
@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "protocol.hpp"
+#include "khep/link/protocol.hpp"
 
 // CMocka last: its fail() macro would break the iostream headers.
 #include "cmocka_cpp.hpp"

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "fake_robot.hpp"
-#include "record.hpp"
-#include "serial_link.hpp"
+#include "khep/link/record.hpp"
+#include "khep/link/serial_link.hpp"
 
 #include "cmocka_cpp.hpp"
 

@@ -15,7 +15,7 @@ else()
   add_library(khep_localisation_core STATIC
     ${KHEP_LOCALISATION_SOURCES} ${KHEP_LOCALISATION_MAPPING_SOURCES})
   target_include_directories(khep_localisation_core PUBLIC
-    ${KHEP_LOCALISATION_DIR} ${KHEP_LOCALISATION_MAPPING_DIR})
+    ${KHEP_LOCALISATION_DIR}/include ${KHEP_LOCALISATION_MAPPING_DIR}/include)
   target_compile_features(khep_localisation_core PUBLIC cxx_std_17)
   target_link_libraries(khep_localisation_core PUBLIC khep::fixed PRIVATE khep::warnings)
   set(khep_loc_lib khep_localisation_core)

@@ -10,10 +10,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "beam_map.hpp"
-#include "ir_beam_model.hpp"
-#include "ir_response.hpp"
-#include "particles.hpp"
+#include "khep/localisation/beam_map.hpp"
+#include "khep/localisation/ir_beam_model.hpp"
+#include "khep/mapping/ir_response.hpp"
+#include "khep/localisation/particles.hpp"
 
 namespace khep::localisation::testing {
 

@@ -4,8 +4,8 @@
 
 #include <cstddef>
 
-#include "cell_map.hpp"
-#include "localiser.hpp"
+#include "khep/mapping/cell_map.hpp"
+#include "khep/localisation/localiser.hpp"
 
 namespace khep::localisation::testing {
 

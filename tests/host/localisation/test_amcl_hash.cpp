@@ -23,10 +23,10 @@
 #include <cstring>
 #include <vector>
 
-#include "cell_map.hpp"
+#include "khep/mapping/cell_map.hpp"
 #include "exact_scan.hpp"
 #include "khep_check.h"
-#include "localiser.hpp"
+#include "khep/localisation/localiser.hpp"
 
 namespace {
 

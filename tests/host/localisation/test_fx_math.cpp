@@ -5,9 +5,9 @@
 #include <vector>
 
 #include "cmocka_cpp.hpp"
-#include "fx_math.hpp"
-#include "particles.hpp"
-#include "rng.hpp"
+#include "khep/localisation/fx_math.hpp"
+#include "khep/localisation/particles.hpp"
+#include "khep/localisation/rng.hpp"
 
 namespace {
 

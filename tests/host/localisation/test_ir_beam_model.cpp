@@ -6,13 +6,13 @@
 #include <cmath>
 #include <vector>
 
-#include "beam_map.hpp"
-#include "cell_map.hpp"
+#include "khep/localisation/beam_map.hpp"
+#include "khep/mapping/cell_map.hpp"
 #include "cmocka_cpp.hpp"
-#include "ir_beam_model.hpp"
-#include "ir_response.hpp"
-#include "particle_filter.hpp"
-#include "rng.hpp"
+#include "khep/localisation/ir_beam_model.hpp"
+#include "khep/mapping/ir_response.hpp"
+#include "khep/localisation/particle_filter.hpp"
+#include "khep/localisation/rng.hpp"
 
 namespace {
 

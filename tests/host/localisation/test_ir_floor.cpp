@@ -8,7 +8,7 @@
 #include <cstdint>
 
 #include "cmocka_cpp.hpp"
-#include "localiser.hpp"
+#include "khep/localisation/localiser.hpp"
 #include "small_room.hpp"
 
 namespace {

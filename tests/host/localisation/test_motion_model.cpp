@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "cmocka_cpp.hpp"
-#include "odom_motion_model.hpp"
-#include "particles.hpp"
-#include "rng.hpp"
+#include "khep/localisation/odom_motion_model.hpp"
+#include "khep/localisation/particles.hpp"
+#include "khep/localisation/rng.hpp"
 
 namespace {
 

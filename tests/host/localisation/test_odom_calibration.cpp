@@ -10,9 +10,9 @@
 
 #include "cmocka_cpp.hpp"
 #include "exact_scan.hpp"
-#include "localiser.hpp"
-#include "odom_calibration.hpp"
-#include "particles.hpp"
+#include "khep/localisation/localiser.hpp"
+#include "khep/localisation/odom_calibration.hpp"
+#include "khep/localisation/particles.hpp"
 #include "small_room.hpp"
 
 namespace {

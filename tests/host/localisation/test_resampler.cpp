@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "cmocka_cpp.hpp"
-#include "kld.hpp"
-#include "particle_filter.hpp"
+#include "khep/localisation/kld.hpp"
+#include "khep/localisation/particle_filter.hpp"
 
 namespace {
 

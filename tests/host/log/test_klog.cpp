@@ -17,12 +17,12 @@
 #include <string>
 #include <vector>
 
-#include "export.hpp"
-#include "input_record.hpp"
-#include "klog.hpp"
-#include "log_summary.hpp"
-#include "protocol.hpp"
-#include "replay_link.hpp"
+#include "khep/log/export.hpp"
+#include "khep/log/input_record.hpp"
+#include "khep/log/klog.hpp"
+#include "khep/log/log_summary.hpp"
+#include "khep/link/protocol.hpp"
+#include "khep/log/replay_link.hpp"
 
 #include "cmocka_cpp.hpp"
 

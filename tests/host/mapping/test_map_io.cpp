@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "cmocka_cpp.hpp"
-#include "map_io.hpp"
-#include "png_render.hpp"
+#include "khep/mapping/map_io.hpp"
+#include "khep/mapping/png_render.hpp"
 
 namespace {
 

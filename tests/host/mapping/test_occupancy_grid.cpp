@@ -6,9 +6,9 @@
 #include <vector>
 
 #include "cmocka_cpp.hpp"
-#include "ir_inverse_model.hpp"
-#include "ir_response.hpp"
-#include "occupancy_grid.hpp"
+#include "khep/mapping/ir_inverse_model.hpp"
+#include "khep/mapping/ir_response.hpp"
+#include "khep/mapping/occupancy_grid.hpp"
 
 namespace {
 

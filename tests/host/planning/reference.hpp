@@ -12,8 +12,8 @@
 #include <random>
 #include <vector>
 
-#include "astar.hpp"
-#include "costmap.hpp"
+#include "khep/planning/astar.hpp"
+#include "khep/planning/costmap.hpp"
 
 namespace khep::planning::testing {
 

@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "astar.hpp"
+#include "khep/planning/astar.hpp"
 #include "reference.hpp"
 
 #include "cmocka_cpp.hpp"

@@ -8,8 +8,8 @@
 #include <unistd.h>
 #include <vector>
 
-#include "costmap.hpp"
-#include "map_io.hpp"
+#include "khep/planning/costmap.hpp"
+#include "khep/mapping/map_io.hpp"
 
 #include "cmocka_cpp.hpp"
 

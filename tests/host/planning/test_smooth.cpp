@@ -5,9 +5,9 @@
 #include <random>
 #include <vector>
 
-#include "astar.hpp"
+#include "khep/planning/astar.hpp"
 #include "reference.hpp"
-#include "smooth.hpp"
+#include "khep/planning/smooth.hpp"
 
 #include "cmocka_cpp.hpp"
 

@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "tour.hpp"
+#include "khep/planning/tour.hpp"
 
 #include "cmocka_cpp.hpp"
 

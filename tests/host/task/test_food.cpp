@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "cmocka_cpp.hpp"
-#include "food.hpp"
+#include "khep/task/food.hpp"
 
 namespace {
 

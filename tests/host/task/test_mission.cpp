@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "cmocka_cpp.hpp"
-#include "mission.hpp"
+#include "khep/task/mission.hpp"
 #include "unicycle_sim.hpp"
 
 namespace {

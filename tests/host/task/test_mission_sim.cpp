@@ -11,7 +11,7 @@
 #include "cmocka_cpp.hpp"
 #include "khep/sim/robot.hpp"
 #include "khep/sim/world_io.hpp"
-#include "mission.hpp"
+#include "khep/task/mission.hpp"
 
 namespace {
 

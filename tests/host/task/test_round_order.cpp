@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "cmocka_cpp.hpp"
-#include "round_order.hpp"
+#include "khep/task/round_order.hpp"
 
 namespace {
 

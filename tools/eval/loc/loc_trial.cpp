@@ -8,7 +8,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "cell_map.hpp"
+#include "khep/mapping/cell_map.hpp"
 #include "khep/sim/grid.hpp"
 #include "khep/sim/rng.hpp"
 #include "khep/sim/robot.hpp"

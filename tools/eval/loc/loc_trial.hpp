@@ -31,7 +31,7 @@
 #include <vector>
 
 #include "khep/sim/world.hpp"
-#include "localiser.hpp"
+#include "khep/localisation/localiser.hpp"
 
 namespace khep::localisation::trial {
 

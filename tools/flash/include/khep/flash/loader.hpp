@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "serial_port.hpp"
+#include "khep/io/serial_port.hpp"
 
 namespace khep::flash {
 

@@ -21,7 +21,7 @@
 #include <ostream>
 #include <string>
 
-#include "protocol.hpp"
+#include "khep/link/protocol.hpp"
 
 namespace khep::flash {
 

@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "map_io.hpp"
+#include "khep/mapping/map_io.hpp"
 
 namespace khep::sim {
 

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "map_io.hpp"
+#include "khep/mapping/map_io.hpp"
 
 namespace khep::sim {
 

@@ -1,0 +1,140 @@
+// The .klog: an append-only record of everything a khepd run sent and
+// received (DESIGN.md 3), so any run can be replayed through the same
+// pipeline.
+//
+// File layout, all integers little-endian:
+//
+//   header (32 bytes)
+//     0  magic      "KLOG\r\n\x1a\n" (catches text-mode and truncating
+//                    transfers, as PNG's signature does)
+//     8  u16        format version, kKlogFormatVersion
+//    10  u16        header length in bytes (32); readers skip what they do
+//                   not know, so later versions may grow it
+//    12  u16        KHEP_PROTO_VERSION of the writer
+//    14  u16        reserved, 0
+//    16  u32        KHEP_SCHEMA_HASH of the writer
+//    20  u64        wall-clock start, microseconds since 1970 (information
+//                   only: nothing replays from it)
+//    28  u32        CRC-32 of bytes 0..27
+//   records, back to back
+//     0  u16 len    bytes from kind to the end of data (14 + data size)
+//     2  u8         kind (link::RecordKind)
+//     3  u8         flags: bit 0 = robot time valid
+//     4  u64        host time, microseconds since the log started
+//    12  u32        robot time, ms (firmware t_ms; stock: synthesised)
+//    16  data[len - 14]
+//     .  u32        CRC-32 (IEEE 802.3, reflected, as zlib) of len..data
+//
+// Record kinds are link::RecordKind (1..5); kEvent records carry a
+// link::EventType (1..6) or, written by khepd's run loop, an operator input
+// (type 7: the food key, input_record.hpp), which readers that do not know
+// it skip as an event of no known type.
+//
+// Each record is written with one write(2), so a crash can tear only the
+// last one. The reader detects a torn tail (the record does not fit or its
+// CRC fails and nothing valid follows) and skips it; a corrupt record in
+// the middle is skipped by scanning for the next record whose CRC holds.
+#ifndef KHEP_HOST_LOG_KLOG_HPP_
+#define KHEP_HOST_LOG_KLOG_HPP_
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "khep/link/record.hpp"
+
+namespace khep::log {
+
+inline constexpr uint16_t kKlogFormatVersion = 1;
+inline constexpr size_t kKlogHeaderLen = 32;
+inline constexpr size_t kKlogRecordOverhead = 20;  // len, kind..robot_t, crc
+inline constexpr size_t kKlogMaxData = 0xFFFF - 14;
+
+// CRC-32 (poly 0xEDB88320 reflected, init and final xor 0xFFFFFFFF).
+uint32_t Crc32(const uint8_t* data, size_t len, uint32_t crc = 0);
+
+struct KlogHeader {
+  uint16_t format_version = kKlogFormatVersion;
+  uint16_t header_len = kKlogHeaderLen;
+  uint16_t proto_version = 0;
+  uint32_t schema_hash = 0;
+  uint64_t start_unix_us = 0;
+};
+
+// Bytes of one record as stored (for the writer and for tests).
+std::vector<uint8_t> EncodeRecord(const link::Record& r);
+std::vector<uint8_t> EncodeHeader(const KlogHeader& h);
+
+// Writes a new .klog. Each OnRecord() is one write(2) on an O_APPEND file.
+// Records whose data exceed kKlogMaxData are truncated (never happens for
+// frames; a huge config text would be cut).
+class KlogWriter final : public link::RecordTap {
+ public:
+  KlogWriter() = default;
+  ~KlogWriter() override;
+  KlogWriter(const KlogWriter&) = delete;
+  KlogWriter& operator=(const KlogWriter&) = delete;
+
+  // Creates path (it must not exist: a log is never overwritten) and writes
+  // the header with this build's protocol version and schema hash. Returns
+  // false with *error set on failure.
+  bool Create(const std::string& path, std::string* error);
+  void OnRecord(const link::Record& r) override;
+  void Close();
+  bool ok() const { return fd_ >= 0 && write_errors_ == 0; }
+  uint64_t records() const { return records_; }
+  uint64_t bytes() const { return bytes_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  int fd_ = -1;
+  std::string path_;
+  uint64_t records_ = 0;
+  uint64_t bytes_ = 0;
+  uint64_t write_errors_ = 0;
+};
+
+// What the reader had to skip.
+struct KlogDamage {
+  uint64_t torn_tail_bytes = 0;   // incomplete last record
+  uint64_t corrupt_records = 0;   // bad records skipped mid-file
+  uint64_t corrupt_bytes = 0;     // bytes skipped with them
+};
+
+// Reads a whole .klog into memory (a 50 Hz log grows about 4 kB/s).
+class KlogReader {
+ public:
+  // Reads path and checks the header (magic, version, CRC). Returns false
+  // with *error naming the file and the problem.
+  bool Open(const std::string& path, std::string* error);
+  // Same from bytes already in memory (tests).
+  bool OpenBytes(std::vector<uint8_t> bytes, std::string* error);
+
+  // The next intact record, or std::nullopt at the end.
+  std::optional<link::Record> Next();
+  // Back to the first record (damage counters are reset).
+  void Rewind();
+
+  const KlogHeader& header() const { return header_; }
+  const KlogDamage& damage() const { return damage_; }
+  const std::string& path() const { return path_; }
+  uint64_t size_bytes() const { return bytes_.size(); }
+  // Offset of the byte after the last record returned.
+  size_t offset() const { return pos_; }
+
+ private:
+  // Parses a record at off; returns its total size, or 0 if none is there.
+  size_t RecordAt(size_t off, link::Record* out) const;
+
+  std::vector<uint8_t> bytes_;
+  std::string path_ = "(memory)";
+  KlogHeader header_;
+  KlogDamage damage_;
+  size_t pos_ = 0;
+};
+
+}  // namespace khep::log
+
+#endif  // KHEP_HOST_LOG_KLOG_HPP_
