@@ -34,3 +34,13 @@ add_library(khep::odom ALIAS khep_odom)
 target_include_directories(khep_odom PUBLIC include)
 target_compile_features(khep_odom PUBLIC c_std_99)
 target_link_libraries(khep_odom PUBLIC khep::fixed khep::proto PRIVATE khep::warnings)
+
+# khep::pose: the C++ pose and angle vocabulary (pose.hpp), header only, for
+# the host modules, the simulator and the tools.
+if(CMAKE_CXX_COMPILER_LOADED)
+  add_library(khep_pose INTERFACE)
+  add_library(khep::pose ALIAS khep_pose)
+  target_include_directories(khep_pose INTERFACE include)
+  target_compile_features(khep_pose INTERFACE cxx_std_17)
+  target_link_libraries(khep_pose INTERFACE khep::fixed khep::proto)
+endif()

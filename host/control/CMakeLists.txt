@@ -13,5 +13,5 @@ add_library(khep::control ALIAS khep_control)
 target_include_directories(khep_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_control PUBLIC cxx_std_17)
 target_link_libraries(khep_control
-  PUBLIC khep::planning khep::proto
+  PUBLIC khep::planning khep::pose khep::proto
   PRIVATE khep::warnings)

@@ -27,12 +27,6 @@ Twist TwistFromWheels(double left_units, double right_units, const DriveParams& 
   return {0.5 * (l + r), (r - l) / drive.wheel_base_m};
 }
 
-double WrapAngle(double a_rad) {
-  double a = std::remainder(a_rad, 2 * kPi);
-  if (a <= -kPi) a += 2 * kPi;
-  return a;
-}
-
 namespace {
 
 int16_t ClampUnits(double u, int max_units) {

@@ -44,7 +44,7 @@ void AmbientTracker::Update(const AmbientReadings& values, const Pose2& pose) {
   }
   // Only a clear excess over the noise gives a direction.
   if (std::hypot(lx, ly) > 20) {
-    heading_ = control::WrapAngle(pose.theta_rad + std::atan2(ly, lx));
+    heading_ = khep::WrapAngle(pose.theta_rad + std::atan2(ly, lx));
     // The sensors sit about 30 mm from the centre (hardware sheet section 1).
     const double d = LampDistance_m(min_value_) + 0.03;
     lamp_ = Point2{pose.x_m + d * std::cos(*heading_), pose.y_m + d * std::sin(*heading_)};

@@ -672,7 +672,7 @@ Twist Mission::HomingTwist() {
   }
   const auto heading = ambient_.light_heading_rad();
   if (!heading) return {0.02, 0};
-  const double rel = control::WrapAngle(*heading - pose_.theta_rad);
+  const double rel = khep::WrapAngle(*heading - pose_.theta_rad);
   constexpr double kTurnInPlaceRad = 0.6;
   if (std::fabs(rel) > kTurnInPlaceRad) return {0, std::copysign(1.2, rel)};
   return {config_.homing_m_s * (1 - 0.5 * std::fabs(rel) / kTurnInPlaceRad), 2.0 * rel};

@@ -12,6 +12,9 @@
 namespace {
 
 using namespace khep::control;
+using khep::kPi;
+using khep::Pose2;
+using khep::WrapAngle;
 using khep::testing::UnicycleSim;
 
 void test_baseline_learns_each_floor(void** state) {

@@ -9,6 +9,9 @@
 namespace {
 
 using namespace khep::control;
+using khep::kPi;
+using khep::Pose2;
+using khep::WrapAngle;
 
 void test_units_are_8_mm_s_nominal(void** state) {
   (void)state;

@@ -14,6 +14,9 @@
 namespace {
 
 using namespace khep::control;
+using khep::kPi;
+using khep::Pose2;
+using khep::WrapAngle;
 using khep::testing::UnicycleSim;
 
 constexpr int kStepMs = 20;  // the telemetry period

@@ -12,6 +12,9 @@
 namespace {
 
 using namespace khep::control;
+using khep::kPi;
+using khep::Pose2;
+using khep::WrapAngle;
 using khep::mapping::MapImage;
 namespace planning = khep::planning;
 

@@ -10,6 +10,9 @@
 namespace {
 
 using namespace khep::control;
+using khep::kPi;
+using khep::Pose2;
+using khep::WrapAngle;
 using khep::testing::UnicycleSim;
 
 const IrReadings kClear = {80, 80, 80, 80, 80, 80, 80, 80};

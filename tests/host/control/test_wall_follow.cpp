@@ -15,6 +15,9 @@
 namespace {
 
 using namespace khep::control;
+using khep::kPi;
+using khep::Pose2;
+using khep::WrapAngle;
 using khep::testing::UnicycleSim;
 using khep::testing::Wall;
 

@@ -16,7 +16,7 @@
 
 namespace khep::testing {
 
-using control::Pose2;
+using khep::Pose2;
 using control::WheelCommand;
 
 struct Wall {
@@ -69,7 +69,7 @@ class UnicycleSim {
       const double mid = pose.theta_rad + 0.5 * dth;
       pose.x_m += ds * std::cos(mid);
       pose.y_m += ds * std::sin(mid);
-      pose.theta_rad = control::WrapAngle(pose.theta_rad + dth);
+      pose.theta_rad = khep::WrapAngle(pose.theta_rad + dth);
       min_wall_clearance_m = std::min(min_wall_clearance_m, Clearance());
     }
   }
@@ -93,7 +93,7 @@ class UnicycleSim {
     for (int i = 0; i < 8; ++i) {
       const double sx = pose.x_m + (c * kPose[i][0] - s * kPose[i][1]) * 1e-3;
       const double sy = pose.y_m + (s * kPose[i][0] + c * kPose[i][1]) * 1e-3;
-      const double a = pose.theta_rad + kPose[i][2] * control::kPi / 180;
+      const double a = pose.theta_rad + kPose[i][2] * khep::kPi / 180;
       const double d = Ray(sx, sy, std::cos(a), std::sin(a));
       const double v = WhiteWall(d * 1e3) - 80 + floor[i];
       out[i] = static_cast<uint16_t>(std::clamp(v, 0.0, 1023.0));

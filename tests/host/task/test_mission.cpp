@@ -15,7 +15,7 @@
 namespace {
 
 using namespace khep::task;
-using khep::control::Pose2;
+using khep::Pose2;
 using khep::testing::UnicycleSim;
 namespace control = khep::control;
 
@@ -89,7 +89,7 @@ struct World {
     for (int i = 0; i < 8; ++i) {
       const double sx = sim.pose.x_m + (c * kPose[i][0] - s * kPose[i][1]) * 1e-3;
       const double sy = sim.pose.y_m + (s * kPose[i][0] + c * kPose[i][1]) * 1e-3;
-      const double h = sim.pose.theta_rad + kPose[i][2] * control::kPi / 180;
+      const double h = sim.pose.theta_rad + kPose[i][2] * khep::kPi / 180;
       double dark_left = 1;
       for (const Point2& l : lamps) {
         const double dx = l.x_m - sx, dy = l.y_m - sy, d = std::hypot(dx, dy);
@@ -294,7 +294,7 @@ void test_low_confidence_follows_a_wall_then_resumes(void** state) {
     const size_t seen = w.mission.coverage().seen_count();
     double moved_m = 0, near_wall_s = 0;
     for (int i = 0; i < 1500; ++i) {  // 30 s
-      const control::Pose2 before = w.sim.pose;
+      const khep::Pose2 before = w.sim.pose;
       w.Step();
       cmds[k].push_back(w.out.wheels);
       assert_string_equal(w.out.state_name, "relocalise");

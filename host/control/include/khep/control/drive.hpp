@@ -17,20 +17,12 @@
 #include <cstdint>
 
 #include "khep/planning/costmap.hpp"  // planning::Point2
+#include "khep/pose.hpp"
 #include "khep/robot.h"
 
 namespace khep::control {
 
 using planning::Point2;
-
-constexpr double kPi = 3.14159265358979323846;
-
-// A pose in the map frame.
-struct Pose2 {
-  double x_m = 0;
-  double y_m = 0;
-  double theta_rad = 0;
-};
 
 // Body velocity: forward speed and turn rate (counter-clockwise positive).
 struct Twist {
@@ -70,9 +62,6 @@ void WheelsFromTwist(const Twist& t, const DriveParams& drive, double* left_unit
                      double* right_units);
 // Wheel speeds in units -> twist.
 Twist TwistFromWheels(double left_units, double right_units, const DriveParams& drive);
-
-// Angle wrapped into (-pi, pi].
-double WrapAngle(double a_rad);
 
 // Signed difference a - b of two cumulative 32-bit encoder counts that may
 // have wrapped (modular arithmetic, exact for |a - b| < 2^31).

@@ -31,7 +31,7 @@
 namespace khep::task {
 
 using control::Point2;
-using control::Pose2;
+using khep::Pose2;
 
 constexpr int kAmbientCount = 8;
 using AmbientReadings = std::array<uint16_t, kAmbientCount>;
