@@ -33,6 +33,48 @@ int khep_frame_encode(uint8_t *out, size_t cap, uint8_t id, uint8_t seq,
 	return (int)len + (int)KHEP_FRAME_OVERHEAD;
 }
 
+int khep_frame_wire(const struct khep_frame *f, uint8_t *out, size_t cap)
+{
+	size_t i;
+
+	if (cap < (size_t)f->len + KHEP_FRAME_OVERHEAD) {
+		return KHEP_ESHORT;
+	}
+	out[0] = KHEP_SOF;
+	out[1] = f->len;
+	out[2] = f->seq;
+	out[3] = f->id;
+	for (i = 0; i < f->len; i++) {
+		out[4 + i] = f->payload[i];
+	}
+	out[4 + f->len] = f->crc[0];
+	out[5 + f->len] = f->crc[1];
+	return (int)f->len + (int)KHEP_FRAME_OVERHEAD;
+}
+
+int khep_frame_from_wire(struct khep_frame *f, const uint8_t *wire, size_t n)
+{
+	uint8_t len;
+	uint8_t i;
+
+	if (n < KHEP_FRAME_OVERHEAD || wire[0] != KHEP_SOF) {
+		return KHEP_EINVAL;
+	}
+	len = wire[1];
+	if (len > KHEP_MAX_PAYLOAD || n != (size_t)len + KHEP_FRAME_OVERHEAD) {
+		return KHEP_EINVAL;
+	}
+	f->len = len;
+	f->seq = wire[2];
+	f->id = wire[3];
+	for (i = 0; i < len; i++) {
+		f->payload[i] = wire[4 + i];
+	}
+	f->crc[0] = wire[4 + len];
+	f->crc[1] = wire[5 + len];
+	return 0;
+}
+
 void khep_parser_init(struct khep_parser *p)
 {
 	size_t i;
@@ -74,6 +116,8 @@ static void parser_deliver(struct khep_parser *p, struct khep_frame *out)
 	for (i = 0; i < len; i++) {
 		out->payload[i] = p->buf[4 + i];
 	}
+	out->crc[0] = p->buf[4 + len];
+	out->crc[1] = p->buf[5 + len];
 	if (p->have_seq) {
 		p->rx_seq_gaps += (uint8_t)(out->seq - p->last_seq - 1u);
 	}

@@ -98,14 +98,6 @@ EncodedFrame Encode(const Message& m, uint8_t seq) {
   return out;
 }
 
-EncodedFrame Reencode(const ::khep_frame& f) {
-  EncodedFrame out;
-  int n = khep_frame_encode(out.bytes.data(), out.bytes.size(), f.id, f.seq,
-                            f.payload, f.len);
-  out.size = n > 0 ? static_cast<size_t>(n) : 0;
-  return out;
-}
-
 bool SameMessage(const Message& a, const Message& b) {
   if (a.index() != b.index()) {
     return false;

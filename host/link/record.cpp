@@ -125,6 +125,28 @@ std::optional<uint32_t> MessageTime(const Message& m) {
       m);
 }
 
+Record MakeFrameRecord(RecordKind kind, const ::khep_frame& f) {
+  Record r;
+  r.kind = kind;
+  uint8_t wire[KHEP_MAX_FRAME];
+  int n = khep_frame_wire(&f, wire, sizeof(wire));
+  if (n > 0) {
+    r.data.assign(wire, wire + n);
+  }
+  return r;
+}
+
+std::optional<::khep_frame> FrameOf(const Record& r) {
+  if (r.kind != RecordKind::kRxFrame && r.kind != RecordKind::kTxFrame) {
+    return std::nullopt;
+  }
+  ::khep_frame f;
+  if (khep_frame_from_wire(&f, r.data.data(), r.data.size()) != 0) {
+    return std::nullopt;
+  }
+  return f;
+}
+
 std::optional<StockReply> ParseStockReply(const std::string& raw) {
   // Tolerate stray CRs, NULs and blanks around the reply.
   std::string line;
@@ -176,6 +198,13 @@ std::optional<StockReply> ParseStockReply(const std::string& raw) {
   return reply;
 }
 
+LinkEvent RecordAssembler::AssembleReceived(const Message& m) {
+  if (std::optional<uint32_t> t = MessageTime(m)) {
+    last_robot_t_ms_ = *t;
+  }
+  return LinkEvent(Received{m, last_robot_t_ms_, false});
+}
+
 void RecordAssembler::Reset() {
   last_robot_t_ms_ = 0;
   std::memset(stock_ir_, 0, sizeof(stock_ir_));
@@ -184,20 +213,15 @@ void RecordAssembler::Reset() {
 std::optional<LinkEvent> RecordAssembler::Assemble(const Record& r) {
   switch (r.kind) {
     case RecordKind::kRxFrame: {
-      const auto& d = r.data;
-      if (d.size() < KHEP_FRAME_OVERHEAD ||
-          d.size() != static_cast<size_t>(d[1]) + KHEP_FRAME_OVERHEAD) {
+      std::optional<::khep_frame> f = FrameOf(r);
+      if (!f) {
         return std::nullopt;
       }
-      std::optional<Message> m = Decode(d[3], d.data() + 4, d[1]);
+      std::optional<Message> m = Decode(*f);
       if (!m) {
         return std::nullopt;
       }
-      if (std::optional<uint32_t> t = MessageTime(*m)) {
-        last_robot_t_ms_ = *t;
-      }
-      Received rx{*m, last_robot_t_ms_, false};
-      return LinkEvent(rx);
+      return AssembleReceived(*m);
     }
     case RecordKind::kRxLine: {
       std::optional<StockReply> reply =

@@ -72,18 +72,27 @@ void SerialLink::AccumulateParser() {
   decoder_.Reset();
 }
 
-void SerialLink::Emit(Record r) {
-  r.host_us = Now();
-  if (!r.has_robot_t && have_robot_t_ && r.kind != RecordKind::kRxLine) {
-    r.has_robot_t = true;
-    r.robot_t_ms = robot_t_ms_;
+void SerialLink::Stamp(Record* r) {
+  r->host_us = Now();
+  if (!r->has_robot_t && have_robot_t_ && r->kind != RecordKind::kRxLine) {
+    r->has_robot_t = true;
+    r->robot_t_ms = robot_t_ms_;
   }
   if (tap_) {
-    tap_->OnRecord(r);
+    tap_->OnRecord(*r);
   }
+}
+
+void SerialLink::Emit(Record r) {
+  Stamp(&r);
   if (std::optional<LinkEvent> e = assembler_.Assemble(r)) {
     events_.push_back(std::move(*e));
   }
+}
+
+void SerialLink::EmitReceived(Record r, const Message& m) {
+  Stamp(&r);
+  events_.push_back(assembler_.AssembleReceived(m));
 }
 
 void SerialLink::MarkShutdown() { Emit(MakeShutdownRecord(ShutdownPhase::kBegin)); }
@@ -299,23 +308,20 @@ void SerialLink::OnFrame(const ::khep_frame& f, uint64_t now) {
   if (state_ == State::kFatal || !port_.is_open()) {
     return;  // the rest of this read is not ours to act on
   }
-  EncodedFrame raw = Reencode(f);
   std::optional<Message> m = Decode(f);
   if (!m) {
     return;  // the parser only delivers valid frames; defensive
   }
   stats_.rx_frames++;
   last_rx_us_ = now;
-  Record r;
-  r.kind = RecordKind::kRxFrame;
-  r.data.assign(raw.data(), raw.data() + raw.size);
+  Record r = MakeFrameRecord(RecordKind::kRxFrame, f);
   if (std::optional<uint32_t> t = MessageTime(*m)) {
     robot_t_ms_ = *t;
     have_robot_t_ = true;
     r.has_robot_t = true;
     r.robot_t_ms = *t;
   }
-  Emit(std::move(r));
+  EmitReceived(std::move(r), *m);
 
   if (state_ == State::kHandshake && attempt_ != Protocol::kBinary) {
     attempt_ = Protocol::kBinary;  // auto: a binary peer spoke up

@@ -75,7 +75,8 @@ LogSummary Summarise(KlogReader& reader) {
     switch (r->kind) {
       case link::RecordKind::kRxFrame:
       case link::RecordKind::kTxFrame: {
-        const char* name = r->data.size() > 3 ? khep_msg_name(r->data[3]) : nullptr;
+        std::optional<::khep_frame> f = link::FrameOf(*r);
+        const char* name = f ? khep_msg_name(f->id) : nullptr;
         DirectionCount& c = s.by_message[name ? name : "unknown"];
         (r->kind == link::RecordKind::kRxFrame ? c.rx : c.tx)++;
         break;

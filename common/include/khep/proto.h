@@ -531,6 +531,7 @@ struct khep_frame {
 	uint8_t seq;                       /* sender's frame counter */
 	uint8_t len;                       /* payload bytes */
 	uint8_t payload[KHEP_MAX_PAYLOAD];
+	uint8_t crc[2];                    /* CRC bytes as received, low first */
 };
 
 /*
@@ -541,6 +542,25 @@ struct khep_frame {
 KHEP_MUST_CHECK int khep_frame_encode(uint8_t *out, size_t cap, uint8_t id,
 				      uint8_t seq, const uint8_t *payload,
 				      uint8_t len);
+
+/*
+ * Write the bytes of a received frame as they were on the wire (marker,
+ * header, payload and the CRC bytes the parser checked) into out (cap
+ * bytes). Returns len + KHEP_FRAME_OVERHEAD, or KHEP_ESHORT if cap is too
+ * small. For logging what arrived; khep_frame_encode makes new frames.
+ */
+KHEP_MUST_CHECK int khep_frame_wire(const struct khep_frame *f, uint8_t *out,
+				    size_t cap);
+
+/*
+ * Read one whole frame back from its n wire bytes (a logged frame): fills
+ * *f with id, seq, len, payload and CRC bytes. Returns 0, or KHEP_EINVAL
+ * when the bytes are not one frame (no marker, a length above
+ * KHEP_MAX_PAYLOAD, or n != len + KHEP_FRAME_OVERHEAD). The CRC is not
+ * checked: the bytes were checked by the parser when they arrived.
+ */
+KHEP_MUST_CHECK int khep_frame_from_wire(struct khep_frame *f,
+					 const uint8_t *wire, size_t n);
 
 enum khep_parse {
 	KHEP_PARSE_MORE = 0,     /* nothing complete yet */

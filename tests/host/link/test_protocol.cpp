@@ -221,6 +221,52 @@ void test_every_fixture_roundtrips(void** state) {
   assert_true(files >= 30);
 }
 
+// The wire bytes the parser hands on (khep_frame_wire) are the bytes of the
+// file, CRC included, and khep_frame_from_wire reads them back.
+void test_wire_bytes_are_the_bytes_received(void** state) {
+  (void)state;
+  unsigned frames = 0;
+  for (const ManifestEntry& e : LoadManifest()) {
+    std::vector<uint8_t> bytes = ReadFile("fixtures/packets/" + e.file);
+    FrameDecoder dec;
+    std::vector<khep_frame> got;
+    dec.Feed(bytes.data(), bytes.size(), [&](const khep_frame& f) { got.push_back(f); });
+    size_t search_from = 0;
+    for (const khep_frame& f : got) {
+      uint8_t wire[KHEP_MAX_FRAME];
+      int n = khep_frame_wire(&f, wire, sizeof(wire));
+      assert_int_equal(n, f.len + KHEP_FRAME_OVERHEAD);
+      auto it = std::search(bytes.begin() + static_cast<long>(search_from), bytes.end(),
+                            wire, wire + n);
+      if (it == bytes.end()) fail_msg("%s: wire bytes not in the file", e.file.c_str());
+      search_from = static_cast<size_t>(it - bytes.begin()) + static_cast<size_t>(n);
+      assert_int_equal(khep_frame_wire(&f, wire, static_cast<size_t>(n) - 1), KHEP_ESHORT);
+
+      khep_frame back;
+      std::memset(&back, 0, sizeof(back));
+      assert_int_equal(khep_frame_from_wire(&back, wire, static_cast<size_t>(n)), 0);
+      assert_int_equal(back.id, f.id);
+      assert_int_equal(back.seq, f.seq);
+      assert_int_equal(back.len, f.len);
+      assert_memory_equal(back.payload, f.payload, f.len);
+      assert_memory_equal(back.crc, f.crc, 2);
+      // One byte short, one too many, or no marker: not one frame.
+      assert_int_equal(khep_frame_from_wire(&back, wire, static_cast<size_t>(n) - 1), KHEP_EINVAL);
+      wire[n] = 0;
+      assert_int_equal(khep_frame_from_wire(&back, wire, static_cast<size_t>(n) + 1), KHEP_EINVAL);
+      wire[0] = 0;
+      assert_int_equal(khep_frame_from_wire(&back, wire, static_cast<size_t>(n)), KHEP_EINVAL);
+      frames++;
+    }
+  }
+  assert_true(frames >= 30);
+  // A length byte above the largest payload is refused before any copy.
+  uint8_t big[KHEP_MAX_FRAME + 200] = {KHEP_SOF, KHEP_MAX_PAYLOAD + 1};
+  khep_frame f;
+  assert_int_equal(khep_frame_from_wire(&f, big, KHEP_MAX_PAYLOAD + 1 + KHEP_FRAME_OVERHEAD),
+                   KHEP_EINVAL);
+}
+
 void test_decode_rejects_wrong_length(void** state) {
   (void)state;
   uint8_t payload[KHEP_MAX_PAYLOAD] = {0};
@@ -261,6 +307,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_manifest_covers_every_message),
       cmocka_unit_test(test_every_fixture_roundtrips),
+      cmocka_unit_test(test_wire_bytes_are_the_bytes_received),
       cmocka_unit_test(test_decode_rejects_wrong_length),
       cmocka_unit_test(test_typed_roundtrip_and_traits),
   };

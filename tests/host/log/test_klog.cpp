@@ -270,7 +270,8 @@ void test_missing_telemetry_counted_on_robot_time(void** state) {
   std::vector<Record> cut;
   int tel = 0;
   for (const Record& r : recs) {
-    bool is_tel = r.kind == RecordKind::kRxFrame && r.data[3] == KHEP_MSG_TELEMETRY;
+    std::optional<khep_frame> f = khep::link::FrameOf(r);
+    bool is_tel = r.kind == RecordKind::kRxFrame && f && f->id == KHEP_MSG_TELEMETRY;
     if (is_tel && (tel++ >= 8 && tel <= 11)) continue;
     cut.push_back(r);
   }

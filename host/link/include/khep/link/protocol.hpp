@@ -119,11 +119,6 @@ class FrameDecoder {
   ::khep_parser parser_;
 };
 
-// The raw bytes of a decoded frame as they were on the wire (re-encoded
-// from its id, seq and payload: identical for any frame the parser
-// accepted).
-EncodedFrame Reencode(const ::khep_frame& f);
-
 }  // namespace khep::link
 
 #endif  // KHEP_HOST_LINK_PROTOCOL_HPP_

@@ -76,6 +76,13 @@ std::string EventText(const Record& r);
 // AMBIENT, PONG, FAULT, STATS).
 std::optional<uint32_t> MessageTime(const Message& m);
 
+// A kRxFrame or kTxFrame record of a frame's wire bytes (common/'s
+// khep_frame_wire: the bytes as they arrived, CRC included).
+Record MakeFrameRecord(RecordKind kind, const ::khep_frame& f);
+// The frame a kRxFrame or kTxFrame record holds; std::nullopt for other
+// kinds and for bytes that are not one whole frame (khep_frame_from_wire).
+std::optional<::khep_frame> FrameOf(const Record& r);
+
 // One parsed stock reply: "n,1,2,3" -> letter 'n', values {1,2,3}.
 struct StockReply {
   char letter = 0;              // lower case
@@ -94,6 +101,10 @@ class RecordAssembler {
   // -> Received with a synthesised TELEMETRY or AMBIENT; kEvent session
   // up/down -> SessionUp/SessionDown; everything else -> std::nullopt.
   std::optional<LinkEvent> Assemble(const Record& r);
+  // The event of a received frame the caller has already decoded into m:
+  // the same event Assemble() gives for that frame's kRxFrame record, so a
+  // live link decodes each frame once and a replay decodes it from the log.
+  LinkEvent AssembleReceived(const Message& m);
   void Reset();
 
  private:

@@ -32,8 +32,9 @@
 // lives here, so the daemon keeps its pose, map and task across the gap.
 //
 // Every byte written or read becomes a Record given to the tap (the log)
-// before the event it causes is queued; events are the tap's Records run
-// through a RecordAssembler, which is what makes replay exact.
+// before the event it causes is queued; events come from one
+// RecordAssembler, fed the tap's Records (a received frame: the message
+// decoded from it, once), which is what makes replay exact.
 #ifndef KHEP_HOST_LINK_SERIAL_LINK_HPP_
 #define KHEP_HOST_LINK_SERIAL_LINK_HPP_
 
@@ -112,7 +113,10 @@ class SerialLink final : public LinkInterface {
   };
 
   uint64_t Now() const;        // host time since epoch, microseconds
+  void Stamp(Record* r);       // host and robot time, then the tap
   void Emit(Record r);         // tap, then assemble into an event
+  // A received frame's record, tapped; its event from m, decoded once.
+  void EmitReceived(Record r, const Message& m);
   void Fatal(const std::string& why);
   void PortFailed(const io::IoError& e);
   void TryReopen(uint64_t now);
