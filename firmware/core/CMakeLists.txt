@@ -5,7 +5,8 @@ add_library(khep_fw_core STATIC
   src/fw.c
   src/fw_cmd.c
   src/fw_odom.c
-  src/fw_tx.c)
+  src/fw_tx.c
+  src/fw_wheels.c)
 add_library(khep::fw_core ALIAS khep_fw_core)
 target_include_directories(khep_fw_core
   PUBLIC include ${CMAKE_CURRENT_SOURCE_DIR}/../hal

@@ -15,53 +15,6 @@ static uint16_t sat_u16(uint32_t v)
 	return v > 0xFFFFu ? 0xFFFFu : (uint16_t)v;
 }
 
-/* Board-facing wheel update: retried every tick until the board accepts it. */
-static void wheels_send(struct fw *fw)
-{
-	struct fw_wheels *w = &fw->wheels;
-
-	w->dirty = hal_wheels_set_speed(w->cmd_left, w->cmd_right) != 0;
-}
-
-void fw_wheels_stop(struct fw *fw)
-{
-	struct fw_wheels *w = &fw->wheels;
-
-	w->target_left = 0;
-	w->target_right = 0;
-	w->cmd_left = 0;
-	w->cmd_right = 0;
-	wheels_send(fw);
-}
-
-int16_t fw_clamp_speed(const struct fw *fw, int16_t v, bool *clamped)
-{
-	int32_t max = fw->cfg.speed_max;
-
-	if (v > max) {
-		*clamped = true;
-		return (int16_t)max;
-	}
-	if (v < -max) {
-		*clamped = true;
-		return (int16_t)-max;
-	}
-	return v;
-}
-
-/* Move cmd toward target by at most step (acceleration limit). */
-static int16_t ramp(int16_t cmd, int16_t target, int32_t step)
-{
-	int32_t d = (int32_t)target - cmd;
-
-	if (d > step) {
-		d = step;
-	} else if (d < -step) {
-		d = -step;
-	}
-	return (int16_t)(cmd + d);
-}
-
 static void tick_watchdog(struct fw *fw, uint32_t tick_ms)
 {
 	uint16_t timeout_ms = fw->cfg.watchdog_ms;
@@ -122,19 +75,6 @@ static void tick_proximity(struct fw *fw)
 	}
 }
 
-static void tick_wheels(struct fw *fw)
-{
-	struct fw_wheels *w = &fw->wheels;
-	int16_t left = ramp(w->cmd_left, w->target_left, fw->cfg.accel_max);
-	int16_t right = ramp(w->cmd_right, w->target_right, fw->cfg.accel_max);
-
-	if (left != w->cmd_left || right != w->cmd_right || w->dirty) {
-		w->cmd_left = left;
-		w->cmd_right = right;
-		wheels_send(fw);
-	}
-}
-
 static void tick_stream(struct fw *fw)
 {
 	const struct fw_config *c = &fw->cfg;
@@ -165,7 +105,7 @@ static void tick(struct fw *fw, uint32_t tick_ms)
 	tick_watchdog(fw, tick_ms);
 	tick_odometry(fw);
 	tick_proximity(fw);
-	tick_wheels(fw);
+	fw_wheels_tick(fw);
 	tick_stream(fw);
 }
 

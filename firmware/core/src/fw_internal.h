@@ -1,6 +1,10 @@
 /*
  * Internal interfaces between the core's translation units. Not installed;
- * only firmware/core/src includes this.
+ * only firmware/core/src includes this. The calls run one way:
+ *   fw.c (boot, scheduler, ticks) -> fw_cmd.c (host commands)
+ *   fw.c, fw_cmd.c -> fw_wheels.c (set points, ramp), fw_tx.c (frames out),
+ *                     fw_odom.c (pose)
+ * and nothing below calls back into fw.c.
  */
 #ifndef KHEP_FW_INTERNAL_H
 #define KHEP_FW_INTERNAL_H
@@ -50,11 +54,17 @@ uint16_t fw_status(const struct fw *fw);
 /* Handle one valid frame from the parser: act, then ACK / NACK / answer. */
 void fw_dispatch(struct fw *fw, const struct khep_frame *f);
 
-/* ---- fw.c: motion helpers shared with the dispatcher ---- */
+/* ---- fw_wheels.c: set points, ramp and board updates ---- */
 
 /* Stop both wheels now: set points and commands 0, board told at once. */
 void fw_wheels_stop(struct fw *fw);
 /* Clamp a set point to +-speed_max; *clamped is set when it was changed. */
 int16_t fw_clamp_speed(const struct fw *fw, int16_t v, bool *clamped);
+/*
+ * One tick of the wheels: move the commands toward the set points by at
+ * most accel_max, and tell the board when they changed or its last update
+ * was refused.
+ */
+void fw_wheels_tick(struct fw *fw);
 
 #endif /* KHEP_FW_INTERNAL_H */
