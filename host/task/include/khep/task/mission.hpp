@@ -80,6 +80,17 @@
 // progress_ms starts kUnstuck (back off, turn, replan; control/unstuck.hpp;
 // a leg that needs it max_leg_unstucks times is given up); every command
 // passes the speed and acceleration limiter (control/drive.hpp).
+//
+// The code: Mission is the state machine. Each step it updates the shared
+// context (MissionContext: configuration, map, planner, follower, food
+// sites, the current leg, this step's inputs and outputs) and the estimate's
+// trust (EstimateTrust), applies the checks common to every driving state
+// (stuck, lost, light near), then calls the unit of the current state, which
+// keeps that state's own fields and says what should happen next; the
+// transitions between states are here. The units: ExploreState
+// (explore_first, explore), HomingState, PickUpState, GoToFoodState,
+// DropOffState (arrival at the nest and the drop-off pause), RelocaliseState
+// and UnstuckState, each in its own header.
 #pragma once
 
 #include <array>
@@ -89,15 +100,19 @@
 #include <vector>
 
 #include "khep/control/avoidance.hpp"
-#include "khep/control/drive.hpp"
-#include "khep/control/follower.hpp"
-#include "khep/control/frontier.hpp"
-#include "khep/control/route.hpp"
 #include "khep/control/unstuck.hpp"
-#include "khep/control/wall_follow.hpp"
 #include "khep/mapping/map_io.hpp"
+#include "khep/task/drop_off_state.hpp"
+#include "khep/task/estimate_trust.hpp"
+#include "khep/task/explore_state.hpp"
 #include "khep/task/food.hpp"
+#include "khep/task/go_to_food_state.hpp"
+#include "khep/task/homing_state.hpp"
+#include "khep/task/mission_context.hpp"
 #include "khep/task/mission_types.hpp"
+#include "khep/task/pick_up_state.hpp"
+#include "khep/task/relocalise_state.hpp"
+#include "khep/task/unstuck_state.hpp"
 
 namespace khep::task {
 
@@ -115,151 +130,70 @@ class Mission {
   void SetMap(const mapping::MapImage& map);
 
   State state() const { return state_; }
-  const Counters& counters() const { return counters_; }
-  const std::vector<Point2>& path() const { return follower_.path(); }
-  const FoodSites& food() const { return sites_; }
-  const std::vector<DropOff>& drop_offs() const { return drop_offs_; }
-  const control::CoverageGrid& coverage() const { return coverage_; }
-  const std::vector<control::Frontier>& frontiers() const { return frontiers_; }
-  const MissionConfig& config() const { return config_; }
+  const Counters& counters() const { return ctx_.counters; }
+  const std::vector<Point2>& path() const { return ctx_.follower.path(); }
+  const FoodSites& food() const { return ctx_.sites; }
+  const std::vector<DropOff>& drop_offs() const { return drop_off_.drop_offs(); }
+  const control::CoverageGrid& coverage() const { return ctx_.coverage; }
+  const std::vector<control::Frontier>& frontiers() const { return explore_.frontiers(); }
+  const MissionConfig& config() const { return ctx_.config; }
   // The visiting order still ahead in this round (site ids).
-  const std::vector<int>& tour() const { return tour_; }
+  const std::vector<int>& tour() const { return go_to_food_.tour(); }
 
  private:
-  enum class LegKind : uint8_t { kNone, kExplore, kSite, kNest };
-  struct Leg {
-    LegKind kind = LegKind::kNone;
-    Point2 goal;
-    int site = 0;           // kSite
-    double gain_m2 = 0;     // kExplore: open area at the goal when chosen
-    uint32_t start_ms = 0;
-    int unstucks = 0;
-    double best_remaining_m = 1e9;  // progress watchdog
-    uint32_t progress_ms = 0;       // robot time of the last progress
-  };
-  enum class RelocPhase : uint8_t { kWalls, kTurnAway };
-  struct IgnoreZone {
-    Point2 at;
-    uint32_t until_ms;
-  };
-
-  bool Driving() const;
+  bool Driving() const;  // explore_first, homing, explore, go_to_food, return_to_nest
   void Enter(State s);
-  control::Twist Decide(const Inputs& in, control::StuckReason stuck, bool* use_avoidance);
+  // This step's motion: the states that do not drive, the checks of every
+  // driving state, then the driving state's own decision (DecideDriving).
+  control::Twist Decide(control::StuckReason stuck, bool* use_avoidance);
+  control::Twist DecideDriving();
+  // The current leg's path, with the off-path replan and the progress watchdog.
   control::Twist Follow();
-  bool StartLeg(LegKind kind, Point2 goal, ReplanReason why, int site = 0);
-  void UseRoute(const Leg& leg, const control::Route& route, ReplanReason why);
+  // The transitions: each ends a leg or enters a state and starts its unit.
   bool Replan(ReplanReason why);
-  void ClearLeg();
+  void AbandonLeg();
   bool NextExploreLeg(ReplanReason why);
   void StartRound(ReplanReason why);
   void StartTour(ReplanReason why);
   void NextSite(ReplanReason why);
   void StartReturn(ReplanReason why);
   void StartHoming(int site);
-  control::Twist HomingTwist();
-  void StartPause(State pause, int site, bool key_press);
+  control::Twist Homing();
+  void StartPickUp(int site, bool key_press);
   void FinishPickUp();
-  void FinishDropOff();
+  void StartDropOff();
   void StartUnstuck();
-  control::Twist UnstuckStep();
   void StartRelocalise();
-  control::Twist RelocaliseStep();
-  void StartWallBout();
   void Resume(State s, ReplanReason why);
-  void AbandonLeg();
   bool Ignored(Point2 p) const;
   bool NewLamp() const;  // the light seen now comes from no known site
-  uint32_t Elapsed(uint32_t since_ms) const { return control::ElapsedMs(now_ms_, since_ms); }
-  void MarkCoverage();
-  void CountReplan(ReplanReason why);
-  planning::OccupancyView View() const;
 
-  MissionConfig config_;
-  mapping::MapImage map_;
-  control::RoutePlanner planner_;
-  control::PathFollower follower_;
-  control::SpeedLimiter limiter_;
-  control::IrBaseline baseline_;
+  MissionContext ctx_;
   control::Avoidance avoidance_;
   control::StallDetector stall_;
-  control::Unstuck unstuck_;
-  control::WallFollower wall_;
-  control::CoverageGrid coverage_;
-  AmbientTracker ambient_;
-  FoodSites sites_;
+  EstimateTrust trust_;
+
+  // The state units.
+  ExploreState explore_;
+  HomingState homing_;
+  PickUpState pick_up_;
+  GoToFoodState go_to_food_;
+  DropOffState drop_off_;
+  RelocaliseState relocalise_;
+  UnstuckState unstuck_;
 
   State state_ = State::kIdle;
-  // Where interruptions return to: the task state after homing and pick-up
-  // (explore_first, explore, go_to_food, return_to_nest), and the state an
-  // unstuck manoeuvre or a relocalisation interrupted (they can nest).
+  // Where homing and pick-up return to: the task state they interrupted
+  // (explore_first, explore, go_to_food, return_to_nest). Unstuck and
+  // relocalisation keep their own (they can nest).
   State task_state_ = State::kExploreFirst;
-  State unstuck_resume_ = State::kExploreFirst;
-  State reloc_resume_ = State::kExploreFirst;
-  uint32_t state_ms_ = 0;        // robot time the state was entered
-  bool started_ = false;
-  uint32_t now_ms_ = 0;
-  Inputs in_;                    // the current step's inputs
-  Pose2 pose_;
-  Counters counters_;
-  Outputs out_;                  // being filled by the current step
-  uint32_t path_version_ = 0;
-  bool map_changed_ = false;
-
-  Leg leg_;
-  std::vector<int> tour_;
-  std::vector<control::Frontier> frontiers_;
-  std::vector<Point2> blacklist_;
-  std::vector<IgnoreZone> ignore_;
-  std::vector<DropOff> drop_offs_;
-  bool round_started_ = false;   // the first food has been found
-  bool in_round_start_ = false;  // StartRound() is on the call stack
-  int round_legs_ = 0;
-  uint32_t round_explore_start_ms_ = 0;
-  uint32_t last_off_path_ms_ = 0;
-  bool recently_avoiding_ = false;
-
-  // Confidence tracking (robot time of the last change).
-  bool confident_ = false;
-  bool dropoff_sure_ = false;  // position tight enough to drop off (dropoff_sd_xy_m)
-  bool was_confident_ = false;   // the flag was seen at least once...
-  uint32_t last_confident_ms_ = 0;  // ...last at this robot time
-  bool jumped_ = false;          // the estimate jumped (jump_m)...
-  uint32_t last_jump_ms_ = 0;    // ...last at this robot time
-  bool have_last_ = false;       // last_pose_ and the encoders below are set
-  Pose2 last_pose_;
-  int32_t last_left_ = 0, last_right_ = 0;
-  bool tight_ = false;           // the estimate's covariance is tight now
-  uint32_t confidence_since_ms_ = 0;
-
-  // Homing.
-  int homing_site_ = 0;          // 0: a new lamp
-  uint16_t best_light_ = 1023;
-  Point2 best_light_at_;
-  uint32_t light_seen_ms_ = 0;
-  int rising_ = 0;               // consecutive samples clearly darker than the best
-  Point2 homing_goal_;           // the lamp estimate the homing route leads to
-  uint32_t homing_plan_ms_ = 0;
-
-  // Pauses.
-  int pause_site_ = 0;
-  bool pause_key_ = false;
-  Point2 pause_at_;
-  Pose2 pause_pose_;
-  uint32_t retry_ms_ = 0;        // no new attempt at planning before this
-
-  // Relocalisation.
-  RelocPhase reloc_phase_ = RelocPhase::kWalls;
-  int32_t turn_left0_ = 0, turn_right0_ = 0;  // encoders at the turn's start
-  int turn_sign_ = 1;
-  uint32_t phase_start_ms_ = 0;
-  Leg saved_leg_;                // the leg relocalisation interrupted
-  int reloc_attempts_ = 0;
-  bool wall_seen_ = false;       // a front or side sensor saw a wall lately
-  uint32_t wall_seen_ms_ = 0;
-
-  Point2 last_cover_at_;
-  bool covered_once_ = false;
+  uint32_t state_ms_ = 0;          // robot time the state was entered
+  bool started_ = false;           // the first step has been taken
+  bool map_changed_ = false;       // SetMap() since the last driving step
+  bool round_started_ = false;     // the first food has been found
+  bool in_round_start_ = false;    // StartRound() is on the call stack
+  uint32_t last_off_path_ms_ = 0;  // robot time of the last off-path replan
+  bool recently_avoiding_ = false;  // avoidance acted within its hold time
 };
 
 }  // namespace khep::task

@@ -1,6 +1,7 @@
 // The mission's vocabulary: what one step takes in and gives out, its
 // states, the reasons a route is computed, its counters and its
-// configuration. mission.hpp describes the task and holds the state machine.
+// configuration. mission.hpp describes the task; the state machine and its
+// state units (mission_context.hpp, *_state.hpp) share these types.
 #pragma once
 
 #include <array>
