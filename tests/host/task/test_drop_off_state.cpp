@@ -1,0 +1,68 @@
+// task/drop_off_state: what arriving at the nest leads to, and the delivery
+// at the end of the drop-off pause.
+#include <cmath>
+
+#include "cmocka_cpp.hpp"
+#include "khep/task/drop_off_state.hpp"
+#include "mission_fixture.hpp"
+
+namespace {
+
+using namespace khep::task;
+using khep::testing::ContextFixture;
+
+// An estimate not good enough to drop off on comes first, whatever is
+// carried; then nothing carried means the next round; else the drop-off.
+void test_arrival_checks_in_order(void** state) {
+  (void)state;
+  using A = DropOffState::Arrival;
+  assert_true(DropOffState::OnArrival(false, 3) == A::kRelocalise);
+  assert_true(DropOffState::OnArrival(false, 0) == A::kRelocalise);
+  assert_true(DropOffState::OnArrival(true, 0) == A::kNextRound);
+  assert_true(DropOffState::OnArrival(true, 2) == A::kDropOff);
+}
+
+// The pause lasts dropoff_ms; then everything carried is delivered, the
+// round counted and recorded at the pose the pause began with, and every
+// site is available again.
+void test_finish_delivers_everything_carried(void** state) {
+  (void)state;
+  ContextFixture f;
+  MissionContext& ctx = f.At(10000, {0.26, 0.35, 0});
+  ctx.sites.Add({0.8, 0.3}, 0).carried = true;
+  ctx.sites.Add({1.0, 0.5}, 0).carried = true;
+  ctx.sites.Add({0.6, 0.5}, 0);
+  DropOffState d;
+  d.Start(ctx.pose);
+  assert_false(d.Due(f.At(10000 + ctx.config.dropoff_ms - 20, {0.9, 0.9, 0}), 10000));
+  assert_true(d.Due(f.At(10000 + ctx.config.dropoff_ms, {0.9, 0.9, 0}), 10000));
+  const DropOff r = d.Finish(ctx);
+  assert_int_equal(r.food, 2);
+  assert_int_equal(r.round, 1);
+  assert_int_equal(r.t_ms, 12000);
+  assert_true(std::fabs(r.pose.x_m - 0.26) < 1e-12);  // the pose at the start
+  assert_true(std::fabs(r.nest_distance_m - 0.01) < 1e-9);
+  assert_int_equal(ctx.counters.food_delivered, 2);
+  assert_int_equal(ctx.counters.rounds, 1);
+  assert_true(ctx.out.drop_off.has_value());
+  assert_int_equal(ctx.sites.carried(), 0);
+  assert_int_equal(ctx.sites.available(), 3);
+
+  ctx.sites.Find(3)->carried = true;
+  d.Start(f.At(30000, {0.25, 0.36, 0}).pose);
+  const DropOff r2 = d.Finish(f.At(32000, {0.25, 0.36, 0}));
+  assert_int_equal(r2.food, 1);
+  assert_int_equal(r2.round, 2);
+  assert_int_equal(ctx.counters.food_delivered, 3);
+  assert_int_equal(d.drop_offs().size(), 2);
+}
+
+}  // namespace
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_arrival_checks_in_order),
+      cmocka_unit_test(test_finish_delivers_everything_carried),
+  };
+  return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
