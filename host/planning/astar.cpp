@@ -263,13 +263,12 @@ int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
     return internal::Bit(cols + x * cw, s) ? s : -1;
   };
 
-  uint64_t cur_g = 0, cur_f = 0;
+  uint64_t cur_g = 0;
   auto relax = [&](int x, int y, int dir, uint64_t cost) {
     const uint32_t ni = static_cast<uint32_t>(y * stride + x);
     if (is_closed[ni] == closed) return;
     const uint64_t ng = cur_g + cost;
-    open_list.Push({ng + heuristic(x, y), ni | static_cast<uint32_t>(dir) << 29, Pack(x, y)},
-                   cur_f);
+    open_list.Push({ng + heuristic(x, y), ni | static_cast<uint32_t>(dir) << 29, Pack(x, y)});
     ++r->pushed;
   };
   auto straight = [&](int x, int y, int dx, int dy) {
@@ -320,8 +319,8 @@ int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
   };
 
   open_list.Clear();
-  const uint64_t h0 = heuristic(start.x + 1, start.y + 1);
-  open_list.Push({h0, start_index, Pack(start.x + 1, start.y + 1)}, h0);
+  open_list.Push({heuristic(start.x + 1, start.y + 1), start_index,
+                  Pack(start.x + 1, start.y + 1)});
   bool found = false;
   while (!open_list.Empty()) {
     const internal::OpenEntry e = open_list.Pop();
@@ -331,7 +330,6 @@ int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
     ++r->expanded;
     const int x = static_cast<int>(e.xy & 0xffff), y = static_cast<int>(e.xy >> 16);
     const int d = static_cast<int>(e.index >> 29);
-    cur_f = e.f;
     cur_g = e.f - heuristic(x, y);  // exact: f was built as g + h(x, y)
     jump_record_[index] = cur_g | static_cast<uint64_t>(d) << 48;
     if (index == goal_index) {

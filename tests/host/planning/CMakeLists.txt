@@ -1,7 +1,10 @@
-# tests/host/planning: costmap, A* / jump point search, smoothing, tour.
+# tests/host/planning: costmap, A* / jump point search, the radix heap,
+# smoothing, tour.
 khep_add_test(test_costmap SOURCES test_costmap.cpp
   LIBS khep::planning khep::mapping khep::cmocka LABELS host)
 khep_add_test(test_astar SOURCES test_astar.cpp
+  LIBS khep::planning khep::cmocka LABELS host)
+khep_add_test(test_radix_heap SOURCES test_radix_heap.cpp
   LIBS khep::planning khep::cmocka LABELS host)
 khep_add_test(test_smooth SOURCES test_smooth.cpp
   LIBS khep::planning khep::cmocka LABELS host)

@@ -7,7 +7,8 @@
 #include <vector>
 
 #include "khep/planning/costmap.hpp"
-#include "lattice_queue.hpp"
+#include "khep/planning/internal/lattice_queue.hpp"
+#include "khep/planning/internal/radix_heap.hpp"
 
 namespace khep::planning {
 struct PlanResult;

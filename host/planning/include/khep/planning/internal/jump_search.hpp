@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "khep/planning/costmap.hpp"
-#include "lattice_queue.hpp"
+#include "khep/planning/internal/lattice_queue.hpp"
 
 namespace khep::planning {
 struct PlanResult;

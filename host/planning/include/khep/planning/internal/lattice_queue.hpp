@@ -26,46 +26,9 @@
 #include <utility>
 #include <vector>
 
+#include "khep/planning/internal/radix_heap.hpp"
+
 namespace khep::planning::internal {
-
-// Radix heap (see open_list.hpp) over any entry with a monotone 64-bit key
-// `f`; equal keys come out last in, first out.
-template <typename Entry>
-class RadixHeap {
- public:
-  void Clear() {
-    for (auto& b : buckets_) b.clear();
-    last_ = 0;
-    size_ = 0;
-  }
-  bool Empty() const { return size_ == 0; }
-  void Push(const Entry& e) {
-    buckets_[Bucket(e.f)].push_back(e);
-    ++size_;
-  }
-  Entry Pop() {  // precondition: !Empty()
-    if (buckets_[0].empty()) {
-      int i = 1;
-      while (buckets_[i].empty()) ++i;
-      std::vector<Entry>& b = buckets_[i];
-      uint64_t m = b[0].f;
-      for (const Entry& e : b) m = std::min(m, e.f);
-      last_ = m;
-      for (const Entry& e : b) buckets_[Bucket(e.f)].push_back(e);
-      b.clear();
-    }
-    const Entry e = buckets_[0].back();
-    buckets_[0].pop_back();
-    --size_;
-    return e;
-  }
-
- private:
-  int Bucket(uint64_t f) const { return f <= last_ ? 0 : 64 - __builtin_clzll(f ^ last_); }
-  std::vector<Entry> buckets_[65];
-  uint64_t last_ = 0;
-  size_t size_ = 0;
-};
 
 // One open node of the jump search: the padded cell index with the arrival
 // direction in bits 28-31, and the index of its parent's closed record.

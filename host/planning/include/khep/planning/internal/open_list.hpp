@@ -1,4 +1,5 @@
-// Open lists for the planner (private to khep::planning).
+// Open lists of the cell-by-cell search and the weighted jump search
+// (astar.cpp; private to khep::planning).
 //
 // Both pop entries in order of f and, among equal f, last-in first-out (the
 // deepest of the tied nodes first, which keeps the search on the path).
@@ -11,6 +12,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "khep/planning/internal/radix_heap.hpp"
+
 namespace khep::planning::internal {
 
 struct OpenEntry {
@@ -20,50 +23,8 @@ struct OpenEntry {
   uint32_t xy;     // padded cell coordinates, x | y << 16
 };
 
-// Radix heap (Ahuja, Mehlhorn, Orlin and Tarjan, "Faster algorithms for the
-// shortest path problem", JACM 37(2), 1990) in its common 64-bucket form:
-// bucket i > 0 holds keys whose highest bit differing from the last popped
-// key is bit i - 1; bucket 0 holds keys equal to it. Valid only for monotone
-// keys (no push below the last pop), which A* guarantees with a consistent
-// heuristic; a smaller key is treated as equal to the last one.
-class RadixOpenList {
- public:
-  void Clear() {
-    for (auto& b : buckets_) b.clear();
-    last_ = 0;
-    size_ = 0;
-  }
-  bool Empty() const { return size_ == 0; }
-  void Push(const OpenEntry& e, uint64_t /*parent_f*/ = 0) {
-    buckets_[Bucket(e.f)].push_back(e);
-    ++size_;
-  }
-  // Precondition: !Empty().
-  OpenEntry Pop() {
-    if (buckets_[0].empty()) {
-      int i = 1;
-      while (buckets_[i].empty()) ++i;
-      std::vector<OpenEntry>& b = buckets_[i];
-      uint64_t m = b[0].f;
-      for (const OpenEntry& e : b) m = std::min(m, e.f);
-      last_ = m;
-      for (const OpenEntry& e : b) buckets_[Bucket(e.f)].push_back(e);
-      b.clear();
-    }
-    const OpenEntry e = buckets_[0].back();
-    buckets_[0].pop_back();
-    --size_;
-    return e;
-  }
-
- private:
-  int Bucket(uint64_t f) const {
-    return f <= last_ ? 0 : 64 - __builtin_clzll(f ^ last_);
-  }
-  std::vector<OpenEntry> buckets_[65];
-  uint64_t last_ = 0;
-  size_t size_ = 0;
-};
+// The open list of monotone keys (weight <= 1).
+using RadixOpenList = RadixHeap<OpenEntry>;
 
 // Binary heap on f plus a LIFO of entries whose f equals the f being
 // expanded, for keys that need not be monotone (weighted heuristic). The
@@ -76,7 +37,7 @@ class HeapOpenList {
     f_cur_ = 0;
   }
   bool Empty() const { return heap_.empty() && same_f_.empty(); }
-  void Push(const OpenEntry& e, uint64_t /*parent_f*/ = 0) {
+  void Push(const OpenEntry& e) {
     if (e.f == f_cur_) {
       same_f_.push_back(e);
     } else {
