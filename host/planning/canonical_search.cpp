@@ -43,6 +43,7 @@
 
 #include "khep/planning/astar.hpp"
 #include "khep/planning/internal/canonical_moves.hpp"
+#include "khep/planning/internal/path_check.hpp"
 
 namespace khep::planning::internal {
 
@@ -318,12 +319,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
     i = static_cast<uint32_t>(static_cast<int>(i) - offset[k]);
     if (!(closed_[i >> 6] >> (i & 63) & 1)) return -1;
   }
-  std::reverse(out.begin(), out.end());
-  r->straight_moves = straight;
-  r->diagonal_moves = diagonal;
-  const uint64_t cost = static_cast<uint64_t>(straight) * kStraightCost +
-                        static_cast<uint64_t>(diagonal) * kDiagonalCost;
-  return cost == r->cost ? 1 : -1;
+  return FinishPath(straight, diagonal, r);
 }
 
 }  // namespace khep::planning::internal

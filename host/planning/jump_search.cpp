@@ -23,6 +23,7 @@
 
 #include "khep/planning/astar.hpp"
 #include "khep/planning/internal/jump.hpp"
+#include "khep/planning/internal/path_check.hpp"
 
 namespace khep::planning::internal {
 
@@ -286,12 +287,7 @@ int ExactJumpSearch::Unfold(const CostGrid& grid, uint32_t goal_record, PlanResu
     if (cx != px || cy != py) return -1;
     rec = e.parent;
   }
-  std::reverse(out.begin(), out.end());
-  r->straight_moves = straight;
-  r->diagonal_moves = diagonal;
-  const uint64_t cost = static_cast<uint64_t>(straight) * kStraightCost +
-                        static_cast<uint64_t>(diagonal) * kDiagonalCost;
-  return cost == r->cost ? 1 : -1;
+  return FinishPath(straight, diagonal, r);
 }
 
 }  // namespace khep::planning::internal
