@@ -87,6 +87,20 @@ void CheckOptimal(AStar& planner, const CostGrid& g, Cell s, Cell t, const AStar
   }
 }
 
+// Queries from one random free cell to `queries` others on a uniform-cost
+// grid, each by every search, against one Dijkstra from the start.
+void CheckEverySearch(AStar& planner, const CostGrid& g, std::mt19937* rng, int queries,
+                      int grid_no) {
+  const Cell s = RandomFreeCell(*rng, g);
+  const auto dist = DijkstraAll(g, s, false, false);
+  for (int q = 0; q < queries; ++q) {
+    const Cell t = RandomFreeCell(*rng, g);
+    for (const Search& search : kSearches) {
+      CheckOptimal(planner, g, s, t, OptionsFor(search), dist, grid_no);
+    }
+  }
+}
+
 // Uniform-cost grids: every search returns the Dijkstra optimum, on 300 grids of 5..60 cells a side and 0..45 % blocked.
 void test_optimal_vs_dijkstra_uniform(void** state) {
   (void)state;
@@ -97,14 +111,7 @@ void test_optimal_vs_dijkstra_uniform(void** state) {
     const double p = 0.45 * (n % 10) / 9.0;
     const CostGrid g = RandomGrid(rng, w, h, p, false);
     if (g.costly_cells() != 0) fail_msg("uniform grid has costly cells");
-    const Cell s = RandomFreeCell(rng, g);
-    const auto dist = DijkstraAll(g, s, false, false);
-    for (int q = 0; q < 4; ++q) {
-      const Cell t = RandomFreeCell(rng, g);
-      for (const Search& search : kSearches) {
-        CheckOptimal(planner, g, s, t, OptionsFor(search), dist, n);
-      }
-    }
+    CheckEverySearch(planner, g, &rng, 4, n);
   }
 }
 
@@ -126,14 +133,7 @@ void test_optimal_vs_dijkstra_structured(void** state) {
         for (int x = x0; x < std::min(120, x0 + w); ++x) g.set(x, y, kLethal);
       }
     }
-    const Cell s = RandomFreeCell(rng, g);
-    const auto dist = DijkstraAll(g, s, false, false);
-    for (int q = 0; q < 6; ++q) {
-      const Cell t = RandomFreeCell(rng, g);
-      for (const Search& search : kSearches) {
-        CheckOptimal(planner, g, s, t, OptionsFor(search), dist, n);
-      }
-    }
+    CheckEverySearch(planner, g, &rng, 6, n);
   }
 }
 
@@ -159,14 +159,7 @@ void test_optimal_long_detours(void** state) {
       const int x = static_cast<int>(rng() % w), y = static_cast<int>(rng() % h);
       if (y % 3 != 2) g.set(x, y, kLethal);
     }
-    const Cell s = RandomFreeCell(rng, g);
-    const auto dist = DijkstraAll(g, s, false, false);
-    for (int q = 0; q < 4; ++q) {
-      const Cell t = RandomFreeCell(rng, g);
-      for (const Search& search : kSearches) {
-        CheckOptimal(planner, g, s, t, OptionsFor(search), dist, n);
-      }
-    }
+    CheckEverySearch(planner, g, &rng, 4, n);
   }
 }
 

@@ -33,6 +33,17 @@ Entry PopReference(std::vector<Entry>* open) {
   return e;
 }
 
+// Pops the heap and the reference and checks that they agree; returns
+// the popped key.
+uint64_t CheckPop(RadixHeap<Entry>* h, std::vector<Entry>* open) {
+  const Entry want = PopReference(open);
+  assert_false(h->Empty());
+  const Entry got = h->Pop();
+  assert_int_equal(got.f, want.f);
+  assert_int_equal(got.id, want.id);
+  return got.f;
+}
+
 // Equal keys come out last in, first out.
 void test_equal_keys_newest_first(void** state) {
   (void)state;
@@ -69,20 +80,10 @@ void test_matches_sorted_reference(void** state) {
         open.push_back({f, id});
         ++id;
       } else {
-        const Entry want = PopReference(&open);
-        assert_false(h.Empty());
-        const Entry got = h.Pop();
-        assert_int_equal(got.f, want.f);
-        assert_int_equal(got.id, want.id);
-        last = got.f;
+        last = CheckPop(&h, &open);
       }
     }
-    while (!open.empty()) {
-      const Entry want = PopReference(&open);
-      const Entry got = h.Pop();
-      assert_int_equal(got.f, want.f);
-      assert_int_equal(got.id, want.id);
-    }
+    while (!open.empty()) CheckPop(&h, &open);
     assert_true(h.Empty());
   }
 }
