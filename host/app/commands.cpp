@@ -298,12 +298,6 @@ std::optional<std::string> YamlScalar(const std::string& path, const std::string
   return std::nullopt;
 }
 
-// The truth about one drop-off, from the simulator's track.
-struct DropOffTruth {
-  bool known = false;
-  double x_m = 0, y_m = 0, nest_error_m = 0;
-};
-
 // "T:X,Y,TH" with numbers; the simulator checks the pose against its map.
 bool ValidKidnap(const std::string& s) {
   double t, x, y, th;
@@ -628,7 +622,7 @@ int RunCommand(const RunOptions& o) {
   // decisions, and so every other output, are the run's).
   TruthTrack truth;
   bool have_truth = false;
-  if (o.sim) {
+  if (config.nav_mode == NavMode::kMapOnly) {
     std::string terr;
     have_truth = truth.Load(out + "/sim/trajectory.tum", &terr) && !truth.empty();
     if (!have_truth) std::cerr << "khepd: no ground truth: " << terr << "\n";
@@ -665,39 +659,6 @@ int RunCommand(const RunOptions& o) {
   }
   WriteText(out + "/summary.txt", summary.str());
 
-  // The truth about every drop-off and the collisions while following.
-  std::vector<DropOffTruth> truths;
-  for (const DropOffRecord& d : pipeline.drop_offs()) {
-    DropOffTruth t;
-    TruePose p;
-    if (have_truth && truth.At(static_cast<double>(d.t_ms) / 1000.0, &p)) {
-      t.known = true;
-      t.x_m = p.x_m;
-      t.y_m = p.y_m;
-      t.nest_error_m = std::hypot(p.x_m - world.nest_x_m, p.y_m - world.nest_y_m);
-    }
-    truths.push_back(t);
-  }
-  std::optional<int> collisions_following;
-  std::optional<int> collisions_total;
-  if (o.sim) {
-    std::vector<double> hits;
-    std::string cerr_text;
-    if (LoadCollisionTimes(out + "/sim/events.log", &hits, &cerr_text)) {
-      int n = 0;
-      for (double t : hits) {
-        const uint64_t t_ms = static_cast<uint64_t>(std::llround(t * 1000.0));
-        for (const auto& iv : pipeline.following()) {
-          if (t_ms >= iv.first && t_ms < iv.second) {
-            n++;
-            break;
-          }
-        }
-      }
-      collisions_following = n;
-      collisions_total = static_cast<int>(hits.size());
-    }
-  }
   std::optional<std::string> seed_text;
   if (o.sim) seed_text = YamlScalar(out + "/sim/params.yaml", "seed");
 
@@ -725,14 +686,10 @@ int RunCommand(const RunOptions& o) {
      << ", \"food_per_minute\": " << JsonNumber(per_min, "%.4f") << ",\n \"dropoffs\": [";
   for (size_t i = 0; i < pipeline.drop_offs().size(); i++) {
     const DropOffRecord& d = pipeline.drop_offs()[i];
-    const DropOffTruth& t = truths[i];
     js << (i ? ",\n   " : "\n   ") << "{\"t_s\": " << JsonNumber(d.t_ms / 1000.0, "%.3f")
        << ", \"round\": " << d.round << ", \"food\": " << d.food
        << ", \"est_x_m\": " << JsonNumber(d.est_x_m) << ", \"est_y_m\": " << JsonNumber(d.est_y_m)
-       << ", \"est_nest_error_m\": " << JsonNumber(d.est_nest_distance_m)
-       << ", \"true_x_m\": " << (t.known ? JsonNumber(t.x_m) : "null")
-       << ", \"true_y_m\": " << (t.known ? JsonNumber(t.y_m) : "null")
-       << ", \"true_nest_error_m\": " << (t.known ? JsonNumber(t.nest_error_m) : "null") << "}";
+       << ", \"est_nest_error_m\": " << JsonNumber(d.est_nest_distance_m) << "}";
   }
   js << "],\n \"nest\": {\"x_m\": " << JsonNumber(world.nest_x_m) << ", \"y_m\": "
      << JsonNumber(world.nest_y_m) << ", \"radius_m\": " << JsonNumber(world.nest_radius_m)
@@ -742,11 +699,13 @@ int RunCommand(const RunOptions& o) {
      << ", \"rtt_ms_median\": "
      << (rtt.median_us() ? JsonNumber(*rtt.median_us() / 1000.0, "%.3f") : std::string("null"))
      << ", \"rtt_ms_mean\": " << JsonNumber(ls.rtt.mean_us() / 1000.0, "%.3f")
-     << "},\n \"collisions_while_following\": "
-     << (collisions_following ? std::to_string(*collisions_following) : std::string("null"))
-     << ", \"collisions_total\": "
-     << (collisions_total ? std::to_string(*collisions_total) : std::string("null"))
-     << ",\n \"ir_health\": " << IrHealthJson(pipeline.ir_health())
+     << "},\n \"following_s\": [";
+  for (size_t i = 0; i < pipeline.following().size(); i++) {
+    const auto& iv = pipeline.following()[i];
+    js << (i ? ", [" : "[") << JsonNumber(iv.first / 1000.0, "%.3f") << ", "
+       << JsonNumber(iv.second / 1000.0, "%.3f") << "]";
+  }
+  js << "],\n \"ir_health\": " << IrHealthJson(pipeline.ir_health())
      << ",\n \"exit_code\": " << exit_code << "}\n";
   // A reader sees the old file or the whole new one.
   if (const io::IoError e = io::WriteFileAtomically(out + "/summary.json", js.str()); !e.ok()) {
@@ -760,36 +719,21 @@ int RunCommand(const RunOptions& o) {
     std::snprintf(b, sizeof(b), "khepd: mission: %d rounds, %d food delivered, %.2f food per minute (%.1f s)\n",
                   rounds, delivered, per_min, sim_s);
     std::cout << b;
-    int within = 0, known = 0;
     for (size_t i = 0; i < pipeline.drop_offs().size(); i++) {
       const DropOffRecord& d = pipeline.drop_offs()[i];
-      const DropOffTruth& t = truths[i];
-      if (t.known) {
-        std::snprintf(b, sizeof(b),
-                      "khepd: drop-off %zu: t %.2f s, round %d, %d food, TRUE nest distance %.1f mm "
-                      "(estimated %.1f mm)\n",
-                      i + 1, d.t_ms / 1000.0, d.round, d.food, t.nest_error_m * 1e3,
-                      d.est_nest_distance_m * 1e3);
-        known++;
-        within += t.nest_error_m <= 0.10;
-      } else {
-        std::snprintf(b, sizeof(b),
-                      "khepd: drop-off %zu: t %.2f s, round %d, %d food, estimated nest distance "
-                      "%.1f mm (no ground truth)\n",
-                      i + 1, d.t_ms / 1000.0, d.round, d.food, d.est_nest_distance_m * 1e3);
-      }
+      std::snprintf(b, sizeof(b),
+                    "khepd: drop-off %zu: t %.2f s, round %d, %d food, estimated nest distance "
+                    "%.1f mm\n",
+                    i + 1, d.t_ms / 1000.0, d.round, d.food, d.est_nest_distance_m * 1e3);
       std::cout << b;
-    }
-    if (known) std::cout << "khepd: " << within << " of " << known << " drop-offs within 10 cm of the nest centre (true)\n";
-    if (collisions_following) {
-      std::cout << "khepd: collisions while following a path: " << *collisions_following
-                << " (all collisions " << *collisions_total << ")\n";
     }
   }
   std::cout << "khepd: outputs in " << out << ": khepd.klog, trajectory_host.tum, "
             << "trajectory_firmware.tum, trajectory_estimate.tum, estimate.csv, "
             << (map_built ? "map.yaml, map.pgm, map.png, " : "")
             << "pipeline.txt, summary.txt, summary.json" << (o.sim ? ", sim/" : "") << "\n";
+  // khepd knows only its estimate; the truth is the scorer's (tools/eval).
+  if (o.sim) std::cout << "khepd: true errors: tools/eval/khep-eval score " << out << "\n";
   return exit_code;
 }
 

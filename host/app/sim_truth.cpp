@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
 
 namespace khep::app {
 
@@ -62,25 +61,6 @@ bool TruthTrack::At(double t_s, TruePose* out, double max_gap_s) const {
   }
   if (std::fabs(best->t_s - t_s) > max_gap_s) return false;
   *out = *best;
-  return true;
-}
-
-bool LoadCollisionTimes(const std::string& events_path, std::vector<double>* t_s,
-                        std::string* error) {
-  t_s->clear();
-  std::ifstream in(events_path);
-  if (!in) {
-    *error = "cannot read " + events_path;
-    return false;
-  }
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream s(line);
-    double t = 0;
-    std::string kind;
-    if (s >> t >> kind && kind == "collision") t_s->push_back(t);
-  }
   return true;
 }
 

@@ -414,18 +414,19 @@ class RunFolderTest(unittest.TestCase):
                 est.append((t, 0.16 + 0.05 * (t - 10), 0.15, 0.0))
         with open(os.path.join(d, "trajectory_estimate.tum"), "w") as f:
             f.write("# estimate, map frame\n" + "".join(tum_line(*p) for p in est))
-        # Drop-offs: khepd claims 1 mm, the truth says otherwise at those times.
+        # Drop-offs: khepd thought it was 1 mm from the nest; the truth says
+        # otherwise at those times. It followed a path from 3 s to 3.5 s.
         summary = {"mode": "localise", "world": "t", "seed": 1, "duration_s": 20.0,
                    "sim_time_s": 20.0, "cpu_s": 0.5, "map_built": est_rows is not None,
                    "rounds": 2, "food_delivered": 3, "food_per_minute": 9.0,
                    "dropoffs": [{"t_s": 1.0, "est_x_m": 0.4, "est_y_m": 0.25,
-                                 "true_nest_error_m": 0.001},
+                                 "est_nest_error_m": 0.001},
                                 {"t_s": 4.0, "est_x_m": 0.55, "est_y_m": 0.25,
-                                 "true_nest_error_m": 0.001}],
+                                 "est_nest_error_m": 0.001}],
                    "nest": {"x_m": 0.35, "y_m": 0.25, "radius_m": 0.1},
                    "link": {"frames_rx": 10, "frames_tx": 5, "crc_errors": 0, "drops": 0,
                             "rtt_ms_median": 1},
-                   "collisions_while_following": 1}
+                   "following_s": [[3.0, 3.5], [11.0, 12.0]]}
         with open(os.path.join(d, "summary.json"), "w") as f:
             json.dump(summary, f)
         if est_rows is not None:
@@ -449,10 +450,13 @@ class RunFolderTest(unittest.TestCase):
             self.assertEqual(r["dropoffs"], 2)
             self.assertEqual(r["dropoffs_within_10cm"], 1)
             self.assertAlmostEqual(r["nest_error_max_m"], 0.2, places=6)
-            self.assertEqual([d_["khepd_true_nest_error_m"] for d_ in r["dropoff_list"]],
+            self.assertEqual([d_["est_nest_error_m"] for d_ in r["dropoff_list"]],
                              [0.001, 0.001])
             self.assertAlmostEqual(r["food_per_minute"], 3 / (20 / 60))
             self.assertEqual(r["collisions"], 2)
+            # The collision at 3.1 s is inside [3.0, 3.5); the one at 12.0 s
+            # is at the end of [11.0, 12.0), so outside.
+            self.assertEqual(r["collisions_while_following"], 1)
             self.assertAlmostEqual(r["cpu_s_per_sim_min"], 1.5 / (20 / 60))
             # ATE: 500 samples 20 mm off, 150 lost ones (x error 0.85 - true x,
             # y error 0.1 m), 350 samples 10 mm off; RMSE over the 1000.
@@ -482,6 +486,7 @@ class RunFolderTest(unittest.TestCase):
             self.assertIsNone(r["ate_position_rmse_m"])
             self.assertIsNone(r["map_f1"])
             self.assertEqual(r["collisions"], 2)
+            self.assertIsNone(r["collisions_while_following"])
             text = " ".join(r["notes"])
             self.assertIn("summary.json missing", text)
             self.assertIn("trajectory_estimate.tum missing", text)
@@ -521,6 +526,33 @@ class RunFolderTest(unittest.TestCase):
             self.assertEqual(t["converged_within_60s"], 0)
             for k in runs.SEED_KEYS:
                 self.assertIn(k, t)
+
+
+class ScoreCommandTest(unittest.TestCase):
+    """khep-eval score RUN_DIR: the same scorer on one folder, as text."""
+
+    make_run = RunFolderTest.make_run
+
+    def test_score_prints_true_nest_errors(self):
+        import contextlib
+        import io
+        from khep_eval import cli
+        with tempfile.TemporaryDirectory() as d:
+            world = self.make_run(d)
+            out = io.StringIO()
+            with contextlib.redirect_stdout(out):
+                rc = cli.score_main([d, "--world", world.path, "--json", d + "/score.json"],
+                                    {"source_dir": d})
+            self.assertEqual(rc, cli.EXIT_OK)
+            text = out.getvalue()
+            # 50 mm and 200 mm from the nest (test_run_folder_metrics).
+            self.assertIn("drop-off 1: t 1.00 s, TRUE nest distance 50.0 mm (estimated 1.0 mm)",
+                          text)
+            self.assertIn("drop-off 2: t 4.00 s, TRUE nest distance 200.0 mm", text)
+            self.assertIn("1 of 2 drop-offs within 10 cm", text)
+            self.assertIn("collisions: 2 (while following a path: 1)", text)
+            with open(d + "/score.json") as f:
+                self.assertEqual(json.load(f)["dropoffs_within_10cm"], 1)
 
 
 class CompareTableTest(unittest.TestCase):

@@ -10,7 +10,7 @@ out=$TMP/run
 KHEP_SIM=$SIM "$KHEPD" run --sim box --fast --seed 1 --duration 90s --mode dead-reckoning \
   --stuck-sensor 2 --out "$out" --status plain --wall-limit 120s >"$TMP/stdout" 2>&1 ||
   { cat "$TMP/stdout"; fail "khepd run exited $?"; }
-grep -E "^khepd: (t [0-9.]+ s: IR sensor|mission|[0-9]+ of|collisions)" "$TMP/stdout" || true
+grep -E "^khepd: (t [0-9.]+ s: IR sensor|mission)" "$TMP/stdout" || true
 grep -Eq "^khepd: t [0-9]+\.[0-9]{3} s: IR sensor 2 stuck at 1023 .*: ignored$" "$TMP/stdout" ||
   fail "no log line for the stuck sensor 2"
 python3 - "$out" <<'PY' || fail "summary.json"

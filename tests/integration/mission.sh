@@ -1,14 +1,15 @@
 # The food mission end to end: khepd run --sim box (dead reckoning, so the
 # test is about the pipeline, the mission and the link, not the filter's
 # accuracy) delivers at least one food; the outputs of the contract are
-# there (summary.json with the TRUE nest distance of every drop-off, read
-# from sim/trajectory.tum after the sim ended; trajectory_estimate.tum,
-# estimate.csv, map files); two replays give the run's outputs bit for bit.
+# there (summary.json with every drop-off, trajectory_estimate.tum,
+# estimate.csv, map files); the scorer (khep-eval score) gives every
+# drop-off's TRUE nest distance from sim/trajectory.tum; two replays give the
+# run's outputs bit for bit.
 . "$(dirname "$0")/lib.sh" "$@"
 out=$TMP/run
 "$KHEPD" run --sim box --fast --seed 1 --duration 60s --mode dead-reckoning --out "$out" \
   --status plain --wall-limit 120s >"$TMP/stdout" 2>&1 || { cat "$TMP/stdout"; fail "khepd run exited $?"; }
-cat "$TMP/stdout" | grep -E "^khepd: (mission|drop-off|[0-9]+ of|collisions)" || true
+cat "$TMP/stdout" | grep -E "^khepd: (mission|drop-off)" || true
 for f in khepd.klog trajectory_host.tum trajectory_estimate.tum estimate.csv map.yaml map.pgm map.png \
          pipeline.txt summary.txt summary.json sim/trajectory.tum sim/events.log; do
   [ -s "$out/$f" ] || fail "missing $out/$f"
@@ -16,15 +17,22 @@ done
 [ ! -e "$out/summary.json.tmp" ] || fail "summary.json.tmp left behind"
 grep -q "^khepd: mission: [0-9]* rounds, [0-9]* food delivered, [0-9.]* food per minute" "$TMP/stdout" ||
   fail "no mission line"
-grep -q "TRUE nest distance" "$TMP/stdout" || fail "no drop-off with its true nest distance"
-python3 - "$out" <<'PY' || fail "summary.json"
+! grep -q "TRUE" "$TMP/stdout" || fail "khepd printed a true figure (the scorer's job)"
+"$(dirname "$0")/../../tools/eval/khep-eval" score "$out" --json "$TMP/score.json" >"$TMP/score.txt" ||
+  { cat "$TMP/score.txt"; fail "khep-eval score exited $?"; }
+cat "$TMP/score.txt"
+grep -q "TRUE nest distance" "$TMP/score.txt" || fail "no drop-off with its true nest distance"
+python3 - "$out" "$TMP/score.json" <<'PY' || fail "summary.json"
 import json, math, sys
 out = sys.argv[1]
 s = json.load(open(out + "/summary.json"))
 for k in ("mode", "world", "seed", "duration_s", "sim_time_s", "cpu_s", "map_built", "rounds",
-          "food_delivered", "food_per_minute", "dropoffs", "nest", "link",
-          "collisions_while_following"):
+          "food_delivered", "food_per_minute", "dropoffs", "nest", "link", "following_s"):
     assert k in s, k
+for k in ("collisions_while_following", "collisions_total"):
+    assert k not in s, k
+for d in s["dropoffs"]:
+    assert not [k for k in d if k.startswith("true_")], d
 assert s["mode"] == "dead-reckoning" and s["world"] == "box" and s["seed"] == 1, s
 assert s["food_delivered"] >= 1, s["food_delivered"]
 assert s["map_built"] is True
@@ -34,7 +42,10 @@ assert isinstance(l["rtt_ms_median"], float) and 0 < l["rtt_ms_median"] <= 1000,
 print("rtt median %.3f ms, mean %.3f ms" % (l["rtt_ms_median"], l["rtt_ms_mean"]))
 assert abs(s["sim_time_s"] - 60.0) < 0.1, s["sim_time_s"]
 assert len(s["dropoffs"]) == s["rounds"] >= 1
-# The true nest distance is the ground truth's pose at t_s.
+# The scorer's true nest distance is the ground truth's pose at t_s.
+score = json.load(open(sys.argv[2]))
+assert len(score["dropoff_list"]) == len(s["dropoffs"])
+assert isinstance(score["collisions_while_following"], int), score["collisions_while_following"]
 gt = {}
 for line in open(out + "/sim/trajectory.tum"):
     if line.startswith("#"):
@@ -42,7 +53,7 @@ for line in open(out + "/sim/trajectory.tum"):
     f = line.split()
     gt[round(float(f[0]) * 1000)] = (float(f[1]), float(f[2]))
 n = s["nest"]
-for d in s["dropoffs"]:
+for d in score["dropoff_list"]:
     x, y = gt[round(d["t_s"] * 1000)]
     assert abs(d["true_x_m"] - x) < 1e-6 and abs(d["true_y_m"] - y) < 1e-6, d
     assert abs(d["true_nest_error_m"] - math.hypot(x - n["x_m"], y - n["y_m"])) < 1e-6, d

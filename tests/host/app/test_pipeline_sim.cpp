@@ -187,13 +187,6 @@ void test_truth_track(void** state) {
   std::fclose(f);
   assert_false(t.Load(path, &error));
   assert_true(error.find(path + ":2") != std::string::npos);
-  std::vector<double> hits;
-  f = std::fopen(path.c_str(), "w");
-  std::fputs("# events\n0.000 start world=x\n1.250 collision x=1\n2.000 lamp k=1\n3.5 collision x=2\n", f);
-  std::fclose(f);
-  assert_true(app::LoadCollisionTimes(path, &hits, &error));
-  assert_int_equal(hits.size(), 2);
-  assert_true(std::fabs(hits[1] - 3.5) < 1e-12);
   std::remove(path.c_str());
 }
 

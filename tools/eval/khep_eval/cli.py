@@ -395,9 +395,78 @@ def compare_main(argv):
     return EXIT_OK
 
 
+def _score_world(run_dir, summary, name, source_dir):
+    """The world file of a run: --world if given, else the world khep-sim
+    recorded in sim/params.yaml, else summary.json's world name."""
+    if name:
+        return resolve_world(name, source_dir)
+    params = os.path.join(run_dir, "sim", "params.yaml")
+    if os.path.exists(params):
+        with open(params, encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("world: "):
+                    w = line[len("world: "):].strip()
+                    for c in (w, os.path.join(source_dir, w)):
+                        if os.path.isfile(c):
+                            return os.path.abspath(c)
+    if summary.get("world"):
+        return resolve_world(summary["world"], source_dir)
+    raise UsageError("%s: no world in sim/params.yaml or summary.json; give --world" % run_dir)
+
+
+def score_main(argv, defaults):
+    """khep-eval score RUN_DIR: one finished khepd run folder against the
+    simulator's ground truth (the scorer khep-eval's trials use), as lines
+    for people and optionally as JSON."""
+    p = argparse.ArgumentParser(
+        prog="khep-eval score",
+        description="Score one khepd run folder (khepd run --sim ... --out DIR) against its "
+                    "sim/ ground truth: the true nest error of every drop-off, collisions")
+    p.add_argument("run", help="the run folder")
+    p.add_argument("--world", help="world name or file (default: the one the run used)")
+    p.add_argument("--json", help="also write the metrics to this file")
+    args = p.parse_args(argv)
+    try:
+        summary = {}
+        sp = os.path.join(args.run, "summary.json")
+        if os.path.exists(sp):
+            with open(sp, encoding="utf-8") as f:
+                summary = json.load(f)
+        world = mapio.World(_score_world(args.run, summary, args.world,
+                                         defaults["source_dir"]))
+        r = runs.analyse_seed(args.run, world, summary.get("mode") or "localise", {
+            "seed": summary.get("seed"), "start": summary.get("start") or "known"})
+    except (UsageError, metrics.MetricsError, OSError, ValueError) as e:
+        print("khep-eval score: %s" % e, file=sys.stderr)
+        return EXIT_USAGE
+    for i, d in enumerate(r["dropoff_list"], 1):
+        est = d.get("est_nest_error_m")
+        est_text = " (estimated %.1f mm)" % (1000 * est) if est is not None else ""
+        if d["true_nest_error_m"] is None:
+            print("khep-eval: drop-off %d: t %.2f s: no ground truth%s" % (i, d["t_s"], est_text))
+        else:
+            print("khep-eval: drop-off %d: t %.2f s, TRUE nest distance %.1f mm%s"
+                  % (i, d["t_s"], 1000 * d["true_nest_error_m"], est_text))
+    known = [d for d in r["dropoff_list"] if d["true_nest_error_m"] is not None]
+    if known:
+        print("khep-eval: %d of %d drop-offs within 10 cm of the nest centre (true)"
+              % (r["dropoffs_within_10cm"], len(known)))
+    if r["collisions"] is not None:
+        following = r["collisions_while_following"]
+        print("khep-eval: collisions: %d (while following a path: %s)"
+              % (r["collisions"], "unknown" if following is None else following))
+    for n in r["notes"]:
+        print("khep-eval: note: %s" % n)
+    if args.json:
+        report.write_json(args.json, r)
+    return EXIT_OK
+
+
 def main(argv, defaults):
     if argv and argv[0] == "compare":
         return compare_main(argv[1:])
+    if argv and argv[0] == "score":
+        return score_main(argv[1:], defaults)
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

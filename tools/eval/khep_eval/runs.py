@@ -49,6 +49,24 @@ def parse_events(path):
     return out
 
 
+def collisions_while_following(events, following_s, offset_s=0.0):
+    """Collisions of events inside khepd's path-following intervals.
+
+    following_s: summary.json's [[from_s, to_s], ...] in mission time, each
+    [from, to). Compared in whole milliseconds, the resolution of khepd's
+    mission clock. None when there are no intervals or no events."""
+    if following_s is None or not events:
+        return None
+    spans = [(int(round(a * 1000)), int(round(b * 1000))) for a, b in following_s]
+    n = 0
+    for t, kind, _kv in events:
+        if kind != "collision":
+            continue
+        t_ms = int(math.floor((t - offset_s) * 1000 + 0.5))
+        n += any(a <= t_ms < b for a, b in spans)
+    return n
+
+
 def parse_summary_txt(path):
     """summary.txt 'key: value' lines; the link line's k=v pairs as numbers."""
     out, link = {}, {}
@@ -147,8 +165,8 @@ def analyse_seed(run_dir, world, mode, opts):
         notes.append("the robot restarted %s times: estimate times after a restart are "
                      "not on the simulator's clock" % restarts)
 
-    # Drop-offs: the true distance is recomputed from the simulator's
-    # ground truth (khepd's own figure is kept beside it, not trusted).
+    # Drop-offs: khepd reports when and where it thought it was; the true
+    # distance comes from the simulator's ground truth at that time.
     drops = []
     if summary is not None:
         nest = world.nest
@@ -163,13 +181,13 @@ def analyse_seed(run_dir, world, mode, opts):
             at = truth.at(t + offset_s) if truth is not None and t is not None else None
             if at is not None:
                 err = metrics.nest_errors([t + offset_s], truth, nest)[0]
-            if err is None and d.get("true_nest_error_m") is not None:
-                err = d["true_nest_error_m"]
-                notes.append("drop-off at %.1f s outside the ground truth: khepd's figure used" % t)
-            drops.append({"t_s": t, "true_nest_error_m": err,
+            elif t is not None:
+                notes.append("drop-off at %.1f s outside the ground truth: no true error" % t)
+            drops.append({"t_s": t, "round": d.get("round"), "food": d.get("food"),
+                          "true_nest_error_m": err,
                           "true_x_m": at[1] if at else None, "true_y_m": at[2] if at else None,
-                          "khepd_true_nest_error_m": d.get("true_nest_error_m"),
-                          "est_x_m": d.get("est_x_m"), "est_y_m": d.get("est_y_m")})
+                          "est_x_m": d.get("est_x_m"), "est_y_m": d.get("est_y_m"),
+                          "est_nest_error_m": d.get("est_nest_error_m")})
         errs = [d["true_nest_error_m"] for d in drops if d["true_nest_error_m"] is not None]
         res["dropoffs"] = len(drops)
         res["dropoffs_within_10cm"] = sum(1 for e in errs if e <= metrics.NEST_SUCCESS_M)
@@ -181,7 +199,10 @@ def analyse_seed(run_dir, world, mode, opts):
         res["food_per_minute_khepd"] = summary.get("food_per_minute")
         if res["food_delivered"] is not None and sim_min:
             res["food_per_minute"] = res["food_delivered"] / sim_min
-        res["collisions_while_following"] = summary.get("collisions_while_following")
+        res["collisions_while_following"] = collisions_while_following(
+            events, summary.get("following_s"), offset_s)
+        if summary.get("following_s") is None:
+            notes.append("summary.json has no following_s: collisions while following unknown")
         res["khepd_cpu_s"] = summary.get("cpu_s")
         res["map_built"] = summary.get("map_built")
     res["dropoff_list"] = drops

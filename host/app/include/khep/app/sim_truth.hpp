@@ -1,8 +1,10 @@
-// The simulator's ground truth as khepd reads it after a run (--sim): the
-// true pose track sim/trajectory.tum and the collisions of sim/events.log
-// (formats: tools/sim/include/khep/sim/ground_truth.hpp). khep-sim buffers
-// these files and flushes them when it ends, so they are read only once the
-// simulator has exited: never while the run's decisions are being made.
+// The simulator's true pose track, sim/trajectory.tum (format:
+// tools/sim/include/khep/sim/ground_truth.hpp), as the map-only mode's input:
+// that mode maps from the true poses, after the run, by replaying the log
+// with this track beside it. Scoring against the truth is not done here but
+// by tools/eval (khep-eval). khep-sim buffers the file and flushes it when
+// it ends, so it is read only once the simulator has exited: never while
+// the run's decisions are being made.
 #ifndef KHEP_HOST_APP_SIM_TRUTH_HPP_
 #define KHEP_HOST_APP_SIM_TRUTH_HPP_
 
@@ -33,11 +35,6 @@ class TruthTrack {
  private:
   std::vector<TruePose> poses_;  // increasing t_s
 };
-
-// Sim times of the "collision" events in an events.log. False with *error
-// when the file cannot be read.
-bool LoadCollisionTimes(const std::string& events_path, std::vector<double>* t_s,
-                        std::string* error);
 
 }  // namespace khep::app
 
