@@ -13,6 +13,7 @@ add_library(khep_app STATIC
   replay.cpp
   key_input.cpp
   sim_process.cpp
+  json_writer.cpp
   commands.cpp)
 add_library(khep::app ALIAS khep_app)
 target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -15,3 +15,5 @@ khep_add_test(test_keys SOURCES test_keys.cpp
   LIBS khep::app khep::cmocka LABELS host)
 khep_add_test(test_sensor_health SOURCES test_sensor_health.cpp
   LIBS khep::app khep::cmocka LABELS host)
+khep_add_test(test_json_writer SOURCES test_json_writer.cpp
+  LIBS khep::app khep::cmocka LABELS host)
