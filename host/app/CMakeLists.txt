@@ -14,6 +14,8 @@ add_library(khep_app STATIC
   key_input.cpp
   sim_process.cpp
   json_writer.cpp
+  run_report.cpp
+  run_loop.cpp
   commands.cpp)
 add_library(khep::app ALIAS khep_app)
 target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -21,7 +23,7 @@ target_compile_features(khep_app PUBLIC cxx_std_17)
 target_compile_definitions(khep_app PRIVATE KHEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(khep_app
   PUBLIC khep::log khep::link khep::host_io khep::odom khep::localisation khep::mapping
-         khep::task khep::control
+         khep::task khep::control khep::pose
   PRIVATE yaml-cpp khep::warnings)
 
 add_executable(khepd khepd_main.cpp)

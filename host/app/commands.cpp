@@ -1,7 +1,6 @@
 #include "khep/app/commands.hpp"
 
 #include <limits.h>
-#include <signal.h>
 #include <stdlib.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
@@ -21,7 +20,6 @@
 #include "khep/log/export.hpp"
 #include "khep/app/khepd_config.hpp"
 #include "khep/log/input_record.hpp"
-#include "khep/app/key_input.hpp"
 #include "khep/log/klog.hpp"
 #include "khep/log/log_summary.hpp"
 #include "khep/mapping/map_io.hpp"
@@ -29,7 +27,8 @@
 #include "khep/mapping/png_render.hpp"
 #include "khep/app/replay.hpp"
 #include "khep/log/replay_link.hpp"
-#include "khep/app/rtt_window.hpp"
+#include "khep/app/run_loop.hpp"
+#include "khep/app/run_report.hpp"
 #include "khep/link/serial_link.hpp"
 #include "khep/app/sim_process.hpp"
 #include "khep/app/sim_truth.hpp"
@@ -37,21 +36,6 @@
 
 namespace khep::app {
 namespace {
-
-volatile sig_atomic_t g_stop_signal = 0;
-
-void OnStopSignal(int sig) { g_stop_signal = sig; }
-
-void InstallSignals() {
-  struct sigaction sa;
-  std::memset(&sa, 0, sizeof(sa));
-  sa.sa_handler = OnStopSignal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: poll() must return so the loop sees it
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  signal(SIGPIPE, SIG_IGN);
-}
 
 bool MakeDirs(const std::string& path, std::string* error) {
   std::string cur;
@@ -84,34 +68,6 @@ std::string DefaultOutDir() {
   std::time_t now = std::time(nullptr);
   std::strftime(buf, sizeof(buf), "khepd-run-%Y%m%d-%H%M%S", std::localtime(&now));
   return buf;
-}
-
-std::string StatusText(const Pipeline& p, const link::LinkStats& s, bool up) {
-  std::ostringstream o;
-  char b[96];
-  std::snprintf(b, sizeof(b), "%.2f", p.mission_t_ms() / 1000.0);
-  o << "t " << b << " s";
-  const NavEstimate& e = p.estimate();
-  std::snprintf(b, sizeof(b), "  pose %.1f,%.1f mm %.1f deg", e.x_m * 1e3, e.y_m * 1e3,
-                e.theta_rad * 180.0 / 3.14159265358979323846);
-  o << b;
-  if (e.from_filter) {
-    std::snprintf(b, sizeof(b), "  sd %.1f mm %.1f deg  n %u %s", e.sd_xy_m * 1e3,
-                  e.sd_theta_rad * 180.0 / 3.14159265358979323846, e.particles,
-                  e.confident ? "ok" : "LOW");
-    o << b;
-  } else {
-    o << "  (odometry)";
-  }
-  if (const task::Mission* m = p.mission()) {
-    o << "  " << task::ToString(m->state()) << " round " << m->counters().rounds << " food "
-      << m->counters().food_delivered;
-  }
-  std::snprintf(b, sizeof(b), "%.1f", p.telemetry_rate_hz());
-  o << "  " << b << " Hz  errors " << s.errors() << "  "
-    << (up ? std::string("link ") + link::ProtocolName(p.protocol()) : std::string("link DOWN"));
-  if (s.disconnects) o << " (reconnects " << s.disconnects << ")";
-  return o.str();
 }
 
 // The per-TELEMETRY files: same headers in run and replay, so their bytes
@@ -230,64 +186,6 @@ bool WriteMapFiles(const std::string& dir, const Pipeline& p, std::string* error
   return true;
 }
 
-std::string JsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') {
-      o += '\\';
-      o += ch;
-    } else if (static_cast<unsigned char>(ch) < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof(b), "\\u%04x", ch);
-      o += b;
-    } else {
-      o += ch;
-    }
-  }
-  return o + "\"";
-}
-
-std::string JsonNumber(double v, const char* fmt = "%.6f") {
-  if (!std::isfinite(v)) return "null";
-  char b[64];
-  std::snprintf(b, sizeof(b), fmt, v);
-  return b;
-}
-
-// summary.json "ir_health" (host/app/OUTPUTS.md).
-std::string IrHealthJson(const IrHealthMonitor& h) {
-  std::ostringstream js;
-  uint32_t stuck = 0, dead = 0, rec = 0;
-  for (int k = 0; k < kIrSensors; k++) {
-    stuck += h.stuck_flags(k);
-    dead += h.dead_flags(k);
-    rec += h.recoveries(k);
-  }
-  js << "{\"stuck\": " << stuck << ", \"dead\": " << dead << ", \"recovered\": " << rec
-     << ", \"ignored_at_end\": [";
-  bool first = true;
-  for (int k = 0; k < kIrSensors; k++) {
-    if (!((h.ignored_mask() >> k) & 1u)) continue;
-    js << (first ? "" : ", ") << k;
-    first = false;
-  }
-  js << "], \"sensors\": [";
-  for (int k = 0; k < kIrSensors; k++) {
-    js << (k ? ", " : "") << "{\"stuck\": " << h.stuck_flags(k) << ", \"dead\": " << h.dead_flags(k)
-       << ", \"recovered\": " << h.recoveries(k)
-       << ", \"flagged_s\": " << JsonNumber(h.flagged_ms(k) / 1000.0, "%.3f") << "}";
-  }
-  js << "], \"events\": [";
-  for (size_t i = 0; i < h.events().size(); i++) {
-    const IrHealthEvent& e = h.events()[i];
-    js << (i ? ", " : "") << "{\"t_s\": " << JsonNumber(e.t_ms / 1000.0, "%.3f")
-       << ", \"sensor\": " << e.sensor << ", \"state\": " << JsonString(IrFaultName(e.fault))
-       << ", \"value\": " << e.value_raw << "}";
-  }
-  js << "]}";
-  return js.str();
-}
-
 // "K: V" from the first line of a simple YAML file that has key K.
 std::optional<std::string> YamlScalar(const std::string& path, const std::string& key) {
   std::ifstream in(path);
@@ -344,6 +242,42 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
     if (!ValidKidnap(k)) throw ConfigError("--kidnap: '" + k + "' is not T:X,Y,THETA (seconds, metres, radians)");
   }
   c->world_path = world.path.empty() ? std::string() : AbsolutePath(world.path);
+}
+
+// Starts khep-sim for `khepd run --sim` on the pseudo-terminal link_path and
+// waits for it. False (the reason printed) when it cannot.
+bool StartSimulator(const RunOptions& o, const Config& config, const std::string& world_file,
+                    const std::string& out, const std::string& link_path, SimProcess* sim) {
+  const std::string exe = SimProcess::Find();
+  if (exe.empty()) {
+    std::cerr << "khepd: khep-sim not found (build it, e.g. cmake --build build/host "
+                 "--target khep-sim, or set KHEP_SIM to its path)\n";
+    return false;
+  }
+  SimLaunch l;
+  l.world_file = world_file;
+  l.link_path = link_path;
+  l.out_dir = out + "/sim";
+  l.fast = o.fast;
+  // The mission answers every TELEMETRY, but planning and the localiser
+  // take up to a few tens of ms now and then (khep-sim's default wait is
+  // 5 ms): waiting for the answer keeps the run in exact lockstep, so a
+  // seed reproduces its run. No cost otherwise.
+  l.wait_for_answers =
+      config.drive_mode == DriveMode::kMission && config.protocol != link::Protocol::kStock;
+  l.seed = o.seed;
+  l.kidnaps = o.kidnaps;
+  l.dead_sensors = o.dead_sensors;
+  l.stuck_sensors = o.stuck_sensors;
+  l.stock = config.protocol == link::Protocol::kStock;
+  l.baud = config.baud;
+  std::string error;
+  if (!sim->Start(exe, SimArguments(l), out + "/khep-sim.log", &error) ||
+      !sim->WaitForPath(link_path, 10000, &error)) {
+    std::cerr << "khepd: " << error << " (see " << out << "/khep-sim.log)\n";
+    return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -406,59 +340,14 @@ int RunCommand(const RunOptions& o) {
     std::cerr << "khepd: " << error << "\n";
     return kExitFailure;
   }
-  InstallSignals();
+  InstallStopSignals();
 
   // The simulator, when asked for, on its own pseudo-terminal.
   SimProcess sim;
   std::string port = o.port;
   if (o.sim) {
-    std::string exe = SimProcess::Find();
-    if (exe.empty()) {
-      std::cerr << "khepd: khep-sim not found (build it, e.g. cmake --build build/host "
-                   "--target khep-sim, or set KHEP_SIM to its path)\n";
-      return kExitFailure;
-    }
     port = out + "/sim.pty";
-    std::vector<std::string> args = {"--world", world_file, "--link", port,
-                                     "--out", out + "/sim"};
-    if (o.fast) {
-      args.push_back("--fast");
-      if (config.drive_mode == DriveMode::kMission && config.protocol != link::Protocol::kStock) {
-        // The mission answers every TELEMETRY, but planning and the
-        // localiser take up to a few tens of ms now and then (khep-sim's
-        // default wait is 5 ms): waiting for the answer keeps the run in
-        // exact lockstep, so a seed reproduces its run. No cost otherwise.
-        args.push_back("--fast-wait-ms");
-        args.push_back("200");
-      }
-    }
-    if (o.seed) {
-      args.push_back("--seed");
-      args.push_back(std::to_string(*o.seed));
-    }
-    for (const std::string& k : o.kidnaps) {
-      args.push_back("--kidnap");
-      args.push_back(k);
-    }
-    for (int k : o.dead_sensors) {
-      args.push_back("--dead-sensor");
-      args.push_back(std::to_string(k));
-    }
-    for (int k : o.stuck_sensors) {
-      args.push_back("--stuck-sensor");
-      args.push_back(std::to_string(k));
-    }
-    if (config.protocol == link::Protocol::kStock) {
-      args.push_back("--protocol");
-      args.push_back("stock");
-    }
-    args.push_back("--baud");  // the simulator paces its line at this rate
-    args.push_back(std::to_string(config.baud));
-    if (!sim.Start(exe, args, out + "/khep-sim.log", &error) ||
-        !sim.WaitForPath(port, 10000, &error)) {
-      std::cerr << "khepd: " << error << " (see " << out << "/khep-sim.log)\n";
-      return kExitFailure;
-    }
+    if (!StartSimulator(o, config, world_file, out, port, &sim)) return kExitFailure;
   }
 
   const uint64_t epoch_us = io::MonotonicUs();
@@ -487,130 +376,22 @@ int RunCommand(const RunOptions& o) {
   }
   traj.Attach(&pipeline);
 
-  const bool tty = o.status == "line" || (o.status == "auto" && isatty(STDOUT_FILENO));
-  const bool plain = o.status == "plain" || (o.status == "auto" && !tty);
+  RunLoopOptions lopt;
+  lopt.port = port;
+  lopt.status_line = o.status == "line" || (o.status == "auto" && isatty(STDOUT_FILENO));
+  lopt.status_plain = o.status == "plain" || (o.status == "auto" && !lopt.status_line);
+  lopt.duration_ms = duration_ms;
+  lopt.wall_limit_ms = wall_limit_ms;
+  lopt.out_dir = out;
   std::cout << "khepd: " << (o.sim ? "simulator" : "port") << " " << port << ", "
             << config.baud << " baud, protocol " << link::ProtocolName(config.protocol)
             << ", mode " << NavModeName(config.nav_mode) << " (start "
             << StartKindName(config.start) << "), task " << DriveModeName(config.drive_mode)
             << ", output in " << out << "\n"
             << std::flush;
-
-  std::vector<link::Message> commands;
-  uint64_t next_plain_ms = 0;
-  uint64_t last_line_us = 0;
-  bool warned_silent = false;
-  int exit_code = kExitOk;
-  // One event from the link: through the pipeline, its commands out.
-  size_t health_printed = 0;  // IR health events already printed
-  auto on_event = [&](const link::LinkEvent& e) {
-    commands.clear();
-    pipeline.OnEvent(e, &commands);
-    for (const link::Message& m : commands) link.Send(m);
-    const std::vector<IrHealthEvent>& he = pipeline.ir_health().events();
-    for (; health_printed < he.size(); health_printed++) {
-      if (tty) std::cout << "\n";
-      std::cout << "khepd: " << IrHealthEventText(he[health_printed]) << "\n" << std::flush;
-    }
-    if (!std::holds_alternative<link::Received>(e)) {
-      if (tty) std::cout << "\n";
-      std::cout << "khepd: " << link::ToString(e) << "\n" << std::flush;
-    }
-    const auto* up = std::get_if<link::SessionUp>(&e);
-    if (up && up->protocol == link::Protocol::kBinary &&
-        (up->info.wheel_base_um != config.wheel_base_um ||
-         up->info.pulse_nm != config.pulse_nm)) {
-      std::cout << "khepd: note: the firmware integrates with wheel_base " << up->info.wheel_base_um
-                << " um, pulse " << up->info.pulse_nm << " nm; host dead reckoning uses "
-                << config.wheel_base_um << " um, " << config.pulse_nm << " nm (from "
-                << config.robot_source << ")\n";
-    }
-  };
-  // The space bar on khepd's terminal: "food here" (stdin a tty only).
-  TerminalKeys keys;
-  if (keys.Start(STDIN_FILENO)) {
-    std::cout << "khepd: press space for \"food here\"\n" << std::flush;
-  }
-  RttWindow rtt;
-  for (;;) {
-    if (g_stop_signal) {
-      link.Note(std::string("stop requested by signal ") + std::to_string(g_stop_signal));
-      break;
-    }
-    std::optional<link::LinkEvent> ev = link.Poll(50);
-    if (link.AtEnd()) {
-      std::cerr << "\nkhepd: " << link.error() << "\n";
-      exit_code = kExitFailure;
-      break;
-    }
-    if (ev) on_event(*ev);
-    rtt.Observe(link.stats().rtt);
-    for (char key : keys.Read()) {
-      if (static_cast<uint8_t>(key) != log::kFoodKey) continue;
-      // Events already queued were logged before the press: the pipeline
-      // takes them first, so its order is the log's (Poll(0) reads
-      // nothing new) and a replay gives the press at the same place.
-      while (std::optional<link::LinkEvent> q = link.Poll(0)) on_event(*q);
-      writer.OnRecord(log::MakeKeyRecord(log::kFoodKey, io::MonotonicUs() - epoch_us));
-      pipeline.OnKeyPress();
-      if (tty) std::cout << "\n";
-      std::cout << "khepd: food key (space) at mission time "
-                << JsonNumber(pipeline.mission_t_ms() / 1000.0, "%.2f") << " s\n"
-                << std::flush;
-    }
-    uint64_t host_ms = (io::MonotonicUs() - epoch_us) / 1000u;
-    if (!warned_silent && !pipeline.session_up() && link.stats().sessions == 0 &&
-        host_ms > 3000) {
-      std::cerr << "khepd: no answer on " << port
-                << " yet (is the robot on, in a serial mode, at " << config.baud << " baud?)\n";
-      warned_silent = true;
-    }
-    if (tty && io::MonotonicUs() - last_line_us > 250000) {
-      last_line_us = io::MonotonicUs();
-      std::cout << "\r\033[K" << StatusText(pipeline, link.stats(), link.session_up()) << std::flush;
-    }
-    if (plain && pipeline.mission_t_ms() >= next_plain_ms && pipeline.telemetry() > 0) {
-      std::cout << StatusText(pipeline, link.stats(), link.session_up()) << "\n" << std::flush;
-      next_plain_ms = pipeline.mission_t_ms() + static_cast<uint64_t>(config.status_every_s) * 1000u;
-    }
-    if (duration_ms && pipeline.mission_t_ms() >= duration_ms) {
-      link.Note("duration reached");
-      break;
-    }
-    if (wall_limit_ms && host_ms >= wall_limit_ms) {
-      link.Note("wall-clock limit reached");
-      std::cerr << "\nkhepd: --wall-limit reached before the run ended\n";
-      exit_code = kExitFailure;
-      break;
-    }
-    if (o.sim && !sim.Running()) {
-      std::cerr << "\nkhepd: khep-sim ended (" << sim.how_it_ended() << "); see " << out
-                << "/khep-sim.log\n";
-      link.Note("khep-sim ended: " + sim.how_it_ended());
-      exit_code = kExitFailure;
-      break;
-    }
-  }
-  keys.Stop();
-  if (tty) std::cout << "\n";
-
-  // Events already queued were logged: the pipeline takes them too, so a
-  // replay (which stops at the kBegin mark) sees exactly what it saw.
-  while (std::optional<link::LinkEvent> ev = link.Poll(0)) {
-    commands.clear();
-    pipeline.OnEvent(*ev, &commands);
-  }
-  link.MarkShutdown();
-  const bool was_up = link.session_up();
-  const bool stopped = link.StopWheels(1500);
-  if (was_up && !stopped) {
-    std::cerr << "khepd: WARNING: the wheel stop was not confirmed by the robot\n";
-    if (exit_code == kExitOk) exit_code = kExitFailure;
-  } else if (stopped) {
-    std::cout << "khepd: wheels stopped ("
-              << (link.protocol() == link::Protocol::kStock ? "D,0,0 answered" : "STOP acknowledged")
-              << ")\n";
-  }
+  const RunLoopResult loop = RunEventLoop(lopt, config, &pipeline, &link, &writer, epoch_us,
+                                          o.sim ? &sim : nullptr);
+  int exit_code = loop.exit_code;
   // The simulator flushes its ground truth when it ends: stop it before
   // reading sim/.
   if (o.sim) sim.Stop(5000);
@@ -621,17 +402,14 @@ int RunCommand(const RunOptions& o) {
   // log replayed through the same pipeline with the truth beside it (the
   // decisions, and so every other output, are the run's).
   TruthTrack truth;
-  bool have_truth = false;
-  if (config.nav_mode == NavMode::kMapOnly) {
-    std::string terr;
-    have_truth = truth.Load(out + "/sim/trajectory.tum", &terr) && !truth.empty();
-    if (!have_truth) std::cerr << "khepd: no ground truth: " << terr << "\n";
-  }
   std::unique_ptr<Pipeline> post;
   const Pipeline* mapper = &pipeline;
-  if (config.nav_mode == NavMode::kMapOnly && have_truth) {
+  if (config.nav_mode == NavMode::kMapOnly) {
+    std::string terr;
     log::KlogReader r;
-    if (r.Open(log_path, &error)) {
+    if (!truth.Load(out + "/sim/trajectory.tum", &terr) || truth.empty()) {
+      std::cerr << "khepd: no ground truth: " << terr << "\n";
+    } else if (r.Open(log_path, &error)) {
       post = std::make_unique<Pipeline>(config, world);
       post->set_truth(&truth);
       ReplayLogInto(std::move(r), post.get());
@@ -644,90 +422,52 @@ int RunCommand(const RunOptions& o) {
 
   // Map-only: the post-pass is the run with its map (same decisions), so
   // its summary is the one a replay reproduces.
-  const std::string pipe_text = mapper->Summary();
-  WriteText(out + "/pipeline.txt", pipe_text);
-  std::ostringstream summary;
-  summary << "port: " << port << "\nbaud: " << config.baud
-          << "\nprotocol: " << link::ProtocolName(link.protocol())
-          << "\nrobot_constants_from: " << config.robot_source
-          << "\nwheels_stopped: " << (stopped ? "yes" : "no") << "\n"
-          << pipe_text << "link: " << link.stats().ToString() << "\n";
+  RunReport report;
+  report.pipeline_text = mapper->Summary();
+  WriteText(out + "/pipeline.txt", report.pipeline_text);
+  report.port = port;
+  report.baud = config.baud;
+  report.protocol = link.protocol();
+  report.robot_source = config.robot_source;
+  report.wheels_stopped = loop.wheels_stopped;
+  report.link = link.stats();
   log::KlogReader reader;
-  if (reader.Open(log_path, &error)) {
-    log::LogSummary ls = log::Summarise(reader);
-    summary << "--- khepd log info\n" << log::FormatSummary(ls);
+  if (reader.Open(log_path, &error)) report.log_info_text = log::FormatSummary(log::Summarise(reader));
+  WriteText(out + "/summary.txt", SummaryText(report));
+
+  report.mode = config.nav_mode;
+  report.start = config.start;
+  report.task = config.drive_mode;
+  if (!world.path.empty()) report.world_name = world.name;
+  if (o.sim) report.seed_text = YamlScalar(out + "/sim/params.yaml", "seed");
+  if (duration_ms) report.duration_s = duration_ms / 1000.0;
+  report.sim_time_s = static_cast<double>(pipeline.mission_t_ms()) / 1000.0;
+  report.map_built = map_built;
+  if (const task::Mission* mission = pipeline.mission()) {
+    report.has_mission = true;
+    report.rounds = mission->counters().rounds;
+    report.food_delivered = mission->counters().food_delivered;
   }
-  WriteText(out + "/summary.txt", summary.str());
-
-  std::optional<std::string> seed_text;
-  if (o.sim) seed_text = YamlScalar(out + "/sim/params.yaml", "seed");
-
-  const task::Mission* mission = pipeline.mission();
-  const int rounds = mission ? mission->counters().rounds : 0;
-  const int delivered = mission ? mission->counters().food_delivered : 0;
-  const double sim_s = static_cast<double>(pipeline.mission_t_ms()) / 1000.0;
-  const double per_min = sim_s > 0 ? delivered / (sim_s / 60.0) : 0.0;
+  report.drop_offs = pipeline.drop_offs();
+  report.nest_x_m = world.nest_x_m;
+  report.nest_y_m = world.nest_y_m;
+  report.nest_radius_m = world.nest_radius_m;
+  report.rtt_median_us = loop.rtt_median_us;
+  report.following_ms = pipeline.following();
+  report.ir_health = &pipeline.ir_health();
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
-  const double cpu_s = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec +
-                       ru.ru_stime.tv_usec * 1e-6;
-  const link::LinkStats& ls = link.stats();
-  std::ostringstream js;
-  js << "{\"mode\": " << JsonString(NavModeName(config.nav_mode))
-     << ", \"start\": " << JsonString(StartKindName(config.start))
-     << ", \"task\": " << JsonString(DriveModeName(config.drive_mode))
-     << ", \"world\": " << (world.path.empty() ? std::string("null") : JsonString(world.name))
-     << ", \"seed\": " << (seed_text ? *seed_text : std::string("null"))
-     << ", \"duration_s\": " << (duration_ms ? JsonNumber(duration_ms / 1000.0, "%.3f") : std::string("null"))
-     << ", \"sim_time_s\": " << JsonNumber(sim_s, "%.3f")
-     << ", \"cpu_s\": " << JsonNumber(cpu_s, "%.3f")
-     << ", \"map_built\": " << (map_built ? "true" : "false")
-     << ", \"rounds\": " << rounds << ", \"food_delivered\": " << delivered
-     << ", \"food_per_minute\": " << JsonNumber(per_min, "%.4f") << ",\n \"dropoffs\": [";
-  for (size_t i = 0; i < pipeline.drop_offs().size(); i++) {
-    const DropOffRecord& d = pipeline.drop_offs()[i];
-    js << (i ? ",\n   " : "\n   ") << "{\"t_s\": " << JsonNumber(d.t_ms / 1000.0, "%.3f")
-       << ", \"round\": " << d.round << ", \"food\": " << d.food
-       << ", \"est_x_m\": " << JsonNumber(d.est_x_m) << ", \"est_y_m\": " << JsonNumber(d.est_y_m)
-       << ", \"est_nest_error_m\": " << JsonNumber(d.est_nest_distance_m) << "}";
-  }
-  js << "],\n \"nest\": {\"x_m\": " << JsonNumber(world.nest_x_m) << ", \"y_m\": "
-     << JsonNumber(world.nest_y_m) << ", \"radius_m\": " << JsonNumber(world.nest_radius_m)
-     << "},\n \"link\": {\"frames_rx\": " << ls.rx_frames << ", \"frames_tx\": " << ls.tx_frames
-     << ", \"crc_errors\": " << ls.rx_bad_crc << ", \"drops\": " << ls.rx_seq_gaps
-     << ", \"errors\": " << ls.errors()
-     << ", \"rtt_ms_median\": "
-     << (rtt.median_us() ? JsonNumber(*rtt.median_us() / 1000.0, "%.3f") : std::string("null"))
-     << ", \"rtt_ms_mean\": " << JsonNumber(ls.rtt.mean_us() / 1000.0, "%.3f")
-     << "},\n \"following_s\": [";
-  for (size_t i = 0; i < pipeline.following().size(); i++) {
-    const auto& iv = pipeline.following()[i];
-    js << (i ? ", [" : "[") << JsonNumber(iv.first / 1000.0, "%.3f") << ", "
-       << JsonNumber(iv.second / 1000.0, "%.3f") << "]";
-  }
-  js << "],\n \"ir_health\": " << IrHealthJson(pipeline.ir_health())
-     << ",\n \"exit_code\": " << exit_code << "}\n";
+  report.cpu_s = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec +
+                 ru.ru_stime.tv_usec * 1e-6;
+  report.exit_code = exit_code;
   // A reader sees the old file or the whole new one.
-  if (const io::IoError e = io::WriteFileAtomically(out + "/summary.json", js.str()); !e.ok()) {
+  if (const io::IoError e = io::WriteFileAtomically(out + "/summary.json", SummaryJson(report));
+      !e.ok()) {
     std::cerr << "khepd: summary not saved: " << e.message << "\n";
     if (exit_code == kExitOk) exit_code = kExitFailure;
   }
 
-  std::cout << pipe_text;
-  if (mission) {
-    char b[256];
-    std::snprintf(b, sizeof(b), "khepd: mission: %d rounds, %d food delivered, %.2f food per minute (%.1f s)\n",
-                  rounds, delivered, per_min, sim_s);
-    std::cout << b;
-    for (size_t i = 0; i < pipeline.drop_offs().size(); i++) {
-      const DropOffRecord& d = pipeline.drop_offs()[i];
-      std::snprintf(b, sizeof(b),
-                    "khepd: drop-off %zu: t %.2f s, round %d, %d food, estimated nest distance "
-                    "%.1f mm\n",
-                    i + 1, d.t_ms / 1000.0, d.round, d.food, d.est_nest_distance_m * 1e3);
-      std::cout << b;
-    }
-  }
+  std::cout << report.pipeline_text << MissionText(report);
   std::cout << "khepd: outputs in " << out << ": khepd.klog, trajectory_host.tum, "
             << "trajectory_firmware.tum, trajectory_estimate.tum, estimate.csv, "
             << (map_built ? "map.yaml, map.pgm, map.png, " : "")

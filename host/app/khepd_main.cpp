@@ -1,6 +1,8 @@
 // khepd: the host daemon for the Khepera II (DESIGN.md 6). Command line
-// only; the work is in commands.cpp. Exit codes: 0 ok, 2 usage or
-// configuration error, 1 runtime failure.
+// only; the subcommands are in commands.cpp (`khepd run`: the simulator
+// launcher in sim_process.cpp, the event loop in run_loop.cpp, the report
+// in run_report.cpp). Exit codes: 0 ok, 2 usage or configuration error,
+// 1 runtime failure.
 #include <CLI/CLI.hpp>
 
 #include <iostream>

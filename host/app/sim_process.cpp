@@ -38,6 +38,41 @@ std::string Describe(int status) {
 
 }  // namespace
 
+std::vector<std::string> SimArguments(const SimLaunch& l) {
+  std::vector<std::string> args = {"--world", l.world_file, "--link", l.link_path,
+                                   "--out", l.out_dir};
+  if (l.fast) {
+    args.push_back("--fast");
+    if (l.wait_for_answers) {
+      args.push_back("--fast-wait-ms");
+      args.push_back("200");
+    }
+  }
+  if (l.seed) {
+    args.push_back("--seed");
+    args.push_back(std::to_string(*l.seed));
+  }
+  for (const std::string& k : l.kidnaps) {
+    args.push_back("--kidnap");
+    args.push_back(k);
+  }
+  for (int k : l.dead_sensors) {
+    args.push_back("--dead-sensor");
+    args.push_back(std::to_string(k));
+  }
+  for (int k : l.stuck_sensors) {
+    args.push_back("--stuck-sensor");
+    args.push_back(std::to_string(k));
+  }
+  if (l.stock) {
+    args.push_back("--protocol");
+    args.push_back("stock");
+  }
+  args.push_back("--baud");
+  args.push_back(std::to_string(l.baud));
+  return args;
+}
+
 SimProcess::~SimProcess() { Stop(1000); }
 
 std::string SimProcess::Find() {

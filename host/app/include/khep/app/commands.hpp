@@ -37,6 +37,9 @@ struct RunOptions {
   std::vector<int> dead_sensors;        // --dead-sensor K (sim only, repeatable)
   std::vector<int> stuck_sensors;       // --stuck-sensor K (sim only, repeatable)
 };
+// Resolves the configuration, starts khep-sim when asked (SimArguments),
+// runs the event loop (RunEventLoop) and writes the outputs of
+// host/app/OUTPUTS.md (the report: run_report.hpp).
 int RunCommand(const RunOptions& o);
 
 struct ReplayOptions {

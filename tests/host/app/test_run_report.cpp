@@ -1,0 +1,131 @@
+// The run report of `khepd run`: summary.json, summary.txt and the closing
+// mission lines from a hand-made report, byte for byte (host/app/OUTPUTS.md).
+#include <string>
+
+#include "khep/app/run_report.hpp"
+
+#include "cmocka_cpp.hpp"
+
+namespace {
+
+using namespace khep;
+
+app::RunReport MissionReport() {
+  app::RunReport r;
+  r.port = "/tmp/run/sim.pty";
+  r.baud = 115200;
+  r.protocol = link::Protocol::kBinary;
+  r.robot_source = "world box.yaml";
+  r.wheels_stopped = true;
+  r.pipeline_text = "telemetry: 3000\n";
+  r.mode = app::NavMode::kLocalise;
+  r.start = app::StartKind::kKnown;
+  r.task = app::DriveMode::kMission;
+  r.world_name = "box";
+  r.seed_text = "1";
+  r.duration_s = 60.0;
+  r.sim_time_s = 60.0;
+  r.cpu_s = 1.25;
+  r.map_built = true;
+  r.has_mission = true;
+  r.rounds = 2;
+  r.food_delivered = 5;
+  app::DropOffRecord d;
+  d.t_ms = 18440;
+  d.est_x_m = 0.5;
+  d.est_y_m = 0.4;
+  d.est_nest_distance_m = 0.002;
+  d.food = 2;
+  d.round = 1;
+  r.drop_offs.push_back(d);
+  d.t_ms = 40000;
+  d.food = 3;
+  d.round = 2;
+  r.drop_offs.push_back(d);
+  r.nest_x_m = 0.5;
+  r.nest_y_m = 0.4;
+  r.nest_radius_m = 0.1;
+  r.link.rx_frames = 3001;
+  r.link.tx_frames = 2999;
+  r.link.rx_bad_crc = 1;
+  r.link.rx_seq_gaps = 2;
+  r.link.rtt.n = 2;
+  r.link.rtt.sum_us = 500;
+  r.rtt_median_us = 200.0;
+  r.following_ms = {{1000, 2500}, {3000, 3020}};
+  r.exit_code = 0;
+  return r;
+}
+
+void test_summary_json_bytes(void** state) {
+  (void)state;
+  app::IrHealthMonitor health;
+  app::RunReport r = MissionReport();
+  r.ir_health = &health;
+  const std::string sensors =
+      "{\"stuck\": 0, \"dead\": 0, \"recovered\": 0, \"flagged_s\": 0.000}";
+  std::string all_sensors;
+  for (int k = 0; k < 8; k++) all_sensors += (k ? ", " : "") + sensors;
+  const std::string expected =
+      "{\"mode\": \"localise\", \"start\": \"known\", \"task\": \"mission\", \"world\": \"box\", "
+      "\"seed\": 1, \"duration_s\": 60.000, \"sim_time_s\": 60.000, \"cpu_s\": 1.250, "
+      "\"map_built\": true, \"rounds\": 2, \"food_delivered\": 5, \"food_per_minute\": 5.0000,\n"
+      " \"dropoffs\": [\n"
+      "   {\"t_s\": 18.440, \"round\": 1, \"food\": 2, \"est_x_m\": 0.500000, \"est_y_m\": "
+      "0.400000, \"est_nest_error_m\": 0.002000},\n"
+      "   {\"t_s\": 40.000, \"round\": 2, \"food\": 3, \"est_x_m\": 0.500000, \"est_y_m\": "
+      "0.400000, \"est_nest_error_m\": 0.002000}],\n"
+      " \"nest\": {\"x_m\": 0.500000, \"y_m\": 0.400000, \"radius_m\": 0.100000},\n"
+      " \"link\": {\"frames_rx\": 3001, \"frames_tx\": 2999, \"crc_errors\": 1, \"drops\": 2, "
+      "\"errors\": 3, \"rtt_ms_median\": 0.200, \"rtt_ms_mean\": 0.250},\n"
+      " \"following_s\": [[1.000, 2.500], [3.000, 3.020]],\n"
+      " \"ir_health\": {\"stuck\": 0, \"dead\": 0, \"recovered\": 0, \"ignored_at_end\": [], "
+      "\"sensors\": [" + all_sensors + "], \"events\": []},\n"
+      " \"exit_code\": 0}\n";
+  assert_string_equal(app::SummaryJson(r).c_str(), expected.c_str());
+}
+
+void test_summary_json_without_world_or_mission(void** state) {
+  (void)state;
+  app::RunReport r;
+  r.task = app::DriveMode::kWander;
+  r.exit_code = 1;
+  const std::string j = app::SummaryJson(r);
+  assert_true(j.find("\"world\": null, \"seed\": null, \"duration_s\": null, \"sim_time_s\": "
+                     "0.000") != std::string::npos);
+  assert_true(j.find("\"food_per_minute\": 0.0000,\n \"dropoffs\": [],\n") != std::string::npos);
+  assert_true(j.find("\"rtt_ms_median\": null, \"rtt_ms_mean\": 0.000},\n \"following_s\": [],\n")
+              != std::string::npos);
+  assert_true(j.find("\n \"exit_code\": 1}\n") != std::string::npos);
+  assert_string_equal(app::MissionText(r).c_str(), "");
+}
+
+void test_summary_text_and_mission_lines(void** state) {
+  (void)state;
+  app::RunReport r = MissionReport();
+  r.log_info_text = "frames: 6000\n";
+  const std::string t = app::SummaryText(r);
+  const std::string head =
+      "port: /tmp/run/sim.pty\nbaud: 115200\nprotocol: binary\nrobot_constants_from: world "
+      "box.yaml\nwheels_stopped: yes\ntelemetry: 3000\nlink: ";
+  assert_int_equal(t.compare(0, head.size(), head), 0);
+  assert_true(t.find("\n--- khepd log info\nframes: 6000\n") != std::string::npos);
+  r.log_info_text.reset();
+  assert_true(app::SummaryText(r).find("--- khepd log info") == std::string::npos);
+  assert_string_equal(
+      app::MissionText(r).c_str(),
+      "khepd: mission: 2 rounds, 5 food delivered, 5.00 food per minute (60.0 s)\n"
+      "khepd: drop-off 1: t 18.44 s, round 1, 2 food, estimated nest distance 2.0 mm\n"
+      "khepd: drop-off 2: t 40.00 s, round 2, 3 food, estimated nest distance 2.0 mm\n");
+}
+
+}  // namespace
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_summary_json_bytes),
+      cmocka_unit_test(test_summary_json_without_world_or_mission),
+      cmocka_unit_test(test_summary_text_and_mission_lines),
+  };
+  return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
