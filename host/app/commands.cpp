@@ -280,6 +280,97 @@ bool StartSimulator(const RunOptions& o, const Config& config, const std::string
   return true;
 }
 
+// The outputs of a run that has ended (the link closed, the log complete,
+// the simulator stopped): map-only's post-pass, the map, pipeline.txt, the
+// report (summary.txt, summary.json) and the closing lines on stdout.
+// Returns the run's exit code (loop.exit_code, or a failure to save
+// summary.json).
+int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& world,
+                    const Pipeline& pipeline, const link::SerialLink& link,
+                    const RunLoopResult& loop, const std::string& out, const std::string& port,
+                    uint64_t duration_ms) {
+  const std::string log_path = out + "/khepd.klog";
+  std::string error;
+  int exit_code = loop.exit_code;
+  // Map-only: the map from the true poses, now that they are on disk: the
+  // log replayed through the same pipeline with the truth beside it (the
+  // decisions, and so every other output, are the run's).
+  TruthTrack truth;
+  std::unique_ptr<Pipeline> post;
+  const Pipeline* mapper = &pipeline;
+  if (config.nav_mode == NavMode::kMapOnly) {
+    std::string terr;
+    log::KlogReader r;
+    if (!truth.Load(out + "/sim/trajectory.tum", &terr) || truth.empty()) {
+      std::cerr << "khepd: no ground truth: " << terr << "\n";
+    } else if (r.Open(log_path, &error)) {
+      post = std::make_unique<Pipeline>(config, world);
+      post->set_truth(&truth);
+      ReplayLogInto(std::move(r), post.get());
+      mapper = post.get();
+    }
+  }
+  std::string map_error;
+  const bool map_built = WriteMapFiles(out, *mapper, &map_error);
+  if (!map_error.empty()) std::cerr << "khepd: map not saved: " << map_error << "\n";
+
+  // Map-only: the post-pass is the run with its map (same decisions), so
+  // its summary is the one a replay reproduces.
+  RunReport report;
+  report.pipeline_text = mapper->Summary();
+  WriteText(out + "/pipeline.txt", report.pipeline_text);
+  report.port = port;
+  report.baud = config.baud;
+  report.protocol = link.protocol();
+  report.robot_source = config.robot_source;
+  report.wheels_stopped = loop.wheels_stopped;
+  report.link = link.stats();
+  log::KlogReader reader;
+  if (reader.Open(log_path, &error)) report.log_info_text = log::FormatSummary(log::Summarise(reader));
+  WriteText(out + "/summary.txt", SummaryText(report));
+
+  report.mode = config.nav_mode;
+  report.start = config.start;
+  report.task = config.drive_mode;
+  if (!world.path.empty()) report.world_name = world.name;
+  if (o.sim) report.seed_text = YamlScalar(out + "/sim/params.yaml", "seed");
+  if (duration_ms) report.duration_s = duration_ms / 1000.0;
+  report.sim_time_s = static_cast<double>(pipeline.mission_t_ms()) / 1000.0;
+  report.map_built = map_built;
+  if (const task::Mission* mission = pipeline.mission()) {
+    report.has_mission = true;
+    report.rounds = mission->counters().rounds;
+    report.food_delivered = mission->counters().food_delivered;
+  }
+  report.drop_offs = pipeline.drop_offs();
+  report.nest_x_m = world.nest_x_m;
+  report.nest_y_m = world.nest_y_m;
+  report.nest_radius_m = world.nest_radius_m;
+  report.rtt_median_us = loop.rtt_median_us;
+  report.following_ms = pipeline.following();
+  report.ir_health = &pipeline.ir_health();
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  report.cpu_s = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec +
+                 ru.ru_stime.tv_usec * 1e-6;
+  report.exit_code = exit_code;
+  // A reader sees the old file or the whole new one.
+  if (const io::IoError e = io::WriteFileAtomically(out + "/summary.json", SummaryJson(report));
+      !e.ok()) {
+    std::cerr << "khepd: summary not saved: " << e.message << "\n";
+    if (exit_code == kExitOk) exit_code = kExitFailure;
+  }
+
+  std::cout << report.pipeline_text << MissionText(report);
+  std::cout << "khepd: outputs in " << out << ": khepd.klog, trajectory_host.tum, "
+            << "trajectory_firmware.tum, trajectory_estimate.tum, estimate.csv, "
+            << (map_built ? "map.yaml, map.pgm, map.png, " : "")
+            << "pipeline.txt, summary.txt, summary.json" << (o.sim ? ", sim/" : "") << "\n";
+  // khepd knows only its estimate; the truth is the scorer's (tools/eval).
+  if (o.sim) std::cout << "khepd: true errors: tools/eval/khep-eval score " << out << "\n";
+  return exit_code;
+}
+
 }  // namespace
 
 int RunCommand(const RunOptions& o) {
@@ -391,90 +482,13 @@ int RunCommand(const RunOptions& o) {
             << std::flush;
   const RunLoopResult loop = RunEventLoop(lopt, config, &pipeline, &link, &writer, epoch_us,
                                           o.sim ? &sim : nullptr);
-  int exit_code = loop.exit_code;
   // The simulator flushes its ground truth when it ends: stop it before
   // reading sim/.
   if (o.sim) sim.Stop(5000);
   traj.Flush();
   writer.Close();
 
-  // Map-only: the map from the true poses, now that they are on disk: the
-  // log replayed through the same pipeline with the truth beside it (the
-  // decisions, and so every other output, are the run's).
-  TruthTrack truth;
-  std::unique_ptr<Pipeline> post;
-  const Pipeline* mapper = &pipeline;
-  if (config.nav_mode == NavMode::kMapOnly) {
-    std::string terr;
-    log::KlogReader r;
-    if (!truth.Load(out + "/sim/trajectory.tum", &terr) || truth.empty()) {
-      std::cerr << "khepd: no ground truth: " << terr << "\n";
-    } else if (r.Open(log_path, &error)) {
-      post = std::make_unique<Pipeline>(config, world);
-      post->set_truth(&truth);
-      ReplayLogInto(std::move(r), post.get());
-      mapper = post.get();
-    }
-  }
-  std::string map_error;
-  const bool map_built = WriteMapFiles(out, *mapper, &map_error);
-  if (!map_error.empty()) std::cerr << "khepd: map not saved: " << map_error << "\n";
-
-  // Map-only: the post-pass is the run with its map (same decisions), so
-  // its summary is the one a replay reproduces.
-  RunReport report;
-  report.pipeline_text = mapper->Summary();
-  WriteText(out + "/pipeline.txt", report.pipeline_text);
-  report.port = port;
-  report.baud = config.baud;
-  report.protocol = link.protocol();
-  report.robot_source = config.robot_source;
-  report.wheels_stopped = loop.wheels_stopped;
-  report.link = link.stats();
-  log::KlogReader reader;
-  if (reader.Open(log_path, &error)) report.log_info_text = log::FormatSummary(log::Summarise(reader));
-  WriteText(out + "/summary.txt", SummaryText(report));
-
-  report.mode = config.nav_mode;
-  report.start = config.start;
-  report.task = config.drive_mode;
-  if (!world.path.empty()) report.world_name = world.name;
-  if (o.sim) report.seed_text = YamlScalar(out + "/sim/params.yaml", "seed");
-  if (duration_ms) report.duration_s = duration_ms / 1000.0;
-  report.sim_time_s = static_cast<double>(pipeline.mission_t_ms()) / 1000.0;
-  report.map_built = map_built;
-  if (const task::Mission* mission = pipeline.mission()) {
-    report.has_mission = true;
-    report.rounds = mission->counters().rounds;
-    report.food_delivered = mission->counters().food_delivered;
-  }
-  report.drop_offs = pipeline.drop_offs();
-  report.nest_x_m = world.nest_x_m;
-  report.nest_y_m = world.nest_y_m;
-  report.nest_radius_m = world.nest_radius_m;
-  report.rtt_median_us = loop.rtt_median_us;
-  report.following_ms = pipeline.following();
-  report.ir_health = &pipeline.ir_health();
-  struct rusage ru;
-  getrusage(RUSAGE_SELF, &ru);
-  report.cpu_s = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec +
-                 ru.ru_stime.tv_usec * 1e-6;
-  report.exit_code = exit_code;
-  // A reader sees the old file or the whole new one.
-  if (const io::IoError e = io::WriteFileAtomically(out + "/summary.json", SummaryJson(report));
-      !e.ok()) {
-    std::cerr << "khepd: summary not saved: " << e.message << "\n";
-    if (exit_code == kExitOk) exit_code = kExitFailure;
-  }
-
-  std::cout << report.pipeline_text << MissionText(report);
-  std::cout << "khepd: outputs in " << out << ": khepd.klog, trajectory_host.tum, "
-            << "trajectory_firmware.tum, trajectory_estimate.tum, estimate.csv, "
-            << (map_built ? "map.yaml, map.pgm, map.png, " : "")
-            << "pipeline.txt, summary.txt, summary.json" << (o.sim ? ", sim/" : "") << "\n";
-  // khepd knows only its estimate; the truth is the scorer's (tools/eval).
-  if (o.sim) std::cout << "khepd: true errors: tools/eval/khep-eval score " << out << "\n";
-  return exit_code;
+  return WriteRunOutputs(o, config, world, pipeline, link, loop, out, port, duration_ms);
 }
 
 int ReplayCommand(const ReplayOptions& o) {
