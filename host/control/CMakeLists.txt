@@ -8,7 +8,8 @@ add_library(khep_control STATIC
   unstuck.cpp
   route.cpp
   frontier.cpp
-  wall_follow.cpp)
+  wall_follow.cpp
+  wander.cpp)
 add_library(khep::control ALIAS khep_control)
 target_include_directories(khep_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_control PUBLIC cxx_std_17)
