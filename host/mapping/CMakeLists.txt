@@ -10,9 +10,10 @@ add_library(khep_mapping STATIC
   ir_inverse_model.cpp
   ir_response.cpp
   map_io.cpp
+  mapper.cpp
   occupancy_grid.cpp
   png_render.cpp)
 add_library(khep::mapping ALIAS khep_mapping)
 target_include_directories(khep_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_mapping PUBLIC cxx_std_17)
-target_link_libraries(khep_mapping PUBLIC khep::fixed PRIVATE khep::warnings khep::host_io yaml-cpp PNG::PNG)
+target_link_libraries(khep_mapping PUBLIC khep::fixed khep::pose PRIVATE khep::warnings khep::host_io yaml-cpp PNG::PNG)
