@@ -7,8 +7,6 @@ add_library(khep_app STATIC
   khepd_config.cpp
   world_info.cpp
   sim_truth.cpp
-  dead_reckoning.cpp
-  sensor_health.cpp
   pipeline.cpp
   replay.cpp
   key_input.cpp
@@ -20,7 +18,7 @@ target_compile_features(khep_app PUBLIC cxx_std_17)
 target_compile_definitions(khep_app PRIVATE KHEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(khep_app
   PUBLIC khep::log khep::link khep::host_io khep::odom khep::localisation khep::mapping
-         khep::task khep::control
+         khep::task khep::control khep::state
   PRIVATE yaml-cpp khep::warnings)
 
 add_executable(khepd khepd_main.cpp)

@@ -13,5 +13,3 @@ if(TARGET khep::sim_world)
 endif()
 khep_add_test(test_keys SOURCES test_keys.cpp
   LIBS khep::app khep::cmocka LABELS host)
-khep_add_test(test_sensor_health SOURCES test_sensor_health.cpp
-  LIBS khep::app khep::cmocka LABELS host)

@@ -59,7 +59,7 @@ void test_straight_drive_dead_reckoning(void** state) {
   // 100 steps of 10 pulses at 80 um a pulse.
   assert_int_equal(p.host_pose().x_um, 100 * 10 * static_cast<int>(KHEP_PULSE_NM / 1000));
   assert_int_equal(p.host_pose().y_um, 0);
-  assert_int_equal(p.host_pose().heading, 0);
+  assert_int_equal(p.host_pose().theta, 0);
   // Mission time is robot time (sim time in khep-sim) until a restart.
   assert_int_equal(p.mission_t_ms(), 3000);
   assert_true(p.firmware_pose_valid());
@@ -79,7 +79,7 @@ void test_spin_in_place(void** state) {
     int d = pulses * i / 100;
     Feed(p, Tel(20u * i, -d, d));
   }
-  int heading = p.host_pose().heading;
+  int heading = static_cast<int>(p.host_pose().theta >> 16);
   assert_true(std::abs(heading - 32768) < 40);  // 40/65536 turn: 0.2 degrees
   assert_true(std::abs(p.host_pose().x_um) < 50);
   assert_true(std::abs(p.host_pose().y_um) < 50);
@@ -90,7 +90,7 @@ void test_restart_keeps_pose_and_time(void** state) {
   Pipeline p(TestConfig());
   Feed(p, Up());
   for (int i = 0; i <= 50; i++) Feed(p, Tel(5000 + 20u * i, 10 * i, 10 * i));
-  khep::app::PoseUm before = p.host_pose();
+  khep::PoseFx before = p.host_pose();
   uint64_t t_before = p.mission_t_ms();
   Feed(p, khep::link::SessionDown{"port closed"});
   Feed(p, Tel(100, 0, 0));  // no session: ignored

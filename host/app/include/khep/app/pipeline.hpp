@@ -5,59 +5,49 @@
 // resets as "mission time") drives every decision, so a replay reproduces
 // a run's outputs bit for bit (DESIGN.md 3).
 //
-// Stages per TELEMETRY, in order:
-//   1. mission time     t_ms plus an offset (0 until the robot restarts, so
-//                       mission time is robot time, = sim time in khep-sim)
-//                       that keeps time increasing when the robot restarts
-//                       (its clock and counters go to 0);
-//   2. dead reckoning   host odometry from the encoder counts (khep_odom,
-//                       the firmware's integrator), beside the firmware pose;
-//                       in the map frame it starts at the world's start pose;
-//   3. localisation     by navigation mode (Config::nav_mode):
-//                       dead-reckoning: the pose is the host odometry;
-//                       localise, map-only: the Localiser on the world's
-//                       known map, started at the world's start pose (start
-//                       known) or over all free space (start unknown);
-//                       baseline-2016: the Localiser on the map this
-//                       pipeline is building from the localiser's own
-//                       poses, rebuilt every baseline_map_period_s and
-//                       restarted around its estimate (ROS amcl does the
-//                       same on a new map); dead reckoning until that map
-//                       has free space.
-//                       The pose used for decisions is the last estimate
-//                       composed with the odometry since that update;
-//   4. mapping          the IR inverse model folds the readings into an
-//                       occupancy grid from the pose in use (dead-reckoning
-//                       and baseline-2016 always, localise when confident;
-//                       map-only only from true poses: see set_truth), once
-//                       the robot has moved or turned a little;
-//   5. behaviour        the food-collection Mission (host/task) on the pose
-//                       in use, or the reactive IR wander, or idle; an
-//                       operator key press (OnKeyPress) is the mission's
-//                       Inputs::key_press on the next TELEMETRY;
-//   6. command          mission: SET_SPEED every TELEMETRY (the simulator's
-//                       fast mode then runs in exact lockstep); wander and
-//                       idle: on change or every command_period_ms.
-// The per-sensor IR floors differ by more than the response curve's whole
-// far range (hardware sheet section 3), so raw values would read as walls:
-// the localiser tracks the floors itself (against the map); the mapper
-// gets readings referred to each sensor's lower envelope
-// (control::IrBaseline) and put back on the curve's floor.
-// IR sensor health (sensor_health.hpp) comes before stages 3..6, after 2:
-// the monitor sees the raw readings, the host odometry and, at the last
-// confident estimate, which sensors the known map puts within 40 mm of a
-// wall. A sensor it has flagged stuck or dead reads "nothing seen" for the
-// behaviours (its value is replaced by its current IrBaseline floor, so the
-// mission's own baseline, fed the same values, gives it no signal), is left
-// out of the map, and is masked in the localiser
-// (Localiser::SetIgnoredSensors). With nothing flagged nothing changes: the
-// commands are those of a pipeline without the monitor.
+// Per TELEMETRY, in order:
+//   1. state        the robot-state stage (khep/state/robot_state.hpp):
+//                   mission time, dead reckoning (from the world's start
+//                   pose), IR sensor health, trusted and referred IR;
+//   2. localiser    by navigation mode (Config::nav_mode):
+//                   dead-reckoning: the pose is the host odometry;
+//                   localise, map-only: the Localiser on the world's
+//                   known map, started at the world's start pose (start
+//                   known) or over all free space (start unknown);
+//                   baseline-2016: the Localiser on the map this
+//                   pipeline is building from the localiser's own
+//                   poses, rebuilt every baseline_map_period_s and
+//                   restarted around its estimate (ROS amcl does the
+//                   same on a new map); dead reckoning until that map
+//                   has free space.
+//                   The pose used for decisions is the last estimate
+//                   moved on by the odometry since that update;
+//   3. mapper       the IR inverse model folds the referred readings into
+//                   an occupancy grid (khep/mapping/mapper.hpp) from the
+//                   pose in use (dead-reckoning and baseline-2016 always,
+//                   localise when confident; map-only only from true
+//                   poses: see set_truth);
+//   4. behaviour    the food-collection Mission (host/task) on the pose
+//                   in use, or the reactive IR wander (control/wander), or
+//                   idle; an operator key press (OnKeyPress) is the
+//                   mission's Inputs::key_press on the next TELEMETRY;
+//   5. command      mission: SET_SPEED every TELEMETRY (the simulator's
+//                   fast mode then runs in exact lockstep); wander and
+//                   idle: on change or every command_period_ms.
+// The localiser gets the raw readings and tracks each sensor's floor itself
+// (against the map); the behaviours get the trusted readings, the mapper
+// the referred ones. The IR health monitor sees, besides the raw readings
+// and the odometry, which sensors the known map puts within 40 mm of a wall
+// at the last confident estimate. A sensor it has flagged stuck or dead
+// reads "nothing seen" for the behaviours, is left out of the map, and is
+// masked in the localiser (Localiser::SetIgnoredSensors). With nothing
+// flagged nothing changes: the commands are those of a pipeline without
+// the monitor.
 // Nothing here throws after construction; untrusted values are clamped.
 #ifndef KHEP_HOST_APP_PIPELINE_HPP_
 #define KHEP_HOST_APP_PIPELINE_HPP_
 
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -65,19 +55,29 @@
 #include <utility>
 #include <vector>
 
-#include "khep/control/avoidance.hpp"
-#include "khep/app/dead_reckoning.hpp"
-#include "khep/mapping/ir_response.hpp"
 #include "khep/app/khepd_config.hpp"
-#include "khep/link/link.hpp"
-#include "khep/localisation/localiser.hpp"
-#include "khep/task/mission.hpp"
-#include "khep/mapping/occupancy_grid.hpp"
-#include "khep/app/sensor_health.hpp"
 #include "khep/app/sim_truth.hpp"
 #include "khep/app/world_info.hpp"
+#include "khep/control/wander.hpp"
+#include "khep/link/link.hpp"
+#include "khep/localisation/localiser.hpp"
+#include "khep/mapping/mapper.hpp"
+#include "khep/mapping/occupancy_grid.hpp"
+#include "khep/pose.hpp"
+#include "khep/state/robot_state.hpp"
+#include "khep/state/sensor_health.hpp"
+#include "khep/task/mission.hpp"
 
 namespace khep::app {
+
+// The IR health vocabulary under the names the app's reports use.
+using state::IrFault;
+using state::IrFaultName;
+using state::IrHealthEvent;
+using state::IrHealthEventText;
+using state::IrHealthMonitor;
+// TODO(state): drop once commands.cpp counts sensors with khep::kIrCount.
+inline constexpr int kIrSensors = kIrCount;
 
 // The pose khepd decides with, map frame.
 struct NavEstimate {
@@ -138,15 +138,17 @@ class Pipeline {
   void OnKeyPress();
   uint64_t key_presses() const { return key_presses_; }
 
-  uint64_t mission_t_ms() const { return mission_t_ms_; }
-  uint64_t telemetry() const { return telemetry_; }
+  uint64_t mission_t_ms() const { return tracker_.state().t_ms; }
+  uint64_t telemetry() const { return tracker_.telemetry(); }
   bool session_up() const { return session_up_; }
   link::Protocol protocol() const { return protocol_; }
-  PoseUm host_pose() const { return dr_.pose(); }  // odometry frame
-  PoseUm firmware_pose() const { return fw_pose_; }
-  bool firmware_pose_valid() const { return fw_pose_valid_; }
+  // Dead reckoning and the firmware's pose, odometry frame (heading angle16
+  // widened to angle32).
+  PoseFx host_pose() const { return tracker_.dead_reckoning().pose(); }
+  PoseFx firmware_pose() const { return tracker_.state().firmware_pose; }
+  bool firmware_pose_valid() const { return tracker_.state().firmware_pose_valid; }
   // TELEMETRY per second over the last second of mission time.
-  double telemetry_rate_hz() const;
+  double telemetry_rate_hz() const { return tracker_.telemetry_rate_hz(); }
   uint64_t commands() const { return commands_; }
 
   const Config& config() const { return config_; }
@@ -158,14 +160,14 @@ class Pipeline {
   // Mission-time intervals [from, to) in which the mission tracked a path
   // (follower in track or final approach).
   const std::vector<std::pair<uint64_t, uint64_t>>& following() const { return following_; }
-  // The occupancy grid built in stage 4 (null when none is kept).
-  const mapping::OccupancyGrid* grid() const { return grid_.get(); }
-  uint64_t map_updates() const { return map_updates_; }
+  // The occupancy grid the mapper builds (null when none is kept).
+  const mapping::OccupancyGrid* grid() const { return &mapper_.grid(); }
+  uint64_t map_updates() const { return mapper_.updates(); }
   uint64_t localiser_updates() const { return loc_ ? loc_->updates() + loc_updates_before_ : 0; }
   uint64_t localiser_rebuilds() const { return loc_rebuilds_; }
   // The IR sensor health monitor (its events are the log lines khepd
   // prints, and they are in Summary()).
-  const IrHealthMonitor& ir_health() const { return health_; }
+  const IrHealthMonitor& ir_health() const { return tracker_.ir_health(); }
 
   // Deterministic "key: value" lines: counts, final poses, a digest of
   // every command produced (equal for a run and its replays).
@@ -175,17 +177,18 @@ class Pipeline {
   void OnTelemetry(const ::khep_telemetry& t, bool stock,
                    std::vector<link::Message>* out);
   uint8_t WallExpectedMask() const;
-  void Localise(const ::khep_telemetry& t);
-  void Map(const ::khep_telemetry& t);
+  void WriteTracks(const ::khep_telemetry& t, bool stock, const state::RobotState& s);
+  void Localise(const state::RobotState& s);
   void RebuildBaselineLocaliser();
-  void Decide(const ::khep_telemetry& t, std::vector<link::Message>* out);
+  void WriteEstimate();
+  void Map(const state::RobotState& s);
+  void Decide(const state::RobotState& s, std::vector<link::Message>* out);
+  void StepMission(const state::RobotState& s, std::vector<link::Message>* out);
   void Send(int left, int right, bool every_step, std::vector<link::Message>* out);
   void Digest(const link::Message& m);
-  void MapFramePose(const PoseUm& odo, double* x_m, double* y_m, double* theta_rad) const;
 
   Config config_;
   WorldInfo world_;
-  DeadReckoning dr_;
   std::ostream* host_tum_ = nullptr;
   std::ostream* firmware_tum_ = nullptr;
   std::ostream* estimate_tum_ = nullptr;
@@ -194,62 +197,39 @@ class Pipeline {
 
   bool session_up_ = false;
   link::Protocol protocol_ = link::Protocol::kBinary;
-  uint32_t period_ms_ = 20;      // TELEMETRY period (INFO), for restarts
-  bool have_time_ = false;
-  uint32_t last_robot_t_ms_ = 0;
-  int64_t offset_ms_ = 0;        // mission time = robot time + offset
-  uint64_t mission_t_ms_ = 0;
-  uint32_t dt_ms_ = 0;           // mission time since the previous TELEMETRY
-  std::deque<uint64_t> recent_;  // mission times of the last second
 
-  PoseUm fw_pose_;
-  bool fw_pose_valid_ = false;
+  // 1. State.
+  state::Tracker tracker_;
 
-  // IR health, before stage 3.
-  IrHealthMonitor health_;
-  uint16_t ir_used_[8] = {};     // readings the behaviours see (flagged: "nothing")
-
-  // Stage 3.
-  control::IrBaseline ir_baseline_;
-  mapping::IrResponse ir_curve_;
-  uint16_t ir_ref_[8] = {};      // readings referred to their floors (mapper)
+  // 2. Localiser.
   std::unique_ptr<localisation::Localiser> loc_;
   localisation::LocaliserConfig loc_config_;
-  localisation::Pose loc_odom_;  // odometry at the estimate's update
-  bool loc_have_odom_ = false;
   uint64_t loc_updates_before_ = 0;  // updates of localisers replaced (baseline)
   uint64_t loc_rebuilds_ = 0;
   uint64_t next_rebuild_ms_ = 0;
   NavEstimate est_;
 
-  // Stage 4.
-  std::unique_ptr<mapping::OccupancyGrid> grid_;
-  bool mapped_once_ = false;
-  double map_last_x_m_ = 0, map_last_y_m_ = 0, map_last_theta_rad_ = 0;
-  uint64_t map_updates_ = 0;
+  // 3. Mapper.
+  mapping::Mapper mapper_;
 
-  // Stage 5.
+  // 4. Behaviour.
   std::unique_ptr<task::Mission> mission_;
-  bool have_ambient_ = false;    // an AMBIENT frame since the last TELEMETRY
-  ::khep_ambient ambient_{};
   std::vector<DropOffRecord> drop_offs_;
   std::vector<std::pair<uint64_t, uint64_t>> following_;
   bool following_now_ = false;
   std::string state_name_ = "-";
   uint64_t key_presses_ = 0;
   uint64_t keys_pending_ = 0;    // presses the mission has not seen yet
+  control::Wander wander_;
 
+  // 5. Command.
   bool have_cmd_ = false;
   int16_t cmd_left_ = 0;
   int16_t cmd_right_ = 0;
   uint64_t cmd_t_ms_ = 0;
-  int spin_ = 0;                 // wander: -1 spinning left, +1 right
 
-  uint64_t telemetry_ = 0;
-  uint64_t ambient_frames_ = 0;
   uint64_t sessions_ = 0;
   uint64_t downs_ = 0;
-  uint64_t restarts_ = 0;
   uint64_t faults_ = 0;
   uint64_t watchdog_faults_ = 0;
   uint64_t commands_ = 0;

@@ -1,10 +1,10 @@
-#include "khep/app/sensor_health.hpp"
+#include "khep/state/sensor_health.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-namespace khep::app {
+namespace khep::state {
 namespace {
 
 // Odometry steps larger than these are jumps (a robot restart rebases the
@@ -81,7 +81,7 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
   last_heading_a32_ = heading_a32;
 
   // Floors first: the neighbour test below reads this sample's.
-  for (int k = 0; k < kIrSensors; k++) {
+  for (int k = 0; k < kIrCount; k++) {
     Sensor& s = s_[k];
     const int32_t r_q8 = static_cast<int32_t>(raw[k]) * 256;
     if (s.run_value < 0) {
@@ -93,7 +93,7 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
     }
   }
 
-  for (int k = 0; k < kIrSensors; k++) {
+  for (int k = 0; k < kIrCount; k++) {
     Sensor& s = s_[k];
     const int32_t v = raw[k];
     if (s.fault != IrFault::kNone) s.flagged_ms += dt_ms;
@@ -112,7 +112,7 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
       s.run_drive_um = std::min<int64_t>(s.run_drive_um + drive, int64_t{1} << 48);
       if (s.run_samples < UINT32_MAX) s.run_samples++;
       bool wall = (wall_expected_mask >> k) & 1u;
-      for (int n : {(k + kIrSensors - 1) % kIrSensors, (k + 1) % kIrSensors}) {
+      for (int n : {(k + kIrCount - 1) % kIrCount, (k + 1) % kIrCount}) {
         // Only a live neighbour is evidence: not flagged, and its reading
         // changed lately (a stuck one not yet flagged reads "wall" too).
         if (s_[n].fault != IrFault::kNone || s_[n].run_samples >= p_.live_samples) continue;
@@ -171,4 +171,4 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
   }
 }
 
-}  // namespace khep::app
+}  // namespace khep::state

@@ -13,19 +13,20 @@
 #include <functional>
 #include <string>
 
-#include "khep/mapping/cell_map.hpp"
-#include "khep/localisation/localiser.hpp"
-#include "khep/app/sensor_health.hpp"
 #include "khep/app/world_info.hpp"
+#include "khep/localisation/localiser.hpp"
+#include "khep/mapping/cell_map.hpp"
+#include "khep/pose.hpp"
+#include "khep/state/sensor_health.hpp"
 
 #include "cmocka_cpp.hpp"
 
 namespace {
 
-using khep::app::IrFault;
-using khep::app::IrHealthMonitor;
+using khep::state::IrFault;
+using khep::state::IrHealthMonitor;
 
-constexpr double kPi = 3.14159265358979323846;
+using khep::kPi;
 constexpr uint32_t kPeriodMs = 20;
 
 // Seeded normal deviates (test only).
@@ -129,7 +130,7 @@ void ExpectNoFlags(const IrHealthMonitor& m) {
   for (int k = 0; k < 8; k++) {
     if (m.stuck_flags(k) + m.dead_flags(k) != 0) {
       fail_msg("healthy sensor %d flagged: %s", k,
-               khep::app::IrHealthEventText(m.events().front()).c_str());
+               khep::state::IrHealthEventText(m.events().front()).c_str());
     }
   }
   assert_int_equal(m.ignored_mask(), 0);
@@ -266,7 +267,7 @@ void test_dead_detected(void** state) {
 // turns), the quiet one is not taken for dead on the stuck one's word.
 void test_stuck_neighbour_is_no_witness(void** state) {
   (void)state;
-  khep::app::IrHealthParams p;
+  khep::state::IrHealthParams p;
   p.turn_mdeg = 3600000;  // the stuck one flagged late: ten turns
   IrHealthMonitor m(p);
   Robot r;
@@ -369,7 +370,7 @@ void test_deterministic(void** state) {
     Run(&m, &r, 60000, Mission,
         [](int k, uint64_t t, Noise* nz) { return k == 4 ? uint16_t{1023} : Reading(k, MissionSignal(k, t), nz); },
         &n);
-    for (const auto& e : m.events()) s += khep::app::IrHealthEventText(e) + "\n";
+    for (const auto& e : m.events()) s += khep::state::IrHealthEventText(e) + "\n";
   }
   assert_true(!a[0].empty());
   assert_string_equal(a[0].c_str(), a[1].c_str());

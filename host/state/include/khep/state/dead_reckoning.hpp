@@ -2,22 +2,15 @@
 // same C code and fixed-point arithmetic) run on the encoder counts of each
 // TELEMETRY, so the host pose can be compared with the firmware's pose and
 // survives a robot reset (the firmware's pose does not).
-#ifndef KHEP_HOST_APP_DEAD_RECKONING_HPP_
-#define KHEP_HOST_APP_DEAD_RECKONING_HPP_
+#ifndef KHEP_HOST_STATE_DEAD_RECKONING_HPP_
+#define KHEP_HOST_STATE_DEAD_RECKONING_HPP_
 
 #include <cstdint>
 
 #include "khep/odom.h"
+#include "khep/pose.hpp"
 
-namespace khep::app {
-
-// A planar pose as the wire carries it: micrometres and a binary angle
-// (65536 = one turn, CCW from +x), odometry frame (origin at the start).
-struct PoseUm {
-  int32_t x_um = 0;
-  int32_t y_um = 0;
-  uint16_t heading = 0;
-};
+namespace khep::state {
 
 class DeadReckoning {
  public:
@@ -34,7 +27,10 @@ class DeadReckoning {
   // reference counters and the pose is kept (rounded to um and angle16).
   void Rebase() { seeded_ = false; }
 
-  PoseUm pose() const;
+  // The pose in the odometry frame (origin at the start), as the
+  // integrator reports it: micrometres and the heading rounded to angle16
+  // (the wire's unit), widened to angle32 (the low 16 bits are 0).
+  PoseFx pose() const;
   // The heading as a 32-bit binary angle (2^32 = one turn): the top bits of
   // the integrator's 56-bit heading, for the localiser's odometry input.
   uint32_t heading_a32() const { return static_cast<uint32_t>(odom_.heading_q56 >> 24); }
@@ -48,6 +44,6 @@ class DeadReckoning {
   uint64_t jumps_ = 0;
 };
 
-}  // namespace khep::app
+}  // namespace khep::state
 
-#endif  // KHEP_HOST_APP_DEAD_RECKONING_HPP_
+#endif  // KHEP_HOST_STATE_DEAD_RECKONING_HPP_

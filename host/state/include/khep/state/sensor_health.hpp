@@ -37,17 +37,17 @@
 //
 // Robot (mission) time and odometry only, integers only: a replay of a
 // .klog takes the same decisions.
-#ifndef KHEP_HOST_APP_SENSOR_HEALTH_HPP_
-#define KHEP_HOST_APP_SENSOR_HEALTH_HPP_
+#ifndef KHEP_HOST_STATE_SENSOR_HEALTH_HPP_
+#define KHEP_HOST_STATE_SENSOR_HEALTH_HPP_
 
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-namespace khep::app {
+#include "khep/pose.hpp"
 
-constexpr int kIrSensors = 8;
+namespace khep::state {
 
 struct IrHealthParams {
   int32_t frozen_tolerance_raw = 2;  // |raw - run value| <= this: unchanged
@@ -121,7 +121,7 @@ class IrHealthMonitor {
     uint64_t flagged_ms = 0;
   };
   IrHealthParams p_;
-  std::array<Sensor, kIrSensors> s_{};
+  std::array<Sensor, kIrCount> s_{};
   uint8_t mask_ = 0;
   bool have_pose_ = false;
   uint64_t last_t_ms_ = 0;
@@ -131,6 +131,6 @@ class IrHealthMonitor {
   std::vector<IrHealthEvent> events_;
 };
 
-}  // namespace khep::app
+}  // namespace khep::state
 
-#endif  // KHEP_HOST_APP_SENSOR_HEALTH_HPP_
+#endif  // KHEP_HOST_STATE_SENSOR_HEALTH_HPP_

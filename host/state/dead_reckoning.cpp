@@ -1,8 +1,8 @@
-#include "khep/app/dead_reckoning.hpp"
+#include "khep/state/dead_reckoning.hpp"
 
 #include <cstring>
 
-namespace khep::app {
+namespace khep::state {
 
 DeadReckoning::DeadReckoning(const ::khep_odom_params& params) : params_(params) {
   std::memset(&odom_, 0, sizeof(odom_));
@@ -11,10 +11,10 @@ DeadReckoning::DeadReckoning(const ::khep_odom_params& params) : params_(params)
 
 bool DeadReckoning::Update(int32_t left_pulses, int32_t right_pulses) {
   if (!seeded_) {
-    PoseUm keep = pose();
+    const PoseFx keep = pose();
     khep_odom_init(&odom_, &params_, left_pulses, right_pulses);
     if (ever_seeded_) {
-      khep_odom_set_pose(&odom_, keep.x_um, keep.y_um, keep.heading);
+      khep_odom_set_pose(&odom_, keep.x_um, keep.y_um, static_cast<angle16_t>(keep.theta >> 16));
     }
     seeded_ = true;
     ever_seeded_ = true;
@@ -27,12 +27,12 @@ bool DeadReckoning::Update(int32_t left_pulses, int32_t right_pulses) {
   return true;
 }
 
-PoseUm DeadReckoning::pose() const {
-  PoseUm p;
+PoseFx DeadReckoning::pose() const {
+  PoseFx p;
   angle16_t h = 0;
   khep_odom_pose(&odom_, &p.x_um, &p.y_um, &h);
-  p.heading = h;
+  p.theta = static_cast<angle32_t>(h) << 16;
   return p;
 }
 
-}  // namespace khep::app
+}  // namespace khep::state
