@@ -19,7 +19,7 @@
 #include "khep/app/json_writer.hpp"
 #include "khep/app/khepd_config.hpp"
 #include "khep/app/pipeline.hpp"
-#include "khep/app/sensor_health.hpp"
+#include "khep/state/sensor_health.hpp"
 #include "khep/link/link.hpp"
 
 namespace khep::app {
