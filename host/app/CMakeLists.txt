@@ -21,7 +21,7 @@ target_compile_definitions(khep_app PRIVATE KHEP_SOURCE_DIR="${PROJECT_SOURCE_DI
 target_link_libraries(khep_app
   PUBLIC khep::log khep::link khep::host_io khep::odom khep::localisation khep::mapping
          khep::task khep::control
-  PRIVATE yaml-cpp khep::warnings)
+  PRIVATE khep::world yaml-cpp khep::warnings)
 
 add_executable(khepd khepd_main.cpp)
 target_link_libraries(khepd PRIVATE khep::app CLI11::CLI11 khep::warnings)

@@ -11,10 +11,6 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_ir.cpp)
   khep_add_test(test_sim_ir SOURCES test_sim_ir.cpp
     LIBS khep::sim khep::cmocka LABELS sim)
 endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_world.cpp)
-  khep_add_test(test_sim_world SOURCES test_sim_world.cpp
-    LIBS khep::sim khep::sim_world khep::cmocka LABELS sim)
-endif()
 
 # Session tests: the real binary, passed as the first argument.
 if(TARGET khep-sim)

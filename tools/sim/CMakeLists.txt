@@ -1,31 +1,28 @@
 # khep-sim: a simulated Khepera II on a pseudo-terminal (DESIGN.md 7).
 #
-#   khep::sim        physics, sensors, world data (no I/O, no clock)
-#   khep::sim_world  world YAML loading (yaml-cpp, map files via khep::mapping)
+#   khep::sim        physics and sensors (no I/O, no clock) in a khep::world
+#   khep::sim_world  the world file loader (khep::world, host/world) under the
+#                    name the simulator's users link
 #   khep::sim_app    pty, UART timing, firmware core + hal/sim, stock protocol
 #                    (+ ROM and --image on khep::sim_pil when built), ground
 #                    truth, the command line (reusable by khep-eval)
 #   khep-sim         main.cpp only
-if(NOT TARGET khep::mapping)
-  message(STATUS "tools/sim: khep::mapping not available, khep-sim not built")
+if(NOT TARGET khep::world)
+  message(STATUS "tools/sim: khep::world not available, khep-sim not built")
   return()
 endif()
-find_package(yaml-cpp REQUIRED)
-
 add_library(khep_sim STATIC
   src/rng.cpp
-  src/grid.cpp
   src/ir_model.cpp
-  src/robot.cpp
-  src/world.cpp)
+  src/robot.cpp)
 add_library(khep::sim ALIAS khep_sim)
 target_include_directories(khep_sim PUBLIC include)
 target_compile_features(khep_sim PUBLIC cxx_std_17)
-target_link_libraries(khep_sim PUBLIC khep::mapping PRIVATE khep::warnings)
+target_link_libraries(khep_sim PUBLIC khep::world khep::mapping khep::pose PRIVATE khep::warnings)
 
-add_library(khep_sim_world STATIC src/world_io.cpp)
+add_library(khep_sim_world INTERFACE)
 add_library(khep::sim_world ALIAS khep_sim_world)
-target_link_libraries(khep_sim_world PUBLIC khep::sim PRIVATE yaml-cpp khep::warnings)
+target_link_libraries(khep_sim_world INTERFACE khep::sim khep::world)
 
 # Processor in the loop (khep::sim_pil, needs libunicorn-dev and khep::srec).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pil/CMakeLists.txt)

@@ -1,50 +1,14 @@
-// Loading a world file (YAML, beside a map_server map). Kept apart from the
-// physics (khep::sim) so that the simulator, khep-eval and tests share it.
-//
-// Format (metres, radians unless the key says otherwise; only map, start
-// and nest are required; any other key is an error, so typos are caught):
-//
-//   name: iar2016                               # optional, default: file stem
-//   map: maps/iar2016.yaml                      # map_server YAML, relative to this file
-//   start: {x: 0.85, y: 0.28, theta: 1.5708}    # map frame
-//   nest:  {x: 0.85, y: 0.28, radius: 0.10}
-//   food:                                       # lamps (not obstacles)
-//     - {x: 1.40, y: 0.75, intensity: 1.0, reach: 0.10}
-//   robot: {wheel_base: 0.053, mm_per_pulse: 0.08, radius: 0.035, speed_tau: 0.03}
-//   noise:                                      # all optional, defaults in world.hpp
-//     seed: 1
-//     wheel_base_sigma: 0.02    wheel_scale_sigma: 0.01      # systematic, drawn
-//     wheel_base_error: 0.01    left_scale_error: 0.0  right_scale_error: 0.0  # fixed instead
-//     slip: 0.003               # random slip, m per sqrt(m) of wheel travel
-//     ir_gain_sigma: 0.15  ir_floor_mean: 80  ir_floor_sigma: 40
-//     ir_mult: 0.10        ir_floor_noise: 5
-//     ambient_mult: 0.03   ambient_add: 2
-//   ir: {cone_deg: 30, rays: 5, max_range: 0.12, saturation: 1023,
-//        poses: [[15, 27, 63], ...]}           # 8 x [x_mm, y_mm, deg], robot frame
-//   ambient: {dark_min: 450, dark_max: 520, bright: 50, occlusion: 0.3}
-//
-// Errors name the file, the field and the problem, e.g.
-//   "worlds/box.yaml: field 'start.theta': expected a number, got 'north'".
+// The simulator's names for the world file loader (khep::world, host/world;
+// the format is described in khep/world/world_io.hpp).
 #pragma once
 
-#include <stdexcept>
-#include <string>
-
 #include "khep/sim/world.hpp"
+#include "khep/world/world_io.hpp"
 
 namespace khep::sim {
 
-class WorldError : public std::runtime_error {
-  using runtime_error::runtime_error;
-};
-
-// Load and check a world file and its map. Throws WorldError on a missing
-// or mistyped key, an unreadable map, a value out of range, or a start pose,
-// nest or lamp inside a wall.
-World LoadWorld(const std::string& path);
-
-// Check that a pose is a valid place for the robot in w (inside the map,
-// not overlapping a wall). Returns "" or the problem, for --kidnap.
-std::string CheckRobotPlace(const World& w, double x_m, double y_m);
+using world::CheckRobotPlace;
+using world::LoadWorld;
+using world::WorldError;
 
 }  // namespace khep::sim

@@ -1,6 +1,6 @@
-#include "khep/sim/world.hpp"
+#include "khep/world/world.hpp"
 
-namespace khep::sim {
+namespace khep::world {
 
 std::array<IrPose, kIrCount> DefaultIrPoses() {
   // Hardware sheet section 1, Webots Khepera2 column (mm, degrees).
@@ -27,4 +27,4 @@ World MakeWorld(const mapping::MapImage& map, const Pose2& start) {
   return w;
 }
 
-}  // namespace khep::sim
+}  // namespace khep::world

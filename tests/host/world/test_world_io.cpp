@@ -1,21 +1,26 @@
-// World files: the shipped worlds load and are sane; bad worlds are refused
-// with an error naming the file, the field and the problem.
+// World files (khep::world): the shipped worlds load and are sane; bad
+// worlds are refused with an error naming the file, the field and the
+// problem.
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <initializer_list>
-#include <cstdio>
 #include <string>
 
-#include "khep/sim/grid.hpp"
-#include "khep/sim/world_io.hpp"
+#include "khep/pose.hpp"
+#include "khep/world/grid.hpp"
+#include "khep/world/world_io.hpp"
 
 // CMocka last: its fail() macro clashes with <ios>.
 #include "cmocka_cpp.hpp"
 
-using khep::sim::LoadWorld;
-using khep::sim::World;
-using khep::sim::WorldError;
+using khep::kPi;
+using khep::world::CheckRobotPlace;
+using khep::world::Grid;
+using khep::world::LoadWorld;
+using khep::world::World;
+using khep::world::WorldError;
 
 namespace {
 
@@ -27,14 +32,14 @@ void test_shipped_worlds_load(void** state) {
   (void)state;
   for (const char* path : kWorlds) {
     const World w = LoadWorld(path);
-    const khep::sim::Grid g(w.map);
+    const Grid g(w.map);
     std::printf("%s: %s, %d x %d cells of %.3f m, %zu lamps\n", path, w.name.c_str(), w.map.width,
                 w.map.height, w.map.resolution_m, w.food.size());
     assert_true(w.map.resolution_m == 0.01);
-    assert_string_equal(khep::sim::CheckRobotPlace(w, w.start.x_m, w.start.y_m).c_str(), "");
+    assert_string_equal(CheckRobotPlace(w, w.start.x_m, w.start.y_m).c_str(), "");
     // Lamps stand on open floor: the robot fits at each, well clear of walls.
     for (const auto& l : w.food) {
-      assert_string_equal(khep::sim::CheckRobotPlace(w, l.x_m, l.y_m).c_str(), "");
+      assert_string_equal(CheckRobotPlace(w, l.x_m, l.y_m).c_str(), "");
       assert_true(g.DiscContact(l.x_m, l.y_m, 0.10).penetration_m == 0);
     }
   }
@@ -51,7 +56,7 @@ void test_iar2016_geometry(void** state) {
   assert_true(w.nest.x_m > 0.7 && w.nest.x_m < 1.0 && w.nest.y_m < 0.4);
   assert_true(std::hypot(w.start.x_m - w.nest.x_m, w.start.y_m - w.nest.y_m) < w.nest.radius_m);
   // Inner floor about 1.49 x 0.80 m: the outer walls are where the drawing has them.
-  const khep::sim::Grid g(w.map);
+  const Grid g(w.map);
   assert_true(g.BlockedAt(0.115, 0.5) && !g.BlockedAt(0.14, 0.5));
   assert_true(g.BlockedAt(1.635, 0.5) && !g.BlockedAt(1.61, 0.5));
   assert_true(std::fabs(g.Cast(0.85, 0.28, -1.5708, 1.0) - 0.17) < 0.011);
@@ -60,17 +65,21 @@ void test_iar2016_geometry(void** state) {
 void test_box_is_one_by_point_eight(void** state) {
   (void)state;
   const World w = LoadWorld(kWorlds[1]);
-  const khep::sim::Grid g(w.map);
-  assert_true(std::fabs(g.Cast(0.5, 0.4, 0, 2) + g.Cast(0.5, 0.4, M_PI, 2) - 1.0) < 1e-9);
-  assert_true(std::fabs(g.Cast(0.5, 0.4, M_PI / 2, 2) + g.Cast(0.5, 0.4, -M_PI / 2, 2) - 0.8) < 1e-9);
+  const Grid g(w.map);
+  assert_true(std::fabs(g.Cast(0.5, 0.4, 0, 2) + g.Cast(0.5, 0.4, kPi, 2) - 1.0) < 1e-9);
+  assert_true(std::fabs(g.Cast(0.5, 0.4, kPi / 2, 2) + g.Cast(0.5, 0.4, -kPi / 2, 2) - 0.8) < 1e-9);
 }
 
-// Load path and expect a WorldError whose text contains every needle.
-void ExpectError(const char* path, std::initializer_list<const char*> needles) {
+// Load the bad world `name` (in host/world/worlds, from tests/) and expect
+// a WorldError whose text names the file and contains every needle.
+void ExpectError(const char* name, std::initializer_list<const char*> needles) {
+  const std::string file = std::string("host/world/worlds/") + name;
+  const char* path = file.c_str();
   try {
     (void)LoadWorld(path);
   } catch (const WorldError& e) {
     std::printf("%s\n", e.what());
+    assert_non_null(std::strstr(e.what(), path));
     for (const char* n : needles) {
       if (!std::strstr(e.what(), n)) std::printf("  missing '%s'\n", n);
       assert_non_null(std::strstr(e.what(), n));
@@ -82,16 +91,18 @@ void ExpectError(const char* path, std::initializer_list<const char*> needles) {
 
 void test_bad_worlds_are_refused(void** state) {
   (void)state;
-  ExpectError("sim/worlds/missing_start.yaml", {"sim/worlds/missing_start.yaml", "'start'", "missing"});
-  ExpectError("sim/worlds/wrong_type.yaml", {"wrong_type.yaml", "'start.theta'", "expected a number", "north"});
-  ExpectError("sim/worlds/bad_map.yaml", {"bad_map.yaml", "'map'", "no_such_map.yaml"});
-  ExpectError("sim/worlds/start_in_wall.yaml", {"start_in_wall.yaml", "'start'", "overlaps a wall"});
-  ExpectError("sim/worlds/unknown_key.yaml", {"unknown_key.yaml", "'nest.radus'", "unknown key"});
-  ExpectError("sim/worlds/food_in_wall.yaml", {"food_in_wall.yaml", "'food[1]'", "inside a wall"});
-  ExpectError("sim/worlds/not_yaml.yaml", {"not_yaml.yaml", "not valid YAML"});
-  ExpectError("sim/worlds/out_of_range.yaml", {"out_of_range.yaml", "'robot.wheel_base'", "out of range"});
-  ExpectError("sim/worlds/food_not_list.yaml", {"food_not_list.yaml", "'food'", "expected a list"});
-  ExpectError("sim/worlds/does_not_exist.yaml", {"does_not_exist.yaml", "cannot open"});
+  ExpectError("missing_start.yaml", {"'start'", "missing"});
+  ExpectError("wrong_type.yaml", {"'start.theta'", "expected a number", "north"});
+  ExpectError("bad_map.yaml", {"'map'", "no_such_map.yaml"});
+  ExpectError("start_in_wall.yaml", {"'start'", "overlaps a wall"});
+  ExpectError("unknown_key.yaml", {"'nest.radus'", "unknown key"});
+  ExpectError("food_in_wall.yaml", {"'food[1]'", "inside a wall"});
+  ExpectError("not_yaml.yaml", {"not valid YAML"});
+  ExpectError("out_of_range.yaml", {"'robot.wheel_base'", "out of range"});
+  ExpectError("food_not_list.yaml", {"'food'", "expected a list"});
+  ExpectError("does_not_exist.yaml", {"cannot open"});
+  ExpectError("missing_map.yaml", {"'map'", "missing"});
+  ExpectError("nest_in_wall.yaml", {"'nest'", "inside a wall"});
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "khep/sim/world_io.hpp"
+#include "khep/world/world_io.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -6,9 +6,9 @@
 #include <set>
 #include <sstream>
 
-#include "khep/sim/grid.hpp"
+#include "khep/world/grid.hpp"
 
-namespace khep::sim {
+namespace khep::world {
 namespace {
 
 class Ctx {
@@ -263,4 +263,4 @@ World LoadWorld(const std::string& path) {
   return w;
 }
 
-}  // namespace khep::sim
+}  // namespace khep::world

@@ -1,10 +1,10 @@
-#include "khep/sim/grid.hpp"
+#include "khep/world/grid.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-namespace khep::sim {
+namespace khep::world {
 
 Grid::Grid(const mapping::MapImage& map)
     : width_(map.width),
@@ -134,4 +134,4 @@ Contact Grid::DiscContact(double x_m, double y_m, double r_m) const {
   return c;
 }
 
-}  // namespace khep::sim
+}  // namespace khep::world

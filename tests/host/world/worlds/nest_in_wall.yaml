@@ -1,0 +1,3 @@
+map: ../../../../tools/sim/worlds/maps/box.yaml
+start: {x: 0.5, y: 0.4, theta: 0}
+nest: {x: -0.01, y: 0.4}
