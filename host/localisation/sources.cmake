@@ -1,8 +1,9 @@
 # The localiser's sources, shared by host/localisation/CMakeLists.txt and by
 # the m68k-test build of tests/host/localisation (which compiles the filter
 # core directly for m68k-linux; host/ is not configured there). Integer-only
-# C++17 with no host-only libraries: it needs common/'s khep::fixed and two
-# headers-plus-one-source of host/mapping (cell_map.hpp, ir_response.*).
+# C++17 with no host-only libraries: it needs common/'s khep::fixed and the
+# portable part of host/mapping (khep::mapping_portable: cell_map.hpp, the IR
+# response curve), which host/mapping/portable.cmake defines.
 set(KHEP_LOCALISATION_DIR ${CMAKE_CURRENT_LIST_DIR})
 set(KHEP_LOCALISATION_SOURCES
   ${KHEP_LOCALISATION_DIR}/beam_map.cpp
@@ -15,5 +16,3 @@ set(KHEP_LOCALISATION_SOURCES
   ${KHEP_LOCALISATION_DIR}/particle_filter.cpp
   ${KHEP_LOCALISATION_DIR}/particles.cpp
   ${KHEP_LOCALISATION_DIR}/rng.cpp)
-set(KHEP_LOCALISATION_MAPPING_DIR ${KHEP_LOCALISATION_DIR}/../mapping)
-set(KHEP_LOCALISATION_MAPPING_SOURCES ${KHEP_LOCALISATION_MAPPING_DIR}/ir_response.cpp)

@@ -4,15 +4,15 @@
 # and khep::host_io's atomic file writes).
 find_package(yaml-cpp REQUIRED)
 find_package(PNG REQUIRED)
+include(${CMAKE_CURRENT_SOURCE_DIR}/portable.cmake)
 
 add_library(khep_mapping STATIC
   cell_map.cpp
   ir_inverse_model.cpp
-  ir_response.cpp
   map_io.cpp
   occupancy_grid.cpp
   png_render.cpp)
 add_library(khep::mapping ALIAS khep_mapping)
 target_include_directories(khep_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_mapping PUBLIC cxx_std_17)
-target_link_libraries(khep_mapping PUBLIC khep::fixed PRIVATE khep::warnings khep::host_io yaml-cpp PNG::PNG)
+target_link_libraries(khep_mapping PUBLIC khep::mapping_portable khep::fixed PRIVATE khep::warnings khep::host_io yaml-cpp PNG::PNG)

@@ -4,7 +4,8 @@
 # bit-exactness program test_amcl_hash (label host).
 # m68k-test build (tests/CMakeLists.txt adds this folder; host/ is not
 # configured there): the filter core is compiled directly from its sources
-# (host/localisation/sources.cmake) with m68k-linux-gnu-g++, and
+# (host/localisation/sources.cmake) with m68k-linux-gnu-g++, against the
+# portable part of mapping (host/mapping/portable.cmake), and
 # test_amcl_hash runs under qemu-m68k (label m68k). Both compare the final
 # particle-set hash with amcl_expected_hash.txt, produced on x86-64.
 if(TARGET khep::localisation)
@@ -12,12 +13,12 @@ if(TARGET khep::localisation)
   set(khep_loc_label host)
 else()
   include(${PROJECT_SOURCE_DIR}/host/localisation/sources.cmake)
-  add_library(khep_localisation_core STATIC
-    ${KHEP_LOCALISATION_SOURCES} ${KHEP_LOCALISATION_MAPPING_SOURCES})
-  target_include_directories(khep_localisation_core PUBLIC
-    ${KHEP_LOCALISATION_DIR}/include ${KHEP_LOCALISATION_MAPPING_DIR}/include)
+  include(${PROJECT_SOURCE_DIR}/host/mapping/portable.cmake)
+  add_library(khep_localisation_core STATIC ${KHEP_LOCALISATION_SOURCES})
+  target_include_directories(khep_localisation_core PUBLIC ${KHEP_LOCALISATION_DIR}/include)
   target_compile_features(khep_localisation_core PUBLIC cxx_std_17)
-  target_link_libraries(khep_localisation_core PUBLIC khep::fixed PRIVATE khep::warnings)
+  target_link_libraries(khep_localisation_core
+    PUBLIC khep::mapping_portable khep::fixed PRIVATE khep::warnings)
   set(khep_loc_lib khep_localisation_core)
   set(khep_loc_label m68k)
 endif()
