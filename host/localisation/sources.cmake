@@ -1,7 +1,8 @@
 # The localiser's sources, shared by host/localisation/CMakeLists.txt and by
 # the m68k-test build of tests/host/localisation (which compiles the filter
 # core directly for m68k-linux; host/ is not configured there). Integer-only
-# C++17 with no host-only libraries: it needs common/'s khep::fixed and the
+# C++17 with no host-only libraries: it needs common/'s khep::fixed and
+# khep::pose and the
 # portable part of host/mapping (khep::mapping_portable: cell_map.hpp, the IR
 # response curve), which host/mapping/portable.cmake defines.
 set(KHEP_LOCALISATION_DIR ${CMAKE_CURRENT_LIST_DIR})

@@ -21,6 +21,7 @@
 #include "khep/mapping/map_io.hpp"
 #include "khep/localisation/odom_motion_model.hpp"
 #include "khep/localisation/particle_filter.hpp"
+#include "khep/pose.hpp"
 
 namespace {
 
@@ -29,8 +30,8 @@ using khep::bench::Summarise;
 namespace loc = khep::localisation;
 namespace map = khep::mapping;
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+using khep::kPi;
+constexpr double kDeg = khep::kDegToRad;
 
 std::string DefaultMapPath() {
   // ../shared relative to the repository root; try the working directory's
@@ -99,13 +100,7 @@ std::vector<TruthStep> TruthPath(int steps) {
 }
 
 loc::Pose ToPose(const TruthStep& s) {
-  loc::Pose p;
-  p.x_um = static_cast<int32_t>(std::lround(s.x * 1e6));
-  p.y_um = static_cast<int32_t>(std::lround(s.y * 1e6));
-  const double turns = s.theta / (2 * kPi);
-  p.theta = static_cast<uint32_t>(static_cast<uint64_t>(
-      std::llround((turns - std::floor(turns)) * 4294967296.0)));
-  return p;
+  return khep::FxFromPose({s.x, s.y, s.theta});
 }
 
 void PrintStats(const char* label, const std::vector<double>& v) {

@@ -15,15 +15,15 @@
 
 #include "bench.hpp"
 #include "khep/mapping/occupancy_grid.hpp"
+#include "khep/pose.hpp"
 
 namespace {
 
+using khep::kPi;
 using khep::bench::NowUs;
 using khep::bench::Summarise;
 using khep::mapping::CellIndex;
 using khep::mapping::OccupancyGrid;
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Distance from (x, y) inside the axis-aligned square [lo, hi]^2 to its
 // boundary along heading a.

@@ -18,7 +18,7 @@ else()
   target_include_directories(khep_localisation_core PUBLIC ${KHEP_LOCALISATION_DIR}/include)
   target_compile_features(khep_localisation_core PUBLIC cxx_std_17)
   target_link_libraries(khep_localisation_core
-    PUBLIC khep::mapping_portable khep::fixed PRIVATE khep::warnings)
+    PUBLIC khep::mapping_portable khep::fixed khep::pose PRIVATE khep::warnings)
   set(khep_loc_lib khep_localisation_core)
   set(khep_loc_label m68k)
 endif()

@@ -16,13 +16,14 @@
 #include <string>
 #include <vector>
 
+#include "khep/pose.hpp"
 #include "khep/sim/world_io.hpp"
 #include "loc_trial.hpp"
 
 namespace {
 
 namespace tr = khep::localisation::trial;
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+using khep::kRadToDeg;
 
 std::string DefaultWorld() {
   std::string src = __FILE__;  // <root>/host/localisation/tools/loc_eval.cpp

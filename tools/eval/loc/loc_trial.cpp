@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "khep/mapping/cell_map.hpp"
+#include "khep/pose.hpp"
 #include "khep/sim/grid.hpp"
 #include "khep/sim/rng.hpp"
 #include "khep/sim/robot.hpp"
@@ -17,23 +18,9 @@ namespace khep::localisation::trial {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kTwoPi = 2 * kPi;
+using khep::kPi;
+using khep::kTwoPi;
 constexpr uint64_t kStreamDriver = 101, kStreamKidnap = 102;
-
-double Wrap(double a) { return std::remainder(a, kTwoPi); }
-
-uint32_t Angle32(double rad) {
-  const double turns = rad / kTwoPi;
-  return static_cast<uint32_t>(
-      static_cast<uint64_t>(std::llround((turns - std::floor(turns)) * 4294967296.0)));
-}
-double Rad(uint32_t a32) { return static_cast<int32_t>(a32) * (kTwoPi / 4294967296.0); }
-
-Pose ToPose(const sim::Pose2& p) {
-  return {static_cast<int32_t>(std::lround(p.x_m * 1e6)), static_cast<int32_t>(std::lround(p.y_m * 1e6)),
-          Angle32(p.theta_rad)};
-}
 
 // The seeded wall-following driver (see loc_trial.hpp).
 class Driver {
@@ -46,7 +33,7 @@ class Driver {
   }
 
   // Wheel commands (speed units, pulses per 10 ms) for the next frame.
-  void Command(const sim::Pose2& p, double t_s, int16_t* left, int16_t* right) {
+  void Command(const khep::Pose2& p, double t_s, int16_t* left, int16_t* right) {
     const double body = KHEP_BODY_RADIUS_UM * 1e-6;
     const double front = MinCast(p, 0, 0.6, 5);
     double v = 0, w = 0;  // m/s, rad/s
@@ -111,7 +98,7 @@ class Driver {
 
   // Shortest ray from the centre over a fan of n rays around `dir` (robot
   // frame), half-width `half` rad.
-  double MinCast(const sim::Pose2& p, double dir, double half, int n) const {
+  double MinCast(const khep::Pose2& p, double dir, double half, int n) const {
     double best = 1.0;
     for (int k = 0; k < n; k++) {
       const double a = dir - half + 2 * half * k / (n - 1);
@@ -130,10 +117,10 @@ class Driver {
   double lost_since_s_ = -1;
 };
 
-sim::Pose2 RandomFreePose(const sim::Grid& grid, sim::Rng* rng, const sim::Pose2& away_from) {
+khep::Pose2 RandomFreePose(const sim::Grid& grid, sim::Rng* rng, const khep::Pose2& away_from) {
   const double w = grid.width() * grid.resolution_m(), h = grid.height() * grid.resolution_m();
   for (int tries = 0; tries < 100000; tries++) {
-    sim::Pose2 p{rng->Uniform() * w, rng->Uniform() * h, rng->Uniform(-kPi, kPi)};
+    khep::Pose2 p{rng->Uniform() * w, rng->Uniform() * h, rng->Uniform(-kPi, kPi)};
     // Inside the arena (the driver casts rays from it) and 6 cm off walls.
     if (grid.BlockedAt(p.x_m, p.y_m) || grid.DiscContact(p.x_m, p.y_m, 0.06).penetration_m > 0) continue;
     if (std::hypot(p.x_m - away_from.x_m, p.y_m - away_from.y_m) < 0.3) continue;
@@ -165,8 +152,7 @@ double ConvergedAt(const std::vector<double>& t, const std::vector<bool>& ok, do
 std::vector<IrSensorPose> SensorPoses(const sim::World& world) {
   std::vector<IrSensorPose> v;
   for (const sim::IrPose& p : world.ir.poses)
-    v.push_back({static_cast<int32_t>(std::lround(p.x_m * 1e6)), static_cast<int32_t>(std::lround(p.y_m * 1e6)),
-                 Angle32(p.angle_rad)});
+    v.push_back({khep::UmFromM(p.x_m), khep::UmFromM(p.y_m), khep::Angle32FromRad(p.angle_rad)});
   return v;
 }
 
@@ -180,9 +166,9 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
   khep_odom_params op{KHEP_WHEEL_BASE_UM, KHEP_PULSE_NM};
   khep_odom odom;
   khep_odom_init(&odom, &op, robot.left_pulses(), robot.right_pulses());
-  const sim::Pose2 start = robot.pose();
+  const khep::Pose2 start = robot.pose();
   if (cfg.kind == Kind::kGlobal) loc.StartGlobal();
-  else loc.StartAt(ToPose(start));
+  else loc.StartAt(khep::FxFromPose(start));
 
   std::vector<double> ts;
   std::vector<bool> ok;
@@ -192,7 +178,7 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
   double us_sum = 0;
   double dr_se = 0, dr_sh = 0;
   int dr_n = 0;
-  sim::Pose2 last = robot.pose();
+  khep::Pose2 last = robot.pose();
   const int frames = static_cast<int>(std::lround(cfg.duration_s / 0.02));
   for (int f = 0; f <= frames; f++) {
     const uint32_t t_ms = static_cast<uint32_t>(f) * 20u;
@@ -224,11 +210,11 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
     }
     const Estimate& e = loc.estimate();
     res.max_particles = std::max(res.max_particles, e.particles);
-    const sim::Pose2& p = robot.pose();
+    const khep::Pose2& p = robot.pose();
     res.distance_m += std::hypot(p.x_m - last.x_m, p.y_m - last.y_m);
     last = p;
     const double ep = std::hypot(e.mean.x_um * 1e-6 - p.x_m, e.mean.y_um * 1e-6 - p.y_m);
-    const double eh = std::fabs(Wrap(Rad(e.mean.theta) - p.theta_rad));
+    const double eh = std::fabs(khep::WrapAngle(khep::RadFromAngle32(e.mean.theta) - p.theta_rad));
     ts.push_back(t_s);
     ok.push_back(ep <= cfg.converge_pos_m && eh <= cfg.converge_theta_rad);
     err_pos.push_back(ep);
@@ -251,13 +237,13 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
       const double dth = start.theta_rad + oh * (kTwoPi / 65536.0);
       const double de = std::hypot(dx - p.x_m, dy - p.y_m);
       dr_se += de * de;
-      dr_sh += Wrap(dth - p.theta_rad) * Wrap(dth - p.theta_rad);
+      dr_sh += khep::WrapAngle(dth - p.theta_rad) * khep::WrapAngle(dth - p.theta_rad);
       dr_n++;
       res.dr_final_pos_m = de;
     }
     if (cfg.trace) {
       std::fprintf(cfg.trace, "%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%u,%u,%u,%.1f", t_s, p.x_m, p.y_m,
-                   p.theta_rad, e.mean.x_um * 1e-6, e.mean.y_um * 1e-6, Rad(e.mean.theta),
+                   p.theta_rad, e.mean.x_um * 1e-6, e.mean.y_um * 1e-6, khep::RadFromAngle32(e.mean.theta),
                    e.confident ? 1 : 0, e.particles, e.cluster_permille, e.injected, ep * 1000);
       for (int k = 0; k < 8; k++) std::fprintf(cfg.trace, ",%u", ir[k]);
       std::fprintf(cfg.trace, ",%.3f,%.3f", loc.filter().w_slow_log2() / 65536.0,
@@ -288,7 +274,7 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
   res.rmse_theta_rad = n ? std::sqrt(sh / n) : 0;
   res.dr_rmse_pos_m = dr_n ? std::sqrt(dr_se / dr_n) : 0;
   res.dr_rmse_theta_rad = dr_n ? std::sqrt(dr_sh / dr_n) : 0;
-  const int n_ir = std::min<int>(static_cast<int>(cfg.loc.ir.sensors.size()), sim::kIrCount);
+  const int n_ir = std::min<int>(static_cast<int>(cfg.loc.ir.sensors.size()), khep::kIrCount);
   double ge = 0, gn = 0;
   for (int j = 0; j < n_ir; j++) {
     const double truth = robot.drawn().ir_gain[static_cast<size_t>(j)];

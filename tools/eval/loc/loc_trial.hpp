@@ -30,8 +30,9 @@
 #include <string>
 #include <vector>
 
-#include "khep/sim/world.hpp"
 #include "khep/localisation/localiser.hpp"
+#include "khep/pose.hpp"
+#include "khep/sim/world.hpp"
 
 namespace khep::localisation::trial {
 
@@ -43,7 +44,7 @@ struct TrialConfig {
   double duration_s = 300;
   double kidnap_at_s = 60;     // kKidnap only
   double converge_pos_m = 0.05;
-  double converge_theta_rad = 10 * 3.14159265358979323846 / 180;
+  double converge_theta_rad = 10 * khep::kPi / 180;
   double hold_s = 10;
   double wall_gap_m = 0.025;   // body edge to wall while following
   double speed_m_s = 0.048;    // 6 speed units

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <ostream>
 
+#include "khep/pose.hpp"
 #include "khep/sim/ir_model.hpp"
 #include "khep/sim/robot.hpp"
 #include "khep/sim/world.hpp"
@@ -62,7 +63,7 @@ void PrintIrTable(std::ostream& out, uint64_t seed, int robots) {
   char line[160];
   out << "IR model against khepera2-hardware.md section 3 (rnr-sdk white-sheet table):\n"
       << "sensor " << kSensor << " facing a flat white wall; " << defaults.ir.rays << " rays over "
-      << std::lround(defaults.ir.cone_rad * 180 / 3.14159265358979) << " deg; default noise "
+      << std::lround(defaults.ir.cone_rad * kRadToDeg) << " deg; default noise "
       << defaults.ir.mult_noise * 100 << " % x signal + " << defaults.ir.floor_noise
       << " counts; spread gain N(1, " << defaults.ir.gain_sigma << "), floor N("
       << defaults.ir.floor_mean << ", " << defaults.ir.floor_sigma << "); seed " << seed << "\n";

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "khep/pose.hpp"
+
 namespace khep::sim {
 
 uint64_t SplitMix64(uint64_t* state) {
@@ -46,7 +48,7 @@ double Rng::Normal() {
   while (u1 <= 0) u1 = Uniform();
   const double u2 = Uniform();
   const double r = std::sqrt(-2.0 * std::log(u1));
-  const double a = 2.0 * 3.14159265358979323846 * u2;
+  const double a = kTwoPi * u2;
   spare_ = r * std::sin(a);
   have_spare_ = true;
   return r * std::cos(a);

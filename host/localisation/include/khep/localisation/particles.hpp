@@ -15,13 +15,13 @@
 #include <cstdint>
 #include <vector>
 
+#include "khep/pose.hpp"
+
 namespace khep::localisation {
 
-struct Pose {
-  int32_t x_um = 0;
-  int32_t y_um = 0;
-  uint32_t theta = 0;  // angle32
-};
+// A particle's or the estimate's pose: khep's fixed-point pose (x_um, y_um,
+// theta as angle32).
+using Pose = khep::PoseFx;
 
 // Structure of arrays: the sensor model streams x, y and theta of every
 // particle, the resampler the weights; each array is contiguous.
