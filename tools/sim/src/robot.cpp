@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "khep/pose.hpp"
 #include "khep/sim/ir_model.hpp"
 
 namespace khep::sim {
@@ -18,12 +19,6 @@ constexpr double kContactDebounceS = 0.1;
 
 // Stream tags for StreamSeed: one independent stream per noise source.
 constexpr uint64_t kStreamParams = 1, kStreamSlip = 2, kStreamIr = 3, kStreamAmbient = 4;
-
-double WrapAngle(double a) {
-  a = std::fmod(a + kPi, 2 * kPi);
-  if (a < 0) a += 2 * kPi;
-  return a - kPi;
-}
 
 int32_t Wrap32(int64_t v) { return static_cast<int32_t>(static_cast<uint32_t>(v)); }
 
@@ -91,7 +86,7 @@ void SimRobot::Step(double dt_s) {
   const double ds = (gl + gr) / 2, dth = (gr - gl) / true_wheel_base_m_;
   const double th_mid = pose_.theta_rad + dth / 2;
   const double tx = ds * std::cos(th_mid), ty = ds * std::sin(th_mid);
-  pose_.theta_rad = WrapAngle(pose_.theta_rad + dth);
+  pose_.theta_rad = khep::WrapAngle(pose_.theta_rad + dth);
 
   // Collisions: a disc against the grid. Rotation in place never changes the
   // disc's footprint, so only the translation is checked.
@@ -167,7 +162,7 @@ void SimRobot::Teleport(const Pose2& to) {
                     pose_.theta_rad) +
                     Fmt(" to_x=%.4f to_y=%.4f to_theta=%.4f", to.x_m, to.y_m, to.theta_rad));
   pose_ = to;
-  pose_.theta_rad = WrapAngle(pose_.theta_rad);
+  pose_.theta_rad = khep::WrapAngle(pose_.theta_rad);
   in_contact_ = false;
   CheckZones();
 }
