@@ -11,7 +11,7 @@ namespace {
 struct PoseMmDeg {
   int32_t x_mm, y_mm, deg;
 };
-std::vector<IrSensorPose> FromTable(const PoseMmDeg (&t)[8]) {
+std::vector<IrSensorPose> FromTable(const PoseMmDeg (&t)[kIrCount]) {
   std::vector<IrSensorPose> v;
   for (const auto& s : t)
     v.push_back({s.x_mm * 1000, s.y_mm * 1000, Angle32FromMdeg(static_cast<int64_t>(s.deg) * 1000)});
@@ -20,14 +20,16 @@ std::vector<IrSensorPose> FromTable(const PoseMmDeg (&t)[8]) {
 }  // namespace
 
 std::vector<IrSensorPose> KheperaIrSensorPoses() {
-  static const PoseMmDeg webots[8] = {{15, 27, 63},   {22, 21, 34},   {29, 7, 0},      {29, -7, 0},
-                                      {22, -21, -36}, {15, -27, -68}, {-29, -7, 180}, {-29, 7, 180}};
+  static const PoseMmDeg webots[kIrCount] = {{15, 27, 63},    {22, 21, 34},    {29, 7, 0},
+                                             {29, -7, 0},     {22, -21, -36},  {15, -27, -68},
+                                             {-29, -7, 180},  {-29, 7, 180}};
   return FromTable(webots);
 }
 
 std::vector<IrSensorPose> PlayerIrSensorPoses() {
-  static const PoseMmDeg player[8] = {{10, 24, 90},   {19, 17, 45},   {25, 6, 0},       {25, -6, 0},
-                                      {19, -17, -45}, {10, -24, -90}, {-24, -10, 180}, {-24, 10, 180}};
+  static const PoseMmDeg player[kIrCount] = {{10, 24, 90},    {19, 17, 45},    {25, 6, 0},
+                                             {25, -6, 0},     {19, -17, -45},  {10, -24, -90},
+                                             {-24, -10, 180}, {-24, 10, 180}};
   return FromTable(player);
 }
 

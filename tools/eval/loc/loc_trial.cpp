@@ -19,6 +19,7 @@ namespace khep::localisation::trial {
 namespace {
 
 using khep::kPi;
+using khep::kIrCount;
 using khep::kTwoPi;
 constexpr uint64_t kStreamDriver = 101, kStreamKidnap = 102;
 
@@ -198,8 +199,8 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
     angle16_t oh = 0;
     khep_odom_pose(&odom, &ox, &oy, &oh);
     const Pose odom_pose{ox, oy, static_cast<uint32_t>(oh) << 16};
-    uint16_t ir[8];
-    for (int k = 0; k < 8; k++) ir[k] = robot.ir()[static_cast<size_t>(k)];
+    uint16_t ir[kIrCount];
+    for (int k = 0; k < kIrCount; k++) ir[k] = robot.ir()[static_cast<size_t>(k)];
 
     const auto c0 = std::chrono::steady_clock::now();
     const bool ran = loc.Update(t_ms, odom_pose, ir, 8);
@@ -245,10 +246,10 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
       std::fprintf(cfg.trace, "%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%u,%u,%u,%.1f", t_s, p.x_m, p.y_m,
                    p.theta_rad, e.mean.x_um * 1e-6, e.mean.y_um * 1e-6, khep::RadFromAngle32(e.mean.theta),
                    e.confident ? 1 : 0, e.particles, e.cluster_permille, e.injected, ep * 1000);
-      for (int k = 0; k < 8; k++) std::fprintf(cfg.trace, ",%u", ir[k]);
+      for (int k = 0; k < kIrCount; k++) std::fprintf(cfg.trace, ",%u", ir[k]);
       std::fprintf(cfg.trace, ",%.3f,%.3f", loc.filter().w_slow_log2() / 65536.0,
                    loc.filter().w_fast_log2() / 65536.0);
-      for (int k = 0; k < 8; k++) std::fprintf(cfg.trace, ",%d", loc.ir_floor_q8(k) >> 8);
+      for (int k = 0; k < kIrCount; k++) std::fprintf(cfg.trace, ",%d", loc.ir_floor_q8(k) >> 8);
       std::fprintf(cfg.trace, "\n");
     }
 
