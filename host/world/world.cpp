@@ -11,7 +11,7 @@ std::array<IrPose, kIrCount> DefaultIrPoses() {
   for (int k = 0; k < kIrCount; ++k) {
     p[k].x_m = kTable[k][0] / 1000.0;
     p[k].y_m = kTable[k][1] / 1000.0;
-    p[k].angle_rad = kTable[k][2] * kDegToRad;
+    p[k].theta_rad = kTable[k][2] * kDegToRad;
   }
   return p;
 }

@@ -246,7 +246,7 @@ World LoadWorld(const std::string& path) {
         if (!p[k].IsSequence() || p[k].size() != 3) c.Fail(f, "expected [x_mm, y_mm, deg]");
         w.ir.poses[k].x_m = Number(c, p[k][0], f) / 1000;
         w.ir.poses[k].y_m = Number(c, p[k][1], f) / 1000;
-        w.ir.poses[k].angle_rad = Number(c, p[k][2], f) * kDegToRad;
+        w.ir.poses[k].theta_rad = Number(c, p[k][2], f) * kDegToRad;
       }
     }
   }

@@ -152,8 +152,8 @@ double ConvergedAt(const std::vector<double>& t, const std::vector<bool>& ok, do
 
 std::vector<IrSensorPose> SensorPoses(const sim::World& world) {
   std::vector<IrSensorPose> v;
-  for (const sim::IrPose& p : world.ir.poses)
-    v.push_back({khep::UmFromM(p.x_m), khep::UmFromM(p.y_m), khep::Angle32FromRad(p.angle_rad)});
+  for (const khep::Pose2& p : world.ir.poses)
+    v.push_back({khep::UmFromM(p.x_m), khep::UmFromM(p.y_m), khep::Angle32FromRad(p.theta_rad)});
   return v;
 }
 

@@ -191,7 +191,7 @@ double SimRobot::IrConeSignal(int k) const {
   const double c = std::cos(pose_.theta_rad), sn = std::sin(pose_.theta_rad);
   const double sx = pose_.x_m + c * s.x_m - sn * s.y_m;
   const double sy = pose_.y_m + sn * s.x_m + c * s.y_m;
-  const double heading = pose_.theta_rad + s.angle_rad;
+  const double heading = pose_.theta_rad + s.theta_rad;
   const int n = std::max(1, p.rays);
   const double half = p.cone_rad / 2;
   // Gaussian weights over the cone (sigma = half-cone / 2). Each ray's hit
@@ -227,7 +227,7 @@ void SimRobot::RefreshSensors() {
     const IrPose& s = p.poses[k];
     const double sx = pose_.x_m + c * s.x_m - sn * s.y_m;
     const double sy = pose_.y_m + sn * s.x_m + c * s.y_m;
-    const double heading = pose_.theta_rad + s.angle_rad;
+    const double heading = pose_.theta_rad + s.theta_rad;
     double dark_left = 1;  // product of (1 - fraction) over the lamps
     for (const Lamp& l : world_.food) {
       const double dx = l.x_m - sx, dy = l.y_m - sy;

@@ -55,12 +55,9 @@ struct SlipParams {
   double noise_m_per_sqrt_m = 0.003;
 };
 
-// One IR sensor's mounting: position on the body and pointing direction.
-struct IrPose {
-  double x_m = 0;
-  double y_m = 0;
-  double angle_rad = 0;
-};
+// One IR sensor's mounting: its pose in the robot frame (position on the
+// body, theta_rad the direction it points).
+using IrPose = Pose2;
 
 // Proximity sensors (hardware sheet section 3).
 struct IrParams {
