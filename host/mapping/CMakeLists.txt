@@ -4,11 +4,11 @@
 # and khep::host_io's atomic file writes).
 find_package(yaml-cpp REQUIRED)
 find_package(PNG REQUIRED)
+include(${CMAKE_CURRENT_SOURCE_DIR}/portable.cmake)
 
 add_library(khep_mapping STATIC
   cell_map.cpp
   ir_inverse_model.cpp
-  ir_response.cpp
   map_io.cpp
   mapper.cpp
   occupancy_grid.cpp
@@ -16,4 +16,4 @@ add_library(khep_mapping STATIC
 add_library(khep::mapping ALIAS khep_mapping)
 target_include_directories(khep_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_mapping PUBLIC cxx_std_17)
-target_link_libraries(khep_mapping PUBLIC khep::fixed khep::pose PRIVATE khep::warnings khep::host_io yaml-cpp PNG::PNG)
+target_link_libraries(khep_mapping PUBLIC khep::mapping_portable khep::fixed khep::pose PRIVATE khep::warnings khep::host_io yaml-cpp PNG::PNG)

@@ -1,6 +1,6 @@
-#include "khep/sim/world.hpp"
+#include "khep/world/world.hpp"
 
-namespace khep::sim {
+namespace khep::world {
 
 std::array<IrPose, kIrCount> DefaultIrPoses() {
   // Hardware sheet section 1, Webots Khepera2 column (mm, degrees).
@@ -11,7 +11,7 @@ std::array<IrPose, kIrCount> DefaultIrPoses() {
   for (int k = 0; k < kIrCount; ++k) {
     p[k].x_m = kTable[k][0] / 1000.0;
     p[k].y_m = kTable[k][1] / 1000.0;
-    p[k].angle_rad = kTable[k][2] * kDegToRad;
+    p[k].theta_rad = kTable[k][2] * kDegToRad;
   }
   return p;
 }
@@ -27,4 +27,4 @@ World MakeWorld(const mapping::MapImage& map, const Pose2& start) {
   return w;
 }
 
-}  // namespace khep::sim
+}  // namespace khep::world
