@@ -43,7 +43,7 @@ std::vector<localisation::IrSensorPose> IrPoses(IrGeometry g) {
 
 std::vector<PoseFx> IrMounts(IrGeometry g) {
   std::vector<PoseFx> m;
-  for (const localisation::IrSensorPose& p : IrPoses(g)) m.push_back({p.x_um, p.y_um, p.heading});
+  for (const localisation::IrSensorPose& p : IrPoses(g)) m.push_back({p.x_um, p.y_um, p.theta});
   return m;
 }
 
@@ -224,7 +224,7 @@ uint8_t Pipeline::WallExpectedMask() const {
     const double mx = mounts[k].x_um * 1e-6, my = mounts[k].y_um * 1e-6;
     const int32_t r =
         loc_->beam_map().Range(UmFromM(est_.x_m + c * mx - s * my),
-                               UmFromM(est_.y_m + s * mx + c * my), th_a32 + mounts[k].heading);
+                               UmFromM(est_.y_m + s * mx + c * my), th_a32 + mounts[k].theta);
     if (r != localisation::BeamMap::kNoHit && r <= kWallExpectedUm) {
       mask = static_cast<uint8_t>(mask | (1u << k));
     }

@@ -193,7 +193,7 @@ IrBeamModel::Scan IrBeamModel::Prepare(const Input& z) const {
     const IrSensorPose& sp = p_.sensors[static_cast<size_t>(j)];
     s.ox[k] = sp.x_um;
     s.oy[k] = sp.y_um;
-    s.heading[k] = sp.heading;
+    s.heading[k] = sp.theta;
     s.offsets = s.offsets || sp.x_um != 0 || sp.y_um != 0;
   }
   s.best = static_cast<q16_16_t>((static_cast<int64_t>(s.best) * weight_q16_) >> 16);

@@ -98,7 +98,7 @@ void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
       const IrSensorPose& sp = cfg_.ir.sensors[static_cast<size_t>(j)];
       const int32_t sx = at.x_um + static_cast<int32_t>((c * sp.x_um - sn * sp.y_um) >> 30);
       const int32_t sy = at.y_um + static_cast<int32_t>((sn * sp.x_um + c * sp.y_um) >> 30);
-      const int32_t r = map_->Range(sx, sy, at.theta + sp.heading);
+      const int32_t r = map_->Range(sx, sy, at.theta + sp.theta);
       if (r != BeamMap::kNoHit && r <= g.max_range_um) {
         const int32_t expected = curve_.RawAt(r) - far_raw_;
         if (expected >= g.min_signal_raw) {
@@ -119,7 +119,7 @@ void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
         const IrSensorPose& sp = cfg_.ir.sensors[static_cast<size_t>(j)];
         const int32_t sx = at.x_um + static_cast<int32_t>((c * sp.x_um - sn * sp.y_um) >> 30);
         const int32_t sy = at.y_um + static_cast<int32_t>((sn * sp.x_um + c * sp.y_um) >> 30);
-        const uint32_t h = at.theta + sp.heading;
+        const uint32_t h = at.theta + sp.theta;
         bool clear = true;
         for (uint32_t a : {h - half_cone, h, h + half_cone})
           clear = clear && map_->CastExact(sx, sy, a, f.clear_um) == BeamMap::kNoHit;

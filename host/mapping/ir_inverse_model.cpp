@@ -15,7 +15,7 @@ uint32_t Angle32FromMdeg(int32_t mdeg) {
 }
 }  // namespace
 
-int IntegrateIrReading(OccupancyGrid* grid, const SensorPoseUm& s, int32_t distance_um,
+int IntegrateIrReading(OccupancyGrid* grid, const PoseFx& s, int32_t distance_um,
                        const IrInverseParams& p) {
   const int32_t res = grid->resolution_um();
   const int32_t band = p.hit_band_um > 0 ? p.hit_band_um : res;
@@ -24,7 +24,7 @@ int IntegrateIrReading(OccupancyGrid* grid, const SensorPoseUm& s, int32_t dista
   const int32_t outer = hit ? distance_um + band / 2 : p.reliable_range_um;
 
   // Unit vector of the heading and cone cosines, Q2.30.
-  const int64_t ux = angle32_cos(s.heading), uy = angle32_sin(s.heading);
+  const int64_t ux = angle32_cos(s.theta), uy = angle32_sin(s.theta);
   const int64_t cos_free = angle32_cos(Angle32FromMdeg(p.free_half_angle_mdeg));
   const int64_t cos_hit = angle32_cos(Angle32FromMdeg(p.hit_half_angle_mdeg));
 

@@ -39,10 +39,10 @@ bool Mapper::Update(const Pose2& pose, const uint16_t* ir_ref, uint8_t ignored_m
   for (size_t k = 0; k < mounts_.size() && k < static_cast<size_t>(kIrCount); k++) {
     if ((ignored_mask >> k) & 1u) continue;
     const double mx = mounts_[k].x_um * 1e-6, my = mounts_[k].y_um * 1e-6;
-    SensorPoseUm sp;
+    PoseFx sp;
     sp.x_um = UmFromM(pose.x_m + c * mx - s * my);
     sp.y_um = UmFromM(pose.y_m + s * mx + c * my);
-    sp.heading = th_a32 + mounts_[k].theta;
+    sp.theta = th_a32 + mounts_[k].theta;
     const int32_t raw = ir_ref[k];
     const int32_t d_um = raw >= raw_at_max_range_ ? curve_.DistanceAt(raw) : -1;
     IntegrateIrReading(&grid_, sp, d_um, params_.ir);

@@ -25,7 +25,7 @@ inline void ExactScan(const BeamMap& map, const std::vector<IrSensorPose>& senso
     const IrSensorPose& s = sensors[j];
     const int32_t sx = truth.x_um + static_cast<int32_t>((c * s.x_um - sn * s.y_um) >> 30);
     const int32_t sy = truth.y_um + static_cast<int32_t>((sn * s.x_um + c * s.y_um) >> 30);
-    const int32_t d = map.CastExact(sx, sy, truth.theta + s.heading, 60000);
+    const int32_t d = map.CastExact(sx, sy, truth.theta + s.theta, 60000);
     raw[j] = d == BeamMap::kNoHit ? none_raw : static_cast<uint16_t>(curve.RawAt(d));
   }
 }

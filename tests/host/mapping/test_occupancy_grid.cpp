@@ -162,7 +162,7 @@ void test_map_image_round_trip(void** state) {
 void test_ir_inverse_model_hit(void** state) {
   (void)state;
   OccupancyGrid g(5000);
-  khep::mapping::SensorPoseUm s{102500, 102500, 0};
+  khep::PoseFx s{102500, 102500, 0};
   const khep::mapping::IrInverseParams p;
   const int n = khep::mapping::IntegrateIrReading(&g, s, 30000, p);
   assert_true(n > 6);
@@ -194,7 +194,7 @@ void test_ir_inverse_model_nothing(void** state) {
   p.max_range_um = 60000;
   for (int32_t reading : {-1, 70000}) {  // nothing, and a hit beyond max range
     OccupancyGrid g(5000);
-    khep::mapping::SensorPoseUm s{102500, 102500, 0x40000000u};  // looking along +y
+    khep::PoseFx s{102500, 102500, 0x40000000u};  // looking along +y
     khep::mapping::IntegrateIrReading(&g, s, reading, p);
     const CellIndex at = g.CellAt(s.x_um, s.y_um);
     for (int k = 0; k <= 7; k++) assert_int_equal(g.Get({at.x, at.y + k}), g.l_miss());

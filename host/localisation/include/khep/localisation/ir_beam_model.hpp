@@ -38,11 +38,9 @@
 namespace khep::localisation {
 
 // One sensor's mounting pose in the robot frame (x forward, y left).
-struct IrSensorPose {
-  int32_t x_um = 0;
-  int32_t y_um = 0;
-  uint32_t heading = 0;  // angle32
-};
+// A sensor's mounting in the robot frame (x forward, y left, theta its
+// axis): khep::PoseFx.
+using IrSensorPose = PoseFx;
 
 // The Khepera II's eight proximity sensors in read-out order (0 left side ..
 // 5 right side, 6 rear right, 7 rear left). Default: the Webots Khepera2

@@ -18,6 +18,7 @@
 #include <cstdint>
 
 #include "khep/mapping/occupancy_grid.hpp"
+#include "khep/pose.hpp"
 
 namespace khep::mapping {
 
@@ -41,15 +42,9 @@ struct IrInverseParams {
 };
 
 // Sensor pose in the grid's map frame.
-struct SensorPoseUm {
-  int32_t x_um = 0;
-  int32_t y_um = 0;
-  uint32_t heading = 0;  // angle32, 2^32 == one turn, CCW from map +x
-};
-
 // Fold one reading into the grid. distance_um < 0 means "nothing within
 // range". Returns the number of cells updated.
-int IntegrateIrReading(OccupancyGrid* grid, const SensorPoseUm& sensor, int32_t distance_um,
+int IntegrateIrReading(OccupancyGrid* grid, const PoseFx& sensor, int32_t distance_um,
                        const IrInverseParams& params);
 
 }  // namespace khep::mapping
