@@ -387,7 +387,6 @@ int RunCommand(const RunOptions& o) {
     if (o.sim && world_name.empty()) world_name = "iar2016";
     if (!world_name.empty()) {
       world_file = ResolveWorld(world_name);
-      LoadWorldRobot(world_file, &config);
       world = LoadWorldInfo(world_file);
     }
     if (!o.config.empty()) LoadConfigFile(o.config, &config);

@@ -341,26 +341,6 @@ void LoadConfigText(const std::string& text, const std::string& name, Config* c)
   ApplyConfig(ParseYaml(text, name), name, c);
 }
 
-void LoadWorldRobot(const std::string& path, Config* c) {
-  YAML::Node root = LoadYamlFile(path, "world");
-  if (!root.IsMap()) {
-    Fail(path, "(top level)", "expected a mapping, got " + Show(root));
-  }
-  const YAML::Node r = root["robot"];
-  if (!r) return;
-  if (!r.IsMap()) Fail(path, "robot", "expected a mapping, got " + Show(r));
-  if (r["wheel_base"]) {
-    double m = Number(path, r["wheel_base"], "robot.wheel_base", 0.02, 0.2);
-    c->wheel_base_um = static_cast<uint32_t>(std::lround(m * 1e6));
-    c->robot_source = path;
-  }
-  if (r["mm_per_pulse"]) {
-    double mm = Number(path, r["mm_per_pulse"], "robot.mm_per_pulse", 0.001, 0.131);
-    c->pulse_nm = static_cast<uint32_t>(std::lround(mm * 1e6));
-    c->robot_source = path;
-  }
-}
-
 void ResolveDefaults(Config* c) {
   if (c->wheel_base_um == 0) c->wheel_base_um = KHEP_WHEEL_BASE_UM;
   if (c->pulse_nm == 0) c->pulse_nm = KHEP_PULSE_NM;

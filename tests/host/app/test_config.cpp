@@ -121,31 +121,10 @@ void test_errors_name_file_and_field(void** state) {
   }
 }
 
-void test_world_robot_constants(void** state) {
+// A world that is neither a file nor a world of the repository is refused
+// by name.
+void test_resolve_world(void** state) {
   (void)state;
-  char path[] = "/tmp/khep-world-XXXXXX";
-  int fd = mkstemp(path);
-  close(fd);
-  {
-    std::ofstream f(path);
-    f << "name: t\nmap: m.yaml\nrobot: {wheel_base: 0.052, mm_per_pulse: 0.0833, radius: 0.035}\n";
-  }
-  Config c;
-  khep::app::LoadWorldRobot(path, &c);
-  assert_int_equal(c.wheel_base_um, 52000);
-  assert_int_equal(c.pulse_nm, 83300);
-  {
-    std::ofstream f(path);
-    f << "robot: {wheel_base: 53}\n";  // millimetres by mistake
-  }
-  try {
-    khep::app::LoadWorldRobot(path, &c);
-    fail_msg("no error");
-  } catch (const ConfigError& e) {
-    assert_true(Has(e.what(), "field 'robot.wheel_base': value 53 out of range"));
-    assert_true(Has(e.what(), path));
-  }
-  unlink(path);
   try {
     khep::app::ResolveWorld("no-such-world");
     fail_msg("no error");
@@ -179,7 +158,7 @@ int main(void) {
       cmocka_unit_test(test_valid_config),
       cmocka_unit_test(test_navigation_section),
       cmocka_unit_test(test_errors_name_file_and_field),
-      cmocka_unit_test(test_world_robot_constants),
+      cmocka_unit_test(test_resolve_world),
       cmocka_unit_test(test_durations),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);

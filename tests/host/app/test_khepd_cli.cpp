@@ -106,8 +106,10 @@ void test_config_errors_exit_2(void** state) {
   Expect("run --port /dev/null --config " + bad, 2, "not valid YAML");
   Expect("run --port /dev/null --config " + g_dir + "/missing.yaml", 2, "cannot open the config file");
   std::string world = g_dir + "/w.yaml";
-  Write(world, "robot: {wheel_base: 53}\n");
-  Expect("run --port /dev/null --world " + world, 2, (world + ": field 'robot.wheel_base'").c_str());
+  // khepd reads a world by the simulator's rules (khep::world): a world
+  // without its map is refused before anything starts.
+  Write(world, "robot: {wheel_base: 0.053}\n");
+  Expect("run --port /dev/null --world " + world, 2, (world + ": field 'map': missing").c_str());
 }
 
 void test_runtime_failures_exit_1(void** state) {

@@ -134,10 +134,6 @@ void LoadConfigFile(const std::string& path, Config* c);
 // Same from YAML text (the copy kept in a .klog); name is used in errors.
 void LoadConfigText(const std::string& text, const std::string& name,
                     Config* c);
-// Takes robot.wheel_base and robot.mm_per_pulse from a world file, if it
-// has them. Throws ConfigError when the file is unreadable or the values
-// are out of range.
-void LoadWorldRobot(const std::string& path, Config* c);
 // Fills unset robot constants from khep/robot.h.
 void ResolveDefaults(Config* c);
 

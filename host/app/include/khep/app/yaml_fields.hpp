@@ -1,6 +1,6 @@
 // Reading fields of khepd's YAML files (configuration, world) with errors
-// that name the file, the field and the problem (ConfigError). Shared by
-// khepd_config.cpp and world_info.cpp.
+// that name the file, the field and the problem (ConfigError), for
+// khepd_config.cpp. (World files are read by khep::world.)
 #ifndef KHEP_HOST_APP_YAML_FIELDS_HPP_
 #define KHEP_HOST_APP_YAML_FIELDS_HPP_
 
