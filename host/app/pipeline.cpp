@@ -348,6 +348,7 @@ void Pipeline::StepMission(const state::RobotState& s, std::vector<link::Message
   in.left_pulses = s.left_pulses;
   in.right_pulses = s.right_pulses;
   for (int i = 0; i < kIrCount; i++) in.ir[i] = s.ir[i];
+  in.ir_signal = s.ir_signal;
   in.has_ambient = s.has_ambient;
   for (int i = 0; i < kIrCount; i++) in.ambient[i] = s.ambient[i];
   in.estimate.pose = {est_.x_m, est_.y_m, est_.theta_rad};

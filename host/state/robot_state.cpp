@@ -58,19 +58,25 @@ void Tracker::AdvanceTime(uint32_t robot_t_ms) {
 
 void Tracker::RefineIr(uint8_t wall_expected_mask) {
   RobotState& s = state_;
-  health_.Update(s.t_ms, s.odom.x_um, s.odom.y_um, s.odom.theta, s.ir_raw.data(),
+  // The one IR floor estimate: the lower envelope of the raw readings,
+  // which the health monitor's neighbour test and the behaviours share.
+  control::IrReadings raw{};
+  for (int i = 0; i < kIrCount; i++) raw[i] = s.ir_raw[i];
+  ir_baseline_.Update(raw, s.dt_ms);
+  const control::IrSignals raw_sig = ir_baseline_.Signals(raw);
+  health_.Update(s.t_ms, s.odom.x_um, s.odom.y_um, s.odom.theta, s.ir_raw.data(), raw_sig.data(),
                  wall_expected_mask);
   s.ignored_mask = health_.ignored_mask();
-  // The floor is read before this sample updates it.
+  // A flagged sensor reads its floor (no signal).
+  control::IrReadings ir{};
   for (int i = 0; i < kIrCount; i++) {
     s.ir[i] = (s.ignored_mask >> i) & 1u
                   ? static_cast<uint16_t>(std::max(0.0, std::floor(ir_baseline_.baseline(i))))
                   : s.ir_raw[i];
+    ir[i] = s.ir[i];
   }
-  control::IrReadings ir{};
-  for (int i = 0; i < kIrCount; i++) ir[i] = s.ir[i];
-  ir_baseline_.Update(ir, s.dt_ms);
   const control::IrSignals sig = ir_baseline_.Signals(ir);
+  s.ir_signal = sig;
   for (int i = 0; i < kIrCount; i++) {
     s.ir_ref[i] = static_cast<uint16_t>(std::clamp(sig[i] + config_.ir_curve_floor_raw, 0, 1023));
   }

@@ -61,7 +61,8 @@ IrHealthMonitor::IrHealthMonitor(const IrHealthParams& params) : p_(params) {
 }
 
 void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t heading_a32,
-                             const uint16_t* raw, uint8_t wall_expected_mask) {
+                             const uint16_t* raw, const int* signal_raw,
+                             uint8_t wall_expected_mask) {
   uint64_t dt_ms = 0;
   uint64_t turn = 0;
   int64_t drive = 0;
@@ -79,19 +80,6 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
   last_x_um_ = x_um;
   last_y_um_ = y_um;
   last_heading_a32_ = heading_a32;
-
-  // Floors first: the neighbour test below reads this sample's.
-  for (int k = 0; k < kIrCount; k++) {
-    Sensor& s = s_[k];
-    const int32_t r_q8 = static_cast<int32_t>(raw[k]) * 256;
-    if (s.run_value < 0) {
-      s.floor_q8 = std::min<int32_t>(raw[k], p_.floor_max_raw) * 256;
-    } else {
-      const int64_t risen = s.floor_q8 + static_cast<int64_t>(std::min<uint64_t>(dt_ms, 60000)) * 256 / 1000;
-      s.floor_q8 = static_cast<int32_t>(std::min<int64_t>(risen, int64_t{p_.floor_max_raw} * 256));
-      s.floor_q8 = std::min(s.floor_q8, r_q8);
-    }
-  }
 
   for (int k = 0; k < kIrCount; k++) {
     Sensor& s = s_[k];
@@ -116,8 +104,7 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
         // Only a live neighbour is evidence: not flagged, and its reading
         // changed lately (a stuck one not yet flagged reads "wall" too).
         if (s_[n].fault != IrFault::kNone || s_[n].run_samples >= p_.live_samples) continue;
-        const int32_t signal = static_cast<int32_t>(raw[n]) - ((s_[n].floor_q8 + 128) >> 8);
-        wall = wall || signal >= p_.neighbour_signal_raw;
+        wall = wall || signal_raw[n] >= p_.neighbour_signal_raw;
       }
       if (wall && s.run_wall_samples < s.run_samples) s.run_wall_samples++;
     }

@@ -110,9 +110,8 @@ Outputs Mission::Step(const Inputs& in) {
   }
   trust_.Update(config, in.estimate, in.left_pulses, in.right_pulses, now_ms);
   // Sensing first, so every decision below sees this sample.
-  ctx_.baseline.Update(in.ir, dt);
   trust_.NoteWall(config,
-                  control::WallFollower::SeesWall(ctx_.baseline.Signals(in.ir),
+                  control::WallFollower::SeesWall(in.ir_signal,
                                                   config.wall_follow.seen_signal),
                   now_ms);
   const control::StuckReason stuck =
@@ -142,7 +141,7 @@ Outputs Mission::Step(const Inputs& in) {
   Twist want = Decide(stuck, &use_avoidance);
   if (use_avoidance) {
     const control::AvoidanceOutput a =
-        avoidance_.Apply(ctx_.baseline.Signals(in.ir), want, now_ms);
+        avoidance_.Apply(in.ir_signal, want, now_ms);
     want = a.twist;
     ctx_.out.avoiding = a.active;
     recently_avoiding_ = a.recently_active;

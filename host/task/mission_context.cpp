@@ -9,7 +9,6 @@ MissionContext::MissionContext(const MissionConfig& c)
       planner(c.route),
       follower(c.follower),
       limiter(c.limits),
-      baseline(c.ir_baseline),
       ambient(c.food_sensing) {}
 
 void MissionContext::SetMap(const mapping::MapImage& arena) {

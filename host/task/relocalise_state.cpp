@@ -16,7 +16,7 @@ void RelocaliseState::Start(MissionContext& ctx, State resume) {
 }
 
 void RelocaliseState::StartBout(MissionContext& ctx) {
-  const control::IrSignals s = ctx.baseline.Signals(ctx.in.ir);
+  const control::IrSignals& s = ctx.in.ir_signal;
   const bool sees = control::WallFollower::SeesWall(s, ctx.config.wall_follow.seen_signal);
   wall_.Start(ctx.in.left_pulses, ctx.in.right_pulses,
               sees ? control::WallFollower::NearerSide(s) : 0);
@@ -34,7 +34,7 @@ RelocaliseState::Step RelocaliseState::Update(MissionContext& ctx, const Estimat
   }
   if (phase_ == Phase::kWalls) {
     if (!wall_.done() && ctx.Elapsed(phase_start_ms_) < config.relocalise_bout_ms) {
-      return {wall_.Update(ctx.baseline.Signals(in.ir), in.left_pulses, in.right_pulses), false};
+      return {wall_.Update(in.ir_signal, in.left_pulses, in.right_pulses), false};
     }
     // Still lost after that much wall: give up, or try another wall.
     if (++attempts_ >= config.relocalise_attempts) {
@@ -62,7 +62,7 @@ RelocaliseState::Step RelocaliseState::Update(MissionContext& ctx, const Estimat
   wall_.Start(in.left_pulses, in.right_pulses, 0);  // straight on to another wall
   phase_ = Phase::kWalls;
   phase_start_ms_ = ctx.now_ms;
-  return {wall_.Update(ctx.baseline.Signals(in.ir), in.left_pulses, in.right_pulses), false};
+  return {wall_.Update(in.ir_signal, in.left_pulses, in.right_pulses), false};
 }
 
 }  // namespace khep::task

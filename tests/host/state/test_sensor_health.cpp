@@ -14,6 +14,7 @@
 #include <string>
 
 #include "khep/app/world_info.hpp"
+#include "khep/control/avoidance.hpp"
 #include "khep/localisation/localiser.hpp"
 #include "khep/mapping/cell_map.hpp"
 #include "khep/pose.hpp"
@@ -64,6 +65,13 @@ double WallSignal(double d_mm) {
   return 920.0 * std::exp(-(d_mm - 10) / 10.9);
 }
 
+// The monitor with the IR floors it is given, kept as khep::state's Tracker
+// keeps them (control::IrBaseline over the raw readings).
+struct Monitor : IrHealthMonitor {
+  using IrHealthMonitor::IrHealthMonitor;
+  khep::control::IrBaseline floor;
+};
+
 struct Robot {
   double x_mm = 0, y_mm = 0, th_rad = 0;
   uint64_t t_ms = 0;
@@ -73,7 +81,7 @@ struct Robot {
 // and w (rad/s) given by motion(t_ms), and sensor k reads
 // reading(k, t_ms, noise). Stops early when stop() says so; returns the
 // mission time at the end.
-uint64_t Run(IrHealthMonitor* m, Robot* r, uint64_t duration_ms,
+uint64_t Run(Monitor* m, Robot* r, uint64_t duration_ms,
              const std::function<void(uint64_t, double*, double*)>& motion,
              const std::function<uint16_t(int, uint64_t, Noise*)>& reading, Noise* noise,
              const std::function<bool()>& stop = [] { return false; }, uint8_t wall_mask = 0) {
@@ -91,8 +99,12 @@ uint64_t Run(IrHealthMonitor* m, Robot* r, uint64_t duration_ms,
     double turns = r->th_rad / (2 * kPi);
     turns -= std::floor(turns);
     const uint32_t h = static_cast<uint32_t>(static_cast<uint64_t>(turns * 4294967296.0) & 0xffffffffu);
+    khep::control::IrReadings ir{};
+    for (int k = 0; k < 8; k++) ir[k] = raw[k];
+    m->floor.Update(ir, kPeriodMs);
+    const khep::control::IrSignals signal = m->floor.Signals(ir);
     m->Update(r->t_ms, static_cast<int32_t>(std::lround(r->x_mm * 1000)),
-              static_cast<int32_t>(std::lround(r->y_mm * 1000)), h, raw, wall_mask);
+              static_cast<int32_t>(std::lround(r->y_mm * 1000)), h, raw, signal.data(), wall_mask);
     if (stop()) break;
   }
   return r->t_ms;
@@ -142,7 +154,7 @@ void ExpectNoFlags(const IrHealthMonitor& m) {
 void test_healthy_never_flagged(void** state) {
   (void)state;
   for (uint64_t seed = 1; seed <= 5; seed++) {
-    IrHealthMonitor m;
+    Monitor m;
     Robot r;
     Noise n(seed);
     Run(&m, &r, 600000, Mission,
@@ -156,7 +168,7 @@ void test_healthy_never_flagged(void** state) {
 // every sensor and the robot turns for ever: floor noise is variation.
 void test_floor_zero_open_space_not_dead(void** state) {
   (void)state;
-  IrHealthMonitor m;
+  Monitor m;
   Robot r;
   Noise n(7);
   Run(
@@ -171,7 +183,7 @@ void test_floor_zero_open_space_not_dead(void** state) {
 // of odometry; no turn. Not flagged: driving needs a metre.
 void test_pushing_a_wall_not_stuck(void** state) {
   (void)state;
-  IrHealthMonitor m;
+  Monitor m;
   Robot r;
   Noise n(3);
   Run(
@@ -190,7 +202,7 @@ void test_pushing_a_wall_not_stuck(void** state) {
 void test_sliding_along_a_wall_not_stuck(void** state) {
   (void)state;
   {
-    IrHealthMonitor m;
+    Monitor m;
     Robot r;
     Noise n(19);
     Run(
@@ -199,7 +211,7 @@ void test_sliding_along_a_wall_not_stuck(void** state) {
         &n);
     ExpectNoFlags(m);
   }
-  IrHealthMonitor m;
+  Monitor m;
   Robot r;
   Noise n(19);
   const uint64_t t = Run(
@@ -217,7 +229,7 @@ void test_sliding_along_a_wall_not_stuck(void** state) {
 void test_stuck_detected(void** state) {
   (void)state;
   for (int stuck : {2, 5, 7}) {
-    IrHealthMonitor m;
+    Monitor m;
     Robot r;
     Noise n(11);
     const uint64_t t_end = Run(
@@ -244,7 +256,7 @@ void test_stuck_detected(void** state) {
 void test_dead_detected(void** state) {
   (void)state;
   for (int dead : {1, 3}) {
-    IrHealthMonitor m;
+    Monitor m;
     Robot r;
     Noise n(5);
     const uint64_t t_end = Run(
@@ -269,7 +281,7 @@ void test_stuck_neighbour_is_no_witness(void** state) {
   (void)state;
   khep::state::IrHealthParams p;
   p.turn_mdeg = 3600000;  // the stuck one flagged late: ten turns
-  IrHealthMonitor m(p);
+  Monitor m(p);
   Robot r;
   Noise n(23);
   Run(&m, &r, 120000, Mission,
@@ -288,7 +300,7 @@ void test_stuck_neighbour_is_no_witness(void** state) {
 // if its noise were smaller).
 void test_dead_without_evidence_not_flagged(void** state) {
   (void)state;
-  IrHealthMonitor m;
+  Monitor m;
   Robot r;
   Noise n(9);
   Run(
@@ -309,7 +321,7 @@ void test_dead_without_evidence_not_flagged(void** state) {
 // again.
 void test_recovery(void** state) {
   (void)state;
-  IrHealthMonitor m;
+  Monitor m;
   Robot r;
   Noise n(13);
   bool broken = true;
@@ -343,7 +355,7 @@ void test_recovery(void** state) {
 // 2 s) is not trusted again.
 void test_flicker_does_not_recover(void** state) {
   (void)state;
-  IrHealthMonitor m;
+  Monitor m;
   Robot r;
   Noise n(17);
   bool flicker = false;
@@ -364,7 +376,7 @@ void test_deterministic(void** state) {
   (void)state;
   std::string a[2];
   for (std::string& s : a) {
-    IrHealthMonitor m;
+    Monitor m;
     Robot r;
     Noise n(21);
     Run(&m, &r, 60000, Mission,

@@ -61,6 +61,8 @@ struct World {
   Point2 estimate_offset;  // added to the true pose to make the estimate
   bool key = false;
   Outputs out;
+  // The IR floors, as khep::state keeps them for the mission.
+  khep::control::IrBaseline ir_floor;
   std::vector<std::string> states;  // every state entered, in order
   std::vector<double> true_dropoff_m;
 
@@ -108,6 +110,8 @@ struct World {
     in.left_pulses = sim.left_pulses();
     in.right_pulses = sim.right_pulses();
     in.ir = sim.Ir();
+    ir_floor.Update(in.ir, kStepMs);
+    in.ir_signal = ir_floor.Signals(in.ir);
     in.has_ambient = t_ms % 100 == 0;  // AMBIENT at 10 Hz
     if (in.has_ambient) in.ambient = Ambient();
     in.estimate.pose = sim.pose;

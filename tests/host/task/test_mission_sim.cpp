@@ -31,6 +31,7 @@ SimRun RunIar2016(uint64_t seed, bool pose_error, double minutes) {
   task::Mission mission(cfg, world.map);
   SimRun run;
   task::Outputs out;
+  control::IrBaseline ir_floor;  // the floors khep::state keeps for the mission
   const uint32_t end_ms = static_cast<uint32_t>(minutes * 60000);
   for (uint32_t t = 0; t < end_ms; t += 20) {
     robot.RefreshSensors();
@@ -38,7 +39,9 @@ SimRun RunIar2016(uint64_t seed, bool pose_error, double minutes) {
     in.t_ms = t;
     in.left_pulses = robot.left_pulses();
     in.right_pulses = robot.right_pulses();
-    for (int i = 0; i < 8; ++i) in.ir[i] = robot.ir()[i];
+    for (int i = 0; i < kIrCount; ++i) in.ir[i] = robot.ir()[i];
+    ir_floor.Update(in.ir, 20);
+    in.ir_signal = ir_floor.Signals(in.ir);
     in.has_ambient = t % 100 == 0;
     for (int i = 0; i < 8; ++i) in.ambient[i] = robot.ambient()[i];
     const sim::Pose2& p = robot.pose();

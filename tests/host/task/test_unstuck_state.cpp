@@ -29,8 +29,7 @@ void test_backs_off_turns_away_and_resumes(void** state) {
   for (const int crowded_left : {1, 0}) {
     ContextFixture f;
     MissionContext& ctx = f.At(1000, {0.6, 0.35, 0});
-    ctx.baseline.Update(ctx.in.ir, 20);
-    for (int i = 0; i < 3; ++i) ctx.in.ir[crowded_left ? i : 3 + i] = 600;
+    for (int i = 0; i < 3; ++i) ctx.in.ir_signal[crowded_left ? i : 3 + i] = 600;
     UnstuckState u(ctx.config);
     u.Start(ctx, State::kExplore);
     assert_int_equal(ctx.counters.unstuck, 1);

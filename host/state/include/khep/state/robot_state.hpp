@@ -67,6 +67,8 @@ struct RobotState {
   IrValues ir_raw{};         // as received
   IrValues ir{};             // trusted: a flagged sensor reads its floor
   IrValues ir_ref{};         // trusted, referred to the floors (mapper input)
+  // Trusted readings minus their floors (>= 0): what the behaviours react to.
+  control::IrSignals ir_signal{};
   uint8_t ignored_mask = 0;  // bit k: sensor k flagged by the health monitor
   // The last AMBIENT frame's readings; has_ambient when one arrived since
   // the previous TELEMETRY.

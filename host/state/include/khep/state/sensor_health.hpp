@@ -59,7 +59,6 @@ struct IrHealthParams {
   uint32_t live_samples = 25;        // a neighbour unchanged this long is no evidence
   int32_t recover_changes = 8;       // changes that make a flagged sensor trusted again
   uint32_t recover_window_ms = 1000;  // ... each within this of the previous one
-  int32_t floor_max_raw = 220;       // neighbour floors: lower envelope, capped here
 };
 
 enum class IrFault : uint8_t { kNone, kStuck, kDead };
@@ -84,10 +83,13 @@ class IrHealthMonitor {
 
   // One TELEMETRY: mission time, the odometry pose (any fixed frame: only
   // increments are used; heading as a binary angle, 2^32 = one turn), the
-  // raw readings, and wall_expected_mask (bit k: the map at a confident
-  // estimate has a wall close in front of sensor k; 0 without a map).
+  // raw readings, the same readings referred to the robot's IR floors
+  // (signal_raw: raw minus floor, >= 0; khep::state keeps the one floor
+  // estimate, control::IrBaseline fed the raw readings), and
+  // wall_expected_mask (bit k: the map at a confident estimate has a wall
+  // close in front of sensor k; 0 without a map).
   void Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t heading_a32,
-              const uint16_t* raw, uint8_t wall_expected_mask);
+              const uint16_t* raw, const int* signal_raw, uint8_t wall_expected_mask);
 
   // Bit k set while sensor k is flagged.
   uint8_t ignored_mask() const { return mask_; }
@@ -110,8 +112,6 @@ class IrHealthMonitor {
     int64_t run_drive_um = 0;
     uint32_t run_wall_samples = 0;  // samples with a wall in view (neighbour or map)
     uint32_t run_samples = 0;
-    // Lower envelope (floor) for the neighbour test, raw * 256.
-    int32_t floor_q8 = 0;
     // Flagged state and recovery.
     IrFault fault = IrFault::kNone;
     int32_t last_raw = -1;

@@ -2,8 +2,8 @@
 // hands to each state unit (the *_state.hpp classes) on every call.
 //
 // It holds the configuration, the map and the planner on it, the path
-// follower and the speed limiter every command passes, the IR baseline, the
-// food-sensing coverage, the ambient tracker and the known food sites, the
+// follower and the speed limiter every command passes, the food-sensing
+// coverage, the ambient tracker and the known food sites, the
 // current leg, and the step being computed (its inputs, the pose, the
 // outputs being filled). A state's own scratch (homing's brightest light,
 // relocalisation's phase, the tour still ahead, ...) lives in that state's
@@ -95,7 +95,6 @@ struct MissionContext {
   control::RoutePlanner planner;
   control::PathFollower follower;
   control::SpeedLimiter limiter;
-  control::IrBaseline baseline;
   control::CoverageGrid coverage;  // where food sensing has looked
   Point2 last_cover_at;            // where coverage was last marked...
   bool covered_once = false;       // ...if it was

@@ -34,6 +34,9 @@ struct Inputs {
   int32_t left_pulses = 0;    // cumulative encoder counts (may wrap)
   int32_t right_pulses = 0;
   control::IrReadings ir{};   // raw proximity 0..1023, index order of the hardware sheet
+  // The trusted readings minus the robot's IR floors (khep::state keeps the
+  // one floor estimate), >= 0: what avoidance and wall following react to.
+  control::IrSignals ir_signal{};
   bool has_ambient = false;   // an AMBIENT frame arrived since the previous step
   AmbientReadings ambient{};  // its values (smaller = more light)
   PoseEstimate estimate;
@@ -130,7 +133,6 @@ struct MissionConfig {
   control::DriveParams drive;
   control::SpeedLimits limits;
   control::FollowerParams follower;
-  control::IrBaselineParams ir_baseline;
   control::AvoidanceParams avoidance;
   control::StallParams stall;
   control::UnstuckParams unstuck;
