@@ -10,8 +10,7 @@ uint16_t khep_crc16_byte(uint16_t crc, uint8_t byte)
 	uint8_t t = (uint8_t)(byte ^ (uint8_t)(crc & 0xFFu));
 
 	t = (uint8_t)(t ^ (uint8_t)(t << 4));
-	return (uint16_t)((crc >> 8) ^ ((uint16_t)t << 8) ^ ((uint16_t)t << 3) ^
-			  (t >> 4));
+	return (uint16_t)((crc >> 8) ^ ((uint16_t)t << 8) ^ ((uint16_t)t << 3) ^ (t >> 4));
 }
 
 uint16_t khep_crc16(uint16_t crc, const uint8_t *buf, size_t len)

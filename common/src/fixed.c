@@ -182,6 +182,7 @@ int32_t q1_15_mul_i32(q1_15_t a, int32_t b)
 }
 
 /* round(sin(i * pi / 512) * 2^30), i = 0..256: a quarter wave, Q2.30. */
+/* clang-format off */
 static const uint32_t sin_tab[257] = {
 	0x00000000, 0x006487c4, 0x00c90e90, 0x012d936c, 0x0192155f, 0x01f69373,
 	0x025b0caf, 0x02bf801a, 0x0323ecbe, 0x038851a2, 0x03ecadcf, 0x0451004d,
@@ -226,6 +227,7 @@ static const uint32_t sin_tab[257] = {
 	0x3fb11b48, 0x3fbaa740, 0x3fc395f9, 0x3fcbe75e, 0x3fd39b5a, 0x3fdab1d9,
 	0x3fe12acb, 0x3fe7061f, 0x3fec43c7, 0x3ff0e3b6, 0x3ff4e5e0, 0x3ff84a3c,
 	0x3ffb10c1, 0x3ffd3969, 0x3ffec42d, 0x3fffb10b, 0x40000000,};
+/* clang-format on */
 
 /* sin of r quarter-turn units (angle32, 0..2^30) as a Q2.30 magnitude. */
 static uint32_t quarter_sin(uint32_t r)
@@ -237,8 +239,8 @@ static uint32_t quarter_sin(uint32_t r)
 		return sin_tab[256];
 	}
 	return sin_tab[idx] +
-	       wide_round_shift(wide_mul(sin_tab[idx + 1] - sin_tab[idx],
-					 r & 0x3FFFFFu), 22, &fits);
+	       wide_round_shift(wide_mul(sin_tab[idx + 1] - sin_tab[idx], r & 0x3FFFFFu), 22,
+	                        &fits);
 }
 
 q2_30_t angle32_sin(angle32_t a)
@@ -275,6 +277,7 @@ q1_15_t angle16_cos(angle16_t a)
 }
 
 /* round(atan(i / 256) / 2pi * 2^32), i = 0..256: the first octant, angle32. */
+/* clang-format off */
 static const uint32_t atan_tab[257] = {
 	0x00000000, 0x0028be53, 0x00517c55, 0x007a39b4, 0x00a2f61e, 0x00cbb143,
 	0x00f46ad1, 0x011d2276, 0x0145d7e1, 0x016e8ac2, 0x01973ac8, 0x01bfe7a1,
@@ -319,6 +322,7 @@ static const uint32_t atan_tab[257] = {
 	0x1eafa71f, 0x1ec54b9e, 0x1edada8d, 0x1ef05401, 0x1f05b80e, 0x1f1b06c8,
 	0x1f304043, 0x1f456493, 0x1f5a73cd, 0x1f6f6e05, 0x1f84534f, 0x1f9923c0,
 	0x1faddf6b, 0x1fc28667, 0x1fd718c6, 0x1feb969d, 0x20000000,};
+/* clang-format on */
 
 /* num / den in Q16 rounded to nearest, for num <= den, den > 0. */
 static uint32_t ratio_q16(uint32_t num, uint32_t den)

@@ -6,8 +6,8 @@
  */
 #include "khep/proto.h"
 
-int khep_frame_encode(uint8_t *out, size_t cap, uint8_t id, uint8_t seq,
-		      const uint8_t *payload, uint8_t len)
+int khep_frame_encode(uint8_t *out, size_t cap, uint8_t id, uint8_t seq, const uint8_t *payload,
+                      uint8_t len)
 {
 	int seed = khep_msg_seed(id);
 	uint16_t crc;
@@ -188,8 +188,7 @@ enum khep_parse khep_parse_resume(struct khep_parser *p, struct khep_frame *out)
 	return parser_step(p, out);
 }
 
-enum khep_parse khep_parse_byte(struct khep_parser *p, uint8_t byte,
-				struct khep_frame *out)
+enum khep_parse khep_parse_byte(struct khep_parser *p, uint8_t byte, struct khep_frame *out)
 {
 	if (p->n == 0 && byte != KHEP_SOF) {
 		p->rx_skipped++;
@@ -201,8 +200,7 @@ enum khep_parse khep_parse_byte(struct khep_parser *p, uint8_t byte,
 }
 
 size_t khep_parse_buffer(struct khep_parser *p, const uint8_t *data, size_t len,
-			 void (*on_frame)(const struct khep_frame *f, void *ctx),
-			 void *ctx)
+                         void (*on_frame)(const struct khep_frame *f, void *ctx), void *ctx)
 {
 	struct khep_frame f;
 	enum khep_parse r;

@@ -34,8 +34,7 @@ static int64_t with_sign64(uint64_t m, int neg)
 /* a * b mod 2^64 from two 32x32->64 products. */
 static uint64_t mul_u64_u32(uint64_t a, uint32_t b)
 {
-	return (uint64_t)(uint32_t)a * b +
-	       ((uint64_t)((uint32_t)(a >> 32) * b) << 32);
+	return (uint64_t)(uint32_t)a * b + ((uint64_t)((uint32_t)(a >> 32) * b) << 32);
 }
 
 /* floor(n / d) and its remainder, by restoring division; d > 0. */
@@ -70,16 +69,15 @@ void khep_odom_set_params(struct khep_odom *o, const struct khep_odom_params *p)
 		o->params.pulse_nm = KHEP_ODOM_PULSE_MAX_NM;
 	}
 	/* < 2^61 / 2^14: a full step of 2^15 pulses of difference fits int64. */
-	o->turn_per_pulse = div_u64_u32(mul_u64_u32(TURN_Q56_PER_NM_UM,
-						    o->params.pulse_nm),
-					o->params.wheel_base_um, &rem);
+	o->turn_per_pulse = div_u64_u32(mul_u64_u32(TURN_Q56_PER_NM_UM, o->params.pulse_nm),
+	                                o->params.wheel_base_um, &rem);
 	if (rem >= o->params.wheel_base_um - rem) {
 		o->turn_per_pulse++;
 	}
 }
 
-void khep_odom_init(struct khep_odom *o, const struct khep_odom_params *p,
-		    int32_t left_pulses, int32_t right_pulses)
+void khep_odom_init(struct khep_odom *o, const struct khep_odom_params *p, int32_t left_pulses,
+                    int32_t right_pulses)
 {
 	khep_odom_set_params(o, p);
 	o->left_last = (uint32_t)left_pulses;
@@ -89,8 +87,7 @@ void khep_odom_init(struct khep_odom *o, const struct khep_odom_params *p,
 	o->heading_q56 = 0;
 }
 
-void khep_odom_set_pose(struct khep_odom *o, int32_t x_um, int32_t y_um,
-			angle16_t heading)
+void khep_odom_set_pose(struct khep_odom *o, int32_t x_um, int32_t y_um, angle16_t heading)
 {
 	o->x_q8nm = (int64_t)x_um * 256000;
 	o->y_q8nm = (int64_t)y_um * 256000;
@@ -117,8 +114,7 @@ int khep_odom_update(struct khep_odom *o, int32_t left_pulses, int32_t right_pul
 
 	o->left_last = (uint32_t)left_pulses;
 	o->right_last = (uint32_t)right_pulses;
-	if (mag32(dl) > KHEP_ODOM_MAX_STEP_PULSES ||
-	    mag32(dr) > KHEP_ODOM_MAX_STEP_PULSES) {
+	if (mag32(dl) > KHEP_ODOM_MAX_STEP_PULSES || mag32(dr) > KHEP_ODOM_MAX_STEP_PULSES) {
 		return KHEP_ERANGE;
 	}
 	turn = mul_u64_u32(o->turn_per_pulse, mag32(diff));
@@ -148,8 +144,7 @@ static int32_t q8nm_to_um(int64_t v)
 	return m > 0x7FFFFFFFu ? INT32_MAX : (int32_t)m;
 }
 
-void khep_odom_pose(const struct khep_odom *o, int32_t *x_um, int32_t *y_um,
-		    angle16_t *heading)
+void khep_odom_pose(const struct khep_odom *o, int32_t *x_um, int32_t *y_um, angle16_t *heading)
 {
 	if (x_um != NULL) {
 		*x_um = q8nm_to_um(o->x_q8nm);

@@ -68,8 +68,8 @@ uint8_t hal_board(void);
  * vector (0 or 6; 0xFF when no kernel is involved), a khep_ktest_status
  * and the raw result.
  */
-typedef void (*hal_ktest_report_fn)(void *ctx, uint16_t fn_code, uint8_t trap,
-				    uint8_t status, int32_t result);
+typedef void (*hal_ktest_report_fn)(void *ctx, uint16_t fn_code, uint8_t trap, uint8_t status,
+                                    int32_t result);
 
 /*
  * Exercise every kernel call the board uses once and report each through

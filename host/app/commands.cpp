@@ -16,23 +16,23 @@
 #include <memory>
 #include <sstream>
 
-#include "khep/io/atomic_file.hpp"
-#include "khep/log/export.hpp"
 #include "khep/app/khepd_config.hpp"
-#include "khep/log/input_record.hpp"
-#include "khep/log/klog.hpp"
-#include "khep/log/log_summary.hpp"
-#include "khep/mapping/map_io.hpp"
 #include "khep/app/pipeline.hpp"
-#include "khep/mapping/png_render.hpp"
 #include "khep/app/replay.hpp"
-#include "khep/log/replay_link.hpp"
 #include "khep/app/run_loop.hpp"
 #include "khep/app/run_report.hpp"
-#include "khep/link/serial_link.hpp"
 #include "khep/app/sim_process.hpp"
 #include "khep/app/sim_truth.hpp"
 #include "khep/app/world_info.hpp"
+#include "khep/io/atomic_file.hpp"
+#include "khep/link/serial_link.hpp"
+#include "khep/log/export.hpp"
+#include "khep/log/input_record.hpp"
+#include "khep/log/klog.hpp"
+#include "khep/log/log_summary.hpp"
+#include "khep/log/replay_link.hpp"
+#include "khep/mapping/map_io.hpp"
+#include "khep/mapping/png_render.hpp"
 
 namespace khep::app {
 namespace {
@@ -86,9 +86,12 @@ struct TrajectoryFiles {
       *error = "cannot write trajectories in " + dir;
       return false;
     }
-    host << "# khepd host dead reckoning, map frame (from the start pose), mission time: t x y z qx qy qz qw\n";
-    firmware << "# khepd firmware pose (TELEMETRY), odometry frame, mission time: t x y z qx qy qz qw\n";
-    estimate << "# khepd pose in use (localiser estimate or dead reckoning), map frame, mission time: t x y z qx qy qz qw\n";
+    host << "# khepd host dead reckoning, map frame (from the start pose), mission time: t x y z "
+            "qx qy qz qw\n";
+    firmware
+        << "# khepd firmware pose (TELEMETRY), odometry frame, mission time: t x y z qx qy qz qw\n";
+    estimate << "# khepd pose in use (localiser estimate or dead reckoning), map frame, mission "
+                "time: t x y z qx qy qz qw\n";
     csv << "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident\n";
     return true;
   }
@@ -210,8 +213,9 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
   if (o.mode) {
     std::optional<NavMode> m = ParseNavMode(*o.mode);
     if (!m) {
-      throw ConfigError("--mode: expected dead-reckoning, map-only, localise or baseline-2016, got '" +
-                        *o.mode + "'");
+      throw ConfigError(
+          "--mode: expected dead-reckoning, map-only, localise or baseline-2016, got '" + *o.mode +
+          "'");
     }
     c->nav_mode = *m;
   } else if (!c->nav_mode_set) {
@@ -233,13 +237,16 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
     throw ConfigError("--mode map-only maps from the simulator's true poses: it needs --sim");
   }
   for (int k : o.dead_sensors) {
-    if (k < 0 || k > 7) throw ConfigError("--dead-sensor: " + std::to_string(k) + " is not an IR sensor (0..7)");
+    if (k < 0 || k > 7)
+      throw ConfigError("--dead-sensor: " + std::to_string(k) + " is not an IR sensor (0..7)");
   }
   for (int k : o.stuck_sensors) {
-    if (k < 0 || k > 7) throw ConfigError("--stuck-sensor: " + std::to_string(k) + " is not an IR sensor (0..7)");
+    if (k < 0 || k > 7)
+      throw ConfigError("--stuck-sensor: " + std::to_string(k) + " is not an IR sensor (0..7)");
   }
   for (const std::string& k : o.kidnaps) {
-    if (!ValidKidnap(k)) throw ConfigError("--kidnap: '" + k + "' is not T:X,Y,THETA (seconds, metres, radians)");
+    if (!ValidKidnap(k))
+      throw ConfigError("--kidnap: '" + k + "' is not T:X,Y,THETA (seconds, metres, radians)");
   }
   c->world_path = world.path.empty() ? std::string() : AbsolutePath(world.path);
 }
@@ -326,7 +333,8 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   report.wheels_stopped = loop.wheels_stopped;
   report.link = link.stats();
   log::KlogReader reader;
-  if (reader.Open(log_path, &error)) report.log_info_text = log::FormatSummary(log::Summarise(reader));
+  if (reader.Open(log_path, &error))
+    report.log_info_text = log::FormatSummary(log::Summarise(reader));
   WriteText(out + "/summary.txt", SummaryText(report));
 
   report.mode = config.nav_mode;
@@ -399,7 +407,8 @@ int RunCommand(const RunOptions& o) {
     }
     if (o.protocol) {
       std::optional<link::Protocol> p = link::ParseProtocol(*o.protocol);
-      if (!p) throw ConfigError("--protocol: expected auto, binary or stock, got '" + *o.protocol + "'");
+      if (!p)
+        throw ConfigError("--protocol: expected auto, binary or stock, got '" + *o.protocol + "'");
       config.protocol = *p;
     }
     ResolveDefaults(&config);
@@ -473,14 +482,13 @@ int RunCommand(const RunOptions& o) {
   lopt.duration_ms = duration_ms;
   lopt.wall_limit_ms = wall_limit_ms;
   lopt.out_dir = out;
-  std::cout << "khepd: " << (o.sim ? "simulator" : "port") << " " << port << ", "
-            << config.baud << " baud, protocol " << link::ProtocolName(config.protocol)
-            << ", mode " << NavModeName(config.nav_mode) << " (start "
-            << StartKindName(config.start) << "), task " << DriveModeName(config.drive_mode)
-            << ", output in " << out << "\n"
+  std::cout << "khepd: " << (o.sim ? "simulator" : "port") << " " << port << ", " << config.baud
+            << " baud, protocol " << link::ProtocolName(config.protocol) << ", mode "
+            << NavModeName(config.nav_mode) << " (start " << StartKindName(config.start)
+            << "), task " << DriveModeName(config.drive_mode) << ", output in " << out << "\n"
             << std::flush;
-  const RunLoopResult loop = RunEventLoop(lopt, config, &pipeline, &link, &writer, epoch_us,
-                                          o.sim ? &sim : nullptr);
+  const RunLoopResult loop =
+      RunEventLoop(lopt, config, &pipeline, &link, &writer, epoch_us, o.sim ? &sim : nullptr);
   // The simulator flushes its ground truth when it ends: stop it before
   // reading sim/.
   if (o.sim) sim.Stop(5000);
@@ -564,7 +572,8 @@ int LogExportCommand(const ExportOptions& o) {
     return kExitUsage;
   }
   if (o.source != "firmware" && o.source != "host") {
-    std::cerr << "khepd: log export: --source: expected firmware or host, got '" << o.source << "'\n";
+    std::cerr << "khepd: log export: --source: expected firmware or host, got '" << o.source
+              << "'\n";
     return kExitUsage;
   }
   log::KlogReader reader;

@@ -39,8 +39,7 @@ void RestoreModes() {
 }
 
 void EnterCbreak() {
-  if (g_active && !g_cbreak && Foreground() &&
-      tcsetattr(g_fd, TCSANOW, &g_cbreak_modes) == 0) {
+  if (g_active && !g_cbreak && Foreground() && tcsetattr(g_fd, TCSANOW, &g_cbreak_modes) == 0) {
     g_cbreak = 1;
   }
 }
@@ -99,8 +98,7 @@ bool TerminalKeys::Start(int fd) {
   const char* name = ttyname(fd);
   if (!name) return false;
   g_lock_fd = open(name, O_RDONLY | O_NOCTTY | O_CLOEXEC);
-  if (g_lock_fd < 0 || flock(g_lock_fd, LOCK_EX | LOCK_NB) != 0 ||
-      tcgetattr(fd, &g_saved) != 0) {
+  if (g_lock_fd < 0 || flock(g_lock_fd, LOCK_EX | LOCK_NB) != 0 || tcgetattr(fd, &g_saved) != 0) {
     if (g_lock_fd >= 0) close(g_lock_fd);
     g_lock_fd = -1;
     return false;

@@ -6,14 +6,14 @@
 
 #include <cctype>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <set>
 #include <sstream>
 
-#include "khep/robot.h"
-#include "khep/io/serial_port.hpp"
 #include "khep/app/yaml_fields.hpp"
+#include "khep/io/serial_port.hpp"
+#include "khep/robot.h"
 
 #ifndef KHEP_SOURCE_DIR
 #define KHEP_SOURCE_DIR "."
@@ -34,8 +34,8 @@ std::string Show(const YAML::Node& n) {
   return "nothing";
 }
 
-double Number(const std::string& file, const YAML::Node& n,
-              const std::string& field, double lo, double hi) {
+double Number(const std::string& file, const YAML::Node& n, const std::string& field, double lo,
+              double hi) {
   double v = 0;
   bool ok = n.IsScalar();
   if (ok) {
@@ -65,11 +65,10 @@ using yaml_fields::Fail;
 using yaml_fields::Number;
 using yaml_fields::Show;
 
-void CheckKeys(const std::string& file, const YAML::Node& n,
-               const std::string& field, const std::set<std::string>& allowed) {
+void CheckKeys(const std::string& file, const YAML::Node& n, const std::string& field,
+               const std::set<std::string>& allowed) {
   if (!n.IsMap()) {
-    Fail(file, field.empty() ? "(top level)" : field,
-         "expected a mapping, got " + Show(n));
+    Fail(file, field.empty() ? "(top level)" : field, "expected a mapping, got " + Show(n));
   }
   for (const auto& kv : n) {
     const std::string k = kv.first.as<std::string>();
@@ -82,8 +81,8 @@ void CheckKeys(const std::string& file, const YAML::Node& n,
   }
 }
 
-void Int(const std::string& file, const YAML::Node& parent,
-         const std::string& section, const char* key, int* out, int lo, int hi) {
+void Int(const std::string& file, const YAML::Node& parent, const std::string& section,
+         const char* key, int* out, int lo, int hi) {
   if (!parent[key]) return;
   std::string field = section + "." + key;
   double v = Number(file, parent[key], field, lo, hi);
@@ -139,25 +138,23 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
   }
   if (const YAML::Node l = root["link"]) {
     CheckKeys(file, l, "link",
-              {"baud", "protocol", "heartbeat_ms", "ack_timeout_ms", "max_retries",
-               "silence_ms", "reopen_max_ms", "telemetry_period_ms"});
+              {"baud", "protocol", "heartbeat_ms", "ack_timeout_ms", "max_retries", "silence_ms",
+               "reopen_max_ms", "telemetry_period_ms"});
     if (l["baud"]) {
       int baud = 0;
       Int(file, l, "link", "baud", &baud, 1, 10000000);
       if (!io::IsSupportedBaud(baud)) {
-        Fail(file, "link.baud",
-             std::to_string(baud) +
-                 " is not a Khepera II rate (9600, 19200, 38400, 57600, 115200)");
+        Fail(
+            file, "link.baud",
+            std::to_string(baud) + " is not a Khepera II rate (9600, 19200, 38400, 57600, 115200)");
       }
       c->baud = baud;
     }
     if (l["protocol"]) {
       std::optional<link::Protocol> p =
-          l["protocol"].IsScalar() ? link::ParseProtocol(l["protocol"].Scalar())
-                                   : std::nullopt;
+          l["protocol"].IsScalar() ? link::ParseProtocol(l["protocol"].Scalar()) : std::nullopt;
       if (!p) {
-        Fail(file, "link.protocol",
-             "expected auto, binary or stock, got " + Show(l["protocol"]));
+        Fail(file, "link.protocol", "expected auto, binary or stock, got " + Show(l["protocol"]));
       }
       c->protocol = *p;
     }
@@ -172,8 +169,7 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
     }
   }
   if (const YAML::Node d = root["drive"]) {
-    CheckKeys(file, d, "drive",
-              {"mode", "cruise", "turn", "ir_threshold", "command_period_ms"});
+    CheckKeys(file, d, "drive", {"mode", "cruise", "turn", "ir_threshold", "command_period_ms"});
     if (d["mode"]) {
       std::optional<DriveMode> m =
           d["mode"].IsScalar() ? ParseDriveMode(d["mode"].Scalar()) : std::nullopt;
@@ -191,15 +187,16 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
     Int(file, s, "status", "every_s", &c->status_every_s, 1, 3600);
   }
   if (const YAML::Node n = root["navigation"]) {
-    CheckKeys(file, n, "navigation",
-              {"mode", "start", "world", "filter_seed", "map_resolution_mm",
-               "baseline_map_period_s"});
+    CheckKeys(
+        file, n, "navigation",
+        {"mode", "start", "world", "filter_seed", "map_resolution_mm", "baseline_map_period_s"});
     if (n["mode"]) {
       std::optional<NavMode> m =
           n["mode"].IsScalar() ? ParseNavMode(n["mode"].Scalar()) : std::nullopt;
       if (!m) {
-        Fail(file, "navigation.mode",
-             "expected dead-reckoning, map-only, localise or baseline-2016, got " + Show(n["mode"]));
+        Fail(
+            file, "navigation.mode",
+            "expected dead-reckoning, map-only, localise or baseline-2016, got " + Show(n["mode"]));
       }
       c->nav_mode = *m;
       c->nav_mode_set = true;
@@ -265,10 +262,14 @@ std::optional<NavMode> ParseNavMode(const std::string& s) {
 
 const char* NavModeName(NavMode m) {
   switch (m) {
-    case NavMode::kDeadReckoning: return "dead-reckoning";
-    case NavMode::kMapOnly: return "map-only";
-    case NavMode::kLocalise: return "localise";
-    case NavMode::kBaseline2016: return "baseline-2016";
+    case NavMode::kDeadReckoning:
+      return "dead-reckoning";
+    case NavMode::kMapOnly:
+      return "map-only";
+    case NavMode::kLocalise:
+      return "localise";
+    case NavMode::kBaseline2016:
+      return "baseline-2016";
   }
   return "?";
 }
@@ -290,9 +291,12 @@ std::optional<DriveMode> ParseDriveMode(const std::string& s) {
 
 const char* DriveModeName(DriveMode m) {
   switch (m) {
-    case DriveMode::kIdle: return "idle";
-    case DriveMode::kWander: return "wander";
-    case DriveMode::kMission: return "mission";
+    case DriveMode::kIdle:
+      return "idle";
+    case DriveMode::kWander:
+      return "wander";
+    case DriveMode::kMission:
+      return "mission";
   }
   return "?";
 }
@@ -358,9 +362,8 @@ std::string ResolveWorld(const std::string& w) {
   for (const std::string& n : ListWorlds(dirs[1])) {
     known += (known.empty() ? "" : ", ") + n;
   }
-  throw ConfigError("world '" + w + "': no such file, and no " + w +
-                    ".yaml in " + dirs[1] + " (worlds there: " +
-                    (known.empty() ? "none" : known) + ")");
+  throw ConfigError("world '" + w + "': no such file, and no " + w + ".yaml in " + dirs[1] +
+                    " (worlds there: " + (known.empty() ? "none" : known) + ")");
 }
 
 uint64_t ParseDurationMs(const std::string& s, const std::string& what) {
@@ -369,14 +372,17 @@ uint64_t ParseDurationMs(const std::string& s, const std::string& what) {
   double v = std::strtod(begin, &end);
   const std::string u = end && end != begin ? std::string(end) : std::string("?");
   double scale = 0;
-  if (u.empty() || u == "s") scale = 1000;
-  else if (u == "ms") scale = 1;
-  else if (u == "m" || u == "min") scale = 60000;
-  else if (u == "h") scale = 3600000;
+  if (u.empty() || u == "s")
+    scale = 1000;
+  else if (u == "ms")
+    scale = 1;
+  else if (u == "m" || u == "min")
+    scale = 60000;
+  else if (u == "h")
+    scale = 3600000;
   if (scale == 0 || std::isspace(static_cast<unsigned char>(s[0])) || !(v > 0) ||
       !std::isfinite(v) || v * scale > 1e12) {
-    throw ConfigError(what + ": '" + s +
-                      "' is not a duration (examples: 60s, 500ms, 2m, 1h)");
+    throw ConfigError(what + ": '" + s + "' is not a duration (examples: 60s, 500ms, 2m, 1h)");
   }
   return static_cast<uint64_t>(std::llround(v * scale));
 }

@@ -4,14 +4,15 @@
 // in run_report.cpp). Exit codes: 0 ok, 2 usage or configuration error,
 // 1 runtime failure.
 #include <CLI/CLI.hpp>
-
 #include <iostream>
 
 #include "khep/app/commands.hpp"
 
 int main(int argc, char** argv) {
   using namespace khep::app;
-  CLI::App app{"khepd: the Khepera II host daemon (serial link, log, replay, localisation, mapping, the food mission)"};
+  CLI::App app{
+      "khepd: the Khepera II host daemon (serial link, log, replay, localisation, mapping, the "
+      "food mission)"};
   app.require_subcommand(1);
 
   RunOptions run;
@@ -28,7 +29,8 @@ int main(int argc, char** argv) {
   sim->expected(0, 1);
   port->excludes(sim);
   int baud = 0;
-  CLI::Option* baud_opt = run_cmd->add_option("--baud", baud, "9600, 19200, 38400, 57600 or 115200");
+  CLI::Option* baud_opt =
+      run_cmd->add_option("--baud", baud, "9600, 19200, 38400, 57600 or 115200");
   std::string protocol;
   CLI::Option* proto_opt = run_cmd->add_option(
       "--protocol", protocol, "auto (binary HELLO, then stock B), binary or stock");
@@ -38,8 +40,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--duration", run.duration,
                       "Stop after this much robot time (600, 600s, 10m, 500ms, 1h; sim time "
                       "with --sim)");
-  run_cmd->add_option("--wall-limit", run.wall_limit,
-                      "Give up (exit 1) after this much host time");
+  run_cmd->add_option("--wall-limit", run.wall_limit, "Give up (exit 1) after this much host time");
   CLI::Option* fast = run_cmd->add_flag("--fast", run.fast, "Simulator: run faster than real time");
   uint64_t seed = 0;
   CLI::Option* seed_opt = run_cmd->add_option("--seed", seed, "Simulator: random seed");
@@ -53,39 +54,40 @@ int main(int argc, char** argv) {
       "--start", start, "known (the world's start pose, default) or unknown (global localisation)");
   CLI::Option* task_opt = run_cmd->add_option(
       "--task", task, "mission (food collection; default with a map), wander or idle");
-  CLI::Option* kidnap_opt = run_cmd->add_option(
-      "--kidnap", run.kidnaps, "Simulator: teleport the robot at sim time T, T:X,Y,THETA (repeatable)");
-  CLI::Option* dead_opt = run_cmd->add_option(
-      "--dead-sensor", run.dead_sensors, "Simulator: IR sensor K reads 0 (repeatable)");
-  CLI::Option* stuck_opt = run_cmd->add_option(
-      "--stuck-sensor", run.stuck_sensors, "Simulator: IR sensor K reads 1023 (repeatable)");
+  CLI::Option* kidnap_opt =
+      run_cmd->add_option("--kidnap", run.kidnaps,
+                          "Simulator: teleport the robot at sim time T, T:X,Y,THETA (repeatable)");
+  CLI::Option* dead_opt = run_cmd->add_option("--dead-sensor", run.dead_sensors,
+                                              "Simulator: IR sensor K reads 0 (repeatable)");
+  CLI::Option* stuck_opt = run_cmd->add_option("--stuck-sensor", run.stuck_sensors,
+                                               "Simulator: IR sensor K reads 1023 (repeatable)");
   fast->needs(sim);
   seed_opt->needs(sim);
   kidnap_opt->needs(sim);
   dead_opt->needs(sim);
   stuck_opt->needs(sim);
-  run_cmd->add_option("--status", run.status,
-                      "Status output: auto (a live line on a terminal, else plain "
-                      "lines), line, plain or off")
+  run_cmd
+      ->add_option("--status", run.status,
+                   "Status output: auto (a live line on a terminal, else plain "
+                   "lines), line, plain or off")
       ->check(CLI::IsMember({"auto", "line", "plain", "off"}));
 
   ReplayOptions replay;
-  CLI::App* replay_cmd = app.add_subcommand(
-      "replay", "Feed a .klog through the pipeline as fast as possible");
+  CLI::App* replay_cmd =
+      app.add_subcommand("replay", "Feed a .klog through the pipeline as fast as possible");
   replay_cmd->add_option("LOG", replay.log, "The .klog")->required();
   replay_cmd->add_option("--out", replay.out,
                          "Write trajectory_*.tum, estimate.csv, the map and pipeline.txt here");
   replay_cmd->add_option("--truth", replay.truth,
                          "map-only logs: the true poses (default sim/trajectory.tum beside LOG)");
-  replay_cmd->add_option("--config", replay.config,
-                         "Override the configuration stored in the log");
+  replay_cmd->add_option("--config", replay.config, "Override the configuration stored in the log");
   replay_cmd->add_flag("--quiet", replay.quiet, "Print nothing");
 
   CLI::App* log_cmd = app.add_subcommand("log", "Inspect or export a .klog");
   log_cmd->require_subcommand(1);
   std::string info_log;
-  CLI::App* info_cmd = log_cmd->add_subcommand(
-      "info", "Frame counts by message, telemetry rate, errors, duration");
+  CLI::App* info_cmd =
+      log_cmd->add_subcommand("info", "Frame counts by message, telemetry rate, errors, duration");
   info_cmd->add_option("LOG", info_log, "The .klog")->required();
   ExportOptions exp;
   CLI::App* export_cmd = log_cmd->add_subcommand(

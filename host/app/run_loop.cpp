@@ -97,8 +97,7 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
     }
     const auto* up = std::get_if<link::SessionUp>(&e);
     if (up && up->protocol == link::Protocol::kBinary &&
-        (up->info.wheel_base_um != config.wheel_base_um ||
-         up->info.pulse_nm != config.pulse_nm)) {
+        (up->info.wheel_base_um != config.wheel_base_um || up->info.pulse_nm != config.pulse_nm)) {
       std::cout << "khepd: note: the firmware integrates with wheel_base " << up->info.wheel_base_um
                 << " um, pulse " << up->info.pulse_nm << " nm; host dead reckoning uses "
                 << config.wheel_base_um << " um, " << config.pulse_nm << " nm (from "

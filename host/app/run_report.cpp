@@ -39,20 +39,28 @@ void WriteIrHealthJson(const IrHealthMonitor& h, JsonWriter* w) {
   w->Key("sensors").BeginArray();
   for (int k = 0; k < kIrCount; k++) {
     w->BeginObject()
-        .Key("stuck").UInt(h.stuck_flags(k))
-        .Key("dead").UInt(h.dead_flags(k))
-        .Key("recovered").UInt(h.recoveries(k))
-        .Key("flagged_s").Number(h.flagged_ms(k) / 1000.0, "%.3f")
+        .Key("stuck")
+        .UInt(h.stuck_flags(k))
+        .Key("dead")
+        .UInt(h.dead_flags(k))
+        .Key("recovered")
+        .UInt(h.recoveries(k))
+        .Key("flagged_s")
+        .Number(h.flagged_ms(k) / 1000.0, "%.3f")
         .EndObject();
   }
   w->EndArray();
   w->Key("events").BeginArray();
   for (const IrHealthEvent& e : h.events()) {
     w->BeginObject()
-        .Key("t_s").Number(e.t_ms / 1000.0, "%.3f")
-        .Key("sensor").Int(e.sensor)
-        .Key("state").String(IrFaultName(e.fault))
-        .Key("value").Int(e.value_raw)
+        .Key("t_s")
+        .Number(e.t_ms / 1000.0, "%.3f")
+        .Key("sensor")
+        .Int(e.sensor)
+        .Key("state")
+        .String(IrFaultName(e.fault))
+        .Key("value")
+        .Int(e.value_raw)
         .EndObject();
   }
   w->EndArray();
@@ -86,27 +94,46 @@ std::string SummaryJson(const RunReport& r) {
   // One drop-off per line.
   w.Break(1).Key("dropoffs").BeginArray();
   for (const DropOffRecord& d : r.drop_offs) {
-    w.Break(3).BeginObject()
-        .Key("t_s").Number(d.t_ms / 1000.0, "%.3f")
-        .Key("round").Int(d.round)
-        .Key("food").Int(d.food)
-        .Key("est_x_m").Number(d.est_x_m)
-        .Key("est_y_m").Number(d.est_y_m)
-        .Key("est_nest_error_m").Number(d.est_nest_distance_m)
+    w.Break(3)
+        .BeginObject()
+        .Key("t_s")
+        .Number(d.t_ms / 1000.0, "%.3f")
+        .Key("round")
+        .Int(d.round)
+        .Key("food")
+        .Int(d.food)
+        .Key("est_x_m")
+        .Number(d.est_x_m)
+        .Key("est_y_m")
+        .Number(d.est_y_m)
+        .Key("est_nest_error_m")
+        .Number(d.est_nest_distance_m)
         .EndObject();
   }
   w.EndArray();
-  w.Break(1).Key("nest").BeginObject()
-      .Key("x_m").Number(r.nest_x_m)
-      .Key("y_m").Number(r.nest_y_m)
-      .Key("radius_m").Number(r.nest_radius_m)
+  w.Break(1)
+      .Key("nest")
+      .BeginObject()
+      .Key("x_m")
+      .Number(r.nest_x_m)
+      .Key("y_m")
+      .Number(r.nest_y_m)
+      .Key("radius_m")
+      .Number(r.nest_radius_m)
       .EndObject();
-  w.Break(1).Key("link").BeginObject()
-      .Key("frames_rx").UInt(r.link.rx_frames)
-      .Key("frames_tx").UInt(r.link.tx_frames)
-      .Key("crc_errors").UInt(r.link.rx_bad_crc)
-      .Key("drops").UInt(r.link.rx_seq_gaps)
-      .Key("errors").UInt(r.link.errors())
+  w.Break(1)
+      .Key("link")
+      .BeginObject()
+      .Key("frames_rx")
+      .UInt(r.link.rx_frames)
+      .Key("frames_tx")
+      .UInt(r.link.tx_frames)
+      .Key("crc_errors")
+      .UInt(r.link.rx_bad_crc)
+      .Key("drops")
+      .UInt(r.link.rx_seq_gaps)
+      .Key("errors")
+      .UInt(r.link.errors())
       .Key("rtt_ms_median");
   if (r.rtt_median_us) {
     w.Number(*r.rtt_median_us / 1000.0, "%.3f");

@@ -39,8 +39,8 @@ std::string Describe(int status) {
 }  // namespace
 
 std::vector<std::string> SimArguments(const SimLaunch& l) {
-  std::vector<std::string> args = {"--world", l.world_file, "--link", l.link_path,
-                                   "--out", l.out_dir};
+  std::vector<std::string> args = {"--world",   l.world_file, "--link",
+                                   l.link_path, "--out",      l.out_dir};
   if (l.fast) {
     args.push_back("--fast");
     if (l.wait_for_answers) {
@@ -163,8 +163,7 @@ bool SimProcess::WaitForPath(const std::string& path, int timeout_ms, std::strin
       return false;
     }
     if (io::MonotonicUs() >= deadline) {
-      *error = "khep-sim did not make " + path + " within " +
-               std::to_string(timeout_ms) + " ms";
+      *error = "khep-sim did not make " + path + " within " + std::to_string(timeout_ms) + " ms";
       return false;
     }
     usleep(10000);

@@ -26,8 +26,8 @@ bool TruthTrack::Load(const std::string& path, std::string* error) {
       return false;
     }
     double t, x, y, z, qx, qy, qz, qw;
-    if (std::sscanf(line.c_str(), "%lf %lf %lf %lf %lf %lf %lf %lf", &t, &x, &y, &z, &qx, &qy,
-                    &qz, &qw) != 8 ||
+    if (std::sscanf(line.c_str(), "%lf %lf %lf %lf %lf %lf %lf %lf", &t, &x, &y, &z, &qx, &qy, &qz,
+                    &qw) != 8 ||
         in.eof()) {
       // in.eof(): the line had no newline, i.e. the file was cut mid-line.
       if (in.eof()) break;

@@ -6,13 +6,9 @@
 
 namespace khep::control {
 
-double UnitsFromSpeed(double v_m_s, const DriveParams& drive) {
-  return v_m_s / drive.unit_m_s();
-}
+double UnitsFromSpeed(double v_m_s, const DriveParams& drive) { return v_m_s / drive.unit_m_s(); }
 
-double SpeedFromUnits(double units, const DriveParams& drive) {
-  return units * drive.unit_m_s();
-}
+double SpeedFromUnits(double units, const DriveParams& drive) { return units * drive.unit_m_s(); }
 
 void WheelsFromTwist(const Twist& t, const DriveParams& drive, double* left_units,
                      double* right_units) {
@@ -31,8 +27,8 @@ namespace {
 
 int16_t ClampUnits(double u, int max_units) {
   const double r = std::nearbyint(u);
-  return static_cast<int16_t>(std::clamp(r, -static_cast<double>(max_units),
-                                         static_cast<double>(max_units)));
+  return static_cast<int16_t>(
+      std::clamp(r, -static_cast<double>(max_units), static_cast<double>(max_units)));
 }
 
 }  // namespace

@@ -7,11 +7,16 @@ namespace khep::control {
 
 const char* ToString(FollowMode m) {
   switch (m) {
-    case FollowMode::kIdle: return "idle";
-    case FollowMode::kTrack: return "track";
-    case FollowMode::kTurn: return "turn";
-    case FollowMode::kFinal: return "final";
-    case FollowMode::kArrived: return "arrived";
+    case FollowMode::kIdle:
+      return "idle";
+    case FollowMode::kTrack:
+      return "track";
+    case FollowMode::kTurn:
+      return "turn";
+    case FollowMode::kFinal:
+      return "final";
+    case FollowMode::kArrived:
+      return "arrived";
   }
   return "?";
 }

@@ -56,8 +56,8 @@ bool InMap(const planning::OccupancyView& map, int ix, int iy) {
 }
 
 // No occupied cell strictly between (x0, y0) and (x1, y1) on their Bresenham line.
-bool Visible(const planning::OccupancyView& map, const CellClasses& classes, int x0, int y0,
-             int x1, int y1) {
+bool Visible(const planning::OccupancyView& map, const CellClasses& classes, int x0, int y0, int x1,
+             int y1) {
   const int dx = std::abs(x1 - x0), dy = -std::abs(y1 - y0);
   const int sx = x0 < x1 ? 1 : -1, sy = y0 < y1 ? 1 : -1;
   int err = dx + dy;
@@ -203,8 +203,7 @@ std::vector<Frontier> FindFrontiers(const planning::OccupancyView& map,
                                     const CoverageGrid* coverage, const FrontierParams& params) {
   std::vector<Frontier> out;
   if (map.width <= 0 || map.height <= 0 || map.cells == nullptr) return out;
-  if (coverage != nullptr &&
-      (coverage->width() != map.width || coverage->height() != map.height)) {
+  if (coverage != nullptr && (coverage->width() != map.width || coverage->height() != map.height)) {
     coverage = nullptr;  // a mismatched coverage cannot be read cell for cell
   }
   const CellClasses& cls = params.classes;
@@ -258,9 +257,8 @@ std::vector<Frontier> FindFrontiers(const planning::OccupancyView& map,
   return out;
 }
 
-
-double OpenArea_m2(const planning::OccupancyView& map, const CoverageGrid* coverage,
-                   Point2 centre, double radius_m, const CellClasses& classes) {
+double OpenArea_m2(const planning::OccupancyView& map, const CoverageGrid* coverage, Point2 centre,
+                   double radius_m, const CellClasses& classes) {
   if (map.width <= 0 || map.resolution_m <= 0) return 0;
   const double res = map.resolution_m;
   const double fx = (centre.x_m - map.origin_x_m) / res, fy = (centre.y_m - map.origin_y_m) / res;
@@ -332,7 +330,8 @@ std::optional<ExploreTarget> ChooseFrontier(const std::vector<Frontier>& frontie
       banned |= std::hypot(b.x_m - goal->x_m, b.y_m - goal->y_m) < params.blacklist_radius_m;
     }
     if (banned) continue;
-    const double gain = OpenArea_m2(map, cov, *goal, params.sense_radius_m, params.frontier.classes);
+    const double gain =
+        OpenArea_m2(map, cov, *goal, params.sense_radius_m, params.frontier.classes);
     if (gain < params.min_gain_m2) continue;
     auto route = planner.Plan({pose.x_m, pose.y_m}, *goal);
     if (!route) continue;

@@ -49,7 +49,8 @@ void RoutePlanner::SetMap(const planning::OccupancyView& map) {
 // So the path is smoothed in runs: open floor and the rest apart, each run
 // ending on the first cell of the next (the path stays connected).
 std::vector<planning::Cell> RoutePlanner::Smooth(const std::vector<planning::Cell>& cells) const {
-  if (open_floor_.empty() || cells.size() < 3) return planning::SmoothPath(costmap_, cells, params_.smooth);
+  if (open_floor_.empty() || cells.size() < 3)
+    return planning::SmoothPath(costmap_, cells, params_.smooth);
   auto open = [&](planning::Cell c) {
     return open_floor_[static_cast<size_t>(c.y) * costmap_.width() + c.x] != 0;
   };
@@ -114,8 +115,10 @@ std::optional<Route> RoutePlanner::Plan(Point2 from, Point2 to) {
   // The exact ends: a robot pose is inside its start cell, and the goal cell
   // holds the goal, so the end segments stay within half a cell of the
   // line-of-sight-checked ones.
-  if (!route.start_snapped) route.points.front() = from;
-  else route.points.insert(route.points.begin(), from);
+  if (!route.start_snapped)
+    route.points.front() = from;
+  else
+    route.points.insert(route.points.begin(), from);
   if (!route.goal_snapped) route.points.back() = to;
   route.length_m = planning::PolylineLength_m(route.points);
   return route;

@@ -8,19 +8,26 @@ namespace khep::control {
 
 const char* ToString(StuckReason r) {
   switch (r) {
-    case StuckReason::kNone: return "none";
-    case StuckReason::kStall: return "stall";
-    case StuckReason::kBlockedAhead: return "blocked_ahead";
+    case StuckReason::kNone:
+      return "none";
+    case StuckReason::kStall:
+      return "stall";
+    case StuckReason::kBlockedAhead:
+      return "blocked_ahead";
   }
   return "?";
 }
 
 const char* ToString(UnstuckPhase p) {
   switch (p) {
-    case UnstuckPhase::kIdle: return "idle";
-    case UnstuckPhase::kBackOff: return "back_off";
-    case UnstuckPhase::kTurn: return "turn";
-    case UnstuckPhase::kDone: return "done";
+    case UnstuckPhase::kIdle:
+      return "idle";
+    case UnstuckPhase::kBackOff:
+      return "back_off";
+    case UnstuckPhase::kTurn:
+      return "turn";
+    case UnstuckPhase::kDone:
+      return "done";
   }
   return "?";
 }
@@ -64,8 +71,8 @@ StuckReason StallDetector::Update(uint32_t t_ms, WheelCommand in_effect, int32_t
     // window says nothing about a stall (the follower turns and brakes).
     if (!driven) continue;
     const Sample& a = samples_.front();
-    const int32_t moved = wheel == 0 ? PulseDelta(left_pulses, a.left)
-                                     : PulseDelta(right_pulses, a.right);
+    const int32_t moved =
+        wheel == 0 ? PulseDelta(left_pulses, a.left) : PulseDelta(right_pulses, a.right);
     if (moved * sign < params_.moved_fraction * std::fabs(expected)) return StuckReason::kStall;
   }
   return StuckReason::kNone;
@@ -88,15 +95,15 @@ void Unstuck::Start(uint32_t t_ms, int32_t left_pulses, int32_t right_pulses, in
   right0_ = right_pulses;
 }
 
-Twist Unstuck::Update(uint32_t t_ms, int32_t left_pulses, int32_t right_pulses,
-                      bool rear_blocked) {
+Twist Unstuck::Update(uint32_t t_ms, int32_t left_pulses, int32_t right_pulses, bool rear_blocked) {
   // Progress from the encoders, not the pose estimate: when stuck, the
   // estimate is the thing least to be trusted.
   const double dl = PulseDelta(left_pulses, left0_) * drive_.mm_per_pulse * 1e-3;
   const double dr = PulseDelta(right_pulses, right0_) * drive_.mm_per_pulse * 1e-3;
   const uint32_t in_phase = ElapsedMs(t_ms, phase_start_ms_);
   if (phase_ == UnstuckPhase::kBackOff) {
-    if (-(dl + dr) / 2 >= params_.backoff_m || rear_blocked || in_phase >= params_.backoff_timeout_ms) {
+    if (-(dl + dr) / 2 >= params_.backoff_m || rear_blocked ||
+        in_phase >= params_.backoff_timeout_ms) {
       phase_ = UnstuckPhase::kTurn;
       phase_start_ms_ = t_ms;
       left0_ = left_pulses;

@@ -8,10 +8,14 @@ namespace khep::control {
 
 const char* ToString(WallPhase p) {
   switch (p) {
-    case WallPhase::kSeek: return "seek";
-    case WallPhase::kFollow: return "follow";
-    case WallPhase::kCorner: return "corner";
-    case WallPhase::kLost: return "lost";
+    case WallPhase::kSeek:
+      return "seek";
+    case WallPhase::kFollow:
+      return "follow";
+    case WallPhase::kCorner:
+      return "corner";
+    case WallPhase::kLost:
+      return "lost";
   }
   return "?";
 }
@@ -83,9 +87,9 @@ Twist WallFollower::Update(const IrSignals& s, int32_t left_pulses, int32_t righ
     phase_ = WallPhase::kLost;
     was_lost_ = true;
     since_lost_m_ = 0;
-    const double turned = std::fabs(PulseDelta(right_pulses, turn_right0_) -
-                                    PulseDelta(left_pulses, turn_left0_)) *
-                          drive_.mm_per_pulse * 1e-3 / drive_.wheel_base_m;
+    const double turned =
+        std::fabs(PulseDelta(right_pulses, turn_right0_) - PulseDelta(left_pulses, turn_left0_)) *
+        drive_.mm_per_pulse * 1e-3 / drive_.wheel_base_m;
     if (lost_stage_ == 1 && turned >= p.lost_turn_rad) {
       lost_stage_ = 2;
       lost_m_ = 0;

@@ -21,8 +21,7 @@ IoError Failure(const std::string& file, const std::string& what, int e) {
 
 }  // namespace
 
-IoError WriteFileAtomically(const std::string& path,
-                            const std::function<bool(std::FILE*)>& write) {
+IoError WriteFileAtomically(const std::string& path, const std::function<bool(std::FILE*)>& write) {
   std::string tmp = path + ".XXXXXX";
   const int fd = mkstemp(tmp.data());
   if (fd < 0) return Failure(path, "cannot create a temporary file beside it", errno);

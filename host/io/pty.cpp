@@ -14,8 +14,7 @@ namespace khep::io {
 PtyMaster::~PtyMaster() { Close(); }
 
 PtyMaster::PtyMaster(PtyMaster&& other) noexcept
-    : fd_(std::exchange(other.fd_, -1)),
-      slave_path_(std::move(other.slave_path_)) {}
+    : fd_(std::exchange(other.fd_, -1)), slave_path_(std::move(other.slave_path_)) {}
 
 PtyMaster& PtyMaster::operator=(PtyMaster&& other) noexcept {
   if (this != &other) {
@@ -37,8 +36,7 @@ IoError PtyMaster::Open(int baud) {
     return e;
   }
   char name[128];
-  if (grantpt(fd) != 0 || unlockpt(fd) != 0 ||
-      ptsname_r(fd, name, sizeof(name)) != 0) {
+  if (grantpt(fd) != 0 || unlockpt(fd) != 0 || ptsname_r(fd, name, sizeof(name)) != 0) {
     e.kind = IoErrorKind::kOther;
     e.errno_value = errno;
     e.message = std::string("pty setup: ") + std::strerror(errno);

@@ -18,12 +18,18 @@ namespace {
 
 speed_t BaudConstant(int baud) {
   switch (baud) {
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    default: return B0;
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    default:
+      return B0;
   }
 }
 
@@ -51,15 +57,13 @@ IoError FromOpenErrno(const std::string& path, int err) {
                       ": add yourself to the dialout group "
                       "(sudo usermod -aG dialout $USER), then log out and in");
     case EBUSY:
-      return Fail(IoErrorKind::kBusy, err,
-                  "port busy: " + path +
-                      " is opened exclusively by another process (fuser " +
-                      path + ")");
+      return Fail(
+          IoErrorKind::kBusy, err,
+          "port busy: " + path + " is opened exclusively by another process (fuser " + path + ")");
     case ENOTTY:
       return Fail(IoErrorKind::kNotATty, err, path + " is not a tty");
     default:
-      return Fail(IoErrorKind::kOther, err,
-                  "cannot open " + path + ": " + std::strerror(err));
+      return Fail(IoErrorKind::kOther, err, "cannot open " + path + ": " + std::strerror(err));
   }
 }
 
@@ -70,8 +74,7 @@ bool IsSupportedBaud(int baud) { return BaudConstant(baud) != B0; }
 uint64_t MonotonicUs() {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<uint64_t>(ts.tv_sec) * 1000000u +
-         static_cast<uint64_t>(ts.tv_nsec) / 1000u;
+  return static_cast<uint64_t>(ts.tv_sec) * 1000000u + static_cast<uint64_t>(ts.tv_nsec) / 1000u;
 }
 
 IoError ConfigureRaw8N2(int fd, int baud) {
@@ -88,8 +91,7 @@ IoError ConfigureRaw8N2(int fd, int baud) {
     if (err == ENOTTY || err == EINVAL) {
       return Fail(IoErrorKind::kNotATty, err, "not a tty");
     }
-    return Fail(IoErrorKind::kOther, err,
-                std::string("tcgetattr: ") + std::strerror(err));
+    return Fail(IoErrorKind::kOther, err, std::string("tcgetattr: ") + std::strerror(err));
   }
   cfmakeraw(&t);
   t.c_cflag &= ~static_cast<tcflag_t>(CSIZE | PARENB | CRTSCTS);
@@ -103,8 +105,7 @@ IoError ConfigureRaw8N2(int fd, int baud) {
   cfsetospeed(&t, speed);
   if (tcsetattr(fd, TCSANOW, &t) != 0) {
     int err = errno;
-    return Fail(IoErrorKind::kOther, err,
-                std::string("tcsetattr: ") + std::strerror(err));
+    return Fail(IoErrorKind::kOther, err, std::string("tcsetattr: ") + std::strerror(err));
   }
   return {};
 }
@@ -112,9 +113,7 @@ IoError ConfigureRaw8N2(int fd, int baud) {
 SerialPort::~SerialPort() { Close(); }
 
 SerialPort::SerialPort(SerialPort&& other) noexcept
-    : fd_(std::exchange(other.fd_, -1)),
-      baud_(other.baud_),
-      path_(std::move(other.path_)) {}
+    : fd_(std::exchange(other.fd_, -1)), baud_(other.baud_), path_(std::move(other.path_)) {}
 
 SerialPort& SerialPort::operator=(SerialPort&& other) noexcept {
   if (this != &other) {
@@ -138,26 +137,24 @@ IoError SerialPort::Open(const std::string& path, int baud) {
   if (!isatty(fd)) {
     ::close(fd);
     return Fail(IoErrorKind::kNotATty, ENOTTY,
-                path + " is not a tty (a serial port looks like "
-                       "/dev/ttyUSB0 or /dev/ttyS0)");
+                path +
+                    " is not a tty (a serial port looks like "
+                    "/dev/ttyUSB0 or /dev/ttyS0)");
   }
   if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
     int err = errno;
     ::close(fd);
     if (err == EWOULDBLOCK) {
       return Fail(IoErrorKind::kBusy, err,
-                  "port busy: another process holds " + path +
-                      " (fuser " + path + ")");
+                  "port busy: another process holds " + path + " (fuser " + path + ")");
     }
-    return Fail(IoErrorKind::kOther, err,
-                "flock " + path + ": " + std::strerror(err));
+    return Fail(IoErrorKind::kOther, err, "flock " + path + ": " + std::strerror(err));
   }
   // Other openers now get EBUSY (root is exempt; the flock covers it).
   if (ioctl(fd, TIOCEXCL) != 0) {
     int err = errno;
     ::close(fd);
-    return Fail(IoErrorKind::kOther, err,
-                "TIOCEXCL " + path + ": " + std::strerror(err));
+    return Fail(IoErrorKind::kOther, err, "TIOCEXCL " + path + ": " + std::strerror(err));
   }
   IoError e = ConfigureRaw8N2(fd, baud);
   if (!e.ok()) {
@@ -201,8 +198,7 @@ ReadResult SerialPort::Read(uint8_t* buf, size_t cap) {
     // n == 0 on a tty means hangup; EIO is a pty whose master closed.
     int err = n == 0 ? 0 : errno;
     r.error = Fail(IoErrorKind::kClosed, err,
-                   path_ + ": port closed (" +
-                       (err ? std::strerror(err) : "hangup") + ")");
+                   path_ + ": port closed (" + (err ? std::strerror(err) : "hangup") + ")");
     return r;
   }
 }
@@ -224,8 +220,7 @@ IoError SerialPort::Write(const uint8_t* buf, size_t len, int timeout_ms) {
     }
     if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
       int err = errno;
-      return Fail(IoErrorKind::kClosed, err,
-                  path_ + ": write failed (" + std::strerror(err) + ")");
+      return Fail(IoErrorKind::kClosed, err, path_ + ": write failed (" + std::strerror(err) + ")");
     }
     uint64_t now = MonotonicUs();
     if (now >= deadline_us) {

@@ -11,8 +11,7 @@ namespace khep::link {
 namespace {
 
 bool NeedsAck(uint8_t id) {
-  return khep_msg_dir(id) == KHEP_DIR_H2R && id != KHEP_MSG_PING &&
-         id != KHEP_MSG_REQUEST;
+  return khep_msg_dir(id) == KHEP_DIR_H2R && id != KHEP_MSG_PING && id != KHEP_MSG_REQUEST;
 }
 
 std::string Hex32(uint32_t v) {
@@ -28,8 +27,8 @@ std::string FwVersion(uint16_t v) {
 // Smallest TELEMETRY period (multiple of 10 ms) whose frames, plus an
 // AMBIENT every 5th, use at most half of the link.
 uint16_t MinPeriodForBaud(int baud) {
-  const unsigned per_period = (KHEP_TELEMETRY_LEN + KHEP_FRAME_OVERHEAD) +
-                              (KHEP_AMBIENT_LEN + KHEP_FRAME_OVERHEAD) / 5u;
+  const unsigned per_period =
+      (KHEP_TELEMETRY_LEN + KHEP_FRAME_OVERHEAD) + (KHEP_AMBIENT_LEN + KHEP_FRAME_OVERHEAD) / 5u;
   unsigned budget = static_cast<unsigned>(io::BytesPerSecond8N2(baud)) / 2u;
   unsigned ms = (per_period * 1000u + budget - 1u) / budget;
   ms = (ms + 9u) / 10u * 10u;
@@ -177,21 +176,17 @@ void BinarySession::OnFrame(const ::khep_frame& f, uint64_t now) {
     host_->Claim(this);  // auto: a binary peer spoke up
   }
   if (const auto* hello = std::get_if<::khep_hello>(&*m)) {
-    if (hello->proto_version != KHEP_PROTO_VERSION ||
-        hello->schema_hash != KHEP_SCHEMA_HASH) {
+    if (hello->proto_version != KHEP_PROTO_VERSION || hello->schema_hash != KHEP_SCHEMA_HASH) {
       host_->Fatal("protocol mismatch: the robot speaks khep protocol v" +
-                   std::to_string(hello->proto_version) + " (schema " +
-                   Hex32(hello->schema_hash) + ", firmware " +
-                   FwVersion(hello->fw_version) + "), khepd speaks v" +
-                   std::to_string(KHEP_PROTO_VERSION) + " (schema " +
-                   Hex32(KHEP_SCHEMA_HASH) +
+                   std::to_string(hello->proto_version) + " (schema " + Hex32(hello->schema_hash) +
+                   ", firmware " + FwVersion(hello->fw_version) + "), khepd speaks v" +
+                   std::to_string(KHEP_PROTO_VERSION) + " (schema " + Hex32(KHEP_SCHEMA_HASH) +
                    "); flash a firmware built from the same tree as khepd");
       return;
     }
     hello_ = *hello;
     have_hello_ = true;
-    if (host_->phase() == SessionHost::Phase::kUp &&
-        hello->boot_reason == KHEP_BOOT_POWER_ON) {
+    if (host_->phase() == SessionHost::Phase::kUp && hello->boot_reason == KHEP_BOOT_POWER_ON) {
       host_->PeerReset(this, "robot reset (HELLO at boot)", now);
     }
     return;
@@ -222,8 +217,7 @@ void BinarySession::OnFrame(const ::khep_frame& f, uint64_t now) {
       if (it->id == nack->id && it->seq == nack->seq) {
         stats.nacks++;
         host_->Note(std::string("NACK for ") + khep_msg_name(it->id) + " seq " +
-                    std::to_string(it->seq) + ", reason " +
-                    std::to_string(nack->reason));
+                    std::to_string(it->seq) + ", reason " + std::to_string(nack->reason));
         pending_.erase(it);
         break;
       }
@@ -258,14 +252,13 @@ void BinarySession::Tick(uint64_t now) {
     Pending& p = pending_[i];
     // Plus four longest frames' time on the line: at 9600 baud the ACK may
     // queue behind telemetry in the firmware's TX ring.
-    const uint64_t line_us = 4u * KHEP_MAX_FRAME * 1000000u /
-                             static_cast<uint64_t>(io::BytesPerSecond8N2(opt_.baud));
-    bool host_late = now - p.sent_us >=
-                     static_cast<uint64_t>(opt_.ack_timeout_ms) * 1000u + line_us;
-    bool robot_late = clock.known &&
-                      clock.t_ms - p.sent_robot_t_ms >=
-                          static_cast<uint32_t>(opt_.ack_timeout_ms) + 2u * period +
-                              static_cast<uint32_t>(line_us / 1000u);
+    const uint64_t line_us =
+        4u * KHEP_MAX_FRAME * 1000000u / static_cast<uint64_t>(io::BytesPerSecond8N2(opt_.baud));
+    bool host_late =
+        now - p.sent_us >= static_cast<uint64_t>(opt_.ack_timeout_ms) * 1000u + line_us;
+    bool robot_late = clock.known && clock.t_ms - p.sent_robot_t_ms >=
+                                         static_cast<uint32_t>(opt_.ack_timeout_ms) + 2u * period +
+                                             static_cast<uint32_t>(line_us / 1000u);
     if (!host_late && !robot_late) {
       i++;
       continue;
@@ -288,10 +281,9 @@ void BinarySession::Tick(uint64_t now) {
     }
     i++;
   }
-  bool host_quiet = now - host_->last_tx_us() >=
-                    static_cast<uint64_t>(opt_.heartbeat_ms) * 1000u;
-  bool robot_quiet = clock.known && clock.t_ms - clock.at_tx_ms >=
-                                        static_cast<uint32_t>(opt_.heartbeat_ms);
+  bool host_quiet = now - host_->last_tx_us() >= static_cast<uint64_t>(opt_.heartbeat_ms) * 1000u;
+  bool robot_quiet =
+      clock.known && clock.t_ms - clock.at_tx_ms >= static_cast<uint32_t>(opt_.heartbeat_ms);
   if (host_quiet || robot_quiet) {
     ::khep_ping ping{};
     ping.token = ++ping_token_;

@@ -7,9 +7,12 @@ namespace khep::link {
 
 const char* ProtocolName(Protocol p) {
   switch (p) {
-    case Protocol::kAuto: return "auto";
-    case Protocol::kBinary: return "binary";
-    case Protocol::kStock: return "stock";
+    case Protocol::kAuto:
+      return "auto";
+    case Protocol::kBinary:
+      return "binary";
+    case Protocol::kStock:
+      return "stock";
   }
   return "?";
 }
@@ -29,9 +32,8 @@ std::string ToString(const LinkEvent& e) {
         if constexpr (std::is_same_v<T, SessionUp>) {
           out << "session up: " << ProtocolName(v.protocol);
           if (v.protocol == Protocol::kBinary) {
-            out << " proto v" << v.hello.proto_version << " fw 0x" << std::hex
-                << v.hello.fw_version << " schema 0x" << v.hello.schema_hash
-                << std::dec << " board " << +v.hello.board;
+            out << " proto v" << v.hello.proto_version << " fw 0x" << std::hex << v.hello.fw_version
+                << " schema 0x" << v.hello.schema_hash << std::dec << " board " << +v.hello.board;
           } else {
             out << " " << v.version;
           }
@@ -59,17 +61,14 @@ void RttStats::Add(uint64_t us) {
 
 std::string LinkStats::ToString() const {
   std::ostringstream out;
-  out << "rx_bytes=" << rx_bytes << " tx_bytes=" << tx_bytes
-      << " rx_frames=" << rx_frames << " tx_frames=" << tx_frames
-      << " rx_bad_crc=" << rx_bad_crc << " rx_bad_len=" << rx_bad_len
+  out << "rx_bytes=" << rx_bytes << " tx_bytes=" << tx_bytes << " rx_frames=" << rx_frames
+      << " tx_frames=" << tx_frames << " rx_bad_crc=" << rx_bad_crc << " rx_bad_len=" << rx_bad_len
       << " rx_unknown_id=" << rx_unknown_id << " rx_seq_gaps=" << rx_seq_gaps
-      << " rx_skipped=" << rx_skipped << " acks=" << acks
-      << " nacks=" << nacks << " retries=" << retries
-      << " cmd_failed=" << cmd_failed << " pings=" << pings
+      << " rx_skipped=" << rx_skipped << " acks=" << acks << " nacks=" << nacks
+      << " retries=" << retries << " cmd_failed=" << cmd_failed << " pings=" << pings
       << " pongs=" << pongs << " stock_stray=" << stock_stray
       << " stock_timeouts=" << stock_timeouts << " sessions=" << sessions
-      << " disconnects=" << disconnects
-      << " reopen_attempts=" << reopen_attempts
+      << " disconnects=" << disconnects << " reopen_attempts=" << reopen_attempts
       << " down_ms_total=" << down_ms_total << " last_gap_ms=" << last_gap_ms
       << " last_reconnect_ms=" << last_reconnect_ms << " rtt_n=" << rtt.n
       << " rtt_min_us=" << rtt.min_us << " rtt_mean_us=" << rtt.mean_us()

@@ -18,16 +18,15 @@ std::optional<Message> UnpackAs(const uint8_t* payload, size_t len) {
 }
 
 #define KHEP_X_FIELD(t, n) out->push_back({#n, {static_cast<int64_t>(m.n)}});
-#define KHEP_X_ARRAY(t, n, c)                          \
-  out->push_back({#n, {}});                            \
-  for (size_t i = 0; i < (c); i++) {                   \
+#define KHEP_X_ARRAY(t, n, c)                                   \
+  out->push_back({#n, {}});                                     \
+  for (size_t i = 0; i < (c); i++) {                            \
     out->back().values.push_back(static_cast<int64_t>(m.n[i])); \
   }
 
-#define KHEP_X_FIELDS(id_, NAME, name, dir_, len_, seed_)                  \
+#define KHEP_X_FIELDS(id_, NAME, name, dir_, len_, seed_)                   \
   void AppendFields(const ::khep_##name& m, std::vector<FieldValue>* out) { \
-    KHEP_##NAME##_FIELDS(KHEP_X_FIELD, KHEP_X_ARRAY)                       \
-    (void)m;                                                               \
+    KHEP_##NAME##_FIELDS(KHEP_X_FIELD, KHEP_X_ARRAY)(void) m;               \
   }
 KHEP_FIXED_MSGS(KHEP_X_FIELDS)
 #undef KHEP_X_FIELDS
@@ -45,27 +44,17 @@ void AppendFields(const ::khep_text& m, std::vector<FieldValue>* out) {
 }  // namespace
 
 uint8_t IdOf(const Message& m) {
-  return std::visit(
-      [](const auto& v) {
-        return MessageTraits<std::decay_t<decltype(v)>>::kId;
-      },
-      m);
+  return std::visit([](const auto& v) { return MessageTraits<std::decay_t<decltype(v)>>::kId; }, m);
 }
 
 const char* NameOf(const Message& m) {
-  return std::visit(
-      [](const auto& v) {
-        return MessageTraits<std::decay_t<decltype(v)>>::kName;
-      },
-      m);
+  return std::visit([](const auto& v) { return MessageTraits<std::decay_t<decltype(v)>>::kName; },
+                    m);
 }
 
 int DirOf(const Message& m) {
-  return std::visit(
-      [](const auto& v) {
-        return MessageTraits<std::decay_t<decltype(v)>>::kDir;
-      },
-      m);
+  return std::visit([](const auto& v) { return MessageTraits<std::decay_t<decltype(v)>>::kDir; },
+                    m);
 }
 
 std::optional<Message> Decode(uint8_t id, const uint8_t* payload, size_t len) {
@@ -82,18 +71,15 @@ std::optional<Message> Decode(uint8_t id, const uint8_t* payload, size_t len) {
 
 size_t PackPayload(const Message& m, uint8_t* buf) {
   return std::visit(
-      [buf](const auto& v) {
-        return MessageTraits<std::decay_t<decltype(v)>>::Pack(v, buf);
-      },
-      m);
+      [buf](const auto& v) { return MessageTraits<std::decay_t<decltype(v)>>::Pack(v, buf); }, m);
 }
 
 EncodedFrame Encode(const Message& m, uint8_t seq) {
   uint8_t payload[KHEP_MAX_PAYLOAD];
   size_t len = PackPayload(m, payload);
   EncodedFrame out;
-  int n = khep_frame_encode(out.bytes.data(), out.bytes.size(), IdOf(m), seq,
-                            payload, static_cast<uint8_t>(len));
+  int n = khep_frame_encode(out.bytes.data(), out.bytes.size(), IdOf(m), seq, payload,
+                            static_cast<uint8_t>(len));
   out.size = n > 0 ? static_cast<size_t>(n) : 0;
   return out;
 }

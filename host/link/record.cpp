@@ -36,13 +36,29 @@ bool IsDigits(const std::string& s, size_t from, size_t to) {
 // (khepera2-hardware.md section 4); -1: any count.
 int ExpectedValues(char letter) {
   switch (letter) {
-    case 'h': case 'e': return 2;
-    case 'n': case 'o': return 8;
-    case 'k': return 6;
-    case 'i': case 'r': return 1;
-    case 'a': case 'c': case 'd': case 'f': case 'g': case 'j': case 'l':
-    case 'p': case 'w': return 0;
-    default: return -1;
+    case 'h':
+    case 'e':
+      return 2;
+    case 'n':
+    case 'o':
+      return 8;
+    case 'k':
+      return 6;
+    case 'i':
+    case 'r':
+      return 1;
+    case 'a':
+    case 'c':
+    case 'd':
+    case 'f':
+    case 'g':
+    case 'j':
+    case 'l':
+    case 'p':
+    case 'w':
+      return 0;
+    default:
+      return -1;
   }
 }
 
@@ -112,10 +128,8 @@ std::optional<uint32_t> MessageTime(const Message& m) {
   return std::visit(
       [](const auto& v) -> std::optional<uint32_t> {
         using T = std::decay_t<decltype(v)>;
-        if constexpr (std::is_same_v<T, ::khep_telemetry> ||
-                      std::is_same_v<T, ::khep_ambient> ||
-                      std::is_same_v<T, ::khep_pong> ||
-                      std::is_same_v<T, ::khep_fault> ||
+        if constexpr (std::is_same_v<T, ::khep_telemetry> || std::is_same_v<T, ::khep_ambient> ||
+                      std::is_same_v<T, ::khep_pong> || std::is_same_v<T, ::khep_fault> ||
                       std::is_same_v<T, ::khep_stats>) {
           return v.t_ms;
         } else {
@@ -224,8 +238,7 @@ std::optional<LinkEvent> RecordAssembler::Assemble(const Record& r) {
       return AssembleReceived(*m);
     }
     case RecordKind::kRxLine: {
-      std::optional<StockReply> reply =
-          ParseStockReply(std::string(r.data.begin(), r.data.end()));
+      std::optional<StockReply> reply = ParseStockReply(std::string(r.data.begin(), r.data.end()));
       if (!reply) {
         return std::nullopt;
       }
@@ -272,8 +285,7 @@ std::optional<LinkEvent> RecordAssembler::Assemble(const Record& r) {
         SessionUp up;
         up.protocol = static_cast<Protocol>(d[1]);
         if (khep_hello_unpack(&up.hello, d.data() + 2, KHEP_HELLO_LEN) != 0 ||
-            khep_info_unpack(&up.info, d.data() + 2 + KHEP_HELLO_LEN,
-                             KHEP_INFO_LEN) != 0) {
+            khep_info_unpack(&up.info, d.data() + 2 + KHEP_HELLO_LEN, KHEP_INFO_LEN) != 0) {
           return std::nullopt;
         }
         khep_get_u32(d.data() + 2 + KHEP_HELLO_LEN + KHEP_INFO_LEN, &up.gap_ms);

@@ -8,8 +8,7 @@
 
 namespace khep::link {
 
-SerialLink::SerialLink(SerialLinkOptions options, RecordTap* tap,
-                       uint64_t epoch_us)
+SerialLink::SerialLink(SerialLinkOptions options, RecordTap* tap, uint64_t epoch_us)
     : opt_(std::move(options)),
       tap_(tap),
       epoch_us_(epoch_us),
@@ -64,9 +63,7 @@ void SerialLink::EmitReceived(Record r, const Message& m) {
 
 void SerialLink::MarkShutdown() { Emit(MakeShutdownRecord(ShutdownPhase::kBegin)); }
 
-void SerialLink::Note(const std::string& text) {
-  Emit(MakeTextEvent(EventType::kNote, text));
-}
+void SerialLink::Note(const std::string& text) { Emit(MakeTextEvent(EventType::kNote, text)); }
 
 void SerialLink::Fatal(const std::string& why) {
   error_ = why;
@@ -83,8 +80,8 @@ io::IoError SerialLink::Open() {
   if (!e.ok()) {
     return e;
   }
-  Note("opened " + opt_.port + " at " + std::to_string(opt_.baud) +
-       " baud 8N2, protocol " + ProtocolName(opt_.protocol));
+  Note("opened " + opt_.port + " at " + std::to_string(opt_.baud) + " baud 8N2, protocol " +
+       ProtocolName(opt_.protocol));
   StartHandshake(Now());
   return e;
 }
@@ -109,8 +106,7 @@ void SerialLink::TryReopen(uint64_t now) {
   io::IoError e = port_.Open(opt_.port, opt_.baud);
   if (e.ok()) {
     reopened_us_ = now;
-    Note("port reopened after " +
-         std::to_string((now - down_since_us_) / 1000u) + " ms, " +
+    Note("port reopened after " + std::to_string((now - down_since_us_) / 1000u) + " ms, " +
          std::to_string(stats_.reopen_attempts) + " attempts so far");
     StartHandshake(now);
     return;
@@ -194,8 +190,7 @@ void SerialLink::HandshakeDone(uint64_t now) {
   active_->OnSessionUp(now);
 }
 
-bool SerialLink::Transmit(RecordKind kind, const uint8_t* data, size_t len,
-                          size_t logged_len) {
+bool SerialLink::Transmit(RecordKind kind, const uint8_t* data, size_t len, size_t logged_len) {
   if (!port_.is_open()) {
     return false;
   }
@@ -228,8 +223,7 @@ void SerialLink::ReadAvailable(uint64_t now) {
     }
     stats_.rx_bytes += rr.n;
     for (Session* s : {static_cast<Session*>(&binary_), static_cast<Session*>(&stock_)}) {
-      if (s == active_ ||
-          (state_ == Phase::kHandshake && s->ListensDuringOtherHandshake())) {
+      if (s == active_ || (state_ == Phase::kHandshake && s->ListensDuringOtherHandshake())) {
         s->OnBytes(buf, rr.n, now);
         if (state_ == Phase::kFatal || !port_.is_open()) {
           return;
@@ -241,16 +235,13 @@ void SerialLink::ReadAvailable(uint64_t now) {
 
 void SerialLink::Tick(uint64_t now) {
   if (state_ == Phase::kHandshake) {
-    if (now - last_try_us_ >=
-        static_cast<uint64_t>(opt_.handshake_timeout_ms) * 1000u) {
+    if (now - last_try_us_ >= static_cast<uint64_t>(opt_.handshake_timeout_ms) * 1000u) {
       SendHandshake(now);
     }
   } else if (state_ == Phase::kUp) {
     if (now - last_rx_us_ >= static_cast<uint64_t>(opt_.silence_ms) * 1000u ||
         active_->Unresponsive()) {
-      EndSession("robot silent for " +
-                     std::to_string((now - last_rx_us_) / 1000u) + " ms",
-                 now);
+      EndSession("robot silent for " + std::to_string((now - last_rx_us_) / 1000u) + " ms", now);
       StartHandshake(now);
       return;
     }
@@ -327,7 +318,7 @@ bool SerialLink::StopWheels(int timeout_ms) {
     }
   }
   Emit(MakeShutdownRecord(stop_confirmed_ ? ShutdownPhase::kConfirmed
-                                         : ShutdownPhase::kUnconfirmed));
+                                          : ShutdownPhase::kUnconfirmed));
   Emit(MakeTextEvent(EventType::kStats, stats().ToString()));
   return stop_confirmed_;
 }

@@ -43,8 +43,7 @@ void StockDriver::SendHandshake(int attempt, uint64_t now) {
   SendLine("B", 'b', now);
 }
 
-bool StockDriver::SendLine(const std::string& line, char reply, uint64_t now,
-                           bool stop) {
+bool StockDriver::SendLine(const std::string& line, char reply, uint64_t now, bool stop) {
   std::vector<uint8_t> wire(line.begin(), line.end());
   wire.push_back('\n');  // the ROM takes LF or CR; the log keeps the line
   if (!host_->Transmit(RecordKind::kTxLine, wire.data(), wire.size(), line.size())) {

@@ -22,8 +22,9 @@ BeamMap::BeamMap(const mapping::CellMap& map, const BeamMapParams& params,
   if (params.cone_rays < 1 || params.cone_rays > 15 || (params.cone_rays > 1 && !curve) ||
       params.cone_half_mdeg < 0 || params.cone_half_mdeg > 45000 ||
       params.cone_reach_um < params.max_range_um)
-    throw std::invalid_argument("BeamMap: cone needs 1..15 rays, a half-angle of 0..45 deg, "
-                                "cone_reach_um >= max_range_um and a response curve");
+    throw std::invalid_argument(
+        "BeamMap: cone needs 1..15 rays, a half-angle of 0..45 deg, "
+        "cone_reach_um >= max_range_um and a response curve");
   width_ = map.width;
   height_ = map.height;
   resolution_um_ = map.resolution_um;
@@ -33,7 +34,8 @@ BeamMap::BeamMap(const mapping::CellMap& map, const BeamMapParams& params,
   max_range_um_ = params.max_range_um;
   table_range_um_ = max_range_um_ + resolution_um_;
   lut_shift_ = 0;
-  const int32_t reach = params.cone_rays > 1 ? std::max(table_range_um_, params.cone_reach_um) : table_range_um_;
+  const int32_t reach =
+      params.cone_rays > 1 ? std::max(table_range_um_, params.cone_reach_um) : table_range_um_;
   while ((reach >> lut_shift_) > 65535) lut_shift_++;
   dir_shift_ = 32 - params.dir_bits;
   dir_round_ = 1u << (dir_shift_ - 1);
@@ -213,8 +215,10 @@ Pose BeamMap::SampleFree(Rng* rng) const {
 Pose BeamMap::SampleNear(const Pose& c, int32_t sd_xy_um, int64_t sd_theta_urad, Rng* rng) const {
   for (int k = 0; k < 8; k++) {
     Pose p;
-    p.x_um = static_cast<int32_t>(c.x_um + ((static_cast<int64_t>(rng->Normal()) * sd_xy_um) >> 16));
-    p.y_um = static_cast<int32_t>(c.y_um + ((static_cast<int64_t>(rng->Normal()) * sd_xy_um) >> 16));
+    p.x_um =
+        static_cast<int32_t>(c.x_um + ((static_cast<int64_t>(rng->Normal()) * sd_xy_um) >> 16));
+    p.y_um =
+        static_cast<int32_t>(c.y_um + ((static_cast<int64_t>(rng->Normal()) * sd_xy_um) >> 16));
     const int64_t dt = (static_cast<int64_t>(rng->Normal()) * sd_theta_urad) >> 16;
     p.theta = c.theta + static_cast<uint32_t>(Angle32FromUrad(dt));
     if (IsFree(p.x_um, p.y_um)) return p;

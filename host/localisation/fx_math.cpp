@@ -1,6 +1,5 @@
 #include "khep/localisation/fx_math.hpp"
 
-
 namespace khep::localisation::fx {
 
 q16_16_t Log2(uint64_t x) {

@@ -14,21 +14,22 @@ struct PoseMmDeg {
 std::vector<IrSensorPose> FromTable(const PoseMmDeg (&t)[kIrCount]) {
   std::vector<IrSensorPose> v;
   for (const auto& s : t)
-    v.push_back({s.x_mm * 1000, s.y_mm * 1000, Angle32FromMdeg(static_cast<int64_t>(s.deg) * 1000)});
+    v.push_back(
+        {s.x_mm * 1000, s.y_mm * 1000, Angle32FromMdeg(static_cast<int64_t>(s.deg) * 1000)});
   return v;
 }
 }  // namespace
 
 std::vector<IrSensorPose> KheperaIrSensorPoses() {
-  static const PoseMmDeg webots[kIrCount] = {{15, 27, 63},    {22, 21, 34},    {29, 7, 0},
-                                             {29, -7, 0},     {22, -21, -36},  {15, -27, -68},
-                                             {-29, -7, 180},  {-29, 7, 180}};
+  static const PoseMmDeg webots[kIrCount] = {{15, 27, 63},   {22, 21, 34},   {29, 7, 0},
+                                             {29, -7, 0},    {22, -21, -36}, {15, -27, -68},
+                                             {-29, -7, 180}, {-29, 7, 180}};
   return FromTable(webots);
 }
 
 std::vector<IrSensorPose> PlayerIrSensorPoses() {
-  static const PoseMmDeg player[kIrCount] = {{10, 24, 90},    {19, 17, 45},    {25, 6, 0},
-                                             {25, -6, 0},     {19, -17, -45},  {10, -24, -90},
+  static const PoseMmDeg player[kIrCount] = {{10, 24, 90},    {19, 17, 45},   {25, 6, 0},
+                                             {25, -6, 0},     {19, -17, -45}, {10, -24, -90},
                                              {-24, -10, 180}, {-24, 10, 180}};
   return FromTable(player);
 }
@@ -44,7 +45,8 @@ IrBeamModel::IrBeamModel(const BeamMap* map, const mapping::IrResponse& curve,
     throw std::invalid_argument("IrBeamModel: z_hit + z_rand + z_miss must be 1000 per mille");
   if (p_.z_false_pm < 0 || p_.z_false_pm >= 1000)
     throw std::invalid_argument("IrBeamModel: z_false must be in [0, 1000) per mille");
-  if (p_.raw_noise_pm < 0 || p_.floor_noise_raw < 0 || p_.model_sigma_um < 0 || p_.sigma_min_um <= 0)
+  if (p_.raw_noise_pm < 0 || p_.floor_noise_raw < 0 || p_.model_sigma_um < 0 ||
+      p_.sigma_min_um <= 0)
     throw std::invalid_argument("IrBeamModel: noise terms must be >= 0 and sigma_min_um > 0");
   if (p_.bin_shift < 6 || p_.bin_shift > 14)
     throw std::invalid_argument("IrBeamModel: bin_shift must be 6..14");
@@ -97,7 +99,8 @@ void IrBeamModel::BuildTable() {
   table_.assign(static_cast<size_t>(n) * static_cast<size_t>(n), 0);
   sigma_um_.assign(static_cast<size_t>(n), 0);
   const uint64_t one = uint64_t{1} << 32;
-  const uint64_t rand_each = (static_cast<uint64_t>(p_.z_rand_pm) << 32) / (1000u * static_cast<uint32_t>(bins_));
+  const uint64_t rand_each =
+      (static_cast<uint64_t>(p_.z_rand_pm) << 32) / (1000u * static_cast<uint32_t>(bins_));
   const int32_t near_um = curve_.points().front().distance_um;  // saturation: nearer reads as this
   constexpr int kSub = 4;  // density samples per bin (midpoint rule)
 
@@ -112,8 +115,8 @@ void IrBeamModel::BuildTable() {
         khep_isqrt64(static_cast<uint64_t>(rel_mc * rel_mc + floor_mc * floor_mc)));
     const int64_t noise = raw_sd_mc * 1000 / slope;  // um
     const int64_t model = p_.model_sigma_um;
-    int64_t sigma = static_cast<int64_t>(
-        khep_isqrt64(static_cast<uint64_t>(noise * noise + model * model)));
+    int64_t sigma =
+        static_cast<int64_t>(khep_isqrt64(static_cast<uint64_t>(noise * noise + model * model)));
     sigma = std::max<int64_t>(sigma, p_.sigma_min_um);
     sigma_um_[static_cast<size_t>(e)] = static_cast<int32_t>(sigma);
 
@@ -131,11 +134,14 @@ void IrBeamModel::BuildTable() {
       const uint64_t g = ex < -(32 << 16) ? 0 : fx::Exp2Neg(static_cast<q16_16_t>(ex));
       total += g;
       const int64_t b = c < 0 ? 0 : c / binw;
-      if (b >= bins_) beyond += g;
-      else mass[static_cast<size_t>(b)] += g;
+      if (b >= bins_)
+        beyond += g;
+      else
+        mass[static_cast<size_t>(b)] += g;
     }
     for (int m = 0; m < bins_; m++) {
-      const uint64_t p = static_cast<uint64_t>(p_.z_hit_pm) * FracQ32(mass[static_cast<size_t>(m)], total) / 1000u +
+      const uint64_t p = static_cast<uint64_t>(p_.z_hit_pm) *
+                             FracQ32(mass[static_cast<size_t>(m)], total) / 1000u +
                          rand_each;
       table_[static_cast<size_t>(m) * n + e] = Log2Q32(p);
     }
@@ -144,7 +150,8 @@ void IrBeamModel::BuildTable() {
     table_[static_cast<size_t>(bins_) * n + e] = Log2Q32(std::min(p_nothing, one));
   }
   // Nothing expected within range.
-  const uint64_t false_each = (static_cast<uint64_t>(p_.z_false_pm) << 32) / (1000u * static_cast<uint32_t>(bins_));
+  const uint64_t false_each =
+      (static_cast<uint64_t>(p_.z_false_pm) << 32) / (1000u * static_cast<uint32_t>(bins_));
   for (int m = 0; m < bins_; m++) table_[static_cast<size_t>(m) * n + bins_] = Log2Q32(false_each);
   table_[static_cast<size_t>(bins_) * n + bins_] =
       Log2Q32((static_cast<uint64_t>(1000 - p_.z_false_pm) << 32) / 1000u);
@@ -226,7 +233,8 @@ q16_16_t IrBeamModel::LogLikelihood(const Input& z, const ParticleSet& ps, q16_1
         const int32_t r = map.Range(sx, sy, t + s.heading[j]);
         ll += s.rows[j][r >= max_range ? bins : r >> shift];
       }
-      out[i] = (map.IsFree(x, y) ? 0 : not_free) + static_cast<q16_16_t>((static_cast<int64_t>(ll) * weight) >> 16);
+      out[i] = (map.IsFree(x, y) ? 0 : not_free) +
+               static_cast<q16_16_t>((static_cast<int64_t>(ll) * weight) >> 16);
     }
   } else {
     for (size_t i = 0; i < count; i++) {
@@ -237,7 +245,8 @@ q16_16_t IrBeamModel::LogLikelihood(const Input& z, const ParticleSet& ps, q16_1
         const int32_t r = map.Range(x, y, t + s.heading[j]);
         ll += s.rows[j][r >= max_range ? bins : r >> shift];
       }
-      out[i] = (map.IsFree(x, y) ? 0 : not_free) + static_cast<q16_16_t>((static_cast<int64_t>(ll) * weight) >> 16);
+      out[i] = (map.IsFree(x, y) ? 0 : not_free) +
+               static_cast<q16_16_t>((static_cast<int64_t>(ll) * weight) >> 16);
     }
   }
   return s.best;

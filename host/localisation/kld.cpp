@@ -6,8 +6,8 @@ uint32_t KldSampleCount(uint32_t k, q16_16_t epsilon, q16_16_t z) {
   if (k <= 1 || epsilon <= 0) return 0;
   if (k > (1u << 20)) k = 1u << 20;
   const uint64_t km1 = k - 1;
-  const uint64_t t_q32 = (uint64_t{2} << 32) / (9 * km1);   // 2 / (9 (k - 1)) < 1
-  const uint64_t root_q32 = khep_isqrt64(t_q32 << 32);      // sqrt of it
+  const uint64_t t_q32 = (uint64_t{2} << 32) / (9 * km1);  // 2 / (9 (k - 1)) < 1
+  const uint64_t root_q32 = khep_isqrt64(t_q32 << 32);     // sqrt of it
   const int64_t c_q32 = static_cast<int64_t>(root_q32) * z >> 16;
   const int64_t x_q32 = (int64_t{1} << 32) - static_cast<int64_t>(t_q32) + c_q32;
   if (x_q32 <= 0) return 0;

@@ -51,7 +51,8 @@ Pose ScanGuidedSampler::SampleNear(const Pose& c, int32_t sd_xy_um, int64_t sd_t
 Localiser::Localiser(const mapping::CellMap& map, const LocaliserConfig& config)
     : cfg_(config),
       curve_(config.ir_curve),
-      map_(std::make_unique<BeamMap>(map, WithRange(config.beam_map, config.ir.max_range_um), &curve_)),
+      map_(std::make_unique<BeamMap>(map, WithRange(config.beam_map, config.ir.max_range_um),
+                                     &curve_)),
       ir_(std::make_unique<IrBeamModel>(map_.get(), curve_, config.ir)),
       motion_(config.motion),
       filter_(config.filter),
@@ -133,9 +134,9 @@ void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
 
 void Localiser::StartAt(const Pose& pose) {
   const uint32_t n = std::clamp(cfg_.start_particles, cfg_.filter.n_min, cfg_.filter.n_max);
-  filter_.InitGaussian(pose, cfg_.start_sd_xy_um,
-                       UradFromAngle32(static_cast<int32_t>(Angle32FromMdeg(cfg_.start_sd_theta_mdeg))),
-                       n);
+  filter_.InitGaussian(
+      pose, cfg_.start_sd_xy_um,
+      UradFromAngle32(static_cast<int32_t>(Angle32FromMdeg(cfg_.start_sd_theta_mdeg))), n);
   settled_ = cfg_.confident_after_updates;
   global_start_ = false;
   calibration_.DropAnchor();  // the fit is the robot's and stays
@@ -208,27 +209,32 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   if (cfg_.gate_injection_on_scan) {
     bool sees = false;
     for (int j = 0; j < z.count; j++)
-      sees = sees || (z.raw[j] != IrBeamModel::kIgnore && z.raw[j] >= far_raw_ + cfg_.scan_seen_counts);
+      sees = sees ||
+             (z.raw[j] != IrBeamModel::kIgnore && z.raw[j] >= far_raw_ + cfg_.scan_seen_counts);
     filter_.SetScanInformative(sees);
   }
   filter_.Correct(*ir_, z);
   global_start_ = global_start_ && filter_.global_phase();
-  const int tries = global_start_ ? cfg_.start_injection_tries
+  const int tries = global_start_            ? cfg_.start_injection_tries
                     : filter_.global_phase() ? cfg_.global_injection_tries
                                              : cfg_.injection_tries;
   last_resample_ = filter_.Resample(ScanGuidedSampler(map_.get(), ir_.get(), z, tries));
   estimate_ = filter_.ComputeEstimate(t_ms);
-  if (!estimate_.confident || last_resample_.injected > 0) settled_ = 0;
-  else if (settled_ < cfg_.confident_after_updates) settled_++;
+  if (!estimate_.confident || last_resample_.injected > 0)
+    settled_ = 0;
+  else if (settled_ < cfg_.confident_after_updates)
+    settled_++;
   estimate_.confident = estimate_.confident && settled_ >= cfg_.confident_after_updates;
   if (filter_.global_phase()) {
     calibration_.DropAnchor();
   } else {
     const OdomCalibrationParams& c = cfg_.odom_calibration;
-    const uint64_t sd_xy = khep_isqrt64(static_cast<uint64_t>(estimate_.cov_xx_um2 + estimate_.cov_yy_um2));
-    calibration_.Observe(estimate_.mean.theta,
-                         estimate_.confident && sd_xy <= static_cast<uint64_t>(c.anchor_sd_xy_um) &&
-                             estimate_.var_theta_urad2 <= c.anchor_sd_theta_urad * c.anchor_sd_theta_urad);
+    const uint64_t sd_xy =
+        khep_isqrt64(static_cast<uint64_t>(estimate_.cov_xx_um2 + estimate_.cov_yy_um2));
+    calibration_.Observe(
+        estimate_.mean.theta,
+        estimate_.confident && sd_xy <= static_cast<uint64_t>(c.anchor_sd_xy_um) &&
+            estimate_.var_theta_urad2 <= c.anchor_sd_theta_urad * c.anchor_sd_theta_urad);
   }
   if (cfg_.ir_floor.enabled)
     TrackFloors(ir_raw, std::min(z.count, static_cast<int>(cfg_.ir.sensors.size())));

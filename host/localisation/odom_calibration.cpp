@@ -6,9 +6,9 @@ namespace khep::localisation {
 
 namespace {
 
-constexpr int64_t kA32PerUnit = 2670177;       // angle32 units per 1/256 rad
-constexpr int64_t kUmPerUnit = 2000;           // travel unit: 2 mm
-constexpr int64_t kA32PerMrad = 683565;        // angle32 units per mrad (truncated)
+constexpr int64_t kA32PerUnit = 2670177;         // angle32 units per 1/256 rad
+constexpr int64_t kUmPerUnit = 2000;             // travel unit: 2 mm
+constexpr int64_t kA32PerMrad = 683565;          // angle32 units per mrad (truncated)
 constexpr int64_t kSumLimit = int64_t{1} << 30;  // halve the sums beyond this
 
 int64_t DivRoundSigned(int64_t a, int64_t b) {  // b > 0

@@ -88,8 +88,7 @@ void OdomMotionModel::Apply(const Input& u, ParticleSet* ps, Rng* rng) const {
     const int32_t n2 = static_cast<int32_t>((rng->Normal() * d.sd_rot2_a32_q8) >> 24);
     // Binary angles wrap: subtract as unsigned (a signed difference near
     // +-180 deg overflows, which is undefined).
-    const uint32_t heading =
-        th[i] + (static_cast<uint32_t>(d.rot1) - static_cast<uint32_t>(n1));
+    const uint32_t heading = th[i] + (static_cast<uint32_t>(d.rot1) - static_cast<uint32_t>(n1));
     const int64_t trans = d.trans_um - nt;
     xs[i] += static_cast<int32_t>((trans * trig_.Cos(heading) + (1 << 29)) >> 30);
     ys[i] += static_cast<int32_t>((trans * trig_.Sin(heading) + (1 << 29)) >> 30);

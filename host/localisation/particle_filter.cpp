@@ -10,9 +10,7 @@ namespace khep::localisation {
 
 namespace {
 // log2(a) for a Q16.16 fraction in (0, 1].
-q16_16_t Log2OfQ16(q16_16_t a) {
-  return fx::Log2(static_cast<uint64_t>(a) << 16) - (32 << 16);
-}
+q16_16_t Log2OfQ16(q16_16_t a) { return fx::Log2(static_cast<uint64_t>(a) << 16) - (32 << 16); }
 
 // Shift s so that |v| >> s < 2^bits for |v| <= max_abs.
 int ShiftToFit(uint64_t max_abs, int bits) {
@@ -33,7 +31,8 @@ ParticleFilter::ParticleFilter(const FilterParams& params) : p_(params), rng_(pa
     throw std::invalid_argument("ParticleFilter: alphas must be in [0, 1]");
   if (p_.injection_max < 0 || p_.injection_max > 65535 || p_.global_injection < 0 ||
       p_.global_injection > 65535)
-    throw std::invalid_argument("ParticleFilter: injection_max and global_injection must be in [0, 1)");
+    throw std::invalid_argument(
+        "ParticleFilter: injection_max and global_injection must be in [0, 1)");
   if (p_.injected_log_w > 0 || p_.injected_log_w < p_.log_w_floor)
     throw std::invalid_argument("ParticleFilter: injected_log_w must be in [log_w_floor, 0]");
   if (p_.injection_margin_log2 < 0 || p_.injection_margin_log2 > (16 << 16))
@@ -89,7 +88,8 @@ void ParticleFilter::SetParticles(const std::vector<Pose>& poses) {
   ResetStatistics();
 }
 
-void ParticleFilter::AddLogLikelihood(const q16_16_t* ll, q16_16_t best, q16_16_t typical_shortfall) {
+void ParticleFilter::AddLogLikelihood(const q16_16_t* ll, q16_16_t best,
+                                      q16_16_t typical_shortfall) {
   const size_t n = ps_.size();
   if (n == 0) return;
   q16_16_t* lw = ps_.log_w.data();
@@ -148,7 +148,8 @@ uint32_t ParticleFilter::InjectionProbabilityQ32() const {
 q16_16_t ParticleFilter::InjectedLogWeight() const {
   if (global_phase_ || !averages_valid_) return 0;
   const int64_t excess = static_cast<int64_t>(w_slow_) - p_.injection_margin_log2 - w_fast_;
-  return static_cast<q16_16_t>(std::min<int64_t>(0, p_.injected_log_w + 2 * std::max<int64_t>(0, excess)));
+  return static_cast<q16_16_t>(
+      std::min<int64_t>(0, p_.injected_log_w + 2 * std::max<int64_t>(0, excess)));
 }
 
 bool ParticleFilter::Lost() const {
@@ -245,7 +246,8 @@ void ParticleFilter::ResampleCore(ResampleStats* st, uint32_t count) {
   if (p_.kld && count == 0) {
     const uint32_t k = CountBins(scratch_, 0);
     st->bins = k;
-    const uint32_t target = std::clamp(KldSampleCount(k, p_.kld_epsilon, p_.kld_z), p_.n_min, p_.n_max);
+    const uint32_t target =
+        std::clamp(KldSampleCount(k, p_.kld_epsilon, p_.kld_z), p_.n_min, p_.n_max);
     if (target > m) {
       Systematic(target - m, &scratch_);
     } else if (target < m) {
@@ -327,7 +329,8 @@ Moments WeightedMoments(const ParticleSet& ps, const std::vector<uint32_t>& w,
     ss /= 2;
   }
   const uint32_t coarse =
-      static_cast<uint32_t>(angle16_atan2(static_cast<int32_t>(ss), static_cast<int32_t>(sc))) << 16;
+      static_cast<uint32_t>(angle16_atan2(static_cast<int32_t>(ss), static_cast<int32_t>(sc)))
+      << 16;
   int64_t sd = 0;
   uint64_t max_t = 0;
   for (size_t k = 0; k < n; k++) {
@@ -338,7 +341,8 @@ Moments WeightedMoments(const ParticleSet& ps, const std::vector<uint32_t>& w,
   m.mean.theta = coarse + static_cast<uint32_t>(static_cast<int32_t>(DivRound(sd, sw)));
   for (size_t k = 0; k < n; k++) {
     const int32_t dt = static_cast<int32_t>(ps.theta[at(k)] - m.mean.theta);
-    max_t = std::max<uint64_t>(max_t, static_cast<uint64_t>(dt < 0 ? -static_cast<int64_t>(dt) : dt));
+    max_t =
+        std::max<uint64_t>(max_t, static_cast<uint64_t>(dt < 0 ? -static_cast<int64_t>(dt) : dt));
   }
   // Second moments about the mean, deviations scaled to 14 bits so that
   // Q12 weights * 2^28 * 2^18 particles stay below 2^63.
@@ -421,7 +425,8 @@ Estimate ParticleFilter::ComputeEstimate(uint32_t t_ms) const {
     for (size_t i = 0; i < n; i++) {
       const int64_t cx = (static_cast<int64_t>(ps_.x_um[i]) * inv) >> 32;
       const int64_t cy = (static_cast<int64_t>(ps_.y_um[i]) * inv) >> 32;
-      keys[i] = ((static_cast<uint64_t>(cx) & 0xFFFFFFFFu) << 32) | (static_cast<uint64_t>(cy) & 0xFFFFFFFFu);
+      keys[i] = ((static_cast<uint64_t>(cx) & 0xFFFFFFFFu) << 32) |
+                (static_cast<uint64_t>(cy) & 0xFFFFFFFFu);
       order[i] = static_cast<uint32_t>(i);
     }
     std::sort(order.begin(), order.end(), [&keys](uint32_t a, uint32_t b) {

@@ -77,11 +77,11 @@ std::vector<q16_16_t> BuildNormalTable() {
   for (int i = 0; i < h; i++) {
     // Upper half: u = 0.5 + (i + 0.5) / size, i.e. the CDF from 0 must reach
     // half * (2i + 1) / h / 2 ... as a fraction of the half-line area.
-    const uint64_t target = (half * static_cast<uint64_t>(2 * i + 1)) / static_cast<uint64_t>(2 * h);
+    const uint64_t target =
+        (half * static_cast<uint64_t>(2 * i + 1)) / static_cast<uint64_t>(2 * h);
     while (cdf[static_cast<size_t>(j) + 1] < target) j++;
     const uint64_t lo = cdf[static_cast<size_t>(j)], hi = cdf[static_cast<size_t>(j) + 1];
-    const int64_t frac_q16 =
-        hi > lo ? static_cast<int64_t>(((target - lo) << 16) / (hi - lo)) : 0;
+    const int64_t frac_q16 = hi > lo ? static_cast<int64_t>(((target - lo) << 16) / (hi - lo)) : 0;
     const int64_t z_q16 = (static_cast<int64_t>(j) << 6) + (frac_q16 >> 10);
     t[static_cast<size_t>(h + i)] = static_cast<q16_16_t>(z_q16);
     t[static_cast<size_t>(h - 1 - i)] = static_cast<q16_16_t>(-z_q16);
@@ -98,7 +98,8 @@ std::vector<q16_16_t> BuildNormalTable() {
   acc += 3 * end * end;  // two half segments of a^2 each: 2 * 3 * a^2 / 2
   const uint64_t var_q32 = static_cast<uint64_t>(acc / (3 * kNormalTableSize));
   const uint64_t sd_q16 = khep_isqrt64(var_q32);  // sqrt(var) in Q16
-  for (auto& v : t) v = static_cast<q16_16_t>((static_cast<int64_t>(v) * 65536) / static_cast<int64_t>(sd_q16));
+  for (auto& v : t)
+    v = static_cast<q16_16_t>((static_cast<int64_t>(v) * 65536) / static_cast<int64_t>(sd_q16));
   return t;
 }
 

@@ -7,16 +7,14 @@
 
 namespace khep::log {
 
-void WriteTumLine(std::ostream& out, uint64_t t_ms, int32_t x_um, int32_t y_um,
-                  uint16_t heading) {
+void WriteTumLine(std::ostream& out, uint64_t t_ms, int32_t x_um, int32_t y_um, uint16_t heading) {
   // Half the heading as an angle: qz = sin(theta / 2), qw = cos(theta / 2).
   const double half = static_cast<double>(heading) * (M_PI / 65536.0);
   char buf[160];
   std::snprintf(buf, sizeof(buf), "%llu.%03u %.6f %.6f 0 0 0 %.9f %.9f\n",
-                static_cast<unsigned long long>(t_ms / 1000u),
-                static_cast<unsigned>(t_ms % 1000u),
-                static_cast<double>(x_um) * 1e-6, static_cast<double>(y_um) * 1e-6,
-                std::sin(half), std::cos(half));
+                static_cast<unsigned long long>(t_ms / 1000u), static_cast<unsigned>(t_ms % 1000u),
+                static_cast<double>(x_um) * 1e-6, static_cast<double>(y_um) * 1e-6, std::sin(half),
+                std::cos(half));
   out << buf;
 }
 
@@ -40,8 +38,8 @@ uint64_t ExportTelemetryCsv(KlogReader& reader, std::ostream& out) {
     for (unsigned i = 0; i < KHEP_IR_COUNT; i++) {
       out << ',' << t->ir[i];
     }
-    out << ',' << t->x_um << ',' << t->y_um << ',' << t->heading << ','
-        << t->status << ',' << (rx->stock ? 1 : 0) << '\n';
+    out << ',' << t->x_um << ',' << t->y_um << ',' << t->heading << ',' << t->status << ','
+        << (rx->stock ? 1 : 0) << '\n';
     rows++;
   }
   return rows;

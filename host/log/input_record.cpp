@@ -11,8 +11,8 @@ link::Record MakeKeyRecord(uint8_t key, uint64_t host_us) {
 }
 
 std::optional<uint8_t> KeyOf(const link::Record& r) {
-  if (r.kind != link::RecordKind::kEvent || r.data.size() != 3 ||
-      r.data[0] != kInputEventType || r.data[1] != static_cast<uint8_t>(InputKind::kKey)) {
+  if (r.kind != link::RecordKind::kEvent || r.data.size() != 3 || r.data[0] != kInputEventType ||
+      r.data[1] != static_cast<uint8_t>(InputKind::kKey)) {
     return std::nullopt;
   }
   return r.data[2];

@@ -82,8 +82,7 @@ KlogWriter::~KlogWriter() { Close(); }
 
 bool KlogWriter::Create(const std::string& path, std::string* error) {
   Close();
-  int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC,
-                  0644);
+  int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC, 0644);
   if (fd < 0) {
     *error = "cannot create log " + path + ": " + std::strerror(errno);
     return false;
@@ -93,8 +92,7 @@ bool KlogWriter::Create(const std::string& path, std::string* error) {
   h.schema_hash = KHEP_SCHEMA_HASH;
   struct timeval tv;
   gettimeofday(&tv, nullptr);
-  h.start_unix_us = static_cast<uint64_t>(tv.tv_sec) * 1000000u +
-                    static_cast<uint64_t>(tv.tv_usec);
+  h.start_unix_us = static_cast<uint64_t>(tv.tv_sec) * 1000000u + static_cast<uint64_t>(tv.tv_usec);
   std::vector<uint8_t> b = EncodeHeader(h);
   if (::write(fd, b.data(), b.size()) != static_cast<ssize_t>(b.size())) {
     *error = "cannot write log header to " + path + ": " + std::strerror(errno);
@@ -153,9 +151,8 @@ bool KlogReader::OpenBytes(std::vector<uint8_t> bytes, std::string* error) {
   khep_get_u16(&bytes_[8], &header_.format_version);
   khep_get_u16(&bytes_[10], &header_.header_len);
   if (header_.format_version != kKlogFormatVersion) {
-    *error = path_ + ": .klog format version " +
-             std::to_string(header_.format_version) + ", this khepd reads " +
-             std::to_string(kKlogFormatVersion);
+    *error = path_ + ": .klog format version " + std::to_string(header_.format_version) +
+             ", this khepd reads " + std::to_string(kKlogFormatVersion);
     return false;
   }
   uint32_t crc;

@@ -3,8 +3,8 @@
 #include <cstdio>
 #include <sstream>
 
-#include "khep/log/input_record.hpp"
 #include "khep/link/record.hpp"
+#include "khep/log/input_record.hpp"
 #include "khep/log/replay_link.hpp"
 
 namespace khep::log {
@@ -87,8 +87,8 @@ LogSummary Summarise(KlogReader& reader) {
         if (r->data.empty()) {
           key += "(empty)";
         } else if (r->kind == link::RecordKind::kRxLine) {
-          std::optional<link::StockReply> reply = link::ParseStockReply(
-              std::string(r->data.begin(), r->data.end()));
+          std::optional<link::StockReply> reply =
+              link::ParseStockReply(std::string(r->data.begin(), r->data.end()));
           key += reply ? std::string(1, static_cast<char>(reply->letter - 'a' + 'A'))
                        : std::string("(other)");
         } else {
@@ -188,8 +188,7 @@ std::string FormatSummary(const LogSummary& s) {
   out << "frames:\n";
   for (const auto& [name, c] : s.by_message) {
     std::snprintf(buf, sizeof(buf), "  %-16s rx %8llu  tx %8llu\n", name.c_str(),
-                  static_cast<unsigned long long>(c.rx),
-                  static_cast<unsigned long long>(c.tx));
+                  static_cast<unsigned long long>(c.rx), static_cast<unsigned long long>(c.tx));
     out << buf;
   }
   out << "errors:\n";
@@ -214,9 +213,9 @@ std::string FormatSummary(const LogSummary& s) {
   if (s.has_fw_stats) {
     const ::khep_stats& f = s.fw_stats;
     out << "firmware_link: rx_ok " << f.rx_ok << ", crc " << f.rx_bad_crc << ", bad_length "
-        << f.rx_bad_len << ", unknown_id " << f.rx_unknown_id << ", seq_gaps "
-        << f.rx_seq_gaps << ", bytes_skipped " << f.rx_skipped << ", tx_drops "
-        << f.tx_drops << ", watchdog_trips " << f.watchdog_trips << "\n";
+        << f.rx_bad_len << ", unknown_id " << f.rx_unknown_id << ", seq_gaps " << f.rx_seq_gaps
+        << ", bytes_skipped " << f.rx_skipped << ", tx_drops " << f.tx_drops << ", watchdog_trips "
+        << f.watchdog_trips << "\n";
   }
   if (s.has_stats && s.stats.rtt.n) {
     std::snprintf(buf, sizeof(buf), "%.2f / %.2f / %.2f",
@@ -226,7 +225,7 @@ std::string FormatSummary(const LogSummary& s) {
     out << "rtt_ms_min_mean_max: " << buf << " (n " << s.stats.rtt.n << ")\n";
   }
   out << "shutdown: "
-      << (!s.has_shutdown ? "not recorded (killed?)"
+      << (!s.has_shutdown        ? "not recorded (killed?)"
           : s.shutdown_confirmed ? "wheels stopped, confirmed"
                                  : "stop NOT confirmed")
       << "\n";

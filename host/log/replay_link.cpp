@@ -18,15 +18,30 @@ link::LinkStats ParseStatsText(const std::string& text) {
     std::string k = kv.substr(0, eq);
     uint64_t v = std::strtoull(kv.c_str() + eq + 1, nullptr, 10);
 #define KHEP_STAT(name) \
-  if (k == #name) s.name = v;
-    KHEP_STAT(rx_bytes) KHEP_STAT(tx_bytes) KHEP_STAT(rx_frames)
-    KHEP_STAT(tx_frames) KHEP_STAT(rx_bad_crc) KHEP_STAT(rx_bad_len)
-    KHEP_STAT(rx_unknown_id) KHEP_STAT(rx_seq_gaps) KHEP_STAT(rx_skipped)
-    KHEP_STAT(acks) KHEP_STAT(nacks) KHEP_STAT(retries) KHEP_STAT(cmd_failed)
-    KHEP_STAT(pings) KHEP_STAT(pongs) KHEP_STAT(stock_stray)
-    KHEP_STAT(stock_timeouts) KHEP_STAT(sessions) KHEP_STAT(disconnects)
-    KHEP_STAT(reopen_attempts) KHEP_STAT(down_ms_total) KHEP_STAT(last_gap_ms)
-    KHEP_STAT(last_reconnect_ms)
+  if (k == #name) s.name = v
+    KHEP_STAT(rx_bytes);
+    KHEP_STAT(tx_bytes);
+    KHEP_STAT(rx_frames);
+    KHEP_STAT(tx_frames);
+    KHEP_STAT(rx_bad_crc);
+    KHEP_STAT(rx_bad_len);
+    KHEP_STAT(rx_unknown_id);
+    KHEP_STAT(rx_seq_gaps);
+    KHEP_STAT(rx_skipped);
+    KHEP_STAT(acks);
+    KHEP_STAT(nacks);
+    KHEP_STAT(retries);
+    KHEP_STAT(cmd_failed);
+    KHEP_STAT(pings);
+    KHEP_STAT(pongs);
+    KHEP_STAT(stock_stray);
+    KHEP_STAT(stock_timeouts);
+    KHEP_STAT(sessions);
+    KHEP_STAT(disconnects);
+    KHEP_STAT(reopen_attempts);
+    KHEP_STAT(down_ms_total);
+    KHEP_STAT(last_gap_ms);
+    KHEP_STAT(last_reconnect_ms);
 #undef KHEP_STAT
     if (k == "rtt_n") s.rtt.n = v;
     if (k == "rtt_min_us") s.rtt.min_us = v;
@@ -68,8 +83,7 @@ std::optional<link::LinkEvent> ReplayLink::Poll(int timeout_ms) {
     if (r->kind == link::RecordKind::kRxFrame || r->kind == link::RecordKind::kRxLine) {
       stats_.rx_frames++;
       stats_.rx_bytes += r->data.size();
-    } else if (r->kind == link::RecordKind::kTxFrame ||
-               r->kind == link::RecordKind::kTxLine) {
+    } else if (r->kind == link::RecordKind::kTxFrame || r->kind == link::RecordKind::kTxLine) {
       stats_.tx_frames++;
       stats_.tx_bytes += r->data.size();
     }

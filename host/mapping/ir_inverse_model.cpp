@@ -9,8 +9,8 @@ namespace khep::mapping {
 namespace {
 // Milli-degrees to angle32 (2^32 / 360000 per milli-degree), rounded.
 uint32_t Angle32FromMdeg(int32_t mdeg) {
-  const int64_t a = (static_cast<int64_t>(mdeg) * 4294967296LL + (mdeg >= 0 ? 180000 : -180000)) /
-                    360000;
+  const int64_t a =
+      (static_cast<int64_t>(mdeg) * 4294967296LL + (mdeg >= 0 ? 180000 : -180000)) / 360000;
   return static_cast<uint32_t>(a);
 }
 }  // namespace
@@ -53,7 +53,7 @@ int IntegrateIrReading(OccupancyGrid* grid, const PoseFx& s, int32_t distance_um
       // with v scaled to 16 um units so the products fit in 64 bits.
       const int64_t dot = ((vx >> 4) * ux + (vy >> 4) * uy) >> 15;  // Q15 of 16 um
       if (dot <= 0) continue;
-      const int64_t v2 = (r2 >> 8);  // (16 um)^2 units
+      const int64_t v2 = (r2 >> 8);    // (16 um)^2 units
       const int64_t dot2 = dot * dot;  // Q30
       auto inside = [&](int64_t cos_q30) {
         const int64_t c = cos_q30 >> 15;  // Q15

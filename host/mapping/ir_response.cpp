@@ -13,17 +13,15 @@ int64_t MulDivRound(int64_t a, int64_t b, int64_t c) {
 }  // namespace
 
 std::vector<IrCurvePoint> IrResponse::RnrSdkWhiteTable() {
-  return {{8000, 1023},  {10000, 1000}, {20000, 450}, {30000, 275},
-          {40000, 190},  {50000, 150},  {60000, 125}, {70000, 110},
-          {80000, 100},  {90000, 90},   {100000, 80}};
+  return {{8000, 1023}, {10000, 1000}, {20000, 450}, {30000, 275}, {40000, 190}, {50000, 150},
+          {60000, 125}, {70000, 110},  {80000, 100}, {90000, 90},  {100000, 80}};
 }
 
 IrResponse::IrResponse(std::vector<IrCurvePoint> points) : pts_(std::move(points)) {
   if (pts_.size() < 2) throw std::invalid_argument("IrResponse: need at least 2 points");
   for (size_t i = 1; i < pts_.size(); i++) {
     if (pts_[i].distance_um <= pts_[i - 1].distance_um || pts_[i].raw >= pts_[i - 1].raw)
-      throw std::invalid_argument(
-          "IrResponse: distances must increase and raw values decrease");
+      throw std::invalid_argument("IrResponse: distances must increase and raw values decrease");
   }
 }
 
@@ -34,8 +32,8 @@ int32_t IrResponse::RawAt(int32_t d) const {
   while (pts_[i].distance_um < d) i++;
   const IrCurvePoint& a = pts_[i - 1];
   const IrCurvePoint& b = pts_[i];
-  return static_cast<int32_t>(a.raw + MulDivRound(b.raw - a.raw, d - a.distance_um,
-                                                  b.distance_um - a.distance_um));
+  return static_cast<int32_t>(
+      a.raw + MulDivRound(b.raw - a.raw, d - a.distance_um, b.distance_um - a.distance_um));
 }
 
 int32_t IrResponse::DistanceAt(int32_t raw) const {
@@ -45,8 +43,8 @@ int32_t IrResponse::DistanceAt(int32_t raw) const {
   while (pts_[i].raw > raw) i++;
   const IrCurvePoint& a = pts_[i - 1];
   const IrCurvePoint& b = pts_[i];
-  return static_cast<int32_t>(a.distance_um + MulDivRound(b.distance_um - a.distance_um,
-                                                          a.raw - raw, a.raw - b.raw));
+  return static_cast<int32_t>(
+      a.distance_um + MulDivRound(b.distance_um - a.distance_um, a.raw - raw, a.raw - b.raw));
 }
 
 int32_t IrResponse::SlopeRawPerM(int32_t d) const {

@@ -1,7 +1,5 @@
 #include "khep/mapping/map_io.hpp"
 
-#include "khep/io/atomic_file.hpp"
-
 #include <png.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -16,12 +14,13 @@
 #include <memory>
 #include <sstream>
 
+#include "khep/io/atomic_file.hpp"
+
 namespace khep::mapping {
 
 uint8_t MapImage::at(int ix, int iy) const {
   if (ix < 0 || iy < 0 || ix >= width || iy >= height) return kMapUnknown;
-  return cells[static_cast<size_t>(iy) * static_cast<size_t>(width) +
-               static_cast<size_t>(ix)];
+  return cells[static_cast<size_t>(iy) * static_cast<size_t>(width) + static_cast<size_t>(ix)];
 }
 
 namespace {
@@ -49,8 +48,7 @@ struct PgmReader {
       char c = s[pos];
       if (c == '#') {
         while (pos < s.size() && s[pos] != '\n' && s[pos] != '\r') pos++;
-      } else if (c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' ||
-                 c == '\f') {
+      } else if (c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f') {
         pos++;
       } else {
         break;
@@ -97,8 +95,8 @@ GreyImage LoadPgm(const std::string& path, const std::string& data) {
     if (r.pos >= data.size()) Fail(path, "PGM: raster missing");
     r.pos++;
     if (data.size() - r.pos < n)
-      Fail(path, "PGM: raster truncated (" + std::to_string(data.size() - r.pos) +
-                     " of " + std::to_string(n) + " bytes)");
+      Fail(path, "PGM: raster truncated (" + std::to_string(data.size() - r.pos) + " of " +
+                     std::to_string(n) + " bytes)");
     for (size_t i = 0; i < n; i++) {
       long v = static_cast<uint8_t>(data[r.pos + i]);
       if (v > maxval) Fail(path, "PGM: pixel " + std::to_string(i) + " exceeds maxval");
@@ -125,8 +123,7 @@ GreyImage LoadPng(const std::string& path) {
   PngFile file;
   file.f = std::fopen(path.c_str(), "rb");
   if (!file.f) Fail(path, std::string("cannot open: ") + std::strerror(errno));
-  png_structp png =
-      png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   if (!png) Fail(path, "PNG: out of memory");
   png_infop info = png_create_info_struct(png);
   if (!info) {
@@ -289,10 +286,14 @@ MapImage LoadMapYaml(const std::string& yaml_path) {
     } catch (const YAML::Exception&) {
       Fail(yaml_path, "field 'mode' is not a string");
     }
-    if (s == "trinary") mode = Mode::kTrinary;
-    else if (s == "scale") mode = Mode::kScale;
-    else if (s == "raw") mode = Mode::kRaw;
-    else Fail(yaml_path, "field 'mode' is '" + s + "' (trinary, scale or raw)");
+    if (s == "trinary")
+      mode = Mode::kTrinary;
+    else if (s == "scale")
+      mode = Mode::kScale;
+    else if (s == "raw")
+      mode = Mode::kRaw;
+    else
+      Fail(yaml_path, "field 'mode' is '" + s + "' (trinary, scale or raw)");
   }
 
   const std::string image_path = image[0] == '/' ? image : DirOf(yaml_path) + image;
@@ -343,16 +344,13 @@ void SaveMapYaml(const std::string& yaml_path, const MapImage& m) {
   std::string stem = yaml_path;
   const size_t slash = stem.find_last_of('/');
   const size_t dot = stem.find_last_of('.');
-  if (dot != std::string::npos && (slash == std::string::npos || dot > slash))
-    stem.resize(dot);
+  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) stem.resize(dot);
   const std::string pgm_path = stem + ".pgm";
-  const std::string pgm_name =
-      pgm_path.substr(pgm_path.find_last_of('/') == std::string::npos
-                          ? 0
-                          : pgm_path.find_last_of('/') + 1);
+  const std::string pgm_name = pgm_path.substr(
+      pgm_path.find_last_of('/') == std::string::npos ? 0 : pgm_path.find_last_of('/') + 1);
 
-  std::string pgm = "P5\n# khep map\n" + std::to_string(m.width) + " " +
-                    std::to_string(m.height) + "\n255\n";
+  std::string pgm =
+      "P5\n# khep map\n" + std::to_string(m.width) + " " + std::to_string(m.height) + "\n255\n";
   const size_t header = pgm.size();
   pgm.resize(header + m.cells.size());
   for (int row = 0; row < m.height; row++) {
@@ -360,19 +358,21 @@ void SaveMapYaml(const std::string& yaml_path, const MapImage& m) {
     for (int ix = 0; ix < m.width; ix++) {
       const uint8_t c = m.cells[static_cast<size_t>(iy) * m.width + ix];
       uint8_t px;
-      if (c == kMapUnknown || c > 100) px = 205;
-      else if (c >= 65) px = 0;
-      else if (c <= 19) px = 254;
-      else px = 205;
+      if (c == kMapUnknown || c > 100)
+        px = 205;
+      else if (c >= 65)
+        px = 0;
+      else if (c <= 19)
+        px = 254;
+      else
+        px = 205;
       pgm[header + static_cast<size_t>(row) * m.width + ix] = static_cast<char>(px);
     }
   }
 
-  std::string yaml = "image: " + pgm_name + "\n" +
-                     "resolution: " + FormatDouble(m.resolution_m) + "\n" +
-                     "origin: [" + FormatDouble(m.origin_x_m) + ", " +
-                     FormatDouble(m.origin_y_m) + ", " + FormatDouble(m.origin_yaw_rad) +
-                     "]\n" +
+  std::string yaml = "image: " + pgm_name + "\n" + "resolution: " + FormatDouble(m.resolution_m) +
+                     "\n" + "origin: [" + FormatDouble(m.origin_x_m) + ", " +
+                     FormatDouble(m.origin_y_m) + ", " + FormatDouble(m.origin_yaw_rad) + "]\n" +
                      "negate: 0\n"
                      "occupied_thresh: 0.65\n"
                      "free_thresh: 0.196\n"

@@ -23,9 +23,8 @@ UpdateTable::UpdateTable(int delta, int16_t l_min, int16_t l_max) : table_(65536
   for (int i = 0; i < 65536; i++) {
     const int16_t old = static_cast<int16_t>(static_cast<uint16_t>(i));
     const int base = old == kLogOddsUnknown ? 0 : old;
-    table_[static_cast<size_t>(i)] =
-        static_cast<int16_t>(std::clamp(base + delta, static_cast<int>(l_min),
-                                        static_cast<int>(l_max)));
+    table_[static_cast<size_t>(i)] = static_cast<int16_t>(
+        std::clamp(base + delta, static_cast<int>(l_min), static_cast<int>(l_max)));
   }
 }
 
@@ -322,10 +321,14 @@ MapImage OccupancyGrid::ToMapImage(const ImageOptions& opt, CellBounds bounds) c
     const int16_t l = static_cast<int16_t>(static_cast<uint16_t>(i));
     if (l == kLogOddsUnknown) continue;
     uint8_t v;
-    if (opt.probability_scale) v = static_cast<uint8_t>(std::lround(100 * ProbabilityFromLogOdds(l)));
-    else if (l > occ) v = kMapOccupied;
-    else if (l < fre) v = kMapFree;
-    else v = kMapUnknown;
+    if (opt.probability_scale)
+      v = static_cast<uint8_t>(std::lround(100 * ProbabilityFromLogOdds(l)));
+    else if (l > occ)
+      v = kMapOccupied;
+    else if (l < fre)
+      v = kMapFree;
+    else
+      v = kMapUnknown;
     prob[static_cast<size_t>(i)] = v;
   }
   for (int32_t ty = TileCoord(bounds.min_y); ty <= TileCoord(bounds.max_y); ty++) {
@@ -365,10 +368,14 @@ OccupancyGrid OccupancyGrid::FromMapImage(const MapImage& m, const LogOddsParams
     for (int ix = 0; ix < m.width; ix++) {
       const uint8_t v = m.cells[static_cast<size_t>(iy) * m.width + ix];
       int16_t l;
-      if (v == kMapOccupied) l = g.l_max_;
-      else if (v == kMapFree) l = g.l_min_;
-      else if (v > 100) l = kLogOddsUnknown;
-      else l = LogOddsFromProbability(v / 100.0);
+      if (v == kMapOccupied)
+        l = g.l_max_;
+      else if (v == kMapFree)
+        l = g.l_min_;
+      else if (v > 100)
+        l = kLogOddsUnknown;
+      else
+        l = LogOddsFromProbability(v / 100.0);
       g.Set({ix, iy}, l);
     }
   }

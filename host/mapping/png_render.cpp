@@ -1,7 +1,5 @@
 #include "khep/mapping/png_render.hpp"
 
-#include "khep/io/atomic_file.hpp"
-
 #include <png.h>
 #include <unistd.h>
 
@@ -11,6 +9,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+
+#include "khep/io/atomic_file.hpp"
 
 namespace khep::mapping {
 

@@ -31,9 +31,7 @@ inline uint64_t MakeNode(uint64_t g, int dir, uint32_t stamp) {
   return g | static_cast<uint64_t>(dir) << 48 | static_cast<uint64_t>(stamp) << 51;
 }
 
-uint32_t Pack(int x, int y) {
-  return static_cast<uint32_t>(x) | static_cast<uint32_t>(y) << 16;
-}
+uint32_t Pack(int x, int y) { return static_cast<uint32_t>(x) | static_cast<uint32_t>(y) << 16; }
 
 // The octile heuristic to a fixed goal, scaled by the weight in Q10.
 struct Octile {
@@ -59,32 +57,39 @@ struct Octile {
 
 const char* ToString(PlanStatus s) {
   switch (s) {
-    case PlanStatus::kOk: return "ok";
-    case PlanStatus::kStartOutside: return "start outside the grid";
-    case PlanStatus::kGoalOutside: return "goal outside the grid";
-    case PlanStatus::kStartBlocked: return "start blocked";
-    case PlanStatus::kGoalBlocked: return "goal blocked";
-    case PlanStatus::kUnreachable: return "goal unreachable";
-    case PlanStatus::kGridTooLarge: return "grid too large";
+    case PlanStatus::kOk:
+      return "ok";
+    case PlanStatus::kStartOutside:
+      return "start outside the grid";
+    case PlanStatus::kGoalOutside:
+      return "goal outside the grid";
+    case PlanStatus::kStartBlocked:
+      return "start blocked";
+    case PlanStatus::kGoalBlocked:
+      return "goal blocked";
+    case PlanStatus::kUnreachable:
+      return "goal unreachable";
+    case PlanStatus::kGridTooLarge:
+      return "grid too large";
   }
   return "?";
 }
 
 const char* ToString(SearchMethod m) {
   switch (m) {
-    case SearchMethod::kCellByCell: return "cell by cell";
-    case SearchMethod::kJumpPoints: return "jump points";
-    case SearchMethod::kCanonical: return "canonical";
+    case SearchMethod::kCellByCell:
+      return "cell by cell";
+    case SearchMethod::kJumpPoints:
+      return "jump points";
+    case SearchMethod::kCanonical:
+      return "canonical";
   }
   return "?";
 }
 
-double PlanResult::length_cells() const {
-  return straight_moves + diagonal_moves * std::sqrt(2.0);
-}
+double PlanResult::length_cells() const { return straight_moves + diagonal_moves * std::sqrt(2.0); }
 
-PlanResult AStar::Plan(const CostGrid& grid, Cell start, Cell goal,
-                       const AStarOptions& options) {
+PlanResult AStar::Plan(const CostGrid& grid, Cell start, Cell goal, const AStarOptions& options) {
   PlanResult r;
   if (grid.width() > kMaxGridSide || grid.height() > kMaxGridSide ||
       static_cast<long>(grid.width()) * grid.height() > kMaxGridCells) {
@@ -108,16 +113,14 @@ PlanResult AStar::Plan(const CostGrid& grid, Cell start, Cell goal,
     }
     ++generation_;
     const bool monotone = options.heuristic_weight <= 1.0;
-    r.jump_points = options.jump_points &&
-                    (!options.use_cell_costs || grid.costly_cells() == 0);
+    r.jump_points = options.jump_points && (!options.use_cell_costs || grid.costly_cells() == 0);
     int found = 0;
     if (r.jump_points) {
       if (options.heuristic_weight == 1.0) {
-        const bool canonical =
-            options.pruned == PrunedSearch::kCanonical ||
-            (options.pruned == PrunedSearch::kAuto &&
-             static_cast<double>(grid.isolated_blocked_cells()) >
-                 kClutteredFraction * static_cast<double>(grid.blocked_cells()));
+        const bool canonical = options.pruned == PrunedSearch::kCanonical ||
+                               (options.pruned == PrunedSearch::kAuto &&
+                                static_cast<double>(grid.isolated_blocked_cells()) >
+                                    kClutteredFraction * static_cast<double>(grid.blocked_cells()));
         r.method = canonical ? SearchMethod::kCanonical : SearchMethod::kJumpPoints;
         found = canonical ? canonical_.Run(grid, start, goal, &r)
                           : exact_jump_.Run(grid, start, goal, &r);
@@ -138,9 +141,8 @@ PlanResult AStar::Plan(const CostGrid& grid, Cell start, Cell goal,
 }
 
 template <typename OpenList>
-bool AStar::Search(const CostGrid& grid, Cell start, Cell goal,
-                   const AStarOptions& options, OpenList& open_list,
-                   PlanResult* r) {
+bool AStar::Search(const CostGrid& grid, Cell start, Cell goal, const AStarOptions& options,
+                   OpenList& open_list, PlanResult* r) {
   const uint32_t open = 2 * generation_, closed = open + 1;
   // Move cost by direction class and entered cell value.
   uint64_t step[2][256];
@@ -159,8 +161,8 @@ bool AStar::Search(const CostGrid& grid, Cell start, Cell goal,
 
   open_list.Clear();
   nodes_[start_index] = MakeNode(0, 0, open);
-  open_list.Push({heuristic(start.x + 1, start.y + 1), start_index,
-                  Pack(start.x + 1, start.y + 1)});
+  open_list.Push(
+      {heuristic(start.x + 1, start.y + 1), start_index, Pack(start.x + 1, start.y + 1)});
   bool found = false;
   while (!open_list.Empty()) {
     const internal::OpenEntry e = open_list.Pop();
@@ -209,9 +211,8 @@ bool AStar::Search(const CostGrid& grid, Cell start, Cell goal,
 }
 
 template <typename OpenList>
-int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
-                       const AStarOptions& options, OpenList& open_list,
-                       PlanResult* r) {
+int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal, const AStarOptions& options,
+                      OpenList& open_list, PlanResult* r) {
   if (jump_closed_.size() != grid.padded_size()) {
     jump_closed_.assign(grid.padded_size(), 0);
     jump_via_.assign(grid.padded_size(), 0);
@@ -310,17 +311,19 @@ int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal,
         jump_via_record_[ci] = g | static_cast<uint64_t>(dir) << 48;
       }
       if (jx >= 0) {
-        relax(jx, y, Direction(dx, 0), run + kStraightCost * static_cast<uint64_t>(std::abs(jx - x)));
+        relax(jx, y, Direction(dx, 0),
+              run + kStraightCost * static_cast<uint64_t>(std::abs(jx - x)));
       }
       if (jy >= 0) {
-        relax(x, jy, Direction(0, dy), run + kStraightCost * static_cast<uint64_t>(std::abs(jy - y)));
+        relax(x, jy, Direction(0, dy),
+              run + kStraightCost * static_cast<uint64_t>(std::abs(jy - y)));
       }
     }
   };
 
   open_list.Clear();
-  open_list.Push({heuristic(start.x + 1, start.y + 1), start_index,
-                  Pack(start.x + 1, start.y + 1)});
+  open_list.Push(
+      {heuristic(start.x + 1, start.y + 1), start_index, Pack(start.x + 1, start.y + 1)});
   bool found = false;
   while (!open_list.Empty()) {
     const internal::OpenEntry e = open_list.Pop();

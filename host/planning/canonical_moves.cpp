@@ -18,7 +18,7 @@ CanonicalMoves::CanonicalMoves() {
       const int dx = CodeDx(a), dy = CodeDy(a);
       unsigned want = 0;
       if (a == 4) {
-        want = 0x1ef;  // the start: everything
+        want = 0x1ef;                   // the start: everything
       } else if (dx != 0 && dy != 0) {  // diagonal: its two straights and itself
         want = CodeBit(dx, 0) | CodeBit(0, dy) | CodeBit(dx, dy);
       } else if (dx != 0) {  // straight on, plus forced sides

@@ -89,8 +89,8 @@ struct Tables {
           if (k == 4) continue;
           const int dx = CodeDx(k), dy = CodeDy(k);
           const int64_t cost = dx != 0 && dy != 0 ? kDiagonalCost : kStraightCost;
-          const int64_t reduced = cost + h(std::abs(rx + dx), std::abs(ry + dy)) -
-                                  h(std::abs(rx), std::abs(ry));
+          const int64_t reduced =
+              cost + h(std::abs(rx + dx), std::abs(ry + dy)) - h(std::abs(rx), std::abs(ry));
           for (int q = 0; q < 6; ++q) {
             if (reduced == static_cast<int64_t>(kStepI[q] * kU + kStepJ[q] * kV)) {
               step[RegionOf(rx, ry)][k] = static_cast<uint8_t>(q);
@@ -140,7 +140,8 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   }
   const int span = std::max(w, h);
   region_e_.resize(2 * static_cast<size_t>(span) + 1);
-  for (int e = -span; e <= span; ++e) region_e_[e + span] = static_cast<uint8_t>(9 * (std::clamp(e, -2, 2) + 2));
+  for (int e = -span; e <= span; ++e)
+    region_e_[e + span] = static_cast<uint8_t>(9 * (std::clamp(e, -2, 2) + 2));
   const uint8_t* region_e = region_e_.data() + span;
   // y = index / stride by multiply and shift (exact for AStar's grid sizes).
   const uint64_t inv_stride = (uint64_t{1} << 42) / static_cast<uint64_t>(stride) + 1;
@@ -177,7 +178,8 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   const int32_t* const col = col_.data();
   const int32_t* const row = row_.data();
   const uint16_t* const successors = &GetCanonicalMoves().successors[0][0];
-  const uint32_t dead_end_reach = static_cast<uint32_t>(CostGrid::kDeadEndDepth) * (static_cast<uint32_t>(stride) + 1);
+  const uint32_t dead_end_reach =
+      static_cast<uint32_t>(CostGrid::kDeadEndDepth) * (static_cast<uint32_t>(stride) + 1);
   for (;;) {
     uint32_t entry;
     if (hv[0] != kNone) {

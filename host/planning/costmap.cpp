@@ -7,8 +7,8 @@
 
 namespace khep::planning {
 
-CostGrid::CostGrid(int width, int height, double resolution_m, uint8_t fill,
-                   double origin_x_m, double origin_y_m, double origin_yaw_rad)
+CostGrid::CostGrid(int width, int height, double resolution_m, uint8_t fill, double origin_x_m,
+                   double origin_y_m, double origin_yaw_rad)
     : width_(std::max(width, 0)),
       height_(std::max(height, 0)),
       resolution_m_(resolution_m),
@@ -93,7 +93,8 @@ void CostGrid::UpdateNeighbourMasks(int px, int py) {
   for (int cy = std::max(1, py - reach); cy <= std::min(height_, py + reach); ++cy) {
     for (int cx = std::max(1, px - reach); cx <= std::min(width_, px + reach); ++cx) {
       uint16_t& v = neighbours_[static_cast<size_t>(cy) * stride() + cx];
-      v = static_cast<uint16_t>((v & 0xffu) | DeadEnds(static_cast<size_t>(cy) * stride() + cx, nullptr) << 8);
+      v = static_cast<uint16_t>((v & 0xffu) |
+                                DeadEnds(static_cast<size_t>(cy) * stride() + cx, nullptr) << 8);
     }
   }
 }
@@ -173,11 +174,11 @@ void CostGrid::RebuildBits() {
     const uint8_t* above = here + pw;
     uint16_t* out = neighbours_.data() + static_cast<size_t>(py) * pw;
     for (int px = 1; px <= width_; ++px) {
-      out[px] = static_cast<uint16_t>(
-          (below[px - 1] < kInflated) | (below[px] < kInflated) << 1 |
-          (below[px + 1] < kInflated) << 2 | (here[px - 1] < kInflated) << 3 |
-          (here[px + 1] < kInflated) << 4 | (above[px - 1] < kInflated) << 5 |
-          (above[px] < kInflated) << 6 | (above[px + 1] < kInflated) << 7);
+      out[px] =
+          static_cast<uint16_t>((below[px - 1] < kInflated) | (below[px] < kInflated) << 1 |
+                                (below[px + 1] < kInflated) << 2 | (here[px - 1] < kInflated) << 3 |
+                                (here[px + 1] < kInflated) << 4 | (above[px - 1] < kInflated) << 5 |
+                                (above[px] < kInflated) << 6 | (above[px + 1] < kInflated) << 7);
     }
   }
   RebuildDeadEnds();
@@ -292,9 +293,8 @@ OccupancyView ViewOf(const mapping::MapImage& map) {
   v.origin_x_m = map.origin_x_m;
   v.origin_y_m = map.origin_y_m;
   v.origin_yaw_rad = map.origin_yaw_rad;
-  v.cells = map.cells.size() == static_cast<size_t>(map.width) * map.height
-                ? map.cells.data()
-                : nullptr;
+  v.cells =
+      map.cells.size() == static_cast<size_t>(map.width) * map.height ? map.cells.data() : nullptr;
   return v;
 }
 
@@ -335,8 +335,7 @@ void DistanceTransform1d(const double* f, int n, double* d, int* v, double* z) {
 
 // Planning-cell range [lo[i], hi[i]] overlapped by each map cell i along one
 // axis, for a planning cell size of `ratio` map cells (>= 1).
-void OverlapRanges(int n_map, double ratio, std::vector<int>* lo,
-                   std::vector<int>* hi) {
+void OverlapRanges(int n_map, double ratio, std::vector<int>* lo, std::vector<int>* hi) {
   lo->resize(n_map);
   hi->resize(n_map);
   const double k = std::round(ratio);
@@ -355,8 +354,8 @@ enum : uint8_t { kFreeClass = 0, kUnknownClass = 1, kOccupiedClass = 2 };
 
 }  // namespace
 
-std::vector<double> SquaredDistanceTransform(const std::vector<uint8_t>& seeds,
-                                             int width, int height) {
+std::vector<double> SquaredDistanceTransform(const std::vector<uint8_t>& seeds, int width,
+                                             int height) {
   const size_t n = static_cast<size_t>(width) * height;
   std::vector<double> out(n, kEdtInfinity);
   if (width <= 0 || height <= 0 || seeds.size() != n) return out;
@@ -378,14 +377,12 @@ std::vector<double> SquaredDistanceTransform(const std::vector<uint8_t>& seeds,
 }
 
 CostGrid BuildCostmap(const OccupancyView& map, const CostmapOptions& o) {
-  if (map.width <= 0 || map.height <= 0 || map.cells == nullptr ||
-      !(map.resolution_m > 0)) {
+  if (map.width <= 0 || map.height <= 0 || map.cells == nullptr || !(map.resolution_m > 0)) {
     return {};
   }
   const double res_m = o.resolution_m > 0 ? o.resolution_m : map.resolution_m;
-  if (res_m < map.resolution_m * (1 - 1e-9) || o.robot_radius_m < 0 ||
-      o.inflation_margin_m < 0 || o.wall_cost_max < 0 ||
-      o.wall_cost_decay_m < 0 || o.wall_cost_range_m < 0) {
+  if (res_m < map.resolution_m * (1 - 1e-9) || o.robot_radius_m < 0 || o.inflation_margin_m < 0 ||
+      o.wall_cost_max < 0 || o.wall_cost_decay_m < 0 || o.wall_cost_range_m < 0) {
     return {};
   }
   const double ratio = res_m / map.resolution_m;
@@ -443,8 +440,7 @@ CostGrid BuildCostmap(const OccupancyView& map, const CostmapOptions& o) {
         if (cls[i] == kUnknownClass) v = std::min(o.unknown_cost, kMaxCost);
         const double beyond = std::sqrt(d2[i]) - infl_cells;
         if (cost0 > 0 && beyond <= range_cells + 1e-9) {
-          const double c = decay_cells > 0 ? cost0 * std::exp(-beyond / decay_cells)
-                                           : cost0;
+          const double c = decay_cells > 0 ? cost0 * std::exp(-beyond / decay_cells) : cost0;
           const double cr = std::min<double>(std::round(c), kMaxCost);
           v = std::max<uint8_t>(v, static_cast<uint8_t>(cr));
         }
@@ -452,14 +448,12 @@ CostGrid BuildCostmap(const OccupancyView& map, const CostmapOptions& o) {
       values[i] = v;
     }
   }
-  CostGrid grid(w, h, res_m, 0, map.origin_x_m, map.origin_y_m,
-                map.origin_yaw_rad);
+  CostGrid grid(w, h, res_m, 0, map.origin_x_m, map.origin_y_m, map.origin_yaw_rad);
   grid.Assign(values);
   return grid;
 }
 
-std::optional<Cell> NearestFreeCell(const CostGrid& grid, Cell c,
-                                    int max_radius_cells) {
+std::optional<Cell> NearestFreeCell(const CostGrid& grid, Cell c, int max_radius_cells) {
   std::optional<Cell> best;
   long best_d2 = static_cast<long>(max_radius_cells) * max_radius_cells + 1;
   for (int dy = -max_radius_cells; dy <= max_radius_cells; ++dy) {

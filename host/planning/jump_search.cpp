@@ -37,8 +37,12 @@ constexpr uint32_t kStartDir = 8;  // the start: expand every direction
 constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
 constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
 constexpr int DirOf(int dx, int dy) {
-  return dx > 0 ? (dy > 0 ? 4 : dy < 0 ? 6 : 0)
-         : dx < 0 ? (dy > 0 ? 5 : dy < 0 ? 7 : 1)
+  return dx > 0   ? (dy > 0   ? 4
+                     : dy < 0 ? 6
+                              : 0)
+         : dx < 0 ? (dy > 0   ? 5
+                     : dy < 0 ? 7
+                              : 1)
                   : (dy > 0 ? 2 : 3);
 }
 
@@ -78,8 +82,7 @@ int ExactJumpSearch::JumpY(int x, int y) const {
 
 // Push (x, y), reached from the node being expanded by `straight` straight
 // and `diagonal` diagonal moves, arriving in direction dir.
-inline void ExactJumpSearch::Relax(int x, int y, int dir, uint32_t straight,
-                                   uint32_t diagonal) {
+inline void ExactJumpSearch::Relax(int x, int y, int dir, uint32_t straight, uint32_t diagonal) {
   if (Closed(x, y)) return;
   int64_t ha, hb;
   HeuristicCounts(x, y, gx_, gy_, &ha, &hb);
@@ -175,8 +178,9 @@ int ExactJumpSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   // error stays below 1 / stride for the grid sizes AStar accepts.
   const uint64_t inv_stride = (uint64_t{1} << 42) / static_cast<uint64_t>(stride_) + 1;
 
-  open_.Push(0, 0, JumpEntry{static_cast<uint32_t>(grid.Index(start.x, start.y)) | kStartDir << 28,
-                             kNoRecord});
+  open_.Push(
+      0, 0,
+      JumpEntry{static_cast<uint32_t>(grid.Index(start.x, start.y)) | kStartDir << 28, kNoRecord});
   while (!open_.Empty()) {
     uint32_t li, lj;
     const JumpEntry e = open_.Pop(&li, &lj);
@@ -205,10 +209,18 @@ int ExactJumpSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
       return Unfold(grid, cur_record_, r);
     }
     switch (e.word >> 28) {
-      case 0: ArrivedX<1>(x, y); break;
-      case 1: ArrivedX<-1>(x, y); break;
-      case 2: ArrivedY<1>(x, y); break;
-      case 3: ArrivedY<-1>(x, y); break;
+      case 0:
+        ArrivedX<1>(x, y);
+        break;
+      case 1:
+        ArrivedX<-1>(x, y);
+        break;
+      case 2:
+        ArrivedY<1>(x, y);
+        break;
+      case 3:
+        ArrivedY<-1>(x, y);
+        break;
       case kStartDir:
         StraightX<1>(x, y);
         StraightX<-1>(x, y);
@@ -219,7 +231,8 @@ int ExactJumpSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
         Diagonal<1, -1>(x, y);
         Diagonal<-1, -1>(x, y);
         break;
-      default: break;  // diagonal arrivals are pushed only at the goal
+      default:
+        break;  // diagonal arrivals are pushed only at the goal
     }
   }
   r->pushed = pushed_;
@@ -263,7 +276,8 @@ int ExactJumpSearch::Unfold(const CostGrid& grid, uint32_t goal_record, PlanResu
     int px, py;
     cell_of(records_[e.parent].word, &px, &py);
     const int d = static_cast<int>(e.word >> 28);
-    if (d > 7 || out.size() + static_cast<size_t>(std::abs(cx - px) + std::abs(cy - py)) > max_cells) {
+    if (d > 7 ||
+        out.size() + static_cast<size_t>(std::abs(cx - px) + std::abs(cy - py)) > max_cells) {
       return -1;
     }
     const int dx = kDx[d], dy = kDy[d];

@@ -64,8 +64,7 @@ std::vector<Point2> ToWorld(const CostGrid& grid, const std::vector<Cell>& path)
 double PolylineLength_m(const std::vector<Point2>& points) {
   double len = 0;
   for (size_t i = 1; i < points.size(); ++i) {
-    len += std::hypot(points[i].x_m - points[i - 1].x_m,
-                      points[i].y_m - points[i - 1].y_m);
+    len += std::hypot(points[i].x_m - points[i - 1].x_m, points[i].y_m - points[i - 1].y_m);
   }
   return len;
 }

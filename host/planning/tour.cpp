@@ -115,8 +115,7 @@ Tour OptimalTour(const CostMatrix& cost) {
   return n <= kMaxExactSites ? HeldKarp(cost) : Heuristic(cost);
 }
 
-CostMatrix PathCostMatrix(AStar& planner, const CostGrid& grid,
-                          const std::vector<Cell>& sites,
+CostMatrix PathCostMatrix(AStar& planner, const CostGrid& grid, const std::vector<Cell>& sites,
                           const AStarOptions& options) {
   const size_t n = sites.size();
   CostMatrix m(n, std::vector<double>(n, kNoPath));

@@ -30,9 +30,12 @@ int64_t ISqrt(int64_t v) {
 
 const char* IrFaultName(IrFault f) {
   switch (f) {
-    case IrFault::kStuck: return "stuck";
-    case IrFault::kDead: return "dead";
-    case IrFault::kNone: break;
+    case IrFault::kStuck:
+      return "stuck";
+    case IrFault::kDead:
+      return "dead";
+    case IrFault::kNone:
+      break;
   }
   return "ok";
 }
@@ -133,8 +136,8 @@ void IrHealthMonitor::Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t
         e.sensor = k;
         e.fault = f;
         e.value_raw = s.run_value;
-        e.turn_mdeg = static_cast<uint32_t>(
-            std::min<uint64_t>((s.run_turn_a32 * 360000u) >> 32, UINT32_MAX));
+        e.turn_mdeg =
+            static_cast<uint32_t>(std::min<uint64_t>((s.run_turn_a32 * 360000u) >> 32, UINT32_MAX));
         e.drive_um = s.run_drive_um;
         events_.push_back(e);
       }

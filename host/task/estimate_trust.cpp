@@ -27,11 +27,10 @@ void EstimateTrust::Update(const MissionConfig& config, const PoseEstimate& esti
   }
   // A jump: the estimate moved farther than the wheels did.
   if (have_last_) {
-    const double wheels_m =
-        0.5 *
-        (std::abs(control::PulseDelta(left_pulses, last_left_pulses_)) +
-         std::abs(control::PulseDelta(right_pulses, last_right_pulses_))) *
-        config.drive.mm_per_pulse * 1e-3;
+    const double wheels_m = 0.5 *
+                            (std::abs(control::PulseDelta(left_pulses, last_left_pulses_)) +
+                             std::abs(control::PulseDelta(right_pulses, last_right_pulses_))) *
+                            config.drive.mm_per_pulse * 1e-3;
     if (Distance_m(PositionOf(estimate.pose), PositionOf(last_pose_)) > wheels_m + config.jump_m) {
       jumped_ = true;
       last_jump_ms_ = now_ms;
@@ -43,11 +42,11 @@ void EstimateTrust::Update(const MissionConfig& config, const PoseEstimate& esti
   last_right_pulses_ = right_pulses;
   const bool settled =
       !jumped_ || control::ElapsedMs(now_ms, last_jump_ms_) >= config.dropoff_settled_ms;
-  const bool recent = was_confident_ &&
-                      control::ElapsedMs(now_ms, last_confident_ms_) <= config.dropoff_recent_ms;
+  const bool recent =
+      was_confident_ && control::ElapsedMs(now_ms, last_confident_ms_) <= config.dropoff_recent_ms;
   dropoff_sure_ =
-      settled && (confident_ || (recent && known &&
-                                 var_xy <= config.dropoff_sd_xy_m * config.dropoff_sd_xy_m));
+      settled && (confident_ ||
+                  (recent && known && var_xy <= config.dropoff_sd_xy_m * config.dropoff_sd_xy_m));
 }
 
 void EstimateTrust::NoteWall(const MissionConfig& config, bool sees_wall, uint32_t now_ms) {

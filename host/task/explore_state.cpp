@@ -48,9 +48,9 @@ bool ExploreState::LegDone(MissionContext& ctx) {
   // A leg ends when its goal's neighbourhood has been seen, not when the
   // goal is reached: the next frontier is chosen while still moving.
   const bool timed_out = ctx.Elapsed(ctx.leg.start_ms) >= config.leg_timeout_ms;
-  const double open = control::OpenArea_m2(ctx.View(), &ctx.coverage, ctx.leg.goal,
-                                           config.explore.sense_radius_m,
-                                           config.explore.frontier.classes);
+  const double open =
+      control::OpenArea_m2(ctx.View(), &ctx.coverage, ctx.leg.goal, config.explore.sense_radius_m,
+                           config.explore.frontier.classes);
   const bool seen = open < config.leg_done_fraction * ctx.leg.gain_m2;
   if (!ctx.follower.arrived() && !timed_out && !seen) return false;
   ++ctx.counters.explore_legs;

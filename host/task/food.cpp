@@ -91,9 +91,9 @@ FoodSite& FoodSites::Add(Point2 p, uint32_t t_ms) {
 }
 
 void FoodSites::Remove(int id) {
-  sites_.erase(std::remove_if(sites_.begin(), sites_.end(),
-                              [id](const FoodSite& s) { return s.id == id; }),
-               sites_.end());
+  sites_.erase(
+      std::remove_if(sites_.begin(), sites_.end(), [id](const FoodSite& s) { return s.id == id; }),
+      sites_.end());
 }
 
 void FoodSites::ReleaseAll() {
@@ -101,8 +101,8 @@ void FoodSites::ReleaseAll() {
 }
 
 int FoodSites::carried() const {
-  return static_cast<int>(std::count_if(sites_.begin(), sites_.end(),
-                                        [](const FoodSite& s) { return s.carried; }));
+  return static_cast<int>(
+      std::count_if(sites_.begin(), sites_.end(), [](const FoodSite& s) { return s.carried; }));
 }
 
 int FoodSites::available() const { return static_cast<int>(sites_.size()) - carried(); }

@@ -9,33 +9,49 @@ using control::Twist;
 
 const char* ToString(State s) {
   switch (s) {
-    case State::kIdle: return "idle";
-    case State::kExploreFirst: return "explore_first";
-    case State::kHoming: return "homing";
-    case State::kPickUp: return "pick_up";
-    case State::kExplore: return "explore";
-    case State::kGoToFood: return "go_to_food";
-    case State::kReturnToNest: return "return_to_nest";
-    case State::kDropOff: return "drop_off";
-    case State::kRelocalise: return "relocalise";
-    case State::kUnstuck: return "unstuck";
+    case State::kIdle:
+      return "idle";
+    case State::kExploreFirst:
+      return "explore_first";
+    case State::kHoming:
+      return "homing";
+    case State::kPickUp:
+      return "pick_up";
+    case State::kExplore:
+      return "explore";
+    case State::kGoToFood:
+      return "go_to_food";
+    case State::kReturnToNest:
+      return "return_to_nest";
+    case State::kDropOff:
+      return "drop_off";
+    case State::kRelocalise:
+      return "relocalise";
+    case State::kUnstuck:
+      return "unstuck";
   }
   return "?";
 }
 
 const char* ToString(ReplanReason r) {
   switch (r) {
-    case ReplanReason::kNewLeg: return "new_leg";
-    case ReplanReason::kFoodCollected: return "food_collected";
-    case ReplanReason::kDropOff: return "drop_off";
-    case ReplanReason::kOffPath: return "off_path";
-    case ReplanReason::kLowConfidence: return "low_confidence";
-    case ReplanReason::kUnstuck: return "unstuck";
-    case ReplanReason::kMapChanged: return "map_changed";
+    case ReplanReason::kNewLeg:
+      return "new_leg";
+    case ReplanReason::kFoodCollected:
+      return "food_collected";
+    case ReplanReason::kDropOff:
+      return "drop_off";
+    case ReplanReason::kOffPath:
+      return "off_path";
+    case ReplanReason::kLowConfidence:
+      return "low_confidence";
+    case ReplanReason::kUnstuck:
+      return "unstuck";
+    case ReplanReason::kMapChanged:
+      return "map_changed";
   }
   return "?";
 }
-
 
 namespace {
 
@@ -61,9 +77,8 @@ void Mission::SetMap(const mapping::MapImage& map) {
 }
 
 bool Mission::Driving() const {
-  return state_ == State::kExploreFirst || state_ == State::kHoming ||
-         state_ == State::kExplore || state_ == State::kGoToFood ||
-         state_ == State::kReturnToNest;
+  return state_ == State::kExploreFirst || state_ == State::kHoming || state_ == State::kExplore ||
+         state_ == State::kGoToFood || state_ == State::kReturnToNest;
 }
 
 void Mission::Enter(State s) {
@@ -111,18 +126,16 @@ Outputs Mission::Step(const Inputs& in) {
   trust_.Update(config, in.estimate, in.left_pulses, in.right_pulses, now_ms);
   // Sensing first, so every decision below sees this sample.
   trust_.NoteWall(config,
-                  control::WallFollower::SeesWall(in.ir_signal,
-                                                  config.wall_follow.seen_signal),
+                  control::WallFollower::SeesWall(in.ir_signal, config.wall_follow.seen_signal),
                   now_ms);
   const control::StuckReason stuck =
       stall_.Update(now_ms, ctx_.limiter.last(), in.left_pulses, in.right_pulses, in.ir);
   if (in.has_ambient) ctx_.ambient.Update(in.ambient, ctx_.pose);
   ctx_.MarkCoverage();
-  ctx_.ignore.erase(std::remove_if(ctx_.ignore.begin(), ctx_.ignore.end(),
-                                   [now_ms](const IgnoreZone& z) {
-                                     return NotBefore(now_ms, z.until_ms);
-                                   }),
-                    ctx_.ignore.end());
+  ctx_.ignore.erase(
+      std::remove_if(ctx_.ignore.begin(), ctx_.ignore.end(),
+                     [now_ms](const IgnoreZone& z) { return NotBefore(now_ms, z.until_ms); }),
+      ctx_.ignore.end());
 
   if (in.key_press) {
     ++ctx_.counters.key_presses;
@@ -140,8 +153,7 @@ Outputs Mission::Step(const Inputs& in) {
   bool use_avoidance = false;
   Twist want = Decide(stuck, &use_avoidance);
   if (use_avoidance) {
-    const control::AvoidanceOutput a =
-        avoidance_.Apply(in.ir_signal, want, now_ms);
+    const control::AvoidanceOutput a = avoidance_.Apply(in.ir_signal, want, now_ms);
     want = a.twist;
     ctx_.out.avoiding = a.active;
     recently_avoiding_ = a.recently_active;

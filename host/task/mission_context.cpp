@@ -27,12 +27,23 @@ control::Twist MissionContext::CommandedTwist() const {
 void MissionContext::CountReplan(ReplanReason why) {
   ++counters.replans;
   switch (why) {
-    case ReplanReason::kFoodCollected: ++counters.replans_food_collected; break;
-    case ReplanReason::kDropOff: ++counters.replans_drop_off; break;
-    case ReplanReason::kOffPath: ++counters.replans_off_path; break;
-    case ReplanReason::kLowConfidence: ++counters.replans_low_confidence; break;
-    case ReplanReason::kUnstuck: ++counters.replans_unstuck; break;
-    default: break;
+    case ReplanReason::kFoodCollected:
+      ++counters.replans_food_collected;
+      break;
+    case ReplanReason::kDropOff:
+      ++counters.replans_drop_off;
+      break;
+    case ReplanReason::kOffPath:
+      ++counters.replans_off_path;
+      break;
+    case ReplanReason::kLowConfidence:
+      ++counters.replans_low_confidence;
+      break;
+    case ReplanReason::kUnstuck:
+      ++counters.replans_unstuck;
+      break;
+    default:
+      break;
   }
   out.replanned = why;
 }

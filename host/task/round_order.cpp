@@ -2,8 +2,7 @@
 
 namespace khep::task {
 
-RoundOrder PlanRoundOrder(const std::vector<double>& from_start,
-                          const std::vector<double>& to_end,
+RoundOrder PlanRoundOrder(const std::vector<double>& from_start, const std::vector<double>& to_end,
                           const planning::CostMatrix& between) {
   RoundOrder out;
   const size_t n = from_start.size();

@@ -2,8 +2,7 @@
 
 namespace khep::task {
 
-UnstuckState::UnstuckState(const MissionConfig& config)
-    : unstuck_(config.unstuck, config.drive) {}
+UnstuckState::UnstuckState(const MissionConfig& config) : unstuck_(config.unstuck, config.drive) {}
 
 // Turn away from the side the IR says is more crowded.
 void UnstuckState::Start(MissionContext& ctx, State resume) {

@@ -4,9 +4,9 @@ namespace khep::world {
 
 std::array<IrPose, kIrCount> DefaultIrPoses() {
   // Hardware sheet section 1, Webots Khepera2 column (mm, degrees).
-  static const double kTable[kIrCount][3] = {
-      {15, 27, 63}, {22, 21, 34}, {29, 7, 0},     {29, -7, 0},
-      {22, -21, -36}, {15, -27, -68}, {-29, -7, 180}, {-29, 7, 180}};
+  static const double kTable[kIrCount][3] = {{15, 27, 63},   {22, 21, 34},   {29, 7, 0},
+                                             {29, -7, 0},    {22, -21, -36}, {15, -27, -68},
+                                             {-29, -7, 180}, {-29, 7, 180}};
   std::array<IrPose, kIrCount> p{};
   for (int k = 0; k < kIrCount; ++k) {
     p[k].x_m = kTable[k][0] / 1000.0;

@@ -94,8 +94,8 @@ std::vector<mapping::IrCurvePoint> IrCurve(const Ctx& c, const YAML::Node& n) {
   if (!n.IsSequence())
     c.Fail("ir.curve", "expected a list of [distance_mm, raw] pairs, got " + Show(n));
   if (n.size() < 2)
-    c.Fail("ir.curve", "expected at least 2 [distance_mm, raw] pairs, got " +
-                           std::to_string(n.size()));
+    c.Fail("ir.curve",
+           "expected at least 2 [distance_mm, raw] pairs, got " + std::to_string(n.size()));
   std::vector<mapping::IrCurvePoint> pts;
   for (size_t i = 0; i < n.size(); ++i) {
     const std::string f = "ir.curve[" + std::to_string(i) + "]";
@@ -164,7 +164,8 @@ World LoadWorld(const std::string& path) {
   } catch (const YAML::Exception& e) {
     throw WorldError(path + ": not valid YAML: " + e.what());
   }
-  CheckKeys(c, root, "", {"name", "map", "start", "nest", "food", "robot", "noise", "ir", "ambient"});
+  CheckKeys(c, root, "",
+            {"name", "map", "start", "nest", "food", "robot", "noise", "ir", "ambient"});
   World w;
   w.path = path;
   w.ir.poses = DefaultIrPoses();
@@ -214,7 +215,8 @@ World LoadWorld(const std::string& path) {
     w.nest.x_m = Req(c, n, "nest", "x");
     w.nest.y_m = Req(c, n, "nest", "y");
     Opt(c, n, "nest", "radius", &w.nest.radius_m, 0.01, 1.0);
-    if (Grid(w.map).BlockedAt(w.nest.x_m, w.nest.y_m)) c.Fail("nest", "nest centre is inside a wall");
+    if (Grid(w.map).BlockedAt(w.nest.x_m, w.nest.y_m))
+      c.Fail("nest", "nest centre is inside a wall");
   }
 
   if (root["food"]) {

@@ -8,8 +8,7 @@ void fwh_boot(struct fwh *h, uint32_t t0_ms)
 	fwh_boot_counts(h, t0_ms, 0, 0);
 }
 
-void fwh_boot_counts(struct fwh *h, uint32_t t0_ms, int32_t left_pulses,
-		     int32_t right_pulses)
+void fwh_boot_counts(struct fwh *h, uint32_t t0_ms, int32_t left_pulses, int32_t right_pulses)
 {
 	hal_fake_reset();
 	hal_fake_set_millis(t0_ms);
@@ -60,8 +59,7 @@ uint8_t fwh_request(struct fwh *h, uint8_t what)
 	return fwh_send(h, KHEP_MSG_REQUEST, buf, (uint8_t)khep_request_pack(&m, buf));
 }
 
-uint8_t fwh_set_stream(struct fwh *h, uint16_t period_ms, uint8_t flags,
-		       uint8_t ambient_every)
+uint8_t fwh_set_stream(struct fwh *h, uint16_t period_ms, uint8_t flags, uint8_t ambient_every)
 {
 	struct khep_set_stream m;
 	uint8_t buf[KHEP_SET_STREAM_LEN];
@@ -89,8 +87,7 @@ void fwh_run(struct fwh *h, uint32_t ms, uint32_t step_ms)
 
 		hal_fake_advance_ms(dt);
 		done += dt;
-		while (h->plant &&
-		       (uint32_t)(hal_millis() - h->plant_next_ms) < 0x80000000u) {
+		while (h->plant && (uint32_t)(hal_millis() - h->plant_next_ms) < 0x80000000u) {
 			struct hal_fake_wheel_cmd w = hal_fake_wheel_last();
 
 			hal_fake_add_encoders(w.left, w.right);

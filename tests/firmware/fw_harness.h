@@ -26,19 +26,18 @@ extern "C" {
 
 struct fwh {
 	struct fw fw;
-	uint8_t host_seq;        /* seq of the next host frame */
-	bool plant;              /* encoders follow the commanded wheel speeds */
-	uint32_t plant_next_ms;  /* when the plant moves next (every 10 ms) */
-	size_t tx_pos;           /* recorded TX bytes already decoded */
-	bool tx_pending;         /* tx_parser may hold a further frame */
+	uint8_t host_seq;       /* seq of the next host frame */
+	bool plant;             /* encoders follow the commanded wheel speeds */
+	uint32_t plant_next_ms; /* when the plant moves next (every 10 ms) */
+	size_t tx_pos;          /* recorded TX bytes already decoded */
+	bool tx_pending;        /* tx_parser may hold a further frame */
 	struct khep_parser tx_parser;
 };
 
 /* hal_fake_reset(), time t0_ms, fw_init() and one fw_step(). */
 void fwh_boot(struct fwh *h, uint32_t t0_ms);
 /* The same with the encoder counters at left/right from power on. */
-void fwh_boot_counts(struct fwh *h, uint32_t t0_ms, int32_t left_pulses,
-		     int32_t right_pulses);
+void fwh_boot_counts(struct fwh *h, uint32_t t0_ms, int32_t left_pulses, int32_t right_pulses);
 
 /*
  * Encode a host frame (the next host seq) and inject it into the fake RX.
@@ -51,8 +50,7 @@ void fwh_send_raw(const uint8_t *bytes, size_t len);
 /* Typed senders for the common commands. */
 uint8_t fwh_set_speed(struct fwh *h, int16_t left, int16_t right);
 uint8_t fwh_request(struct fwh *h, uint8_t what);
-uint8_t fwh_set_stream(struct fwh *h, uint16_t period_ms, uint8_t flags,
-		       uint8_t ambient_every);
+uint8_t fwh_set_stream(struct fwh *h, uint16_t period_ms, uint8_t flags, uint8_t ambient_every);
 
 /*
  * Advance fake time by ms in steps of step_ms (1 = call fw_step every

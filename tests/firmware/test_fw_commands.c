@@ -29,7 +29,7 @@ static int setup(void **state)
 
 /* Send, process at the same fake time, and decode the answer frames. */
 static size_t exchange(uint8_t id, const uint8_t *payload, uint8_t len, uint8_t *seq,
-		       struct khep_frame *out, size_t cap)
+                       struct khep_frame *out, size_t cap)
 {
 	size_t n = 0;
 	struct khep_frame f;
@@ -97,8 +97,9 @@ static struct khep_info request_info(void)
 	uint8_t buf[KHEP_REQUEST_LEN];
 	uint8_t seq;
 
-	assert_int_equal(exchange(KHEP_MSG_REQUEST, buf, (uint8_t)khep_request_pack(&r, buf),
-				  &seq, out, 4), 2);
+	assert_int_equal(
+	        exchange(KHEP_MSG_REQUEST, buf, (uint8_t)khep_request_pack(&r, buf), &seq, out, 4),
+	        2);
 	assert_int_equal(out[0].id, KHEP_MSG_INFO);
 	assert_int_equal(khep_info_unpack(&info, out[0].payload, out[0].len), 0);
 	assert_ack(&out[1], KHEP_MSG_REQUEST, seq);
@@ -106,8 +107,8 @@ static struct khep_info request_info(void)
 }
 
 /* A frame with any length and a correct CRC for the id's seed. */
-static size_t raw_frame(uint8_t *out, uint8_t id, uint8_t seq, const uint8_t *payload,
-			uint8_t len, uint8_t seed)
+static size_t raw_frame(uint8_t *out, uint8_t id, uint8_t seq, const uint8_t *payload, uint8_t len,
+                        uint8_t seed)
 {
 	uint16_t crc;
 
@@ -131,8 +132,9 @@ static struct khep_stats request_stats(void)
 	uint8_t buf[KHEP_REQUEST_LEN];
 	uint8_t seq;
 
-	assert_int_equal(exchange(KHEP_MSG_REQUEST, buf, (uint8_t)khep_request_pack(&r, buf),
-				  &seq, out, 4), 2);
+	assert_int_equal(
+	        exchange(KHEP_MSG_REQUEST, buf, (uint8_t)khep_request_pack(&r, buf), &seq, out, 4),
+	        2);
 	assert_int_equal(out[0].id, KHEP_MSG_STATS);
 	assert_int_equal(khep_stats_unpack(&st, out[0].payload, out[0].len), 0);
 	return st;
@@ -186,8 +188,9 @@ static void test_request_hello_info_ambient_stats(void **state)
 
 	(void)state;
 	r.what = KHEP_REQUEST_HELLO;
-	assert_int_equal(exchange(KHEP_MSG_REQUEST, buf, (uint8_t)khep_request_pack(&r, buf),
-				  &seq, out, 4), 3);
+	assert_int_equal(
+	        exchange(KHEP_MSG_REQUEST, buf, (uint8_t)khep_request_pack(&r, buf), &seq, out, 4),
+	        3);
 	assert_int_equal(out[0].id, KHEP_MSG_HELLO);
 	assert_int_equal(khep_hello_unpack(&hello, out[0].payload, out[0].len), 0);
 	assert_int_equal(hello.boot_reason, KHEP_BOOT_REQUEST);
@@ -198,8 +201,9 @@ static void test_request_hello_info_ambient_stats(void **state)
 
 	hal_fake_set_ambient(light);
 	r.what = KHEP_REQUEST_AMBIENT;
-	assert_int_equal(exchange(KHEP_MSG_REQUEST, buf, (uint8_t)khep_request_pack(&r, buf),
-				  &seq, out, 4), 2);
+	assert_int_equal(
+	        exchange(KHEP_MSG_REQUEST, buf, (uint8_t)khep_request_pack(&r, buf), &seq, out, 4),
+	        2);
 	assert_int_equal(out[0].id, KHEP_MSG_AMBIENT);
 	assert_int_equal(khep_ambient_unpack(&amb, out[0].payload, out[0].len), 0);
 	assert_int_equal(amb.t_ms, 5000);
@@ -304,12 +308,12 @@ static void test_set_stream_ranges(void **state)
 	for (i = 0; i < sizeof(bad_periods) / sizeof(bad_periods[0]); i++) {
 		m.period_ms = bad_periods[i];
 		expect_nack(KHEP_MSG_SET_STREAM, buf, (uint8_t)khep_set_stream_pack(&m, buf),
-			    KHEP_NACK_RANGE);
+		            KHEP_NACK_RANGE);
 	}
 	m.period_ms = 50;
 	m.flags = 0x04;
 	expect_nack(KHEP_MSG_SET_STREAM, buf, (uint8_t)khep_set_stream_pack(&m, buf),
-		    KHEP_NACK_RANGE);
+	            KHEP_NACK_RANGE);
 	/* Nothing of a refused command was applied. */
 	info = request_info();
 	assert_int_equal(info.period_ms, 20);
@@ -339,8 +343,8 @@ static void test_ping_answers_pong_without_ack(void **state)
 
 	(void)state;
 	fwh_run(&h, 7, 1);
-	assert_int_equal(exchange(KHEP_MSG_PING, buf, (uint8_t)khep_ping_pack(&p, buf), &seq,
-				  out, 4), 1);
+	assert_int_equal(
+	        exchange(KHEP_MSG_PING, buf, (uint8_t)khep_ping_pack(&p, buf), &seq, out, 4), 1);
 	assert_int_equal(out[0].id, KHEP_MSG_PONG);
 	assert_int_equal(khep_pong_unpack(&pong, out[0].payload, out[0].len), 0);
 	assert_int_equal(pong.token, 0xDEADBEEFu);
@@ -393,11 +397,17 @@ static void set_config(struct khep_set_config m, uint8_t want_nack)
 static void test_set_config_ranges_and_keep(void **state)
 {
 	static const struct khep_set_config bad[] = {
-		{39999, 0, 0, 0, 0}, {70001, 0, 0, 0, 0}, {0, 49999, 0, 0, 0},
-		{0, 120001, 0, 0, 0}, {0, 0, 49, 0, 0},   {0, 0, 10001, 0, 0},
-		{0, 0, 0xFFFE, 0, 0}, {0, 0, 0, 128, 0},  {0, 0, 0, 0, 256},
-		/* one good field does not carry a bad one */
-		{53000, 80000, 500, 100, 1000},
+	        {39999, 0, 0, 0, 0},
+	        {70001, 0, 0, 0, 0},
+	        {0, 49999, 0, 0, 0},
+	        {0, 120001, 0, 0, 0},
+	        {0, 0, 49, 0, 0},
+	        {0, 0, 10001, 0, 0},
+	        {0, 0, 0xFFFE, 0, 0},
+	        {0, 0, 0, 128, 0},
+	        {0, 0, 0, 0, 256},
+	        /* one good field does not carry a bad one */
+	        {53000, 80000, 500, 100, 1000},
 	};
 	struct khep_set_config all = {40000, 120000, 50, 1, 255};
 	struct khep_set_config keep = {0, 0, 0, 0, 0};
@@ -473,7 +483,8 @@ static void test_self_test_reports_lines_then_done_then_ack(void **state)
 	(void)state;
 	hal_fake_set_self_test_lines(5);
 	assert_int_equal(exchange(KHEP_MSG_SELF_TEST, buf, (uint8_t)khep_self_test_pack(&m, buf),
-				  &seq, out, 16), 7);
+	                          &seq, out, 16),
+	                 7);
 	for (i = 0; i < 5; i++) {
 		assert_int_equal(out[i].id, KHEP_MSG_KTEST);
 		assert_int_equal(khep_ktest_unpack(&k, out[i].payload, out[i].len), 0);
@@ -489,13 +500,14 @@ static void test_self_test_reports_lines_then_done_then_ack(void **state)
 
 	m.flags = 1;
 	assert_int_equal(exchange(KHEP_MSG_SELF_TEST, buf, (uint8_t)khep_self_test_pack(&m, buf),
-				  &seq, out, 16), 7);
+	                          &seq, out, 16),
+	                 7);
 	assert_int_equal(khep_ktest_unpack(&k, out[4].payload, out[4].len), 0);
 	assert_int_equal(k.status, KHEP_KTEST_OK);
 
 	m.flags = 0x08; /* bits above KHEP_SELF_TEST_ALL are reserved */
 	expect_nack(KHEP_MSG_SELF_TEST, buf, (uint8_t)khep_self_test_pack(&m, buf),
-		    KHEP_NACK_RANGE);
+	            KHEP_NACK_RANGE);
 	assert_int_equal(hal_fake_self_test_calls(), 2);
 }
 
@@ -510,17 +522,18 @@ static void test_self_test_drains_ring_between_lines(void **state)
 	(void)state;
 	hal_fake_set_self_test_lines(64);
 	assert_int_equal(exchange(KHEP_MSG_SELF_TEST, buf, (uint8_t)khep_self_test_pack(&m, buf),
-				  &seq, out, 80), 66);
+	                          &seq, out, 80),
+	                 66);
 	assert_int_equal(h.fw.stats.tx_drops, 0);
 	assert_ack(&out[65], KHEP_MSG_SELF_TEST, seq);
 }
 
 static void test_robot_to_host_ids_are_unsupported(void **state)
 {
-	static const uint8_t ids[] = {KHEP_MSG_HELLO, KHEP_MSG_INFO,     KHEP_MSG_PONG,
-				      KHEP_MSG_ACK,   KHEP_MSG_NACK,     KHEP_MSG_FAULT,
-				      KHEP_MSG_TEXT,  KHEP_MSG_KTEST,    KHEP_MSG_STATS,
-				      KHEP_MSG_TELEMETRY, KHEP_MSG_AMBIENT};
+	static const uint8_t ids[] = {KHEP_MSG_HELLO,     KHEP_MSG_INFO,   KHEP_MSG_PONG,
+	                              KHEP_MSG_ACK,       KHEP_MSG_NACK,   KHEP_MSG_FAULT,
+	                              KHEP_MSG_TEXT,      KHEP_MSG_KTEST,  KHEP_MSG_STATS,
+	                              KHEP_MSG_TELEMETRY, KHEP_MSG_AMBIENT};
 	uint8_t payload[KHEP_MAX_PAYLOAD] = {0};
 	unsigned i;
 
@@ -529,17 +542,38 @@ static void test_robot_to_host_ids_are_unsupported(void **state)
 		uint8_t len = (uint8_t)(ids[i] == KHEP_MSG_TEXT ? 5 : 0);
 
 		switch (ids[i]) {
-		case KHEP_MSG_HELLO: len = KHEP_HELLO_LEN; break;
-		case KHEP_MSG_INFO: len = KHEP_INFO_LEN; break;
-		case KHEP_MSG_PONG: len = KHEP_PONG_LEN; break;
-		case KHEP_MSG_ACK: len = KHEP_ACK_LEN; break;
-		case KHEP_MSG_NACK: len = KHEP_NACK_LEN; break;
-		case KHEP_MSG_FAULT: len = KHEP_FAULT_LEN; break;
-		case KHEP_MSG_KTEST: len = KHEP_KTEST_LEN; break;
-		case KHEP_MSG_STATS: len = KHEP_STATS_LEN; break;
-		case KHEP_MSG_TELEMETRY: len = KHEP_TELEMETRY_LEN; break;
-		case KHEP_MSG_AMBIENT: len = KHEP_AMBIENT_LEN; break;
-		default: break;
+		case KHEP_MSG_HELLO:
+			len = KHEP_HELLO_LEN;
+			break;
+		case KHEP_MSG_INFO:
+			len = KHEP_INFO_LEN;
+			break;
+		case KHEP_MSG_PONG:
+			len = KHEP_PONG_LEN;
+			break;
+		case KHEP_MSG_ACK:
+			len = KHEP_ACK_LEN;
+			break;
+		case KHEP_MSG_NACK:
+			len = KHEP_NACK_LEN;
+			break;
+		case KHEP_MSG_FAULT:
+			len = KHEP_FAULT_LEN;
+			break;
+		case KHEP_MSG_KTEST:
+			len = KHEP_KTEST_LEN;
+			break;
+		case KHEP_MSG_STATS:
+			len = KHEP_STATS_LEN;
+			break;
+		case KHEP_MSG_TELEMETRY:
+			len = KHEP_TELEMETRY_LEN;
+			break;
+		case KHEP_MSG_AMBIENT:
+			len = KHEP_AMBIENT_LEN;
+			break;
+		default:
+			break;
 		}
 		expect_nack(ids[i], payload, len, KHEP_NACK_UNSUPPORTED);
 	}
@@ -600,7 +634,8 @@ static void test_frame_after_truncated_frame_is_answered(void **state)
 	n = raw_frame(frame, KHEP_MSG_PING, 9, (const uint8_t *)"abcd", 4, KHEP_PING_SEED);
 	fwh_send_raw(frame, n - 3);
 	assert_int_equal(exchange(KHEP_MSG_SET_SPEED, buf, (uint8_t)khep_set_speed_pack(&m, buf),
-				  &seq, out, 4), 1);
+	                          &seq, out, 4),
+	                 1);
 	assert_ack(&out[0], KHEP_MSG_SET_SPEED, seq);
 	assert_int_equal(h.fw.wheels.target_left, 12);
 }
@@ -638,11 +673,10 @@ static void test_rx_split_and_flood(void **state)
 /* The parser cannot deliver a wrong length, but the dispatcher checks anyway. */
 static void test_dispatch_wrong_length_is_bad_len(void **state)
 {
-	static const uint8_t ids[] = {KHEP_MSG_REQUEST,    KHEP_MSG_SET_SPEED,
-				      KHEP_MSG_STOP,       KHEP_MSG_RESET_ODOMETRY,
-				      KHEP_MSG_SET_STREAM, KHEP_MSG_PING,
-				      KHEP_MSG_LED,        KHEP_MSG_SET_CONFIG,
-				      KHEP_MSG_SELF_TEST};
+	static const uint8_t ids[] = {
+	        KHEP_MSG_REQUEST,    KHEP_MSG_SET_SPEED, KHEP_MSG_STOP, KHEP_MSG_RESET_ODOMETRY,
+	        KHEP_MSG_SET_STREAM, KHEP_MSG_PING,      KHEP_MSG_LED,  KHEP_MSG_SET_CONFIG,
+	        KHEP_MSG_SELF_TEST};
 	struct khep_frame f;
 	struct khep_frame ans;
 	unsigned i;
@@ -687,24 +721,24 @@ static void test_robot_seq_is_consecutive(void **state)
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
-		cmocka_unit_test(test_boot_sends_hello_then_info),
-		cmocka_unit_test_setup(test_request_hello_info_ambient_stats, setup),
-		cmocka_unit_test_setup(test_set_speed_acks_and_clamps, setup),
-		cmocka_unit_test_setup(test_stop_is_immediate, setup),
-		cmocka_unit_test_setup(test_reset_odometry_sets_pose, setup),
-		cmocka_unit_test_setup(test_set_stream_ranges, setup),
-		cmocka_unit_test_setup(test_ping_answers_pong_without_ack, setup),
-		cmocka_unit_test_setup(test_led_actions_and_ranges, setup),
-		cmocka_unit_test_setup(test_set_config_ranges_and_keep, setup),
-		cmocka_unit_test_setup(test_set_config_lower_speed_max_reclamps, setup),
-		cmocka_unit_test_setup(test_self_test_reports_lines_then_done_then_ack, setup),
-		cmocka_unit_test_setup(test_self_test_drains_ring_between_lines, setup),
-		cmocka_unit_test_setup(test_robot_to_host_ids_are_unsupported, setup),
-		cmocka_unit_test_setup(test_malformed_frames_are_counted_not_answered, setup),
-		cmocka_unit_test_setup(test_frame_after_truncated_frame_is_answered, setup),
-		cmocka_unit_test_setup(test_rx_split_and_flood, setup),
-		cmocka_unit_test_setup(test_dispatch_wrong_length_is_bad_len, setup),
-		cmocka_unit_test_setup(test_robot_seq_is_consecutive, setup),
+	        cmocka_unit_test(test_boot_sends_hello_then_info),
+	        cmocka_unit_test_setup(test_request_hello_info_ambient_stats, setup),
+	        cmocka_unit_test_setup(test_set_speed_acks_and_clamps, setup),
+	        cmocka_unit_test_setup(test_stop_is_immediate, setup),
+	        cmocka_unit_test_setup(test_reset_odometry_sets_pose, setup),
+	        cmocka_unit_test_setup(test_set_stream_ranges, setup),
+	        cmocka_unit_test_setup(test_ping_answers_pong_without_ack, setup),
+	        cmocka_unit_test_setup(test_led_actions_and_ranges, setup),
+	        cmocka_unit_test_setup(test_set_config_ranges_and_keep, setup),
+	        cmocka_unit_test_setup(test_set_config_lower_speed_max_reclamps, setup),
+	        cmocka_unit_test_setup(test_self_test_reports_lines_then_done_then_ack, setup),
+	        cmocka_unit_test_setup(test_self_test_drains_ring_between_lines, setup),
+	        cmocka_unit_test_setup(test_robot_to_host_ids_are_unsupported, setup),
+	        cmocka_unit_test_setup(test_malformed_frames_are_counted_not_answered, setup),
+	        cmocka_unit_test_setup(test_frame_after_truncated_frame_is_answered, setup),
+	        cmocka_unit_test_setup(test_rx_split_and_flood, setup),
+	        cmocka_unit_test_setup(test_dispatch_wrong_length_is_bad_len, setup),
+	        cmocka_unit_test_setup(test_robot_seq_is_consecutive, setup),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

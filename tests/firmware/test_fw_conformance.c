@@ -50,11 +50,11 @@ static void send_reset(int32_t x_um, int32_t y_um, uint16_t heading)
 	m.y_um = y_um;
 	m.heading = heading;
 	(void)fwh_send(&h, KHEP_MSG_RESET_ODOMETRY, buf,
-		       (uint8_t)khep_reset_odometry_pack(&m, buf));
+	               (uint8_t)khep_reset_odometry_pack(&m, buf));
 }
 
 static void send_config(uint32_t base_um, uint32_t pulse_nm, uint16_t wd_ms, uint16_t vmax,
-			uint16_t amax)
+                        uint16_t amax)
 {
 	struct khep_set_config m;
 	uint8_t buf[KHEP_SET_CONFIG_LEN];
@@ -101,7 +101,7 @@ static void session_boot(void)
 static void session_drive(void)
 {
 	static const uint8_t garbage[] = {0xAA, 0x41, 0x00, 0x13, 0x55, 0xAA, 0x02,
-					  0x07, 0x22, 0x00, 0x00, 0x99, 0x98};
+	                                  0x07, 0x22, 0x00, 0x00, 0x99, 0x98};
 	uint8_t fake_hello[KHEP_HELLO_LEN] = {1, 0, 0, 1};
 	struct khep_self_test st = {1};
 	uint8_t buf[KHEP_SELF_TEST_LEN];
@@ -136,7 +136,7 @@ static void session_drive(void)
 	(void)fwh_send(&h, KHEP_MSG_SELF_TEST, buf, (uint8_t)khep_self_test_pack(&st, buf));
 	fwh_send_raw(garbage, sizeof(garbage));
 	(void)fwh_send(&h, KHEP_MSG_HELLO, fake_hello, KHEP_HELLO_LEN); /* NACK UNSUPPORTED */
-	(void)fwh_set_stream(&h, 15, KHEP_STREAM_TELEMETRY, 0); /* NACK RANGE */
+	(void)fwh_set_stream(&h, 15, KHEP_STREAM_TELEMETRY, 0);         /* NACK RANGE */
 	fwh_run(&h, 100, 3);
 	(void)fwh_set_stream(&h, 20, KHEP_STREAM_TELEMETRY | KHEP_STREAM_AMBIENT, 5);
 	(void)fwh_set_speed(&h, 90, 90);
@@ -170,9 +170,9 @@ struct session {
 };
 
 static const struct session sessions[] = {
-	{"boot", session_boot},
-	{"drive", session_drive},
-	{"link", session_link},
+        {"boot", session_boot},
+        {"drive", session_drive},
+        {"link", session_link},
 };
 
 static void path_of(char *out, size_t cap, const char *dir, const char *name)
@@ -261,9 +261,9 @@ static void test_session_link(void)
 int main(int argc, char **argv)
 {
 	static const struct kcheck_case cases[] = {
-		KCASE(test_session_boot),
-		KCASE(test_session_drive),
-		KCASE(test_session_link),
+	        KCASE(test_session_boot),
+	        KCASE(test_session_drive),
+	        KCASE(test_session_link),
 	};
 	int i;
 

@@ -339,13 +339,13 @@ static void test_odom_random_drive_against_double(void **state)
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
-		cmocka_unit_test(test_odom_straight_line),
-		cmocka_unit_test(test_odom_spin_in_place),
-		cmocka_unit_test(test_odom_counter_wrap),
-		cmocka_unit_test(test_odom_jump_refused_and_reported),
-		cmocka_unit_test(test_odom_encoder_failure_at_boot),
-		cmocka_unit_test(test_odom_geometry_set_at_run_time),
-		cmocka_unit_test(test_odom_random_drive_against_double),
+	        cmocka_unit_test(test_odom_straight_line),
+	        cmocka_unit_test(test_odom_spin_in_place),
+	        cmocka_unit_test(test_odom_counter_wrap),
+	        cmocka_unit_test(test_odom_jump_refused_and_reported),
+	        cmocka_unit_test(test_odom_encoder_failure_at_boot),
+	        cmocka_unit_test(test_odom_geometry_set_at_run_time),
+	        cmocka_unit_test(test_odom_random_drive_against_double),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -49,8 +49,8 @@ static void expect_cmds(unsigned first, const int16_t (*want)[2], unsigned n, ui
 static void test_ramp_up_by_accel_per_tick(void **state)
 {
 	static const int16_t want[][2] = {
-		{8, -8},   {16, -16}, {24, -24}, {32, -32}, {40, -40}, {48, -48}, {56, -56},
-		{64, -64}, {72, -72}, {80, -80}, {88, -88}, {96, -96}, {100, -100},
+	        {8, -8},   {16, -16}, {24, -24}, {32, -32}, {40, -40}, {48, -48},   {56, -56},
+	        {64, -64}, {72, -72}, {80, -80}, {88, -88}, {96, -96}, {100, -100},
 	};
 	unsigned first;
 
@@ -66,8 +66,8 @@ static void test_ramp_up_by_accel_per_tick(void **state)
 static void test_ramp_each_wheel_alone_and_reversal(void **state)
 {
 	static const int16_t up[][2] = {{8, 8}, {16, 16}, {24, 20}, {30, 20}};
-	static const int16_t rev[][2] = {{22, 12},  {14, 4},   {6, -4},  {-2, -12},
-					 {-10, -20}, {-18, -20}, {-20, -20}};
+	static const int16_t rev[][2] = {{22, 12},   {14, 4},    {6, -4},   {-2, -12},
+	                                 {-10, -20}, {-18, -20}, {-20, -20}};
 	unsigned first;
 
 	(void)state;
@@ -160,12 +160,12 @@ static void test_refused_wheel_command_is_retried(void **state)
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
-		cmocka_unit_test_setup(test_ramp_up_by_accel_per_tick, setup),
-		cmocka_unit_test_setup(test_ramp_each_wheel_alone_and_reversal, setup),
-		cmocka_unit_test_setup(test_accel_settable, setup),
-		cmocka_unit_test_setup(test_clamped_set_point_is_ramped_to_the_limit, setup),
-		cmocka_unit_test_setup(test_stop_interrupts_a_ramp, setup),
-		cmocka_unit_test_setup(test_refused_wheel_command_is_retried, setup),
+	        cmocka_unit_test_setup(test_ramp_up_by_accel_per_tick, setup),
+	        cmocka_unit_test_setup(test_ramp_each_wheel_alone_and_reversal, setup),
+	        cmocka_unit_test_setup(test_accel_settable, setup),
+	        cmocka_unit_test_setup(test_clamped_set_point_is_ramped_to_the_limit, setup),
+	        cmocka_unit_test_setup(test_stop_interrupts_a_ramp, setup),
+	        cmocka_unit_test_setup(test_refused_wheel_command_is_retried, setup),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

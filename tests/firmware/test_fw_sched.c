@@ -134,11 +134,11 @@ static void test_clock_wrap(void **state)
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
-		cmocka_unit_test(test_same_stream_for_any_step_that_divides_the_tick),
-		cmocka_unit_test(test_late_steps_catch_up),
-		cmocka_unit_test(test_long_stall_skips_whole_ticks),
-		cmocka_unit_test(test_repeated_steps_in_one_ms_do_nothing),
-		cmocka_unit_test(test_clock_wrap),
+	        cmocka_unit_test(test_same_stream_for_any_step_that_divides_the_tick),
+	        cmocka_unit_test(test_late_steps_catch_up),
+	        cmocka_unit_test(test_long_stall_skips_whole_ticks),
+	        cmocka_unit_test(test_repeated_steps_in_one_ms_do_nothing),
+	        cmocka_unit_test(test_clock_wrap),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -92,10 +92,10 @@ static void check_period(uint16_t period_ms, uint32_t run_ms, size_t want)
 static void test_period_settable(void **state)
 {
 	(void)state;
-	check_period(10, 1000, 100);  /* 10 .. 1000 */
-	check_period(50, 1000, 20);   /* 10 .. 960 */
-	check_period(1000, 3000, 3);  /* 10, 1010, 2010 */
-	check_period(990, 2000, 3);   /* 10, 1000, 1990 */
+	check_period(10, 1000, 100); /* 10 .. 1000 */
+	check_period(50, 1000, 20);  /* 10 .. 960 */
+	check_period(1000, 3000, 3); /* 10, 1010, 2010 */
+	check_period(990, 2000, 3);  /* 10, 1000, 1990 */
 }
 
 static void test_stream_off(void **state)
@@ -137,7 +137,8 @@ static void test_ambient_every_fifth_frame(void **state)
 		} else if (frames[i].id == KHEP_MSG_AMBIENT) {
 			struct khep_ambient a = {0};
 
-			assert_int_equal(khep_ambient_unpack(&a, frames[i].payload, frames[i].len), 0);
+			assert_int_equal(khep_ambient_unpack(&a, frames[i].payload, frames[i].len),
+			                 0);
 			assert_int_equal(since, 5);
 			assert_int_equal(frames[i - 1].id, KHEP_MSG_TELEMETRY);
 			assert_int_equal(a.t_ms, last_t);
@@ -274,8 +275,8 @@ static void test_ring_overflow_drops_whole_frames(void **state)
 	assert_int_equal(drops + queued, 2 + 51 + 10);
 	assert_true(h.fw.tx.used <= FW_TX_RING_BYTES);
 	assert_true(FW_TX_RING_BYTES - h.fw.tx.used < KHEP_TELEMETRY_LEN + KHEP_FRAME_OVERHEAD);
-	printf("stalled 1 s: %u frames queued (%u B of %u), %u dropped whole\n",
-	       (unsigned)queued, (unsigned)h.fw.tx.used, FW_TX_RING_BYTES, (unsigned)drops);
+	printf("stalled 1 s: %u frames queued (%u B of %u), %u dropped whole\n", (unsigned)queued,
+	       (unsigned)h.fw.tx.used, FW_TX_RING_BYTES, (unsigned)drops);
 
 	hal_fake_set_tx_capacity(HAL_FAKE_TX_UNLIMITED);
 	fwh_run(&h, 20, 10); /* ticks 1010 and 1020 (a TELEMETRY slot) */
@@ -345,7 +346,7 @@ static void test_small_frame_after_drop_still_fits(void **state)
 		assert_int_equal(h.fw.stats.tx_drops, drops);
 	}
 	assert_int_equal(fw_text(&h.fw, "this line is longer than the space that is left"),
-			 KHEP_EBUSY);
+	                 KHEP_EBUSY);
 }
 
 static void test_text_helper(void **state)
@@ -357,8 +358,7 @@ static void test_text_helper(void **state)
 	fwh_boot(&h, 0);
 	fwh_skip_all(&h);
 	assert_int_equal(fw_text(&h.fw, "hello from the core"), 0);
-	assert_int_equal(fw_text(&h.fw, "0123456789012345678901234567890123456789012345678901"),
-			 0);
+	assert_int_equal(fw_text(&h.fw, "0123456789012345678901234567890123456789012345678901"), 0);
 	fwh_step(&h);
 	assert_int_equal(fwh_collect(&h, KHEP_MSG_TEXT, &f, 1), 2);
 	assert_int_equal(khep_text_unpack(&t, f.payload, f.len), 0);
@@ -368,17 +368,17 @@ static void test_text_helper(void **state)
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
-		cmocka_unit_test(test_default_period_is_20_ms),
-		cmocka_unit_test(test_period_settable),
-		cmocka_unit_test(test_stream_off),
-		cmocka_unit_test(test_ambient_every_fifth_frame),
-		cmocka_unit_test(test_ambient_every_settable),
-		cmocka_unit_test(test_ir_sampled_every_20_ms),
-		cmocka_unit_test(test_status_bits),
-		cmocka_unit_test(test_ring_overflow_drops_whole_frames),
-		cmocka_unit_test(test_partial_writes_keep_the_rest_queued),
-		cmocka_unit_test(test_small_frame_after_drop_still_fits),
-		cmocka_unit_test(test_text_helper),
+	        cmocka_unit_test(test_default_period_is_20_ms),
+	        cmocka_unit_test(test_period_settable),
+	        cmocka_unit_test(test_stream_off),
+	        cmocka_unit_test(test_ambient_every_fifth_frame),
+	        cmocka_unit_test(test_ambient_every_settable),
+	        cmocka_unit_test(test_ir_sampled_every_20_ms),
+	        cmocka_unit_test(test_status_bits),
+	        cmocka_unit_test(test_ring_overflow_drops_whole_frames),
+	        cmocka_unit_test(test_partial_writes_keep_the_rest_queued),
+	        cmocka_unit_test(test_small_frame_after_drop_still_fits),
+	        cmocka_unit_test(test_text_helper),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

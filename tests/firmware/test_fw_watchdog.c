@@ -107,7 +107,8 @@ static void test_watchdog_latency_every_phase(void **state)
 	assert_int_equal(best, 500);
 	assert_int_equal(worst, 509);
 	printf("watchdog latency: %u..%u ms after the last host frame "
-	       "(500 ms + at most one 10 ms tick)\n", (unsigned)best, (unsigned)worst);
+	       "(500 ms + at most one 10 ms tick)\n",
+	       (unsigned)best, (unsigned)worst);
 }
 
 static void test_watchdog_stops_without_ramp(void **state)
@@ -211,8 +212,8 @@ static void test_watchdog_not_fed_by_echo_or_garbage(void **state)
 	fwh_step(&h);
 	for (i = 0; i < 10; i++) {
 		fwh_run(&h, 100, 1);
-		n = khep_frame_encode(frame, sizeof(frame), KHEP_MSG_TELEMETRY, (uint8_t)i,
-				      payload, KHEP_TELEMETRY_LEN);
+		n = khep_frame_encode(frame, sizeof(frame), KHEP_MSG_TELEMETRY, (uint8_t)i, payload,
+		                      KHEP_TELEMETRY_LEN);
 		assert_true(n > 0);
 		fwh_send_raw(frame, (size_t)n);
 		frame[5] ^= 0x40; /* and a corrupted copy */
@@ -262,15 +263,15 @@ static void test_watchdog_across_time_wrap(void **state)
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
-		cmocka_unit_test(test_watchdog_not_armed_before_first_host_frame),
-		cmocka_unit_test(test_watchdog_latency_every_phase),
-		cmocka_unit_test(test_watchdog_stops_without_ramp),
-		cmocka_unit_test(test_watchdog_fault_once_and_status),
-		cmocka_unit_test(test_watchdog_cleared_by_next_frame_and_rearmed),
-		cmocka_unit_test(test_watchdog_fed_by_regular_frames),
-		cmocka_unit_test(test_watchdog_not_fed_by_echo_or_garbage),
-		cmocka_unit_test(test_watchdog_settable_and_disabled),
-		cmocka_unit_test(test_watchdog_across_time_wrap),
+	        cmocka_unit_test(test_watchdog_not_armed_before_first_host_frame),
+	        cmocka_unit_test(test_watchdog_latency_every_phase),
+	        cmocka_unit_test(test_watchdog_stops_without_ramp),
+	        cmocka_unit_test(test_watchdog_fault_once_and_status),
+	        cmocka_unit_test(test_watchdog_cleared_by_next_frame_and_rearmed),
+	        cmocka_unit_test(test_watchdog_fed_by_regular_frames),
+	        cmocka_unit_test(test_watchdog_not_fed_by_echo_or_garbage),
+	        cmocka_unit_test(test_watchdog_settable_and_disabled),
+	        cmocka_unit_test(test_watchdog_across_time_wrap),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -14,16 +14,17 @@
 #include <stddef.h>
 #include <sys/wait.h>
 #include <unistd.h>
-#include "cmocka_cpp.hpp"
 
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <vector>
 
-#include "khep/srec.hpp"
-#include "khep/link/protocol.hpp"
 #include "khep/io/pty.hpp"
+#include "khep/link/protocol.hpp"
+#include "khep/srec.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -33,10 +34,10 @@ constexpr uint32_t kBase = 0x108000;
 
 // The robot side.
 struct PeerConfig {
-  bool loader_banner = true;    // print "S format Motorola loader mode"
-  bool send_done = true;        // print "S: download terminated"
-  int fail_at_record = -1;      // data record index that gets "S: wrong checksum"
-  std::string program_output;   // sent in the same write as the done line
+  bool loader_banner = true;      // print "S format Motorola loader mode"
+  bool send_done = true;          // print "S: download terminated"
+  int fail_at_record = -1;        // data record index that gets "S: wrong checksum"
+  std::string program_output;     // sent in the same write as the done line
   bool banner_on_prompt = false;  // send the reset banner once khep-flash asks
 };
 
@@ -64,14 +65,14 @@ class LoaderPeer {
   }
 
   // What the peer saw.
-  std::string received;                // every byte
-  std::vector<std::string> commands;   // protocol-mode lines, in order
-  std::vector<std::string> errors;     // "S:" lines it printed
-  khep::srec::Image ram;               // run sloader download
-  khep::srec::Image flash;             // sfill download
+  std::string received;               // every byte
+  std::vector<std::string> commands;  // protocol-mode lines, in order
+  std::vector<std::string> errors;    // "S:" lines it printed
+  khep::srec::Image ram;              // run sloader download
+  khep::srec::Image flash;            // sfill download
   size_t data_records = 0;
   size_t end_records = 0;
-  std::string program_input;           // bytes after the end record
+  std::string program_input;  // bytes after the end record
   bool program_started = false;
   bool banner_sent = false;
   size_t bytes_before_banner = 0;
@@ -109,7 +110,7 @@ class LoaderPeer {
     khep::srec::StreamParser::Result r = parser_.Feed(c);
     if (r == khep::srec::StreamParser::Result::kError) {
       Fail(parser_.error() == khep::srec::Error::kBadChecksum ? "S: wrong checksum"
-                                                                 : "S: bad record");
+                                                              : "S: bad record");
       return;
     }
     if (r != khep::srec::StreamParser::Result::kRecord) return;
@@ -176,8 +177,7 @@ struct Run {
 };
 
 // Runs khep-flash with args; the peer (if any) is served until it exits.
-Run RunFlash(const std::vector<std::string>& args, LoaderPeer* peer,
-             int timeout_ms = 30000) {
+Run RunFlash(const std::vector<std::string>& args, LoaderPeer* peer, int timeout_ms = 30000) {
   int pipefd[2];
   assert_int_equal(pipe(pipefd), 0);
   const uint64_t t0 = khep::io::MonotonicUs();
@@ -232,8 +232,7 @@ Run RunFlash(const std::vector<std::string>& args, LoaderPeer* peer,
       kill(pid, SIGKILL);
       waitpid(pid, &status, 0);
       close(pipefd[0]);
-      fail_msg("khep-flash did not finish in %d ms; output:\n%s", timeout_ms,
-               run.output.c_str());
+      fail_msg("khep-flash did not finish in %d ms; output:\n%s", timeout_ms, run.output.c_str());
     }
   }
   run.elapsed_us = khep::io::MonotonicUs() - t0;
@@ -265,15 +264,13 @@ khep::srec::Image TestImage(size_t n) {
   return img;
 }
 
-std::vector<std::string> TestLines(size_t n) {
-  return khep::srec::WriteImage(TestImage(n));
-}
+std::vector<std::string> TestLines(size_t n) { return khep::srec::WriteImage(TestImage(n)); }
 
 // Writes lines (CR LF, like objcopy) to a fresh temporary file.
 std::string WriteFile(const std::vector<std::string>& lines) {
   static int counter = 0;
-  std::string path = "/tmp/khep_flash_test_" + std::to_string(getpid()) + "_" +
-                     std::to_string(counter++) + ".s37";
+  std::string path =
+      "/tmp/khep_flash_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++) + ".s37";
   FILE* f = std::fopen(path.c_str(), "wb");
   assert_non_null(f);
   for (const std::string& l : lines) std::fprintf(f, "%s\r\n", l.c_str());
@@ -519,8 +516,7 @@ void test_wait_banner_timeout(void** state) {
   const std::string path = WriteFile(TestLines(100));
   LoaderPeer peer(PeerConfig{});
   peer.banner_sent = true;  // never send it
-  Run r = RunFlash({path, "--port", peer.path(), "--wait-banner", "--banner-timeout", "1"},
-                   &peer);
+  Run r = RunFlash({path, "--port", peer.path(), "--wait-banner", "--banner-timeout", "1"}, &peer);
   ExpectExit(r, 1);
   ExpectOutput(r, "no banner: no line ending \"Serial Communication Protocol\"");
   assert_true(peer.received.empty());
@@ -533,8 +529,8 @@ void test_flash_route(void** state) {
   PeerConfig c;
   c.program_output = HelloAndText();
   LoaderPeer peer(c);
-  Run r = RunFlash({path, "--port", peer.path(), "--flash", "--flash-step-ms", "100",
-                    "--attach", "0.5", "--expect-hello"},
+  Run r = RunFlash({path, "--port", peer.path(), "--flash", "--flash-step-ms", "100", "--attach",
+                    "0.5", "--expect-hello"},
                    &peer);
   ExpectExit(r, 0);
   const std::vector<std::string> want = {"sfill", "flash E", "flash W", "run user-flash"};

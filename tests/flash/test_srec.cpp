@@ -10,14 +10,14 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "cmocka_cpp.hpp"
-
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <vector>
 
 #include "khep/srec.hpp"
+
+#include "cmocka_cpp.hpp"
 
 using khep::srec::Error;
 using khep::srec::FileReport;
@@ -41,9 +41,7 @@ const char* const kGood[] = {
 };
 constexpr size_t kGoodLines = sizeof kGood / sizeof kGood[0];
 
-std::vector<std::string> GoodLines() {
-  return std::vector<std::string>(kGood, kGood + kGoodLines);
-}
+std::vector<std::string> GoodLines() { return std::vector<std::string>(kGood, kGood + kGoodLines); }
 
 std::string Join(const std::vector<std::string>& lines, const char* eol = "\n") {
   std::string s;
@@ -174,8 +172,7 @@ void test_format_record(void** state) {
                        0x00, 0x04, 0x24, 0x29, 0x00, 0x08, 0x23, 0x7C};
   assert_string_equal(khep::srec::FormatRecord(1, 0, d, sizeof d).c_str(),
                       "S1130000285F245F2212226A000424290008237C2A");
-  assert_string_equal(khep::srec::FormatRecord(7, 0x108000, nullptr, 0).c_str(),
-                      "S705001080006A");
+  assert_string_equal(khep::srec::FormatRecord(7, 0x108000, nullptr, 0).c_str(), "S705001080006A");
   assert_string_equal(khep::srec::FormatRecord(5, 4, nullptr, 0).c_str(), "S5030004F8");
   // Refusals: reserved type, address too wide, too much data, null data.
   assert_true(khep::srec::FormatRecord(4, 0, nullptr, 0).empty());
@@ -212,8 +209,8 @@ void test_stream_parser_records_without_line_ends(void** state) {
   // Junk before, no separator between two records (MicroPsi sends none),
   // CR LF after others, lower case in one.
   const std::string text = std::string("ROM junk\r\n") + kGood[0] + kGood[1] + "\r\n" +
-                           "s3 noise " + "S31500108010101112131415161718191a1b1c1d1e1fd2" +
-                           "\n" + kGood[6];
+                           "s3 noise " + "S31500108010101112131415161718191a1b1c1d1e1fd2" + "\n" +
+                           kGood[6];
   StreamLog log = FeedAll(p, text);
   assert_int_equal(log.errors.size(), 0);
   assert_int_equal(log.records.size(), 4);
@@ -248,8 +245,8 @@ void test_stream_parser_errors_and_recovery(void** state) {
 
   // Bad hex, bad type, S4, count too small, each followed by a good record.
   p.Reset();
-  log = FeedAll(p, std::string("S31500108000Z") + kGood[6] + "SQ" + kGood[6] + "S4" +
-                       kGood[6] + "S102FFFF" + kGood[6] + "S100" + kGood[6]);
+  log = FeedAll(p, std::string("S31500108000Z") + kGood[6] + "SQ" + kGood[6] + "S4" + kGood[6] +
+                       "S102FFFF" + kGood[6] + "S100" + kGood[6]);
   assert_int_equal(log.errors.size(), 5);
   assert_int_equal(log.errors[0], Error::kBadHex);
   assert_int_equal(log.errors[1], Error::kBadType);
@@ -279,8 +276,8 @@ void test_image_add_merge_overlap(void** state) {
   assert_int_equal(img.segments().size(), 1);
   assert_int_equal(img.low(), 0x0FFC);
   assert_int_equal(img.high_end(), 0x100C);
-  assert_false(img.Add(0x100B, a, 1));  // last byte taken
-  assert_false(img.Add(0x0FF0, std::vector<uint8_t>(13, 0)));  // runs into the start
+  assert_false(img.Add(0x100B, a, 1));                            // last byte taken
+  assert_false(img.Add(0x0FF0, std::vector<uint8_t>(13, 0)));     // runs into the start
   assert_false(img.Add(0x0F00, std::vector<uint8_t>(0x200, 0)));  // covers all
   assert_int_equal(img.size_bytes(), 16);
   assert_int_equal(*img.ByteAt(0x1005), 2);

@@ -37,8 +37,10 @@ static void one(uint64_t a, uint64_t b)
 	int64_t sb = (int64_t)b;
 
 	if (b != 0) {
-		printf("udiv %016" PRIx64 " %016" PRIx64 " %016" PRIx64 "\n", a, b, __udivdi3(a, b));
-		printf("umod %016" PRIx64 " %016" PRIx64 " %016" PRIx64 "\n", a, b, __umoddi3(a, b));
+		printf("udiv %016" PRIx64 " %016" PRIx64 " %016" PRIx64 "\n", a, b,
+		       __udivdi3(a, b));
+		printf("umod %016" PRIx64 " %016" PRIx64 " %016" PRIx64 "\n", a, b,
+		       __umoddi3(a, b));
 		if (!(sa == INT64_MIN && sb == -1)) {
 			printf("sdiv %016" PRIx64 " %016" PRIx64 " %016" PRIx64 "\n", a, b,
 			       (uint64_t)__divdi3(sa, sb));
@@ -61,9 +63,24 @@ static void one(uint64_t a, uint64_t b)
 int main(void)
 {
 	static const uint64_t edge[] = {
-		0, 1, 2, 3, 7, 0xFF, 0x7FFFFFFF, 0x80000000u, 0xFFFFFFFFu, 0x100000000u,
-		0x7FFFFFFFFFFFFFFFu, 0x8000000000000000u, 0xFFFFFFFFFFFFFFFFu,
-		0xFFFFFFFF00000000u, 0x123456789ABCDEF0u, 80000, 53000, 65536,
+	        0,
+	        1,
+	        2,
+	        3,
+	        7,
+	        0xFF,
+	        0x7FFFFFFF,
+	        0x80000000u,
+	        0xFFFFFFFFu,
+	        0x100000000u,
+	        0x7FFFFFFFFFFFFFFFu,
+	        0x8000000000000000u,
+	        0xFFFFFFFFFFFFFFFFu,
+	        0xFFFFFFFF00000000u,
+	        0x123456789ABCDEF0u,
+	        80000,
+	        53000,
+	        65536,
 	};
 	unsigned i, j;
 

@@ -61,7 +61,7 @@ void ExpectFault(PilBoard& pil, const std::vector<std::string>& parts) {
 void test_unknown_trap_code_names_code_and_pc(void** state) {
   (void)state;
   Asm a;
-  a.w(0x4E71);  // nop
+  a.w(0x4E71);      // nop
   a.trap(0, 0x60);  // var_reset: known
   a.trap(0, 0xEE);  // not in kbios_codes.h
   PilBoard pil = Loaded(a);
@@ -208,15 +208,16 @@ void test_tasks_run_and_end(void** state) {
   for (char ch : std::string("worker")) a.b.push_back(static_cast<uint8_t>(ch));
   a.b.push_back(0);
   auto patch = [&](size_t at, uint32_t v) {
-    for (int k = 0; k < 4; ++k) a.b[at + static_cast<size_t>(k)] = static_cast<uint8_t>(v >> (24 - 8 * k));
+    for (int k = 0; k < 4; ++k)
+      a.b[at + static_cast<size_t>(k)] = static_cast<uint8_t>(v >> (24 - 8 * k));
   };
   patch(entry_at, task);
   patch(entry2_at, task2);
   patch(name_at, name);
   PilBoard pil = Loaded(a);
   for (uint32_t t = 0; t <= 95; ++t) assert_true(Run(pil, t));
-  assert_int_equal(Mem32(pil, kCounter + 4), 1);  // first new task id
-  assert_int_equal(Mem32(pil, kCounter), 10);     // ran at 0, 10, ..., 90
+  assert_int_equal(Mem32(pil, kCounter + 4), 1);   // first new task id
+  assert_int_equal(Mem32(pil, kCounter), 10);      // ran at 0, 10, ..., 90
   assert_int_equal(pil.bios()->alive_tasks(), 2);  // main and the worker
 }
 
@@ -226,7 +227,7 @@ void test_instruction_counting_is_exact(void** state) {
   a.w(0x223C);  // move.l #1000,d1
   a.l(1000);
   const uint32_t loop = a.here();
-  a.w(0x5381);  // subq.l #1,d1
+  a.w(0x5381);            // subq.l #1,d1
   a.bcc_s(0x6600, loop);  // bne.s loop
   const uint32_t idle = a.here();
   a.pea(1);

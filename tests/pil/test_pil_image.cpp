@@ -37,10 +37,10 @@
 namespace {
 
 using khep::pil::PilBoard;
+using khep::pil::testing::TestWorld;
 using khep::sim::Pose2;
 using khep::sim::SimRobot;
 using khep::sim::World;
-using khep::pil::testing::TestWorld;
 
 const char* g_image_path = nullptr;
 
@@ -338,10 +338,11 @@ void test_same_stream_as_core_in_sim(void** state) {
   assert_true(std::fabs(core.robot.pose().x_m - pil.robot.pose().x_m) < 1e-9);
   assert_true(std::fabs(core.robot.pose().theta_rad - pil.robot.pose().theta_rad) < 1e-9);
   const khep_telemetry last = Telemetry(pil.Take(KHEP_MSG_TELEMETRY).back().f);
-  std::printf("  %zu frames identical; last TELEMETRY t %u ms enc %d/%d pose (%d, %d) um hdg %u "
-              "status 0x%x\n",
-              compared, last.t_ms, last.left_pulses, last.right_pulses, last.x_um, last.y_um,
-              last.heading, last.status);
+  std::printf(
+      "  %zu frames identical; last TELEMETRY t %u ms enc %d/%d pose (%d, %d) um hdg %u "
+      "status 0x%x\n",
+      compared, last.t_ms, last.left_pulses, last.right_pulses, last.x_um, last.y_um, last.heading,
+      last.status);
 }
 
 void test_set_speed_moves_the_robot(void** state) {
@@ -378,11 +379,16 @@ void test_set_speed_moves_the_robot(void** state) {
 
 const char* StatusName(uint8_t s) {
   switch (s) {
-    case KHEP_KTEST_OK: return "OK";
-    case KHEP_KTEST_SKIPPED: return "SKIPPED";
-    case KHEP_KTEST_FAILED: return "FAILED";
-    case KHEP_KTEST_DONE: return "DONE";
-    default: return "?";
+    case KHEP_KTEST_OK:
+      return "OK";
+    case KHEP_KTEST_SKIPPED:
+      return "SKIPPED";
+    case KHEP_KTEST_FAILED:
+      return "FAILED";
+    case KHEP_KTEST_DONE:
+      return "DONE";
+    default:
+      return "?";
   }
 }
 
@@ -410,8 +416,8 @@ std::vector<khep_ktest> SelfTest(Harness* h, uint8_t flags, uint32_t ms) {
                        : c != nullptr              ? c->name
                        : m.trap == 0xFF            ? "(IR block word)"
                                                    : "(not in the table)";
-    std::printf("    KTEST trap %3u fn 0x%04x %-24s %-8s result %d (0x%x)%s%s\n", m.trap,
-                m.fn_code, name, StatusName(m.status), m.result, static_cast<unsigned>(m.result),
+    std::printf("    KTEST trap %3u fn 0x%04x %-24s %-8s result %d (0x%x)%s%s\n", m.trap, m.fn_code,
+                name, StatusName(m.status), m.result, static_cast<unsigned>(m.result),
                 c != nullptr ? " " : "",
                 c != nullptr ? khep::pil::BiosConfidenceName(c->confidence) : "");
   }
@@ -467,9 +473,9 @@ void test_self_test_on_the_image(void** state) {
 
   // Flag bit 1: the GUESSED tim_get_ticcount, 100 ms apart.
   const std::vector<khep_ktest> guessed = SelfTest(&h, KHEP_SELF_TEST_GUESSED, 300);
-  assert_int_equal(Line(guessed, "tim_get_ticcount", 1)->result -
-                       Line(guessed, "tim_get_ticcount", 0)->result,
-                   100);
+  assert_int_equal(
+      Line(guessed, "tim_get_ticcount", 1)->result - Line(guessed, "tim_get_ticcount", 0)->result,
+      100);
 
   // Flag bit 2: the IR block words are the simulator's readings.
   const std::vector<khep_ktest> dump = SelfTest(&h, KHEP_SELF_TEST_IR_DUMP, 100);
@@ -552,21 +558,23 @@ void test_figures(void** state) {
   std::printf("  image: %s\n", g_image_path);
   const khep::srec::FileReport rep = khep::srec::ValidateFile(g_image_path);
   assert_true(rep.ok());
-  std::printf("  image: %zu bytes loaded in %zu data records; download %zu characters: "
-              "%.1f s at 38400, %.1f s at 57600, %.1f s at 115200 (8N2)\n",
-              rep.image.size_bytes(), rep.data_records, rep.download_bytes,
-              khep::srec::DownloadSeconds(rep.download_bytes, 38400),
-              khep::srec::DownloadSeconds(rep.download_bytes, 57600),
-              khep::srec::DownloadSeconds(rep.download_bytes, 115200));
+  std::printf(
+      "  image: %zu bytes loaded in %zu data records; download %zu characters: "
+      "%.1f s at 38400, %.1f s at 57600, %.1f s at 115200 (8N2)\n",
+      rep.image.size_bytes(), rep.data_records, rep.download_bytes,
+      khep::srec::DownloadSeconds(rep.download_bytes, 38400),
+      khep::srec::DownloadSeconds(rep.download_bytes, 57600),
+      khep::srec::DownloadSeconds(rep.download_bytes, 115200));
   std::printf("  first second (boot, HELLO, INFO, idle streaming): %llu instructions\n",
               static_cast<unsigned long long>(boot));
   std::printf("  %zu TELEMETRY in 10 s of sim time (50 Hz), SET_SPEED every 20 ms\n", tel.size());
-  std::printf("  instructions per 10 ms tick (%llu windows): mean %.0f, median %llu, p99 %llu, "
-              "min %llu, max %llu\n",
-              static_cast<unsigned long long>(s.windows), s.mean(),
-              static_cast<unsigned long long>(p->pil.TickPercentile(50)),
-              static_cast<unsigned long long>(p->pil.TickPercentile(99)),
-              static_cast<unsigned long long>(s.min), static_cast<unsigned long long>(s.max));
+  std::printf(
+      "  instructions per 10 ms tick (%llu windows): mean %.0f, median %llu, p99 %llu, "
+      "min %llu, max %llu\n",
+      static_cast<unsigned long long>(s.windows), s.mean(),
+      static_cast<unsigned long long>(p->pil.TickPercentile(50)),
+      static_cast<unsigned long long>(p->pil.TickPercentile(99)),
+      static_cast<unsigned long long>(s.min), static_cast<unsigned long long>(s.max));
   // A 25 MHz CPU32 (clock UNCERTAIN, sheet 6) has 250000 clocks per 10 ms;
   // CPU32 instructions average roughly 4-6 clocks with 16-bit RAM (assumed).
   for (int cpi : {4, 6}) {

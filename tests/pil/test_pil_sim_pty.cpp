@@ -123,8 +123,8 @@ struct StockSim {
 
 int Flash(const std::string& port, std::vector<std::string> extra, std::string* out,
           const std::string& image = std::string()) {
-  std::vector<std::string> argv = {g_flash, image.empty() ? g_image : image, "--port", port,
-                                   "--progress", "lines"};
+  std::vector<std::string> argv = {
+      g_flash, image.empty() ? g_image : image, "--port", port, "--progress", "lines"};
   argv.insert(argv.end(), extra.begin(), extra.end());
   const int code = RunTool(argv, 60, out);
   return code;
@@ -170,8 +170,8 @@ void CheckRate(const Stream& s, const char* who) {
   const int expect_amb = static_cast<int>(s.telemetry.size() / 5);
   assert_true(s.ambient >= expect_amb - 1 && s.ambient <= expect_amb + 1);
   std::printf("  %s: HELLO board %u, %zu TELEMETRY t_ms %u..%u (every 20 ms), %d AMBIENT\n", who,
-              s.hello.board, s.telemetry.size(), s.telemetry.front().t_ms,
-              s.telemetry.back().t_ms, s.ambient);
+              s.hello.board, s.telemetry.size(), s.telemetry.front().t_ms, s.telemetry.back().t_ms,
+              s.ambient);
 }
 
 // The first frames a silent client reads (fast mode: a pure function of
@@ -315,9 +315,9 @@ void test_flash_route(void** state) {
 
 struct Corruption {
   const char* name;
-  std::string text;       // the corrupted file
-  const char* refusal;    // in khep-flash's message without --force
-  const char* loader;     // what khep-flash reports with --force
+  std::string text;     // the corrupted file
+  const char* refusal;  // in khep-flash's message without --force
+  const char* loader;   // what khep-flash reports with --force
 };
 
 std::vector<Corruption> Corruptions() {
@@ -406,8 +406,8 @@ void test_real_time_download_waits_for_the_line(void** state) {
   sim.set_log(log);
   assert_true(sim.Start(g_sim, {"--world", kWorld, "--protocol", "stock", "--baud", "38400"}));
   std::string out;
-  assert_int_equal(
-      Flash(sim.link(), {"--baud", "38400", "--end-timeout-ms", "1500"}, &out, path), 0);
+  assert_int_equal(Flash(sim.link(), {"--baud", "38400", "--end-timeout-ms", "1500"}, &out, path),
+                   0);
   if (!Contains(out, "robot: S: download terminated")) std::printf("%s", out.c_str());
   assert_true(Contains(out, "robot: S: download terminated"));
   assert_int_equal(sim.Stop(), 0);
@@ -458,11 +458,16 @@ void test_khepd_drives_the_downloaded_image(void** state) {
 
 const char* KtestStatus(uint8_t s) {
   switch (s) {
-    case KHEP_KTEST_OK: return "OK";
-    case KHEP_KTEST_SKIPPED: return "SKIPPED";
-    case KHEP_KTEST_FAILED: return "FAILED";
-    case KHEP_KTEST_DONE: return "DONE";
-    default: return "?";
+    case KHEP_KTEST_OK:
+      return "OK";
+    case KHEP_KTEST_SKIPPED:
+      return "SKIPPED";
+    case KHEP_KTEST_FAILED:
+      return "FAILED";
+    case KHEP_KTEST_DONE:
+      return "DONE";
+    default:
+      return "?";
   }
 }
 
@@ -512,8 +517,8 @@ void test_self_test_on_sim_image(void** state) {
   }
   assert_int_equal(lines.back().status, KHEP_KTEST_DONE);
   assert_int_equal(lines.back().result, static_cast<int32_t>(lines.size() - 1));
-  std::printf("  SELF_TEST flags 3: %zu KTEST lines (%d OK, %d SKIPPED), last %s\n",
-              lines.size(), ok, skipped, KtestStatus(lines.back().status));
+  std::printf("  SELF_TEST flags 3: %zu KTEST lines (%d OK, %d SKIPPED), last %s\n", lines.size(),
+              ok, skipped, KtestStatus(lines.back().status));
 }
 
 // --image with a program that makes an unknown kernel call: the emulation

@@ -274,8 +274,7 @@ void test_rom_run_sloader_starts_and_keeps_tail(void** state) {
   assert_int_equal(static_cast<int>(e), static_cast<int>(RomEvent::kStart));
   assert_int_equal(static_cast<int>(f.rom.mode()), static_cast<int>(RomMode::kRunning));
   assert_true(s.substr(used) == "\n" + tail);  // the end record's LF too
-  assert_string_equal(f.out.c_str(),
-                      "S format Motorola loader mode\r\nS: download terminated\r\n");
+  assert_string_equal(f.out.c_str(), "S format Motorola loader mode\r\nS: download terminated\r\n");
   const khep::srec::Image img = f.rom.TakeProgram();
   CheckImage(img, 0x108000, data);
   assert_int_equal(*img.entry, 0x108000);
@@ -306,8 +305,7 @@ void test_rom_flash_route(void** state) {
   assert_true(f.out.find("no program in flash\r\n") != std::string::npos);
   f.out.clear();
   f.Send("sfill\n" + Stream(0x108000, data, 3, 0x108000));
-  assert_string_equal(f.out.c_str(),
-                      "S format Motorola loader mode\r\nS: download terminated\r\n");
+  assert_string_equal(f.out.c_str(), "S format Motorola loader mode\r\nS: download terminated\r\n");
   assert_int_equal(static_cast<int>(f.rom.mode()), static_cast<int>(RomMode::kProtocol));
   assert_false(f.rom.flash_has_program());  // not yet written
   f.Send("flash E\nflash W\n");

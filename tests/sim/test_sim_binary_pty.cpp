@@ -60,8 +60,8 @@ void test_binary_session(void** state) {
   }
   for (size_t i = 1; i < tel.size(); ++i) assert_int_equal(tel[i].t_ms - tel[i - 1].t_ms, 20);
   const double span_s = (tel.back().t_ms - tel.front().t_ms) / 1000.0;
-  std::printf("telemetry: %zu frames over %.2f s of sim time = %.1f Hz; %d AMBIENT\n",
-              tel.size(), span_s, (tel.size() - 1) / span_s, ambient);
+  std::printf("telemetry: %zu frames over %.2f s of sim time = %.1f Hz; %d AMBIENT\n", tel.size(),
+              span_s, (tel.size() - 1) / span_s, ambient);
   assert_true(ambient >= 9 && ambient <= 11);  // every 5th TELEMETRY
   const int32_t moved = tel.back().left_pulses - tel.front().left_pulses;
   std::printf("SET_SPEED 20: encoders %d -> %d pulses in %.2f s (%.0f pulses/s, 2000 commanded)\n",

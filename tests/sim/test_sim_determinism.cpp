@@ -58,9 +58,10 @@ void test_same_seed_same_bytes(void** state) {
   const std::string c = ScriptedRun("10");
   size_t diff = 0;
   while (diff < a.size() && diff < c.size() && a[diff] == c[diff]) ++diff;
-  std::printf("seed 9: %zu bytes, identical on a second run: %s; seed 10 differs from byte %zu; "
-              "left encoder %d\n",
-              a.size(), a == b ? "yes" : "NO", diff, left);
+  std::printf(
+      "seed 9: %zu bytes, identical on a second run: %s; seed 10 differs from byte %zu; "
+      "left encoder %d\n",
+      a.size(), a == b ? "yes" : "NO", diff, left);
   assert_true(a.size() > 150 * 46);
   assert_true(a == b);
   assert_true(a != c);
@@ -78,9 +79,9 @@ void test_duration_kidnap_and_faults(void** state) {
   (void)state;
   const std::string out = "/tmp/khep-simtest-kidnap-" + std::to_string(getpid());
   simtest::SimProcess sim;
-  assert_true(sim.Start(g_sim, {"--world", "../tools/sim/worlds/box.yaml", "--fast", "--duration",
-                                "1.0", "--kidnap", "0.3:0.2,0.2,1.0", "--out", out,
-                                "--dead-sensor", "1", "--stuck-sensor", "6"}));
+  assert_true(sim.Start(
+      g_sim, {"--world", "../tools/sim/worlds/box.yaml", "--fast", "--duration", "1.0", "--kidnap",
+              "0.3:0.2,0.2,1.0", "--out", out, "--dead-sensor", "1", "--stuck-sensor", "6"}));
   const int fd = simtest::OpenRaw(sim.link());
   assert_true(fd >= 0);
   simtest::FrameClient c(fd);
@@ -122,9 +123,11 @@ void test_exit_codes(void** state) {
   assert_int_equal(RunFor({"--help"}), 0);
   assert_int_equal(RunFor({"--no-such-option"}), 2);
   assert_int_equal(RunFor({}), 2);  // --world is required
-  assert_int_equal(RunFor({"--world", "sim/worlds/start_in_wall.yaml", "--link", "/tmp/khep-x"}), 2);
+  assert_int_equal(RunFor({"--world", "sim/worlds/start_in_wall.yaml", "--link", "/tmp/khep-x"}),
+                   2);
   assert_int_equal(RunFor({"--world", "sim/worlds/does_not_exist.yaml"}), 2);
-  assert_int_equal(RunFor({"--world", "../tools/sim/worlds/box.yaml", "--kidnap", "1:1.5,0.2,0"}), 2);
+  assert_int_equal(RunFor({"--world", "../tools/sim/worlds/box.yaml", "--kidnap", "1:1.5,0.2,0"}),
+                   2);
   assert_int_equal(RunFor({"--world", "../tools/sim/worlds/box.yaml", "--kidnap", "nonsense"}), 2);
   assert_int_equal(RunFor({"--world", "../tools/sim/worlds/box.yaml", "--dead-sensor", "8"}), 2);
   assert_int_equal(RunFor({"--world", "../tools/sim/worlds/box.yaml", "--baud", "12345"}), 2);

@@ -106,7 +106,8 @@ void test_table_report_with_noise(void** state) {
       s2 += v * v;
     }
     const double mean = s / n, sd = std::sqrt(std::max(0.0, s2 / n - mean * mean));
-    std::printf("  %4.0f  %5.0f  %5.1f  %10.1f  %9.1f\n", p.d_mm, p.value, r.IrNominal(2), mean, sd);
+    std::printf("  %4.0f  %5.0f  %5.1f  %10.1f  %9.1f\n", p.d_mm, p.value, r.IrNominal(2), mean,
+                sd);
     if (p.value < 1000) {
       // Unsaturated: mean on the table, spread as configured.
       assert_true(std::fabs(mean - p.value) < 0.02 * p.value + 2);
@@ -138,7 +139,8 @@ void test_saturation_and_contact(void** state) {
       saturated += r.ir()[k] == 1023;
     }
   }
-  std::printf("contact: %.1f %% of readings at 1023, lowest %d\n", 100.0 * saturated / (2 * n), low);
+  std::printf("contact: %.1f %% of readings at 1023, lowest %d\n", 100.0 * saturated / (2 * n),
+              low);
   assert_int_equal(max_seen, 1023);
   assert_true(saturated > 2 * n * 7 / 10);
   assert_true(low > 650);  // 10 % noise: 4.4 sigma below the model
@@ -182,9 +184,10 @@ void test_per_sensor_spread(void** state) {
     for (double x : v) s += (x - m) * (x - m);
     return std::sqrt(s / (v.size() - 1));
   };
-  std::printf("per-sensor gain std %.3f (configured %.3f), floor std %.1f (configured %.1f, "
-              "clamped to 0..200)\n",
-              sd(g), w.ir.gain_sigma, sd(f), w.ir.floor_sigma);
+  std::printf(
+      "per-sensor gain std %.3f (configured %.3f), floor std %.1f (configured %.1f, "
+      "clamped to 0..200)\n",
+      sd(g), w.ir.gain_sigma, sd(f), w.ir.floor_sigma);
   assert_true(std::fabs(sd(g) / w.ir.gain_sigma - 1) < 0.15);
   assert_true(std::fabs(sd(f) / w.ir.floor_sigma - 1) < 0.2);
   // Sensors of one robot differ.

@@ -3,8 +3,8 @@
 // configured values.
 
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <vector>
 
 #include "khep/sim/robot.hpp"
@@ -28,7 +28,9 @@ void Run(SimRobot* r, double seconds) {
 }
 
 // Distance covered by a first-order lag reaching speed v after t seconds.
-double LagDistance(double v, double t, double tau) { return v * (t - tau * (1 - std::exp(-t / tau))); }
+double LagDistance(double v, double t, double tau) {
+  return v * (t - tau * (1 - std::exp(-t / tau)));
+}
 
 void test_straight_line(void** state) {
   (void)state;
@@ -152,9 +154,10 @@ void test_slip_systematic_draws(void** state) {
     left.push_back(r.drawn().left_scale_error);
     right.push_back(r.drawn().right_scale_error);
   }
-  std::printf("systematic draws over 400 seeds: wheel base std %.4f (configured %.4f), "
-              "scale std %.4f / %.4f (configured %.4f)\n",
-              Std(base), w.slip.wheel_base_sigma, Std(left), Std(right), w.slip.wheel_scale_sigma);
+  std::printf(
+      "systematic draws over 400 seeds: wheel base std %.4f (configured %.4f), "
+      "scale std %.4f / %.4f (configured %.4f)\n",
+      Std(base), w.slip.wheel_base_sigma, Std(left), Std(right), w.slip.wheel_scale_sigma);
   assert_true(std::fabs(Std(base) / w.slip.wheel_base_sigma - 1) < 0.15);
   assert_true(std::fabs(Std(left) / w.slip.wheel_scale_sigma - 1) < 0.15);
   assert_true(std::fabs(Std(right) / w.slip.wheel_scale_sigma - 1) < 0.15);
@@ -197,9 +200,10 @@ void test_slip_random_statistics(void** state) {
   const double k = w.slip.noise_m_per_sqrt_m;
   const double want_d = k * std::sqrt(travel / 2);
   const double want_h = k * std::sqrt(2 * travel) / w.robot.wheel_base_m;
-  std::printf("random slip over %d runs of %.3f m: distance std %.5f m (model %.5f), "
-              "heading std %.5f rad (model %.5f), distance mean %.5f\n",
-              runs, travel, Std(dist), want_d, Std(head), want_h, Mean(dist));
+  std::printf(
+      "random slip over %d runs of %.3f m: distance std %.5f m (model %.5f), "
+      "heading std %.5f rad (model %.5f), distance mean %.5f\n",
+      runs, travel, Std(dist), want_d, Std(head), want_h, Mean(dist));
   assert_true(std::fabs(Std(dist) / want_d - 1) < 0.2);
   assert_true(std::fabs(Std(head) / want_h - 1) < 0.2);
   assert_true(std::fabs(Mean(dist)) < 4 * want_d / std::sqrt(static_cast<double>(runs)) + 0.0002);
@@ -245,7 +249,7 @@ void test_lamp_and_nest_events(void** state) {
   w.food.push_back(khep::sim::Lamp{0.6, 0.4, 1.0, 0.1});
   SimRobot r(w, 1);
   r.SetWheelCommand(40, 40);  // 0.32 m/s: past the lamp, back home
-  Run(&r, 1.9);  // to x = 0.8: beyond the lamp's exit radius (1.5 x reach)
+  Run(&r, 1.9);               // to x = 0.8: beyond the lamp's exit radius (1.5 x reach)
   r.SetWheelCommand(-40, -40);
   Run(&r, 2.2);
   int lamps = 0, nests = 0;

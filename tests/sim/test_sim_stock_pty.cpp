@@ -37,14 +37,18 @@ std::string Ask(int fd, std::string* buf, const char* cmd) {
   assert_true(simtest::WriteAll(fd, cmd, std::strlen(cmd)));
   std::string line;
   assert_true(Line(fd, buf, &line));
-  std::printf("  %-12s -> %s\n", cmd[std::strlen(cmd) - 1] == '\n' ? std::string(cmd, std::strlen(cmd) - 1).c_str() : cmd, line.c_str());
+  std::printf(
+      "  %-12s -> %s\n",
+      cmd[std::strlen(cmd) - 1] == '\n' ? std::string(cmd, std::strlen(cmd) - 1).c_str() : cmd,
+      line.c_str());
   return line;
 }
 
 void test_stock_session_fast(void** state) {
   (void)state;
   simtest::SimProcess sim;
-  assert_true(sim.Start(g_sim, {"--world", kWorld, "--protocol", "stock", "--fast", "--seed", "3"}));
+  assert_true(
+      sim.Start(g_sim, {"--world", kWorld, "--protocol", "stock", "--fast", "--seed", "3"}));
   const int fd = simtest::OpenRaw(sim.link());
   assert_true(fd >= 0);
   std::string buf, line;

@@ -23,40 +23,43 @@ struct kcheck_case {
 	void (*fn)(void);
 };
 
-#define KCASE(fn) {#fn, fn}
+#define KCASE(fn)       \
+	{               \
+#fn, fn \
+	}
 #define KCHECK_COUNT(a) (sizeof(a) / sizeof((a)[0]))
 
 /* Failures seen in the case being run; reset by kcheck_run. */
 static int kcheck_failures;
 
-#define KCHECK(cond)                                                          \
-	do {                                                                  \
-		if (!(cond)) {                                                \
-			kcheck_failures++;                                    \
+#define KCHECK(cond)                                                             \
+	do {                                                                     \
+		if (!(cond)) {                                                   \
+			kcheck_failures++;                                       \
 			printf("  FAIL %s:%d: %s\n", __FILE__, __LINE__, #cond); \
-		}                                                             \
+		}                                                                \
 	} while (0)
 
-#define KCHECK_EQ_U(a, b)                                                     \
-	do {                                                                  \
-		unsigned long kc_a_ = (unsigned long)(a);                     \
-		unsigned long kc_b_ = (unsigned long)(b);                     \
-		if (kc_a_ != kc_b_) {                                         \
-			kcheck_failures++;                                    \
-			printf("  FAIL %s:%d: %s == %s (%lu != %lu)\n", __FILE__, \
-			       __LINE__, #a, #b, kc_a_, kc_b_);               \
-		}                                                             \
+#define KCHECK_EQ_U(a, b)                                                                       \
+	do {                                                                                    \
+		unsigned long kc_a_ = (unsigned long)(a);                                       \
+		unsigned long kc_b_ = (unsigned long)(b);                                       \
+		if (kc_a_ != kc_b_) {                                                           \
+			kcheck_failures++;                                                      \
+			printf("  FAIL %s:%d: %s == %s (%lu != %lu)\n", __FILE__, __LINE__, #a, \
+			       #b, kc_a_, kc_b_);                                               \
+		}                                                                               \
 	} while (0)
 
-#define KCHECK_EQ_I(a, b)                                                     \
-	do {                                                                  \
-		long kc_a_ = (long)(a);                                       \
-		long kc_b_ = (long)(b);                                       \
-		if (kc_a_ != kc_b_) {                                         \
-			kcheck_failures++;                                    \
-			printf("  FAIL %s:%d: %s == %s (%ld != %ld)\n", __FILE__, \
-			       __LINE__, #a, #b, kc_a_, kc_b_);               \
-		}                                                             \
+#define KCHECK_EQ_I(a, b)                                                                       \
+	do {                                                                                    \
+		long kc_a_ = (long)(a);                                                         \
+		long kc_b_ = (long)(b);                                                         \
+		if (kc_a_ != kc_b_) {                                                           \
+			kcheck_failures++;                                                      \
+			printf("  FAIL %s:%d: %s == %s (%ld != %ld)\n", __FILE__, __LINE__, #a, \
+			       #b, kc_a_, kc_b_);                                               \
+		}                                                                               \
 	} while (0)
 
 static int kcheck_run(const char *suite, const struct kcheck_case *cases, size_t n)

@@ -4,14 +4,14 @@
 // dispatches `khep-bench <name> [args...]`.
 #pragma once
 
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <functional>
 #include <string>
 #include <vector>
-
-#include <time.h>
 
 namespace khep::bench {
 
@@ -35,16 +35,14 @@ inline Stats Summarise(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   s.min = v.front();
   s.max = v.back();
-  s.median = v.size() % 2 ? v[v.size() / 2]
-                          : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  s.median = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
   return s;
 }
 
 // Monotonic wall clock in microseconds, for benchmarks only.
 inline double NowUs() {
   using namespace std::chrono;
-  return duration<double, std::micro>(steady_clock::now().time_since_epoch())
-      .count();
+  return duration<double, std::micro>(steady_clock::now().time_since_epoch()).count();
 }
 
 // CPU time consumed by the calling thread so far, in microseconds
@@ -75,6 +73,5 @@ struct DualTimer {
 
 #define KHEP_BENCH_CAT2(a, b) a##b
 #define KHEP_BENCH_CAT(a, b) KHEP_BENCH_CAT2(a, b)
-#define KHEP_BENCH(name, summary, fn)                                \
-  static ::khep::bench::Registration KHEP_BENCH_CAT(kBenchReg_, __LINE__)( \
-      name, summary, fn)
+#define KHEP_BENCH(name, summary, fn) \
+  static ::khep::bench::Registration KHEP_BENCH_CAT(kBenchReg_, __LINE__)(name, summary, fn)

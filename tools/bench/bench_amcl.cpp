@@ -15,12 +15,12 @@
 #include <vector>
 
 #include "bench.hpp"
-#include "khep/mapping/cell_map.hpp"
 #include "khep/localisation/ir_beam_model.hpp"
-#include "khep/mapping/ir_response.hpp"
-#include "khep/mapping/map_io.hpp"
 #include "khep/localisation/odom_motion_model.hpp"
 #include "khep/localisation/particle_filter.hpp"
+#include "khep/mapping/cell_map.hpp"
+#include "khep/mapping/ir_response.hpp"
+#include "khep/mapping/map_io.hpp"
 #include "khep/pose.hpp"
 
 namespace {
@@ -99,9 +99,7 @@ std::vector<TruthStep> TruthPath(int steps) {
   return path;
 }
 
-loc::Pose ToPose(const TruthStep& s) {
-  return khep::FxFromPose({s.x, s.y, s.theta});
-}
+loc::Pose ToPose(const TruthStep& s) { return khep::FxFromPose({s.x, s.y, s.theta}); }
 
 void PrintStats(const char* label, const std::vector<double>& v) {
   const auto s = Summarise(v);
@@ -155,22 +153,28 @@ int RunAmcl(int argc, char** argv) {
   for (size_t k = 0; k < path.size(); k++) {
     scans[k].count = 8;
     for (int j = 0; j < 8; j++) {
-      const double d = CastM(image, path[k].x, path[k].y, path[k].theta + beam_deg[j] * kDeg, kMaxRange);
-      scans[k].raw[j] = d < 0 ? 0 : static_cast<uint16_t>(curve.RawAt(static_cast<int32_t>(std::lround(d * 1e6))));
+      const double d =
+          CastM(image, path[k].x, path[k].y, path[k].theta + beam_deg[j] * kDeg, kMaxRange);
+      scans[k].raw[j] =
+          d < 0 ? 0
+                : static_cast<uint16_t>(curve.RawAt(static_cast<int32_t>(std::lround(d * 1e6))));
     }
   }
 
   std::printf("workload W-AMCL-IR (../shared/bench/WORKLOADS.md)\n");
   std::printf("  map %s: %d x %d cells at %.3f m\n", map_path.c_str(), image.width, image.height,
               image.resolution_m);
-  std::printf("  path: CCW circle, 2 mm + 0.5 deg per step, R = %.4f m; %d warm-up + %d timed updates\n",
-              0.002 / (2 * std::sin(0.25 * kDeg)), kWarmup, kTimed);
-  std::printf("  beams: 8 from the centre at 90 45 10 -10 -45 -90 180 180 deg, max 0.06 m, noise-free,\n"
-              "         as raw IR values via the rnr-sdk response curve (0 = nothing in range)\n");
-  std::printf("  filter: fixed N (KLD off, injection off), start N(truth, 20 mm, 10 deg), seed 1,\n"
-              "         resample every update (low-variance); motion alphas %.2f %.2f %.2f %.2f\n",
-              motion.params().alpha1 / 65536.0, motion.params().alpha2 / 65536.0,
-              motion.params().alpha3 / 65536.0, motion.params().alpha4 / 65536.0);
+  std::printf(
+      "  path: CCW circle, 2 mm + 0.5 deg per step, R = %.4f m; %d warm-up + %d timed updates\n",
+      0.002 / (2 * std::sin(0.25 * kDeg)), kWarmup, kTimed);
+  std::printf(
+      "  beams: 8 from the centre at 90 45 10 -10 -45 -90 180 180 deg, max 0.06 m, noise-free,\n"
+      "         as raw IR values via the rnr-sdk response curve (0 = nothing in range)\n");
+  std::printf(
+      "  filter: fixed N (KLD off, injection off), start N(truth, 20 mm, 10 deg), seed 1,\n"
+      "         resample every update (low-variance); motion alphas %.2f %.2f %.2f %.2f\n",
+      motion.params().alpha1 / 65536.0, motion.params().alpha2 / 65536.0,
+      motion.params().alpha3 / 65536.0, motion.params().alpha4 / 65536.0);
   std::printf("  ray table: %d headings, %.1f MB, built in %.0f ms (not timed below)\n",
               1 << beam_map.dir_bits(), beam_map.memory_bytes() / 1e6, t_build / 1000);
 

@@ -20,10 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "khep/planning/astar.hpp"
 #include "bench.hpp"
-#include "khep/planning/costmap.hpp"
 #include "khep/mapping/map_io.hpp"
+#include "khep/planning/astar.hpp"
+#include "khep/planning/costmap.hpp"
 #include "khep/planning/smooth.hpp"
 
 namespace khep::bench {
@@ -70,8 +70,8 @@ constexpr Variant kVariants[] = {
     {"auto", true, pl::PrunedSearch::kAuto},
 };
 
-Run Time(pl::AStar& planner, const pl::CostGrid& grid, pl::Cell s, pl::Cell g,
-         double weight, const Variant& v, int queries) {
+Run Time(pl::AStar& planner, const pl::CostGrid& grid, pl::Cell s, pl::Cell g, double weight,
+         const Variant& v, int queries) {
   pl::AStarOptions opt;
   opt.heuristic_weight = weight;
   opt.jump_points = v.jump_points;
@@ -91,17 +91,18 @@ Run Time(pl::AStar& planner, const pl::CostGrid& grid, pl::Cell s, pl::Cell g,
 }
 
 void PrintRun(const char* label, const Run& r, double res_m, double optimal_m) {
-  std::printf("  %-22s runs %zu  cpu median %8.3f ms (min %8.3f max %8.3f)"
-              "  wall median %8.3f ms (min %8.3f max %8.3f)",
-              label, r.cpu_ms.runs, r.cpu_ms.median, r.cpu_ms.min, r.cpu_ms.max,
-              r.wall_ms.median, r.wall_ms.min, r.wall_ms.max);
+  std::printf(
+      "  %-22s runs %zu  cpu median %8.3f ms (min %8.3f max %8.3f)"
+      "  wall median %8.3f ms (min %8.3f max %8.3f)",
+      label, r.cpu_ms.runs, r.cpu_ms.median, r.cpu_ms.min, r.cpu_ms.max, r.wall_ms.median,
+      r.wall_ms.min, r.wall_ms.max);
   if (!r.last.ok()) {
     std::printf("  %s\n", pl::ToString(r.last.status));
     return;
   }
   const double len_m = r.last.length_cells() * res_m;
-  std::printf("  expanded %7zu  path %.4f m (%d straight + %d diagonal)", r.last.expanded,
-              len_m, r.last.straight_moves, r.last.diagonal_moves);
+  std::printf("  expanded %7zu  path %.4f m (%d straight + %d diagonal)", r.last.expanded, len_m,
+              r.last.straight_moves, r.last.diagonal_moves);
   if (optimal_m > 0) std::printf("  %+.2f%% vs optimal", 100.0 * (len_m / optimal_m - 1));
   std::printf("  pushes %zu  [%s]\n", r.last.pushed, pl::ToString(r.last.method));
 }
@@ -128,10 +129,11 @@ int BenchAstar(int argc, char** argv) {
   }
   if (queries < 1) queries = 1;
   const std::string dir = MapsDir(maps_arg);
-  std::printf("W-ASTAR: 8-connected, no corner cutting, octile costs (straight %llu,"
-              " diagonal %llu), no inflation, %d queries per map\n",
-              static_cast<unsigned long long>(pl::kStraightCost),
-              static_cast<unsigned long long>(pl::kDiagonalCost), queries);
+  std::printf(
+      "W-ASTAR: 8-connected, no corner cutting, octile costs (straight %llu,"
+      " diagonal %llu), no inflation, %d queries per map\n",
+      static_cast<unsigned long long>(pl::kStraightCost),
+      static_cast<unsigned long long>(pl::kDiagonalCost), queries);
   int status = 0;
   pl::AStar planner;
   for (const char* name : {"open", "random", "maze"}) {
@@ -155,13 +157,12 @@ int BenchAstar(int argc, char** argv) {
     const auto s = grid.WorldToCell({0.025, 0.025});
     const auto g = grid.WorldToCell({49.975, 49.975});
     if (!s || !g) {
-      std::fprintf(stderr, "khep-bench astar: %s: start or goal outside the map\n",
-                   path.c_str());
+      std::fprintf(stderr, "khep-bench astar: %s: start or goal outside the map\n", path.c_str());
       return 1;
     }
     std::printf("astar-%s: %s, %dx%d cells at %.3f m, start (%d,%d) goal (%d,%d)\n", name,
-                path.c_str(), grid.width(), grid.height(), grid.resolution_m(), s->x, s->y,
-                g->x, g->y);
+                path.c_str(), grid.width(), grid.height(), grid.resolution_m(), s->x, s->y, g->x,
+                g->y);
     {  // the planner's share of the preparation: bitsets and masks alone
       std::vector<uint8_t> values(static_cast<size_t>(grid.width()) * grid.height());
       for (int y = 0; y < grid.height(); ++y) {
@@ -171,22 +172,24 @@ int BenchAstar(int argc, char** argv) {
       DualTimer t;
       t.Begin();
       copy.Assign(values);
-      std::printf("  preparation (once per map, not in the query times): costmap build"
-                  " cpu %.3f ms wall %.3f ms, of which planner bitsets + neighbour masks"
-                  " (CostGrid::Assign) cpu %.3f ms wall %.3f ms\n",
-                  build_cpu_ms, build_wall_ms, t.CpuUs() * 1e-3, t.WallUs() * 1e-3);
+      std::printf(
+          "  preparation (once per map, not in the query times): costmap build"
+          " cpu %.3f ms wall %.3f ms, of which planner bitsets + neighbour masks"
+          " (CostGrid::Assign) cpu %.3f ms wall %.3f ms\n",
+          build_cpu_ms, build_wall_ms, t.CpuUs() * 1e-3, t.WallUs() * 1e-3);
     }
-    const double density = grid.passable_cells() > 0
-                               ? static_cast<double>(grid.jump_stops()) /
-                                     static_cast<double>(grid.passable_cells())
-                               : 0.0;
+    const double density =
+        grid.passable_cells() > 0
+            ? static_cast<double>(grid.jump_stops()) / static_cast<double>(grid.passable_cells())
+            : 0.0;
     const double clutter = grid.blocked_cells() > 0
                                ? static_cast<double>(grid.isolated_blocked_cells()) /
                                      static_cast<double>(grid.blocked_cells())
                                : 0.0;
-    std::printf("  jump stops per passable cell %.3f; isolated blocked cells %.3f of blocked"
-                " (auto: canonical A* above %.2f, else jump points)\n",
-                density, clutter, pl::kClutteredFraction);
+    std::printf(
+        "  jump stops per passable cell %.3f; isolated blocked cells %.3f of blocked"
+        " (auto: canonical A* above %.2f, else jump points)\n",
+        density, clutter, pl::kClutteredFraction);
     pl::AStarOptions dijkstra;
     dijkstra.heuristic_weight = 0;
     dijkstra.jump_points = false;
@@ -218,21 +221,22 @@ int BenchAstar(int argc, char** argv) {
       }
     }
     if (auto_w1.last.ok()) {
-      std::printf("W-ASTAR astar-%s: %s, cpu median %.3f ms, wall median %.3f ms, expanded %zu,"
-                  " path %.4f m (optimal)\n",
-                  name, pl::ToString(auto_w1.last.method), auto_w1.cpu_ms.median,
-                  auto_w1.wall_ms.median, auto_w1.last.expanded,
-                  auto_w1.last.length_cells() * grid.resolution_m());
+      std::printf(
+          "W-ASTAR astar-%s: %s, cpu median %.3f ms, wall median %.3f ms, expanded %zu,"
+          " path %.4f m (optimal)\n",
+          name, pl::ToString(auto_w1.last.method), auto_w1.cpu_ms.median, auto_w1.wall_ms.median,
+          auto_w1.last.expanded, auto_w1.last.length_cells() * grid.resolution_m());
     }
     if (auto_w1.last.ok() && auto_w10.last.ok()) {
-      std::printf("  weight 10 vs 1 (auto): expanded %zu vs %zu (%.1fx fewer), path %+.2f%%,"
-                  " cpu median %.3f vs %.3f ms\n",
-                  auto_w10.last.expanded, auto_w1.last.expanded,
-                  auto_w10.last.expanded > 0 ? static_cast<double>(auto_w1.last.expanded) /
-                                                   static_cast<double>(auto_w10.last.expanded)
-                                             : 0.0,
-                  100.0 * (auto_w10.last.length_cells() / auto_w1.last.length_cells() - 1),
-                  auto_w10.cpu_ms.median, auto_w1.cpu_ms.median);
+      std::printf(
+          "  weight 10 vs 1 (auto): expanded %zu vs %zu (%.1fx fewer), path %+.2f%%,"
+          " cpu median %.3f vs %.3f ms\n",
+          auto_w10.last.expanded, auto_w1.last.expanded,
+          auto_w10.last.expanded > 0 ? static_cast<double>(auto_w1.last.expanded) /
+                                           static_cast<double>(auto_w10.last.expanded)
+                                     : 0.0,
+          100.0 * (auto_w10.last.length_cells() / auto_w1.last.length_cells() - 1),
+          auto_w10.cpu_ms.median, auto_w1.cpu_ms.median);
     }
     if (cell_w1.last.ok()) {
       const double t0 = NowUs();

@@ -86,18 +86,20 @@ int RunMap(int argc, char** argv) {
   }
   const auto r = Summarise(rays_s), c = Summarise(cells_s), t = Summarise(ms);
   std::printf("workload W-MAP (../shared/bench/WORKLOADS.md)\n");
-  std::printf("  grid: 800 x 800 cells at 0.04 m (sparse, 64 x 64 tiles: %zu allocated), 8 x 8 m room\n",
-              tiles);
-  std::printf("  scans: %d x %d beams, robot 1 m from the room centre; %zu rays, %lld cell updates "
-              "per run (%.1f per ray)\n",
-              kScans, kBeams, from.size(), cells_per_run,
-              static_cast<double>(cells_per_run) / from.size());
+  std::printf(
+      "  grid: 800 x 800 cells at 0.04 m (sparse, 64 x 64 tiles: %zu allocated), 8 x 8 m room\n",
+      tiles);
+  std::printf(
+      "  scans: %d x %d beams, robot 1 m from the room centre; %zu rays, %lld cell updates "
+      "per run (%.1f per ray)\n",
+      kScans, kBeams, from.size(), cells_per_run, static_cast<double>(cells_per_run) / from.size());
   std::printf("  runs: %zu (fresh grid each)\n", r.runs);
   std::printf("    rays/s    median %8.2f M   min %8.2f M   max %8.2f M\n", r.median / 1e6,
               r.min / 1e6, r.max / 1e6);
   std::printf("    cells/s   median %8.1f M   min %8.1f M   max %8.1f M\n", c.median / 1e6,
               c.min / 1e6, c.max / 1e6);
-  std::printf("    per run   median %8.2f ms  min %8.2f ms  max %8.2f ms\n", t.median, t.min, t.max);
+  std::printf("    per run   median %8.2f ms  min %8.2f ms  max %8.2f ms\n", t.median, t.min,
+              t.max);
   return 0;
 }
 

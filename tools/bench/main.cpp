@@ -26,9 +26,10 @@ Registration::Registration(const char* name, const char* summary, BenchFn fn) {
 int main(int argc, char** argv) {
   auto& reg = khep::bench::Registry();
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
-    std::printf("usage: khep-bench <workload> [options]\n"
-                "Workloads are defined in shared/bench/WORKLOADS.md; each prints its\n"
-                "parameters, the run count and median / min / max.\n\nworkloads:\n");
+    std::printf(
+        "usage: khep-bench <workload> [options]\n"
+        "Workloads are defined in shared/bench/WORKLOADS.md; each prints its\n"
+        "parameters, the run count and median / min / max.\n\nworkloads:\n");
     for (auto& [name, e] : reg) std::printf("  %-8s %s\n", name.c_str(), e.summary.c_str());
     return argc < 2 ? 2 : 0;
   }

@@ -14,8 +14,8 @@
 #include "console.hpp"
 #include "khep/flash/loader.hpp"
 #include "khep/flash/monitor.hpp"
-#include "khep/srec.hpp"
 #include "khep/io/serial_port.hpp"
+#include "khep/srec.hpp"
 
 namespace {
 
@@ -60,8 +60,7 @@ struct Args {
   std::string progress = "auto";
 };
 
-void PrintSummary(const Args& a, const khep::srec::FileReport& rep, int baud,
-                  std::ostream& out) {
+void PrintSummary(const Args& a, const khep::srec::FileReport& rep, int baud, std::ostream& out) {
   size_t header = 0;
   size_t ends = 0;
   size_t counts = 0;
@@ -71,9 +70,9 @@ void PrintSummary(const Args& a, const khep::srec::FileReport& rep, int baud,
     counts += r.record.is_count();
   }
   const auto& img = rep.image;
-  out << "image: " << a.image << ": " << rep.lines << " lines, "
-      << rep.records.size() << " records (" << rep.data_records << " data, "
-      << header << " header, " << counts << " count, " << ends << " end)\n";
+  out << "image: " << a.image << ": " << rep.lines << " lines, " << rep.records.size()
+      << " records (" << rep.data_records << " data, " << header << " header, " << counts
+      << " count, " << ends << " end)\n";
   if (!img.empty()) {
     out << "  loads " << img.size_bytes() << " bytes at " << Hex(img.low()) << ".."
         << Hex(img.high_end() - 1) << " (" << img.segments().size() << " segment"
@@ -86,20 +85,20 @@ void PrintSummary(const Args& a, const khep::srec::FileReport& rep, int baud,
       << " characters (records + LF), 11 bits each at 8N2\n";
   for (const khep::flash::ModeBaud& m : khep::flash::kModes) {
     if (!a.dry_run && m.baud != baud && m.baud != 38400 && m.baud != 115200) continue;
-    out << "    mode " << m.mode << ", " << m.baud << " baud: "
-        << Seconds(khep::srec::DownloadSeconds(rep.download_bytes, m.baud))
+    out << "    mode " << m.mode << ", " << m.baud
+        << " baud: " << Seconds(khep::srec::DownloadSeconds(rep.download_bytes, m.baud))
         << (m.baud == baud ? "  <- selected" : "") << "\n";
   }
   bool listed = false;
   for (const khep::flash::ModeBaud& m : khep::flash::kModes) listed |= m.baud == baud;
   if (!listed) {
-    out << "    " << baud << " baud: "
-        << Seconds(khep::srec::DownloadSeconds(rep.download_bytes, baud))
+    out << "    " << baud
+        << " baud: " << Seconds(khep::srec::DownloadSeconds(rep.download_bytes, baud))
         << "  <- selected\n";
   }
   if (a.pace_ms > 0) {
-    out << "  pacing adds "
-        << Seconds(static_cast<double>(rep.records.size()) * a.pace_ms / 1000.0) << "\n";
+    out << "  pacing adds " << Seconds(static_cast<double>(rep.records.size()) * a.pace_ms / 1000.0)
+        << "\n";
   }
 }
 
@@ -117,8 +116,10 @@ std::vector<std::string> RawLines(const std::string& path, bool* ok) {
     cur.clear();
   };
   for (int c; (c = std::fgetc(f)) != EOF;) {
-    if (c == '\n') flush();
-    else cur.push_back(static_cast<char>(c));
+    if (c == '\n')
+      flush();
+    else
+      cur.push_back(static_cast<char>(c));
   }
   flush();
   std::fclose(f);
@@ -144,21 +145,20 @@ int SelfTestVerdict(const khep::flash::SelfTestTally& st, bool sent, const Args&
     return kExitFailure;
   }
   if (!st.done || !st.acked) {
-    std::cerr << "khep-flash: --self-test: no " << (st.done ? "ACK" : "DONE line")
-              << " within " << a.attach_s << " s (raise --attach)\n";
+    std::cerr << "khep-flash: --self-test: no " << (st.done ? "ACK" : "DONE line") << " within "
+              << a.attach_s << " s (raise --attach)\n";
     return kExitFailure;
   }
   const int lines = st.ok + st.skipped + st.failed;
   if (st.done_calls != lines) {
-    std::cerr << "khep-flash: --self-test: DONE counts " << st.done_calls << " lines, "
-              << lines << " arrived (lost on the line?)\n";
+    std::cerr << "khep-flash: --self-test: DONE counts " << st.done_calls << " lines, " << lines
+              << " arrived (lost on the line?)\n";
     return kExitFailure;
   }
   return st.failed > 0 ? kExitFailure : kExitOk;
 }
 
-int Attach(khep::io::SerialPort& port, const khep::flash::DownloadResult& res,
-           const Args& a) {
+int Attach(khep::io::SerialPort& port, const khep::flash::DownloadResult& res, const Args& a) {
   std::cout << "attached for " << a.attach_s << " s; program output:\n" << std::flush;
   khep::flash::ProgramMonitor mon(std::cout);
   const uint64_t t0 = khep::io::MonotonicUs();
@@ -329,7 +329,8 @@ int main(int argc, char** argv) {
     return kExitFailure;
   }
   std::cout << "port " << a.port << " open at " << chosen_baud << " baud 8N2"
-            << (a.flash ? ", flash route" : ", RAM route") << "\n" << std::flush;
+            << (a.flash ? ", flash route" : ", RAM route") << "\n"
+            << std::flush;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
 
@@ -346,9 +347,8 @@ int main(int argc, char** argv) {
   khep::flash::DownloadResult res = khep::flash::Download(port, lines, o, obs, &g_cancel);
   obs.Finish();
   if (res.status != khep::flash::Status::kOk) {
-    std::cerr << "khep-flash: " << khep::flash::StatusName(res.status) << ": "
-              << res.message << " (after " << res.records_sent << " of " << lines.size()
-              << " records)\n";
+    std::cerr << "khep-flash: " << khep::flash::StatusName(res.status) << ": " << res.message
+              << " (after " << res.records_sent << " of " << lines.size() << " records)\n";
     if (res.unreadable_bytes > 0) {
       std::cerr << "khep-flash: " << res.unreadable_bytes
                 << " unreadable bytes came back: is the baud rate right (mode knob)?\n";

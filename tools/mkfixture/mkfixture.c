@@ -35,6 +35,7 @@ struct frame_case {
 	union msg m;
 };
 
+/* clang-format off */
 static const struct frame_case frames[] = {
 	{"hello_nominal", KHEP_MSG_HELLO, 0, "boot greeting of the robot",
 	 {.hello = {KHEP_PROTO_VERSION, KHEP_FW_VERSION, KHEP_SCHEMA_HASH,
@@ -92,6 +93,7 @@ static const struct frame_case frames[] = {
 	{"text_full", KHEP_MSG_TEXT, 24, "KHEP_TEXT_MAX bytes",
 	 {.text = {48, "0123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJKL"}}},
 };
+/* clang-format on */
 
 #define N_FRAMES (sizeof(frames) / sizeof(frames[0]))
 
@@ -111,8 +113,8 @@ static int fail(const char *what, const char *file)
 
 static void note_piece(struct bytes *s, size_t from, const char *what)
 {
-	int w = snprintf(s->log + s->log_n, sizeof(s->log) - s->log_n,
-			 "  bytes %3zu..%3zu  %s\n", from, s->n - 1, what);
+	int w = snprintf(s->log + s->log_n, sizeof(s->log) - s->log_n, "  bytes %3zu..%3zu  %s\n",
+	                 from, s->n - 1, what);
 
 	if (w > 0 && (size_t)w < sizeof(s->log) - s->log_n) {
 		s->log_n += (size_t)w;
@@ -134,13 +136,13 @@ static size_t pack_msg(uint8_t id, const union msg *m, uint8_t *buf)
 
 /* Append the frame of case c (its seq replaced by seq), whole or its first keep bytes. */
 static int add_frame(struct bytes *s, const struct frame_case *c, uint8_t seq, size_t keep,
-		     const char *what)
+                     const char *what)
 {
 	uint8_t payload[KHEP_MAX_PAYLOAD];
 	size_t len = pack_msg(c->id, &c->m, payload);
 	size_t from = s->n;
 	int n = khep_frame_encode(s->b + s->n, sizeof(s->b) - s->n, c->id, seq, payload,
-				  (uint8_t)len);
+	                          (uint8_t)len);
 
 	if (n < 0) {
 		return n;
@@ -194,18 +196,17 @@ static inline void put_i32(FILE *f, const char *n, int32_t v)
 	fprintf(f, "  %-16s i32  %ld\n", n, (long)v);
 }
 
-#define MK_PUT_ARRAY(t, ctype, fmt, cast)                                       \
-	static inline void put_arr_##t(FILE *f, const char *n, const ctype *v,  \
-				       size_t c)                                 \
-	{                                                                       \
-		char label[64];                                                 \
-		size_t i;                                                       \
-		snprintf(label, sizeof(label), "%s[%zu]", n, c);                \
-		fprintf(f, "  %-16s %-4s", label, #t);                          \
-		for (i = 0; i < c; i++) {                                       \
-			fprintf(f, " " fmt, (cast)v[i]);                        \
-		}                                                               \
-		fprintf(f, "\n");                                               \
+#define MK_PUT_ARRAY(t, ctype, fmt, cast)                                                \
+	static inline void put_arr_##t(FILE *f, const char *n, const ctype *v, size_t c) \
+	{                                                                                \
+		char label[64];                                                          \
+		size_t i;                                                                \
+		snprintf(label, sizeof(label), "%s[%zu]", n, c);                         \
+		fprintf(f, "  %-16s %-4s", label, #t);                                   \
+		for (i = 0; i < c; i++) {                                                \
+			fprintf(f, " " fmt, (cast)v[i]);                                 \
+		}                                                                        \
+		fprintf(f, "\n");                                                        \
 	}
 MK_PUT_ARRAY(u8, uint8_t, "%u", unsigned)
 MK_PUT_ARRAY(u16, uint16_t, "%u", unsigned)
@@ -223,14 +224,13 @@ static int print_payload(FILE *f, uint8_t id, const uint8_t *payload, uint8_t le
 	size_t i;
 
 	switch (id) {
-#define MK_PRINT(id_, NAME, name, dir, len_, seed)                                \
-	case id_: {                                                               \
-		const struct khep_##name *v = &u.name;                            \
-		if (khep_##name##_unpack(&u.name, payload, len) != 0) {           \
-			return -1;                                                \
-		}                                                                 \
-		KHEP_##NAME##_FIELDS(MK_PF, MK_PA)                                \
-		return 0;                                                         \
+#define MK_PRINT(id_, NAME, name, dir, len_, seed)                      \
+	case id_: {                                                     \
+		const struct khep_##name *v = &u.name;                  \
+		if (khep_##name##_unpack(&u.name, payload, len) != 0) { \
+			return -1;                                      \
+		}                                                       \
+		KHEP_##NAME##_FIELDS(MK_PF, MK_PA) return 0;            \
 	}
 		KHEP_FIXED_MSGS(MK_PRINT)
 #undef MK_PRINT
@@ -287,9 +287,11 @@ static void print_expect(FILE *f, const char *file, const char *kind, const stru
 	char name[64];
 
 	snprintf(name, sizeof(name), "%s.bin", file);
-	fprintf(f, "%-34s %-6s frames=%u ids=%s ok=%u bad_crc=%u bad_len=%u unknown_id=%u "
-		"seq_gaps=%u skipped=%u\n", name, kind, e->frames, e->ids, e->ok, e->bad_crc,
-		e->bad_len, e->unknown_id, e->seq_gaps, e->skipped);
+	fprintf(f,
+	        "%-34s %-6s frames=%u ids=%s ok=%u bad_crc=%u bad_len=%u unknown_id=%u "
+	        "seq_gaps=%u skipped=%u\n",
+	        name, kind, e->frames, e->ids, e->ok, e->bad_crc, e->bad_len, e->unknown_id,
+	        e->seq_gaps, e->skipped);
 }
 
 static FILE *open_out(const char *dir, const char *file, const char *ext)
@@ -336,8 +338,7 @@ static int write_frame_case(const char *dir, FILE *manifest, const struct frame_
 	}
 	fprintf(f, "%s.bin: %s (%s)\n", c->file, c->note, header);
 	fprintf(f, "frame: sof 0x%02x len %u seq %u id 0x%02x %s crc 0x%02x%02x (lo first)\n",
-		s.b[0], s.b[1], s.b[2], s.b[3], khep_msg_name(c->id), s.b[s.n - 1],
-		s.b[s.n - 2]);
+	        s.b[0], s.b[1], s.b[2], s.b[3], khep_msg_name(c->id), s.b[s.n - 1], s.b[s.n - 2]);
 	fprintf(f, "payload:\n");
 	r = print_payload(f, c->id, s.b + 4, s.b[1]);
 	print_hex(f, s.b, s.n);
@@ -358,7 +359,7 @@ struct stream_case {
 };
 
 static int write_stream_case(const char *dir, FILE *manifest, const struct stream_case *c,
-			     const struct bytes *s)
+                             const struct bytes *s)
 {
 	FILE *f = open_out(dir, c->file, ".txt");
 
@@ -374,10 +375,11 @@ static int write_stream_case(const char *dir, FILE *manifest, const struct strea
 	fprintf(f, "%s.bin: %s (%s)\n", c->file, c->note, header);
 	fprintf(f, "pieces:\n%s", s->log);
 	fprintf(f, "expected from a fresh parser fed the whole file:\n");
-	fprintf(f, "  frames %u (ids %s), rx_ok %u, rx_bad_crc %u, rx_bad_len %u, "
-		"rx_unknown_id %u, rx_seq_gaps %u, rx_skipped %u\n", c->e.frames, c->e.ids,
-		c->e.ok, c->e.bad_crc, c->e.bad_len, c->e.unknown_id, c->e.seq_gaps,
-		c->e.skipped);
+	fprintf(f,
+	        "  frames %u (ids %s), rx_ok %u, rx_bad_crc %u, rx_bad_len %u, "
+	        "rx_unknown_id %u, rx_seq_gaps %u, rx_skipped %u\n",
+	        c->e.frames, c->e.ids, c->e.ok, c->e.bad_crc, c->e.bad_len, c->e.unknown_id,
+	        c->e.seq_gaps, c->e.skipped);
 	print_hex(f, s->b, s->n);
 	fclose(f);
 	print_expect(manifest, c->file, "stream", &c->e);
@@ -394,27 +396,34 @@ static int write_stream_case(const char *dir, FILE *manifest, const struct strea
 static int write_streams(const char *dir, FILE *manifest)
 {
 	static const struct stream_case cases[] = {
-		{"telemetry_bad_crc", "telemetry_nominal with the high CRC byte flipped",
-		 {0, "-", 0, 1, 0, 0, 0, 46}},
-		{"telemetry_truncated", "the first 30 of the 46 bytes of telemetry_nominal",
-		 {0, "-", 0, 0, 0, 0, 0, 0}},
-		{"telemetry_bad_len", "a TELEMETRY header claiming 39 bytes (40 is valid)",
-		 {0, "-", 0, 0, 1, 0, 0, 45}},
-		{"telemetry_truncated_resync",
-		 "20 bytes of a TELEMETRY, then a PING and a whole TELEMETRY",
-		 {2, "25,10", 2, 1, 0, 0, 0, 20}},
-		{"len_overflow", "a header with len 65 (> KHEP_MAX_PAYLOAD), then a PING",
-		 {1, "25", 1, 0, 1, 0, 0, 12}},
-		{"unknown_id", "a header with the unused id 0x7f, then a PING",
-		 {1, "25", 1, 0, 0, 1, 0, 10}},
-		{"garbage_prefix",
-		 "garbage with a fake header of unknown id and a fake PING header "
-		 "that swallows the start of the real PING",
-		 {1, "25", 1, 1, 0, 1, 0, 12}},
-		{"two_frames", "TELEMETRY seq 8 and AMBIENT seq 9 back to back",
-		 {2, "10,11", 2, 0, 0, 0, 0, 0}},
-		{"seq_gap", "PING seq 3 then PING seq 7: three frames missed",
-		 {2, "25,25", 2, 0, 0, 0, 3, 0}},
+	        {"telemetry_bad_crc",
+	         "telemetry_nominal with the high CRC byte flipped",
+	         {0, "-", 0, 1, 0, 0, 0, 46}},
+	        {"telemetry_truncated",
+	         "the first 30 of the 46 bytes of telemetry_nominal",
+	         {0, "-", 0, 0, 0, 0, 0, 0}},
+	        {"telemetry_bad_len",
+	         "a TELEMETRY header claiming 39 bytes (40 is valid)",
+	         {0, "-", 0, 0, 1, 0, 0, 45}},
+	        {"telemetry_truncated_resync",
+	         "20 bytes of a TELEMETRY, then a PING and a whole TELEMETRY",
+	         {2, "25,10", 2, 1, 0, 0, 0, 20}},
+	        {"len_overflow",
+	         "a header with len 65 (> KHEP_MAX_PAYLOAD), then a PING",
+	         {1, "25", 1, 0, 1, 0, 0, 12}},
+	        {"unknown_id",
+	         "a header with the unused id 0x7f, then a PING",
+	         {1, "25", 1, 0, 0, 1, 0, 10}},
+	        {"garbage_prefix",
+	         "garbage with a fake header of unknown id and a fake PING header "
+	         "that swallows the start of the real PING",
+	         {1, "25", 1, 1, 0, 1, 0, 12}},
+	        {"two_frames",
+	         "TELEMETRY seq 8 and AMBIENT seq 9 back to back",
+	         {2, "10,11", 2, 0, 0, 0, 0, 0}},
+	        {"seq_gap",
+	         "PING seq 3 then PING seq 7: three frames missed",
+	         {2, "25,25", 2, 0, 0, 0, 3, 0}},
 	};
 	static const uint8_t overflow[] = {0xAA, 0x41, 0x05, 0x10, 0, 0, 0, 0, 0, 0, 0, 0};
 	static const uint8_t unknown[] = {0xAA, 0x04, 0x09, 0x7F, 1, 2, 3, 4, 0xC1, 0xC2};
@@ -447,7 +456,7 @@ static int write_streams(const char *dir, FILE *manifest)
 	bad_len[4 + KHEP_TELEMETRY_LEN - 1] = (uint8_t)crc;
 	bad_len[5 + KHEP_TELEMETRY_LEN - 1] = (uint8_t)(crc >> 8);
 	add_raw(&s[2], bad_len, KHEP_TELEMETRY_LEN - 1 + KHEP_FRAME_OVERHEAD,
-		"TELEMETRY, len 39, CRC over the 39 bytes");
+	        "TELEMETRY, len 39, CRC over the 39 bytes");
 
 	r |= add_frame(&s[3], tm, 30, 20, "TELEMETRY seq 30, first 20 bytes");
 	r |= add_frame(&s[3], pi, 31, sizeof(s[3].b), "PING seq 31");
@@ -494,12 +503,12 @@ int main(int argc, char **argv)
 		return fail("cannot write", "MANIFEST.txt");
 	}
 	fprintf(manifest,
-		"# Packet fixtures (%s).\n"
-		"# One line per .bin: what a fresh khep_parser fed the whole file, one byte\n"
-		"# at a time (khep_parse_buffer), must report. kind frame: the file is exactly\n"
-		"# one valid frame, which must re-encode byte for byte; kind stream: anything.\n"
-		"# ids: delivered message ids in order (hex); counters: their final values.\n",
-		header);
+	        "# Packet fixtures (%s).\n"
+	        "# One line per .bin: what a fresh khep_parser fed the whole file, one byte\n"
+	        "# at a time (khep_parse_buffer), must report. kind frame: the file is exactly\n"
+	        "# one valid frame, which must re-encode byte for byte; kind stream: anything.\n"
+	        "# ids: delivered message ids in order (hex); counters: their final values.\n",
+	        header);
 	for (i = 0; i < N_FRAMES; i++) {
 		if (write_frame_case(argv[1], manifest, &frames[i]) != 0) {
 			fclose(manifest);

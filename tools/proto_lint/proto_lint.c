@@ -33,8 +33,8 @@ struct lint_row {
 #define LINT_TEXT_ROW(id, NAME, name, dir, len, seed) \
 	{id, #NAME, seed, #NAME KHEP_TEXT_FIELDS(LINT_F, LINT_A)},
 
-static const struct lint_row rows[] = {KHEP_FIXED_MSGS(LINT_ROW)
-	LINT_TEXT_ROW(KHEP_MSG_TEXT, TEXT, text, KHEP_DIR_R2H, 48, KHEP_TEXT_SEED)};
+static const struct lint_row rows[] = {KHEP_FIXED_MSGS(LINT_ROW) LINT_TEXT_ROW(
+        KHEP_MSG_TEXT, TEXT, text, KHEP_DIR_R2H, 48, KHEP_TEXT_SEED)};
 
 static unsigned fnv1a(unsigned h, const char *s)
 {
@@ -57,7 +57,7 @@ int main(void)
 	printf("%-5s %-15s %-5s %-5s schema\n", "id", "name", "seed", "want");
 	for (i = 0; i < sizeof(rows) / sizeof(rows[0]); i++) {
 		uint16_t crc = khep_crc16(KHEP_CRC16_INIT, (const uint8_t *)rows[i].schema,
-					  strlen(rows[i].schema));
+		                          strlen(rows[i].schema));
 		unsigned seed = (crc & 0xFFu) ^ (crc >> 8);
 
 		printf("0x%02x  %-15s 0x%02x  0x%02x  %s%s\n", rows[i].id, rows[i].name,
@@ -74,8 +74,8 @@ int main(void)
 	drift |= hash != KHEP_SCHEMA_HASH;
 	if (drift) {
 		fprintf(stderr, "proto_lint: proto.h seeds or schema hash drifted from the field "
-				"lists; write the computed values into the table (and bump "
-				"KHEP_PROTO_VERSION if the wire changed)\n");
+		                "lists; write the computed values into the table (and bump "
+		                "KHEP_PROTO_VERSION if the wire changed)\n");
 		return 1;
 	}
 	printf("proto_lint: %zu messages, seeds and schema hash match\n",

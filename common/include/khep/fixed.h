@@ -56,7 +56,7 @@ typedef uint32_t angle32_t;
 #define Q1_15_ONE_MINUS ((q1_15_t)0x7FFF) /* largest value, 1 - 2^-15 */
 #define Q2_30_ONE ((q2_30_t)0x40000000)
 /* Literals only (compile-time constants); rounds half away from zero. */
-#define Q16_16(x) ((q16_16_t)((x) * 65536.0 + ((x) < 0 ? -0.5 : 0.5)))
+#define Q16_16(x) ((q16_16_t)((x)*65536.0 + ((x) < 0 ? -0.5 : 0.5)))
 #define ANGLE16_HALF_TURN 0x8000u
 #define ANGLE16_QUARTER_TURN 0x4000u
 

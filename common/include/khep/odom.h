@@ -67,7 +67,7 @@ struct khep_odom {
 	uint32_t right_last;            /* right counter at the last update, pulses */
 	int64_t x_q8nm;                 /* position, 1/256 nm, odometry frame */
 	int64_t y_q8nm;
-	uint64_t heading_q56;           /* CCW from +x, 2^56 == one turn (top bits ignored) */
+	uint64_t heading_q56; /* CCW from +x, 2^56 == one turn (top bits ignored) */
 };
 
 /*
@@ -75,8 +75,8 @@ struct khep_odom {
  * the current cumulative counters, so only later differences move the pose.
  * p is copied (not kept).
  */
-void khep_odom_init(struct khep_odom *o, const struct khep_odom_params *p,
-		    int32_t left_pulses, int32_t right_pulses);
+void khep_odom_init(struct khep_odom *o, const struct khep_odom_params *p, int32_t left_pulses,
+                    int32_t right_pulses);
 
 /*
  * Use new parameters from the next update on; the pose is kept. Values are
@@ -87,8 +87,7 @@ void khep_odom_init(struct khep_odom *o, const struct khep_odom_params *p,
 void khep_odom_set_params(struct khep_odom *o, const struct khep_odom_params *p);
 
 /* Set the pose (RESET_ODOMETRY); the counters' reference is kept. */
-void khep_odom_set_pose(struct khep_odom *o, int32_t x_um, int32_t y_um,
-			angle16_t heading);
+void khep_odom_set_pose(struct khep_odom *o, int32_t x_um, int32_t y_um, angle16_t heading);
 
 /*
  * Fold the current cumulative counters into the pose. The counters may wrap
@@ -99,15 +98,14 @@ void khep_odom_set_pose(struct khep_odom *o, int32_t x_um, int32_t y_um,
  * measured from them.
  */
 KHEP_MUST_CHECK int khep_odom_update(struct khep_odom *o, int32_t left_pulses,
-				     int32_t right_pulses);
+                                     int32_t right_pulses);
 
 /*
  * The current pose, rounded to nearest: position in micrometres (saturated
  * to the int32 range, +-2147 m), heading as a binary angle. Any output
  * pointer may be NULL.
  */
-void khep_odom_pose(const struct khep_odom *o, int32_t *x_um, int32_t *y_um,
-		    angle16_t *heading);
+void khep_odom_pose(const struct khep_odom *o, int32_t *x_um, int32_t *y_um, angle16_t *heading);
 
 #ifdef __cplusplus
 }

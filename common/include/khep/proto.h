@@ -83,6 +83,8 @@ extern "C" {
  *  len    payload bytes (TEXT: the maximum); checked against the fields
  *  seed   CRC seed: proto_lint recomputes it; a ctest fails on drift
  */
+/* The message and field tables are laid out by hand. */
+/* clang-format off */
 /*  id    NAME            name            dir           len  seed */
 #define KHEP_FIXED_MSGS(X)                                                  \
 	X(0x01, HELLO,          hello,          KHEP_DIR_R2H, 10, 0x5a)     \
@@ -240,6 +242,7 @@ extern "C" {
 /* SELF_TEST: exercise every kernel call once; KTEST lines, then ACK. */
 #define KHEP_SELF_TEST_FIELDS(F, A)                                          \
 	F(u8, flags)            /* enum khep_self_test_flags bits */
+/* clang-format on */
 
 /* Enumerations carried in the fields above. */
 enum khep_board {
@@ -269,10 +272,10 @@ enum khep_status {
 };
 
 enum khep_nack_reason {
-	KHEP_NACK_BAD_LEN = 1,      /* payload length wrong for the id */
-	KHEP_NACK_RANGE = 2,        /* a field is outside its documented range */
-	KHEP_NACK_UNSUPPORTED = 3,  /* robot-to-host id, or not on this board */
-	KHEP_NACK_BUSY = 4,         /* try again later */
+	KHEP_NACK_BAD_LEN = 1,     /* payload length wrong for the id */
+	KHEP_NACK_RANGE = 2,       /* a field is outside its documented range */
+	KHEP_NACK_UNSUPPORTED = 3, /* robot-to-host id, or not on this board */
+	KHEP_NACK_BUSY = 4,        /* try again later */
 };
 
 enum khep_fault_code {
@@ -292,14 +295,14 @@ enum khep_ktest_status {
 };
 
 enum khep_self_test_flags {
-	KHEP_SELF_TEST_MOTORS = 1u << 0,   /* include calls that move the wheels */
-	KHEP_SELF_TEST_GUESSED = 1u << 1,  /* also call unconfirmed (guessed) codes */
-	KHEP_SELF_TEST_IR_DUMP = 1u << 2,  /* dump the raw IR sensor block */
-	KHEP_SELF_TEST_ALL = 0x07u,        /* other bits: NACK RANGE */
+	KHEP_SELF_TEST_MOTORS = 1u << 0,  /* include calls that move the wheels */
+	KHEP_SELF_TEST_GUESSED = 1u << 1, /* also call unconfirmed (guessed) codes */
+	KHEP_SELF_TEST_IR_DUMP = 1u << 2, /* dump the raw IR sensor block */
+	KHEP_SELF_TEST_ALL = 0x07u,       /* other bits: NACK RANGE */
 };
 
 enum khep_request_what {
-	KHEP_REQUEST_HELLO = 0,  /* HELLO then INFO */
+	KHEP_REQUEST_HELLO = 0, /* HELLO then INFO */
 	KHEP_REQUEST_INFO = 1,
 	KHEP_REQUEST_AMBIENT = 2,
 	KHEP_REQUEST_STATS = 3,
@@ -376,8 +379,7 @@ static inline const uint8_t *khep_get_u16(const uint8_t *p, uint16_t *v)
 }
 static inline const uint8_t *khep_get_u32(const uint8_t *p, uint32_t *v)
 {
-	*v = (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
-	     (uint32_t)p[3] << 24;
+	*v = (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
 	return p + 4;
 }
 /* Two's complement conversion without implementation-defined casts. */
@@ -400,29 +402,29 @@ static inline const uint8_t *khep_get_i32(const uint8_t *p, int32_t *v)
 #define KHEP_FIELD_DECL(t, n) KHEP_CTYPE_##t n;
 #define KHEP_ARRAY_DECL(t, n, c) KHEP_CTYPE_##t n[c];
 #define KHEP_FIELD_SIZE(t, n) +KHEP_SIZE_##t
-#define KHEP_ARRAY_SIZE(t, n, c) +KHEP_SIZE_##t * (c)
+#define KHEP_ARRAY_SIZE(t, n, c) +KHEP_SIZE_##t *(c)
 #define KHEP_FIELD_PACK(t, n) p = khep_put_##t(p, m->n);
-#define KHEP_ARRAY_PACK(t, n, c)                                             \
-	for (i = 0; i < (c); i++) {                                          \
-		p = khep_put_##t(p, m->n[i]);                                \
+#define KHEP_ARRAY_PACK(t, n, c)              \
+	for (i = 0; i < (c); i++) {           \
+		p = khep_put_##t(p, m->n[i]); \
 	}
 #define KHEP_FIELD_UNPACK(t, n) q = khep_get_##t(q, &m->n);
-#define KHEP_ARRAY_UNPACK(t, n, c)                                           \
-	for (i = 0; i < (c); i++) {                                          \
-		q = khep_get_##t(q, &m->n[i]);                               \
+#define KHEP_ARRAY_UNPACK(t, n, c)             \
+	for (i = 0; i < (c); i++) {            \
+		q = khep_get_##t(q, &m->n[i]); \
 	}
 
 /* struct khep_<name>: the decoded payload, one member per field. */
-#define KHEP_X_STRUCT(id, NAME, name, dir, len, seed)                        \
-	struct khep_##name {                                                 \
-		KHEP_##NAME##_FIELDS(KHEP_FIELD_DECL, KHEP_ARRAY_DECL)       \
+#define KHEP_X_STRUCT(id, NAME, name, dir, len, seed)                  \
+	struct khep_##name {                                           \
+		KHEP_##NAME##_FIELDS(KHEP_FIELD_DECL, KHEP_ARRAY_DECL) \
 	};
 KHEP_FIXED_MSGS(KHEP_X_STRUCT)
 #undef KHEP_X_STRUCT
 
 /* TEXT: len bytes of text (not NUL-terminated on the wire). */
 struct khep_text {
-	uint8_t len;                 /* 0..KHEP_TEXT_MAX */
+	uint8_t len;                  /* 0..KHEP_TEXT_MAX */
 	char text[KHEP_TEXT_MAX + 1]; /* NUL-terminated after unpack */
 };
 
@@ -430,23 +432,26 @@ struct khep_text {
  * KHEP_<NAME>_LEN: payload size from the table, KHEP_<NAME>_SEED its seed.
  * The table's len column must equal the sum of the field sizes (checked below).
  */
-#define KHEP_X_LEN(id, NAME, name, dir, len, seed)                           \
+#define KHEP_X_LEN(id, NAME, name, dir, len, seed) \
 	KHEP_##NAME##_LEN = len, KHEP_##NAME##_SEED = seed,
 enum { KHEP_MSGS(KHEP_X_LEN) KHEP_LEN_END_ };
 #undef KHEP_X_LEN
 
 #define KHEP_STATIC_ASSERT(cond, tag) typedef char khep_assert_##tag[(cond) ? 1 : -1]
-#define KHEP_X_CHECK(id, NAME, name, dir, len, seed)                         \
-	KHEP_STATIC_ASSERT((0 KHEP_##NAME##_FIELDS(KHEP_FIELD_SIZE,          \
-		KHEP_ARRAY_SIZE)) == (len) && (len) <= KHEP_MAX_PAYLOAD, name);
+#define KHEP_X_CHECK(id, NAME, name, dir, len, seed)                                              \
+	KHEP_STATIC_ASSERT((0 KHEP_##NAME##_FIELDS(KHEP_FIELD_SIZE, KHEP_ARRAY_SIZE)) == (len) && \
+	                           (len) <= KHEP_MAX_PAYLOAD,                                     \
+	                   name);
 KHEP_FIXED_MSGS(KHEP_X_CHECK)
 #undef KHEP_X_CHECK
 KHEP_STATIC_ASSERT(KHEP_TEXT_LEN == KHEP_TEXT_MAX, text_len);
 
 /* TELEMETRY at 50 Hz plus AMBIENT at 10 Hz must fit a quarter of 115200 8N2. */
-#define KHEP_LINK_BUDGET_OK()                                                \
-	(((KHEP_TELEMETRY_LEN + KHEP_FRAME_OVERHEAD) * 50u +                 \
-	  (KHEP_AMBIENT_LEN + KHEP_FRAME_OVERHEAD) * 10u) * 4u < 115200u / 11u)
+#define KHEP_LINK_BUDGET_OK()                                \
+	(((KHEP_TELEMETRY_LEN + KHEP_FRAME_OVERHEAD) * 50u + \
+	  (KHEP_AMBIENT_LEN + KHEP_FRAME_OVERHEAD) * 10u) *  \
+	         4u <                                        \
+	 115200u / 11u)
 KHEP_STATIC_ASSERT(KHEP_LINK_BUDGET_OK(), link_budget);
 
 /*
@@ -455,28 +460,25 @@ KHEP_STATIC_ASSERT(KHEP_LINK_BUDGET_OK(), link_budget);
  * khep_<name>_unpack(): read a payload of len bytes into *m.
  * Returns 0, or KHEP_ESHORT when len != KHEP_<NAME>_LEN (m untouched).
  */
-#define KHEP_X_CODEC(id, NAME, name, dir, len_, seed)                        \
-	static inline size_t khep_##name##_pack(const struct khep_##name *m, \
-						uint8_t *buf)                \
-	{                                                                    \
-		uint8_t *p = buf;                                            \
-		size_t i = 0;                                                \
-		KHEP_##NAME##_FIELDS(KHEP_FIELD_PACK, KHEP_ARRAY_PACK)       \
-		(void)i;                                                     \
-		return (size_t)(p - buf);                                    \
-	}                                                                    \
-	static inline int khep_##name##_unpack(struct khep_##name *m,        \
-					       const uint8_t *buf, size_t len) \
-	{                                                                    \
-		const uint8_t *q = buf;                                      \
-		size_t i = 0;                                                \
-		if (len != (size_t)(len_)) {                                 \
-			return KHEP_ESHORT;                                  \
-		}                                                            \
-		KHEP_##NAME##_FIELDS(KHEP_FIELD_UNPACK, KHEP_ARRAY_UNPACK)   \
-		(void)i;                                                     \
-		(void)q;                                                     \
-		return 0;                                                    \
+#define KHEP_X_CODEC(id, NAME, name, dir, len_, seed)                                      \
+	static inline size_t khep_##name##_pack(const struct khep_##name *m, uint8_t *buf) \
+	{                                                                                  \
+		uint8_t *p = buf;                                                          \
+		size_t i = 0;                                                              \
+		KHEP_##NAME##_FIELDS(KHEP_FIELD_PACK, KHEP_ARRAY_PACK)(void) i;            \
+		return (size_t)(p - buf);                                                  \
+	}                                                                                  \
+	static inline int khep_##name##_unpack(struct khep_##name *m, const uint8_t *buf,  \
+	                                       size_t len)                                 \
+	{                                                                                  \
+		const uint8_t *q = buf;                                                    \
+		size_t i = 0;                                                              \
+		if (len != (size_t)(len_)) {                                               \
+			return KHEP_ESHORT;                                                \
+		}                                                                          \
+		KHEP_##NAME##_FIELDS(KHEP_FIELD_UNPACK, KHEP_ARRAY_UNPACK)(void) i;        \
+		(void)q;                                                                   \
+		return 0;                                                                  \
 	}
 KHEP_FIXED_MSGS(KHEP_X_CODEC)
 #undef KHEP_X_CODEC
@@ -527,11 +529,11 @@ uint16_t khep_crc16(uint16_t crc, const uint8_t *buf, size_t len);
 
 /* One decoded frame; payload holds len valid bytes. */
 struct khep_frame {
-	uint8_t id;                        /* enum khep_msg_id */
-	uint8_t seq;                       /* sender's frame counter */
-	uint8_t len;                       /* payload bytes */
+	uint8_t id;  /* enum khep_msg_id */
+	uint8_t seq; /* sender's frame counter */
+	uint8_t len; /* payload bytes */
 	uint8_t payload[KHEP_MAX_PAYLOAD];
-	uint8_t crc[2];                    /* CRC bytes as received, low first */
+	uint8_t crc[2]; /* CRC bytes as received, low first */
 };
 
 /*
@@ -539,9 +541,8 @@ struct khep_frame {
  * (len + KHEP_FRAME_OVERHEAD), or KHEP_ESHORT if cap is too small, or
  * KHEP_EINVAL if id is unknown or len is invalid for it.
  */
-KHEP_MUST_CHECK int khep_frame_encode(uint8_t *out, size_t cap, uint8_t id,
-				      uint8_t seq, const uint8_t *payload,
-				      uint8_t len);
+KHEP_MUST_CHECK int khep_frame_encode(uint8_t *out, size_t cap, uint8_t id, uint8_t seq,
+                                      const uint8_t *payload, uint8_t len);
 
 /*
  * Write the bytes of a received frame as they were on the wire (marker,
@@ -549,8 +550,7 @@ KHEP_MUST_CHECK int khep_frame_encode(uint8_t *out, size_t cap, uint8_t id,
  * bytes). Returns len + KHEP_FRAME_OVERHEAD, or KHEP_ESHORT if cap is too
  * small. For logging what arrived; khep_frame_encode makes new frames.
  */
-KHEP_MUST_CHECK int khep_frame_wire(const struct khep_frame *f, uint8_t *out,
-				    size_t cap);
+KHEP_MUST_CHECK int khep_frame_wire(const struct khep_frame *f, uint8_t *out, size_t cap);
 
 /*
  * Read one whole frame back from its n wire bytes (a logged frame): fills
@@ -559,15 +559,14 @@ KHEP_MUST_CHECK int khep_frame_wire(const struct khep_frame *f, uint8_t *out,
  * KHEP_MAX_PAYLOAD, or n != len + KHEP_FRAME_OVERHEAD). The CRC is not
  * checked: the bytes were checked by the parser when they arrived.
  */
-KHEP_MUST_CHECK int khep_frame_from_wire(struct khep_frame *f,
-					 const uint8_t *wire, size_t n);
+KHEP_MUST_CHECK int khep_frame_from_wire(struct khep_frame *f, const uint8_t *wire, size_t n);
 
 enum khep_parse {
-	KHEP_PARSE_MORE = 0,     /* nothing complete yet */
-	KHEP_PARSE_FRAME = 1,    /* *out holds a valid frame */
-	KHEP_PARSE_BAD_CRC = 2,  /* a frame was rejected: checksum */
-	KHEP_PARSE_BAD_LEN = 3,  /* a header was rejected: length */
-	KHEP_PARSE_UNKNOWN = 4,  /* a header was rejected: unknown id */
+	KHEP_PARSE_MORE = 0,    /* nothing complete yet */
+	KHEP_PARSE_FRAME = 1,   /* *out holds a valid frame */
+	KHEP_PARSE_BAD_CRC = 2, /* a frame was rejected: checksum */
+	KHEP_PARSE_BAD_LEN = 3, /* a header was rejected: length */
+	KHEP_PARSE_UNKNOWN = 4, /* a header was rejected: unknown id */
 };
 
 /*
@@ -599,8 +598,7 @@ void khep_parser_init(struct khep_parser *p);
  * not return KHEP_PARSE_MORE, call khep_parse_resume() until it does.
  * Safe on any byte sequence; never reads beyond its buffer.
  */
-enum khep_parse khep_parse_byte(struct khep_parser *p, uint8_t byte,
-				struct khep_frame *out);
+enum khep_parse khep_parse_byte(struct khep_parser *p, uint8_t byte, struct khep_frame *out);
 
 /* Continue with bytes already buffered; same results as khep_parse_byte. */
 enum khep_parse khep_parse_resume(struct khep_parser *p, struct khep_frame *out);
@@ -610,8 +608,7 @@ enum khep_parse khep_parse_resume(struct khep_parser *p, struct khep_frame *out)
  * order. Returns the number of frames delivered.
  */
 size_t khep_parse_buffer(struct khep_parser *p, const uint8_t *data, size_t len,
-			 void (*on_frame)(const struct khep_frame *f, void *ctx),
-			 void *ctx);
+                         void (*on_frame)(const struct khep_frame *f, void *ctx), void *ctx);
 
 #ifdef __cplusplus
 }

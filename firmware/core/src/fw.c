@@ -49,7 +49,7 @@ static void tick_odometry(struct fw *fw)
 		fw->odom_jump = true;
 		fw->stats.odom_jumps++;
 		(void)fw_send_fault(fw, KHEP_FAULT_ODOM_JUMP, left_jumped ? 0 : 1,
-				    sat_u16(fw->stats.odom_jumps));
+		                    sat_u16(fw->stats.odom_jumps));
 	}
 	fw->left_pulses = left;
 	fw->right_pulses = right;
@@ -182,7 +182,7 @@ void fw_init(struct fw *fw)
 		fw->stats.sensor_faults++;
 	}
 	fw_odom_init(&fw->odom, c->wheel_base_um, c->pulse_nm, have_ref, fw->left_pulses,
-		     fw->right_pulses);
+	             fw->right_pulses);
 	fw_wheels_stop(fw);
 	(void)fw_send_hello(fw, KHEP_BOOT_POWER_ON);
 	(void)fw_send_info(fw);

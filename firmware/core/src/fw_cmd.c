@@ -177,8 +177,7 @@ static int cmd_set_config(struct fw *fw, const struct khep_frame *f)
 }
 
 /* Self-test lines go out as KTEST frames; the ring is drained before each. */
-static void ktest_report(void *ctx, uint16_t fn_code, uint8_t trap, uint8_t status,
-			 int32_t result)
+static void ktest_report(void *ctx, uint16_t fn_code, uint8_t trap, uint8_t status, int32_t result)
 {
 	struct fw *fw = ctx;
 	struct khep_ktest m;

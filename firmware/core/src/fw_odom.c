@@ -12,8 +12,8 @@ static struct khep_odom_params params(uint32_t wheel_base_um, uint32_t pulse_nm)
 	return p;
 }
 
-void fw_odom_init(struct fw_odom *o, uint32_t wheel_base_um, uint32_t pulse_nm,
-		  bool have_ref, int32_t left_pulses, int32_t right_pulses)
+void fw_odom_init(struct fw_odom *o, uint32_t wheel_base_um, uint32_t pulse_nm, bool have_ref,
+                  int32_t left_pulses, int32_t right_pulses)
 {
 	struct khep_odom_params p = params(wheel_base_um, pulse_nm);
 

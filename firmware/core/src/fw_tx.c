@@ -209,8 +209,7 @@ int fw_send_telemetry(struct fw *fw)
 	m.y_um = pose.y_um;
 	m.heading = pose.heading;
 	m.status = fw_status(fw);
-	err = fw_tx_frame(fw, KHEP_MSG_TELEMETRY, buf,
-			  (uint8_t)khep_telemetry_pack(&m, buf));
+	err = fw_tx_frame(fw, KHEP_MSG_TELEMETRY, buf, (uint8_t)khep_telemetry_pack(&m, buf));
 	if (err == 0) {
 		/* The latched bits reached the host; a dropped frame keeps them. */
 		fw->tx_dropped = false;

@@ -194,8 +194,7 @@ unsigned hal_fake_tx_calls(void)
 
 unsigned hal_fake_wheel_count(void)
 {
-	return fake.wheel_count < HAL_FAKE_WHEEL_CMDS ? fake.wheel_count :
-							 HAL_FAKE_WHEEL_CMDS;
+	return fake.wheel_count < HAL_FAKE_WHEEL_CMDS ? fake.wheel_count : HAL_FAKE_WHEEL_CMDS;
 }
 
 struct hal_fake_wheel_cmd hal_fake_wheel_get(unsigned i)
@@ -322,8 +321,7 @@ int hal_led_set(uint8_t led, uint8_t action)
 	if (led > 1 || action > KHEP_LED_TOGGLE) {
 		return KHEP_EINVAL;
 	}
-	fake.led_on[led] = action == KHEP_LED_TOGGLE ? !fake.led_on[led] :
-						       action == KHEP_LED_ON;
+	fake.led_on[led] = action == KHEP_LED_TOGGLE ? !fake.led_on[led] : action == KHEP_LED_ON;
 	return 0;
 }
 
@@ -372,8 +370,7 @@ int hal_self_test(uint8_t flags, hal_ktest_report_fn report, void *ctx)
 	fake.self_test_calls++;
 	for (i = 0; i < fake.self_test_lines; i++) {
 		bool motor = i + 1 == fake.self_test_lines;
-		uint8_t status = motor && !(flags & 1u) ? KHEP_KTEST_SKIPPED :
-							   KHEP_KTEST_OK;
+		uint8_t status = motor && !(flags & 1u) ? KHEP_KTEST_SKIPPED : KHEP_KTEST_OK;
 
 		report(ctx, (uint16_t)(0x10u + i), (uint8_t)(i % 2 ? 6 : 0), status,
 		       status == KHEP_KTEST_OK ? (int32_t)(100 + i) : 0);

@@ -26,10 +26,10 @@ extern "C" {
 #endif
 
 /* Recording limits; what does not fit is counted, not stored. */
-#define HAL_FAKE_RX_BYTES 4096u      /* injected serial input not yet read */
-#define HAL_FAKE_TX_BYTES 524288u    /* recorded serial output */
-#define HAL_FAKE_WHEEL_CMDS 4096u    /* recorded hal_wheels_set_speed calls */
-#define HAL_FAKE_LED_CALLS 256u      /* recorded hal_led_set calls */
+#define HAL_FAKE_RX_BYTES 4096u   /* injected serial input not yet read */
+#define HAL_FAKE_TX_BYTES 524288u /* recorded serial output */
+#define HAL_FAKE_WHEEL_CMDS 4096u /* recorded hal_wheels_set_speed calls */
+#define HAL_FAKE_LED_CALLS 256u   /* recorded hal_led_set calls */
 #define HAL_FAKE_TX_UNLIMITED ((size_t)-1)
 
 /* One recorded hal_wheels_set_speed() call (also failed ones). */

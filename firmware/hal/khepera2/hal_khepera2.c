@@ -27,10 +27,10 @@ struct k2_boot_results {
 };
 
 struct k2_state {
-	uint32_t clock_ms;     /* sum of our suspends (KHEP_K2_TIME_SUSPENDS) */
-	int16_t rx_pushback;   /* byte taken by the self-test, -1 = none */
-	uint8_t led_on[2];     /* what we last told the BIOS, per user LED */
-	int16_t cmd_left;      /* last accepted wheel command, pulses/10 ms */
+	uint32_t clock_ms;   /* sum of our suspends (KHEP_K2_TIME_SUSPENDS) */
+	int16_t rx_pushback; /* byte taken by the self-test, -1 = none */
+	uint8_t led_on[2];   /* what we last told the BIOS, per user LED */
+	int16_t cmd_left;    /* last accepted wheel command, pulses/10 ms */
 	int16_t cmd_right;
 	bool wheels_called;    /* hal_wheels_set_speed() ran at least once */
 	int32_t wheels_rc;     /* its last mot_new_speed_2m() result */
@@ -41,7 +41,7 @@ struct k2_state {
 };
 
 static struct k2_boot_results k2_boot_rc;
-static struct k2_state k2 = { .rx_pushback = -1 };
+static struct k2_state k2 = {.rx_pushback = -1};
 
 void k2_boot(void)
 {
@@ -56,9 +56,9 @@ void k2_boot(void)
 	k2_boot_rc.sens = sens_reset();
 	k2_boot_rc.mot = mot_reset();
 	k2_boot_rc.pid_left = mot_config_speed_1m(KHEP_K2_MOTOR_LEFT, KHEP_K2_PID_KP,
-						  KHEP_K2_PID_KI, KHEP_K2_PID_KD);
+	                                          KHEP_K2_PID_KI, KHEP_K2_PID_KD);
 	k2_boot_rc.pid_right = mot_config_speed_1m(KHEP_K2_MOTOR_RIGHT, KHEP_K2_PID_KP,
-						   KHEP_K2_PID_KI, KHEP_K2_PID_KD);
+	                                           KHEP_K2_PID_KI, KHEP_K2_PID_KD);
 	/* Stray S-records after the end record (NRS rm_srec_junk, sheet 8.2). */
 	for (i = 0; i < KHEP_K2_BOOT_DRAIN_MAX; i++) {
 		if (ser_receive_byte() < 0) {
@@ -237,16 +237,14 @@ struct k2_test {
 	int lines;
 };
 
-static void k2_line(struct k2_test *t, uint16_t fn, uint8_t trap, uint8_t status,
-		    int32_t result)
+static void k2_line(struct k2_test *t, uint16_t fn, uint8_t trap, uint8_t status, int32_t result)
 {
 	t->report(t->ctx, fn, trap, status, result);
 	t->lines++;
 }
 
-#define K2_LINE(t, name, status, result)                                     \
-	k2_line((t), KHEP_K2_FN_##name, KHEP_K2_TRAP_##name, (uint8_t)(status), \
-		(result))
+#define K2_LINE(t, name, status, result) \
+	k2_line((t), KHEP_K2_FN_##name, KHEP_K2_TRAP_##name, (uint8_t)(status), (result))
 
 /* Status of a call whose negative result means "not accepted". */
 static uint8_t k2_status(int32_t rc)
@@ -261,7 +259,7 @@ static void k2_test_boot(struct k2_test *t)
 	K2_LINE(t, com_reset, KHEP_KTEST_OK, k2_boot_rc.com);
 	K2_LINE(t, var_reset, KHEP_KTEST_OK, k2_boot_rc.var);
 	K2_LINE(t, ser_reset, k2_boot_rc.ser_called ? KHEP_KTEST_OK : KHEP_KTEST_SKIPPED,
-		k2_boot_rc.ser);
+	        k2_boot_rc.ser);
 	K2_LINE(t, sens_reset, KHEP_KTEST_OK, k2_boot_rc.sens);
 	K2_LINE(t, mot_reset, KHEP_KTEST_OK, k2_boot_rc.mot);
 	/* Both wheels in one line: the first failure, else the right's result. */
@@ -274,8 +272,7 @@ static void k2_test_time(struct k2_test *t, uint8_t flags)
 
 	K2_LINE(t, tim_suspend_task, KHEP_KTEST_OK, tim_suspend_task(1));
 	k2.clock_ms += 1;
-	if (!(flags & KHEP_K2_KTEST_GUESSED) &&
-	    KHEP_K2_TIME_SOURCE != KHEP_K2_TIME_TICCOUNT) {
+	if (!(flags & KHEP_K2_KTEST_GUESSED) && KHEP_K2_TIME_SOURCE != KHEP_K2_TIME_TICCOUNT) {
 		K2_LINE(t, tim_get_ticcount, KHEP_KTEST_SKIPPED, 0);
 		return;
 	}
@@ -317,11 +314,11 @@ static void k2_test_serial(struct k2_test *t)
 	 * boot (HELLO first), so its most recent results are reported.
 	 */
 	K2_LINE(t, ser_reserve_channel, st == KHEP_KTEST_OK ? k2_status(k2.tx_reserve_rc) : st,
-		k2.tx_reserve_rc);
+	        k2.tx_reserve_rc);
 	K2_LINE(t, ser_send_buffer, st == KHEP_KTEST_OK ? k2_status(k2.tx_send_rc) : st,
-		k2.tx_send_rc);
+	        k2.tx_send_rc);
 	K2_LINE(t, ser_release_channel, st == KHEP_KTEST_OK ? k2_status(k2.tx_release_rc) : st,
-		k2.tx_release_rc);
+	        k2.tx_release_rc);
 	if (k2.rx_pushback >= 0) {
 		K2_LINE(t, ser_receive_byte, KHEP_KTEST_SKIPPED, k2.rx_pushback);
 		return;
@@ -361,7 +358,7 @@ static void k2_test_motors(struct k2_test *t, uint8_t flags)
 		int rc = hal_wheels_set_speed(left, right);
 
 		K2_LINE(t, mot_new_speed_2m, rc < 0 ? KHEP_KTEST_FAILED : KHEP_KTEST_OK,
-			k2.wheels_rc);
+		        k2.wheels_rc);
 	}
 }
 
@@ -379,13 +376,13 @@ static void k2_test_ir_dump(struct k2_test *t)
 		uintptr_t a = (uintptr_t)(uint32_t)p + 4u * i;
 
 		k2_line(t, (uint16_t)(KHEP_K2_KTEST_IR_WORD_BASE + i), 0xFF, KHEP_KTEST_OK,
-			(int32_t)*(volatile const uint32_t *)a);
+		        (int32_t) * (volatile const uint32_t *)a);
 	}
 }
 
 int hal_self_test(uint8_t flags, hal_ktest_report_fn report, void *ctx)
 {
-	struct k2_test t = { report, ctx, 0 };
+	struct k2_test t = {report, ctx, 0};
 
 	if (flags & KHEP_K2_KTEST_IR_DUMP) {
 		k2_test_ir_dump(&t);

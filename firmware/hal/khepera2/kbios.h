@@ -26,8 +26,7 @@
 #define KHEP_K2_PARAMS_4 int32_t, int32_t, int32_t, int32_t
 #define KHEP_K2_PARAMS_5 int32_t, int32_t, int32_t, int32_t, int32_t
 
-#define KHEP_K2_X_PROTO(trap, code, name, nargs, conf, src) \
-	int32_t name(KHEP_K2_PARAMS_##nargs);
+#define KHEP_K2_X_PROTO(trap, code, name, nargs, conf, src) int32_t name(KHEP_K2_PARAMS_##nargs);
 KHEP_K2_BIOS_CALLS(KHEP_K2_X_PROTO)
 #undef KHEP_K2_X_PROTO
 

@@ -46,21 +46,21 @@ struct hal_sim_fifo {
 
 /* The simulated board. Fields marked "in" are written by the simulator. */
 struct hal_sim_board {
-	uint32_t now_ms;                    /* in: sim time, hal_millis() */
-	int32_t left_pulses;                /* in: cumulative encoder counters */
+	uint32_t now_ms;     /* in: sim time, hal_millis() */
+	int32_t left_pulses; /* in: cumulative encoder counters */
 	int32_t right_pulses;
-	uint16_t ir[KHEP_IR_COUNT];         /* in: proximity 0..1023 */
-	uint16_t ambient[KHEP_IR_COUNT];    /* in: ambient 0..1023 */
-	bool sensors_fail;                  /* in: make the sensor reads fail */
+	uint16_t ir[KHEP_IR_COUNT];      /* in: proximity 0..1023 */
+	uint16_t ambient[KHEP_IR_COUNT]; /* in: ambient 0..1023 */
+	bool sensors_fail;               /* in: make the sensor reads fail */
 
-	int16_t cmd_left;                   /* out: last accepted wheel command, */
-	int16_t cmd_right;                  /*      pulses per 10 ms */
-	uint32_t wheel_cmds;                /* out: hal_wheels_set_speed calls */
-	bool led[2];                        /* out: user LED states */
+	int16_t cmd_left;    /* out: last accepted wheel command, */
+	int16_t cmd_right;   /*      pulses per 10 ms */
+	uint32_t wheel_cmds; /* out: hal_wheels_set_speed calls */
+	bool led[2];         /* out: user LED states */
 
-	struct hal_sim_fifo rx;             /* host -> robot, filled by the sim */
-	struct hal_sim_fifo tx;             /* robot -> host, drained by the sim */
-	uint32_t rx_overruns;               /* bytes pushed into a full rx FIFO */
+	struct hal_sim_fifo rx; /* host -> robot, filled by the sim */
+	struct hal_sim_fifo tx; /* robot -> host, drained by the sim */
+	uint32_t rx_overruns;   /* bytes pushed into a full rx FIFO */
 };
 
 /* Zero *b, size its FIFOs and make it the board the hal_* functions use. */

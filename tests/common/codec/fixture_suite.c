@@ -20,10 +20,11 @@ int fx_load_manifest(struct fx_entry *e, size_t cap)
 		if (line[0] == '#' || line[0] == '\n') {
 			continue;
 		}
-		if (sscanf(line, "%63s %7s frames=%u ids=%63s ok=%u bad_crc=%u bad_len=%u "
-			   "unknown_id=%u seq_gaps=%u skipped=%u", x->file, x->kind,
-			   &x->frames, x->ids, &x->ok, &x->bad_crc, &x->bad_len,
-			   &x->unknown_id, &x->seq_gaps, &x->skipped) != 10) {
+		if (sscanf(line,
+		           "%63s %7s frames=%u ids=%63s ok=%u bad_crc=%u bad_len=%u "
+		           "unknown_id=%u seq_gaps=%u skipped=%u",
+		           x->file, x->kind, &x->frames, x->ids, &x->ok, &x->bad_crc, &x->bad_len,
+		           &x->unknown_id, &x->seq_gaps, &x->skipped) != 10) {
 			printf("bad manifest line: %s", line);
 			fclose(f);
 			return -1;
@@ -76,18 +77,19 @@ int fx_check_outcome(const struct fx_entry *e, const struct fx_outcome *o)
 	unsigned i;
 
 	for (i = 0; i < o->frames && i < FX_MAX_DELIVERED; i++) {
-		used += (size_t)snprintf(ids + used, sizeof(ids) - used, "%s%02x",
-					 i ? "," : "", o->delivered[i].id);
+		used += (size_t)snprintf(ids + used, sizeof(ids) - used, "%s%02x", i ? "," : "",
+		                         o->delivered[i].id);
 	}
 	if (o->frames != e->frames || strcmp(ids, e->ids) != 0 || p->rx_ok != e->ok ||
 	    p->rx_bad_crc != e->bad_crc || p->rx_bad_len != e->bad_len ||
 	    p->rx_unknown_id != e->unknown_id || p->rx_seq_gaps != e->seq_gaps ||
 	    p->rx_skipped != e->skipped) {
 		printf("%s: got frames=%u ids=%s ok=%lu bad_crc=%lu bad_len=%lu "
-		       "unknown_id=%lu seq_gaps=%lu skipped=%lu\n", e->file, o->frames, ids,
-		       (unsigned long)p->rx_ok, (unsigned long)p->rx_bad_crc,
-		       (unsigned long)p->rx_bad_len, (unsigned long)p->rx_unknown_id,
-		       (unsigned long)p->rx_seq_gaps, (unsigned long)p->rx_skipped);
+		       "unknown_id=%lu seq_gaps=%lu skipped=%lu\n",
+		       e->file, o->frames, ids, (unsigned long)p->rx_ok,
+		       (unsigned long)p->rx_bad_crc, (unsigned long)p->rx_bad_len,
+		       (unsigned long)p->rx_unknown_id, (unsigned long)p->rx_seq_gaps,
+		       (unsigned long)p->rx_skipped);
 		return -1;
 	}
 	return 0;
@@ -105,11 +107,11 @@ static int repack(uint8_t id, const uint8_t *payload, uint8_t len, uint8_t *out)
 	union fx_msg m;
 
 	switch (id) {
-#define FX_REPACK(id_, NAME, name, dir, len_, seed)                       \
-	case id_:                                                         \
-		if (khep_##name##_unpack(&m.name, payload, len) != 0) {   \
-			return -1;                                        \
-		}                                                         \
+#define FX_REPACK(id_, NAME, name, dir, len_, seed)                     \
+	case id_:                                                       \
+		if (khep_##name##_unpack(&m.name, payload, len) != 0) { \
+			return -1;                                      \
+		}                                                       \
 		return (int)khep_##name##_pack(&m.name, out);
 		KHEP_MSGS(FX_REPACK)
 #undef FX_REPACK
@@ -154,8 +156,8 @@ static size_t sentinel_stream(uint8_t *out)
 	size_t i;
 
 	for (i = 0; i < SENTINELS; i++) {
-		if (khep_frame_encode(out + i * SENTINEL_LEN, SENTINEL_LEN, KHEP_MSG_LED,
-				      200, led, 2) != SENTINEL_LEN) {
+		if (khep_frame_encode(out + i * SENTINEL_LEN, SENTINEL_LEN, KHEP_MSG_LED, 200, led,
+		                      2) != SENTINEL_LEN) {
 			return 0;
 		}
 	}
@@ -164,7 +166,7 @@ static size_t sentinel_stream(uint8_t *out)
 
 /* Feed head + sentinels; count frames other than the sentinel and missing sentinels. */
 static void feed_with_sentinels(const uint8_t *head, size_t n, struct fx_sweep *r,
-				struct khep_parser *out)
+                                struct khep_parser *out)
 {
 	uint8_t buf[FX_MAX_FILE + SENTINELS * SENTINEL_LEN];
 	struct fx_outcome o;
@@ -231,8 +233,9 @@ void fx_sweep_frame(const uint8_t *b, size_t n, struct fx_sweep *r)
 		if (alone.frames != 0) {
 			r->wrong += alone.frames;
 		}
-		if (alone.parser.rx_bad_crc + alone.parser.rx_bad_len +
-		    alone.parser.rx_unknown_id + alone.parser.rx_skipped != 0) {
+		if (alone.parser.rx_bad_crc + alone.parser.rx_bad_len + alone.parser.rx_unknown_id +
+		            alone.parser.rx_skipped !=
+		    0) {
 			r->bad_counter++;
 		}
 		feed_with_sentinels(b, k, r, &p);
@@ -275,8 +278,8 @@ static void expect_next(const struct khep_frame *f, void *ctx)
 	}
 }
 
-unsigned long fx_garbage_stream(const uint8_t *const *frames, const size_t *lens,
-				size_t nframes, unsigned count, uint32_t seed)
+unsigned long fx_garbage_stream(const uint8_t *const *frames, const size_t *lens, size_t nframes,
+                                unsigned count, uint32_t seed)
 {
 	static uint8_t stream[(FX_MAX_FILE + 32) * 64];
 	static size_t order[4096];
@@ -295,8 +298,8 @@ unsigned long fx_garbage_stream(const uint8_t *const *frames, const size_t *lens
 			size_t pick = fx_rng(&s) % nframes;
 
 			while (g-- > 0) {
-				stream[used++] = (fx_rng(&s) & 3u) == 0 ? KHEP_SOF
-								     : (uint8_t)fx_rng(&s);
+				stream[used++] =
+				        (fx_rng(&s) & 3u) == 0 ? KHEP_SOF : (uint8_t)fx_rng(&s);
 			}
 			memcpy(stream + used, frames[pick], lens[pick]);
 			used += lens[pick];

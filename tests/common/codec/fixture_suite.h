@@ -81,7 +81,7 @@ void fx_sweep_frame(const uint8_t *b, size_t n, struct fx_sweep *r);
  * random garbage (seeded; often 0xAA) and check that exactly those frames
  * are delivered, in order. Returns the frames missing or wrong (0 is good).
  */
-unsigned long fx_garbage_stream(const uint8_t *const *frames, const size_t *lens,
-				size_t nframes, unsigned count, uint32_t seed);
+unsigned long fx_garbage_stream(const uint8_t *const *frames, const size_t *lens, size_t nframes,
+                                unsigned count, uint32_t seed);
 
 #endif /* KHEP_TEST_FIXTURE_SUITE_H */

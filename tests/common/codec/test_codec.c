@@ -85,7 +85,7 @@ static void test_every_message_has_a_fixture(void **state)
 {
 	static const uint8_t ids[] = {
 #define ID_ROW(id, NAME, name, dir, len, seed) id,
-		KHEP_MSGS(ID_ROW)
+	        KHEP_MSGS(ID_ROW)
 #undef ID_ROW
 	};
 	struct fixtures *f = fixtures(state);
@@ -275,14 +275,14 @@ static void test_garbage_between_frames(void **state)
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
-		cmocka_unit_test(test_crc_check_value),
-		cmocka_unit_test(test_every_message_has_a_fixture),
-		cmocka_unit_test(test_frames_reencode_byte_for_byte),
-		cmocka_unit_test(test_files_match_manifest),
-		cmocka_unit_test(test_byte_at_a_time_equals_buffer),
-		cmocka_unit_test(test_known_field_values),
-		cmocka_unit_test(test_corruption_and_truncation_sweep),
-		cmocka_unit_test(test_garbage_between_frames),
+	        cmocka_unit_test(test_crc_check_value),
+	        cmocka_unit_test(test_every_message_has_a_fixture),
+	        cmocka_unit_test(test_frames_reencode_byte_for_byte),
+	        cmocka_unit_test(test_files_match_manifest),
+	        cmocka_unit_test(test_byte_at_a_time_equals_buffer),
+	        cmocka_unit_test(test_known_field_values),
+	        cmocka_unit_test(test_corruption_and_truncation_sweep),
+	        cmocka_unit_test(test_garbage_between_frames),
 	};
 
 	return cmocka_run_group_tests(tests, load_fixtures, NULL);

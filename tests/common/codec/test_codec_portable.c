@@ -95,9 +95,9 @@ static void test_garbage_streams(void)
 int main(void)
 {
 	static const struct kcheck_case cases[] = {
-		KCASE(test_manifest_loads), KCASE(test_frames_roundtrip),
-		KCASE(test_outcomes_match_manifest), KCASE(test_corruption_sweep),
-		KCASE(test_garbage_streams),
+	        KCASE(test_manifest_loads),          KCASE(test_frames_roundtrip),
+	        KCASE(test_outcomes_match_manifest), KCASE(test_corruption_sweep),
+	        KCASE(test_garbage_streams),
 	};
 
 	return kcheck_run("test_codec_portable", cases, KCHECK_COUNT(cases));

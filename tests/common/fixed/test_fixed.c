@@ -137,8 +137,8 @@ static void test_mul(void)
 	int i;
 
 	KCHECK_EQ_I(q16_16_mul(Q16_16(1.5), Q16_16(-2.0)), Q16_16(-3.0));
-	KCHECK_EQ_I(q16_16_mul(1, 0x8000), 1);    /* 0.5 LSB rounds away */
-	KCHECK_EQ_I(q16_16_mul(-1, 0x8000), -1);  /* symmetric */
+	KCHECK_EQ_I(q16_16_mul(1, 0x8000), 1);   /* 0.5 LSB rounds away */
+	KCHECK_EQ_I(q16_16_mul(-1, 0x8000), -1); /* symmetric */
 	KCHECK_EQ_I(q16_16_mul(1, 0x7FFF), 0);
 	KCHECK_EQ_I(q16_16_mul_sat(Q16_16(200.0), Q16_16(200.0)), Q16_16_MAX);
 	KCHECK_EQ_I(q16_16_mul_sat(Q16_16(-200.0), Q16_16(200.0)), Q16_16_MIN);
@@ -193,7 +193,7 @@ static void test_div(void)
 	int i;
 
 	KCHECK_EQ_I(q16_16_div_sat(Q16_16(3.0), Q16_16(-2.0)), Q16_16(-1.5));
-	KCHECK_EQ_I(q16_16_div_sat(1, 2 * Q16_16_ONE), 1);   /* 0.5 LSB */
+	KCHECK_EQ_I(q16_16_div_sat(1, 2 * Q16_16_ONE), 1); /* 0.5 LSB */
 	KCHECK_EQ_I(q16_16_div_sat(-1, 2 * Q16_16_ONE), -1);
 	KCHECK_EQ_I(q16_16_div_sat(5, 0), Q16_16_MAX);
 	KCHECK_EQ_I(q16_16_div_sat(0, 0), Q16_16_MAX);
@@ -226,7 +226,7 @@ static void test_q1_15_mul(void)
 	double max_err = 0;
 	int i;
 
-	KCHECK_EQ_I(q1_15_mul_i32(0x4000, 3), 2);   /* 1.5 rounds away */
+	KCHECK_EQ_I(q1_15_mul_i32(0x4000, 3), 2); /* 1.5 rounds away */
 	KCHECK_EQ_I(q1_15_mul_i32(0x4000, -3), -2);
 	KCHECK_EQ_I(q1_15_mul_i32(-32768, 1000), -1000);
 	KCHECK_EQ_I(q1_15_mul_i32(-32768, INT32_MIN), INT32_MIN); /* wraps */
@@ -318,8 +318,8 @@ static void test_angle32_sin_cos(void)
 		KCHECK(v >= prev);
 		prev = v;
 	}
-	printf("  max error %-22s %.3g (%.0f LSB of Q2.30, bound 5e-6)\n",
-	       "angle32_sin/cos", max_err, max_err * 1073741824.0);
+	printf("  max error %-22s %.3g (%.0f LSB of Q2.30, bound 5e-6)\n", "angle32_sin/cos",
+	       max_err, max_err * 1073741824.0);
 	KCHECK(max_err <= 5e-6);
 }
 
@@ -406,7 +406,7 @@ static void test_mrad(void)
 	KCHECK_EQ_I(angle16_to_mrad(0x8001), -3141);
 	KCHECK_EQ_I(angle16_to_mrad(0x4000), 1571);
 	KCHECK_EQ_I(angle16_to_mrad(0xC000), -1571);
-	KCHECK_EQ_U(angle16_from_mrad(1000), 10430);   /* 10430.378 */
+	KCHECK_EQ_U(angle16_from_mrad(1000), 10430);          /* 10430.378 */
 	KCHECK_EQ_U(angle16_from_mrad(-1571), 65536 - 16386); /* 16386.09 */
 	KCHECK_EQ_U(angle16_from_mrad(0), 0);
 	for (a = 0; a < 65536u; a++) {
@@ -467,11 +467,17 @@ static void test_isqrt(void)
 int main(int argc, char **argv)
 {
 	static const struct kcheck_case cases[] = {
-		KCASE(test_int_conversions), KCASE(test_add_sub_sat),
-		KCASE(test_mul), KCASE(test_div), KCASE(test_q1_15_mul),
-		KCASE(test_sin_cos_exhaustive), KCASE(test_angle32_sin_cos),
-		KCASE(test_atan2), KCASE(test_angle_diff), KCASE(test_mrad),
-		KCASE(test_isqrt),
+	        KCASE(test_int_conversions),
+	        KCASE(test_add_sub_sat),
+	        KCASE(test_mul),
+	        KCASE(test_div),
+	        KCASE(test_q1_15_mul),
+	        KCASE(test_sin_cos_exhaustive),
+	        KCASE(test_angle32_sin_cos),
+	        KCASE(test_atan2),
+	        KCASE(test_angle_diff),
+	        KCASE(test_mrad),
+	        KCASE(test_isqrt),
 	};
 
 	return kcheck_run(argc > 1 ? argv[1] : "test_fixed", cases, KCHECK_COUNT(cases));

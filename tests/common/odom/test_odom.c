@@ -44,8 +44,7 @@ struct ref {
 	double th_rad;
 };
 
-static void ref_step(struct ref *r, const struct khep_odom_params *p, int32_t dl,
-		     int32_t dr)
+static void ref_step(struct ref *r, const struct khep_odom_params *p, int32_t dl, int32_t dr)
 {
 	double sl = dl * (p->pulse_nm / 1000.0);
 	double sr = dr * (p->pulse_nm / 1000.0);
@@ -147,7 +146,10 @@ static struct drive_result random_drive(const struct khep_odom_params *p)
 static void test_random_drives_against_double(void)
 {
 	static const struct khep_odom_params geoms[] = {
-		{53000u, 80000u}, {52500u, 83333u}, {56000u, 50000u}, {50000u, 120000u},
+	        {53000u, 80000u},
+	        {52500u, 83333u},
+	        {56000u, 50000u},
+	        {50000u, 120000u},
 	};
 	double max_pos = 0;
 	double max_h = 0;
@@ -170,8 +172,8 @@ static void test_random_drives_against_double(void)
 		}
 	}
 	printf("  %d drives of 100 m (%ld steps): max position error %.4f mm, "
-	       "max heading error %.4f mrad\n", (int)(KCHECK_COUNT(geoms) * 3), steps,
-	       max_pos / 1000.0, max_h);
+	       "max heading error %.4f mrad\n",
+	       (int)(KCHECK_COUNT(geoms) * 3), steps, max_pos / 1000.0, max_h);
 	KCHECK(max_pos <= 1000.0); /* 1 mm over 100 m */
 	KCHECK(max_h <= 0.05);     /* the output rounding to angle16 is 0.048 mrad */
 }
@@ -183,8 +185,8 @@ static void test_golden_drive(void)
 
 	rng_state = 0x12345678u;
 	d = random_drive(&nominal);
-	printf("  golden drive: x %ld um, y %ld um, heading %u\n", (long)d.x_um,
-	       (long)d.y_um, (unsigned)d.heading);
+	printf("  golden drive: x %ld um, y %ld um, heading %u\n", (long)d.x_um, (long)d.y_um,
+	       (unsigned)d.heading);
 	KCHECK_EQ_I(d.x_um, GOLDEN_X_UM);
 	KCHECK_EQ_I(d.y_um, GOLDEN_Y_UM);
 	KCHECK_EQ_U(d.heading, GOLDEN_HEADING);
@@ -297,8 +299,9 @@ static void test_jump_rejected(void)
 	khep_odom_pose(&o, &x, &y, &h);
 	KCHECK_EQ_I(x, KHEP_ODOM_MAX_STEP_PULSES * 80);
 	/* One wheel jumps by one pulse too many: dropped, pose unchanged. */
-	KCHECK_EQ_I(khep_odom_update(&o, KHEP_ODOM_MAX_STEP_PULSES,
-				     2 * KHEP_ODOM_MAX_STEP_PULSES + 1), KHEP_ERANGE);
+	KCHECK_EQ_I(
+	        khep_odom_update(&o, KHEP_ODOM_MAX_STEP_PULSES, 2 * KHEP_ODOM_MAX_STEP_PULSES + 1),
+	        KHEP_ERANGE);
 	KCHECK_EQ_I(khep_odom_update(&o, -2000000000, 0), KHEP_ERANGE);
 	khep_odom_pose(&o, &x, &y, &h);
 	KCHECK_EQ_I(x, KHEP_ODOM_MAX_STEP_PULSES * 80);
@@ -354,10 +357,10 @@ static void test_params_and_pose(void)
 int main(void)
 {
 	static const struct kcheck_case cases[] = {
-		KCASE(test_straight_line), KCASE(test_spin_in_place),
-		KCASE(test_counter_wrap), KCASE(test_jump_rejected),
-		KCASE(test_params_and_pose),
-		KCASE(test_random_drives_against_double), KCASE(test_golden_drive),
+	        KCASE(test_straight_line),   KCASE(test_spin_in_place),
+	        KCASE(test_counter_wrap),    KCASE(test_jump_rejected),
+	        KCASE(test_params_and_pose), KCASE(test_random_drives_against_double),
+	        KCASE(test_golden_drive),
 	};
 
 	return kcheck_run("test_odom", cases, KCHECK_COUNT(cases));

@@ -6,8 +6,8 @@
 #include <fstream>
 #include <string>
 
-#include "khep/robot.h"
 #include "khep/app/khepd_config.hpp"
+#include "khep/robot.h"
 
 #include "cmocka_cpp.hpp"
 
@@ -98,18 +98,31 @@ void test_errors_name_file_and_field(void** state) {
   (void)state;
   assert_true(Has(ErrorOf("link: {buad: 9600}\n"), "my.yaml: field 'link.buad': unknown key"));
   assert_true(Has(ErrorOf("lnk: {}\n"), "my.yaml: field 'lnk': unknown key"));
-  assert_true(Has(ErrorOf("link: {baud: 12345}\n"), "my.yaml: field 'link.baud': 12345 is not a Khepera II rate"));
-  assert_true(Has(ErrorOf("link: {protocol: morse}\n"), "field 'link.protocol': expected auto, binary or stock"));
-  assert_true(Has(ErrorOf("link: {heartbeat_ms: fast}\n"), "field 'link.heartbeat_ms': expected a number"));
-  assert_true(Has(ErrorOf("link: {heartbeat_ms: 600}\n"), "field 'link.heartbeat_ms': value 600 out of range"));
-  assert_true(Has(ErrorOf("link: {max_retries: 2.5}\n"), "field 'link.max_retries': expected a whole number"));
-  assert_true(Has(ErrorOf("link: {telemetry_period_ms: 25}\n"), "field 'link.telemetry_period_ms': must be a multiple of 10"));
-  assert_true(Has(ErrorOf("drive: {mode: dance}\n"), "field 'drive.mode': expected idle, wander or mission"));
-  assert_true(Has(ErrorOf("robot: {wheel_base_mm: 5000}\n"), "field 'robot.wheel_base_mm': value 5000 out of range"));
-  assert_true(Has(ErrorOf("robot: {ir_geometry: kiks}\n"), "field 'robot.ir_geometry': expected webots or player"));
-  assert_true(Has(ErrorOf("navigation: {mode: slam}\n"), "field 'navigation.mode': expected dead-reckoning, map-only, localise or baseline-2016"));
-  assert_true(Has(ErrorOf("navigation: {start: maybe}\n"), "field 'navigation.start': expected known or unknown"));
-  assert_true(Has(ErrorOf("navigation: {particles: 5}\n"), "field 'navigation.particles': unknown key"));
+  assert_true(Has(ErrorOf("link: {baud: 12345}\n"),
+                  "my.yaml: field 'link.baud': 12345 is not a Khepera II rate"));
+  assert_true(Has(ErrorOf("link: {protocol: morse}\n"),
+                  "field 'link.protocol': expected auto, binary or stock"));
+  assert_true(
+      Has(ErrorOf("link: {heartbeat_ms: fast}\n"), "field 'link.heartbeat_ms': expected a number"));
+  assert_true(Has(ErrorOf("link: {heartbeat_ms: 600}\n"),
+                  "field 'link.heartbeat_ms': value 600 out of range"));
+  assert_true(Has(ErrorOf("link: {max_retries: 2.5}\n"),
+                  "field 'link.max_retries': expected a whole number"));
+  assert_true(Has(ErrorOf("link: {telemetry_period_ms: 25}\n"),
+                  "field 'link.telemetry_period_ms': must be a multiple of 10"));
+  assert_true(Has(ErrorOf("drive: {mode: dance}\n"),
+                  "field 'drive.mode': expected idle, wander or mission"));
+  assert_true(Has(ErrorOf("robot: {wheel_base_mm: 5000}\n"),
+                  "field 'robot.wheel_base_mm': value 5000 out of range"));
+  assert_true(Has(ErrorOf("robot: {ir_geometry: kiks}\n"),
+                  "field 'robot.ir_geometry': expected webots or player"));
+  assert_true(
+      Has(ErrorOf("navigation: {mode: slam}\n"),
+          "field 'navigation.mode': expected dead-reckoning, map-only, localise or baseline-2016"));
+  assert_true(Has(ErrorOf("navigation: {start: maybe}\n"),
+                  "field 'navigation.start': expected known or unknown"));
+  assert_true(
+      Has(ErrorOf("navigation: {particles: 5}\n"), "field 'navigation.particles': unknown key"));
   assert_true(Has(ErrorOf("link: [1, 2]\n"), "field 'link': expected a mapping"));
   assert_true(Has(ErrorOf("link: {baud: 9600\n"), "my.yaml: not valid YAML"));
   Config c;

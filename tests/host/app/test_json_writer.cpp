@@ -16,8 +16,22 @@ using khep::app::JsonWriter;
 void test_members_and_elements_are_separated(void** state) {
   (void)state;
   JsonWriter w;
-  w.BeginObject().Key("a").Int(1).Key("b").BeginArray().Int(-2).UInt(3).Bool(true).Null()
-      .EndArray().Key("c").BeginObject().EndObject().Key("d").BeginArray().EndArray()
+  w.BeginObject()
+      .Key("a")
+      .Int(1)
+      .Key("b")
+      .BeginArray()
+      .Int(-2)
+      .UInt(3)
+      .Bool(true)
+      .Null()
+      .EndArray()
+      .Key("c")
+      .BeginObject()
+      .EndObject()
+      .Key("d")
+      .BeginArray()
+      .EndArray()
       .EndObject();
   assert_string_equal(w.text().c_str(),
                       "{\"a\": 1, \"b\": [-2, 3, true, null], \"c\": {}, \"d\": []}");
@@ -26,9 +40,14 @@ void test_members_and_elements_are_separated(void** state) {
 void test_numbers_use_their_format(void** state) {
   (void)state;
   JsonWriter w;
-  w.BeginArray().Number(0.1234567).Number(2.5, "%.3f").Number(1.0 / 3.0, "%.4f")
-      .Number(std::nan("")).Number(std::numeric_limits<double>::infinity(), "%.3f")
-      .Raw("42").EndArray();
+  w.BeginArray()
+      .Number(0.1234567)
+      .Number(2.5, "%.3f")
+      .Number(1.0 / 3.0, "%.4f")
+      .Number(std::nan(""))
+      .Number(std::numeric_limits<double>::infinity(), "%.3f")
+      .Raw("42")
+      .EndArray();
   assert_string_equal(w.text().c_str(), "[0.123457, 2.500, 0.3333, null, null, 42]");
 }
 

@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "khep/log/input_record.hpp"
-#include "khep/log/klog.hpp"
 #include "khep/app/pipeline.hpp"
-#include "khep/link/protocol.hpp"
 #include "khep/app/replay.hpp"
 #include "khep/app/rtt_window.hpp"
+#include "khep/link/protocol.hpp"
+#include "khep/log/input_record.hpp"
+#include "khep/log/klog.hpp"
 
 #include "cmocka_cpp.hpp"
 
@@ -66,7 +66,8 @@ std::string LiveRun(int key_after, std::string* log_path) {
   const app::Config c = MissionConfig();
   app::Pipeline p(c, app::LoadWorldInfo(kIar));
   std::vector<link::Message> out;
-  khep_hello hello = {KHEP_PROTO_VERSION, 0x0100, KHEP_SCHEMA_HASH, KHEP_BOARD_SIM, KHEP_BOOT_REQUEST};
+  khep_hello hello = {KHEP_PROTO_VERSION, 0x0100, KHEP_SCHEMA_HASH, KHEP_BOARD_SIM,
+                      KHEP_BOOT_REQUEST};
   khep_info info = {53000, 80000, 500, 127, 8, 20, 1, 5, 10, 8};
   link::SessionUp up;
   up.hello = hello;
@@ -75,7 +76,7 @@ std::string LiveRun(int key_after, std::string* log_path) {
   w.OnRecord(FrameRecord(info, 1, 1100));
   w.OnRecord(link::MakeSessionUpRecord(up));
   p.OnEvent(up, &out);
-  int32_t left = 0, right = 0;    // encoder counts
+  int32_t left = 0, right = 0;      // encoder counts
   int16_t v_left = 0, v_right = 0;  // last SET_SPEED, pulses per 10 ms
   for (int i = 0; i < 200; i++) {
     // The wheels turn as commanded (no physics, no walls: the point is the

@@ -35,8 +35,8 @@ Result Run(const std::string& args) {
 void Expect(const std::string& args, int code, const char* message) {
   Result r = Run(args);
   if (r.code != code || r.out.find(message) == std::string::npos) {
-    fail_msg("khepd %s: exit %d (want %d), output:\n%s\n(want \"%s\")", args.c_str(), r.code,
-             code, r.out.c_str(), message);
+    fail_msg("khepd %s: exit %d (want %d), output:\n%s\n(want \"%s\")", args.c_str(), r.code, code,
+             r.out.c_str(), message);
   }
 }
 
@@ -51,7 +51,8 @@ void test_help_everywhere(void** state) {
     Expect(std::string(cmd) + " --help", 0, "Usage");
   }
   Expect("run --help", 0, "--duration");
-  for (const char* opt : {"--mode", "--start", "--task", "--kidnap", "--dead-sensor", "--stuck-sensor"}) {
+  for (const char* opt :
+       {"--mode", "--start", "--task", "--kidnap", "--dead-sensor", "--stuck-sensor"}) {
     Expect("run --help", 0, opt);
   }
 }
@@ -70,18 +71,26 @@ void test_usage_errors_exit_2(void** state) {
   Expect("run --port /dev/null --status loud", 2, "loud");
   Expect("run --sim no-such-world", 2, "world 'no-such-world'");
   // Navigation and simulator options: refused before anything starts.
-  Expect("run --sim --mode slam --out " + g_dir + "/n1", 2, "--mode: expected dead-reckoning, map-only, localise or baseline-2016, got 'slam'");
-  Expect("run --sim --start sideways --out " + g_dir + "/n2", 2, "--start: expected known or unknown, got 'sideways'");
-  Expect("run --sim --task dance --out " + g_dir + "/n3", 2, "--task: expected mission, wander or idle, got 'dance'");
-  Expect("run --port /dev/null --mode map-only", 2, "--mode map-only maps from the simulator's true poses: it needs --sim");
+  Expect("run --sim --mode slam --out " + g_dir + "/n1", 2,
+         "--mode: expected dead-reckoning, map-only, localise or baseline-2016, got 'slam'");
+  Expect("run --sim --start sideways --out " + g_dir + "/n2", 2,
+         "--start: expected known or unknown, got 'sideways'");
+  Expect("run --sim --task dance --out " + g_dir + "/n3", 2,
+         "--task: expected mission, wander or idle, got 'dance'");
+  Expect("run --port /dev/null --mode map-only", 2,
+         "--mode map-only maps from the simulator's true poses: it needs --sim");
   Expect("run --port /dev/null --mode localise", 2, "--mode localise needs a world with a map");
   Expect("run --port /dev/null --task mission", 2, "--task mission needs a world with a map");
-  Expect("run --sim --mode dead-reckoning --start unknown --out " + g_dir + "/n4", 2, "--start unknown: global localisation needs the known map");
+  Expect("run --sim --mode dead-reckoning --start unknown --out " + g_dir + "/n4", 2,
+         "--start unknown: global localisation needs the known map");
   Expect("run --sim --kidnap 30 --out " + g_dir + "/n5", 2, "--kidnap: '30' is not T:X,Y,THETA");
-  Expect("run --sim --dead-sensor 9 --out " + g_dir + "/n6", 2, "--dead-sensor: 9 is not an IR sensor (0..7)");
-  Expect("run --sim --stuck-sensor -1 --out " + g_dir + "/n7", 2, "--stuck-sensor: -1 is not an IR sensor (0..7)");
+  Expect("run --sim --dead-sensor 9 --out " + g_dir + "/n6", 2,
+         "--dead-sensor: 9 is not an IR sensor (0..7)");
+  Expect("run --sim --stuck-sensor -1 --out " + g_dir + "/n7", 2,
+         "--stuck-sensor: -1 is not an IR sensor (0..7)");
   Expect("run --port /dev/null --kidnap 1:0.5,0.5,0", 2, "requires --sim");
-  Expect("run --sim --duration 10q --out " + g_dir + "/n8", 2, "--duration: '10q' is not a duration");
+  Expect("run --sim --duration 10q --out " + g_dir + "/n8", 2,
+         "--duration: '10q' is not a duration");
   Expect("replay", 2, "LOG is required");
   Expect("log", 2, "A subcommand is required");
   Expect("log info " + g_dir + "/none.klog", 2, g_dir.c_str());
@@ -95,16 +104,19 @@ void test_config_errors_exit_2(void** state) {
   (void)state;
   std::string bad = g_dir + "/bad.yaml";
   Write(bad, "link:\n  buad: 9600\n");
-  Expect("run --port /dev/null --config " + bad, 2, (bad + ": field 'link.buad': unknown key").c_str());
+  Expect("run --port /dev/null --config " + bad, 2,
+         (bad + ": field 'link.buad': unknown key").c_str());
   Write(bad, "link:\n  baud: 300\n");
   Expect("run --port /dev/null --config " + bad, 2, (bad + ": field 'link.baud'").c_str());
   Write(bad, "drive: {mode: [1]}\n");
   Expect("run --port /dev/null --config " + bad, 2, "field 'drive.mode'");
   Write(bad, "robot: {wheel_base_mm: x}\n");
-  Expect("run --port /dev/null --config " + bad, 2, "field 'robot.wheel_base_mm': expected a number");
+  Expect("run --port /dev/null --config " + bad, 2,
+         "field 'robot.wheel_base_mm': expected a number");
   Write(bad, "link: {baud: 96\n");
   Expect("run --port /dev/null --config " + bad, 2, "not valid YAML");
-  Expect("run --port /dev/null --config " + g_dir + "/missing.yaml", 2, "cannot open the config file");
+  Expect("run --port /dev/null --config " + g_dir + "/missing.yaml", 2,
+         "cannot open the config file");
   std::string world = g_dir + "/w.yaml";
   // khepd reads a world by the simulator's rules (khep::world): a world
   // without its map is refused before anything starts.
@@ -114,7 +126,8 @@ void test_config_errors_exit_2(void** state) {
 
 void test_runtime_failures_exit_1(void** state) {
   (void)state;
-  Expect("run --port /dev/khep-no-such-port --out " + g_dir + "/r1", 1, "no such port /dev/khep-no-such-port");
+  Expect("run --port /dev/khep-no-such-port --out " + g_dir + "/r1", 1,
+         "no such port /dev/khep-no-such-port");
   Expect("run --port /dev/null --out " + g_dir + "/r2", 1, "/dev/null is not a tty");
   // A second run into the same folder never overwrites its log.
   Expect("run --port /dev/null --out " + g_dir + "/r2", 2, "already holds a khepd.klog");

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "khep/robot.h"
 #include "khep/app/pipeline.hpp"
+#include "khep/robot.h"
 
 #include "cmocka_cpp.hpp"
 
@@ -152,7 +152,7 @@ void test_wander_avoids_the_front(void** state) {
   assert_int_equal(spin.left, -spin.right);
   assert_true(spin.left != 0);
   assert_int_equal(Feed(p, Tel(40, 0, 0, false, 900)).size(), 0);  // unchanged, not due
-  m = Feed(p, Tel(60, 0, 0, false, 0));  // clear again: cruise
+  m = Feed(p, Tel(60, 0, 0, false, 0));                            // clear again: cruise
   assert_int_equal(std::get<khep_set_speed>(m.at(0)).left, c.cruise);
 }
 

@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
+#include "khep/app/pipeline.hpp"
 #include "khep/sim/robot.hpp"
 #include "khep/sim/world_io.hpp"
-#include "khep/app/pipeline.hpp"
 
 #include "cmocka_cpp.hpp"
 
@@ -43,7 +43,7 @@ Config MakeConfig(const char* world, app::NavMode mode, app::DriveMode task,
 }
 
 struct Loop {
-  std::vector<LinkEvent> events;  // everything fed, in order
+  std::vector<LinkEvent> events;       // everything fed, in order
   std::vector<double> true_x, true_y;  // true position at each TELEMETRY
   int commands = 0;
   double worst_true_drop_m = 0;
@@ -260,8 +260,9 @@ void test_localiser_on_the_known_map(void** state) {
 void test_unknown_start_spreads_the_cloud(void** state) {
   (void)state;
   const app::WorldInfo w = app::LoadWorldInfo(kIar);
-  Pipeline p(MakeConfig(kIar, app::NavMode::kLocalise, app::DriveMode::kIdle,
-                        app::StartKind::kUnknown), w);
+  Pipeline p(
+      MakeConfig(kIar, app::NavMode::kLocalise, app::DriveMode::kIdle, app::StartKind::kUnknown),
+      w);
   assert_false(p.estimate().confident);
   RunLoop(&p, kIar, 3, 0.1);
   // Global localisation: the whole particle budget over free space.

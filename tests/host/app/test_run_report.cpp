@@ -62,8 +62,7 @@ void test_summary_json_bytes(void** state) {
   app::IrHealthMonitor health;
   app::RunReport r = MissionReport();
   r.ir_health = &health;
-  const std::string sensors =
-      "{\"stuck\": 0, \"dead\": 0, \"recovered\": 0, \"flagged_s\": 0.000}";
+  const std::string sensors = "{\"stuck\": 0, \"dead\": 0, \"recovered\": 0, \"flagged_s\": 0.000}";
   std::string all_sensors;
   for (int k = 0; k < 8; k++) all_sensors += (k ? ", " : "") + sensors;
   const std::string expected =
@@ -80,7 +79,9 @@ void test_summary_json_bytes(void** state) {
       "\"errors\": 3, \"rtt_ms_median\": 0.200, \"rtt_ms_mean\": 0.250},\n"
       " \"following_s\": [[1.000, 2.500], [3.000, 3.020]],\n"
       " \"ir_health\": {\"stuck\": 0, \"dead\": 0, \"recovered\": 0, \"ignored_at_end\": [], "
-      "\"sensors\": [" + all_sensors + "], \"events\": []},\n"
+      "\"sensors\": [" +
+      all_sensors +
+      "], \"events\": []},\n"
       " \"exit_code\": 0}\n";
   assert_string_equal(app::SummaryJson(r).c_str(), expected.c_str());
 }
@@ -94,8 +95,9 @@ void test_summary_json_without_world_or_mission(void** state) {
   assert_true(j.find("\"world\": null, \"seed\": null, \"duration_s\": null, \"sim_time_s\": "
                      "0.000") != std::string::npos);
   assert_true(j.find("\"food_per_minute\": 0.0000,\n \"dropoffs\": [],\n") != std::string::npos);
-  assert_true(j.find("\"rtt_ms_median\": null, \"rtt_ms_mean\": 0.000},\n \"following_s\": [],\n")
-              != std::string::npos);
+  assert_true(
+      j.find("\"rtt_ms_median\": null, \"rtt_ms_mean\": 0.000},\n \"following_s\": [],\n") !=
+      std::string::npos);
   assert_true(j.find("\n \"exit_code\": 1}\n") != std::string::npos);
   assert_string_equal(app::MissionText(r).c_str(), "");
 }

@@ -19,7 +19,7 @@ void test_sim_arguments(void** state) {
   l.out_dir = "/o/sim";
   l.baud = 115200;
   std::vector<std::string> want = {"--world", "/w/box.yaml", "--link", "/o/sim.pty",
-                                   "--out", "/o/sim", "--baud", "115200"};
+                                   "--out",   "/o/sim",      "--baud", "115200"};
   assert_true(app::SimArguments(l) == want);
   // Every option, in khepd's order; the answer wait only with --fast.
   l.wait_for_answers = true;
@@ -31,10 +31,29 @@ void test_sim_arguments(void** state) {
   l.stuck_sensors = {5};
   l.stock = true;
   l.baud = 9600;
-  want = {"--world", "/w/box.yaml", "--link", "/o/sim.pty", "--out", "/o/sim",
-          "--fast", "--fast-wait-ms", "200", "--seed", "7", "--kidnap", "60:0.4,0.6,1.57",
-          "--dead-sensor", "1", "--dead-sensor", "2", "--stuck-sensor", "5",
-          "--protocol", "stock", "--baud", "9600"};
+  want = {"--world",
+          "/w/box.yaml",
+          "--link",
+          "/o/sim.pty",
+          "--out",
+          "/o/sim",
+          "--fast",
+          "--fast-wait-ms",
+          "200",
+          "--seed",
+          "7",
+          "--kidnap",
+          "60:0.4,0.6,1.57",
+          "--dead-sensor",
+          "1",
+          "--dead-sensor",
+          "2",
+          "--stuck-sensor",
+          "5",
+          "--protocol",
+          "stock",
+          "--baud",
+          "9600"};
   assert_true(app::SimArguments(l) == want);
 }
 

@@ -5,16 +5,14 @@
 #include <cstdio>
 
 #include "khep/control/avoidance.hpp"
-#include "cmocka_cpp.hpp"
 #include "khep/control/follower.hpp"
 #include "unicycle_sim.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
 using namespace khep::control;
-using khep::kPi;
-using khep::Pose2;
-using khep::WrapAngle;
 using khep::testing::UnicycleSim;
 
 void test_baseline_learns_each_floor(void** state) {
@@ -87,10 +85,12 @@ double DriveAtWall(bool avoid, bool* overridden) {
     const IrReadings ir = sim.Ir();
     baseline.Update(ir, 20);
     const WheelCommand prev = limiter.last();
-    const FollowOutput f = follower.Update(sim.pose, TwistFromWheels(prev.left, prev.right, sim.drive));
+    const FollowOutput f =
+        follower.Update(sim.pose, TwistFromWheels(prev.left, prev.right, sim.drive));
     Twist want = f.twist;
     if (avoid) {
-      const AvoidanceOutput a = avoidance.Apply(baseline.Signals(ir), want, static_cast<uint32_t>(t));
+      const AvoidanceOutput a =
+          avoidance.Apply(baseline.Signals(ir), want, static_cast<uint32_t>(t));
       *overridden |= a.active;
       want = a.twist;
     }

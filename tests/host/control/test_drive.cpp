@@ -3,14 +3,14 @@
 #include <cstdlib>
 #include <random>
 
-#include "cmocka_cpp.hpp"
 #include "khep/control/drive.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
 using namespace khep::control;
 using khep::kPi;
-using khep::Pose2;
 using khep::WrapAngle;
 
 void test_units_are_8_mm_s_nominal(void** state) {
@@ -64,8 +64,8 @@ void test_limiter_never_exceeds_limits(void** state) {
   WheelCommand prev;
   for (int i = 0; i < 20000; ++i) {
     const uint32_t dt_ms = static_cast<uint32_t>(dt(rng));
-    const WheelCommand out = limiter.Limit(
-        {static_cast<int16_t>(want(rng)), static_cast<int16_t>(want(rng))}, dt_ms);
+    const WheelCommand out =
+        limiter.Limit({static_cast<int16_t>(want(rng)), static_cast<int16_t>(want(rng))}, dt_ms);
     const int step = limiter.MaxStepUnits(dt_ms);
     assert_true(step <= 20);  // dt clamped to 100 ms: 200 units/s * 0.1 s
     assert_true(std::abs(out.left) <= 30 && std::abs(out.right) <= 30);

@@ -7,27 +7,27 @@
 #include <cstdlib>
 #include <vector>
 
-#include "cmocka_cpp.hpp"
 #include "khep/control/follower.hpp"
 #include "unicycle_sim.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
 using namespace khep::control;
 using khep::kPi;
 using khep::Pose2;
-using khep::WrapAngle;
 using khep::testing::UnicycleSim;
 
 constexpr int kStepMs = 20;  // the telemetry period
 
 struct Run {
   bool arrived = false;
-  double final_error_m = 0;   // true distance to the goal after the robot stopped
-  int ms = 0;                 // time to arrive
-  int turn_episodes = 0;      // separate stretches of kTurn
-  double max_path_dev_m = 0;  // distance from the path polyline, after 5 cm
-  double min_dist_to_m = 1e9; // closest approach to `probe`
+  double final_error_m = 0;    // true distance to the goal after the robot stopped
+  int ms = 0;                  // time to arrive
+  int turn_episodes = 0;       // separate stretches of kTurn
+  double max_path_dev_m = 0;   // distance from the path polyline, after 5 cm
+  double min_dist_to_m = 1e9;  // closest approach to `probe`
   bool limits_ok = true;
   double max_speed_m_s = 0;
 };
@@ -80,8 +80,8 @@ Run Follow(const std::vector<Point2>& path, Pose2 start, const FollowerParams& f
     travelled += std::hypot(here.x_m - last.x_m, here.y_m - last.y_m);
     last = here;
     if (travelled > 0.05) run.max_path_dev_m = std::fmax(run.max_path_dev_m, PathDist(path, here));
-    run.min_dist_to_m = std::fmin(run.min_dist_to_m,
-                                  std::hypot(here.x_m - probe.x_m, here.y_m - probe.y_m));
+    run.min_dist_to_m =
+        std::fmin(run.min_dist_to_m, std::hypot(here.x_m - probe.x_m, here.y_m - probe.y_m));
   }
   // Let the wheels come to rest (the limiter ramps them down) and measure.
   for (int t = 0; t < 500; t += kStepMs) sim.Step(limiter.Limit({0, 0}, kStepMs), kStepMs);
@@ -93,9 +93,9 @@ void test_straight_path_converges_and_stops(void** state) {
   (void)state;
   // Start 2 cm beside the path, heading slightly off.
   const Run run = Follow({{0, 0}, {0.6, 0}}, {0.0, 0.02, 0.15});
-  std::printf("straight: arrived %d in %d ms, final error %.1f mm, max dev %.1f mm, vmax %.3f m/s\n",
-              run.arrived, run.ms, run.final_error_m * 1e3, run.max_path_dev_m * 1e3,
-              run.max_speed_m_s);
+  std::printf(
+      "straight: arrived %d in %d ms, final error %.1f mm, max dev %.1f mm, vmax %.3f m/s\n",
+      run.arrived, run.ms, run.final_error_m * 1e3, run.max_path_dev_m * 1e3, run.max_speed_m_s);
   assert_true(run.arrived);
   assert_true(run.limits_ok);
   assert_true(run.final_error_m < 0.01);
@@ -108,10 +108,11 @@ void test_l_path_turns_once_at_the_corner(void** state) {
   (void)state;
   const std::vector<Point2> path = {{0, 0}, {0.4, 0}, {0.4, 0.3}};
   const Run run = Follow(path, {0, 0, 0}, {}, {}, {0.4, 0});
-  std::printf("L: arrived %d in %d ms, final error %.1f mm, max dev %.1f mm, corner %.1f mm, "
-              "turns %d\n",
-              run.arrived, run.ms, run.final_error_m * 1e3, run.max_path_dev_m * 1e3,
-              run.min_dist_to_m * 1e3, run.turn_episodes);
+  std::printf(
+      "L: arrived %d in %d ms, final error %.1f mm, max dev %.1f mm, corner %.1f mm, "
+      "turns %d\n",
+      run.arrived, run.ms, run.final_error_m * 1e3, run.max_path_dev_m * 1e3,
+      run.min_dist_to_m * 1e3, run.turn_episodes);
   assert_true(run.arrived);
   assert_true(run.limits_ok);
   assert_true(run.final_error_m < 0.01);
@@ -168,8 +169,8 @@ void test_gentle_bends_are_not_stop_points(void** state) {
   (void)state;
   // A 10 degree bend: no turn in place, no stop.
   const double a = 10 * kPi / 180;
-  const Run run = Follow({{0, 0}, {0.3, 0}, {0.3 + 0.3 * std::cos(a), 0.3 * std::sin(a)}},
-                         {0, 0, 0});
+  const Run run =
+      Follow({{0, 0}, {0.3, 0}, {0.3 + 0.3 * std::cos(a), 0.3 * std::sin(a)}}, {0, 0, 0});
   assert_true(run.arrived);
   assert_int_equal(run.turn_episodes, 0);
   assert_true(run.final_error_m < 0.01);

@@ -4,17 +4,16 @@
 #include <cmath>
 #include <cstdio>
 
-#include "cmocka_cpp.hpp"
 #include "khep/control/frontier.hpp"
-#include "khep/mapping/map_io.hpp"
 #include "khep/control/route.hpp"
+#include "khep/mapping/map_io.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
 using namespace khep::control;
-using khep::kPi;
 using khep::Pose2;
-using khep::WrapAngle;
 using khep::mapping::MapImage;
 namespace planning = khep::planning;
 
@@ -26,7 +25,9 @@ MapImage Grid(int w, int h, uint8_t fill, double res = 0.01) {
   m.cells.assign(static_cast<size_t>(w) * h, fill);
   return m;
 }
-void Set(MapImage* m, int x, int y, uint8_t v) { m->cells[static_cast<size_t>(y) * m->width + x] = v; }
+void Set(MapImage* m, int x, int y, uint8_t v) {
+  m->cells[static_cast<size_t>(y) * m->width + x] = v;
+}
 void Box(MapImage* m) {
   for (int x = 0; x < m->width; ++x) Set(m, x, 0, 100), Set(m, x, m->height - 1, 100);
   for (int y = 0; y < m->height; ++y) Set(m, 0, y, 100), Set(m, m->width - 1, y, 100);

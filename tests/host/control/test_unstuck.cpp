@@ -3,16 +3,14 @@
 #include <cmath>
 #include <cstdio>
 
-#include "cmocka_cpp.hpp"
-#include "unicycle_sim.hpp"
 #include "khep/control/unstuck.hpp"
+#include "unicycle_sim.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
 using namespace khep::control;
-using khep::kPi;
-using khep::Pose2;
-using khep::WrapAngle;
 using khep::testing::UnicycleSim;
 
 const IrReadings kClear = {80, 80, 80, 80, 80, 80, 80, 80};
@@ -37,8 +35,9 @@ void test_no_stall_while_moving_or_idle(void** state) {
   // Moving at 10 units: 10 pulses per 10 ms, with encoders wrapping.
   int32_t enc = INT32_MAX - 500;
   for (int t = 0; t <= 3000; t += 20) {
-    assert_int_equal(static_cast<int>(d.Update(static_cast<uint32_t>(t), {10, 10}, enc, enc, kClear)),
-                     static_cast<int>(StuckReason::kNone));
+    assert_int_equal(
+        static_cast<int>(d.Update(static_cast<uint32_t>(t), {10, 10}, enc, enc, kClear)),
+        static_cast<int>(StuckReason::kNone));
     enc = static_cast<int32_t>(static_cast<uint32_t>(enc) + 20u);
   }
   // Wheels not commanded: encoders still is no stall.
@@ -83,7 +82,8 @@ void test_manoeuvre_backs_off_then_turns(void** state) {
   bool saw_back = false, saw_turn = false;
   int t = 0;
   for (; t < 10000 && u.phase() != UnstuckPhase::kDone; t += 20) {
-    const Twist tw = u.Update(static_cast<uint32_t>(t), sim.left_pulses(), sim.right_pulses(), false);
+    const Twist tw =
+        u.Update(static_cast<uint32_t>(t), sim.left_pulses(), sim.right_pulses(), false);
     if (u.phase() == UnstuckPhase::kBackOff) {
       saw_back = true;
       assert_true(tw.v_m_s < 0 && tw.omega_rad_s == 0);
@@ -100,7 +100,7 @@ void test_manoeuvre_backs_off_then_turns(void** state) {
               sim.pose.theta_rad);
   assert_true(saw_back && saw_turn);
   assert_true(u.phase() == UnstuckPhase::kDone);
-  assert_true(sim.pose.x_m < -0.028);            // backed off about 3 cm
+  assert_true(sim.pose.x_m < -0.028);                                    // backed off about 3 cm
   assert_true(sim.pose.theta_rad < -0.75 && sim.pose.theta_rad > -1.0);  // turned right
   // A quick repeat turns further.
   u.Start(static_cast<uint32_t>(t + 1000), 0, 0, 1);
@@ -116,7 +116,8 @@ void test_stalled_backoff_times_out(void** state) {
   u.Start(0, 0, 0, 1);
   int t = 0;
   for (; t < 20000 && u.phase() != UnstuckPhase::kDone; t += 20) {
-    const Twist tw = u.Update(static_cast<uint32_t>(t), sim.left_pulses(), sim.right_pulses(), false);
+    const Twist tw =
+        u.Update(static_cast<uint32_t>(t), sim.left_pulses(), sim.right_pulses(), false);
     sim.Step(CommandFromTwist(tw, sim.drive), 20);
   }
   // Back-off 1.5 s + turn 3 s timeouts.

@@ -8,9 +8,10 @@
 #include <vector>
 
 #include "khep/control/avoidance.hpp"
-#include "cmocka_cpp.hpp"
-#include "unicycle_sim.hpp"
 #include "khep/control/wall_follow.hpp"
+#include "unicycle_sim.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -157,7 +158,8 @@ void test_follows_a_room_round_its_corners(void** state) {
   for (int k = 0; k < 60 && !l.follower.done(); ++k) {
     l.Run(1000);
     const Pose2& p = l.sim.pose;
-    if (std::getenv("KHEP_TRACE")) std::printf("  %.3f %.3f %.2f %s\n", p.x_m, p.y_m, p.theta_rad, ToString(l.follower.phase()));
+    if (std::getenv("KHEP_TRACE"))
+      std::printf("  %.3f %.3f %.2f %s\n", p.x_m, p.y_m, p.theta_rad, ToString(l.follower.phase()));
     near[0] |= p.y_m < 0.08;
     near[1] |= p.x_m > w - 0.08;
     near[2] |= p.y_m > h - 0.08;
@@ -180,7 +182,7 @@ void test_outer_corner_and_off_nominal_robot(void** state) {
   Loop l;
   l.sim.drive.wheel_base_m *= 1.04;  // the follower still uses the nominal base
   // L: (0,0)-(1,0)-(1,0.4)-(0.4,0.4)-(0.4,1)-(0,1).
-  l.sim.walls = {{0, 0, 1, 0},     {1, 0, 1, 0.4}, {1, 0.4, 0.4, 0.4},
+  l.sim.walls = {{0, 0, 1, 0},       {1, 0, 1, 0.4}, {1, 0.4, 0.4, 0.4},
                  {0.4, 0.4, 0.4, 1}, {0.4, 1, 0, 1}, {0, 1, 0, 0}};
   l.sim.pose = {0.2, 0.2, 0};
   for (int k = 0; k < 50; ++k) l.baseline.Update(l.sim.Ir(), kStepMs);
@@ -191,7 +193,9 @@ void test_outer_corner_and_off_nominal_robot(void** state) {
   bool passed_outer = false;
   for (int k = 0; k < 90 && !l.follower.done(); ++k) {
     l.Run(1000);
-    if (std::getenv("KHEP_TRACE")) std::printf("  %.3f %.3f %.2f %s\n", l.sim.pose.x_m, l.sim.pose.y_m, l.sim.pose.theta_rad, ToString(l.follower.phase()));
+    if (std::getenv("KHEP_TRACE"))
+      std::printf("  %.3f %.3f %.2f %s\n", l.sim.pose.x_m, l.sim.pose.y_m, l.sim.pose.theta_rad,
+                  ToString(l.follower.phase()));
     // Beside the inner walls of the L, near the outer corner (0.4, 0.4).
     const Pose2& p = l.sim.pose;
     passed_outer |= std::hypot(p.x_m - 0.4, p.y_m - 0.4) < 0.12 && l.sim.Clearance() < 0.05;
@@ -219,7 +223,7 @@ void test_rounds_the_end_of_a_thin_wall(void** state) {
   std::printf("thin wall: at (%.3f, %.3f, %.2f), %s, min clearance %.1f mm\n", p.x_m, p.y_m,
               p.theta_rad, ToString(l.follower.phase()), l.min_clearance_following_m * 1e3);
   assert_true(l.min_clearance_following_m > 0.004);
-  assert_true(p.y_m < -0.03 && p.x_m < 1.45);         // on the far side...
+  assert_true(p.y_m < -0.03 && p.x_m < 1.45);                  // on the far side...
   assert_true(std::fabs(WrapAngle(p.theta_rad - kPi)) < 0.5);  // ...going back along it
   assert_true(l.follower.phase() == WallPhase::kFollow);
   assert_int_equal(l.follower.side(), -1);

@@ -16,8 +16,8 @@
 
 namespace khep::testing {
 
-using khep::Pose2;
 using control::WheelCommand;
+using khep::Pose2;
 
 struct Wall {
   double x0, y0, x1, y1;
@@ -42,8 +42,8 @@ class UnicycleSim {
  public:
   control::DriveParams drive;
   Pose2 pose;
-  double tau_s = 0.03;      // wheel speed lag
-  bool stalled = false;     // wheels held: no motion, no encoder change
+  double tau_s = 0.03;   // wheel speed lag
+  bool stalled = false;  // wheels held: no motion, no encoder change
   std::vector<Wall> walls;
   // Per-sensor far-field floor (the white-wall table's floor is 80).
   std::array<double, 8> floor = {40, 150, 60, 110, 20, 180, 90, 70};
@@ -85,8 +85,8 @@ class UnicycleSim {
   // sheet section 1 (mm, deg): (15,27) 63, (22,21) 34, (29,7) 0, (29,-7) 0,
   // (22,-21) -36, (15,-27) -68, (-29,-7) 180, (-29,7) 180.
   control::IrReadings Ir() const {
-    static const double kPose[8][3] = {{15, 27, 63}, {22, 21, 34},   {29, 7, 0},
-                                       {29, -7, 0},  {22, -21, -36}, {15, -27, -68},
+    static const double kPose[8][3] = {{15, 27, 63},   {22, 21, 34},   {29, 7, 0},
+                                       {29, -7, 0},    {22, -21, -36}, {15, -27, -68},
                                        {-29, -7, 180}, {-29, 7, 180}};
     control::IrReadings out{};
     const double c = std::cos(pose.theta_rad), s = std::sin(pose.theta_rad);
@@ -104,7 +104,8 @@ class UnicycleSim {
  private:
   static double SegmentDistance(const Wall& w, double px, double py) {
     const double ex = w.x1 - w.x0, ey = w.y1 - w.y0;
-    const double t = std::clamp(((px - w.x0) * ex + (py - w.y0) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
+    const double t =
+        std::clamp(((px - w.x0) * ex + (py - w.y0) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
     return std::hypot(w.x0 + t * ex - px, w.y0 + t * ey - py);
   }
   double Ray(double ox, double oy, double dx, double dy) const {

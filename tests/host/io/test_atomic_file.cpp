@@ -39,7 +39,8 @@ struct TempDir {
   int Entries() const {
     int n = 0;
     DIR* d = opendir(path.c_str());
-    while (dirent* e = readdir(d)) n += std::string(e->d_name) != "." && std::string(e->d_name) != "..";
+    while (dirent* e = readdir(d))
+      n += std::string(e->d_name) != "." && std::string(e->d_name) != "..";
     closedir(d);
     return n;
   }

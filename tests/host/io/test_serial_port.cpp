@@ -41,8 +41,11 @@ void test_raw_8n2_at_every_baud(void** state) {
     assert_false(t.c_lflag & (ICANON | ECHO | ISIG));
     assert_false(t.c_iflag & (IXON | ICRNL | INLCR));
     assert_false(t.c_oflag & OPOST);
-    speed_t want = baud == 9600 ? B9600 : baud == 19200 ? B19200 : baud == 38400 ? B38400
-                 : baud == 57600 ? B57600 : B115200;
+    speed_t want = baud == 9600    ? B9600
+                   : baud == 19200 ? B19200
+                   : baud == 38400 ? B38400
+                   : baud == 57600 ? B57600
+                                   : B115200;
     assert_int_equal(cfgetospeed(&t), want);
     assert_int_equal(cfgetispeed(&t), want);
     assert_true(fcntl(port.fd(), F_GETFL) & O_NONBLOCK);

@@ -15,8 +15,8 @@
 #include <thread>
 #include <vector>
 
-#include "khep/proto.h"
 #include "khep/io/pty.hpp"
+#include "khep/proto.h"
 
 namespace khep::testing {
 
@@ -31,13 +31,13 @@ class FakeRobot {
     bool stock = false;
     uint16_t proto_version = KHEP_PROTO_VERSION;
     uint32_t schema_hash = KHEP_SCHEMA_HASH;
-    int ignore_commands = 0;   // ackable commands dropped before ACKing
+    int ignore_commands = 0;  // ackable commands dropped before ACKing
     bool never_ack = false;
-    bool nack = false;         // NACK every command instead
-    int stream_every_us = 0;   // TELEMETRY every this much wall time
+    bool nack = false;        // NACK every command instead
+    int stream_every_us = 0;  // TELEMETRY every this much wall time
     uint32_t start_t_ms = 1000;
-    bool stray_lines = true;   // stock: banner and a stray line
-    std::string link_path;     // make this symlink to the slave
+    bool stray_lines = true;  // stock: banner and a stray line
+    std::string link_path;    // make this symlink to the slave
   };
 
   explicit FakeRobot(Options o) : opt_(std::move(o)) {

@@ -146,8 +146,8 @@ void test_acks_match_commands_and_stop_is_confirmed(void** state) {
   assert_true(s.Send(Message(khep_set_speed{7, 8}), 3100));
   assert_int_equal(s.pending(), 1);
   khep_frame sent;
-  assert_int_equal(khep_frame_from_wire(&sent, host.writes[1].wire.data(),
-                                        host.writes[1].wire.size()), 0);
+  assert_int_equal(
+      khep_frame_from_wire(&sent, host.writes[1].wire.data(), host.writes[1].wire.size()), 0);
   Feed(&s, Message(khep_ack{KHEP_MSG_SET_SPEED, static_cast<uint8_t>(sent.seq - 1)}), 3, 3200);
   assert_int_equal(s.pending(), 1);  // the replaced one's ACK is not ours
   Feed(&s, Message(khep_ack{KHEP_MSG_SET_SPEED, sent.seq}), 4, 3300);
@@ -158,8 +158,9 @@ void test_acks_match_commands_and_stop_is_confirmed(void** state) {
   assert_int_equal(std::get<khep_stop>(stop).reason, KHEP_STOP_SHUTDOWN);
   assert_true(s.Send(stop, 4000));
   assert_false(s.StopLost());
-  assert_int_equal(khep_frame_from_wire(&sent, host.writes.back().wire.data(),
-                                        host.writes.back().wire.size()), 0);
+  assert_int_equal(
+      khep_frame_from_wire(&sent, host.writes.back().wire.data(), host.writes.back().wire.size()),
+      0);
   khep_nack nack{};
   nack.id = KHEP_MSG_STOP;
   nack.seq = sent.seq;
@@ -169,8 +170,9 @@ void test_acks_match_commands_and_stop_is_confirmed(void** state) {
   assert_int_equal(host.notes.size(), 1);
   assert_true(s.StopLost());
   assert_true(s.Send(stop, 4200));
-  assert_int_equal(khep_frame_from_wire(&sent, host.writes.back().wire.data(),
-                                        host.writes.back().wire.size()), 0);
+  assert_int_equal(
+      khep_frame_from_wire(&sent, host.writes.back().wire.data(), host.writes.back().wire.size()),
+      0);
   Feed(&s, Message(khep_ack{KHEP_MSG_STOP, sent.seq}), 6, 4300);
   assert_int_equal(host.stops_confirmed, 1);
 }

@@ -59,13 +59,20 @@ std::vector<ManifestEntry> LoadManifest() {
         continue;
       }
       unsigned n = static_cast<unsigned>(std::stoul(v));
-      if (k == "frames") e.frames = n;
-      else if (k == "ok") e.ok = n;
-      else if (k == "bad_crc") e.bad_crc = n;
-      else if (k == "bad_len") e.bad_len = n;
-      else if (k == "unknown_id") e.unknown_id = n;
-      else if (k == "seq_gaps") e.seq_gaps = n;
-      else if (k == "skipped") e.skipped = n;
+      if (k == "frames")
+        e.frames = n;
+      else if (k == "ok")
+        e.ok = n;
+      else if (k == "bad_crc")
+        e.bad_crc = n;
+      else if (k == "bad_len")
+        e.bad_len = n;
+      else if (k == "unknown_id")
+        e.unknown_id = n;
+      else if (k == "seq_gaps")
+        e.seq_gaps = n;
+      else if (k == "skipped")
+        e.skipped = n;
     }
     out.push_back(e);
   }
@@ -119,7 +126,7 @@ std::vector<uint8_t> CReencode(const khep_frame& f) {
   uint8_t payload[KHEP_MAX_PAYLOAD];
   size_t n = 0;
   switch (f.id) {
-#define KHEP_X_C(id_, NAME, name, dir_, len_, seed_)                 \
+#define KHEP_X_C(id_, NAME, name, dir_, len_, seed_)                \
   case id_: {                                                       \
     struct khep_##name m;                                           \
     std::memset(&m, 0, sizeof(m));                                  \
@@ -168,8 +175,8 @@ void test_every_fixture_roundtrips(void** state) {
         c.rx_bad_len != e.bad_len || c.rx_unknown_id != e.unknown_id ||
         c.rx_seq_gaps != e.seq_gaps || c.rx_skipped != e.skipped) {
       fail_msg("%s: frames %zu ok %u crc %u len %u id %u gaps %u skipped %u", e.file.c_str(),
-               got.size(), c.rx_ok, c.rx_bad_crc, c.rx_bad_len, c.rx_unknown_id,
-               c.rx_seq_gaps, c.rx_skipped);
+               got.size(), c.rx_ok, c.rx_bad_crc, c.rx_bad_len, c.rx_unknown_id, c.rx_seq_gaps,
+               c.rx_skipped);
     }
 
     // The C parser on the same bytes delivers the same frames.
@@ -195,7 +202,8 @@ void test_every_fixture_roundtrips(void** state) {
       // The re-encoded frame is in the file, after the previous one.
       auto it = std::search(bytes.begin() + static_cast<long>(search_from), bytes.end(),
                             cpp.begin(), cpp.end());
-      if (it == bytes.end()) fail_msg("%s: frame %zu not re-encoded byte for byte", e.file.c_str(), i);
+      if (it == bytes.end())
+        fail_msg("%s: frame %zu not re-encoded byte for byte", e.file.c_str(), i);
       search_from = static_cast<size_t>(it - bytes.begin()) + cpp.size();
       concatenated.insert(concatenated.end(), cpp.begin(), cpp.end());
       frames++;
@@ -216,8 +224,8 @@ void test_every_fixture_roundtrips(void** state) {
     }
     files++;
   }
-  std::printf("wrapper: %u fixture files, %u frames decoded and re-encoded byte for byte\n",
-              files, frames);
+  std::printf("wrapper: %u fixture files, %u frames decoded and re-encoded byte for byte\n", files,
+              frames);
   assert_true(files >= 30);
 }
 
@@ -236,8 +244,8 @@ void test_wire_bytes_are_the_bytes_received(void** state) {
       uint8_t wire[KHEP_MAX_FRAME];
       int n = khep_frame_wire(&f, wire, sizeof(wire));
       assert_int_equal(n, f.len + KHEP_FRAME_OVERHEAD);
-      auto it = std::search(bytes.begin() + static_cast<long>(search_from), bytes.end(),
-                            wire, wire + n);
+      auto it =
+          std::search(bytes.begin() + static_cast<long>(search_from), bytes.end(), wire, wire + n);
       if (it == bytes.end()) fail_msg("%s: wire bytes not in the file", e.file.c_str());
       search_from = static_cast<size_t>(it - bytes.begin()) + static_cast<size_t>(n);
       assert_int_equal(khep_frame_wire(&f, wire, static_cast<size_t>(n) - 1), KHEP_ESHORT);

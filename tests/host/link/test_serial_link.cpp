@@ -36,8 +36,7 @@ struct Tap : khep::link::RecordTap {
 
 // Polls until pred(events) holds or timeout_ms of host time pass.
 bool PollUntil(SerialLink& link, std::vector<LinkEvent>* events,
-               const std::function<bool(const std::vector<LinkEvent>&)>& pred,
-               int timeout_ms) {
+               const std::function<bool(const std::vector<LinkEvent>&)>& pred, int timeout_ms) {
   uint64_t end = khep::io::MonotonicUs() + static_cast<uint64_t>(timeout_ms) * 1000u;
   while (khep::io::MonotonicUs() < end) {
     if (pred(*events)) return true;
@@ -49,8 +48,8 @@ bool PollUntil(SerialLink& link, std::vector<LinkEvent>* events,
 
 template <typename T>
 int Count(const std::vector<LinkEvent>& ev) {
-  return static_cast<int>(std::count_if(ev.begin(), ev.end(),
-                                        [](const LinkEvent& e) { return std::holds_alternative<T>(e); }));
+  return static_cast<int>(std::count_if(
+      ev.begin(), ev.end(), [](const LinkEvent& e) { return std::holds_alternative<T>(e); }));
 }
 
 int CountTelemetry(const std::vector<LinkEvent>& ev) {
@@ -79,7 +78,8 @@ void test_binary_handshake(void** state) {
   SerialLink link(Opts(robot.path(), Protocol::kBinary), &tap, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
   std::vector<LinkEvent> ev;
-  assert_true(PollUntil(link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
   const SessionUp* up = nullptr;
   for (const LinkEvent& e : ev) {
     if ((up = std::get_if<SessionUp>(&e))) break;
@@ -102,7 +102,8 @@ void test_version_mismatch_names_both(void** state) {
   SerialLink link(Opts(robot.path(), Protocol::kBinary), nullptr, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
   std::vector<LinkEvent> ev;
-  PollUntil(link, &ev, [&](auto&) { return link.AtEnd(); }, 2000);
+  PollUntil(
+      link, &ev, [&](auto&) { return link.AtEnd(); }, 2000);
   assert_true(link.AtEnd());
   const std::string& e = link.error();
   char ours[32];
@@ -126,7 +127,8 @@ void test_heartbeat_on_robot_time(void** state) {
   SerialLink link(Opts(robot.path(), Protocol::kBinary), nullptr, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
   std::vector<LinkEvent> ev;
-  assert_true(PollUntil(link, &ev, [](auto& e) { return CountTelemetry(e) >= 500; }, 5000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return CountTelemetry(e) >= 500; }, 5000));
   std::vector<khep::testing::HostFrame> frames = robot.frames();
   uint32_t worst = 0;
   uint32_t prev = 0;
@@ -139,8 +141,8 @@ void test_heartbeat_on_robot_time(void** state) {
     prev = f.robot_t_ms;
     have = true;
   }
-  std::printf("heartbeat: %d PINGs over %u ms of robot time, largest robot-time gap %u ms\n",
-              pings, robot.robot_t_ms() - 1000, worst);
+  std::printf("heartbeat: %d PINGs over %u ms of robot time, largest robot-time gap %u ms\n", pings,
+              robot.robot_t_ms() - 1000, worst);
   assert_true(pings >= 20);
   // 200 ms heartbeat plus latency. A heartbeat on host time would leave
   // gaps of 1000 ms robot time here; the bound keeps room for a loaded
@@ -161,9 +163,11 @@ void test_ack_retries_then_ack(void** state) {
   SerialLink link(Opts(robot.path(), Protocol::kBinary), nullptr, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
   std::vector<LinkEvent> ev;
-  assert_true(PollUntil(link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
   assert_true(link.Send(khep::link::Message(khep_set_speed{5, -5})));
-  PollUntil(link, &ev, [&](auto&) { return link.stats().acks == 1; }, 2000);
+  PollUntil(
+      link, &ev, [&](auto&) { return link.stats().acks == 1; }, 2000);
   assert_int_equal(link.stats().acks, 1);
   assert_int_equal(link.stats().retries, 2);
   assert_int_equal(link.stats().cmd_failed, 0);
@@ -186,9 +190,11 @@ void test_command_given_up_after_retries(void** state) {
   SerialLink link(lo, nullptr, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
   std::vector<LinkEvent> ev;
-  assert_true(PollUntil(link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
   link.Send(khep::link::Message(khep_led{1, KHEP_LED_ON}));
-  PollUntil(link, &ev, [&](auto&) { return link.stats().cmd_failed == 1; }, 3000);
+  PollUntil(
+      link, &ev, [&](auto&) { return link.stats().cmd_failed == 1; }, 3000);
   assert_int_equal(link.stats().cmd_failed, 1);
   assert_int_equal(link.stats().retries, 3);
   assert_int_equal(robot.CountId(KHEP_MSG_LED), 4);  // first send + 3 retries
@@ -202,9 +208,11 @@ void test_nack_is_counted(void** state) {
   SerialLink link(Opts(robot.path(), Protocol::kBinary), nullptr, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
   std::vector<LinkEvent> ev;
-  assert_true(PollUntil(link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
   link.Send(khep::link::Message(khep_set_speed{500, 0}));
-  PollUntil(link, &ev, [&](auto&) { return link.stats().nacks == 1; }, 2000);
+  PollUntil(
+      link, &ev, [&](auto&) { return link.stats().nacks == 1; }, 2000);
   assert_int_equal(link.stats().nacks, 1);
   assert_int_equal(link.stats().retries, 0);
   assert_int_equal(robot.CountId(KHEP_MSG_SET_SPEED), 1);
@@ -223,18 +231,23 @@ void test_reconnects_after_hangup(void** state) {
   auto robot = std::make_unique<FakeRobot>(o);
   SerialLink link(Opts(path, Protocol::kBinary), &tap, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
-  assert_true(PollUntil(link, &ev, [](auto& e) { return CountTelemetry(e) >= 5; }, 2000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return CountTelemetry(e) >= 5; }, 2000));
   robot.reset();  // the robot's end goes away: hangup, path removed
-  assert_true(PollUntil(link, &ev, [](auto& e) { return Count<SessionDown>(e) == 1; }, 2000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return Count<SessionDown>(e) == 1; }, 2000));
   // Down for 300 ms while the link keeps trying to reopen the path.
-  PollUntil(link, &ev, [](auto&) { return false; }, 300);
+  PollUntil(
+      link, &ev, [](auto&) { return false; }, 300);
   assert_true(link.stats().reopen_attempts >= 3);
   uint64_t back = khep::io::MonotonicUs();
   robot = std::make_unique<FakeRobot>(o);  // a new pty behind the same path
-  assert_true(PollUntil(link, &ev, [](auto& e) { return Count<SessionUp>(e) == 2; }, 3000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return Count<SessionUp>(e) == 2; }, 3000));
   uint64_t reconnect_ms = (khep::io::MonotonicUs() - back) / 1000u;
   int after = CountTelemetry(ev);
-  assert_true(PollUntil(link, &ev, [&](auto& e) { return CountTelemetry(e) >= after + 5; }, 2000));
+  assert_true(PollUntil(
+      link, &ev, [&](auto& e) { return CountTelemetry(e) >= after + 5; }, 2000));
   const SessionUp* second = nullptr;
   for (const LinkEvent& e : ev) {
     if (const auto* u = std::get_if<SessionUp>(&e)) second = u;
@@ -258,7 +271,8 @@ void test_records_reassemble_into_the_same_events(void** state) {
   SerialLink link(Opts(robot.path(), Protocol::kBinary), &tap, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
   std::vector<LinkEvent> ev;
-  assert_true(PollUntil(link, &ev, [](auto& e) { return CountTelemetry(e) >= 100; }, 3000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return CountTelemetry(e) >= 100; }, 3000));
   while (std::optional<LinkEvent> e = link.Poll(0)) ev.push_back(*e);  // drain
   khep::link::RecordAssembler assembler;
   std::vector<LinkEvent> again;
@@ -267,7 +281,8 @@ void test_records_reassemble_into_the_same_events(void** state) {
   }
   assert_int_equal(again.size(), ev.size());
   for (size_t i = 0; i < ev.size(); i++) {
-    assert_string_equal(khep::link::ToString(again[i]).c_str(), khep::link::ToString(ev[i]).c_str());
+    assert_string_equal(khep::link::ToString(again[i]).c_str(),
+                        khep::link::ToString(ev[i]).c_str());
   }
   // TX records hold exactly the frames the robot received.
   size_t tx = 0;
@@ -283,7 +298,8 @@ void test_stop_wheels_binary(void** state) {
   SerialLink link(Opts(robot.path(), Protocol::kBinary), nullptr, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
   std::vector<LinkEvent> ev;
-  assert_true(PollUntil(link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
   assert_true(link.StopWheels(1000));
   assert_int_equal(robot.CountId(KHEP_MSG_STOP), 2);
   for (const auto& f : robot.frames()) {
@@ -300,7 +316,8 @@ void test_stock_driver(void** state) {
   SerialLink link(lo, nullptr, khep::io::MonotonicUs());
   assert_true(link.Open().ok());
   std::vector<LinkEvent> ev;
-  assert_true(PollUntil(link, &ev, [](auto& e) { return CountTelemetry(e) >= 20; }, 3000));
+  assert_true(PollUntil(
+      link, &ev, [](auto& e) { return CountTelemetry(e) >= 20; }, 3000));
   const SessionUp* up = nullptr;
   for (const LinkEvent& e : ev) {
     if (!up) up = std::get_if<SessionUp>(&e);
@@ -325,10 +342,13 @@ void test_stock_driver(void** state) {
   assert_true(saw_ir);
   assert_true(link.stats().stock_stray >= 1);  // banner, "Command not found"
   link.Send(khep::link::Message(khep_set_speed{10, -12}));
-  PollUntil(link, &ev, [&](auto&) {
-    auto l = robot.lines();
-    return std::find(l.begin(), l.end(), "D,10,-12") != l.end();
-  }, 1000);
+  PollUntil(
+      link, &ev,
+      [&](auto&) {
+        auto l = robot.lines();
+        return std::find(l.begin(), l.end(), "D,10,-12") != l.end();
+      },
+      1000);
   auto lines = robot.lines();
   assert_true(std::find(lines.begin(), lines.end(), "D,10,-12") != lines.end());
   assert_true(std::count(lines.begin(), lines.end(), "N") >= 5);
@@ -348,7 +368,8 @@ void test_auto_finds_stock_then_binary(void** state) {
     SerialLink link(Opts(robot.path(), Protocol::kAuto), nullptr, khep::io::MonotonicUs());
     assert_true(link.Open().ok());
     std::vector<LinkEvent> ev;
-    assert_true(PollUntil(link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 4000));
+    assert_true(PollUntil(
+        link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 4000));
     assert_int_equal(link.protocol(), Protocol::kStock);
   }
   {
@@ -356,7 +377,8 @@ void test_auto_finds_stock_then_binary(void** state) {
     SerialLink link(Opts(robot.path(), Protocol::kAuto), nullptr, khep::io::MonotonicUs());
     assert_true(link.Open().ok());
     std::vector<LinkEvent> ev;
-    assert_true(PollUntil(link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 4000));
+    assert_true(PollUntil(
+        link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 4000));
     assert_int_equal(link.protocol(), Protocol::kBinary);
   }
 }
@@ -372,8 +394,8 @@ void test_stock_reply_parser(void** state) {
   assert_true(ParseStockReply(" n,1,2,3,4,5,6,7,8\r").has_value());
   assert_true(ParseStockReply("d").has_value());
   assert_true(ParseStockReply("b,5.02,5.01").has_value());
-  assert_false(ParseStockReply("n,1,2,3").has_value());        // too few values
-  assert_false(ParseStockReply("h,12x,4").has_value());        // not a number
+  assert_false(ParseStockReply("n,1,2,3").has_value());  // too few values
+  assert_false(ParseStockReply("h,12x,4").has_value());  // not a number
   assert_false(ParseStockReply("Command not found").has_value());
   assert_false(ParseStockReply("ROM of minirobot KHEPERA").has_value());
   assert_false(ParseStockReply("").has_value());

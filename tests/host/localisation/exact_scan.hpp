@@ -12,8 +12,8 @@
 
 #include "khep/localisation/beam_map.hpp"
 #include "khep/localisation/ir_beam_model.hpp"
-#include "khep/mapping/ir_response.hpp"
 #include "khep/localisation/particles.hpp"
+#include "khep/mapping/ir_response.hpp"
 
 namespace khep::localisation::testing {
 

@@ -4,8 +4,8 @@
 
 #include <cstddef>
 
-#include "khep/mapping/cell_map.hpp"
 #include "khep/localisation/localiser.hpp"
+#include "khep/mapping/cell_map.hpp"
 
 namespace khep::localisation::testing {
 

@@ -23,10 +23,10 @@
 #include <cstring>
 #include <vector>
 
-#include "khep/mapping/cell_map.hpp"
 #include "exact_scan.hpp"
-#include "khep_check.h"
 #include "khep/localisation/localiser.hpp"
+#include "khep/mapping/cell_map.hpp"
+#include "khep_check.h"
 
 namespace {
 
@@ -80,10 +80,10 @@ std::vector<Step> Path() {
   auto run = [&s](int n, int32_t fwd, int32_t turn) {
     for (int i = 0; i < n; i++) s.push_back({fwd, turn});
   };
-  run(60, 5000, 0);     // 0.3 m along the bottom wall
-  run(72, 0, deg5);     // a turn on the spot there (the calibration's equation)
+  run(60, 5000, 0);  // 0.3 m along the bottom wall
+  run(72, 0, deg5);  // a turn on the spot there (the calibration's equation)
   run(10, 5000, 0);
-  run(18, 0, deg5);     // turn left 90 deg
+  run(18, 0, deg5);  // turn left 90 deg
   run(30, 5000, 0);
   run(18, 0, deg5);
   run(40, 5000, 0);
@@ -112,8 +112,10 @@ void test_scenario_runs_and_hashes(void) {
     // calibration has something to fit; the odometry never sees the kidnap.
     auto advance = [&st](loc::Pose* p, int32_t turn) {
       p->theta += static_cast<uint32_t>(turn / 2);
-      p->x_um += static_cast<int32_t>((static_cast<int64_t>(st.forward_um) * angle32_cos(p->theta)) >> 30);
-      p->y_um += static_cast<int32_t>((static_cast<int64_t>(st.forward_um) * angle32_sin(p->theta)) >> 30);
+      p->x_um +=
+          static_cast<int32_t>((static_cast<int64_t>(st.forward_um) * angle32_cos(p->theta)) >> 30);
+      p->y_um +=
+          static_cast<int32_t>((static_cast<int64_t>(st.forward_um) * angle32_sin(p->theta)) >> 30);
       p->theta += static_cast<uint32_t>(turn - turn / 2);
     };
     advance(&truth, st.turn);

@@ -11,9 +11,10 @@
 #include <cstdint>
 #include <initializer_list>
 
-#include "cmocka_cpp.hpp"
 #include "khep/sim/world_io.hpp"
 #include "loc_trial.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -26,11 +27,12 @@ const khep::sim::World& Iar2016() {
 }
 
 void Print(const char* what, const tr::TrialResult& r) {
-  print_message("%s: %.1f m driven, %d updates, RMSE %.1f mm %.2f deg, max %.1f mm, converged %.1f s, "
-                "confident %.1f %% (wrong %d frames), dead reckoning %.1f mm\n",
-                what, r.distance_m, r.updates, r.rmse_pos_m * 1000, r.rmse_theta_rad / kDeg,
-                r.max_pos_m * 1000, r.converged_s, 100.0 * r.confident_frames / r.frames,
-                r.confident_wrong_frames, r.dr_rmse_pos_m * 1000);
+  print_message(
+      "%s: %.1f m driven, %d updates, RMSE %.1f mm %.2f deg, max %.1f mm, converged %.1f s, "
+      "confident %.1f %% (wrong %d frames), dead reckoning %.1f mm\n",
+      what, r.distance_m, r.updates, r.rmse_pos_m * 1000, r.rmse_theta_rad / kDeg,
+      r.max_pos_m * 1000, r.converged_s, 100.0 * r.confident_frames / r.frames,
+      r.confident_wrong_frames, r.dr_rmse_pos_m * 1000);
 }
 
 void test_tracks_from_a_known_start(void** state) {
@@ -67,7 +69,8 @@ void test_learns_the_ir_gains(void** state) {
 // (khep-loc-eval over 30 seeds: 28 of 30 kidnaps recovered within 60 s), so
 // each case runs three seeds and needs two of them. `good` judges a run.
 template <class Good>
-int SeedsGood(const char* what, tr::TrialConfig c, std::initializer_list<uint64_t> seeds, Good good) {
+int SeedsGood(const char* what, tr::TrialConfig c, std::initializer_list<uint64_t> seeds,
+              Good good) {
   int n = 0;
   for (uint64_t seed : seeds) {
     c.seed = seed;

@@ -4,10 +4,11 @@
 #include <cmath>
 #include <vector>
 
-#include "cmocka_cpp.hpp"
 #include "khep/localisation/fx_math.hpp"
 #include "khep/localisation/particles.hpp"
 #include "khep/localisation/rng.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -102,8 +103,10 @@ double NormalQuantile(double u) {
   double lo = -10, hi = 10;
   for (int i = 0; i < 200; i++) {
     const double mid = 0.5 * (lo + hi);
-    if (0.5 * std::erfc(-mid / std::sqrt(2.0)) < u) lo = mid;
-    else hi = mid;
+    if (0.5 * std::erfc(-mid / std::sqrt(2.0)) < u)
+      lo = mid;
+    else
+      hi = mid;
   }
   return 0.5 * (lo + hi);
 }
@@ -152,10 +155,8 @@ void test_normal_table_and_samples(void** state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_log2_within_one_lsb),
-      cmocka_unit_test(test_exp2_and_logsumexp),
-      cmocka_unit_test(test_angle_conversions),
-      cmocka_unit_test(test_rng_streams),
+      cmocka_unit_test(test_log2_within_one_lsb),      cmocka_unit_test(test_exp2_and_logsumexp),
+      cmocka_unit_test(test_angle_conversions),        cmocka_unit_test(test_rng_streams),
       cmocka_unit_test(test_normal_table_and_samples),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);

@@ -7,12 +7,13 @@
 #include <vector>
 
 #include "khep/localisation/beam_map.hpp"
-#include "khep/mapping/cell_map.hpp"
-#include "cmocka_cpp.hpp"
 #include "khep/localisation/ir_beam_model.hpp"
-#include "khep/mapping/ir_response.hpp"
 #include "khep/localisation/particle_filter.hpp"
 #include "khep/localisation/rng.hpp"
+#include "khep/mapping/cell_map.hpp"
+#include "khep/mapping/ir_response.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -78,8 +79,9 @@ void test_table_matches_exact_cast(void** state) {
   }
   std::sort(err.begin(), err.end());
   const double median = err[err.size() / 2], p95 = err[err.size() * 95 / 100];
-  print_message("ray table vs exact: %zu hits, median |err| %.3f mm, p95 %.3f mm, hit/miss agree %.2f %%\n",
-                err.size(), median, p95, 100.0 * agree / total);
+  print_message(
+      "ray table vs exact: %zu hits, median |err| %.3f mm, p95 %.3f mm, hit/miss agree %.2f %%\n",
+      err.size(), median, p95, 100.0 * agree / total);
   assert_true(err.size() > 2000);
   assert_true(median < 0.5);
   assert_true(p95 < 3.0);
@@ -88,7 +90,8 @@ void test_table_matches_exact_cast(void** state) {
 
 // Gaussian mass of [a, b) for N(mu, s).
 double Mass(double a, double b, double mu, double s) {
-  return 0.5 * (std::erf((b - mu) / (s * std::sqrt(2.0))) - std::erf((a - mu) / (s * std::sqrt(2.0))));
+  return 0.5 *
+         (std::erf((b - mu) / (s * std::sqrt(2.0))) - std::erf((a - mu) / (s * std::sqrt(2.0))));
 }
 
 void test_measurement_table_by_hand(void** state) {
@@ -131,10 +134,12 @@ void test_measurement_table_by_hand(void** state) {
     const double got_none = m.LogProb(bins, e) * lsb;
     // A reading 10 bins off: nearly only z_rand.
     const int off = e >= 10 ? e - 10 : e + 10;
-    const double want_off = std::log2(0.85 * Mass(off * 1.024, (off + 1) * 1.024, r, sigma) + 0.05 / bins);
-    print_message("e %2d: sigma %.2f mm, log2 p(e|e) %.4f (hand %.4f), p(none|e) %.4f (%.4f), "
-                  "p(e+-10|e) %.3f (%.3f)\n",
-                  e, sigma, got_hit, want_hit, got_none, want_none, m.LogProb(off, e) * lsb, want_off);
+    const double want_off =
+        std::log2(0.85 * Mass(off * 1.024, (off + 1) * 1.024, r, sigma) + 0.05 / bins);
+    print_message(
+        "e %2d: sigma %.2f mm, log2 p(e|e) %.4f (hand %.4f), p(none|e) %.4f (%.4f), "
+        "p(e+-10|e) %.3f (%.3f)\n",
+        e, sigma, got_hit, want_hit, got_none, want_none, m.LogProb(off, e) * lsb, want_off);
     assert_true(std::fabs(got_hit - want_hit) < 0.05);
     assert_true(std::fabs(got_none - want_none) < 0.01);
     assert_true(std::fabs(m.LogProb(off, e) * lsb - want_off) < 0.02);
@@ -186,7 +191,7 @@ void test_particle_likelihood_uses_sensor_poses(void** state) {
   print_message("ll facing %.3f (hand %.3f), facing away %.3f, in the wall %.3f, best %.3f bits\n",
                 ll[0] / 65536.0, want0 / 65536.0, ll[1] / 65536.0, ll[2] / 65536.0, best / 65536.0);
   assert_true(std::abs(ll[0] - want0) <= 65536 / 2);  // the ray table may be a bin off
-  assert_true(ll[0] > ll[1] + 10 * 65536);  // facing away explains nothing
+  assert_true(ll[0] > ll[1] + 10 * 65536);            // facing away explains nothing
   assert_true(ll[0] <= best);
   assert_true(ll[2] < ll[1]);  // inside an obstacle: penalised
   assert_true(bm.IsFree(250000, 250000));

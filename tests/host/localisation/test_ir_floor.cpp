@@ -7,9 +7,10 @@
 // first refresh) still climbs to the real one.
 #include <cstdint>
 
-#include "cmocka_cpp.hpp"
 #include "khep/localisation/localiser.hpp"
 #include "small_room.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -26,7 +27,7 @@ double FloorAfter(uint16_t side_raw, int updates) {
   loc::Pose odom{300000, 60000, 0};
   uint16_t raw[8] = {60, 60, 60, 60, 60, 60, 60, 60};
   uint32_t t_ms = 0;
-  l.Update(t_ms, odom, raw, 8);  // seeds the floors at 60
+  l.Update(t_ms, odom, raw, 8);   // seeds the floors at 60
   for (int k = 0; k < 10; k++) {  // and settles them
     odom.x_um += 5000;
     t_ms += 50;

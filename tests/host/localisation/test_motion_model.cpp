@@ -6,10 +6,11 @@
 #include <cmath>
 #include <vector>
 
-#include "cmocka_cpp.hpp"
 #include "khep/localisation/odom_motion_model.hpp"
 #include "khep/localisation/particles.hpp"
 #include "khep/localisation/rng.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -74,7 +75,7 @@ void test_decomposition_and_deviations(void** state) {
   const loc::OdomMotionModel m(p);
   // From (10, 20) mm facing 30 deg to (13, 24) mm facing 40 deg.
   const auto d = m.Decompose({P(10, 20, 30), P(13, 24, 40)});
-  const double trans = 0.005;                       // m
+  const double trans = 0.005;  // m
   const double rot1 = std::atan2(4.0, 3.0) - 30 * kPi / 180;
   const double rot2 = 10 * kPi / 180 - rot1;
   assert_int_equal(d.trans_um, 5000);

@@ -3,17 +3,18 @@
 // correction it applies to one step; then the same inside the Localiser,
 // whose motion model must see odometry with the fitted turn and, once the
 // fit rests on enough turning, less turn noise.
+#include <khep/fixed.h>
+
 #include <cmath>
 #include <cstdint>
 
-#include <khep/fixed.h>
-
-#include "cmocka_cpp.hpp"
 #include "exact_scan.hpp"
 #include "khep/localisation/localiser.hpp"
 #include "khep/localisation/odom_calibration.hpp"
 #include "khep/localisation/particles.hpp"
 #include "small_room.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -43,7 +44,7 @@ void test_fit_recovers_turn_scale_and_drift(void** state) {
   (void)state;
   loc::OdomCalibration c;
   Robot r{0.97, 0.35};  // wheel base 3 % long, 0.35 rad/m (20 deg/m) drift
-  c.Observe(0, true);  // first anchor
+  c.Observe(0, true);   // first anchor
   const double noise[] = {0.02, -0.03, 0.01, 0.0, -0.02, 0.03, -0.01, 0.02};
   for (int k = 0; k < 24; k++) {
     // Spins and crossings, both signs: the two unknowns are told apart.
@@ -52,8 +53,9 @@ void test_fit_recovers_turn_scale_and_drift(void** state) {
     r.Interval(&c, turn, travel, noise[k % 8]);
   }
   const double rot = c.rot_q16() / 65536.0, drift = c.drift_urad_per_m() * 1e-6;
-  print_message("24 intervals: turn scale %.4f (true 0.97), drift %.3f rad/m (true 0.35), %u equations\n",
-                rot, drift, c.equations());
+  print_message(
+      "24 intervals: turn scale %.4f (true 0.97), drift %.3f rad/m (true 0.35), %u equations\n",
+      rot, drift, c.equations());
   assert_int_equal(c.equations(), 24);
   assert_true(std::fabs(rot - 0.97) < 0.005);
   assert_true(std::fabs(drift - 0.35) < 0.03);
@@ -140,13 +142,14 @@ void test_localiser_learns_a_short_wheel_base(void** state) {
   };
   for (int round = 0; round < 6; round++) {
     for (int k = 0; k < 120; k++) tick(round % 2 ? -step : step, 0);  // one turn on the spot
-    for (int k = 0; k < 20; k++) tick(0, round % 2 ? -2000 : 2000);  // 40 mm along the wall
+    for (int k = 0; k < 20; k++) tick(0, round % 2 ? -2000 : 2000);   // 40 mm along the wall
   }
   const loc::OdomCalibration& c = l.odom_calibration();
   const double rot = c.rot_q16() / 65536.0;
-  print_message("odometry turns 6 %% too much: fitted turn scale %.4f (ideal %.4f), %u equations, "
-                "%u rejected\n",
-                rot, 1 / 1.06, c.equations(), c.rejected());
+  print_message(
+      "odometry turns 6 %% too much: fitted turn scale %.4f (ideal %.4f), %u equations, "
+      "%u rejected\n",
+      rot, 1 / 1.06, c.equations(), c.rejected());
   assert_true(c.equations() >= 3);
   assert_true(std::fabs(rot - 1 / 1.06) < 0.02);
   // Six turns of information: the motion model's turn noise came down.

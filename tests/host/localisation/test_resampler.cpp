@@ -2,14 +2,15 @@
 // particle copied floor or ceil of N w_i times, unbiased over seeds), the
 // effective sample size, selective resampling, KLD-sampling's particle count,
 // augmented-MCL injection, the estimate, and determinism.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <algorithm>
 #include <vector>
 
-#include "cmocka_cpp.hpp"
 #include "khep/localisation/kld.hpp"
 #include "khep/localisation/particle_filter.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -41,7 +42,8 @@ loc::FilterParams Fixed(uint64_t seed) {
 
 std::vector<int> Copies(const loc::ParticleFilter& f, int n) {
   std::vector<int> c(static_cast<size_t>(n), 0);
-  for (size_t i = 0; i < f.particles().size(); i++) c[static_cast<size_t>(f.particles().x_um[i] / 1000)]++;
+  for (size_t i = 0; i < f.particles().size(); i++)
+    c[static_cast<size_t>(f.particles().x_um[i] / 1000)]++;
   return c;
 }
 
@@ -74,7 +76,8 @@ void test_low_variance_counts(void** state) {
       // (the weights' 1e-7 relative error can tip an exact integer).
       const double e = n * W(i) / top / sum_w;
       const int ci = c[static_cast<size_t>(i)];
-      assert_true(ci >= static_cast<int>(std::floor(e - 1e-4)) && ci <= static_cast<int>(std::ceil(e + 1e-4)));
+      assert_true(ci >= static_cast<int>(std::floor(e - 1e-4)) &&
+                  ci <= static_cast<int>(std::ceil(e + 1e-4)));
       mean[static_cast<size_t>(i)] += ci / static_cast<double>(seeds);
     }
     if (s == 1)
@@ -162,10 +165,12 @@ void test_kld_adapts_the_count(void** state) {
   std::vector<loc::Pose> wide;
   loc::Rng r(4);
   for (int i = 0; i < 1000; i++)
-    wide.push_back({static_cast<int32_t>(r.Below(600000)), static_cast<int32_t>(r.Below(600000)), r.Next()});
+    wide.push_back(
+        {static_cast<int32_t>(r.Below(600000)), static_cast<int32_t>(r.Below(600000)), r.Next()});
   g.SetParticles(wide);
   const loc::ResampleStats b = g.ResampleNoInjection(true);
-  const uint32_t want = std::min<uint32_t>(4000, loc::KldSampleCount(b.bins, p.kld_epsilon, p.kld_z));
+  const uint32_t want =
+      std::min<uint32_t>(4000, loc::KldSampleCount(b.bins, p.kld_epsilon, p.kld_z));
   print_message("wide cloud: %u bins -> %zu particles (bound %u)\n", b.bins, g.particles().size(),
                 loc::KldSampleCount(b.bins, p.kld_epsilon, p.kld_z));
   assert_true(b.bins > 900);
@@ -325,7 +330,7 @@ void test_lost_search_prefers_the_near_place(void** state) {
   p.alpha_slow = 66;
   p.alpha_fast = 6554;
   p.lost_prior_cap_log2 = 3 << 16;  // on (off by default)
-  p.lost_prior_sd_um = 600000;  // so that the near marker (555 mm) is inside the cap
+  p.lost_prior_sd_um = 600000;      // so that the near marker (555 mm) is inside the cap
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
   std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(12 << 16));
@@ -366,7 +371,8 @@ void test_lost_search_prefers_the_near_place(void** state) {
     fresh_near += ps.y_um[i] == -555000 && ps.log_w[i] != 0;
     fresh_far_at_zero += ps.x_um[i] == -777000 && ps.log_w[i] == 0;
   }
-  print_message("after the prior: %u injected, %d far at weight 0\n", st.injected, fresh_far_at_zero);
+  print_message("after the prior: %u injected, %d far at weight 0\n", st.injected,
+                fresh_far_at_zero);
   assert_true(st.injected > 0);
   assert_int_equal(fresh_near, 0);
   assert_true(fresh_far_at_zero > 0);
@@ -420,7 +426,7 @@ void test_estimate_mean_and_covariance(void** state) {
   assert_int_equal(e.t_ms, 1234);
   assert_int_equal(e.mean.x_um, 100000);
   assert_int_equal(e.mean.y_um, 200000);
-  assert_true(std::abs(static_cast<int32_t>(e.mean.theta - h)) < 3000);  // 0.00025 deg
+  assert_true(std::abs(static_cast<int32_t>(e.mean.theta - h)) < 3000);     // 0.00025 deg
   assert_true(std::llabs(e.cov_xx_um2 - 100000000LL) < 100000000LL / 500);  // (10 mm)^2
   assert_true(std::llabs(e.cov_yy_um2 - 25000000LL) < 25000000LL / 500);    // (5 mm)^2
   assert_true(std::llabs(e.cov_xy_um2) < 100000);

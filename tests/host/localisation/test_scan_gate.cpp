@@ -4,9 +4,10 @@
 // the gate on, a scan that sees a wall still injects.
 #include <cstdint>
 
-#include "cmocka_cpp.hpp"
 #include "khep/localisation/localiser.hpp"
 #include "small_room.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 

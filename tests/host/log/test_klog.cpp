@@ -17,11 +17,11 @@
 #include <string>
 #include <vector>
 
+#include "khep/link/protocol.hpp"
 #include "khep/log/export.hpp"
 #include "khep/log/input_record.hpp"
 #include "khep/log/klog.hpp"
 #include "khep/log/log_summary.hpp"
-#include "khep/link/protocol.hpp"
 #include "khep/log/replay_link.hpp"
 
 #include "cmocka_cpp.hpp"
@@ -44,7 +44,8 @@ std::string TempPath(const char* stem) {
 
 std::vector<uint8_t> ReadAll(const std::string& p) {
   std::ifstream in(p, std::ios::binary);
-  return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)),
+                              std::istreambuf_iterator<char>());
 }
 
 Record FrameRecord(RecordKind kind, const khep::link::Message& m, uint8_t seq, uint64_t host_us) {
@@ -65,7 +66,8 @@ Record FrameRecord(RecordKind kind, const khep::link::Message& m, uint8_t seq, u
 std::vector<Record> Session(int n) {
   std::vector<Record> v;
   v.push_back(khep::link::MakeTextEvent(khep::link::EventType::kConfig, "link:\n  baud: 115200\n"));
-  khep_hello hello = {KHEP_PROTO_VERSION, 0x0100, KHEP_SCHEMA_HASH, KHEP_BOARD_SIM, KHEP_BOOT_REQUEST};
+  khep_hello hello = {KHEP_PROTO_VERSION, 0x0100, KHEP_SCHEMA_HASH, KHEP_BOARD_SIM,
+                      KHEP_BOOT_REQUEST};
   khep_info info = {53000, 80000, 500, 127, 8, 20, 1, 5, 10, 8};
   v.push_back(FrameRecord(RecordKind::kRxFrame, hello, 0, 1000));
   v.push_back(FrameRecord(RecordKind::kRxFrame, info, 1, 1100));
@@ -79,12 +81,16 @@ std::vector<Record> Session(int n) {
     t.left_pulses = i * 3;
     t.right_pulses = i * 3;
     t.x_um = i * 240;
-    v.push_back(FrameRecord(RecordKind::kRxFrame, t, static_cast<uint8_t>(2 + i), 2000u + 20000u * i));
+    v.push_back(
+        FrameRecord(RecordKind::kRxFrame, t, static_cast<uint8_t>(2 + i), 2000u + 20000u * i));
     if (i % 5 == 4) {
-      v.push_back(FrameRecord(RecordKind::kTxFrame, khep_set_speed{3, 3}, static_cast<uint8_t>(i), 2000u + 20000u * i + 50));
+      v.push_back(FrameRecord(RecordKind::kTxFrame, khep_set_speed{3, 3}, static_cast<uint8_t>(i),
+                              2000u + 20000u * i + 50));
     }
   }
-  v.push_back(khep::link::MakeTextEvent(khep::link::EventType::kStats, "rx_bad_crc=2 nacks=1 rtt_n=4 rtt_min_us=900 rtt_mean_us=1000 rtt_max_us=1200"));
+  v.push_back(khep::link::MakeTextEvent(
+      khep::link::EventType::kStats,
+      "rx_bad_crc=2 nacks=1 rtt_n=4 rtt_min_us=900 rtt_mean_us=1000 rtt_max_us=1200"));
   v.push_back(khep::link::MakeShutdownRecord(khep::link::ShutdownPhase::kBegin));
   v.push_back(khep::link::MakeShutdownRecord(khep::link::ShutdownPhase::kConfirmed));
   return v;
@@ -166,7 +172,8 @@ void test_torn_tail_at_every_offset(void** state) {
     for (size_t cut = start; cut < full.size(); cut++) {
       KlogReader r;
       std::string err;
-      assert_true(r.OpenBytes(std::vector<uint8_t>(full.begin(), full.begin() + static_cast<long>(cut)), &err));
+      assert_true(r.OpenBytes(
+          std::vector<uint8_t>(full.begin(), full.begin() + static_cast<long>(cut)), &err));
       size_t n = 0;
       while (std::optional<Record> got = r.Next()) {
         assert_true(Same(*got, recs[n]));
@@ -177,8 +184,9 @@ void test_torn_tail_at_every_offset(void** state) {
       assert_int_equal(r.damage().corrupt_records, 0);
       cuts++;
     }
-    std::printf("torn tail: %u cuts of a %zu-byte last record, all earlier records read every time\n",
-                cuts, last);
+    std::printf(
+        "torn tail: %u cuts of a %zu-byte last record, all earlier records read every time\n", cuts,
+        last);
   }
 }
 
@@ -302,9 +310,9 @@ void test_export_csv_and_tum(void** state) {
   assert_true(tum.str().rfind("5.000 0.000000 0.000000 0 0 0 0.000000000 1.000000000\n", 0) == 0);
   std::ostringstream one;
   khep::log::WriteTumLine(one, 1234567, -1500000, 250, 16384);  // 90 degrees
-  assert_string_equal(one.str().c_str(), "1234.567 -1.500000 0.000250 0 0 0 0.707106781 0.707106781\n");
+  assert_string_equal(one.str().c_str(),
+                      "1234.567 -1.500000 0.000250 0 0 0 0.707106781 0.707106781\n");
 }
-
 
 void test_key_record_roundtrip(void** state) {
   (void)state;
@@ -338,7 +346,8 @@ void test_key_record_roundtrip(void** state) {
   assert_int_equal(r.damage().torn_tail_bytes + r.damage().corrupt_records, 0);
   // Other records are not key records.
   assert_false(khep::log::KeyOf(recs[0]).has_value());
-  assert_false(khep::log::KeyOf(khep::link::MakeTextEvent(khep::link::EventType::kNote, "x")).has_value());
+  assert_false(
+      khep::log::KeyOf(khep::link::MakeTextEvent(khep::link::EventType::kNote, "x")).has_value());
 
   // log info counts it; the link events around it are unchanged.
   r.Rewind();
@@ -368,8 +377,8 @@ void test_v1_log_without_inputs_reads(void** state) {
   // Version 1 as klog.hpp documents it, byte by byte: the logs written
   // before key records existed.
   std::vector<uint8_t> b = {'K', 'L', 'O', 'G', '\r', '\n', 0x1a, '\n'};
-  PutLe(&b, 1, 2);                   // format version
-  PutLe(&b, 32, 2);                  // header length
+  PutLe(&b, 1, 2);   // format version
+  PutLe(&b, 32, 2);  // header length
   PutLe(&b, KHEP_PROTO_VERSION, 2);
   PutLe(&b, 0, 2);
   PutLe(&b, KHEP_SCHEMA_HASH, 4);

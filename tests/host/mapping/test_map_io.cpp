@@ -12,9 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "cmocka_cpp.hpp"
 #include "khep/mapping/map_io.hpp"
 #include "khep/mapping/png_render.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -94,9 +95,9 @@ void test_negate_origin_fixture_decodes_by_hand(void** state) {
   assert_true(std::fabs(m.origin_y_m - 2.0) < 1e-12);
   // negate: occupancy = pixel / 255. Image row 0 is the map's top row (iy 2).
   const uint8_t want[3][4] = {
-      {kMapOccupied, kMapOccupied, kMapFree, kMapFree},        // iy 0: 255 255 0 0
-      {kMapOccupied, kMapFree, kMapOccupied, kMapUnknown},     // iy 1: 250 5 200 60
-      {kMapFree, kMapOccupied, kMapUnknown, kMapFree}};        // iy 2: 0 255 128 10
+      {kMapOccupied, kMapOccupied, kMapFree, kMapFree},     // iy 0: 255 255 0 0
+      {kMapOccupied, kMapFree, kMapOccupied, kMapUnknown},  // iy 1: 250 5 200 60
+      {kMapFree, kMapOccupied, kMapUnknown, kMapFree}};     // iy 2: 0 255 128 10
   for (int iy = 0; iy < 3; iy++)
     for (int ix = 0; ix < 4; ix++) assert_int_equal(m.at(ix, iy), want[iy][ix]);
   assert_int_equal(m.at(-1, 0), kMapUnknown);
@@ -155,8 +156,8 @@ void test_errors_name_file_and_field(void** state) {
   WriteFile(dir / "mode.yaml",
             "image: " + img + "\nresolution: 0.1\norigin: [0, 0, 0]\nmode: fancy\n");
   ExpectError(dir / "mode.yaml", "mode.yaml", "mode");
-  WriteFile(dir / "thr.yaml", "image: " + img +
-                                  "\nresolution: 0.1\norigin: [0, 0, 0]\nfree_thresh: 0.9\n");
+  WriteFile(dir / "thr.yaml",
+            "image: " + img + "\nresolution: 0.1\norigin: [0, 0, 0]\nfree_thresh: 0.9\n");
   ExpectError(dir / "thr.yaml", "thr.yaml", "free_thresh");
   WriteFile(dir / "noimg.yaml", "image: missing.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n");
   ExpectError(dir / "noimg.yaml", "noimg.yaml", "missing.pgm");

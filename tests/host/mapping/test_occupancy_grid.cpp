@@ -5,10 +5,11 @@
 #include <cstdlib>
 #include <vector>
 
-#include "cmocka_cpp.hpp"
 #include "khep/mapping/ir_inverse_model.hpp"
 #include "khep/mapping/ir_response.hpp"
 #include "khep/mapping/occupancy_grid.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -126,10 +127,10 @@ void test_map_image_round_trip(void** state) {
   assert_int_equal(m.height, 4);
   assert_true(std::fabs(m.origin_x_m - 0.001) < 1e-12);
   assert_true(std::fabs(m.origin_y_m + 0.002) < 1e-12);
-  assert_int_equal(m.at(0, 0), 255);     // one miss: p = 0.4, between the thresholds
-  assert_int_equal(m.at(9, 0), 100);     // p = 0.7 > 0.65
+  assert_int_equal(m.at(0, 0), 255);  // one miss: p = 0.4, between the thresholds
+  assert_int_equal(m.at(9, 0), 100);  // p = 0.7 > 0.65
   assert_int_equal(m.at(2, 1), 255);
-  assert_int_equal(m.at(5, 2), 255);     // never observed
+  assert_int_equal(m.at(5, 2), 255);  // never observed
   OccupancyGrid::ImageOptions prob;
   prob.probability_scale = true;
   const khep::mapping::MapImage pm = g.ToMapImage(prob);
@@ -169,7 +170,7 @@ void test_ir_inverse_model_hit(void** state) {
   const CellIndex at = g.CellAt(s.x_um, s.y_um);
   assert_int_equal(g.Get(at), g.l_miss());  // the sensor's own cell
   for (int k = 1; k <= 5; k++) assert_int_equal(g.Get({at.x + k, at.y}), g.l_miss());
-  assert_int_equal(g.Get({at.x + 6, at.y}), g.l_hit());   // 30 mm: the hit band
+  assert_int_equal(g.Get({at.x + 6, at.y}), g.l_hit());        // 30 mm: the hit band
   assert_int_equal(g.Get({at.x + 7, at.y}), kLogOddsUnknown);  // nothing beyond
   assert_int_equal(g.Get({at.x - 2, at.y}), kLogOddsUnknown);  // behind
   // 25 mm at 31 deg off axis: outside the 12.5 deg cone.
@@ -221,8 +222,7 @@ void test_ir_response_curve(void** state) {
   assert_int_equal(c.DistanceAt(10), 100000);
   assert_int_equal(c.DistanceAt(170), 45000);  // halfway 190 -> 150
   // Raw -> distance -> raw returns the value on the curve's monotone part.
-  for (int raw = 81; raw <= 1023; raw++)
-    assert_int_equal(c.RawAt(c.DistanceAt(raw)), raw);
+  for (int raw = 81; raw <= 1023; raw++) assert_int_equal(c.RawAt(c.DistanceAt(raw)), raw);
   // Slope: 20 -> 30 mm falls 175 raw, i.e. 17500 raw per metre.
   assert_int_equal(c.SlopeRawPerM(25000), 17500);
   assert_int_equal(c.SlopeRawPerM(30000), (17500 + 8500) / 2);

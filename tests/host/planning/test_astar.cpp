@@ -56,8 +56,8 @@ void CheckOptimal(AStar& planner, const CostGrid& g, Cell s, Cell t, const AStar
   const uint64_t want = dist_from_s[t.y * g.width() + t.x];
   if (want == UINT64_MAX) {
     if (r.status != PlanStatus::kUnreachable) {
-      fail_msg("grid %d: (%d,%d)->(%d,%d) unreachable but got %s", grid_no, s.x, s.y, t.x,
-               t.y, ToString(r.status));
+      fail_msg("grid %d: (%d,%d)->(%d,%d) unreachable but got %s", grid_no, s.x, s.y, t.x, t.y,
+               ToString(r.status));
     }
     return;
   }
@@ -81,8 +81,8 @@ void CheckOptimal(AStar& planner, const CostGrid& g, Cell s, Cell t, const AStar
   const char* fault = PathFault(g, r, s, t, costs);
   if (*fault) fail_msg("grid %d jps=%d: %s", grid_no, r.jump_points, fault);
   if (r.cost != want) {
-    fail_msg("grid %d jps=%d: (%d,%d)->(%d,%d) cost %llu, Dijkstra %llu", grid_no,
-             r.jump_points, s.x, s.y, t.x, t.y, static_cast<unsigned long long>(r.cost),
+    fail_msg("grid %d jps=%d: (%d,%d)->(%d,%d) cost %llu, Dijkstra %llu", grid_no, r.jump_points,
+             s.x, s.y, t.x, t.y, static_cast<unsigned long long>(r.cost),
              static_cast<unsigned long long>(want));
   }
 }
@@ -101,7 +101,8 @@ void CheckEverySearch(AStar& planner, const CostGrid& g, std::mt19937* rng, int 
   }
 }
 
-// Uniform-cost grids: every search returns the Dijkstra optimum, on 300 grids of 5..60 cells a side and 0..45 % blocked.
+// Uniform-cost grids: every search returns the Dijkstra optimum, on 300 grids of 5..60 cells a side
+// and 0..45 % blocked.
 void test_optimal_vs_dijkstra_uniform(void** state) {
   (void)state;
   std::mt19937 rng(20240611);

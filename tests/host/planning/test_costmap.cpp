@@ -1,15 +1,16 @@
 // Costmap: exact distance transform, inflation radius (blocked within, free
 // beyond), wall cost, unknown cells, conservative downsampling, frames, and
 // a map file through the mapping module's reader.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
-#include "khep/planning/costmap.hpp"
 #include "khep/mapping/map_io.hpp"
+#include "khep/planning/costmap.hpp"
 
 #include "cmocka_cpp.hpp"
 
@@ -54,7 +55,8 @@ void test_edt_matches_brute_force(void** state) {
           double best = kEdtInfinity;
           for (int v = 0; v < h; ++v) {
             for (int q = 0; q < w; ++q) {
-              if (seeds[v * w + q]) best = std::min(best, double((x - q) * (x - q) + (y - v) * (y - v)));
+              if (seeds[v * w + q])
+                best = std::min(best, double((x - q) * (x - q) + (y - v) * (y - v)));
             }
           }
           if (d[y * w + x] != best) {
@@ -113,11 +115,11 @@ void test_wall_cost(void** state) {
   const CostGrid g = BuildCostmap(m, o);
   assert_int_equal(g.at(7, 2), kInflated);  // 7 cells = 35 mm
   const int first = g.at(8, 2);
-  assert_true(first > 0 && first <= 32);     // 2.0 * 16 at the edge, decayed by one cell
+  assert_true(first > 0 && first <= 32);  // 2.0 * 16 at the edge, decayed by one cell
   assert_int_equal(first, static_cast<int>(std::lround(32 * std::exp(-0.005 / 0.02))));
   for (int x = 9; x < 80; ++x) assert_true(g.at(x, 2) <= g.at(x - 1, 2));
-  assert_true(g.at(8 + 15, 2) > 0);          // 80 mm beyond the inflation: still costed
-  assert_int_equal(g.at(8 + 17, 2), 0);      // beyond the range
+  assert_true(g.at(8 + 15, 2) > 0);      // 80 mm beyond the inflation: still costed
+  assert_int_equal(g.at(8 + 17, 2), 0);  // beyond the range
   assert_true(g.costly_cells() > 0);
   o.wall_cost_max = 0;
   const CostGrid flat = BuildCostmap(m, o);
@@ -188,8 +190,8 @@ void test_downsampling_keeps_obstacles(void** state) {
       for (int x = 0; x < g.width(); ++x) {
         const bool lethal = g.at(x, y) == kLethal;
         if (lethal != should[y * g.width() + x]) {
-          fail_msg("res %.3f: planning cell (%d,%d) lethal=%d, expected %d", plan_res, x, y,
-                   lethal, !lethal);
+          fail_msg("res %.3f: planning cell (%d,%d) lethal=%d, expected %d", plan_res, x, y, lethal,
+                   !lethal);
         }
       }
     }
@@ -245,7 +247,9 @@ void test_bitsets_incremental_equals_bulk(void** state) {
     std::vector<uint8_t> values(static_cast<size_t>(w) * h, 0);
     for (int k = 0; k < 3 * w * h; ++k) {  // sets, clears and overwrites
       const int x = static_cast<int>(rng() % w), y = static_cast<int>(rng() % h);
-      const uint8_t v = rng() % 3 == 0 ? kLethal : rng() % 5 == 0 ? kInflated : static_cast<uint8_t>(rng() % 40);
+      const uint8_t v = rng() % 3 == 0   ? kLethal
+                        : rng() % 5 == 0 ? kInflated
+                                         : static_cast<uint8_t>(rng() % 40);
       inc.set(x, y, v);
       values[y * w + x] = v;
     }
@@ -286,7 +290,9 @@ void test_bitsets_incremental_equals_bulk(void** state) {
             unsigned want = 0;
             for (int k = 0, b = 0; k < 9; ++k) {
               if (k == 4) continue;
-              want |= static_cast<unsigned>(bulk.at(px - 1 + k % 3 - 1, py - 1 + k / 3 - 1) < kInflated) << b++;
+              want |=
+                  static_cast<unsigned>(bulk.at(px - 1 + k % 3 - 1, py - 1 + k / 3 - 1) < kInflated)
+                  << b++;
             }
             assert_int_equal(bulk.neighbour_masks()[i] & 0xff, want);
             assert_int_equal(inc.neighbour_masks()[i] & 0xff, want);
@@ -324,7 +330,8 @@ void test_bitsets_incremental_equals_bulk(void** state) {
       for (int px = 0; px <= w + 1; ++px) {
         bool want = !free(px, py);
         for (int s = -1; s <= 1; s += 2) want = want || (free(px, py + s) && !free(px - 1, py + s));
-        const uint64_t* line = bulk.stop_bits(CostGrid::kEast) + static_cast<size_t>(py) * bulk.row_words();
+        const uint64_t* line =
+            bulk.stop_bits(CostGrid::kEast) + static_cast<size_t>(py) * bulk.row_words();
         assert_int_equal((line[px / 64] >> (px & 63)) & 1, want);
       }
     }

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "khep/planning/astar.hpp"
-#include "reference.hpp"
 #include "khep/planning/smooth.hpp"
+#include "reference.hpp"
 
 #include "cmocka_cpp.hpp"
 
@@ -55,8 +55,8 @@ void test_line_of_sight_is_sound(void** state) {
       const bool los = LineOfSight(g, a, b);
       const uint8_t worst = SampledWorst(g, a, b);
       if (los && worst > kMaxCost) {
-        fail_msg("grid %d: (%d,%d)-(%d,%d) in sight but crosses a blocked cell", n, a.x, a.y,
-                 b.x, b.y);
+        fail_msg("grid %d: (%d,%d)-(%d,%d) in sight but crosses a blocked cell", n, a.x, a.y, b.x,
+                 b.y);
       }
       if (los) {
         assert_true(LineOfSight(g, b, a));  // symmetric
@@ -103,8 +103,8 @@ void test_smoothed_paths_are_collision_free(void** state) {
       for (Cell c : r.cells) path_worst = std::max(path_worst, g.at(c));
       double len = 0;
       for (size_t i = 1; i < wp.size(); ++i) {
-        assert_true(LineOfSight(g, wp[i - 1], wp[i]) || (std::abs(wp[i].x - wp[i - 1].x) <= 1 &&
-                                                         std::abs(wp[i].y - wp[i - 1].y) <= 1));
+        assert_true(LineOfSight(g, wp[i - 1], wp[i]) ||
+                    (std::abs(wp[i].x - wp[i - 1].x) <= 1 && std::abs(wp[i].y - wp[i - 1].y) <= 1));
         const uint8_t worst = SampledWorst(g, wp[i - 1], wp[i]);
         if (worst > kMaxCost) fail_msg("grid %d: smoothed segment %zu hits a blocked cell", n, i);
         if (respect && worst > path_worst) {

@@ -67,8 +67,8 @@ void test_held_karp_equals_brute_force(void** state) {
         continue;
       }
       if (std::fabs(t.cost - want) > 1e-12 || std::fabs(TourCost(m, t.order) - t.cost) > 1e-12) {
-        fail_msg("%d sites trial %d: Held-Karp %.15f, brute force %.15f", n_sites, trial,
-                 t.cost, want);
+        fail_msg("%d sites trial %d: Held-Karp %.15f, brute force %.15f", n_sites, trial, t.cost,
+                 want);
       }
     }
   }
@@ -122,8 +122,8 @@ void test_path_cost_matrix(void** state) {
   assert_true(m[0][0] == 0);
   assert_true(m[0][2] == kNoPath && m[2][0] == kNoPath);  // a blocked site
   const double direct = std::hypot(18, 0) * 0.01;
-  assert_true(m[0][1] > direct + 0.05);                      // around the wall
-  assert_true(std::fabs(m[0][1] - m[1][0]) < 1e-12);          // symmetric here
+  assert_true(m[0][1] > direct + 0.05);                                       // around the wall
+  assert_true(std::fabs(m[0][1] - m[1][0]) < 1e-12);                          // symmetric here
   assert_true(std::fabs(m[0][3] - 0.01 * (3 * std::sqrt(2.0) + 13)) < 1e-9);  // open octile
 }
 

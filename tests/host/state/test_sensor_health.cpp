@@ -81,10 +81,11 @@ struct Robot {
 // and w (rad/s) given by motion(t_ms), and sensor k reads
 // reading(k, t_ms, noise). Stops early when stop() says so; returns the
 // mission time at the end.
-uint64_t Run(Monitor* m, Robot* r, uint64_t duration_ms,
-             const std::function<void(uint64_t, double*, double*)>& motion,
-             const std::function<uint16_t(int, uint64_t, Noise*)>& reading, Noise* noise,
-             const std::function<bool()>& stop = [] { return false; }, uint8_t wall_mask = 0) {
+uint64_t Run(
+    Monitor* m, Robot* r, uint64_t duration_ms,
+    const std::function<void(uint64_t, double*, double*)>& motion,
+    const std::function<uint16_t(int, uint64_t, Noise*)>& reading, Noise* noise,
+    const std::function<bool()>& stop = [] { return false; }, uint8_t wall_mask = 0) {
   const uint64_t end = r->t_ms + duration_ms;
   while (r->t_ms < end) {
     double v = 0, w = 0;
@@ -98,7 +99,8 @@ uint64_t Run(Monitor* m, Robot* r, uint64_t duration_ms,
     for (int k = 0; k < 8; k++) raw[k] = reading(k, r->t_ms, noise);
     double turns = r->th_rad / (2 * kPi);
     turns -= std::floor(turns);
-    const uint32_t h = static_cast<uint32_t>(static_cast<uint64_t>(turns * 4294967296.0) & 0xffffffffu);
+    const uint32_t h =
+        static_cast<uint32_t>(static_cast<uint64_t>(turns * 4294967296.0) & 0xffffffffu);
     khep::control::IrReadings ir{};
     for (int k = 0; k < 8; k++) ir[k] = raw[k];
     m->floor.Update(ir, kPeriodMs);
@@ -127,14 +129,21 @@ double MissionSignal(int k, uint64_t t) {
   const double side_mm = 27 + 12 * std::sin(t / 2300.0);  // wall on the left
   const double front_mm = 15 + 75 * (0.5 + 0.5 * std::sin(t / 3100.0));
   switch (k) {
-    case 0: return WallSignal(side_mm);
-    case 1: return WallSignal(side_mm * 1.4) + 0.3 * WallSignal(front_mm * 1.4);
+    case 0:
+      return WallSignal(side_mm);
+    case 1:
+      return WallSignal(side_mm * 1.4) + 0.3 * WallSignal(front_mm * 1.4);
     case 2:
-    case 3: return WallSignal(front_mm);
-    case 4: return WallSignal(front_mm * 1.4);
-    case 5: return 0;
-    case 6: return WallSignal(80 + 40 * std::sin(t / 5000.0));
-    default: return WallSignal(side_mm * 2.5);
+    case 3:
+      return WallSignal(front_mm);
+    case 4:
+      return WallSignal(front_mm * 1.4);
+    case 5:
+      return 0;
+    case 6:
+      return WallSignal(80 + 40 * std::sin(t / 5000.0));
+    default:
+      return WallSignal(side_mm * 2.5);
   }
 }
 
@@ -157,7 +166,8 @@ void test_healthy_never_flagged(void** state) {
     Monitor m;
     Robot r;
     Noise n(seed);
-    Run(&m, &r, 600000, Mission,
+    Run(
+        &m, &r, 600000, Mission,
         [](int k, uint64_t t, Noise* nz) { return Reading(k, MissionSignal(k, t), nz); }, &n);
     ExpectNoFlags(m);
   }
@@ -172,9 +182,12 @@ void test_floor_zero_open_space_not_dead(void** state) {
   Robot r;
   Noise n(7);
   Run(
-      &m, &r, 300000, [](uint64_t, double* v, double* w) { *v = 30; *w = 1.0; },
-      [](int k, uint64_t, Noise* nz) { return Reading(k, 0, nz); }, &n, [] { return false; },
-      0xff);
+      &m, &r, 300000,
+      [](uint64_t, double* v, double* w) {
+        *v = 30;
+        *w = 1.0;
+      },
+      [](int k, uint64_t, Noise* nz) { return Reading(k, 0, nz); }, &n, [] { return false; }, 0xff);
   ExpectNoFlags(m);
 }
 
@@ -187,7 +200,11 @@ void test_pushing_a_wall_not_stuck(void** state) {
   Robot r;
   Noise n(3);
   Run(
-      &m, &r, 8000, [](uint64_t, double* v, double* w) { *v = 100; *w = 0; },
+      &m, &r, 8000,
+      [](uint64_t, double* v, double* w) {
+        *v = 100;
+        *w = 0;
+      },
       [](int k, uint64_t, Noise* nz) {
         return Reading(k, k == 2 || k == 3 ? 2000 : (k == 1 || k == 4 ? 300 : 0), nz);
       },
@@ -206,8 +223,14 @@ void test_sliding_along_a_wall_not_stuck(void** state) {
     Robot r;
     Noise n(19);
     Run(
-        &m, &r, 30000, [](uint64_t, double* v, double* w) { *v = 60; *w = 0; },
-        [](int k, uint64_t, Noise* nz) { return Reading(k, k == 0 ? 3000 : (k == 1 ? 450 : 0), nz); },
+        &m, &r, 30000,
+        [](uint64_t, double* v, double* w) {
+          *v = 60;
+          *w = 0;
+        },
+        [](int k, uint64_t, Noise* nz) {
+          return Reading(k, k == 0 ? 3000 : (k == 1 ? 450 : 0), nz);
+        },
         &n);
     ExpectNoFlags(m);
   }
@@ -215,7 +238,11 @@ void test_sliding_along_a_wall_not_stuck(void** state) {
   Robot r;
   Noise n(19);
   const uint64_t t = Run(
-      &m, &r, 30000, [](uint64_t, double* v, double* w) { *v = 60; *w = 0; },
+      &m, &r, 30000,
+      [](uint64_t, double* v, double* w) {
+        *v = 60;
+        *w = 0;
+      },
       [](int k, uint64_t, Noise* nz) { return k == 0 ? uint16_t{1023} : Reading(k, 0, nz); }, &n,
       [&m] { return m.ignored_mask() != 0; });
   assert_int_equal(m.fault(0), static_cast<int>(IrFault::kStuck));
@@ -284,7 +311,8 @@ void test_stuck_neighbour_is_no_witness(void** state) {
   Monitor m(p);
   Robot r;
   Noise n(23);
-  Run(&m, &r, 120000, Mission,
+  Run(
+      &m, &r, 120000, Mission,
       [](int k, uint64_t, Noise* nz) {
         if (k == 2) return uint16_t{1023};
         return k == 3 ? uint16_t{0} : Reading(k, 0, nz);
@@ -336,7 +364,8 @@ void test_recovery(void** state) {
   assert_int_equal(m.ignored_mask(), 1u << 2);
   broken = false;
   const uint64_t fixed_at = r.t_ms;
-  const uint64_t back = Run(&m, &r, 5000, Mission, reading, &n, [&m] { return m.ignored_mask() == 0; });
+  const uint64_t back =
+      Run(&m, &r, 5000, Mission, reading, &n, [&m] { return m.ignored_mask() == 0; });
   assert_int_equal(m.fault(2), static_cast<int>(IrFault::kNone));
   assert_true(back - fixed_at <= 1000);
   assert_int_equal(m.recoveries(2), 1);
@@ -379,8 +408,11 @@ void test_deterministic(void** state) {
     Monitor m;
     Robot r;
     Noise n(21);
-    Run(&m, &r, 60000, Mission,
-        [](int k, uint64_t t, Noise* nz) { return k == 4 ? uint16_t{1023} : Reading(k, MissionSignal(k, t), nz); },
+    Run(
+        &m, &r, 60000, Mission,
+        [](int k, uint64_t t, Noise* nz) {
+          return k == 4 ? uint16_t{1023} : Reading(k, MissionSignal(k, t), nz);
+        },
         &n);
     for (const auto& e : m.events()) s += khep::state::IrHealthEventText(e) + "\n";
   }

@@ -2,9 +2,10 @@
 // at the end of the drop-off pause.
 #include <cmath>
 
-#include "cmocka_cpp.hpp"
 #include "khep/task/drop_off_state.hpp"
 #include "mission_fixture.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 

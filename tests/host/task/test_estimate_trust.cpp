@@ -2,8 +2,9 @@
 // and when it counts as lost, on scripted estimates and encoder counts.
 #include <cstdint>
 
-#include "cmocka_cpp.hpp"
 #include "khep/task/estimate_trust.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -43,9 +44,9 @@ void test_lost_after_the_patience_of_the_moment(void** state) {
     bool wall;
     uint32_t patience_ms;
   };
-  for (const Case k : {Case{0, false, c.low_confidence_ms}, Case{0, true, c.low_confidence_wall_ms},
-                       Case{0.02, true, c.low_confidence_tight_ms},
-                       Case{0.05, false, c.low_confidence_ms}}) {
+  for (const Case k :
+       {Case{0, false, c.low_confidence_ms}, Case{0, true, c.low_confidence_wall_ms},
+        Case{0.02, true, c.low_confidence_tight_ms}, Case{0.05, false, c.low_confidence_ms}}) {
     EstimateTrust t;
     t.Start(true, 0);
     t.Update(c, Estimate(0.5, true), 0, 0, 0);

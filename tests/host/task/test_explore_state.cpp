@@ -1,8 +1,9 @@
 // task/explore_state: frontier legs, the round's exploration budget, and the
 // end of a leg, on the walled box with only the start seen.
-#include "cmocka_cpp.hpp"
 #include "khep/task/explore_state.hpp"
 #include "mission_fixture.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 

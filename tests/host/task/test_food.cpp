@@ -2,8 +2,9 @@
 // direction in the map frame, debounced thresholds) and the site list.
 #include <cmath>
 
-#include "cmocka_cpp.hpp"
 #include "khep/task/food.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 

@@ -2,9 +2,10 @@
 // and what arriving at a site leads to.
 #include <vector>
 
-#include "cmocka_cpp.hpp"
 #include "khep/task/go_to_food_state.hpp"
 #include "mission_fixture.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -25,11 +26,11 @@ void test_tour_is_the_shortest_round(void** state) {
   (void)state;
   ContextFixture f(NestEast());
   MissionContext& ctx = f.At(1000, {0.2, 0.35, 0});
-  ctx.sites.Add({0.8, 0.35}, 0);                // 1
-  ctx.sites.Add({0.4, 0.35}, 0);                // 2
-  ctx.sites.Add({0.6, 0.35}, 0);                // 3
+  ctx.sites.Add({0.8, 0.35}, 0);                 // 1
+  ctx.sites.Add({0.4, 0.35}, 0);                 // 2
+  ctx.sites.Add({0.6, 0.35}, 0);                 // 3
   ctx.sites.Add({0.5, 0.55}, 0).carried = true;  // 4
-  ctx.sites.Add({0.005, 0.005}, 0);             // 5, in the wall
+  ctx.sites.Add({0.005, 0.005}, 0);              // 5, in the wall
   GoToFoodState g;
   assert_true(g.PlanTour(ctx));
   assert_true(g.tour() == (std::vector<int>{2, 3, 1}));

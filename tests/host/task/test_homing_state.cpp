@@ -2,9 +2,10 @@
 // pick-up, and giving up, on scripted AMBIENT samples.
 #include <cmath>
 
-#include "cmocka_cpp.hpp"
 #include "khep/task/homing_state.hpp"
 #include "mission_fixture.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 

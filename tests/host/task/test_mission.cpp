@@ -8,9 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "cmocka_cpp.hpp"
 #include "khep/task/mission.hpp"
+#include "mission_fixture.hpp"
 #include "unicycle_sim.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -23,30 +25,18 @@ constexpr double kW = 1.2, kH = 0.7;  // box, metres
 constexpr int kStepMs = 20;
 const Point2 kNest{0.25, 0.35};
 
-khep::mapping::MapImage BoxMap() {
-  khep::mapping::MapImage m;
-  m.width = 120;
-  m.height = 70;
-  m.resolution_m = 0.01;
-  m.cells.assign(static_cast<size_t>(m.width) * m.height, 0);
-  for (int y = 0; y < m.height; ++y) {
-    for (int x = 0; x < m.width; ++x) {
-      if (x < 2 || y < 2 || x >= m.width - 2 || y >= m.height - 2) {
-        m.cells[static_cast<size_t>(y) * m.width + x] = 100;
-      }
-    }
-  }
-  return m;
-}
+khep::mapping::MapImage BoxMap() { return khep::testing::BoxArena(); }
 
 // Fraction of the dark-to-bright range one lamp removes at d_mm (linear
 // through the rnr-sdk table read against dark 500, bright 50).
 double LampFraction(double d_mm) {
   static const double kD[] = {0, 75, 100, 200, 550, 900, 2000};
-  static const double kF[] = {1.0, 425 / 450.0, 400 / 450.0, 250 / 450.0, 100 / 450.0, 50 / 450.0, 0};
+  static const double kF[] = {1.0, 425 / 450.0, 400 / 450.0, 250 / 450.0, 100 / 450.0, 50 / 450.0,
+                              0};
   if (d_mm >= 2000) return 0;
   for (int i = 1; i < 7; ++i) {
-    if (d_mm <= kD[i]) return kF[i - 1] + (d_mm - kD[i - 1]) / (kD[i] - kD[i - 1]) * (kF[i] - kF[i - 1]);
+    if (d_mm <= kD[i])
+      return kF[i - 1] + (d_mm - kD[i - 1]) / (kD[i] - kD[i - 1]) * (kF[i] - kF[i - 1]);
   }
   return 0;
 }
@@ -68,8 +58,10 @@ struct World {
 
   explicit World(const MissionConfig& c = Config()) : mission(c, BoxMap()) {
     sim.pose = {kNest.x_m, kNest.y_m, 0};
-    sim.walls = {{0.02, 0.02, kW - 0.02, 0.02}, {kW - 0.02, 0.02, kW - 0.02, kH - 0.02},
-                 {kW - 0.02, kH - 0.02, 0.02, kH - 0.02}, {0.02, kH - 0.02, 0.02, 0.02}};
+    sim.walls = {{0.02, 0.02, kW - 0.02, 0.02},
+                 {kW - 0.02, 0.02, kW - 0.02, kH - 0.02},
+                 {kW - 0.02, kH - 0.02, 0.02, kH - 0.02},
+                 {0.02, kH - 0.02, 0.02, 0.02}};
   }
   static MissionConfig Config() {
     MissionConfig c;
@@ -83,8 +75,8 @@ struct World {
   // the dark fractions they leave. No walls occlude here.
   AmbientReadings Ambient() const {
     static const double kDark[8] = {480, 500, 470, 510, 490, 460, 500, 520};
-    static const double kPose[8][3] = {{15, 27, 63}, {22, 21, 34},   {29, 7, 0},
-                                       {29, -7, 0},  {22, -21, -36}, {15, -27, -68},
+    static const double kPose[8][3] = {{15, 27, 63},   {22, 21, 34},   {29, 7, 0},
+                                       {29, -7, 0},    {22, -21, -36}, {15, -27, -68},
                                        {-29, -7, 180}, {-29, 7, 180}};
     AmbientReadings a{};
     const double c = std::cos(sim.pose.theta_rad), s = std::sin(sim.pose.theta_rad);
@@ -228,7 +220,9 @@ void test_lamps_collected_round_after_round(void** state) {
     if (first_food_ms < 0 && w.out.pick_up) first_food_ms = static_cast<int>(w.t_ms - start);
     if (w.out.pick_up) {
       double best = 1e9;
-      for (const Point2& l : w.lamps) best = std::fmin(best, std::hypot(l.x_m - w.out.pick_up->position.x_m, l.y_m - w.out.pick_up->position.y_m));
+      for (const Point2& l : w.lamps)
+        best = std::fmin(best, std::hypot(l.x_m - w.out.pick_up->position.x_m,
+                                          l.y_m - w.out.pick_up->position.y_m));
       assert_true(best < 0.06);  // the site is placed at the lamp
     }
     if (w.out.drop_off) {
@@ -239,12 +233,13 @@ void test_lamps_collected_round_after_round(void** state) {
   const Counters& c = w.out.counters;
   double worst = 0;
   for (double d : w.true_dropoff_m) worst = std::fmax(worst, d);
-  std::printf("lamps: first food at %d ms; 10 min: %d rounds, %d delivered (%d rounds with both), "
-              "%d pickups, %d missed, %d replans (%d food, %d drop-off, %d off-path), "
-              "%d unstuck, %d avoidance steps, worst drop-off %.1f mm, min wall clearance %.1f mm\n",
-              first_food_ms, c.rounds, c.food_delivered, both_rounds, c.pickups, c.food_missed,
-              c.replans, c.replans_food_collected, c.replans_drop_off, c.replans_off_path,
-              c.unstuck, c.avoidance_steps, worst * 1e3, w.sim.min_wall_clearance_m * 1e3);
+  std::printf(
+      "lamps: first food at %d ms; 10 min: %d rounds, %d delivered (%d rounds with both), "
+      "%d pickups, %d missed, %d replans (%d food, %d drop-off, %d off-path), "
+      "%d unstuck, %d avoidance steps, worst drop-off %.1f mm, min wall clearance %.1f mm\n",
+      first_food_ms, c.rounds, c.food_delivered, both_rounds, c.pickups, c.food_missed, c.replans,
+      c.replans_food_collected, c.replans_drop_off, c.replans_off_path, c.unstuck,
+      c.avoidance_steps, worst * 1e3, w.sim.min_wall_clearance_m * 1e3);
   assert_true(first_food_ms > 0);
   assert_true(w.Visited("homing"));
   assert_true(w.Visited("go_to_food"));
@@ -306,11 +301,12 @@ void test_low_confidence_follows_a_wall_then_resumes(void** state) {
       moved_m += std::hypot(w.sim.pose.x_m - before.x_m, w.sim.pose.y_m - before.y_m);
       if (w.sim.Clearance() < 0.04) near_wall_s += kStepMs * 1e-3;
     }
-    std::printf("lost %d: moved %.2f m, %.1f s of 30 within 40 mm of a wall, min clearance %.1f mm\n",
-                k, moved_m, near_wall_s, w.sim.min_wall_clearance_m * 1e3);
+    std::printf(
+        "lost %d: moved %.2f m, %.1f s of 30 within 40 mm of a wall, min clearance %.1f mm\n", k,
+        moved_m, near_wall_s, w.sim.min_wall_clearance_m * 1e3);
     assert_int_equal(w.mission.coverage().seen_count(), seen);  // no coverage while lost
-    assert_true(moved_m > 1.0);        // driving, not spinning on the spot
-    assert_true(near_wall_s > 15);     // mostly along the walls
+    assert_true(moved_m > 1.0);                                 // driving, not spinning on the spot
+    assert_true(near_wall_s > 15);                              // mostly along the walls
     assert_true(w.sim.min_wall_clearance_m > 0.004);
     w.estimate_offset = {};  // found again
     w.confident = true;
@@ -336,10 +332,12 @@ void test_relocalise_bouts_then_gives_up(void** state) {
   w.confident = false;
   assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "relocalise"; }, 1500));
   bool turned_in_place = false;
-  assert_true(w.RunUntil([&] {
-    turned_in_place |= w.out.wheels.left == -w.out.wheels.right && w.out.wheels.left != 0;
-    return w.out.counters.relocalise_failures == 1;
-  }, 90000));
+  assert_true(w.RunUntil(
+      [&] {
+        turned_in_place |= w.out.wheels.left == -w.out.wheels.right && w.out.wheels.left != 0;
+        return w.out.counters.relocalise_failures == 1;
+      },
+      90000));
   assert_true(turned_in_place);
   assert_true(std::string(w.out.state_name) != "relocalise");
   assert_true(w.RunUntil([&] { return w.out.counters.relocalisations == 2; }, 2000));
@@ -409,11 +407,12 @@ void test_no_drop_off_until_confident(void** state) {
   w.Run(4000);
   w.key = true;
   w.Step();
-  assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "return_to_nest"; }, 120000));
+  assert_true(
+      w.RunUntil([&] { return std::string(w.out.state_name) == "return_to_nest"; }, 120000));
   // Lost just before home: it relocalises, comes back, and only then drops off.
-  assert_true(w.RunUntil([&] {
-    return std::hypot(w.sim.pose.x_m - kNest.x_m, w.sim.pose.y_m - kNest.y_m) < 0.1;
-  }, 60000));
+  assert_true(w.RunUntil(
+      [&] { return std::hypot(w.sim.pose.x_m - kNest.x_m, w.sim.pose.y_m - kNest.y_m) < 0.1; },
+      60000));
   w.confident = false;
   assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "relocalise"; }, 5000));
   assert_int_equal(w.out.counters.rounds, 0);
@@ -442,10 +441,11 @@ void test_drop_off_on_a_tight_position(void** state) {
     w.Run(4000);
     w.key = true;
     w.Step();
-    assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "return_to_nest"; }, 120000));
-    assert_true(w.RunUntil([&] {
-      return std::hypot(w.sim.pose.x_m - kNest.x_m, w.sim.pose.y_m - kNest.y_m) < 0.1;
-    }, 60000));
+    assert_true(
+        w.RunUntil([&] { return std::string(w.out.state_name) == "return_to_nest"; }, 120000));
+    assert_true(w.RunUntil(
+        [&] { return std::hypot(w.sim.pose.x_m - kNest.x_m, w.sim.pose.y_m - kNest.y_m) < 0.1; },
+        60000));
     w.confident = false;
     w.sd_xy_m = k.sd_m;
     const bool dropped = w.RunUntil([&] { return w.out.drop_off.has_value(); }, 15000);
@@ -471,10 +471,11 @@ void test_no_drop_off_right_after_a_jump(void** state) {
     w.Run(4000);
     w.key = true;
     w.Step();
-    assert_true(w.RunUntil([&] { return std::string(w.out.state_name) == "return_to_nest"; }, 120000));
-    assert_true(w.RunUntil([&] {
-      return std::hypot(w.sim.pose.x_m - kNest.x_m, w.sim.pose.y_m - kNest.y_m) < 0.05;
-    }, 60000));
+    assert_true(
+        w.RunUntil([&] { return std::string(w.out.state_name) == "return_to_nest"; }, 120000));
+    assert_true(w.RunUntil(
+        [&] { return std::hypot(w.sim.pose.x_m - kNest.x_m, w.sim.pose.y_m - kNest.y_m) < 0.05; },
+        60000));
     w.estimate_offset = {0.05, 0};  // one step 5 cm away, then back
     w.Step();
     w.estimate_offset = {};

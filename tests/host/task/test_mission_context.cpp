@@ -1,8 +1,9 @@
 // task/mission_context: the legs every state starts and the coverage it
 // marks, on the walled box.
-#include "cmocka_cpp.hpp"
 #include "khep/task/mission_context.hpp"
 #include "mission_fixture.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 

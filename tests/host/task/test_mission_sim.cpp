@@ -8,10 +8,11 @@
 #include <cstdio>
 #include <string>
 
-#include "cmocka_cpp.hpp"
 #include "khep/sim/robot.hpp"
 #include "khep/sim/world_io.hpp"
 #include "khep/task/mission.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 
@@ -63,19 +64,20 @@ SimRun RunIar2016(uint64_t seed, bool pose_error, double minutes) {
     robot.SetWheelCommand(out.wheels.left, out.wheels.right);
     for (int k = 0; k < 20; ++k) robot.Step(0.001);
     for (const auto& e : robot.TakeEvents()) {
-      run.contacts_following += e.kind == "collision" &&
-                                (out.follow == control::FollowMode::kTrack ||
-                                 out.follow == control::FollowMode::kFinal);
+      run.contacts_following +=
+          e.kind == "collision" &&
+          (out.follow == control::FollowMode::kTrack || out.follow == control::FollowMode::kFinal);
     }
   }
   run.rounds = out.counters.rounds;
   run.delivered = out.counters.food_delivered;
   run.known = out.counters.food_known;
-  std::printf("iar2016 seed %llu %s, %.0f min: %d rounds, %d delivered (%.1f/min), %d of 5 lamps "
-              "known, %d/%d drop-offs within 10 cm, worst %.1f mm, %d contacts while following\n",
-              static_cast<unsigned long long>(seed), pose_error ? "3 cm pose error" : "true pose",
-              minutes, run.rounds, run.delivered, run.delivered / minutes, run.known,
-              run.within_10cm, run.drop_offs, run.worst_m * 1e3, run.contacts_following);
+  std::printf(
+      "iar2016 seed %llu %s, %.0f min: %d rounds, %d delivered (%.1f/min), %d of 5 lamps "
+      "known, %d/%d drop-offs within 10 cm, worst %.1f mm, %d contacts while following\n",
+      static_cast<unsigned long long>(seed), pose_error ? "3 cm pose error" : "true pose", minutes,
+      run.rounds, run.delivered, run.delivered / minutes, run.known, run.within_10cm, run.drop_offs,
+      run.worst_m * 1e3, run.contacts_following);
   return run;
 }
 

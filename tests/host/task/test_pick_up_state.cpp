@@ -2,9 +2,10 @@
 // remembered.
 #include <cmath>
 
-#include "cmocka_cpp.hpp"
 #include "khep/task/pick_up_state.hpp"
 #include "mission_fixture.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 

@@ -1,8 +1,9 @@
 // task/relocalise_state: wall bouts while lost, the turn between them, and
 // the end (confident again, or given up) with the interrupted leg back.
-#include "cmocka_cpp.hpp"
 #include "khep/task/relocalise_state.hpp"
 #include "mission_fixture.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 

@@ -7,8 +7,9 @@
 #include <random>
 #include <vector>
 
-#include "cmocka_cpp.hpp"
 #include "khep/task/round_order.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 

@@ -1,8 +1,9 @@
 // task/unstuck_state: the back-off-and-turn manoeuvre as the mission runs
 // it, and when it gives up the leg.
-#include "cmocka_cpp.hpp"
 #include "khep/task/unstuck_state.hpp"
 #include "mission_fixture.hpp"
+
+#include "cmocka_cpp.hpp"
 
 namespace {
 

@@ -32,28 +32,30 @@ std::string DefaultWorld() {
 }
 
 void Usage(FILE* f) {
-  std::fprintf(f,
-               "usage: khep-loc-eval [options]\n"
-               "Localisation quality of khep::localisation in khep::sim (in-process).\n"
-               "  --world PATH     world YAML (default tools/sim/worlds/iar2016.yaml)\n"
-               "  --seeds N        seeds per kind (default 10)\n"
-               "  --first-seed S   first seed (default 1)\n"
-               "  --minutes M      simulated minutes per run (default 5)\n"
-               "  --kinds LIST     comma list of known, global, kidnap (default all)\n"
-               "  --kidnap-at S    kidnap time, seconds (default 60)\n"
-               "  --trace DIR      write DIR/<kind>-<seed>.csv per run\n"
-               "  --quiet          summary lines only\n"
-               "  --set KEY=VALUE  override a LocaliserConfig value (repeatable): n_min, n_max,\n"
-               "                   weight_pm, margin_mbit, injection_max_pm, tries, global_tries,\n"
-               "                   start_tries, z_hit_pm,\n"
-               "                   z_rand_pm, z_miss_pm, z_false_pm, raw_noise_pm, model_sigma_um,\n"
-               "                   start_particles, floor (0/1), floor_window (counts), gain (0/1),\n"
-               "                   gain_shift, gain_range_um,\n"
-               "                   gain_min_signal, player_poses (0/1), dir_bits,\n"
-               "                   cone_rays, alpha1_pm .. alpha4_pm, kld_bin_um, injected_mbit, lost_mbit,\n"
-               "                   lost_prior_mbit (0 = no prior, the default), lost_prior_updates,\n"
-               "                   lost_local_pm,\n"
-               "                   calibration (0/1), calibrated_alpha1_pm\n");
+  std::fprintf(
+      f,
+      "usage: khep-loc-eval [options]\n"
+      "Localisation quality of khep::localisation in khep::sim (in-process).\n"
+      "  --world PATH     world YAML (default tools/sim/worlds/iar2016.yaml)\n"
+      "  --seeds N        seeds per kind (default 10)\n"
+      "  --first-seed S   first seed (default 1)\n"
+      "  --minutes M      simulated minutes per run (default 5)\n"
+      "  --kinds LIST     comma list of known, global, kidnap (default all)\n"
+      "  --kidnap-at S    kidnap time, seconds (default 60)\n"
+      "  --trace DIR      write DIR/<kind>-<seed>.csv per run\n"
+      "  --quiet          summary lines only\n"
+      "  --set KEY=VALUE  override a LocaliserConfig value (repeatable): n_min, n_max,\n"
+      "                   weight_pm, margin_mbit, injection_max_pm, tries, global_tries,\n"
+      "                   start_tries, z_hit_pm,\n"
+      "                   z_rand_pm, z_miss_pm, z_false_pm, raw_noise_pm, model_sigma_um,\n"
+      "                   start_particles, floor (0/1), floor_window (counts), gain (0/1),\n"
+      "                   gain_shift, gain_range_um,\n"
+      "                   gain_min_signal, player_poses (0/1), dir_bits,\n"
+      "                   cone_rays, alpha1_pm .. alpha4_pm, kld_bin_um, injected_mbit, "
+      "lost_mbit,\n"
+      "                   lost_prior_mbit (0 = no prior, the default), lost_prior_updates,\n"
+      "                   lost_local_pm,\n"
+      "                   calibration (0/1), calibrated_alpha1_pm\n");
 }
 
 const char* Name(tr::Kind k) {
@@ -67,44 +69,81 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
   const std::string k = kv.substr(0, eq);
   const long v = std::strtol(kv.c_str() + eq + 1, nullptr, 10);
   const int32_t i = static_cast<int32_t>(v);
-  if (k == "n_min") c->filter.n_min = static_cast<uint32_t>(v);
-  else if (k == "n_max") c->filter.n_max = static_cast<uint32_t>(v);
-  else if (k == "weight_pm") c->ir.weight_pm = i;
-  else if (k == "margin_mbit") c->filter.injection_margin_log2 = static_cast<q16_16_t>(v * 65536 / 1000);
-  else if (k == "injection_max_pm") c->filter.injection_max = static_cast<q16_16_t>(v * 65536 / 1000);
-  else if (k == "tries") c->injection_tries = i;
-  else if (k == "global_tries") c->global_injection_tries = i;
-  else if (k == "start_tries") c->start_injection_tries = i;
-  else if (k == "lost_mbit") c->filter.lost_log2 = static_cast<q16_16_t>(v * 65536 / 1000);
-  else if (k == "z_hit_pm") c->ir.z_hit_pm = i;
-  else if (k == "z_rand_pm") c->ir.z_rand_pm = i;
-  else if (k == "z_miss_pm") c->ir.z_miss_pm = i;
-  else if (k == "z_false_pm") c->ir.z_false_pm = i;
-  else if (k == "raw_noise_pm") c->ir.raw_noise_pm = i;
-  else if (k == "model_sigma_um") c->ir.model_sigma_um = i;
-  else if (k == "start_particles") c->start_particles = static_cast<uint32_t>(v);
-  else if (k == "floor") c->ir_floor.enabled = v != 0;
-  else if (k == "floor_window") c->ir_floor.rise_window_raw = i;
-  else if (k == "gain") c->ir_gain.enabled = v != 0;
-  else if (k == "gain_shift") c->ir_gain.shift = i;
-  else if (k == "gain_range_um") c->ir_gain.max_range_um = i;
-  else if (k == "gain_min_signal") c->ir_gain.min_signal_raw = i;
-  else if (k == "dir_bits") c->beam_map.dir_bits = i;
-  else if (k == "cone_rays") c->beam_map.cone_rays = i;
-  else if (k == "alpha1_pm") c->motion.alpha1 = static_cast<q16_16_t>(v * 65536 / 1000);
-  else if (k == "alpha2_pm") c->motion.alpha2 = static_cast<q16_16_t>(v * 65536 / 1000);
-  else if (k == "alpha3_pm") c->motion.alpha3 = static_cast<q16_16_t>(v * 65536 / 1000);
-  else if (k == "alpha4_pm") c->motion.alpha4 = static_cast<q16_16_t>(v * 65536 / 1000);
-  else if (k == "kld_bin_um") c->filter.kld_bin_xy_um = i;
-  else if (k == "lost_prior_mbit") c->filter.lost_prior_cap_log2 = static_cast<q16_16_t>(v * 65536 / 1000);
-  else if (k == "lost_prior_updates") c->filter.lost_prior_updates = static_cast<uint32_t>(v);
-  else if (k == "lost_local_pm") c->filter.lost_local_share = static_cast<q16_16_t>(v * 65536 / 1000);
-  else if (k == "calibration") c->odom_calibration.enabled = v != 0;
-  else if (k == "calibrated_alpha1_pm") c->calibrated_alpha1 = static_cast<q16_16_t>(v * 65536 / 1000);
-  else if (k == "injected_mbit") c->filter.injected_log_w = static_cast<q16_16_t>(-v * 65536 / 1000);
-  else if (k == "player_poses") c->ir.sensors = v ? khep::localisation::PlayerIrSensorPoses()
-                                                  : khep::localisation::KheperaIrSensorPoses();
-  else return false;
+  if (k == "n_min")
+    c->filter.n_min = static_cast<uint32_t>(v);
+  else if (k == "n_max")
+    c->filter.n_max = static_cast<uint32_t>(v);
+  else if (k == "weight_pm")
+    c->ir.weight_pm = i;
+  else if (k == "margin_mbit")
+    c->filter.injection_margin_log2 = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "injection_max_pm")
+    c->filter.injection_max = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "tries")
+    c->injection_tries = i;
+  else if (k == "global_tries")
+    c->global_injection_tries = i;
+  else if (k == "start_tries")
+    c->start_injection_tries = i;
+  else if (k == "lost_mbit")
+    c->filter.lost_log2 = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "z_hit_pm")
+    c->ir.z_hit_pm = i;
+  else if (k == "z_rand_pm")
+    c->ir.z_rand_pm = i;
+  else if (k == "z_miss_pm")
+    c->ir.z_miss_pm = i;
+  else if (k == "z_false_pm")
+    c->ir.z_false_pm = i;
+  else if (k == "raw_noise_pm")
+    c->ir.raw_noise_pm = i;
+  else if (k == "model_sigma_um")
+    c->ir.model_sigma_um = i;
+  else if (k == "start_particles")
+    c->start_particles = static_cast<uint32_t>(v);
+  else if (k == "floor")
+    c->ir_floor.enabled = v != 0;
+  else if (k == "floor_window")
+    c->ir_floor.rise_window_raw = i;
+  else if (k == "gain")
+    c->ir_gain.enabled = v != 0;
+  else if (k == "gain_shift")
+    c->ir_gain.shift = i;
+  else if (k == "gain_range_um")
+    c->ir_gain.max_range_um = i;
+  else if (k == "gain_min_signal")
+    c->ir_gain.min_signal_raw = i;
+  else if (k == "dir_bits")
+    c->beam_map.dir_bits = i;
+  else if (k == "cone_rays")
+    c->beam_map.cone_rays = i;
+  else if (k == "alpha1_pm")
+    c->motion.alpha1 = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "alpha2_pm")
+    c->motion.alpha2 = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "alpha3_pm")
+    c->motion.alpha3 = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "alpha4_pm")
+    c->motion.alpha4 = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "kld_bin_um")
+    c->filter.kld_bin_xy_um = i;
+  else if (k == "lost_prior_mbit")
+    c->filter.lost_prior_cap_log2 = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "lost_prior_updates")
+    c->filter.lost_prior_updates = static_cast<uint32_t>(v);
+  else if (k == "lost_local_pm")
+    c->filter.lost_local_share = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "calibration")
+    c->odom_calibration.enabled = v != 0;
+  else if (k == "calibrated_alpha1_pm")
+    c->calibrated_alpha1 = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "injected_mbit")
+    c->filter.injected_log_w = static_cast<q16_16_t>(-v * 65536 / 1000);
+  else if (k == "player_poses")
+    c->ir.sensors =
+        v ? khep::localisation::PlayerIrSensorPoses() : khep::localisation::KheperaIrSensorPoses();
+  else
+    return false;
   return true;
 }
 
@@ -169,10 +208,11 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::printf("khep-loc-eval: world %s, seeds %llu..%llu, %.1f min per run\n", world_path.c_str(),
-              static_cast<unsigned long long>(first), static_cast<unsigned long long>(first + seeds - 1),
-              minutes);
-  std::printf("  converged = within 50 mm and 10 deg of the truth for 10 s; confident-wrong = "
-              "confident while > 50 mm or 10 deg off\n");
+              static_cast<unsigned long long>(first),
+              static_cast<unsigned long long>(first + seeds - 1), minutes);
+  std::printf(
+      "  converged = within 50 mm and 10 deg of the truth for 10 s; confident-wrong = "
+      "confident while > 50 mm or 10 deg off\n");
   int failures = 0;
   for (tr::Kind kind : {tr::Kind::kKnown, tr::Kind::kGlobal, tr::Kind::kKidnap}) {
     if (kinds.find(Name(kind)) == std::string::npos) continue;
@@ -188,14 +228,16 @@ int main(int argc, char** argv) {
       cfg.kidnap_at_s = kidnap_at;
       FILE* trace = nullptr;
       if (!trace_dir.empty()) {
-        const std::string path = trace_dir + "/" + Name(kind) + "-" + std::to_string(cfg.seed) + ".csv";
+        const std::string path =
+            trace_dir + "/" + Name(kind) + "-" + std::to_string(cfg.seed) + ".csv";
         trace = std::fopen(path.c_str(), "w");
         if (!trace) {
           std::fprintf(stderr, "khep-loc-eval: cannot write %s\n", path.c_str());
           return 1;
         }
-        std::fprintf(trace, "t_s,x,y,theta,ex,ey,etheta,confident,particles,cluster_pm,injected,err_mm,"
-                            "ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,w_slow,w_fast,f0,f1,f2,f3,f4,f5,f6,f7\n");
+        std::fprintf(trace,
+                     "t_s,x,y,theta,ex,ey,etheta,confident,particles,cluster_pm,injected,err_mm,"
+                     "ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,w_slow,w_fast,f0,f1,f2,f3,f4,f5,f6,f7\n");
         cfg.trace = trace;
       }
       const tr::TrialResult r = tr::RunTrial(world, cfg);
@@ -212,18 +254,23 @@ int main(int argc, char** argv) {
       worst_wrong = std::fmax(worst_wrong, r.worst_confident_err_m);
       us += r.mean_update_us / seeds;
       if (!quiet) {
-        std::printf("  %-6s seed %2llu: %5.1f m driven, %5d updates, RMSE %6.1f mm %5.2f deg, max %6.1f mm",
-                    Name(kind), static_cast<unsigned long long>(cfg.seed), r.distance_m, r.updates,
-                    r.rmse_pos_m * 1000, r.rmse_theta_rad * kRadToDeg, r.max_pos_m * 1000);
+        std::printf(
+            "  %-6s seed %2llu: %5.1f m driven, %5d updates, RMSE %6.1f mm %5.2f deg, max %6.1f mm",
+            Name(kind), static_cast<unsigned long long>(cfg.seed), r.distance_m, r.updates,
+            r.rmse_pos_m * 1000, r.rmse_theta_rad * kRadToDeg, r.max_pos_m * 1000);
         if (kind == tr::Kind::kKnown)
-          std::printf(", dead reckoning %6.1f mm %5.2f deg", r.dr_rmse_pos_m * 1000, r.dr_rmse_theta_rad * kRadToDeg);
+          std::printf(", dead reckoning %6.1f mm %5.2f deg", r.dr_rmse_pos_m * 1000,
+                      r.dr_rmse_theta_rad * kRadToDeg);
         else
-          std::printf(", converged %6.1f s (first confident %6.1f s)", r.converged_s, r.first_confident_s);
-        std::printf(", confident %4.1f %% (wrong %d frames, worst %.0f mm), %4.0f us/update, <= %u particles"
-                    ", IR gain error %.1f %% (nominal %.1f %%)\n",
-                    100.0 * r.confident_frames / r.frames, r.confident_wrong_frames,
-                    r.worst_confident_err_m * 1000, r.mean_update_us, r.max_particles,
-                    100 * r.gain_rms_err, 100 * r.gain_rms_err_nominal);
+          std::printf(", converged %6.1f s (first confident %6.1f s)", r.converged_s,
+                      r.first_confident_s);
+        std::printf(
+            ", confident %4.1f %% (wrong %d frames, worst %.0f mm), %4.0f us/update, <= %u "
+            "particles"
+            ", IR gain error %.1f %% (nominal %.1f %%)\n",
+            100.0 * r.confident_frames / r.frames, r.confident_wrong_frames,
+            r.worst_confident_err_m * 1000, r.mean_update_us, r.max_particles, 100 * r.gain_rms_err,
+            100 * r.gain_rms_err_nominal);
         std::fflush(stdout);
       }
     }
@@ -239,19 +286,22 @@ int main(int argc, char** argv) {
         worst = std::fmax(worst, rmse[i]);
         worst_th = std::fmax(worst_th, rmse_th[i]);
       }
-      std::printf(" position RMSE %.1f mm (worst seed %.1f), heading RMSE %.2f deg (worst seed %.2f);"
-                  " dead reckoning %.1f mm, %.2f deg",
-                  rms(rmse) * 1000, worst * 1000, rms(rmse_th) * kRadToDeg, worst_th * kRadToDeg,
-                  rms(dr) * 1000, rms(dr_th) * kRadToDeg);
+      std::printf(
+          " position RMSE %.1f mm (worst seed %.1f), heading RMSE %.2f deg (worst seed %.2f);"
+          " dead reckoning %.1f mm, %.2f deg",
+          rms(rmse) * 1000, worst * 1000, rms(rmse_th) * kRadToDeg, worst_th * kRadToDeg,
+          rms(dr) * 1000, rms(dr_th) * kRadToDeg);
       failures += rms(rmse) > 0.020 || rms(rmse_th) * kRadToDeg > 3;
     } else {
       std::printf(" converged within 60 s in %d of %d seeds; times", within, seeds);
       for (double c : conv) std::printf(" %.1f", c);
-      failures += within < (kind == tr::Kind::kGlobal ? (9 * seeds + 9) / 10 : (8 * seeds + 9) / 10);
+      failures +=
+          within < (kind == tr::Kind::kGlobal ? (9 * seeds + 9) / 10 : (8 * seeds + 9) / 10);
     }
-    std::printf("; confident %.1f %% of frames, wrong while confident %d frames (%.2f %%, worst %.0f mm);"
-                " %.0f us/update\n",
-                100.0 * conf / frames, conf_wrong, 100.0 * conf_wrong / frames, worst_wrong * 1000, us);
+    std::printf(
+        "; confident %.1f %% of frames, wrong while confident %d frames (%.2f %%, worst %.0f mm);"
+        " %.0f us/update\n",
+        100.0 * conf / frames, conf_wrong, 100.0 * conf_wrong / frames, worst_wrong * 1000, us);
     std::fflush(stdout);
   }
   return failures == 0 ? 0 : 1;

@@ -18,8 +18,8 @@ namespace khep::localisation::trial {
 
 namespace {
 
-using khep::kPi;
 using khep::kIrCount;
+using khep::kPi;
 using khep::kTwoPi;
 constexpr uint64_t kStreamDriver = 101, kStreamKidnap = 102;
 
@@ -69,7 +69,8 @@ class Driver {
         break;
       }
       case State::kSpin: {
-        const double step = std::copysign(std::min(0.9, std::fabs(spin_left_rad_) / 0.02), spin_left_rad_);
+        const double step =
+            std::copysign(std::min(0.9, std::fabs(spin_left_rad_) / 0.02), spin_left_rad_);
         w = step;
         spin_left_rad_ -= step * 0.02;
         if (std::fabs(spin_left_rad_) < 1e-3) state_ = State::kCross;
@@ -123,10 +124,12 @@ khep::Pose2 RandomFreePose(const sim::Grid& grid, sim::Rng* rng, const khep::Pos
   for (int tries = 0; tries < 100000; tries++) {
     khep::Pose2 p{rng->Uniform() * w, rng->Uniform() * h, rng->Uniform(-kPi, kPi)};
     // Inside the arena (the driver casts rays from it) and 6 cm off walls.
-    if (grid.BlockedAt(p.x_m, p.y_m) || grid.DiscContact(p.x_m, p.y_m, 0.06).penetration_m > 0) continue;
+    if (grid.BlockedAt(p.x_m, p.y_m) || grid.DiscContact(p.x_m, p.y_m, 0.06).penetration_m > 0)
+      continue;
     if (std::hypot(p.x_m - away_from.x_m, p.y_m - away_from.y_m) < 0.3) continue;
     bool enclosed = true;  // every direction meets a wall within 3 m
-    for (int k = 0; k < 8 && enclosed; k++) enclosed = grid.Cast(p.x_m, p.y_m, k * kPi / 4, 3.0) < 3.0;
+    for (int k = 0; k < 8 && enclosed; k++)
+      enclosed = grid.Cast(p.x_m, p.y_m, k * kPi / 4, 3.0) < 3.0;
     if (enclosed) return p;
   }
   throw std::runtime_error("loc_trial: no free pose for the kidnap");
@@ -168,8 +171,10 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
   khep_odom odom;
   khep_odom_init(&odom, &op, robot.left_pulses(), robot.right_pulses());
   const khep::Pose2 start = robot.pose();
-  if (cfg.kind == Kind::kGlobal) loc.StartGlobal();
-  else loc.StartAt(khep::FxFromPose(start));
+  if (cfg.kind == Kind::kGlobal)
+    loc.StartGlobal();
+  else
+    loc.StartAt(khep::FxFromPose(start));
 
   std::vector<double> ts;
   std::vector<bool> ok;
@@ -243,9 +248,10 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
       res.dr_final_pos_m = de;
     }
     if (cfg.trace) {
-      std::fprintf(cfg.trace, "%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%u,%u,%u,%.1f", t_s, p.x_m, p.y_m,
-                   p.theta_rad, e.mean.x_um * 1e-6, e.mean.y_um * 1e-6, khep::RadFromAngle32(e.mean.theta),
-                   e.confident ? 1 : 0, e.particles, e.cluster_permille, e.injected, ep * 1000);
+      std::fprintf(cfg.trace, "%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%u,%u,%u,%.1f", t_s, p.x_m,
+                   p.y_m, p.theta_rad, e.mean.x_um * 1e-6, e.mean.y_um * 1e-6,
+                   khep::RadFromAngle32(e.mean.theta), e.confident ? 1 : 0, e.particles,
+                   e.cluster_permille, e.injected, ep * 1000);
       for (int k = 0; k < kIrCount; k++) std::fprintf(cfg.trace, ",%u", ir[k]);
       std::fprintf(cfg.trace, ",%.3f,%.3f", loc.filter().w_slow_log2() / 65536.0,
                    loc.filter().w_fast_log2() / 65536.0);
@@ -261,7 +267,8 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
   res.mean_update_us = res.updates ? us_sum / res.updates : 0;
   if (cfg.kind != Kind::kKnown) res.converged_s = ConvergedAt(ts, ok, from_s, cfg.hold_s);
   // Error statistics over the scored frames.
-  const double score_from = cfg.kind == Kind::kKnown ? 0 : (res.converged_s < 0 ? 1e300 : from_s + res.converged_s);
+  const double score_from =
+      cfg.kind == Kind::kKnown ? 0 : (res.converged_s < 0 ? 1e300 : from_s + res.converged_s);
   double se = 0, sh = 0;
   int n = 0;
   for (size_t i = 0; i < ts.size(); i++) {

@@ -15,12 +15,10 @@ std::string Kb(size_t bytes) {
 }  // namespace
 
 std::string FormatProgress(const Progress& p) {
-  std::string s = std::to_string(p.records_done) + "/" +
-                  std::to_string(p.records_total) + " records, " +
-                  Kb(p.bytes_done) + "/" + Kb(p.bytes_total) + " kB, ";
+  std::string s = std::to_string(p.records_done) + "/" + std::to_string(p.records_total) +
+                  " records, " + Kb(p.bytes_done) + "/" + Kb(p.bytes_total) + " kB, ";
   if (p.elapsed_us < 50000 || p.bytes_done == 0) return s + "-- kB/s, ETA --";
-  const double rate = static_cast<double>(p.bytes_done) * 1e6 /
-                      static_cast<double>(p.elapsed_us);
+  const double rate = static_cast<double>(p.bytes_done) * 1e6 / static_cast<double>(p.elapsed_us);
   const double eta = static_cast<double>(p.bytes_total - p.bytes_done) / rate;
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.1f kB/s, ETA %.1f s", rate / 1000.0, eta);
@@ -29,8 +27,7 @@ std::string FormatProgress(const Progress& p) {
 
 std::string FormatBar(const Progress& p, int width) {
   const int filled =
-      p.bytes_total ? static_cast<int>(static_cast<uint64_t>(width) * p.bytes_done /
-                                       p.bytes_total)
+      p.bytes_total ? static_cast<int>(static_cast<uint64_t>(width) * p.bytes_done / p.bytes_total)
                     : width;
   std::string bar = "[";
   for (int i = 0; i < width; i++) bar.push_back(i < filled ? '#' : '.');
@@ -66,12 +63,10 @@ void ConsoleObserver::OnProgress(const Progress& p) {
     bar_shown_ = true;
     return;
   }
-  const int decile =
-      p.bytes_total ? static_cast<int>(10 * p.bytes_done / p.bytes_total) : 10;
+  const int decile = p.bytes_total ? static_cast<int>(10 * p.bytes_done / p.bytes_total) : 10;
   if (decile == last_decile_) return;
   last_decile_ = decile;
-  out_ << "progress: " << decile * 10 << " % " << FormatProgress(p) << "\n"
-       << std::flush;
+  out_ << "progress: " << decile * 10 << " % " << FormatProgress(p) << "\n" << std::flush;
 }
 
 void ConsoleObserver::Finish() {

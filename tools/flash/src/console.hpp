@@ -21,8 +21,7 @@ class ConsoleObserver : public Observer {
  public:
   // tty: redraw one bar line with CR (at most every 100 ms); otherwise a
   // line at each 10 % step. quiet: no notes and no progress.
-  ConsoleObserver(std::ostream& out, bool tty, bool quiet)
-      : out_(out), tty_(tty), quiet_(quiet) {}
+  ConsoleObserver(std::ostream& out, bool tty, bool quiet) : out_(out), tty_(tty), quiet_(quiet) {}
 
   void OnNote(const std::string& text) override;
   void OnRobotLine(const std::string& line) override;

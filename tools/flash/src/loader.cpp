@@ -26,8 +26,7 @@ class Session {
  public:
   enum class Wait : uint8_t { kContinue = 0, kDone, kDoneOutput, kError };
 
-  Session(io::SerialPort& port, Observer& obs, DownloadResult& res,
-          const std::atomic<bool>* cancel)
+  Session(io::SerialPort& port, Observer& obs, DownloadResult& res, const std::atomic<bool>* cancel)
       : port_(port), obs_(obs), res_(res), cancel_(cancel) {}
 
   // Waits up to timeout_ms (0: only what is there now), passing complete
@@ -98,10 +97,9 @@ class Session {
   }
 
   bool Write(const std::string& text, int baud) {
-    const int timeout_ms =
-        2000 + static_cast<int>(2 * text.size() * 11 * 1000 / std::max(baud, 1));
-    io::IoError e = port_.Write(reinterpret_cast<const uint8_t*>(text.data()),
-                                text.size(), timeout_ms);
+    const int timeout_ms = 2000 + static_cast<int>(2 * text.size() * 11 * 1000 / std::max(baud, 1));
+    io::IoError e =
+        port_.Write(reinterpret_cast<const uint8_t*>(text.data()), text.size(), timeout_ms);
     if (!e.ok()) {
       res_.status = Status::kLinkError;
       res_.message = "write " + port_.path() + ": " + e.message;
@@ -139,20 +137,24 @@ std::optional<int> BaudForMode(int mode) {
 
 const char* StatusName(Status s) {
   switch (s) {
-    case Status::kOk: return "ok";
-    case Status::kLinkError: return "link error";
-    case Status::kLoaderError: return "loader error";
-    case Status::kNoBanner: return "no banner";
-    case Status::kNoEnd: return "no end of download";
-    case Status::kInterrupted: return "interrupted";
+    case Status::kOk:
+      return "ok";
+    case Status::kLinkError:
+      return "link error";
+    case Status::kLoaderError:
+      return "loader error";
+    case Status::kNoBanner:
+      return "no banner";
+    case Status::kNoEnd:
+      return "no end of download";
+    case Status::kInterrupted:
+      return "interrupted";
   }
   return "unknown";
 }
 
-DownloadResult Download(io::SerialPort& port,
-                        const std::vector<std::string>& lines,
-                        const DownloadOptions& o, Observer& obs,
-                        const std::atomic<bool>* cancel) {
+DownloadResult Download(io::SerialPort& port, const std::vector<std::string>& lines,
+                        const DownloadOptions& o, Observer& obs, const std::atomic<bool>* cancel) {
   DownloadResult res;
   Session s(port, obs, res, cancel);
   const LoaderStrings& str = o.strings;
@@ -171,8 +173,7 @@ DownloadResult Download(io::SerialPort& port,
     obs.OnNote("waiting " + std::to_string(o.banner_timeout_ms / 1000) +
                " s for the robot's banner: press reset on the robot");
     Session::Wait w = s.Pump(o.banner_timeout_ms, [&str](const std::string& l) {
-      return EndsWith(l, str.banner_suffix) ? Session::Wait::kDone
-                                            : Session::Wait::kContinue;
+      return EndsWith(l, str.banner_suffix) ? Session::Wait::kDone : Session::Wait::kContinue;
     });
     if (w == Session::Wait::kError) return res;
     if (w != Session::Wait::kDone) {
@@ -185,8 +186,7 @@ DownloadResult Download(io::SerialPort& port,
     obs.OnNote("banner seen");
   }
 
-  const std::string& start = o.route == Route::kRam ? str.ram_command
-                                                    : str.flash_fill_command;
+  const std::string& start = o.route == Route::kRam ? str.ram_command : str.flash_fill_command;
   if (!s.Write(start + "\n", baud)) return res;
   obs.OnNote("sent \"" + start + "\"");
   {
@@ -209,8 +209,7 @@ DownloadResult Download(io::SerialPort& port,
   const uint64_t t0 = io::MonotonicUs();
   auto judge_stream = [&](const std::string& l) {
     if (StartsWith(l, str.done_prefix)) {
-      return o.route == Route::kRam ? Session::Wait::kDoneOutput
-                                    : Session::Wait::kDone;
+      return o.route == Route::kRam ? Session::Wait::kDoneOutput : Session::Wait::kDone;
     }
     if (is_error_line(l)) return loader_failed(l);
     return Session::Wait::kContinue;
@@ -231,8 +230,8 @@ DownloadResult Download(io::SerialPort& port,
     if (w == Session::Wait::kDone || w == Session::Wait::kDoneOutput) {
       res.saw_done = true;
       if (i + 1 < lines.size()) {
-        obs.OnNote("the loader finished after record " + std::to_string(i + 1) +
-                   " of " + std::to_string(lines.size()) + "; not sending the rest");
+        obs.OnNote("the loader finished after record " + std::to_string(i + 1) + " of " +
+                   std::to_string(lines.size()) + "; not sending the rest");
       }
       break;
     }
@@ -248,7 +247,8 @@ DownloadResult Download(io::SerialPort& port,
     const int drain_ms = static_cast<int>(kTtyBufferBytes * per_byte_us / 1000);
     const uint64_t line_done_us = t0 + res.bytes_sent * per_byte_us;
     const uint64_t now_us = io::MonotonicUs();
-    const int line_ms = line_done_us > now_us ? static_cast<int>((line_done_us - now_us) / 1000) : 0;
+    const int line_ms =
+        line_done_us > now_us ? static_cast<int>((line_done_us - now_us) / 1000) : 0;
     Session::Wait w = s.Pump(o.end_timeout_ms + std::max(drain_ms, line_ms), judge_stream);
     if (w == Session::Wait::kError) return res;
     res.saw_done = (w == Session::Wait::kDone || w == Session::Wait::kDoneOutput);
@@ -258,8 +258,8 @@ DownloadResult Download(io::SerialPort& port,
   if (o.route == Route::kRam) {
     if (!res.saw_done) {
       res.status = Status::kNoEnd;
-      res.message = "no \"" + str.done_prefix + "\" within " +
-                    std::to_string(o.end_timeout_ms) + " ms of the last record";
+      res.message = "no \"" + str.done_prefix + "\" within " + std::to_string(o.end_timeout_ms) +
+                    " ms of the last record";
       return res;
     }
     s.StartOutput();

@@ -47,9 +47,12 @@ constexpr KernelCall kKernelCalls[] = {KHEP_K2_BIOS_CALLS(KHEP_X_CALL)};
 
 const char* ConfidenceName(int c) {
   switch (c) {
-    case KHEP_K2_CONFIRMED: return "CONFIRMED";
-    case KHEP_K2_INFERRED: return "INFERRED";
-    case KHEP_K2_GUESSED: return "GUESSED";
+    case KHEP_K2_CONFIRMED:
+      return "CONFIRMED";
+    case KHEP_K2_INFERRED:
+      return "INFERRED";
+    case KHEP_K2_GUESSED:
+      return "GUESSED";
   }
   return "?";
 }
@@ -63,10 +66,14 @@ const KernelCall* FindCall(unsigned trap, unsigned code) {
 
 const char* KtestStatusName(unsigned s) {
   switch (s) {
-    case KHEP_KTEST_OK: return "OK";
-    case KHEP_KTEST_SKIPPED: return "SKIPPED";
-    case KHEP_KTEST_FAILED: return "FAILED";
-    case KHEP_KTEST_DONE: return "DONE";
+    case KHEP_KTEST_OK:
+      return "OK";
+    case KHEP_KTEST_SKIPPED:
+      return "SKIPPED";
+    case KHEP_KTEST_FAILED:
+      return "FAILED";
+    case KHEP_KTEST_DONE:
+      return "DONE";
   }
   return "status ?";
 }
@@ -81,8 +88,8 @@ std::string DescribeKtest(const ::khep_ktest& k) {
     return buf;
   }
   if (k.trap == 0xFF && (k.fn_code & 0xFF00) == 0x4300) {
-    std::snprintf(buf, sizeof buf, "KTEST IR block word %2u: %-7s 0x%08lx (%ld)",
-                  k.fn_code & 0xFFu, KtestStatusName(k.status),
+    std::snprintf(buf, sizeof buf, "KTEST IR block word %2u: %-7s 0x%08lx (%ld)", k.fn_code & 0xFFu,
+                  KtestStatusName(k.status),
                   static_cast<unsigned long>(static_cast<uint32_t>(k.result)),
                   static_cast<long>(k.result));
     return buf;
@@ -97,17 +104,22 @@ std::string DescribeKtest(const ::khep_ktest& k) {
 
 std::string BoardName(unsigned board) {
   switch (board) {
-    case KHEP_BOARD_KHEPERA2: return "khepera2";
-    case KHEP_BOARD_SIM: return "sim";
-    case KHEP_BOARD_FAKE: return "fake";
+    case KHEP_BOARD_KHEPERA2:
+      return "khepera2";
+    case KHEP_BOARD_SIM:
+      return "sim";
+    case KHEP_BOARD_FAKE:
+      return "fake";
   }
   return "board " + std::to_string(board);
 }
 
 std::string BootReasonName(unsigned reason) {
   switch (reason) {
-    case KHEP_BOOT_POWER_ON: return "power-on";
-    case KHEP_BOOT_REQUEST: return "request";
+    case KHEP_BOOT_POWER_ON:
+      return "power-on";
+    case KHEP_BOOT_REQUEST:
+      return "request";
   }
   return "reason " + std::to_string(reason);
 }
@@ -117,14 +129,13 @@ std::string DescribeHello(const ::khep_hello& h) {
   s += h.proto_version == KHEP_PROTO_VERSION
            ? " (ours)"
            : " (ours is " + std::to_string(KHEP_PROTO_VERSION) + ")";
-  s += ", firmware " + std::to_string(h.fw_version >> 8) + "." +
-       std::to_string(h.fw_version & 0xFF);
+  s +=
+      ", firmware " + std::to_string(h.fw_version >> 8) + "." + std::to_string(h.fw_version & 0xFF);
   s += ", board " + BoardName(h.board);
   s += ", boot " + BootReasonName(h.boot_reason);
   s += ", schema " + Hex32(h.schema_hash);
-  s += h.schema_hash == KHEP_SCHEMA_HASH
-           ? " (matches)"
-           : " (MISMATCH: ours is " + Hex32(KHEP_SCHEMA_HASH) + ")";
+  s += h.schema_hash == KHEP_SCHEMA_HASH ? " (matches)"
+                                         : " (MISMATCH: ours is " + Hex32(KHEP_SCHEMA_HASH) + ")";
   return s;
 }
 
@@ -133,9 +144,7 @@ void ProgramMonitor::Feed(const uint8_t* data, size_t n, uint64_t elapsed_ms) {
   for (size_t i = 0; i < n && raw_.size() < kRawKeep; i++) {
     raw_.push_back(static_cast<char>(data[i]));
   }
-  decoder_.Feed(data, n, [this, elapsed_ms](const ::khep_frame& f) {
-    OnFrame(f, elapsed_ms);
-  });
+  decoder_.Feed(data, n, [this, elapsed_ms](const ::khep_frame& f) { OnFrame(f, elapsed_ms); });
 }
 
 void ProgramMonitor::OnFrame(const ::khep_frame& f, uint64_t elapsed_ms) {
@@ -151,8 +160,7 @@ void ProgramMonitor::OnFrame(const ::khep_frame& f, uint64_t elapsed_ms) {
   }
   if (const auto* h = std::get_if<::khep_hello>(&*m)) {
     hello_seen_ = true;
-    hello_matches_ = h->proto_version == KHEP_PROTO_VERSION &&
-                     h->schema_hash == KHEP_SCHEMA_HASH;
+    hello_matches_ = h->proto_version == KHEP_PROTO_VERSION && h->schema_hash == KHEP_SCHEMA_HASH;
     out_ << stamp << DescribeHello(*h) << "\n";
     return;
   }
@@ -182,8 +190,8 @@ void ProgramMonitor::OnFrame(const ::khep_frame& f, uint64_t elapsed_ms) {
     out_ << stamp << "TEXT: " << std::string(t->text, t->len) << "\n";
     return;
   }
-  const bool stream = std::holds_alternative<::khep_telemetry>(*m) ||
-                      std::holds_alternative<::khep_ambient>(*m);
+  const bool stream =
+      std::holds_alternative<::khep_telemetry>(*m) || std::holds_alternative<::khep_ambient>(*m);
   if (stream && count > static_cast<size_t>(stream_lines_)) return;
   out_ << stamp << link::ToString(*m) << "\n";
   if (stream && count == static_cast<size_t>(stream_lines_)) {
@@ -197,8 +205,8 @@ void ProgramMonitor::Finish() {
   for (const auto& [name, n] : counts_) out_ << ", " << name << " " << n;
   out_ << "; bad crc " << c.rx_bad_crc << ", bad len " << c.rx_bad_len << "\n";
   if (frames_ == 0 && !raw_.empty()) {
-    out_ << "no khep frames; raw output" << (bytes_ > raw_.size() ? " (start)" : "")
-         << ":\n" << Escaped(raw_) << "\n";
+    out_ << "no khep frames; raw output" << (bytes_ > raw_.size() ? " (start)" : "") << ":\n"
+         << Escaped(raw_) << "\n";
   }
 }
 

@@ -12,8 +12,8 @@
 namespace khep::sim {
 namespace {
 
-constexpr int kSensor = 2;            // front left; its twin 3 reads the same
-constexpr double kWallX_m = 1.0;      // the box's +x wall face
+constexpr int kSensor = 2;        // front left; its twin 3 reads the same
+constexpr double kWallX_m = 1.0;  // the box's +x wall face
 constexpr int kNominalRefreshes = 2000;
 constexpr int kRefreshesPerRobot = 5;
 

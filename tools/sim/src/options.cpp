@@ -1,5 +1,4 @@
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <ostream>
 
@@ -67,11 +66,13 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
     out << app.help();
     return 0;
   } catch (const CLI::ParseError& e) {
-    err << "khep-sim: " << e.what() << "\n" << "Run with --help for usage.\n";
+    err << "khep-sim: " << e.what() << "\n"
+        << "Run with --help for usage.\n";
     return 2;
   }
   if (o->world_path.empty() && !o->ir_table) {
-    err << "khep-sim: --world is required\n" << "Run with --help for usage.\n";
+    err << "khep-sim: --world is required\n"
+        << "Run with --help for usage.\n";
     return 2;
   }
   o->protocol = protocol == "stock" ? Protocol::kStock : Protocol::kBinary;

@@ -16,13 +16,26 @@ namespace {
 
 bool BaudConstant(int baud, speed_t* s) {
   switch (baud) {
-    case 9600: *s = B9600; return true;
-    case 19200: *s = B19200; return true;
-    case 38400: *s = B38400; return true;
-    case 57600: *s = B57600; return true;
-    case 115200: *s = B115200; return true;
-    case 230400: *s = B230400; return true;
-    default: return false;
+    case 9600:
+      *s = B9600;
+      return true;
+    case 19200:
+      *s = B19200;
+      return true;
+    case 38400:
+      *s = B38400;
+      return true;
+    case 57600:
+      *s = B57600;
+      return true;
+    case 115200:
+      *s = B115200;
+      return true;
+    case 230400:
+      *s = B230400;
+      return true;
+    default:
+      return false;
   }
 }
 

@@ -73,7 +73,8 @@ void SimRobot::Step(double dt_s) {
   // The speed controller settles: within 0.05 units of the set point the
   // wheel holds it exactly (no endless exponential creep after a stop).
   if (std::fabs(v_left_ - cmd_left_ * unit_m_s) < 0.05 * unit_m_s) v_left_ = cmd_left_ * unit_m_s;
-  if (std::fabs(v_right_ - cmd_right_ * unit_m_s) < 0.05 * unit_m_s) v_right_ = cmd_right_ * unit_m_s;
+  if (std::fabs(v_right_ - cmd_right_ * unit_m_s) < 0.05 * unit_m_s)
+    v_right_ = cmd_right_ * unit_m_s;
   const double dl = v_left_ * dt_s, dr = v_right_ * dt_s;
   // The encoders count wheel rotation, whatever the body does.
   enc_left_ += dl / rp.pulse_m;
@@ -126,8 +127,8 @@ void SimRobot::Step(double dt_s) {
   t_s_ += dt_s;
   if (blocked) {
     if (!in_contact_)
-      Log("collision", Fmt("x=%.4f y=%.4f theta=%.4f", pose_.x_m, pose_.y_m, pose_.theta_rad) +
-                           " mode=" + mode);
+      Log("collision",
+          Fmt("x=%.4f y=%.4f theta=%.4f", pose_.x_m, pose_.y_m, pose_.theta_rad) + " mode=" + mode);
     in_contact_ = true;
     free_since_s_ = t_s_;
   } else if (in_contact_ && t_s_ - free_since_s_ >= kContactDebounceS) {
@@ -158,9 +159,9 @@ void SimRobot::CheckZones() {
 }
 
 void SimRobot::Teleport(const Pose2& to) {
-  Log("kidnap", Fmt("from_x=%.4f from_y=%.4f from_theta=%.4f", pose_.x_m, pose_.y_m,
-                    pose_.theta_rad) +
-                    Fmt(" to_x=%.4f to_y=%.4f to_theta=%.4f", to.x_m, to.y_m, to.theta_rad));
+  Log("kidnap",
+      Fmt("from_x=%.4f from_y=%.4f from_theta=%.4f", pose_.x_m, pose_.y_m, pose_.theta_rad) +
+          Fmt(" to_x=%.4f to_y=%.4f to_theta=%.4f", to.x_m, to.y_m, to.theta_rad));
   pose_ = to;
   pose_.theta_rad = khep::WrapAngle(pose_.theta_rad);
   in_contact_ = false;
@@ -217,8 +218,8 @@ void SimRobot::RefreshSensors() {
   for (int k = 0; k < kIrCount; ++k) {
     const double sig = IrConeSignal(k);
     const double nm = ir_rng_.Normal(), nf = ir_rng_.Normal();
-    double v = drawn_.ir_floor[k] + drawn_.ir_gain[k] * sig * (1 + p.mult_noise * nm) +
-               p.floor_noise * nf;
+    double v =
+        drawn_.ir_floor[k] + drawn_.ir_gain[k] * sig * (1 + p.mult_noise * nm) + p.floor_noise * nf;
     v = std::clamp(std::round(v), 0.0, static_cast<double>(p.saturation));
     ir_[k] = forced_ir_[k] >= 0 ? static_cast<uint16_t>(forced_ir_[k]) : static_cast<uint16_t>(v);
   }

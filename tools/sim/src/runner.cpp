@@ -27,11 +27,11 @@ volatile std::sig_atomic_t g_stop = 0;
 
 void OnSignal(int) { g_stop = 1; }
 
-constexpr uint64_t kBitsPerByte = 11;         // 8N2: start + 8 data + 2 stop
-constexpr int kFastBacklogBytes = 1024;       // fast mode, rule 1
-constexpr int kRealtimeBufferBytes = 4096;    // real time: unread bytes kept
-constexpr uint64_t kFastIdleMs = 100;         // fast mode, rule 3
-constexpr int kFastStartWaitMs = 2000;        // fast mode, rule 0
+constexpr uint64_t kBitsPerByte = 11;       // 8N2: start + 8 data + 2 stop
+constexpr int kFastBacklogBytes = 1024;     // fast mode, rule 1
+constexpr int kRealtimeBufferBytes = 4096;  // real time: unread bytes kept
+constexpr uint64_t kFastIdleMs = 100;       // fast mode, rule 3
+constexpr int kFastStartWaitMs = 2000;      // fast mode, rule 0
 
 using Clock = std::chrono::steady_clock;
 
@@ -142,8 +142,8 @@ int RunSim(const Options& o, std::ostream& log) {
   gt.Write(Event{0, "start", "world=" + world.name + " seed=" + std::to_string(seed)});
 
   LineRate rx_rate(o.baud), tx_rate(o.baud);
-  std::deque<uint8_t> host_in;    // read from the pty, not yet on the line
-  std::deque<uint8_t> out_wait;   // sent on the line, not yet taken by the pty
+  std::deque<uint8_t> host_in;   // read from the pty, not yet on the line
+  std::deque<uint8_t> out_wait;  // sent on the line, not yet taken by the pty
   uint64_t in_total = 0, out_total = 0, out_dropped = 0;
   khep_parser out_parser;
   khep_parser_init(&out_parser);
@@ -188,9 +188,8 @@ int RunSim(const Options& o, std::ostream& log) {
     nanosleep(&ts, nullptr);
   };
 
-  const uint64_t end_ms = o.duration_s > 0
-                              ? static_cast<uint64_t>(o.duration_s * 1000 + 0.5)
-                              : std::numeric_limits<uint64_t>::max();
+  const uint64_t end_ms = o.duration_s > 0 ? static_cast<uint64_t>(o.duration_s * 1000 + 0.5)
+                                           : std::numeric_limits<uint64_t>::max();
   const int substeps = o.physics_hz / 1000;
   const double dt_s = 1e-3 / substeps;
   const int refresh_ms = std::max(1, world.ir.refresh_ms);
@@ -218,7 +217,8 @@ int RunSim(const Options& o, std::ostream& log) {
       const auto now = Clock::now();
       if (due > now) {
         const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(due - now).count();
-        struct timespec ts = {static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+        struct timespec ts = {static_cast<time_t>(ns / 1000000000),
+                              static_cast<long>(ns % 1000000000)};
         nanosleep(&ts, nullptr);
       }
     } else {
@@ -332,7 +332,9 @@ int RunSim(const Options& o, std::ostream& log) {
   end << "sim_s=" << static_cast<double>(t) / 1000.0
       << " wall_s=" << std::chrono::duration<double>(Clock::now() - start).count()
       << " bytes_in=" << in_total << " bytes_out=" << out_total << " dropped=" << out_dropped
-      << (code_failed ? " reason=robot_code" : g_stop ? " reason=signal" : " reason=duration");
+      << (code_failed ? " reason=robot_code"
+          : g_stop    ? " reason=signal"
+                      : " reason=duration");
   gt.Write(Event{static_cast<double>(t) / 1000.0, "end", end.str()});
   gt.Flush();
   log << "khep-sim: stopped: " << end.str() << std::endl;

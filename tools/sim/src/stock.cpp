@@ -201,8 +201,10 @@ void StockProtocol::Tick(uint32_t now_ms) {
   // Speed as the controller measures it: encoder pulses over the last 10 ms
   // (quantised, hence the noisy E readings of real robots).
   const int32_t l = robot_->left_pulses(), r = robot_->right_pulses();
-  measured_[0] = static_cast<int32_t>(static_cast<uint32_t>(l) - static_cast<uint32_t>(last_pulses_[0]));
-  measured_[1] = static_cast<int32_t>(static_cast<uint32_t>(r) - static_cast<uint32_t>(last_pulses_[1]));
+  measured_[0] =
+      static_cast<int32_t>(static_cast<uint32_t>(l) - static_cast<uint32_t>(last_pulses_[0]));
+  measured_[1] =
+      static_cast<int32_t>(static_cast<uint32_t>(r) - static_cast<uint32_t>(last_pulses_[1]));
   last_pulses_[0] = l;
   last_pulses_[1] = r;
   if (!wheel_[0].position_mode && !wheel_[1].position_mode) return;

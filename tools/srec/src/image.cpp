@@ -11,9 +11,8 @@ bool Image::Add(uint32_t address, const uint8_t* data, size_t n) {
   const uint64_t end = uint64_t{address} + n;
   if (end > (uint64_t{1} << 32)) return false;
   // First segment that starts after address; its predecessor may touch us.
-  auto it = std::upper_bound(
-      segments_.begin(), segments_.end(), address,
-      [](uint32_t a, const Segment& s) { return a < s.address; });
+  auto it = std::upper_bound(segments_.begin(), segments_.end(), address,
+                             [](uint32_t a, const Segment& s) { return a < s.address; });
   if (it != segments_.end() && it->address < end) return false;
   if (it != segments_.begin() && std::prev(it)->end() > address) return false;
 
@@ -44,26 +43,20 @@ size_t Image::size_bytes() const {
   return n;
 }
 
-uint32_t Image::low() const {
-  return segments_.empty() ? 0 : segments_.front().address;
-}
+uint32_t Image::low() const { return segments_.empty() ? 0 : segments_.front().address; }
 
-uint64_t Image::high_end() const {
-  return segments_.empty() ? 0 : segments_.back().end();
-}
+uint64_t Image::high_end() const { return segments_.empty() ? 0 : segments_.back().end(); }
 
 std::optional<uint8_t> Image::ByteAt(uint32_t addr) const {
-  auto it = std::upper_bound(
-      segments_.begin(), segments_.end(), addr,
-      [](uint32_t a, const Segment& s) { return a < s.address; });
+  auto it = std::upper_bound(segments_.begin(), segments_.end(), addr,
+                             [](uint32_t a, const Segment& s) { return a < s.address; });
   if (it == segments_.begin()) return std::nullopt;
   --it;
   if (addr >= it->end()) return std::nullopt;
   return it->bytes[addr - it->address];
 }
 
-std::vector<std::string> WriteImage(const Image& image,
-                                    const WriteOptions& options) {
+std::vector<std::string> WriteImage(const Image& image, const WriteOptions& options) {
   const int ab = AddressBytes(options.data_type);
   if (options.data_type < 1 || options.data_type > 3) return {};
   if (options.bytes_per_record == 0 ||
@@ -79,8 +72,7 @@ std::vector<std::string> WriteImage(const Image& image,
   for (const Segment& s : image.segments()) {
     for (size_t off = 0; off < s.bytes.size(); off += options.bytes_per_record) {
       const size_t n = std::min(options.bytes_per_record, s.bytes.size() - off);
-      std::string r = FormatRecord(options.data_type,
-                                   s.address + static_cast<uint32_t>(off),
+      std::string r = FormatRecord(options.data_type, s.address + static_cast<uint32_t>(off),
                                    s.bytes.data() + off, n);
       if (r.empty()) return {};
       out.push_back(std::move(r));
@@ -95,8 +87,8 @@ std::vector<std::string> WriteImage(const Image& image,
     }
     if (out.back().empty()) return {};
   }
-  std::string end = FormatRecord(EndTypeFor(options.data_type),
-                                 image.entry.value_or(0), nullptr, 0);
+  std::string end =
+      FormatRecord(EndTypeFor(options.data_type), image.entry.value_or(0), nullptr, 0);
   if (end.empty()) return {};
   out.push_back(std::move(end));
   return out;

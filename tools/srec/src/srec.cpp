@@ -27,8 +27,7 @@ std::string Printable(char c) {
 }
 
 bool IsSpace(char c) {
-  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' ||
-         c == '\f';
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f';
 }
 
 // Decodes count..checksum (bytes[0] is the count) of a record of type into
@@ -40,9 +39,8 @@ ParseResult Decode(int type, const std::vector<uint8_t>& bytes) {
   const size_t count = bytes[0];
   if (count < static_cast<size_t>(ab) + 1) {
     res.error = Error::kCountTooSmall;
-    res.detail = "count " + std::to_string(count) + " is less than the " +
-                 std::to_string(ab) + " address bytes + checksum of S" +
-                 std::to_string(type);
+    res.detail = "count " + std::to_string(count) + " is less than the " + std::to_string(ab) +
+                 " address bytes + checksum of S" + std::to_string(type);
     return res;
   }
   uint32_t address = 0;
@@ -54,8 +52,7 @@ ParseResult Decode(int type, const std::vector<uint8_t>& bytes) {
   const uint8_t want = Checksum(address, ab, res.record.data.data(), n);
   if (want != res.record.checksum) {
     res.error = Error::kBadChecksum;
-    res.detail = "checksum " + Hex2(res.record.checksum) + ", computed " +
-                 Hex2(want);
+    res.detail = "checksum " + Hex2(res.record.checksum) + ", computed " + Hex2(want);
   }
   return res;
 }
@@ -64,25 +61,44 @@ ParseResult Decode(int type, const std::vector<uint8_t>& bytes) {
 
 const char* ErrorName(Error e) {
   switch (e) {
-    case Error::kOk: return "ok";
-    case Error::kNoStart: return "not a record";
-    case Error::kBadType: return "bad record type";
-    case Error::kBadHex: return "bad hex";
-    case Error::kOddLength: return "odd length";
-    case Error::kLengthMismatch: return "length mismatch";
-    case Error::kCountTooSmall: return "count too small";
-    case Error::kBadChecksum: return "bad checksum";
-    case Error::kAddressRange: return "address out of range";
-    case Error::kEntryRange: return "entry out of range";
-    case Error::kOverlap: return "overlapping data";
-    case Error::kEndWithData: return "data in end or count record";
-    case Error::kCountMismatch: return "record count mismatch";
-    case Error::kMissingEnd: return "missing end record";
-    case Error::kDuplicateEnd: return "duplicate end record";
-    case Error::kDataAfterEnd: return "record after end record";
-    case Error::kNoData: return "no data";
-    case Error::kTooLarge: return "image too large";
-    case Error::kIo: return "cannot read file";
+    case Error::kOk:
+      return "ok";
+    case Error::kNoStart:
+      return "not a record";
+    case Error::kBadType:
+      return "bad record type";
+    case Error::kBadHex:
+      return "bad hex";
+    case Error::kOddLength:
+      return "odd length";
+    case Error::kLengthMismatch:
+      return "length mismatch";
+    case Error::kCountTooSmall:
+      return "count too small";
+    case Error::kBadChecksum:
+      return "bad checksum";
+    case Error::kAddressRange:
+      return "address out of range";
+    case Error::kEntryRange:
+      return "entry out of range";
+    case Error::kOverlap:
+      return "overlapping data";
+    case Error::kEndWithData:
+      return "data in end or count record";
+    case Error::kCountMismatch:
+      return "record count mismatch";
+    case Error::kMissingEnd:
+      return "missing end record";
+    case Error::kDuplicateEnd:
+      return "duplicate end record";
+    case Error::kDataAfterEnd:
+      return "record after end record";
+    case Error::kNoData:
+      return "no data";
+    case Error::kTooLarge:
+      return "image too large";
+    case Error::kIo:
+      return "cannot read file";
   }
   return "unknown error";
 }
@@ -92,16 +108,11 @@ int AddressBytes(int type) {
   return type >= 0 && type <= 9 ? kBytes[type] : -1;
 }
 
-int EndTypeFor(int data_type) {
-  return data_type >= 1 && data_type <= 3 ? 10 - data_type : 0;
-}
+int EndTypeFor(int data_type) { return data_type >= 1 && data_type <= 3 ? 10 - data_type : 0; }
 
-int DataTypeFor(int end_type) {
-  return end_type >= 7 && end_type <= 9 ? 10 - end_type : 0;
-}
+int DataTypeFor(int end_type) { return end_type >= 7 && end_type <= 9 ? 10 - end_type : 0; }
 
-uint8_t Checksum(uint32_t address, int addr_bytes, const uint8_t* data,
-                 size_t n) {
+uint8_t Checksum(uint32_t address, int addr_bytes, const uint8_t* data, size_t n) {
   unsigned sum = static_cast<unsigned>(addr_bytes) + static_cast<unsigned>(n) + 1u;
   for (int i = 0; i < addr_bytes; i++) sum += (address >> (8 * i)) & 0xFFu;
   for (size_t i = 0; i < n; i++) sum += data[i];
@@ -119,14 +130,13 @@ ParseResult ParseLine(std::string_view line) {
   if (s.empty() || s[0] != 'S') {
     res.error = Error::kNoStart;
     res.column = 1;
-    res.detail = s.empty() ? "empty line"
-                           : "starts with " + Printable(s[0]) + ", not 'S'";
+    res.detail = s.empty() ? "empty line" : "starts with " + Printable(s[0]) + ", not 'S'";
     return res;
   }
   if (s.size() < 2 || s[1] < '0' || s[1] > '9' || s[1] == '4') {
     res.error = Error::kBadType;
     res.column = 2;
-    res.detail = s.size() < 2 ? "no type after 'S'"
+    res.detail = s.size() < 2  ? "no type after 'S'"
                  : s[1] == '4' ? "S4 is reserved"
                                : "type " + Printable(s[1]);
     return res;
@@ -154,13 +164,12 @@ ParseResult ParseLine(std::string_view line) {
   }
   std::vector<uint8_t> bytes(digits / 2);
   for (size_t i = 0; i < bytes.size(); i++) {
-    bytes[i] = static_cast<uint8_t>(HexValue(s[2 + 2 * i]) << 4 |
-                                    HexValue(s[3 + 2 * i]));
+    bytes[i] = static_cast<uint8_t>(HexValue(s[2 + 2 * i]) << 4 | HexValue(s[3 + 2 * i]));
   }
   if (bytes[0] != bytes.size() - 1) {
     res.error = Error::kLengthMismatch;
-    res.detail = "count says " + std::to_string(bytes[0]) +
-                 " bytes, the line holds " + std::to_string(bytes.size() - 1);
+    res.detail = "count says " + std::to_string(bytes[0]) + " bytes, the line holds " +
+                 std::to_string(bytes.size() - 1);
     return res;
   }
   return Decode(type, bytes);
@@ -186,8 +195,7 @@ StreamParser::Result StreamParser::Feed(char c) {
       return Result::kMore;
     case State::kType:
       if (c < '0' || c > '9' || c == '4') {
-        return Fail(Error::kBadType,
-                    c == '4' ? "S4 is reserved" : "type " + Printable(c));
+        return Fail(Error::kBadType, c == '4' ? "S4 is reserved" : "type " + Printable(c));
       }
       record_ = Record{};
       record_.type = static_cast<uint8_t>(c - '0');
@@ -204,11 +212,8 @@ StreamParser::Result StreamParser::Feed(char c) {
     if (c == '\r' || c == '\n') {
       return Fail(Error::kLengthMismatch,
                   "record cut short by a line end after " +
-                      std::to_string(bytes_.empty() ? 0 : bytes_.size() - 1) +
-                      " of " +
-                      (bytes_.empty() ? std::string("?")
-                                      : std::to_string(bytes_[0])) +
-                      " bytes");
+                      std::to_string(bytes_.empty() ? 0 : bytes_.size() - 1) + " of " +
+                      (bytes_.empty() ? std::string("?") : std::to_string(bytes_[0])) + " bytes");
     }
     return Fail(Error::kBadHex, Printable(c) + " inside a record");
   }
@@ -218,8 +223,10 @@ StreamParser::Result StreamParser::Feed(char c) {
   }
   bytes_.push_back(static_cast<uint8_t>(hi_nibble_ << 4 | v));
   hi_nibble_ = -1;
-  if (bytes_.size() == 1) need_ = bytes_[0];
-  else need_--;
+  if (bytes_.size() == 1)
+    need_ = bytes_[0];
+  else
+    need_--;
   if (need_ > 0) return Result::kMore;
 
   state_ = State::kHunt;
@@ -234,8 +241,7 @@ StreamParser::Result StreamParser::Feed(char c) {
   return Result::kRecord;
 }
 
-std::string FormatRecord(int type, uint32_t address, const uint8_t* data,
-                         size_t n) {
+std::string FormatRecord(int type, uint32_t address, const uint8_t* data, size_t n) {
   const int ab = AddressBytes(type);
   if (ab < 0) return {};
   if (ab < 4 && address >> (8 * ab) != 0) return {};

@@ -10,21 +10,17 @@ namespace {
 
 std::string Hex(uint64_t v, int digits = 6) {
   char buf[24];
-  std::snprintf(buf, sizeof buf, "0x%0*llX", digits,
-                static_cast<unsigned long long>(v));
+  std::snprintf(buf, sizeof buf, "0x%0*llX", digits, static_cast<unsigned long long>(v));
   return buf;
 }
 
-std::string RangeText(const AddressRange& r) {
-  return Hex(r.begin) + ".." + Hex(r.end - 1);
-}
+std::string RangeText(const AddressRange& r) { return Hex(r.begin) + ".." + Hex(r.end - 1); }
 
 std::string Trim(std::string_view s) {
   size_t b = 0;
   size_t e = s.size();
   auto space = [](char c) {
-    return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' ||
-           c == '\f';
+    return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f';
   };
   while (b < e && space(s[b])) b++;
   while (e > b && space(s[e - 1])) e--;
@@ -34,8 +30,7 @@ std::string Trim(std::string_view s) {
 }  // namespace
 
 std::string ToString(const Issue& issue) {
-  std::string out = issue.line == 0 ? std::string("file")
-                                    : "line " + std::to_string(issue.line);
+  std::string out = issue.line == 0 ? std::string("file") : "line " + std::to_string(issue.line);
   out += ": ";
   out += ErrorName(issue.error);
   if (!issue.message.empty()) {
@@ -48,8 +43,7 @@ std::string ToString(const Issue& issue) {
 FileReport Validate(std::string_view text, const ValidateOptions& options) {
   FileReport rep;
   const size_t max_bytes =
-      options.max_bytes ? options.max_bytes
-                        : static_cast<size_t>(options.range.size());
+      options.max_bytes ? options.max_bytes : static_cast<size_t>(options.range.size());
   auto error = [&rep, &options](size_t line, Error e, std::string msg) {
     if (rep.errors.size() < options.max_errors) {
       rep.errors.push_back(Issue{line, e, std::move(msg)});
@@ -116,8 +110,8 @@ FileReport Validate(std::string_view text, const ValidateOptions& options) {
       const size_t n = r.data.size();
       if (!options.range.Contains(r.address, n)) {
         error(line_no, Error::kAddressRange,
-              Hex(r.address) + ".." + Hex(uint64_t{r.address} + (n ? n - 1 : 0)) +
-                  " is outside " + RangeText(options.range));
+              Hex(r.address) + ".." + Hex(uint64_t{r.address} + (n ? n - 1 : 0)) + " is outside " +
+                  RangeText(options.range));
         good = false;
       } else if (!rep.image.Add(r.address, r.data)) {
         error(line_no, Error::kOverlap,
@@ -130,14 +124,13 @@ FileReport Validate(std::string_view text, const ValidateOptions& options) {
     } else if (r.is_count()) {
       if (!r.data.empty()) {
         error(line_no, Error::kEndWithData,
-              "S" + std::to_string(r.type) + " with " +
-                  std::to_string(r.data.size()) + " data bytes");
+              "S" + std::to_string(r.type) + " with " + std::to_string(r.data.size()) +
+                  " data bytes");
         good = false;
       } else if (r.address != data_seen) {
         error(line_no, Error::kCountMismatch,
-              "S" + std::to_string(r.type) + " says " +
-                  std::to_string(r.address) + " data records, " +
-                  std::to_string(data_seen) + " came before it");
+              "S" + std::to_string(r.type) + " says " + std::to_string(r.address) +
+                  " data records, " + std::to_string(data_seen) + " came before it");
         good = false;
       }
     } else {  // end record
@@ -145,8 +138,8 @@ FileReport Validate(std::string_view text, const ValidateOptions& options) {
       end_type = r.type;
       if (!r.data.empty()) {
         error(line_no, Error::kEndWithData,
-              "S" + std::to_string(r.type) + " with " +
-                  std::to_string(r.data.size()) + " data bytes");
+              "S" + std::to_string(r.type) + " with " + std::to_string(r.data.size()) +
+                  " data bytes");
         good = false;
       }
       if (!options.range.Contains(r.address, 1)) {
@@ -172,25 +165,21 @@ FileReport Validate(std::string_view text, const ValidateOptions& options) {
     error(0, Error::kNoData, "no S1/S2/S3 data record");
   }
   if (rep.image.size_bytes() > max_bytes) {
-    error(0, Error::kTooLarge,
-          std::to_string(rep.image.size_bytes()) + " data bytes, limit " +
-              std::to_string(max_bytes));
+    error(
+        0, Error::kTooLarge,
+        std::to_string(rep.image.size_bytes()) + " data bytes, limit " + std::to_string(max_bytes));
   }
 
   if (header_line == 0) warn(0, Error::kOk, "no S0 header record");
   if ((data_types & (data_types - 1)) != 0) {
     warn(0, Error::kOk, "data record types mixed (S1/S2/S3)");
   }
-  if (end_type != 0 && data_types != 0 &&
-      (data_types & (1u << DataTypeFor(end_type))) == 0) {
+  if (end_type != 0 && data_types != 0 && (data_types & (1u << DataTypeFor(end_type))) == 0) {
     warn(end_line, Error::kOk,
-         "end record S" + std::to_string(end_type) +
-             " does not match the data records' type");
+         "end record S" + std::to_string(end_type) + " does not match the data records' type");
   }
-  if (rep.image.entry && !rep.image.empty() &&
-      !rep.image.ByteAt(*rep.image.entry)) {
-    warn(end_line, Error::kOk,
-         "entry " + Hex(*rep.image.entry) + " is not a loaded byte");
+  if (rep.image.entry && !rep.image.empty() && !rep.image.ByteAt(*rep.image.entry)) {
+    warn(end_line, Error::kOk, "entry " + Hex(*rep.image.entry) + " is not a loaded byte");
   }
   return rep;
 }

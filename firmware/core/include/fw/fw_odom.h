@@ -19,7 +19,7 @@ extern "C" {
 
 /* A pose as TELEMETRY and RESET_ODOMETRY carry it. */
 struct fw_pose {
-	int32_t x_um;     /* micrometres, odometry frame */
+	int32_t x_um; /* micrometres, odometry frame */
 	int32_t y_um;
 	uint16_t heading; /* binary angle, 65536 = one turn, CCW from +x */
 };
@@ -35,8 +35,8 @@ struct fw_odom {
  * real counter values; if not, the first fw_odom_update() only takes its
  * counters as the reference.
  */
-void fw_odom_init(struct fw_odom *o, uint32_t wheel_base_um, uint32_t pulse_nm,
-		  bool have_ref, int32_t left_pulses, int32_t right_pulses);
+void fw_odom_init(struct fw_odom *o, uint32_t wheel_base_um, uint32_t pulse_nm, bool have_ref,
+                  int32_t left_pulses, int32_t right_pulses);
 /* Change the geometry from the next update on (SET_CONFIG); pose kept. */
 void fw_odom_configure(struct fw_odom *o, uint32_t wheel_base_um, uint32_t pulse_nm);
 /*
@@ -45,8 +45,7 @@ void fw_odom_configure(struct fw_odom *o, uint32_t wheel_base_um, uint32_t pulse
  * more than KHEP_ODOM_MAX_STEP_PULSES since the last update: that step is
  * dropped and the counters become the new reference.
  */
-KHEP_MUST_CHECK int fw_odom_update(struct fw_odom *o, int32_t left_pulses,
-				   int32_t right_pulses);
+KHEP_MUST_CHECK int fw_odom_update(struct fw_odom *o, int32_t left_pulses, int32_t right_pulses);
 /* Set / read the pose (rounded to nearest micrometre and angle unit). */
 void fw_odom_set_pose(struct fw_odom *o, const struct fw_pose *pose);
 void fw_odom_pose(const struct fw_odom *o, struct fw_pose *pose);

@@ -80,11 +80,11 @@ struct fw_tx_ring {
 
 /* Wheel set points and the ramped values actually commanded. */
 struct fw_wheels {
-	int16_t target_left;  /* set point after clamping, pulses per 10 ms */
+	int16_t target_left; /* set point after clamping, pulses per 10 ms */
 	int16_t target_right;
-	int16_t cmd_left;     /* ramped value, what the board was told */
+	int16_t cmd_left; /* ramped value, what the board was told */
 	int16_t cmd_right;
-	bool dirty;           /* cmd not yet accepted by hal_wheels_set_speed */
+	bool dirty; /* cmd not yet accepted by hal_wheels_set_speed */
 };
 
 /* Counters reported in STATS that the parser does not keep itself. */
@@ -102,9 +102,9 @@ struct fw {
 	struct fw_config cfg;
 
 	/* Time, all firmware milliseconds from hal_millis(). */
-	uint32_t now_ms;         /* hal_millis() at the start of this fw_step */
-	uint32_t next_tick_ms;   /* scheduled time of the next tick */
-	uint32_t last_rx_ms;     /* arrival of the last valid host frame */
+	uint32_t now_ms;       /* hal_millis() at the start of this fw_step */
+	uint32_t next_tick_ms; /* scheduled time of the next tick */
+	uint32_t last_rx_ms;   /* arrival of the last valid host frame */
 
 	/* Periodic jobs, counted in ticks. */
 	uint16_t telemetry_wait; /* ticks until the next TELEMETRY slot */
@@ -112,25 +112,25 @@ struct fw {
 	uint8_t ambient_count;   /* TELEMETRY slots since the last AMBIENT */
 
 	/* Link. */
-	struct khep_parser rx;   /* host frame parser and its counters */
+	struct khep_parser rx; /* host frame parser and its counters */
 	struct fw_tx_ring tx;
-	uint8_t tx_seq;          /* seq of the next frame sent; dropped frames use one too */
-	bool link_seen;          /* a valid host frame arrived (arms the watchdog) */
-	bool watchdog_tripped;   /* wheels held stopped until the next host frame */
+	uint8_t tx_seq;        /* seq of the next frame sent; dropped frames use one too */
+	bool link_seen;        /* a valid host frame arrived (arms the watchdog) */
+	bool watchdog_tripped; /* wheels held stopped until the next host frame */
 
 	/* Motion and sensing. */
 	struct fw_wheels wheels;
-	struct fw_odom odom;     /* pose from the encoder counters */
-	int32_t left_pulses;     /* last encoder readings */
+	struct fw_odom odom; /* pose from the encoder counters */
+	int32_t left_pulses; /* last encoder readings */
 	int32_t right_pulses;
 	uint16_t ir[KHEP_IR_COUNT];      /* last proximity sample */
 	uint16_t ambient[KHEP_IR_COUNT]; /* last ambient sample */
 
 	/* Status bits (enum khep_status) that are latched until reported. */
-	bool clamped;            /* the last SET_SPEED was clamped */
-	bool tx_dropped;         /* a frame was dropped since the last TELEMETRY */
-	bool sensor_failed;      /* a sensor read failed since the last TELEMETRY */
-	bool odom_jump;          /* an encoder step was implausible since then */
+	bool clamped;       /* the last SET_SPEED was clamped */
+	bool tx_dropped;    /* a frame was dropped since the last TELEMETRY */
+	bool sensor_failed; /* a sensor read failed since the last TELEMETRY */
+	bool odom_jump;     /* an encoder step was implausible since then */
 
 	struct fw_counters stats;
 };

@@ -18,17 +18,28 @@ std::string Hex(uint32_t v, int digits = 8) {
 
 const char* VectorName(uint32_t v) {
   switch (v) {
-    case 2: return "bus error";
-    case 3: return "address error";
-    case 4: return "illegal instruction";
-    case 5: return "divide by zero";
-    case 6: return "chk";
-    case 7: return "trapcc/trapv";
-    case 8: return "privilege violation";
-    case 9: return "trace";
-    case 10: return "line 1010 emulator";
-    case 11: return "line 1111 emulator";
-    default: return "exception";
+    case 2:
+      return "bus error";
+    case 3:
+      return "address error";
+    case 4:
+      return "illegal instruction";
+    case 5:
+      return "divide by zero";
+    case 6:
+      return "chk";
+    case 7:
+      return "trapcc/trapv";
+    case 8:
+      return "privilege violation";
+    case 9:
+      return "trace";
+    case 10:
+      return "line 1010 emulator";
+    case 11:
+      return "line 1111 emulator";
+    default:
+      return "exception";
   }
 }
 
@@ -292,9 +303,12 @@ const BiosCallInfo* FindBiosCall(const std::string& name) {
 
 const char* BiosConfidenceName(int confidence) {
   switch (confidence) {
-    case KHEP_K2_CONFIRMED: return "CONFIRMED";
-    case KHEP_K2_INFERRED: return "INFERRED";
-    default: return "GUESSED";
+    case KHEP_K2_CONFIRMED:
+      return "CONFIRMED";
+    case KHEP_K2_INFERRED:
+      return "INFERRED";
+    default:
+      return "GUESSED";
   }
 }
 
@@ -458,9 +472,8 @@ bool Bios::RunUntil(uint32_t now_ms) {
         continue;
       }
       Fault("runaway: " + std::to_string(config_.runaway_instructions) +
-            " instructions without every task sleeping past sim time " +
-            std::to_string(now_ms) + " ms (task " + std::to_string(cur.id) + ", PC " +
-            Hex(cpu_->pc()) + ")");
+            " instructions without every task sleeping past sim time " + std::to_string(now_ms) +
+            " ms (task " + std::to_string(cur.id) + ", PC " + Hex(cpu_->pc()) + ")");
       return false;
     }
     // kStopped: a call asked for it (suspend, yield, wait, exit).
@@ -511,8 +524,7 @@ void Bios::OnException(uint32_t vector) {
   }
   uint16_t code = 0;
   if (!cpu_->Read16(code_addr, &code)) {
-    Fault("trap #" + std::to_string(trap) + " at PC " + Hex(trap_pc) +
-          ": code word not readable");
+    Fault("trap #" + std::to_string(trap) + " at PC " + Hex(trap_pc) + ": code word not readable");
     return;
   }
   const std::vector<Entry>& table = Entries();
@@ -520,8 +532,8 @@ void Bios::OnException(uint32_t vector) {
   while (idx < table.size() && !(table[idx].info.trap == trap && table[idx].info.code == code))
     ++idx;
   if (idx == table.size()) {
-    Fault("unknown BIOS call: trap #" + std::to_string(trap) + " code " + Hex(code, 4) +
-          " at PC " + Hex(trap_pc));
+    Fault("unknown BIOS call: trap #" + std::to_string(trap) + " code " + Hex(code, 4) + " at PC " +
+          Hex(trap_pc));
     return;
   }
   const Entry& e = table[idx];

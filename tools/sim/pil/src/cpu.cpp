@@ -37,11 +37,10 @@ bool Cpu::Open(std::string* err) {
   if (e == UC_ERR_OK)
     e = uc_hook_add(uc_, &h, UC_HOOK_BLOCK, reinterpret_cast<void*>(&Cpu::OnBlock), this, 1, 0);
   if (e == UC_ERR_OK)
-    e = uc_hook_add(uc_, &h, UC_HOOK_INTR, reinterpret_cast<void*>(&Cpu::OnInterrupt), this, 1,
-                    0);
+    e = uc_hook_add(uc_, &h, UC_HOOK_INTR, reinterpret_cast<void*>(&Cpu::OnInterrupt), this, 1, 0);
   if (e == UC_ERR_OK)
-    e = uc_hook_add(uc_, &h, UC_HOOK_MEM_INVALID, reinterpret_cast<void*>(&Cpu::OnInvalid), this,
-                    1, 0);
+    e = uc_hook_add(uc_, &h, UC_HOOK_MEM_INVALID, reinterpret_cast<void*>(&Cpu::OnInvalid), this, 1,
+                    0);
   if (e != UC_ERR_OK) {
     *err = std::string("unicorn: ") + uc_strerror(e);
     uc_close(uc_);
@@ -176,16 +175,29 @@ bool Cpu::OnInvalid(uc_struct* /*uc*/, int type, uint64_t addr, int size, int64_
   Cpu* c = static_cast<Cpu*>(self);
   const char* what = "access";
   switch (type) {
-    case UC_MEM_READ_UNMAPPED: what = "read of unmapped"; break;
-    case UC_MEM_WRITE_UNMAPPED: what = "write to unmapped"; break;
-    case UC_MEM_FETCH_UNMAPPED: what = "fetch from unmapped"; break;
-    case UC_MEM_WRITE_PROT: what = "write to read-only"; break;
-    case UC_MEM_READ_PROT: what = "read of protected"; break;
-    case UC_MEM_FETCH_PROT: what = "fetch from non-executable"; break;
-    default: break;
+    case UC_MEM_READ_UNMAPPED:
+      what = "read of unmapped";
+      break;
+    case UC_MEM_WRITE_UNMAPPED:
+      what = "write to unmapped";
+      break;
+    case UC_MEM_FETCH_UNMAPPED:
+      what = "fetch from unmapped";
+      break;
+    case UC_MEM_WRITE_PROT:
+      what = "write to read-only";
+      break;
+    case UC_MEM_READ_PROT:
+      what = "read of protected";
+      break;
+    case UC_MEM_FETCH_PROT:
+      what = "fetch from non-executable";
+      break;
+    default:
+      break;
   }
-  c->invalid_ = std::string(what) + " memory at " + Hex(addr) + " (" + std::to_string(size) +
-                " bytes)";
+  c->invalid_ =
+      std::string(what) + " memory at " + Hex(addr) + " (" + std::to_string(size) + " bytes)";
   return false;  // not handled: the emulation stops with an error
 }
 

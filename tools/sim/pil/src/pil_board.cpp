@@ -29,7 +29,8 @@ bool PilBoard::Load(const srec::Image& image, uint32_t start_ms, std::string* er
     *err = "image has no entry address (no end record)";
     return false;
   }
-  if (config_.ram_begin % kPage || config_.ram_end % kPage || config_.ram_end <= config_.ram_begin) {
+  if (config_.ram_begin % kPage || config_.ram_end % kPage ||
+      config_.ram_end <= config_.ram_begin) {
     *err = "RAM bounds must be 4 KiB aligned";
     return false;
   }
@@ -117,12 +118,8 @@ uint64_t PilBoard::TickPercentile(double p) const {
   return v[static_cast<size_t>(pos + 0.5)];
 }
 
-int16_t PilBoard::cmd_left() const {
-  return bios_ && !bios_->faulted() ? bios_->cmd_left() : 0;
-}
-int16_t PilBoard::cmd_right() const {
-  return bios_ && !bios_->faulted() ? bios_->cmd_right() : 0;
-}
+int16_t PilBoard::cmd_left() const { return bios_ && !bios_->faulted() ? bios_->cmd_left() : 0; }
+int16_t PilBoard::cmd_right() const { return bios_ && !bios_->faulted() ? bios_->cmd_right() : 0; }
 bool PilBoard::led(int k) const { return bios_ ? bios_->led(k) : false; }
 bool PilBoard::faulted() const { return !bios_ || bios_->faulted(); }
 const std::string& PilBoard::fault() const {

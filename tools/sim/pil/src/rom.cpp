@@ -8,7 +8,7 @@ namespace {
 
 constexpr size_t kMaxLine = 128;  // as the letter emulator's line limit
 
-const char* const kWords[] = {"run sloader", "sfill", "flash E", "flash W",
+const char* const kWords[] = {"run sloader",    "sfill",   "flash E", "flash W",
                               "run user-flash", "restart", "list"};
 
 std::string Trim(const std::string& s) {
@@ -92,9 +92,8 @@ RomEvent Rom::Feed(uint8_t byte) {
 // A complete line in protocol mode: a word command, or forwarded.
 RomEvent Rom::Line(bool* word) {
   const std::string w = Trim(line_);
-  *word = std::find_if(std::begin(kWords), std::end(kWords), [&](const char* k) {
-            return w == k;
-          }) != std::end(kWords);
+  *word = std::find_if(std::begin(kWords), std::end(kWords),
+                       [&](const char* k) { return w == k; }) != std::end(kWords);
   if (!*word) {
     for (char c : line_) Queue(forward_(static_cast<uint8_t>(c)));
     return RomEvent::kNone;

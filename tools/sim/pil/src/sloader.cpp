@@ -72,17 +72,14 @@ void SLoader::OnRecord(const srec::Record& r) {
   const size_t n = r.is_data() ? r.data.size() : 0;
   const size_t check_n = r.is_data() ? n : 1;
   if (!ram.Contains(addr, check_n) && config_.offset_low_addresses &&
-      uint64_t{addr} + ram.begin <= 0xFFFFFFFFu &&
-      ram.Contains(addr + ram.begin, check_n)) {
+      uint64_t{addr} + ram.begin <= 0xFFFFFFFFu && ram.Contains(addr + ram.begin, check_n)) {
     addr += ram.begin;
   }
   if (!ram.Contains(addr, check_n)) {
-    Fail(r.is_data() ? srec::Error::kAddressRange : srec::Error::kEntryRange,
-         kLoaderOutOfMemory,
+    Fail(r.is_data() ? srec::Error::kAddressRange : srec::Error::kEntryRange, kLoaderOutOfMemory,
          (r.is_data() ? "data at " : "entry ") + Hex32(r.address) +
-             (r.is_data() ? " + " + std::to_string(n) + " bytes" : std::string()) +
-             " outside " + Hex32(ram.begin) + ".." +
-             Hex32(static_cast<uint32_t>(ram.end - 1)));
+             (r.is_data() ? " + " + std::to_string(n) + " bytes" : std::string()) + " outside " +
+             Hex32(ram.begin) + ".." + Hex32(static_cast<uint32_t>(ram.end - 1)));
     return;
   }
   records_++;

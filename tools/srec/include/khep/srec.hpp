@@ -52,17 +52,17 @@ enum class Error : uint8_t {
   kCountTooSmall,   // count smaller than address bytes + checksum
   kBadChecksum,     // checksum byte differs from the computed one
   // file level
-  kAddressRange,    // data bytes outside the allowed address range
-  kEntryRange,      // end record's entry address outside the range
-  kOverlap,         // data overlaps bytes an earlier record loaded
-  kEndWithData,     // an end or count record carries data bytes
-  kCountMismatch,   // S5/S6 count differs from the data records before it
-  kMissingEnd,      // no S7/S8/S9 record in the file
-  kDuplicateEnd,    // a second end record
-  kDataAfterEnd,    // any record after the end record
-  kNoData,          // no data record at all
-  kTooLarge,        // more data bytes than the allowed total
-  kIo,              // the file could not be read
+  kAddressRange,   // data bytes outside the allowed address range
+  kEntryRange,     // end record's entry address outside the range
+  kOverlap,        // data overlaps bytes an earlier record loaded
+  kEndWithData,    // an end or count record carries data bytes
+  kCountMismatch,  // S5/S6 count differs from the data records before it
+  kMissingEnd,     // no S7/S8/S9 record in the file
+  kDuplicateEnd,   // a second end record
+  kDataAfterEnd,   // any record after the end record
+  kNoData,         // no data record at all
+  kTooLarge,       // more data bytes than the allowed total
+  kIo,             // the file could not be read
 };
 
 // Short lower-case name of an error, e.g. "bad checksum".
@@ -92,8 +92,7 @@ int DataTypeFor(int end_type);
 
 // Checksum of a record: ~(count + address bytes + data bytes) & 0xFF, with
 // count = addr_bytes + n + 1.
-uint8_t Checksum(uint32_t address, int addr_bytes, const uint8_t* data,
-                 size_t n);
+uint8_t Checksum(uint32_t address, int addr_bytes, const uint8_t* data, size_t n);
 
 // Result of parsing one record. On error, record holds what was decoded so
 // far (type at least, when the type character was valid) and column the
@@ -162,8 +161,7 @@ class StreamParser {
 // null when n is 0. Requires type 0..9 other than 4, an address that fits
 // the type's field, and n <= 255 - address bytes - 1; otherwise returns an
 // empty string.
-std::string FormatRecord(int type, uint32_t address, const uint8_t* data,
-                         size_t n);
+std::string FormatRecord(int type, uint32_t address, const uint8_t* data, size_t n);
 
 // A contiguous run of loaded bytes.
 struct Segment {
@@ -212,8 +210,7 @@ struct WriteOptions {
   size_t bytes_per_record = 16;  // objcopy's default
   bool count_record = false;
 };
-std::vector<std::string> WriteImage(const Image& image,
-                                    const WriteOptions& options = {});
+std::vector<std::string> WriteImage(const Image& image, const WriteOptions& options = {});
 
 // A half-open address range [begin, end).
 struct AddressRange {
@@ -245,8 +242,8 @@ std::string ToString(const Issue& issue);
 
 // A record as it appears in the file.
 struct FileRecord {
-  size_t line = 0;    // 1-based
-  std::string text;   // the record's characters, trimmed, no line end
+  size_t line = 0;   // 1-based
+  std::string text;  // the record's characters, trimmed, no line end
   Record record;
 };
 
@@ -280,8 +277,7 @@ struct FileReport {
 FileReport Validate(std::string_view text, const ValidateOptions& options = {});
 
 // Reads path and validates it; an unreadable file gives one kIo error.
-FileReport ValidateFile(const std::string& path,
-                        const ValidateOptions& options = {});
+FileReport ValidateFile(const std::string& path, const ValidateOptions& options = {});
 
 // Download time of bytes characters at baud with 8N2 framing (11 bits a
 // character), in seconds.

@@ -57,8 +57,8 @@ struct ExportOptions {
   std::string log;
   bool csv = false;
   bool tum = false;
-  std::string output;                // file; empty: stdout
-  std::string source = "firmware";   // --tum source: firmware | host
+  std::string output;               // file; empty: stdout
+  std::string source = "firmware";  // --tum source: firmware | host
 };
 int LogExportCommand(const ExportOptions& o);
 

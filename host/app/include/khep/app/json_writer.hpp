@@ -50,10 +50,10 @@ class JsonWriter {
   void BeforeValue();
 
   std::string out_;
-  std::vector<bool> first_;  // per open container: nothing in it yet
-  std::vector<bool> object_; // per open container: an object (else an array)
+  std::vector<bool> first_;   // per open container: nothing in it yet
+  std::vector<bool> object_;  // per open container: an object (else an array)
   bool after_key_ = false;
-  int break_indent_ = -1;    // >= 0: a break is pending
+  int break_indent_ = -1;  // >= 0: a break is pending
 };
 
 // s as a JSON string literal, quotes included (JsonWriter::String's text).

@@ -132,8 +132,7 @@ struct Config {
 // Applies the config file at path onto *c. Throws ConfigError.
 void LoadConfigFile(const std::string& path, Config* c);
 // Same from YAML text (the copy kept in a .klog); name is used in errors.
-void LoadConfigText(const std::string& text, const std::string& name,
-                    Config* c);
+void LoadConfigText(const std::string& text, const std::string& name, Config* c);
 // Fills unset robot constants from khep/robot.h.
 void ResolveDefaults(Config* c);
 

@@ -80,7 +80,7 @@ using state::IrHealthMonitor;
 // The pose khepd decides with, map frame.
 struct NavEstimate {
   double x_m = 0, y_m = 0, theta_rad = 0;
-  double sd_xy_m = 0;      // sqrt(var x + var y); 0 for dead reckoning
+  double sd_xy_m = 0;  // sqrt(var x + var y); 0 for dead reckoning
   double sd_theta_rad = 0;
   uint32_t particles = 0;  // 0 without a filter
   bool confident = false;
@@ -89,7 +89,7 @@ struct NavEstimate {
 
 // A drop-off as the pipeline saw it (the true pose is added after a run).
 struct DropOffRecord {
-  uint64_t t_ms = 0;        // mission time at the end of the pause
+  uint64_t t_ms = 0;  // mission time at the end of the pause
   double est_x_m = 0, est_y_m = 0;
   double est_nest_distance_m = 0;
   int food = 0;
@@ -172,8 +172,7 @@ class Pipeline {
   std::string Summary() const;
 
  private:
-  void OnTelemetry(const ::khep_telemetry& t, bool stock,
-                   std::vector<link::Message>* out);
+  void OnTelemetry(const ::khep_telemetry& t, bool stock, std::vector<link::Message>* out);
   uint8_t WallExpectedMask() const;
   void WriteTracks(const ::khep_telemetry& t, bool stock, const state::RobotState& s);
   void Localise(const state::RobotState& s);
@@ -217,7 +216,7 @@ class Pipeline {
   bool following_now_ = false;
   std::string state_name_ = "-";
   uint64_t key_presses_ = 0;
-  uint64_t keys_pending_ = 0;    // presses the mission has not seen yet
+  uint64_t keys_pending_ = 0;  // presses the mission has not seen yet
   control::Wander wander_;
 
   // 5. Command.

@@ -5,8 +5,8 @@
 #ifndef KHEP_HOST_APP_REPLAY_HPP_
 #define KHEP_HOST_APP_REPLAY_HPP_
 
-#include "khep/log/klog.hpp"
 #include "khep/app/pipeline.hpp"
+#include "khep/log/klog.hpp"
 
 namespace khep::app {
 

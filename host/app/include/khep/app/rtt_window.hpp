@@ -41,7 +41,8 @@ class RttWindow {
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
     double m = static_cast<double>(v[mid]);
     if (v.size() % 2 == 0) {
-      const uint64_t lower = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid));
+      const uint64_t lower =
+          *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid));
       m = (m + static_cast<double>(lower)) / 2.0;
     }
     return m;

@@ -25,12 +25,12 @@ namespace khep::app {
 void InstallStopSignals();
 
 struct RunLoopOptions {
-  std::string port;             // named in the "no answer" hint
-  bool status_line = false;     // a live status line (a terminal)
-  bool status_plain = false;    // a status line every Config::status_every_s of mission time
-  uint64_t duration_ms = 0;     // mission time to run; 0: until stopped
-  uint64_t wall_limit_ms = 0;   // host time to give up after (exit 1); 0: none
-  std::string out_dir;          // named when the simulator ends first
+  std::string port;            // named in the "no answer" hint
+  bool status_line = false;    // a live status line (a terminal)
+  bool status_plain = false;   // a status line every Config::status_every_s of mission time
+  uint64_t duration_ms = 0;    // mission time to run; 0: until stopped
+  uint64_t wall_limit_ms = 0;  // host time to give up after (exit 1); 0: none
+  std::string out_dir;         // named when the simulator ends first
 };
 
 struct RunLoopResult {

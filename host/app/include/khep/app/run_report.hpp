@@ -19,8 +19,8 @@
 #include "khep/app/json_writer.hpp"
 #include "khep/app/khepd_config.hpp"
 #include "khep/app/pipeline.hpp"
-#include "khep/state/sensor_health.hpp"
 #include "khep/link/link.hpp"
+#include "khep/state/sensor_health.hpp"
 
 namespace khep::app {
 

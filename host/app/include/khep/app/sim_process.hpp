@@ -16,16 +16,16 @@ namespace khep::app {
 // What `khepd run --sim` asks of khep-sim (tools/sim/README.md options).
 struct SimLaunch {
   std::string world_file;
-  std::string link_path;           // --link: the symlink to its pseudo-terminal
-  std::string out_dir;             // --out: its ground truth (sim/)
-  bool fast = false;               // --fast
-  bool wait_for_answers = false;   // with fast: --fast-wait-ms 200 (lockstep)
-  std::optional<uint64_t> seed;    // --seed
+  std::string link_path;             // --link: the symlink to its pseudo-terminal
+  std::string out_dir;               // --out: its ground truth (sim/)
+  bool fast = false;                 // --fast
+  bool wait_for_answers = false;     // with fast: --fast-wait-ms 200 (lockstep)
+  std::optional<uint64_t> seed;      // --seed
   std::vector<std::string> kidnaps;  // --kidnap T:X,Y,TH, in order
   std::vector<int> dead_sensors;     // --dead-sensor K
   std::vector<int> stuck_sensors;    // --stuck-sensor K
-  bool stock = false;              // --protocol stock (else its binary firmware)
-  int baud = 0;                    // --baud: it paces its line at this rate
+  bool stock = false;                // --protocol stock (else its binary firmware)
+  int baud = 0;                      // --baud: it paces its line at this rate
 };
 
 // khep-sim's argument list (without the program) for l.

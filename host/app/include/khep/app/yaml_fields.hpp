@@ -16,8 +16,8 @@ namespace khep::app::yaml_fields {
 // A node as an error message shows it: 'value', a list, a mapping, nothing.
 std::string Show(const YAML::Node& n);
 // A finite number in [lo, hi], or Fail.
-double Number(const std::string& file, const YAML::Node& n, const std::string& field,
-              double lo, double hi);
+double Number(const std::string& file, const YAML::Node& n, const std::string& field, double lo,
+              double hi);
 
 }  // namespace khep::app::yaml_fields
 

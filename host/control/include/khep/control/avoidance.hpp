@@ -76,12 +76,12 @@ struct AvoidanceParams {
 };
 
 struct AvoidanceOutput {
-  Twist twist;                  // the twist to use
-  bool active = false;          // this call changed the wanted twist
+  Twist twist;                   // the twist to use
+  bool active = false;           // this call changed the wanted twist
   bool recently_active = false;  // active within the last hold_ms
-  double front = 0;             // max(n_1..n_4), 0..1
-  bool front_blocked = false;   // front >= 1
-  bool rear_blocked = false;    // max(n_6, n_7) >= 1
+  double front = 0;              // max(n_1..n_4), 0..1
+  bool front_blocked = false;    // front >= 1
+  bool rear_blocked = false;     // max(n_6, n_7) >= 1
   std::array<double, kIrCount> nearness{};
 };
 

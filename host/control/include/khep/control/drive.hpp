@@ -46,7 +46,7 @@ struct WheelCommand {
 // (hardware sheet sections 1-2): take them from the khepd config, which
 // defaults to khep/robot.h.
 struct DriveParams {
-  double mm_per_pulse = KHEP_PULSE_NM * 1e-6;     // 0.08 mm
+  double mm_per_pulse = KHEP_PULSE_NM * 1e-6;       // 0.08 mm
   double wheel_base_m = KHEP_WHEEL_BASE_UM * 1e-6;  // 53 mm, centre to centre
 
   // Metres per second of one speed unit (0.008 for 0.08 mm pulses).
@@ -73,7 +73,7 @@ inline uint32_t ElapsedMs(uint32_t t_ms, uint32_t since_ms) { return t_ms - sinc
 
 // Limits every command obeys (on the integer commands actually sent).
 struct SpeedLimits {
-  int speed_max_units = 30;       // |left|, |right| <= this (30 units = 0.24 m/s)
+  int speed_max_units = 30;        // |left|, |right| <= this (30 units = 0.24 m/s)
   double accel_max_units_s = 200;  // per wheel |change| per second (1.6 m/s^2)
   // The dt used by the limiter is clamped to this, so a gap in telemetry
   // cannot release a large step.

@@ -37,23 +37,23 @@
 namespace khep::control {
 
 struct FollowerParams {
-  double cruise_m_s = 0.20;        // top forward speed (25 units at 0.08 mm)
-  double min_m_s = 0.016;          // crawl speed onto stop points (2 units)
-  double omega_max_rad_s = 2.5;    // turn-rate cap
-  double decel_m_s2 = 0.5;         // braking profile onto stop points
-  double lookahead_min_m = 0.04;   // lookahead = clamp(v * lookahead_s, min, max)
+  double cruise_m_s = 0.20;       // top forward speed (25 units at 0.08 mm)
+  double min_m_s = 0.016;         // crawl speed onto stop points (2 units)
+  double omega_max_rad_s = 2.5;   // turn-rate cap
+  double decel_m_s2 = 0.5;        // braking profile onto stop points
+  double lookahead_min_m = 0.04;  // lookahead = clamp(v * lookahead_s, min, max)
   double lookahead_max_m = 0.10;
   double lookahead_s = 0.35;
-  double curvature_gain_m = 0.04;  // v <= cruise / (1 + gain * |kappa|)
-  double turn_enter_rad = 0.70;    // heading error that starts a turn in place
-  double turn_exit_rad = 0.08;     // ... and the one that ends it
-  double turn_gain_1_s = 3.0;      // omega = gain * error while turning in place
-  double turn_min_rad_s = 0.6;     // never slower (2 units per wheel nominal)
-  double corner_stop_rad = 0.52;   // vertices bending more (30 deg) are stop points
+  double curvature_gain_m = 0.04;    // v <= cruise / (1 + gain * |kappa|)
+  double turn_enter_rad = 0.70;      // heading error that starts a turn in place
+  double turn_exit_rad = 0.08;       // ... and the one that ends it
+  double turn_gain_1_s = 3.0;        // omega = gain * error while turning in place
+  double turn_min_rad_s = 0.6;       // never slower (2 units per wheel nominal)
+  double corner_stop_rad = 0.52;     // vertices bending more (30 deg) are stop points
   double vertex_tolerance_m = 0.01;  // a stop vertex is reached within this
-  double final_approach_m = 0.08;  // distance to the goal that starts the approach
-  double goal_tolerance_m = 0.01;  // arrival tolerance (file comment; aim well inside 10 cm)
-  double final_gain_1_s = 1.5;     // v = gain * distance in the final approach
+  double final_approach_m = 0.08;    // distance to the goal that starts the approach
+  double goal_tolerance_m = 0.01;    // arrival tolerance (file comment; aim well inside 10 cm)
+  double final_gain_1_s = 1.5;       // v = gain * distance in the final approach
 };
 
 enum class FollowMode {
@@ -66,7 +66,7 @@ enum class FollowMode {
 const char* ToString(FollowMode m);
 
 struct FollowOutput {
-  Twist twist;                 // wanted body velocity
+  Twist twist;  // wanted body velocity
   FollowMode mode = FollowMode::kIdle;
   double cross_track_m = 0;    // distance from the pose to the path, metres
   double remaining_m = 0;      // path length left to the goal, metres
@@ -105,18 +105,18 @@ class PathFollower {
   };
   Projection Project(Point2 p) const;
   double Along(size_t seg, double t) const;  // path length from the start
-  Point2 PointAt(double s_m) const;         // point at path length s
-  size_t NextStop(size_t vertex) const;     // first stop vertex after vertex
+  Point2 PointAt(double s_m) const;          // point at path length s
+  size_t NextStop(size_t vertex) const;      // first stop vertex after vertex
   Twist TurnInPlace(double error_rad) const;
   Twist Pursue(Point2 target_robot, double stop_dist_m) const;
 
   FollowerParams params_;
   std::vector<Point2> path_;
-  std::vector<double> cum_m_;       // path length up to each vertex
-  std::vector<bool> stop_;          // vertex is a stop point
-  size_t seg_ = 0;                  // current segment
-  double t_ = 0;                    // progress on it
-  size_t stop_at_ = 0;              // vertex ending the current section
+  std::vector<double> cum_m_;  // path length up to each vertex
+  std::vector<bool> stop_;     // vertex is a stop point
+  size_t seg_ = 0;             // current segment
+  double t_ = 0;               // progress on it
+  size_t stop_at_ = 0;         // vertex ending the current section
   bool turning_ = false;
   bool arrived_ = false;
 };

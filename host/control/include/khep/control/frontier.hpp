@@ -43,9 +43,9 @@
 #include <optional>
 #include <vector>
 
-#include "khep/planning/costmap.hpp"
 #include "khep/control/drive.hpp"
 #include "khep/control/route.hpp"
+#include "khep/planning/costmap.hpp"
 
 namespace khep::control {
 
@@ -62,17 +62,14 @@ struct CellClasses {
 class CoverageGrid {
  public:
   CoverageGrid() = default;
-  CoverageGrid(int width, int height, double resolution_m, double origin_x_m,
-               double origin_y_m);
+  CoverageGrid(int width, int height, double resolution_m, double origin_x_m, double origin_y_m);
   // An empty coverage with map's geometry.
   static CoverageGrid Like(const planning::OccupancyView& map);
 
   int width() const { return width_; }
   int height() const { return height_; }
   double resolution_m() const { return resolution_m_; }
-  bool Contains(int ix, int iy) const {
-    return ix >= 0 && iy >= 0 && ix < width_ && iy < height_;
-  }
+  bool Contains(int ix, int iy) const { return ix >= 0 && iy >= 0 && ix < width_ && iy < height_; }
   bool Seen(int ix, int iy) const {
     return Contains(ix, iy) && seen_[static_cast<size_t>(iy) * width_ + ix] != 0;
   }
@@ -126,15 +123,15 @@ std::vector<Frontier> FindFrontiers(const planning::OccupancyView& map,
 
 // Open area (m^2) of the cells within radius_m of centre: not occupied, and
 // unknown or not covered.
-double OpenArea_m2(const planning::OccupancyView& map, const CoverageGrid* coverage,
-                   Point2 centre, double radius_m, const CellClasses& classes = {});
+double OpenArea_m2(const planning::OccupancyView& map, const CoverageGrid* coverage, Point2 centre,
+                   double radius_m, const CellClasses& classes = {});
 
 struct ExploreParams {
-  double sense_radius_m = 0.12;       // coverage radius of the food sensing
-  double push_m = 0.08;               // goal pushed this far into open space
-  double info_weight_per_m = 10;      // 0.1 m^2 of new area is worth 1 m of route
+  double sense_radius_m = 0.12;   // coverage radius of the food sensing
+  double push_m = 0.08;           // goal pushed this far into open space
+  double info_weight_per_m = 10;  // 0.1 m^2 of new area is worth 1 m of route
   double turn_weight_m_per_rad = 0.03;
-  size_t max_candidates = 12;         // largest clusters evaluated (one A* each)
+  size_t max_candidates = 12;  // largest clusters evaluated (one A* each)
   double min_gain_m2 = 0.002;
   double blacklist_radius_m = 0.06;
   // The push stops before costmap cells costlier than this (the wall cost
@@ -146,9 +143,9 @@ struct ExploreParams {
 };
 
 struct ExploreTarget {
-  int frontier = -1;    // index into the frontiers given
-  Point2 goal;          // map frame
-  Route route;          // from the pose to the goal
+  int frontier = -1;  // index into the frontiers given
+  Point2 goal;        // map frame
+  Route route;        // from the pose to the goal
   double gain_m2 = 0;
   double utility = 0;
 };

@@ -18,9 +18,9 @@
 #include <optional>
 #include <vector>
 
+#include "khep/control/drive.hpp"
 #include "khep/planning/astar.hpp"
 #include "khep/planning/costmap.hpp"
-#include "khep/control/drive.hpp"
 #include "khep/planning/smooth.hpp"
 #include "khep/planning/tour.hpp"  // planning::kNoPath
 
@@ -38,7 +38,7 @@ struct RouteParams {
   planning::CostmapOptions costmap = RouteCostmapOptions();  // inflation, wall cost
   planning::AStarOptions astar;
   planning::SmoothOptions smooth;
-  int snap_radius_cells = 8;         // how far a blocked start/goal may be moved
+  int snap_radius_cells = 8;  // how far a blocked start/goal may be moved
   // Open floor: a cell farther than open_floor_beyond_m beyond the
   // inflation radius (the body more than about 45 mm off every wall, where
   // the IR's ~6 cm reach sees nothing) costs at least open_floor_cost (the

@@ -17,13 +17,13 @@
 namespace khep::control {
 
 struct StallParams {
-  int min_command_units = 3;     // a wheel is "driven" when |command| >= this
-  uint32_t window_ms = 800;      // judged over this much robot time
+  int min_command_units = 3;  // a wheel is "driven" when |command| >= this
+  uint32_t window_ms = 800;   // judged over this much robot time
   // Stalled when a wheel driven (same sign) for the whole window moved less
   // than this fraction of the travel its commands asked for.
   double moved_fraction = 0.25;
-  int saturated_raw = 1000;      // front IR (2 or 3) at or above this...
-  uint32_t saturated_ms = 500;   // ...for this long: blocked ahead
+  int saturated_raw = 1000;     // front IR (2 or 3) at or above this...
+  uint32_t saturated_ms = 500;  // ...for this long: blocked ahead
 };
 
 enum class StuckReason { kNone, kStall, kBlockedAhead };
@@ -63,10 +63,10 @@ class StallDetector {
 };
 
 struct UnstuckParams {
-  double backoff_m = 0.03;         // reverse this far (encoder travel)
+  double backoff_m = 0.03;  // reverse this far (encoder travel)
   double backoff_m_s = 0.05;
   uint32_t backoff_timeout_ms = 1500;
-  double turn_rad = 0.8;           // first turn; each repeat adds half of it
+  double turn_rad = 0.8;  // first turn; each repeat adds half of it
   double turn_max_rad = kPi;
   double turn_rad_s = 1.5;
   uint32_t turn_timeout_ms = 3000;
@@ -100,7 +100,7 @@ class Unstuck {
 
   UnstuckPhase phase() const { return phase_; }
   bool active() const { return phase_ == UnstuckPhase::kBackOff || phase_ == UnstuckPhase::kTurn; }
-  int repeats() const { return repeats_; }    // consecutive quick repeats
+  int repeats() const { return repeats_; }  // consecutive quick repeats
   double turn_goal_rad() const { return turn_goal_rad_; }
 
  private:

@@ -58,7 +58,7 @@ namespace khep::control {
 struct WallFollowParams {
   double seek_m_s = 0.08;
   double follow_m_s = 0.06;
-  int seen_signal = 80;        // a wall within about 5 cm of a front or side sensor
+  int seen_signal = 80;  // a wall within about 5 cm of a front or side sensor
   // Side + diagonal signal kept along the wall: about 25 mm between the
   // side sensor and the wall (body about 20 mm off it with nominal gains;
   // khep-sim's cone on a low-gain sensor: 10 mm), inside the reach where the
@@ -66,16 +66,16 @@ struct WallFollowParams {
   // (10 mm farther out) cost the localiser its evidence: iar2016 10 x 10
   // min, ATE 90.6 -> 284.6 mm, drop-offs 76 -> 47.
   int target_signal = 260;
-  double gain_rad_s = 1.6;     // turn rate per unit of ln(m / target)
+  double gain_rad_s = 1.6;  // turn rate per unit of ln(m / target)
   double omega_max_rad_s = 1.5;
-  int corner_signal = 140;     // front (2, 3) this high: inner corner, turn in place
+  int corner_signal = 140;  // front (2, 3) this high: inner corner, turn in place
   int corner_clear_signal = 70;
   // The followed side's diagonal (1 or 4) this high: a corner met at an
   // angle, turn in place as for an inner corner until below the clear value.
   int diagonal_corner_signal = 300;
   int diagonal_clear_signal = 150;
   double corner_turn_rad_s = 1.5;
-  int lost_signal = 40;        // side + diagonal below this: the wall has ended
+  int lost_signal = 40;  // side + diagonal below this: the wall has ended
   // Then: straight on lost_straight_m (the flank clears the corner by about
   // that much less the body radius), turn in place by lost_turn_rad toward
   // the side, straight on lost_after_turn_m, turn again, ...; after
@@ -84,7 +84,7 @@ struct WallFollowParams {
   double lost_turn_rad = 1.5708;
   double lost_after_turn_m = 0.10;
   int lost_max_turns = 3;
-  double follow_max_m = 2.0;   // bounded follow: done() after this much
+  double follow_max_m = 2.0;  // bounded follow: done() after this much
 };
 
 enum class WallPhase : uint8_t { kSeek, kFollow, kCorner, kLost };
@@ -103,7 +103,7 @@ class WallFollower {
   Twist Update(const IrSignals& s, int32_t left_pulses, int32_t right_pulses);
 
   WallPhase phase() const { return phase_; }
-  int side() const { return side_; }              // 0 while seeking
+  int side() const { return side_; }                 // 0 while seeking
   double followed_m() const { return followed_m_; }  // travel along walls
   double seek_m() const { return seek_m_; }          // travel while seeking
   bool done() const { return followed_m_ >= params_.follow_max_m; }
@@ -124,8 +124,8 @@ class WallFollower {
   double followed_m_ = 0, seek_m_ = 0, lost_m_ = 0;
   int lost_stage_ = 0;  // 0 straight, 1 turning, 2 straight after a turn
   int lost_turns_ = 0;
-  bool was_lost_ = false;     // a corner manoeuvre ran since Start()...
-  double since_lost_m_ = 0;   // ...and this much wall has been followed since
+  bool was_lost_ = false;                     // a corner manoeuvre ran since Start()...
+  double since_lost_m_ = 0;                   // ...and this much wall has been followed since
   int32_t turn_left0_ = 0, turn_right0_ = 0;  // encoders at the turn's start
 };
 

@@ -15,8 +15,7 @@ namespace khep::io {
 // to the disk and renamed over path (rename(2) replaces it in one step). On
 // any failure the temporary file is removed, path is left as it was, and the
 // message names the file and what failed ("PATH: rename failed: ...").
-IoError WriteFileAtomically(const std::string& path,
-                            const std::function<bool(std::FILE*)>& write);
+IoError WriteFileAtomically(const std::string& path, const std::function<bool(std::FILE*)>& write);
 
 // The same for bytes held in memory.
 IoError WriteFileAtomically(const std::string& path, const std::string& data);

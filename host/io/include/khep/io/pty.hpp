@@ -41,8 +41,7 @@ class PtyMaster {
   // or error.
   bool Write(const uint8_t* buf, size_t len, int timeout_ms = 1000);
   bool Write(const std::string& s, int timeout_ms = 1000) {
-    return Write(reinterpret_cast<const uint8_t*>(s.data()), s.size(),
-                 timeout_ms);
+    return Write(reinterpret_cast<const uint8_t*>(s.data()), s.size(), timeout_ms);
   }
   // Waits up to timeout_ms for bytes from the slave side.
   bool WaitReadable(int timeout_ms) const;

@@ -31,8 +31,8 @@ enum class IoErrorKind {
 
 struct IoError {
   IoErrorKind kind = IoErrorKind::kOk;
-  int errno_value = 0;   // errno of the failing call, 0 when none
-  std::string message;   // one line for the user; empty when kind is kOk
+  int errno_value = 0;  // errno of the failing call, 0 when none
+  std::string message;  // one line for the user; empty when kind is kOk
 
   bool ok() const { return kind == IoErrorKind::kOk; }
 };

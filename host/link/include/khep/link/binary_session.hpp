@@ -53,7 +53,7 @@ class BinarySession final : public Session {
   size_t pending() const { return pending_.size(); }
 
  private:
-  struct Pending {             // a command awaiting ACK
+  struct Pending {  // a command awaiting ACK
     Message message;
     uint8_t id = 0;
     uint8_t seq = 0;
@@ -69,7 +69,7 @@ class BinarySession final : public Session {
   SerialLinkOptions opt_;
   SessionHost* host_;
   FrameDecoder decoder_;
-  LinkStats parser_base_;         // parser counters of earlier handshakes
+  LinkStats parser_base_;  // parser counters of earlier handshakes
   uint8_t tx_seq_ = 0;
   ::khep_hello hello_{};
   ::khep_info info_{};

@@ -30,10 +30,10 @@ std::optional<Protocol> ParseProtocol(const std::string& s);
 // and schema hash, then INFO; stock: a reply to B).
 struct SessionUp {
   Protocol protocol = Protocol::kBinary;
-  ::khep_hello hello{};     // binary only
-  ::khep_info info{};       // binary only
-  std::string version;      // stock: the B reply ("b,5.02,5.01"); binary: ""
-  uint32_t gap_ms = 0;      // host time the link was down before this, 0 first
+  ::khep_hello hello{};  // binary only
+  ::khep_info info{};    // binary only
+  std::string version;   // stock: the B reply ("b,5.02,5.01"); binary: ""
+  uint32_t gap_ms = 0;   // host time the link was down before this, 0 first
 };
 
 // The session ended: port closed or vanished, peer silent, peer reset.
@@ -71,34 +71,34 @@ struct RttStats {
 struct LinkStats {
   uint64_t rx_bytes = 0;
   uint64_t tx_bytes = 0;
-  uint64_t rx_frames = 0;      // valid binary frames, or stock reply lines
-  uint64_t tx_frames = 0;      // frames or command lines written
-  uint64_t rx_bad_crc = 0;     // parser counters, summed over sessions
+  uint64_t rx_frames = 0;   // valid binary frames, or stock reply lines
+  uint64_t tx_frames = 0;   // frames or command lines written
+  uint64_t rx_bad_crc = 0;  // parser counters, summed over sessions
   uint64_t rx_bad_len = 0;
   uint64_t rx_unknown_id = 0;
-  uint64_t rx_seq_gaps = 0;    // frames lost in transit, by sequence number
-  uint64_t rx_skipped = 0;     // bytes discarded while hunting for frames
+  uint64_t rx_seq_gaps = 0;  // frames lost in transit, by sequence number
+  uint64_t rx_skipped = 0;   // bytes discarded while hunting for frames
   uint64_t acks = 0;
   uint64_t nacks = 0;
-  uint64_t retries = 0;        // commands sent again after an ACK timeout
-  uint64_t cmd_failed = 0;     // commands given up after max retries
+  uint64_t retries = 0;     // commands sent again after an ACK timeout
+  uint64_t cmd_failed = 0;  // commands given up after max retries
   uint64_t pings = 0;
   uint64_t pongs = 0;
-  uint64_t stock_stray = 0;    // lines that answered nothing we asked
-  uint64_t stock_timeouts = 0; // stock commands whose reply never came
-  uint64_t sessions = 0;       // SessionUp count
-  uint64_t disconnects = 0;    // SessionDown count
+  uint64_t stock_stray = 0;     // lines that answered nothing we asked
+  uint64_t stock_timeouts = 0;  // stock commands whose reply never came
+  uint64_t sessions = 0;        // SessionUp count
+  uint64_t disconnects = 0;     // SessionDown count
   uint64_t reopen_attempts = 0;
   uint64_t down_ms_total = 0;  // host time spent without a session
   uint64_t last_gap_ms = 0;
   uint64_t last_reconnect_ms = 0;  // port back -> session up, last time
-  RttStats rtt;                // PING->PONG, command->ACK, stock cmd->reply
+  RttStats rtt;                    // PING->PONG, command->ACK, stock cmd->reply
 
   // Errors worth a user's attention: corrupt or lost frames, refusals,
   // failed commands, stray stock lines and missing replies.
   uint64_t errors() const {
-    return rx_bad_crc + rx_bad_len + rx_unknown_id + rx_seq_gaps + nacks +
-           cmd_failed + stock_timeouts;
+    return rx_bad_crc + rx_bad_len + rx_unknown_id + rx_seq_gaps + nacks + cmd_failed +
+           stock_timeouts;
   }
   // "rx_frames=... tx_frames=... ...": every counter, key=value.
   std::string ToString() const;

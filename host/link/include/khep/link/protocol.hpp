@@ -26,7 +26,7 @@ namespace khep::link {
 template <typename T>
 struct MessageTraits;
 
-#define KHEP_X_TRAITS(id_, NAME, name, dir_, len_, seed_)                  \
+#define KHEP_X_TRAITS(id_, NAME, name, dir_, len_, seed_)                 \
   template <>                                                             \
   struct MessageTraits<::khep_##name> {                                   \
     static constexpr uint8_t kId = id_;                                   \
@@ -45,7 +45,7 @@ KHEP_MSGS(KHEP_X_TRAITS)
 
 // Every message of the table, in table order (TEXT last, as in KHEP_MSGS).
 #define KHEP_X_TYPE(id_, NAME, name, dir_, len_, seed_) ::khep_##name,
-using Message = std::variant<KHEP_FIXED_MSGS(KHEP_X_TYPE) ::khep_text>;
+using Message = std::variant<KHEP_FIXED_MSGS(KHEP_X_TYPE)::khep_text>;
 #undef KHEP_X_TYPE
 
 // Wire id, upper-case name and direction (KHEP_DIR_*) of a message.
@@ -108,8 +108,7 @@ class FrameDecoder {
   size_t Feed(const uint8_t* data, size_t len, OnFrame&& on_frame) {
     using Fn = std::remove_reference_t<OnFrame>;
     return khep_parse_buffer(
-        &parser_, data, len,
-        [](const ::khep_frame* f, void* ctx) { (*static_cast<Fn*>(ctx))(*f); },
+        &parser_, data, len, [](const ::khep_frame* f, void* ctx) { (*static_cast<Fn*>(ctx))(*f); },
         const_cast<void*>(static_cast<const void*>(&on_frame)));
   }
 

@@ -73,9 +73,8 @@ class SerialLink final : public LinkInterface, private SessionHost {
   void SetRobotTime(uint32_t t_ms) override;
   uint64_t last_tx_us() const override { return last_tx_us_; }
   LinkStats& counters() override { return stats_; }
-  bool Transmit(RecordKind kind, const uint8_t* data, size_t len,
-                size_t logged_len) override;
-  void Emit(Record r) override;   // tap, then assemble into an event
+  bool Transmit(RecordKind kind, const uint8_t* data, size_t len, size_t logged_len) override;
+  void Emit(Record r) override;  // tap, then assemble into an event
   void EmitReceived(Record r, const Message& m) override;
   void Heard(uint64_t now) override { last_rx_us_ = now; }
   void HandshakeDone(uint64_t now) override;
@@ -84,8 +83,8 @@ class SerialLink final : public LinkInterface, private SessionHost {
   void StopConfirmed() override { stop_confirmed_ = true; }
   void Fatal(const std::string& why) override;
 
-  Session* FirstSession();        // the protocol a handshake starts with
-  void Stamp(Record* r);          // host and robot time, then the tap
+  Session* FirstSession();  // the protocol a handshake starts with
+  void Stamp(Record* r);    // host and robot time, then the tap
   void PortFailed(const io::IoError& e);
   void TryReopen(uint64_t now);
   void StartHandshake(uint64_t now);
@@ -107,16 +106,16 @@ class SerialLink final : public LinkInterface, private SessionHost {
   // frame wins over the stock attempt of the auto mode.
   BinarySession binary_;
   StockDriver stock_;
-  Session* active_;               // the session (attempt) on the port
+  Session* active_;  // the session (attempt) on the port
 
   Phase state_ = Phase::kClosed;
   RobotClock clock_;
   int tries_ = 0;
   uint64_t last_try_us_ = 0;
-  uint64_t last_rx_us_ = 0;       // last valid frame or reply line
+  uint64_t last_rx_us_ = 0;  // last valid frame or reply line
   uint64_t last_tx_us_ = 0;
   uint64_t last_stats_us_ = 0;
-  uint64_t down_since_us_ = 0;    // 0: not down (or never up)
+  uint64_t down_since_us_ = 0;  // 0: not down (or never up)
   bool ever_up_ = false;
   uint64_t reopen_at_us_ = 0;
   int backoff_ms_ = 0;

@@ -18,28 +18,28 @@
 namespace khep::link {
 
 struct SerialLinkOptions {
-  std::string port;              // device path, e.g. /dev/ttyUSB0
-  int baud = 115200;             // one of io::kSupportedBauds
+  std::string port;   // device path, e.g. /dev/ttyUSB0
+  int baud = 115200;  // one of io::kSupportedBauds
   Protocol protocol = Protocol::kAuto;
-  int handshake_timeout_ms = 300;  // wait per HELLO or B attempt
-  int handshake_tries = 2;       // attempts per protocol before auto switches
-  int heartbeat_ms = 200;        // PING after this long without sending
-  int ack_timeout_ms = 100;      // plus 4 frames' line time (host time);
-                                 // robot time adds 2 telemetry periods
-  int max_retries = 3;           // resends before a command is given up
-  int silence_ms = 1000;         // no valid frame or line: session over
-  int reopen_min_ms = 50;        // first reopen delay after a port failure
-  int reopen_max_ms = 250;       // backoff cap: a failed open() is cheap
+  int handshake_timeout_ms = 300;    // wait per HELLO or B attempt
+  int handshake_tries = 2;           // attempts per protocol before auto switches
+  int heartbeat_ms = 200;            // PING after this long without sending
+  int ack_timeout_ms = 100;          // plus 4 frames' line time (host time);
+                                     // robot time adds 2 telemetry periods
+  int max_retries = 3;               // resends before a command is given up
+  int silence_ms = 1000;             // no valid frame or line: session over
+  int reopen_min_ms = 50;            // first reopen delay after a port failure
+  int reopen_max_ms = 250;           // backoff cap: a failed open() is cheap
   uint16_t telemetry_period_ms = 0;  // 0: firmware's, if the baud allows
-  int stock_in_flight = 2;       // stock commands sent ahead of replies
-  int stats_every_ms = 1000;     // host time between kStats records
+  int stock_in_flight = 2;           // stock commands sent ahead of replies
+  int stats_every_ms = 1000;         // host time between kStats records
 };
 
 // The robot's clock as the link last saw it: TELEMETRY t_ms (binary) or
 // synthesised host time (stock).
 struct RobotClock {
-  bool known = false;   // t_ms is valid
-  uint32_t t_ms = 0;    // latest robot time
+  bool known = false;     // t_ms is valid
+  uint32_t t_ms = 0;      // latest robot time
   uint32_t at_tx_ms = 0;  // t_ms when the link last wrote to the port
 };
 
@@ -65,8 +65,7 @@ class SessionHost {
   // Logs the first logged_len bytes of data as a record of kind, then
   // writes all len bytes to the port. False when the port is closed or the
   // write failed (the port is then closed and the session ended).
-  virtual bool Transmit(RecordKind kind, const uint8_t* data, size_t len,
-                        size_t logged_len) = 0;
+  virtual bool Transmit(RecordKind kind, const uint8_t* data, size_t len, size_t logged_len) = 0;
   // Stamps r with the host and robot time and gives it to the tap; its
   // event, if any, is queued (Emit) or built from m, the message the
   // session decoded from r's frame (EmitReceived).
@@ -127,7 +126,10 @@ class Session {
   virtual bool StopLost() const { return false; }
   // Asks the peer for a last report before the link closes; false when
   // this protocol has none. FinalReportIn() tells when it arrived.
-  virtual bool RequestFinalReport(uint64_t now) { (void)now; return false; }
+  virtual bool RequestFinalReport(uint64_t now) {
+    (void)now;
+    return false;
+  }
   virtual bool FinalReportIn() const { return true; }
 
   // Adds this protocol's counters (the frame parser's) to s.

@@ -42,26 +42,25 @@ class StockDriver final : public Session {
   size_t in_flight() const { return in_flight_.size(); }
 
  private:
-  struct InFlight {            // a command awaiting its reply
-    char letter = 0;           // expected reply letter (lower case)
+  struct InFlight {   // a command awaiting its reply
+    char letter = 0;  // expected reply letter (lower case)
     uint64_t sent_us = 0;
-    bool stop = false;         // D,0,0
+    bool stop = false;  // D,0,0
   };
 
   void OnLine(const std::string& line, uint64_t now);
-  bool SendLine(const std::string& line, char reply, uint64_t now,
-                bool stop = false);
+  bool SendLine(const std::string& line, char reply, uint64_t now, bool stop = false);
   uint64_t ReplyTimeoutUs() const;
 
   SerialLinkOptions opt_;
   SessionHost* host_;
-  std::string line_;                          // the reply being read
+  std::string line_;  // the reply being read
   std::deque<InFlight> in_flight_;
   int poll_index_ = 0;
   std::optional<std::pair<int, int>> drive_;  // D to send next
   std::deque<std::pair<int, int>> leds_;      // L to send
   int consecutive_timeouts_ = 0;
-  std::string version_;                       // the B reply
+  std::string version_;  // the B reply
 };
 
 }  // namespace khep::link

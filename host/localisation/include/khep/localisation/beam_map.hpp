@@ -27,10 +27,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "khep/mapping/cell_map.hpp"
-#include "khep/mapping/ir_response.hpp"
 #include "khep/localisation/particles.hpp"
 #include "khep/localisation/rng.hpp"
+#include "khep/mapping/cell_map.hpp"
+#include "khep/mapping/ir_response.hpp"
 
 namespace khep::localisation {
 
@@ -95,7 +95,8 @@ class BeamMap {
     const int64_t gx = (static_cast<int64_t>(x_um) - origin_x_um_) * inv_res_q32_ >> 32;
     const int64_t gy = (static_cast<int64_t>(y_um) - origin_y_um_) * inv_res_q32_ >> 32;
     if (gx < 0 || gy < 0 || gx >= width_ || gy >= height_) return false;
-    return free_[static_cast<size_t>(gy) * static_cast<size_t>(width_) + static_cast<size_t>(gx)] != 0;
+    return free_[static_cast<size_t>(gy) * static_cast<size_t>(width_) + static_cast<size_t>(gx)] !=
+           0;
   }
 
   // A pose uniform over free space (uniform cell, position inside it and
@@ -141,15 +142,15 @@ class BeamMap {
   int32_t width_, height_, resolution_um_, origin_x_um_, origin_y_um_;
   int64_t inv_res_q32_;  // round(2^32 / resolution_um)
   int32_t max_range_um_;
-  int32_t table_range_um_;  // max range + one cell, so interpolation near the limit holds
-  int lut_shift_;           // table unit = 2^lut_shift um
-  int dir_shift_;           // 32 - dir_bits
-  uint32_t dir_round_;      // half a heading step, to round to the nearest
-  size_t plane_;            // cells per heading plane
-  std::vector<uint8_t> occ_;    // 1 = obstacle
-  std::vector<uint8_t> free_;   // 1 = free space for a particle
+  int32_t table_range_um_;            // max range + one cell, so interpolation near the limit holds
+  int lut_shift_;                     // table unit = 2^lut_shift um
+  int dir_shift_;                     // 32 - dir_bits
+  uint32_t dir_round_;                // half a heading step, to round to the nearest
+  size_t plane_;                      // cells per heading plane
+  std::vector<uint8_t> occ_;          // 1 = obstacle
+  std::vector<uint8_t> free_;         // 1 = free space for a particle
   std::vector<uint32_t> free_cells_;  // indices of free_ cells
-  std::vector<uint16_t> lut_;   // [heading][iy][ix]
+  std::vector<uint16_t> lut_;         // [heading][iy][ix]
 };
 
 }  // namespace khep::localisation

@@ -43,7 +43,7 @@ struct Exp2Table {
 };
 constexpr Exp2Table MakeExp2Table() {
   Exp2Table t{};
-  uint64_t root[11] = {};  // root[k] = 2^(-2^-k) in Q32
+  uint64_t root[11] = {};                // root[k] = 2^(-2^-k) in Q32
   root[1] = Isqrt64(uint64_t{1} << 63);  // sqrt(1/2) * 2^32
   for (int k = 2; k <= 10; k++) root[k] = Isqrt64(root[k - 1] << 32);
   for (int i = 0; i <= 1024; i++) {

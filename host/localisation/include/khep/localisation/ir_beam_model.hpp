@@ -32,8 +32,8 @@
 #include <vector>
 
 #include "khep/localisation/beam_map.hpp"
-#include "khep/mapping/ir_response.hpp"
 #include "khep/localisation/particles.hpp"
+#include "khep/mapping/ir_response.hpp"
 
 namespace khep::localisation {
 
@@ -59,10 +59,10 @@ struct IrBeamParams {
   int32_t max_range_um = 60000;  // beyond this the curve is too flat to use
   int bin_shift = 10;            // bins of 1.024 mm
   // Mixture weights in parts per thousand.
-  int32_t z_hit_pm = 850;    // obstacle seen near where expected
-  int32_t z_rand_pm = 50;    // unexplained reading anywhere in range
-  int32_t z_miss_pm = 100;   // obstacle expected but not seen (dark, oblique)
-  int32_t z_false_pm = 30;   // nothing expected but something read
+  int32_t z_hit_pm = 850;   // obstacle seen near where expected
+  int32_t z_rand_pm = 50;   // unexplained reading anywhere in range
+  int32_t z_miss_pm = 100;  // obstacle expected but not seen (dark, oblique)
+  int32_t z_false_pm = 30;  // nothing expected but something read
   // sigma(r*) = max(sigma_min, sqrt(noise(r*)^2 + model^2)), where noise =
   // sqrt((raw_noise_pm / 1000 * signal(r*))^2 + floor_noise_raw^2) /
   // |slope(r*)| and signal(r*) = raw(r*) - the curve's far value (the
@@ -122,9 +122,9 @@ class IrBeamModel {
   q16_16_t ShortfallLog2(int measured) const { return shortfall_[static_cast<size_t>(measured)]; }
 
   // The pieces, exposed for tests.
-  int bins() const { return bins_; }                 // bin index bins() == "nothing"
-  int MeasuredBin(uint16_t raw) const;               // reading -> bin
-  int ExpectedBin(int32_t range_um) const;           // ray length (or kNoHit) -> bin
+  int bins() const { return bins_; }        // bin index bins() == "nothing"
+  int MeasuredBin(uint16_t raw) const;      // reading -> bin
+  int ExpectedBin(int32_t range_um) const;  // ray length (or kNoHit) -> bin
   q16_16_t LogProb(int measured, int expected) const {
     return table_[static_cast<size_t>(measured) * static_cast<size_t>(bins_ + 1) +
                   static_cast<size_t>(expected)];
@@ -177,12 +177,12 @@ class IrBeamModel {
   mapping::IrResponse curve_;
   IrBeamParams p_;
   int bins_;
-  int64_t weight_q16_;                 // weight_pm as Q16.16
-  int32_t raw_at_max_;                 // raw values below this read "nothing"
-  std::vector<int32_t> sigma_um_;      // per expected bin
-  std::vector<q16_16_t> table_;        // [measured][expected], (bins+1)^2
-  std::vector<q16_16_t> row_max_;      // per measured bin
-  std::vector<q16_16_t> shortfall_;    // per bin, see ShortfallLog2
+  int64_t weight_q16_;                      // weight_pm as Q16.16
+  int32_t raw_at_max_;                      // raw values below this read "nothing"
+  std::vector<int32_t> sigma_um_;           // per expected bin
+  std::vector<q16_16_t> table_;             // [measured][expected], (bins+1)^2
+  std::vector<q16_16_t> row_max_;           // per measured bin
+  std::vector<q16_16_t> shortfall_;         // per bin, see ShortfallLog2
   std::vector<int16_t> cos_q14_, sin_q14_;  // 4096-step heading tables
 };
 

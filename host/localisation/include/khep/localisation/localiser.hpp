@@ -22,12 +22,12 @@
 #include <vector>
 
 #include "khep/localisation/beam_map.hpp"
-#include "khep/mapping/cell_map.hpp"
 #include "khep/localisation/ir_beam_model.hpp"
-#include "khep/mapping/ir_response.hpp"
 #include "khep/localisation/odom_calibration.hpp"
 #include "khep/localisation/odom_motion_model.hpp"
 #include "khep/localisation/particle_filter.hpp"
+#include "khep/mapping/cell_map.hpp"
+#include "khep/mapping/ir_response.hpp"
 
 namespace khep::localisation {
 
@@ -43,7 +43,10 @@ class ScanGuidedSampler {
  public:
   ScanGuidedSampler(const BeamMap* map, const IrBeamModel* ir, const IrBeamModel::Input& z,
                     int tries)
-      : map_(map), ir_(ir), scan_(ir->Prepare(z)), tries_(tries < 1 ? 1 : (tries > 64 ? 64 : tries)) {}
+      : map_(map),
+        ir_(ir),
+        scan_(ir->Prepare(z)),
+        tries_(tries < 1 ? 1 : (tries > 64 ? 64 : tries)) {}
   Pose Sample(Rng* rng) const;
   // The same with the candidates drawn around c (BeamMap::SampleNear).
   Pose SampleNear(const Pose& c, int32_t sd_xy_um, int64_t sd_theta_urad, Rng* rng) const;
@@ -262,7 +265,7 @@ class Localiser {
   int floor_near_[IrBeamModel::kMaxSensors] = {};  // readings near the floor, up to settle_readings
   bool floors_seeded_ = false;
   bool global_start_ = false;  // StartGlobal's search has not gathered yet
-  uint32_t settled_ = 0;  // consecutive updates confident by the filter's test
+  uint32_t settled_ = 0;       // consecutive updates confident by the filter's test
   uint32_t ignored_mask_ = 0;  // SetIgnoredSensors
 
   uint16_t Calibrated(int j, uint16_t raw) const;

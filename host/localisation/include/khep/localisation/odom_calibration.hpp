@@ -48,7 +48,7 @@ struct OdomCalibrationParams {
   int32_t min_travel_um = 250000;
   int32_t max_rot_mrad = 30000;
   int32_t max_travel_um = 8000000;
-  int32_t outlier_mrad = 350;  // 20 deg
+  int32_t outlier_mrad = 350;        // 20 deg
   int32_t prior_rot_mrad = 1000;     // the prior: one equation of 1 rad...
   int32_t prior_travel_um = 250000;  // ...and of 0.25 m
   // Clamps (UNCERTAIN, from the hardware sheet's wheel-base range 50..56 mm
@@ -94,7 +94,7 @@ class OdomCalibration {
   int64_t s_rr_ = 0, s_rd_ = 0, s_dd_ = 0, s_ry_ = 0, s_dy_ = 0;
   bool have_anchor_ = false;
   uint32_t anchor_theta_ = 0;
-  int64_t turn_a32_ = 0;  // since the anchor: summed raw heading change (angle32 units)
+  int64_t turn_a32_ = 0;   // since the anchor: summed raw heading change (angle32 units)
   int64_t travel_um_ = 0;  // and signed travel
   uint32_t equations_ = 0, rejected_ = 0;
 };

@@ -48,8 +48,8 @@ struct OdomMotionParams {
   // spread by centimetres and its estimate wander while it stood still.)
   q16_16_t alpha1 = 13107;   // 0.2  rotation noise from rotation
   q16_16_t alpha2 = 131072;  // 2.0  rotation noise from translation, rad^2/m^2
-  q16_16_t alpha3 = 3277;   // 0.05 translation noise from translation
-  q16_16_t alpha4 = 7;      // 1.1e-4 translation noise from rotation, m^2/rad^2
+  q16_16_t alpha3 = 3277;    // 0.05 translation noise from translation
+  q16_16_t alpha4 = 7;       // 1.1e-4 translation noise from rotation, m^2/rad^2
   // Shorter translations have no meaningful direction: rot1 = 0.
   int32_t min_trans_for_heading_um = 200;
 };
@@ -63,11 +63,11 @@ class OdomMotionModel {
   };
   // rot1, trans, rot2 and their standard deviations, for one input.
   struct Decomposition {
-    int32_t rot1 = 0;              // angle32, signed
-    int32_t trans_um = 0;          // >= 0, clamped to kMaxTransUm
-    int32_t rot2 = 0;              // angle32, signed
-    int64_t sd_rot1_a32_q8 = 0;    // standard deviations, angle32 units * 256
-    int64_t sd_trans_um_q8 = 0;    // micrometres * 256
+    int32_t rot1 = 0;            // angle32, signed
+    int32_t trans_um = 0;        // >= 0, clamped to kMaxTransUm
+    int32_t rot2 = 0;            // angle32, signed
+    int64_t sd_rot1_a32_q8 = 0;  // standard deviations, angle32 units * 256
+    int64_t sd_trans_um_q8 = 0;  // micrometres * 256
     int64_t sd_rot2_a32_q8 = 0;
   };
   static constexpr int32_t kMaxTransUm = 1000000;  // 1 m in one update

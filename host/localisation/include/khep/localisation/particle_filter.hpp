@@ -54,10 +54,10 @@
 #include <khep/fixed.h>
 
 #include <cstdint>
-#include <type_traits>
-#include <utility>
 #include <cstdio>
 #include <cstdlib>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "khep/localisation/particles.hpp"
@@ -182,8 +182,8 @@ struct Estimate {
   int64_t cov_xx_um2 = 0, cov_xy_um2 = 0, cov_yy_um2 = 0;
   int64_t var_theta_urad2 = 0;
   uint32_t particles = 0;
-  uint32_t ess = 0;           // effective sample size after the last correction
-  uint32_t injected = 0;      // particles injected by the last resampling
+  uint32_t ess = 0;               // effective sample size after the last correction
+  uint32_t injected = 0;          // particles injected by the last resampling
   uint32_t cluster_permille = 0;  // share of the weight the estimate stands for
   bool confident = false;
 };
@@ -192,7 +192,7 @@ struct Estimate {
 struct ResampleStats {
   bool resampled = false;
   uint32_t before = 0, after = 0;
-  uint32_t bins = 0;      // KLD bins occupied (0 with kld off)
+  uint32_t bins = 0;  // KLD bins occupied (0 with kld off)
   uint32_t injected = 0;
 };
 
@@ -280,8 +280,8 @@ class ParticleFilter {
       st.after = static_cast<uint32_t>(ps_.size());
       return st;
     }
-    const uint32_t p_inject =
-        global_phase_ ? static_cast<uint32_t>(p_.global_injection) << 16 : InjectionProbabilityQ32();
+    const uint32_t p_inject = global_phase_ ? static_cast<uint32_t>(p_.global_injection) << 16
+                                            : InjectionProbabilityQ32();
     if (!force && !ResampleDue(p_inject)) {
       st.after = st.before;
       last_injected_ = 0;
@@ -406,12 +406,12 @@ class ParticleFilter {
   uint32_t ess_ = 0;
   uint32_t last_injected_ = 0;
   bool averages_valid_ = false;
-  bool global_phase_ = false;  // uniform start, not yet gathered
-  bool lost_prior_ = false;    // searching after a loss, prior_ valid
-  uint32_t prior_left_ = 0;    // updates the prior still holds (lost_prior_updates)
-  ParticleSet prior_;          // one pose: the lost cloud's mean
+  bool global_phase_ = false;     // uniform start, not yet gathered
+  bool lost_prior_ = false;       // searching after a loss, prior_ valid
+  uint32_t prior_left_ = 0;       // updates the prior still holds (lost_prior_updates)
+  ParticleSet prior_;             // one pose: the lost cloud's mean
   bool scan_informative_ = true;  // SetScanInformative()
-  uint32_t hold_ = 0;          // updates left at n_max after an injection
+  uint32_t hold_ = 0;             // updates left at n_max after an injection
   q16_16_t w_slow_ = 0, w_fast_ = 0;
   q16_16_t log2_alpha_slow_, log2_keep_slow_, log2_alpha_fast_, log2_keep_fast_;
   // KLD bin set: open addressing with generation stamps (no clearing).

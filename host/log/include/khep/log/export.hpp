@@ -14,8 +14,7 @@ namespace khep::log {
 // Writes one TUM line for a planar pose: time in ms, position in um,
 // heading as a binary angle (65536 = one turn, CCW), z = 0, rotation about
 // z. Integer inputs and fixed formatting, so equal poses give equal bytes.
-void WriteTumLine(std::ostream& out, uint64_t t_ms, int32_t x_um, int32_t y_um,
-                  uint16_t heading);
+void WriteTumLine(std::ostream& out, uint64_t t_ms, int32_t x_um, int32_t y_um, uint16_t heading);
 
 // Every TELEMETRY (binary frames and stock H replies) as one CSV row under
 // a header line: t_ms,left_pulses,right_pulses,ir0..ir7,x_um,y_um,heading,

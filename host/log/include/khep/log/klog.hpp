@@ -98,9 +98,9 @@ class KlogWriter final : public link::RecordTap {
 
 // What the reader had to skip.
 struct KlogDamage {
-  uint64_t torn_tail_bytes = 0;   // incomplete last record
-  uint64_t corrupt_records = 0;   // bad records skipped mid-file
-  uint64_t corrupt_bytes = 0;     // bytes skipped with them
+  uint64_t torn_tail_bytes = 0;  // incomplete last record
+  uint64_t corrupt_records = 0;  // bad records skipped mid-file
+  uint64_t corrupt_bytes = 0;    // bytes skipped with them
 };
 
 // Reads a whole .klog into memory (a 50 Hz log grows about 4 kB/s).

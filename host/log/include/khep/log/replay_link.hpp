@@ -15,9 +15,9 @@
 #include <optional>
 #include <string>
 
-#include "khep/log/klog.hpp"
 #include "khep/link/link.hpp"
 #include "khep/link/record.hpp"
+#include "khep/log/klog.hpp"
 
 namespace khep::log {
 
@@ -39,9 +39,7 @@ class ReplayLink final : public link::LinkInterface {
   const link::LinkStats& stats() const override { return stats_; }
 
   // Called with every record as it is replayed (before its event).
-  void set_record_hook(std::function<void(const link::Record&)> hook) {
-    hook_ = std::move(hook);
-  }
+  void set_record_hook(std::function<void(const link::Record&)> hook) { hook_ = std::move(hook); }
   uint64_t sent() const { return sent_; }
   const KlogReader& reader() const { return reader_; }
 

@@ -35,8 +35,8 @@ namespace khep::mapping {
 
 // A ROS map_server map, decoded. Plain value type; copyable.
 struct MapImage {
-  int width = 0, height = 0;   // cells
-  double resolution_m = 0;     // metres per cell
+  int width = 0, height = 0;  // cells
+  double resolution_m = 0;    // metres per cell
   // Pose of cell (0,0)'s lower-left corner in the map frame (metres, radians).
   double origin_x_m = 0, origin_y_m = 0, origin_yaw_rad = 0;
   // width*height, row-major, row 0 = BOTTOM row (map y up), so cell (ix, iy)

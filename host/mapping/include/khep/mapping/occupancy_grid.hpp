@@ -42,8 +42,8 @@ struct LogOddsParams {
 };
 
 // Log-odds <-> probability (for files, viz and tests).
-int16_t LogOddsFromProbability(double p);           // rounded, saturating
-double ProbabilityFromLogOdds(int16_t l);           // kLogOddsUnknown -> 0.5
+int16_t LogOddsFromProbability(double p);  // rounded, saturating
+double ProbabilityFromLogOdds(int16_t l);  // kLogOddsUnknown -> 0.5
 
 // An update table: new = table[uint16(old)], which adds a log-odds delta and
 // clamps to [l_min, l_max]; kLogOddsUnknown is treated as 0.
@@ -78,8 +78,8 @@ class OccupancyGrid {
   // resolution_um > 0 (5000 = 5 mm); origin_*_um: map-frame position of the
   // lower-left corner of cell (0, 0). Throws std::invalid_argument on bad
   // parameters (startup only).
-  explicit OccupancyGrid(int32_t resolution_um, int32_t origin_x_um = 0,
-                         int32_t origin_y_um = 0, const LogOddsParams& params = {});
+  explicit OccupancyGrid(int32_t resolution_um, int32_t origin_x_um = 0, int32_t origin_y_um = 0,
+                         const LogOddsParams& params = {});
   OccupancyGrid(const OccupancyGrid& other);
   OccupancyGrid& operator=(const OccupancyGrid& other);
   OccupancyGrid(OccupancyGrid&& other) noexcept;
@@ -147,8 +147,7 @@ class OccupancyGrid {
     int16_t cells[kTileCells];
   };
   static uint64_t TileKey(int32_t tx, int32_t ty) {
-    return (static_cast<uint64_t>(static_cast<uint32_t>(tx)) << 32) |
-           static_cast<uint32_t>(ty);
+    return (static_cast<uint64_t>(static_cast<uint32_t>(tx)) << 32) | static_cast<uint32_t>(ty);
   }
   static int32_t TileCoord(int32_t c) { return c >> kTileShift; }  // floor
   static int CellInTile(CellIndex c) {

@@ -23,7 +23,7 @@ uint8_t GreyForCell(uint8_t cell);
 // Write m as an 8-bit RGB PNG (top row = the map's top), scaled up by
 // `scale` pixels per cell (>= 1), with marks drawn in order. Atomic (temp
 // file + rename). Throws MapError naming the file on failure.
-void WriteMapPng(const std::string& path, const MapImage& m,
-                 const std::vector<PngMark>& marks = {}, int scale = 1);
+void WriteMapPng(const std::string& path, const MapImage& m, const std::vector<PngMark>& marks = {},
+                 int scale = 1);
 
 }  // namespace khep::mapping

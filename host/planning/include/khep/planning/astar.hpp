@@ -149,11 +149,11 @@ struct PlanResult {
   // Start to goal inclusive, each step to one of the 8 neighbours; empty
   // unless status is kOk.
   std::vector<Cell> cells;
-  uint64_t cost = 0;      // total move cost, kStraightCost per cell side
+  uint64_t cost = 0;  // total move cost, kStraightCost per cell side
   int straight_moves = 0;
   int diagonal_moves = 0;
-  size_t expanded = 0;    // nodes taken off the open list and expanded
-  size_t pushed = 0;      // open list insertions
+  size_t expanded = 0;       // nodes taken off the open list and expanded
+  size_t pushed = 0;         // open list insertions
   bool jump_points = false;  // true if a pruned search (jump points or canonical) was used
   SearchMethod method = SearchMethod::kCellByCell;
 
@@ -170,19 +170,17 @@ class AStar {
 
   // Plan from start to goal on grid. Never throws; the status says why there
   // is no path.
-  PlanResult Plan(const CostGrid& grid, Cell start, Cell goal,
-                  const AStarOptions& options = {});
+  PlanResult Plan(const CostGrid& grid, Cell start, Cell goal, const AStarOptions& options = {});
 
  private:
   template <typename OpenList>
-  bool Search(const CostGrid& grid, Cell start, Cell goal,
-              const AStarOptions& options, OpenList& open_list, PlanResult* r);
+  bool Search(const CostGrid& grid, Cell start, Cell goal, const AStarOptions& options,
+              OpenList& open_list, PlanResult* r);
   // 1 found, 0 no path, -1 the unfolding failed (a bug guard: Plan then
   // falls back to the cell-by-cell search).
   template <typename OpenList>
-  int JumpSearch(const CostGrid& grid, Cell start, Cell goal,
-                 const AStarOptions& options, OpenList& open_list,
-                 PlanResult* r);
+  int JumpSearch(const CostGrid& grid, Cell start, Cell goal, const AStarOptions& options,
+                 OpenList& open_list, PlanResult* r);
 
   // Per padded cell: g (bits 0-47), arrival direction (48-50), stamp
   // (51-63: 2 * generation_ open, 2 * generation_ + 1 closed).
@@ -202,8 +200,8 @@ class AStar {
   uint32_t jump_generation_ = 0;
   internal::ExactJumpSearch exact_jump_;  // weight exactly 1
   internal::CanonicalSearch canonical_;   // weight exactly 1
-  internal::RadixOpenList radix_;  // monotone keys (weight <= 1)
-  internal::HeapOpenList heap_;    // any keys (weight > 1)
+  internal::RadixOpenList radix_;         // monotone keys (weight <= 1)
+  internal::HeapOpenList heap_;           // any keys (weight > 1)
   uint32_t generation_ = 0;
 };
 

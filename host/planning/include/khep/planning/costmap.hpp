@@ -36,8 +36,8 @@
 #include <optional>
 #include <vector>
 
-#include "khep/robot.h"
 #include "khep/mapping/map_io.hpp"
+#include "khep/robot.h"
 
 namespace khep::planning {
 
@@ -67,9 +67,8 @@ class CostGrid {
  public:
   CostGrid() = default;
   // A width x height grid, every cell set to fill (kLethal ring around it).
-  CostGrid(int width, int height, double resolution_m, uint8_t fill = 0,
-           double origin_x_m = 0, double origin_y_m = 0,
-           double origin_yaw_rad = 0);
+  CostGrid(int width, int height, double resolution_m, uint8_t fill = 0, double origin_x_m = 0,
+           double origin_y_m = 0, double origin_yaw_rad = 0);
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -78,9 +77,7 @@ class CostGrid {
   double origin_y_m() const { return origin_y_m_; }
   double origin_yaw_rad() const { return origin_yaw_rad_; }
 
-  bool Contains(Cell c) const {
-    return c.x >= 0 && c.y >= 0 && c.x < width_ && c.y < height_;
-  }
+  bool Contains(Cell c) const { return c.x >= 0 && c.y >= 0 && c.x < width_ && c.y < height_; }
   // Cell value; kLethal outside the grid (the ring makes this free of cost).
   uint8_t at(int ix, int iy) const {
     if (ix < -1 || iy < -1 || ix > width_ || iy > height_) return kLethal;
@@ -171,7 +168,7 @@ class CostGrid {
   }
   void UpdateStopBit(int h, int px, int py);
   int StopCount(int px, int py) const;  // stop bits of a passable padded cell
-  bool Isolated(int ix, int iy) const;   // blocked, no blocked 4-neighbour (in grid)
+  bool Isolated(int ix, int iy) const;  // blocked, no blocked 4-neighbour (in grid)
   void RebuildBits();
 
   void UpdateNeighbourMasks(int px, int py);
@@ -216,9 +213,7 @@ struct CostmapOptions {
   double wall_cost_decay_m = 0.02;
   double wall_cost_range_m = 0.08;
 
-  double inflation_radius_m() const {
-    return robot_radius_m + inflation_margin_m;
-  }
+  double inflation_radius_m() const { return robot_radius_m + inflation_margin_m; }
 };
 
 // A read-only occupancy grid in MapImage's layout and value convention
@@ -237,8 +232,7 @@ OccupancyView ViewOf(const mapping::MapImage& map);
 // view is empty or the options are invalid (resolution below the map's,
 // negative radii).
 CostGrid BuildCostmap(const OccupancyView& map, const CostmapOptions& options);
-inline CostGrid BuildCostmap(const mapping::MapImage& map,
-                             const CostmapOptions& options) {
+inline CostGrid BuildCostmap(const mapping::MapImage& map, const CostmapOptions& options) {
   return BuildCostmap(ViewOf(map), options);
 }
 
@@ -248,13 +242,12 @@ inline CostGrid BuildCostmap(const mapping::MapImage& map,
 // Felzenszwalb and Huttenlocher 2012: one 1-D lower envelope of parabolas
 // pass per column, then per row; O(width * height).
 constexpr double kEdtInfinity = 1e20;
-std::vector<double> SquaredDistanceTransform(const std::vector<uint8_t>& seeds,
-                                             int width, int height);
+std::vector<double> SquaredDistanceTransform(const std::vector<uint8_t>& seeds, int width,
+                                             int height);
 
 // The nearest cell (Euclidean, ties broken by scan order) with a value
 // below kInflated within max_radius_cells of c, or empty. For snapping a
 // start or goal that localisation error put inside the inflation.
-std::optional<Cell> NearestFreeCell(const CostGrid& grid, Cell c,
-                                    int max_radius_cells);
+std::optional<Cell> NearestFreeCell(const CostGrid& grid, Cell c, int max_radius_cells);
 
 }  // namespace khep::planning

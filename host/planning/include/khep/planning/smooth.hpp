@@ -20,8 +20,7 @@ namespace khep::planning {
 
 // True when every cell of the supercover from a to b (both included) has a
 // value <= max_cost. Cells outside the grid count as kLethal.
-bool LineOfSight(const CostGrid& grid, Cell a, Cell b,
-                 uint8_t max_cost = kMaxCost);
+bool LineOfSight(const CostGrid& grid, Cell a, Cell b, uint8_t max_cost = kMaxCost);
 
 struct SmoothOptions {
   // A shortcut may not enter a cell costlier than the costliest cell of the

@@ -42,8 +42,7 @@ double TourCost(const CostMatrix& cost, const std::vector<int>& order);
 // Pairwise A* costs between sites (cells of grid), in metres of cost-weighted
 // length: PlanResult::cost / kStraightCost * resolution. Unreachable pairs
 // and blocked sites give kNoPath; the diagonal is 0. n (n - 1) queries.
-CostMatrix PathCostMatrix(AStar& planner, const CostGrid& grid,
-                          const std::vector<Cell>& sites,
+CostMatrix PathCostMatrix(AStar& planner, const CostGrid& grid, const std::vector<Cell>& sites,
                           const AStarOptions& options = {});
 
 }  // namespace khep::planning

@@ -64,9 +64,9 @@ struct RobotState {
   // angle32); not valid on the stock protocol.
   PoseFx firmware_pose;
   bool firmware_pose_valid = false;
-  IrValues ir_raw{};         // as received
-  IrValues ir{};             // trusted: a flagged sensor reads its floor
-  IrValues ir_ref{};         // trusted, referred to the floors (mapper input)
+  IrValues ir_raw{};  // as received
+  IrValues ir{};      // trusted: a flagged sensor reads its floor
+  IrValues ir_ref{};  // trusted, referred to the floors (mapper input)
   // Trusted readings minus their floors (>= 0): what the behaviours react to.
   control::IrSignals ir_signal{};
   uint8_t ignored_mask = 0;  // bit k: sensor k flagged by the health monitor

@@ -50,15 +50,15 @@
 namespace khep::state {
 
 struct IrHealthParams {
-  int32_t frozen_tolerance_raw = 2;  // |raw - run value| <= this: unchanged
-  int32_t stuck_min_raw = 250;       // frozen at or above: stuck, below: dead
-  uint32_t turn_mdeg = 360000;       // a frozen run proves a fault after this turn
-  int64_t drive_um = 1000000;        // ... or this much driving
+  int32_t frozen_tolerance_raw = 2;    // |raw - run value| <= this: unchanged
+  int32_t stuck_min_raw = 250;         // frozen at or above: stuck, below: dead
+  uint32_t turn_mdeg = 360000;         // a frozen run proves a fault after this turn
+  int64_t drive_um = 1000000;          // ... or this much driving
   int32_t neighbour_signal_raw = 120;  // a neighbour this far above its floor sees a wall
-  uint32_t wall_samples = 50;        // dead: samples with a wall in view during the run
-  uint32_t live_samples = 25;        // a neighbour unchanged this long is no evidence
-  int32_t recover_changes = 8;       // changes that make a flagged sensor trusted again
-  uint32_t recover_window_ms = 1000;  // ... each within this of the previous one
+  uint32_t wall_samples = 50;          // dead: samples with a wall in view during the run
+  uint32_t live_samples = 25;          // a neighbour unchanged this long is no evidence
+  int32_t recover_changes = 8;         // changes that make a flagged sensor trusted again
+  uint32_t recover_window_ms = 1000;   // ... each within this of the previous one
 };
 
 enum class IrFault : uint8_t { kNone, kStuck, kDead };
@@ -66,10 +66,10 @@ const char* IrFaultName(IrFault f);  // "ok", "stuck", "dead"
 
 // A change of one sensor's state: flagged (fault != kNone) or trusted again.
 struct IrHealthEvent {
-  uint64_t t_ms = 0;   // mission time
+  uint64_t t_ms = 0;  // mission time
   int sensor = 0;
   IrFault fault = IrFault::kNone;
-  int32_t value_raw = 0;  // the frozen value (flag) or the reading (recovery)
+  int32_t value_raw = 0;   // the frozen value (flag) or the reading (recovery)
   uint32_t turn_mdeg = 0;  // the frozen run's turning and driving (flag)
   int64_t drive_um = 0;
 };
@@ -88,8 +88,8 @@ class IrHealthMonitor {
   // estimate, control::IrBaseline fed the raw readings), and
   // wall_expected_mask (bit k: the map at a confident estimate has a wall
   // close in front of sensor k; 0 without a map).
-  void Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t heading_a32,
-              const uint16_t* raw, const int* signal_raw, uint8_t wall_expected_mask);
+  void Update(uint64_t t_ms, int32_t x_um, int32_t y_um, uint32_t heading_a32, const uint16_t* raw,
+              const int* signal_raw, uint8_t wall_expected_mask);
 
   // Bit k set while sensor k is flagged.
   uint8_t ignored_mask() const { return mask_; }
@@ -107,7 +107,7 @@ class IrHealthMonitor {
  private:
   struct Sensor {
     // The frozen run.
-    int32_t run_value = -1;  // -1: no sample yet
+    int32_t run_value = -1;     // -1: no sample yet
     uint64_t run_turn_a32 = 0;  // sum of |heading increments|, binary angle units
     int64_t run_drive_um = 0;
     uint32_t run_wall_samples = 0;  // samples with a wall in view (neighbour or map)

@@ -60,7 +60,7 @@ class EstimateTrust {
   int32_t last_left_pulses_ = 0;
   int32_t last_right_pulses_ = 0;
   bool wall_seen_ = false;
-  uint32_t wall_seen_ms_ = 0;       // robot time a wall was last seen
+  uint32_t wall_seen_ms_ = 0;  // robot time a wall was last seen
 };
 
 }  // namespace khep::task

@@ -41,10 +41,10 @@ class ExploreState {
   const std::vector<control::Frontier>& frontiers() const { return frontiers_; }
 
  private:
-  int round_legs_ = 0;                       // legs explored this round
-  uint32_t round_start_ms_ = 0;              // robot time the round's exploration began
+  int round_legs_ = 0;                        // legs explored this round
+  uint32_t round_start_ms_ = 0;               // robot time the round's exploration began
   std::vector<control::Frontier> frontiers_;  // as last found
-  std::vector<Point2> blacklist_;            // goals given up on
+  std::vector<Point2> blacklist_;             // goals given up on
 };
 
 }  // namespace khep::task

@@ -47,8 +47,8 @@ struct FoodSensing {
   // Sensor bearings in the robot frame, radians (hardware sheet section 1,
   // Player's poses: 90, 45, 0, 0, -45, -90, 180, 180 degrees). UNCERTAIN.
   std::array<double, kAmbientCount> bearing_rad = {
-      1.5707963267948966, 0.7853981633974483, 0, 0, -0.7853981633974483,
-      -1.5707963267948966, 3.141592653589793, 3.141592653589793};
+      1.5707963267948966, 0.7853981633974483, 0, 0, -0.7853981633974483, -1.5707963267948966,
+      3.141592653589793,  3.141592653589793};
 };
 
 // Distance (m) from a 50 W lamp at which a sensor facing it reads value:
@@ -92,14 +92,14 @@ class AmbientTracker {
 
 // One known food source.
 struct FoodSite {
-  int id = 0;               // 1, 2, ... in order of discovery
-  Point2 position;          // map frame: the lamp as estimated from the light
-                            // at its pick-ups (a running mean), or where
-                            // the key was pressed
-  bool carried = false;     // picked up this round, not yet delivered
+  int id = 0;            // 1, 2, ... in order of discovery
+  Point2 position;       // map frame: the lamp as estimated from the light
+                         // at its pick-ups (a running mean), or where
+                         // the key was pressed
+  bool carried = false;  // picked up this round, not yet delivered
   int pickups = 0;
-  int misses = 0;           // arrivals in a row that found it dark
-  uint32_t found_ms = 0;    // robot time of its discovery
+  int misses = 0;         // arrivals in a row that found it dark
+  uint32_t found_ms = 0;  // robot time of its discovery
 };
 
 // The list of sites. Deterministic order (by id).

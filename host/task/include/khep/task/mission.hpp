@@ -187,12 +187,12 @@ class Mission {
   // (explore_first, explore, go_to_food, return_to_nest). Unstuck and
   // relocalisation keep their own (they can nest).
   State task_state_ = State::kExploreFirst;
-  uint32_t state_ms_ = 0;          // robot time the state was entered
-  bool started_ = false;           // the first step has been taken
-  bool map_changed_ = false;       // SetMap() since the last driving step
-  bool round_started_ = false;     // the first food has been found
-  bool in_round_start_ = false;    // StartRound() is on the call stack
-  uint32_t last_off_path_ms_ = 0;  // robot time of the last off-path replan
+  uint32_t state_ms_ = 0;           // robot time the state was entered
+  bool started_ = false;            // the first step has been taken
+  bool map_changed_ = false;        // SetMap() since the last driving step
+  bool round_started_ = false;      // the first food has been found
+  bool in_round_start_ = false;     // StartRound() is on the call stack
+  uint32_t last_off_path_ms_ = 0;   // robot time of the last off-path replan
   bool recently_avoiding_ = false;  // avoidance acted within its hold time
 };
 

@@ -105,8 +105,8 @@ struct MissionContext {
   // The current step.
   uint32_t now_ms = 0;  // robot time of the sample
   Inputs in;
-  Pose2 pose;           // in.estimate.pose
-  Outputs out;          // being filled
+  Pose2 pose;   // in.estimate.pose
+  Outputs out;  // being filled
 
   Leg leg;
   uint32_t retry_ms = 0;      // no new attempt at planning a leg before this

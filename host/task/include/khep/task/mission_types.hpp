@@ -23,24 +23,24 @@ using control::WheelCommand;
 
 // The pose estimate of localisation (AMCL or SLAM) at the sample's time.
 struct PoseEstimate {
-  Pose2 pose;                         // map frame
+  Pose2 pose;                          // map frame
   std::array<double, 9> covariance{};  // row-major 3x3 over (x_m, y_m, theta_rad); informative only
-  bool confident = false;             // localisation's own confidence flag
+  bool confident = false;              // localisation's own confidence flag
 };
 
 // One step's input: a TELEMETRY sample (decoded) plus what arrived with it.
 struct Inputs {
-  uint32_t t_ms = 0;          // firmware time of the sample (wraps after 49 days)
-  int32_t left_pulses = 0;    // cumulative encoder counts (may wrap)
+  uint32_t t_ms = 0;        // firmware time of the sample (wraps after 49 days)
+  int32_t left_pulses = 0;  // cumulative encoder counts (may wrap)
   int32_t right_pulses = 0;
-  control::IrReadings ir{};   // raw proximity 0..1023, index order of the hardware sheet
+  control::IrReadings ir{};  // raw proximity 0..1023, index order of the hardware sheet
   // The trusted readings minus the robot's IR floors (khep::state keeps the
   // one floor estimate), >= 0: what avoidance and wall following react to.
   control::IrSignals ir_signal{};
   bool has_ambient = false;   // an AMBIENT frame arrived since the previous step
   AmbientReadings ambient{};  // its values (smaller = more light)
   PoseEstimate estimate;
-  bool key_press = false;     // the operator pressed space: "food here"
+  bool key_press = false;  // the operator pressed space: "food here"
 };
 
 enum class State : uint8_t {
@@ -70,26 +70,26 @@ enum class ReplanReason : uint8_t {
 const char* ToString(ReplanReason r);
 
 struct Counters {
-  int rounds = 0;           // completed drop-offs
-  int food_delivered = 0;   // food items delivered to the nest
-  int food_known = 0;       // sites known now
-  int food_carried = 0;     // picked up and not yet delivered
+  int rounds = 0;          // completed drop-offs
+  int food_delivered = 0;  // food items delivered to the nest
+  int food_known = 0;      // sites known now
+  int food_carried = 0;    // picked up and not yet delivered
   int pickups = 0;
-  int food_missed = 0;      // arrivals at a known site that found it dark
+  int food_missed = 0;  // arrivals at a known site that found it dark
   int key_presses = 0;
-  int replans = 0;          // every route computed for a leg
+  int replans = 0;  // every route computed for a leg
   int replans_food_collected = 0;
   int replans_drop_off = 0;
   int replans_off_path = 0;
   int replans_low_confidence = 0;
   int replans_unstuck = 0;
-  int route_failures = 0;   // legs for which no route was found
+  int route_failures = 0;  // legs for which no route was found
   int explore_legs = 0;
-  int coverage_resets = 0;  // everything covered and no food: coverage cleared
-  int unstuck = 0;          // manoeuvres started
-  int relocalisations = 0;  // relocalisations started
+  int coverage_resets = 0;      // everything covered and no food: coverage cleared
+  int unstuck = 0;              // manoeuvres started
+  int relocalisations = 0;      // relocalisations started
   int relocalise_failures = 0;  // ended without regaining confidence
-  int avoidance_steps = 0;  // steps in which avoidance changed the command
+  int avoidance_steps = 0;      // steps in which avoidance changed the command
 };
 
 // A completed drop-off, as estimated (khepd adds the simulator's true pose).
@@ -104,28 +104,28 @@ struct DropOff {
 // A completed pick-up.
 struct PickUp {
   uint32_t t_ms = 0;
-  int site = 0;          // FoodSite::id
-  Point2 position;       // where the site is now believed to be
+  int site = 0;     // FoodSite::id
+  Point2 position;  // where the site is now believed to be
   bool new_site = false;
   bool key_press = false;  // triggered by the operator, not the light
 };
 
 struct Outputs {
-  WheelCommand wheels;                   // SET_SPEED, pulses per 10 ms
+  WheelCommand wheels;  // SET_SPEED, pulses per 10 ms
   State state = State::kIdle;
-  const char* state_name = "idle";       // ToString(state), static storage
+  const char* state_name = "idle";  // ToString(state), static storage
   control::FollowMode follow = control::FollowMode::kIdle;
-  std::optional<Point2> goal;            // current leg's goal, map frame
-  uint32_t path_version = 0;             // bumps on every new path: fetch Mission::path()
-  bool avoiding = false;                 // avoidance changed this command
+  std::optional<Point2> goal;             // current leg's goal, map frame
+  uint32_t path_version = 0;              // bumps on every new path: fetch Mission::path()
+  bool avoiding = false;                  // avoidance changed this command
   std::optional<ReplanReason> replanned;  // a route was computed this step
-  std::optional<PickUp> pick_up;         // set on the step a pick-up completes
-  std::optional<DropOff> drop_off;       // set on the step a drop-off completes
+  std::optional<PickUp> pick_up;          // set on the step a pick-up completes
+  std::optional<DropOff> drop_off;        // set on the step a drop-off completes
   Counters counters;
 };
 
 struct NestConfig {
-  Point2 centre;          // map frame (the world file's nest)
+  Point2 centre;           // map frame (the world file's nest)
   double radius_m = 0.10;  // informative: the mission aims at the centre
 };
 
@@ -142,23 +142,25 @@ struct MissionConfig {
   FoodSensing food_sensing;
   NestConfig nest;
 
-  uint32_t pickup_ms = 2000;       // pick-up pause
-  uint32_t dropoff_ms = 2000;      // drop-off pause
-  double merge_radius_m = 0.15;    // a lamp this close to a known site is that site
+  uint32_t pickup_ms = 2000;     // pick-up pause
+  uint32_t dropoff_ms = 2000;    // drop-off pause
+  double merge_radius_m = 0.15;  // a lamp this close to a known site is that site
   // Light seen within this of a known site is that site's: no new lamp is
   // looked for there (the lamp table is broad: 250 at 0.2 m, 400 at 0.55 m).
   double known_light_radius_m = 0.25;
-  int max_misses = 2;              // a site found dark this often in a row is forgotten
-  double homing_m_s = 0.06;        // forward speed while homing on the light
+  int max_misses = 2;        // a site found dark this often in a row is forgotten
+  double homing_m_s = 0.06;  // forward speed while homing on the light
   uint32_t homing_timeout_ms = 10000;
-  uint32_t ignore_ms = 30000;      // light given up on is ignored this long (known_light_radius_m around)
-  int round_explore_legs = 3;      // "explore once per round": this many frontier legs...
+  uint32_t ignore_ms =
+      30000;  // light given up on is ignored this long (known_light_radius_m around)
+  int round_explore_legs = 3;         // "explore once per round": this many frontier legs...
   uint32_t round_explore_ms = 30000;  // ...for at most this long
-  double leg_done_fraction = 0.3;  // an explore leg ends when its goal's open area falls below this share
-  uint32_t leg_timeout_ms = 60000;  // any leg taking longer is abandoned
-  double off_path_m = 0.05;        // replan beyond this distance from the path
+  double leg_done_fraction =
+      0.3;  // an explore leg ends when its goal's open area falls below this share
+  uint32_t leg_timeout_ms = 60000;       // any leg taking longer is abandoned
+  double off_path_m = 0.05;              // replan beyond this distance from the path
   uint32_t off_path_interval_ms = 1000;  // at most one off-path replan per this
-  uint32_t low_confidence_ms = 1000;  // not confident this long: relocalise...
+  uint32_t low_confidence_ms = 1000;     // not confident this long: relocalise...
   // ...unless the estimate's cloud is tight (position standard deviation
   // sqrt(var x + var y) at most tight_sd_xy_m): then driving on, which the
   // filter needs to settle, beats stopping to spin, and relocalisation
@@ -197,12 +199,12 @@ struct MissionConfig {
   // wrong: iar2016, one drop-off 381 mm off, 1 s after an 8 cm jump).
   double jump_m = 0.02;
   uint32_t dropoff_settled_ms = 5000;
-  uint32_t confident_ms = 1000;    // confident this long: relocalised
-  int relocalise_attempts = 4;     // wall-following bouts before giving up
+  uint32_t confident_ms = 1000;         // confident this long: relocalised
+  int relocalise_attempts = 4;          // wall-following bouts before giving up
   uint32_t relocalise_bout_ms = 60000;  // one bout (seek + follow) at most this long
-  double relocalise_turn_rad = 1.9;  // between bouts: turn this far away from the wall
+  double relocalise_turn_rad = 1.9;     // between bouts: turn this far away from the wall
   double relocalise_turn_rad_s = 1.2;
-  int max_leg_unstucks = 4;        // unstuck this often on one leg: abandon the leg
+  int max_leg_unstucks = 4;  // unstuck this often on one leg: abandon the leg
   // No progress: when the path length left on a leg has not shrunk by
   // progress_m for progress_ms (wedged against a wall the pose estimate
   // does not know about, avoidance and follower undoing each other), the

@@ -43,12 +43,12 @@ class RelocaliseState {
   control::WallFollower wall_;
   Phase phase_ = Phase::kWalls;
   uint32_t phase_start_ms_ = 0;
-  int32_t turn_left0_ = 0;   // encoders at the turn's start
+  int32_t turn_left0_ = 0;  // encoders at the turn's start
   int32_t turn_right0_ = 0;
-  int turn_sign_ = 1;        // +1 counter-clockwise
-  int attempts_ = 0;         // bouts that ended still lost
+  int turn_sign_ = 1;  // +1 counter-clockwise
+  int attempts_ = 0;   // bouts that ended still lost
   State resume_ = State::kExploreFirst;
-  Leg saved_leg_;            // the leg relocalisation interrupted
+  Leg saved_leg_;  // the leg relocalisation interrupted
 };
 
 }  // namespace khep::task

@@ -25,8 +25,7 @@ struct RoundOrder {
 // between[i][j]: site i -> site j (n x n, diagonal ignored). All >= 0 or
 // planning::kNoPath. Mismatched sizes give an empty order with cost kNoPath;
 // no sites give an empty order with cost 0 (the caller adds start -> end).
-RoundOrder PlanRoundOrder(const std::vector<double>& from_start,
-                          const std::vector<double>& to_end,
+RoundOrder PlanRoundOrder(const std::vector<double>& from_start, const std::vector<double>& to_end,
                           const planning::CostMatrix& between);
 
 }  // namespace khep::task

@@ -27,9 +27,9 @@ namespace khep::world {
 // of SlipParams). The firmware keeps its own nominal constants
 // (khep/robot.h), so any difference is an odometry error, as on the robot.
 struct RobotParams {
-  double wheel_base_m = 0.053;  // hardware sheet 1: 52..53 usual, UNCERTAIN
-  double pulse_m = 0.00008;     // wheel travel per encoder pulse, sheet 2
-  double body_radius_m = 0.035; // 70 mm body, sheet 1
+  double wheel_base_m = 0.053;   // hardware sheet 1: 52..53 usual, UNCERTAIN
+  double pulse_m = 0.00008;      // wheel travel per encoder pulse, sheet 2
+  double body_radius_m = 0.035;  // 70 mm body, sheet 1
   // First-order time constant of each wheel's speed controller. UNCERTAIN:
   // no source measures the step response; the default PID (Kp 3800) is
   // stiff, so tens of milliseconds.
@@ -46,7 +46,7 @@ struct SlipParams {
   // the wheel base and 1 % per wheel as one robot's deviation from nominal.
   double wheel_base_sigma = 0.02;
   double wheel_scale_sigma = 0.01;
-  std::optional<double> wheel_base_error;   // fixed value instead of a draw
+  std::optional<double> wheel_base_error;  // fixed value instead of a draw
   std::optional<double> left_scale_error;
   std::optional<double> right_scale_error;
   // Random slip: each physics step adds N(0, noise^2 * |d|) metres to a

@@ -36,9 +36,9 @@ struct Lamp {
 };
 
 struct World {
-  std::string path;        // the world file this came from (for messages)
-  std::string name;        // "name:" or the file stem
-  std::string map_path;    // resolved path of the map YAML
+  std::string path;      // the world file this came from (for messages)
+  std::string name;      // "name:" or the file stem
+  std::string map_path;  // resolved path of the map YAML
   mapping::MapImage map;
   Pose2 start;
   Nest nest;
@@ -49,7 +49,7 @@ struct World {
   SlipParams slip;
   IrParams ir;
   AmbientParams ambient;
-  uint64_t seed = 1;       // noise.seed; --seed overrides it
+  uint64_t seed = 1;  // noise.seed; --seed overrides it
 };
 
 // A World with all defaults, the given map and start pose (for tests).

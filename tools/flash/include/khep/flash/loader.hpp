@@ -38,8 +38,7 @@ struct ModeBaud {
   int mode;
   int baud;
 };
-inline constexpr ModeBaud kModes[] = {
-    {1, 9600}, {2, 19200}, {3, 38400}, {8, 57600}, {9, 115200}};
+inline constexpr ModeBaud kModes[] = {{1, 9600}, {2, 19200}, {3, 38400}, {8, 57600}, {9, 115200}};
 // The project's default: mode 9, 115200 baud, as khepd and khep-sim use.
 inline constexpr int kDefaultMode = 9;
 // The baud rate of a mode; std::nullopt for a mode not in kModes.
@@ -58,16 +57,15 @@ struct LoaderStrings {
   std::string error_prefix = "S:";
   std::string ram_command = "run sloader";
   std::string flash_fill_command = "sfill";
-  std::vector<std::string> flash_commands = {"flash E", "flash W",
-                                             "run user-flash"};
+  std::vector<std::string> flash_commands = {"flash E", "flash W", "run user-flash"};
 };
 
 struct DownloadOptions {
   Route route = Route::kRam;
-  int pace_ms = 0;               // pause after each record (MicroPsi: ~1)
-  bool wait_banner = false;      // wait for the reset banner first
+  int pace_ms = 0;           // pause after each record (MicroPsi: ~1)
+  bool wait_banner = false;  // wait for the reset banner first
   int banner_timeout_ms = 60000;
-  int loader_wait_ms = 1000;     // for the loader banner; then carry on
+  int loader_wait_ms = 1000;  // for the loader banner; then carry on
   // After the last record, for "S: download terminated". Counted from when
   // the line can have carried the whole download at the port's baud (the
   // writes end early when a driver or pty buffer takes them), and at least
@@ -84,7 +82,7 @@ struct DownloadOptions {
 struct Progress {
   size_t records_done = 0;
   size_t records_total = 0;
-  size_t bytes_done = 0;   // characters written, line ends included
+  size_t bytes_done = 0;  // characters written, line ends included
   size_t bytes_total = 0;
   uint64_t elapsed_us = 0;  // since the first record was written
 };
@@ -113,13 +111,13 @@ const char* StatusName(Status s);
 
 struct DownloadResult {
   Status status = Status::kOk;
-  std::string message;             // why, for the user; empty when kOk
+  std::string message;  // why, for the user; empty when kOk
   bool saw_loader_banner = false;
-  bool saw_done = false;           // "S: download terminated" arrived
+  bool saw_done = false;  // "S: download terminated" arrived
   size_t records_sent = 0;
   size_t bytes_sent = 0;
-  uint64_t elapsed_us = 0;         // records only (not banner waits)
-  size_t unreadable_bytes = 0;     // non-text bytes before the program ran
+  uint64_t elapsed_us = 0;      // records only (not banner waits)
+  size_t unreadable_bytes = 0;  // non-text bytes before the program ran
   // Bytes that arrived after the done line (RAM route) or after
   // "run user-flash" (flash route): the program's first output.
   std::vector<uint8_t> program_output;
@@ -129,8 +127,7 @@ struct DownloadResult {
 // line end) over port, which must be open. Returns when the program has
 // been started or on the first failure. cancel, when not null, is polled
 // between steps (e.g. set by SIGINT).
-DownloadResult Download(io::SerialPort& port,
-                        const std::vector<std::string>& lines,
+DownloadResult Download(io::SerialPort& port, const std::vector<std::string>& lines,
                         const DownloadOptions& options, Observer& observer,
                         const std::atomic<bool>* cancel = nullptr);
 

@@ -68,7 +68,7 @@ class ProgramMonitor {
   int stream_lines_;
   link::FrameDecoder decoder_;
   std::map<std::string, size_t> counts_;
-  std::string raw_;           // first bytes, for Finish() when no frames
+  std::string raw_;  // first bytes, for Finish() when no frames
   size_t frames_ = 0;
   size_t bytes_ = 0;
   bool hello_seen_ = false;

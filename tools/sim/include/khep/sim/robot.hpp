@@ -109,7 +109,7 @@ class SimRobot {
   std::array<uint16_t, kIrCount> ambient_{};
 
   bool blocked_ = false;
-  bool in_contact_ = false;     // debounced collision state for events
+  bool in_contact_ = false;  // debounced collision state for events
   double free_since_s_ = 0;
   std::vector<bool> in_lamp_;
   bool in_nest_ = false;

@@ -68,20 +68,20 @@ enum class Protocol { kBinary, kStock };
 
 struct Options {
   std::string world_path;
-  std::string link_path;              // symlink to the pty slave, "" = none
+  std::string link_path;  // symlink to the pty slave, "" = none
   Protocol protocol = Protocol::kBinary;
   bool fast = false;
-  int fast_wait_ms = 5;               // lockstep wait for a client reply
-  int baud = 115200;                  // 8N2
-  std::optional<uint64_t> seed;       // overrides the world's noise.seed
-  std::string out_dir;                // ground truth, "" = none
+  int fast_wait_ms = 5;          // lockstep wait for a client reply
+  int baud = 115200;             // 8N2
+  std::optional<uint64_t> seed;  // overrides the world's noise.seed
+  std::string out_dir;           // ground truth, "" = none
   std::vector<Kidnap> kidnaps;
-  double duration_s = 0;              // sim seconds, 0 = until a signal
-  std::vector<int> dead_sensors;      // IR sensors reading 0
-  std::vector<int> stuck_sensors;     // IR sensors reading 1023
-  int gt_period_ms = 10;              // trajectory.tum line period
-  int physics_hz = 1000;              // multiple of 1000
-  bool verbose = false;               // events to the log stream too
+  double duration_s = 0;           // sim seconds, 0 = until a signal
+  std::vector<int> dead_sensors;   // IR sensors reading 0
+  std::vector<int> stuck_sensors;  // IR sensors reading 1023
+  int gt_period_ms = 10;           // trajectory.tum line period
+  int physics_hz = 1000;           // multiple of 1000
+  bool verbose = false;            // events to the log stream too
   // Robot image (.s37) to run on the emulated CPU instead of the firmware
   // core (binary protocol; processor in the loop, tools/sim/pil).
   std::string image_path;

@@ -59,9 +59,9 @@ class StockProtocol {
  private:
   struct Wheel {
     bool position_mode = false;
-    int32_t target = 0;      // position target, pulses
-    double speed = 0;        // current profile speed, units (position mode)
-    int16_t command = 0;     // speed set point sent to the robot, units
+    int32_t target = 0;   // position target, pulses
+    double speed = 0;     // current profile speed, units (position mode)
+    int16_t command = 0;  // speed set point sent to the robot, units
     bool on_target = true;
   };
   void Queue(const std::string& s);

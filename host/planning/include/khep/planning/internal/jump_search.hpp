@@ -23,13 +23,20 @@ class ExactJumpSearch {
   int Run(const CostGrid& grid, Cell start, Cell goal, PlanResult* r);
 
  private:
-  template <int DX> int JumpX(int x, int y) const;
-  template <int DY> int JumpY(int x, int y) const;
-  template <int DX> void StraightX(int x, int y);
-  template <int DY> void StraightY(int x, int y);
-  template <int DX, int DY> void Diagonal(int x, int y);
-  template <int DX> void ArrivedX(int x, int y);
-  template <int DY> void ArrivedY(int x, int y);
+  template <int DX>
+  int JumpX(int x, int y) const;
+  template <int DY>
+  int JumpY(int x, int y) const;
+  template <int DX>
+  void StraightX(int x, int y);
+  template <int DY>
+  void StraightY(int x, int y);
+  template <int DX, int DY>
+  void Diagonal(int x, int y);
+  template <int DX>
+  void ArrivedX(int x, int y);
+  template <int DY>
+  void ArrivedY(int x, int y);
   void Relax(int x, int y, int dir, uint32_t straight, uint32_t diagonal);
   bool Passable(int x, int y) const { return (rows_[y * rw_ + (x >> 6)] >> (x & 63)) & 1; }
   bool Closed(int x, int y) const { return (closed_[y * rw_ + (x >> 6)] >> (x & 63)) & 1; }

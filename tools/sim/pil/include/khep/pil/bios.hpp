@@ -65,11 +65,11 @@ namespace khep::pil {
 
 // One entry of the kbios_codes.h table.
 struct BiosCallInfo {
-  uint8_t trap = 0;        // 0 or 6
-  uint16_t code = 0;       // inline function code
-  const char* name = "";   // C symbol, e.g. "tim_suspend_task"
-  uint8_t nargs = 0;       // 32-bit arguments
-  int confidence = 0;      // KHEP_K2_CONFIRMED 2, INFERRED 1, GUESSED 0
+  uint8_t trap = 0;         // 0 or 6
+  uint16_t code = 0;        // inline function code
+  const char* name = "";    // C symbol, e.g. "tim_suspend_task"
+  uint8_t nargs = 0;        // 32-bit arguments
+  int confidence = 0;       // KHEP_K2_CONFIRMED 2, INFERRED 1, GUESSED 0
   const char* source = "";  // where the entry comes from
 };
 
@@ -83,7 +83,7 @@ const char* BiosConfidenceName(int confidence);
 
 // Fixed addresses of the emulated kernel. UNCERTAIN: the real BIOS's data
 // lives somewhere below 0x108000; nothing depends on where.
-inline constexpr uint32_t kRomBase = 0x00000000;      // "ROM", read + execute
+inline constexpr uint32_t kRomBase = 0x00000000;  // "ROM", read + execute
 inline constexpr uint32_t kRomSize = 0x00010000;
 inline constexpr uint32_t kTaskExitAddr = 0x00000400;  // trap #15 here: task returned
 inline constexpr uint32_t kCpuStopAddr = 0x00000408;   // Cpu::set_stop_address
@@ -96,9 +96,9 @@ struct BiosConfig {
   // (KHEP_K2_SPEED_2M_RIGHT_FIRST), 1 = (right, left), 0 = (left, right).
   int speed_2m_right_first = -1;
   uint32_t ir_block_addr = kIrBlockAddr;
-  uint32_t ir_refresh_ms = 20;       // sheet 3: the BIOS samples every 20 ms
-  size_t tx_capacity = 256;          // transmit buffer, bytes (UNCERTAIN)
-  size_t rx_capacity = 512;          // receive buffer, bytes; more are overruns
+  uint32_t ir_refresh_ms = 20;  // sheet 3: the BIOS samples every 20 ms
+  size_t tx_capacity = 256;     // transmit buffer, bytes (UNCERTAIN)
+  size_t rx_capacity = 512;     // receive buffer, bytes; more are overruns
   // CPU speed model: a task that has executed this many instructions in
   // one ms of sim time is preempted until the next ms. 0 = an infinitely
   // fast CPU: time passes only in suspends (firmware time then equals sim
@@ -111,9 +111,9 @@ struct BiosConfig {
 
 // What the simulator gives the kernel before each RunUntil().
 struct BiosInputs {
-  int32_t left_pulses = 0;   // cumulative encoder counters (SimRobot)
+  int32_t left_pulses = 0;  // cumulative encoder counters (SimRobot)
   int32_t right_pulses = 0;
-  double left_speed = 0;     // measured wheel speeds, pulses per 10 ms
+  double left_speed = 0;  // measured wheel speeds, pulses per 10 ms
   double right_speed = 0;
   std::array<uint16_t, 8> ir{};       // proximity 0..1023
   std::array<uint16_t, 8> ambient{};  // ambient 0..1023
@@ -199,13 +199,13 @@ class Bios {
   uint32_t next_refresh_ = 0;
 
   std::vector<Task> tasks_;
-  int current_ = -1;     // index into tasks_ whose registers the CPU holds
+  int current_ = -1;  // index into tasks_ whose registers the CPU holds
   int32_t next_id_ = 1;
   Action action_ = Action::kNone;
   int lock_depth_ = 0;
   uint64_t events_ = 0;
-  uint32_t budget_ms_ = 0;       // CPU speed model: the ms being charged
-  uint64_t budget_start_ = 0;    // instruction count when it began
+  uint32_t budget_ms_ = 0;     // CPU speed model: the ms being charged
+  uint64_t budget_start_ = 0;  // instruction count when it began
   bool budget_valid_ = false;
 
   int16_t cmd_[2] = {0, 0};

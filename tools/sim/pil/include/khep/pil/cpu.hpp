@@ -131,7 +131,7 @@ class Cpu {
     uint64_t execs = 0;    // executions since the last Run() began
     uint64_t guessed = 0;  // instructions already counted for them
   };
-  std::unordered_map<uint32_t, Pending> pending_;   // blocks not yet known
+  std::unordered_map<uint32_t, Pending> pending_;  // blocks not yet known
   uint64_t instructions_ = 0;
   uint64_t blocks_ = 0;
   uint64_t limit_ = 0;

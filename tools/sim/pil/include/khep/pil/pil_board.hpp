@@ -63,8 +63,8 @@ struct PilConfig {
 using PilInputs = BiosInputs;
 
 struct TickStats {
-  uint64_t windows = 0;       // complete 10 ms windows
-  uint64_t sum = 0;           // instructions in them
+  uint64_t windows = 0;  // complete 10 ms windows
+  uint64_t sum = 0;      // instructions in them
   uint64_t min = 0;
   uint64_t max = 0;
   double mean() const { return windows ? static_cast<double>(sum) / windows : 0.0; }
@@ -130,8 +130,8 @@ class PilBoard {
   std::string fault_;  // load-time or no-program message
   TickStats ticks_;
   std::vector<uint32_t> tick_log_;
-  uint64_t window_ = 0;         // index of the open window (now / 10)
-  uint64_t window_start_ = 0;   // instruction count when it opened
+  uint64_t window_ = 0;        // index of the open window (now / 10)
+  uint64_t window_start_ = 0;  // instruction count when it opened
   bool window_open_ = false;
 };
 
