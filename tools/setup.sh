@@ -10,6 +10,7 @@ KHEP_DEBS=(
   libcmocka-dev                             # unit tests
   gcc-m68k-linux-gnu g++-m68k-linux-gnu qemu-user   # robot image, big-endian proof
   clang libclang-rt-14-dev libfuzzer-14-dev # fuzzing
+  clang-format                              # source layout check (tools/format)
   libunicorn-dev                            # processor-in-the-loop simulator
   python3 python3-matplotlib python3-yaml   # khep-eval report and plots
 )
