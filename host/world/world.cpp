@@ -16,6 +16,12 @@ std::array<IrPose, kIrCount> DefaultIrPoses() {
   return p;
 }
 
+std::vector<mapping::IrCurvePoint> DefaultIrCurve() {
+  std::vector<mapping::IrCurvePoint> c = mapping::IrResponse::RnrSdkWhiteTable();
+  c.insert(c.begin(), mapping::IrCurvePoint{0, 1529});
+  return c;
+}
+
 World MakeWorld(const mapping::MapImage& map, const Pose2& start) {
   World w;
   w.name = "test";

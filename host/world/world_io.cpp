@@ -5,6 +5,7 @@
 #include <cmath>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include "khep/world/grid.hpp"
 
@@ -81,6 +82,45 @@ void OptOpt(const Ctx& c, const YAML::Node& n, const std::string& parent, const 
   double x = 0;
   Opt(c, n, parent, key, &x, lo, hi);
   *v = x;
+}
+
+// The IR curve's raw values may exceed the 10-bit ADC (a contact value the
+// readings clip from), within reason.
+constexpr double kMaxCurveRaw = 2000;
+
+// ir.curve: [[distance_mm, raw], ...], distances increasing, raw values
+// decreasing, as mapping::IrResponse requires.
+std::vector<mapping::IrCurvePoint> IrCurve(const Ctx& c, const YAML::Node& n) {
+  if (!n.IsSequence())
+    c.Fail("ir.curve", "expected a list of [distance_mm, raw] pairs, got " + Show(n));
+  if (n.size() < 2)
+    c.Fail("ir.curve",
+           "expected at least 2 [distance_mm, raw] pairs, got " + std::to_string(n.size()));
+  std::vector<mapping::IrCurvePoint> pts;
+  for (size_t i = 0; i < n.size(); ++i) {
+    const std::string f = "ir.curve[" + std::to_string(i) + "]";
+    if (!n[i].IsSequence() || n[i].size() != 2) c.Fail(f, "expected [distance_mm, raw]");
+    const double d_mm = Number(c, n[i][0], f);
+    const double raw = Number(c, n[i][1], f);
+    if (d_mm < 0 || d_mm > 1000) {
+      std::ostringstream s;
+      s << "distance " << d_mm << " mm out of range [0, 1000]";
+      c.Fail(f, s.str());
+    }
+    if (raw < 0 || raw > kMaxCurveRaw || raw != std::floor(raw)) {
+      std::ostringstream s;
+      s << "raw " << raw << ": expected an integer in [0, " << kMaxCurveRaw << "]";
+      c.Fail(f, s.str());
+    }
+    const mapping::IrCurvePoint p{static_cast<int32_t>(std::lround(d_mm * 1000)),
+                                  static_cast<int32_t>(raw)};
+    if (!pts.empty() && p.distance_um <= pts.back().distance_um)
+      c.Fail(f, "distances must increase along the curve");
+    if (!pts.empty() && p.raw >= pts.back().raw)
+      c.Fail(f, "raw values must decrease along the curve");
+    pts.push_back(p);
+  }
+  return pts;
 }
 
 std::string DirOf(const std::string& path) {
@@ -227,7 +267,8 @@ World LoadWorld(const std::string& path) {
 
   if (root["ir"]) {
     const YAML::Node n = root["ir"];
-    CheckKeys(c, n, "ir", {"cone_deg", "rays", "max_range", "saturation", "poses"});
+    CheckKeys(c, n, "ir",
+              {"cone_deg", "rays", "max_range", "saturation", "poses", "curve", "curve_floor"});
     double cone = w.ir.cone_rad / kDegToRad;
     Opt(c, n, "ir", "cone_deg", &cone, 0, 180);
     w.ir.cone_rad = cone * kDegToRad;
@@ -251,6 +292,11 @@ World LoadWorld(const std::string& path) {
         w.ir.poses[k].theta_rad = Number(c, p[k][2], f) * kDegToRad;
       }
     }
+    if (n["curve"]) w.ir.curve = mapping::IrResponse(IrCurve(c, n["curve"]));
+    double floor = w.ir.curve_floor;
+    Opt(c, n, "ir", "curve_floor", &floor, 0, kMaxCurveRaw);
+    if (floor != std::floor(floor)) c.Fail("ir.curve_floor", "expected an integer");
+    w.ir.curve_floor = static_cast<int>(floor);
   }
 
   if (root["ambient"]) {

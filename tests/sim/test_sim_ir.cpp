@@ -7,14 +7,14 @@
 #include <cstdio>
 #include <vector>
 
-#include "khep/sim/ir_model.hpp"
+#include "khep/mapping/ir_response.hpp"
 #include "khep/sim/robot.hpp"
 #include "sim_test_world.hpp"
 
 // CMocka last: its fail() macro clashes with <ios>.
 #include "cmocka_cpp.hpp"
 
-using khep::sim::IrWhiteWall;
+using khep::mapping::IrResponse;
 using khep::sim::Pose2;
 using khep::sim::SimRobot;
 using khep::sim::World;
@@ -36,16 +36,40 @@ Pose2 FacingWall(double d_mm) { return Pose2{1.0 - 0.029 - d_mm / 1000, 0.4, 0};
 
 void test_curve_passes_through_table(void** state) {
   (void)state;
-  for (const auto& p : kTable) assert_true(std::fabs(IrWhiteWall(p.d_mm) - p.value) < 1e-9);
-  // Monotone: never rises with distance, never overshoots between knots.
-  double prev = IrWhiteWall(0);
-  for (double d = 0.25; d <= 120; d += 0.25) {
-    const double v = IrWhiteWall(d);
-    assert_true(v <= prev + 1e-9);
+  // The simulated robot's default curve: the table, the contact point in
+  // front, floor 80.
+  const World w = khep::sim::MakeWorld(khep::sim::testing::BoxMap(1.0, 0.8), Pose2{0.5, 0.4, 0});
+  const IrResponse& curve = w.ir.curve;
+  assert_int_equal(curve.points().size(), 12);
+  assert_int_equal(curve.RawAt(0), 1529);
+  assert_int_equal(w.ir.curve_floor, 80);
+  for (const auto& p : kTable)
+    assert_int_equal(curve.RawAt(static_cast<int32_t>(p.d_mm * 1000)), static_cast<int>(p.value));
+  // Monotone, and linear between the points: never rises with distance,
+  // stays between the two neighbouring table values.
+  int32_t prev = curve.RawAt(0);
+  for (int32_t d_um = 250; d_um <= 120000; d_um += 250) {
+    const int32_t v = curve.RawAt(d_um);
+    assert_true(v <= prev);
     prev = v;
   }
-  assert_true(IrWhiteWall(15) < 1000 && IrWhiteWall(15) > 450);
-  assert_true(khep::sim::IrSignal(150) == 0);
+  assert_int_equal(curve.RawAt(15000), 725);  // halfway from 1000 at 10 mm to 450 at 20 mm
+  assert_int_equal(curve.RawAt(4000), 1276);  // halfway from 1529 at contact to 1023 at 8 mm
+  // Beyond the table the curve holds the floor: no reflected signal.
+  assert_int_equal(curve.RawAt(100000), 80);
+  assert_int_equal(curve.RawAt(150000), w.ir.curve_floor);
+}
+
+void test_robot_reads_its_world_curve(void** state) {
+  (void)state;
+  // A world with its own curve: the ray cone reads that curve, over that
+  // curve's floor.
+  World w = QuietBox(1.0, 0.8, FacingWall(30));
+  w.ir.curve = IrResponse({{10000, 900}, {50000, 100}});
+  w.ir.curve_floor = 100;
+  SimRobot r(w, 1);
+  for (int k : {2, 3}) assert_true(std::fabs(r.IrNominal(k) - 500) < 1e-9);
+  assert_true(std::fabs(r.IrNominal(6) - 100) < 1e-9);
 }
 
 void test_ray_cone_matches_table_on_flat_wall(void** state) {
@@ -58,7 +82,7 @@ void test_ray_cone_matches_table_on_flat_wall(void** state) {
       assert_true(std::fabs(v - p.value) <= 0.005 * p.value);
     }
     // Sensors facing away see nothing.
-    assert_true(std::fabs(r.IrNominal(6) - khep::sim::kIrTableFloor) < 1e-9);
+    assert_true(std::fabs(r.IrNominal(6) - w.ir.curve_floor) < 1e-9);
   }
 }
 
@@ -227,6 +251,7 @@ void test_ambient_lamp_table(void** state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_curve_passes_through_table),
+      cmocka_unit_test(test_robot_reads_its_world_curve),
       cmocka_unit_test(test_ray_cone_matches_table_on_flat_wall),
       cmocka_unit_test(test_table_report_with_noise),
       cmocka_unit_test(test_saturation_and_contact),

@@ -103,6 +103,38 @@ void test_bad_worlds_are_refused(void** state) {
   ExpectError("does_not_exist.yaml", {"cannot open"});
   ExpectError("missing_map.yaml", {"'map'", "missing"});
   ExpectError("nest_in_wall.yaml", {"'nest'", "inside a wall"});
+  ExpectError("ir_curve_one_point.yaml", {"'ir.curve'", "at least 2"});
+  ExpectError("ir_curve_not_decreasing.yaml", {"'ir.curve[2]'", "raw values must decrease"});
+  ExpectError("ir_curve_distance_order.yaml", {"'ir.curve[1]'", "distances must increase"});
+  ExpectError("ir_curve_raw_range.yaml", {"'ir.curve[0]'", "raw 2500", "[0, 2000]"});
+}
+
+void test_default_ir_curve(void** state) {
+  (void)state;
+  // Without ir.curve the simulated robot has the rnr-sdk table, a contact
+  // point in front, floor 80.
+  const World w = LoadWorld(kWorlds[1]);
+  const auto& pts = w.ir.curve.points();
+  assert_int_equal(pts.size(), 12);
+  assert_int_equal(pts[0].distance_um, 0);
+  assert_int_equal(pts[0].raw, 1529);
+  assert_int_equal(pts[1].distance_um, 8000);
+  assert_int_equal(pts[1].raw, 1023);
+  assert_int_equal(pts.back().distance_um, 100000);
+  assert_int_equal(pts.back().raw, 80);
+  assert_int_equal(w.ir.curve_floor, 80);
+}
+
+void test_world_ir_curve_reaches_the_robot(void** state) {
+  (void)state;
+  const World w = LoadWorld("host/world/worlds/ir_curve.yaml");
+  const auto& pts = w.ir.curve.points();
+  assert_int_equal(pts.size(), 5);
+  assert_int_equal(pts[2].distance_um, 12500);
+  assert_int_equal(pts[2].raw, 600);
+  assert_int_equal(w.ir.curve.RawAt(26250), 400);  // halfway from 12.5 mm to 40 mm
+  assert_int_equal(w.ir.curve.RawAt(200000), 60);
+  assert_int_equal(w.ir.curve_floor, 60);
 }
 
 }  // namespace
@@ -113,6 +145,8 @@ int main(void) {
       cmocka_unit_test(test_iar2016_geometry),
       cmocka_unit_test(test_box_is_one_by_point_eight),
       cmocka_unit_test(test_bad_worlds_are_refused),
+      cmocka_unit_test(test_default_ir_curve),
+      cmocka_unit_test(test_world_ir_curve_reaches_the_robot),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -48,24 +48,6 @@ double MonotoneCurve::operator()(double x) const {
          (-2 * t3 + 3 * t2) * y_[i + 1] + (t3 - t2) * h * m_[i + 1];
 }
 
-double IrWhiteWall(double d_mm) {
-  static const MonotoneCurve curve({{0, 1529},
-                                    {8, 1023},
-                                    {10, 1000},
-                                    {20, 450},
-                                    {30, 275},
-                                    {40, 190},
-                                    {50, 150},
-                                    {60, 125},
-                                    {70, 110},
-                                    {80, 100},
-                                    {90, 90},
-                                    {100, 80}});
-  return curve(d_mm);
-}
-
-double IrSignal(double d_mm) { return std::max(0.0, IrWhiteWall(d_mm) - kIrTableFloor); }
-
 double LampFraction(double d_mm) {
   // Value against distance for dark 500 / bright 50, as fractions of 450.
   static const MonotoneCurve curve({{0, 1.0},

@@ -6,20 +6,11 @@
 #include <ostream>
 
 #include "khep/pose.hpp"
-#include "khep/sim/ir_model.hpp"
 #include "khep/sim/robot.hpp"
 #include "khep/sim/world.hpp"
 
 namespace khep::sim {
 namespace {
-
-// The rnr-sdk white-sheet table as the hardware sheet prints it.
-struct TableRow {
-  double d_mm;
-  int value;
-};
-constexpr TableRow kTable[] = {{8, 1023}, {10, 1000}, {20, 450}, {30, 275}, {40, 190}, {50, 150},
-                               {60, 125}, {70, 110},  {80, 100}, {90, 90},  {100, 80}};
 
 constexpr int kSensor = 2;        // front left; its twin 3 reads the same
 constexpr double kWallX_m = 1.0;  // the box's +x wall face
@@ -61,7 +52,8 @@ void PrintIrTable(std::ostream& out, uint64_t seed, int robots) {
   const World defaults = MakeWorld(Box(), Pose2{0.5, 0.4, 0});
   const IrPose& pose = defaults.ir.poses[kSensor];
   char line[160];
-  out << "IR model against khepera2-hardware.md section 3 (rnr-sdk white-sheet table):\n"
+  out << "IR model against its curve (default: the rnr-sdk white-sheet table of "
+         "khepera2-hardware.md section 3):\n"
       << "sensor " << kSensor << " facing a flat white wall; " << defaults.ir.rays << " rays over "
       << std::lround(defaults.ir.cone_rad * kRadToDeg) << " deg; default noise "
       << defaults.ir.mult_noise * 100 << " % x signal + " << defaults.ir.floor_noise
@@ -73,9 +65,13 @@ void PrintIrTable(std::ostream& out, uint64_t seed, int robots) {
   std::snprintf(line, sizeof(line), "%5s %6s %9s | %9s %6s | %9s %6s\n", "", "", "noiseless",
                 "mean", "", "mean", "");
   out << line;
-  for (const TableRow& row : kTable) {
+  // One row per point of the curve that a reading can show (the contact
+  // point above the ADC range is left out).
+  for (const mapping::IrCurvePoint& pt : defaults.ir.curve.points()) {
+    if (pt.raw > defaults.ir.saturation) continue;
+    const double d_mm = pt.distance_um / 1000.0;
     // Sensor kSensor at d_mm from the wall, the robot facing +x.
-    const Pose2 at{kWallX_m - pose.x_m - row.d_mm / 1000.0, 0.4, 0};
+    const Pose2 at{kWallX_m - pose.x_m - d_mm / 1000.0, 0.4, 0};
     World nominal = MakeWorld(Box(), at);
     nominal.ir.gain_sigma = 0;
     nominal.ir.floor_sigma = 0;
@@ -94,15 +90,14 @@ void PrintIrTable(std::ostream& out, uint64_t seed, int robots) {
         fleet.Add(robot.ir()[kSensor]);
       }
     }
-    std::snprintf(line, sizeof(line), "%5.0f %6d %9.1f | %9.1f %6.1f | %9.1f %6.1f\n", row.d_mm,
-                  row.value, one.IrNominal(kSensor), noisy.mean(), noisy.sd(), fleet.mean(),
-                  fleet.sd());
+    std::snprintf(line, sizeof(line), "%5.0f %6d %9.1f | %9.1f %6.1f | %9.1f %6.1f\n", d_mm, pt.raw,
+                  one.IrNominal(kSensor), noisy.mean(), noisy.sd(), fleet.mean(), fleet.sd());
     out << line;
   }
   std::snprintf(line, sizeof(line),
-                "nominal: gain 1, floor %.0f, %d refreshes; robots: %d, each its own gain and "
+                "nominal: gain 1, floor %d, %d refreshes; robots: %d, each its own gain and "
                 "floor, %d refreshes each; readings clipped to 0..%d\n",
-                kIrTableFloor, kNominalRefreshes, robots, kRefreshesPerRobot,
+                defaults.ir.curve_floor, kNominalRefreshes, robots, kRefreshesPerRobot,
                 defaults.ir.saturation);
   out << line;
 }

@@ -205,12 +205,13 @@ double SimRobot::IrConeSignal(int k) const {
     const double w = n == 1 ? 1 : std::exp(-0.5 * (a / (half / 2)) * (a / (half / 2)));
     wsum += w;
     const double d = grid_.Cast(sx, sy, heading + a, p.max_range_m);
-    if (d < p.max_range_m) sum += w * IrSignal(d * std::cos(a) * 1000.0);
+    if (d < p.max_range_m)
+      sum += w * std::max(0, p.curve.RawAt(UmFromM(d * std::cos(a))) - p.curve_floor);
   }
   return sum / wsum;
 }
 
-double SimRobot::IrNominal(int k) const { return kIrTableFloor + IrConeSignal(k); }
+double SimRobot::IrNominal(int k) const { return world_.ir.curve_floor + IrConeSignal(k); }
 
 void SimRobot::RefreshSensors() {
   const IrParams& p = world_.ir;

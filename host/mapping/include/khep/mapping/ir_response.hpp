@@ -7,7 +7,8 @@
 // 40 -> 190, 50 -> 150, 60 -> 125, 70 -> 110, 80 -> 100, 90 -> 90,
 // 100 -> 80. UNCERTAIN: real sensors differ a lot from one another and
 // drift from day to day (nihakue calibration data); pass a measured table
-// where one exists.
+// where one exists. khepd's models use it on khepd's table; khep-sim's
+// sensors on the simulated robot's (khep::world::IrParams::curve).
 #pragma once
 
 #include <cstdint>
@@ -17,7 +18,8 @@ namespace khep::mapping {
 
 struct IrCurvePoint {
   int32_t distance_um;  // strictly increasing along the curve
-  int32_t raw;          // strictly decreasing along the curve, 0..1023
+  int32_t raw;          // strictly decreasing along the curve, 0..1023 (a
+                        // simulated curve may start above, at contact)
 };
 
 class IrResponse {

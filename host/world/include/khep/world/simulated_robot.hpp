@@ -16,7 +16,9 @@
 
 #include <array>
 #include <optional>
+#include <vector>
 
+#include "khep/mapping/ir_response.hpp"
 #include "khep/pose.hpp"
 
 namespace khep::world {
@@ -59,11 +61,26 @@ struct SlipParams {
 // body, theta_rad the direction it points).
 using IrPose = Pose2;
 
+// The rnr-sdk white-sheet table (hardware sheet section 3; 8 mm 1023 ..
+// 100 mm 80, mapping::IrResponse::RnrSdkWhiteTable()) with a contact point
+// in front: 1529 raw at 0 mm, the top of AngusP's fitted logistic (UNCERTAIN;
+// above the ADC range, it only matters for sensors with gain < 1, which
+// still saturate at contact). Its floor is the table's 80 at 100 mm
+// (AngusP's fitted floor is 79.2).
+std::vector<mapping::IrCurvePoint> DefaultIrCurve();
+
 // Proximity sensors (hardware sheet section 3).
 struct IrParams {
   // Default poses: the Webots Khepera2 column of the hardware sheet (see
   // DefaultIrPoses() for why).
   std::array<IrPose, kIrCount> poses{};
+  // What a nominal sensor (gain 1) reads facing a white wall, against the
+  // distance along its axis, far-field floor included; curve_floor is the
+  // curve's own far value. The reflected signal is RawAt(d) - curve_floor,
+  // at least 0; the drawn floor and gain below then make one sensor's
+  // reading from it.
+  mapping::IrResponse curve{DefaultIrCurve()};
+  int curve_floor = 80;
   double cone_rad = 30 * kDegToRad;  // full cone, rnr-sdk's 30 degrees
   int rays = 5;                      // rays cast over the cone
   double max_range_m = 0.12;         // beyond this the sensor sees nothing

@@ -21,7 +21,9 @@
 //     ir_mult: 0.10        ir_floor_noise: 5
 //     ambient_mult: 0.03   ambient_add: 2
 //   ir: {cone_deg: 30, rays: 5, max_range: 0.12, saturation: 1023,
-//        poses: [[15, 27, 63], ...]}           # 8 x [x_mm, y_mm, deg], robot frame
+//        poses: [[15, 27, 63], ...],           # 8 x [x_mm, y_mm, deg], robot frame
+//        curve: [[0, 1529], [8, 1023], ...],   # white wall: [distance_mm, raw], >= 2,
+//        curve_floor: 80}                      #   distances up, raw down, raw 0..2000
 //   ambient: {dark_min: 450, dark_max: 520, bright: 50, occlusion: 0.3}
 //
 // Errors name the file, the field and the problem, e.g.

@@ -1,5 +1,7 @@
-// Sensor response curves: the published Khepera II measurements turned into
-// functions of distance (hardware sheet section 3).
+// Ambient light response: the published Khepera II lamp measurements turned
+// into a function of distance (hardware sheet section 3). The proximity
+// curve is the simulated robot's khep::mapping::IrResponse
+// (khep::world::IrParams::curve), the same code khepd's models use.
 #pragma once
 
 #include <utility>
@@ -19,22 +21,6 @@ class MonotoneCurve {
  private:
   std::vector<double> x_, y_, m_;  // knots, values, tangents
 };
-
-// Nominal far-field reading implied by the rnr-sdk table (80 at 100 mm,
-// AngusP's fitted floor 79.2).
-constexpr double kIrTableFloor = 80;
-
-// The raw proximity value of a nominal sensor facing a white wall at d_mm,
-// floor included: the rnr-sdk white-sheet table (8 mm 1023, 10 mm 1000,
-// 20 mm 450, 30 mm 275, 40 mm 190, 50 mm 150, 60 mm 125, 70 mm 110, 80 mm 100,
-// 90 mm 90, 100 mm 80) interpolated by MonotoneCurve. Below 8 mm the curve
-// rises to 1529 at contact, the top of AngusP's fitted logistic (UNCERTAIN;
-// it only matters for sensors with gain < 1, which still saturate at
-// contact). Not clamped to 1023.
-double IrWhiteWall(double d_mm);
-
-// The reflected part: IrWhiteWall(d) - kIrTableFloor, 0 at 100 mm and beyond.
-double IrSignal(double d_mm);
 
 // Ambient light: the fraction of the dark-to-bright range that one lamp of
 // intensity 1 removes at distance d_mm, from the rnr-sdk 50 W lamp table

@@ -9,9 +9,10 @@
 
 namespace khep::sim {
 
-// Print, for every distance of the table (8 .. 100 mm), a front sensor
-// facing a flat white wall: the table value; the noiseless model of a
-// nominal sensor (gain 1, floor 80); the mean and standard deviation of a
+// Print, for every point of the default curve (world::DefaultIrCurve()) a
+// reading can show (8 .. 100 mm), a front sensor facing a flat white wall:
+// the curve's value; the noiseless model of a nominal sensor (gain 1,
+// floor 80); the mean and standard deviation of a
 // nominal sensor's readings with the default per-reading noise; and the
 // mean and standard deviation over `robots` simulated robots, each with
 // its own drawn gain and floor (the default per-sensor spread) and noise.

@@ -82,7 +82,8 @@ class SimRobot {
   std::vector<Event> TakeEvents();
 
   // The noiseless reading of sensor k for a nominal sensor (gain 1, floor
-  // kIrTableFloor) at the current pose: the ray-cone model alone. For tests
+  // world().ir.curve_floor) at the current pose: the ray-cone model alone,
+  // through the robot's curve (world().ir.curve). For tests
   // and the IR table report.
   double IrNominal(int k) const;
 

@@ -1,0 +1,5 @@
+map: ../../../../tools/sim/worlds/maps/box.yaml
+start: {x: 0.5, y: 0.4, theta: 0}
+nest: {x: 0.5, y: 0.4}
+ir:
+  curve: [[8, 1023], [10, 1000], [20, 1100], [100, 80]]
