@@ -10,6 +10,7 @@ add_library(khep_mapping STATIC
   cell_map.cpp
   ir_inverse_model.cpp
   map_io.cpp
+  monotone_cubic.cpp
   mapper.cpp
   occupancy_grid.cpp
   png_render.cpp)

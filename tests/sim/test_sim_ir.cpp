@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "khep/mapping/ir_response.hpp"
+#include "khep/mapping/monotone_cubic.hpp"
 #include "khep/sim/robot.hpp"
 #include "sim_test_world.hpp"
 
@@ -45,16 +46,22 @@ void test_curve_passes_through_table(void** state) {
   assert_int_equal(w.ir.curve_floor, 80);
   for (const auto& p : kTable)
     assert_int_equal(curve.RawAt(static_cast<int32_t>(p.d_mm * 1000)), static_cast<int>(p.value));
-  // Monotone, and linear between the points: never rises with distance,
-  // stays between the two neighbouring table values.
-  int32_t prev = curve.RawAt(0);
-  for (int32_t d_um = 250; d_um <= 120000; d_um += 250) {
-    const int32_t v = curve.RawAt(d_um);
-    assert_true(v <= prev);
+  // The sensors read it smooth between the points (a monotone cubic): it
+  // passes through every point, never rises with distance, never leaves
+  // the two neighbouring values, and is not the straight line between them.
+  const khep::mapping::MonotoneCubic smooth = khep::mapping::SmoothCurveMm(curve);
+  for (const auto& p : kTable) assert_true(std::fabs(smooth(p.d_mm) - p.value) < 1e-9);
+  assert_true(std::fabs(smooth(0) - 1529) < 1e-9);
+  double prev = smooth(0);
+  for (double d = 0.25; d <= 120; d += 0.25) {
+    const double v = smooth(d);
+    assert_true(v <= prev + 1e-9);
     prev = v;
   }
-  assert_int_equal(curve.RawAt(15000), 725);  // halfway from 1000 at 10 mm to 450 at 20 mm
-  assert_int_equal(curve.RawAt(4000), 1276);  // halfway from 1529 at contact to 1023 at 8 mm
+  assert_true(smooth(15) < 1000 && smooth(15) > 450);
+  assert_true(std::fabs(smooth(15) - curve.RawAt(15000)) > 5);
+  assert_int_equal(curve.RawAt(15000), 725);  // the linear model: halfway from 1000 to 450
+  assert_true(smooth(150) == 80);
   // Beyond the table the curve holds the floor: no reflected signal.
   assert_int_equal(curve.RawAt(100000), 80);
   assert_int_equal(curve.RawAt(150000), w.ir.curve_floor);

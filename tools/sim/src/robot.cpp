@@ -36,6 +36,7 @@ SimRobot::SimRobot(const World& world, uint64_t seed)
       slip_rng_(StreamSeed(seed, kStreamSlip)),
       ir_rng_(StreamSeed(seed, kStreamIr)),
       amb_rng_(StreamSeed(seed, kStreamAmbient)),
+      white_wall_(mapping::SmoothCurveMm(world.ir.curve)),
       pose_(world.start) {
   Rng p(StreamSeed(seed, kStreamParams));
   const SlipParams& s = world_.slip;
@@ -206,7 +207,7 @@ double SimRobot::IrConeSignal(int k) const {
     wsum += w;
     const double d = grid_.Cast(sx, sy, heading + a, p.max_range_m);
     if (d < p.max_range_m)
-      sum += w * std::max(0, p.curve.RawAt(UmFromM(d * std::cos(a))) - p.curve_floor);
+      sum += w * std::max(0.0, white_wall_(d * std::cos(a) * 1000.0) - p.curve_floor);
   }
   return sum / wsum;
 }

@@ -1,26 +1,10 @@
 // Ambient light response: the published Khepera II lamp measurements turned
 // into a function of distance (hardware sheet section 3). The proximity
 // curve is the simulated robot's khep::mapping::IrResponse
-// (khep::world::IrParams::curve), the same code khepd's models use.
+// (khep::world::IrParams::curve) in its smooth form, mapping::SmoothCurveMm.
 #pragma once
 
-#include <utility>
-#include <vector>
-
 namespace khep::sim {
-
-// Monotone piecewise-cubic interpolation through (x, y) points (Fritsch and
-// Carlson, "Monotone piecewise cubic interpolation", SIAM J. Numer. Anal.
-// 17(2), 1980): passes through every point, never overshoots between them.
-// Outside the first/last x it returns the first/last y.
-class MonotoneCurve {
- public:
-  explicit MonotoneCurve(std::vector<std::pair<double, double>> points);
-  double operator()(double x) const;
-
- private:
-  std::vector<double> x_, y_, m_;  // knots, values, tangents
-};
 
 // Ambient light: the fraction of the dark-to-bright range that one lamp of
 // intensity 1 removes at distance d_mm, from the rnr-sdk 50 W lamp table

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "khep/mapping/monotone_cubic.hpp"
 #include "khep/sim/grid.hpp"
 #include "khep/sim/rng.hpp"
 #include "khep/sim/world.hpp"
@@ -83,7 +84,7 @@ class SimRobot {
 
   // The noiseless reading of sensor k for a nominal sensor (gain 1, floor
   // world().ir.curve_floor) at the current pose: the ray-cone model alone,
-  // through the robot's curve (world().ir.curve). For tests
+  // through the robot's curve (world().ir.curve, smooth). For tests
   // and the IR table report.
   double IrNominal(int k) const;
 
@@ -96,6 +97,8 @@ class SimRobot {
   Grid grid_;
   Rng slip_rng_, ir_rng_, amb_rng_;
   DrawnParams drawn_;
+  // world_.ir.curve, smooth between its points: raw against distance in mm.
+  mapping::MonotoneCubic white_wall_;
   double true_wheel_base_m_ = 0;
 
   double t_s_ = 0;
