@@ -287,6 +287,9 @@ void test_records_reassemble_into_the_same_events(void** state) {
   // TX records hold exactly the frames the robot received.
   size_t tx = 0;
   for (const auto& r : tap.records) tx += r.kind == khep::link::RecordKind::kTxFrame;
+  // The last frame written may still be in the pty: the link sends nothing
+  // unless polled, so wait for the robot to read up to it.
+  for (int i = 0; i < 200 && robot.frames().size() < tx; i++) usleep(10000);
   assert_int_equal(tx, robot.frames().size());
 }
 
@@ -346,9 +349,10 @@ void test_stock_driver(void** state) {
       link, &ev,
       [&](auto&) {
         auto l = robot.lines();
-        return std::find(l.begin(), l.end(), "D,10,-12") != l.end();
+        return std::find(l.begin(), l.end(), "D,10,-12") != l.end() &&
+               std::count(l.begin(), l.end(), "N") >= 5 && std::count(l.begin(), l.end(), "O") >= 5;
       },
-      1000);
+      3000);
   auto lines = robot.lines();
   assert_true(std::find(lines.begin(), lines.end(), "D,10,-12") != lines.end());
   assert_true(std::count(lines.begin(), lines.end(), "N") >= 5);
