@@ -31,7 +31,8 @@ endfunction()
 
 # khep_slow_when_sanitized(TEST...): label these tests slow in the sanitize
 # preset. For closed-loop trials (whole simulated missions, minutes of robot
-# time) that take one to three minutes each under ASan + UBSan: tools/test
+# time) and property tests over thousands of random cases, which take one to
+# three minutes each under ASan + UBSan beside the others: tools/test
 # runs them there only with --slow, while the host preset runs every one of
 # them in CI, so each behaviour keeps a test that CI runs. They also run one
 # at a time with nothing beside them (RUN_SERIAL): five of them at once kept
