@@ -267,9 +267,11 @@ bool StartSimulator(const RunOptions& o, const Config& config, const std::string
   l.out_dir = out + "/sim";
   l.fast = o.fast;
   // The mission answers every TELEMETRY, but planning and the localiser
-  // take up to a few tens of ms now and then (khep-sim's default wait is
-  // 5 ms): waiting for the answer keeps the run in exact lockstep, so a
-  // seed reproduces its run. No cost otherwise.
+  // take up to a few tens of ms now and then, and baseline-2016's rebuild
+  // of the localiser on its own map some hundreds (khep-sim's default wait
+  // is 5 ms): waiting for the answer (up to 10 s of wall time) keeps the
+  // run in exact lockstep, so a seed reproduces its run whatever the
+  // machine's load. No cost otherwise.
   l.wait_for_answers =
       config.drive_mode == DriveMode::kMission && config.protocol != link::Protocol::kStock;
   l.seed = o.seed;

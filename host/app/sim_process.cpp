@@ -45,7 +45,7 @@ std::vector<std::string> SimArguments(const SimLaunch& l) {
     args.push_back("--fast");
     if (l.wait_for_answers) {
       args.push_back("--fast-wait-ms");
-      args.push_back("200");
+      args.push_back("10000");
     }
   }
   if (l.seed) {

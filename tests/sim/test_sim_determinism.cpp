@@ -105,6 +105,13 @@ void test_duration_kidnap_and_faults(void** state) {
   assert_non_null(std::strstr(ev.c_str(), "0.300 kidnap from_x=0.5000 from_y=0.4000"));
   assert_non_null(std::strstr(ev.c_str(), "to_x=0.2000 to_y=0.2000 to_theta=1.0000"));
   assert_non_null(std::strstr(ev.c_str(), "reason=duration"));
+  // It never answered a TELEMETRY frame: every lockstep wait ran out, and
+  // the end line counts them (a run that may not reproduce says so).
+  const char* lt = std::strstr(ev.c_str(), "lockstep_timeouts=");
+  assert_non_null(lt);
+  const long timeouts = std::strtol(lt + std::strlen("lockstep_timeouts="), nullptr, 10);
+  std::printf("lockstep_timeouts=%ld of %d frames\n", timeouts, n);
+  assert_true(timeouts >= n - 2 && timeouts <= n);
   const std::string tum = Slurp(out + "/trajectory.tum");
   assert_non_null(std::strstr(tum.c_str(), "\n0.290 0.500000 0.400000 0 0 0 "));
   assert_non_null(std::strstr(tum.c_str(), "\n0.300 0.200000 0.200000 0 0 0 0.479426 0.877583\n"));

@@ -145,6 +145,7 @@ int RunSim(const Options& o, std::ostream& log) {
   std::deque<uint8_t> host_in;   // read from the pty, not yet on the line
   std::deque<uint8_t> out_wait;  // sent on the line, not yet taken by the pty
   uint64_t in_total = 0, out_total = 0, out_dropped = 0;
+  uint64_t lockstep_timeouts = 0;  // fast mode: TELEMETRY waits that ran out
   khep_parser out_parser;
   khep_parser_init(&out_parser);
 
@@ -243,6 +244,9 @@ int RunSim(const Options& o, std::ostream& log) {
           pty.WaitReadable(1);
           read_input();
         }
+        // The client did not answer in time: this step's timing now depends
+        // on the machine's speed, and the run may not reproduce.
+        if (!g_stop && in_total == gate_mark) ++lockstep_timeouts;
         gate = false;
         last_activity_ms = t;
       }
@@ -332,6 +336,7 @@ int RunSim(const Options& o, std::ostream& log) {
   end << "sim_s=" << static_cast<double>(t) / 1000.0
       << " wall_s=" << std::chrono::duration<double>(Clock::now() - start).count()
       << " bytes_in=" << in_total << " bytes_out=" << out_total << " dropped=" << out_dropped
+      << " lockstep_timeouts=" << lockstep_timeouts
       << (code_failed ? " reason=robot_code"
           : g_stop    ? " reason=signal"
                       : " reason=duration");

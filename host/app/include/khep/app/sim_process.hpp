@@ -19,7 +19,7 @@ struct SimLaunch {
   std::string link_path;             // --link: the symlink to its pseudo-terminal
   std::string out_dir;               // --out: its ground truth (sim/)
   bool fast = false;                 // --fast
-  bool wait_for_answers = false;     // with fast: --fast-wait-ms 200 (lockstep)
+  bool wait_for_answers = false;     // with fast: --fast-wait-ms 10000 (lockstep)
   std::optional<uint64_t> seed;      // --seed
   std::vector<std::string> kidnaps;  // --kidnap T:X,Y,TH, in order
   std::vector<int> dead_sensors;     // --dead-sensor K

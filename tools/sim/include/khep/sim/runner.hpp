@@ -45,8 +45,8 @@
 // at the same sim time on every run, whatever the host's speed, and the
 // bytes on the pty are a pure function of the seed and of the host's
 // replies. A host that answers less often costs fast_wait_ms of wall time
-// per unanswered frame; a client that stops reading freezes sim time. With
-// no client, fast mode waits (sim time stays at the first frame).
+// per unanswered frame (counted: lockstep_timeouts in the end event); a client that stops reading
+// freezes sim time. With no client, fast mode waits (sim time stays at the first frame).
 #pragma once
 
 #include <cstdint>
