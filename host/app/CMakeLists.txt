@@ -13,6 +13,7 @@ add_library(khep_app STATIC
   sim_process.cpp
   json_writer.cpp
   run_report.cpp
+  tick_meter.cpp
   run_loop.cpp
   commands.cpp)
 add_library(khep::app ALIAS khep_app)

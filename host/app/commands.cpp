@@ -332,6 +332,7 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   report.robot_source = config.robot_source;
   report.wheels_stopped = loop.wheels_stopped;
   report.link = link.stats();
+  report.ticks = loop.ticks;
   log::KlogReader reader;
   if (reader.Open(log_path, &error))
     report.log_info_text = log::FormatSummary(log::Summarise(reader));

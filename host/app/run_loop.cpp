@@ -13,6 +13,7 @@
 #include "khep/app/commands.hpp"
 #include "khep/app/key_input.hpp"
 #include "khep/app/rtt_window.hpp"
+#include "khep/app/tick_meter.hpp"
 #include "khep/io/serial_port.hpp"
 #include "khep/log/input_record.hpp"
 #include "khep/pose.hpp"
@@ -80,12 +81,28 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
   uint64_t next_plain_ms = 0;
   uint64_t last_line_us = 0;
   bool warned_silent = false;
+  // Command latency, measured only (tick_meter.hpp): a command written
+  // since the last look answers the open tick.
+  TickMeter ticks;
+  uint64_t writes_seen = 0;
+  auto note_writes = [&] {
+    if (link->command_writes() == writes_seen) return;
+    writes_seen = link->command_writes();
+    ticks.OnCommandWritten(link->last_command_write_us());
+  };
   // One event from the link: through the pipeline, its commands out.
   size_t health_printed = 0;  // IR health events already printed
   auto on_event = [&](const link::LinkEvent& e) {
+    note_writes();
+    if (const auto* up = std::get_if<link::SessionUp>(&e)) ticks.SetPeriodMs(up->info.period_ms);
+    const auto* rx = std::get_if<link::Received>(&e);
+    if (rx && pipeline->session_up() && std::holds_alternative<::khep_telemetry>(rx->message)) {
+      ticks.OnTick(link->last_read_us());
+    }
     commands.clear();
     pipeline->OnEvent(e, &commands);
     for (const link::Message& m : commands) link->Send(m);
+    note_writes();
     const std::vector<IrHealthEvent>& he = pipeline->ir_health().events();
     for (; health_printed < he.size(); health_printed++) {
       if (tty) std::cout << "\n";
@@ -122,6 +139,7 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
       break;
     }
     if (ev) on_event(*ev);
+    note_writes();  // a stock command that waited for a reply slot
     rtt.Observe(link->stats().rtt);
     for (char key : keys.Read()) {
       if (static_cast<uint8_t>(key) != log::kFoodKey) continue;
@@ -174,6 +192,8 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
   keys.Stop();
   if (tty) std::cout << "\n";
   result.rtt_median_us = rtt.median_us();
+  ticks.Finish();
+  result.ticks = ticks.figures();
 
   // Events already queued were logged: the pipeline takes them too, so a
   // replay (which stops at the kBegin mark) sees exactly what it saw.

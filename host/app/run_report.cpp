@@ -18,6 +18,15 @@ std::string SummaryText(const RunReport& r) {
     << "\nrobot_constants_from: " << r.robot_source
     << "\nwheels_stopped: " << (r.wheels_stopped ? "yes" : "no") << "\n"
     << r.pipeline_text << "link: " << r.link.ToString() << "\n";
+  if (r.ticks) {
+    const TickFigures& t = *r.ticks;
+    o << "control_ticks: " << t.ticks << " commanded " << t.commanded << " late " << t.late
+      << " missed " << t.missed << " (late: command latency above " << t.late_threshold_us
+      << " us, the telemetry period; missed: no command written)\n";
+    auto us = [](const std::optional<uint64_t>& v) { return v ? std::to_string(*v) : "-"; };
+    o << "command_latency_us: p50 " << us(t.p50_us) << " p99 " << us(t.p99_us) << " max "
+      << us(t.max_us) << " (last byte of a TELEMETRY read -> its command written)\n";
+  }
   if (r.log_info_text) o << "--- khepd log info\n" << *r.log_info_text;
   return o.str();
 }
@@ -142,6 +151,27 @@ std::string SummaryJson(const RunReport& r) {
   }
   w.Key("rtt_ms_mean").Number(r.link.rtt.mean_us() / 1000.0, "%.3f");
   w.EndObject();
+  if (r.ticks) {
+    const TickFigures& t = *r.ticks;
+    auto us = [&w](const std::optional<uint64_t>& v) {
+      if (v) {
+        w.UInt(*v);
+      } else {
+        w.Null();
+      }
+    };
+    w.Break(1).Key("ticks").BeginObject();
+    w.Key("ticks").UInt(t.ticks).Key("commanded").UInt(t.commanded);
+    w.Key("late").UInt(t.late).Key("missed").UInt(t.missed);
+    w.Key("late_threshold_us").UInt(t.late_threshold_us);
+    w.Key("latency_us_p50");
+    us(t.p50_us);
+    w.Key("latency_us_p99");
+    us(t.p99_us);
+    w.Key("latency_us_max");
+    us(t.max_us);
+    w.EndObject();
+  }
   w.Break(1).Key("following_s").BeginArray();
   for (const auto& iv : r.following_ms) {
     w.BeginArray().Number(iv.first / 1000.0, "%.3f").Number(iv.second / 1000.0, "%.3f").EndArray();

@@ -52,13 +52,13 @@ void SerialLink::Stamp(Record* r) {
 void SerialLink::Emit(Record r) {
   Stamp(&r);
   if (std::optional<LinkEvent> e = assembler_.Assemble(r)) {
-    events_.push_back(std::move(*e));
+    events_.push_back({std::move(*e), read_us_});
   }
 }
 
 void SerialLink::EmitReceived(Record r, const Message& m) {
   Stamp(&r);
-  events_.push_back(assembler_.AssembleReceived(m));
+  events_.push_back({assembler_.AssembleReceived(m), read_us_});
 }
 
 void SerialLink::MarkShutdown() { Emit(MakeShutdownRecord(ShutdownPhase::kBegin)); }
@@ -90,6 +90,7 @@ void SerialLink::PortFailed(const io::IoError& e) {
   uint64_t now = Now();
   Note("port failure: " + e.message);
   port_.Close();
+  command_due_ = false;
   if (state_ == Phase::kUp) {
     EndSession(e.message, now);
   } else if (down_since_us_ == 0) {
@@ -162,6 +163,7 @@ void SerialLink::PeerReset(Session* s, const std::string& reason, uint64_t now) 
 
 void SerialLink::EndSession(const std::string& reason, uint64_t now) {
   stats_.disconnects++;
+  command_due_ = false;
   down_since_us_ = now;
   reopened_us_ = 0;
   binary_.OnSessionDown();
@@ -207,6 +209,13 @@ bool SerialLink::Transmit(RecordKind kind, const uint8_t* data, size_t len, size
   stats_.tx_frames++;
   last_tx_us_ = Now();
   clock_.at_tx_ms = clock_.t_ms;
+  // Sessions write a message of Send() before anything else they have
+  // queued (the stock driver's D line comes before its polls).
+  if (command_due_) {
+    command_due_ = false;
+    command_writes_++;
+    last_command_write_us_ = last_tx_us_;
+  }
   return true;
 }
 
@@ -221,6 +230,7 @@ void SerialLink::ReadAvailable(uint64_t now) {
     if (rr.n == 0) {
       return;
     }
+    read_us_ = Now();
     stats_.rx_bytes += rr.n;
     for (Session* s : {static_cast<Session*>(&binary_), static_cast<Session*>(&stock_)}) {
       if (s == active_ || (state_ == Phase::kHandshake && s->ListensDuringOtherHandshake())) {
@@ -259,7 +269,8 @@ std::optional<LinkEvent> SerialLink::Poll(int timeout_ms) {
   uint64_t deadline = Now() + static_cast<uint64_t>(std::max(0, timeout_ms)) * 1000u;
   for (;;) {
     if (!events_.empty()) {
-      LinkEvent e = std::move(events_.front());
+      LinkEvent e = std::move(events_.front().event);
+      polled_read_us_ = events_.front().read_us;
       events_.pop_front();
       return e;
     }
@@ -290,7 +301,13 @@ bool SerialLink::Send(const Message& m) {
   if (state_ != Phase::kUp) {
     return false;
   }
-  return active_->Send(m, Now());
+  const bool was_due = command_due_;
+  command_due_ = true;
+  const bool queued = active_->Send(m, Now());
+  if (!queued) {
+    command_due_ = was_due;
+  }
+  return queued;
 }
 
 bool SerialLink::StopWheels(int timeout_ms) {

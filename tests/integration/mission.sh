@@ -41,6 +41,14 @@ l = s["link"]
 assert isinstance(l["rtt_ms_median"], float) and 0 < l["rtt_ms_median"] <= 1000, l
 print("rtt median %.3f ms, mean %.3f ms" % (l["rtt_ms_median"], l["rtt_ms_mean"]))
 assert abs(s["sim_time_s"] - 60.0) < 0.1, s["sim_time_s"]
+# Every TELEMETRY of the mission is answered by a command; the latency is
+# measured (its value depends on the machine, its order does not).
+t = s["ticks"]
+assert t["ticks"] >= 2900 and t["commanded"] == t["ticks"] and t["missed"] == 0, t
+assert t["late_threshold_us"] == 20000 and t["late"] <= t["commanded"], t
+assert 0 <= t["latency_us_p50"] <= t["latency_us_p99"] <= t["latency_us_max"], t
+print("command latency p50 %d us, p99 %d us, max %d us, %d late of %d"
+      % (t["latency_us_p50"], t["latency_us_p99"], t["latency_us_max"], t["late"], t["ticks"]))
 assert len(s["dropoffs"]) == s["rounds"] >= 1
 # The scorer's true nest distance is the ground truth's pose at t_s.
 score = json.load(open(sys.argv[2]))

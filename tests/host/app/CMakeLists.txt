@@ -17,5 +17,7 @@ khep_add_test(test_json_writer SOURCES test_json_writer.cpp
   LIBS khep::app khep::cmocka LABELS host)
 khep_add_test(test_run_report SOURCES test_run_report.cpp
   LIBS khep::app khep::cmocka LABELS host)
+khep_add_test(test_tick_meter SOURCES test_tick_meter.cpp
+  LIBS khep::app khep::cmocka LABELS host)
 khep_add_test(test_sim_process SOURCES test_sim_process.cpp
   LIBS khep::app khep::cmocka LABELS host)

@@ -1,5 +1,6 @@
 // The run report of `khepd run`: summary.json, summary.txt and the closing
 // mission lines from a hand-made report, byte for byte (host/app/OUTPUTS.md).
+#include <cstring>
 #include <string>
 
 #include "khep/app/run_report.hpp"
@@ -121,6 +122,41 @@ void test_summary_text_and_mission_lines(void** state) {
       "khepd: drop-off 2: t 40.00 s, round 2, 3 food, estimated nest distance 2.0 mm\n");
 }
 
+void test_ticks_in_json_and_text(void** state) {
+  (void)state;
+  app::RunReport r = MissionReport();
+  app::TickFigures t;
+  t.ticks = 3000;
+  t.commanded = 2998;
+  t.late = 3;
+  t.missed = 2;
+  t.late_threshold_us = 20000;
+  t.p50_us = 310;
+  t.p99_us = 1875;
+  t.max_us = 25012;
+  r.ticks = t;
+  const std::string j = app::SummaryJson(r);
+  assert_non_null(std::strstr(
+      j.c_str(),
+      "\n \"ticks\": {\"ticks\": 3000, \"commanded\": 2998, \"late\": 3, \"missed\": 2, "
+      "\"late_threshold_us\": 20000, \"latency_us_p50\": 310, \"latency_us_p99\": 1875, "
+      "\"latency_us_max\": 25012},\n \"following_s\""));
+  const std::string text = app::SummaryText(r);
+  assert_non_null(std::strstr(text.c_str(),
+                              "\ncontrol_ticks: 3000 commanded 2998 late 3 missed 2 (late: command "
+                              "latency above 20000 us, the telemetry period; missed: no command "
+                              "written)\ncommand_latency_us: p50 310 p99 1875 max 25012 ("));
+  // No commanded tick: null latencies, "-" in the text.
+  r.ticks = app::TickFigures();
+  r.ticks->ticks = 4;
+  r.ticks->missed = 4;
+  assert_non_null(std::strstr(app::SummaryJson(r).c_str(),
+                              "\"latency_us_p50\": null, \"latency_us_p99\": null, "
+                              "\"latency_us_max\": null}"));
+  assert_non_null(
+      std::strstr(app::SummaryText(r).c_str(), "command_latency_us: p50 - p99 - max - ("));
+}
+
 }  // namespace
 
 int main(void) {
@@ -128,6 +164,7 @@ int main(void) {
       cmocka_unit_test(test_summary_json_bytes),
       cmocka_unit_test(test_summary_json_without_world_or_mission),
       cmocka_unit_test(test_summary_text_and_mission_lines),
+      cmocka_unit_test(test_ticks_in_json_and_text),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -14,6 +14,7 @@
 #include "khep/app/khepd_config.hpp"
 #include "khep/app/pipeline.hpp"
 #include "khep/app/sim_process.hpp"
+#include "khep/app/tick_meter.hpp"
 #include "khep/link/serial_link.hpp"
 #include "khep/log/klog.hpp"
 
@@ -37,6 +38,7 @@ struct RunLoopResult {
   int exit_code = 0;                    // kExitOk, or kExitFailure (commands.hpp)
   bool wheels_stopped = false;          // the robot confirmed the final stop
   std::optional<double> rtt_median_us;  // of the RTTs the loop sampled (RttWindow)
+  TickFigures ticks;                    // command latency, late and missed ticks
 };
 
 // Runs until a stop signal, the duration, the wall-clock limit, the end of

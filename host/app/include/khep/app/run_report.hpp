@@ -19,6 +19,7 @@
 #include "khep/app/json_writer.hpp"
 #include "khep/app/khepd_config.hpp"
 #include "khep/app/pipeline.hpp"
+#include "khep/app/tick_meter.hpp"
 #include "khep/link/link.hpp"
 #include "khep/state/sensor_health.hpp"
 
@@ -52,6 +53,7 @@ struct RunReport {
 
   link::LinkStats link;
   std::optional<double> rtt_median_us;  // RttWindow::median_us()
+  std::optional<TickFigures> ticks;     // the run loop's TickMeter; none: not measured
   // Mission-time intervals [from, to) in ms in which a path was followed.
   std::vector<std::pair<uint64_t, uint64_t>> following_ms;
   const IrHealthMonitor* ir_health = nullptr;  // not owned; null: an empty record
@@ -61,8 +63,9 @@ struct RunReport {
   double food_per_minute() const;
 };
 
-// summary.txt: the head, pipeline.txt's lines, the link's counters and,
-// when the log was read, "--- khepd log info" and its text.
+// summary.txt: the head, pipeline.txt's lines, the link's counters, the
+// control ticks and their command latency (when measured) and, when the
+// log was read, "--- khepd log info" and its text.
 std::string SummaryText(const RunReport& r);
 
 // summary.json, one object and a final newline (keys: host/app/OUTPUTS.md).

@@ -64,6 +64,16 @@ class SerialLink final : public LinkInterface, private SessionHost {
   // Writes a kNote record (e.g. the daemon's own remarks) through the tap.
   void Note(const std::string& text) override;
 
+  // Wall-clock figures for khepd's latency measure (host time since epoch,
+  // microseconds), never an input of a decision. last_read_us(): when the
+  // read() returned that brought the last byte of the event Poll() returned
+  // last. command_writes() counts the messages of Send() written, and
+  // last_command_write_us() is when the last one's write() returned; a stock
+  // command waiting for a free reply slot is counted when it goes out.
+  uint64_t last_read_us() const { return polled_read_us_; }
+  uint64_t command_writes() const { return command_writes_; }
+  uint64_t last_command_write_us() const { return last_command_write_us_; }
+
  private:
   // SessionHost
   uint64_t Now() const override;  // host time since epoch, microseconds
@@ -98,7 +108,11 @@ class SerialLink final : public LinkInterface, private SessionHost {
   uint64_t epoch_us_;
   io::SerialPort port_;
   RecordAssembler assembler_;
-  std::deque<LinkEvent> events_;
+  struct QueuedEvent {
+    LinkEvent event;
+    uint64_t read_us;  // read_us_ when it was assembled
+  };
+  std::deque<QueuedEvent> events_;
   mutable LinkStats stats_;
   std::string error_;
 
@@ -122,6 +136,11 @@ class SerialLink final : public LinkInterface, private SessionHost {
   uint64_t reopened_us_ = 0;
   std::string last_open_error_;
   bool stop_confirmed_ = false;
+  uint64_t read_us_ = 0;         // the last read() that returned bytes
+  uint64_t polled_read_us_ = 0;  // read_us of the event Poll() returned last
+  bool command_due_ = false;     // Send() accepted a message not yet written
+  uint64_t command_writes_ = 0;
+  uint64_t last_command_write_us_ = 0;
 };
 
 }  // namespace khep::link
