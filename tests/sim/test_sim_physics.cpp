@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "khep/sim/robot.hpp"
@@ -262,9 +263,53 @@ void test_lamp_and_nest_events(void** state) {
       assert_true((e.t_s > 0.9 && e.t_s < 1.2) || (e.t_s > 2.2 && e.t_s < 2.5));
     }
     if (e.kind == "nest") ++nests;
+    // Driving through a lamp and the nest picks up and delivers nothing.
+    assert_string_not_equal(e.kind.c_str(), "pickup");
+    assert_string_not_equal(e.kind.c_str(), "delivery");
   }
   assert_int_equal(lamps, 2);  // out past it, and back
   assert_int_equal(nests, 1);  // left at the start (no event), came back once
+}
+
+// Events of kind k taken from r, their details.
+std::vector<std::string> Taken(SimRobot* r, const char* k) {
+  std::vector<std::string> out;
+  for (const auto& e : r->TakeEvents()) {
+    std::printf("event %.3f %s %s\n", e.t_s, e.kind.c_str(), e.detail.c_str());
+    if (e.kind == k) out.push_back(e.detail);
+  }
+  return out;
+}
+
+void test_food_is_picked_up_and_delivered_by_stopping(void** state) {
+  (void)state;
+  World w = QuietBox(1.0, 0.8, Pose2{0.2, 0.4, 0});
+  w.nest = khep::sim::Nest{0.2, 0.4, 0.1};
+  w.food.push_back(khep::sim::Lamp{0.6, 0.4, 1.0, 0.1});
+  w.food.push_back(khep::sim::Lamp{0.6, 0.7, 1.0, 0.1});
+  SimRobot r(w, 1);
+  r.SetWheelCommand(40, 40);  // 0.32 m/s for 1.25 s: over lamp 0
+  Run(&r, 1.25);
+  r.SetWheelCommand(0, 0);
+  Run(&r, 0.6);  // stopped, but not for a second yet
+  assert_int_equal(Taken(&r, "pickup").size(), 0);
+  Run(&r, 1.0);
+  std::vector<std::string> up = Taken(&r, "pickup");
+  assert_int_equal(up.size(), 1);
+  assert_non_null(std::strstr(up[0].c_str(), "index=0"));
+  Run(&r, 2.0);  // carried once, however long it stays
+  assert_int_equal(Taken(&r, "pickup").size(), 0);
+  r.SetWheelCommand(-40, -40);  // back to the nest
+  Run(&r, 1.25);
+  r.SetWheelCommand(0, 0);
+  Run(&r, 0.6);
+  assert_int_equal(Taken(&r, "delivery").size(), 0);
+  Run(&r, 1.0);
+  std::vector<std::string> del = Taken(&r, "delivery");
+  assert_int_equal(del.size(), 1);
+  assert_non_null(std::strstr(del[0].c_str(), "food=1 lamps=0 "));
+  Run(&r, 2.0);  // nothing left to deliver
+  assert_int_equal(Taken(&r, "delivery").size(), 0);
 }
 
 void test_encoder_wraps_32_bit(void** state) {
@@ -293,6 +338,7 @@ int main(void) {
       cmocka_unit_test(test_slip_independent_of_step_rate),
       cmocka_unit_test(test_kidnap_and_encoder_preset),
       cmocka_unit_test(test_lamp_and_nest_events),
+      cmocka_unit_test(test_food_is_picked_up_and_delivered_by_stopping),
       cmocka_unit_test(test_encoder_wraps_32_bit),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);

@@ -17,6 +17,14 @@ constexpr double kSlopM = 0.0005;
 // A contact is one collision event until the robot has been free this long.
 constexpr double kContactDebounceS = 0.1;
 
+// Food: the robot picks up a lamp's food by stopping within the lamp's
+// reach for kFoodDwellS, and delivers what it carries by stopping in the
+// nest as long; passing through either moves nothing. At rest: both
+// wheels slower than kRestSpeedMS, below the slowest speed a Khepera II
+// can be commanded (one unit, 8 mm/s).
+constexpr double kFoodDwellS = 1.0;
+constexpr double kRestSpeedMS = 0.005;
+
 // Stream tags for StreamSeed: one independent stream per noise source.
 constexpr uint64_t kStreamParams = 1, kStreamSlip = 2, kStreamIr = 3, kStreamAmbient = 4;
 
@@ -56,6 +64,7 @@ SimRobot::SimRobot(const World& world, uint64_t seed)
   true_wheel_base_m_ = world_.robot.wheel_base_m * (1 + drawn_.wheel_base_error);
   forced_ir_.fill(-1);
   in_lamp_.assign(world_.food.size(), false);
+  carrying_.assign(world_.food.size(), false);
   CheckZones();
   RefreshSensors();
 }
@@ -139,9 +148,20 @@ void SimRobot::Step(double dt_s) {
 }
 
 void SimRobot::CheckZones() {
+  if (std::max(std::fabs(v_left_), std::fabs(v_right_)) >= kRestSpeedMS) {
+    at_rest_ = false;
+  } else if (!at_rest_) {
+    at_rest_ = true;
+    rest_since_s_ = t_s_;
+  }
+  const bool dwelt = at_rest_ && t_s_ - rest_since_s_ >= kFoodDwellS;
   for (size_t i = 0; i < world_.food.size(); ++i) {
     const Lamp& l = world_.food[i];
     const double d = std::hypot(pose_.x_m - l.x_m, pose_.y_m - l.y_m);
+    if (dwelt && !carrying_[i] && d <= l.reach_radius_m) {
+      carrying_[i] = true;
+      Log("pickup", "index=" + std::to_string(i) + Fmt(" x=%.4f y=%.4f d=%.4f", l.x_m, l.y_m, d));
+    }
     if (!in_lamp_[i] && d <= l.reach_radius_m) {
       in_lamp_[i] = true;
       Log("lamp", "index=" + std::to_string(i) + Fmt(" x=%.4f y=%.4f d=%.4f", l.x_m, l.y_m, d));
@@ -151,6 +171,19 @@ void SimRobot::CheckZones() {
   }
   const Nest& n = world_.nest;
   const double dn = std::hypot(pose_.x_m - n.x_m, pose_.y_m - n.y_m);
+  if (dwelt && dn <= n.radius_m) {
+    std::string lamps;
+    int food = 0;
+    for (size_t i = 0; i < carrying_.size(); ++i) {
+      if (!carrying_[i]) continue;
+      lamps += (food++ ? "," : "") + std::to_string(i);
+      carrying_[i] = false;
+    }
+    if (food > 0) {
+      Log("delivery", "food=" + std::to_string(food) + " lamps=" + lamps +
+                          Fmt(" x=%.4f y=%.4f d=%.4f", pose_.x_m, pose_.y_m, dn));
+    }
+  }
   if (!in_nest_ && dn <= n.radius_m) {
     in_nest_ = true;
     if (t_s_ > 0) Log("nest", Fmt("x=%.4f y=%.4f d=%.4f", pose_.x_m, pose_.y_m, dn));
@@ -166,6 +199,7 @@ void SimRobot::Teleport(const Pose2& to) {
   pose_ = to;
   pose_.theta_rad = khep::WrapAngle(pose_.theta_rad);
   in_contact_ = false;
+  at_rest_ = false;  // carried there: it has not stopped there yet
   CheckZones();
 }
 

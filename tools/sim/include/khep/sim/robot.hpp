@@ -23,7 +23,7 @@ namespace khep::sim {
 // Something that happened, for the ground-truth event log.
 struct Event {
   double t_s = 0;      // sim time
-  std::string kind;    // "collision", "lamp", "nest", "kidnap", ...
+  std::string kind;    // "collision", "lamp", "nest", "pickup", "delivery", "kidnap", ...
   std::string detail;  // "key=value ..." pairs
 };
 
@@ -116,6 +116,10 @@ class SimRobot {
   double free_since_s_ = 0;
   std::vector<bool> in_lamp_;
   bool in_nest_ = false;
+  // Food (CheckZones): lamp i's, picked up and not yet delivered.
+  std::vector<bool> carrying_;
+  bool at_rest_ = false;     // both wheels below kRestSpeedMS
+  double rest_since_s_ = 0;  // when the robot came to rest
   std::vector<Event> events_;
 };
 
