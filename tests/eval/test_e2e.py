@@ -80,6 +80,14 @@ class BoxRun(unittest.TestCase):
             self.assertEqual(s["link"]["errors"], 0)
             self.assertGreater(s["link"]["rx_frames"], 2900)
             self.assertEqual(s["convergence"], [])  # known start, no kidnap
+            # Food from the simulator's delivery events, khepd's count beside it.
+            self.assertIsInstance(s["food_delivered"], int)
+            self.assertIsInstance(s["food_delivered_khepd"], int)
+            self.assertEqual(s["food_count_differs"],
+                             s["food_delivered"] != s["food_delivered_khepd"])
+            # Lockstep runs are timed too.
+            self.assertGreater(s["ticks"], 2900)
+            self.assertLessEqual(s["latency_us_p50"], s["latency_us_max"])
         self.assertEqual(tot["seeds"], 2)
         self.assertEqual(tot["collisions"], sum(s["collisions"] for s in self.rep["seeds"]))
         lo = min(s["ate_position_rmse_m"] for s in self.rep["seeds"])
@@ -145,6 +153,62 @@ class BoxRun(unittest.TestCase):
                 "--out", self.out)
         self.assertEqual(p.returncode, 2)
         self.assertIn("already exists", p.stderr)
+
+
+class RealtimeBusyRun(unittest.TestCase):
+    """One 5 s seed with the simulator on the wall clock and a load process
+    beside it: the latency figures are there and consistent (their values
+    depend on the machine, so only their order is checked)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.out = os.path.join(OUT, "realtime")
+        shutil.rmtree(cls.out, ignore_errors=True)
+        cls.proc = run("--world", "iar2016", "--mode", "localise", "--seeds", "1",
+                       "--duration", "5", "--jobs", "1", "--realtime", "--busy",
+                       "--busy-workers", "1", "--no-plots", "--out", cls.out,
+                       "--progress", "plain")
+        sys.stderr.write(cls.proc.stdout + cls.proc.stderr)
+        with open(os.path.join(cls.out, "report.json")) as f:
+            cls.rep = json.load(f)
+
+    def test_simulator_on_the_wall_clock(self):
+        self.assertEqual(self.proc.returncode, 0)
+        self.assertIs(self.rep["realtime"], True)
+        self.assertEqual(self.rep["busy"], {"workers": 1})
+        self.assertIn("busy: 1 load processes started", self.proc.stderr)
+        seed = self.rep["seeds"][0]
+        with open(os.path.join(seed["dir"], "eval-run.json")) as f:
+            self.assertNotIn("--fast", json.load(f)["command"])
+        with open(os.path.join(seed["dir"], "sim", "params.yaml")) as f:
+            self.assertIn("fast: false", f.read())
+        self.assertIn("| real time, busy (1 load workers) |", self.rep_compare())
+
+    def rep_compare(self):
+        p = run("compare", self.out)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        return p.stdout
+
+    def test_latency_figures(self):
+        seed = self.rep["seeds"][0]
+        with open(os.path.join(seed["dir"], "summary.json")) as f:
+            ticks = json.load(f)["ticks"]
+        self.assertEqual(ticks["late_threshold_us"], 20000)
+        self.assertGreater(ticks["ticks"], 100)  # 50 Hz for 5 s, less the handshake
+        self.assertEqual(ticks["commanded"] + ticks["missed"], ticks["ticks"])
+        self.assertLessEqual(ticks["late"], ticks["commanded"])
+        self.assertTrue(0 <= ticks["latency_us_p50"] <= ticks["latency_us_p99"]
+                        <= ticks["latency_us_max"], ticks)
+        self.assertEqual(seed["latency_us_max"], ticks["latency_us_max"])
+        self.assertEqual(seed["ticks_missed"], ticks["missed"])
+        self.assertIn("latency p50/p99/max", self.proc.stderr)
+
+    def test_reuse_needs_the_same_load(self):
+        p = run("--world", "iar2016", "--mode", "localise", "--seeds", "1", "--duration", "5",
+                "--jobs", "1", "--realtime", "--no-plots", "--out", self.out, "--reuse")
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("was run with 1 load processes beside it, this call asks for none",
+                      p.stderr)
 
 
 class UsageErrors(unittest.TestCase):

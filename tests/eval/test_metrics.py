@@ -397,9 +397,11 @@ class RunFolderTest(unittest.TestCase):
             f.write("# khep-sim events: t_s kind key=value ...\n"
                     "0.000 start world=t seed=1\n"
                     "3.100 collision x=0.5 y=0.25 theta=0 mode=slide\n"
+                    "5.000 delivery food=2 lamps=0,1 x=0.35 y=0.25 d=0.01\n"
                     "10.000 kidnap from_x=0.85 from_y=0.25 from_theta=0 to_x=0.15 to_y=0.15 "
                     "to_theta=0\n"
                     "12.000 collision x=0.2 y=0.15 theta=0 mode=stop\n"
+                    "15.000 delivery food=1 lamps=1 x=0.35 y=0.25 d=0.02\n"
                     "20.000 end sim_s=20.000 wall_s=3 reason=duration\n")
         # Estimate every 20 ms: 20 mm off in y until the kidnap, then still at
         # the old place (lost) until 13 s, then 10 mm off in x.
@@ -528,6 +530,141 @@ class RunFolderTest(unittest.TestCase):
                 self.assertIn(k, t)
 
 
+class FoodFromTruthTest(unittest.TestCase):
+    """Food per minute is the simulator's count (its delivery events), never
+    khepd's, which is kept beside it and flagged when it differs."""
+
+    make_run = RunFolderTest.make_run
+
+    def set_khepd_food(self, d, n):
+        p = os.path.join(d, "summary.json")
+        with open(p) as f:
+            s = json.load(f)
+        s["food_delivered"] = n
+        s["food_per_minute"] = n / (20 / 60)
+        with open(p, "w") as f:
+            json.dump(s, f)
+
+    def test_khepd_counting_one_more_is_flagged(self):
+        with tempfile.TemporaryDirectory() as d:
+            world = self.make_run(d)
+            self.set_khepd_food(d, 4)  # the simulator saw 3 (2 + 1)
+            r = runs.analyse_seed(d, world, "localise", {"seed": 1})
+            self.assertEqual(r["food_delivered"], 3)
+            self.assertEqual(r["deliveries"], 2)
+            self.assertAlmostEqual(r["food_per_minute"], 3 / (20 / 60))
+            self.assertEqual(r["food_delivered_khepd"], 4)
+            self.assertAlmostEqual(r["food_per_minute_khepd"], 4 / (20 / 60))
+            self.assertIs(r["food_count_differs"], True)
+            self.assertIn("khepd counted 4 food delivered, the simulator saw 3 in 2 deliveries",
+                          " ".join(r["notes"]))
+            t = runs.total([r, dict(r, seed=2)])
+            self.assertEqual(t["food_delivered"], 6)
+            self.assertEqual(t["food_delivered_khepd"], 8)
+            self.assertEqual(t["food_count_differs_seeds"], 2)
+            self.assertAlmostEqual(t["food_per_minute"], 6 / (40 / 60))
+            # Flagged in the seed table and in the compare table.
+            text = report.table([r], t)
+            self.assertIn("| 3 | 4 ! | 9.00 |", text)
+            rep = {"world": {"name": "t"}, "mode": "localise", "scenario": {},
+                   "duration_s": 20.0, "seeds": [r], "total": t}
+            self.assertIn("| 9.00 (khepd 12.00 !) |", report.compare_table([rep]))
+
+    def test_khepd_count_never_moves_food_per_minute(self):
+        with tempfile.TemporaryDirectory() as d:
+            world = self.make_run(d)
+            for n in (0, 3, 10):
+                self.set_khepd_food(d, n)
+                r = runs.analyse_seed(d, world, "localise", {"seed": 1})
+                self.assertAlmostEqual(r["food_per_minute"], 3 / (20 / 60))
+                self.assertEqual(r["food_count_differs"], n != 3)
+            text = report.table([r], runs.total([r]))
+            self.assertIn("| 3 | 10 ! |", text)
+
+    def test_no_delivery_events_is_no_food(self):
+        with tempfile.TemporaryDirectory() as d:
+            world = self.make_run(d)
+            ev = os.path.join(d, "sim", "events.log")
+            with open(ev) as f:
+                lines = [ln for ln in f if " delivery " not in ln]
+            with open(ev, "w") as f:
+                f.writelines(lines)
+            r = runs.analyse_seed(d, world, "localise", {"seed": 1})
+            self.assertEqual(r["food_delivered"], 0)
+            self.assertEqual(r["food_per_minute"], 0.0)
+            self.assertIs(r["food_count_differs"], True)  # khepd said 3
+
+    def test_without_events_food_is_unknown(self):
+        with tempfile.TemporaryDirectory() as d:
+            world = self.make_run(d)
+            os.unlink(os.path.join(d, "sim", "events.log"))
+            r = runs.analyse_seed(d, world, "localise", {"seed": 1})
+            self.assertIsNone(r["food_delivered"])
+            self.assertIsNone(r["food_per_minute"])
+            self.assertEqual(r["food_delivered_khepd"], 3)
+            self.assertIsNone(r["food_count_differs"])
+
+    def test_bad_food_value_names_the_file(self):
+        with tempfile.TemporaryDirectory() as d:
+            world = self.make_run(d)
+            with open(os.path.join(d, "sim", "events.log"), "a") as f:
+                f.write("19.000 delivery food=two lamps=0\n")
+            with self.assertRaises(metrics.MetricsError) as e:
+                runs.analyse_seed(d, world, "localise", {"seed": 1})
+            self.assertIn("events.log: delivery at 19.000 s: food 'two'", str(e.exception))
+
+
+class TimingTest(unittest.TestCase):
+    """khepd's latency figures (summary.json "ticks") and the simulator's
+    pace (its end event) in the seed and total rows."""
+
+    make_run = RunFolderTest.make_run
+
+    def test_latency_late_and_missed(self):
+        with tempfile.TemporaryDirectory() as d:
+            world = self.make_run(d)
+            p = os.path.join(d, "summary.json")
+            with open(p) as f:
+                s = json.load(f)
+            s["ticks"] = {"ticks": 1000, "commanded": 998, "late": 3, "missed": 2,
+                          "late_threshold_us": 20000, "latency_us_p50": 300,
+                          "latency_us_p99": 1900, "latency_us_max": 24000}
+            with open(p, "w") as f:
+                json.dump(s, f)
+            r = runs.analyse_seed(d, world, "localise", {"seed": 1})
+            self.assertEqual((r["latency_us_p50"], r["latency_us_p99"], r["latency_us_max"]),
+                             (300, 1900, 24000))
+            self.assertEqual((r["ticks"], r["ticks_late"], r["ticks_missed"]), (1000, 3, 2))
+            # events.log's end line: 20 s simulated in 3 s of wall time.
+            self.assertAlmostEqual(r["sim_realtime_factor"], 20 / 3)
+            r2 = dict(r, seed=2, latency_us_p50=500, latency_us_p99=1000, latency_us_max=9000)
+            t = runs.total([r, r2])
+            self.assertEqual((t["ticks"], t["ticks_late"], t["ticks_missed"]), (2000, 6, 4))
+            self.assertEqual(t["latency_us_p99"], 1900)
+            self.assertEqual(t["latency_us_max"], 24000)
+            text = report.table([r], t)
+            self.assertIn("| 300 / 1900 / 24000 | 3 / 2 |", text)
+            rep = {"world": {"name": "t"}, "mode": "localise", "scenario": {},
+                   "duration_s": 20.0, "seeds": [r, r2], "total": t, "realtime": True,
+                   "busy": {"workers": 2}}
+            row = report.compare_table([rep]).splitlines()[2]
+            self.assertIn("| real time, busy (2 load workers) |", row)
+            self.assertIn("| 500 / 1900 / 24000 | 6 / 4 |", row)
+
+
+class LoadTest(unittest.TestCase):
+    """khep-eval --busy's load: real processes that spin until stopped."""
+
+    def test_workers_run_until_stopped(self):
+        from khep_eval import load
+        with load.Load(2) as busy:
+            self.assertEqual(busy.running(), 2)
+            pids = [p.pid for p in busy.procs]
+        self.assertEqual(busy.running(), 0)
+        for pid in pids:
+            self.assertFalse(os.path.exists("/proc/%d" % pid), pid)
+
+
 class ScoreCommandTest(unittest.TestCase):
     """khep-eval score RUN_DIR: the same scorer on one folder, as text."""
 
@@ -551,6 +688,8 @@ class ScoreCommandTest(unittest.TestCase):
             self.assertIn("drop-off 2: t 4.00 s, TRUE nest distance 200.0 mm", text)
             self.assertIn("1 of 2 drop-offs within 10 cm", text)
             self.assertIn("collisions: 2 (while following a path: 1)", text)
+            self.assertIn("food delivered (simulator): 3 in 2 deliveries; khepd counted 3\n",
+                          text)
             with open(d + "/score.json") as f:
                 self.assertEqual(json.load(f)["dropoffs_within_10cm"], 1)
 

@@ -14,7 +14,7 @@ import subprocess
 import sys
 import time
 
-from . import mapio, metrics, report, runs
+from . import load, mapio, metrics, report, runs
 
 MODES = ("dead-reckoning", "baseline-2016", "localise", "map-only", "slam")
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -102,6 +102,14 @@ def build_parser():
     p.add_argument("--time-offset", type=float, default=0.0,
                    help="seconds to add to khepd's mission time to get sim time (default 0: "
                         "mission time is robot time, which is sim time)")
+    p.add_argument("--realtime", action="store_true",
+                   help="run khepd without --fast: the simulator keeps wall-clock time and never "
+                        "waits for khepd, as a robot would not (default: lockstep)")
+    p.add_argument("--busy", action="store_true",
+                   help="keep the machine busy while the seeds run: one spinning load process "
+                        "per core (see --busy-workers)")
+    p.add_argument("--busy-workers", type=int, default=os.cpu_count() or 1,
+                   help="load processes for --busy (default: the core count, %(default)s here)")
     p.add_argument("--reuse", action="store_true",
                    help="keep seed folders that already hold a finished run (score them again)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -255,6 +263,7 @@ class Job:
     def __init__(self, seed, run_dir, cmd):
         self.seed, self.dir, self.cmd = seed, run_dir, cmd
         self.git = None
+        self.busy = None  # load processes beside the run (--busy), or None
         self.proc = None
         self.t0 = None
         self.record = None
@@ -286,7 +295,7 @@ def _reap(job, block=False):
     job.record = {"command": job.cmd, "exit_code": code,
                   "wall_s": time.monotonic() - job.t0,
                   "cpu_user_s": ru.ru_utime, "cpu_sys_s": ru.ru_stime,
-                  "cpu_s": ru.ru_utime + ru.ru_stime, "git": job.git}
+                  "cpu_s": ru.ru_utime + ru.ru_stime, "git": job.git, "busy": job.busy}
     with open(os.path.join(job.dir, "eval-run.json"), "w") as f:
         json.dump(job.record, f, indent=2)
     return True
@@ -347,8 +356,9 @@ def run_jobs(jobs, parallel, env, progress, duration_s, git):
                     done += 1
                     r = j.record
                     sim_t = tail_time(os.path.join(j.dir, "sim", "trajectory.tum"))
-                    progress.line("seed %d done: exit %d, %.1f s sim in %.1f s wall, %.2f s CPU%s"
+                    progress.line("seed %d done: exit %d, %.1f s sim in %.1f s wall, %.2f s CPU%s%s"
                                   % (j.seed, r["exit_code"], sim_t, r["wall_s"], r["cpu_s"],
+                                     seed_line_extra(j.dir),
                                      "" if r["exit_code"] == 0 else
                                      "\n" + _stderr_tail(j)))
                     if r["exit_code"] == EXIT_USAGE:
@@ -365,6 +375,32 @@ def run_jobs(jobs, parallel, env, progress, duration_s, git):
     if stop["sig"]:
         raise KeyboardInterrupt
     return refused
+
+
+def seed_line_extra(run_dir):
+    """', food 9 (khepd 10: DIFFERS), latency p50/p99/max 310/900/4100 us,
+    late 0, missed 0' for a finished seed's progress line ('' when unknown)."""
+    out = ""
+    try:
+        with open(os.path.join(run_dir, "summary.json"), encoding="utf-8") as f:
+            summary = json.load(f)
+    except (OSError, ValueError):
+        summary = {}
+    try:
+        events = runs.parse_events(os.path.join(run_dir, "sim", "events.log"))
+        _n, food = runs.food_from_events(events)
+        out += ", food %d" % food
+        khepd_food = summary.get("food_delivered")
+        if khepd_food is not None and khepd_food != food:
+            out += " (khepd counted %d: DIFFERS)" % khepd_food
+    except (OSError, metrics.MetricsError):
+        pass
+    t = summary.get("ticks")
+    if isinstance(t, dict) and t.get("latency_us_max") is not None:
+        out += (", latency p50/p99/max %s/%s/%s us, late %s, missed %s"
+                % (t.get("latency_us_p50"), t.get("latency_us_p99"), t.get("latency_us_max"),
+                   t.get("late"), t.get("missed")))
+    return out
 
 
 def compare_main(argv):
@@ -451,6 +487,16 @@ def score_main(argv, defaults):
     if known:
         print("khep-eval: %d of %d drop-offs within 10 cm of the nest centre (true)"
               % (r["dropoffs_within_10cm"], len(known)))
+    if r["food_delivered"] is not None:
+        khepd_food = r["food_delivered_khepd"]
+        print("khep-eval: food delivered (simulator): %d in %d deliveries; khepd counted %s%s"
+              % (r["food_delivered"], r["deliveries"],
+                 "-" if khepd_food is None else khepd_food,
+                 ": DIFFERS" if r["food_count_differs"] else ""))
+    if r["latency_us_max"] is not None:
+        print("khep-eval: command latency p50 %s us, p99 %s us, max %s us; %s ticks, %s late, "
+              "%s missed" % (r["latency_us_p50"], r["latency_us_p99"], r["latency_us_max"],
+                             r["ticks"], r["ticks_late"], r["ticks_missed"]))
     if r["collisions"] is not None:
         following = r["collisions_while_following"]
         print("khep-eval: collisions: %d (while following a path: %s)"
@@ -487,6 +533,8 @@ def _main(args, argv, defaults):
         raise UsageError("--seeds must be >= 1")
     if args.jobs < 1:
         raise UsageError("--jobs must be >= 1")
+    if args.busy_workers < 1:
+        raise UsageError("--busy-workers must be >= 1")
     duration_s = parse_duration_s(args.duration)
     for k in args.kidnap:
         check_kidnap(k)
@@ -540,10 +588,11 @@ def _main(args, argv, defaults):
     jobs, reused = [], []
     for s in seeds:
         d = os.path.join(out, "seed-%d" % s)
-        cmd = [khepd, "run", "--sim", world_path, "--fast", "--seed", str(s),
-               "--duration", "%gs" % duration_s, "--out", d, "--status", "off",
-               "--wall-limit", wall] + extra + args.khepd_arg
+        cmd = [khepd, "run", "--sim", world_path] + ([] if args.realtime else ["--fast"]) + [
+            "--seed", str(s), "--duration", "%gs" % duration_s, "--out", d, "--status", "off",
+            "--wall-limit", wall] + extra + args.khepd_arg
         j = Job(s, d, cmd)
+        j.busy = args.busy_workers if args.busy else None
         if os.path.exists(d):
             rec_path = os.path.join(d, "eval-run.json")
             if args.reuse and os.path.exists(rec_path):
@@ -555,6 +604,10 @@ def _main(args, argv, defaults):
                 if j.record.get("command") != cmd:
                     raise UsageError("--reuse: %s was run with another command:\n  %s"
                                      % (d, shlex.join(j.record.get("command") or [])))
+                if j.record.get("busy") != j.busy:
+                    raise UsageError("--reuse: %s was run with %s load processes beside it, this "
+                                     "call asks for %s" % (d, j.record.get("busy") or "no",
+                                                           j.busy or "none"))
                 reused.append(s)
             else:
                 raise UsageError("%s already exists; choose another --out%s" % (
@@ -568,7 +621,18 @@ def _main(args, argv, defaults):
     if reused:
         progress.line("reusing seeds %s" % ", ".join(map(str, reused)))
     git_now = git_info(source_dir)
-    refused = run_jobs(todo, args.jobs, env, progress, duration_s, git_now) if todo else None
+    busy = None
+    if args.busy and todo:
+        busy = load.Load(args.busy_workers).start()
+        progress.line("busy: %d load processes started" % args.busy_workers)
+    try:
+        refused = run_jobs(todo, args.jobs, env, progress, duration_s, git_now) if todo else None
+    finally:
+        if busy:
+            if busy.running() < args.busy_workers:
+                notes.append("--busy: only %d of %d load processes lasted the run"
+                             % (busy.running(), args.busy_workers))
+            busy.stop()
     if refused:
         raise UsageError("khepd refused the run of seed %d (exit 2):\n%s"
                          % (refused.seed, _stderr_tail(refused)))
@@ -607,6 +671,8 @@ def _main(args, argv, defaults):
                   "nest_radius_m": world.nest_radius_m},
         "mode": args.mode,
         "duration_s": duration_s,
+        "realtime": args.realtime,
+        "busy": {"workers": args.busy_workers} if args.busy else None,
         "scenario": {"start": args.start or "known", "kidnap": args.kidnap,
                      "dead_sensor": args.dead_sensor, "stuck_sensor": args.stuck_sensor},
         "programs": {"khepd": khepd, "khep_sim": sim},

@@ -53,12 +53,35 @@ def _conv(s):
     return "never" if c is None else "%.1f" % c
 
 
+def _khepd_food(s):
+    """khepd's own food count, flagged '!' when the simulator saw another."""
+    v = s.get("food_delivered_khepd")
+    if v is None:
+        return "-"
+    return "%d !" % v if s.get("food_count_differs") else str(v)
+
+
+def _latency(s):
+    """p50 / p99 / max command latency in us (khepd's wall clock)."""
+    if s.get("latency_us_max") is None:
+        return "-"
+    return "%s / %s / %s" % (_i(s.get("latency_us_p50")), _i(s.get("latency_us_p99")),
+                             _i(s.get("latency_us_max")))
+
+
+def _late_missed(s):
+    if s.get("ticks") is None:
+        return "-"
+    return "%s / %s" % (_i(s.get("ticks_late")), _i(s.get("ticks_missed")))
+
+
 COLUMNS = [
     ("seed", lambda s: _i(s.get("seed"))),
     ("drop-offs", lambda s: _i(s.get("dropoffs"))),
     ("<= 10 cm", lambda s: _i(s.get("dropoffs_within_10cm"))),
     ("nest err max mm", lambda s: _f(s.get("nest_error_max_m"), 1000)),
     ("food", lambda s: _i(s.get("food_delivered"))),
+    ("khepd food", _khepd_food),
     ("food/min", lambda s: _f(s.get("food_per_minute"), 1, 2)),
     ("ATE pos mm", lambda s: _f(s.get("ate_position_rmse_m"), 1000)),
     ("ATE head deg", lambda s: _f(s.get("ate_heading_rmse_rad"), 180 / math.pi)),
@@ -70,6 +93,8 @@ COLUMNS = [
     ("collisions", lambda s: _i(s.get("collisions"))),
     ("CPU s/sim min", lambda s: _f(s.get("cpu_s_per_sim_min"), 1, 2)),
     ("link errors", lambda s: _i((s.get("link") or {}).get("errors"))),
+    ("latency p50 / p99 / max us", _latency),
+    ("ticks late / missed", _late_missed),
 ]
 
 
@@ -83,6 +108,7 @@ def table(seeds, tot):
     t["seed"] = "**all**"
     t["convergence"] = bool(tot.get("convergence_seeds"))
     t["convergence_s"] = tot.get("convergence_s_median")
+    t["food_count_differs"] = bool(tot.get("food_count_differs_seeds"))
     rows.append("| " + " | ".join(fn(t) if c != "seed" else "**all**" for c, fn in COLUMNS) + " |")
     return "\n".join(rows)
 
@@ -97,7 +123,8 @@ def markdown(report):
         "Command: `%s`  " % r["command_line"],
         "Revision: `%s`%s  " % (r["git"]["revision"], " (uncommitted changes)" if r["git"]["dirty"]
                                 else ""),
-        "Scenario: %s" % _scenario_text(r),
+        "Scenario: %s  " % _scenario_text(r),
+        "Timing: %s" % timing_text(r),
         "",
         table(r["seeds"], tot),
         "",
@@ -121,7 +148,12 @@ def markdown(report):
                  "the estimate's times (no fit); conv s is the time from the start (or the kidnap) "
                  "until the error stays under 50 mm and 10 deg for 10 s (median in the total row); "
                  "map F1 is over occupied cells at the map's resolution (+-1: within one cell); "
-                 "CPU is khepd plus khep-sim.")
+                 "CPU is khepd plus khep-sim; food is what the simulator saw delivered (food "
+                 "carried from the lamps the robot reached into the nest), khepd food khepd's "
+                 "own count, '!' where the two differ; latency is khepd's wall-clock time from "
+                 "reading a TELEMETRY frame to writing its command (the total row: median p50, "
+                 "worst p99 and max), late a latency above the telemetry period, missed a "
+                 "frame with no command.")
     notes = list(r.get("notes") or [])
     by_note = {}
     for s in r["seeds"]:
@@ -135,6 +167,23 @@ def markdown(report):
     if plots:
         lines += [""] + ["![%s](%s)" % (os.path.splitext(p)[0], p) for p in plots]
     return "\n".join(lines) + "\n"
+
+
+def timing_text(r):
+    """'lockstep', 'real time' or 'real time, busy (2 load workers)'."""
+    t = "real time" if r.get("realtime") else "lockstep"
+    busy = r.get("busy")
+    if busy:
+        t += ", busy (%d load workers)" % busy.get("workers", 0)
+    return t
+
+
+def _food_per_minute(t):
+    """The simulator's food per minute, and khepd's beside it when they differ."""
+    v = _f(t.get("food_per_minute"), 1, 2)
+    if t.get("food_count_differs_seeds"):
+        v += " (khepd %s !)" % _f(t.get("food_per_minute_khepd"), 1, 2)
+    return v
 
 
 def _scenario_text(r):
@@ -163,10 +212,11 @@ def compare_table(reports):
         ("mode", lambda r, t: r["mode"]),
         ("scenario", lambda r, t: _scenario_text(r)),
         ("seeds x s", lambda r, t: "%s x %s" % (_seed_range(r["seeds"]), _f(r["duration_s"], 1, 0))),
+        ("timing", lambda r, t: timing_text(r)),
         ("drop-offs <= 10 cm", lambda r, t: "-" if t.get("dropoffs") is None else
          "%d / %d" % (t["dropoffs_within_10cm"], t["dropoffs"])),
         ("nest err max mm", lambda r, t: _f(t.get("nest_error_max_m"), 1000)),
-        ("food/min", lambda r, t: _f(t.get("food_per_minute"), 1, 2)),
+        ("food/min", lambda r, t: _food_per_minute(t)),
         ("ATE pos mm", lambda r, t: _f(t.get("ate_position_rmse_m"), 1000)),
         ("ATE head deg", lambda r, t: _f(t.get("ate_heading_rmse_rad"), 180 / math.pi)),
         ("converged <= 60 s", lambda r, t: "-" if not t.get("convergence_seeds") else
@@ -175,9 +225,12 @@ def compare_table(reports):
         ("map F1 +-1", lambda r, t: _f(t.get("map_f1_within_1_cell"), 1, 3)),
         ("collisions", lambda r, t: _i(t.get("collisions"))),
         ("CPU s/sim min", lambda r, t: _f(t.get("cpu_s_per_sim_min"), 1, 2)),
+        ("latency p50 / p99 / max us", lambda r, t: _latency(t)),
+        ("ticks late / missed", lambda r, t: _late_missed(t)),
     ]
     rows = ["| " + " | ".join(c for c, _ in cols) + " |",
-            "|" + "|".join("---" if i < 3 else "---:" for i in range(len(cols))) + "|"]
+            "|" + "|".join("---" if i < 3 or c == "timing" else "---:"
+                           for i, (c, _fn) in enumerate(cols)) + "|"]
     for r in reports:
         rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
     return "\n".join(rows)

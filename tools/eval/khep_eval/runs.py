@@ -19,9 +19,12 @@ SEED_KEYS = (
 
 # Also in every seed (null when unknown), beside the required keys.
 EXTRA_KEYS = (
-    "success_rate", "nest_error_mean_m", "food_delivered", "food_per_minute_khepd", "rounds",
+    "success_rate", "nest_error_mean_m", "food_delivered", "deliveries", "food_delivered_khepd",
+    "food_per_minute_khepd", "food_count_differs", "rounds",
     "collisions_while_following", "khepd_cpu_s", "khepd_cpu_s_per_sim_min", "map_built",
     "map_precision", "map_recall", "map_f1_within_1_cell", "map_explored_fraction", "ate",
+    "ticks", "latency_us_p50", "latency_us_p99", "latency_us_max", "ticks_late", "ticks_missed",
+    "sim_realtime_factor", "sim_dropped_bytes",
 )
 
 
@@ -47,6 +50,27 @@ def parse_events(path):
                 kv[k] = v
             out.append((t, parts[1], kv))
     return out
+
+
+def food_from_events(events, path="sim/events.log"):
+    """The simulator's deliveries (its 'delivery' events: the robot entered
+    the nest carrying food from the lamps it reached since the last one):
+    (deliveries, food)."""
+    deliveries, food = 0, 0
+    for t, kind, kv in events:
+        if kind != "delivery":
+            continue
+        try:
+            n = int(kv.get("food", ""))
+        except ValueError:
+            raise metrics.MetricsError("%s: delivery at %.3f s: food '%s' is not a whole number"
+                                       % (path, t, kv.get("food", ""))) from None
+        if n < 0:
+            raise metrics.MetricsError("%s: delivery at %.3f s: food %d is negative"
+                                       % (path, t, n))
+        deliveries += 1
+        food += n
+    return deliveries, food
 
 
 def collisions_while_following(events, following_s, offset_s=0.0):
@@ -139,6 +163,16 @@ def analyse_seed(run_dir, world, mode, opts):
     elif truth is not None:
         sim_time_s = truth.times[-1]
     res["sim_time_s"] = sim_time_s
+    if ends:
+        # Simulated seconds per wall second (1 in real time unless the
+        # simulator fell behind) and the robot's bytes the pty had no room for.
+        try:
+            sim_s, wall_s = float(ends[-1]["sim_s"]), float(ends[-1]["wall_s"])
+            res["sim_realtime_factor"] = sim_s / wall_s if wall_s > 0 else None
+        except (KeyError, ValueError):
+            pass
+        if ends[-1].get("dropped", "").isdigit():
+            res["sim_dropped_bytes"] = int(ends[-1]["dropped"])
     sim_min = sim_time_s / 60.0 if sim_time_s else None
     res["collisions"] = sum(1 for _t, k, _kv in events if k == "collision") if events else None
     kidnaps = [(t, kv) for t, k, kv in events if k == "kidnap"]
@@ -194,11 +228,9 @@ def analyse_seed(run_dir, world, mode, opts):
         res["nest_error_max_m"] = max(errs) if errs else None
         res["nest_error_mean_m"] = sum(errs) / len(errs) if errs else None
         res["success_rate"] = res["dropoffs_within_10cm"] / len(drops) if drops else None
-        res["food_delivered"] = summary.get("food_delivered")
+        res["food_delivered_khepd"] = summary.get("food_delivered")
         res["rounds"] = summary.get("rounds")
         res["food_per_minute_khepd"] = summary.get("food_per_minute")
-        if res["food_delivered"] is not None and sim_min:
-            res["food_per_minute"] = res["food_delivered"] / sim_min
         res["collisions_while_following"] = collisions_while_following(
             events, summary.get("following_s"), offset_s)
         if summary.get("following_s") is None:
@@ -206,6 +238,30 @@ def analyse_seed(run_dir, world, mode, opts):
         res["khepd_cpu_s"] = summary.get("cpu_s")
         res["map_built"] = summary.get("map_built")
     res["dropoff_list"] = drops
+
+    # Food: what the simulator saw delivered, never khepd's own count, which
+    # is kept beside it; a difference is flagged.
+    if events:
+        res["deliveries"], res["food_delivered"] = food_from_events(
+            events, path("sim", "events.log"))
+        if sim_min:
+            res["food_per_minute"] = res["food_delivered"] / sim_min
+    khepd_food = res["food_delivered_khepd"]
+    if res["food_delivered"] is not None and khepd_food is not None:
+        res["food_count_differs"] = khepd_food != res["food_delivered"]
+        if res["food_count_differs"]:
+            notes.append("khepd counted %d food delivered, the simulator saw %d in %d deliveries "
+                         "(food/min is the simulator's)"
+                         % (khepd_food, res["food_delivered"], res["deliveries"]))
+
+    # Timing (khepd's summary.json "ticks": wall clock, measured only).
+    ticks = (summary or {}).get("ticks")
+    if isinstance(ticks, dict):
+        res["ticks"] = ticks.get("ticks")
+        res["ticks_late"] = ticks.get("late")
+        res["ticks_missed"] = ticks.get("missed")
+        for k in ("p50", "p99", "max"):
+            res["latency_us_" + k] = ticks.get("latency_us_" + k)
 
     # CPU: the runner's rusage covers khepd and the khep-sim it waited for.
     if res["cpu_s"] is not None and sim_min:
@@ -312,6 +368,26 @@ def total(seeds):
     t["food_delivered"] = sum(s["food_delivered"] for s in food) if food else None
     t["food_per_minute"] = (t["food_delivered"] / (sum(s["sim_time_s"] for s in food) / 60.0)
                             if food else None)
+    kfood = [s for s in seeds if s.get("food_delivered_khepd") is not None and s.get("sim_time_s")]
+    t["food_delivered_khepd"] = sum(s["food_delivered_khepd"] for s in kfood) if kfood else None
+    t["food_per_minute_khepd"] = (t["food_delivered_khepd"] /
+                                  (sum(s["sim_time_s"] for s in kfood) / 60.0) if kfood else None)
+    t["food_count_differs_seeds"] = sum(1 for s in seeds if s.get("food_count_differs"))
+    # Timing: percentiles are per seed, so the total shows the worst seed's
+    # (the median of p50s for p50); ticks late and missed are summed.
+    timed = [s for s in seeds if s.get("ticks") is not None]
+    t["ticks"] = sum(s["ticks"] for s in timed) if timed else None
+    t["ticks_late"] = sum(s.get("ticks_late") or 0 for s in timed) if timed else None
+    t["ticks_missed"] = sum(s.get("ticks_missed") or 0 for s in timed) if timed else None
+    p50 = sorted(s["latency_us_p50"] for s in timed if s.get("latency_us_p50") is not None)
+    t["latency_us_p50"] = p50[len(p50) // 2] if p50 else None
+    for k in ("p99", "max"):
+        v = [s["latency_us_" + k] for s in timed if s.get("latency_us_" + k) is not None]
+        t["latency_us_" + k] = max(v) if v else None
+    rt = [s["sim_realtime_factor"] for s in seeds if s.get("sim_realtime_factor") is not None]
+    t["sim_realtime_factor_min"] = min(rt) if rt else None
+    dropped = [s["sim_dropped_bytes"] for s in seeds if s.get("sim_dropped_bytes") is not None]
+    t["sim_dropped_bytes"] = sum(dropped) if dropped else None
     a = metrics.pooled_ate([s.get("ate") for s in seeds])
     t["ate"] = a
     t["ate_position_rmse_m"] = a["position_rmse_m"] if a else None
