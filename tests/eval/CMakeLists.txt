@@ -1,14 +1,17 @@
 # khep-eval (tools/eval), label eval: the metrics against hand-made
 # trajectories, maps and run folders (Python unittest), and a 2-seed box run
-# of the real khepd + khep-sim through the built launcher.
+# of the real khepd + khep-sim through the built launcher; the soak
+# (khep-eval --soak): its verdicts on hand-made samples and a 90 s soak in
+# CI, a 20 min soak under the label slow.
 if(NOT KHEP_EVAL_PYTHON)
-  khep_test_not_built("eval_metrics, eval_box_2seeds" "python3 not found (Debian: python3)")
+  khep_test_not_built("eval_metrics, eval_box_2seeds, eval_soak_*"
+                      "python3 not found (Debian: python3)")
   return()
 endif()
 execute_process(COMMAND ${KHEP_EVAL_PYTHON} -c "import yaml, matplotlib"
                 RESULT_VARIABLE khep_eval_modules OUTPUT_QUIET ERROR_QUIET)
 if(NOT khep_eval_modules EQUAL 0)
-  khep_test_not_built("eval_metrics, eval_box_2seeds"
+  khep_test_not_built("eval_metrics, eval_box_2seeds, eval_soak_*"
     "${KHEP_EVAL_PYTHON} cannot import yaml and matplotlib (Debian: python3-yaml python3-matplotlib)")
   return()
 endif()
@@ -24,3 +27,25 @@ add_test(NAME eval_box_2seeds
                  ${CMAKE_BINARY_DIR}/tools/eval/khep-eval ${CMAKE_CURRENT_BINARY_DIR}/e2e)
 set_tests_properties(eval_box_2seeds PROPERTIES LABELS eval TIMEOUT 300
                      ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+
+add_test(NAME eval_soak_units
+         COMMAND ${KHEP_EVAL_PYTHON} -m unittest -v test_soak
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(eval_soak_units PROPERTIES LABELS eval TIMEOUT 60
+                     ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+
+# khep-eval --soak ROBOT_TIME SAMPLE_EVERY WARMUP: 90 s of robot time takes
+# about 8 s here; 20 min about a minute on an idle machine.
+add_test(NAME eval_soak_short
+         COMMAND ${KHEP_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_soak_run.py
+                 ${CMAKE_BINARY_DIR}/tools/eval/khep-eval ${CMAKE_CURRENT_BINARY_DIR}/soak-short
+                 90s 5s 30s)
+set_tests_properties(eval_soak_short PROPERTIES LABELS eval TIMEOUT 180
+                     ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+add_test(NAME eval_soak_20min
+         COMMAND ${KHEP_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_soak_run.py
+                 ${CMAKE_BINARY_DIR}/tools/eval/khep-eval ${CMAKE_CURRENT_BINARY_DIR}/soak-20min
+                 20m 60s 10m)
+set_tests_properties(eval_soak_20min PROPERTIES LABELS "eval;slow" TIMEOUT 1200 RUN_SERIAL TRUE
+                     ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+

@@ -7,4 +7,5 @@ runs     one seed's run folder -> metrics; totals over seeds
 report   report.json, report.md, the compare table
 plots    matplotlib (Agg) PNGs
 cli      the command line, the parallel runner and its progress bar
+soak     khep-eval --soak: one long mission sampled, its log checked and replayed
 """

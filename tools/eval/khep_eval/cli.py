@@ -14,7 +14,7 @@ import subprocess
 import sys
 import time
 
-from . import mapio, metrics, report, runs
+from . import mapio, metrics, report, runs, soak
 
 MODES = ("dead-reckoning", "baseline-2016", "localise", "map-only", "slam")
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -24,14 +24,14 @@ class UsageError(Exception):
     pass
 
 
-def parse_duration_s(text):
+def parse_duration_s(text, option="--duration"):
     m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+)\s*(ms|s|m|min|h)?\s*", text)
     if not m:
-        raise UsageError("--duration: '%s' is not a duration (examples: 60, 60s, 10m)" % text)
+        raise UsageError("%s: '%s' is not a duration (examples: 60, 60s, 10m)" % (option, text))
     v = float(m.group(1)) * {"ms": 0.001, "s": 1, None: 1, "m": 60, "min": 60,
                              "h": 3600}[m.group(2)]
     if v <= 0:
-        raise UsageError("--duration must be > 0")
+        raise UsageError("%s must be > 0" % option)
     return v
 
 
@@ -75,7 +75,9 @@ def build_parser():
                     "map accuracy, collisions, CPU, link), report.json, report.md and plots.",
         epilog="Example: khep-eval --world iar2016 --mode localise --seeds 10 --duration 5m "
                "--out /tmp/eval-localise. 'khep-eval compare DIR...' puts several reports' "
-               "totals in one table. Exit codes: 0 all seeds ran, 1 a seed failed "
+               "totals in one table; 'khep-eval --soak 8h' runs one long mission and checks "
+               "khepd's memory, CPU, log and replay (--soak 8h --help). "
+               "Exit codes: 0 all seeds ran, 1 a seed failed "
                "(report still written), 2 bad usage or setup.")
     p.add_argument("--world", required=True, help="world name (iar2016, box, maze) or world file")
     p.add_argument("--mode", required=True, help="|".join(MODES))
@@ -462,11 +464,44 @@ def score_main(argv, defaults):
     return EXIT_OK
 
 
+def soak_main(argv, defaults):
+    """khep-eval --soak T: one long lockstep mission, memory and CPU sampled,
+    the log checked and replayed (soak.py)."""
+    args = soak.parse_args(argv, MODES)
+    try:
+        if args.mode not in MODES:
+            raise UsageError("--mode: unknown mode '%s' (modes: %s)"
+                             % (args.mode, ", ".join(MODES)))
+        times = (parse_duration_s(args.soak, "--soak"),
+                 parse_duration_s(args.sample_every, "--sample-every"),
+                 parse_duration_s(args.warmup, "--warmup"))
+        if times[2] >= times[0]:
+            raise UsageError("--warmup %s leaves nothing of --soak %s to measure"
+                             % (args.warmup, args.soak))
+        world_path = resolve_world(args.world, defaults["source_dir"])
+        programs = resolve_programs(args, defaults)
+        out = os.path.abspath(args.out or "soak-%s-%s" % (
+            os.path.splitext(os.path.basename(world_path))[0],
+            datetime.datetime.now().strftime("%Y%m%d-%H%M%S")))
+        if os.path.exists(os.path.join(out, "run")):
+            raise UsageError("%s already exists; choose another --out"
+                             % os.path.join(out, "run"))
+        return soak.main(args, argv, defaults, programs, world_path, times, out)
+    except UsageError as e:
+        print("khep-eval: %s" % e, file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("khep-eval: interrupted; khepd stopped", file=sys.stderr)
+        return 130
+
+
 def main(argv, defaults):
     if argv and argv[0] == "compare":
         return compare_main(argv[1:])
     if argv and argv[0] == "score":
         return score_main(argv[1:], defaults)
+    if any(a == "--soak" or a.startswith("--soak=") for a in argv):
+        return soak_main(argv, defaults)
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
