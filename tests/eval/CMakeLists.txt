@@ -1,17 +1,18 @@
 # khep-eval (tools/eval), label eval: the metrics against hand-made
 # trajectories, maps and run folders (Python unittest), and a 2-seed box run
 # of the real khepd + khep-sim through the built launcher; the soak
-# (khep-eval --soak): its verdicts on hand-made samples and a 90 s soak in
-# CI, a 20 min soak under the label slow.
+# (khep-eval --soak) and the fault table (tools/eval/fault-table): their
+# verdicts on hand-made samples, a 90 s soak and three quick faults in CI,
+# a 20 min soak and the whole table under the label slow.
 if(NOT KHEP_EVAL_PYTHON)
-  khep_test_not_built("eval_metrics, eval_box_2seeds, eval_soak_*"
+  khep_test_not_built("eval_metrics, eval_box_2seeds, eval_soak_*, eval_fault_table*"
                       "python3 not found (Debian: python3)")
   return()
 endif()
 execute_process(COMMAND ${KHEP_EVAL_PYTHON} -c "import yaml, matplotlib"
                 RESULT_VARIABLE khep_eval_modules OUTPUT_QUIET ERROR_QUIET)
 if(NOT khep_eval_modules EQUAL 0)
-  khep_test_not_built("eval_metrics, eval_box_2seeds, eval_soak_*"
+  khep_test_not_built("eval_metrics, eval_box_2seeds, eval_soak_*, eval_fault_table*"
     "${KHEP_EVAL_PYTHON} cannot import yaml and matplotlib (Debian: python3-yaml python3-matplotlib)")
   return()
 endif()
@@ -49,3 +50,19 @@ add_test(NAME eval_soak_20min
 set_tests_properties(eval_soak_20min PROPERTIES LABELS "eval;slow" TIMEOUT 1200 RUN_SERIAL TRUE
                      ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 
+# The fault table: real ptys, real processes killed, real file-size limits.
+# The whole table runs real-time missions, so nothing runs beside it.
+set(khep_fault_env PYTHONDONTWRITEBYTECODE=1 KHEPD=$<TARGET_FILE:khepd>
+                   KHEP_SIM=$<TARGET_FILE:khep-sim>)
+add_test(NAME eval_fault_table_quick
+         COMMAND ${KHEP_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fault_table.py
+                 ${PROJECT_SOURCE_DIR}/tools/eval/fault-table
+                 ${CMAKE_CURRENT_BINARY_DIR}/fault-table-quick)
+set_tests_properties(eval_fault_table_quick PROPERTIES LABELS eval TIMEOUT 180
+                     ENVIRONMENT "${khep_fault_env}")
+add_test(NAME eval_fault_table
+         COMMAND ${KHEP_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fault_table.py
+                 ${PROJECT_SOURCE_DIR}/tools/eval/fault-table
+                 ${CMAKE_CURRENT_BINARY_DIR}/fault-table --all)
+set_tests_properties(eval_fault_table PROPERTIES LABELS "eval;slow" TIMEOUT 900 RUN_SERIAL TRUE
+                     ENVIRONMENT "${khep_fault_env}")

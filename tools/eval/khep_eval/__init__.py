@@ -8,4 +8,5 @@ report   report.json, report.md, the compare table
 plots    matplotlib (Agg) PNGs
 cli      the command line, the parallel runner and its progress bar
 soak     khep-eval --soak: one long mission sampled, its log checked and replayed
+faults   tools/eval/fault-table: each fault of issue 18 made, one row each
 """
