@@ -9,4 +9,5 @@ add_library(khep_log STATIC
 add_library(khep::log ALIAS khep_log)
 target_include_directories(khep_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_log PUBLIC cxx_std_17)
-target_link_libraries(khep_log PUBLIC khep::link PRIVATE khep::warnings)
+find_package(Threads REQUIRED)
+target_link_libraries(khep_log PUBLIC khep::link PRIVATE Threads::Threads khep::warnings)

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -82,6 +83,10 @@ KlogWriter::~KlogWriter() { Close(); }
 
 bool KlogWriter::Create(const std::string& path, std::string* error) {
   Close();
+  write_errno_ = 0;
+  sync_errno_ = 0;
+  records_ = 0;
+  dropped_records_ = 0;
   int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC, 0644);
   if (fd < 0) {
     *error = "cannot create log " + path + ": " + std::strerror(errno);
@@ -94,10 +99,20 @@ bool KlogWriter::Create(const std::string& path, std::string* error) {
   gettimeofday(&tv, nullptr);
   h.start_unix_us = static_cast<uint64_t>(tv.tv_sec) * 1000000u + static_cast<uint64_t>(tv.tv_usec);
   std::vector<uint8_t> b = EncodeHeader(h);
-  if (::write(fd, b.data(), b.size()) != static_cast<ssize_t>(b.size())) {
+  if (::write(fd, b.data(), b.size()) != static_cast<ssize_t>(b.size()) || ::fdatasync(fd) != 0) {
     *error = "cannot write log header to " + path + ": " + std::strerror(errno);
     ::close(fd);
+    ::unlink(path.c_str());
     return false;
+  }
+  // The file's entry in its folder, so a power cut does not lose the log
+  // itself.
+  const size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash + 1);
+  const int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
   }
   fd_ = fd;
   path_ = path;
@@ -105,27 +120,77 @@ bool KlogWriter::Create(const std::string& path, std::string* error) {
   return true;
 }
 
+void KlogWriter::SyncEvery(int period_ms) {
+  if (fd_ < 0 || period_ms <= 0 || sync_thread_.joinable()) return;
+  sync_stop_ = false;
+  const int fd = fd_;
+  sync_thread_ = std::thread([this, fd, period_ms] {
+    std::unique_lock<std::mutex> lock(sync_mutex_);
+    while (!sync_wake_.wait_for(lock, std::chrono::milliseconds(period_ms),
+                                [this] { return sync_stop_; })) {
+      lock.unlock();
+      if (::fdatasync(fd) != 0 && errno != EINTR && sync_errno_.load() == 0) sync_errno_ = errno;
+      lock.lock();
+    }
+  });
+}
+
+void KlogWriter::StopSyncThread() {
+  if (!sync_thread_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(sync_mutex_);
+    sync_stop_ = true;
+  }
+  sync_wake_.notify_all();
+  sync_thread_.join();
+}
+
 void KlogWriter::OnRecord(const link::Record& r) {
   if (fd_ < 0) {
     return;
   }
-  std::vector<uint8_t> b = EncodeRecord(r);
-  ssize_t n;
-  do {
-    n = ::write(fd_, b.data(), b.size());
-  } while (n < 0 && errno == EINTR);
-  if (n != static_cast<ssize_t>(b.size())) {
-    write_errors_++;
+  if (failed()) {
+    dropped_records_++;
     return;
+  }
+  std::vector<uint8_t> b = EncodeRecord(r);
+  // One write(2) unless the disk takes only part of it; then the next one
+  // says why (ENOSPC, EFBIG).
+  size_t done = 0;
+  while (done < b.size()) {
+    const ssize_t n = ::write(fd_, b.data() + done, b.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      write_errno_ = n < 0 ? errno : EIO;
+      // The part of this record that did fit is a torn record: cut it off,
+      // so the log ends on its last whole record whatever comes after. (If
+      // that fails too, every reader still skips a torn tail.)
+      const int cut = ::ftruncate(fd_, static_cast<off_t>(bytes_));
+      (void)cut;
+      dropped_records_++;
+      return;
+    }
+    done += static_cast<size_t>(n);
   }
   records_++;
   bytes_ += b.size();
 }
 
+std::string KlogWriter::error() const {
+  const int e = write_errno_ != 0 ? write_errno_ : sync_errno_.load();
+  if (e == 0) return "";
+  const char* what = write_errno_ != 0 ? "write failed" : "fdatasync failed";
+  return path_ + ": " + what + " after " + std::to_string(records_) + " records (" +
+         std::to_string(bytes_) + " bytes): " + std::strerror(e);
+}
+
 void KlogWriter::Close() {
+  StopSyncThread();
   if (fd_ >= 0) {
-    ::fsync(fd_);
-    ::close(fd_);
+    if (::fdatasync(fd_) != 0 && sync_errno_.load() == 0 && write_errno_ == 0) {
+      sync_errno_ = errno;
+    }
+    if (::close(fd_) != 0 && sync_errno_.load() == 0 && write_errno_ == 0) sync_errno_ = errno;
     fd_ = -1;
   }
 }

@@ -31,16 +31,23 @@
 // it skip as an event of no known type.
 //
 // Each record is written with one write(2), so a crash can tear only the
-// last one. The reader detects a torn tail (the record does not fit or its
-// CRC fails and nothing valid follows) and skips it; a corrupt record in
-// the middle is skipped by scanning for the next record whose CRC holds.
+// last one; a write that fails (a full disk, a file size limit) is cut off
+// again with ftruncate(2), so the file ends on its last whole record. A
+// killed khepd loses nothing it wrote (the kernel holds it); a power cut
+// loses what is not on the disk yet: KlogWriter::SyncEvery() bounds that. The reader detects a torn
+// tail (the record does not fit or its CRC fails and nothing valid follows) and skips it; a corrupt
+// record in the middle is skipped by scanning for the next record whose CRC holds.
 #ifndef KHEP_HOST_LOG_KLOG_HPP_
 #define KHEP_HOST_LOG_KLOG_HPP_
 
+#include <atomic>
+#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "khep/link/record.hpp"
@@ -51,6 +58,9 @@ inline constexpr uint16_t kKlogFormatVersion = 1;
 inline constexpr size_t kKlogHeaderLen = 32;
 inline constexpr size_t kKlogRecordOverhead = 20;  // len, kind..robot_t, crc
 inline constexpr size_t kKlogMaxData = 0xFFFF - 14;
+// How often `khepd run` has the klog's data put on the disk (fdatasync(2)):
+// what a power cut or a kernel crash can lose.
+inline constexpr int kKlogSyncPeriodMs = 1000;
 
 // CRC-32 (poly 0xEDB88320 reflected, init and final xor 0xFFFFFFFF).
 uint32_t Crc32(const uint8_t* data, size_t len, uint32_t crc = 0);
@@ -70,6 +80,12 @@ std::vector<uint8_t> EncodeHeader(const KlogHeader& h);
 // Writes a new .klog. Each OnRecord() is one write(2) on an O_APPEND file.
 // Records whose data exceed kKlogMaxData are truncated (never happens for
 // frames; a huge config text would be cut).
+//
+// The first failed write (or fdatasync) ends the log: the bytes of the
+// record that did not fit are cut off again, nothing more is written (a
+// log with a hole would replay differently from the run), later records
+// are counted as dropped, and failed() turns true with error() naming the
+// file and the errno text. The owner checks failed() and stops the robot.
 class KlogWriter final : public link::RecordTap {
  public:
   KlogWriter() = default;
@@ -77,23 +93,45 @@ class KlogWriter final : public link::RecordTap {
   KlogWriter(const KlogWriter&) = delete;
   KlogWriter& operator=(const KlogWriter&) = delete;
 
-  // Creates path (it must not exist: a log is never overwritten) and writes
-  // the header with this build's protocol version and schema hash. Returns
-  // false with *error set on failure.
+  // Creates path (it must not exist: a log is never overwritten), writes
+  // the header with this build's protocol version and schema hash and
+  // syncs it and the folder's entry to the disk. Returns false with *error
+  // set on failure.
   bool Create(const std::string& path, std::string* error);
+  // From now on a thread of the writer calls fdatasync(2) on the log every
+  // period_ms (> 0), so a power cut loses at most about that much; the
+  // writing thread never waits for the disk. A failed sync fails the log.
+  void SyncEvery(int period_ms);
   void OnRecord(const link::Record& r) override;
+  // Stops the sync thread, syncs and closes the log. A failed final sync
+  // or close fails the log (failed()).
   void Close();
-  bool ok() const { return fd_ >= 0 && write_errors_ == 0; }
+  bool ok() const { return fd_ >= 0 && !failed(); }
+  // A write, sync or close of the log failed: the log ends before it.
+  bool failed() const { return write_errno_ != 0 || sync_errno_.load() != 0; }
+  // "PATH: write failed after N records (B bytes): <errno text>"; empty
+  // while !failed().
+  std::string error() const;
   uint64_t records() const { return records_; }
   uint64_t bytes() const { return bytes_; }
+  // Records not written because the log had failed.
+  uint64_t dropped_records() const { return dropped_records_; }
   const std::string& path() const { return path_; }
 
  private:
+  void StopSyncThread();
+
   int fd_ = -1;
   std::string path_;
   uint64_t records_ = 0;
   uint64_t bytes_ = 0;
-  uint64_t write_errors_ = 0;
+  uint64_t dropped_records_ = 0;
+  int write_errno_ = 0;             // the failed write's errno (0: none)
+  std::atomic<int> sync_errno_{0};  // a failed fdatasync's or close's errno
+  std::thread sync_thread_;
+  std::mutex sync_mutex_;
+  std::condition_variable sync_wake_;
+  bool sync_stop_ = false;  // under sync_mutex_
 };
 
 // What the reader had to skip.
