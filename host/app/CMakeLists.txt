@@ -14,6 +14,7 @@ add_library(khep_app STATIC
   json_writer.cpp
   run_report.cpp
   run_loop.cpp
+  output_file.cpp
   commands.cpp)
 add_library(khep::app ALIAS khep_app)
 target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "khep/app/khepd_config.hpp"
+#include "khep/app/output_file.hpp"
 #include "khep/app/pipeline.hpp"
 #include "khep/app/replay.hpp"
 #include "khep/app/run_loop.hpp"
@@ -71,46 +72,55 @@ std::string DefaultOutDir() {
 }
 
 // The per-TELEMETRY files: same headers in run and replay, so their bytes
-// compare.
+// compare. Each keeps its first failed write (OutputFile).
 struct TrajectoryFiles {
-  std::ofstream host;
-  std::ofstream firmware;
-  std::ofstream estimate;
-  std::ofstream csv;
+  OutputFile host;
+  OutputFile firmware;
+  OutputFile estimate;
+  OutputFile csv;
   bool Open(const std::string& dir, std::string* error) {
-    host.open(dir + "/trajectory_host.tum", std::ios::trunc);
-    firmware.open(dir + "/trajectory_firmware.tum", std::ios::trunc);
-    estimate.open(dir + "/trajectory_estimate.tum", std::ios::trunc);
-    csv.open(dir + "/estimate.csv", std::ios::trunc);
-    if (!host || !firmware || !estimate || !csv) {
-      *error = "cannot write trajectories in " + dir;
+    if (!host.Open(dir + "/trajectory_host.tum", error) ||
+        !firmware.Open(dir + "/trajectory_firmware.tum", error) ||
+        !estimate.Open(dir + "/trajectory_estimate.tum", error) ||
+        !csv.Open(dir + "/estimate.csv", error)) {
       return false;
     }
-    host << "# khepd host dead reckoning, map frame (from the start pose), mission time: t x y z "
-            "qx qy qz qw\n";
-    firmware
+    host.stream() << "# khepd host dead reckoning, map frame (from the start pose), mission "
+                     "time: t x y z qx qy qz qw\n";
+    firmware.stream()
         << "# khepd firmware pose (TELEMETRY), odometry frame, mission time: t x y z qx qy qz qw\n";
-    estimate << "# khepd pose in use (localiser estimate or dead reckoning), map frame, mission "
-                "time: t x y z qx qy qz qw\n";
-    csv << "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident\n";
+    estimate.stream() << "# khepd pose in use (localiser estimate or dead reckoning), map frame, "
+                         "mission time: t x y z qx qy qz qw\n";
+    csv.stream() << "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident\n";
     return true;
   }
   void Attach(Pipeline* p) {
-    p->set_trajectory_outputs(&host, &firmware);
-    p->set_estimate_outputs(&estimate, &csv);
+    p->set_trajectory_outputs(&host.stream(), &firmware.stream());
+    p->set_estimate_outputs(&estimate.stream(), &csv.stream());
+  }
+  // The first failed file's message, or empty.
+  std::string Failure() const {
+    for (const OutputFile* f : {&host, &firmware, &estimate, &csv}) {
+      if (f->failed()) return f->error();
+    }
+    return "";
+  }
+  // Writes and closes all four; the first failure's message, or empty.
+  std::string Close() {
+    for (OutputFile* f : {&host, &firmware, &estimate, &csv}) f->Close();
+    return Failure();
   }
   void Flush() {
-    host.flush();
-    firmware.flush();
-    estimate.flush();
-    csv.flush();
+    host.Flush();
+    firmware.Flush();
+    estimate.Flush();
+    csv.Flush();
   }
 };
 
 bool WriteText(const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::trunc);
-  f << text;
-  return static_cast<bool>(f);
+  std::string error;
+  return WriteTextFile(path, text, &error);
 }
 
 // Config from the first kConfig record of a log, if any.
@@ -290,8 +300,9 @@ bool StartSimulator(const RunOptions& o, const Config& config, const std::string
 // The outputs of a run that has ended (the link closed, the log complete,
 // the simulator stopped): map-only's post-pass, the map, pipeline.txt, the
 // report (summary.txt, summary.json) and the closing lines on stdout.
-// Returns the run's exit code (loop.exit_code, or a failure to save
-// summary.json).
+// Every file that cannot be written is named with its errno text and makes
+// the exit code 1 (the wheels were stopped by the loop already). Returns
+// the run's exit code (loop.exit_code, or 1 on a failed write).
 int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& world,
                     const Pipeline& pipeline, const link::SerialLink& link,
                     const RunLoopResult& loop, const std::string& out, const std::string& port,
@@ -299,6 +310,12 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   const std::string log_path = out + "/khepd.klog";
   std::string error;
   int exit_code = loop.exit_code;
+  std::string failure = loop.failure;
+  auto write_failed = [&](const std::string& what) {
+    std::cerr << "khepd: " << what << "\n";
+    if (failure.empty()) failure = what;
+    exit_code = kExitFailure;
+  };
   // Map-only: the map from the true poses, now that they are on disk: the
   // log replayed through the same pipeline with the truth beside it (the
   // decisions, and so every other output, are the run's).
@@ -319,23 +336,24 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   }
   std::string map_error;
   const bool map_built = WriteMapFiles(out, *mapper, &map_error);
-  if (!map_error.empty()) std::cerr << "khepd: map not saved: " << map_error << "\n";
+  if (!map_error.empty()) write_failed("map not saved: " + map_error);
 
   // Map-only: the post-pass is the run with its map (same decisions), so
   // its summary is the one a replay reproduces.
   RunReport report;
   report.pipeline_text = mapper->Summary();
-  WriteText(out + "/pipeline.txt", report.pipeline_text);
+  if (!WriteTextFile(out + "/pipeline.txt", report.pipeline_text, &error)) write_failed(error);
   report.port = port;
   report.baud = config.baud;
   report.protocol = link.protocol();
   report.robot_source = config.robot_source;
   report.wheels_stopped = loop.wheels_stopped;
+  report.failure = failure;
   report.link = link.stats();
   log::KlogReader reader;
   if (reader.Open(log_path, &error))
     report.log_info_text = log::FormatSummary(log::Summarise(reader));
-  WriteText(out + "/summary.txt", SummaryText(report));
+  if (!WriteTextFile(out + "/summary.txt", SummaryText(report), &error)) write_failed(error);
 
   report.mode = config.nav_mode;
   report.start = config.start;
@@ -362,11 +380,11 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   report.cpu_s = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec +
                  ru.ru_stime.tv_usec * 1e-6;
   report.exit_code = exit_code;
+  report.failure = failure;
   // A reader sees the old file or the whole new one.
   if (const io::IoError e = io::WriteFileAtomically(out + "/summary.json", SummaryJson(report));
       !e.ok()) {
-    std::cerr << "khepd: summary not saved: " << e.message << "\n";
-    if (exit_code == kExitOk) exit_code = kExitFailure;
+    write_failed("summary not saved: " + e.message);
   }
 
   std::cout << report.pipeline_text << MissionText(report);
@@ -376,6 +394,8 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
             << "pipeline.txt, summary.txt, summary.json" << (o.sim ? ", sim/" : "") << "\n";
   // khepd knows only its estimate; the truth is the scorer's (tools/eval).
   if (o.sim) std::cout << "khepd: true errors: tools/eval/khep-eval score " << out << "\n";
+  std::cout << std::flush;
+  if (!failure.empty()) std::cerr << "khepd: run failed (exit 1): " << failure << "\n";
   return exit_code;
 }
 
@@ -474,6 +494,7 @@ int RunCommand(const RunOptions& o) {
     return kExitFailure;
   }
   traj.Attach(&pipeline);
+  writer.SyncEvery(log::kKlogSyncPeriodMs);
 
   RunLoopOptions lopt;
   lopt.port = port;
@@ -482,6 +503,7 @@ int RunCommand(const RunOptions& o) {
   lopt.duration_ms = duration_ms;
   lopt.wall_limit_ms = wall_limit_ms;
   lopt.out_dir = out;
+  lopt.output_failure = [&traj] { return traj.Failure(); };
   std::cout << "khepd: " << (o.sim ? "simulator" : "port") << " " << port << ", " << config.baud
             << " baud, protocol " << link::ProtocolName(config.protocol) << ", mode "
             << NavModeName(config.nav_mode) << " (start " << StartKindName(config.start)
@@ -492,10 +514,19 @@ int RunCommand(const RunOptions& o) {
   // The simulator flushes its ground truth when it ends: stop it before
   // reading sim/.
   if (o.sim) sim.Stop(5000);
-  traj.Flush();
+  RunLoopResult ended = loop;
+  const std::string traj_failure = traj.Close();
   writer.Close();
+  // Failed after the loop (the last buffered lines, the log's final sync):
+  // the wheels are stopped already.
+  for (const std::string& f : {traj_failure, writer.error()}) {
+    if (f.empty() || !ended.failure.empty()) continue;
+    std::cerr << "khepd: " << f << "\n";
+    ended.failure = f;
+    ended.exit_code = kExitFailure;
+  }
 
-  return WriteRunOutputs(o, config, world, pipeline, link, loop, out, port, duration_ms);
+  return WriteRunOutputs(o, config, world, pipeline, link, ended, out, port, duration_ms);
 }
 
 int ReplayCommand(const ReplayOptions& o) {

@@ -68,6 +68,7 @@ void InstallStopSignals() {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
   signal(SIGPIPE, SIG_IGN);
+  signal(SIGXFSZ, SIG_IGN);
 }
 
 RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeline* pipeline,
@@ -82,10 +83,18 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
   bool warned_silent = false;
   // One event from the link: through the pipeline, its commands out.
   size_t health_printed = 0;  // IR health events already printed
+  // A failed write of the log or of an output file, or empty.
+  auto write_failure = [&]() -> std::string {
+    if (writer->failed()) return writer->error();
+    return o.output_failure ? o.output_failure() : std::string();
+  };
   auto on_event = [&](const link::LinkEvent& e) {
     commands.clear();
     pipeline->OnEvent(e, &commands);
-    for (const link::Message& m : commands) link->Send(m);
+    // Once a write has failed the run is over: nothing more drives the robot.
+    if (write_failure().empty()) {
+      for (const link::Message& m : commands) link->Send(m);
+    }
     const std::vector<IrHealthEvent>& he = pipeline->ir_health().events();
     for (; health_printed < he.size(); health_printed++) {
       if (tty) std::cout << "\n";
@@ -135,6 +144,12 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
       std::cout << "khepd: food key (space) at mission time "
                 << Fixed(pipeline->mission_t_ms() / 1000.0, "%.2f") << " s\n"
                 << std::flush;
+    }
+    if (std::string f = write_failure(); !f.empty()) {
+      link->Note("write failed: " + f);
+      result.failure = f;
+      result.exit_code = kExitFailure;
+      break;
     }
     uint64_t host_ms = (io::MonotonicUs() - epoch_us) / 1000u;
     if (!warned_silent && !pipeline->session_up() && link->stats().sessions == 0 &&
@@ -190,7 +205,16 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
   } else if (result.wheels_stopped) {
     const bool stock = link->protocol() == link::Protocol::kStock;
     std::cout << "khepd: wheels stopped (" << (stock ? "D,0,0 answered" : "STOP acknowledged")
-              << ")\n";
+              << ")\n"
+              << std::flush;
+  }
+  if (!result.failure.empty()) {
+    std::cerr << "khepd: run stopped: " << result.failure;
+    if (writer->failed()) {
+      std::cerr << "; the log is whole up to there, " << writer->dropped_records()
+                << " later records not logged";
+    }
+    std::cerr << "\n";
   }
   return result;
 }

@@ -16,8 +16,9 @@ std::string SummaryText(const RunReport& r) {
   o << "port: " << r.port << "\nbaud: " << r.baud
     << "\nprotocol: " << link::ProtocolName(r.protocol)
     << "\nrobot_constants_from: " << r.robot_source
-    << "\nwheels_stopped: " << (r.wheels_stopped ? "yes" : "no") << "\n"
-    << r.pipeline_text << "link: " << r.link.ToString() << "\n";
+    << "\nwheels_stopped: " << (r.wheels_stopped ? "yes" : "no") << "\n";
+  if (!r.failure.empty()) o << "failure: " << r.failure << "\n";
+  o << r.pipeline_text << "link: " << r.link.ToString() << "\n";
   if (r.log_info_text) o << "--- khepd log info\n" << *r.log_info_text;
   return o.str();
 }
@@ -154,6 +155,7 @@ std::string SummaryJson(const RunReport& r) {
     WriteIrHealthJson(IrHealthMonitor(), &w);
   }
   w.Break(1).Key("exit_code").Int(r.exit_code);
+  if (!r.failure.empty()) w.Break(1).Key("failure").String(r.failure);
   w.EndObject();
   return w.text() + "\n";
 }

@@ -132,6 +132,7 @@ bool SimProcess::Start(const std::string& exe, const std::vector<std::string>& a
     signal(SIGINT, SIG_DFL);
     signal(SIGTERM, SIG_DFL);
     signal(SIGPIPE, SIG_DFL);
+    signal(SIGXFSZ, SIG_DFL);  // khepd ignores it; the simulator keeps its own
     execv(exe.c_str(), argv.data());
     _exit(127);
   }

@@ -19,3 +19,5 @@ khep_add_test(test_run_report SOURCES test_run_report.cpp
   LIBS khep::app khep::cmocka LABELS host)
 khep_add_test(test_sim_process SOURCES test_sim_process.cpp
   LIBS khep::app khep::cmocka LABELS host)
+khep_add_test(test_output_file SOURCES test_output_file.cpp
+  LIBS khep::app khep::cmocka LABELS host)

@@ -8,6 +8,7 @@
 #define KHEP_HOST_APP_RUN_LOOP_HPP_
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -21,7 +22,9 @@ namespace khep::app {
 
 // SIGINT and SIGTERM end the loop (at its next turn, after the wheel stop
 // of the handshake), without SA_RESTART so a blocked poll() returns;
-// SIGPIPE is ignored.
+// SIGPIPE is ignored, and so is SIGXFSZ: a file size limit fails the write
+// (EFBIG), which stops the run, instead of killing khepd with the wheels
+// turning.
 void InstallStopSignals();
 
 struct RunLoopOptions {
@@ -31,19 +34,25 @@ struct RunLoopOptions {
   uint64_t duration_ms = 0;    // mission time to run; 0: until stopped
   uint64_t wall_limit_ms = 0;  // host time to give up after (exit 1); 0: none
   std::string out_dir;         // named when the simulator ends first
+  // The first failed output file's message ("PATH: write failed: ..."),
+  // empty while all are well; asked every turn. Not set: no such files.
+  std::function<std::string()> output_failure;
 };
 
 struct RunLoopResult {
   int exit_code = 0;                    // kExitOk, or kExitFailure (commands.hpp)
   bool wheels_stopped = false;          // the robot confirmed the final stop
   std::optional<double> rtt_median_us;  // of the RTTs the loop sampled (RttWindow)
+  std::string failure;                  // a failed write that ended the run, or empty
 };
 
 // Runs until a stop signal, the duration, the wall-clock limit, the end of
-// the link or (sim, if not null) the simulator's exit, then does the
-// shutdown handshake. The link is open and the writer is its tap; the
-// pipeline's outputs are attached by the caller. Prints khepd's live lines
-// (status, link events, IR health events, the food key) on stdout.
+// the link, (sim, if not null) the simulator's exit or a failed write of
+// the log or an output file, then does the shutdown handshake. After a
+// failed write no other command is sent: the wheels are stopped, then the
+// failure is printed (file and errno text) and the exit code is 1. The link is open and the writer
+// is its tap; the pipeline's outputs are attached by the caller. Prints khepd's live lines (status,
+// link events, IR health events, the food key) on stdout.
 RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeline* pipeline,
                            link::SerialLink* link, log::KlogWriter* writer, uint64_t epoch_us,
                            SimProcess* sim);

@@ -56,6 +56,7 @@ struct RunReport {
   std::vector<std::pair<uint64_t, uint64_t>> following_ms;
   const IrHealthMonitor* ir_health = nullptr;  // not owned; null: an empty record
   int exit_code = 0;
+  std::string failure;  // the failed write that ended the run (file, errno text), or empty
 
   // Food delivered per minute of mission time (0 before any time passed).
   double food_per_minute() const;
