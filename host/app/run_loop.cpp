@@ -67,6 +67,12 @@ void InstallStopSignals() {
   sa.sa_flags = 0;  // no SA_RESTART: poll() must return so the loop sees it
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  // A closed terminal (ssh gone) stops the run the same way, unless the
+  // user asked for it to be ignored (nohup).
+  struct sigaction hup;
+  if (sigaction(SIGHUP, nullptr, &hup) == 0 && hup.sa_handler != SIG_IGN) {
+    sigaction(SIGHUP, &sa, nullptr);
+  }
   signal(SIGPIPE, SIG_IGN);
   signal(SIGXFSZ, SIG_IGN);
 }

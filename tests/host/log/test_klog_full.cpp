@@ -73,8 +73,8 @@ void test_write_fails_at_file_size_limit(void** state) {
   const std::string path = TempPath();
   const size_t whole = 10;
   // Room for the header, 10 records and half of the 11th.
-  const off_t limit = static_cast<off_t>(khep::log::kKlogHeaderLen + whole * kRecordBytes +
-                                         kRecordBytes / 2);
+  const off_t limit =
+      static_cast<off_t>(khep::log::kKlogHeaderLen + whole * kRecordBytes + kRecordBytes / 2);
   std::string err;
   KlogWriter w;
   {

@@ -20,11 +20,10 @@
 
 namespace khep::app {
 
-// SIGINT and SIGTERM end the loop (at its next turn, after the wheel stop
-// of the handshake), without SA_RESTART so a blocked poll() returns;
-// SIGPIPE is ignored, and so is SIGXFSZ: a file size limit fails the write
-// (EFBIG), which stops the run, instead of killing khepd with the wheels
-// turning.
+// SIGINT, SIGTERM and SIGHUP (unless ignored, as under nohup) end the loop (at its next turn, after
+// the wheel stop of the handshake), without SA_RESTART so a blocked poll() returns; SIGPIPE is
+// ignored, and so is SIGXFSZ: a file size limit fails the write (EFBIG), which stops the run,
+// instead of killing khepd with the wheels turning.
 void InstallStopSignals();
 
 struct RunLoopOptions {
