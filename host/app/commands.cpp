@@ -64,6 +64,12 @@ bool FileExists(const std::string& p) {
   return stat(p.c_str(), &st) == 0;
 }
 
+std::string Fixed3(double v) {
+  char b[64];
+  std::snprintf(b, sizeof(b), "%.3f", v);
+  return b;
+}
+
 std::string DefaultOutDir() {
   char buf[64];
   std::time_t now = std::time(nullptr);
@@ -261,10 +267,72 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
   c->world_path = world.path.empty() ? std::string() : AbsolutePath(world.path);
 }
 
+// What `khepd run --resume DIR` continues: the killed run's log, read to
+// its last whole record, and (with --sim) where its simulated robot was.
+struct ResumePoint {
+  log::KlogReader reader;     // rewound, for the replay
+  uint64_t whole_bytes = 0;   // the end of its last whole record
+  uint64_t last_host_us = 0;  // host time of its last record
+  uint64_t records = 0;
+  std::string sim_dir;       // the newest simulator output folder in DIR (sim, sim.1, ...)
+  std::string next_sim_dir;  // the new simulator's
+};
+
+// Reads DIR/khepd.klog for --resume. False (the reason printed) when there
+// is nothing to continue: no log, or a run that ended by itself (its
+// shutdown mark ends every replay, so records after it would never replay).
+bool LoadResumePoint(const std::string& dir, ResumePoint* r) {
+  const std::string path = dir + "/khepd.klog";
+  if (!OpenLog(path, &r->reader)) return false;
+  while (std::optional<link::Record> rec = r->reader.Next()) {
+    if (link::ShutdownPhaseOf(*rec) == link::ShutdownPhase::kBegin) {
+      std::cerr << "khepd: --resume: " << path
+                << " ended with a shutdown (the run was not killed); start a new run instead\n";
+      return false;
+    }
+    r->whole_bytes = r->reader.offset();
+    r->last_host_us = rec->host_us;
+    r->records++;
+  }
+  if (r->records == 0) {
+    std::cerr << "khepd: --resume: " << path << " holds no record to continue\n";
+    return false;
+  }
+  r->reader.Rewind();
+  r->sim_dir = dir + "/sim";
+  for (int k = 1;; k++) {
+    const std::string d = dir + "/sim." + std::to_string(k);
+    if (!FileExists(d)) {
+      r->next_sim_dir = d;
+      break;
+    }
+    r->sim_dir = d;
+  }
+  return true;
+}
+
+// The simulated robot's true pose when the previous segment's simulator
+// ended, as --kidnap 0:X,Y,THETA for the new one. False (printed) without.
+bool ResumeSimPose(const ResumePoint& r, std::string* kidnap) {
+  TruthTrack truth;
+  std::string error;
+  TruePose p;
+  if (!truth.Load(r.sim_dir + "/trajectory.tum", &error) || !truth.At(truth.end_s(), &p)) {
+    std::cerr << "khepd: --resume --sim: no true pose to start the simulator from ("
+              << (error.empty() ? r.sim_dir + "/trajectory.tum is empty" : error) << ")\n";
+    return false;
+  }
+  char b[96];
+  std::snprintf(b, sizeof(b), "0:%.4f,%.4f,%.4f", p.x_m, p.y_m, p.theta_rad);
+  *kidnap = b;
+  return true;
+}
+
 // Starts khep-sim for `khepd run --sim` on the pseudo-terminal link_path and
 // waits for it. False (the reason printed) when it cannot.
 bool StartSimulator(const RunOptions& o, const Config& config, const std::string& world_file,
-                    const std::string& out, const std::string& link_path, SimProcess* sim) {
+                    const std::string& out, const std::string& link_path, SimProcess* sim,
+                    const ResumePoint* resume) {
   const std::string exe = SimProcess::Find();
   if (exe.empty()) {
     std::cerr << "khepd: khep-sim not found (build it, e.g. cmake --build build/host "
@@ -288,10 +356,29 @@ bool StartSimulator(const RunOptions& o, const Config& config, const std::string
   l.stuck_sensors = o.stuck_sensors;
   l.stock = config.protocol == link::Protocol::kStock;
   l.baud = config.baud;
+  std::string sim_log = out + "/khep-sim.log";
+  if (resume) {
+    // The robot where it was (khep-sim's lamps stay lit after a visit, so
+    // nothing else of its world changed); the new ground truth beside the
+    // old one, whose log moves into its folder.
+    std::string kidnap;
+    if (!ResumeSimPose(*resume, &kidnap)) return false;
+    l.kidnaps = {kidnap};
+    l.out_dir = resume->next_sim_dir;
+    if (!l.seed) {
+      if (std::optional<std::string> seed = YamlScalar(resume->sim_dir + "/params.yaml", "seed"))
+        l.seed = std::strtoull(seed->c_str(), nullptr, 10);
+    }
+    if (FileExists(sim_log))
+      std::rename(sim_log.c_str(), (resume->sim_dir + "/khep-sim.log").c_str());
+    sim_log = resume->next_sim_dir + ".log";
+  }
+  // A link left by a simulator that was killed would look ready at once.
+  ::unlink(link_path.c_str());
   std::string error;
-  if (!sim->Start(exe, SimArguments(l), out + "/khep-sim.log", &error) ||
+  if (!sim->Start(exe, SimArguments(l), sim_log, &error) ||
       !sim->WaitForPath(link_path, 10000, &error)) {
-    std::cerr << "khepd: " << error << " (see " << out << "/khep-sim.log)\n";
+    std::cerr << "khepd: " << error << " (see " << sim_log << ")\n";
     return false;
   }
   return true;
@@ -408,6 +495,7 @@ int RunCommand(const RunOptions& o) {
   std::string world_file;
   WorldInfo world;
   std::unique_ptr<Pipeline> pipeline_owner;
+  std::unique_ptr<ResumePoint> resume;
   try {
     if (!o.duration.empty()) duration_ms = ParseDurationMs(o.duration);
     if (!o.wall_limit.empty()) wall_limit_ms = ParseDurationMs(o.wall_limit, "--wall-limit");
@@ -433,6 +521,26 @@ int RunCommand(const RunOptions& o) {
     }
     ResolveDefaults(&config);
     ResolveNavigation(o, world, &config);
+    if (!o.resume.empty()) {
+      // The killed run's configuration and world, as a replay takes them.
+      if (!o.sim_world.empty()) {
+        throw ConfigError("--resume: the world is the log's: give --sim without a WORLD");
+      }
+      resume = std::make_unique<ResumePoint>();
+      if (!LoadResumePoint(o.resume, resume.get())) return kExitUsage;
+      config = Config();
+      if (!ConfigFromLog(resume->reader, &config)) {
+        throw ConfigError(o.resume + "/khepd.klog holds no configuration to resume with");
+      }
+      ResolveDefaults(&config);
+      world = WorldFor(config);
+      world_file = config.world_path;
+      if (o.sim && world_file.empty()) throw ConfigError("--resume --sim: the log names no world");
+      if (config.nav_mode == NavMode::kMapOnly) {
+        throw ConfigError(
+            "--resume: a map-only run maps from one simulator's truth: not resumable");
+      }
+    }
     // Built before anything starts, so a mode the world cannot serve is a
     // usage error with nothing left behind.
     pipeline_owner = std::make_unique<Pipeline>(config, world);
@@ -442,22 +550,42 @@ int RunCommand(const RunOptions& o) {
   }
   Pipeline& pipeline = *pipeline_owner;
 
-  std::string out = o.out.empty() ? DefaultOutDir() : o.out;
+  std::string out = !o.resume.empty() ? o.resume : o.out.empty() ? DefaultOutDir() : o.out;
   std::string error;
   if (!MakeDirs(out, &error)) {
     std::cerr << "khepd: --out: " << error << "\n";
     return kExitUsage;
   }
   const std::string log_path = out + "/khepd.klog";
-  if (FileExists(log_path)) {
+  if (!resume && FileExists(log_path)) {
     std::cerr << "khepd: --out: " << out
               << " already holds a khepd.klog (logs are never overwritten); choose another --out\n";
     return kExitUsage;
   }
   log::KlogWriter writer;
-  if (!writer.Create(log_path, &error)) {
+  if (resume ? !writer.Append(log_path, resume->whole_bytes, &error)
+             : !writer.Create(log_path, &error)) {
     std::cerr << "khepd: " << error << "\n";
     return kExitFailure;
+  }
+  TrajectoryFiles traj;
+  if (!traj.Open(out, &error)) {
+    std::cerr << "khepd: " << error << "\n";
+    return kExitFailure;
+  }
+  traj.Attach(&pipeline);
+  if (resume) {
+    // The killed run's state (map, estimate, mission, mission time, the
+    // trajectories) is what its log replays to; the live run goes on from
+    // there, as after a robot restart.
+    ReplayLogInto(std::move(resume->reader), &pipeline);
+    std::cout << "khepd: resuming " << log_path << " after its " << resume->records
+              << " records: mission time " << Fixed3(pipeline.mission_t_ms() / 1000.0) << " s";
+    if (const task::Mission* m = pipeline.mission()) {
+      std::cout << ", " << m->counters().rounds << " rounds, " << m->counters().food_delivered
+                << " food delivered";
+    }
+    std::cout << "\n" << std::flush;
   }
   InstallStopSignals();
 
@@ -466,10 +594,12 @@ int RunCommand(const RunOptions& o) {
   std::string port = o.port;
   if (o.sim) {
     port = out + "/sim.pty";
-    if (!StartSimulator(o, config, world_file, out, port, &sim)) return kExitFailure;
+    if (!StartSimulator(o, config, world_file, out, port, &sim, resume.get())) return kExitFailure;
   }
 
-  const uint64_t epoch_us = io::MonotonicUs();
+  // Resumed: host time goes on from the killed run's last record.
+  const uint64_t resume_us = resume ? resume->last_host_us + 1000u : 0;
+  const uint64_t epoch_us = io::MonotonicUs() > resume_us ? io::MonotonicUs() - resume_us : 0;
   link::SerialLinkOptions lo;
   lo.port = port;
   lo.baud = config.baud;
@@ -481,19 +611,19 @@ int RunCommand(const RunOptions& o) {
   lo.reopen_max_ms = config.reopen_max_ms;
   lo.telemetry_period_ms = static_cast<uint16_t>(config.telemetry_period_ms);
   link::SerialLink link(lo, &writer, epoch_us);
-  writer.OnRecord(link::MakeTextEvent(link::EventType::kConfig, config.ToYaml()));
+  if (resume) {
+    writer.OnRecord(link::MakeTextEvent(link::EventType::kNote,
+                                        "resumed: the run killed after record " +
+                                            std::to_string(resume->records) + " goes on here"));
+  } else {
+    writer.OnRecord(link::MakeTextEvent(link::EventType::kConfig, config.ToYaml()));
+  }
   io::IoError open_error = link.Open();
   if (!open_error.ok()) {
     std::cerr << "khepd: " << open_error.message << "\n";
     return kExitFailure;
   }
 
-  TrajectoryFiles traj;
-  if (!traj.Open(out, &error)) {
-    std::cerr << "khepd: " << error << "\n";
-    return kExitFailure;
-  }
-  traj.Attach(&pipeline);
   writer.SyncEvery(log::kKlogSyncPeriodMs);
 
   RunLoopOptions lopt;

@@ -66,6 +66,16 @@ int main(int argc, char** argv) {
   kidnap_opt->needs(sim);
   dead_opt->needs(sim);
   stuck_opt->needs(sim);
+  CLI::Option* resume_opt = run_cmd->add_option(
+      "--resume", run.resume,
+      "Continue the killed run in DIR: its log is replayed (map, pose estimate, food, mission "
+      "time), then the run goes on live, appended to DIR/khepd.klog; with --sim the simulator "
+      "starts at the robot's last true pose. --duration is the mission's total");
+  for (CLI::Option* x : {run_cmd->get_option("--out"), run_cmd->get_option("--config"),
+                         run_cmd->get_option("--world"), mode_opt, start_opt, task_opt, kidnap_opt,
+                         proto_opt, baud_opt}) {
+    resume_opt->excludes(x);
+  }
   run_cmd
       ->add_option("--status", run.status,
                    "Status output: auto (a live line on a terminal, else plain "

@@ -120,6 +120,32 @@ bool KlogWriter::Create(const std::string& path, std::string* error) {
   return true;
 }
 
+bool KlogWriter::Append(const std::string& path, uint64_t whole_bytes, std::string* error) {
+  Close();
+  write_errno_ = 0;
+  sync_errno_ = 0;
+  records_ = 0;
+  dropped_records_ = 0;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd < 0) {
+    *error = "cannot open log " + path + " to continue it: " + std::strerror(errno);
+    return false;
+  }
+  // A torn last record (a crash mid-write) goes: the new records follow
+  // the last whole one.
+  if (whole_bytes < kKlogHeaderLen || ::ftruncate(fd, static_cast<off_t>(whole_bytes)) != 0 ||
+      ::fdatasync(fd) != 0) {
+    *error = "cannot continue log " + path + ": " +
+             (whole_bytes < kKlogHeaderLen ? std::string("no header") : std::strerror(errno));
+    ::close(fd);
+    return false;
+  }
+  fd_ = fd;
+  path_ = path;
+  bytes_ = whole_bytes;
+  return true;
+}
+
 void KlogWriter::SyncEvery(int period_ms) {
   if (fd_ < 0 || period_ms <= 0 || sync_thread_.joinable()) return;
   sync_stop_ = false;

@@ -36,6 +36,10 @@ struct RunOptions {
   std::vector<std::string> kidnaps;     // --kidnap T:X,Y,TH (sim only, repeatable)
   std::vector<int> dead_sensors;        // --dead-sensor K (sim only, repeatable)
   std::vector<int> stuck_sensors;       // --stuck-sensor K (sim only, repeatable)
+  // --resume DIR: continue the killed run in DIR (its log replayed, then
+  // live, appended to DIR/khepd.klog); --duration is then the mission's
+  // total.
+  std::string resume;
 };
 // Resolves the configuration, starts khep-sim when asked (SimArguments),
 // runs the event loop (RunEventLoop) and writes the outputs of

@@ -98,6 +98,11 @@ class KlogWriter final : public link::RecordTap {
   // syncs it and the folder's entry to the disk. Returns false with *error
   // set on failure.
   bool Create(const std::string& path, std::string* error);
+  // Opens an existing log to continue it (`khepd run --resume`): what
+  // follows its first whole_bytes (the end of its last whole record, from a
+  // KlogReader) is cut off, and records are appended after it. Returns
+  // false with *error naming the file on failure.
+  bool Append(const std::string& path, uint64_t whole_bytes, std::string* error);
   // From now on a thread of the writer calls fdatasync(2) on the log every
   // period_ms (> 0), so a power cut loses at most about that much; the
   // writing thread never waits for the disk. A failed sync fails the log.
