@@ -624,7 +624,11 @@ int RunCommand(const RunOptions& o) {
     return kExitFailure;
   }
 
-  writer.SyncEvery(log::kKlogSyncPeriodMs);
+  if (!writer.SyncEvery(log::kKlogSyncPeriodMs)) {
+    std::cerr << "khepd: warning: cannot start the thread that syncs " << log_path
+              << " to the disk every " << log::kKlogSyncPeriodMs
+              << " ms: it is synced only at the end (a power cut may lose more)\n";
+  }
 
   RunLoopOptions lopt;
   lopt.port = port;

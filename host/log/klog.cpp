@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <system_error>
 
 namespace khep::log {
 namespace {
@@ -146,19 +147,25 @@ bool KlogWriter::Append(const std::string& path, uint64_t whole_bytes, std::stri
   return true;
 }
 
-void KlogWriter::SyncEvery(int period_ms) {
-  if (fd_ < 0 || period_ms <= 0 || sync_thread_.joinable()) return;
+bool KlogWriter::SyncEvery(int period_ms) {
+  if (fd_ < 0 || period_ms <= 0) return false;
+  if (sync_thread_.joinable()) return true;
   sync_stop_ = false;
   const int fd = fd_;
-  sync_thread_ = std::thread([this, fd, period_ms] {
-    std::unique_lock<std::mutex> lock(sync_mutex_);
-    while (!sync_wake_.wait_for(lock, std::chrono::milliseconds(period_ms),
-                                [this] { return sync_stop_; })) {
-      lock.unlock();
-      if (::fdatasync(fd) != 0 && errno != EINTR && sync_errno_.load() == 0) sync_errno_ = errno;
-      lock.lock();
-    }
-  });
+  try {
+    sync_thread_ = std::thread([this, fd, period_ms] {
+      std::unique_lock<std::mutex> lock(sync_mutex_);
+      while (!sync_wake_.wait_for(lock, std::chrono::milliseconds(period_ms),
+                                  [this] { return sync_stop_; })) {
+        lock.unlock();
+        if (::fdatasync(fd) != 0 && errno != EINTR && sync_errno_.load() == 0) sync_errno_ = errno;
+        lock.lock();
+      }
+    });
+  } catch (const std::system_error&) {
+    return false;
+  }
+  return true;
 }
 
 void KlogWriter::StopSyncThread() {

@@ -2,7 +2,8 @@
 // RLIMIT_FSIZE, as `ulimit -f` sets; writes past it fail with EFBIG the
 // way a full disk fails them with ENOSPC): the log ends on its last whole
 // record, the error names the file and the errno text, later records are
-// dropped and counted, and the log reads back with no damage. Its own
+// dropped and counted, and the log reads back with no damage; a log
+// continued by Append() loses its torn tail and nothing else. Its own
 // executable: the limit is per process.
 #include <signal.h>
 #include <stdlib.h>
@@ -152,6 +153,52 @@ void test_sync_thread_keeps_every_record(void** state) {
   unlink(path.c_str());
 }
 
+// A log to continue (khepd run --resume) with a torn tail: Append() cuts
+// it off, and the reader sees the old records and then the new ones, no
+// damage.
+void test_append_after_a_torn_tail(void** state) {
+  (void)state;
+  const std::string path = TempPath();
+  std::string err;
+  {
+    KlogWriter w;
+    assert_true(w.Create(path, &err));
+    for (uint64_t i = 0; i < 5; i++) w.OnRecord(Rec(i));
+  }
+  {
+    // Half a record, as a crash mid-write would leave it.
+    FILE* f = std::fopen(path.c_str(), "ab");
+    const std::vector<uint8_t> half(kRecordBytes / 2, 0x5a);
+    std::fwrite(half.data(), 1, half.size(), f);
+    std::fclose(f);
+  }
+  KlogReader before;
+  assert_true(before.Open(path, &err));
+  uint64_t whole = 0;
+  while (before.Next()) whole = before.offset();
+  assert_int_equal(before.damage().torn_tail_bytes, kRecordBytes / 2);
+  KlogWriter w;
+  assert_true(w.Append(path, whole, &err));
+  for (uint64_t i = 5; i < 9; i++) w.OnRecord(Rec(i));
+  w.Close();
+  assert_false(w.failed());
+  KlogReader r;
+  assert_true(r.Open(path, &err));
+  uint64_t n = 0;
+  while (std::optional<Record> got = r.Next()) {
+    assert_true(got->data == Rec(n).data);
+    n++;
+  }
+  assert_int_equal(n, 9);
+  assert_int_equal(r.damage().torn_tail_bytes, 0);
+  assert_int_equal(r.damage().corrupt_records, 0);
+  // A log that is not there is not made up.
+  KlogWriter none;
+  assert_false(none.Append(path + ".missing", whole, &err));
+  assert_true(err.find(path + ".missing") != std::string::npos);
+  unlink(path.c_str());
+}
+
 }  // namespace
 
 int main(void) {
@@ -159,6 +206,7 @@ int main(void) {
       cmocka_unit_test(test_write_fails_at_file_size_limit),
       cmocka_unit_test(test_no_record_after_a_failure),
       cmocka_unit_test(test_sync_thread_keeps_every_record),
+      cmocka_unit_test(test_append_after_a_torn_tail),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

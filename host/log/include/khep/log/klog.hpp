@@ -106,7 +106,9 @@ class KlogWriter final : public link::RecordTap {
   // From now on a thread of the writer calls fdatasync(2) on the log every
   // period_ms (> 0), so a power cut loses at most about that much; the
   // writing thread never waits for the disk. A failed sync fails the log.
-  void SyncEvery(int period_ms);
+  // False when the thread cannot be started (the log is then synced only
+  // when closed).
+  bool SyncEvery(int period_ms);
   void OnRecord(const link::Record& r) override;
   // Stops the sync thread, syncs and closes the log. A failed final sync
   // or close fails the log (failed()).
