@@ -46,8 +46,10 @@ grep -q '"exit_code": 0' "$out/summary.json" || fail "summary.json"
 [ "$(field "$out/pipeline.txt" map_updates)" -gt 0 ] || fail "no map"
 # The new simulator started where the robot was.
 read -r _ x y _ <<<"$(tail -1 "$out/sim/trajectory.tum")"
-grep -q "kidnap .* to_x=$(printf '%.4f' "$x") to_y=$(printf '%.4f' "$y")" "$out/sim.1/events.log" ||
-  fail "the simulator did not start at the last true pose $x, $y"
+k=$(sed -n 's/^0\.000 kidnap .* to_x=\([^ ]*\) to_y=\([^ ]*\) .*/\1 \2/p' "$out/sim.1/events.log")
+awk -v k="$k" -v x="$x" -v y="$y" 'BEGIN { split(k, p, " ");
+  d = (p[1] - x) ^ 2 + (p[2] - y) ^ 2; exit !(k != "" && d < 1e-6) }' ||
+  fail "the simulator did not start at the last true pose $x, $y (kidnap: $k)"
 # One klog, both parts, replayed to the same decisions.
 "$KHEPD" log info "$out/khepd.klog" >"$TMP/info"
 [ "$(field "$TMP/info" sessions)" = 2 ] || fail "sessions"
