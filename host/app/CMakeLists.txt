@@ -15,6 +15,7 @@ add_library(khep_app STATIC
   run_report.cpp
   tick_meter.cpp
   run_loop.cpp
+  output_file.cpp
   commands.cpp)
 add_library(khep::app ALIAS khep_app)
 target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

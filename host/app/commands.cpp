@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "khep/app/khepd_config.hpp"
+#include "khep/app/output_file.hpp"
 #include "khep/app/pipeline.hpp"
 #include "khep/app/replay.hpp"
 #include "khep/app/run_loop.hpp"
@@ -63,6 +64,12 @@ bool FileExists(const std::string& p) {
   return stat(p.c_str(), &st) == 0;
 }
 
+std::string Fixed3(double v) {
+  char b[64];
+  std::snprintf(b, sizeof(b), "%.3f", v);
+  return b;
+}
+
 std::string DefaultOutDir() {
   char buf[64];
   std::time_t now = std::time(nullptr);
@@ -71,46 +78,55 @@ std::string DefaultOutDir() {
 }
 
 // The per-TELEMETRY files: same headers in run and replay, so their bytes
-// compare.
+// compare. Each keeps its first failed write (OutputFile).
 struct TrajectoryFiles {
-  std::ofstream host;
-  std::ofstream firmware;
-  std::ofstream estimate;
-  std::ofstream csv;
+  OutputFile host;
+  OutputFile firmware;
+  OutputFile estimate;
+  OutputFile csv;
   bool Open(const std::string& dir, std::string* error) {
-    host.open(dir + "/trajectory_host.tum", std::ios::trunc);
-    firmware.open(dir + "/trajectory_firmware.tum", std::ios::trunc);
-    estimate.open(dir + "/trajectory_estimate.tum", std::ios::trunc);
-    csv.open(dir + "/estimate.csv", std::ios::trunc);
-    if (!host || !firmware || !estimate || !csv) {
-      *error = "cannot write trajectories in " + dir;
+    if (!host.Open(dir + "/trajectory_host.tum", error) ||
+        !firmware.Open(dir + "/trajectory_firmware.tum", error) ||
+        !estimate.Open(dir + "/trajectory_estimate.tum", error) ||
+        !csv.Open(dir + "/estimate.csv", error)) {
       return false;
     }
-    host << "# khepd host dead reckoning, map frame (from the start pose), mission time: t x y z "
-            "qx qy qz qw\n";
-    firmware
+    host.stream() << "# khepd host dead reckoning, map frame (from the start pose), mission "
+                     "time: t x y z qx qy qz qw\n";
+    firmware.stream()
         << "# khepd firmware pose (TELEMETRY), odometry frame, mission time: t x y z qx qy qz qw\n";
-    estimate << "# khepd pose in use (localiser estimate or dead reckoning), map frame, mission "
-                "time: t x y z qx qy qz qw\n";
-    csv << "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident\n";
+    estimate.stream() << "# khepd pose in use (localiser estimate or dead reckoning), map frame, "
+                         "mission time: t x y z qx qy qz qw\n";
+    csv.stream() << "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident\n";
     return true;
   }
   void Attach(Pipeline* p) {
-    p->set_trajectory_outputs(&host, &firmware);
-    p->set_estimate_outputs(&estimate, &csv);
+    p->set_trajectory_outputs(&host.stream(), &firmware.stream());
+    p->set_estimate_outputs(&estimate.stream(), &csv.stream());
+  }
+  // The first failed file's message, or empty.
+  std::string Failure() const {
+    for (const OutputFile* f : {&host, &firmware, &estimate, &csv}) {
+      if (f->failed()) return f->error();
+    }
+    return "";
+  }
+  // Writes and closes all four; the first failure's message, or empty.
+  std::string Close() {
+    for (OutputFile* f : {&host, &firmware, &estimate, &csv}) f->Close();
+    return Failure();
   }
   void Flush() {
-    host.flush();
-    firmware.flush();
-    estimate.flush();
-    csv.flush();
+    host.Flush();
+    firmware.Flush();
+    estimate.Flush();
+    csv.Flush();
   }
 };
 
 bool WriteText(const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::trunc);
-  f << text;
-  return static_cast<bool>(f);
+  std::string error;
+  return WriteTextFile(path, text, &error);
 }
 
 // Config from the first kConfig record of a log, if any.
@@ -251,10 +267,72 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
   c->world_path = world.path.empty() ? std::string() : AbsolutePath(world.path);
 }
 
+// What `khepd run --resume DIR` continues: the killed run's log, read to
+// its last whole record, and (with --sim) where its simulated robot was.
+struct ResumePoint {
+  log::KlogReader reader;     // rewound, for the replay
+  uint64_t whole_bytes = 0;   // the end of its last whole record
+  uint64_t last_host_us = 0;  // host time of its last record
+  uint64_t records = 0;
+  std::string sim_dir;       // the newest simulator output folder in DIR (sim, sim.1, ...)
+  std::string next_sim_dir;  // the new simulator's
+};
+
+// Reads DIR/khepd.klog for --resume. False (the reason printed) when there
+// is nothing to continue: no log, or a run that ended by itself (its
+// shutdown mark ends every replay, so records after it would never replay).
+bool LoadResumePoint(const std::string& dir, ResumePoint* r) {
+  const std::string path = dir + "/khepd.klog";
+  if (!OpenLog(path, &r->reader)) return false;
+  while (std::optional<link::Record> rec = r->reader.Next()) {
+    if (link::ShutdownPhaseOf(*rec) == link::ShutdownPhase::kBegin) {
+      std::cerr << "khepd: --resume: " << path
+                << " ended with a shutdown (the run was not killed); start a new run instead\n";
+      return false;
+    }
+    r->whole_bytes = r->reader.offset();
+    r->last_host_us = rec->host_us;
+    r->records++;
+  }
+  if (r->records == 0) {
+    std::cerr << "khepd: --resume: " << path << " holds no record to continue\n";
+    return false;
+  }
+  r->reader.Rewind();
+  r->sim_dir = dir + "/sim";
+  for (int k = 1;; k++) {
+    const std::string d = dir + "/sim." + std::to_string(k);
+    if (!FileExists(d)) {
+      r->next_sim_dir = d;
+      break;
+    }
+    r->sim_dir = d;
+  }
+  return true;
+}
+
+// The simulated robot's true pose when the previous segment's simulator
+// ended, as --kidnap 0:X,Y,THETA for the new one. False (printed) without.
+bool ResumeSimPose(const ResumePoint& r, std::string* kidnap) {
+  TruthTrack truth;
+  std::string error;
+  TruePose p;
+  if (!truth.Load(r.sim_dir + "/trajectory.tum", &error) || !truth.At(truth.end_s(), &p)) {
+    std::cerr << "khepd: --resume --sim: no true pose to start the simulator from ("
+              << (error.empty() ? r.sim_dir + "/trajectory.tum is empty" : error) << ")\n";
+    return false;
+  }
+  char b[96];
+  std::snprintf(b, sizeof(b), "0:%.4f,%.4f,%.4f", p.x_m, p.y_m, p.theta_rad);
+  *kidnap = b;
+  return true;
+}
+
 // Starts khep-sim for `khepd run --sim` on the pseudo-terminal link_path and
 // waits for it. False (the reason printed) when it cannot.
 bool StartSimulator(const RunOptions& o, const Config& config, const std::string& world_file,
-                    const std::string& out, const std::string& link_path, SimProcess* sim) {
+                    const std::string& out, const std::string& link_path, SimProcess* sim,
+                    const ResumePoint* resume) {
   const std::string exe = SimProcess::Find();
   if (exe.empty()) {
     std::cerr << "khepd: khep-sim not found (build it, e.g. cmake --build build/host "
@@ -280,10 +358,29 @@ bool StartSimulator(const RunOptions& o, const Config& config, const std::string
   l.stuck_sensors = o.stuck_sensors;
   l.stock = config.protocol == link::Protocol::kStock;
   l.baud = config.baud;
+  std::string sim_log = out + "/khep-sim.log";
+  if (resume) {
+    // The robot where it was (khep-sim's lamps stay lit after a visit, so
+    // nothing else of its world changed); the new ground truth beside the
+    // old one, whose log moves into its folder.
+    std::string kidnap;
+    if (!ResumeSimPose(*resume, &kidnap)) return false;
+    l.kidnaps = {kidnap};
+    l.out_dir = resume->next_sim_dir;
+    if (!l.seed) {
+      if (std::optional<std::string> seed = YamlScalar(resume->sim_dir + "/params.yaml", "seed"))
+        l.seed = std::strtoull(seed->c_str(), nullptr, 10);
+    }
+    if (FileExists(sim_log))
+      std::rename(sim_log.c_str(), (resume->sim_dir + "/khep-sim.log").c_str());
+    sim_log = resume->next_sim_dir + ".log";
+  }
+  // A link left by a simulator that was killed would look ready at once.
+  ::unlink(link_path.c_str());
   std::string error;
-  if (!sim->Start(exe, SimArguments(l), out + "/khep-sim.log", &error) ||
+  if (!sim->Start(exe, SimArguments(l), sim_log, &error) ||
       !sim->WaitForPath(link_path, 10000, &error)) {
-    std::cerr << "khepd: " << error << " (see " << out << "/khep-sim.log)\n";
+    std::cerr << "khepd: " << error << " (see " << sim_log << ")\n";
     return false;
   }
   return true;
@@ -292,8 +389,9 @@ bool StartSimulator(const RunOptions& o, const Config& config, const std::string
 // The outputs of a run that has ended (the link closed, the log complete,
 // the simulator stopped): map-only's post-pass, the map, pipeline.txt, the
 // report (summary.txt, summary.json) and the closing lines on stdout.
-// Returns the run's exit code (loop.exit_code, or a failure to save
-// summary.json).
+// Every file that cannot be written is named with its errno text and makes
+// the exit code 1 (the wheels were stopped by the loop already). Returns
+// the run's exit code (loop.exit_code, or 1 on a failed write).
 int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& world,
                     const Pipeline& pipeline, const link::SerialLink& link,
                     const RunLoopResult& loop, const std::string& out, const std::string& port,
@@ -301,6 +399,12 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   const std::string log_path = out + "/khepd.klog";
   std::string error;
   int exit_code = loop.exit_code;
+  std::string failure = loop.failure;
+  auto write_failed = [&](const std::string& what) {
+    std::cerr << "khepd: " << what << "\n";
+    if (failure.empty()) failure = what;
+    exit_code = kExitFailure;
+  };
   // Map-only: the map from the true poses, now that they are on disk: the
   // log replayed through the same pipeline with the truth beside it (the
   // decisions, and so every other output, are the run's).
@@ -321,24 +425,25 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   }
   std::string map_error;
   const bool map_built = WriteMapFiles(out, *mapper, &map_error);
-  if (!map_error.empty()) std::cerr << "khepd: map not saved: " << map_error << "\n";
+  if (!map_error.empty()) write_failed("map not saved: " + map_error);
 
   // Map-only: the post-pass is the run with its map (same decisions), so
   // its summary is the one a replay reproduces.
   RunReport report;
   report.pipeline_text = mapper->Summary();
-  WriteText(out + "/pipeline.txt", report.pipeline_text);
+  if (!WriteTextFile(out + "/pipeline.txt", report.pipeline_text, &error)) write_failed(error);
   report.port = port;
   report.baud = config.baud;
   report.protocol = link.protocol();
   report.robot_source = config.robot_source;
   report.wheels_stopped = loop.wheels_stopped;
+  report.failure = failure;
   report.link = link.stats();
   report.ticks = loop.ticks;
   log::KlogReader reader;
   if (reader.Open(log_path, &error))
     report.log_info_text = log::FormatSummary(log::Summarise(reader));
-  WriteText(out + "/summary.txt", SummaryText(report));
+  if (!WriteTextFile(out + "/summary.txt", SummaryText(report), &error)) write_failed(error);
 
   report.mode = config.nav_mode;
   report.start = config.start;
@@ -365,11 +470,11 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   report.cpu_s = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec +
                  ru.ru_stime.tv_usec * 1e-6;
   report.exit_code = exit_code;
+  report.failure = failure;
   // A reader sees the old file or the whole new one.
   if (const io::IoError e = io::WriteFileAtomically(out + "/summary.json", SummaryJson(report));
       !e.ok()) {
-    std::cerr << "khepd: summary not saved: " << e.message << "\n";
-    if (exit_code == kExitOk) exit_code = kExitFailure;
+    write_failed("summary not saved: " + e.message);
   }
 
   std::cout << report.pipeline_text << MissionText(report);
@@ -379,6 +484,8 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
             << "pipeline.txt, summary.txt, summary.json" << (o.sim ? ", sim/" : "") << "\n";
   // khepd knows only its estimate; the truth is the scorer's (tools/eval).
   if (o.sim) std::cout << "khepd: true errors: tools/eval/khep-eval score " << out << "\n";
+  std::cout << std::flush;
+  if (!failure.empty()) std::cerr << "khepd: run failed (exit 1): " << failure << "\n";
   return exit_code;
 }
 
@@ -391,6 +498,7 @@ int RunCommand(const RunOptions& o) {
   std::string world_file;
   WorldInfo world;
   std::unique_ptr<Pipeline> pipeline_owner;
+  std::unique_ptr<ResumePoint> resume;
   try {
     if (!o.duration.empty()) duration_ms = ParseDurationMs(o.duration);
     if (!o.wall_limit.empty()) wall_limit_ms = ParseDurationMs(o.wall_limit, "--wall-limit");
@@ -416,6 +524,26 @@ int RunCommand(const RunOptions& o) {
     }
     ResolveDefaults(&config);
     ResolveNavigation(o, world, &config);
+    if (!o.resume.empty()) {
+      // The killed run's configuration and world, as a replay takes them.
+      if (!o.sim_world.empty()) {
+        throw ConfigError("--resume: the world is the log's: give --sim without a WORLD");
+      }
+      resume = std::make_unique<ResumePoint>();
+      if (!LoadResumePoint(o.resume, resume.get())) return kExitUsage;
+      config = Config();
+      if (!ConfigFromLog(resume->reader, &config)) {
+        throw ConfigError(o.resume + "/khepd.klog holds no configuration to resume with");
+      }
+      ResolveDefaults(&config);
+      world = WorldFor(config);
+      world_file = config.world_path;
+      if (o.sim && world_file.empty()) throw ConfigError("--resume --sim: the log names no world");
+      if (config.nav_mode == NavMode::kMapOnly) {
+        throw ConfigError(
+            "--resume: a map-only run maps from one simulator's truth: not resumable");
+      }
+    }
     // Built before anything starts, so a mode the world cannot serve is a
     // usage error with nothing left behind.
     pipeline_owner = std::make_unique<Pipeline>(config, world);
@@ -425,22 +553,42 @@ int RunCommand(const RunOptions& o) {
   }
   Pipeline& pipeline = *pipeline_owner;
 
-  std::string out = o.out.empty() ? DefaultOutDir() : o.out;
+  std::string out = !o.resume.empty() ? o.resume : o.out.empty() ? DefaultOutDir() : o.out;
   std::string error;
   if (!MakeDirs(out, &error)) {
     std::cerr << "khepd: --out: " << error << "\n";
     return kExitUsage;
   }
   const std::string log_path = out + "/khepd.klog";
-  if (FileExists(log_path)) {
+  if (!resume && FileExists(log_path)) {
     std::cerr << "khepd: --out: " << out
               << " already holds a khepd.klog (logs are never overwritten); choose another --out\n";
     return kExitUsage;
   }
   log::KlogWriter writer;
-  if (!writer.Create(log_path, &error)) {
+  if (resume ? !writer.Append(log_path, resume->whole_bytes, &error)
+             : !writer.Create(log_path, &error)) {
     std::cerr << "khepd: " << error << "\n";
     return kExitFailure;
+  }
+  TrajectoryFiles traj;
+  if (!traj.Open(out, &error)) {
+    std::cerr << "khepd: " << error << "\n";
+    return kExitFailure;
+  }
+  traj.Attach(&pipeline);
+  if (resume) {
+    // The killed run's state (map, estimate, mission, mission time, the
+    // trajectories) is what its log replays to; the live run goes on from
+    // there, as after a robot restart.
+    ReplayLogInto(std::move(resume->reader), &pipeline);
+    std::cout << "khepd: resuming " << log_path << " after its " << resume->records
+              << " records: mission time " << Fixed3(pipeline.mission_t_ms() / 1000.0) << " s";
+    if (const task::Mission* m = pipeline.mission()) {
+      std::cout << ", " << m->counters().rounds << " rounds, " << m->counters().food_delivered
+                << " food delivered";
+    }
+    std::cout << "\n" << std::flush;
   }
   InstallStopSignals();
 
@@ -449,10 +597,12 @@ int RunCommand(const RunOptions& o) {
   std::string port = o.port;
   if (o.sim) {
     port = out + "/sim.pty";
-    if (!StartSimulator(o, config, world_file, out, port, &sim)) return kExitFailure;
+    if (!StartSimulator(o, config, world_file, out, port, &sim, resume.get())) return kExitFailure;
   }
 
-  const uint64_t epoch_us = io::MonotonicUs();
+  // Resumed: host time goes on from the killed run's last record.
+  const uint64_t resume_us = resume ? resume->last_host_us + 1000u : 0;
+  const uint64_t epoch_us = io::MonotonicUs() > resume_us ? io::MonotonicUs() - resume_us : 0;
   link::SerialLinkOptions lo;
   lo.port = port;
   lo.baud = config.baud;
@@ -464,19 +614,24 @@ int RunCommand(const RunOptions& o) {
   lo.reopen_max_ms = config.reopen_max_ms;
   lo.telemetry_period_ms = static_cast<uint16_t>(config.telemetry_period_ms);
   link::SerialLink link(lo, &writer, epoch_us);
-  writer.OnRecord(link::MakeTextEvent(link::EventType::kConfig, config.ToYaml()));
+  if (resume) {
+    writer.OnRecord(link::MakeTextEvent(link::EventType::kNote,
+                                        "resumed: the run killed after record " +
+                                            std::to_string(resume->records) + " goes on here"));
+  } else {
+    writer.OnRecord(link::MakeTextEvent(link::EventType::kConfig, config.ToYaml()));
+  }
   io::IoError open_error = link.Open();
   if (!open_error.ok()) {
     std::cerr << "khepd: " << open_error.message << "\n";
     return kExitFailure;
   }
 
-  TrajectoryFiles traj;
-  if (!traj.Open(out, &error)) {
-    std::cerr << "khepd: " << error << "\n";
-    return kExitFailure;
+  if (!writer.SyncEvery(log::kKlogSyncPeriodMs)) {
+    std::cerr << "khepd: warning: cannot start the thread that syncs " << log_path
+              << " to the disk every " << log::kKlogSyncPeriodMs
+              << " ms: it is synced only at the end (a power cut may lose more)\n";
   }
-  traj.Attach(&pipeline);
 
   RunLoopOptions lopt;
   lopt.port = port;
@@ -485,6 +640,7 @@ int RunCommand(const RunOptions& o) {
   lopt.duration_ms = duration_ms;
   lopt.wall_limit_ms = wall_limit_ms;
   lopt.out_dir = out;
+  lopt.output_failure = [&traj] { return traj.Failure(); };
   std::cout << "khepd: " << (o.sim ? "simulator" : "port") << " " << port << ", " << config.baud
             << " baud, protocol " << link::ProtocolName(config.protocol) << ", mode "
             << NavModeName(config.nav_mode) << " (start " << StartKindName(config.start)
@@ -495,10 +651,19 @@ int RunCommand(const RunOptions& o) {
   // The simulator flushes its ground truth when it ends: stop it before
   // reading sim/.
   if (o.sim) sim.Stop(5000);
-  traj.Flush();
+  RunLoopResult ended = loop;
+  const std::string traj_failure = traj.Close();
   writer.Close();
+  // Failed after the loop (the last buffered lines, the log's final sync):
+  // the wheels are stopped already.
+  for (const std::string& f : {traj_failure, writer.error()}) {
+    if (f.empty() || !ended.failure.empty()) continue;
+    std::cerr << "khepd: " << f << "\n";
+    ended.failure = f;
+    ended.exit_code = kExitFailure;
+  }
 
-  return WriteRunOutputs(o, config, world, pipeline, link, loop, out, port, duration_ms);
+  return WriteRunOutputs(o, config, world, pipeline, link, ended, out, port, duration_ms);
 }
 
 int ReplayCommand(const ReplayOptions& o) {
