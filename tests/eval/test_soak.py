@@ -29,6 +29,22 @@ def samples(rss_of_s, minutes=60, cpu_us_of_s=lambda _s: 100.0):
     return out
 
 
+class Descriptors(unittest.TestCase):
+    def test_growing_descriptors_are_not_flat(self):
+        grown = samples(lambda _t: 12000)
+        for i, s in enumerate(grown):
+            s["fds"] = 9 + i // 20  # one more every 20 minutes: 12 at minute 60
+        v = soak.fds_verdict(grown, 600)
+        self.assertEqual((v["at_warmup"], v["last"]), (9, 12))
+        self.assertFalse(v["flat"])
+
+    def test_closing_at_the_end_is_flat(self):
+        closed = samples(lambda _t: 12000)
+        closed[-1]["fds"] = 5  # the port and log closed as the run ends
+        self.assertTrue(soak.fds_verdict(closed, 600)["flat"])
+        self.assertFalse(soak.fds_verdict([], 600)["flat"])
+
+
 class Slope(unittest.TestCase):
     def test_linear_fit_exact(self):
         # y = 2x + 1 through three points.

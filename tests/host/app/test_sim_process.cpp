@@ -39,7 +39,7 @@ void test_sim_arguments(void** state) {
           "/o/sim",
           "--fast",
           "--fast-wait-ms",
-          "200",
+          "10000",
           "--seed",
           "7",
           "--kidnap",

@@ -16,8 +16,9 @@ Checks (each a key of soak.json `checks`; exit 1 when one fails):
                    max(RSS_FLAT_MIN_KIB, RSS_FLAT_FRACTION x the RSS at the
                    warm-up's end): over 8 h that is 33 KiB/h, about 0.2
                    bytes per 50 Hz update
-  fds_flat         the open file descriptors at the last sample equal those
-                   at the warm-up's end
+  fds_flat         the open file descriptors at the last sample are no more
+                   than at the warm-up's end (fewer is khepd closing its
+                   port and log as the run ends: not a leak)
   cpu_flat         the median CPU time per update over the last quarter of
                    the windows after the warm-up is at most CPU_FLAT_RATIO
                    times that of the first quarter (a CPU-time figure: the
@@ -98,6 +99,17 @@ def rss_verdict(samples, warmup_s):
                 "growth_fit_kib": slope_s * 3600.0 * span_h, "limit_kib": limit})
     out["flat"] = out["growth_fit_kib"] <= limit
     return out
+
+
+def fds_verdict(samples, warmup_s):
+    """Open descriptors at the warm-up's end and at the last sample; flat
+    unless the last is more (a leak grows; fewer is the run closing its port
+    and log at the end)."""
+    after = [s for s in samples if s["robot_s"] >= warmup_s]
+    first = after[0]["fds"] if after else None
+    last = after[-1]["fds"] if after else None
+    return {"at_warmup": first, "last": last,
+            "flat": first is not None and last is not None and last <= first}
 
 
 def cpu_windows(samples):
@@ -365,15 +377,14 @@ def run_soak(args, khepd, sim, world_path, out, duration_s, every_s, warmup_s, l
     rss = rss_verdict(samples, warmup_s)
     cpu = cpu_verdict(samples, warmup_s)
     after = [s for s in samples if s["robot_s"] >= warmup_s]
-    fds = {"at_warmup": after[0]["fds"] if after else None,
-           "last": after[-1]["fds"] if after else None}
+    fds = fds_verdict(samples, warmup_s)
     klog_slope, _ = linear_fit([s["robot_s"] for s in after], [s["klog_bytes"] for s in after])
     logv = log_verdict(info.stdout, info.returncode)
     rep = replay_verdict(run_dir, replay_dir, rp.returncode, rp.stderr)
     checks = {
         "exit_ok": rc == 0 and robot_s >= duration_s - 1.0,
         "rss_flat": bool(rss["flat"]),
-        "fds_flat": fds["last"] is not None and fds["last"] == fds["at_warmup"],
+        "fds_flat": fds["flat"],
         "cpu_flat": bool(cpu["flat"]),
         "klog_intact": logv["ok"],
         "replay_identical": rep["ok"],
