@@ -101,6 +101,13 @@ YAML::Node ParseYaml(const std::string& text, const std::string& name) {
 }
 
 YAML::Node LoadYamlFile(const std::string& path, const char* what) {
+  // A directory opens but cannot be read: say so, not what the stream throws.
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    throw ConfigError(path + ": " +
+                      (S_ISDIR(st.st_mode) ? "is a directory" : "not a regular file") + ", not a " +
+                      what + " file");
+  }
   try {
     return YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {

@@ -29,6 +29,16 @@ namespace {
   throw MapError(file + ": " + what);
 }
 
+// Fails unless path is a regular file (a directory or a pipe is named as
+// such, not as an unreadable image).
+void RequireRegularFile(const std::string& path, const char* what) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0)
+    Fail(path, std::string("cannot open ") + what + ": " + std::strerror(errno));
+  if (S_ISDIR(st.st_mode)) Fail(path, std::string("is a directory, not ") + what);
+  if (!S_ISREG(st.st_mode)) Fail(path, std::string("not a regular file, not ") + what);
+}
+
 std::string ReadWholeFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) Fail(path, std::string("cannot open: ") + std::strerror(errno));
@@ -209,6 +219,7 @@ std::string FormatDouble(double v) {
 
 GreyImage LoadImage8(const std::string& path) {
   static const unsigned char kPngSig[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  RequireRegularFile(path, "an image");
   {
     std::ifstream probe(path, std::ios::binary);
     if (!probe) Fail(path, std::string("cannot open image: ") + std::strerror(errno));
@@ -223,6 +234,7 @@ GreyImage LoadImage8(const std::string& path) {
 }
 
 MapImage LoadMapYaml(const std::string& yaml_path) {
+  RequireRegularFile(yaml_path, "a map YAML file");
   YAML::Node doc;
   try {
     doc = YAML::LoadFile(yaml_path);

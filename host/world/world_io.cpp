@@ -1,8 +1,12 @@
 #include "khep/world/world_io.hpp"
 
+#include <sys/stat.h>
+#include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <set>
 #include <sstream>
 #include <vector>
@@ -15,8 +19,10 @@ namespace {
 class Ctx {
  public:
   explicit Ctx(std::string file) : file_(std::move(file)) {}
+  // An empty field is the document itself: "(top level)".
   [[noreturn]] void Fail(const std::string& field, const std::string& problem) const {
-    throw WorldError(file_ + ": field '" + field + "': " + problem);
+    throw WorldError(file_ + ": " + (field.empty() ? "(top level)" : "field '" + field + "'") +
+                     ": " + problem);
   }
   const std::string& file() const { return file_; }
 
@@ -44,43 +50,49 @@ void CheckKeys(const Ctx& c, const YAML::Node& n, const std::string& field,
   }
 }
 
-double Number(const Ctx& c, const YAML::Node& n, const std::string& field) {
-  if (!n.IsScalar()) c.Fail(field, "expected a number, got " + Show(n));
+// " (UNIT)" for a message, or nothing for a plain number.
+std::string InUnit(const char* unit) { return *unit ? std::string(" (") + unit + ")" : ""; }
+
+double Number(const Ctx& c, const YAML::Node& n, const std::string& field, const char* unit) {
+  if (!n.IsScalar()) c.Fail(field, "expected a number" + InUnit(unit) + ", got " + Show(n));
   try {
     const double v = n.as<double>();
-    if (!std::isfinite(v)) c.Fail(field, "expected a finite number, got " + Show(n));
+    if (!std::isfinite(v))
+      c.Fail(field, "expected a finite number" + InUnit(unit) + ", got " + Show(n));
     return v;
   } catch (const YAML::Exception&) {
-    c.Fail(field, "expected a number, got " + Show(n));
+    c.Fail(field, "expected a number" + InUnit(unit) + ", got " + Show(n));
   }
 }
 
-// Required number n[key].
-double Req(const Ctx& c, const YAML::Node& n, const std::string& parent, const std::string& key) {
+// Required number n[key], in unit.
+double Req(const Ctx& c, const YAML::Node& n, const std::string& parent, const std::string& key,
+           const char* unit) {
   const std::string f = parent.empty() ? key : parent + "." + key;
-  if (!n[key]) c.Fail(f, "missing");
-  return Number(c, n[key], f);
+  if (!n[key]) c.Fail(f, "missing: expected a number" + InUnit(unit));
+  return Number(c, n[key], f, unit);
 }
 
-// Optional number: updates *v when present; checks lo <= v <= hi.
+// Optional number in unit: updates *v when present; checks lo <= v <= hi.
 void Opt(const Ctx& c, const YAML::Node& n, const std::string& parent, const std::string& key,
-         double* v, double lo, double hi) {
+         double* v, double lo, double hi, const char* unit) {
   if (!n[key]) return;
   const std::string f = parent + "." + key;
-  const double x = Number(c, n[key], f);
+  const double x = Number(c, n[key], f, unit);
   if (x < lo || x > hi) {
+    const std::string u = *unit ? std::string(" ") + unit : "";
     std::ostringstream s;
-    s << "value " << x << " out of range [" << lo << ", " << hi << "]";
+    s << "value " << x << u << " out of range [" << lo << ", " << hi << "]" << u;
     c.Fail(f, s.str());
   }
   *v = x;
 }
 
 void OptOpt(const Ctx& c, const YAML::Node& n, const std::string& parent, const std::string& key,
-            std::optional<double>* v, double lo, double hi) {
+            std::optional<double>* v, double lo, double hi, const char* unit) {
   if (!n[key]) return;
   double x = 0;
-  Opt(c, n, parent, key, &x, lo, hi);
+  Opt(c, n, parent, key, &x, lo, hi, unit);
   *v = x;
 }
 
@@ -100,8 +112,8 @@ std::vector<mapping::IrCurvePoint> IrCurve(const Ctx& c, const YAML::Node& n) {
   for (size_t i = 0; i < n.size(); ++i) {
     const std::string f = "ir.curve[" + std::to_string(i) + "]";
     if (!n[i].IsSequence() || n[i].size() != 2) c.Fail(f, "expected [distance_mm, raw]");
-    const double d_mm = Number(c, n[i][0], f);
-    const double raw = Number(c, n[i][1], f);
+    const double d_mm = Number(c, n[i][0], f, "mm");
+    const double raw = Number(c, n[i][1], f, "raw ADC counts");
     if (d_mm < 0 || d_mm > 1000) {
       std::ostringstream s;
       s << "distance " << d_mm << " mm out of range [0, 1000]";
@@ -109,7 +121,7 @@ std::vector<mapping::IrCurvePoint> IrCurve(const Ctx& c, const YAML::Node& n) {
     }
     if (raw < 0 || raw > kMaxCurveRaw || raw != std::floor(raw)) {
       std::ostringstream s;
-      s << "raw " << raw << ": expected an integer in [0, " << kMaxCurveRaw << "]";
+      s << "raw " << raw << ": expected an integer in [0, " << kMaxCurveRaw << "] (ADC counts)";
       c.Fail(f, s.str());
     }
     const mapping::IrCurvePoint p{static_cast<int32_t>(std::lround(d_mm * 1000)),
@@ -121,6 +133,18 @@ std::vector<mapping::IrCurvePoint> IrCurve(const Ctx& c, const YAML::Node& n) {
     pts.push_back(p);
   }
   return pts;
+}
+
+// Why path cannot be read as a file ("" when it can be tried): missing, a
+// directory or something else not a regular file, or not readable.
+std::string NotAFile(const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) return std::strerror(errno);
+  if (S_ISDIR(st.st_mode)) return "is a directory, not a file";
+  // A pipe or a device could be endless: only regular files are read.
+  if (!S_ISREG(st.st_mode)) return "not a regular file";
+  if (::access(path.c_str(), R_OK) != 0) return std::strerror(errno);
+  return "";
 }
 
 std::string DirOf(const std::string& path) {
@@ -156,6 +180,8 @@ std::string CheckRobotPlace(const World& w, double x_m, double y_m) {
 
 World LoadWorld(const std::string& path) {
   const Ctx c(path);
+  if (const std::string bad = NotAFile(path); !bad.empty())
+    throw WorldError(path + ": cannot open the world file: " + bad);
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
@@ -178,7 +204,10 @@ World LoadWorld(const std::string& path) {
   if (!root["map"]) c.Fail("map", "missing");
   if (!root["map"].IsScalar()) c.Fail("map", "expected a file name, got " + Show(root["map"]));
   const std::string m = root["map"].Scalar();
-  w.map_path = (!m.empty() && m[0] == '/') ? m : DirOf(path) + m;
+  if (m.empty()) c.Fail("map", "empty (expected a map_server YAML file name)");
+  w.map_path = m[0] == '/' ? m : DirOf(path) + m;
+  if (const std::string bad = NotAFile(w.map_path); !bad.empty())
+    c.Fail("map", "cannot load the map " + w.map_path + ": " + bad);
   try {
     w.map = mapping::LoadMapYaml(w.map_path);
   } catch (const std::exception& e) {
@@ -189,21 +218,21 @@ World LoadWorld(const std::string& path) {
   if (root["robot"]) {
     const YAML::Node r = root["robot"];
     CheckKeys(c, r, "robot", {"wheel_base", "mm_per_pulse", "radius", "speed_tau"});
-    Opt(c, r, "robot", "wheel_base", &w.robot.wheel_base_m, 0.03, 0.10);
+    Opt(c, r, "robot", "wheel_base", &w.robot.wheel_base_m, 0.03, 0.10, "m");
     double mm = w.robot.pulse_m * 1000;
-    Opt(c, r, "robot", "mm_per_pulse", &mm, 0.01, 1.0);
+    Opt(c, r, "robot", "mm_per_pulse", &mm, 0.01, 1.0, "mm");
     w.robot.pulse_m = mm / 1000;
-    Opt(c, r, "robot", "radius", &w.robot.body_radius_m, 0.01, 0.2);
-    Opt(c, r, "robot", "speed_tau", &w.robot.speed_tau_s, 0.0, 1.0);
+    Opt(c, r, "robot", "radius", &w.robot.body_radius_m, 0.01, 0.2, "m");
+    Opt(c, r, "robot", "speed_tau", &w.robot.speed_tau_s, 0.0, 1.0, "s");
   }
 
   if (!root["start"]) c.Fail("start", "missing");
   {
     const YAML::Node s = root["start"];
     CheckKeys(c, s, "start", {"x", "y", "theta"});
-    w.start.x_m = Req(c, s, "start", "x");
-    w.start.y_m = Req(c, s, "start", "y");
-    w.start.theta_rad = Req(c, s, "start", "theta");
+    w.start.x_m = Req(c, s, "start", "x", "m");
+    w.start.y_m = Req(c, s, "start", "y", "m");
+    w.start.theta_rad = Req(c, s, "start", "theta", "rad");
     const std::string bad = CheckRobotPlace(w, w.start.x_m, w.start.y_m);
     if (!bad.empty()) c.Fail("start", "start pose not free: " + bad);
   }
@@ -212,9 +241,9 @@ World LoadWorld(const std::string& path) {
   {
     const YAML::Node n = root["nest"];
     CheckKeys(c, n, "nest", {"x", "y", "radius"});
-    w.nest.x_m = Req(c, n, "nest", "x");
-    w.nest.y_m = Req(c, n, "nest", "y");
-    Opt(c, n, "nest", "radius", &w.nest.radius_m, 0.01, 1.0);
+    w.nest.x_m = Req(c, n, "nest", "x", "m");
+    w.nest.y_m = Req(c, n, "nest", "y", "m");
+    Opt(c, n, "nest", "radius", &w.nest.radius_m, 0.01, 1.0, "m");
     if (Grid(w.map).BlockedAt(w.nest.x_m, w.nest.y_m))
       c.Fail("nest", "nest centre is inside a wall");
   }
@@ -227,10 +256,10 @@ World LoadWorld(const std::string& path) {
       const std::string fi = "food[" + std::to_string(i) + "]";
       CheckKeys(c, f[i], fi, {"x", "y", "intensity", "reach"});
       Lamp l;
-      l.x_m = Req(c, f[i], fi, "x");
-      l.y_m = Req(c, f[i], fi, "y");
-      Opt(c, f[i], fi, "intensity", &l.intensity, 0.0, 100.0);
-      Opt(c, f[i], fi, "reach", &l.reach_radius_m, 0.0, 1.0);
+      l.x_m = Req(c, f[i], fi, "x", "m");
+      l.y_m = Req(c, f[i], fi, "y", "m");
+      Opt(c, f[i], fi, "intensity", &l.intensity, 0.0, 100.0, "x the 50 W lamp");
+      Opt(c, f[i], fi, "reach", &l.reach_radius_m, 0.0, 1.0, "m");
       if (g.BlockedAt(l.x_m, l.y_m)) c.Fail(fi, "lamp is inside a wall or outside the map");
       w.food.push_back(l);
     }
@@ -250,19 +279,19 @@ World LoadWorld(const std::string& path) {
       }
     }
     SlipParams& s = w.slip;
-    Opt(c, n, "noise", "wheel_base_sigma", &s.wheel_base_sigma, 0, 0.2);
-    Opt(c, n, "noise", "wheel_scale_sigma", &s.wheel_scale_sigma, 0, 0.2);
-    OptOpt(c, n, "noise", "wheel_base_error", &s.wheel_base_error, -0.5, 0.5);
-    OptOpt(c, n, "noise", "left_scale_error", &s.left_scale_error, -0.5, 0.5);
-    OptOpt(c, n, "noise", "right_scale_error", &s.right_scale_error, -0.5, 0.5);
-    Opt(c, n, "noise", "slip", &s.noise_m_per_sqrt_m, 0, 0.1);
-    Opt(c, n, "noise", "ir_gain_sigma", &w.ir.gain_sigma, 0, 1);
-    Opt(c, n, "noise", "ir_floor_mean", &w.ir.floor_mean, 0, 1023);
-    Opt(c, n, "noise", "ir_floor_sigma", &w.ir.floor_sigma, 0, 500);
-    Opt(c, n, "noise", "ir_mult", &w.ir.mult_noise, 0, 1);
-    Opt(c, n, "noise", "ir_floor_noise", &w.ir.floor_noise, 0, 200);
-    Opt(c, n, "noise", "ambient_mult", &w.ambient.mult_noise, 0, 1);
-    Opt(c, n, "noise", "ambient_add", &w.ambient.add_noise, 0, 200);
+    Opt(c, n, "noise", "wheel_base_sigma", &s.wheel_base_sigma, 0, 0.2, "fraction");
+    Opt(c, n, "noise", "wheel_scale_sigma", &s.wheel_scale_sigma, 0, 0.2, "fraction");
+    OptOpt(c, n, "noise", "wheel_base_error", &s.wheel_base_error, -0.5, 0.5, "fraction");
+    OptOpt(c, n, "noise", "left_scale_error", &s.left_scale_error, -0.5, 0.5, "fraction");
+    OptOpt(c, n, "noise", "right_scale_error", &s.right_scale_error, -0.5, 0.5, "fraction");
+    Opt(c, n, "noise", "slip", &s.noise_m_per_sqrt_m, 0, 0.1, "m per sqrt(m)");
+    Opt(c, n, "noise", "ir_gain_sigma", &w.ir.gain_sigma, 0, 1, "fraction");
+    Opt(c, n, "noise", "ir_floor_mean", &w.ir.floor_mean, 0, 1023, "raw ADC counts");
+    Opt(c, n, "noise", "ir_floor_sigma", &w.ir.floor_sigma, 0, 500, "raw ADC counts");
+    Opt(c, n, "noise", "ir_mult", &w.ir.mult_noise, 0, 1, "fraction");
+    Opt(c, n, "noise", "ir_floor_noise", &w.ir.floor_noise, 0, 200, "raw ADC counts");
+    Opt(c, n, "noise", "ambient_mult", &w.ambient.mult_noise, 0, 1, "fraction");
+    Opt(c, n, "noise", "ambient_add", &w.ambient.add_noise, 0, 200, "raw ADC counts");
   }
 
   if (root["ir"]) {
@@ -270,15 +299,15 @@ World LoadWorld(const std::string& path) {
     CheckKeys(c, n, "ir",
               {"cone_deg", "rays", "max_range", "saturation", "poses", "curve", "curve_floor"});
     double cone = w.ir.cone_rad / kDegToRad;
-    Opt(c, n, "ir", "cone_deg", &cone, 0, 180);
+    Opt(c, n, "ir", "cone_deg", &cone, 0, 180, "deg");
     w.ir.cone_rad = cone * kDegToRad;
     double rays = w.ir.rays;
-    Opt(c, n, "ir", "rays", &rays, 1, 64);
+    Opt(c, n, "ir", "rays", &rays, 1, 64, "rays");
     if (rays != std::floor(rays)) c.Fail("ir.rays", "expected an integer");
     w.ir.rays = static_cast<int>(rays);
-    Opt(c, n, "ir", "max_range", &w.ir.max_range_m, 0.01, 1.0);
+    Opt(c, n, "ir", "max_range", &w.ir.max_range_m, 0.01, 1.0, "m");
     double sat = w.ir.saturation;
-    Opt(c, n, "ir", "saturation", &sat, 1, 1023);
+    Opt(c, n, "ir", "saturation", &sat, 1, 1023, "raw ADC counts");
     w.ir.saturation = static_cast<int>(sat);
     if (n["poses"]) {
       const YAML::Node p = n["poses"];
@@ -287,14 +316,14 @@ World LoadWorld(const std::string& path) {
       for (int k = 0; k < kIrCount; ++k) {
         const std::string f = "ir.poses[" + std::to_string(k) + "]";
         if (!p[k].IsSequence() || p[k].size() != 3) c.Fail(f, "expected [x_mm, y_mm, deg]");
-        w.ir.poses[k].x_m = Number(c, p[k][0], f) / 1000;
-        w.ir.poses[k].y_m = Number(c, p[k][1], f) / 1000;
-        w.ir.poses[k].theta_rad = Number(c, p[k][2], f) * kDegToRad;
+        w.ir.poses[k].x_m = Number(c, p[k][0], f, "mm") / 1000;
+        w.ir.poses[k].y_m = Number(c, p[k][1], f, "mm") / 1000;
+        w.ir.poses[k].theta_rad = Number(c, p[k][2], f, "deg") * kDegToRad;
       }
     }
     if (n["curve"]) w.ir.curve = mapping::IrResponse(IrCurve(c, n["curve"]));
     double floor = w.ir.curve_floor;
-    Opt(c, n, "ir", "curve_floor", &floor, 0, kMaxCurveRaw);
+    Opt(c, n, "ir", "curve_floor", &floor, 0, kMaxCurveRaw, "raw ADC counts");
     if (floor != std::floor(floor)) c.Fail("ir.curve_floor", "expected an integer");
     w.ir.curve_floor = static_cast<int>(floor);
   }
@@ -302,10 +331,10 @@ World LoadWorld(const std::string& path) {
   if (root["ambient"]) {
     const YAML::Node n = root["ambient"];
     CheckKeys(c, n, "ambient", {"dark_min", "dark_max", "bright", "occlusion"});
-    Opt(c, n, "ambient", "dark_min", &w.ambient.dark_min, 0, 1023);
-    Opt(c, n, "ambient", "dark_max", &w.ambient.dark_max, 0, 1023);
-    Opt(c, n, "ambient", "bright", &w.ambient.bright, 0, 1023);
-    Opt(c, n, "ambient", "occlusion", &w.ambient.occlusion, 0, 1);
+    Opt(c, n, "ambient", "dark_min", &w.ambient.dark_min, 0, 1023, "raw ADC counts");
+    Opt(c, n, "ambient", "dark_max", &w.ambient.dark_max, 0, 1023, "raw ADC counts");
+    Opt(c, n, "ambient", "bright", &w.ambient.bright, 0, 1023, "raw ADC counts");
+    Opt(c, n, "ambient", "occlusion", &w.ambient.occlusion, 0, 1, "fraction");
     if (w.ambient.dark_max < w.ambient.dark_min) c.Fail("ambient.dark_max", "below dark_min");
   }
   return w;

@@ -98,7 +98,7 @@ void test_bad_worlds_are_refused(void** state) {
   ExpectError("unknown_key.yaml", {"'nest.radus'", "unknown key"});
   ExpectError("food_in_wall.yaml", {"'food[1]'", "inside a wall"});
   ExpectError("not_yaml.yaml", {"not valid YAML"});
-  ExpectError("out_of_range.yaml", {"'robot.wheel_base'", "out of range"});
+  ExpectError("out_of_range.yaml", {"'robot.wheel_base'", "value 5 m out of range [0.03, 0.1] m"});
   ExpectError("food_not_list.yaml", {"'food'", "expected a list"});
   ExpectError("does_not_exist.yaml", {"cannot open"});
   ExpectError("missing_map.yaml", {"'map'", "missing"});
@@ -107,6 +107,9 @@ void test_bad_worlds_are_refused(void** state) {
   ExpectError("ir_curve_not_decreasing.yaml", {"'ir.curve[2]'", "raw values must decrease"});
   ExpectError("ir_curve_distance_order.yaml", {"'ir.curve[1]'", "distances must increase"});
   ExpectError("ir_curve_raw_range.yaml", {"'ir.curve[0]'", "raw 2500", "[0, 2000]"});
+  ExpectError("map_is_folder.yaml", {"'map'", "is a directory"});
+  ExpectError("truncated.yaml", {"(top level)", "expected a mapping", "'nam'"});
+  ExpectError("empty.yaml", {"(top level)", "expected a mapping, got nothing"});
 }
 
 void test_default_ir_curve(void** state) {

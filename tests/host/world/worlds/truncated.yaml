@@ -1,0 +1,2 @@
+# A world cut short after its first bytes: the document is a bare word.
+nam
