@@ -137,6 +137,21 @@ bool OpenLog(const std::string& path, log::KlogReader* reader) {
   return true;
 }
 
+// The damage report of a log on stderr, printed the same by replay, log
+// info and log export, and the exit code it leaves: code, or 1 for a
+// damaged log unless allow_damage.
+int ReportDamage(const std::string& path, const log::KlogDamage& damage, bool allow_damage,
+                 int code) {
+  const std::string text = log::FormatDamage("khepd", path, damage);
+  if (text.empty()) return code;
+  std::cerr << text;
+  if (allow_damage) return code;
+  std::cerr << "khepd: " << path
+            << ": exit 1 for the damage (outputs hold the whole records; --allow-damage "
+               "accepts it)\n";
+  return code == kExitOk ? kExitFailure : code;
+}
+
 std::string AbsolutePath(const std::string& p) {
   char buf[PATH_MAX];
   if (realpath(p.c_str(), buf)) return buf;
@@ -487,8 +502,16 @@ int RunCommand(const RunOptions& o) {
             << NavModeName(config.nav_mode) << " (start " << StartKindName(config.start)
             << "), task " << DriveModeName(config.drive_mode) << ", output in " << out << "\n"
             << std::flush;
-  const RunLoopResult loop =
-      RunEventLoop(lopt, config, &pipeline, &link, &writer, epoch_us, o.sim ? &sim : nullptr);
+  RunLoopResult loop;
+  try {
+    loop = RunEventLoop(lopt, config, &pipeline, &link, &writer, epoch_us, o.sim ? &sim : nullptr);
+  } catch (...) {
+    // The wheels first, then the log closed; main names what failed.
+    std::cerr << "khepd: run stopped by an error: stopping the wheels on " << port << "\n";
+    link.StopWheels(1000);
+    writer.Close();
+    throw;
+  }
   // The simulator flushes its ground truth when it ends: stop it before
   // reading sim/.
   if (o.sim) sim.Stop(5000);
@@ -539,8 +562,8 @@ int ReplayCommand(const ReplayOptions& o) {
     }
     traj.Attach(pipeline.get());
   }
-  log::KlogDamage damage;
-  ReplayLogInto(std::move(reader), pipeline.get(), &damage);
+  const log::KlogDamage damage = reader.damage();
+  ReplayLogInto(std::move(reader), pipeline.get());
   const std::string text = pipeline->Summary();
   if (!o.out.empty()) {
     traj.Flush();
@@ -549,21 +572,15 @@ int ReplayCommand(const ReplayOptions& o) {
     WriteMapFiles(o.out, *pipeline, &map_error);
     if (!map_error.empty()) std::cerr << "khepd: map not saved: " << map_error << "\n";
   }
-  if (!o.quiet) {
-    std::cout << text;
-    if (damage.torn_tail_bytes || damage.corrupt_records) {
-      std::cerr << "khepd: " << o.log << ": skipped a torn tail of " << damage.torn_tail_bytes
-                << " bytes and " << damage.corrupt_records << " corrupt records\n";
-    }
-  }
-  return kExitOk;
+  if (!o.quiet) std::cout << text << std::flush;
+  return ReportDamage(o.log, damage, o.allow_damage, kExitOk);
 }
 
-int LogInfoCommand(const std::string& path) {
+int LogInfoCommand(const std::string& path, bool allow_damage) {
   log::KlogReader reader;
   if (!OpenLog(path, &reader)) return kExitUsage;
-  std::cout << log::FormatSummary(log::Summarise(reader));
-  return kExitOk;
+  std::cout << log::FormatSummary(log::Summarise(reader)) << std::flush;
+  return ReportDamage(path, reader.damage(), allow_damage, kExitOk);
 }
 
 int LogExportCommand(const ExportOptions& o) {
@@ -578,6 +595,7 @@ int LogExportCommand(const ExportOptions& o) {
   }
   log::KlogReader reader;
   if (!OpenLog(o.log, &reader)) return kExitUsage;
+  const log::KlogDamage damage = reader.damage();
   std::ofstream file;
   std::ostream* out = &std::cout;
   if (!o.output.empty()) {
@@ -612,7 +630,12 @@ int LogExportCommand(const ExportOptions& o) {
     ReplayLogInto(std::move(reader), &pipeline);
   }
   out->flush();
-  return *out ? kExitOk : kExitFailure;
+  if (!*out) {
+    std::cerr << "khepd: log export: cannot write " << (o.output.empty() ? "stdout" : o.output)
+              << "\n";
+    return ReportDamage(o.log, damage, o.allow_damage, kExitFailure);
+  }
+  return ReportDamage(o.log, damage, o.allow_damage, kExitOk);
 }
 
 }  // namespace khep::app

@@ -2,13 +2,25 @@
 // only; the subcommands are in commands.cpp (`khepd run`: the simulator
 // launcher in sim_process.cpp, the event loop in run_loop.cpp, the report
 // in run_report.cpp). Exit codes: 0 ok, 2 usage or configuration error,
-// 1 runtime failure.
+// 1 runtime failure; no exception leaves main (KhepdMain's callers below).
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <new>
 
 #include "khep/app/commands.hpp"
+#include "khep/app/khepd_config.hpp"
+#include "khep/mapping/map_io.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+// What --help says about damaged logs, for replay, log info and log export.
+constexpr const char* kDamageFooter =
+    "A damaged log (a torn tail, corrupt records, two logs concatenated): every whole record is "
+    "read and the outputs are written from them; each stretch skipped is reported on stderr "
+    "(what, at which byte, how many records and bytes) and the exit status is 1 unless "
+    "--allow-damage.";
+
+int KhepdMain(int argc, char** argv) {
   using namespace khep::app;
   CLI::App app{
       "khepd: the Khepera II host daemon (serial link, log, replay, localisation, mapping, the "
@@ -81,14 +93,22 @@ int main(int argc, char** argv) {
   replay_cmd->add_option("--truth", replay.truth,
                          "map-only logs: the true poses (default sim/trajectory.tum beside LOG)");
   replay_cmd->add_option("--config", replay.config, "Override the configuration stored in the log");
-  replay_cmd->add_flag("--quiet", replay.quiet, "Print nothing");
+  replay_cmd->add_flag("--quiet", replay.quiet,
+                       "Print nothing on stdout (errors and log damage still go to stderr)");
+  replay_cmd->add_flag("--allow-damage", replay.allow_damage,
+                       "Exit 0 for a damaged log (the damage is reported all the same)");
+  replay_cmd->footer(kDamageFooter);
 
   CLI::App* log_cmd = app.add_subcommand("log", "Inspect or export a .klog");
   log_cmd->require_subcommand(1);
   std::string info_log;
+  bool info_allow_damage = false;
   CLI::App* info_cmd =
       log_cmd->add_subcommand("info", "Frame counts by message, telemetry rate, errors, duration");
   info_cmd->add_option("LOG", info_log, "The .klog")->required();
+  info_cmd->add_flag("--allow-damage", info_allow_damage,
+                     "Exit 0 for a damaged log (the damage is reported all the same)");
+  info_cmd->footer(kDamageFooter);
   ExportOptions exp;
   CLI::App* export_cmd = log_cmd->add_subcommand(
       "export", "Telemetry as CSV (--csv) or the pose track as TUM (--tum)");
@@ -98,6 +118,9 @@ int main(int argc, char** argv) {
   export_cmd->add_option("--source", exp.source,
                          "--tum: firmware (the firmware's pose) or host (dead reckoning)");
   export_cmd->add_option("-o,--output", exp.output, "Output file (default stdout)");
+  export_cmd->add_flag("--allow-damage", exp.allow_damage,
+                       "Exit 0 for a damaged log (the damage is reported all the same)");
+  export_cmd->footer(kDamageFooter);
 
   try {
     app.parse(argc, argv);
@@ -121,8 +144,35 @@ int main(int argc, char** argv) {
     return RunCommand(run);
   }
   if (replay_cmd->parsed()) return ReplayCommand(replay);
-  if (info_cmd->parsed()) return LogInfoCommand(info_log);
+  if (info_cmd->parsed()) return LogInfoCommand(info_log, info_allow_damage);
   if (export_cmd->parsed()) return LogExportCommand(exp);
   std::cerr << app.help();
   return kExitUsage;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace khep::app;
+  // The subcommands report what they expect; whatever else is thrown ends
+  // here, named, with the documented exit code (a run's wheels are stopped
+  // before RunCommand lets anything through).
+  try {
+    return KhepdMain(argc, argv);
+  } catch (const ConfigError& e) {
+    std::cerr << "khepd: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const khep::mapping::MapError& e) {
+    std::cerr << "khepd: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "khepd: out of memory\n";
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    std::cerr << "khepd: failed: " << e.what() << "\n";
+    return kExitFailure;
+  } catch (...) {
+    std::cerr << "khepd: failed: an unknown exception\n";
+    return kExitFailure;
+  }
 }

@@ -1,13 +1,14 @@
 #include "khep/log/klog.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <sys/time.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <iterator>
+
+#include "khep/link/protocol.hpp"
 
 namespace khep::log {
 namespace {
@@ -131,13 +132,46 @@ void KlogWriter::Close() {
 }
 
 bool KlogReader::Open(const std::string& path, std::string* error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
     *error = path + ": cannot open: " + std::strerror(errno);
     return false;
   }
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                             std::istreambuf_iterator<char>());
+  struct stat st;
+  if (::fstat(fd, &st) != 0) {
+    *error = path + ": cannot stat: " + std::strerror(errno);
+    ::close(fd);
+    return false;
+  }
+  if (S_ISDIR(st.st_mode)) {
+    *error = path + ": is a directory, not a .klog";
+    ::close(fd);
+    return false;
+  }
+  // A pipe or a device has no size: read it to its end, up to the limit,
+  // so an endless source cannot take all memory.
+  std::vector<uint8_t> bytes;
+  if (S_ISREG(st.st_mode)) bytes.reserve(static_cast<size_t>(st.st_size));
+  uint8_t buf[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof(buf));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      *error = path + ": read failed at byte " + std::to_string(bytes.size()) + ": " +
+               std::strerror(errno);
+      ::close(fd);
+      return false;
+    }
+    if (n == 0) break;
+    if (bytes.size() + static_cast<size_t>(n) > kKlogMaxReadBytes) {
+      *error = path + ": larger than " + std::to_string(kKlogMaxReadBytes >> 20) +
+               " MiB, the most this reader holds";
+      ::close(fd);
+      return false;
+    }
+    bytes.insert(bytes.end(), buf, buf + n);
+  }
+  ::close(fd);
   path_ = path;
   return OpenBytes(std::move(bytes), error);
 }
@@ -165,13 +199,13 @@ bool KlogReader::OpenBytes(std::vector<uint8_t> bytes, std::string* error) {
   khep_get_u16(&bytes_[12], &header_.proto_version);
   khep_get_u32(&bytes_[16], &header_.schema_hash);
   header_.start_unix_us = GetU64(&bytes_[20]);
-  Rewind();
+  Scan();
   return true;
 }
 
 void KlogReader::Rewind() {
+  next_ = 0;
   pos_ = header_.header_len;
-  damage_ = KlogDamage{};
 }
 
 size_t KlogReader::RecordAt(size_t off, link::Record* out) const {
@@ -204,29 +238,172 @@ size_t KlogReader::RecordAt(size_t off, link::Record* out) const {
   return total;
 }
 
-std::optional<link::Record> KlogReader::Next() {
-  while (pos_ < bytes_.size()) {
-    link::Record r;
-    size_t n = RecordAt(pos_, &r);
-    if (n) {
-      pos_ += n;
-      return r;
+size_t KlogReader::HeaderAt(size_t off) const {
+  if (bytes_.size() - off < kKlogHeaderLen || std::memcmp(&bytes_[off], kMagic, 8) != 0) {
+    return 0;
+  }
+  uint16_t len;
+  uint32_t crc;
+  khep_get_u16(&bytes_[off + 10], &len);
+  khep_get_u32(&bytes_[off + 28], &crc);
+  if (len < kKlogHeaderLen || len > bytes_.size() - off || crc != Crc32(&bytes_[off], 28)) {
+    return 0;
+  }
+  return len;
+}
+
+void KlogReader::AddSkip(KlogSkipWhy why, size_t from, size_t to) {
+  KlogSkip k;
+  k.why = why;
+  k.offset_bytes = from;
+  k.bytes = to - from;
+  k.tail = to == bytes_.size();
+  if (why == KlogSkipWhy::kBadFrame) {
+    k.records = 1;
+    k.records_exact = true;
+  } else if (why != KlogSkipWhy::kSecondHeader) {
+    // Follow the lengths of what look like record headers: a stretch whose
+    // lengths lead exactly to its end held that many records.
+    size_t q = from;
+    while (q + 4 <= to) {
+      uint16_t len;
+      khep_get_u16(&bytes_[q], &len);
+      if (len < 14 || bytes_[q + 2] < 1 || bytes_[q + 2] > 5 || bytes_[q + 3] > 1) break;
+      k.records++;
+      q += 2u + len + 4u;
     }
-    // Damaged here: find the next intact record, if any.
-    size_t next = pos_ + 1;
-    while (next < bytes_.size() && RecordAt(next, nullptr) == 0) {
+    k.records_exact = k.records > 0 && (q == to || (k.tail && q > to));
+    // Fewer bytes than a length and a kind at the end: a piece of one record.
+    if (k.records == 0 && why == KlogSkipWhy::kIncomplete) k.records_exact = true;
+    if (k.records == 0) k.records = 1;  // something was written there
+  }
+  if (k.tail) {
+    damage_.torn_tail_bytes += k.bytes;
+  } else {
+    damage_.corrupt_records++;
+    damage_.corrupt_bytes += k.bytes;
+  }
+  damage_.records_lost += k.records;
+  if (damage_.skips.size() < KlogDamage::kMaxListed) {
+    damage_.skips.push_back(k);
+  } else {
+    damage_.unlisted++;
+  }
+}
+
+namespace {
+
+// A frame record whose frame khepd could have logged: it decodes.
+bool FrameDecodes(const link::Record& r) {
+  if (r.kind != link::RecordKind::kRxFrame && r.kind != link::RecordKind::kTxFrame) return true;
+  const std::optional<::khep_frame> f = link::FrameOf(r);
+  return f && link::Decode(*f);
+}
+
+}  // namespace
+
+void KlogReader::Scan() {
+  offsets_.clear();
+  damage_ = KlogDamage{};
+  size_t pos = header_.header_len;
+  // Another protocol's frames decode differently: only this build's are checked.
+  const bool check_frames =
+      header_.proto_version == KHEP_PROTO_VERSION && header_.schema_hash == KHEP_SCHEMA_HASH;
+  link::Record r;
+  while (pos < bytes_.size()) {
+    if (size_t n = RecordAt(pos, &r)) {
+      if (check_frames && !FrameDecodes(r)) {
+        AddSkip(KlogSkipWhy::kBadFrame, pos, pos + n);
+      } else {
+        offsets_.push_back(pos);
+      }
+      pos += n;
+      continue;
+    }
+    if (size_t h = HeaderAt(pos)) {
+      AddSkip(KlogSkipWhy::kSecondHeader, pos, pos + h);
+      pos += h;
+      continue;
+    }
+    KlogSkipWhy why = KlogSkipWhy::kIncomplete;
+    const size_t left = bytes_.size() - pos;
+    if (left >= 4) {
+      const uint8_t* p = &bytes_[pos];
+      uint16_t len;
+      khep_get_u16(p, &len);
+      if (len < 14 || p[2] < 1 || p[2] > 5 || p[3] > 1) {
+        why = KlogSkipWhy::kBadRecord;
+      } else if (2u + len + 4u <= left) {
+        why = KlogSkipWhy::kBadCrc;
+      }
+    }
+    // Damaged here: the next whole record or header, if any.
+    size_t next = pos + 1;
+    while (next < bytes_.size() && RecordAt(next, nullptr) == 0 && HeaderAt(next) == 0) {
       next++;
     }
-    if (next >= bytes_.size()) {
-      damage_.torn_tail_bytes += bytes_.size() - pos_;
-      pos_ = bytes_.size();
-      return std::nullopt;
-    }
-    damage_.corrupt_records++;
-    damage_.corrupt_bytes += next - pos_;
-    pos_ = next;
+    AddSkip(why, pos, next);
+    pos = next;
   }
-  return std::nullopt;
+  Rewind();
+}
+
+std::optional<link::Record> KlogReader::Next() {
+  if (next_ >= offsets_.size()) {
+    return std::nullopt;
+  }
+  link::Record r;
+  pos_ = offsets_[next_] + RecordAt(offsets_[next_], &r);
+  next_++;
+  return r;
+}
+
+std::string FormatDamage(const std::string& prefix, const std::string& path, const KlogDamage& d) {
+  if (!d.any()) {
+    return "";
+  }
+  std::string out;
+  const std::string head = prefix + ": " + path + ": ";
+  for (const KlogSkip& k : d.skips) {
+    const char* what = "";
+    switch (k.why) {
+      case KlogSkipWhy::kBadCrc:
+        what = "a record whose CRC fails";
+        break;
+      case KlogSkipWhy::kBadRecord:
+        what = "bytes that are no record (impossible length, kind or flags)";
+        break;
+      case KlogSkipWhy::kIncomplete:
+        what = "a record cut short by the end of the file";
+        break;
+      case KlogSkipWhy::kBadFrame:
+        what = "a whole record whose frame does not decode (khepd logs none such)";
+        break;
+      case KlogSkipWhy::kSecondHeader:
+        what = "a second .klog header (logs concatenated: what follows is another run's)";
+        break;
+    }
+    out += head + (k.tail ? "torn tail" : "damaged") + " at byte " +
+           std::to_string(k.offset_bytes) + ": " + what + ": ";
+    if (k.why != KlogSkipWhy::kSecondHeader) {
+      out += (k.records_exact ? "" : "at least ") + std::to_string(k.records) +
+             (k.records == 1 ? " record, " : " records, ");
+    }
+    out += std::to_string(k.bytes) + " bytes skipped\n";
+  }
+  if (d.unlisted) {
+    out += head + std::to_string(d.unlisted) + " more damaged stretches not listed\n";
+  }
+  const uint64_t stretches = d.corrupt_records + (d.torn_tail_bytes ? 1 : 0);
+  const std::string records = d.records_lost == 0
+                                  ? "no record"
+                                  : "at least " + std::to_string(d.records_lost) +
+                                        (d.records_lost == 1 ? " record" : " records");
+  out += head + "damage: " + std::to_string(stretches) +
+         (stretches == 1 ? " stretch" : " stretches") + " skipped, " + records + " and " +
+         std::to_string(d.corrupt_bytes + d.torn_tail_bytes) +
+         " bytes lost; every whole record was read\n";
+  return out;
 }
 
 }  // namespace khep::log

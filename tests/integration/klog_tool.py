@@ -3,9 +3,15 @@
   klog_tool.py records LOG         one line per record:
                                    index offset size kind robot_t id host_us
   klog_tool.py cut LOG OUT N       write the first N bytes of LOG to OUT
+  klog_tool.py flip LOG OUT N B    LOG with bit B of byte N inverted
+  klog_tool.py setlen LOG OUT I L  LOG with record I's length field set to L
+  klog_tool.py craft LOG OUT I     LOG with a record inserted before record I: whole (its
+                                   CRC holds) but its frame garbage, as khepd never writes
+  klog_tool.py cat OUT LOG...      the logs back to back, headers and all
 """
 import struct
 import sys
+import zlib
 
 
 def records(data):
@@ -26,12 +32,31 @@ def records(data):
 
 def main():
     cmd, path = sys.argv[1], sys.argv[2]
-    data = open(path, "rb").read()
+    data = open(path, "rb").read() if cmd != "cat" else b""
     if cmd == "records":
         for r in records(data):
             print(*r)
     elif cmd == "cut":
         open(sys.argv[3], "wb").write(data[: int(sys.argv[4])])
+    elif cmd == "flip":
+        b = bytearray(data)
+        b[int(sys.argv[4])] ^= 1 << int(sys.argv[5])
+        open(sys.argv[3], "wb").write(b)
+    elif cmd == "setlen":
+        off = list(records(data))[int(sys.argv[4])][1]
+        b = bytearray(data)
+        struct.pack_into("<H", b, off, int(sys.argv[5]))
+        open(sys.argv[3], "wb").write(b)
+    elif cmd == "craft":
+        off = list(records(data))[int(sys.argv[4])][1]
+        body = struct.pack("<BBQI", 1, 0, 0, 0) + b"\xaa\x03\x00\xfe garbage"
+        rec = struct.pack("<H", len(body)) + body
+        rec += struct.pack("<I", zlib.crc32(rec))
+        open(sys.argv[3], "wb").write(data[:off] + rec + data[off:])
+    elif cmd == "cat":
+        with open(path, "wb") as out:
+            for p in sys.argv[3:]:
+                out.write(open(p, "rb").read())
 
 
 try:

@@ -21,11 +21,16 @@ cuts=0
 for ((cut = off; cut < off + size; cut++)); do
   $tool cut "$log" "$TMP/cut.klog" "$cut"
   rm -rf "$TMP/cut"
-  "$KHEPD" replay "$TMP/cut.klog" --out "$TMP/cut" --quiet || fail "replay at cut $cut"
+  # A torn tail is damage: reported, exit 1, accepted by --allow-damage.
+  "$KHEPD" replay "$TMP/cut.klog" --out "$TMP/cut" --quiet 2>"$TMP/cut.err"
+  rc=$?
+  if [ "$cut" = "$off" ]; then want=0; else want=1; fi
+  [ "$rc" = "$want" ] || fail "replay at cut $cut: exit $rc (expected $want)"
+  "$KHEPD" replay "$TMP/cut.klog" --quiet --allow-damage 2>/dev/null || fail "replay --allow-damage at cut $cut"
   for f in pipeline.txt trajectory_host.tum trajectory_firmware.tum; do
     cmp -s "$TMP/prefix/$f" "$TMP/cut/$f" || fail "cut at $cut: $f differs"
   done
-  torn=$("$KHEPD" log info "$TMP/cut.klog" | sed -n 's/^ *log_torn_tail_bytes: //p')
+  torn=$("$KHEPD" log info "$TMP/cut.klog" 2>/dev/null | sed -n 's/^ *log_torn_tail_bytes: //p')
   [ "$torn" = $((cut - off)) ] || fail "cut at $cut: torn tail $torn"
   cuts=$((cuts + 1))
 done

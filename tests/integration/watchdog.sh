@@ -75,5 +75,5 @@ sys.exit(0 if ok else 1)
 PY
 [ $? = 0 ] || fail "the watchdog did not stop the wheels in time"
 # The log of the killed khepd still replays (its tail may be torn).
-"$KHEPD" replay "$out/khepd.klog" >/dev/null || fail "replay of the killed run's log"
+"$KHEPD" replay "$out/khepd.klog" --allow-damage >/dev/null || fail "replay of the killed run's log"
 pass "firmware watchdog stopped the wheels after khepd was killed"

@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <new>
 #include <string>
 
 #include "bench.hpp"
@@ -23,7 +24,7 @@ Registration::Registration(const char* name, const char* summary, BenchFn fn) {
 }
 }  // namespace khep::bench
 
-int main(int argc, char** argv) {
+static int BenchMain(int argc, char** argv) {
   auto& reg = khep::bench::Registry();
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
     std::printf(
@@ -40,4 +41,21 @@ int main(int argc, char** argv) {
     return 2;
   }
   return it->second.fn(argc - 2, argv + 2);
+}
+
+// No exception leaves main: what failed is named, with the documented exit
+// code (2 bad input, 1 run-time failure).
+int main(int argc, char** argv) {
+  try {
+    return BenchMain(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "khep-bench: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "khep-bench: failed: %s\n", e.what());
+    return 1;
+  } catch (...) {
+    std::fprintf(stderr, "khep-bench: failed: an unknown exception\n");
+    return 1;
+  }
 }

@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -210,7 +211,7 @@ int Attach(khep::io::SerialPort& port, const khep::flash::DownloadResult& res, c
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int FlashMain(int argc, char** argv) {
   Args a;
   CLI::App app{
       "khep-flash: download a Motorola S-record image (.s37) into a Khepera II "
@@ -372,4 +373,21 @@ int main(int argc, char** argv) {
             << std::flush;
   if (a.attach_s > 0) return Attach(port, res, a);
   return kExitOk;
+}
+
+// No exception leaves main: what failed is named, with the documented exit
+// code (2 bad input, 1 run-time failure).
+int main(int argc, char** argv) {
+  try {
+    return FlashMain(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "khep-flash: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "khep-flash: failed: %s\n", e.what());
+    return 1;
+  } catch (...) {
+    std::fprintf(stderr, "khep-flash: failed: an unknown exception\n");
+    return 1;
+  }
 }

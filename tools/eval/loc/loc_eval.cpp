@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -149,7 +150,7 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int LocEvalMain(int argc, char** argv) {
   std::string world_path = DefaultWorld(), trace_dir, kinds = "known,global,kidnap";
   int seeds = 10;
   uint64_t first = 1;
@@ -205,7 +206,7 @@ int main(int argc, char** argv) {
     world = khep::sim::LoadWorld(world_path);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "khep-loc-eval: %s\n", e.what());
-    return 1;
+    return 2;
   }
   std::printf("khep-loc-eval: world %s, seeds %llu..%llu, %.1f min per run\n", world_path.c_str(),
               static_cast<unsigned long long>(first),
@@ -305,4 +306,27 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   }
   return failures == 0 ? 0 : 1;
+}
+
+// No exception leaves main: what failed is named, with the documented exit
+// code (2 bad input, 1 run-time failure).
+int main(int argc, char** argv) {
+  try {
+    return LocEvalMain(argc, argv);
+  } catch (const khep::world::WorldError& e) {
+    std::fprintf(stderr, "khep-loc-eval: %s\n", e.what());
+    return 2;
+  } catch (const khep::mapping::MapError& e) {
+    std::fprintf(stderr, "khep-loc-eval: %s\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "khep-loc-eval: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "khep-loc-eval: failed: %s\n", e.what());
+    return 1;
+  } catch (...) {
+    std::fprintf(stderr, "khep-loc-eval: failed: an unknown exception\n");
+    return 1;
+  }
 }

@@ -44,14 +44,19 @@ int RunCommand(const RunOptions& o);
 
 struct ReplayOptions {
   std::string log;
-  std::string out;     // write trajectories, estimate, map and pipeline.txt here
-  std::string truth;   // map-only: true poses (default: sim/trajectory.tum beside LOG)
-  std::string config;  // applied over the configuration stored in the log
-  bool quiet = false;  // no summary on stdout
+  std::string out;            // write trajectories, estimate, map and pipeline.txt here
+  std::string truth;          // map-only: true poses (default: sim/trajectory.tum beside LOG)
+  std::string config;         // applied over the configuration stored in the log
+  bool quiet = false;         // no summary on stdout
+  bool allow_damage = false;  // a damaged log (reported all the same) exits 0
 };
 int ReplayCommand(const ReplayOptions& o);
 
-int LogInfoCommand(const std::string& log);
+// A damaged log (klog.hpp: torn tail, corrupt records, logs concatenated):
+// replay, log info and log export read every whole record, write their
+// outputs from them, print the same damage report on stderr and exit 1
+// unless allow_damage.
+int LogInfoCommand(const std::string& log, bool allow_damage = false);
 
 struct ExportOptions {
   std::string log;
@@ -59,6 +64,7 @@ struct ExportOptions {
   bool tum = false;
   std::string output;               // file; empty: stdout
   std::string source = "firmware";  // --tum source: firmware | host
+  bool allow_damage = false;
 };
 int LogExportCommand(const ExportOptions& o);
 

@@ -33,7 +33,9 @@
 // Each record is written with one write(2), so a crash can tear only the
 // last one. The reader detects a torn tail (the record does not fit or its
 // CRC fails and nothing valid follows) and skips it; a corrupt record in
-// the middle is skipped by scanning for the next record whose CRC holds.
+// the middle is skipped by scanning for the next record whose CRC holds,
+// and a second header (logs concatenated) is stepped over. Every stretch
+// skipped is reported (KlogDamage, FormatDamage).
 #ifndef KHEP_HOST_LOG_KLOG_HPP_
 #define KHEP_HOST_LOG_KLOG_HPP_
 
@@ -51,6 +53,9 @@ inline constexpr uint16_t kKlogFormatVersion = 1;
 inline constexpr size_t kKlogHeaderLen = 32;
 inline constexpr size_t kKlogRecordOverhead = 20;  // len, kind..robot_t, crc
 inline constexpr size_t kKlogMaxData = 0xFFFF - 14;
+// The largest log a reader takes (it holds the whole file; an 8-hour 50 Hz
+// run is about 120 MB).
+inline constexpr size_t kKlogMaxReadBytes = size_t{2} << 30;
 
 // CRC-32 (poly 0xEDB88320 reflected, init and final xor 0xFFFFFFFF).
 uint32_t Crc32(const uint8_t* data, size_t len, uint32_t crc = 0);
@@ -96,14 +101,58 @@ class KlogWriter final : public link::RecordTap {
   uint64_t write_errors_ = 0;
 };
 
-// What the reader had to skip.
-struct KlogDamage {
-  uint64_t torn_tail_bytes = 0;  // incomplete last record
-  uint64_t corrupt_records = 0;  // bad records skipped mid-file
-  uint64_t corrupt_bytes = 0;    // bytes skipped with them
+// Why the reader skipped a stretch of bytes.
+enum class KlogSkipWhy : uint8_t {
+  kBadCrc,        // a record whose length fits but whose CRC fails (bits changed)
+  kBadRecord,     // no record header there: impossible length, kind or flags
+  kIncomplete,    // a record that runs past the end of the file (a write cut short)
+  kSecondHeader,  // another .klog's header mid-file: logs concatenated
+  kBadFrame,      // a whole record whose frame does not decode: khepd logs only frames that
+                  // do (checked when the log's protocol and schema are this build's)
 };
 
-// Reads a whole .klog into memory (a 50 Hz log grows about 4 kB/s).
+// One stretch the reader skipped: [offset_bytes, offset_bytes + bytes).
+struct KlogSkip {
+  KlogSkipWhy why = KlogSkipWhy::kBadRecord;
+  uint64_t offset_bytes = 0;
+  uint64_t bytes = 0;
+  // Records lost in it, counted by following their lengths; exact when
+  // those lengths lead exactly to the next whole record (or the end of the
+  // file), else a lower bound. A second header holds no record.
+  uint64_t records = 0;
+  bool records_exact = false;
+  bool tail = false;  // nothing whole follows: the log's torn tail
+};
+
+// Everything the reader had to skip, found when the log is opened, so it is
+// the same report whichever reader (replay, log info, log export) prints it
+// and however far that reader reads.
+struct KlogDamage {
+  uint64_t torn_tail_bytes = 0;  // after the last whole record
+  uint64_t corrupt_records = 0;  // stretches skipped mid-file
+  uint64_t corrupt_bytes = 0;    // bytes skipped with them
+  uint64_t records_lost = 0;     // sum of KlogSkip::records (a lower bound)
+  // The first kMaxListed stretches, in file order; `unlisted` counts the
+  // rest, so a log of garbage keeps this small.
+  static constexpr size_t kMaxListed = 64;
+  std::vector<KlogSkip> skips;
+  uint64_t unlisted = 0;
+
+  bool any() const { return torn_tail_bytes || corrupt_records; }
+};
+
+// The damage report, one line per stretch skipped and a last line of
+// totals, each beginning "PREFIX: PATH: " (PREFIX: the program), e.g.
+//   khepd: run/khepd.klog: damaged at byte 4096: a record whose CRC fails: 1 record, 58 bytes
+//   skipped
+// Empty when d has no damage. All readers of a .klog print it the same way.
+std::string FormatDamage(const std::string& prefix, const std::string& path, const KlogDamage& d);
+
+// Reads a whole .klog into memory (a 50 Hz log grows about 4 kB/s). Open()
+// finds every whole record and every stretch it must skip: a corrupt record
+// mid-file is skipped by scanning for the next record whose CRC holds, a
+// second header (two logs concatenated) is stepped over, and a torn tail is
+// what follows the last whole record.
 class KlogReader {
  public:
   // Reads path and checks the header (magic, version, CRC). Returns false
@@ -112,26 +161,36 @@ class KlogReader {
   // Same from bytes already in memory (tests).
   bool OpenBytes(std::vector<uint8_t> bytes, std::string* error);
 
-  // The next intact record, or std::nullopt at the end.
+  // The next whole record, or std::nullopt at the end.
   std::optional<link::Record> Next();
-  // Back to the first record (damage counters are reset).
+  // Back to the first record (damage() stays: it is the file's).
   void Rewind();
 
   const KlogHeader& header() const { return header_; }
+  // What Open() had to skip, over the whole file.
   const KlogDamage& damage() const { return damage_; }
   const std::string& path() const { return path_; }
   uint64_t size_bytes() const { return bytes_.size(); }
+  // Whole records in the file.
+  uint64_t records() const { return offsets_.size(); }
   // Offset of the byte after the last record returned.
   size_t offset() const { return pos_; }
 
  private:
   // Parses a record at off; returns its total size, or 0 if none is there.
   size_t RecordAt(size_t off, link::Record* out) const;
+  // A second .klog header at off: its length, or 0.
+  size_t HeaderAt(size_t off) const;
+  // Finds every record and every stretch skipped (from Open).
+  void Scan();
+  void AddSkip(KlogSkipWhy why, size_t from, size_t to);
 
   std::vector<uint8_t> bytes_;
   std::string path_ = "(memory)";
   KlogHeader header_;
   KlogDamage damage_;
+  std::vector<size_t> offsets_;  // of every whole record, in file order
+  size_t next_ = 0;              // index into offsets_
   size_t pos_ = 0;
 };
 
