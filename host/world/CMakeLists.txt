@@ -6,7 +6,8 @@ find_package(yaml-cpp REQUIRED)
 add_library(khep_world STATIC
   grid.cpp
   world.cpp
-  world_io.cpp)
+  world_io.cpp
+  world_json.cpp)
 add_library(khep::world ALIAS khep_world)
 target_include_directories(khep_world PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_world PUBLIC cxx_std_17)

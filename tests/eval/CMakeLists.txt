@@ -16,8 +16,9 @@ endif()
 add_test(NAME eval_metrics
          COMMAND ${KHEP_EVAL_PYTHON} -m unittest -v test_metrics
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+# mapio reads worlds and maps through khep-sim (--print-world, --print-map).
 set_tests_properties(eval_metrics PROPERTIES LABELS eval TIMEOUT 120
-                     ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+                     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;KHEP_SIM=$<TARGET_FILE:khep-sim>")
 
 add_test(NAME eval_box_2seeds
          COMMAND ${KHEP_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_e2e.py

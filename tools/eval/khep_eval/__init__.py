@@ -2,7 +2,7 @@
 
 metrics  pure functions: TUM tracks, time alignment, ATE, convergence,
          nest error, occupancy-grid scores
-mapio    map_server YAML + PGM and world files
+mapio    worlds and map_server maps, as khep-sim's loader reads them (JSON)
 runs     one seed's run folder -> metrics; totals over seeds
 report   report.json, report.md, the compare table
 plots    matplotlib (Agg) PNGs

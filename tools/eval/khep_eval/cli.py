@@ -462,7 +462,22 @@ def score_main(argv, defaults):
     return EXIT_OK
 
 
+def _sim_for_reading(defaults, explicit=None, build=None):
+    """The khep-sim that reads world and map files for mapio: the one named,
+    the build folder's, $KHEP_SIM, or the launcher's."""
+    cands = [explicit] if explicit else []
+    if build:
+        cands.append(os.path.join(build, "tools/sim/khep-sim"))
+    cands += [os.environ.get("KHEP_SIM"), defaults.get("khep_sim")]
+    cands += [os.path.join(b, "tools/sim/khep-sim") for b in defaults.get("build_dirs", [])]
+    for c in cands:
+        if _exe(c):
+            return os.path.abspath(c)
+    return None
+
+
 def main(argv, defaults):
+    mapio.set_program(_sim_for_reading(defaults))
     if argv and argv[0] == "compare":
         return compare_main(argv[1:])
     if argv and argv[0] == "score":
@@ -494,9 +509,10 @@ def _main(args, argv, defaults):
         if not 0 <= k <= 7:
             raise UsageError("sensor %d: the Khepera II has IR sensors 0..7" % k)
     world_path = resolve_world(args.world, source_dir)
+    if args.khep_sim or args.build:
+        mapio.set_program(_sim_for_reading(defaults, args.khep_sim, args.build))
     try:
         world = mapio.World(world_path)
-        world.map  # noqa: B018  (load now: a bad map is a usage error)
     except metrics.MetricsError as e:
         raise UsageError(str(e)) from None
     for k in args.kidnap:

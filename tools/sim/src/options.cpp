@@ -60,6 +60,12 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
   app.add_option("--ir-robots", o->ir_table_robots,
                  "--ir-table: simulated robots for the spread columns (default 1000)")
       ->check(CLI::Range(1, 100000));
+  app.add_flag("--print-world", o->print_world,
+               "Print the --world file as loaded and checked (JSON: khep/world/world_json.hpp) "
+               "and exit");
+  app.add_option("--print-map", o->print_map,
+                 "Print this map_server YAML (and its image) as loaded, as JSON, and exit; no "
+                 "world needed");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -70,7 +76,7 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
         << "Run with --help for usage.\n";
     return 2;
   }
-  if (o->world_path.empty() && !o->ir_table) {
+  if (o->world_path.empty() && !o->ir_table && o->print_map.empty()) {
     err << "khep-sim: --world is required\n"
         << "Run with --help for usage.\n";
     return 2;

@@ -88,6 +88,10 @@ struct Options {
   // Print the IR model against the white-wall table (ir_table.hpp), no run.
   bool ir_table = false;
   int ir_table_robots = 1000;
+  // Print the world (--world) or a map YAML as loaded, as JSON
+  // (khep/world/world_json.hpp), no run.
+  bool print_world = false;
+  std::string print_map;
 };
 
 // Parse a command line. Returns std::nullopt to go on and run, or the exit
