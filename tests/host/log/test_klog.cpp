@@ -1,6 +1,7 @@
 // The .klog: records round-trip, bad headers are refused with the file
 // named, a torn tail is skipped at every cut of the last record, a corrupt
-// record mid-file is skipped, ReplayLink stops at the shutdown mark, and
+// record mid-file is skipped, two logs concatenated are reported as such
+// and the damage list stays bounded, ReplayLink stops at the shutdown mark, and
 // log info / export count and format what is there; the operator's key
 // records round-trip and older readers' view of them (an unknown event) is
 // kept; a v1 log encoded by hand from the documented layout, without any
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -210,6 +212,72 @@ void test_corrupt_record_mid_file_is_skipped(void** state) {
   assert_true(Same(got[5], recs[6]));
   assert_int_equal(r.damage().corrupt_records, 1);
   assert_int_equal(r.damage().corrupt_bytes, khep::log::EncodeRecord(recs[5]).size());
+}
+
+// Two logs back to back: the second header is one stretch of 32 bytes, the
+// records of both are read, and the report says so; a ReplayLink that
+// stops at the first shutdown mark sees the same report.
+void test_concatenated_logs_are_reported(void** state) {
+  (void)state;
+  std::vector<Record> recs = Session(10);
+  std::string path = WriteLog(recs);
+  std::vector<uint8_t> one = ReadAll(path);
+  unlink(path.c_str());
+  std::vector<uint8_t> two = one;
+  two.insert(two.end(), one.begin(), one.end());
+  KlogReader r;
+  std::string err;
+  assert_true(r.OpenBytes(two, &err));
+  assert_int_equal(r.records(), 2 * recs.size());
+  const khep::log::KlogDamage& d = r.damage();
+  assert_int_equal(d.skips.size(), 1);
+  assert_true(d.skips[0].why == khep::log::KlogSkipWhy::kSecondHeader);
+  assert_int_equal(d.skips[0].offset_bytes, one.size());
+  assert_int_equal(d.skips[0].bytes, khep::log::kKlogHeaderLen);
+  assert_int_equal(d.records_lost, 0);
+  const std::string text = khep::log::FormatDamage("khepd", "two.klog", d);
+  assert_non_null(std::strstr(text.c_str(), "khepd: two.klog: damaged at byte "));
+  assert_non_null(std::strstr(text.c_str(), "a second .klog header"));
+  khep::log::ReplayLink replay(std::move(r));
+  while (replay.Poll(0)) {
+  }
+  assert_string_equal(
+      khep::log::FormatDamage("khepd", "two.klog", replay.reader().damage()).c_str(), text.c_str());
+}
+
+// Garbage between records: every stretch is counted, only the first
+// kMaxListed are listed, so memory stays bounded.
+void test_damage_list_is_bounded(void** state) {
+  (void)state;
+  std::vector<Record> recs = Session(200);
+  std::string path = WriteLog(recs);
+  std::vector<uint8_t> bytes = ReadAll(path);
+  unlink(path.c_str());
+  // Flip a data byte of every other record from the 5th on.
+  size_t off = khep::log::kKlogHeaderLen;
+  size_t flipped = 0;
+  for (size_t i = 0; i < recs.size(); i++) {
+    const size_t n = khep::log::EncodeRecord(recs[i]).size();
+    if (i >= 4 && i % 2 == 0 && i + 3 < recs.size()) {
+      bytes[off + 17] ^= 0x01;
+      flipped++;
+    }
+    off += n;
+  }
+  KlogReader r;
+  std::string err;
+  assert_true(r.OpenBytes(bytes, &err));
+  const khep::log::KlogDamage& d = r.damage();
+  assert_true(flipped > khep::log::KlogDamage::kMaxListed);
+  assert_int_equal(d.corrupt_records, flipped);
+  assert_int_equal(d.records_lost, flipped);
+  assert_int_equal(d.skips.size(), khep::log::KlogDamage::kMaxListed);
+  assert_int_equal(d.unlisted, flipped - khep::log::KlogDamage::kMaxListed);
+  assert_int_equal(r.records(), recs.size() - flipped);
+  for (const khep::log::KlogSkip& k : d.skips) {
+    assert_true(k.why == khep::log::KlogSkipWhy::kBadCrc);
+    assert_true(k.records_exact && k.records == 1);
+  }
 }
 
 void test_replay_stops_at_shutdown_mark(void** state) {
@@ -427,6 +495,8 @@ int main(void) {
       cmocka_unit_test(test_records_roundtrip),
       cmocka_unit_test(test_bad_header_is_refused),
       cmocka_unit_test(test_torn_tail_at_every_offset),
+      cmocka_unit_test(test_concatenated_logs_are_reported),
+      cmocka_unit_test(test_damage_list_is_bounded),
       cmocka_unit_test(test_corrupt_record_mid_file_is_skipped),
       cmocka_unit_test(test_replay_stops_at_shutdown_mark),
       cmocka_unit_test(test_summary_counts_and_rate),
