@@ -134,6 +134,12 @@ Message BinarySession::StopMessage() const {
   return Message(stop);
 }
 
+Message BinarySession::HoldMessage() const {
+  ::khep_stop stop{};
+  stop.reason = KHEP_STOP_HOST;
+  return Message(stop);
+}
+
 bool BinarySession::StopLost() const {
   return std::none_of(pending_.begin(), pending_.end(),
                       [](const Pending& p) { return p.id == KHEP_MSG_STOP; });

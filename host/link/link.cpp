@@ -67,8 +67,10 @@ std::string LinkStats::ToString() const {
       << " rx_skipped=" << rx_skipped << " acks=" << acks << " nacks=" << nacks
       << " retries=" << retries << " cmd_failed=" << cmd_failed << " pings=" << pings
       << " pongs=" << pongs << " stock_stray=" << stock_stray
-      << " stock_timeouts=" << stock_timeouts << " sessions=" << sessions
-      << " disconnects=" << disconnects << " reopen_attempts=" << reopen_attempts
+      << " stock_stray_bytes=" << stock_stray_bytes << " stock_timeouts=" << stock_timeouts
+      << " sessions=" << sessions << " disconnects=" << disconnects
+      << " reopen_attempts=" << reopen_attempts << " reopens=" << reopens << " resyncs=" << resyncs
+      << " silences=" << silences << " silence_stops=" << silence_stops
       << " down_ms_total=" << down_ms_total << " last_gap_ms=" << last_gap_ms
       << " last_reconnect_ms=" << last_reconnect_ms << " rtt_n=" << rtt.n
       << " rtt_min_us=" << rtt.min_us << " rtt_mean_us=" << rtt.mean_us()

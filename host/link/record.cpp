@@ -175,6 +175,13 @@ std::optional<StockReply> ParseStockReply(const std::string& raw) {
     return std::nullopt;
   }
   line = line.substr(b, e - b + 1);
+  // The ROM answers in printable ASCII: anything else is noise on the line
+  // (a wrong baud rate, a flood), even where it happens to begin "b,".
+  for (char c : line) {
+    if ((c < 0x20 || c > 0x7e) && c != '\t') {
+      return std::nullopt;
+    }
+  }
   char letter = line[0];
   if (letter < 'a' || letter > 'z' || (line.size() > 1 && line[1] != ',')) {
     return std::nullopt;

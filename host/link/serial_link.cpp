@@ -105,6 +105,7 @@ void SerialLink::TryReopen(uint64_t now) {
   stats_.reopen_attempts++;
   io::IoError e = port_.Open(opt_.port, opt_.baud);
   if (e.ok()) {
+    stats_.reopens++;
     reopened_us_ = now;
     Note("port reopened after " + std::to_string((now - down_since_us_) / 1000u) + " ms, " +
          std::to_string(stats_.reopen_attempts) + " attempts so far");
@@ -180,11 +181,15 @@ void SerialLink::HandshakeDone(uint64_t now) {
   if (reopened_us_ != 0) {
     stats_.last_reconnect_ms = (now - reopened_us_) / 1000u;
   }
+  if (ever_up_) {
+    stats_.resyncs++;
+  }
   down_since_us_ = 0;
   ever_up_ = true;
   state_ = Phase::kUp;
   stats_.sessions++;
   last_rx_us_ = now;
+  held_ = false;
   active_->DescribeSession(&up);
   Emit(MakeSessionUpRecord(up));
   active_->OnSessionUp(now);
@@ -212,7 +217,9 @@ bool SerialLink::Transmit(RecordKind kind, const uint8_t* data, size_t len, size
 
 void SerialLink::ReadAvailable(uint64_t now) {
   uint8_t buf[4096];
-  for (;;) {
+  // A peer (or a pty) can deliver faster than we parse: leave the rest in
+  // the kernel's buffer, which then holds the writer back.
+  for (size_t budget = kReadBudgetBytes; budget > 0;) {
     io::ReadResult rr = port_.Read(buf, sizeof(buf));
     if (!rr.error.ok()) {
       PortFailed(rr.error);
@@ -222,6 +229,7 @@ void SerialLink::ReadAvailable(uint64_t now) {
       return;
     }
     stats_.rx_bytes += rr.n;
+    budget -= std::min(budget, rr.n);
     for (Session* s : {static_cast<Session*>(&binary_), static_cast<Session*>(&stock_)}) {
       if (s == active_ || (state_ == Phase::kHandshake && s->ListensDuringOtherHandshake())) {
         s->OnBytes(buf, rr.n, now);
@@ -239,6 +247,20 @@ void SerialLink::Tick(uint64_t now) {
       SendHandshake(now);
     }
   } else if (state_ == Phase::kUp) {
+    if (!held_ && now - last_rx_us_ >= static_cast<uint64_t>(opt_.silence_stop_ms) * 1000u) {
+      // Stop while the robot may still hear us; its watchdog would not
+      // fire while our heartbeats reach it.
+      held_ = true;
+      stats_.silences++;
+      Note("robot silent for " + std::to_string((now - last_rx_us_) / 1000u) +
+           " ms: stopping the wheels");
+      if (active_->Send(active_->HoldMessage(), now)) {
+        stats_.silence_stops++;
+      }
+      if (state_ != Phase::kUp) {
+        return;
+      }
+    }
     if (now - last_rx_us_ >= static_cast<uint64_t>(opt_.silence_ms) * 1000u ||
         active_->Unresponsive()) {
       EndSession("robot silent for " + std::to_string((now - last_rx_us_) / 1000u) + " ms", now);

@@ -67,46 +67,48 @@ void StockDriver::OnBytes(const uint8_t* data, size_t len, uint64_t now) {
           return;
         }
       }
-    } else if (line_.size() < 256) {
+    } else if (line_.size() < kMaxLineBytes) {
       line_.push_back(c);
     } else {
       host_->counters().stock_stray++;
+      host_->counters().stock_stray_bytes += line_.size() + 1u;
       line_.clear();
     }
   }
 }
 
 void StockDriver::OnLine(const std::string& line, uint64_t now) {
+  std::optional<StockReply> reply = ParseStockReply(line);
+  // The B reply carries the ROM's versions ("b,5.02,5.01"); a bare "b" is
+  // as likely a fragment of noise.
+  const bool greeting = reply && reply->letter == 'b' && !reply->text.empty() &&
+                        host_->phase() == SessionHost::Phase::kHandshake;
+  auto it = in_flight_.end();
+  if (reply && !greeting) {
+    it = std::find_if(in_flight_.begin(), in_flight_.end(),
+                      [&](const InFlight& f) { return f.letter == reply->letter; });
+  }
+  if (!greeting && it == in_flight_.end()) {
+    Stray(line, now);
+    return;
+  }
+  // Only a line that answers us is a record: it is what replay assembles
+  // into events, so a stray "h,..." can never move the pose.
   Record r;
   r.kind = RecordKind::kRxLine;
   r.data.assign(line.begin(), line.end());
   r.has_robot_t = true;
   r.robot_t_ms = static_cast<uint32_t>(now / 1000u);
-  std::optional<StockReply> reply = ParseStockReply(line);
-  if (reply) {
-    host_->SetRobotTime(r.robot_t_ms);
-  }
+  host_->SetRobotTime(r.robot_t_ms);
   host_->Emit(std::move(r));
   LinkStats& stats = host_->counters();
-  if (!reply) {
-    if (line.find_first_not_of(" \t\r") != std::string::npos) {
-      stats.stock_stray++;
-    }
-    return;
-  }
-  if (reply->letter == 'b' && host_->phase() == SessionHost::Phase::kHandshake) {
+  if (greeting) {
     // A B reply ends the handshake even if it came after its timeout.
     in_flight_.clear();
     stats.rx_frames++;
     host_->Heard(now);
     version_ = line;
     host_->HandshakeDone(now);
-    return;
-  }
-  auto it = std::find_if(in_flight_.begin(), in_flight_.end(),
-                         [&](const InFlight& f) { return f.letter == reply->letter; });
-  if (it == in_flight_.end()) {
-    stats.stock_stray++;
     return;
   }
   stats.stock_timeouts += static_cast<uint64_t>(it - in_flight_.begin());
@@ -119,6 +121,41 @@ void StockDriver::OnLine(const std::string& line, uint64_t now) {
   if (stop) {
     host_->StopConfirmed();
   }
+}
+
+void StockDriver::Stray(const std::string& line, uint64_t now) {
+  if (line.find_first_not_of(" \t\r") == std::string::npos) {
+    return;  // a blank line: the ROM's own spacing
+  }
+  LinkStats& stats = host_->counters();
+  stats.stock_stray++;
+  stats.stock_stray_bytes += line.size() + 1u;
+  // A banner or an echo is worth a look in the log; a flood of them is
+  // worth only its count (kStats), so notes get kStrayNoteBytes a second.
+  if (now - stray_window_us_ >= 1000000u) {
+    stray_window_us_ = now;
+    stray_noted_bytes_ = 0;
+  }
+  if (stray_noted_bytes_ >= kStrayNoteBytes) {
+    return;
+  }
+  std::string text = "stray line from the robot (" + std::to_string(line.size()) + " bytes): ";
+  for (size_t i = 0; i < line.size() && i < 48u; i++) {
+    const unsigned char c = static_cast<unsigned char>(line[i]);
+    if (c >= 0x20 && c < 0x7f && c != '\\') {
+      text.push_back(static_cast<char>(c));
+    } else {
+      static const char kHex[] = "0123456789abcdef";
+      text += "\\x";
+      text.push_back(kHex[c >> 4]);
+      text.push_back(kHex[c & 15]);
+    }
+  }
+  if (line.size() > 48u) {
+    text += "...";
+  }
+  stray_noted_bytes_ += text.size();
+  host_->Note(text);
 }
 
 void StockDriver::Tick(uint64_t now) {

@@ -44,6 +44,7 @@ class BinarySession final : public Session {
   void Tick(uint64_t now) override;
   bool Send(const Message& m, uint64_t now) override;
   Message StopMessage() const override;
+  Message HoldMessage() const override;
   bool StopLost() const override;
   bool RequestFinalReport(uint64_t now) override;
   bool FinalReportIn() const override { return got_fw_stats_; }

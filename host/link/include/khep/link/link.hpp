@@ -84,11 +84,16 @@ struct LinkStats {
   uint64_t cmd_failed = 0;  // commands given up after max retries
   uint64_t pings = 0;
   uint64_t pongs = 0;
-  uint64_t stock_stray = 0;     // lines that answered nothing we asked
-  uint64_t stock_timeouts = 0;  // stock commands whose reply never came
-  uint64_t sessions = 0;        // SessionUp count
-  uint64_t disconnects = 0;     // SessionDown count
+  uint64_t stock_stray = 0;        // lines that answered nothing we asked
+  uint64_t stock_stray_bytes = 0;  // their bytes (and those of over-long lines)
+  uint64_t stock_timeouts = 0;     // stock commands whose reply never came
+  uint64_t sessions = 0;           // SessionUp count
+  uint64_t disconnects = 0;        // SessionDown count
   uint64_t reopen_attempts = 0;
+  uint64_t reopens = 0;        // port reopened after a failure (an unplug, a hangup)
+  uint64_t resyncs = 0;        // sessions up again after one ended
+  uint64_t silences = 0;       // the robot silent for silence_stop_ms while up
+  uint64_t silence_stops = 0;  // stops sent because of such a silence
   uint64_t down_ms_total = 0;  // host time spent without a session
   uint64_t last_gap_ms = 0;
   uint64_t last_reconnect_ms = 0;  // port back -> session up, last time
@@ -100,6 +105,9 @@ struct LinkStats {
     return rx_bad_crc + rx_bad_len + rx_unknown_id + rx_seq_gaps + nacks + cmd_failed +
            stock_timeouts;
   }
+  // Bytes received that belong to no accepted frame or reply line: hunted
+  // past, in rejected frames, stray or over-long stock lines.
+  uint64_t garbage_bytes() const { return rx_skipped + stock_stray_bytes; }
   // "rx_frames=... tx_frames=... ...": every counter, key=value.
   std::string ToString() const;
 };

@@ -11,10 +11,18 @@
 // Faults: a read or write error, or a hangup, closes the port; the link
 // emits SessionDown, reopens with exponential backoff (reopen_min_ms ..
 // reopen_max_ms), logs each distinct open error and the gap, and starts a
-// new handshake. A peer silent for silence_ms (or one that stops answering)
-// also ends the session (the handshake restarts on the same port). Nothing
-// of the pipeline's state lives here, so the daemon keeps its pose, map and
-// task across the gap.
+// new handshake. A peer silent for silence_stop_ms while the session is up
+// gets the protocol's stop (HoldMessage: the robot may still hear us, and
+// our heartbeats would keep its own watchdog fed), once per silence; one
+// silent for silence_ms (or one that stops answering) ends the session (the
+// handshake restarts on the same port). Nothing of the pipeline's state
+// lives here, so the daemon keeps its pose, map and task across the gap.
+//
+// Whatever arrives, memory and the log stay bounded: a poll reads at most
+// kReadBudgetBytes before it runs the timers again, bytes that make no
+// frame or reply line are counted (LinkStats::garbage_bytes) and never
+// kept, and the log receives only accepted frames and lines, the events,
+// and one kStats record per stats_every_ms.
 //
 // Every byte written or read becomes a Record given to the tap (the log)
 // before the event it causes is queued; events come from one
@@ -39,6 +47,9 @@ namespace khep::link {
 
 class SerialLink final : public LinkInterface, private SessionHost {
  public:
+  // Bytes one poll step reads from the port before the timers run again.
+  static constexpr size_t kReadBudgetBytes = 16384;
+
   // tap may be null (nothing logged); it must outlive the link. epoch_us
   // is the io::MonotonicUs() value that is host time 0 in the Records.
   SerialLink(SerialLinkOptions options, RecordTap* tap, uint64_t epoch_us);
@@ -76,7 +87,10 @@ class SerialLink final : public LinkInterface, private SessionHost {
   bool Transmit(RecordKind kind, const uint8_t* data, size_t len, size_t logged_len) override;
   void Emit(Record r) override;  // tap, then assemble into an event
   void EmitReceived(Record r, const Message& m) override;
-  void Heard(uint64_t now) override { last_rx_us_ = now; }
+  void Heard(uint64_t now) override {
+    last_rx_us_ = now;
+    held_ = false;
+  }
   void HandshakeDone(uint64_t now) override;
   void Claim(Session* s) override;
   void PeerReset(Session* s, const std::string& reason, uint64_t now) override;
@@ -113,6 +127,7 @@ class SerialLink final : public LinkInterface, private SessionHost {
   int tries_ = 0;
   uint64_t last_try_us_ = 0;
   uint64_t last_rx_us_ = 0;  // last valid frame or reply line
+  bool held_ = false;        // the wheels were stopped for this silence
   uint64_t last_tx_us_ = 0;
   uint64_t last_stats_us_ = 0;
   uint64_t down_since_us_ = 0;  // 0: not down (or never up)

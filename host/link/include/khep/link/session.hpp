@@ -27,6 +27,7 @@ struct SerialLinkOptions {
   int ack_timeout_ms = 100;          // plus 4 frames' line time (host time);
                                      // robot time adds 2 telemetry periods
   int max_retries = 3;               // resends before a command is given up
+  int silence_stop_ms = 200;         // no valid frame or line: stop the wheels
   int silence_ms = 1000;             // no valid frame or line: session over
   int reopen_min_ms = 50;            // first reopen delay after a port failure
   int reopen_max_ms = 250;           // backoff cap: a failed open() is cheap
@@ -120,8 +121,11 @@ class Session {
 
   // Sends m while the session is up (LinkInterface::Send's contract).
   virtual bool Send(const Message& m, uint64_t now) = 0;
-  // The message that stops the wheels in this protocol.
+  // The message that stops the wheels in this protocol, at shutdown.
   virtual Message StopMessage() const = 0;
+  // The one that stops them while the session goes on (the robot fell
+  // silent): the same unless the protocol tells the two apart.
+  virtual Message HoldMessage() const { return StopMessage(); }
   // A stop was sent but is neither confirmed nor still awaited.
   virtual bool StopLost() const { return false; }
   // Asks the peer for a last report before the link closes; false when

@@ -48,7 +48,15 @@ class StockDriver final : public Session {
     bool stop = false;  // D,0,0
   };
 
+  // Longest reply line kept; a longer one is counted as stray and dropped.
+  static constexpr size_t kMaxLineBytes = 256;
+  // Text of stray lines noted in the log per second of host time.
+  static constexpr size_t kStrayNoteBytes = 256;
+
   void OnLine(const std::string& line, uint64_t now);
+  // A line that answers nothing we asked: counted, and noted in the log
+  // within kStrayNoteBytes a second (escaped, at most 48 bytes of it).
+  void Stray(const std::string& line, uint64_t now);
   bool SendLine(const std::string& line, char reply, uint64_t now, bool stop = false);
   uint64_t ReplyTimeoutUs() const;
 
@@ -60,7 +68,9 @@ class StockDriver final : public Session {
   std::optional<std::pair<int, int>> drive_;  // D to send next
   std::deque<std::pair<int, int>> leds_;      // L to send
   int consecutive_timeouts_ = 0;
-  std::string version_;  // the B reply
+  std::string version_;           // the B reply
+  uint64_t stray_window_us_ = 0;  // start of the current note second
+  size_t stray_noted_bytes_ = 0;  // note text written in it
 };
 
 }  // namespace khep::link
