@@ -49,6 +49,16 @@ app::RunReport MissionReport() {
   r.link.tx_frames = 2999;
   r.link.rx_bad_crc = 1;
   r.link.rx_seq_gaps = 2;
+  r.link.rx_bytes = 140000;
+  r.link.tx_bytes = 36000;
+  r.link.rx_skipped = 12;
+  r.link.stock_stray_bytes = 3;
+  r.link.sessions = 2;
+  r.link.resyncs = 1;
+  r.link.silences = 1;
+  r.link.silence_stops = 1;
+  r.link.reopens = 1;
+  r.link.down_ms_total = 420;
   r.link.rtt.n = 2;
   r.link.rtt.sum_us = 500;
   r.rtt_median_us = 200.0;
@@ -76,7 +86,10 @@ void test_summary_json_bytes(void** state) {
       "0.400000, \"est_nest_error_m\": 0.002000}],\n"
       " \"nest\": {\"x_m\": 0.500000, \"y_m\": 0.400000, \"radius_m\": 0.100000},\n"
       " \"link\": {\"frames_rx\": 3001, \"frames_tx\": 2999, \"crc_errors\": 1, \"drops\": 2, "
-      "\"errors\": 3, \"rtt_ms_median\": 0.200, \"rtt_ms_mean\": 0.250},\n"
+      "\"errors\": 3, \"rx_bytes\": 140000, \"tx_bytes\": 36000, \"garbage_bytes\": 15, "
+      "\"stray_lines\": 0, \"sessions\": 2, \"resyncs\": 1, \"silences\": 1, "
+      "\"silence_stops\": 1, \"reopens\": 1, \"down_ms\": 420, \"rtt_ms_median\": 0.200, "
+      "\"rtt_ms_mean\": 0.250},\n"
       " \"following_s\": [[1.000, 2.500], [3.000, 3.020]],\n"
       " \"ir_health\": {\"stuck\": 0, \"dead\": 0, \"recovered\": 0, \"ignored_at_end\": [], "
       "\"sensors\": [" +
