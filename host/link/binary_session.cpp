@@ -169,6 +169,7 @@ void BinarySession::OnFrame(const ::khep_frame& f, uint64_t now) {
   }
   LinkStats& stats = host_->counters();
   stats.rx_frames++;
+  stats.rx_accepted_bytes += f.len + KHEP_FRAME_OVERHEAD;
   host_->Heard(now);
   Record r = MakeFrameRecord(RecordKind::kRxFrame, f);
   if (std::optional<uint32_t> t = MessageTime(*m)) {

@@ -62,6 +62,8 @@ void RttStats::Add(uint64_t us) {
 std::string LinkStats::ToString() const {
   std::ostringstream out;
   out << "rx_bytes=" << rx_bytes << " tx_bytes=" << tx_bytes << " rx_frames=" << rx_frames
+      << " rx_accepted_bytes=" << rx_accepted_bytes << " garbage_bytes=" << garbage_bytes()
+      << " rx_accepted_bytes=" << rx_accepted_bytes << " garbage_bytes=" << garbage_bytes()
       << " tx_frames=" << tx_frames << " rx_bad_crc=" << rx_bad_crc << " rx_bad_len=" << rx_bad_len
       << " rx_unknown_id=" << rx_unknown_id << " rx_seq_gaps=" << rx_seq_gaps
       << " rx_skipped=" << rx_skipped << " acks=" << acks << " nacks=" << nacks

@@ -102,6 +102,7 @@ void StockDriver::OnLine(const std::string& line, uint64_t now) {
   host_->SetRobotTime(r.robot_t_ms);
   host_->Emit(std::move(r));
   LinkStats& stats = host_->counters();
+  stats.rx_accepted_bytes += line.size() + 2u;  // the ROM ends a reply with CR LF
   if (greeting) {
     // A B reply ends the handshake even if it came after its timeout.
     in_flight_.clear();

@@ -39,6 +39,12 @@ link::LinkStats ParseStatsText(const std::string& text) {
     KHEP_STAT(sessions);
     KHEP_STAT(disconnects);
     KHEP_STAT(reopen_attempts);
+    KHEP_STAT(rx_accepted_bytes);
+    KHEP_STAT(stock_stray_bytes);
+    KHEP_STAT(reopens);
+    KHEP_STAT(resyncs);
+    KHEP_STAT(silences);
+    KHEP_STAT(silence_stops);
     KHEP_STAT(down_ms_total);
     KHEP_STAT(last_gap_ms);
     KHEP_STAT(last_reconnect_ms);

@@ -51,8 +51,7 @@ app::RunReport MissionReport() {
   r.link.rx_seq_gaps = 2;
   r.link.rx_bytes = 140000;
   r.link.tx_bytes = 36000;
-  r.link.rx_skipped = 12;
-  r.link.stock_stray_bytes = 3;
+  r.link.rx_accepted_bytes = 139985;
   r.link.sessions = 2;
   r.link.resyncs = 1;
   r.link.silences = 1;

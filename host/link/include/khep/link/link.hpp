@@ -71,9 +71,10 @@ struct RttStats {
 struct LinkStats {
   uint64_t rx_bytes = 0;
   uint64_t tx_bytes = 0;
-  uint64_t rx_frames = 0;   // valid binary frames, or stock reply lines
-  uint64_t tx_frames = 0;   // frames or command lines written
-  uint64_t rx_bad_crc = 0;  // parser counters, summed over sessions
+  uint64_t rx_frames = 0;          // valid binary frames, or stock reply lines
+  uint64_t rx_accepted_bytes = 0;  // their bytes (a stock line with its CR LF)
+  uint64_t tx_frames = 0;          // frames or command lines written
+  uint64_t rx_bad_crc = 0;         // parser counters, summed over sessions
   uint64_t rx_bad_len = 0;
   uint64_t rx_unknown_id = 0;
   uint64_t rx_seq_gaps = 0;  // frames lost in transit, by sequence number
@@ -106,8 +107,11 @@ struct LinkStats {
            stock_timeouts;
   }
   // Bytes received that belong to no accepted frame or reply line: hunted
-  // past, in rejected frames, stray or over-long stock lines.
-  uint64_t garbage_bytes() const { return rx_skipped + stock_stray_bytes; }
+  // past, in rejected frames, stray or over-long stock lines, whichever
+  // protocol read them (auto: both read the same bytes).
+  uint64_t garbage_bytes() const {
+    return rx_bytes > rx_accepted_bytes ? rx_bytes - rx_accepted_bytes : 0;
+  }
   // "rx_frames=... tx_frames=... ...": every counter, key=value.
   std::string ToString() const;
 };
