@@ -276,6 +276,7 @@ bool StartSimulator(const RunOptions& o, const Config& config, const std::string
   l.kidnaps = o.kidnaps;
   l.dead_sensors = o.dead_sensors;
   l.stuck_sensors = o.stuck_sensors;
+  l.link_faults = o.link_faults;
   l.stock = config.protocol == link::Protocol::kStock;
   l.baud = config.baud;
   std::string error;

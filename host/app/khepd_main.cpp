@@ -61,6 +61,11 @@ int main(int argc, char** argv) {
                                               "Simulator: IR sensor K reads 0 (repeatable)");
   CLI::Option* stuck_opt = run_cmd->add_option("--stuck-sensor", run.stuck_sensors,
                                                "Simulator: IR sensor K reads 1023 (repeatable)");
+  CLI::Option* faults_opt = run_cmd->add_option(
+      "--link-faults", run.link_faults,
+      "Simulator: faults on its serial link, e.g. drop=0.001,flip=1e-5,silent=3s@60s,"
+      "replug=2s@120s (khep-sim --help; tools/sim/README.md)");
+  faults_opt->needs(sim);
   fast->needs(sim);
   seed_opt->needs(sim);
   kidnap_opt->needs(sim);

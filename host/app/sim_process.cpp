@@ -64,6 +64,10 @@ std::vector<std::string> SimArguments(const SimLaunch& l) {
     args.push_back("--stuck-sensor");
     args.push_back(std::to_string(k));
   }
+  if (!l.link_faults.empty()) {
+    args.push_back("--link-faults");
+    args.push_back(l.link_faults);
+  }
   if (l.stock) {
     args.push_back("--protocol");
     args.push_back("stock");

@@ -32,6 +32,7 @@ endif()
 if(TARGET khep::fw_core AND TARGET khep::hal_sim)
   add_library(khep_sim_app STATIC
     src/pty.cpp
+    src/link_faults.cpp
     src/stock.cpp
     src/ground_truth.cpp
     src/robot_code.cpp

@@ -53,6 +53,21 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
       ->check(CLI::Range(1000, 100000));
   app.add_option("--image", o->image_path,
                  "Run this robot image (.s37) on the emulated CPU instead of the firmware core");
+  std::string link_faults;
+  auto* faults_opt = app.add_option(
+      "--link-faults", link_faults,
+      "Faults on the serial link, comma-separated, seeded from the run's seed "
+      "(tools/sim/README.md, "
+      "\"Link faults\"):\n"
+      "  drop=P         each byte lost with probability P (both ways)\n"
+      "  flip=P         each bit inverted with probability P (both ways)\n"
+      "  garbage=NB/Ts  N random bytes every T towards the host (64B/10s), in place of the\n"
+      "                 robot's; garbage=flood: only random bytes, as fast as the pty takes\n"
+      "                 them (real time even with --fast)\n"
+      "  silent=Ds@Ts   nothing reaches the host for D from sim time T (repeatable)\n"
+      "  replug=Ds@Ts   the pty closed at T, a new one at the --link path after D (repeatable)\n"
+      "  baud=R         the robot's UART at R bit/s while the pty is at --baud\n"
+      "Times need a unit (s, ms). Example: drop=0.001,flip=1e-5,silent=3s@60s,replug=2s@120s");
   app.add_flag("-v,--verbose", o->verbose, "Print events (collisions, lamps, kidnaps) on stderr");
   app.add_flag("--ir-table", o->ir_table,
                "Print the IR model's raw values against the hardware sheet's white-wall table "
@@ -80,6 +95,13 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
   if (o->physics_hz % 1000 != 0) {
     err << "khep-sim: --physics-hz: must be a multiple of 1000\n";
     return 2;
+  }
+  if (faults_opt->count() > 0) {
+    const std::string e = ParseLinkFaults(link_faults, &o->link_faults);
+    if (!e.empty()) {
+      err << "khep-sim: --link-faults '" << link_faults << "': " << e << "\n";
+      return 2;
+    }
   }
   for (const std::string& s : kidnaps) {
     Kidnap k;

@@ -43,10 +43,14 @@ std::string Errno(const char* what) { return std::string(what) + ": " + std::str
 
 }  // namespace
 
-Pty::~Pty() {
+Pty::~Pty() { Close(); }
+
+void Pty::Close() {
   if (!link_path_.empty()) ::unlink(link_path_.c_str());
+  link_path_.clear();
   if (slave_ >= 0) ::close(slave_);
   if (master_ >= 0) ::close(master_);
+  slave_ = master_ = -1;
 }
 
 bool Pty::Open(int baud, std::string* err) {
@@ -117,18 +121,20 @@ bool Pty::MakeLink(const std::string& path, std::string* err) {
 }
 
 size_t Pty::Read(uint8_t* buf, size_t cap) {
+  if (master_ < 0) return 0;
   const ssize_t n = ::read(master_, buf, cap);
   return n > 0 ? static_cast<size_t>(n) : 0;
 }
 
 size_t Pty::Write(const uint8_t* buf, size_t len) {
-  if (len == 0) return 0;
+  if (len == 0 || master_ < 0) return 0;
   const ssize_t n = ::write(master_, buf, len);
   return n > 0 ? static_cast<size_t>(n) : 0;
 }
 
 int Pty::Unread() const {
   int n = 0;
+  if (slave_ < 0) return 0;
   if (::ioctl(slave_, FIONREAD, &n) != 0) return 0;
   return n;
 }

@@ -32,6 +32,7 @@ constexpr int kFastBacklogBytes = 1024;     // fast mode, rule 1
 constexpr int kRealtimeBufferBytes = 4096;  // real time: unread bytes kept
 constexpr uint64_t kFastIdleMs = 100;       // fast mode, rule 3
 constexpr int kFastStartWaitMs = 2000;      // fast mode, rule 0
+constexpr size_t kFloodBytesPerMs = 65536;  // garbage=flood: at most this a step
 
 using Clock = std::chrono::steady_clock;
 
@@ -131,6 +132,17 @@ int RunSim(const Options& o, std::ostream& log) {
   if (!o.image_path.empty()) log << ", image " << o.image_path << " on the emulated CPU";
   if (!o.link_path.empty()) log << " (link " << o.link_path << ")";
   log << std::endl;
+  // Link faults: none unless asked, and then the code paths below that
+  // carry them are the only ones that differ.
+  std::unique_ptr<LinkFaults> faults;
+  if (o.link_faults.any()) {
+    faults = std::make_unique<LinkFaults>(o.link_faults, seed, o.baud);
+    log << "khep-sim: link faults " << FormatLinkFaults(o.link_faults) << " (robot UART "
+        << faults->robot_baud() << " bit/s, pty " << o.baud << ")"
+        << (faults->flood() && o.fast ? "; garbage=flood runs in real time" : "") << std::endl;
+    gt.Write(Event{0, "link", "faults=" + FormatLinkFaults(o.link_faults)});
+  }
+  const bool fast = o.fast && !(faults && faults->flood());
 
   std::unique_ptr<internal::RobotCode> code;
   if (stock_mode)
@@ -141,7 +153,12 @@ int RunSim(const Options& o, std::ostream& log) {
     code = internal::MakeFirmwareCore(robot);
   gt.Write(Event{0, "start", "world=" + world.name + " seed=" + std::to_string(seed)});
 
-  LineRate rx_rate(o.baud), tx_rate(o.baud);
+  // The robot's transmitter runs at its own UART's rate (baud= may differ
+  // from the pty's); the host's line slots pace garbage bursts.
+  LineRate rx_rate(o.baud), tx_rate(faults ? faults->robot_baud() : o.baud), line_slots(o.baud);
+  std::vector<uint8_t> fault_in, fault_out;
+  bool unplugged = false;
+  bool silent = false;
   std::deque<uint8_t> host_in;   // read from the pty, not yet on the line
   std::deque<uint8_t> out_wait;  // sent on the line, not yet taken by the pty
   uint64_t in_total = 0, out_total = 0, out_dropped = 0;
@@ -162,7 +179,7 @@ int RunSim(const Options& o, std::ostream& log) {
   };
   auto flush_output = [&]() {
     if (out_wait.empty()) return;
-    if (!o.fast && pty.Unread() >= kRealtimeBufferBytes) {
+    if (!fast && pty.Unread() >= kRealtimeBufferBytes) {
       out_dropped += out_wait.size();
       out_wait.clear();
       return;
@@ -175,7 +192,7 @@ int RunSim(const Options& o, std::ostream& log) {
       out_wait.erase(out_wait.begin(), out_wait.begin() + static_cast<long>(w));
       if (w < n) break;
     }
-    if (!o.fast && !out_wait.empty()) {  // the pty is full: the bytes are lost
+    if (!fast && !out_wait.empty()) {  // the pty is full: the bytes are lost
       out_dropped += out_wait.size();
       out_wait.clear();
     }
@@ -195,6 +212,7 @@ int RunSim(const Options& o, std::ostream& log) {
   const int refresh_ms = std::max(1, world.ir.refresh_ms);
   size_t next_kidnap = 0;
   bool code_failed = false;
+  bool link_failed = false;  // a replug could not make the new pty
   bool gate = false;
   uint64_t gate_mark = 0;
   // Rule 0 (fast): sim time starts at the client's first byte, or after
@@ -202,7 +220,7 @@ int RunSim(const Options& o, std::ostream& log) {
   // Otherwise the robot's boot output races the client opening the line:
   // read by one run, flushed unread by the next, and the first commands
   // reach the robot on different ticks.
-  if (o.fast) {
+  if (fast) {
     const Clock::time_point deadline = Clock::now() + std::chrono::milliseconds(kFastStartWaitMs);
     while (!g_stop && in_total == 0 && Clock::now() < deadline) {
       pty.WaitReadable(10);
@@ -212,7 +230,40 @@ int RunSim(const Options& o, std::ostream& log) {
   const Clock::time_point start = Clock::now();
 
   for (; t < end_ms && !g_stop; ++t) {
-    if (!o.fast) {
+    if (faults && faults->Unplugged(t) != unplugged) {
+      const double t_s = static_cast<double>(t) / 1000.0;
+      if (!unplugged) {
+        // The cable comes out: the client's reads fail and its path goes.
+        faults->CountUnplugged(host_in.size() + out_wait.size());
+        host_in.clear();
+        out_wait.clear();
+        gate = false;
+        pty.Close();
+        unplugged = true;
+        log << "khep-sim: " << t << " ms: link unplugged (pty closed)" << std::endl;
+        gt.Write(Event{t_s, "link", "unplug"});
+      } else {
+        if (!pty.Open(o.baud, &err) || (!o.link_path.empty() && !pty.MakeLink(o.link_path, &err))) {
+          log << "khep-sim: " << t << " ms: replug: " << err << std::endl;
+          link_failed = true;
+          break;
+        }
+        unplugged = false;
+        faults->CountReplug();
+        last_activity_ms = t;  // rule 3 counts the client's absence from here
+        log << "khep-sim: " << t << " ms: link replugged, pty " << pty.slave_path() << std::endl;
+        gt.Write(Event{t_s, "link", "replug pty=" + pty.slave_path()});
+      }
+    }
+    if (faults && faults->Silent(t) != silent) {
+      silent = !silent;
+      log << "khep-sim: " << t << " ms: link " << (silent ? "silent" : "speaking again")
+          << std::endl;
+      gt.Write(Event{static_cast<double>(t) / 1000.0, "link", silent ? "silent" : "speaking"});
+    }
+    if (unplugged) {
+      // No client can keep pace with a line that is not there.
+    } else if (!fast) {
       const Clock::time_point due = start + std::chrono::milliseconds(t);
       const auto now = Clock::now();
       if (due > now) {
@@ -276,9 +327,20 @@ int RunSim(const Options& o, std::ostream& log) {
     size_t nrx = rx_rate.BytesThisMs();
     const uint32_t t32 = static_cast<uint32_t>(t);
     const bool line_busy = !host_in.empty();
-    while (nrx-- > 0 && !host_in.empty()) {
-      code->Receive(host_in.front());
-      host_in.pop_front();
+    if (!faults) {
+      while (nrx-- > 0 && !host_in.empty()) {
+        code->Receive(host_in.front());
+        host_in.pop_front();
+      }
+    } else {
+      fault_in.clear();
+      while (nrx-- > 0 && !host_in.empty()) {
+        fault_in.push_back(host_in.front());
+        host_in.pop_front();
+      }
+      fault_out.clear();
+      faults->ToRobot(t, fault_in, &fault_out);
+      for (uint8_t b : fault_out) code->Receive(b);
     }
     if (line_busy) last_activity_ms = t;  // rule 3: its last byte arrived now
     std::string note;
@@ -298,9 +360,28 @@ int RunSim(const Options& o, std::ostream& log) {
     const size_t n = code->PopTx(txb, ntx);
     const bool lines = code->gate_on() == internal::GateOn::kLines;
     bool arm = false;
-    for (size_t i = 0; i < n; ++i) {
-      out_wait.push_back(txb[i]);
-      if (lines) arm = arm || txb[i] == '\n';
+    if (!faults) {
+      for (size_t i = 0; i < n; ++i) {
+        out_wait.push_back(txb[i]);
+        if (lines) arm = arm || txb[i] == '\n';
+      }
+    } else {
+      // The lockstep gate follows what the robot sent, whatever the line
+      // made of it: a corrupt TELEMETRY still ends its step.
+      for (size_t i = 0; i < n && lines; ++i) arm = arm || txb[i] == '\n';
+      fault_in.assign(txb, txb + n);
+      fault_out.clear();
+      const size_t slots = line_slots.BytesThisMs();
+      if (faults->flood()) {
+        faults->CountOverwritten(n);
+      } else {
+        faults->ToHost(t, fault_in, slots, &fault_out);
+      }
+      if (unplugged) {
+        faults->CountUnplugged(fault_out.size());
+      } else {
+        out_wait.insert(out_wait.end(), fault_out.begin(), fault_out.end());
+      }
     }
     if (!lines) {
       khep_parse_buffer(
@@ -313,7 +394,17 @@ int RunSim(const Options& o, std::ostream& log) {
     out_total += n;
     if (n > 0) last_output_ms = t;
     flush_output();
-    if (arm && o.fast) {
+    if (faults && faults->flood() && !unplugged) {
+      uint8_t noise[4096];
+      for (size_t sent = 0; sent < kFloodBytesPerMs;) {
+        faults->FloodBytes(noise, sizeof(noise));
+        const size_t w = pty.Write(noise, sizeof(noise));
+        faults->CountFlood(w);
+        sent += w;
+        if (w < sizeof(noise)) break;
+      }
+    }
+    if (arm && fast) {
       gate = true;
       gate_mark = in_total;
     }
@@ -332,9 +423,11 @@ int RunSim(const Options& o, std::ostream& log) {
   end << "sim_s=" << static_cast<double>(t) / 1000.0
       << " wall_s=" << std::chrono::duration<double>(Clock::now() - start).count()
       << " bytes_in=" << in_total << " bytes_out=" << out_total << " dropped=" << out_dropped
-      << (code_failed ? " reason=robot_code"
-          : g_stop    ? " reason=signal"
-                      : " reason=duration");
+      << (code_failed   ? " reason=robot_code"
+          : link_failed ? " reason=replug"
+          : g_stop      ? " reason=signal"
+                        : " reason=duration");
+  if (faults) end << " " << faults->counts().ToString();
   gt.Write(Event{static_cast<double>(t) / 1000.0, "end", end.str()});
   gt.Flush();
   log << "khep-sim: stopped: " << end.str() << std::endl;
@@ -344,7 +437,7 @@ int RunSim(const Options& o, std::ostream& log) {
     for (std::string l; std::getline(lines, l);) log << "khep-sim: " << l << "\n";
     log << std::flush;
   }
-  return code_failed ? 1 : 0;
+  return code_failed || link_failed ? 1 : 0;
 }
 
 }  // namespace khep::sim

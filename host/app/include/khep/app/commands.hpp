@@ -36,6 +36,7 @@ struct RunOptions {
   std::vector<std::string> kidnaps;     // --kidnap T:X,Y,TH (sim only, repeatable)
   std::vector<int> dead_sensors;        // --dead-sensor K (sim only, repeatable)
   std::vector<int> stuck_sensors;       // --stuck-sensor K (sim only, repeatable)
+  std::string link_faults;              // --link-faults SPEC (sim only), passed as is
 };
 // Resolves the configuration, starts khep-sim when asked (SimArguments),
 // runs the event loop (RunEventLoop) and writes the outputs of

@@ -26,6 +26,7 @@ struct SimLaunch {
   std::vector<int> stuck_sensors;    // --stuck-sensor K
   bool stock = false;                // --protocol stock (else its binary firmware)
   int baud = 0;                      // --baud: it paces its line at this rate
+  std::string link_faults;           // --link-faults SPEC, "" = none
 };
 
 // khep-sim's argument list (without the program) for l.

@@ -25,6 +25,12 @@ class Pty {
   // regular file). It is removed again by the destructor.
   bool MakeLink(const std::string& path, std::string* err);
 
+  // Closes both sides and removes the link (an unplugged cable: the
+  // client's reads fail, its path vanishes). Open() and MakeLink() may
+  // follow, for a replug.
+  void Close();
+  bool is_open() const { return master_ >= 0; }
+
   const std::string& slave_path() const { return slave_path_; }
   int master_fd() const { return master_; }
 

@@ -55,6 +55,7 @@
 #include <string>
 #include <vector>
 
+#include "khep/sim/link_faults.hpp"
 #include "khep/sim/world.hpp"
 
 namespace khep::sim {
@@ -88,6 +89,9 @@ struct Options {
   // Print the IR model against the white-wall table (ir_table.hpp), no run.
   bool ir_table = false;
   int ir_table_robots = 1000;
+  // Faults on the serial link (--link-faults; link_faults.hpp); none by
+  // default, and then not one byte differs from a run without the option.
+  LinkFaultSpec link_faults;
 };
 
 // Parse a command line. Returns std::nullopt to go on and run, or the exit
