@@ -10,3 +10,5 @@ khep_add_test(test_stock_driver SOURCES test_stock_driver.cpp
 find_package(Threads REQUIRED)
 khep_add_test(test_serial_link SOURCES test_serial_link.cpp
   LIBS khep::link Threads::Threads khep::cmocka LABELS host TIMEOUT 120)
+khep_add_test(test_link_faults SOURCES test_link_faults.cpp
+  LIBS khep::link khep::cmocka LABELS host TIMEOUT 60)
