@@ -65,7 +65,8 @@ std::string ParseWindow(const std::string& key, const std::string& v, LinkFaultW
       key + ": expected DURATION@TIME with units, e.g. " + key + "=3s@60s or 500ms@10s" + Got(v);
   const size_t at = v.find('@');
   if (at == std::string::npos) return want;
-  if (!ParseDurationMs(v.substr(0, at), &w->for_ms) || !ParseDurationMs(v.substr(at + 1), &w->at_ms))
+  if (!ParseDurationMs(v.substr(0, at), &w->for_ms) ||
+      !ParseDurationMs(v.substr(at + 1), &w->at_ms))
     return want;
   if (w->for_ms == 0) return key + ": the duration must be above 0 ms" + Got(v);
   return "";
@@ -92,7 +93,8 @@ std::string ParseLinkFaults(const std::string& spec, LinkFaultSpec* out) {
   for (std::string field; std::getline(fields, field, ',');) {
     const size_t eq = field.find('=');
     if (eq == std::string::npos) {
-      return "field '" + field + "': expected KEY=VALUE (drop, flip, garbage, silent, replug, baud)";
+      return "field '" + field +
+             "': expected KEY=VALUE (drop, flip, garbage, silent, replug, baud)";
     }
     const std::string key = field.substr(0, eq);
     const std::string v = field.substr(eq + 1);
@@ -216,8 +218,9 @@ void UartResampler::Decode(std::vector<uint8_t>* out, uint64_t* framing_errors) 
     // The start edge: a mark-to-space step at a transmitter bit boundary
     // at or after the receiver began hunting.
     uint64_t k = static_cast<uint64_t>(std::max(0.0, std::ceil(hunt_ns_ / tx_bit_ns_ - 1e-9)));
-    k = std::max<uint64_t>(k, base_ + 1);
-    while (k < end_ && !(Level(k - 1) && !Level(k))) ++k;
+    // Before its first bit the line idles at mark.
+    k = std::max<uint64_t>(k, base_ == 0 ? 0 : base_ + 1);
+    while (k < end_ && !((k == 0 || Level(k - 1)) && !Level(k))) ++k;
     if (k >= end_) {
       hunt_ns_ = std::max(hunt_ns_, static_cast<double>(end_) * tx_bit_ns_);
       break;

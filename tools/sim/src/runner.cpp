@@ -164,6 +164,8 @@ int RunSim(const Options& o, std::ostream& log) {
   uint64_t in_total = 0, out_total = 0, out_dropped = 0;
   khep_parser out_parser;
   khep_parser_init(&out_parser);
+  khep_parser delivered_parser;  // with faults: the frames the client can read
+  khep_parser_init(&delivered_parser);
 
   uint64_t t = 0;
   uint64_t last_activity_ms = 0;  // sim time of the client's last byte or drain
@@ -366,9 +368,6 @@ int RunSim(const Options& o, std::ostream& log) {
         if (lines) arm = arm || txb[i] == '\n';
       }
     } else {
-      // The lockstep gate follows what the robot sent, whatever the line
-      // made of it: a corrupt TELEMETRY still ends its step.
-      for (size_t i = 0; i < n && lines; ++i) arm = arm || txb[i] == '\n';
       fault_in.assign(txb, txb + n);
       fault_out.clear();
       const size_t slots = line_slots.BytesThisMs();
@@ -379,11 +378,26 @@ int RunSim(const Options& o, std::ostream& log) {
       }
       if (unplugged) {
         faults->CountUnplugged(fault_out.size());
+        fault_out.clear();
       } else {
         out_wait.insert(out_wait.end(), fault_out.begin(), fault_out.end());
       }
+      // The lockstep gate waits for an answer only to what the client
+      // can read: a TELEMETRY frame that came through whole (or a reply
+      // line's end). A lost frame then costs no wait: a wait of
+      // --fast-wait-ms (200 for khepd's mission) would let khepd's 200 ms
+      // silence stop fire at a moment of host time, not of sim time.
+      for (uint8_t b : fault_out) arm = arm || (lines && b == '\n');
+      if (!lines) {
+        khep_parse_buffer(
+            &delivered_parser, fault_out.data(), fault_out.size(),
+            [](const khep_frame* f, void* armed) {
+              if (f->id == KHEP_MSG_TELEMETRY) *static_cast<bool*>(armed) = true;
+            },
+            &arm);
+      }
     }
-    if (!lines) {
+    if (!lines && !faults) {
       khep_parse_buffer(
           &out_parser, txb, n,
           [](const khep_frame* f, void* armed) {
@@ -392,7 +406,8 @@ int RunSim(const Options& o, std::ostream& log) {
           &arm);
     }
     out_total += n;
-    if (n > 0) last_output_ms = t;
+    // Rule 3 counts output the client could read (none while silent).
+    if (faults ? !fault_out.empty() : n > 0) last_output_ms = t;
     flush_output();
     if (faults && faults->flood() && !unplugged) {
       uint8_t noise[4096];

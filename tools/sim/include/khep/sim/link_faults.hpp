@@ -41,11 +41,11 @@ struct LinkFaultWindow {
 };
 
 struct LinkFaultSpec {
-  double drop = 0;              // per byte, both directions
-  double flip = 0;              // per bit, both directions
-  uint32_t garbage_bytes = 0;   // per burst, towards the host
+  double drop = 0;             // per byte, both directions
+  double flip = 0;             // per bit, both directions
+  uint32_t garbage_bytes = 0;  // per burst, towards the host
   uint64_t garbage_every_ms = 0;
-  bool flood = false;           // garbage=flood
+  bool flood = false;  // garbage=flood
   std::vector<LinkFaultWindow> silent;
   std::vector<LinkFaultWindow> replug;
   int robot_baud = 0;  // 0: the line's own rate
@@ -65,15 +65,15 @@ std::string FormatLinkFaults(const LinkFaultSpec& s);
 
 // What the faults did, for the log and events.log.
 struct LinkFaultCounts {
-  uint64_t dropped_bytes = 0;   // lost to drop=, both directions
-  uint64_t flipped_bits = 0;    // inverted by flip=, both directions
-  uint64_t garbage_bytes = 0;   // random bytes sent in bursts or the flood
+  uint64_t dropped_bytes = 0;      // lost to drop=, both directions
+  uint64_t flipped_bits = 0;       // inverted by flip=, both directions
+  uint64_t garbage_bytes = 0;      // random bytes sent in bursts or the flood
   uint64_t overwritten_bytes = 0;  // the robot's bytes a burst took the place of
-  uint64_t silenced_bytes = 0;  // the robot's bytes lost while silent
-  uint64_t unplugged_bytes = 0;  // bytes lost either way while unplugged
-  uint64_t framing_errors = 0;  // baud=: frames whose stop bit was low
-  uint64_t replugs = 0;         // pty reopened
-  std::string ToString() const;  // "dropped_bytes=... ..."
+  uint64_t silenced_bytes = 0;     // the robot's bytes lost while silent
+  uint64_t unplugged_bytes = 0;    // bytes lost either way while unplugged
+  uint64_t framing_errors = 0;     // baud=: frames whose stop bit was low
+  uint64_t replugs = 0;            // pty reopened
+  std::string ToString() const;    // "dropped_bytes=... ..."
 };
 
 // One UART receiver sampling the waveform of a transmitter at another rate.
@@ -83,8 +83,7 @@ class UartResampler {
   UartResampler(int tx_baud, int rx_baud);
   // The transmitter sends `bytes` (8N2) this ms, then idles for the rest
   // of its bit slots; appends what the receiver decodes to *out.
-  void Step(const std::vector<uint8_t>& bytes, std::vector<uint8_t>* out,
-            uint64_t* framing_errors);
+  void Step(const std::vector<uint8_t>& bytes, std::vector<uint8_t>* out, uint64_t* framing_errors);
 
  private:
   bool Level(uint64_t bit) const;  // true: mark (1)
