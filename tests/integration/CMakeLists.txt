@@ -2,7 +2,8 @@
 # terminals, no mocks (label integration). Registered only when both
 # programs are part of the build.
 if(TARGET khepd AND TARGET khep-sim)
-  foreach(t sim_binary sim_stock sim_fast_start restart watchdog log_cut signals mission modes food_key ir_health)
+  foreach(t sim_binary sim_stock sim_fast_start restart watchdog log_cut signals mission modes food_key ir_health
+            link_faults link_flood)
     add_test(NAME integration_${t}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh
                      $<TARGET_FILE:khepd> $<TARGET_FILE:khep-sim>

@@ -12,6 +12,11 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_ir.cpp)
     LIBS khep::sim khep::cmocka LABELS sim)
 endif()
 
+if(TARGET khep::sim_app)
+  khep_add_test(test_sim_link_faults SOURCES test_sim_link_faults.cpp
+    LIBS khep::sim_app khep::cmocka LABELS sim)
+endif()
+
 # Session tests: the real binary, passed as the first argument.
 if(TARGET khep-sim)
   foreach(t test_sim_stock_pty test_sim_binary_pty test_sim_determinism test_sim_ir_table)

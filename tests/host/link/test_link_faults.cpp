@@ -82,7 +82,9 @@ class Robot {
     for (size_t n; (n = pty_.Read(buf, sizeof(buf))) > 0;) {
       khep_parse_buffer(
           &parser_, buf, n,
-          [](const khep_frame* f, void* v) { static_cast<std::vector<khep_frame>*>(v)->push_back(*f); },
+          [](const khep_frame* f, void* v) {
+            static_cast<std::vector<khep_frame>*>(v)->push_back(*f);
+          },
           &got);
     }
     for (const khep_frame& f : got) {
