@@ -40,14 +40,19 @@ uint16_t MinPeriodForBaud(int baud) {
 BinarySession::BinarySession(const SerialLinkOptions& options, SessionHost* host)
     : opt_(options), host_(host) {}
 
-void BinarySession::Reset() {
-  // The parser starts clean on every handshake; its counters carry on.
+void BinarySession::FoldCounters() {
   const ::khep_parser& p = decoder_.counters();
   parser_base_.rx_bad_crc += p.rx_bad_crc;
   parser_base_.rx_bad_len += p.rx_bad_len;
   parser_base_.rx_unknown_id += p.rx_unknown_id;
   parser_base_.rx_seq_gaps += p.rx_seq_gaps;
   parser_base_.rx_skipped += p.rx_skipped;
+  decoder_.ResetCounters();
+}
+
+void BinarySession::Reset() {
+  // The parser starts clean on every handshake; its counters carry on.
+  FoldCounters();
   decoder_.Reset();
   pending_.clear();
   pings_.clear();
@@ -157,6 +162,10 @@ bool BinarySession::RequestFinalReport(uint64_t now) {
 
 void BinarySession::OnBytes(const uint8_t* data, size_t len, uint64_t now) {
   decoder_.Feed(data, len, [&](const ::khep_frame& f) { OnFrame(f, now); });
+  // The C parser counts in 32 bits: a flood wraps rx_skipped in minutes.
+  if (decoder_.counters().rx_skipped > 0x80000000u) {
+    FoldCounters();
+  }
 }
 
 void BinarySession::OnFrame(const ::khep_frame& f, uint64_t now) {

@@ -63,6 +63,8 @@ class BinarySession final : public Session {
     int tries = 0;
   };
 
+  // Adds the parser's counters to parser_base_ and zeroes them.
+  void FoldCounters();
   void OnFrame(const ::khep_frame& f, uint64_t now);
   bool SendFrame(const Message& m);
   void SendCommand(const Message& m, uint64_t now);

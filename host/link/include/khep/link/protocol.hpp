@@ -113,6 +113,11 @@ class FrameDecoder {
   }
 
   const ::khep_parser& counters() const { return parser_; }
+  // Zeroes the counters, keeping the frame being assembled.
+  void ResetCounters() {
+    parser_.rx_ok = parser_.rx_bad_crc = parser_.rx_bad_len = 0;
+    parser_.rx_unknown_id = parser_.rx_seq_gaps = parser_.rx_skipped = 0;
+  }
 
  private:
   ::khep_parser parser_;
