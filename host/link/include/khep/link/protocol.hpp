@@ -95,7 +95,8 @@ std::vector<FieldValue> Fields(const Message& m);
 std::string ToString(const Message& m);
 
 // Byte-at-a-time stream decoder over struct khep_parser. Owns its parser
-// state; the counters (rx_ok, rx_bad_crc, ...) only grow until Reset().
+// state; the counters (rx_ok, rx_bad_crc, ...) only grow until Reset() or
+// ResetCounters().
 class FrameDecoder {
  public:
   FrameDecoder() { Reset(); }
