@@ -40,6 +40,7 @@ struct RunOptions {
   // live, appended to DIR/khepd.klog); --duration is then the mission's
   // total.
   std::string resume;
+  std::string link_faults;  // --link-faults SPEC (sim only), passed as is
 };
 // Resolves the configuration, starts khep-sim when asked (SimArguments),
 // runs the event loop (RunEventLoop) and writes the outputs of

@@ -44,6 +44,7 @@ class BinarySession final : public Session {
   void Tick(uint64_t now) override;
   bool Send(const Message& m, uint64_t now) override;
   Message StopMessage() const override;
+  Message HoldMessage() const override;
   bool StopLost() const override;
   bool RequestFinalReport(uint64_t now) override;
   bool FinalReportIn() const override { return got_fw_stats_; }
@@ -62,6 +63,8 @@ class BinarySession final : public Session {
     int tries = 0;
   };
 
+  // Adds the parser's counters to parser_base_ and zeroes them.
+  void FoldCounters();
   void OnFrame(const ::khep_frame& f, uint64_t now);
   bool SendFrame(const Message& m);
   void SendCommand(const Message& m, uint64_t now);

@@ -71,9 +71,10 @@ struct RttStats {
 struct LinkStats {
   uint64_t rx_bytes = 0;
   uint64_t tx_bytes = 0;
-  uint64_t rx_frames = 0;   // valid binary frames, or stock reply lines
-  uint64_t tx_frames = 0;   // frames or command lines written
-  uint64_t rx_bad_crc = 0;  // parser counters, summed over sessions
+  uint64_t rx_frames = 0;          // valid binary frames, or stock reply lines
+  uint64_t rx_accepted_bytes = 0;  // their bytes (a stock line with its CR LF)
+  uint64_t tx_frames = 0;          // frames or command lines written
+  uint64_t rx_bad_crc = 0;         // parser counters, summed over sessions
   uint64_t rx_bad_len = 0;
   uint64_t rx_unknown_id = 0;
   uint64_t rx_seq_gaps = 0;  // frames lost in transit, by sequence number
@@ -84,11 +85,16 @@ struct LinkStats {
   uint64_t cmd_failed = 0;  // commands given up after max retries
   uint64_t pings = 0;
   uint64_t pongs = 0;
-  uint64_t stock_stray = 0;     // lines that answered nothing we asked
-  uint64_t stock_timeouts = 0;  // stock commands whose reply never came
-  uint64_t sessions = 0;        // SessionUp count
-  uint64_t disconnects = 0;     // SessionDown count
+  uint64_t stock_stray = 0;        // lines that answered nothing we asked
+  uint64_t stock_stray_bytes = 0;  // their bytes (and those of over-long lines)
+  uint64_t stock_timeouts = 0;     // stock commands whose reply never came
+  uint64_t sessions = 0;           // SessionUp count
+  uint64_t disconnects = 0;        // SessionDown count
   uint64_t reopen_attempts = 0;
+  uint64_t reopens = 0;        // port reopened after a failure (an unplug, a hangup)
+  uint64_t resyncs = 0;        // sessions up again after one ended
+  uint64_t silences = 0;       // the robot silent for silence_stop_ms while up
+  uint64_t silence_stops = 0;  // stops sent because of such a silence
   uint64_t down_ms_total = 0;  // host time spent without a session
   uint64_t last_gap_ms = 0;
   uint64_t last_reconnect_ms = 0;  // port back -> session up, last time
@@ -99,6 +105,12 @@ struct LinkStats {
   uint64_t errors() const {
     return rx_bad_crc + rx_bad_len + rx_unknown_id + rx_seq_gaps + nacks + cmd_failed +
            stock_timeouts;
+  }
+  // Bytes received that belong to no accepted frame or reply line: hunted
+  // past, in rejected frames, stray or over-long stock lines, whichever
+  // protocol read them (auto: both read the same bytes).
+  uint64_t garbage_bytes() const {
+    return rx_bytes > rx_accepted_bytes ? rx_bytes - rx_accepted_bytes : 0;
   }
   // "rx_frames=... tx_frames=... ...": every counter, key=value.
   std::string ToString() const;

@@ -95,7 +95,8 @@ std::vector<FieldValue> Fields(const Message& m);
 std::string ToString(const Message& m);
 
 // Byte-at-a-time stream decoder over struct khep_parser. Owns its parser
-// state; the counters (rx_ok, rx_bad_crc, ...) only grow until Reset().
+// state; the counters (rx_ok, rx_bad_crc, ...) only grow until Reset() or
+// ResetCounters().
 class FrameDecoder {
  public:
   FrameDecoder() { Reset(); }
@@ -113,6 +114,11 @@ class FrameDecoder {
   }
 
   const ::khep_parser& counters() const { return parser_; }
+  // Zeroes the counters, keeping the frame being assembled.
+  void ResetCounters() {
+    parser_.rx_ok = parser_.rx_bad_crc = parser_.rx_bad_len = 0;
+    parser_.rx_unknown_id = parser_.rx_seq_gaps = parser_.rx_skipped = 0;
+  }
 
  private:
   ::khep_parser parser_;

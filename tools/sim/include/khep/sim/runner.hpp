@@ -55,6 +55,7 @@
 #include <string>
 #include <vector>
 
+#include "khep/sim/link_faults.hpp"
 #include "khep/sim/world.hpp"
 
 namespace khep::sim {
@@ -92,6 +93,9 @@ struct Options {
   // (khep/world/world_json.hpp), no run.
   bool print_world = false;
   std::string print_map;
+  // Faults on the serial link (--link-faults; link_faults.hpp); none by
+  // default, and then not one byte differs from a run without the option.
+  LinkFaultSpec link_faults;
 };
 
 // Parse a command line. Returns std::nullopt to go on and run, or the exit
