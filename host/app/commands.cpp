@@ -343,16 +343,33 @@ bool ResumeSimPose(const ResumePoint& r, std::string* kidnap) {
   return true;
 }
 
+// The lines khep-sim's log ends with, at most max_lines of at most 300
+// characters each (a log is the child's: its size is not khepd's to trust).
+std::vector<std::string> LastLogLines(const std::string& path, size_t max_lines) {
+  std::ifstream f(path);
+  std::vector<std::string> lines;
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.empty()) continue;
+    if (line.size() > 300) line = line.substr(0, 300) + "...";
+    lines.push_back(line);
+    if (lines.size() > max_lines) lines.erase(lines.begin());
+  }
+  return lines;
+}
+
 // Starts khep-sim for `khepd run --sim` on the pseudo-terminal link_path and
-// waits for it. False (the reason printed) when it cannot.
-bool StartSimulator(const RunOptions& o, const Config& config, const std::string& world_file,
-                    const std::string& out, const std::string& link_path, SimProcess* sim,
-                    const ResumePoint* resume) {
+// waits for it. kExitOk, or (the reason printed) kExitUsage when khep-sim
+// refused its input (its exit 2: a bad world or option, its own message
+// repeated here), else kExitFailure.
+int StartSimulator(const RunOptions& o, const Config& config, const std::string& world_file,
+                   const std::string& out, const std::string& link_path, SimProcess* sim,
+                   const ResumePoint* resume) {
   const std::string exe = SimProcess::Find();
   if (exe.empty()) {
     std::cerr << "khepd: khep-sim not found (build it, e.g. cmake --build build/host "
                  "--target khep-sim, or set KHEP_SIM to its path)\n";
-    return false;
+    return kExitFailure;
   }
   SimLaunch l;
   l.world_file = world_file;
@@ -380,7 +397,7 @@ bool StartSimulator(const RunOptions& o, const Config& config, const std::string
     // nothing else of its world changed); the new ground truth beside the
     // old one, whose log moves into its folder.
     std::string kidnap;
-    if (!ResumeSimPose(*resume, &kidnap)) return false;
+    if (!ResumeSimPose(*resume, &kidnap)) return kExitFailure;
     l.kidnaps = {kidnap};
     l.out_dir = resume->next_sim_dir;
     if (!l.seed) {
@@ -396,10 +413,15 @@ bool StartSimulator(const RunOptions& o, const Config& config, const std::string
   std::string error;
   if (!sim->Start(exe, SimArguments(l), sim_log, &error) ||
       !sim->WaitForPath(link_path, 10000, &error)) {
+    if (sim->how_it_ended() == "exit 2") {
+      for (const std::string& line : LastLogLines(sim_log, 3)) std::cerr << line << "\n";
+      std::cerr << "khepd: khep-sim refused its input (see " << sim_log << ")\n";
+      return kExitUsage;
+    }
     std::cerr << "khepd: " << error << " (see " << sim_log << ")\n";
-    return false;
+    return kExitFailure;
   }
-  return true;
+  return kExitOk;
 }
 
 // The outputs of a run that has ended (the link closed, the log complete,
@@ -613,7 +635,9 @@ int RunCommand(const RunOptions& o) {
   std::string port = o.port;
   if (o.sim) {
     port = out + "/sim.pty";
-    if (!StartSimulator(o, config, world_file, out, port, &sim, resume.get())) return kExitFailure;
+    if (const int rc = StartSimulator(o, config, world_file, out, port, &sim, resume.get());
+        rc != kExitOk)
+      return rc;
   }
 
   // Resumed: host time goes on from the killed run's last record.

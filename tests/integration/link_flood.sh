@@ -49,8 +49,14 @@ check_bad "flip=1e-5,silent=3@60s" "silent" "with units"
 check_bad "garbage=64/10s" "garbage" "64B/10s"
 check_bad "baud=57" "baud" "bit/s"
 check_bad "loss=0.1" "unknown field 'loss'"
+# Through khepd: the same refusal, exit 2 (bad input), khep-sim's message
+# on khepd's own stderr.
+code=0
 KHEP_SIM=$SIM "$KHEPD" run --sim box --duration 1s --out "$TMP/bad_run" --status off \
-  --link-faults "replug=2s" >"$TMP/bad_run.out" 2>&1 && fail "khepd ran with a bad --link-faults"
+  --link-faults "replug=2s" >"$TMP/bad_run.out" 2>&1 || code=$?
+[ "$code" = 2 ] || fail "khepd run --sim with a bad --link-faults: exit $code (want 2)"
 grep -q "replug: expected DURATION@TIME" "$TMP/bad_run/khep-sim.log" ||
   fail "khep-sim.log does not name the field: $(cat "$TMP/bad_run.out")"
+grep -q "replug: expected DURATION@TIME" "$TMP/bad_run.out" ||
+  fail "khepd does not repeat khep-sim's message: $(cat "$TMP/bad_run.out")"
 pass "flood: RSS ${rss_kb} kB, klog ${klog_5s} B after 5 s; bad specs refused"
