@@ -343,6 +343,9 @@ bool ResumeSimPose(const ResumePoint& r, std::string* kidnap) {
   return true;
 }
 
+// The largest klog a run reads back for summary.txt's "khepd log info".
+constexpr uint64_t kRunLogInfoMaxBytes = uint64_t{64} << 20;
+
 // The lines khep-sim's log ends with, at most max_lines of at most 300
 // characters each (a log is the child's: its size is not khepd's to trust).
 std::vector<std::string> LastLogLines(const std::string& path, size_t max_lines) {
@@ -478,9 +481,22 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   report.failure = failure;
   report.link = link.stats();
   report.ticks = loop.ticks;
-  log::KlogReader reader;
-  if (reader.Open(log_path, &error))
-    report.log_info_text = log::FormatSummary(log::Summarise(reader));
+  // The log's own summary, read back from the file. The reader holds the
+  // whole file, so a long run's (an 8 h run logs about 190 MB) is left to
+  // `khepd log info`, and khepd's memory stays bounded whatever the run's
+  // length.
+  struct stat log_st {};
+  if (::stat(log_path.c_str(), &log_st) == 0 &&
+      static_cast<uint64_t>(log_st.st_size) > kRunLogInfoMaxBytes) {
+    report.log_info_text = "(not read back: " + log_path + " is " +
+                           std::to_string(log_st.st_size / (1024 * 1024)) + " MiB, over " +
+                           std::to_string(kRunLogInfoMaxBytes / (1024 * 1024)) +
+                           " MiB; run khepd log info on it)\n";
+  } else {
+    log::KlogReader reader;
+    if (reader.Open(log_path, &error))
+      report.log_info_text = log::FormatSummary(log::Summarise(reader));
+  }
   if (!WriteTextFile(out + "/summary.txt", SummaryText(report), &error)) write_failed(error);
 
   report.mode = config.nav_mode;
