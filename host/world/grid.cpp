@@ -5,6 +5,27 @@
 #include <limits>
 
 namespace khep::world {
+namespace {
+
+// Coordinates are exact (as cells) within this many cells of the map; a
+// point beyond it lies deep in the blocked outside.
+constexpr double kFarCells = 1 << 29;
+
+// floor(g) clamped to [lo, hi], and NaN taken as hi: an index that always
+// converts to int, however far the point (a world file may give 1e300 m,
+// or a map a resolution of 1e-300 m).
+int FloorIn(double g, int lo, int hi) {
+  const double f = std::floor(g);
+  if (f < lo) return lo;
+  if (!(f <= hi)) return hi;
+  return static_cast<int>(f);
+}
+
+// The cell of grid coordinate g on an axis of size cells, or one just past
+// the map's edge (-2 or size + 1) when g lies further out.
+int CellOf(double g, int size) { return FloorIn(g, -2, size + 1); }
+
+}  // namespace
 
 Grid::Grid(const mapping::MapImage& map)
     : width_(map.width),
@@ -35,7 +56,7 @@ void Grid::ToGrid(double x_m, double y_m, double* gx, double* gy) const {
 bool Grid::BlockedAt(double x_m, double y_m) const {
   double gx, gy;
   ToGrid(x_m, y_m, &gx, &gy);
-  return BlockedCell(static_cast<int>(std::floor(gx)), static_cast<int>(std::floor(gy)));
+  return BlockedCell(CellOf(gx, width_), CellOf(gy, height_));
 }
 
 double Grid::Cast(double x_m, double y_m, double angle_rad, double max_m) const {
@@ -45,8 +66,8 @@ double Grid::Cast(double x_m, double y_m, double angle_rad, double max_m) const 
   const double c = std::cos(angle_rad), s = std::sin(angle_rad);
   const double dx = cos_yaw_ * c + sin_yaw_ * s;
   const double dy = -sin_yaw_ * c + cos_yaw_ * s;
-  int ix = static_cast<int>(std::floor(gx));
-  int iy = static_cast<int>(std::floor(gy));
+  int ix = CellOf(gx, width_);
+  int iy = CellOf(gy, height_);
   if (BlockedCell(ix, iy)) return 0;
   const double max_cells = max_m / res_m_;
   const double inf = std::numeric_limits<double>::infinity();
@@ -76,8 +97,30 @@ Contact Grid::DiscContact(double x_m, double y_m, double r_m) const {
   double gx, gy;
   ToGrid(x_m, y_m, &gx, &gy);
   const double r = r_m / res_m_;
-  const int x0 = static_cast<int>(std::floor(gx - r)), x1 = static_cast<int>(std::floor(gx + r));
-  const int y0 = static_cast<int>(std::floor(gy - r)), y1 = static_cast<int>(std::floor(gy + r));
+  Contact c;
+  if (!(std::fabs(gx) < kFarCells && std::fabs(gy) < kFarCells)) {
+    // Far outside (or NaN): inside a blocked cell, with no wall to name.
+    c.penetration_m = (r + 0.5) * res_m_;
+    return c;
+  }
+  const int cx = static_cast<int>(std::floor(gx)), cy = static_cast<int>(std::floor(gy));
+  int x0, x1, y0, y1;
+  if (BlockedCell(cx, cy)) {
+    // The centre's own cell gives the deepest overlap (r + 0.5 cells), and
+    // only the cells that touch the centre can tie with it.
+    const int far = static_cast<int>(kFarCells) + 2;
+    x0 = std::max(cx - 1, FloorIn(gx - r, -far, far));
+    x1 = std::min(cx + 1, FloorIn(gx + r, -far, far));
+    y0 = std::max(cy - 1, FloorIn(gy - r, -far, far));
+    y1 = std::min(cy + 1, FloorIn(gy + r, -far, far));
+  } else {
+    // A free centre is on the map, and of the blocked cells outside it
+    // those just past the edge are the nearest.
+    x0 = CellOf(gx - r, width_);
+    x1 = CellOf(gx + r, width_);
+    y0 = CellOf(gy - r, height_);
+    y1 = CellOf(gy + r, height_);
+  }
   double best = 0, sx = 0, sy = 0;
   for (int iy = y0; iy <= y1; ++iy) {
     for (int ix = x0; ix <= x1; ++ix) {
@@ -120,7 +163,6 @@ Contact Grid::DiscContact(double x_m, double y_m, double r_m) const {
       }
     }
   }
-  Contact c;
   if (best <= 0) return c;
   c.penetration_m = best * res_m_;
   const double n = std::hypot(sx, sy);

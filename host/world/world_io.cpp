@@ -35,7 +35,10 @@ void CheckKeys(const Ctx& c, const YAML::Node& n, const std::string& field,
                const std::set<std::string>& allowed) {
   if (!n.IsMap()) c.Fail(field, "expected a mapping, got " + Show(n));
   for (const auto& kv : n) {
-    const std::string k = kv.first.as<std::string>();
+    // A key may be any node in YAML ("{[a]: 1}"); ours are all names.
+    if (!kv.first.IsScalar())
+      c.Fail(field.empty() ? "(top level)" : field, "expected key names, got " + Show(kv.first));
+    const std::string k = kv.first.Scalar();
     if (!allowed.count(k)) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;

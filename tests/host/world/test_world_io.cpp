@@ -107,6 +107,32 @@ void test_bad_worlds_are_refused(void** state) {
   ExpectError("ir_curve_not_decreasing.yaml", {"'ir.curve[2]'", "raw values must decrease"});
   ExpectError("ir_curve_distance_order.yaml", {"'ir.curve[1]'", "distances must increase"});
   ExpectError("ir_curve_raw_range.yaml", {"'ir.curve[0]'", "raw 2500", "[0, 2000]"});
+  // Found by tests/fuzz/fuzz_world (tests/regression/issue_18_*): a key
+  // that is a mapping threw yaml-cpp's exception, a start 10^12 m away
+  // converted to int out of range (UB), and 1 nm cells made the start's
+  // overlap check visit 10^15 cells.
+  ExpectError("key_not_a_name.yaml", {"'(top level)'", "expected key names"});
+  ExpectError("far_start.yaml", {"'start'", "not free"});
+  ExpectError("tiny_resolution.yaml", {"'start'", "overlaps a wall"});
+}
+
+// Points however far from the map, or NaN, are blocked and give finite
+// answers (the grid clamps cell indices before converting them).
+void test_grid_far_points(void** state) {
+  (void)state;
+  const Grid g(LoadWorld(kWorlds[1]).map);
+  const double nan = std::nan("");
+  for (double x : {1e300, -1e300, 3e9, -3e9, nan}) {
+    assert_true(g.BlockedAt(x, 0.4));
+    assert_true(g.BlockedAt(0.5, x));
+    assert_true(g.Cast(x, 0.4, 0, 0.1) == 0);
+    const khep::world::Contact c = g.DiscContact(x, 0.4, 0.035);
+    assert_true(std::isfinite(c.penetration_m) && c.penetration_m > 0);
+  }
+  // In the open, the clamped indices change nothing.
+  assert_true(!g.BlockedAt(0.5, 0.4));
+  assert_true(g.DiscContact(0.5, 0.4, 0.035).penetration_m == 0);
+  assert_true(std::fabs(g.Cast(0.5, 0.4, 0, 2) - 0.5) < 1e-9);
 }
 
 void test_default_ir_curve(void** state) {
@@ -145,6 +171,7 @@ int main(void) {
       cmocka_unit_test(test_iar2016_geometry),
       cmocka_unit_test(test_box_is_one_by_point_eight),
       cmocka_unit_test(test_bad_worlds_are_refused),
+      cmocka_unit_test(test_grid_far_points),
       cmocka_unit_test(test_default_ir_curve),
       cmocka_unit_test(test_world_ir_curve_reaches_the_robot),
   };
