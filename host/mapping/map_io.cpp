@@ -25,6 +25,11 @@ uint8_t MapImage::at(int ix, int iy) const {
 
 namespace {
 
+// The largest image read, in pixels (PGM and PNG alike), and the largest
+// interlaced PNG, whose rows must all be held at once (4 bytes a pixel).
+constexpr size_t kMaxImageCells = 400u * 1000 * 1000;
+constexpr size_t kMaxInterlacedPngCells = 16u * 1000 * 1000;
+
 [[noreturn]] void Fail(const std::string& file, const std::string& what) {
   throw MapError(file + ": " + what);
 }
@@ -78,13 +83,24 @@ GreyImage LoadPgm(const std::string& path, const std::string& data) {
   const long h = r.Number("height");
   const long maxval = r.Number("maxval");
   if (w <= 0 || h <= 0) Fail(path, "PGM header: width and height must be > 0");
-  if (w * h > 400L * 1000 * 1000) Fail(path, "PGM header: image too large");
+  if (static_cast<size_t>(w) * static_cast<size_t>(h) > kMaxImageCells)
+    Fail(path, "PGM header: image too large");
   if (maxval < 1 || maxval > 255)
     Fail(path, "PGM header: maxval " + std::to_string(maxval) +
                    " (only 8-bit images, maxval 1..255, are supported)");
   img.width = static_cast<int>(w);
   img.height = static_cast<int>(h);
   const size_t n = static_cast<size_t>(w) * static_cast<size_t>(h);
+  // The raster must be there before memory is taken for it, so a short
+  // file cannot make the reader allocate what its header claims: P5 holds
+  // a byte a pixel after one whitespace byte, P2 at least a digit and a
+  // separator a pixel.
+  const size_t left = r.pos < data.size() ? data.size() - r.pos : 0;
+  const size_t need = binary ? n + 1 : 2 * n;
+  if (left < need)
+    Fail(path, "PGM: raster truncated (" + std::to_string(left) + " bytes after the header, " +
+                   std::to_string(w) + " x " + std::to_string(h) + " pixels need " +
+                   (binary ? "" : "at least ") + std::to_string(need) + ")");
   img.grey.resize(n);
   img.alpha.assign(n, 255);
   auto scale = [maxval](long v) {
@@ -92,11 +108,7 @@ GreyImage LoadPgm(const std::string& path, const std::string& data) {
   };
   if (binary) {
     // Exactly one whitespace byte separates maxval from the raster.
-    if (r.pos >= data.size()) Fail(path, "PGM: raster missing");
     r.pos++;
-    if (data.size() - r.pos < n)
-      Fail(path, "PGM: raster truncated (" + std::to_string(data.size() - r.pos) + " of " +
-                     std::to_string(n) + " bytes)");
     for (size_t i = 0; i < n; i++) {
       long v = static_cast<uint8_t>(data[r.pos + i]);
       if (v > maxval) Fail(path, "PGM: pixel " + std::to_string(i) + " exceeds maxval");
@@ -131,8 +143,7 @@ GreyImage LoadPng(const std::string& path) {
     Fail(path, "PNG: out of memory");
   }
   GreyImage img;
-  std::vector<png_bytep> rows;
-  std::vector<uint8_t> rgba;
+  std::vector<uint8_t> rgba;  // the image (interlaced) or one row
   // libpng reports errors by longjmp; nothing with a destructor is created
   // between here and the end of decoding except the vectors declared above.
   if (setjmp(png_jmpbuf(png))) {
@@ -149,27 +160,46 @@ GreyImage LoadPng(const std::string& path) {
   if (colour == PNG_COLOR_TYPE_GRAY || colour == PNG_COLOR_TYPE_GRAY_ALPHA)
     png_set_gray_to_rgb(png);
   png_set_add_alpha(png, 0xFF, PNG_FILLER_AFTER);
+  const int passes = png_set_interlace_handling(png);
   png_read_update_info(png, info);
+  const size_t n = static_cast<size_t>(w) * h;
   if (png_get_rowbytes(png, info) != static_cast<size_t>(w) * 4u) {
     png_destroy_read_struct(&png, &info, nullptr);
     Fail(path, "PNG: unexpected row layout");
   }
-  rgba.resize(static_cast<size_t>(w) * h * 4u);
-  rows.resize(h);
-  for (png_uint_32 y = 0; y < h; y++) rows[y] = rgba.data() + static_cast<size_t>(y) * w * 4u;
-  png_read_image(png, rows.data());
+  // A header may claim any size: the cells grow only as rows really
+  // decode, and an interlaced image, which needs all of its rows at once,
+  // is limited before memory is taken for it.
+  if (n > kMaxImageCells || (passes > 1 && n > kMaxInterlacedPngCells)) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    Fail(path, "PNG: image too large (" + std::to_string(w) + " x " + std::to_string(h) +
+                   (passes > 1 ? ", interlaced)" : ")"));
+  }
+  auto keep_row = [&img, w](const uint8_t* row) {
+    for (png_uint_32 x = 0; x < w; x++) {
+      const unsigned sum = row[4 * x] + row[4 * x + 1] + row[4 * x + 2];
+      img.grey.push_back(static_cast<uint8_t>(sum / 3u));  // map_server truncates too
+      img.alpha.push_back(row[4 * x + 3]);
+    }
+  };
+  if (passes > 1) {
+    rgba.resize(n * 4u);
+    for (int pass = 0; pass < passes; pass++) {
+      for (png_uint_32 y = 0; y < h; y++)
+        png_read_row(png, rgba.data() + static_cast<size_t>(y) * w * 4u, nullptr);
+    }
+    for (png_uint_32 y = 0; y < h; y++) keep_row(rgba.data() + static_cast<size_t>(y) * w * 4u);
+  } else {
+    rgba.resize(static_cast<size_t>(w) * 4u);
+    for (png_uint_32 y = 0; y < h; y++) {
+      png_read_row(png, rgba.data(), nullptr);
+      keep_row(rgba.data());
+    }
+  }
   png_read_end(png, nullptr);
   png_destroy_read_struct(&png, &info, nullptr);
   img.width = static_cast<int>(w);
   img.height = static_cast<int>(h);
-  const size_t n = static_cast<size_t>(w) * h;
-  img.grey.resize(n);
-  img.alpha.resize(n);
-  for (size_t i = 0; i < n; i++) {
-    const unsigned sum = rgba[4 * i] + rgba[4 * i + 1] + rgba[4 * i + 2];
-    img.grey[i] = static_cast<uint8_t>(sum / 3u);  // map_server truncates too
-    img.alpha[i] = rgba[4 * i + 3];
-  }
   return img;
 }
 
@@ -258,6 +288,9 @@ MapImage LoadMapYaml(const std::string& yaml_path) {
   } catch (const YAML::Exception&) {
     Fail(yaml_path, "field 'origin' must hold three numbers");
   }
+  if (!std::isfinite(m.origin_x_m) || !std::isfinite(m.origin_y_m) ||
+      !std::isfinite(m.origin_yaw_rad))
+    Fail(yaml_path, "field 'origin' must hold three finite numbers");
 
   bool negate = false;
   if (const YAML::Node n = doc["negate"]) {

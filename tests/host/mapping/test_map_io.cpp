@@ -2,8 +2,10 @@
 // modes, thresholds), error messages naming file and field, atomic save and
 // round trips, PNG rendering.
 #include <dirent.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <cmath>
 #include <cstdio>
@@ -170,6 +172,62 @@ void test_errors_name_file_and_field(void** state) {
   ExpectError(dir / "absent.yaml", "absent.yaml", "cannot open");
 }
 
+// Peak resident memory of this process so far, in MB.
+long PeakRssMb() {
+  struct rusage u;
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024;
+}
+
+// A PNG chunk: length, type, body, CRC.
+std::string PngChunk(const char* type, const std::string& body) {
+  auto be32 = [](uint32_t v) {
+    return std::string{static_cast<char>(v >> 24), static_cast<char>(v >> 16),
+                       static_cast<char>(v >> 8), static_cast<char>(v)};
+  };
+  const std::string tb = std::string(type, 4) + body;
+  const uLong crc = crc32(0, reinterpret_cast<const Bytef*>(tb.data()), tb.size());
+  return be32(static_cast<uint32_t>(body.size())) + tb + be32(static_cast<uint32_t>(crc));
+}
+
+// Inputs the fuzzer (tests/fuzz/fuzz_map.cpp) reduced to their cause
+// (tests/regression/issue_18_map_*): a few bytes must never make the reader
+// take the memory a header claims, and every value it returns is finite.
+void test_fuzzed_headers_are_refused_cheaply(void** state) {
+  (void)state;
+  TempDir dir;
+  const long rss_before_mb = PeakRssMb();
+  WriteFile(dir / "p5.pgm", "P5 20000 20000 255\n");
+  WriteFile(dir / "p5.yaml", "image: p5.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n");
+  ExpectError(dir / "p5.yaml", "p5.pgm", "raster truncated");
+  WriteFile(dir / "p2.pgm", "P2 20000 20000 255\n1 2 3");
+  WriteFile(dir / "p2.yaml", "image: p2.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n");
+  ExpectError(dir / "p2.yaml", "p2.pgm", "raster truncated");
+  // A 100000 x 100000 grey PNG whose data hold one row of zeros.
+  std::string ihdr =
+      std::string("\x00\x01\x86\xa0\x00\x01\x86\xa0", 8) + '\x08' + std::string(4, '\0');
+  std::string row(100001, '\0');
+  std::string z(compressBound(row.size()), '\0');
+  uLongf z_len = z.size();
+  compress(reinterpret_cast<Bytef*>(&z[0]), &z_len, reinterpret_cast<const Bytef*>(row.data()),
+           row.size());
+  z.resize(z_len);
+  WriteFile(dir / "huge.png", std::string("\x89PNG\r\n\x1a\n", 8) + PngChunk("IHDR", ihdr) +
+                                  PngChunk("IDAT", z) + PngChunk("IEND", ""));
+  WriteFile(dir / "png.yaml", "image: huge.png\nresolution: 0.1\norigin: [0, 0, 0]\n");
+  ExpectError(dir / "png.yaml", "huge.png", "too large");
+  const long grown_mb = PeakRssMb() - rss_before_mb;
+  std::printf("peak RSS grew by %ld MB reading the three headers\n", grown_mb);
+  assert_true(grown_mb < 100);
+
+  WriteFile(dir / "nan.yaml",
+            "image: " + AbsFixturePgm() + "\nresolution: 0.1\norigin: [.nan, 0, 0]\n");
+  ExpectError(dir / "nan.yaml", "nan.yaml", "origin");
+  WriteFile(dir / "inf.yaml",
+            "image: " + AbsFixturePgm() + "\nresolution: 0.1\norigin: [0, 0, -.inf]\n");
+  ExpectError(dir / "inf.yaml", "inf.yaml", "origin");
+}
+
 void test_save_round_trip_is_atomic(void** state) {
   (void)state;
   TempDir dir;
@@ -259,6 +317,7 @@ int main(void) {
       cmocka_unit_test(test_modes_scale_and_raw),
       cmocka_unit_test(test_p5_with_comments_and_maxval),
       cmocka_unit_test(test_errors_name_file_and_field),
+      cmocka_unit_test(test_fuzzed_headers_are_refused_cheaply),
       cmocka_unit_test(test_save_round_trip_is_atomic),
       cmocka_unit_test(test_save_rejects_bad_map),
       cmocka_unit_test(test_png_render_and_png_map),
