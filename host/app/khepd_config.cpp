@@ -71,7 +71,12 @@ void CheckKeys(const std::string& file, const YAML::Node& n, const std::string& 
     Fail(file, field.empty() ? "(top level)" : field, "expected a mapping, got " + Show(n));
   }
   for (const auto& kv : n) {
-    const std::string k = kv.first.as<std::string>();
+    // A key may be any node in YAML ("{[a]: 1}"); ours are all names.
+    if (!kv.first.IsScalar()) {
+      Fail(file, field.empty() ? "(top level)" : field,
+           "expected key names, got " + Show(kv.first));
+    }
+    const std::string k = kv.first.Scalar();
     if (!allowed.count(k)) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
@@ -221,12 +226,23 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
   }
 }
 
-// A string as a double-quoted YAML scalar (paths may hold ':' or '#').
+// A string as a double-quoted YAML scalar (paths may hold ':' or '#', and
+// any byte but NUL): control characters are escaped, since a raw line
+// break inside the quotes reads back as a space.
 std::string YamlQuoted(const std::string& s) {
   std::string o = "\"";
   for (char ch : s) {
-    if (ch == '"' || ch == '\\') o += '\\';
-    o += ch;
+    const unsigned char u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      o += '\\';
+      o += ch;
+    } else if (u < 0x20 || u == 0x7f) {
+      char esc[8];
+      std::snprintf(esc, sizeof esc, "\\x%02x", u);
+      o += esc;
+    } else {
+      o += ch;
+    }
   }
   return o + "\"";
 }

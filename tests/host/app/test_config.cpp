@@ -86,6 +86,14 @@ void test_navigation_section(void** state) {
   khep::app::LoadConfigText(c.ToYaml(), "log", &again);
   assert_string_equal(again.ToYaml().c_str(), c.ToYaml().c_str());
   assert_string_equal(again.world_path.c_str(), "/w/a b: c.yaml");
+  // Any byte but NUL survives too (tests/regression/issue_18_config_world_path_newline:
+  // a raw line break inside the quotes read back as a space).
+  Config odd;
+  odd.world_path = std::string("/w/line\nbreak\ttab\x01\x7f\"q\\");
+  khep::app::ResolveDefaults(&odd);
+  Config odd_again;
+  khep::app::LoadConfigText(odd.ToYaml(), "log", &odd_again);
+  assert_true(odd_again.world_path == odd.world_path);
   for (const char* m : {"dead-reckoning", "map-only", "localise", "baseline-2016"}) {
     assert_string_equal(khep::app::NavModeName(*khep::app::ParseNavMode(m)), m);
   }
@@ -125,6 +133,10 @@ void test_errors_name_file_and_field(void** state) {
       Has(ErrorOf("navigation: {particles: 5}\n"), "field 'navigation.particles': unknown key"));
   assert_true(Has(ErrorOf("link: [1, 2]\n"), "field 'link': expected a mapping"));
   assert_true(Has(ErrorOf("link: {baud: 9600\n"), "my.yaml: not valid YAML"));
+  // Found by tests/fuzz/fuzz_config (tests/regression/issue_18_yaml_key_not_a_name):
+  // a key that is a list or a mapping threw yaml-cpp's exception, not a ConfigError.
+  assert_true(Has(ErrorOf("{[a]: 1}\n"), "my.yaml: field '(top level)': expected key names"));
+  assert_true(Has(ErrorOf("link: {? {a: 1}: 2}\n"), "field 'link': expected key names"));
   Config c;
   try {
     khep::app::LoadConfigFile("/tmp/khep-no-such-config.yaml", &c);
