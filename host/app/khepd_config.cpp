@@ -106,6 +106,13 @@ YAML::Node ParseYaml(const std::string& text, const std::string& name) {
 }
 
 YAML::Node LoadYamlFile(const std::string& path, const char* what) {
+  // Only a regular file: a folder makes the C++ library throw from inside
+  // yaml-cpp, and a FIFO may never end.
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    throw ConfigError(path + ": the " + what + " file is " +
+                      (S_ISDIR(st.st_mode) ? "a folder" : "not a regular file"));
+  }
   try {
     return YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {

@@ -34,6 +34,15 @@ constexpr size_t kMaxInterlacedPngCells = 16u * 1000 * 1000;
   throw MapError(file + ": " + what);
 }
 
+// Only a regular file is read: a folder makes the C++ library's file
+// buffer throw from inside yaml-cpp (which then leaks its buffer), and a
+// FIFO or a device such as /dev/zero may never end.
+void RequireRegularFile(const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    Fail(path, S_ISDIR(st.st_mode) ? "is a folder, not a file" : "not a regular file");
+}
+
 std::string ReadWholeFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) Fail(path, std::string("cannot open: ") + std::strerror(errno));
@@ -239,6 +248,7 @@ std::string FormatDouble(double v) {
 
 GreyImage LoadImage8(const std::string& path) {
   static const unsigned char kPngSig[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  RequireRegularFile(path);
   {
     std::ifstream probe(path, std::ios::binary);
     if (!probe) Fail(path, std::string("cannot open image: ") + std::strerror(errno));
@@ -253,6 +263,7 @@ GreyImage LoadImage8(const std::string& path) {
 }
 
 MapImage LoadMapYaml(const std::string& yaml_path) {
+  RequireRegularFile(yaml_path);
   YAML::Node doc;
   try {
     doc = YAML::LoadFile(yaml_path);

@@ -1,5 +1,6 @@
 #include "khep/world/world_io.hpp"
 
+#include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -159,6 +160,12 @@ std::string CheckRobotPlace(const World& w, double x_m, double y_m) {
 
 World LoadWorld(const std::string& path) {
   const Ctx c(path);
+  // Only a regular file: a folder makes the C++ library throw from inside
+  // yaml-cpp, and a FIFO may never end.
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    throw WorldError(
+        path + (S_ISDIR(st.st_mode) ? ": is a folder, not a world file" : ": not a regular file"));
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);

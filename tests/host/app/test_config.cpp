@@ -139,6 +139,12 @@ void test_errors_name_file_and_field(void** state) {
   assert_true(Has(ErrorOf("link: {? {a: 1}: 2}\n"), "field 'link': expected key names"));
   Config c;
   try {
+    khep::app::LoadConfigFile("/tmp", &c);
+    fail_msg("no error");
+  } catch (const ConfigError& e) {
+    assert_true(Has(e.what(), "/tmp: the config file is a folder"));
+  }
+  try {
     khep::app::LoadConfigFile("/tmp/khep-no-such-config.yaml", &c);
     fail_msg("no error");
   } catch (const ConfigError& e) {

@@ -220,6 +220,14 @@ void test_fuzzed_headers_are_refused_cheaply(void** state) {
   std::printf("peak RSS grew by %ld MB reading the three headers\n", grown_mb);
   assert_true(grown_mb < 100);
 
+  // Only regular files are read (a folder threw from inside yaml-cpp; a
+  // device may never end).
+  ExpectError(dir.path, dir.path.c_str(), "is a folder");
+  WriteFile(dir / "folder.yaml", "image: .\nresolution: 0.1\norigin: [0, 0, 0]\n");
+  ExpectError(dir / "folder.yaml", "field 'image'", "is a folder");
+  WriteFile(dir / "zero.yaml", "image: /dev/zero\nresolution: 0.1\norigin: [0, 0, 0]\n");
+  ExpectError(dir / "zero.yaml", "/dev/zero", "not a regular file");
+
   WriteFile(dir / "nan.yaml",
             "image: " + AbsFixturePgm() + "\nresolution: 0.1\norigin: [.nan, 0, 0]\n");
   ExpectError(dir / "nan.yaml", "nan.yaml", "origin");

@@ -108,10 +108,13 @@ void test_bad_worlds_are_refused(void** state) {
   ExpectError("ir_curve_distance_order.yaml", {"'ir.curve[1]'", "distances must increase"});
   ExpectError("ir_curve_raw_range.yaml", {"'ir.curve[0]'", "raw 2500", "[0, 2000]"});
   // Found by tests/fuzz/fuzz_world (tests/regression/issue_18_*): a key
-  // that is a mapping threw yaml-cpp's exception, a start 10^12 m away
+  // that is a mapping threw yaml-cpp's exception, a map that is a folder
+  // threw the C++ library's from inside yaml-cpp (which leaked), a start 10^12 m away
   // converted to int out of range (UB), and 1 nm cells made the start's
   // overlap check visit 10^15 cells.
   ExpectError("key_not_a_name.yaml", {"'(top level)'", "expected key names"});
+  ExpectError("map_is_a_folder.yaml", {"'map'", "maps: is a folder"});
+  ExpectError("maps", {"is a folder, not a world file"});
   ExpectError("far_start.yaml", {"'start'", "not free"});
   ExpectError("tiny_resolution.yaml", {"'start'", "overlaps a wall"});
 }
