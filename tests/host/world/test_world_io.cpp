@@ -110,6 +110,35 @@ void test_bad_worlds_are_refused(void** state) {
   ExpectError("map_is_folder.yaml", {"'map'", "is a directory"});
   ExpectError("truncated.yaml", {"(top level)", "expected a mapping", "'nam'"});
   ExpectError("empty.yaml", {"(top level)", "expected a mapping, got nothing"});
+  // Found by tests/fuzz/fuzz_world (tests/regression/issue_18_*): a key
+  // that is a mapping threw yaml-cpp's exception, a map that is a folder
+  // threw the C++ library's from inside yaml-cpp (which leaked), a start 10^12 m away
+  // converted to int out of range (UB), and 1 nm cells made the start's
+  // overlap check visit 10^15 cells.
+  ExpectError("key_not_a_name.yaml", {"'(top level)'", "expected key names"});
+  ExpectError("map_is_a_folder.yaml", {"'map'", "maps: is a directory"});
+  ExpectError("maps", {"cannot open the world file", "is a directory"});
+  ExpectError("far_start.yaml", {"'start'", "not free"});
+  ExpectError("tiny_resolution.yaml", {"'start'", "overlaps a wall"});
+}
+
+// Points however far from the map, or NaN, are blocked and give finite
+// answers (the grid clamps cell indices before converting them).
+void test_grid_far_points(void** state) {
+  (void)state;
+  const Grid g(LoadWorld(kWorlds[1]).map);
+  const double nan = std::nan("");
+  for (double x : {1e300, -1e300, 3e9, -3e9, nan}) {
+    assert_true(g.BlockedAt(x, 0.4));
+    assert_true(g.BlockedAt(0.5, x));
+    assert_true(g.Cast(x, 0.4, 0, 0.1) == 0);
+    const khep::world::Contact c = g.DiscContact(x, 0.4, 0.035);
+    assert_true(std::isfinite(c.penetration_m) && c.penetration_m > 0);
+  }
+  // In the open, the clamped indices change nothing.
+  assert_true(!g.BlockedAt(0.5, 0.4));
+  assert_true(g.DiscContact(0.5, 0.4, 0.035).penetration_m == 0);
+  assert_true(std::fabs(g.Cast(0.5, 0.4, 0, 2) - 0.5) < 1e-9);
 }
 
 void test_default_ir_curve(void** state) {
@@ -148,6 +177,7 @@ int main(void) {
       cmocka_unit_test(test_iar2016_geometry),
       cmocka_unit_test(test_box_is_one_by_point_eight),
       cmocka_unit_test(test_bad_worlds_are_refused),
+      cmocka_unit_test(test_grid_far_points),
       cmocka_unit_test(test_default_ir_curve),
       cmocka_unit_test(test_world_ir_curve_reaches_the_robot),
   };
