@@ -65,7 +65,14 @@ class SoakRun(unittest.TestCase):
     def test_memory_and_descriptors_flat(self):
         rss = self.rep["rss"]
         self.assertIsNotNone(rss["slope_kib_per_h"])
-        self.assertTrue(self.rep["checks"]["rss_flat"], rss)
+        if rss["span_h"] >= 0.1:
+            self.assertTrue(self.rep["checks"]["rss_flat"], rss)
+        else:
+            # A minute or so after the warm-up: khepd's RSS still rises in
+            # its early steps (the 8 h soak's first 1.5 h), so flatness is
+            # the 20 min soak's to judge; here, no runaway growth (4 MiB in a
+            # minute would be over 1 kB per update).
+            self.assertLess(rss["rss_kib_max"] - rss["rss_kib_at_warmup"], 4096, rss)
         self.assertTrue(self.rep["checks"]["fds_flat"], self.rep["fds"])
         self.assertGreater(self.rep["cpu"]["us_per_update_mean"], 0)
 
