@@ -304,10 +304,19 @@ void test_stop_wheels_binary(void** state) {
   assert_true(PollUntil(
       link, &ev, [](auto& e) { return Count<SessionUp>(e) == 1; }, 2000));
   assert_true(link.StopWheels(1000));
-  assert_int_equal(robot.CountId(KHEP_MSG_STOP), 2);
+  // The shutdown STOP twice (the first was lost). A robot slowed by a busy
+  // machine may also have been silent for 200 ms, and then the link sent
+  // its silence stop (reason HOST) as well: that one is not counted here.
+  int shutdown_stops = 0;
   for (const auto& f : robot.frames()) {
-    if (f.frame.id == KHEP_MSG_STOP) assert_int_equal(f.frame.payload[0], KHEP_STOP_SHUTDOWN);
+    if (f.frame.id != KHEP_MSG_STOP) continue;
+    if (f.frame.payload[0] == KHEP_STOP_SHUTDOWN) {
+      shutdown_stops++;
+    } else {
+      assert_int_equal(f.frame.payload[0], KHEP_STOP_HOST);
+    }
   }
+  assert_int_equal(shutdown_stops, 2);
 }
 
 void test_stock_driver(void** state) {
