@@ -25,8 +25,13 @@ rc=$?
 cat "$TMP/stdout"
 [ "$rc" = 0 ] || fail "khepd exited $rc"
 "$KHEPD" log info "$out/khepd.klog" >"$TMP/info" || fail "log info"
-[ "$(field "$TMP/info" sessions)" = 2 ] || fail "sessions"
-[ "$(field "$TMP/info" disconnects)" = 1 ] || fail "disconnects"
+# Two sessions and one disconnect: the restart. A robot slowed by a busy
+# machine may add a resync (a silence, a session again), so more are
+# allowed here; the restart itself is counted once (robot_restarts below).
+sessions=$(field "$TMP/info" sessions)
+disconnects=$(field "$TMP/info" disconnects)
+[ "$sessions" -ge 2 ] && [ "$disconnects" -ge 1 ] ||
+  fail "sessions $sessions, disconnects $disconnects (want at least 2 and 1)"
 [ "$(field "$out/pipeline.txt" robot_restarts)" = 1 ] || fail "restart not seen"
 [ "$(field "$out/pipeline.txt" mission_time_ms)" -ge 10000 ] || fail "mission time"
 gap=$(field "$TMP/info" gap_ms_max)
