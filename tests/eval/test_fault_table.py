@@ -4,7 +4,8 @@ the rows it prints are read from the faults it made.
   test_fault_table.py FAULT_TABLE OUT_DIR [--all]
 
 Without --all, a few quick faults (a bad world, a torn klog, SIGINT); with
---all the whole table (about three minutes), every fault and hook a row."""
+--all the whole table (about five minutes), every fault a row, none left
+unmeasured."""
 
 import os
 import re
@@ -73,13 +74,34 @@ class FaultTable(unittest.TestCase):
         if not ALL:
             self.assertEqual(len(self.rows), len(QUICK))
             return
-        self.assertEqual(len(self.rows), len(self.listed))
+        for _n, _k, t in self.listed:
+            self.assertTrue(any(k.startswith(t) for k in self.rows), t)
         for did, _lost in self.rows.values():
             self.assertNotIn("could not make this fault", did)
-        hooks = [t for _n, k, t in self.listed if k == "hook"]
-        self.assertGreaterEqual(len(hooks), 6)
-        for t in hooks:
-            self.assertTrue(self.rows[t][0].startswith("**not measured yet**"), t)
+        for t, (did, _lost) in self.rows.items():
+            self.assertNotIn("not measured yet", did, t)
+
+    def test_link_rows(self):
+        if not ALL:
+            return
+        did, lost = self.row("link: bit flips")
+        crc = int(re.search(r"khepd counted: crc_errors (\d+)", did).group(1))
+        self.assertGreater(crc, 0, did)
+        self.assertIn("%d rejected for their CRC (never acted on)" % crc, lost)
+        did, _lost = self.row("link: the robot silent")
+        self.assertRegex(did, r"silence_stops [1-9]")
+        self.assertIn("wheels still", did)
+        self.assertNotIn("never moved again", did)
+
+    def test_disk_and_resume_rows(self):
+        if not ALL:
+            return
+        did, lost = self.row("output disk fills: /dev/full")
+        self.assertRegex(did, r"exit 1: .*trajectory_estimate\.tum")
+        self.assertIn("wheels stopped (STOP acknowledged)", did)
+        did, _lost = self.row("khepd killed with SIGKILL after its first drop-off")
+        self.assertRegex(did, r"resume: exit 0: .*khepd: resuming")
+        self.assertIn("replay of the joined klog identical", did)
 
     def test_unknown_fault_refused(self):
         r = subprocess.run([TOOL, "--only", "no_such_fault"], capture_output=True, text=True,

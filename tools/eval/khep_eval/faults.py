@@ -1,21 +1,22 @@
 """The fault table of issue 18: each fault made for real against the built
 khepd and khep-sim, and one Markdown row per fault saying what khep did
 (exit code, message, wheels) and what was lost, read from the run's own
-outputs (exit status, stderr, `khepd log info`, summary files, the
-simulator's folder).
+outputs (exit status, stderr, `khepd log info`, summary.json, the
+simulator's folder: its true track says whether the wheels stopped).
 
 Each fault is one function registered with @fault(title): it gets a Ctx
-(programs, its own folder, helpers) and returns Row(s). A fault that
-cannot be made with today's tools is a @hook(title, needs): its row says
-what it waits for, and whoever builds that part replaces the hook with a
-@fault function of the same name (the HOOK comments say what to run).
+(programs, its own folder, helpers) and returns Row(s), each titled by the
+fault's title or a title that starts with it. A fault that cannot be made
+with today's tools can be registered with @hook(title, needs): its row says
+what it waits for (none is left).
 
 Run time is bounded: every process has a wall limit, and the whole table
-takes about three minutes on an idle 2-core machine (the real-time run is
-90 s of it).
+takes about five minutes on a 2-core machine, most of it real-time runs
+(two of 60 s, three of 25 s); the lockstep runs are faster than real time.
 """
 
 import collections
+import json
 import math
 import os
 import re
@@ -28,7 +29,7 @@ import subprocess
 import threading
 import time
 
-from . import mapio, runs, soak
+from . import load, mapio, metrics, runs, soak
 
 Row = collections.namedtuple("Row", "fault did lost")
 FAULTS = []  # (name, title, function, kind): kind "fault" or "hook"
@@ -62,6 +63,7 @@ class Ctx:
     def __init__(self, khepd, sim, source_dir, out):
         self.khepd, self.sim, self.source_dir, self.out = khepd, sim, source_dir, out
         self.env = dict(os.environ, KHEP_SIM=sim)
+        mapio.set_program(sim)  # worlds are read by khep-sim's own loader
 
     def dir(self, name):
         d = os.path.join(self.out, name)
@@ -117,8 +119,10 @@ def size_text(n):
 
 def not_written(out, names=("summary.json", "summary.txt", "pipeline.txt", "map.yaml")):
     missing = [f for f in names if not os.path.exists(os.path.join(out, f))]
-    return "not written: " + ", ".join(missing) if missing else \
-        "summary, pipeline and map written"
+    empty = [f for f in names if f not in missing and not os.path.getsize(os.path.join(out, f))]
+    parts = (["not written: " + ", ".join(missing)] if missing else []) + \
+        (["**empty**: " + ", ".join(empty)] if empty else [])
+    return "; ".join(parts) or "summary, pipeline and map written"
 
 
 def q(text, limit=240):
@@ -411,7 +415,8 @@ def _damaged(ctx, name, damage):
     i = r["info"]
 
     def said(rc, err):
-        return "%s, %s" % (exit_text(rc), q(err.splitlines()[-1]) if err else "**silent**")
+        # The damage report and the exit-status note, when there are both.
+        return "%s, %s" % (exit_text(rc), message(err, 2) if err else "**silent**")
     did = "%s. log info: torn tail %s bytes, %s corrupt records; replay: %s; export --tum: %s" % (
         how, i.get("log_torn_tail_bytes", "?"), i.get("log_corrupt_records", "?"),
         said(r["replay_rc"], r["replay_err"]), said(r["export_rc"], r["export_err"]))
@@ -648,92 +653,375 @@ def file_size_limit(ctx):
 
 # --- real time --------------------------------------------------------------------
 
-REALTIME_S = 90
+# Each real-time run is this long (so the real-time rows take about 2 min of
+# the table's wall time).
+REALTIME_S = 60
+_runs = {}
 
 
-def _score(ctx, out):
-    world = mapio.World(ctx.world("iar2016"))
-    r = runs.analyse_seed(out, world, "localise", {"seed": 1, "start": "known"})
-    s = soak.field(read(os.path.join(out, "summary.txt")), "command_digest")
-    link = r.get("link") or {}
+def _mission(ctx, tag, fast, seconds, extra=(), busy=0, wall_limit_s=None):
+    """khepd run --sim iar2016 --seed 1 (made once per tag): (exit code,
+    wall s, out dir, runs.analyse_seed of it)."""
+    if tag not in _runs:
+        d = os.path.join(ctx.out, "runs")
+        os.makedirs(d, exist_ok=True)
+        out = os.path.join(d, tag)
+        shutil.rmtree(out, ignore_errors=True)
+        limit_s = wall_limit_s or seconds + 60
+        args = ["run", "--sim", "iar2016", "--seed", "1", "--duration", "%ds" % seconds,
+                "--out", out, "--status", "off", "--wall-limit", "%ds" % limit_s] + \
+            (["--fast"] if fast else []) + list(extra)
+        t = time.monotonic()
+        with load.Load(busy) as _l:
+            r = ctx.khepd_run(args, timeout_s=limit_s + 30)
+        with open(os.path.join(d, tag + ".stdout"), "w") as f:
+            f.write(r.stdout)
+        with open(os.path.join(d, tag + ".stderr"), "w") as f:
+            f.write(r.stderr)
+        world = mapio.World(ctx.world("iar2016"))
+        a = runs.analyse_seed(out, world, "localise",
+                              {"seed": 1, "start": "known", "keep_errors": True})
+        _runs[tag] = (r.returncode, time.monotonic() - t, out, a, r)
+    return _runs[tag]
+
+
+def _score(ctx, a):
+    s = soak.field(read(os.path.join(a["dir"], "summary.txt")), "command_digest")
+    link = a.get("link") or {}
     return "%d drop-offs, worst true nest error %s mm, %s collisions, RTT median %s ms, " \
-        "digest %s" % (r["dropoffs"] or 0, "-" if r["nest_error_max_m"] is None else
-                       "%.1f" % (1000 * r["nest_error_max_m"]), r["collisions"],
+        "digest %s" % (a["dropoffs"] or 0, "-" if a["nest_error_max_m"] is None else
+                       "%.1f" % (1000 * a["nest_error_max_m"]), a["collisions"],
                        link.get("rtt_ms_median", "-"), s)
 
 
-@fault("real time (no `--fast`) beside lockstep, iar2016 seed 1, 90 s")
+def _latency(a):
+    def us(k):
+        v = a.get("latency_us_" + k)
+        return "-" if v is None else "%d" % v
+    return "command latency p50 / p99 / max %s / %s / %s us, %s ticks, %s late (> 20 ms), " \
+        "%s missed" % (us("p50"), us("p99"), us("max"), a.get("ticks"), a.get("ticks_late"),
+                       a.get("ticks_missed"))
+
+
+@fault("real time (no `--fast`) beside lockstep, iar2016 seed 1, 60 s")
 def realtime(ctx):
-    d = ctx.dir("realtime")
     res = {}
-    for tag, fast in (("lockstep", True), ("realtime", False)):
-        out = os.path.join(d, tag)
-        r = ctx.khepd_run(["run", "--sim", "iar2016", "--seed", "1", "--duration",
-                           "%ds" % REALTIME_S, "--out", out, "--status", "off", "--wall-limit",
-                           "%ds" % (REALTIME_S + 60)] + (["--fast"] if fast else []),
-                          timeout_s=REALTIME_S + 90)
-        res[tag] = "%s; %s" % (exit_text(r.returncode), _score(ctx, out))
-    did = "real time: %s. Lockstep: %s" % (res["realtime"], res["lockstep"])
-    return [Row(name_title("realtime"), did, "nothing measured as lost (no latency figure yet: "
-                "item 1)")]
+    for tag, fast in (("lockstep-60s", True), ("realtime-idle", False)):
+        rc, _w, _o, a, _r = _mission(ctx, tag, fast, REALTIME_S)
+        res[tag] = "%s; %s" % (exit_text(rc), _score(ctx, a))
+    did = "real time: %s. Lockstep: %s" % (res["realtime-idle"], res["lockstep-60s"])
+    return [Row(name_title("realtime"), did, "nothing measured as lost (the latency: next row)")]
 
 
-# --- hooks: faults whose tools issue 18's other items are building -----------------
-# HOOK(item 2): replace each with a @fault that runs khepd run --sim with khep-sim's
-# --link-faults SPEC (through khepd's pass-through, or khep-sim on a --link and khepd
-# --port) and reads the counts from summary.json.
-
-@hook("link: bytes dropped", "khep-sim --link-faults (issue 18 item 2)")
-def link_drops(ctx):
-    pass
-
-
-@hook("link: bit flips", "khep-sim --link-faults (issue 18 item 2)")
-def link_bit_flips(ctx):
-    pass
-
-
-@hook("link: bursts of garbage", "khep-sim --link-faults (issue 18 item 2)")
-def link_garbage(ctx):
-    pass
-
-
-@hook("link: the robot silent for N s", "khep-sim --link-faults (issue 18 item 2)")
-def link_silence(ctx):
-    pass
-
-
-@hook("link: unplug and replug (pty closed and reopened)",
-      "khep-sim --link-faults (issue 18 item 2)")
-def link_replug(ctx):
-    pass
-
-
-@hook("link: baud mismatch", "khep-sim --link-faults (issue 18 item 2)")
-def link_baud(ctx):
-    pass
-
-
-# HOOK(item 4): a small filesystem that fills (root can mount a tmpfs with size=3m;
-# a loop-mounted image otherwise) as --out of a 20 min mission: exit code, message
-# naming the file, wheels, and the klog's last robot time.
-@hook("output disk fills", "a full-filesystem run (issue 18 item 4)")
-def disk_full(ctx):
-    pass
-
-
-# HOOK(item 3): kill -9 khepd mid-mission, then khepd run --resume DIR: what of the map,
-# pose, food and mission time came back.
-@hook("khepd killed, then `khepd run --resume`", "khepd run --resume (issue 18 item 3)")
-def resume(ctx):
-    pass
-
-
-# HOOK(item 1): khep-eval --realtime, idle and with both cores busy: command latency
-# p50 / p99 / max, late and missed ticks.
-@hook("real time: command latency idle and busy", "khep-eval --realtime (issue 18 item 1)")
+@fault("real time: command latency, idle and both cores busy, iar2016 seed 1, 60 s each")
 def realtime_latency(ctx):
-    pass
+    rows = []
+    for tag, busy in (("realtime-idle", 0), ("realtime-busy", os.cpu_count() or 1)):
+        rc, _w, _o, a, _r = _mission(ctx, tag, False, REALTIME_S, busy=busy)
+        rows.append("%s: %s; %s; %s" % (
+            "busy (%d spinning load processes, as khep-eval --busy)" % busy if busy else "idle",
+            exit_text(rc), _latency(a), _score(ctx, a)))
+    return [Row(name_title("realtime_latency"), ". ".join(rows),
+                "nothing measured as lost (a late tick drives one more 20 ms period on the "
+                "previous command)")]
+
+
+# --- the link misbehaves (khep-sim --link-faults) ----------------------------------
+
+LINK_S = 90  # lockstep runs: past the first drop-off (about 72 s) of seed 1
+LINK_COUNTS = ("crc_errors", "drops", "garbage_bytes", "silences", "silence_stops", "resyncs",
+               "reopens", "sessions")
+SIM_COUNTS = ("dropped_bytes", "flipped_bits", "garbage_bytes", "overwritten_bytes",
+              "silenced_bytes", "unplugged_bytes", "framing_errors", "replugs")
+
+
+def wheel_speeds(truth_path):
+    """[(t_s, fastest wheel m/s)] from the simulator's true track."""
+    rows = [list(map(float, ln.split())) for ln in read(truth_path).splitlines()
+            if ln and not ln.startswith("#")]
+    out = []
+    for a, b in zip(rows, rows[1:]):
+        dt = b[0] - a[0]
+        if dt <= 0:
+            continue
+        v = ((b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2) ** 0.5 / dt
+        th = [2 * math.atan2(r[6], r[7]) for r in (a, b)]
+        w = ((th[1] - th[0] + math.pi) % (2 * math.pi) - math.pi) / dt
+        out.append((a[0], max(abs(v - w * WHEEL_BASE_M / 2), abs(v + w * WHEEL_BASE_M / 2))))
+    return out
+
+
+def _still_in(speeds, t0_s, t1_s):
+    """How the wheels went in [t0_s, t1_s): ms to the first standstill, and
+    whether they stayed still to t1_s."""
+    inside = [(t, v) for t, v in speeds if t0_s <= t < t1_s]
+    if not inside:
+        return "**no true track** in %.1f-%.1f s" % (t0_s, t1_s)
+    if inside[-1][1] >= 0.001:
+        return "**the wheels were turning at its end** (true track, %.1f-%.1f s)" % (t0_s, t1_s)
+    moving = [t for t, v in inside if v >= 0.001]
+    # The first sample of the standstill that lasts to the window's end.
+    still = next((t for t, _v in inside if t > moving[-1]), t0_s) if moving else t0_s
+    return "wheels still (true track, < 1 mm/s) from %.0f ms after it began to its end" % (
+        1000 * (still - t0_s))
+
+
+def _pose(a, t0_s, t1_s=None):
+    """Position error of the estimate against the truth (mm): (max in
+    [t0_s, t1_s), last)."""
+    errs = [math.hypot(ex, ey) for t, ex, ey, _e in a.get("_errors") or []
+            if t >= t0_s and (t1_s is None or t < t1_s)]
+    return (1000 * max(errs), 1000 * errs[-1]) if errs else (None, None)
+
+
+def summary(out):
+    """out/summary.json as a dict ({} if missing or unreadable)."""
+    try:
+        return json.loads(read(os.path.join(out, "summary.json")) or "{}")
+    except ValueError:
+        return {}
+
+
+def _mm(v):
+    return "-" if v is None else "%.0f" % v
+
+
+def _link_row(ctx, name, spec, fault_s=None, fast=True, seconds=LINK_S, wall_limit_s=None):
+    """khepd run --sim iar2016 --link-faults SPEC; fault_s (from, to) is the
+    fault's window in sim time (None: all along)."""
+    rc, wall, out, a, r = _mission(ctx, name, fast, seconds, ["--link-faults", spec],
+                                   wall_limit_s=wall_limit_s)
+    clean = _mission(ctx, "lockstep-%ds" % seconds if fast else "realtime-%ds" % seconds,
+                     fast, seconds)[3]
+    link = a.get("link") or {}
+    ends = [kv for _t, k, kv in runs.parse_events(os.path.join(out, "sim", "events.log"))
+            if k == "end"] if os.path.exists(os.path.join(out, "sim", "events.log")) else []
+    made = ", ".join("%s %s" % (k, ends[-1][k]) for k in SIM_COUNTS
+                     if ends and ends[-1].get(k, "0") != "0") or "nothing counted"
+    counted = ", ".join("%s %s" % (k, link.get(k)) for k in LINK_COUNTS if k in link) or \
+        "no summary.json"
+    told = [ln for ln in r.stdout.splitlines() if ln.startswith("khepd: session down") or
+            "after a gap" in ln]
+    parts = ["`--link-faults %s`, %s: %s after %.1f s: %s%s" % (
+        spec, "lockstep" if fast else "real time", exit_text(rc), wall, message(r.stderr),
+        "; on stdout %s" % message("\n".join(told)) if told else ""),
+        "khep-sim made: %s" % made, "khepd counted: %s" % counted]
+    speeds = wheel_speeds(os.path.join(out, "sim", "trajectory.tum"))
+    if fault_s:
+        parts.append(_still_in(speeds, fault_s[0], fault_s[1]))
+        after = [t for t, v in speeds if t >= fault_s[1] and v >= 0.001]
+        follow = [iv for iv in summary(out).get("following_s") or [] if iv[1] > fault_s[1]]
+        parts.append("mission after it: %s" % (
+            "driving again %.1f s after it ended%s" % (after[0] - fault_s[1],
+                                                       ", following a path" if follow else "")
+            if after else "**the robot never moved again**"))
+        b_max, _b = _pose(a, 0, fault_s[0])
+        f_max, f_last = _pose(a, fault_s[1])
+        c_max, c_last = _pose(clean, fault_s[1])
+        parts.append("pose error (estimate vs truth) max %s mm before, max %s mm after, %s mm "
+                     "at the end (same run without the fault: %s, %s mm)" % (
+                         _mm(b_max), _mm(f_max), _mm(f_last), _mm(c_max), _mm(c_last)))
+    else:
+        f_max, f_last = _pose(a, 0)
+        c_max, c_last = _pose(clean, 0)
+        parts.append("mission: %d drop-offs, worst true nest error %s mm, %s collisions "
+                     "(without the fault: %d, %s mm, %s)" % (
+                         a["dropoffs"] or 0, _mm(a["nest_error_max_m"] and
+                                                1000 * a["nest_error_max_m"]),
+                         a["collisions"], clean["dropoffs"] or 0,
+                         _mm(clean["nest_error_max_m"] and 1000 * clean["nest_error_max_m"]),
+                         clean["collisions"]))
+        parts.append("pose error max %s mm, %s mm at the end (without the fault: %s, %s mm)" % (
+            _mm(f_max), _mm(f_last), _mm(c_max), _mm(c_last)))
+    info, _s, _t = log_info(ctx, os.path.join(out, "khepd.klog"))
+    lost = ["frames the link lost or spoiled: %s lost by sequence number, %s rejected for "
+            "their CRC (never acted on)" % (link.get("drops", "?"), link.get("crc_errors", "?"))]
+    lost += lost_in_klog(info) or ["klog intact"]
+    lost.append(not_written(out))
+    return [Row(name_title(name), "; ".join(parts), "; ".join(lost))]
+
+
+@fault("link: bytes dropped (each byte lost with p 0.001), iar2016 seed 1, 90 s")
+def link_drops(ctx):
+    return _link_row(ctx, "link_drops", "drop=0.001")
+
+
+@fault("link: bit flips (each bit with p 1e-4), iar2016 seed 1, 90 s")
+def link_bit_flips(ctx):
+    return _link_row(ctx, "link_bit_flips", "flip=1e-4")
+
+
+@fault("link: bursts of garbage (64 random bytes every 5 s), iar2016 seed 1, 90 s")
+def link_garbage(ctx):
+    return _link_row(ctx, "link_garbage", "garbage=64B/5s")
+
+
+@fault("link: the robot silent for 3 s (at 8 s), real time, 25 s")
+def link_silence(ctx):
+    return _link_row(ctx, "link_silence", "silent=3s@8s", (8.0, 11.0), fast=False, seconds=25)
+
+
+@fault("link: unplug and replug (pty gone for 2 s at 8 s), real time, 25 s")
+def link_replug(ctx):
+    return _link_row(ctx, "link_replug", "replug=2s@8s", (8.0, 10.0), fast=False, seconds=25)
+
+
+@fault("link: baud mismatch (robot at 57600, pty at 115200), 10 s wall limit")
+def link_baud(ctx):
+    return _link_row(ctx, "link_baud", "baud=57600", wall_limit_s=10)
+
+
+# --- the output disk fills ------------------------------------------------------------
+
+TMPFS_BYTES = 256 * 1024
+TMPFS_TITLE = "output disk fills: a real 256 KiB tmpfs as --out, real time"
+
+
+def _disk_row(ctx, title, out, logs, seconds, how):
+    """A real-time mission into out (on a full device) whose stdout and
+    stderr go to logs (elsewhere): in real time the simulator runs on after
+    khepd's wheel stop, so its true track shows whether the wheels stopped."""
+    p = ctx.start(["run", "--sim", "iar2016", "--seed", "1", "--duration", "%ds" % seconds,
+                   "--out", out, "--status", "off", "--wall-limit", "%ds" % (seconds + 30)], logs,
+                 tag=os.path.basename(os.path.dirname(out)) + "-" + os.path.basename(out))
+    watch(p, seconds + 60)
+    info, _s, _t = log_info(ctx, os.path.join(out, "khepd.klog"))
+    said = out_text(p, "stdout") + out_text(p, "stderr")
+    fail = summary(out).get("failure")
+    speeds = wheel_speeds(os.path.join(out, "sim", "trajectory.tum"))
+    moving = [t for t, v in speeds if v >= 0.001]
+    t_last = last_telemetry_robot_s(os.path.join(out, "khepd.klog")) or 0.0
+    if not speeds or not moving:
+        truth = "the true track: %s" % ("missing" if not speeds else "the robot never moved")
+    elif speeds[-1][0] + 0.01 < t_last:
+        truth = "**the true track (on the same full disk) is cut at %.2f s**, before the last " \
+            "telemetry logged (%.2f s)" % (speeds[-1][0] + 0.01, t_last)
+    elif moving[-1] == speeds[-1][0]:
+        # khepd ends its simulator as it exits, tens of ms after the stop.
+        truth = "the true track ends %.0f ms after the last telemetry logged, too soon to show " \
+            "the stop" % (1000 * (speeds[-1][0] + 0.01 - t_last))
+    else:
+        truth = "the true track still from %.2f s to its end at %.2f s" % (moving[-1],
+                                                                           speeds[-1][0])
+    err = out_text(p, "stderr")
+    first = next((ln for ln in err.splitlines() if "run stopped" in ln), "")
+    failed = []
+    for f in re.findall(r"(\S+): write failed", err):
+        if os.path.basename(f) not in failed:
+            failed.append(os.path.basename(f))
+    did = "%s; %s: %s; write failures named: %s; %s; %s; summary.json failure: %s" % (
+        how, exit_text(p.returncode), q(first) if first else message(err),
+        ", ".join(failed) or "**none**", wheels(said, info), truth, q(fail) if fail else
+        "**none** (summary.json %s)" % ("written" if summary(out) else "not written"))
+    lost = lost_in_klog(info)
+    lost.append("klog ends at byte %s, robot time %s s of %d s" % (
+        info.get("bytes"), info.get("duration_robot_s"), seconds))
+    lost.append(not_written(out))
+    empty = sorted(os.path.relpath(os.path.join(dp, f), out) for dp, _d, fs in os.walk(out)
+                   for f in fs if not os.path.islink(os.path.join(dp, f)) and
+                   not os.path.getsize(os.path.join(dp, f)) and f not in ("summary.txt",
+                                                                           "pipeline.txt"))
+    if empty:
+        lost.append("**empty**: " + ", ".join(empty))
+    return Row(title, did, "; ".join(lost))
+
+
+@fault("output disk fills")
+def disk_full(ctx):
+    d = ctx.dir("disk-full")
+    rows = []
+    mnt = os.path.join(d, "tmpfs")
+    os.makedirs(mnt)
+    m = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=%d" % TMPFS_BYTES, "khep-fault-table",
+                        mnt], capture_output=True, text=True) if os.geteuid() == 0 else None
+    if m is not None and m.returncode == 0:
+        try:
+            rows.append(_disk_row(ctx, TMPFS_TITLE, os.path.join(mnt, "run"), d, 60,
+                                  "--out on a %d KiB tmpfs, 60 s mission" % (TMPFS_BYTES >> 10)))
+        finally:
+            # The copy keeps the outputs readable after the unmount.
+            shutil.copytree(mnt, os.path.join(d, "tmpfs-copy"), dirs_exist_ok=True)
+            subprocess.run(["umount", mnt], capture_output=True)
+    else:
+        rows.append(Row(TMPFS_TITLE, "**not made**: a tmpfs needs root and mount "
+                        "(%s); the `ulimit -f` row stands in" % (
+                            "not root" if m is None else m.stderr.strip()), "-"))
+    out = os.path.join(d, "dev-full")
+    os.makedirs(out)
+    os.symlink("/dev/full", os.path.join(out, "trajectory_estimate.tum"))
+    rows.append(_disk_row(ctx, "output disk fills: /dev/full under an output's name, real time",
+                          out, d, 20, "trajectory_estimate.tum -> /dev/full "
+                          "(written along the way), 20 s mission"))
+    return rows
+
+
+# --- khepd killed, then resumed ------------------------------------------------------
+
+RESUME_MORE_S = 90
+
+
+@fault("khepd killed with SIGKILL after its first drop-off, then `khepd run --resume`, lockstep")
+def resume(ctx):
+    d = ctx.dir("resume")
+    out = os.path.join(d, "run")
+    p = ctx.start(["run", "--sim", "iar2016", "--fast", "--seed", "1", "--duration", "30m",
+                   "--out", out, "--status", "plain", "--wall-limit", "120s"], d)
+    fed = wait_for(lambda: re.search(r" food [1-9][0-9]* ", out_text(p, "stdout")) or
+                   p.poll() is not None, 90)
+    if not fed or p.poll() is not None:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+        raise RuntimeError("no food delivered in 90 s: %s" % message(out_text(p, "stderr")))
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    wait_for(lambda: " end " in read(os.path.join(out, "sim", "events.log")), 5)
+    killed = os.path.join(d, "killed")
+    shutil.copy(os.path.join(out, "khepd.klog"), os.path.join(d, "killed.klog"))
+    ctx.khepd_run(["replay", os.path.join(d, "killed.klog"), "--out", killed, "--quiet"])
+    pipe0 = read(os.path.join(killed, "pipeline.txt"))
+    t0_ms = int(soak.field(pipe0, "mission_time_ms") or 0)
+    drops0 = [ln for ln in pipe0.splitlines() if ln.startswith("drop_off:")]
+    until_s = t0_ms // 1000 + RESUME_MORE_S
+    r = ctx.khepd_run(["run", "--resume", out, "--sim", "--fast", "--duration", "%ds" % until_s,
+                       "--status", "off"], timeout_s=120)
+    pipe1 = read(os.path.join(out, "pipeline.txt"))
+    drops1 = [ln for ln in pipe1.splitlines() if ln.startswith("drop_off:")]
+    line = next((ln for ln in r.stdout.splitlines() if ln.startswith("khepd: resuming")), "")
+    rp = ctx.khepd_run(["replay", os.path.join(out, "khepd.klog"), "--out",
+                        os.path.join(d, "replay"), "--quiet"])
+    same = rp.returncode == 0 and all(
+        read(os.path.join(out, f)) == read(os.path.join(d, "replay", f))
+        for f in ("pipeline.txt", "trajectory_estimate.tum"))
+    # The new simulator's truth starts at 0 where mission time is t0: the
+    # estimate after the resume against it.
+    errs = []
+    truth_path = os.path.join(out, "sim.1", "trajectory.tum")
+    if os.path.exists(truth_path):
+        truth = metrics.Truth(metrics.load_tum(truth_path))
+        est = [e for e in metrics.load_tum(os.path.join(out, "trajectory_estimate.tum"))
+               if e[0] >= t0_ms / 1000]
+        errs = [math.hypot(ex, ey) * 1000
+                for _t, ex, ey, _e in metrics.align(est, truth, -t0_ms / 1000)]
+
+    def f(text, k):
+        return soak.field(text, k) or "?"
+    did = "killed at mission time %.3f s with %s food delivered, %s rounds, %s map updates " \
+          "(its klog replayed); resume: %s: %s; went on to mission time %s s: food %s, rounds " \
+          "%s, map updates %s; %d of %d earlier drop-offs kept unchanged; pose error after " \
+          "the resume %s mm at first, max %s mm; replay of the joined klog %s" % (
+              t0_ms / 1000, f(pipe0, "food_delivered"), f(pipe0, "rounds"),
+              f(pipe0, "map_updates"), exit_text(r.returncode), q(line or r.stderr.strip()),
+              "%.3f" % (int(f(pipe1, "mission_time_ms").replace("?", "0")) / 1000),
+              f(pipe1, "food_delivered"), f(pipe1, "rounds"),
+              f(pipe1, "map_updates"), sum(1 for a, b in zip(drops0, drops1) if a == b),
+              len(drops0), _mm(errs[0] if errs else None), _mm(max(errs) if errs else None),
+              "identical" if same else "**differs** (exit %d)" % rp.returncode)
+    info, _s, _t = log_info(ctx, os.path.join(out, "khepd.klog"))
+    lost = lost_in_klog(info) or ["no klog record torn"]
+    lost.append("the wall time between kill and resume (mission time goes on from %.3f s); "
+                "the simulator's noise sequence starts again from the seed" % (t0_ms / 1000))
+    return [Row(name_title("resume"), did, "; ".join(lost))]
 
 
 def table(ctx, names=None, log=lambda _t: None):
