@@ -660,8 +660,9 @@ _runs = {}
 
 
 def _mission(ctx, tag, fast, seconds, extra=(), busy=0, wall_limit_s=None):
-    """khepd run --sim iar2016 --seed 1 (made once per tag): (exit code,
-    wall s, out dir, runs.analyse_seed of it)."""
+    """khepd run --sim iar2016 --seed 1 (made once per tag, so rows can share
+    a run): (exit code, wall s, out dir, runs.analyse_seed of it with the
+    pose errors, the CompletedProcess)."""
     if tag not in _runs:
         d = os.path.join(ctx.out, "runs")
         os.makedirs(d, exist_ok=True)
