@@ -50,6 +50,11 @@ add_test(NAME eval_soak_20min
                  20m 60s 10m)
 set_tests_properties(eval_soak_20min PROPERTIES LABELS "eval;slow" TIMEOUT 1200 RUN_SERIAL TRUE
                      ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+# AddressSanitizer's quarantine holds freed memory (up to 256 MB): under the
+# sanitize preset the soaks check all but RSS; the host preset checks RSS.
+if(KHEP_SANITIZE)
+  set_property(TEST eval_soak_short eval_soak_20min APPEND PROPERTY ENVIRONMENT KHEP_SANITIZED=1)
+endif()
 
 # The fault table: real ptys, real processes killed, real file-size limits.
 # The whole table runs real-time missions, so nothing runs beside it.

@@ -65,7 +65,9 @@ class SoakRun(unittest.TestCase):
     def test_memory_and_descriptors_flat(self):
         rss = self.rep["rss"]
         self.assertIsNotNone(rss["slope_kib_per_h"])
-        if rss["span_h"] >= 0.1:
+        if os.environ.get("KHEP_SANITIZED"):
+            pass  # AddressSanitizer's quarantine: RSS is not khepd's own
+        elif rss["span_h"] >= 0.1:
             self.assertTrue(self.rep["checks"]["rss_flat"], rss)
         else:
             # A minute or so after the warm-up: khepd's RSS still rises in

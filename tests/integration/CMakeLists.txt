@@ -14,4 +14,10 @@ if(TARGET khepd AND TARGET khep-sim)
   # 120 s on 2 idle cores, and timed out at 180 s with another job running.
   set_tests_properties(integration_log_cut PROPERTIES TIMEOUT 360)
   khep_slow_when_sanitized(integration_log_cut integration_modes)
+  # AddressSanitizer keeps freed memory in quarantine (up to 256 MB), so an
+  # RSS bound says nothing under the sanitize preset: the test then checks
+  # every other bound and the host preset checks the RSS.
+  if(KHEP_SANITIZE)
+    set_property(TEST integration_link_flood APPEND PROPERTY ENVIRONMENT KHEP_SANITIZED=1)
+  endif()
 endif()

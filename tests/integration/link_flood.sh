@@ -21,7 +21,11 @@ wait "$SIM_PID" 2>/dev/null
 echo "after 5 s of flood: khepd RSS ${rss_kb} kB, klog ${klog_5s} bytes"
 [ "$rc" = 1 ] || fail "khepd exit $rc at --wall-limit (want 1)"
 grep -q "no answer on $link" "$TMP/stdout" || fail "khepd did not say the robot does not answer"
-[ -n "$rss_kb" ] && [ "$rss_kb" -lt 40000 ] || fail "RSS ${rss_kb} kB after 5 s of flood (bound 40000)"
+# Not under AddressSanitizer (KHEP_SANITIZED): its quarantine holds freed
+# memory by design, so RSS is not the program's.
+if [ -z "${KHEP_SANITIZED:-}" ]; then
+  [ -n "$rss_kb" ] && [ "$rss_kb" -lt 40000 ] || fail "RSS ${rss_kb} kB after 5 s of flood (bound 40000)"
+fi
 # The line rate for 5 s, plus 2 kB of records a second (kStats, notes).
 bound=$(( 10473 * 5 + 2048 * 5 ))
 [ "$klog_5s" -le "$bound" ] || fail "klog ${klog_5s} bytes after 5 s (bound $bound)"

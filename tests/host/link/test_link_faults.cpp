@@ -286,7 +286,10 @@ void FloodIsBounded(Protocol p) {
   assert_true(tap.bytes < 1024u + 10473u / 4u * flood_ms / 1000u);
   assert_true(link.stats().garbage_bytes() + 4096u >= rx);
   // No buffer grows with the flood (peak RSS moved by less than 8 MB).
+  // Not under AddressSanitizer: its quarantine holds freed memory by design.
+#if !defined(__SANITIZE_ADDRESS__)
   assert_true(after.ru_maxrss - before.ru_maxrss < 8 * 1024);
+#endif
 }
 
 void test_flood_bounded_binary(void** state) {
