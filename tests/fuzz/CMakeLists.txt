@@ -88,14 +88,16 @@ add_test(NAME fuzz_seeds
     ${fuzz_seeds} $<TARGET_FILE:khepd> ${fuzz_run})
 set_tests_properties(fuzz_seeds PROPERTIES LABELS fuzz TIMEOUT 120 FIXTURES_SETUP fuzz_seeds)
 
-# Executions per target in CI: all six take about a minute of CPU, under a
-# minute on two cores.
-set(fuzz_runs_parser 100000)
-set(fuzz_runs_world 4000)
-set(fuzz_runs_map 8000)
-set(fuzz_runs_klog 8000)
-set(fuzz_runs_srec 30000)
-set(fuzz_runs_config 20000)
+# Executions per target in CI, after the seed corpus's replay: a smoke run
+# on every push (at four times these counts the six took 196 s beside the
+# other tests of a clean-clone CI on two cores, a third of its test time);
+# fuzz_<name>_long (label slow) searches for minutes.
+set(fuzz_runs_parser 25000)
+set(fuzz_runs_world 1000)
+set(fuzz_runs_map 2000)
+set(fuzz_runs_klog 2000)
+set(fuzz_runs_srec 8000)
+set(fuzz_runs_config 5000)
 set(fuzz_dict_world ${CMAKE_CURRENT_SOURCE_DIR}/yaml.dict)
 set(fuzz_dict_map ${CMAKE_CURRENT_SOURCE_DIR}/yaml.dict)
 set(fuzz_dict_config ${CMAKE_CURRENT_SOURCE_DIR}/yaml.dict)
