@@ -381,6 +381,10 @@ std::string ResolveWorld(const std::string& w) {
     std::string p = d + "/" + w + ".yaml";
     if (IsFile(p)) return p;
   }
+  struct stat st;
+  if (::stat(w.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+    throw ConfigError("world '" + w + "': is a directory, not a world file (and no " + w +
+                      ".yaml in " + dirs[1] + ")");
   std::string known;
   for (const std::string& n : ListWorlds(dirs[1])) {
     known += (known.empty() ? "" : ", ") + n;
