@@ -116,6 +116,12 @@ struct TrajectoryFiles {
     for (OutputFile* f : {&host, &firmware, &estimate, &csv}) f->Close();
     return Failure();
   }
+  // Calls outcome(file name, written whole) for each of the four.
+  template <typename F>
+  void Outcomes(F outcome) const {
+    for (const OutputFile* f : {&host, &firmware, &estimate, &csv})
+      outcome(f->path().substr(f->path().find_last_of('/') + 1), !f->failed());
+  }
   void Flush() {
     host.Flush();
     firmware.Flush();
@@ -435,6 +441,7 @@ int StartSimulator(const RunOptions& o, const Config& config, const std::string&
 // the run's exit code (loop.exit_code, or 1 on a failed write).
 int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& world,
                     const Pipeline& pipeline, const link::SerialLink& link,
+                    const log::KlogWriter& writer, const TrajectoryFiles& traj,
                     const RunLoopResult& loop, const std::string& out, const std::string& port,
                     uint64_t duration_ms) {
   const std::string log_path = out + "/khepd.klog";
@@ -446,6 +453,15 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
     if (failure.empty()) failure = what;
     exit_code = kExitFailure;
   };
+  // What the closing line lists: the files written whole, and apart those
+  // that are not (a full disk stops a run with some files cut or missing).
+  std::vector<std::string> written;
+  std::vector<std::string> not_written;
+  auto outcome = [&](const std::string& name, bool ok) {
+    (ok ? written : not_written).push_back(name);
+  };
+  outcome("khepd.klog", !writer.failed());
+  traj.Outcomes(outcome);
   // Map-only: the map from the true poses, now that they are on disk: the
   // log replayed through the same pipeline with the truth beside it (the
   // decisions, and so every other output, are the run's).
@@ -467,12 +483,15 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   std::string map_error;
   const bool map_built = WriteMapFiles(out, *mapper, &map_error);
   if (!map_error.empty()) write_failed("map not saved: " + map_error);
+  if (map_built || !map_error.empty()) outcome("map.yaml, map.pgm, map.png", map_error.empty());
 
   // Map-only: the post-pass is the run with its map (same decisions), so
   // its summary is the one a replay reproduces.
   RunReport report;
   report.pipeline_text = mapper->Summary();
-  if (!WriteTextFile(out + "/pipeline.txt", report.pipeline_text, &error)) write_failed(error);
+  bool ok = WriteTextFile(out + "/pipeline.txt", report.pipeline_text, &error);
+  if (!ok) write_failed(error);
+  outcome("pipeline.txt", ok);
   report.port = port;
   report.baud = config.baud;
   report.protocol = link.protocol();
@@ -497,7 +516,9 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
     if (reader.Open(log_path, &error))
       report.log_info_text = log::FormatSummary(log::Summarise(reader));
   }
-  if (!WriteTextFile(out + "/summary.txt", SummaryText(report), &error)) write_failed(error);
+  ok = WriteTextFile(out + "/summary.txt", SummaryText(report), &error);
+  if (!ok) write_failed(error);
+  outcome("summary.txt", ok);
 
   report.mode = config.nav_mode;
   report.start = config.start;
@@ -526,19 +547,28 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   report.exit_code = exit_code;
   report.failure = failure;
   // A reader sees the old file or the whole new one.
-  if (const io::IoError e = io::WriteFileAtomically(out + "/summary.json", SummaryJson(report));
-      !e.ok()) {
-    write_failed("summary not saved: " + e.message);
-  }
+  const io::IoError json_error =
+      io::WriteFileAtomically(out + "/summary.json", SummaryJson(report));
+  if (!json_error.ok()) write_failed("summary not saved: " + json_error.message);
+  outcome("summary.json", json_error.ok());
+  if (o.sim) outcome("sim/", true);
 
   std::cout << report.pipeline_text << MissionText(report);
-  std::cout << "khepd: outputs in " << out << ": khepd.klog, trajectory_host.tum, "
-            << "trajectory_firmware.tum, trajectory_estimate.tum, estimate.csv, "
-            << (map_built ? "map.yaml, map.pgm, map.png, " : "")
-            << "pipeline.txt, summary.txt, summary.json" << (o.sim ? ", sim/" : "") << "\n";
+  auto join = [](const std::vector<std::string>& names) {
+    std::string s;
+    for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+    return s;
+  };
+  std::cout << "khepd: outputs in " << out << ": " << join(written) << "\n";
+  if (!not_written.empty())
+    std::cout << "khepd: not written (or not whole): " << join(not_written) << "\n";
   // khepd knows only its estimate; the truth is the scorer's (tools/eval).
   if (o.sim) std::cout << "khepd: true errors: tools/eval/khep-eval score " << out << "\n";
   std::cout << std::flush;
+  // Counted damage is said, not only filed in summary.json: a run can end
+  // well over a line that is failing.
+  if (const std::string damage = link.stats().DamageText(); !damage.empty())
+    std::cerr << "khepd: link damage on " << port << ": " << damage << "\n";
   if (!failure.empty()) std::cerr << "khepd: run failed (exit 1): " << failure << "\n";
   return exit_code;
 }
@@ -727,7 +757,8 @@ int RunCommand(const RunOptions& o) {
     ended.exit_code = kExitFailure;
   }
 
-  return WriteRunOutputs(o, config, world, pipeline, link, ended, out, port, duration_ms);
+  return WriteRunOutputs(o, config, world, pipeline, link, writer, traj, ended, out, port,
+                         duration_ms);
 }
 
 int ReplayCommand(const ReplayOptions& o) {

@@ -63,7 +63,6 @@ std::string LinkStats::ToString() const {
   std::ostringstream out;
   out << "rx_bytes=" << rx_bytes << " tx_bytes=" << tx_bytes << " rx_frames=" << rx_frames
       << " rx_accepted_bytes=" << rx_accepted_bytes << " garbage_bytes=" << garbage_bytes()
-      << " rx_accepted_bytes=" << rx_accepted_bytes << " garbage_bytes=" << garbage_bytes()
       << " tx_frames=" << tx_frames << " rx_bad_crc=" << rx_bad_crc << " rx_bad_len=" << rx_bad_len
       << " rx_unknown_id=" << rx_unknown_id << " rx_seq_gaps=" << rx_seq_gaps
       << " rx_skipped=" << rx_skipped << " acks=" << acks << " nacks=" << nacks
@@ -77,6 +76,29 @@ std::string LinkStats::ToString() const {
       << " last_reconnect_ms=" << last_reconnect_ms << " rtt_n=" << rtt.n
       << " rtt_min_us=" << rtt.min_us << " rtt_mean_us=" << rtt.mean_us()
       << " rtt_max_us=" << rtt.max_us << " errors=" << errors();
+  return out.str();
+}
+
+std::string LinkStats::DamageText() const {
+  std::vector<std::string> parts;
+  auto count = [&parts](uint64_t n, const char* what) {
+    if (n) parts.push_back(std::to_string(n) + " " + what);
+  };
+  count(rx_bad_crc, "frames failed their CRC (not acted on)");
+  count(rx_bad_len, "frames of a bad length");
+  count(rx_unknown_id, "frames of an unknown id");
+  count(rx_seq_gaps, "frames lost (sequence gaps)");
+  count(nacks, "commands refused (NACK)");
+  count(cmd_failed, "commands given up after retries");
+  count(stock_timeouts, "stock replies missing");
+  count(silences, "silences (wheels stopped)");
+  count(reopens, "port reopens");
+  count(resyncs, "sessions resumed");
+  if (parts.empty()) return "";
+  std::ostringstream out;
+  for (size_t i = 0; i < parts.size(); ++i) out << (i ? ", " : "") << parts[i];
+  out << "; " << garbage_bytes() << " bytes outside accepted frames";
+  if (down_ms_total) out << "; " << down_ms_total << " ms without a session";
   return out.str();
 }
 

@@ -52,6 +52,10 @@ for f in trajectory_estimate.tum pipeline.txt; do
   cat "$TMP/$f.txt"
   [ "$rc" = 1 ] || fail "$f on /dev/full: exit $rc"
   check_stop "$f on /dev/full" "$out" "$TMP/$f.txt" "$f" "No space left on device"
+  # The closing lines list it apart, not among the outputs written.
+  listed=$(grep "^khepd: outputs in " "$TMP/$f.txt" | sed "s|^khepd: outputs in $out: ||")
+  [ -n "$listed" ] && ! grep -q "$f" <<<"$listed" || fail "$f listed as written: $listed"
+  grep -q "^khepd: not written (or not whole): $f" "$TMP/$f.txt" || fail "$f not listed apart"
   pass "$f on a full device: wheels stopped, $f named, exit 1"
 done
 # The end-of-run file was written after a whole run; the one along the way

@@ -14,6 +14,9 @@ rc=$?
 grep -q "session down: robot silent" "$TMP/stdout" || fail "no session end for the silence"
 grep -q "session down: .*hangup" "$TMP/stdout" || fail "no session end for the unplug"
 grep -q "link replugged" "$out/khep-sim.log" || fail "khep-sim did not replug"
+# The damage is said on stderr too, not only filed in summary.json.
+grep -Eq "^khepd: link damage on .*: [0-9]+ frames failed their CRC \(not acted on\).*silences" \
+  "$TMP/stdout" || fail "no link damage line"
 python3 - "$out" <<'PY' || fail "see above"
 import json, math, sys
 out = sys.argv[1]
@@ -78,4 +81,8 @@ d1=$(field "$TMP/fast1/summary.txt" command_digest)
 d2=$(field "$TMP/fast2/summary.txt" command_digest)
 [ -n "$d1" ] && [ "$d1" = "$d2" ] || fail "lockstep runs with faults differ: $d1 vs $d2"
 grep -q '"crc_errors": [1-9]' "$TMP/fast1/summary.json" || fail "no CRC errors in the lockstep run"
+# A clean run says nothing of damage.
+KHEP_SIM=$SIM "$KHEPD" run --sim box --fast --seed 2 --duration 5s --out "$TMP/clean" \
+  --status off >"$TMP/clean.out" 2>&1 || fail "clean run: exit $?"
+! grep -q "link damage" "$TMP/clean.out" || fail "a clean run reports link damage"
 pass "flips rejected, stop on silence, watchdog while unplugged, resync with the pose kept; lockstep with faults reproducible ($d1)"

@@ -114,6 +114,11 @@ struct LinkStats {
   }
   // "rx_frames=... tx_frames=... ...": every counter, key=value.
   std::string ToString() const;
+  // What went wrong on the line, for a person: "3 frames failed their CRC
+  // (not acted on), 1 silences (wheels stopped); 412 bytes outside accepted
+  // frames; 1002 ms without a session", or empty when nothing did (the few
+  // bytes of a robot's boot before the first frame are not damage).
+  std::string DamageText() const;
 };
 
 // What khepd's pipeline talks to. Not thread-safe.
