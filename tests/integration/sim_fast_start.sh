@@ -2,12 +2,14 @@
 # opens the line and waits sees no robot output (the boot frames would
 # otherwise race the opening), and sees it as soon as it sends a byte.
 . "$(dirname "$0")/lib.sh" "$@"
-start_sim "$TMP/l.tty" "$TMP/sim" --fast --seed 1 --duration 5
+# The wait for the client's first byte is long here (2 s by default): a
+# loaded machine can take longer than 2 s to start the client below.
+start_sim "$TMP/l.tty" "$TMP/sim" --fast --fast-start-wait-ms 60000 --seed 1 --duration 5
 python3 - "$TMP/l.tty" <<'PY' || fail "fast start"
 import os, select, sys, termios, time, tty
 fd = os.open(sys.argv[1], os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
 tty.setraw(fd)
-time.sleep(0.5)  # less than the 2 s a read-only client is granted
+time.sleep(0.5)  # well inside the wait a read-only client is granted
 r, _, _ = select.select([fd], [], [], 0)
 if r:
     print("FAIL: %d bytes before the client's first byte" % len(os.read(fd, 4096)))

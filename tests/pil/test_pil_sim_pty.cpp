@@ -437,6 +437,12 @@ void test_khepd_drives_the_downloaded_image(void** state) {
   const size_t at = summary.find("telemetry: ");
   assert_true(at != std::string::npos);
   const long telemetry = std::strtol(summary.c_str() + at + 11, nullptr, 10);
+  // Frames the firmware sent that a loaded machine lost on the way (the
+  // simulator runs in real time and drops what a full pty cannot take)
+  // count by their sequence numbers: the firmware's rate is what is checked.
+  const size_t gap_at = summary.find("rx_seq_gaps=");
+  assert_true(gap_at != std::string::npos);
+  const long lost = std::strtol(summary.c_str() + gap_at + 12, nullptr, 10);
   // The true trajectory: where the robot was when khepd started, and at the end.
   std::ifstream tum(gt + "/trajectory.tum");
   double t0 = -1, x0 = 0, y0 = 0, x1 = 0, y1 = 0;
@@ -449,9 +455,11 @@ void test_khepd_drives_the_downloaded_image(void** state) {
     y1 = y;
   }
   const double moved_m = std::hypot(x1 - x0, y1 - y0);
-  std::printf("  khepd: %ld TELEMETRY in 2 s of robot time; the true robot moved %.3f m\n",
-              telemetry, moved_m);
-  assert_true(telemetry >= 98 && telemetry <= 102);  // 50 Hz
+  std::printf(
+      "  khepd: %ld TELEMETRY (+ %ld lost) in 2 s of robot time; the true robot moved "
+      "%.3f m\n",
+      telemetry, lost, moved_m);
+  assert_true(telemetry + lost >= 98 && telemetry + lost <= 102);  // 50 Hz
   assert_true(moved_m > 0.02);
   std::system(("rm -rf '" + gt + "' '" + dir + "'").c_str());
 }

@@ -36,6 +36,10 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
   app.add_option("--fast-wait-ms", o->fast_wait_ms,
                  "Fast mode: wall ms to wait for a client reply after each TELEMETRY (default 5)")
       ->check(CLI::Range(0, 10000));
+  app.add_option("--fast-start-wait-ms", o->fast_start_wait_ms,
+                 "Fast mode: wall ms sim time waits at its start for the client's first byte "
+                 "(default 2000)")
+      ->check(CLI::Range(0, 600000));
   app.add_option("--baud", o->baud, "Line rate, 8N2 (default 115200)")
       ->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200, 230400}));
   auto* seed_opt = app.add_option("--seed", seed, "Noise seed (default: the world's noise.seed)");

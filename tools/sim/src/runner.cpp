@@ -31,7 +31,6 @@ constexpr uint64_t kBitsPerByte = 11;       // 8N2: start + 8 data + 2 stop
 constexpr int kFastBacklogBytes = 1024;     // fast mode, rule 1
 constexpr int kRealtimeBufferBytes = 4096;  // real time: unread bytes kept
 constexpr uint64_t kFastIdleMs = 100;       // fast mode, rule 3
-constexpr int kFastStartWaitMs = 2000;      // fast mode, rule 0
 constexpr size_t kFloodBytesPerMs = 65536;  // garbage=flood: at most this a step
 
 using Clock = std::chrono::steady_clock;
@@ -219,12 +218,13 @@ int RunSim(const Options& o, std::ostream& log) {
   bool gate = false;
   uint64_t gate_mark = 0;
   // Rule 0 (fast): sim time starts at the client's first byte, or after
-  // kFastStartWaitMs of wall time without one (a client that only reads).
+  // fast_start_wait_ms of wall time without one (a client that only reads).
   // Otherwise the robot's boot output races the client opening the line:
   // read by one run, flushed unread by the next, and the first commands
   // reach the robot on different ticks.
   if (fast) {
-    const Clock::time_point deadline = Clock::now() + std::chrono::milliseconds(kFastStartWaitMs);
+    const Clock::time_point deadline =
+        Clock::now() + std::chrono::milliseconds(o.fast_start_wait_ms);
     while (!g_stop && in_total == 0 && Clock::now() < deadline) {
       pty.WaitReadable(10);
       read_input();

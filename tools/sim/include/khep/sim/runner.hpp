@@ -24,7 +24,8 @@
 //
 // Fast (--fast): steps run back to back, but sim time may never outrun the
 // client unboundedly. Rule 0: step 0 waits for the client's first byte (at
-// most 2 s of wall time, for a client that only reads), so the robot's boot
+// most fast_start_wait_ms of wall time, 2 s by default, for a client that
+// only reads), so the robot's boot
 // output never races the client opening the line. Then three rules:
 //  1. Backlog: no step runs while more than 1024 output bytes are unread.
 //  2. Lockstep at every TELEMETRY frame (binary) or reply line (stock):
@@ -72,10 +73,11 @@ struct Options {
   std::string link_path;  // symlink to the pty slave, "" = none
   Protocol protocol = Protocol::kBinary;
   bool fast = false;
-  int fast_wait_ms = 5;          // lockstep wait for a client reply
-  int baud = 115200;             // 8N2
-  std::optional<uint64_t> seed;  // overrides the world's noise.seed
-  std::string out_dir;           // ground truth, "" = none
+  int fast_wait_ms = 5;           // lockstep wait for a client reply
+  int fast_start_wait_ms = 2000;  // rule 0's wait for the client's first byte
+  int baud = 115200;              // 8N2
+  std::optional<uint64_t> seed;   // overrides the world's noise.seed
+  std::string out_dir;            // ground truth, "" = none
   std::vector<Kidnap> kidnaps;
   double duration_s = 0;           // sim seconds, 0 = until a signal
   std::vector<int> dead_sensors;   // IR sensors reading 0
