@@ -30,7 +30,23 @@ struct Crc32Table {
       v[i] = c;
     }
   }
+  // The register after one more byte (reflected, no pre- or post-inversion).
+  uint32_t Step(uint32_t reg, uint8_t byte) const { return v[(reg ^ byte) & 0xffu] ^ (reg >> 8); }
 };
+
+const Crc32Table& Table() {
+  static const Crc32Table table;
+  return table;
+}
+
+// A 32 x 32 matrix over GF(2) as its columns: the image of bit j is m[j].
+uint32_t Apply(const uint32_t* m, uint32_t v) {
+  uint32_t out = 0;
+  for (int j = 0; v != 0; ++j, v >>= 1) {
+    if (v & 1u) out ^= m[j];
+  }
+  return out;
+}
 
 void PutU64(uint8_t* p, uint64_t v) {
   khep_put_u32(p, static_cast<uint32_t>(v));
@@ -47,12 +63,50 @@ uint64_t GetU64(const uint8_t* p) {
 }  // namespace
 
 uint32_t Crc32(const uint8_t* data, size_t len, uint32_t crc) {
-  static const Crc32Table table;
+  const Crc32Table& table = Table();
   crc = ~crc;
   for (size_t i = 0; i < len; i++) {
-    crc = table.v[(crc ^ data[i]) & 0xffu] ^ (crc >> 8);
+    crc = table.Step(crc, data[i]);
   }
   return ~crc;
+}
+
+RangeCrc::RangeCrc(const std::vector<uint8_t>& bytes) : bytes_(bytes) {
+  const Crc32Table& table = Table();
+  for (int j = 0; j < 32; ++j) zeros_[0][j] = table.Step(1u << j, 0);
+  for (int k = 1; k < kShiftLevels; ++k) {
+    for (int j = 0; j < 32; ++j) zeros_[k][j] = Apply(zeros_[k - 1], zeros_[k - 1][j]);
+  }
+}
+
+uint32_t RangeCrc::Shift(uint32_t reg, size_t n) const {
+  for (int k = 0; n != 0 && k < kShiftLevels; ++k, n >>= 1) {
+    if (n & 1u) reg = Apply(zeros_[k], reg);
+  }
+  return reg;
+}
+
+uint32_t RangeCrc::Of(size_t a, size_t b) {
+  if (b > bytes_.size() || a > b) return 0;
+  if (b - a >= (size_t{1} << kShiftLevels)) return Crc32(&bytes_[a], b - a);
+  if (states_.empty() || a < base_) {
+    base_ = a;
+    states_.assign(1, 0);
+  } else if (a - base_ > kKeepBytes) {
+    // The registers below a are not asked for again: drop them.
+    states_.erase(states_.begin(), states_.begin() + static_cast<std::ptrdiff_t>(a - base_));
+    base_ = a;
+  }
+  const Crc32Table& table = Table();
+  while (base_ + states_.size() <= b) {
+    const size_t at = base_ + states_.size() - 1;
+    states_.push_back(table.Step(states_.back(), bytes_[at]));
+  }
+  // The register over [a, b) from 0xFFFFFFFF is the register after b xor
+  // the one after a carried over b - a zero bytes (the CRC is linear).
+  const uint32_t after_a = states_[a - base_];
+  const uint32_t after_b = states_[b - base_];
+  return ~(after_b ^ Shift(after_a ^ 0xFFFFFFFFu, b - a));
 }
 
 std::vector<uint8_t> EncodeHeader(const KlogHeader& h) {
@@ -308,7 +362,7 @@ void KlogReader::Rewind() {
   pos_ = header_.header_len;
 }
 
-size_t KlogReader::RecordAt(size_t off, link::Record* out) const {
+size_t KlogReader::RecordAt(size_t off, link::Record* out, RangeCrc* range) const {
   size_t left = bytes_.size() - off;
   if (left < kKlogRecordOverhead) {
     return 0;
@@ -325,7 +379,7 @@ size_t KlogReader::RecordAt(size_t off, link::Record* out) const {
   }
   uint32_t crc;
   khep_get_u32(p + 2 + len, &crc);
-  if (crc != Crc32(p, 2u + len)) {
+  if (crc != (range ? range->Of(off, off + 2u + len) : Crc32(p, 2u + len))) {
     return 0;
   }
   if (out) {
@@ -410,6 +464,7 @@ void KlogReader::Scan() {
   const bool check_frames =
       header_.proto_version == KHEP_PROTO_VERSION && header_.schema_hash == KHEP_SCHEMA_HASH;
   link::Record r;
+  RangeCrc range(bytes_);  // for the resynchronisation below
   while (pos < bytes_.size()) {
     if (size_t n = RecordAt(pos, &r)) {
       if (check_frames && !FrameDecodes(r)) {
@@ -439,7 +494,7 @@ void KlogReader::Scan() {
     }
     // Damaged here: the next whole record or header, if any.
     size_t next = pos + 1;
-    while (next < bytes_.size() && RecordAt(next, nullptr) == 0 && HeaderAt(next) == 0) {
+    while (next < bytes_.size() && RecordAt(next, nullptr, &range) == 0 && HeaderAt(next) == 0) {
       next++;
     }
     AddSkip(why, pos, next);

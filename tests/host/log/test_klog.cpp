@@ -214,6 +214,56 @@ void test_corrupt_record_mid_file_is_skipped(void** state) {
   assert_int_equal(r.damage().corrupt_bytes, khep::log::EncodeRecord(recs[5]).size());
 }
 
+// RangeCrc gives Crc32 of every stretch asked, in the scan's order (a
+// never smaller) and out of it, short and long, at the ends of the bytes.
+void test_range_crc_is_crc32(void** state) {
+  (void)state;
+  std::vector<uint8_t> bytes(300000);
+  uint32_t x = 12345;
+  for (uint8_t& b : bytes) {
+    x = x * 1103515245u + 12345u;
+    b = static_cast<uint8_t>(x >> 16);
+  }
+  khep::log::RangeCrc range(bytes);
+  auto check = [&](size_t a, size_t b) {
+    assert_int_equal(range.Of(a, b), khep::log::Crc32(bytes.data() + a, b - a));
+  };
+  for (size_t a = 0; a < bytes.size() - 70000; a += 997 + a % 13) {
+    check(a, a);
+    check(a, a + 1);
+    check(a, a + 1 + a % 65541);
+  }
+  check(10, 20);           // behind: starts afresh
+  check(0, bytes.size());  // longer than the shifts: plain CRC
+  check(bytes.size() - 5, bytes.size());
+  assert_int_equal(range.Of(5, bytes.size() + 1), 0);  // outside
+}
+
+// Bytes that look like a 64 kB record at every fourth offset (ff ff 01 00
+// repeated) between two runs of good records: the records on both sides
+// are read and the stretch is one skip. Before RangeCrc this file of 1 MB
+// took `khepd log info` 46 s of CPU (a 64 kB CRC per offset).
+void test_fake_record_headers_resync(void** state) {
+  (void)state;
+  std::vector<Record> recs = Session(10);
+  std::string path = WriteLog(recs);
+  std::vector<uint8_t> one = ReadAll(path);
+  unlink(path.c_str());
+  std::vector<uint8_t> bytes = one;
+  const size_t fake_from = bytes.size();
+  for (int i = 0; i < (1 << 18); i++) bytes.insert(bytes.end(), {0xff, 0xff, 0x01, 0x00});
+  const size_t fake_to = bytes.size();
+  bytes.insert(bytes.end(), one.begin() + khep::log::kKlogHeaderLen, one.end());
+  KlogReader r;
+  std::string err;
+  assert_true(r.OpenBytes(bytes, &err));
+  assert_int_equal(r.records(), 2 * recs.size());
+  const khep::log::KlogDamage& d = r.damage();
+  assert_int_equal(d.skips.size(), 1);
+  assert_int_equal(d.skips[0].offset_bytes, fake_from);
+  assert_int_equal(d.skips[0].bytes, fake_to - fake_from);
+}
+
 // Two logs back to back: the second header is one stretch of 32 bytes, the
 // records of both are read, and the report says so; a ReplayLink that
 // stops at the first shutdown mark sees the same report.
@@ -498,6 +548,8 @@ int main(void) {
       cmocka_unit_test(test_concatenated_logs_are_reported),
       cmocka_unit_test(test_damage_list_is_bounded),
       cmocka_unit_test(test_corrupt_record_mid_file_is_skipped),
+      cmocka_unit_test(test_range_crc_is_crc32),
+      cmocka_unit_test(test_fake_record_headers_resync),
       cmocka_unit_test(test_replay_stops_at_shutdown_mark),
       cmocka_unit_test(test_summary_counts_and_rate),
       cmocka_unit_test(test_missing_telemetry_counted_on_robot_time),

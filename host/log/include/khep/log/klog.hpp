@@ -71,6 +71,34 @@ inline constexpr size_t kKlogMaxReadBytes = size_t{2} << 30;
 // CRC-32 (poly 0xEDB88320 reflected, init and final xor 0xFFFFFFFF).
 uint32_t Crc32(const uint8_t* data, size_t len, uint32_t crc = 0);
 
+// Crc32() of any stretch [a, b) of a byte string, for a scan that asks at
+// every offset: a reader resynchronising past damage asks whether a record
+// starts at each byte, and a record's CRC covers up to 64 kB, so bytes that
+// look like record headers everywhere (a crafted log) would cost 64 kB of
+// CRC per byte. The CRC register is linear over GF(2): the register after
+// b is the one after a carried over b - a zero bytes (log2(b - a) 32 x 32
+// matrix products) xor the stretch's own part, so with the register after
+// every byte kept (4 bytes each, from the first a asked, dropped behind a
+// as it moves on) each answer costs O(log(b - a)) after O(1) amortised
+// bytes of CRC. Stretches of 128 kB or more are plain Crc32() calls.
+class RangeCrc {
+ public:
+  explicit RangeCrc(const std::vector<uint8_t>& bytes);  // bytes must outlive it
+  // Crc32(&bytes[a], b - a); 0 when [a, b) is not inside bytes. Fastest
+  // when a never decreases between calls (a smaller a starts afresh).
+  uint32_t Of(size_t a, size_t b);
+
+ private:
+  static constexpr int kShiftLevels = 17;  // shifts of 2^0 .. 2^16 zero bytes
+  static constexpr size_t kKeepBytes = size_t{1} << 20;
+  uint32_t Shift(uint32_t reg, size_t n) const;  // reg carried over n zero bytes
+
+  const std::vector<uint8_t>& bytes_;
+  size_t base_ = 0;               // the offset states_[0] is the register at
+  std::vector<uint32_t> states_;  // register at base_ + i (from 0 at base_)
+  uint32_t zeros_[kShiftLevels][32];
+};
+
 struct KlogHeader {
   uint16_t format_version = kKlogFormatVersion;
   uint16_t header_len = kKlogHeaderLen;
@@ -224,7 +252,8 @@ class KlogReader {
 
  private:
   // Parses a record at off; returns its total size, or 0 if none is there.
-  size_t RecordAt(size_t off, link::Record* out) const;
+  // With range, its CRC comes from there (the resynchronisation's scan).
+  size_t RecordAt(size_t off, link::Record* out, RangeCrc* range = nullptr) const;
   // A second .klog header at off: its length, or 0.
   size_t HeaderAt(size_t off) const;
   // Finds every record and every stretch skipped (from Open).
