@@ -15,6 +15,7 @@
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <utility>
 
 #include "khep/app/khepd_config.hpp"
 #include "khep/app/output_file.hpp"
@@ -355,11 +356,18 @@ constexpr uint64_t kRunLogInfoMaxBytes = uint64_t{64} << 20;
 // The lines khep-sim's log ends with, at most max_lines of at most 300
 // characters each (a log is the child's: its size is not khepd's to trust).
 std::vector<std::string> LastLogLines(const std::string& path, size_t max_lines) {
-  std::ifstream f(path);
+  // Only the file's last 16 kB are read: a simulator's log can be long, and
+  // a line (of a robot that printed garbage) as long as the file.
+  constexpr std::streamoff kTailBytes = 16 * 1024;
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
   std::vector<std::string> lines;
+  if (!f) return lines;
+  const std::streamoff size = f.tellg();
+  f.seekg(size > kTailBytes ? size - kTailBytes : 0);
   std::string line;
+  bool first = size > kTailBytes;  // the first line read may be cut: skip it
   while (std::getline(f, line)) {
-    if (line.empty()) continue;
+    if (std::exchange(first, false) || line.empty()) continue;
     if (line.size() > 300) line = line.substr(0, 300) + "...";
     lines.push_back(line);
     if (lines.size() > max_lines) lines.erase(lines.begin());
