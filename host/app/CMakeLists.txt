@@ -8,6 +8,7 @@ add_library(khep_app STATIC
   world_info.cpp
   sim_truth.cpp
   pipeline.cpp
+  scene.cpp
   replay.cpp
   key_input.cpp
   sim_process.cpp

@@ -166,6 +166,17 @@ class Pipeline {
   // The IR sensor health monitor (its events are the log lines khepd
   // prints, and they are in Summary()).
   const IrHealthMonitor& ir_health() const { return tracker_.ir_health(); }
+  // Read-only views for snapshots (scene.hpp): the robot state of the last
+  // TELEMETRY, the localiser (null without one), the mapper, the IR sensors'
+  // mounting poses in use (robot frame) and the mission's state name ("-"
+  // without a mission).
+  const state::RobotState& robot_state() const { return tracker_.state(); }
+  const localisation::Localiser* localiser() const { return loc_.get(); }
+  const mapping::Mapper& mapper() const { return mapper_; }
+  const std::vector<localisation::IrSensorPose>& ir_mounts() const {
+    return loc_config_.ir.sensors;
+  }
+  const std::string& mission_state() const { return state_name_; }
 
   // Deterministic "key: value" lines: counts, final poses, a digest of
   // every command produced (equal for a run and its replays).

@@ -95,6 +95,9 @@ class PathFollower {
   // The goal (last path point); meaningful only with has_path().
   Point2 goal() const { return path_.empty() ? Point2{} : path_.back(); }
   const FollowerParams& params() const { return params_; }
+  // Per path vertex: a stop point (a corner bending more than
+  // corner_stop_rad, or the goal).
+  const std::vector<bool>& stop_vertices() const { return stop_; }
 
  private:
   struct Projection {

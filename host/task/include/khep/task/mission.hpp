@@ -132,6 +132,7 @@ class Mission {
   State state() const { return state_; }
   const Counters& counters() const { return ctx_.counters; }
   const std::vector<Point2>& path() const { return ctx_.follower.path(); }
+  const control::PathFollower& follower() const { return ctx_.follower; }
   const FoodSites& food() const { return ctx_.sites; }
   const std::vector<DropOff>& drop_offs() const { return drop_off_.drop_offs(); }
   const control::CoverageGrid& coverage() const { return ctx_.coverage; }
