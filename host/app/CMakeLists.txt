@@ -9,6 +9,7 @@ add_library(khep_app STATIC
   sim_truth.cpp
   pipeline.cpp
   scene.cpp
+  mcap_export.cpp
   replay.cpp
   key_input.cpp
   sim_process.cpp

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "khep/app/khepd_config.hpp"
+#include "khep/app/mcap_export.hpp"
 #include "khep/app/output_file.hpp"
 #include "khep/app/pipeline.hpp"
 #include "khep/app/replay.hpp"
@@ -31,6 +32,7 @@
 #include "khep/log/input_record.hpp"
 #include "khep/log/klog.hpp"
 #include "khep/log/log_summary.hpp"
+#include "khep/log/mcap_writer.hpp"
 #include "khep/log/replay_link.hpp"
 #include "khep/mapping/map_io.hpp"
 #include "khep/mapping/png_render.hpp"
@@ -730,34 +732,67 @@ int RunCommand(const RunOptions& o) {
   return WriteRunOutputs(o, config, world, pipeline, link, ended, out, port, duration_ms);
 }
 
-int ReplayCommand(const ReplayOptions& o) {
-  log::KlogReader reader;
-  if (!OpenLog(o.log, &reader)) return kExitUsage;
+// What a replay of a log runs on (khepd replay, log export --mcap): the
+// configuration stored in the log with config_path's over it, its world,
+// the pipeline, and the simulator's true track: for a map-only log always
+// (it maps from it), for every log when every_mode. truth_path defaults to
+// sim/trajectory.tum beside the log; a default that is missing is no
+// error, a truth_path given that cannot be read is one for every_mode (a
+// map-only replay says so and maps nothing). The pipeline points at
+// truth: a ReplaySetup is filled in place and never moved.
+struct ReplaySetup {
   Config config;
-  std::unique_ptr<Pipeline> pipeline;
   WorldInfo world;
+  TruthTrack truth;
+  bool has_truth = false;
+  std::unique_ptr<Pipeline> pipeline;
+};
+
+// kExitOk, or the exit code (the message printed).
+int PrepareReplay(log::KlogReader& reader, const std::string& log_path,
+                  const std::string& config_path, const std::string& truth_path, bool every_mode,
+                  bool quiet, ReplaySetup* r) {
   try {
-    if (!ConfigFromLog(reader, &config)) {
-      std::cerr << "khepd: " << o.log << " holds no configuration; using the defaults\n";
+    if (!ConfigFromLog(reader, &r->config)) {
+      std::cerr << "khepd: " << log_path << " holds no configuration; using the defaults\n";
     }
-    if (!o.config.empty()) LoadConfigFile(o.config, &config);
-    ResolveDefaults(&config);
-    world = WorldFor(config);
-    pipeline = std::make_unique<Pipeline>(config, world);
+    if (!config_path.empty()) LoadConfigFile(config_path, &r->config);
+    ResolveDefaults(&r->config);
+    r->world = WorldFor(r->config);
+    r->pipeline = std::make_unique<Pipeline>(r->config, r->world);
   } catch (const ConfigError& e) {
     std::cerr << "khepd: " << e.what() << "\n";
     return kExitUsage;
   }
-  TruthTrack truth;
-  if (config.nav_mode == NavMode::kMapOnly) {
-    const std::string path = o.truth.empty() ? DirName(o.log) + "/sim/trajectory.tum" : o.truth;
-    std::string terr;
-    if (truth.Load(path, &terr)) {
-      pipeline->set_truth(&truth);
-    } else if (!o.quiet) {
+  const bool map_only = r->config.nav_mode == NavMode::kMapOnly;
+  if (!map_only && !every_mode) return kExitOk;
+  const std::string path =
+      truth_path.empty() ? DirName(log_path) + "/sim/trajectory.tum" : truth_path;
+  std::string terr;
+  if (!truth_path.empty() || FileExists(path) || map_only) {
+    r->has_truth = r->truth.Load(path, &terr);
+  }
+  if (!r->has_truth && !truth_path.empty() && every_mode) {
+    std::cerr << "khepd: --truth: " << terr << "\n";
+    return kExitUsage;
+  }
+  if (map_only) {
+    if (r->has_truth) {
+      r->pipeline->set_truth(&r->truth);
+    } else if (!quiet) {
       std::cerr << "khepd: map-only log without ground truth (" << terr << "): no map\n";
     }
   }
+  return kExitOk;
+}
+
+int ReplayCommand(const ReplayOptions& o) {
+  log::KlogReader reader;
+  if (!OpenLog(o.log, &reader)) return kExitUsage;
+  ReplaySetup setup;
+  const int code = PrepareReplay(reader, o.log, o.config, o.truth, false, o.quiet, &setup);
+  if (code != kExitOk) return code;
+  Pipeline* pipeline = setup.pipeline.get();
   TrajectoryFiles traj;
   std::string error;
   if (!o.out.empty()) {
@@ -769,10 +804,10 @@ int ReplayCommand(const ReplayOptions& o) {
       std::cerr << "khepd: " << error << "\n";
       return kExitFailure;
     }
-    traj.Attach(pipeline.get());
+    traj.Attach(pipeline);
   }
   const log::KlogDamage damage = reader.damage();
-  ReplayLogInto(std::move(reader), pipeline.get());
+  ReplayLogInto(std::move(reader), pipeline);
   const std::string text = pipeline->Summary();
   if (!o.out.empty()) {
     traj.Flush();
@@ -785,6 +820,102 @@ int ReplayCommand(const ReplayOptions& o) {
   return ReportDamage(o.log, damage, o.allow_damage, kExitOk);
 }
 
+namespace {
+
+std::string Megabytes(uint64_t bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.1f MB", bytes / 1e6);
+  return buf;
+}
+
+int McapExportCommand(const ExportOptions& o) {
+  if (!o.output.empty()) {
+    std::cerr << "khepd: log export: --mcap names its output file; -o/--output is for --csv and "
+                 "--tum\n";
+    return kExitUsage;
+  }
+  if (!(o.scene_hz > 0 && o.scene_hz <= 50)) {
+    std::cerr << "khepd: log export: --scene-hz: expected 0 < HZ <= 50 (TELEMETRY comes at 50 Hz), "
+                 "got "
+              << o.scene_hz << "\n";
+    return kExitUsage;
+  }
+  if (!(o.particles_hz > 0 && o.particles_hz <= o.scene_hz)) {
+    std::cerr << "khepd: log export: --particles-hz: expected 0 < HZ <= --scene-hz (" << o.scene_hz
+              << "), got " << o.particles_hz << "\n";
+    return kExitUsage;
+  }
+  if (!(o.map_period_s >= 0 && o.map_period_s <= 3600)) {
+    std::cerr << "khepd: log export: --map-period: expected 0..3600 s, got " << o.map_period_s
+              << "\n";
+    return kExitUsage;
+  }
+  log::KlogReader reader;
+  if (!OpenLog(o.log, &reader)) return kExitUsage;
+  ReplaySetup setup;
+  const int code = PrepareReplay(reader, o.log, o.config, o.truth, true, o.quiet, &setup);
+  if (code != kExitOk) return code;
+  const log::KlogDamage damage = reader.damage();
+  struct stat st;
+  const uint64_t log_bytes = stat(o.log.c_str(), &st) == 0 ? static_cast<uint64_t>(st.st_size) : 0;
+  // Progress on stderr for logs of a megabyte or more (about 90 s of a run),
+  // every tenth of the log.
+  const bool progress = !o.quiet && log_bytes >= 1000000;
+  int next_tenth = 1;
+  McapExportOptions eo;
+  eo.scene_hz = o.scene_hz;
+  eo.particles_hz = o.particles_hz;
+  eo.map_period_s = o.map_period_s;
+  eo.max_particles = o.particles;
+  uint64_t messages = 0, bytes = 0, telemetry = 0;
+  const io::IoError err = io::WriteFileAtomically(o.mcap, [&](std::FILE* f) {
+    // The sink keeps the errno of a failed write: the replay that stops
+    // after it may call what changes errno.
+    int sink_errno = 0;
+    log::McapWriter w([f, &sink_errno](const uint8_t* d, size_t n) {
+      errno = 0;
+      if (std::fwrite(d, 1, n, f) == n) return true;
+      sink_errno = errno != 0 ? errno : EIO;
+      return false;
+    });
+    McapExporter ex(&w, setup.pipeline.get(), setup.has_truth ? &setup.truth : nullptr, eo);
+    bool ok = w.Open("", "khepd (khep, MCAP writer from the specification)") && ex.Begin();
+    if (ok) {
+      ReplayLogInto(std::move(reader), setup.pipeline.get(), nullptr, [&](uint64_t offset) {
+        if (!ex.AfterEvent()) {
+          ok = false;
+          return false;
+        }
+        if (progress && offset * 10 >= log_bytes * next_tenth) {
+          std::cerr << "khepd: log export: " << next_tenth * 10 << "% of " << o.log << " ("
+                    << Fixed3(setup.pipeline->mission_t_ms() / 1000.0) << " s of mission time, "
+                    << Megabytes(w.bytes()) << " written)\n";
+          next_tenth = static_cast<int>(offset * 10 / log_bytes) + 1;
+        }
+        return true;
+      });
+    }
+    ok = ok && ex.Finish() && w.Close();
+    messages = w.messages();
+    bytes = w.bytes();
+    telemetry = ex.telemetry();
+    if (!ok) errno = sink_errno;
+    return ok;
+  });
+  if (!err.ok()) {
+    std::cerr << "khepd: log export: " << err.message << " (" << o.mcap << " left as it was)\n";
+    return ReportDamage(o.log, damage, o.allow_damage, kExitFailure);
+  }
+  if (!o.quiet) {
+    std::cout << "khepd: log export: " << o.mcap << ": " << messages << " messages, "
+              << Megabytes(bytes) << ", " << telemetry << " TELEMETRY, "
+              << Fixed3(setup.pipeline->mission_t_ms() / 1000.0) << " s of mission time\n";
+  }
+  return ReportDamage(o.log, damage, o.allow_damage, kExitOk);
+}
+
+}  // namespace
+
 int LogInfoCommand(const std::string& path, bool allow_damage) {
   log::KlogReader reader;
   if (!OpenLog(path, &reader)) return kExitUsage;
@@ -793,10 +924,11 @@ int LogInfoCommand(const std::string& path, bool allow_damage) {
 }
 
 int LogExportCommand(const ExportOptions& o) {
-  if (o.csv == o.tum) {
-    std::cerr << "khepd: log export: give exactly one of --csv and --tum\n";
+  if (int(o.csv) + int(o.tum) + int(!o.mcap.empty()) != 1) {
+    std::cerr << "khepd: log export: give exactly one of --csv, --tum and --mcap OUT.mcap\n";
     return kExitUsage;
   }
+  if (!o.mcap.empty()) return McapExportCommand(o);
   if (o.source != "firmware" && o.source != "host") {
     std::cerr << "khepd: log export: --source: expected firmware or host, got '" << o.source
               << "'\n";

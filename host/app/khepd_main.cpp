@@ -126,7 +126,9 @@ int KhepdMain(int argc, char** argv) {
   info_cmd->footer(kDamageFooter);
   ExportOptions exp;
   CLI::App* export_cmd = log_cmd->add_subcommand(
-      "export", "Telemetry as CSV (--csv) or the pose track as TUM (--tum)");
+      "export",
+      "Telemetry as CSV (--csv), the pose track as TUM (--tum), or the replayed run as MCAP "
+      "for Foxglove / Lichtblick (--mcap)");
   export_cmd->add_option("LOG", exp.log, "The .klog")->required();
   export_cmd->add_flag("--csv", exp.csv, "Every TELEMETRY as a CSV row");
   export_cmd->add_flag("--tum", exp.tum, "The pose track, TUM format");
@@ -135,7 +137,31 @@ int KhepdMain(int argc, char** argv) {
   export_cmd->add_option("-o,--output", exp.output, "Output file (default stdout)");
   export_cmd->add_flag("--allow-damage", exp.allow_damage,
                        "Exit 0 for a damaged log (the damage is reported all the same)");
-  export_cmd->footer(kDamageFooter);
+  export_cmd->add_option("--mcap", exp.mcap,
+                         "Replay LOG through the pipeline (as khepd replay does) into this MCAP "
+                         "file, written atomically: maps, poses, particles, path, IR beams, "
+                         "food, nest and events in the Foxglove schemas (JSON)");
+  export_cmd->add_option("--config", exp.config,
+                         "--mcap: a configuration file applied over the one stored in LOG");
+  export_cmd->add_option("--truth", exp.truth,
+                         "--mcap: the simulator's true track, TUM (default: sim/trajectory.tum "
+                         "beside LOG, when there) for /truth");
+  export_cmd->add_option("--scene-hz", exp.scene_hz,
+                         "--mcap: /scene messages per second of mission time (default 10; "
+                         "poses come with every TELEMETRY)");
+  export_cmd->add_option("--particles-hz", exp.particles_hz,
+                         "--mcap: /particles messages per second of mission time, at most "
+                         "--scene-hz (default 5)");
+  export_cmd->add_option("--map-period", exp.map_period_s,
+                         "--mcap: the built map at most every S seconds of mission time, when it "
+                         "changed (default 1)");
+  export_cmd->add_option("--particles", exp.particles,
+                         "--mcap: particles per /particles message, a fixed-stride subsample "
+                         "(default 300; 0: none)");
+  export_cmd->add_flag("--quiet", exp.quiet, "--mcap: no progress lines and no closing line");
+  export_cmd->footer(std::string(kDamageFooter) +
+                     "\n\n--mcap topics, times (mission time, ns) and frames: "
+                     "host/app/OUTPUTS.md (\"MCAP export\").");
 
   try {
     app.parse(argc, argv);

@@ -8,7 +8,8 @@
 
 namespace khep::app {
 
-void ReplayLogInto(log::KlogReader reader, Pipeline* p, log::KlogDamage* damage) {
+void ReplayLogInto(log::KlogReader reader, Pipeline* p, log::KlogDamage* damage,
+                   const std::function<bool(uint64_t log_offset)>& after_event) {
   log::ReplayLink replay(std::move(reader));
   // The hook sees each record before the event it yields; a key record
   // yields none, so the press reaches the pipeline after every event logged
@@ -21,6 +22,7 @@ void ReplayLogInto(log::KlogReader reader, Pipeline* p, log::KlogDamage* damage)
     commands.clear();
     p->OnEvent(*ev, &commands);
     for (const link::Message& m : commands) replay.Send(m);
+    if (after_event && !after_event(replay.reader().offset())) break;
   }
   if (damage) *damage = replay.reader().damage();
 }

@@ -97,7 +97,8 @@ void test_usage_errors_exit_2(void** state) {
   Write(g_dir + "/text.klog", "hello\n");
   Expect("log info " + g_dir + "/text.klog", 2, "not a .klog");
   Expect("replay " + g_dir + "/text.klog", 2, "not a .klog");
-  Expect("log export " + g_dir + "/text.klog --csv --tum", 2, "exactly one of --csv and --tum");
+  Expect("log export " + g_dir + "/text.klog --csv --tum", 2,
+         "exactly one of --csv, --tum and --mcap");
 }
 
 void test_config_errors_exit_2(void** state) {

@@ -70,6 +70,16 @@ struct ExportOptions {
   std::string output;               // file; empty: stdout
   std::string source = "firmware";  // --tum source: firmware | host
   bool allow_damage = false;
+  // --mcap OUT: the log replayed through the pipeline into an MCAP file
+  // (mcap_export.hpp), written atomically. The options after it apply to it.
+  std::string mcap;
+  std::string config;        // --config, applied over the log's, as replay takes it
+  std::string truth;         // --truth TUM (default: sim/trajectory.tum beside LOG, if there)
+  double scene_hz = 10;      // --scene-hz
+  double particles_hz = 5;   // --particles-hz
+  double map_period_s = 1;   // --map-period
+  uint32_t particles = 300;  // --particles
+  bool quiet = false;        // --quiet: no progress, no closing line
 };
 int LogExportCommand(const ExportOptions& o);
 
