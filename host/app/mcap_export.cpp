@@ -90,10 +90,9 @@ std::string PoseInFrameSchema() {
 }
 
 std::string FrameTransformSchema() {
-  return Obj("foxglove.FrameTransform",
-             {Prop("timestamp", TimeS()), Prop("parent_frame_id", kStr),
-              Prop("child_frame_id", kStr), Prop("translation", Vec3S()),
-              Prop("rotation", QuatS())});
+  return Obj("foxglove.FrameTransform", {Prop("timestamp", TimeS()), Prop("parent_frame_id", kStr),
+                                         Prop("child_frame_id", kStr), Prop("translation", Vec3S()),
+                                         Prop("rotation", QuatS())});
 }
 
 std::string LogSchema() {
@@ -101,8 +100,7 @@ std::string LogSchema() {
              {Prop("timestamp", TimeS()),
               Prop("level", EnumS("foxglove.LogLevel",
                                   {"UNKNOWN", "DEBUG", "INFO", "WARNING", "ERROR", "FATAL"})),
-              Prop("message", kStr), Prop("name", kStr), Prop("file", kStr),
-              Prop("line", kInt)});
+              Prop("message", kStr), Prop("name", kStr), Prop("file", kStr), Prop("line", kInt)});
 }
 
 std::string SceneUpdateSchema() {
@@ -110,11 +108,12 @@ std::string SceneUpdateSchema() {
       Obj("foxglove.ArrowPrimitive",
           {Prop("pose", PoseS()), Prop("shaft_length", kNum), Prop("shaft_diameter", kNum),
            Prop("head_length", kNum), Prop("head_diameter", kNum), Prop("color", ColorS())});
-  const std::string cube = Obj("foxglove.CubePrimitive",
-                               {Prop("pose", PoseS()), Prop("size", Vec3S()), Prop("color", ColorS())});
-  const std::string sphere = Obj("foxglove.SpherePrimitive", {Prop("pose", PoseS()),
-                                                              Prop("size", Vec3S()),
-                                                              Prop("color", ColorS())});
+  const std::string cube =
+      Obj("foxglove.CubePrimitive",
+          {Prop("pose", PoseS()), Prop("size", Vec3S()), Prop("color", ColorS())});
+  const std::string sphere =
+      Obj("foxglove.SpherePrimitive",
+          {Prop("pose", PoseS()), Prop("size", Vec3S()), Prop("color", ColorS())});
   const std::string cylinder =
       Obj("foxglove.CylinderPrimitive",
           {Prop("pose", PoseS()), Prop("size", Vec3S()), Prop("bottom_scale", kNum),
@@ -142,15 +141,16 @@ std::string SceneUpdateSchema() {
       "foxglove.SceneEntity",
       {Prop("timestamp", TimeS()), Prop("frame_id", kStr), Prop("id", kStr),
        Prop("lifetime", DurationS()), Prop("frame_locked", kBool),
-       Prop("metadata", Arr(Obj("foxglove.KeyValuePair", {Prop("key", kStr), Prop("value", kStr)}))),
+       Prop("metadata",
+            Arr(Obj("foxglove.KeyValuePair", {Prop("key", kStr), Prop("value", kStr)}))),
        Prop("arrows", Arr(arrow)), Prop("cubes", Arr(cube)), Prop("spheres", Arr(sphere)),
        Prop("cylinders", Arr(cylinder)), Prop("lines", Arr(line)),
        Prop("triangles", Arr(triangles)), Prop("texts", Arr(text)), Prop("models", Arr(model))});
-  const std::string deletion = Obj(
-      "foxglove.SceneEntityDeletion",
-      {Prop("timestamp", TimeS()),
-       Prop("type", EnumS("foxglove.SceneEntityDeletionType", {"MATCHING_ID", "ALL"})),
-       Prop("id", kStr)});
+  const std::string deletion =
+      Obj("foxglove.SceneEntityDeletion",
+          {Prop("timestamp", TimeS()),
+           Prop("type", EnumS("foxglove.SceneEntityDeletionType", {"MATCHING_ID", "ALL"})),
+           Prop("id", kStr)});
   return Obj("foxglove.SceneUpdate",
              {Prop("deletions", Arr(deletion)), Prop("entities", Arr(entity))});
 }
@@ -239,7 +239,7 @@ const Rgba kEllipse{0.10, 0.45, 0.95, 0.3};
 const Rgba kTruth{0.10, 0.70, 0.20, 1.0};
 const Rgba kPath{0.95, 0.55, 0.05, 1.0};
 const Rgba kCorner{0.85, 0.25, 0.05, 1.0};
-const Rgba kFrontier{0.65, 0.25, 0.85, 0.9};
+const Rgba kFrontier{0.65, 0.25, 0.85, 0.6};
 const Rgba kBeamSeen{0.05, 0.80, 0.30, 1.0};
 const Rgba kBeamClear{0.60, 0.60, 0.60, 0.6};
 const Rgba kBeamIgnored{0.90, 0.10, 0.10, 0.8};
@@ -498,8 +498,7 @@ bool McapExporter::TruthAt(uint64_t t_ms, Pose2* p) const {
 
 bool McapExporter::WritePoses() {
   const NavEstimate& e = p_->estimate();
-  if (!WriteJson(ch_estimate_,
-                 PoseJson(t_ns_, "map", {e.x_m, e.y_m, WrapAngle(e.theta_rad)}))) {
+  if (!WriteJson(ch_estimate_, PoseJson(t_ns_, "map", {e.x_m, e.y_m, WrapAngle(e.theta_rad)}))) {
     return false;
   }
   if (p_->firmware_pose_valid() &&
@@ -507,8 +506,7 @@ bool McapExporter::WritePoses() {
     return false;
   }
   Pose2 t;
-  if (TruthAt(p_->mission_t_ms(), &t) &&
-      !WriteJson(ch_truth_, PoseJson(t_ns_, "map", t))) {
+  if (TruthAt(p_->mission_t_ms(), &t) && !WriteJson(ch_truth_, PoseJson(t_ns_, "map", t))) {
     return false;
   }
   return true;
@@ -545,10 +543,10 @@ bool McapExporter::WriteScene(const Scene& s) {
     Entity e;
     e.id = "frontiers";
     e.metadata = {{"count", std::to_string(s.frontiers.size())}};
-    // One disc a frontier at its centroid, as wide as the frontier is long
-    // (up to 10 cm): its cells would be most of the message.
+    // One disc a frontier at its centroid, half as wide as the frontier is
+    // long (1 to 5 cm): its cells would be most of the message.
     for (const SceneFrontier& f : s.frontiers) {
-      const double d_m = std::clamp(f.length_m, 0.01, 0.10);
+      const double d_m = std::clamp(f.length_m / 2, 0.01, 0.05);
       Append(&e.spheres, Sphere(f.centroid.x_m, f.centroid.y_m, d_m, kFrontier));
     }
     entities.push_back(std::move(e));
@@ -601,10 +599,10 @@ bool McapExporter::WriteScene(const Scene& s) {
                   {"carried", std::to_string(s.food_carried)},
                   {"delivered", std::to_string(s.food_delivered)}};
     for (const SceneFood& f : s.food) {
-      Append(&e.spheres, Sphere(f.position.x_m, f.position.y_m, 0.025,
-                                f.carried ? kFoodCarried : kFood));
-      Append(&e.texts, Text(f.position.x_m, f.position.y_m + 0.03,
-                            "food " + std::to_string(f.id), kFood));
+      Append(&e.spheres,
+             Sphere(f.position.x_m, f.position.y_m, 0.025, f.carried ? kFoodCarried : kFood));
+      Append(&e.texts,
+             Text(f.position.x_m, f.position.y_m + 0.03, "food " + std::to_string(f.id), kFood));
     }
     entities.push_back(std::move(e));
   }
@@ -697,9 +695,8 @@ bool McapExporter::WriteEvents(const Scene& s) {
   last_collected_ = s.food_collected;
   for (size_t i = last_drop_offs_; i < s.drop_offs.size(); i++) {
     const DropOffRecord& d = s.drop_offs[i];
-    if (!Event(kInfo, "drop-off: round " + std::to_string(d.round) + ", " +
-                          std::to_string(d.food) + " food, " +
-                          Fixed(d.est_nest_distance_m * 1e3, 1) +
+    if (!Event(kInfo, "drop-off: round " + std::to_string(d.round) + ", " + std::to_string(d.food) +
+                          " food, " + Fixed(d.est_nest_distance_m * 1e3, 1) +
                           " mm from the nest (estimated)")) {
       return false;
     }

@@ -26,7 +26,8 @@
 //   /scene       foxglove.SceneUpdate     at scene_hz: entities "estimate"
 //                                          (arrow, 2-sigma ellipse), "path"
 //                                          (line, corners), "frontiers"
-//                                          (a disc at each centroid),
+//                                          (a disc at each centroid, half
+//                                          the frontier's length across),
 //                                          "ir_beams" (one segment a sensor,
 //                                          green when it sees something),
 //                                          "nest", "start", "food",
