@@ -42,8 +42,8 @@ std::vector<uint8_t> TwoMessages() {
   assert_true(w.Open("", "khep test"));
   const uint16_t pose = w.AddSchema("foxglove.PoseInFrame", "jsonschema",
                                     "{\"title\":\"foxglove.PoseInFrame\",\"type\":\"object\"}");
-  const uint16_t log = w.AddSchema("foxglove.Log", "jsonschema",
-                                   "{\"title\":\"foxglove.Log\",\"type\":\"object\"}");
+  const uint16_t log =
+      w.AddSchema("foxglove.Log", "jsonschema", "{\"title\":\"foxglove.Log\",\"type\":\"object\"}");
   assert_int_equal(pose, 1);
   assert_int_equal(log, 2);
   const uint16_t est = w.AddChannel(pose, "/estimate", "json", {{"frame", "map"}});
@@ -105,8 +105,8 @@ void test_layout_read_back(void** state) {
   const uint64_t summary_start = U64(b, footer + 9);
   assert_int_equal(summary_start, data_end + 9 + 4);
   assert_int_equal(b[U64(b, footer + 17)], 0x0E);
-  assert_int_equal(U32(b, footer + 25), khep::log::Crc32(0, b.data() + summary_start,
-                                                         footer + 25 - summary_start));
+  assert_int_equal(U32(b, footer + 25),
+                   khep::log::Crc32(0, b.data() + summary_start, footer + 25 - summary_start));
 }
 
 void test_matches_fixture(void** state) {
@@ -135,7 +135,7 @@ void test_misuse_refused(void** state) {
   });
   assert_int_equal(w.AddSchema("a", "jsonschema", "{}"), 0);  // before Open
   assert_true(w.Open("", "t"));
-  assert_false(w.Open("", "t"));  // twice
+  assert_false(w.Open("", "t"));                       // twice
   assert_int_equal(w.AddChannel(3, "/x", "json"), 0);  // no schema 3
   assert_false(w.Write(1, 0, "{}"));                   // no channel 1
   const uint16_t c = w.AddChannel(0, "/x", "json");    // schema 0: none

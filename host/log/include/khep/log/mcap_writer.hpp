@@ -64,8 +64,7 @@ class McapWriter {
   // A schema, written at once to the data section; returns its id (1, 2,
   // ...), or 0 when the writer has failed. encoding: "jsonschema" for JSON
   // messages; data: the schema text.
-  uint16_t AddSchema(const std::string& name, const std::string& encoding,
-                     const std::string& data);
+  uint16_t AddSchema(const std::string& name, const std::string& encoding, const std::string& data);
   // A channel on schema_id (0: no schema); returns its id (1, 2, ...), or
   // 0 when the writer has failed. message_encoding: "json" here.
   uint16_t AddChannel(uint16_t schema_id, const std::string& topic,
