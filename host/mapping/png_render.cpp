@@ -84,11 +84,21 @@ void WriteMapPng(const std::string& path, const MapImage& m, const std::vector<P
       }
     }
   }
-  std::vector<png_bytep> rows(static_cast<size_t>(h));
-  for (int y = 0; y < h; y++) rows[static_cast<size_t>(y)] = &rgb[static_cast<size_t>(y) * w * 3];
+  WriteRgbPng(path, w, h, rgb);
+}
 
-  const io::IoError e = io::WriteFileAtomically(
-      path, [w, h, &rows](std::FILE* f) { return EncodePng(f, w, h, rows.data()); });
+void WriteRgbPng(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb) {
+  if (width <= 0 || height <= 0 ||
+      rgb.size() != static_cast<size_t>(width) * static_cast<size_t>(height) * 3)
+    Fail(path, "picture has no pixels or rgb.size() != width * height * 3");
+  // libpng reads the rows only; the const is libpng's API, not a write.
+  uint8_t* base = const_cast<uint8_t*>(rgb.data());
+  std::vector<png_bytep> rows(static_cast<size_t>(height));
+  for (int y = 0; y < height; y++)
+    rows[static_cast<size_t>(y)] = base + static_cast<size_t>(y) * width * 3;
+  const io::IoError e = io::WriteFileAtomically(path, [width, height, &rows](std::FILE* f) {
+    return EncodePng(f, width, height, rows.data());
+  });
   if (!e.ok()) throw MapError(e.message + " (PNG)");
 }
 

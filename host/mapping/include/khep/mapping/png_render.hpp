@@ -26,4 +26,9 @@ uint8_t GreyForCell(uint8_t cell);
 void WriteMapPng(const std::string& path, const MapImage& m, const std::vector<PngMark>& marks = {},
                  int scale = 1);
 
+// Write an 8-bit RGB picture of width x height pixels, rgb holding 3 bytes a
+// pixel, top row first (the encoder WriteMapPng uses; same bytes for the same
+// pixels). Atomic like WriteMapPng. Throws MapError naming the file.
+void WriteRgbPng(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb);
+
 }  // namespace khep::mapping
