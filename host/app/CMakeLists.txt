@@ -16,6 +16,8 @@ add_library(khep_app STATIC
   tick_meter.cpp
   run_loop.cpp
   output_file.cpp
+  bitmap_font.cpp
+  mission_picture.cpp
   commands.cpp)
 add_library(khep::app ALIAS khep_app)
 target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -25,6 +27,15 @@ target_link_libraries(khep_app
   PUBLIC khep::log khep::link khep::host_io khep::odom khep::localisation khep::mapping
          khep::task khep::control khep::state khep::pose
   PRIVATE khep::world yaml-cpp khep::warnings)
+
+# The mission picture's palette (mission_palette.txt, which khep-eval reads
+# too) built into khepd as a string: editing it reconfigures and rebuilds.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${CMAKE_CURRENT_SOURCE_DIR}/mission_palette.txt)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/mission_palette.txt KHEP_MISSION_PALETTE)
+configure_file(mission_palette.inc.in ${CMAKE_CURRENT_BINARY_DIR}/generated/mission_palette.inc
+               @ONLY)
+target_include_directories(khep_app PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 add_executable(khepd khepd_main.cpp)
 target_link_libraries(khepd PRIVATE khep::app CLI11::CLI11 khep::warnings)

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "khep/app/khepd_config.hpp"
+#include "khep/app/mission_picture.hpp"
 #include "khep/app/output_file.hpp"
 #include "khep/app/pipeline.hpp"
 #include "khep/app/replay.hpp"
@@ -218,6 +219,20 @@ bool WriteMapFiles(const std::string& dir, const Pipeline& p, std::string* error
     return false;
   }
   return true;
+}
+
+// mission.png and mission.svg of a run or replay whose outputs are in dir
+// (sim_dir: the simulator's folder, or empty). Notes on files that could not
+// be read are printed; false with *error when a picture was not written.
+bool WritePicture(const std::string& dir, const Pipeline& p, const Pipeline& mapper,
+                  const std::string& sim_dir, std::string* error) {
+  PictureSources src;
+  src.estimate_tum = dir + "/trajectory_estimate.tum";
+  src.sim_dir = sim_dir;
+  std::vector<std::string> notes;
+  const MissionPicture pic = GatherMissionPicture(p, mapper, src, &notes);
+  for (const std::string& n : notes) std::cerr << "khepd: mission picture: " << n << "\n";
+  return WriteMissionPicture(dir, pic, error);
 }
 
 // "K: V" from the first line of a simple YAML file that has key K.
@@ -467,6 +482,10 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   std::string map_error;
   const bool map_built = WriteMapFiles(out, *mapper, &map_error);
   if (!map_error.empty()) write_failed("map not saved: " + map_error);
+  // A resumed run's truth is split over sim, sim.1, ...: only a whole one is drawn.
+  const bool whole_truth = o.sim && !FileExists(out + "/sim.1");
+  if (!WritePicture(out, pipeline, *mapper, whole_truth ? out + "/sim" : "", &error))
+    write_failed("mission picture not saved: " + error);
 
   // Map-only: the post-pass is the run with its map (same decisions), so
   // its summary is the one a replay reproduces.
@@ -532,7 +551,8 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   }
 
   std::cout << report.pipeline_text << MissionText(report);
-  std::cout << "khepd: outputs in " << out << ": khepd.klog, trajectory_host.tum, "
+  std::cout << "khepd: outputs in " << out << ": mission.png, mission.svg, khepd.klog, "
+            << "trajectory_host.tum, "
             << "trajectory_firmware.tum, trajectory_estimate.tum, estimate.csv, "
             << (map_built ? "map.yaml, map.pgm, map.png, " : "")
             << "pipeline.txt, summary.txt, summary.json" << (o.sim ? ", sim/" : "") << "\n";
@@ -774,15 +794,27 @@ int ReplayCommand(const ReplayOptions& o) {
   const log::KlogDamage damage = reader.damage();
   ReplayLogInto(std::move(reader), pipeline.get());
   const std::string text = pipeline->Summary();
+  int code = kExitOk;
   if (!o.out.empty()) {
-    traj.Flush();
+    if (const std::string f = traj.Close(); !f.empty()) {
+      std::cerr << "khepd: " << f << "\n";
+      code = kExitFailure;
+    }
     WriteText(o.out + "/pipeline.txt", text);
     std::string map_error;
     WriteMapFiles(o.out, *pipeline, &map_error);
     if (!map_error.empty()) std::cerr << "khepd: map not saved: " << map_error << "\n";
+    // The run's simulator folder beside the log, as a run draws it.
+    const std::string sim_dir = DirName(o.log) + "/sim";
+    const bool whole_truth = FileExists(sim_dir) && !FileExists(DirName(o.log) + "/sim.1");
+    std::string pic_error;
+    if (!WritePicture(o.out, *pipeline, *pipeline, whole_truth ? sim_dir : "", &pic_error)) {
+      std::cerr << "khepd: mission picture not saved: " << pic_error << "\n";
+      code = kExitFailure;
+    }
   }
   if (!o.quiet) std::cout << text << std::flush;
-  return ReportDamage(o.log, damage, o.allow_damage, kExitOk);
+  return ReportDamage(o.log, damage, o.allow_damage, code);
 }
 
 int LogInfoCommand(const std::string& path, bool allow_damage) {

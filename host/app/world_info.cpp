@@ -24,6 +24,7 @@ WorldInfo LoadWorldInfo(const std::string& path) {
   info.nest_x_m = w.nest.x_m;
   info.nest_y_m = w.nest.y_m;
   info.nest_radius_m = w.nest.radius_m;
+  for (const world::Lamp& l : w.food) info.food.push_back({l.x_m, l.y_m});
   return info;
 }
 

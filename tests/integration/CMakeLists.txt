@@ -3,7 +3,8 @@
 # programs are part of the build.
 if(TARGET khepd AND TARGET khep-sim)
   foreach(t sim_binary sim_stock sim_fast_start restart watchdog log_cut klog_damage bad_input
-          signals mission modes food_key ir_health disk_full resume link_faults link_flood)
+          signals mission modes food_key ir_health disk_full resume link_faults link_flood
+          mission_picture)
     add_test(NAME integration_${t}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh
                      $<TARGET_FILE:khepd> $<TARGET_FILE:khep-sim>

@@ -23,3 +23,5 @@ khep_add_test(test_sim_process SOURCES test_sim_process.cpp
   LIBS khep::app khep::cmocka LABELS host)
 khep_add_test(test_output_file SOURCES test_output_file.cpp
   LIBS khep::app khep::cmocka LABELS host)
+khep_add_test(test_mission_picture SOURCES test_mission_picture.cpp
+  LIBS khep::app khep::cmocka LABELS host)
