@@ -5,14 +5,14 @@
 # verdicts on hand-made samples, a 90 s soak and three quick faults in CI,
 # a 20 min soak and the whole table under the label slow.
 if(NOT KHEP_EVAL_PYTHON)
-  khep_test_not_built("eval_metrics, eval_box_2seeds, eval_soak_*, eval_fault_table*"
+  khep_test_not_built("eval_metrics, eval_plots, eval_box_2seeds, eval_soak_*, eval_fault_table*"
                       "python3 not found (Debian: python3)")
   return()
 endif()
 execute_process(COMMAND ${KHEP_EVAL_PYTHON} -c "import yaml, matplotlib"
                 RESULT_VARIABLE khep_eval_modules OUTPUT_QUIET ERROR_QUIET)
 if(NOT khep_eval_modules EQUAL 0)
-  khep_test_not_built("eval_metrics, eval_box_2seeds, eval_soak_*, eval_fault_table*"
+  khep_test_not_built("eval_metrics, eval_plots, eval_box_2seeds, eval_soak_*, eval_fault_table*"
     "${KHEP_EVAL_PYTHON} cannot import yaml and matplotlib (Debian: python3-yaml python3-matplotlib)")
   return()
 endif()
@@ -23,6 +23,12 @@ add_test(NAME eval_metrics
 # mapio reads worlds and maps through khep-sim (--print-world, --print-map).
 set_tests_properties(eval_metrics PROPERTIES LABELS eval TIMEOUT 120
                      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;KHEP_SIM=$<TARGET_FILE:khep-sim>")
+
+add_test(NAME eval_plots
+         COMMAND ${KHEP_EVAL_PYTHON} -m unittest -v test_plots
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(eval_plots PROPERTIES LABELS eval TIMEOUT 60
+                     ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 
 add_test(NAME eval_box_2seeds
          COMMAND ${KHEP_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_e2e.py

@@ -1,6 +1,10 @@
 """PNG plots with matplotlib (Agg): trajectories over the true map, error
 over time, per-seed nest error. Each function returns the file name it
-wrote, or None when there was nothing to draw."""
+wrote, or None when there was nothing to draw.
+
+Maps, tracks, the nest, lamps, the start and drop-offs have the look of
+khepd's mission picture (mission.png): colours, symbols, widths and legend
+names come from host/app/mission_palette.txt, the one palette of both."""
 
 import math
 import os
@@ -13,9 +17,67 @@ import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
 from . import metrics  # noqa: E402
 
 
+PALETTE_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, os.pardir,
+                            os.pardir, "host", "app", "mission_palette.txt")
+# The palette's symbols as matplotlib markers.
+_MARKERS = {"star": "*", "diamond": "D", "x": "x", "plus": "+", "triangle": "^", "circle": "o"}
+# The palette's sizes are pixels of the mission picture; matplotlib's are points.
+_PT_PER_PX = 0.75
+
+
+def _read_palette(path=PALETTE_PATH):
+    """{key: {colour, fill, symbol, width_px, size_px, legend}} from the palette
+    file (its format is described at its top)."""
+    out = {}
+    with open(path) as f:
+        for line in f:
+            if not line.strip() or line.startswith("#"):
+                continue
+            key, colour, fill, symbol, width, size, legend = line.split(None, 6)
+            out[key] = {"colour": colour, "fill": None if fill == "none" else fill,
+                        "symbol": symbol, "width_px": float(width), "size_px": float(size),
+                        "legend": legend.strip()}
+    return out
+
+
+PALETTE = _read_palette()
+
+
+def _rgb(hexcolour):
+    return tuple(int(hexcolour[i:i + 2], 16) / 255.0 for i in (1, 3, 5))
+
+
+def _line(ax, key, xs, ys, label=True):
+    p = PALETTE[key]
+    ax.plot(xs, ys, "-", color=p["colour"], lw=p["width_px"] * _PT_PER_PX,
+            label=p["legend"] if label else None)
+
+
+def _symbol(ax, key, x, y, label=False, heading_rad=None):
+    """One palette symbol at (x, y); a triangle points along heading_rad."""
+    p = PALETTE[key]
+    marker = _MARKERS[p["symbol"]]
+    if p["symbol"] == "triangle" and heading_rad is not None:
+        marker = (3, 0, math.degrees(heading_rad) - 90)
+    filled = p["symbol"] not in ("x", "plus")
+    ax.plot(x, y, linestyle="none", marker=marker, ms=p["size_px"] * _PT_PER_PX,
+            mew=p["width_px"] * _PT_PER_PX, mec=p["colour"],
+            color=p["colour"], mfc=(p["fill"] or "none") if filled else p["colour"],
+            label=p["legend"] if label else None)
+
+
+def _nest(ax, world, label=False):
+    p = PALETTE["nest"]
+    ax.add_patch(plt.Circle(world.nest, world.nest_radius_m, fill=False, color=p["colour"],
+                            lw=p["width_px"] * _PT_PER_PX, label=p["legend"] if label else None))
+
+
 def _map_image(grid):
-    """Grey image of a Grid for imshow (top row first) and its extent."""
-    shade = {metrics.FREE: 1.0, metrics.OCCUPIED: 0.15, metrics.UNKNOWN: 0.75}
+    """RGB image of a Grid for imshow (top row first), in the palette's
+    free, wall and unknown colours, and its extent."""
+    shade = {metrics.FREE: _rgb(PALETTE["free"]["colour"]),
+             metrics.OCCUPIED: _rgb(PALETTE["wall"]["colour"]),
+             metrics.UNKNOWN: _rgb(PALETTE["unknown"]["colour"])}
     img = [[shade[grid.cells[iy * grid.width + ix]] for ix in range(grid.width)]
            for iy in range(grid.height - 1, -1, -1)]
     ox, oy, _ = grid.origin
@@ -40,26 +102,29 @@ def trajectories(out_dir, world, seeds, name="trajectory.png"):
     aspect = (ext[3] - ext[2]) / (ext[1] - ext[0])
     fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 5.0 * cols * aspect * rows / cols
                                                   + 0.6 * rows), squeeze=False)
+    first = True
     for ax, s in zip([a for r in axes for a in r], drawn):
-        ax.imshow(img, cmap="gray", vmin=0, vmax=1, extent=ext, interpolation="nearest")
+        ax.imshow(img, extent=ext, interpolation="nearest")
+        _nest(ax, world, label=first)
+        for i, (fx, fy) in enumerate(world.food):
+            _symbol(ax, "lamp", fx, fy, label=first and i == 0)
         tr = _thin(s["_truth"])
-        ax.plot([p[1] for p in tr], [p[2] for p in tr], "-", color="tab:green", lw=1.0,
-                label="truth")
+        _line(ax, "true_track", [p[1] for p in tr], [p[2] for p in tr], label=first)
         est = _thin(s.get("_estimate") or [])
         if est:
-            ax.plot([p[1] for p in est], [p[2] for p in est], "--", color="tab:red", lw=1.0,
-                    label="estimate")
-        ax.add_patch(plt.Circle(world.nest, world.nest_radius_m, fill=False, color="tab:blue",
-                                lw=1.0))
-        for fx, fy in world.food:
-            ax.plot(fx, fy, "*", color="gold", ms=9, mec="k", mew=0.5)
+            _line(ax, "estimate_track", [p[1] for p in est], [p[2] for p in est], label=first)
+        _symbol(ax, "start", world.start[0], world.start[1], label=first,
+                heading_rad=world.start[2])
+        seen = set()
         for d in s.get("dropoff_list") or []:
-            if d.get("est_x_m") is not None:
-                ax.plot(d["est_x_m"], d["est_y_m"], "x", color="tab:red", ms=5)
-            if d.get("true_x_m") is not None:
-                ax.plot(d["true_x_m"], d["true_y_m"], "+", color="tab:green", ms=6)
+            for key, x, y in (("dropoff_true", d.get("true_x_m"), d.get("true_y_m")),
+                              ("dropoff_est", d.get("est_x_m"), d.get("est_y_m"))):
+                if x is not None:
+                    _symbol(ax, key, x, y, label=first and key not in seen)
+                    seen.add(key)
         for k in s.get("kidnaps") or []:
             ax.plot(k["to"][0], k["to"][1], "v", color="tab:purple", ms=7)
+        first = False
         ax.set_title("seed %s" % s["seed"], fontsize=9)
         ax.set_xlim(ext[0], ext[1])
         ax.set_ylim(ext[2], ext[3])
@@ -68,8 +133,7 @@ def trajectories(out_dir, world, seeds, name="trajectory.png"):
     for ax in [a for r in axes for a in r][len(drawn):]:
         ax.axis("off")
     axes[0][0].legend(loc="upper right", fontsize=7)
-    fig.suptitle("%s: estimate (dashed) against truth; nest circle, lamps *, drop-offs "
-                 "(x where khepd thought, + where the robot was)"
+    fig.suptitle("%s: estimated and true tracks, drop-offs (the look of mission.png)"
                  % world.name, fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(out_dir, name), dpi=110)
@@ -121,7 +185,8 @@ def nest_error(out_dir, seeds, name="nest_error.png"):
                 if d.get("true_nest_error_m") is not None]
         for e in errs:
             ax.plot(i, 1000 * e, "o", ms=4, alpha=0.7,
-                    color="tab:red" if e > metrics.NEST_SUCCESS_M else "tab:blue")
+                    color=PALETTE["dropoff_est"]["colour"] if e > metrics.NEST_SUCCESS_M
+                    else PALETTE["nest"]["colour"])
     ax.axhline(1000 * metrics.NEST_SUCCESS_M, color="k", lw=0.8, ls="--")
     ax.set_xticks(range(len(seeds)))
     ax.set_xticklabels(labels)
@@ -141,9 +206,9 @@ def built_map(out_dir, world, seed, est_map, name):
     _img, true_ext = _map_image(world.map)
     for ax, g, title in ((a1, world.map, "true map"), (a2, est_map, "map built, seed %s" % seed)):
         img, ext = _map_image(g)
-        ax.imshow(img, cmap="gray", vmin=0, vmax=1, extent=ext, interpolation="nearest")
+        ax.imshow(img, extent=ext, interpolation="nearest")
         ax.set_title(title, fontsize=9)
-        ax.set_facecolor((0.75, 0.75, 0.75))  # beyond the grid: unknown
+        ax.set_facecolor(_rgb(PALETTE["unknown"]["colour"]))  # beyond the grid: unknown
         # Both on the true map's extent, so they compare at a glance.
         ax.set_xlim(true_ext[0], true_ext[1])
         ax.set_ylim(true_ext[2], true_ext[3])
