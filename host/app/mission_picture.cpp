@@ -1,11 +1,13 @@
 #include "khep/app/mission_picture.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -25,17 +27,17 @@ constexpr const char* kPaletteText =
 #include "mission_palette.inc"
     ;
 
-constexpr double kPxPerM = 400;           // 4 px a centimetre
-constexpr double kMaxMapPx = 1600;        // the main map's longest side at most
-constexpr double kZoomPx = 300;           // the nest zoom's side
-constexpr double kZoomHalfM = 0.125;      // metres from the nest centre to the zoom's edge
-constexpr double kExtentSlackM = 0.5;     // how far tracks may widen a known map's extent
+constexpr double kPxPerM = 400;        // 4 px a centimetre
+constexpr double kMaxMapPx = 1600;     // the main map's longest side at most
+constexpr double kZoomPx = 300;        // the nest zoom's side
+constexpr double kZoomHalfM = 0.125;   // metres from the nest centre to the zoom's edge
+constexpr double kExtentSlackM = 0.5;  // how far tracks may widen a known map's extent
 constexpr int kMargin = 12;
-constexpr int kTextScale = 2;             // font pixels a glyph pixel
-constexpr int kLineHeight = 20;           // one line of scale-2 text
-constexpr double kLabelOffsetPx = 22;     // a drop-off's number from its marker
-constexpr size_t kMaxTableRows = 12;      // drop-offs listed in the table
-constexpr size_t kMaxLineBytes = 4096;    // longer lines of a read file are skipped
+constexpr int kTextScale = 2;           // font pixels a glyph pixel
+constexpr int kLineHeight = 20;         // one line of scale-2 text
+constexpr double kLabelOffsetPx = 22;   // a drop-off's number from its marker
+constexpr size_t kMaxTableRows = 12;    // drop-offs listed in the table
+constexpr size_t kMaxLineBytes = 4096;  // longer lines of a read file are skipped
 
 struct Rgb {
   uint8_t r = 0, g = 0, b = 0;
@@ -168,7 +170,8 @@ class RasterPainter final : public PainterInterface {
     }
   }
   void StrokeRect(const PxRect& r, Rgb c, double width) override {
-    const std::vector<Px> pts = {{r.x0, r.y0}, {r.x1, r.y0}, {r.x1, r.y1}, {r.x0, r.y1}, {r.x0, r.y0}};
+    const std::vector<Px> pts = {
+        {r.x0, r.y0}, {r.x1, r.y0}, {r.x1, r.y1}, {r.x0, r.y1}, {r.x0, r.y0}};
     Polyline(pts, c, width, "");
   }
   void Polyline(const std::vector<Px>& pts, Rgb c, double width, const std::string&) override {
@@ -285,11 +288,20 @@ std::string Escape(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;
@@ -324,7 +336,8 @@ class SvgPainter final : public PainterInterface {
             "\" height=\"" + Num(r.y1 - r.y0) + "\" fill=\"none\" stroke=\"" + Hex(c) +
             "\" stroke-width=\"" + Num(width, "%.1f") + "\"/>\n";
   }
-  void Polyline(const std::vector<Px>& pts, Rgb c, double width, const std::string& attrs) override {
+  void Polyline(const std::vector<Px>& pts, Rgb c, double width,
+                const std::string& attrs) override {
     if (pts.empty()) return;
     text += "<polyline" + Attrs(attrs) + " fill=\"none\" stroke=\"" + Hex(c) +
             "\" stroke-width=\"" + Num(width, "%.1f") +
@@ -636,8 +649,8 @@ void DrawLayers(PainterInterface* p, const MissionPicture& pic, const View& v, b
       const std::string n = std::to_string(i + 1);
       const double w = static_cast<double>(n.size()) * internal::kGlyphAdvance * kTextScale;
       p->Text({label_at.x + kLabelOffsetPx * std::cos(a) - w / 2,
-               label_at.y - kLabelOffsetPx * std::sin(a) - internal::kGlyphHeight}, n, kBlack,
-              kTextScale, true);
+               label_at.y - kLabelOffsetPx * std::sin(a) - internal::kGlyphHeight},
+              n, kBlack, kTextScale, true);
     }
     p->EndGroup();
   }
@@ -750,8 +763,8 @@ void DrawTable(PainterInterface* p, const MissionPicture& pic, Px at) {
   for (const PictureDropOff& d : pic.drop_offs) truth |= d.has_truth;
   p->Text(at, truth ? "drop-offs: nest error, mm" : "drop-offs: khepd's nest error", kBlack,
           kTextScale, false);
-  p->Text({at.x, at.y + kLineHeight}, truth ? " n  time s   true  khepd" : " n  time s     mm", kGrey,
-          kTextScale, false);
+  p->Text({at.x, at.y + kLineHeight}, truth ? " n  time s   true  khepd" : " n  time s     mm",
+          kGrey, kTextScale, false);
   double y = at.y + 2 * kLineHeight;
   for (size_t i = 0; i < pic.drop_offs.size() && i < kMaxTableRows; i++) {
     const PictureDropOff& d = pic.drop_offs[i];
@@ -769,8 +782,7 @@ void DrawTable(PainterInterface* p, const MissionPicture& pic, Px at) {
   }
   if (pic.drop_offs.size() > kMaxTableRows) {
     p->Text({at.x, y},
-            "and " + std::to_string(pic.drop_offs.size() - kMaxTableRows) +
-                " more (summary.json)",
+            "and " + std::to_string(pic.drop_offs.size() - kMaxTableRows) + " more (summary.json)",
             kBlack, kTextScale, false);
   }
   p->EndGroup();
@@ -834,8 +846,7 @@ void Draw(PainterInterface* p, const MissionPicture& pic) {
                 DataM("x-min-m", map.x_min_m) + DataM("y-max-m", map.y_max_m));
   DrawLayers(p, pic, map, true);
   p->EndGroup();
-  DrawScaleBar(p, {map.left_px, map.top_px + map.height_px + 10}, map.px_per_m,
-               map.width_px / 3);
+  DrawScaleBar(p, {map.left_px, map.top_px + map.height_px + 10}, map.px_per_m, map.width_px / 3);
   DrawLegend(p, legend, {panel_x, legend_top});
   if (pic.has_nest) {
     p->Text({zoom.left_px, zoom.top_px - kLineHeight},
@@ -853,17 +864,51 @@ void Draw(PainterInterface* p, const MissionPicture& pic) {
 // ---------------------------------------------------------------------------
 // Reading a run folder.
 
-// Calls f(fields) for each line of a text file that is not a comment,
-// skipping lines over kMaxLineBytes; false when the file cannot be opened.
+// Calls f(line) for each line of a regular file that is not a comment, up
+// to the file's size when it was opened, skipping lines over kMaxLineBytes:
+// memory stays bounded whatever the file holds, and a device in a file's
+// place (/dev/full, /dev/zero: endless bytes) is refused, not read for
+// ever. False, with *why, when the file cannot be opened or is not one.
 template <typename F>
-bool ForEachLine(const std::string& path, F f) {
-  std::ifstream in(path);
-  if (!in) return false;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#' || line.size() > kMaxLineBytes) continue;
-    f(line);
+bool ForEachLine(const std::string& path, F f, std::string* why = nullptr) {
+  std::string ignored;
+  std::string& reason = why ? *why : ignored;
+  std::FILE* in = std::fopen(path.c_str(), "rb");
+  if (!in) {
+    reason = std::strerror(errno);
+    return false;
   }
+  struct stat st;
+  if (::fstat(fileno(in), &st) != 0 || !S_ISREG(st.st_mode)) {
+    reason = "not a regular file";
+    std::fclose(in);
+    return false;
+  }
+  uint64_t left = static_cast<uint64_t>(st.st_size);
+  std::string line;
+  bool too_long = false;
+  char buf[4096];
+  while (left > 0) {
+    const size_t want = static_cast<size_t>(std::min<uint64_t>(sizeof(buf), left));
+    const size_t n = std::fread(buf, 1, want, in);
+    if (n == 0) break;
+    left -= n;
+    for (size_t i = 0; i < n; i++) {
+      if (buf[i] != '\n') {
+        if (line.size() < kMaxLineBytes) {
+          line += buf[i];
+        } else {
+          too_long = true;
+        }
+        continue;
+      }
+      if (!too_long && !line.empty() && line[0] != '#') f(line);
+      line.clear();
+      too_long = false;
+    }
+  }
+  // A last line without its newline is a torn write: left out.
+  std::fclose(in);
   return true;
 }
 
@@ -882,8 +927,7 @@ void PictureTrack::Add(double x_m, double y_m) {
   if (!std::isfinite(x_m) || !std::isfinite(y_m)) return;
   newest_ = {x_m, y_m};
   newest_pending_ = true;
-  if (!kept_.empty() &&
-      std::hypot(x_m - kept_.back().x_m, y_m - kept_.back().y_m) < step_m_)
+  if (!kept_.empty() && std::hypot(x_m - kept_.back().x_m, y_m - kept_.back().y_m) < step_m_)
     return;
   kept_.push_back(newest_);
   newest_pending_ = false;
@@ -940,38 +984,42 @@ MissionPicture GatherMissionPicture(const Pipeline& pipeline, const Pipeline& ma
   }
 
   auto read_track = [](const std::string& path, PictureTrack* track,
-                       std::vector<PictureDropOff>* drops) {
+                       std::vector<PictureDropOff>* drops, std::string* why) {
     // TUM lines "t x y z qx qy qz qw"; a drop-off's true pose is the one
     // nearest its time (drop-offs are in time order).
     size_t next = 0;
     double prev_t = 0, prev_x = 0, prev_y = 0;
     bool have_prev = false;
-    return ForEachLine(path, [&](const std::string& line) {
-      double t, x, y;
-      if (std::sscanf(line.c_str(), "%lf %lf %lf", &t, &x, &y) != 3) return;
-      track->Add(x, y);
-      if (!drops) return;
-      while (next < drops->size() && (*drops)[next].t_s <= t) {
-        PictureDropOff& d = (*drops)[next++];
-        const bool use_prev = have_prev && d.t_s - prev_t <= t - d.t_s;
-        d.has_truth = true;
-        d.true_x_m = use_prev ? prev_x : x;
-        d.true_y_m = use_prev ? prev_y : y;
-      }
-      prev_t = t, prev_x = x, prev_y = y;
-      have_prev = true;
-    });
+    return ForEachLine(
+        path,
+        [&](const std::string& line) {
+          double t, x, y;
+          if (std::sscanf(line.c_str(), "%lf %lf %lf", &t, &x, &y) != 3) return;
+          track->Add(x, y);
+          if (!drops) return;
+          while (next < drops->size() && (*drops)[next].t_s <= t) {
+            PictureDropOff& d = (*drops)[next++];
+            const bool use_prev = have_prev && d.t_s - prev_t <= t - d.t_s;
+            d.has_truth = true;
+            d.true_x_m = use_prev ? prev_x : x;
+            d.true_y_m = use_prev ? prev_y : y;
+          }
+          prev_t = t, prev_x = x, prev_y = y;
+          have_prev = true;
+        },
+        why);
   };
   PictureTrack estimate;
-  if (!sources.estimate_tum.empty() && !read_track(sources.estimate_tum, &estimate, nullptr))
-    notes->push_back(sources.estimate_tum + ": cannot read (no estimated track)");
+  std::string why;
+  if (!sources.estimate_tum.empty() && !read_track(sources.estimate_tum, &estimate, nullptr, &why))
+    notes->push_back(sources.estimate_tum + ": cannot read: " + why + " (no estimated track)");
   pic.estimate_track = estimate.Points();
 
   if (!sources.sim_dir.empty()) {
     const std::string truth_path = sources.sim_dir + "/trajectory.tum";
     PictureTrack truth;
-    if (!read_track(truth_path, &truth, &pic.drop_offs)) {
-      notes->push_back(truth_path + ": cannot read (no true track)");
+    if (!read_track(truth_path, &truth, &pic.drop_offs, &why)) {
+      notes->push_back(truth_path + ": cannot read: " + why + " (no true track)");
     } else {
       pic.has_truth = true;
       pic.true_track = truth.Points();

@@ -3,7 +3,8 @@
 # world, summary.json and the trajectories put them (picture_check.py), and
 # its replay draws the same bytes; a run without the simulator, and one
 # without a map, still get a picture; a picture that cannot be written is
-# named, with exit 1, after the wheels have stopped.
+# named, with exit 1, after the wheels have stopped; a device in a track's
+# place is not read.
 . "$(dirname "$0")/lib.sh" "$@"
 check() { python3 "$(dirname "$0")/picture_check.py" "$@"; }
 
@@ -25,17 +26,31 @@ pass "the replay draws the same mission.png and mission.svg, byte for byte"
 # with the arena's world and then with no world at all (so no map).
 link=$TMP/robot.pty
 start_sim "$link" "$TMP/sim1" --fast
-"$KHEPD" run --port "$link" --world "$WORLD_NAME" --duration 3s --out "$TMP/port-world" \
+"$KHEPD" run --port "$link" --world "$WORLD_NAME" --duration 2s --out "$TMP/port-world" \
   --status off >"$TMP/port-world.txt" 2>&1 || { cat "$TMP/port-world.txt"; fail "port run"; }
 kill "$SIM_PID" 2>/dev/null
 check nosim "$TMP/port-world" "$WORLD_FILE" || fail "the picture of a run without the simulator"
 pass "a run without the simulator: walls, nest and the estimated track, no true track"
 start_sim "$link" "$TMP/sim2" --fast
-"$KHEPD" run --port "$link" --duration 3s --out "$TMP/port-bare" --status off \
+"$KHEPD" run --port "$link" --duration 2s --out "$TMP/port-bare" --status off \
   >"$TMP/port-bare.txt" 2>&1 || { cat "$TMP/port-bare.txt"; fail "bare port run"; }
 kill "$SIM_PID" 2>/dev/null
 check nosim "$TMP/port-bare" || fail "the picture of a run without a map"
 pass "a run without a world or map: the estimated track alone"
+
+# An endless device in a track's place (/dev/zero takes the run's writes
+# and reads back zeros for ever): the picture refuses to read it, says so,
+# and is drawn without that track, in bounded time and memory.
+out=$TMP/zero
+mkdir -p "$out"
+ln -s /dev/zero "$out/trajectory_estimate.tum"
+timeout 60 "$KHEPD" run --sim "$WORLD_NAME" --fast --duration 3s --out "$out" --status off \
+  >"$TMP/zero.txt" 2>&1 || { cat "$TMP/zero.txt"; fail "run with /dev/zero as a track: exit $?"; }
+grep -q "khepd: mission picture: $out/trajectory_estimate.tum: cannot read: not a regular file" \
+  "$TMP/zero.txt" || fail "/dev/zero: no note naming the track"
+grep -q 'id="true_track"' "$out/mission.svg" && ! grep -q 'id="estimate_track"' "$out/mission.svg" ||
+  fail "/dev/zero: the picture should have the true track and no estimated one"
+pass "a device in a track's place: not read, named, the picture drawn without it"
 
 # mission.svg cannot be renamed into place (a folder holds its name).
 out=$TMP/blocked

@@ -99,7 +99,8 @@ struct MissionPicture {
 // Where a run's picture takes what the pipeline does not hold.
 struct PictureSources {
   std::string estimate_tum;  // the run's trajectory_estimate.tum
-  std::string sim_dir;       // khep-sim's output folder (trajectory.tum, events.log, params.yaml); empty: none
+  std::string
+      sim_dir;  // khep-sim's output folder (trajectory.tum, events.log, params.yaml); empty: none
 };
 
 // The picture of a run that has ended: world, mode, mission time, drop-offs
@@ -108,8 +109,10 @@ struct PictureSources {
 // sources.estimate_tum and, when sources.sim_dir holds them, the simulator's
 // true track, the true pose at each drop-off, the lamps it saw picked up and
 // its seed. Files that cannot be read leave their part out; each is named
-// in *notes ("PATH: cannot read") so the caller can say so. Reads each file
-// line by line: memory stays bounded whatever the run's length.
+// in *notes ("PATH: cannot read: not a regular file (no estimated track)")
+// so the caller can say so. Reads only regular files, each up to its size
+// when opened, line by line (lines over 4 KiB skipped): memory stays
+// bounded whatever the run's length or the files hold.
 MissionPicture GatherMissionPicture(const Pipeline& pipeline, const Pipeline& mapper,
                                     const PictureSources& sources, std::vector<std::string>* notes);
 

@@ -9,8 +9,8 @@
 
 namespace khep::app::internal {
 
-constexpr int kGlyphWidth = 5;   // pixels of a glyph at scale 1
-constexpr int kGlyphHeight = 7;  // rows, top first; descenders stay inside
+constexpr int kGlyphWidth = 5;    // pixels of a glyph at scale 1
+constexpr int kGlyphHeight = 7;   // rows, top first; descenders stay inside
 constexpr int kGlyphAdvance = 6;  // pixels from one character to the next
 
 // The rows of character c, top first, bit 4 the leftmost pixel. A character
