@@ -150,8 +150,9 @@ void test_svg_names_tracks_drop_offs_and_legend(void** state) {
   assert_float_equal(Attr(d, "data-true-y-m"), 0.34, 1e-9);
   assert_float_equal(Attr(d, "data-error-mm"), 50.0, 0.05);
   // Title, legend names from the palette, scale bar, the error table.
-  assert_non_null(std::strstr(svg.c_str(), ">box: localise, start known, seed 7, 60.0 s mission "
-                                           "time</text>"));
+  assert_non_null(std::strstr(svg.c_str(),
+                              ">box: localise, start known, seed 7, 60.0 s mission "
+                              "time</text>"));
   assert_non_null(std::strstr(svg.c_str(), ">true track (khep-sim)</text>"));
   assert_non_null(std::strstr(svg.c_str(), ">estimated track (khepd)</text>"));
   assert_non_null(std::strstr(svg.c_str(), ">nest (drop-off bound)</text>"));
