@@ -32,7 +32,8 @@ MAZE_WALLS = [  # (x0, y0, x1, y1) centre lines, metres
 MAZE_PILLARS = [(1.375, 0.625, 0.03)]
 
 
-def write(name, inner_w, inner_h, walls=(), pillars=(), comment=""):
+def write(name, inner_w, inner_h, walls=(), pillars=(), comment="", script="make_box_maze.py",
+          out_dir=HERE):
     b = int(round(WALL / RES))
     w = int(round(inner_w / RES)) + 2 * b
     h = int(round(inner_h / RES)) + 2 * b
@@ -56,17 +57,18 @@ def write(name, inner_w, inner_h, walls=(), pillars=(), comment=""):
         fill(min(x0, x1) - WALL / 2, min(y0, y1) - WALL / 2, max(x0, x1) + WALL / 2, max(y0, y1) + WALL / 2)
     for x, y, s in pillars:
         fill(x - s, y - s, x + s, y + s)
-    os.makedirs(os.path.join(HERE, "maps"), exist_ok=True)
-    with open(os.path.join(HERE, "maps", name + ".pgm"), "wb") as f:
+    os.makedirs(os.path.join(out_dir, "maps"), exist_ok=True)
+    with open(os.path.join(out_dir, "maps", name + ".pgm"), "wb") as f:
         f.write(b"P5\n%d %d\n255\n" % (w, h))
         for iy in reversed(range(h)):  # PGM rows are top first
             f.write(bytes(0 if occ[iy][ix] else 254 for ix in range(w)))
-    with open(os.path.join(HERE, "maps", name + ".yaml"), "w") as f:
-        f.write("# %s (tools/sim/worlds/make_box_maze.py)\n" % comment)
+    with open(os.path.join(out_dir, "maps", name + ".yaml"), "w") as f:
+        f.write("# %s (tools/sim/worlds/%s)\n" % (comment, script))
         f.write("image: %s.pgm\nresolution: %.3f\norigin: [%.3f, %.3f, 0.0]\n" % (name, RES, -WALL, -WALL))
         f.write("negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n")
     print("maps/%s.pgm: %d x %d cells" % (name, w, h))
 
 
-write("box", 1.0, 0.8, comment="empty 1.0 x 0.8 m arena")
-write("maze", 1.5, 1.0, MAZE_WALLS, MAZE_PILLARS, comment="1.5 x 1.0 m maze, 0.25 m grid")
+if __name__ == "__main__":
+    write("box", 1.0, 0.8, comment="empty 1.0 x 0.8 m arena")
+    write("maze", 1.5, 1.0, MAZE_WALLS, MAZE_PILLARS, comment="1.5 x 1.0 m maze, 0.25 m grid")
