@@ -162,62 +162,11 @@ std::string StemOf(const std::string& path) {
   return d == std::string::npos ? f : f.substr(0, d);
 }
 
-}  // namespace
-
-std::string CheckRobotPlace(const World& w, double x_m, double y_m) {
-  const Grid g(w.map);
-  if (g.BlockedAt(x_m, y_m)) {
-    std::ostringstream s;
-    s << "(" << x_m << ", " << y_m << ") is inside a wall or outside the map";
-    return s.str();
-  }
-  const Contact c = g.DiscContact(x_m, y_m, w.robot.body_radius_m);
-  if (c.penetration_m > 0) {
-    std::ostringstream s;
-    s << "the robot (radius " << w.robot.body_radius_m << " m) at (" << x_m << ", " << y_m
-      << ") overlaps a wall by " << c.penetration_m * 1000 << " mm";
-    return s.str();
-  }
-  return "";
-}
-
-World LoadWorld(const std::string& path) {
-  const Ctx c(path);
-  if (const std::string bad = NotAFile(path); !bad.empty())
-    throw WorldError(path + ": cannot open the world file: " + bad);
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw WorldError(path + ": cannot open the world file");
-  } catch (const YAML::Exception& e) {
-    throw WorldError(path + ": not valid YAML: " + e.what());
-  }
-  CheckKeys(c, root, "",
-            {"name", "map", "start", "nest", "food", "robot", "noise", "ir", "ambient"});
-  World w;
-  w.path = path;
-  w.ir.poses = DefaultIrPoses();
-  w.name = StemOf(path);
-  if (root["name"]) {
-    if (!root["name"].IsScalar()) c.Fail("name", "expected a string, got " + Show(root["name"]));
-    w.name = root["name"].Scalar();
-  }
-
-  if (!root["map"]) c.Fail("map", "missing");
-  if (!root["map"].IsScalar()) c.Fail("map", "expected a file name, got " + Show(root["map"]));
-  const std::string m = root["map"].Scalar();
-  if (m.empty()) c.Fail("map", "empty (expected a map_server YAML file name)");
-  w.map_path = m[0] == '/' ? m : DirOf(path) + m;
-  if (const std::string bad = NotAFile(w.map_path); !bad.empty())
-    c.Fail("map", "cannot load the map " + w.map_path + ": " + bad);
-  try {
-    w.map = mapping::LoadMapYaml(w.map_path);
-  } catch (const std::exception& e) {
-    c.Fail("map", std::string("cannot load the map: ") + e.what());
-  }
-
-  // Robot first: the start check needs the body radius.
+// The simulated robot's keys (robot, noise, ir, ambient) of a world or a
+// robot file into w; a robot file's noise has no seed (the run's is the
+// world's or --seed's).
+void ReadSimulatedRobot(const Ctx& c, const YAML::Node& root, World* wp, bool seed_allowed) {
+  World& w = *wp;
   if (root["robot"]) {
     const YAML::Node r = root["robot"];
     CheckKeys(c, r, "robot", {"wheel_base", "mm_per_pulse", "radius", "speed_tau"});
@@ -229,47 +178,11 @@ World LoadWorld(const std::string& path) {
     Opt(c, r, "robot", "speed_tau", &w.robot.speed_tau_s, 0.0, 1.0, "s");
   }
 
-  if (!root["start"]) c.Fail("start", "missing");
-  {
-    const YAML::Node s = root["start"];
-    CheckKeys(c, s, "start", {"x", "y", "theta"});
-    w.start.x_m = Req(c, s, "start", "x", "m");
-    w.start.y_m = Req(c, s, "start", "y", "m");
-    w.start.theta_rad = Req(c, s, "start", "theta", "rad");
-    const std::string bad = CheckRobotPlace(w, w.start.x_m, w.start.y_m);
-    if (!bad.empty()) c.Fail("start", "start pose not free: " + bad);
-  }
-
-  if (!root["nest"]) c.Fail("nest", "missing");
-  {
-    const YAML::Node n = root["nest"];
-    CheckKeys(c, n, "nest", {"x", "y", "radius"});
-    w.nest.x_m = Req(c, n, "nest", "x", "m");
-    w.nest.y_m = Req(c, n, "nest", "y", "m");
-    Opt(c, n, "nest", "radius", &w.nest.radius_m, 0.01, 1.0, "m");
-    if (Grid(w.map).BlockedAt(w.nest.x_m, w.nest.y_m))
-      c.Fail("nest", "nest centre is inside a wall");
-  }
-
-  if (root["food"]) {
-    const YAML::Node f = root["food"];
-    if (!f.IsSequence()) c.Fail("food", "expected a list of lamps, got " + Show(f));
-    const Grid g(w.map);
-    for (size_t i = 0; i < f.size(); ++i) {
-      const std::string fi = "food[" + std::to_string(i) + "]";
-      CheckKeys(c, f[i], fi, {"x", "y", "intensity", "reach"});
-      Lamp l;
-      l.x_m = Req(c, f[i], fi, "x", "m");
-      l.y_m = Req(c, f[i], fi, "y", "m");
-      Opt(c, f[i], fi, "intensity", &l.intensity, 0.0, 100.0, "x the 50 W lamp");
-      Opt(c, f[i], fi, "reach", &l.reach_radius_m, 0.0, 1.0, "m");
-      if (g.BlockedAt(l.x_m, l.y_m)) c.Fail(fi, "lamp is inside a wall or outside the map");
-      w.food.push_back(l);
-    }
-  }
-
   if (root["noise"]) {
     const YAML::Node n = root["noise"];
+    if (!seed_allowed && n.IsMap() && n["seed"])
+      c.Fail("noise.seed",
+             "a robot file has no seed (the run's seed is the world's noise.seed or --seed)");
     CheckKeys(c, n, "noise",
               {"seed", "wheel_base_sigma", "wheel_scale_sigma", "wheel_base_error",
                "left_scale_error", "right_scale_error", "slip", "ir_gain_sigma", "ir_floor_mean",
@@ -340,7 +253,144 @@ World LoadWorld(const std::string& path) {
     Opt(c, n, "ambient", "occlusion", &w.ambient.occlusion, 0, 1, "fraction");
     if (w.ambient.dark_max < w.ambient.dark_min) c.Fail("ambient.dark_max", "below dark_min");
   }
+}
+
+}  // namespace
+
+std::string CheckRobotPlace(const World& w, double x_m, double y_m) {
+  const Grid g(w.map);
+  if (g.BlockedAt(x_m, y_m)) {
+    std::ostringstream s;
+    s << "(" << x_m << ", " << y_m << ") is inside a wall or outside the map";
+    return s.str();
+  }
+  const Contact c = g.DiscContact(x_m, y_m, w.robot.body_radius_m);
+  if (c.penetration_m > 0) {
+    std::ostringstream s;
+    s << "the robot (radius " << w.robot.body_radius_m << " m) at (" << x_m << ", " << y_m
+      << ") overlaps a wall by " << c.penetration_m * 1000 << " mm";
+    return s.str();
+  }
+  return "";
+}
+
+World LoadWorld(const std::string& path) {
+  const Ctx c(path);
+  if (const std::string bad = NotAFile(path); !bad.empty())
+    throw WorldError(path + ": cannot open the world file: " + bad);
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw WorldError(path + ": cannot open the world file");
+  } catch (const YAML::Exception& e) {
+    throw WorldError(path + ": not valid YAML: " + e.what());
+  }
+  CheckKeys(c, root, "",
+            {"name", "map", "start", "nest", "food", "robot", "noise", "ir", "ambient"});
+  World w;
+  w.path = path;
+  w.ir.poses = DefaultIrPoses();
+  w.name = StemOf(path);
+  if (root["name"]) {
+    if (!root["name"].IsScalar()) c.Fail("name", "expected a string, got " + Show(root["name"]));
+    w.name = root["name"].Scalar();
+  }
+
+  if (!root["map"]) c.Fail("map", "missing");
+  if (!root["map"].IsScalar()) c.Fail("map", "expected a file name, got " + Show(root["map"]));
+  const std::string m = root["map"].Scalar();
+  if (m.empty()) c.Fail("map", "empty (expected a map_server YAML file name)");
+  w.map_path = m[0] == '/' ? m : DirOf(path) + m;
+  if (const std::string bad = NotAFile(w.map_path); !bad.empty())
+    c.Fail("map", "cannot load the map " + w.map_path + ": " + bad);
+  try {
+    w.map = mapping::LoadMapYaml(w.map_path);
+  } catch (const std::exception& e) {
+    c.Fail("map", std::string("cannot load the map: ") + e.what());
+  }
+
+  // Robot first: the start check needs the body radius.
+  ReadSimulatedRobot(c, root, &w, /*seed_allowed=*/true);
+
+  if (!root["start"]) c.Fail("start", "missing");
+  {
+    const YAML::Node s = root["start"];
+    CheckKeys(c, s, "start", {"x", "y", "theta"});
+    w.start.x_m = Req(c, s, "start", "x", "m");
+    w.start.y_m = Req(c, s, "start", "y", "m");
+    w.start.theta_rad = Req(c, s, "start", "theta", "rad");
+    const std::string bad = CheckRobotPlace(w, w.start.x_m, w.start.y_m);
+    if (!bad.empty()) c.Fail("start", "start pose not free: " + bad);
+  }
+
+  if (!root["nest"]) c.Fail("nest", "missing");
+  {
+    const YAML::Node n = root["nest"];
+    CheckKeys(c, n, "nest", {"x", "y", "radius"});
+    w.nest.x_m = Req(c, n, "nest", "x", "m");
+    w.nest.y_m = Req(c, n, "nest", "y", "m");
+    Opt(c, n, "nest", "radius", &w.nest.radius_m, 0.01, 1.0, "m");
+    if (Grid(w.map).BlockedAt(w.nest.x_m, w.nest.y_m))
+      c.Fail("nest", "nest centre is inside a wall");
+  }
+
+  if (root["food"]) {
+    const YAML::Node f = root["food"];
+    if (!f.IsSequence()) c.Fail("food", "expected a list of lamps, got " + Show(f));
+    const Grid g(w.map);
+    for (size_t i = 0; i < f.size(); ++i) {
+      const std::string fi = "food[" + std::to_string(i) + "]";
+      CheckKeys(c, f[i], fi, {"x", "y", "intensity", "reach"});
+      Lamp l;
+      l.x_m = Req(c, f[i], fi, "x", "m");
+      l.y_m = Req(c, f[i], fi, "y", "m");
+      Opt(c, f[i], fi, "intensity", &l.intensity, 0.0, 100.0, "x the 50 W lamp");
+      Opt(c, f[i], fi, "reach", &l.reach_radius_m, 0.0, 1.0, "m");
+      if (g.BlockedAt(l.x_m, l.y_m)) c.Fail(fi, "lamp is inside a wall or outside the map");
+      w.food.push_back(l);
+    }
+  }
+
   return w;
+}
+
+void LoadRobotFile(const std::string& path, World* w) {
+  const Ctx c(path);
+  if (const std::string bad = NotAFile(path); !bad.empty())
+    throw WorldError(path + ": cannot open the robot file: " + bad);
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw WorldError(path + ": cannot open the robot file");
+  } catch (const YAML::Exception& e) {
+    throw WorldError(path + ": not valid YAML: " + e.what());
+  }
+  // An empty file is the nominal robot, all defaults.
+  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  CheckKeys(c, root, "", {"name", "robot", "noise", "ir", "ambient"});
+  World r;
+  r.ir.poses = DefaultIrPoses();
+  r.seed = w->seed;
+  r.robot_name = StemOf(path);
+  if (root["name"]) {
+    if (!root["name"].IsScalar()) c.Fail("name", "expected a string, got " + Show(root["name"]));
+    r.robot_name = root["name"].Scalar();
+  }
+  ReadSimulatedRobot(c, root, &r, /*seed_allowed=*/false);
+  World out = *w;
+  out.robot = r.robot;
+  out.slip = r.slip;
+  out.ir = r.ir;
+  out.ambient = r.ambient;
+  out.robot_name = r.robot_name;
+  out.robot_path = path;
+  // The world's start was checked against its own robot's size.
+  if (const std::string bad = CheckRobotPlace(out, out.start.x_m, out.start.y_m); !bad.empty())
+    c.Fail("robot.radius",
+           "the world " + w->path + "'s start pose does not fit this robot: " + bad);
+  *w = std::move(out);
 }
 
 }  // namespace khep::world

@@ -57,7 +57,21 @@ void WriteWorldJson(std::ostream& out, const World& w) {
         << "}";
   }
   out << "],\n \"robot\": {\"radius_m\": " << Num(w.robot.body_radius_m)
-      << ", \"wheel_base_m\": " << Num(w.robot.wheel_base_m) << "},\n \"map\": ";
+      << ", \"wheel_base_m\": " << Num(w.robot.wheel_base_m) << ", \"name\": " << Str(w.robot_name)
+      << ", \"file\": " << Str(w.robot_path)
+      << ",\n   \"ir\": {\"cone_deg\": " << Num(w.ir.cone_rad / kDegToRad)
+      << ", \"rays\": " << w.ir.rays << ", \"max_range_m\": " << Num(w.ir.max_range_m)
+      << ", \"curve_floor\": " << w.ir.curve_floor << ", \"curve\": [";
+  const auto& pts = w.ir.curve.points();
+  for (size_t i = 0; i < pts.size(); i++)
+    out << (i ? ", " : "") << "[" << Num(pts[i].distance_um / 1000.0) << ", " << pts[i].raw << "]";
+  out << "], \"gain_sigma\": " << Num(w.ir.gain_sigma)
+      << ", \"floor_mean\": " << Num(w.ir.floor_mean)
+      << ", \"floor_sigma\": " << Num(w.ir.floor_sigma)
+      << ", \"mult_noise\": " << Num(w.ir.mult_noise)
+      << "},\n   \"slip\": {\"wheel_base_sigma\": " << Num(w.slip.wheel_base_sigma)
+      << ", \"wheel_scale_sigma\": " << Num(w.slip.wheel_scale_sigma)
+      << ", \"noise_m_per_sqrt_m\": " << Num(w.slip.noise_m_per_sqrt_m) << "}},\n \"map\": ";
   WriteMapJson(out, w.map, w.map_path);
   out << "}\n";
 }

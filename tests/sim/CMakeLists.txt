@@ -12,6 +12,11 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_ir.cpp)
     LIBS khep::sim khep::cmocka LABELS sim)
 endif()
 
+# The committed arenas and robot variants (tools/sim/worlds, tools/sim/robots)
+# and the refused robot files in tests/sim/robots.
+khep_add_test(test_sim_robots SOURCES test_sim_robots.cpp
+  LIBS khep::sim khep::cmocka LABELS sim)
+
 if(TARGET khep::sim_app)
   khep_add_test(test_sim_link_faults SOURCES test_sim_link_faults.cpp
     LIBS khep::sim_app khep::cmocka LABELS sim)
@@ -27,3 +32,4 @@ if(TARGET khep-sim)
     endif()
   endforeach()
 endif()
+

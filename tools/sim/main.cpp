@@ -18,7 +18,9 @@ int PrintResolved(const khep::sim::Options& o) {
     khep::world::WriteMapJson(std::cout, m, o.print_map);
     std::cout << "\n";
   } else {
-    khep::world::WriteWorldJson(std::cout, khep::world::LoadWorld(o.world_path));
+    khep::world::World w = khep::world::LoadWorld(o.world_path);
+    if (!o.robot_path.empty()) khep::world::LoadRobotFile(o.robot_path, &w);
+    khep::world::WriteWorldJson(std::cout, w);
   }
   std::cout.flush();
   if (!std::cout) {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <deque>
 #include <limits>
 #include <memory>
@@ -60,6 +61,7 @@ int RunSim(const Options& o, std::ostream& log) {
   World world;
   try {
     world = LoadWorld(o.world_path);
+    if (!o.robot_path.empty()) LoadRobotFile(o.robot_path, &world);
   } catch (const WorldError& e) {
     log << "khep-sim: " << e.what() << "\n";
     return 2;
@@ -103,6 +105,22 @@ int RunSim(const Options& o, std::ostream& log) {
     std::ostringstream extra;
     extra << "protocol: " << (o.protocol == Protocol::kStock ? "stock" : "binary") << "\n"
           << "fast: " << (o.fast ? "true" : "false") << "\nbaud: " << o.baud << "\n";
+    if (!world.robot_path.empty()) {
+      // The variant's model, so a run folder says which robot it simulated.
+      const IrParams& ir = world.ir;
+      // Absolute, so that khepd --resume finds it from another folder.
+      char* abs = ::realpath(world.robot_path.c_str(), nullptr);
+      extra << "robot: " << world.robot_name << "\nrobot_file: " << (abs ? abs : world.robot_path)
+            << "\n"
+            << "ir_cone_deg: " << ir.cone_rad / kDegToRad << "\nir_rays: " << ir.rays
+            << "\nir_curve_floor: " << ir.curve_floor << "\nir_curve: [";
+      const auto& pts = ir.curve.points();
+      for (size_t i = 0; i < pts.size(); ++i)
+        extra << (i ? ", " : "") << "[" << pts[i].distance_um / 1000.0 << ", " << pts[i].raw << "]";
+      extra << "]\nir_gain_sigma: " << ir.gain_sigma << "\nir_floor_mean: " << ir.floor_mean
+            << "\nslip_m_per_sqrt_m: " << world.slip.noise_m_per_sqrt_m << "\n";
+      std::free(abs);
+    }
     if (!gt.Open(o.out_dir, &err) || !gt.WriteParams(robot, seed, extra.str(), &err)) {
       log << "khep-sim: --out: " << err << "\n";
       return 1;
@@ -129,6 +147,8 @@ int RunSim(const Options& o, std::ostream& log) {
   log << "khep-sim: world " << world.name << " (" << world.path << "), seed " << seed << ", "
       << (stock_mode ? "stock" : "binary") << " protocol, " << (o.fast ? "fast" : "real time")
       << ", " << o.baud << " 8N2, pty " << pty.slave_path();
+  if (!world.robot_path.empty())
+    log << ", robot " << world.robot_name << " (" << world.robot_path << ")";
   if (!o.image_path.empty()) log << ", image " << o.image_path << " on the emulated CPU";
   if (!o.link_path.empty()) log << " (link " << o.link_path << ")";
   log << std::endl;
@@ -151,7 +171,9 @@ int RunSim(const Options& o, std::ostream& log) {
     code = std::move(image);
   else
     code = internal::MakeFirmwareCore(robot);
-  gt.Write(Event{0, "start", "world=" + world.name + " seed=" + std::to_string(seed)});
+  gt.Write(Event{0, "start",
+                 "world=" + world.name + " seed=" + std::to_string(seed) +
+                     (world.robot_path.empty() ? "" : " robot=" + world.robot_name)});
 
   // The robot's transmitter runs at its own UART's rate (baud= may differ
   // from the pty's); the host's line slots pace garbage bursts.

@@ -49,6 +49,10 @@ struct World {
   SlipParams slip;
   IrParams ir;
   AmbientParams ambient;
+  // Where the simulated robot came from: "" and "" for the world file's own
+  // keys, else the robot file's name and path (LoadRobotFile).
+  std::string robot_name;
+  std::string robot_path;
   uint64_t seed = 1;  // noise.seed; --seed overrides it
 };
 

@@ -46,6 +46,19 @@ class WorldError : public std::runtime_error {
 // nest or lamp inside a wall.
 World LoadWorld(const std::string& path);
 
+// Load and check a robot file (YAML, e.g. tools/sim/robots/curve2.yaml) and
+// make it w's simulated robot: a robot unlike the host's model, for
+// khep-sim's --robot (khepd never reads one). Its keys are the world
+// format's robot, noise (without seed) and ir and ambient, plus an optional
+// name (default: the file stem); what it does not set takes the defaults of
+// simulated_robot.hpp, whatever the world file said, so a robot file means
+// the same robot in every arena. The world's seed stays. An empty file is
+// the nominal robot. Throws WorldError naming the robot file and the field
+// ("robots/x.yaml: field 'ir.rays': value 0 rays out of range [1, 64]
+// rays"); w is unchanged then. Also throws when the world's start pose does
+// not fit the robot's body (robot.radius).
+void LoadRobotFile(const std::string& path, World* w);
+
 // Check that a pose is a valid place for the robot in w (inside the map,
 // not overlapping a wall). Returns "" or the problem, for --kidnap.
 std::string CheckRobotPlace(const World& w, double x_m, double y_m);

@@ -8,7 +8,13 @@
 //    "start": {"x_m": .., "y_m": .., "theta_rad": ..},
 //    "nest": {"x_m": .., "y_m": .., "radius_m": ..},
 //    "food": [{"x_m": .., "y_m": .., "intensity": .., "reach_m": ..}, ...],
-//    "robot": {"radius_m": .., "wheel_base_m": ..},
+//    "robot": {"radius_m": .., "wheel_base_m": .., "name": "<robot file's, or "">",
+//              "file": "<robot file, or "">",
+//              "ir": {"cone_deg": .., "rays": N, "max_range_m": .., "curve_floor": N,
+//                     "curve": [[distance_mm, raw], ...], "gain_sigma": ..,
+//                     "floor_mean": .., "floor_sigma": .., "mult_noise": ..},
+//              "slip": {"wheel_base_sigma": .., "wheel_scale_sigma": ..,
+//                       "noise_m_per_sqrt_m": ..}},
 //    "map": <map>}
 // Map (map_server conventions: cell (ix, iy), row iy = 0 at the bottom):
 //   {"path": "<yaml>", "width": W, "height": H, "resolution_m": ..,

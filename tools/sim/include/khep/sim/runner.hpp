@@ -69,6 +69,9 @@ enum class Protocol { kBinary, kStock };
 
 struct Options {
   std::string world_path;
+  // A robot file (khep/world/world_io.hpp, LoadRobotFile) in place of the
+  // world's simulated robot; "" = the world's own.
+  std::string robot_path;
   std::string link_path;  // symlink to the pty slave, "" = none
   Protocol protocol = Protocol::kBinary;
   bool fast = false;

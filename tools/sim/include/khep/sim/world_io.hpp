@@ -8,6 +8,7 @@
 namespace khep::sim {
 
 using world::CheckRobotPlace;
+using world::LoadRobotFile;
 using world::LoadWorld;
 using world::WorldError;
 

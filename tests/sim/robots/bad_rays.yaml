@@ -1,0 +1,2 @@
+# Refused: a sensor casts at least one ray.
+ir: {rays: 0}

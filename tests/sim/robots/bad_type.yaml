@@ -1,0 +1,2 @@
+# Refused: slip is a number (m per sqrt(m)).
+noise: {slip: lots}

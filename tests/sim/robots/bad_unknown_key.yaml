@@ -1,0 +1,3 @@
+# Refused: ir.cone is not a key (ir.cone_deg is).
+name: bad
+ir: {cone: 60}
