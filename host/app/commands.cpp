@@ -392,6 +392,7 @@ int StartSimulator(const RunOptions& o, const Config& config, const std::string&
   l.dead_sensors = o.dead_sensors;
   l.stuck_sensors = o.stuck_sensors;
   l.link_faults = o.link_faults;
+  l.robot_file = o.sim_robot;
   l.stock = config.protocol == link::Protocol::kStock;
   l.baud = config.baud;
   std::string sim_log = out + "/khep-sim.log";
@@ -406,6 +407,11 @@ int StartSimulator(const RunOptions& o, const Config& config, const std::string&
     if (!l.seed) {
       if (std::optional<std::string> seed = YamlScalar(resume->sim_dir + "/params.yaml", "seed"))
         l.seed = std::strtoull(seed->c_str(), nullptr, 10);
+    }
+    // The same simulated robot as before the kill.
+    if (l.robot_file.empty()) {
+      if (std::optional<std::string> r = YamlScalar(resume->sim_dir + "/params.yaml", "robot_file"))
+        l.robot_file = *r;
     }
     if (FileExists(sim_log))
       std::rename(sim_log.c_str(), (resume->sim_dir + "/khep-sim.log").c_str());

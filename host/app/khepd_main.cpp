@@ -77,6 +77,12 @@ int KhepdMain(int argc, char** argv) {
       "--link-faults", run.link_faults,
       "Simulator: faults on its serial link, e.g. drop=0.001,flip=1e-5,silent=3s@60s,"
       "replug=2s@120s (khep-sim --help; tools/sim/README.md)");
+  CLI::Option* sim_robot_opt = run_cmd->add_option(
+      "--sim-robot", run.sim_robot,
+      "Simulator: the robot it simulates, from a robot file (e.g. tools/sim/robots/curve2.yaml; "
+      "khep-sim --robot): a robot unlike khepd's model. khepd passes it on and never reads it: "
+      "its own model is its configuration");
+  sim_robot_opt->needs(sim);
   faults_opt->needs(sim);
   fast->needs(sim);
   seed_opt->needs(sim);

@@ -68,6 +68,10 @@ std::vector<std::string> SimArguments(const SimLaunch& l) {
     args.push_back("--link-faults");
     args.push_back(l.link_faults);
   }
+  if (!l.robot_file.empty()) {
+    args.push_back("--robot");
+    args.push_back(l.robot_file);
+  }
   if (l.stock) {
     args.push_back("--protocol");
     args.push_back("stock");

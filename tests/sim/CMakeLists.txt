@@ -33,3 +33,11 @@ if(TARGET khep-sim)
   endforeach()
 endif()
 
+# The arenas and robot files through the real khep-sim and khepd.
+if(TARGET khep-sim AND TARGET khepd)
+  add_test(NAME sim_worlds_robots
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/worlds_robots.sh
+                   $<TARGET_FILE:khepd> $<TARGET_FILE:khep-sim>
+           WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}/tests")
+  set_tests_properties(sim_worlds_robots PROPERTIES LABELS sim TIMEOUT 120)
+endif()

@@ -41,6 +41,7 @@ struct RunOptions {
   // total.
   std::string resume;
   std::string link_faults;  // --link-faults SPEC (sim only), passed as is
+  std::string sim_robot;    // --sim-robot FILE (sim only): khep-sim's --robot, never read here
 };
 // Resolves the configuration, starts khep-sim when asked (SimArguments),
 // runs the event loop (RunEventLoop) and writes the outputs of

@@ -27,6 +27,7 @@ struct SimLaunch {
   bool stock = false;                // --protocol stock (else its binary firmware)
   int baud = 0;                      // --baud: it paces its line at this rate
   std::string link_faults;           // --link-faults SPEC, "" = none
+  std::string robot_file;            // --robot FILE, "" = the world's robot
 };
 
 // khep-sim's argument list (without the program) for l.
