@@ -709,5 +709,42 @@ class CompareTableTest(unittest.TestCase):
         self.assertIn("| 1,3 x 300 |", rows[4])
 
 
+class ArenaTableTest(unittest.TestCase):
+    """tools/eval/arena-table's rows (khep-eval compare --table arena)."""
+
+    def rep(self, world, robot, **total):
+        t = {"dropoffs": 8, "dropoffs_within_10cm": 6, "nest_error_max_m": 0.2345,
+             "ate_position_rmse_m": 0.0456, "ate_heading_rmse_rad": math.pi / 36,
+             "collisions_while_following": 2, "food_per_minute": 1.234}
+        t.update(total)
+        return {"world": {"name": world}, "robot": {"name": robot} if robot else None,
+                "duration_s": 600.0, "seeds": [{"seed": 1}, {"seed": 2}], "total": t}
+
+    def test_row_per_arena_and_robot(self):
+        text, notes = report.arena_table([self.rep("widebox", "curve2"),
+                                          self.rep("box", None, returns_started=10,
+                                                   returns_abandoned=1)])
+        lines = text.splitlines()
+        self.assertEqual(len(lines), 4)
+        self.assertIn("| arena | robot | seeds x s | returns started | within 10 cm (true) | "
+                      "abandoned |", lines[0])
+        # No returns_started: the 8 drop-offs stand in, marked, with a note;
+        # 6 of 8 is 75.0 %; 5 degrees; 2 contacts; the simulator's 1.23.
+        self.assertEqual(lines[2], "| widebox | curve2 | 1-2 x 600 | 8\\* | 6 (75.0 %) | "
+                                   "not measured | 234.5 | 45.6 | 5.0 | 2 | 1.23 |")
+        self.assertEqual(len(notes), 1)
+        self.assertIn("returns_started", notes[0])
+        # With the counts of returns: 6 of 10 within 10 cm, 1 of 10 abandoned.
+        self.assertEqual(lines[3], "| box | world's | 1-2 x 600 | 10 | 6 (60.0 %) | 1 (10.0 %) | "
+                                   "234.5 | 45.6 | 5.0 | 2 | 1.23 |")
+
+    def test_totals_sum_contacts_while_following(self):
+        t = runs.total([{"seed": 1, "collisions_while_following": 2},
+                        {"seed": 2, "collisions_while_following": 0},
+                        {"seed": 3, "collisions_while_following": None}])
+        self.assertEqual(t["collisions_while_following"], 2)
+        self.assertIsNone(t["returns_started"])
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -93,6 +93,10 @@ def build_parser():
                    help="IR sensor K reads 0 (repeatable)")
     p.add_argument("--stuck-sensor", action="append", type=int, default=[], metavar="K",
                    help="IR sensor K reads 1023 (repeatable)")
+    p.add_argument("--robot", metavar="FILE|NAME",
+                   help="the simulated robot: a robot file or a name in tools/sim/robots "
+                        "(nominal, curve2, sloppy, ...; khep-sim --robot, passed by khepd "
+                        "--sim-robot); default: the world's robot")
     p.add_argument("--start", choices=("known", "unknown"),
                    help="filter start: known (khepd's default) or unknown (global localisation)")
     p.add_argument("--khepd", help="khepd program (default: the build's)")
@@ -170,6 +174,20 @@ def resolve_world(name, source_dir):
         if os.path.isdir(wdir) else []
     raise UsageError("world '%s': no such file and no %s.yaml in %s (worlds there: %s)"
                      % (name, name, wdir, ", ".join(known) or "none"))
+
+
+def resolve_robot(name, source_dir):
+    """A robot file: the path given, or tools/sim/robots/NAME.yaml."""
+    if os.path.isfile(name):
+        return os.path.abspath(name)
+    rdir = os.path.join(source_dir, "tools", "sim", "robots")
+    p = os.path.join(rdir, name + ".yaml")
+    if os.path.isfile(p):
+        return p
+    known = sorted(f[:-5] for f in os.listdir(rdir) if f.endswith(".yaml")) \
+        if os.path.isdir(rdir) else []
+    raise UsageError("robot '%s': no such file and no %s.yaml in %s (robots there: %s)"
+                     % (name, name, rdir, ", ".join(known) or "none"))
 
 
 def khepd_run_options(khepd):
@@ -412,6 +430,9 @@ def compare_main(argv):
                                 description="Totals of several khep-eval reports in one table")
     p.add_argument("reports", nargs="+", help="khep-eval output folders or report.json files")
     p.add_argument("--out", help="also write the table (with the commands) to this file")
+    p.add_argument("--table", choices=("totals", "arena"), default="totals",
+                   help="totals: every total side by side (default); arena: issue 17's "
+                        "columns, one row per arena x robot (tools/eval/arena-table)")
     args = p.parse_args(argv)
     reps = []
     for path in args.reports:
@@ -422,7 +443,12 @@ def compare_main(argv):
         except (OSError, ValueError) as e:
             print("khep-eval compare: %s: %s" % (f, e), file=sys.stderr)
             return EXIT_USAGE
-    text = report.compare_table(reps)
+    if args.table == "arena":
+        text, notes = report.arena_table(reps)
+        if notes:
+            text += "\n\n" + "\n".join(notes)
+    else:
+        text = report.compare_table(reps)
     print(text)
     if args.out:
         cmds = "\n".join("    " + r["command_line"] for r in reps)
@@ -592,10 +618,13 @@ def _main(args, argv, defaults):
         if not 0 <= k <= 7:
             raise UsageError("sensor %d: the Khepera II has IR sensors 0..7" % k)
     world_path = resolve_world(args.world, source_dir)
+    robot_path = resolve_robot(args.robot, source_dir) if args.robot else None
     if args.khep_sim or args.build:
         mapio.set_program(_sim_for_reading(defaults, args.khep_sim, args.build))
     try:
-        world = mapio.World(world_path)
+        # With a robot file khep-sim checks it too, and the world's start
+        # against that robot's body.
+        world = mapio.World(world_path, robot_path)
     except metrics.MetricsError as e:
         raise UsageError(str(e)) from None
     for k in args.kidnap:
@@ -629,6 +658,10 @@ def _main(args, argv, defaults):
                              "once it has)" % (khepd, opt))
         for v in values:
             extra += [opt, str(v)]
+    if robot_path:
+        if "--sim-robot" not in caps:
+            raise UsageError("%s has no --sim-robot option: --robot cannot run" % khepd)
+        extra += ["--sim-robot", robot_path]
     wall = args.wall_limit or "%ds" % int(4 * duration_s + 120)
 
     out = args.out or "eval-%s-%s-%s" % (world.name, args.mode,
@@ -724,6 +757,7 @@ def _main(args, argv, defaults):
         "duration_s": duration_s,
         "realtime": args.realtime,
         "busy": {"workers": args.busy_workers} if args.busy else None,
+        "robot": {"name": world.robot_name, "file": robot_path} if robot_path else None,
         "scenario": {"start": args.start or "known", "kidnap": args.kidnap,
                      "dead_sensor": args.dead_sensor, "stuck_sensor": args.stuck_sensor},
         "programs": {"khepd": khepd, "khep_sim": sim},

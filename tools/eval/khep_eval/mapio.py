@@ -60,9 +60,11 @@ def load_map(yaml_path):
 class World:
     """The parts of a khep-sim world file the evaluation needs."""
 
-    def __init__(self, path):
+    def __init__(self, path, robot=None):
+        """robot: a robot file (khep-sim --robot) in place of the world's
+        simulated robot, or None."""
         self.path = os.path.abspath(path)
-        doc = _dump(["--print-world", "--world", path])
+        doc = _dump(["--print-world", "--world", path] + (["--robot", robot] if robot else []))
         self.name = doc["name"]
         self.map_path = os.path.abspath(doc["map_path"])
         s, n = doc["start"], doc["nest"]
@@ -71,4 +73,5 @@ class World:
         self.nest_radius_m = n["radius_m"]
         self.food = [(f["x_m"], f["y_m"]) for f in doc["food"]]
         self.robot_radius_m = doc["robot"]["radius_m"]
+        self.robot_name = doc["robot"].get("name") or None
         self.map = _grid(doc["map"])

@@ -189,6 +189,8 @@ def _food_per_minute(t):
 def _scenario_text(r):
     sc = r.get("scenario") or {}
     parts = ["start " + sc.get("start", "known")]
+    if r.get("robot"):
+        parts.append("robot " + r["robot"]["name"])
     for k in ("kidnap", "dead_sensor", "stuck_sensor"):
         if sc.get(k):
             parts.append("%s %s" % (k.replace("_", "-"), ",".join(str(v) for v in sc[k])))
@@ -234,3 +236,66 @@ def compare_table(reports):
     for r in reports:
         rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
     return "\n".join(rows)
+
+
+# arena_table's footnotes, printed under it when a row needs them.
+ARENA_NOTE_RETURNS = ("\\* khep-eval reports no `returns_started` for these runs: the drop-offs "
+                      "are counted as the returns started, so a return that was abandoned or "
+                      "retried is not in the row.")
+
+
+def arena_table(reports):
+    """One row per report.json for issue 17's table (tools/eval/arena-table):
+    the arena and the simulated robot, the returns started and how many of
+    them ended within 10 cm of the nest (true distance), the abandoned ones,
+    the worst drop-off, the ATE, wall contacts while following a path and
+    the simulator's food per minute. Returns (markdown, notes)."""
+    notes = []
+
+    def returns(t):
+        if t.get("returns_started") is not None:
+            return t["returns_started"], ""
+        if t.get("dropoffs") is not None:
+            if ARENA_NOTE_RETURNS not in notes:
+                notes.append(ARENA_NOTE_RETURNS)
+            return t["dropoffs"], "\\*"
+        return None, ""
+
+    def started(t):
+        n, mark = returns(t)
+        return "-" if n is None else "%d%s" % (n, mark)
+
+    def share(k, of):
+        if k is None or of is None:
+            return "-"
+        return "%d (%s %%)" % (k, _f(100.0 * k / of, 1, 1)) if of else "%d" % k
+
+    def within(t):
+        n, _mark = returns(t)
+        return share(t.get("dropoffs_within_10cm"), n)
+
+    def abandoned(t):
+        if t.get("returns_abandoned") is None:
+            return "not measured"
+        return share(t["returns_abandoned"], returns(t)[0])
+
+    cols = [
+        ("arena", lambda r, t: r["world"]["name"]),
+        ("robot", lambda r, t: (r.get("robot") or {}).get("name") or "world's"),
+        ("seeds x s", lambda r, t: "%s x %s" % (_seed_range(r["seeds"]),
+                                               _f(r["duration_s"], 1, 0))),
+        ("returns started", lambda r, t: started(t)),
+        ("within 10 cm (true)", lambda r, t: within(t)),
+        ("abandoned", lambda r, t: abandoned(t)),
+        ("worst drop-off mm", lambda r, t: _f(t.get("nest_error_max_m"), 1000)),
+        ("ATE pos mm", lambda r, t: _f(t.get("ate_position_rmse_m"), 1000)),
+        ("ATE head deg", lambda r, t: _f(t.get("ate_heading_rmse_rad"), 180 / math.pi)),
+        ("contacts while following", lambda r, t: _i(t.get("collisions_while_following"))),
+        ("food/min (sim)", lambda r, t: _f(t.get("food_per_minute"), 1, 2)),
+    ]
+    rows = ["| " + " | ".join(c for c, _ in cols) + " |",
+            "|" + "|".join("---" if i < 2 else "---:" for i in range(len(cols))) + "|"]
+    for r in reports:
+        rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
+    return "\n".join(rows), notes
+

@@ -401,6 +401,10 @@ def total(seeds):
     t["map_explored_fraction"] = m["explored_fraction"] if m else None
     col = [s["collisions"] for s in seeds if s.get("collisions") is not None]
     t["collisions"] = sum(col) if col else None
+    # Counts other keys may bring per seed (None where no seed has them).
+    for k in ("collisions_while_following", "returns_started", "returns_abandoned"):
+        v = [s[k] for s in seeds if s.get(k) is not None]
+        t[k] = sum(v) if v else None
     cpu = [s for s in seeds if s.get("cpu_s") is not None and s.get("sim_time_s")]
     t["cpu_s"] = sum(s["cpu_s"] for s in cpu) if cpu else None
     t["cpu_s_per_sim_min"] = (t["cpu_s"] / (sum(s["sim_time_s"] for s in cpu) / 60.0)
