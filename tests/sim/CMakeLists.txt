@@ -33,7 +33,8 @@ if(TARGET khep-sim)
   endforeach()
 endif()
 
-# The arenas and robot files through the real khep-sim and khepd.
+# The arenas and robot files through the real khep-sim, khepd and khep-eval
+# (tools/eval/khep-eval from the source tree, on these two programs).
 if(TARGET khep-sim AND TARGET khepd)
   add_test(NAME sim_worlds_robots
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/worlds_robots.sh

@@ -236,8 +236,8 @@ void test_ray_count_changes_a_wall_end(void** state) {
   World five_w = QuietWith("nominal.yaml", at);
   for (World* w : {&one_w, &seven_w, &five_w}) AddBlock(w, 57, 64, 44, 61);
   SimRobot one(one_w, 1), seven(seven_w, 1), five(five_w, 1);
-  std::printf("wall end beside the axis: one ray %.1f, five %.1f, seven %.1f\n",
-              one.IrNominal(2), five.IrNominal(2), seven.IrNominal(2));
+  std::printf("wall end beside the axis: one ray %.1f, five %.1f, seven %.1f\n", one.IrNominal(2),
+              five.IrNominal(2), seven.IrNominal(2));
   assert_true(std::fabs(one.IrNominal(2) - 80) < 1e-9);
   assert_true(seven.IrNominal(2) > 83);
   assert_true(std::fabs(five.IrNominal(2) - seven.IrNominal(2)) > 1);
@@ -250,8 +250,7 @@ void test_ray_count_changes_a_wall_end(void** state) {
   const Pose2 oblique{1.0 - 0.040 * std::cos(th) - sx, 0.4, th};
   SimRobot one_o(QuietWith("one-ray.yaml", oblique), 1);
   SimRobot seven_o(QuietWith("seven-rays.yaml", oblique), 1);
-  std::printf("oblique wall: one ray %.1f, seven %.1f\n", one_o.IrNominal(2),
-              seven_o.IrNominal(2));
+  std::printf("oblique wall: one ray %.1f, seven %.1f\n", one_o.IrNominal(2), seven_o.IrNominal(2));
   assert_true(std::fabs(one_o.IrNominal(2) - 190) < 1);
   assert_true(seven_o.IrNominal(2) > one_o.IrNominal(2) + 2);
   // Square to the wall every ray count reads the table.

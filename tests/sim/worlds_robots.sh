@@ -2,8 +2,9 @@
 # real programs: every world with every robot passes khep-sim --print-world
 # (the loader khepd uses), the open arenas' generator remakes the committed
 # files byte for byte, a bad robot file is refused (exit 2) naming the file
-# and the field by khep-sim and by khepd run --sim --sim-robot, and a short
-# lockstep mission runs with a variant, which the simulator records.
+# and the field by khep-sim and by khepd run --sim --sim-robot, a short
+# lockstep mission runs with a variant, which the simulator records, and
+# khep-eval --robot runs one and puts it in the arena table's row.
 # Usage: bash worlds_robots.sh KHEPD KHEP_SIM (from tests/, as ctest runs it).
 . "$(dirname "$0")/../integration/lib.sh" "$@"
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
@@ -61,3 +62,26 @@ code=$?
 grep -q "start world=tworooms seed=1 robot=curve2" "$TMP/run/sim/events.log" ||
   fail "events.log: no start event with the robot"
 pass "khepd run --sim tworooms --sim-robot curve2: 5 s, the simulator ran robot curve2"
+
+# khep-eval --robot: a trial with a variant, named in its report and in the
+# arena table; an unknown robot is exit 2 naming the robots there are.
+E=tools/eval/khep-eval
+"$E" --world tworooms --robot nosuch --mode localise --seeds 1 --duration 5s \
+  --khepd "$KHEPD" --khep-sim "$SIM" --out "$TMP/eval-bad" >/dev/null 2>"$TMP/eval-bad.err"
+code=$?
+[ "$code" -eq 2 ] || fail "khep-eval --robot nosuch: exit $code, expected 2"
+grep -q "robot 'nosuch'.*curve2" "$TMP/eval-bad.err" || fail "khep-eval: $(cat "$TMP/eval-bad.err")"
+"$E" --world tworooms --robot sloppy --mode localise --seeds 1 --duration 5s --jobs 1 \
+  --no-plots --progress off --khepd "$KHEPD" --khep-sim "$SIM" --out "$TMP/eval" \
+  >"$TMP/eval.out" 2>&1 || fail "khep-eval --robot sloppy: $(tail -3 "$TMP/eval.out")"
+python3 - "$TMP/eval/seed-1/eval-run.json" "$ROOT/tools/sim/robots/sloppy.yaml" <<'PY' ||
+import json, sys
+cmd = json.load(open(sys.argv[1]))["command"]
+sys.exit(0 if cmd[cmd.index("--sim-robot") + 1] == sys.argv[2] else 1)
+PY
+  fail "khep-eval did not pass --sim-robot sloppy.yaml to khepd"
+[ "$(field "$TMP/eval/seed-1/sim/params.yaml" robot)" = sloppy ] || fail "the seed ran no sloppy robot"
+"$E" compare --table arena "$TMP/eval" >"$TMP/table.md" || fail "compare --table arena"
+grep -q "^| tworooms | sloppy | 1 x 5 | 0\\\\\\* | 0 | not measured |" "$TMP/table.md" ||
+  fail "arena table row: $(cat "$TMP/table.md")"
+pass "khep-eval --robot sloppy: $(sed -n 3p "$TMP/table.md")"
