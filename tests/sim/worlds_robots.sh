@@ -85,3 +85,10 @@ PY
 grep -q "^| tworooms | sloppy | 1 x 5 | 0\\\\\\* | 0 | not measured |" "$TMP/table.md" ||
   fail "arena table row: $(cat "$TMP/table.md")"
 pass "khep-eval --robot sloppy: $(sed -n 3p "$TMP/table.md")"
+
+# khep-sim --ir-table --robot: the variant's model against its own curve.
+"$SIM" --ir-table --ir-robots 20 --robot tools/sim/robots/curve2.yaml >"$TMP/ir.txt" ||
+  fail "khep-sim --ir-table --robot curve2"
+grep -q "^IR model of robot curve2" "$TMP/ir.txt" || fail "ir table: $(head -1 "$TMP/ir.txt")"
+grep -Eq "^ +20 +264 +264\.0 \|" "$TMP/ir.txt" || fail "ir table: no 264 at 20 mm: $(cat "$TMP/ir.txt")"
+pass "khep-sim --ir-table --robot curve2: $(grep -E '^ +20 ' "$TMP/ir.txt")"

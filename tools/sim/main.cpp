@@ -34,7 +34,7 @@ int SimMain(int argc, char** argv) {
   khep::sim::Options o;
   if (auto code = khep::sim::ParseOptions(argc, argv, &o, std::cout, std::cerr)) return *code;
   if (o.ir_table) {
-    khep::sim::PrintIrTable(std::cout, o.seed.value_or(1), o.ir_table_robots);
+    khep::sim::PrintIrTable(std::cout, o.seed.value_or(1), o.ir_table_robots, o.robot_path);
     return 0;
   }
   if (o.print_world || !o.print_map.empty()) return PrintResolved(o);

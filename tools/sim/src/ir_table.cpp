@@ -8,6 +8,7 @@
 #include "khep/pose.hpp"
 #include "khep/sim/robot.hpp"
 #include "khep/sim/world.hpp"
+#include "khep/sim/world_io.hpp"
 
 namespace khep::sim {
 namespace {
@@ -48,17 +49,23 @@ struct Moments {
 
 }  // namespace
 
-void PrintIrTable(std::ostream& out, uint64_t seed, int robots) {
-  const World defaults = MakeWorld(Box(), Pose2{0.5, 0.4, 0});
+void PrintIrTable(std::ostream& out, uint64_t seed, int robots, const std::string& robot_path) {
+  World defaults = MakeWorld(Box(), Pose2{0.5, 0.4, 0});
+  if (!robot_path.empty()) LoadRobotFile(robot_path, &defaults);
   const IrPose& pose = defaults.ir.poses[kSensor];
   char line[160];
-  out << "IR model against its curve (default: the rnr-sdk white-sheet table of "
-         "khepera2-hardware.md section 3):\n"
-      << "sensor " << kSensor << " facing a flat white wall; " << defaults.ir.rays << " rays over "
-      << std::lround(defaults.ir.cone_rad * kRadToDeg) << " deg; default noise "
-      << defaults.ir.mult_noise * 100 << " % x signal + " << defaults.ir.floor_noise
-      << " counts; spread gain N(1, " << defaults.ir.gain_sigma << "), floor N("
-      << defaults.ir.floor_mean << ", " << defaults.ir.floor_sigma << "); seed " << seed << "\n";
+  if (robot_path.empty())
+    out << "IR model against its curve (default: the rnr-sdk white-sheet table of "
+           "khepera2-hardware.md section 3):\n";
+  else
+    out << "IR model of robot " << defaults.robot_name << " (" << robot_path
+        << ") against its curve (the 'table' column):\n";
+  out << "sensor " << kSensor << " facing a flat white wall; " << defaults.ir.rays << " rays over "
+      << std::lround(defaults.ir.cone_rad * kRadToDeg) << " deg; "
+      << (robot_path.empty() ? "default " : "") << "noise " << defaults.ir.mult_noise * 100
+      << " % x signal + " << defaults.ir.floor_noise << " counts; spread gain N(1, "
+      << defaults.ir.gain_sigma << "), floor N(" << defaults.ir.floor_mean << ", "
+      << defaults.ir.floor_sigma << "); seed " << seed << "\n";
   std::snprintf(line, sizeof(line), "%5s %6s %9s | %9s %6s | %9s %6s\n", "d_mm", "table", "model",
                 "nominal", "sd", "robots", "sd");
   out << line;
@@ -72,7 +79,8 @@ void PrintIrTable(std::ostream& out, uint64_t seed, int robots) {
     const double d_mm = pt.distance_um / 1000.0;
     // Sensor kSensor at d_mm from the wall, the robot facing +x.
     const Pose2 at{kWallX_m - pose.x_m - d_mm / 1000.0, 0.4, 0};
-    World nominal = MakeWorld(Box(), at);
+    World nominal = defaults;
+    nominal.start = at;
     nominal.ir.gain_sigma = 0;
     nominal.ir.floor_sigma = 0;
     SimRobot one(nominal, seed);
@@ -81,7 +89,8 @@ void PrintIrTable(std::ostream& out, uint64_t seed, int robots) {
       one.RefreshSensors();
       noisy.Add(one.ir()[kSensor]);
     }
-    const World spread = MakeWorld(Box(), at);
+    World spread = defaults;
+    spread.start = at;
     Moments fleet;
     for (int r = 0; r < robots; ++r) {
       SimRobot robot(spread, seed + 1 + static_cast<uint64_t>(r));

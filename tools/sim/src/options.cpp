@@ -28,11 +28,12 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
   uint64_t seed = 0;
   app.add_option("--world", o->world_path,
                  "World YAML (e.g. tools/sim/worlds/iar2016.yaml); required to run");
-  app.add_option("--robot", o->robot_path,
-                 "Robot YAML (e.g. tools/sim/robots/curve2.yaml): a simulated robot unlike the "
-                 "host's model (IR curve, cone, rays, gain spread, slip, wheel base) in place of "
-                 "the world's; its keys are the world's robot, noise (no seed), ir and ambient "
-                 "(tools/sim/README.md, \"Robot variants\"). Works with --print-world");
+  app.add_option(
+      "--robot", o->robot_path,
+      "Robot YAML (e.g. tools/sim/robots/curve2.yaml): a simulated robot unlike the "
+      "host's model (IR curve, cone, rays, gain spread, slip, wheel base) in place of "
+      "the world's; its keys are the world's robot, noise (no seed), ir and ambient "
+      "(tools/sim/README.md, \"Robot variants\"). Works with --print-world and --ir-table");
   app.add_option("--link", o->link_path, "Make PATH a symlink to the pty slave");
   app.add_option("--protocol", protocol, "binary (firmware core, default) or stock (K-Team ASCII)")
       ->check(CLI::IsMember({"binary", "stock"}));
@@ -76,7 +77,8 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
   app.add_flag("-v,--verbose", o->verbose, "Print events (collisions, lamps, kidnaps) on stderr");
   app.add_flag("--ir-table", o->ir_table,
                "Print the IR model's raw values against the hardware sheet's white-wall table "
-               "(with --seed) and exit; no world needed");
+               "(with --seed; with --robot, that robot's model and curve) and exit; no world "
+               "needed");
   app.add_option("--ir-robots", o->ir_table_robots,
                  "--ir-table: simulated robots for the spread columns (default 1000)")
       ->check(CLI::Range(1, 100000));

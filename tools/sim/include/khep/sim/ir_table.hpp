@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <string>
 
 namespace khep::sim {
 
@@ -17,6 +18,10 @@ namespace khep::sim {
 // mean and standard deviation over `robots` simulated robots, each with
 // its own drawn gain and floor (the default per-sensor spread) and noise.
 // Seeds are seed, seed + 1, ...; the output is a function of them.
-void PrintIrTable(std::ostream& out, uint64_t seed, int robots = 1000);
+// robot_path: a robot file (khep/world/world_io.hpp, LoadRobotFile) whose
+// IR model, curve and spread are printed instead of the defaults ("" =
+// the defaults); a bad file throws world::WorldError.
+void PrintIrTable(std::ostream& out, uint64_t seed, int robots = 1000,
+                  const std::string& robot_path = "");
 
 }  // namespace khep::sim
