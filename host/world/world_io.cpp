@@ -4,6 +4,7 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -378,6 +379,11 @@ void LoadRobotFile(const std::string& path, World* w) {
     if (!root["name"].IsScalar()) c.Fail("name", "expected a string, got " + Show(root["name"]));
     r.robot_name = root["name"].Scalar();
   }
+  // The name goes into key=value event lines and file names: one word.
+  if (r.robot_name.empty() || std::any_of(r.robot_name.begin(), r.robot_name.end(), [](char ch) {
+        return static_cast<unsigned char>(ch) <= ' ' || ch == '=' || ch == '/';
+      }))
+    c.Fail("name", "expected one word (no spaces, '=' or '/'), got '" + r.robot_name + "'");
   ReadSimulatedRobot(c, root, &r, /*seed_allowed=*/false);
   World out = *w;
   out.robot = r.robot;

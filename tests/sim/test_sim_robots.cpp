@@ -178,6 +178,7 @@ void test_bad_robot_files_are_refused(void** state) {
   ExpectRefused("bad_radius.yaml", {"field 'robot.radius'", "start pose does not fit", "maze"},
                 "maze.yaml");
   ExpectRefused("bad_yaml.yaml", {"not valid YAML"});
+  ExpectRefused("bad_name.yaml", {"field 'name'", "one word", "'my robot'"});
   ExpectRefused("no_such_robot.yaml", {"cannot open the robot file"});
   ExpectRefused("", {"cannot open the robot file", "directory"});
 }
