@@ -12,6 +12,11 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_ir.cpp)
     LIBS khep::sim khep::cmocka LABELS sim)
 endif()
 
+# The committed arenas and robot variants (tools/sim/worlds, tools/sim/robots)
+# and the refused robot files in tests/sim/robots.
+khep_add_test(test_sim_robots SOURCES test_sim_robots.cpp
+  LIBS khep::sim khep::cmocka LABELS sim)
+
 if(TARGET khep::sim_app)
   khep_add_test(test_sim_link_faults SOURCES test_sim_link_faults.cpp
     LIBS khep::sim_app khep::cmocka LABELS sim)
@@ -26,4 +31,14 @@ if(TARGET khep-sim)
         ARGS $<TARGET_FILE:khep-sim> TIMEOUT 180)
     endif()
   endforeach()
+endif()
+
+# The arenas and robot files through the real khep-sim, khepd and khep-eval
+# (tools/eval/khep-eval from the source tree, on these two programs).
+if(TARGET khep-sim AND TARGET khepd)
+  add_test(NAME sim_worlds_robots
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/worlds_robots.sh
+                   $<TARGET_FILE:khepd> $<TARGET_FILE:khep-sim>
+           WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}/tests")
+  set_tests_properties(sim_worlds_robots PROPERTIES LABELS sim TIMEOUT 120)
 endif()

@@ -18,7 +18,9 @@ int PrintResolved(const khep::sim::Options& o) {
     khep::world::WriteMapJson(std::cout, m, o.print_map);
     std::cout << "\n";
   } else {
-    khep::world::WriteWorldJson(std::cout, khep::world::LoadWorld(o.world_path));
+    khep::world::World w = khep::world::LoadWorld(o.world_path);
+    if (!o.robot_path.empty()) khep::world::LoadRobotFile(o.robot_path, &w);
+    khep::world::WriteWorldJson(std::cout, w);
   }
   std::cout.flush();
   if (!std::cout) {
@@ -32,7 +34,7 @@ int SimMain(int argc, char** argv) {
   khep::sim::Options o;
   if (auto code = khep::sim::ParseOptions(argc, argv, &o, std::cout, std::cerr)) return *code;
   if (o.ir_table) {
-    khep::sim::PrintIrTable(std::cout, o.seed.value_or(1), o.ir_table_robots);
+    khep::sim::PrintIrTable(std::cout, o.seed.value_or(1), o.ir_table_robots, o.robot_path);
     return 0;
   }
   if (o.print_world || !o.print_map.empty()) return PrintResolved(o);
