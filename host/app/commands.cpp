@@ -517,7 +517,8 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   if (map_built || !map_error.empty()) outcome("map.yaml, map.pgm, map.png", map_error.empty());
   // A resumed run's truth is split over sim, sim.1, ...: only a whole one is drawn.
   const bool whole_truth = o.sim && !FileExists(out + "/sim.1");
-  const bool picture = WritePicture(out, pipeline, *mapper, whole_truth ? out + "/sim" : "", &error);
+  const bool picture =
+      WritePicture(out, pipeline, *mapper, whole_truth ? out + "/sim" : "", &error);
   if (!picture) write_failed("mission picture not saved: " + error);
   // Named first: the file to open first.
   std::vector<std::string>& pictures = picture ? written : not_written;
@@ -857,8 +858,11 @@ int ReplayCommand(const ReplayOptions& o) {
   log::KlogReader reader;
   if (!OpenLog(o.log, &reader)) return kExitUsage;
   ReplaySetup setup;
-  const int code = PrepareReplay(reader, o.log, o.config, o.truth, false, o.quiet, &setup);
-  if (code != kExitOk) return code;
+  if (const int setup_code =
+          PrepareReplay(reader, o.log, o.config, o.truth, false, o.quiet, &setup);
+      setup_code != kExitOk) {
+    return setup_code;
+  }
   Pipeline* pipeline = setup.pipeline.get();
   TrajectoryFiles traj;
   std::string error;
