@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "khep/log/export.hpp"
+#include "khep/log/input_record.hpp"
 #include "khep/mapping/cell_map.hpp"
 #include "khep/robot.h"
 
@@ -332,7 +333,32 @@ void Pipeline::OnKeyPress() {
   if (mission_) keys_pending_++;
 }
 
+void Pipeline::SetPaused(bool paused) {
+  if (paused && !paused_) pauses_++;
+  paused_ = paused;
+}
+
+bool Pipeline::OnOperatorKey(uint8_t key) {
+  switch (key) {
+    case log::kFoodKey:
+      OnKeyPress();
+      return true;
+    case log::kPauseKey:
+      SetPaused(true);
+      return true;
+    case log::kResumeKey:
+      SetPaused(false);
+      return true;
+    default:
+      return false;
+  }
+}
+
 void Pipeline::Decide(const state::RobotState& s, std::vector<link::Message>* out) {
+  if (paused_) {
+    Send(0, 0, mission_ != nullptr, out);
+    return;
+  }
   if (mission_) {
     StepMission(s, out);
     return;
@@ -402,6 +428,8 @@ std::string Pipeline::Summary() const {
   std::snprintf(buf, sizeof(buf), "0x%016llx", static_cast<unsigned long long>(digest_));
   o << "command_digest: " << buf << "\n";
   o << "key_presses: " << key_presses_ << "\n";
+  if (pauses_)
+    o << "operator_pauses: " << pauses_ << (paused_ ? " (paused at the end)" : "") << "\n";
   o << "robot_constants: wheel_base_um=" << config_.wheel_base_um
     << " pulse_nm=" << config_.pulse_nm << "\n";
   o << "mode: " << NavModeName(config_.nav_mode) << "\n";

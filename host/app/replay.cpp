@@ -1,28 +1,35 @@
 #include "khep/app/replay.hpp"
 
+#include <optional>
 #include <utility>
-#include <vector>
 
 #include "khep/log/input_record.hpp"
-#include "khep/log/replay_link.hpp"
 
 namespace khep::app {
 
-void ReplayLogInto(log::KlogReader reader, Pipeline* p, log::KlogDamage* damage) {
-  log::ReplayLink replay(std::move(reader));
+LogReplayer::LogReplayer(log::KlogReader reader, Pipeline* p) : replay_(std::move(reader)), p_(p) {
   // The hook sees each record before the event it yields; a key record
-  // yields none, so the press reaches the pipeline after every event logged
+  // yields none, so the key reaches the pipeline after every event logged
   // before it and before the next one: where the live loop gave it.
-  replay.set_record_hook([p](const link::Record& r) {
-    if (log::KeyOf(r) == log::kFoodKey) p->OnKeyPress();
+  replay_.set_record_hook([p](const link::Record& r) {
+    if (std::optional<uint8_t> key = log::KeyOf(r)) p->OnOperatorKey(*key);
   });
-  std::vector<link::Message> commands;
-  while (std::optional<link::LinkEvent> ev = replay.Poll(0)) {
-    commands.clear();
-    p->OnEvent(*ev, &commands);
-    for (const link::Message& m : commands) replay.Send(m);
+}
+
+bool LogReplayer::Step() {
+  std::optional<link::LinkEvent> ev = replay_.Poll(0);
+  if (!ev) return false;
+  commands_.clear();
+  p_->OnEvent(*ev, &commands_);
+  for (const link::Message& m : commands_) replay_.Send(m);
+  return true;
+}
+
+void ReplayLogInto(log::KlogReader reader, Pipeline* p, log::KlogDamage* damage) {
+  LogReplayer replayer(std::move(reader), p);
+  while (replayer.Step()) {
   }
-  if (damage) *damage = replay.reader().damage();
+  if (damage) *damage = replayer.damage();
 }
 
 }  // namespace khep::app

@@ -135,6 +135,16 @@ class Pipeline {
   // Ignored (only counted) without a mission.
   void OnKeyPress();
   uint64_t key_presses() const { return key_presses_; }
+  // The operator's pause (the view's Pause and Resume): while paused the
+  // behaviour is not stepped and the wheels are commanded to 0 (every
+  // TELEMETRY for a mission, as its commands are); Resume steps it again
+  // from where it was. Given between two events like OnKeyPress, and
+  // logged the same way (log::kPauseKey, kResumeKey).
+  void SetPaused(bool paused);
+  bool paused() const { return paused_; }
+  // An operator key from the log or the view: the food key, pause or
+  // resume; false (ignored) for any other key.
+  bool OnOperatorKey(uint8_t key);
 
   uint64_t mission_t_ms() const { return tracker_.state().t_ms; }
   uint64_t telemetry() const { return tracker_.telemetry(); }
@@ -228,6 +238,8 @@ class Pipeline {
   std::string state_name_ = "-";
   uint64_t key_presses_ = 0;
   uint64_t keys_pending_ = 0;  // presses the mission has not seen yet
+  bool paused_ = false;
+  uint64_t pauses_ = 0;  // SetPaused(true) calls that paused
   control::Wander wander_;
 
   // 5. Command.

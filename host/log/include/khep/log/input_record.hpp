@@ -5,7 +5,8 @@
 //
 // Stored as a kEvent record whose data[0] is kInputEventType (7, next after
 // link::EventType's 1..6), data[1] an InputKind, data[2..] its payload:
-//   kKey   one byte, the key as read from the terminal (' ' for space).
+//   kKey   one byte, the key as read from the terminal (' ' for space)
+//          or given by the view's buttons (kPauseKey, kResumeKey).
 // No robot time (the press happens on the host); host time as every record.
 // Why a kEvent type and not a new RecordKind: readers before this one
 // refuse record kinds above 5 as damage, while link::EventTypeOf() returns
@@ -33,6 +34,10 @@ enum class InputKind : uint8_t {
 
 // The key the operator presses for "food here".
 inline constexpr uint8_t kFoodKey = ' ';
+// The view's Pause and Resume buttons, logged as keys (the terminal does
+// not read them).
+inline constexpr uint8_t kPauseKey = 'p';
+inline constexpr uint8_t kResumeKey = 'r';
 
 link::Record MakeKeyRecord(uint8_t key, uint64_t host_us);
 // The key of a kKey input record; std::nullopt for any other record.
