@@ -17,6 +17,9 @@ add_library(khep_app STATIC
   tick_meter.cpp
   run_loop.cpp
   output_file.cpp
+  view_frame.cpp
+  live_view.cpp
+  replay_view.cpp
   commands.cpp)
 add_library(khep::app ALIAS khep_app)
 target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -24,7 +27,7 @@ target_compile_features(khep_app PUBLIC cxx_std_17)
 target_compile_definitions(khep_app PRIVATE KHEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(khep_app
   PUBLIC khep::log khep::link khep::host_io khep::odom khep::localisation khep::mapping
-         khep::task khep::control khep::state khep::pose
+         khep::task khep::control khep::state khep::pose khep::view
   PRIVATE khep::world yaml-cpp khep::warnings)
 
 add_executable(khepd khepd_main.cpp)

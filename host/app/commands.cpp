@@ -20,6 +20,7 @@
 #include "khep/app/output_file.hpp"
 #include "khep/app/pipeline.hpp"
 #include "khep/app/replay.hpp"
+#include "khep/app/replay_view.hpp"
 #include "khep/app/run_loop.hpp"
 #include "khep/app/run_report.hpp"
 #include "khep/app/sim_process.hpp"
@@ -553,6 +554,7 @@ int RunCommand(const RunOptions& o) {
   WorldInfo world;
   std::unique_ptr<Pipeline> pipeline_owner;
   std::unique_ptr<ResumePoint> resume;
+  std::optional<view::ViewOptions> view_options;
   try {
     if (!o.duration.empty()) duration_ms = ParseDurationMs(o.duration);
     if (!o.wall_limit.empty()) wall_limit_ms = ParseDurationMs(o.wall_limit, "--wall-limit");
@@ -598,6 +600,7 @@ int RunCommand(const RunOptions& o) {
             "--resume: a map-only run maps from one simulator's truth: not resumable");
       }
     }
+    if (!o.view.empty()) view_options = ResolveViewOptions(o.view, o.view_token, kRunViewActions);
     // Built before anything starts, so a mode the world cannot serve is a
     // usage error with nothing left behind.
     pipeline_owner = std::make_unique<Pipeline>(config, world);
@@ -645,6 +648,23 @@ int RunCommand(const RunOptions& o) {
     std::cout << "\n" << std::flush;
   }
   InstallStopSignals();
+
+  // The web view, before the simulator: a port in use leaves nothing running.
+  std::unique_ptr<view::ViewServer> view_server;
+  std::unique_ptr<ViewPublisher> view_publisher;
+  if (view_options) {
+    view_server = std::make_unique<view::ViewServer>(*view_options);
+    if (!view_server->Start(&error)) {
+      std::cerr << "khepd: " << error << "\n";
+      return kExitFailure;
+    }
+    view_publisher = std::make_unique<ViewPublisher>(view_server.get());
+    if (o.sim) {
+      view_publisher->set_truth_file((resume ? resume->next_sim_dir : out + "/sim") +
+                                     "/trajectory.tum");
+    }
+    std::cout << "khepd: view at " << view_server->url() << "\n" << std::flush;
+  }
 
   // The simulator, when asked for, on its own pseudo-terminal.
   SimProcess sim;
@@ -697,6 +717,8 @@ int RunCommand(const RunOptions& o) {
   lopt.wall_limit_ms = wall_limit_ms;
   lopt.out_dir = out;
   lopt.output_failure = [&traj] { return traj.Failure(); };
+  lopt.view = view_server.get();
+  lopt.view_publisher = view_publisher.get();
   std::cout << "khepd: " << (o.sim ? "simulator" : "port") << " " << port << ", " << config.baud
             << " baud, protocol " << link::ProtocolName(config.protocol) << ", mode "
             << NavModeName(config.nav_mode) << " (start " << StartKindName(config.start)
@@ -712,6 +734,7 @@ int RunCommand(const RunOptions& o) {
     writer.Close();
     throw;
   }
+  if (view_server) view_server->Stop();
   // The simulator flushes its ground truth when it ends: stop it before
   // reading sim/.
   if (o.sim) sim.Stop(5000);
@@ -783,6 +806,63 @@ int ReplayCommand(const ReplayOptions& o) {
   }
   if (!o.quiet) std::cout << text << std::flush;
   return ReportDamage(o.log, damage, o.allow_damage, kExitOk);
+}
+
+int ViewCommand(const ViewCommandOptions& o) {
+  log::KlogReader reader;
+  if (!OpenLog(o.log, &reader)) return kExitUsage;
+  Config config;
+  WorldInfo world;
+  view::ViewOptions vo;
+  try {
+    vo = ResolveViewOptions(o.view, o.view_token, kReplayViewActions);
+    if (!(o.speed > 0)) throw ConfigError("--speed: must be more than 0");
+    if (!ConfigFromLog(reader, &config)) {
+      std::cerr << "khepd: " << o.log << " holds no configuration; using the defaults\n";
+    }
+    if (!o.config.empty()) LoadConfigFile(o.config, &config);
+    ResolveDefaults(&config);
+    world = WorldFor(config);
+    Pipeline check(config, world);
+  } catch (const ConfigError& e) {
+    std::cerr << "khepd: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  ReportDamage(o.log, reader.damage(), true, kExitOk);
+  const log::LogSummary summary = log::Summarise(reader);
+  // The true track, when the simulator left one beside the log.
+  TruthTrack truth;
+  const std::string truth_path = o.truth.empty() ? DirName(o.log) + "/sim/trajectory.tum" : o.truth;
+  std::string terr;
+  const bool have_truth = truth.Load(truth_path, &terr) && !truth.empty();
+  if (!have_truth && !o.truth.empty()) {
+    std::cerr << "khepd: --truth: " << terr << "\n";
+    return kExitUsage;
+  }
+  ReplayViewSetup setup;
+  setup.end_s = summary.telemetry_span_ms / 1000.0;
+  setup.speed = o.speed;
+  setup.start = [&](std::unique_ptr<Pipeline>* p, std::unique_ptr<LogReplayer>* r) {
+    log::KlogReader fresh;
+    if (!OpenLog(o.log, &fresh)) return false;
+    *p = std::make_unique<Pipeline>(config, world);
+    if (have_truth && config.nav_mode == NavMode::kMapOnly) (*p)->set_truth(&truth);
+    *r = std::make_unique<LogReplayer>(std::move(fresh), p->get());
+    return true;
+  };
+  InstallStopSignals();
+  view::ViewServer server(vo);
+  std::string error;
+  if (!server.Start(&error)) {
+    std::cerr << "khepd: " << error << "\n";
+    return kExitFailure;
+  }
+  ViewPublisher publisher(&server);
+  if (have_truth) publisher.set_truth_track(&truth);
+  std::cout << "khepd: " << o.log << ": " << summary.telemetry << " telemetry frames, "
+            << Fixed3(setup.end_s) << " s of robot time; view at " << server.url() << " (^C ends)\n"
+            << std::flush;
+  return RunReplayView(setup, &server, &publisher);
 }
 
 int LogInfoCommand(const std::string& path, bool allow_damage) {

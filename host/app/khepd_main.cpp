@@ -32,7 +32,11 @@ int KhepdMain(int argc, char** argv) {
       "run", "Talk to a robot (or to khep-sim) and record everything in a .klog");
   run_cmd->footer(
       "Keys: when stdin is a terminal, the space bar means \"food here\": while driving, the "
-      "mission picks up food at the robot's position. Each press is logged and replayed.");
+      "mission picks up food at the robot's position. Each press is logged and replayed.\n"
+      "View: --view 8080 serves http://127.0.0.1:8080/?token=... (the map, particles, estimate "
+      "and its 95 % ellipse, path, frontiers, food, nest, IR beams, state, link health, CPU; "
+      "the true pose with --sim) with the buttons Food here, Pause, Resume (logged and "
+      "replayed as keys) and Stop wheels (ends the run as ^C does).");
   CLI::Option* port = run_cmd->add_option("--port", run.port, "Serial port, e.g. /dev/ttyUSB0");
   CLI::Option* sim = run_cmd->add_option(
       "--sim", run.sim_world,
@@ -93,6 +97,15 @@ int KhepdMain(int argc, char** argv) {
                          proto_opt, baud_opt}) {
     resume_opt->excludes(x);
   }
+  CLI::Option* view_opt = run_cmd->add_option(
+      "--view", run.view,
+      "Serve the live web view on [ADDR:]PORT (default address 127.0.0.1; port 0: any free "
+      "port); khepd prints the page's address, with its token");
+  run_cmd
+      ->add_option("--view-token", run.view_token,
+                   "The view's secret (8+ characters of A-Z a-z 0-9 - _ . ~): controls always "
+                   "need it, and a non-loopback ADDR needs it given (default: a random one)")
+      ->needs(view_opt);
   run_cmd
       ->add_option("--status", run.status,
                    "Status output: auto (a live line on a terminal, else plain "
@@ -113,6 +126,22 @@ int KhepdMain(int argc, char** argv) {
   replay_cmd->add_flag("--allow-damage", replay.allow_damage,
                        "Exit 0 for a damaged log (the damage is reported all the same)");
   replay_cmd->footer(kDamageFooter);
+
+  ViewCommandOptions viewc;
+  CLI::App* view_cmd = app.add_subcommand(
+      "view", "Replay a .klog on the web view, with a time slider and play speed");
+  view_cmd->add_option("LOG", viewc.log, "The .klog")->required();
+  view_cmd->add_option("--view", viewc.view,
+                       "Serve on [ADDR:]PORT (default 0: 127.0.0.1, any free port)");
+  view_cmd->add_option("--view-token", viewc.view_token,
+                       "The view's secret (needed with a non-loopback ADDR; default: random)");
+  view_cmd->add_option("--speed", viewc.speed, "Play speed to start with (x robot time)");
+  view_cmd->add_option("--truth", viewc.truth,
+                       "The simulator's true track (default sim/trajectory.tum beside LOG)");
+  view_cmd->add_option("--config", viewc.config, "Override the configuration stored in the log");
+  view_cmd->footer(
+      "khepd prints the page's address; ^C ends. Seeking back replays from the start of the log "
+      "(as fast as the host allows), so the page shows what the run saw at that time.");
 
   CLI::App* log_cmd = app.add_subcommand("log", "Inspect or export a .klog");
   log_cmd->require_subcommand(1);
@@ -159,6 +188,7 @@ int KhepdMain(int argc, char** argv) {
     return RunCommand(run);
   }
   if (replay_cmd->parsed()) return ReplayCommand(replay);
+  if (view_cmd->parsed()) return ViewCommand(viewc);
   if (info_cmd->parsed()) return LogInfoCommand(info_log, info_allow_damage);
   if (export_cmd->parsed()) return LogExportCommand(exp);
   std::cerr << app.help();

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <iostream>
 #include <sstream>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -58,7 +59,39 @@ std::string StatusText(const Pipeline& p, const link::LinkStats& s, bool up) {
   return o.str();
 }
 
+// The view's controls since the last turn, then a frame if one is due.
+// True when the view asked to stop (the run then ends as on a signal).
+template <typename KeyFn>
+bool ViewControls(const RunLoopOptions& o, KeyFn& operator_key, link::SerialLink* link,
+                  Pipeline* pipeline) {
+  while (std::optional<view::ControlRequest> c = o.view->TakeControl()) {
+    if (c->action == "stop") {
+      link->Note("stop requested from the view");
+      std::cout << "\nkhepd: stop requested from the view at mission time "
+                << Fixed(pipeline->mission_t_ms() / 1000.0, "%.2f") << " s: stopping the wheels\n"
+                << std::flush;
+      return true;
+    }
+    if (c->action == "food") operator_key(log::kFoodKey, "food key (view)");
+    if (c->action == "pause") operator_key(log::kPauseKey, "paused (view)");
+    if (c->action == "resume") operator_key(log::kResumeKey, "resumed (view)");
+  }
+  if (o.view_publisher && o.view_publisher->Due()) {
+    ViewExtras x;
+    x.paused = pipeline->paused();
+    x.keys = pipeline->key_presses();
+    x.link = link->stats();
+    x.link_up = link->session_up();
+    x.telemetry_hz = pipeline->telemetry_rate_hz();
+    if (const task::Mission* m = pipeline->mission()) x.rounds = m->counters().rounds;
+    o.view_publisher->Offer(*pipeline, std::move(x));
+  }
+  return false;
+}
+
 }  // namespace
+
+bool StopSignalReceived() { return g_stop_signal != 0; }
 
 void InstallStopSignals() {
   struct sigaction sa;
@@ -136,6 +169,19 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
                 << config.robot_source << ")\n";
     }
   };
+  // An operator key (the terminal's space bar, the view's buttons).
+  auto operator_key = [&](uint8_t key, const char* what) {
+    // Events already queued were logged before the press: the pipeline
+    // takes them first, so its order is the log's (Poll(0) reads
+    // nothing new) and a replay gives the press at the same place.
+    while (std::optional<link::LinkEvent> q = link->Poll(0)) on_event(*q);
+    writer->OnRecord(log::MakeKeyRecord(key, io::MonotonicUs() - epoch_us));
+    pipeline->OnOperatorKey(key);
+    if (tty) std::cout << "\n";
+    std::cout << "khepd: " << what << " at mission time "
+              << Fixed(pipeline->mission_t_ms() / 1000.0, "%.2f") << " s\n"
+              << std::flush;
+  };
   // The space bar on khepd's terminal: "food here" (stdin a tty only).
   TerminalKeys keys;
   if (keys.Start(STDIN_FILENO)) {
@@ -158,17 +204,9 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
     rtt.Observe(link->stats().rtt);
     for (char key : keys.Read()) {
       if (static_cast<uint8_t>(key) != log::kFoodKey) continue;
-      // Events already queued were logged before the press: the pipeline
-      // takes them first, so its order is the log's (Poll(0) reads
-      // nothing new) and a replay gives the press at the same place.
-      while (std::optional<link::LinkEvent> q = link->Poll(0)) on_event(*q);
-      writer->OnRecord(log::MakeKeyRecord(log::kFoodKey, io::MonotonicUs() - epoch_us));
-      pipeline->OnKeyPress();
-      if (tty) std::cout << "\n";
-      std::cout << "khepd: food key (space) at mission time "
-                << Fixed(pipeline->mission_t_ms() / 1000.0, "%.2f") << " s\n"
-                << std::flush;
+      operator_key(log::kFoodKey, "food key (space)");
     }
+    if (o.view && ViewControls(o, operator_key, link, pipeline)) break;
     if (std::string f = write_failure(); !f.empty()) {
       link->Note("write failed: " + f);
       result.failure = f;

@@ -137,6 +137,9 @@ const EmbeddedFile* PageFile(const char* name) {
 
 }  // namespace
 
+// The last event of every stream when the server stops.
+constexpr char kEndEvent[] = "event: end\ndata: {}\n\n";
+
 const char* ChannelName(Channel c) { return c == Channel::kMap ? "map" : "scene"; }
 
 bool IsLoopbackHost(const std::string& host) {
@@ -223,8 +226,8 @@ struct ViewServer::Shared {
   Clock::time_point rate_last = Clock::now();
 
   std::atomic<size_t> streams{0};
-  std::atomic<uint64_t> frames_offered{0}, frames_skipped{0}, frames_rendered{0},
-      render_errors{0}, frames_sent{0}, requests{0}, refused{0}, controls_taken{0};
+  std::atomic<uint64_t> frames_offered{0}, frames_skipped{0}, frames_rendered{0}, render_errors{0},
+      frames_sent{0}, requests{0}, refused{0}, controls_taken{0};
 
   bool TakeRateToken() {
     std::lock_guard<std::mutex> l(rate_m);
@@ -267,9 +270,9 @@ struct ViewServer::Shared {
       for (int c = 0; c < kChannelCount; c++) {
         if (!todo[c]) continue;
         try {
-          auto text = std::make_shared<const std::string>(
-              std::string("event: ") + ChannelName(static_cast<Channel>(c)) + "\ndata: " +
-              todo[c]() + "\n\n");
+          auto text = std::make_shared<const std::string>(std::string("event: ") +
+                                                          ChannelName(static_cast<Channel>(c)) +
+                                                          "\ndata: " + todo[c]() + "\n\n");
           {
             std::lock_guard<std::mutex> l(frame_m);
             frame[c] = std::move(text);
@@ -288,8 +291,8 @@ struct ViewServer::Shared {
     http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
       requests++;
       if (!TakeRateToken()) {
-        Refuse(res, 429, "too many requests: at most " + std::to_string(o.requests_per_s) +
-                             " per second");
+        Refuse(res, 429,
+               "too many requests: at most " + std::to_string(o.requests_per_s) + " per second");
         return httplib::Server::HandlerResponse::Handled;
       }
       if (loopback && !IsLoopbackHost(HostPart(req.get_header_value("Host")))) {
@@ -315,9 +318,8 @@ struct ViewServer::Shared {
     http.Get("/view.js", page("view.js", "text/javascript; charset=utf-8"));
     http.Get("/view.css", page("view.css", "text/css; charset=utf-8"));
     // The browser asks for an icon; an empty answer keeps its console quiet.
-    http.Get("/favicon.ico", [](const httplib::Request&, httplib::Response& res) {
-      res.status = 204;
-    });
+    http.Get("/favicon.ico",
+             [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
     http.Get("/events", [this](const httplib::Request& req, httplib::Response& res) {
       if (!loopback && !HasToken(req, false)) {
         return Refuse(res, 403, "the event stream needs ?token= on a non-loopback address");
@@ -342,7 +344,13 @@ struct ViewServer::Shared {
                   if (seq[c] != (*last)[c]) return true;
                 return false;
               });
-              if (stopping) return false;
+              if (stopping) {
+                // A clean end, so the page closes its stream instead of
+                // reconnecting to a server that has gone.
+                const bool ok = sink.write(kEndEvent, sizeof(kEndEvent) - 1);
+                sink.done();
+                return ok;
+              }
               // The map first: a scene is drawn over it.
               for (int c = kChannelCount - 1; c >= 0; c--) {
                 if (seq[c] == (*last)[c]) continue;
@@ -372,8 +380,8 @@ struct ViewServer::Shared {
       if (!known) {
         std::string list;
         for (const std::string& a : o.actions) list += (list.empty() ? "" : ", ") + a;
-        return Refuse(res, 400, "action '" + c.action.substr(0, 40) + "' unknown (expected " +
-                                    list + ")");
+        return Refuse(res, 400,
+                      "action '" + c.action.substr(0, 40) + "' unknown (expected " + list + ")");
       }
       if (req.has_param("value")) {
         const std::string v = req.get_param_value("value");
@@ -398,10 +406,8 @@ struct ViewServer::Shared {
                         "text/plain; charset=utf-8");
       }
     });
-    http.set_exception_handler(
-        [this](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
-          Refuse(res, 500, "internal error");
-        });
+    http.set_exception_handler([this](const httplib::Request&, httplib::Response& res,
+                                      std::exception_ptr) { Refuse(res, 500, "internal error"); });
   }
 };
 
@@ -420,16 +426,16 @@ bool ViewServer::Start(std::string* error) {
   const size_t workers = std::max<size_t>(options_.max_connections, 2);
   s->http.new_task_queue = [workers] { return new BoundedPool(workers); };
   s->http.set_payload_max_length(options_.max_request_bytes);
-  s->http.set_read_timeout(options_.read_timeout_ms / 1000, (options_.read_timeout_ms % 1000) * 1000);
+  s->http.set_read_timeout(options_.read_timeout_ms / 1000,
+                           (options_.read_timeout_ms % 1000) * 1000);
   s->http.set_write_timeout(options_.write_timeout_ms / 1000,
                             (options_.write_timeout_ms % 1000) * 1000);
   s->http.set_keep_alive_timeout(2);
   s->Routes();
   errno = 0;
-  const int port = options_.port == 0 ? s->http.bind_to_any_port(options_.host)
-                                      : (s->http.bind_to_port(options_.host, options_.port)
-                                             ? options_.port
-                                             : -1);
+  const int port = options_.port == 0
+                       ? s->http.bind_to_any_port(options_.host)
+                       : (s->http.bind_to_port(options_.host, options_.port) ? options_.port : -1);
   if (port <= 0) {
     *error = "--view: cannot listen on " + options_.host + ":" + std::to_string(options_.port) +
              (errno ? std::string(" (") + std::strerror(errno) + ")" : std::string());
@@ -454,6 +460,11 @@ void ViewServer::Stop() {
   }
   shared_->offer_cv.notify_all();
   shared_->frame_cv.notify_all();
+  // The streams write their end event before the server stops (a client
+  // that reads nothing is not waited for beyond this).
+  for (int i = 0; i < 60 && shared_->streams > 0; i++) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   shared_->http.stop();
   if (shared_->listener.joinable()) shared_->listener.join();
   if (shared_->worker.joinable()) shared_->worker.join();

@@ -129,7 +129,7 @@ function draw() {
     ctx.strokeStyle = '#888';
     ctx.strokeRect(v.px(s.start.x) - 4, v.py(s.start.y) - 4, 8, 8);
   }
-  for (const f of s.food || []) dot(v, f.x, f.y, 6, f.collected ? '#bbb' : '#eb0');
+  for (const f of s.food || []) dot(v, f.x, f.y, 6, f.carried ? '#bbb' : '#eb0');
   for (const d of s.drops || []) {
     ctx.strokeStyle = '#060';
     ctx.beginPath();
@@ -137,9 +137,17 @@ function draw() {
     ctx.moveTo(v.px(d.x) + 4, v.py(d.y) - 4); ctx.lineTo(v.px(d.x) - 4, v.py(d.y) + 4);
     ctx.stroke();
   }
-  for (const f of s.frontiers || []) dot(v, f[0], f[1], 3, '#c0c');
+  for (const f of s.frontiers || []) {
+    ctx.fillStyle = 'rgba(200,0,200,0.35)';
+    for (let i = 0; i + 1 < f.cells.length; i += 2) ctx.fillRect(v.px(f.cells[i]) - 1, v.py(f.cells[i + 1]) - 1, 2, 2);
+    dot(v, f.x, f.y, 4, '#c0c');
+  }
   polyline(v, s.path, '#26c', 2);
-  polyline(v, s.smoothed, 'rgba(40,100,220,0.5)', 4);
+  // The corners where the follower stops and turns.
+  for (const c of s.corners || []) {
+    ctx.strokeStyle = '#26c';
+    ctx.strokeRect(v.px(c[0]) - 3, v.py(c[1]) - 3, 6, 6);
+  }
   if ($('show-particles').checked && s.particles) {
     const p = s.particles;
     ctx.fillStyle = 'rgba(200,40,0,0.45)';
@@ -180,12 +188,12 @@ function onScene(s) {
     $('sd').textContent = s.est.filter ? `${fixed(s.est.sd_xy * 1000, 1)}, ${fixed(s.est.sd_th * 180 / Math.PI, 1)}`
       : '(odometry)';
   }
-  $('food').textContent = `${s.rounds ?? '-'} / ${s.food_delivered ?? '-'} (keys ${s.keys ?? 0})`;
+  $('food').textContent = `${s.rounds} / ${s.food_delivered} delivered, ${s.food_found} sites (keys ${s.keys})`;
   const l = s.link;
   if (l) {
     $('link').textContent = `${l.up ? 'up' : 'DOWN'} ${fixed(l.rate_hz, 1)} Hz`;
     $('link').className = l.up ? 'ok' : 'bad';
-    $('errors').textContent = `crc ${l.crc_errors} drops ${l.drops} garbage ${l.garbage_bytes} B`;
+    $('errors').textContent = `${l.errors} (crc ${l.crc_errors}, lost ${l.drops}, garbage ${l.garbage_bytes} B)`;
     $('rtt').textContent = l.rtt_ms === null || l.rtt_ms === undefined ? '-' : `${fixed(l.rtt_ms, 2)} ms`;
   }
   $('cpu').textContent = s.cpu_pct === undefined ? '-' : `${fixed(s.cpu_pct, 1)} %`;
@@ -239,5 +247,10 @@ if (!token) $('control-msg').textContent = 'no ?token= in this address: controls
 const events = new EventSource(`/events?token=${encodeURIComponent(token)}`);
 events.addEventListener('open', () => { $('conn').textContent = 'live'; $('conn').className = 'ok'; });
 events.addEventListener('error', () => { $('conn').textContent = 'disconnected (retrying)'; $('conn').className = 'bad'; });
+events.addEventListener('end', () => {
+  events.close();
+  $('conn').textContent = 'ended (khepd stopped)';
+  $('conn').className = 'bad';
+});
 events.addEventListener('map', (e) => onMap(JSON.parse(e.data)));
 events.addEventListener('scene', (e) => onScene(JSON.parse(e.data)));

@@ -41,6 +41,8 @@ struct RunOptions {
   // total.
   std::string resume;
   std::string link_faults;  // --link-faults SPEC (sim only), passed as is
+  std::string view;         // --view [ADDR:]PORT: the web view (live_view.hpp); empty: none
+  std::string view_token;   // --view-token SECRET
 };
 // Resolves the configuration, starts khep-sim when asked (SimArguments),
 // runs the event loop (RunEventLoop) and writes the outputs of
@@ -56,6 +58,18 @@ struct ReplayOptions {
   bool allow_damage = false;  // a damaged log (reported all the same) exits 0
 };
 int ReplayCommand(const ReplayOptions& o);
+
+// `khepd view LOG`: the log replayed at a pace through the pipeline and
+// shown on the web view with a time slider and play speed (replay_view.hpp).
+struct ViewCommandOptions {
+  std::string log;
+  std::string view = "0";  // [ADDR:]PORT; port 0: any free port
+  std::string view_token;
+  std::string truth;  // the true track (default sim/trajectory.tum beside LOG, if there)
+  std::string config;
+  double speed = 1;
+};
+int ViewCommand(const ViewCommandOptions& o);
 
 // A damaged log (klog.hpp: torn tail, corrupt records, logs concatenated):
 // replay, log info and log export read every whole record, write their

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "khep/app/khepd_config.hpp"
+#include "khep/app/live_view.hpp"
 #include "khep/app/pipeline.hpp"
 #include "khep/app/sim_process.hpp"
 #include "khep/app/tick_meter.hpp"
@@ -26,6 +27,8 @@ namespace khep::app {
 // ignored, and so is SIGXFSZ: a file size limit fails the write (EFBIG), which stops the run,
 // instead of killing khepd with the wheels turning.
 void InstallStopSignals();
+// True once one of those signals arrived (for loops other than RunEventLoop's).
+bool StopSignalReceived();
 
 struct RunLoopOptions {
   std::string port;            // named in the "no answer" hint
@@ -37,6 +40,12 @@ struct RunLoopOptions {
   // The first failed output file's message ("PATH: write failed: ..."),
   // empty while all are well; asked every turn. Not set: no such files.
   std::function<std::string()> output_failure;
+  // The web view (--view), or null: its controls are taken every turn (the
+  // food key, pause and resume logged and given as the terminal's key is;
+  // stop ends the run as a signal does), and it gets a frame when one is
+  // due. The publisher must be given with the server.
+  view::ViewServer* view = nullptr;
+  ViewPublisher* view_publisher = nullptr;
 };
 
 struct RunLoopResult {

@@ -26,7 +26,8 @@
 //
 // Routes: GET / (the page), GET /view.js, GET /view.css, GET /events (the
 // stream: "event: <channel>" then "data: <frame>", and a comment line as a
-// keep-alive every second without frames), POST /control?action=A[&value=V]
+// keep-alive every second without frames, and "event: end" when the server
+// stops, so the page closes the stream rather than reconnect), POST /control?action=A[&value=V]
 // (204, or 400 for an action not in ViewOptions::actions, 403 without the
 // token, 503 when the control queue is full).
 #ifndef KHEP_HOST_VIEW_VIEW_SERVER_HPP_
