@@ -7,12 +7,14 @@
 KHEP_DEBS=(
   cmake ninja-build g++ pkg-config          # build
   libeigen3-dev libcli11-dev libyaml-cpp-dev libpng-dev   # host libraries
+  libcpp-httplib-dev                        # khepd's web view (host/view)
   libcmocka-dev                             # unit tests
   gcc-m68k-linux-gnu g++-m68k-linux-gnu qemu-user   # robot image, big-endian proof
   clang libclang-rt-14-dev libfuzzer-14-dev # fuzzing
   clang-format                              # source layout check (tools/format)
   libunicorn-dev                            # processor-in-the-loop simulator
   python3 python3-matplotlib python3-yaml   # khep-eval report and plots
+  chromium                                  # the web view's browser tests (tests/browser)
 )
 
 khep_install_deps() {
