@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <httplib.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -431,6 +432,13 @@ bool ViewServer::Start(std::string* error) {
   s->http.set_write_timeout(options_.write_timeout_ms / 1000,
                             (options_.write_timeout_ms % 1000) * 1000);
   s->http.set_keep_alive_timeout(2);
+  // httplib's default adds SO_REUSEPORT, with which a second khepd on the
+  // same port would bind too and take half the connections: only
+  // SO_REUSEADDR (a restart right after a stop binds at once).
+  s->http.set_socket_options([](int sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  });
   s->Routes();
   errno = 0;
   const int port = options_.port == 0
@@ -445,6 +453,11 @@ bool ViewServer::Start(std::string* error) {
   Shared* raw = s.get();
   s->worker = std::thread([raw] { raw->Render(); });
   s->listener = std::thread([raw] { raw->http.listen_after_bind(); });
+  // httplib's stop() does nothing before its loop runs: a Stop() right
+  // after Start() would leave the listener in accept() for good.
+  for (int i = 0; i < 2000 && !s->http.is_running(); i++) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   s->started = true;
   shared_ = std::move(s);
   return true;
