@@ -92,7 +92,7 @@ struct ViewPublisher::Worker {
 
 ViewPublisher::ViewPublisher(view::ViewServer* server, double rate_hz)
     : server_(server),
-      period_us_(static_cast<uint64_t>(1e6 / (rate_hz > 0 ? rate_hz : 15))),
+      period_us_(static_cast<uint64_t>(1e6 / (rate_hz > 0 ? rate_hz : 20))),
       worker_(std::make_shared<Worker>()) {}
 
 bool ViewPublisher::Due() const { return io::MonotonicUs() - last_scene_us_ >= period_us_; }

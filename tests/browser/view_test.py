@@ -181,8 +181,9 @@ class Browser:
         exe = shutil.which("chromium") or shutil.which("chromium-browser")
         if not exe:
             fail("chromium not found (tools/setup.sh installs Debian's chromium)")
-        self.profile = os.path.join(TMP, "chromium-profile")
-        self.log_path = os.path.join(TMP, "chromium.log")
+        # A profile of its own: a stale DevToolsActivePort would name a dead port.
+        self.profile = tempfile.mkdtemp(prefix="chromium-", dir=TMP)
+        self.log_path = self.profile + ".log"
         self.proc = subprocess.Popen(
             [exe, "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
              "--no-first-run", "--no-default-browser-check", "--disable-extensions",

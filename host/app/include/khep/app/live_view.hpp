@@ -41,7 +41,7 @@ class ViewPublisher {
  public:
   // server must outlive the publisher; rate_hz: scene frames per second
   // of host time at most.
-  explicit ViewPublisher(view::ViewServer* server, double rate_hz = 15);
+  explicit ViewPublisher(view::ViewServer* server, double rate_hz = 20);
 
   // Live runs: the simulator's ground truth file (sim/trajectory.tum), its
   // last line read as it grows (the simulator writes it in blocks, so the
