@@ -816,7 +816,9 @@ int ViewCommand(const ViewCommandOptions& o) {
   view::ViewOptions vo;
   try {
     vo = ResolveViewOptions(o.view, o.view_token, kReplayViewActions);
-    if (!(o.speed > 0)) throw ConfigError("--speed: must be more than 0");
+    if (!(o.speed >= 0.05 && o.speed <= 200)) {
+      throw ConfigError("--speed: " + std::to_string(o.speed) + " is not within 0.05 to 200");
+    }
     if (!ConfigFromLog(reader, &config)) {
       std::cerr << "khepd: " << o.log << " holds no configuration; using the defaults\n";
     }

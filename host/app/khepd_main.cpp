@@ -135,7 +135,8 @@ int KhepdMain(int argc, char** argv) {
                        "Serve on [ADDR:]PORT (default 0: 127.0.0.1, any free port)");
   view_cmd->add_option("--view-token", viewc.view_token,
                        "The view's secret (needed with a non-loopback ADDR; default: random)");
-  view_cmd->add_option("--speed", viewc.speed, "Play speed to start with (x robot time)");
+  view_cmd->add_option("--speed", viewc.speed,
+                       "Play speed to start with (x robot time, 0.05 to 200)");
   view_cmd->add_option("--truth", viewc.truth,
                        "The simulator's true track (default sim/trajectory.tum beside LOG)");
   view_cmd->add_option("--config", viewc.config, "Override the configuration stored in the log");

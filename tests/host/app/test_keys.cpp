@@ -2,8 +2,8 @@
 // between two events reaches the mission (Inputs::key_press) and changes its
 // outputs; the same run recorded as a .klog, with the key record at the
 // press's place, replays to the identical summary; a log without key
-// records replays as before. Also the RTT window behind summary.json's
-// rtt_ms_median.
+// records replays as before; the view's pause holds the wheels. Also the RTT window behind
+// summary.json's rtt_ms_median.
 #include <unistd.h>
 
 #include <cstdio>
@@ -176,6 +176,59 @@ void test_key_press_without_mission_is_counted_only(void** state) {
   assert_string_equal(Line("\n" + p.Summary(), "key_presses").c_str(), "key_presses: 1");
 }
 
+// The view's Pause and Resume (log::kPauseKey, kResumeKey through
+// OnOperatorKey): while paused every TELEMETRY gets SET_SPEED 0,0 (the
+// lockstep goes on), Resume drives again, pipeline.txt counts the pause,
+// and any other key is refused.
+void test_pause_holds_the_wheels_and_resume_drives_again(void** state) {
+  (void)state;
+  const app::Config c = MissionConfig();
+  app::Pipeline p(c, app::LoadWorldInfo(kIar));
+  std::vector<link::Message> out;
+  link::SessionUp up;
+  up.hello = {KHEP_PROTO_VERSION, 0x0100, KHEP_SCHEMA_HASH, KHEP_BOARD_SIM, KHEP_BOOT_REQUEST};
+  up.info = {53000, 80000, 500, 127, 8, 20, 1, 5, 10, 8};
+  p.OnEvent(up, &out);
+  int32_t left = 0, right = 0;
+  int16_t v_left = 0, v_right = 0;
+  int moving_before = 0, commands_paused = 0, moving_paused = 0, moving_after = 0;
+  assert_false(p.OnOperatorKey('x'));
+  for (int i = 0; i < 300; i++) {
+    if (i == 100) assert_true(p.OnOperatorKey(log::kPauseKey));
+    if (i == 200) assert_true(p.OnOperatorKey(log::kResumeKey));
+    left += 2 * v_left;
+    right += 2 * v_right;
+    khep_telemetry t{};
+    t.t_ms = 1000 + 20u * static_cast<uint32_t>(i);
+    t.left_pulses = left;
+    t.right_pulses = right;
+    out.clear();
+    p.OnEvent(link::Received{link::Message(t), t.t_ms, false}, &out);
+    for (const link::Message& m : out) {
+      const auto* sp = std::get_if<khep_set_speed>(&m);
+      if (!sp) continue;
+      v_left = sp->left;
+      v_right = sp->right;
+      const bool moving = sp->left != 0 || sp->right != 0;
+      if (i < 100) moving_before += moving;
+      if (i >= 100 && i < 200) commands_paused++, moving_paused += moving;
+      if (i >= 200) moving_after += moving;
+    }
+    assert_int_equal(p.paused(), i >= 100 && i < 200);
+  }
+  std::printf("moving commands: %d before, %d of %d while paused, %d after\n", moving_before,
+              moving_paused, commands_paused, moving_after);
+  assert_true(moving_before > 0);
+  assert_int_equal(commands_paused, 100);  // one per TELEMETRY
+  assert_int_equal(moving_paused, 0);
+  assert_true(moving_after > 0);
+  assert_string_equal(Line(p.Summary(), "operator_pauses").c_str(), "operator_pauses: 1");
+  // Without a pause, pipeline.txt has no such line (a nominal run's text is unchanged).
+  std::string log_path;
+  assert_string_equal(Line(LiveRun(-1, &log_path), "operator_pauses").c_str(), "(missing)");
+  unlink(log_path.c_str());
+}
+
 void test_rtt_window_median(void** state) {
   (void)state;
   app::RttWindow w;
@@ -210,6 +263,7 @@ int main(void) {
       cmocka_unit_test(test_key_press_reaches_mission_and_replays),
       cmocka_unit_test(test_key_press_place_matters),
       cmocka_unit_test(test_key_press_without_mission_is_counted_only),
+      cmocka_unit_test(test_pause_holds_the_wheels_and_resume_drives_again),
       cmocka_unit_test(test_rtt_window_median),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
