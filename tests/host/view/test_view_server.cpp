@@ -194,11 +194,13 @@ void test_controls_need_the_token_and_are_bounded(void** state) {
   assert_true(s.TakeControl().has_value());
   assert_false(s.TakeControl().has_value());
   // Fixed routes only; a foreign Host is refused on a loopback address.
-  assert_int_equal(Status(Exchange(port, "GET /../etc/passwd HTTP/1.1\r\nHost: 127.0.0.1\r\n"
-                                         "Connection: close\r\n\r\n")),
+  assert_int_equal(Status(Exchange(port,
+                                   "GET /../etc/passwd HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                                   "Connection: close\r\n\r\n")),
                    404);
-  assert_int_equal(Status(Exchange(port, "GET / HTTP/1.1\r\nHost: evil.example\r\n"
-                                         "Connection: close\r\n\r\n")),
+  assert_int_equal(Status(Exchange(port,
+                                   "GET / HTTP/1.1\r\nHost: evil.example\r\n"
+                                   "Connection: close\r\n\r\n")),
                    403);
   const std::string page =
       Exchange(port, "GET / HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n");
