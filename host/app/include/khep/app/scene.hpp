@@ -102,10 +102,10 @@ struct SceneLink {
 };
 
 struct Scene {
-  uint64_t t_ms = 0;       // mission time of the TELEMETRY it follows
-  uint64_t telemetry = 0;  // TELEMETRY frames seen so far
-  std::string nav_mode;    // NavModeName: localise, dead-reckoning, ...
-  std::string task;        // DriveModeName: mission, wander, idle
+  uint64_t t_ms = 0;          // mission time of the TELEMETRY it follows
+  uint64_t telemetry = 0;     // TELEMETRY frames seen so far
+  std::string nav_mode;       // NavModeName: localise, dead-reckoning, ...
+  std::string task;           // DriveModeName: mission, wander, idle
   std::string mission_state;  // the mission's state ("-" without a mission)
 
   SceneEstimate estimate;
