@@ -435,9 +435,14 @@ bool ViewServer::Start(std::string* error) {
   // httplib's default adds SO_REUSEPORT, with which a second khepd on the
   // same port would bind too and take half the connections: only
   // SO_REUSEADDR (a restart right after a stop binds at once).
-  s->http.set_socket_options([](int sock) {
+  // The send buffer is fixed (accepted sockets inherit it): autotuned, a
+  // client that reads nothing would take megabytes of frames before its
+  // write blocks and the write timeout can drop it.
+  const int sndbuf = static_cast<int>(options_.socket_send_bytes);
+  s->http.set_socket_options([sndbuf](int sock) {
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+    if (sndbuf > 0) setsockopt(sock, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof(sndbuf));
   });
   s->Routes();
   errno = 0;

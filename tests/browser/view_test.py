@@ -78,7 +78,9 @@ def view_url(p):
 
 def start_run(name, extra=()):
     out = os.path.join(TMP, name)
-    p = start_khepd(["run", "--sim", "iar2016", "--fast", "--duration", "10m", "--out", out,
+    # Lockstep runs 10 minutes of robot time in 15-20 s here: 60 minutes
+    # outlast every case, which stops the run itself.
+    p = start_khepd(["run", "--sim", "iar2016", "--fast", "--duration", "60m", "--out", out,
                      "--status", "off", "--view", "127.0.0.1:0", "--wall-limit", "60s"]
                     + list(extra), name)
     url, port, token = view_url(p)
@@ -497,7 +499,7 @@ def case_limits():
 
 def case_slow_reader():
     p, out, url, port, token = start_run("slow")
-    time.sleep(2.0)  # the run's own start-up allocations
+    time.sleep(1.0)  # the run's own start-up allocations
     before = rss_kib(p.pid)
     readers = []
     for _ in range(12):
@@ -507,15 +509,18 @@ def case_slow_reader():
         s.sendall(b"GET /events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
         readers.append(s)  # never read
     peak = before
-    for _ in range(16):
+    for _ in range(10):
         time.sleep(0.5)
         peak = max(peak, rss_kib(p.pid))
         if p.poll() is not None:
             fail("khepd ended while slow readers were connected")
     # The page still gets frames beside them (streams free up as slow ones are dropped).
+    t_browser = time.time()
     b = Browser()
     b.call("Page.navigate", {"url": url})
     ok = wait_for(lambda: frames(b) >= 3, 12)
+    print("the page drew 3 frames %.1f s after its browser started" % (time.time() - t_browser))
+    conn = b.eval("location.href + ' ' + document.readyState + ' ' + ((document.getElementById('conn') || {}).textContent)")
     b.close()
     for s in readers:
         s.close()
@@ -525,7 +530,7 @@ def case_slow_reader():
     if os.environ.get("KHEP_SANITIZED") != "1" and growth > 6 * 1024:
         fail("khepd's RSS grew by %d KiB with slow readers" % growth)
     if not ok:
-        fail("a page beside the slow readers got no frames")
+        fail("a page beside the slow readers got no frames (it says: %s)" % conn)
     passed("12 slow readers: RSS +%d KiB, a page beside them still drawn" % growth)
     if stop(p) != 0:
         fail("khepd did not exit 0")

@@ -244,13 +244,26 @@ $('slider').addEventListener('change', (e) => { sliderHeld = false; control('see
 for (const id of ['show-truth', 'show-particles', 'show-built', 'show-beams']) $(id).addEventListener('change', draw);
 if (!token) $('control-msg').textContent = 'no ?token= in this address: controls are refused';
 
-const events = new EventSource(`/events?token=${encodeURIComponent(token)}`);
-events.addEventListener('open', () => { $('conn').textContent = 'live'; $('conn').className = 'ok'; });
-events.addEventListener('error', () => { $('conn').textContent = 'disconnected (retrying)'; $('conn').className = 'bad'; });
-events.addEventListener('end', () => {
-  events.close();
-  $('conn').textContent = 'ended (khepd stopped)';
-  $('conn').className = 'bad';
-});
-events.addEventListener('map', (e) => onMap(JSON.parse(e.data)));
-events.addEventListener('scene', (e) => onScene(JSON.parse(e.data)));
+// The stream; a refusal (503: too many viewers) closes an EventSource for
+// good, so the page asks again itself every 2 s.
+function connect() {
+  const events = new EventSource(`/events?token=${encodeURIComponent(token)}`);
+  events.addEventListener('open', () => { $('conn').textContent = 'live'; $('conn').className = 'ok'; });
+  events.addEventListener('error', () => {
+    $('conn').className = 'bad';
+    if (events.readyState === EventSource.CLOSED) {
+      $('conn').textContent = 'refused or gone (retrying in 2 s)';
+      setTimeout(connect, 2000);
+    } else {
+      $('conn').textContent = 'disconnected (retrying)';
+    }
+  });
+  events.addEventListener('end', () => {
+    events.close();
+    $('conn').textContent = 'ended (khepd stopped)';
+    $('conn').className = 'bad';
+  });
+  events.addEventListener('map', (e) => onMap(JSON.parse(e.data)));
+  events.addEventListener('scene', (e) => onScene(JSON.parse(e.data)));
+}
+connect();

@@ -65,7 +65,10 @@ struct ViewOptions {
   double request_burst = 60;
   size_t max_controls_queued = 16;
   int write_timeout_ms = 3000;  // a client that takes nothing this long is dropped
-  int read_timeout_ms = 3000;   // a request that does not arrive this long is dropped
+  // Each connection's kernel send buffer (SO_SNDBUF; the kernel doubles it):
+  // what a client that reads nothing holds before its writes block.
+  size_t socket_send_bytes = 64 * 1024;
+  int read_timeout_ms = 3000;  // a request that does not arrive this long is dropped
 };
 
 // A control the page sent, in arrival order.
