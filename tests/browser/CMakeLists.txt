@@ -12,6 +12,10 @@ if(TARGET khepd AND TARGET khep-sim)
     set_tests_properties(browser_${case} PROPERTIES LABELS browser TIMEOUT 120
                          ENVIRONMENT "KHEP_SIM=$<TARGET_FILE:khep-sim>")
   endforeach()
+  # Chromium takes both cores in bursts while it starts and draws; beside
+  # it the real-time pty tests saw their peers late (integration_restart
+  # failed once so), so the cases that start it run alone (about 30 s).
+  set_tests_properties(browser_page browser_replay browser_slow-reader PROPERTIES RUN_SERIAL TRUE)
   # AddressSanitizer keeps freed memory in quarantine: no RSS bound there.
   if(KHEP_SANITIZE)
     set_property(TEST browser_slow-reader APPEND PROPERTY ENVIRONMENT KHEP_SANITIZED=1)
