@@ -72,6 +72,9 @@ add_test(NAME eval_fault_table_quick
                  ${CMAKE_CURRENT_BINARY_DIR}/fault-table-quick)
 set_tests_properties(eval_fault_table_quick PROPERTIES LABELS eval TIMEOUT 180
                      ENVIRONMENT "${khep_fault_env}")
+# Whole runs of khepd and khep-sim, 20 to 30 s each under the sanitize
+# preset; the host preset runs them in CI.
+khep_slow_when_sanitized(eval_box_2seeds eval_soak_short eval_fault_table_quick)
 add_test(NAME eval_fault_table
          COMMAND ${KHEP_EVAL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fault_table.py
                  ${PROJECT_SOURCE_DIR}/tools/eval/fault-table

@@ -41,4 +41,5 @@ if(TARGET khep-sim AND TARGET khepd)
                    $<TARGET_FILE:khepd> $<TARGET_FILE:khep-sim>
            WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}/tests")
   set_tests_properties(sim_worlds_robots PROPERTIES LABELS sim TIMEOUT 120)
+  khep_slow_when_sanitized(sim_worlds_robots)  # 26 s there; the host preset runs it in CI
 endif()
