@@ -758,6 +758,10 @@ int RunCommand(const RunOptions& o) {
   lo.silence_ms = config.silence_ms;
   lo.reopen_max_ms = config.reopen_max_ms;
   lo.telemetry_period_ms = static_cast<uint16_t>(config.telemetry_period_ms);
+  // khep-sim --fast waits for the mission's answer to each TELEMETRY
+  // (StartSimulator: wait_for_answers).
+  lo.peer_waits_for_us = o.sim && o.fast && config.drive_mode == DriveMode::kMission &&
+                         config.protocol != link::Protocol::kStock;
   link::SerialLink link(lo, &writer, epoch_us);
   if (resume) {
     writer.OnRecord(link::MakeTextEvent(link::EventType::kNote,

@@ -257,12 +257,17 @@ void SerialLink::Tick(uint64_t now) {
       SendHandshake(now);
     }
   } else if (state_ == Phase::kUp) {
-    if (!held_ && now - last_rx_us_ >= static_cast<uint64_t>(opt_.silence_stop_ms) * 1000u) {
+    // Our commands answer its frames; heartbeats answer nothing, so a
+    // silent peer is still found silent while we PING it.
+    const uint64_t heard_us =
+        opt_.peer_waits_for_us ? std::max(last_rx_us_, last_command_write_us_) : last_rx_us_;
+    if (!held_ && !stopping_ &&
+        now - heard_us >= static_cast<uint64_t>(opt_.silence_stop_ms) * 1000u) {
       // Stop while the robot may still hear us; its watchdog would not
       // fire while our heartbeats reach it.
       held_ = true;
       stats_.silences++;
-      Note("robot silent for " + std::to_string((now - last_rx_us_) / 1000u) +
+      Note("robot silent for " + std::to_string((now - heard_us) / 1000u) +
            " ms: stopping the wheels");
       if (active_->Send(active_->HoldMessage(), now)) {
         stats_.silence_stops++;
@@ -271,9 +276,9 @@ void SerialLink::Tick(uint64_t now) {
         return;
       }
     }
-    if (now - last_rx_us_ >= static_cast<uint64_t>(opt_.silence_ms) * 1000u ||
+    if (now - heard_us >= static_cast<uint64_t>(opt_.silence_ms) * 1000u ||
         active_->Unresponsive()) {
-      EndSession("robot silent for " + std::to_string((now - last_rx_us_) / 1000u) + " ms", now);
+      EndSession("robot silent for " + std::to_string((now - heard_us) / 1000u) + " ms", now);
       StartHandshake(now);
       return;
     }
@@ -334,6 +339,7 @@ bool SerialLink::Send(const Message& m) {
 
 bool SerialLink::StopWheels(int timeout_ms) {
   stop_confirmed_ = false;
+  stopping_ = true;
   uint64_t deadline = Now() + static_cast<uint64_t>(timeout_ms) * 1000u;
   bool sent = false;
   while (!stop_confirmed_ && Now() < deadline && state_ != Phase::kFatal) {
@@ -359,6 +365,7 @@ bool SerialLink::StopWheels(int timeout_ms) {
   Emit(MakeShutdownRecord(stop_confirmed_ ? ShutdownPhase::kConfirmed
                                           : ShutdownPhase::kUnconfirmed));
   Emit(MakeTextEvent(EventType::kStats, stats().ToString()));
+  stopping_ = false;
   return stop_confirmed_;
 }
 

@@ -142,6 +142,7 @@ class SerialLink final : public LinkInterface, private SessionHost {
   uint64_t last_try_us_ = 0;
   uint64_t last_rx_us_ = 0;  // last valid frame or reply line
   bool held_ = false;        // the wheels were stopped for this silence
+  bool stopping_ = false;    // StopWheels runs: a silence hold would stop them twice
   uint64_t last_tx_us_ = 0;
   uint64_t last_stats_us_ = 0;
   uint64_t down_since_us_ = 0;  // 0: not down (or never up)

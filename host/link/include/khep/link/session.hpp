@@ -21,14 +21,20 @@ struct SerialLinkOptions {
   std::string port;   // device path, e.g. /dev/ttyUSB0
   int baud = 115200;  // one of io::kSupportedBauds
   Protocol protocol = Protocol::kAuto;
-  int handshake_timeout_ms = 300;    // wait per HELLO or B attempt
-  int handshake_tries = 2;           // attempts per protocol before auto switches
-  int heartbeat_ms = 200;            // PING after this long without sending
-  int ack_timeout_ms = 100;          // plus 4 frames' line time (host time);
-                                     // robot time adds 2 telemetry periods
-  int max_retries = 3;               // resends before a command is given up
-  int silence_stop_ms = 200;         // no valid frame or line: stop the wheels
-  int silence_ms = 1000;             // no valid frame or line: session over
+  int handshake_timeout_ms = 300;  // wait per HELLO or B attempt
+  int handshake_tries = 2;         // attempts per protocol before auto switches
+  int heartbeat_ms = 200;          // PING after this long without sending
+  int ack_timeout_ms = 100;        // plus 4 frames' line time (host time);
+                                   // robot time adds 2 telemetry periods
+  int max_retries = 3;             // resends before a command is given up
+  int silence_stop_ms = 200;       // no valid frame or line: stop the wheels
+  int silence_ms = 1000;           // no valid frame or line: session over
+  // The peer waits for our answer before it goes on (khep-sim --fast with
+  // khepd's lockstep wait): its time stands still while we compute, so the
+  // silence clocks run from our last write too, not only from its last
+  // frame (else one update longer than silence_stop_ms, a sanitizer build
+  // or a busy core, reads as a silent robot and stops it).
+  bool peer_waits_for_us = false;
   int reopen_min_ms = 50;            // first reopen delay after a port failure
   int reopen_max_ms = 250;           // backoff cap: a failed open() is cheap
   uint16_t telemetry_period_ms = 0;  // 0: firmware's, if the baud allows
