@@ -22,6 +22,14 @@ IoError Failure(const std::string& file, const std::string& what, int e) {
 }  // namespace
 
 IoError WriteFileAtomically(const std::string& path, const std::function<bool(std::FILE*)>& write) {
+  // The rename would replace whatever stands at path: never a device, a
+  // FIFO or a socket (as root, `--mcap /dev/full` replaced /dev/full with
+  // a regular file). A folder is left to rename, which refuses it.
+  struct stat st {};
+  if (lstat(path.c_str(), &st) == 0 && (S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) ||
+                                        S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode))) {
+    return Failure(path, "not a regular file (a device, FIFO or socket): not replaced", 0);
+  }
   std::string tmp = path + ".XXXXXX";
   const int fd = mkstemp(tmp.data());
   if (fd < 0) return Failure(path, "cannot create a temporary file beside it", errno);

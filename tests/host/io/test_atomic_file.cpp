@@ -118,6 +118,23 @@ void test_full_disk_is_a_failure(void** state) {
   assert_int_equal(dir.Entries(), 0);
 }
 
+// A FIFO (as a device would) at the path is not replaced by a regular
+// file, and nothing is left beside it.
+void test_special_file_is_not_replaced(void** state) {
+  (void)state;
+  TempDir dir;
+  const std::string file = dir.path + "/out.mcap";
+  assert_int_equal(mkfifo(file.c_str(), 0600), 0);
+  const IoError e = WriteFileAtomically(file, std::string("x"));
+  assert_false(e.ok());
+  assert_true(Contains(e.message, file + ": not a regular file"));
+  struct stat st {};
+  assert_int_equal(lstat(file.c_str(), &st), 0);
+  assert_true(S_ISFIFO(st.st_mode));
+  assert_int_equal(dir.Entries(), 1);
+  unlink(file.c_str());
+}
+
 }  // namespace
 
 int main(void) {
@@ -126,6 +143,7 @@ int main(void) {
       cmocka_unit_test(test_failed_write_leaves_the_old_file),
       cmocka_unit_test(test_missing_folder_names_the_file),
       cmocka_unit_test(test_full_disk_is_a_failure),
+      cmocka_unit_test(test_special_file_is_not_replaced),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
