@@ -1,6 +1,11 @@
-# A log cut at every byte offset of its last record (as after a crash)
-# still replays all complete records: the replay equals the replay of the
-# log without that record, and log info reports the torn tail.
+# A log cut inside its last record (as after a crash) still replays all
+# complete records: the replay equals the replay of the log without that
+# record, and log info reports the torn tail. The cuts: at the record's
+# start, at every byte of its length and the first bytes of its header,
+# at the header's end, at the first, middle and last byte of the payload
+# and at every byte of the CRC (record layout: u16 length, 14 header bytes,
+# payload, u32 CRC). Every offset took a minute of CI time; the reader's
+# other offsets are the fuzzer's (fuzz_klog).
 . "$(dirname "$0")/lib.sh" "$@"
 tool="python3 $(dirname "$0")/klog_tool.py"
 "$KHEPD" run --sim "$WORLD_NAME" --fast --duration 4s --out "$TMP/run" --status off \
@@ -18,7 +23,14 @@ n_prefix=$(field "$TMP/prefix/pipeline.txt" telemetry)
 [ "$n_prefix" -ge 90 ] || fail "prefix: only $n_prefix telemetry"
 [ "$(field "$TMP/whole/pipeline.txt" telemetry)" = $((n_prefix + 1)) ] || fail "whole telemetry"
 cuts=0
-for ((cut = off; cut < off + size; cut++)); do
+payload=$((size - 20))
+[ "$payload" -ge 3 ] || fail "last record: $size bytes, too short"
+cuts_at=()
+for rel in 0 1 2 3 4 15 16 $((16 + payload / 2)) $((15 + payload)) $((16 + payload)) \
+  $((17 + payload)) $((18 + payload)) $((19 + payload)); do
+  cuts_at+=($((off + rel)))
+done
+for cut in "${cuts_at[@]}"; do
   $tool cut "$log" "$TMP/cut.klog" "$cut"
   rm -rf "$TMP/cut"
   # A torn tail is damage: reported, exit 1, accepted by --allow-damage.
@@ -34,4 +46,4 @@ for ((cut = off; cut < off + size; cut++)); do
   [ "$torn" = $((cut - off)) ] || fail "cut at $cut: torn tail $torn"
   cuts=$((cuts + 1))
 done
-pass "$cuts cuts of a $size-byte last record: every replay equals the replay of the complete records"
+pass "$cuts cuts of a $size-byte last record (header, payload, CRC): every replay equals the replay of the complete records"
