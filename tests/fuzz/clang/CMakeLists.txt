@@ -22,7 +22,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
-set(khep_fuzz_flags -g -O1 -fno-omit-frame-pointer -fno-sanitize-recover=all)
+set(khep_fuzz_flags -g1 -O1 -fno-omit-frame-pointer -fno-sanitize-recover=all)
 add_library(khep_warnings INTERFACE)
 add_library(khep::warnings ALIAS khep_warnings)
 target_compile_options(khep_warnings INTERFACE ${khep_fuzz_flags}
