@@ -259,6 +259,11 @@ std::optional<std::string> YamlScalar(const std::string& path, const std::string
 bool ValidKidnap(const std::string& s) {
   double t, x, y, th;
   char tail;
+  char word[8];
+  if (std::sscanf(s.c_str(), "%lf:%7[a-z]%c", &t, word, &tail) == 2 &&
+      std::string(word) == "random") {
+    return t >= 0 && std::isfinite(t);  // khep-sim draws the place (tools/sim kidnap.hpp)
+  }
   return std::sscanf(s.c_str(), "%lf:%lf,%lf,%lf%c", &t, &x, &y, &th, &tail) == 4 && t >= 0 &&
          std::isfinite(t) && std::isfinite(x) && std::isfinite(y) && std::isfinite(th);
 }
@@ -302,7 +307,8 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
   }
   for (const std::string& k : o.kidnaps) {
     if (!ValidKidnap(k))
-      throw ConfigError("--kidnap: '" + k + "' is not T:X,Y,THETA (seconds, metres, radians)");
+      throw ConfigError("--kidnap: '" + k +
+                        "' is not T:X,Y,THETA (seconds, metres, radians) or T:random");
   }
   c->world_path = world.path.empty() ? std::string() : AbsolutePath(world.path);
 }

@@ -72,7 +72,8 @@ int KhepdMain(int argc, char** argv) {
       "--task", task, "mission (food collection; default with a map), wander or idle");
   CLI::Option* kidnap_opt =
       run_cmd->add_option("--kidnap", run.kidnaps,
-                          "Simulator: teleport the robot at sim time T, T:X,Y,THETA (repeatable)");
+                          "Simulator: teleport the robot at sim time T, T:X,Y,THETA or T:random "
+                          "(khep-sim draws a place; repeatable)");
   CLI::Option* dead_opt = run_cmd->add_option("--dead-sensor", run.dead_sensors,
                                               "Simulator: IR sensor K reads 0 (repeatable)");
   CLI::Option* stuck_opt = run_cmd->add_option("--stuck-sensor", run.stuck_sensors,

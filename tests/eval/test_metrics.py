@@ -746,5 +746,34 @@ class ArenaTableTest(unittest.TestCase):
         self.assertIsNone(t["returns_started"])
 
 
+class RelocTableTest(unittest.TestCase):
+    """tools/eval/arena-table's re-convergence rows (khep-eval compare --table reloc)."""
+
+    def rep(self, start, kidnap, times):
+        seeds = [{"seed": 101 + i,
+                  "convergence": [{"from": "kidnap" if kidnap else "start", "seconds": c}]}
+                 for i, c in enumerate(times)]
+        within = sum(1 for c in times if c is not None and c <= 60)
+        known = sorted(c for c in times if c is not None)
+        return {"world": {"name": "box"}, "robot": {"name": "nominal"}, "duration_s": 180.0,
+                "scenario": {"start": start, "kidnap": kidnap}, "seeds": seeds,
+                "total": {"convergence_seeds": len(times), "converged_within_60s": within,
+                          "convergence_s_median": known[len(known) // 2] if known else None,
+                          "ate_position_rmse_m": 0.1234}}
+
+    def test_rows_say_what_was_found_and_how_fast(self):
+        lines = report.reloc_table([self.rep("unknown", [], [12.0, 30.5, 75.0]),
+                                    self.rep("known", ["60:random"], [8.0, None, 20.0])
+                                    ]).splitlines()
+        self.assertEqual(len(lines), 4)
+        self.assertIn("| arena | robot | start | seeds x s | converged within 60 s |", lines[0])
+        # 2 of 3 within 60 s; the slowest 75.0 s is the worst.
+        self.assertEqual(lines[2], "| box | nominal | unknown start | 101-103 x 180 | 2 / 3 | "
+                                   "30.5 | 75.0 | 123.4 |")
+        # A seed that never converged is named in the worst column.
+        self.assertEqual(lines[3], "| box | nominal | kidnap at 60 s (random place) | "
+                                   "101-103 x 180 | 2 / 3 | 20.0 | never (1) | 123.4 |")
+
+
 if __name__ == "__main__":
     unittest.main()

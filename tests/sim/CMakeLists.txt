@@ -12,6 +12,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_ir.cpp)
     LIBS khep::sim khep::cmocka LABELS sim)
 endif()
 
+khep_add_test(test_sim_kidnap SOURCES test_sim_kidnap.cpp
+  LIBS khep::sim khep::cmocka LABELS sim)
+
 # The committed arenas and robot variants (tools/sim/worlds, tools/sim/robots)
 # and the refused robot files in tests/sim/robots.
 khep_add_test(test_sim_robots SOURCES test_sim_robots.cpp

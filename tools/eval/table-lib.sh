@@ -48,10 +48,12 @@ table_run() {
   dirs+=("$out/$world/$name")
 }
 
-# table_compare [ARGS...]: khep-eval compare over every folder run, into
-# OUT/table.md (ARGS: compare's own, e.g. --table arena).
+# table_compare [ARGS...]: khep-eval compare over every folder run since
+# dirs was last emptied, into OUT/$TABLE_FILE (default table.md; ARGS:
+# compare's own, e.g. --table arena).
 table_compare() {
+  local file=${TABLE_FILE:-table.md}
   echo "=== compare"
-  "$eval_bin" compare "${dirs[@]}" --out "$out/table.md" "$@"
-  echo "table in $out/table.md"
+  "$eval_bin" compare "${dirs[@]}" --out "$out/$file" "$@"
+  echo "table in $out/$file"
 }

@@ -14,6 +14,7 @@ endif()
 add_library(khep_sim STATIC
   src/rng.cpp
   src/ir_model.cpp
+  src/kidnap.cpp
   src/robot.cpp)
 add_library(khep::sim ALIAS khep_sim)
 target_include_directories(khep_sim PUBLIC include)

@@ -36,9 +36,18 @@ def parse_duration_s(text, option="--duration"):
 
 
 def check_kidnap(text):
+    """[T, X, Y, TH] of a --kidnap, or [T, None, None, None] for T:random
+    (khep-sim draws the place: tools/sim/include/khep/sim/kidnap.hpp)."""
+    r = re.fullmatch(r"([0-9.]+):random", text)
+    if r:
+        try:
+            return [float(r.group(1)), None, None, None]
+        except ValueError:
+            raise UsageError("--kidnap: '%s' holds a bad number" % text) from None
     m = re.fullmatch(r"([0-9.]+):(-?[0-9.]+),(-?[0-9.]+),(-?[0-9.]+)", text)
     if not m:
-        raise UsageError("--kidnap: '%s' is not T:X,Y,TH (e.g. 60:0.4,0.6,1.57)" % text)
+        raise UsageError("--kidnap: '%s' is not T:X,Y,TH (e.g. 60:0.4,0.6,1.57) or T:random"
+                         % text)
     try:
         return [float(g) for g in m.groups()]
     except ValueError:
@@ -88,7 +97,8 @@ def build_parser():
                    help="seeds run in parallel (default: the core count, %(default)s here)")
     p.add_argument("--out", help="output folder (default eval-WORLD-MODE-DATE-TIME)")
     p.add_argument("--kidnap", action="append", default=[], metavar="T:X,Y,TH",
-                   help="teleport the robot at sim time T (repeatable)")
+                   help="teleport the robot at sim time T (repeatable); T:random: to a place "
+                        "khep-sim draws from the seed, 0.3 m or more away")
     p.add_argument("--dead-sensor", action="append", type=int, default=[], metavar="K",
                    help="IR sensor K reads 0 (repeatable)")
     p.add_argument("--stuck-sensor", action="append", type=int, default=[], metavar="K",
@@ -430,9 +440,11 @@ def compare_main(argv):
                                 description="Totals of several khep-eval reports in one table")
     p.add_argument("reports", nargs="+", help="khep-eval output folders or report.json files")
     p.add_argument("--out", help="also write the table (with the commands) to this file")
-    p.add_argument("--table", choices=("totals", "arena"), default="totals",
+    p.add_argument("--table", choices=("totals", "arena", "reloc"), default="totals",
                    help="totals: every total side by side (default); arena: issue 17's "
-                        "columns, one row per arena x robot (tools/eval/arena-table)")
+                        "columns, one row per arena x robot (tools/eval/arena-table); "
+                        "reloc: re-convergence after an unknown start or a kidnap, one row "
+                        "per arena x robot x start")
     args = p.parse_args(argv)
     reps = []
     for path in args.reports:
@@ -447,6 +459,8 @@ def compare_main(argv):
         text, notes = report.arena_table(reps)
         if notes:
             text += "\n\n" + "\n".join(notes)
+    elif args.table == "reloc":
+        text = report.reloc_table(reps)
     else:
         text = report.compare_table(reps)
     print(text)
@@ -629,6 +643,8 @@ def _main(args, argv, defaults):
         raise UsageError(str(e)) from None
     for k in args.kidnap:
         _t, x, y, _th = check_kidnap(k)
+        if x is None:
+            continue
         problem = robot_place_problem(world, x, y)
         if problem:
             raise UsageError("--kidnap %s: %s" % (k, problem))

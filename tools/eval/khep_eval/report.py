@@ -299,3 +299,48 @@ def arena_table(reports):
         rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
     return "\n".join(rows), notes
 
+
+def reloc_table(reports):
+    """One row per report.json of an unknown start or a kidnap (issue 17's
+    target: re-converged within 60 s in >= 9 of 10 seeds on every arena):
+    the arena, the robot, what the localiser had to find, how many seeds
+    converged (< 50 mm and < 10 deg held 10 s, metrics.convergence_time)
+    within 60 s, the median and worst time to converge ("never" counts as
+    the worst), and the run's ATE."""
+    def start(r):
+        sc = r.get("scenario") or {}
+        kid = sc.get("kidnap") or []
+        if kid:
+            return "kidnap at " + ", ".join(k.split(":")[0] + " s" + (" (random place)"
+                                            if k.endswith(":random") else "") for k in kid)
+        return "unknown start" if sc.get("start") == "unknown" else "known start"
+
+    def within(t):
+        n = t.get("convergence_seeds")
+        return "-" if not n else "%d / %d" % (t["converged_within_60s"], n)
+
+    def worst(r):
+        times = [c.get("seconds") for s in r["seeds"] for c in (s.get("convergence") or [])]
+        if not times:
+            return "-"
+        if any(x is None for x in times):
+            return "never (%d)" % sum(1 for x in times if x is None)
+        return _f(max(times), 1, 1)
+
+    cols = [
+        ("arena", lambda r, t: r["world"]["name"]),
+        ("robot", lambda r, t: (r.get("robot") or {}).get("name") or "world's"),
+        ("start", lambda r, t: start(r)),
+        ("seeds x s", lambda r, t: "%s x %s" % (_seed_range(r["seeds"]),
+                                               _f(r["duration_s"], 1, 0))),
+        ("converged within 60 s", lambda r, t: within(t)),
+        ("median s", lambda r, t: _f(t.get("convergence_s_median"), 1, 1)),
+        ("worst s", lambda r, t: worst(r)),
+        ("ATE pos mm", lambda r, t: _f(t.get("ate_position_rmse_m"), 1000)),
+    ]
+    rows = ["| " + " | ".join(c for c, _ in cols) + " |",
+            "|" + "|".join("---" if i < 3 else "---:" for i in range(len(cols))) + "|"]
+    for r in reports:
+        rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
+    return "\n".join(rows)
+

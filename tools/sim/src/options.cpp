@@ -1,4 +1,5 @@
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <ostream>
 
@@ -9,6 +10,14 @@ namespace khep::sim {
 bool ParseKidnap(const std::string& s, Kidnap* k) {
   double t, x, y, th;
   char tail;
+  char word[8];
+  if (std::sscanf(s.c_str(), "%lf:%7[a-z]%c", &t, word, &tail) == 2 &&
+      std::string(word) == "random") {
+    if (!(t >= 0) || !std::isfinite(t)) return false;
+    k->t_s = t;
+    k->random = true;
+    return true;
+  }
   if (std::sscanf(s.c_str(), "%lf:%lf,%lf,%lf%c", &t, &x, &y, &th, &tail) != 4) return false;
   if (t < 0) return false;
   k->t_s = t;
@@ -50,7 +59,10 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
       ->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200, 230400}));
   auto* seed_opt = app.add_option("--seed", seed, "Noise seed (default: the world's noise.seed)");
   app.add_option("--out", o->out_dir, "Write trajectory.tum, events.log, params.yaml into DIR");
-  app.add_option("--kidnap", kidnaps, "T:x,y,theta  teleport the robot at sim time T (repeatable)");
+  app.add_option(
+      "--kidnap", kidnaps,
+      "T:x,y,theta  teleport the robot at sim time T (repeatable); T:random: to a place\n"
+      "drawn from --seed, reachable, 0.3 m or more away, any heading");
   app.add_option("--duration", o->duration_s, "Stop after this many sim seconds (default: never)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--dead-sensor", o->dead_sensors, "IR sensor K reads 0 (repeatable)")
@@ -123,7 +135,7 @@ std::optional<int> ParseOptions(int argc, char** argv, Options* o, std::ostream&
   for (const std::string& s : kidnaps) {
     Kidnap k;
     if (!ParseKidnap(s, &k)) {
-      err << "khep-sim: --kidnap '" << s << "': expected T:x,y,theta\n";
+      err << "khep-sim: --kidnap '" << s << "': expected T:x,y,theta or T:random\n";
       return 2;
     }
     o->kidnaps.push_back(k);

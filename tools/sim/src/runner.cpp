@@ -11,11 +11,13 @@
 #include <deque>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
 #include "khep/proto.h"
 #include "khep/sim/ground_truth.hpp"
+#include "khep/sim/kidnap.hpp"
 #include "khep/sim/pty.hpp"
 #include "khep/sim/robot.hpp"
 #include "khep/sim/world_io.hpp"
@@ -28,6 +30,9 @@ volatile std::sig_atomic_t g_stop = 0;
 
 void OnSignal(int) { g_stop = 1; }
 
+// The stream of --kidnap T:random's places ("kidnap"): a random kidnap
+// changes no other random quantity of the run.
+constexpr uint64_t kStreamKidnap = 0x6b69646e6170;
 constexpr uint64_t kBitsPerByte = 11;       // 8N2: start + 8 data + 2 stop
 constexpr int kFastBacklogBytes = 1024;     // fast mode, rule 1
 constexpr int kRealtimeBufferBytes = 4096;  // real time: unread bytes kept
@@ -67,6 +72,7 @@ int RunSim(const Options& o, std::ostream& log) {
   }
   std::vector<Kidnap> kidnaps = o.kidnaps;
   for (const Kidnap& k : kidnaps) {
+    if (k.random) continue;  // drawn where the robot is then
     const std::string bad = CheckRobotPlace(world, k.to.x_m, k.to.y_m);
     if (!bad.empty()) {
       log << "khep-sim: --kidnap at " << k.t_s << " s: " << bad << "\n";
@@ -81,6 +87,7 @@ int RunSim(const Options& o, std::ostream& log) {
   }
   const uint64_t seed = o.seed.value_or(world.seed);
   SimRobot robot(world, seed);
+  Rng kidnap_rng(StreamSeed(seed, kStreamKidnap));
   for (int k : o.dead_sensors) robot.ForceIr(k, 0);
   for (int k : o.stuck_sensors) robot.ForceIr(k, 1023);
   robot.RefreshSensors();
@@ -346,7 +353,19 @@ int RunSim(const Options& o, std::ostream& log) {
 
     while (next_kidnap < kidnaps.size() &&
            static_cast<uint64_t>(kidnaps[next_kidnap].t_s * 1000 + 0.5) <= t) {
-      robot.Teleport(kidnaps[next_kidnap].to);
+      Kidnap& k = kidnaps[next_kidnap];
+      if (k.random) {
+        const std::optional<Pose2> to =
+            RandomKidnapPlace(robot.grid(), world.robot.body_radius_m, robot.pose(), &kidnap_rng);
+        if (to) {
+          k.to = *to;
+        } else {
+          log << "khep-sim: --kidnap " << k.t_s << ":random: no other place fits the robot; "
+              << "it stays where it is\n";
+          k.to = robot.pose();
+        }
+      }
+      robot.Teleport(k.to);
       ++next_kidnap;
     }
     if (t % static_cast<uint64_t>(refresh_ms) == 0) robot.RefreshSensors();

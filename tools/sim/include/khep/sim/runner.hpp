@@ -64,6 +64,7 @@ namespace khep::sim {
 struct Kidnap {
   double t_s = 0;  // sim time
   Pose2 to;
+  bool random = false;  // T:random: `to` is drawn at t_s (kidnap.hpp)
 };
 
 enum class Protocol { kBinary, kStock };
