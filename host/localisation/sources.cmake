@@ -11,6 +11,7 @@ set(KHEP_LOCALISATION_SOURCES
   ${KHEP_LOCALISATION_DIR}/fx_math.cpp
   ${KHEP_LOCALISATION_DIR}/ir_beam_model.cpp
   ${KHEP_LOCALISATION_DIR}/kld.cpp
+  ${KHEP_LOCALISATION_DIR}/localisability.cpp
   ${KHEP_LOCALISATION_DIR}/localiser.cpp
   ${KHEP_LOCALISATION_DIR}/odom_calibration.cpp
   ${KHEP_LOCALISATION_DIR}/odom_motion_model.cpp

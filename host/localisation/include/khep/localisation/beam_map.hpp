@@ -113,6 +113,8 @@ class BeamMap {
   int32_t width() const { return width_; }
   int32_t height() const { return height_; }
   int32_t resolution_um() const { return resolution_um_; }
+  int32_t origin_x_um() const { return origin_x_um_; }
+  int32_t origin_y_um() const { return origin_y_um_; }
   int32_t max_range_um() const { return max_range_um_; }
   int dir_bits() const { return params_.dir_bits; }
   size_t memory_bytes() const { return lut_.size() * sizeof(uint16_t) + free_.size(); }
