@@ -7,6 +7,7 @@ add_library(khep_planning STATIC
   jump_search.cpp
   canonical_search.cpp
   canonical_moves.cpp
+  coastal.cpp
   smooth.cpp
   tour.cpp)
 add_library(khep::planning ALIAS khep_planning)

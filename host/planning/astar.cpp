@@ -83,6 +83,8 @@ const char* ToString(SearchMethod m) {
       return "jump points";
     case SearchMethod::kCanonical:
       return "canonical";
+    case SearchMethod::kCoastal:
+      return "coastal";
   }
   return "?";
 }

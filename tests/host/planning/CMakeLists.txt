@@ -15,3 +15,5 @@ khep_add_test(test_smooth SOURCES test_smooth.cpp
 khep_slow_when_sanitized(test_astar test_smooth)
 khep_add_test(test_tour SOURCES test_tour.cpp
   LIBS khep::planning khep::cmocka LABELS host)
+khep_add_test(test_coastal SOURCES test_coastal.cpp
+  LIBS khep::planning khep::cmocka LABELS host)

@@ -128,7 +128,8 @@ enum class PrunedSearch { kAuto, kJumpPoints, kCanonical };
 constexpr double kClutteredFraction = 0.05;
 
 // What Plan actually ran.
-enum class SearchMethod { kCellByCell, kJumpPoints, kCanonical };
+// kCoastal: CoastalPlanner's search over (cell, uncertainty) (coastal.hpp).
+enum class SearchMethod { kCellByCell, kJumpPoints, kCanonical, kCoastal };
 const char* ToString(SearchMethod m);
 
 struct AStarOptions {
