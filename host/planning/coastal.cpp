@@ -46,8 +46,8 @@ void CoastalPlanner::SetLayer(const CostGrid& grid, const SightLayer& layer,
       const double fx = std::floor((c.x_m - layer.origin_x_m) / layer.resolution_m);
       const double fy = std::floor((c.y_m - layer.origin_y_m) / layer.resolution_m);
       if (fx < 0 || fy < 0 || fx >= layer.width || fy >= layer.height) continue;
-      const size_t i = static_cast<size_t>(fy) * static_cast<size_t>(layer.width) +
-                       static_cast<size_t>(fx);
+      const size_t i =
+          static_cast<size_t>(fy) * static_cast<size_t>(layer.width) + static_cast<size_t>(fx);
       Sight s = Sight::kOpen;
       if (layer.weak_sd_m[i] <= p_.pin_sd_m)
         s = Sight::kPinned;
@@ -132,7 +132,7 @@ PlanResult CoastalPlanner::Plan(const CostGrid& grid, Cell start, Cell goal, dou
   if (!ready() || grid.width() != width_ || grid.height() != height_) return r;
   const double max_open = MaxOpen_m(budget_m);
   if (SdAfter_m(start_open_m) > budget_m && SightAt(start) != Sight::kPinned) return r;
-  const int buckets = std::max(1, p_.buckets);
+  const int buckets = std::clamp(p_.buckets, 1, 256);
   const int per_cell = buckets + 1;
   const double bucket_m = max_open > 0 ? max_open / buckets : 1;
   auto bucket_of = [&](double d) {
@@ -158,6 +158,24 @@ PlanResult CoastalPlanner::Plan(const CostGrid& grid, Cell start, Cell goal, dou
     step[1][v] = kDiagonalCost + ((kDiagonalCost * c) >> kCostUnitShift);
   }
   const double weight = budget_m > 0 ? std::max(0.0, p_.uncertainty_weight) / budget_m : 0;
+  // The uncertainty cost of a move into bucket b, from the spread at the
+  // bucket's upper edge (no square root per move).
+  uint64_t extra_cost[2][257];
+  for (int b = 0; b <= buckets; ++b) {
+    const double sd = b == 0 ? 0 : SdAfter_m(std::min(max_open, b * bucket_m));
+    extra_cost[0][b] = static_cast<uint64_t>(static_cast<double>(kStraightCost) * weight * sd);
+    extra_cost[1][b] = static_cast<uint64_t>(static_cast<double>(kDiagonalCost) * weight * sd);
+  }
+  // Per cell, the lowest bucket expanded there so far: a label popped
+  // later has a g at least as large (A* order), so it is worth expanding
+  // only with a smaller open stretch.
+  if (best_stamp_.size() != grid.padded_size()) {
+    best_stamp_.assign(grid.padded_size(), 0);
+    best_bucket_.assign(grid.padded_size(), 0);
+  }
+  auto dominated = [&](uint32_t cell, int b) {
+    return best_stamp_[cell] == generation_ && b >= best_bucket_[cell];
+  };
 
   using Entry = std::pair<uint64_t, uint32_t>;  // f, state
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
@@ -174,8 +192,12 @@ PlanResult CoastalPlanner::Plan(const CostGrid& grid, Cell start, Cell goal, dou
     Node& cur = nodes_[e.second];
     if (cur.stamp == closed) continue;
     cur.stamp = closed;
-    ++r.expanded;
     const uint32_t ci = e.second / static_cast<uint32_t>(per_cell);
+    const int cb = static_cast<int>(e.second % static_cast<uint32_t>(per_cell));
+    if (dominated(ci, cb)) continue;
+    best_stamp_[ci] = generation_;
+    best_bucket_[ci] = static_cast<uint16_t>(cb);
+    ++r.expanded;
     if (ci == goal_index) {
       found = e.second;
       break;
@@ -188,21 +210,17 @@ PlanResult CoastalPlanner::Plan(const CostGrid& grid, Cell start, Cell goal, dou
       const uint8_t v = cells[ni];
       if (v >= kInflated) continue;
       const bool diagonal = d % 2 == 1;
-      if (diagonal && (cells[grid.Index(nx, cy)] >= kInflated ||
-                       cells[grid.Index(cx, ny)] >= kInflated))
+      if (diagonal &&
+          (cells[grid.Index(nx, cy)] >= kInflated || cells[grid.Index(cx, ny)] >= kInflated))
         continue;  // no corner cutting
       const double len = (diagonal ? std::sqrt(2.0) : 1.0) * resolution_m_;
       const double nd = Step(cur.open_m, static_cast<Sight>(sight_[ni]), len, Turn45(cur.dir, d));
       if (nd > max_open) continue;  // beyond the budget: refused
-      const uint32_t ns = ni * static_cast<uint32_t>(per_cell) + static_cast<uint32_t>(bucket_of(nd));
+      const int nb = bucket_of(nd);
+      if (dominated(ni, nb)) continue;
+      const uint32_t ns = ni * static_cast<uint32_t>(per_cell) + static_cast<uint32_t>(nb);
       Node& n = nodes_[ns];
-      const uint64_t base = step[diagonal][v];
-      const uint64_t extra =
-          nd > 0 ? static_cast<uint64_t>(std::llround(static_cast<double>(diagonal ? kDiagonalCost
-                                                                                  : kStraightCost) *
-                                                      weight * SdAfter_m(nd)))
-                 : 0;
-      const uint64_t ng = cur.g + base + extra;
+      const uint64_t ng = cur.g + step[diagonal][v] + extra_cost[diagonal][nb];
       if (n.stamp == closed || (n.stamp == open && n.g <= ng)) continue;
       n = Node{ng, static_cast<float>(nd), e.second, open, static_cast<uint8_t>(d)};
       queue.push({ng + OctileDistance({nx, ny}, goal), ns});

@@ -14,3 +14,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_astar.cpp AND TARGET khep::planning)
   target_sources(khep-bench PRIVATE bench_astar.cpp)
   target_link_libraries(khep-bench PRIVATE khep::planning khep::mapping)
 endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_coastal.cpp AND TARGET khep::planning
+   AND TARGET khep::localisation)
+  target_sources(khep-bench PRIVATE bench_coastal.cpp)
+endif()

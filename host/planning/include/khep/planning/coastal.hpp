@@ -28,10 +28,14 @@
 // made: a crossing that would exceed it is refused and the route follows
 // the walls, one within it is taken when it is cheaper. A move costs what
 // it costs in AStar (length times 1 + cell cost / 16) plus
-// uncertainty_weight * its length * sd / budget, so among routes within
-// the budget the better seen one wins a tie. The heuristic is AStar's
-// octile distance (the added costs are >= 0, so it stays admissible); the
-// exact d of the best label of a state is kept with it.
+// uncertainty_weight * its length * sd / budget (sd at the bucket's upper
+// edge), so with a weight the better seen of two routes within the budget
+// wins. The heuristic is AStar's octile distance (the added costs are
+// >= 0, so it stays admissible); the exact d of the best label of a state
+// is kept with it. A label is expanded at a cell only if its bucket is
+// below every bucket already expanded there: A* pops labels in order of
+// f, so a later one costs at least as much and is worth expanding only
+// with less spread.
 // Deterministic; scratch memory grows to the largest query and is reused.
 #pragma once
 
@@ -79,8 +83,12 @@ struct CoastalParams {
   double heading_var_rad2_per_rad = 0.02 * 0.0524;
   double heading_sd0_rad = 0.035;
   double start_sd_m = 0.005;
-  int buckets = 16;                 // uncertainty buckets per state
-  double uncertainty_weight = 0.5;  // extra cost per metre at the budget's sd, in metres
+  int buckets = 16;  // uncertainty buckets per state, 1..256
+  // Extra cost per metre of a move, in metres, at the budget's spread (in
+  // proportion below it). 0: the budget alone decides, and a route whose
+  // A* path keeps within it is that path (control::RoutePlanner's fast
+  // path).
+  double uncertainty_weight = 0;
 };
 
 // Class of a costmap cell (file comment).
@@ -123,8 +131,10 @@ class CoastalPlanner {
   CoastalParams p_;
   int width_ = 0, height_ = 0, stride_ = 0;
   double resolution_m_ = 0;
-  std::vector<uint8_t> sight_;  // padded like the grid
-  std::vector<Node> nodes_;     // [padded cell][bucket]
+  std::vector<uint8_t> sight_;         // padded like the grid
+  std::vector<Node> nodes_;            // [padded cell][bucket]
+  std::vector<uint32_t> best_stamp_;   // per padded cell: best_bucket_ is this query's
+  std::vector<uint16_t> best_bucket_;  // lowest bucket expanded at the cell
   uint32_t generation_ = 0;
 };
 
