@@ -20,6 +20,7 @@ add_library(khep_app STATIC
   output_file.cpp
   bitmap_font.cpp
   mission_picture.cpp
+  localisability_files.cpp
   view_frame.cpp
   live_view.cpp
   replay_view.cpp

@@ -18,6 +18,7 @@
 #include <utility>
 
 #include "khep/app/khepd_config.hpp"
+#include "khep/app/localisability_files.hpp"
 #include "khep/app/mcap_export.hpp"
 #include "khep/app/mission_picture.hpp"
 #include "khep/app/output_file.hpp"
@@ -516,6 +517,12 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   const bool map_built = WriteMapFiles(out, *mapper, &map_error);
   if (!map_error.empty()) write_failed("map not saved: " + map_error);
   if (map_built || !map_error.empty()) outcome("map.yaml, map.pgm, map.png", map_error.empty());
+  if (const localisation::Localisability* layer = pipeline.localisability()) {
+    std::string layer_error;
+    const bool layer_ok = WriteLocalisabilityFiles(out, *layer, &layer_error);
+    if (!layer_ok) write_failed("localisability layer not saved: " + layer_error);
+    outcome("localisability.pgm, localisability.yaml", layer_ok);
+  }
   // A resumed run's truth is split over sim, sim.1, ...: only a whole one is drawn.
   const bool whole_truth = o.sim && !FileExists(out + "/sim.1");
   const bool picture =
@@ -917,6 +924,13 @@ int ReplayCommand(const ReplayOptions& o) {
     std::string map_error;
     WriteMapFiles(o.out, *pipeline, &map_error);
     if (!map_error.empty()) std::cerr << "khepd: map not saved: " << map_error << "\n";
+    if (const localisation::Localisability* layer = pipeline->localisability()) {
+      std::string layer_error;
+      if (!WriteLocalisabilityFiles(o.out, *layer, &layer_error)) {
+        std::cerr << "khepd: localisability layer not saved: " << layer_error << "\n";
+        code = kExitFailure;
+      }
+    }
     // The run's simulator folder beside the log, as a run draws it.
     const std::string sim_dir = DirName(o.log) + "/sim";
     const bool whole_truth = FileExists(sim_dir) && !FileExists(DirName(o.log) + "/sim.1");

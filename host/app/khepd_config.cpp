@@ -124,7 +124,7 @@ YAML::Node LoadYamlFile(const std::string& path, const char* what) {
 
 void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
   if (root.IsNull()) return;  // an empty file is a valid, empty config
-  CheckKeys(file, root, "", {"robot", "link", "drive", "status", "navigation"});
+  CheckKeys(file, root, "", {"robot", "link", "drive", "status", "navigation", "planning"});
   if (const YAML::Node r = root["robot"]) {
     CheckKeys(file, r, "robot", {"wheel_base_mm", "mm_per_pulse", "ir_geometry"});
     if (r["ir_geometry"]) {
@@ -230,6 +230,17 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
     }
     Int(file, n, "navigation", "map_resolution_mm", &c->map_resolution_mm, 1, 100);
     Int(file, n, "navigation", "baseline_map_period_s", &c->baseline_map_period_s, 1, 3600);
+  }
+  if (const YAML::Node p = root["planning"]) {
+    CheckKeys(file, p, "planning", {"coastal", "coastal_budget_mm", "coastal_nest_budget_mm"});
+    if (p["coastal"]) {
+      const std::string v = p["coastal"].IsScalar() ? p["coastal"].Scalar() : "";
+      if (v != "true" && v != "false")
+        Fail(file, "planning.coastal", "expected true or false, got " + Show(p["coastal"]));
+      c->coastal = v == "true";
+    }
+    Int(file, p, "planning", "coastal_budget_mm", &c->coastal_budget_mm, 5, 1000);
+    Int(file, p, "planning", "coastal_nest_budget_mm", &c->coastal_nest_budget_mm, 5, 1000);
   }
 }
 
@@ -357,6 +368,10 @@ std::string Config::ToYaml() const {
   o << "  filter_seed: " << filter_seed << "\n";
   o << "  map_resolution_mm: " << map_resolution_mm << "\n";
   o << "  baseline_map_period_s: " << baseline_map_period_s << "\n";
+  o << "planning:\n";
+  o << "  coastal: " << (coastal ? "true" : "false") << "\n";
+  o << "  coastal_budget_mm: " << coastal_budget_mm << "\n";
+  o << "  coastal_nest_budget_mm: " << coastal_nest_budget_mm << "\n";
   return o.str();
 }
 

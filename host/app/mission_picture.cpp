@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "khep/app/internal/bitmap_font.hpp"
+#include "khep/app/localisability_files.hpp"
 #include "khep/app/pipeline.hpp"
 #include "khep/io/atomic_file.hpp"
 #include "khep/mapping/occupancy_grid.hpp"
@@ -496,6 +497,13 @@ std::vector<PxRect> CellRects(const mapping::MapImage& m, CellKind kind, const V
   return out;
 }
 
+// The cells holding exactly `value`, as CellRects gives them.
+std::vector<PxRect> ValueRects(const mapping::MapImage& m, uint8_t value, const View& v) {
+  mapping::MapImage k = m;
+  for (uint8_t& c : k.cells) c = c == value ? 0 : 255;  // the wanted cells as free ones
+  return CellRects(k, CellKind::kFree, v);
+}
+
 std::vector<Px> SymbolOutline(const std::string& symbol, Px c, double size, double heading_rad) {
   std::vector<Px> pts;
   const double r = size / 2;
@@ -575,6 +583,10 @@ void DrawLayers(PainterInterface* p, const MissionPicture& pic, const View& v, b
     p->Rects(CellRects(*pic.known_map, CellKind::kFree, v), pal["free"].colour, id("free"));
   } else if (pic.built_map) {
     p->Rects(CellRects(*pic.built_map, CellKind::kFree, v), pal["free"].colour, id("free"));
+  }
+  if (pic.sight) {
+    p->Rects(ValueRects(*pic.sight, 1, v), pal["sight_wall"].colour, id("sight_wall"));
+    p->Rects(ValueRects(*pic.sight, 2, v), pal["sight_pinned"].colour, id("sight_pinned"));
   }
   if (pic.built_map) {
     p->Rects(CellRects(*pic.built_map, CellKind::kOccupied, v), pal["built_wall"].colour,
@@ -690,6 +702,8 @@ std::vector<std::string> LegendKeys(const MissionPicture& pic) {
   for (const PictureDropOff& d : pic.drop_offs) truth_at_drop |= d.has_truth;
   const std::vector<std::pair<const char*, bool>> layers = {
       {"wall", pic.known_map.has_value()},
+      {"sight_wall", pic.sight.has_value()},
+      {"sight_pinned", pic.sight.has_value()},
       {"built_wall", pic.built_map.has_value()},
       {"nest", pic.has_nest},
       {"lamp", lamp},
@@ -955,6 +969,8 @@ MissionPicture GatherMissionPicture(const Pipeline& pipeline, const Pipeline& ma
   pic.mode = std::string(NavModeName(c.nav_mode)) + ", start " + StartKindName(c.start);
   pic.mission_time_s = static_cast<double>(pipeline.mission_t_ms()) / 1000.0;
   if (w.has_map) pic.known_map = w.map;
+  if (const localisation::Localisability* layer = pipeline.localisability())
+    pic.sight = SightClasses(*layer);
   if (const mapping::OccupancyGrid* g = mapper.grid(); g && !g->KnownBounds().empty())
     pic.built_map = g->ToMapImage(mapping::OccupancyGrid::ImageOptions());
   if (!w.path.empty()) {

@@ -70,7 +70,48 @@ task::MissionConfig MissionConfigFor(const Config& c, const WorldInfo& w) {
   m.drive.wheel_base_m = c.wheel_base_um * 1e-6;
   m.nest.centre = {w.nest_x_m, w.nest_y_m};
   m.nest.radius_m = w.nest_radius_m;
+  m.route.coastal.enabled = c.coastal;
+  m.route.coastal.budget_m = c.coastal_budget_mm * 1e-3;
+  m.route.coastal.nest_budget_m = c.coastal_nest_budget_mm * 1e-3;
   return m;
+}
+
+// Coastal planning's growth of the pose spread from the localiser's own
+// motion model: each alpha's variance per update (the filter's random
+// walk) times updates per metre or per radian.
+void CoastalGrowthFrom(const localisation::LocaliserConfig& l, planning::CoastalParams* p) {
+  const double trans_m = l.update_min_trans_um * 1e-6;
+  const double rot_rad = l.update_min_rot_mdeg * 1e-3 * 3.14159265358979323846 / 180.0;
+  p->trans_var_m2_per_m = l.motion.alpha3 / 65536.0 * trans_m;
+  p->heading_var_rad2_per_m = l.motion.alpha2 / 65536.0 * trans_m;
+  p->heading_var_rad2_per_rad = l.calibrated_alpha1 / 65536.0 * rot_rad;
+}
+
+// The layer's heading-free summary as the planner reads it.
+planning::SightLayer SightLayerOf(const localisation::Localisability& l) {
+  planning::SightLayer s;
+  s.width = l.width();
+  s.height = l.height();
+  s.resolution_m = l.cell_um() * 1e-6;
+  s.origin_x_m = l.origin_x_um() * 1e-6;
+  s.origin_y_m = l.origin_y_um() * 1e-6;
+  const size_t n = static_cast<size_t>(s.width) * static_cast<size_t>(s.height);
+  s.weak_sd_m.assign(n, planning::SightLayer::kUnconstrained);
+  s.strong_sd_m.assign(n, planning::SightLayer::kUnconstrained);
+  auto metres = [](int32_t um) {
+    return um == localisation::Localisability::kUnconstrained ? planning::SightLayer::kUnconstrained
+                                                              : static_cast<float>(um * 1e-6);
+  };
+  for (int32_t iy = 0; iy < s.height; iy++) {
+    for (int32_t ix = 0; ix < s.width; ix++) {
+      const localisation::Localisability::Summary c = l.AtCell(ix, iy);
+      if (!c.free) continue;
+      const size_t i = static_cast<size_t>(iy) * static_cast<size_t>(s.width) + ix;
+      s.weak_sd_m[i] = metres(c.weak_sd_um);
+      s.strong_sd_m[i] = metres(c.strong_sd_um);
+    }
+  }
+  return s;
 }
 
 }  // namespace
@@ -100,6 +141,7 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
   if (wants_known_map) {
     try {
       loc_ = std::make_unique<localisation::Localiser>(mapping::ToCellMap(world_.map), loc_config_);
+      sight_ = std::make_unique<localisation::Localisability>(loc_->beam_map(), loc_->ir_model());
     } catch (const std::exception& e) {
       throw ConfigError(world_.map_path + ": the localiser cannot use this map: " + e.what());
     }
@@ -112,7 +154,10 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
   }
   next_rebuild_ms_ = static_cast<uint64_t>(config_.baseline_map_period_s) * 1000u;
   if (config_.drive_mode == DriveMode::kMission) {
-    mission_ = std::make_unique<task::Mission>(MissionConfigFor(config_, world_), world_.map);
+    task::MissionConfig mc = MissionConfigFor(config_, world_);
+    CoastalGrowthFrom(loc_config_, &mc.route.coastal);
+    mission_ = std::make_unique<task::Mission>(mc, world_.map);
+    if (sight_) mission_->SetSightLayer(SightLayerOf(*sight_));
   }
   est_.x_m = world_.start_x_m;
   est_.y_m = world_.start_y_m;

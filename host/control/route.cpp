@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <utility>
 
 namespace khep::control {
 
@@ -16,8 +18,15 @@ bool RoutePlanner::Clear(Point2 a, Point2 b) const {
   return ca && cb && planning::LineOfSight(costmap_, *ca, *cb);
 }
 
+void RoutePlanner::SetSightLayer(const planning::SightLayer& layer) {
+  sight_ = layer;
+  coastal_ = planning::CoastalPlanner();
+  if (has_map()) coastal_.SetLayer(costmap_, sight_, params_.coastal);
+}
+
 void RoutePlanner::SetMap(const planning::OccupancyView& map) {
   costmap_ = planning::BuildCostmap(map, params_.costmap);
+  if (!sight_.empty()) coastal_.SetLayer(costmap_, sight_, params_.coastal);
   open_floor_.clear();
   const planning::CostmapOptions& o = params_.costmap;
   if (params_.open_floor_cost == 0 || costmap_.width() == 0 || o.wall_cost_max <= 0 ||
@@ -98,7 +107,54 @@ std::optional<Point2> RoutePlanner::Snap(Point2 p) const {
   return snapped ? costmap_.CellToWorld(*c) : p;
 }
 
-std::optional<Route> RoutePlanner::Plan(Point2 from, Point2 to) {
+namespace {
+
+// The 8-connected cells of the segment a-b (Bresenham), a and b included.
+void AppendLine(planning::Cell a, planning::Cell b, std::vector<planning::Cell>* out) {
+  const int dx = std::abs(b.x - a.x), dy = -std::abs(b.y - a.y);
+  const int sx = a.x < b.x ? 1 : -1, sy = a.y < b.y ? 1 : -1;
+  int err = dx + dy;
+  planning::Cell c = a;
+  for (;;) {
+    if (out->empty() || out->back() != c) out->push_back(c);
+    if (c == b) return;
+    const int e2 = 2 * err;
+    if (e2 >= dy) {
+      err += dy;
+      c.x += sx;
+    }
+    if (e2 <= dx) {
+      err += dx;
+      c.y += sy;
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<planning::Cell> RoutePlanner::SmoothCoastal(const std::vector<planning::Cell>& cells,
+                                                        double budget_m) const {
+  if (cells.size() < 3) return cells;
+  auto open = [&](planning::Cell c) { return coastal_.SightAt(c) == planning::Sight::kOpen; };
+  std::vector<planning::Cell> out;
+  size_t begin = 0;
+  while (begin < cells.size()) {
+    size_t end = begin + 1;
+    while (end < cells.size() && open(cells[end]) == open(cells[begin])) ++end;
+    const size_t last = std::min(end, cells.size() - 1);
+    const std::vector<planning::Cell> run(cells.begin() + static_cast<std::ptrdiff_t>(begin),
+                                          cells.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+    for (const planning::Cell& c : planning::SmoothPath(costmap_, run, params_.smooth)) {
+      if (out.empty() || out.back() != c) out.push_back(c);
+    }
+    begin = end;
+  }
+  std::vector<planning::Cell> walked;
+  for (size_t i = 1; i < out.size(); ++i) AppendLine(out[i - 1], out[i], &walked);
+  return coastal_.PeakSd_m(walked) <= budget_m ? out : cells;
+}
+
+std::optional<Route> RoutePlanner::Plan(Point2 from, Point2 to, double budget_m) {
   if (!has_map()) return std::nullopt;
   Route route;
   const auto a = SnapCell(from, &route.start_snapped);
@@ -107,10 +163,24 @@ std::optional<Route> RoutePlanner::Plan(Point2 from, Point2 to) {
   ++plans_;
   // Cell costs on: the path keeps off walls where there is room, which the
   // pose error and the IR's blind flanks need more than a shorter path.
-  const planning::PlanResult r = astar_.Plan(costmap_, *a, *b, params_.astar);
+  planning::PlanResult r = astar_.Plan(costmap_, *a, *b, params_.astar);
   if (!r.ok()) return std::nullopt;
+  bool coastal_path = false;
+  const double budget = budget_m > 0 ? budget_m : params_.coastal.budget_m;
+  if (coastal() &&
+      (params_.coastal.uncertainty_weight > 0 || coastal_.PeakSd_m(r.cells) > budget)) {
+    planning::PlanResult c = coastal_.Plan(costmap_, *a, *b, budget, params_.astar.use_cell_costs);
+    if (c.ok()) {
+      r = std::move(c);
+      coastal_path = true;
+      ++coastal_routes_;
+    } else {
+      ++coastal_fallbacks_;
+    }
+  }
   route.cost_m = static_cast<double>(r.cost) / planning::kStraightCost * costmap_.resolution_m();
-  route.points = planning::ToWorld(costmap_, Smooth(r.cells));
+  route.points =
+      planning::ToWorld(costmap_, coastal_path ? SmoothCoastal(r.cells, budget) : Smooth(r.cells));
   if (route.points.size() == 1) route.points.push_back(route.points.front());
   // The exact ends: a robot pose is inside its start cell, and the goal cell
   // holds the goal, so the end segments stay within half a cell of the

@@ -17,7 +17,9 @@ constexpr int64_t k4000Pi = 12566;
 int64_t Clamp(int64_t v, int64_t m) { return std::max(-m, std::min(m, v)); }
 
 // sqrt of a non-negative 64-bit value.
-int64_t Sqrt(int64_t v) { return v <= 0 ? 0 : static_cast<int64_t>(khep_isqrt64(static_cast<uint64_t>(v))); }
+int64_t Sqrt(int64_t v) {
+  return v <= 0 ? 0 : static_cast<int64_t>(khep_isqrt64(static_cast<uint64_t>(v)));
+}
 
 // 1 / sqrt(lambda) for lambda in Q16.16 per mm^2, as um; kUnconstrained for
 // lambda <= 0 (and a standard deviation beyond 1 km).
@@ -48,9 +50,9 @@ Localisability::Localisability(const BeamMap& map, const IrBeamModel& model,
   origin_x_um_ = map.origin_x_um();
   origin_y_um_ = map.origin_y_um();
   const int n_head = headings();
-  info_.assign(static_cast<size_t>(width_) * static_cast<size_t>(height_) *
-                   static_cast<size_t>(n_head),
-               Info{});
+  info_.assign(
+      static_cast<size_t>(width_) * static_cast<size_t>(height_) * static_cast<size_t>(n_head),
+      Info{});
   free_.assign(static_cast<size_t>(width_) * static_cast<size_t>(height_), 0);
 
   const std::vector<IrSensorPose>& sensors = model.params().sensors;
@@ -82,12 +84,12 @@ Localisability::Localisability(const BeamMap& map, const IrBeamModel& model,
 
   for (int32_t iy = 0; iy < height_; iy++) {
     for (int32_t ix = 0; ix < width_; ix++) {
-      const int64_t cx = origin_x_um_ + static_cast<int64_t>(ix) * params.cell_um +
-                         params.cell_um / 2;
-      const int64_t cy = origin_y_um_ + static_cast<int64_t>(iy) * params.cell_um +
-                         params.cell_um / 2;
-      const size_t cell = static_cast<size_t>(iy) * static_cast<size_t>(width_) +
-                          static_cast<size_t>(ix);
+      const int64_t cx =
+          origin_x_um_ + static_cast<int64_t>(ix) * params.cell_um + params.cell_um / 2;
+      const int64_t cy =
+          origin_y_um_ + static_cast<int64_t>(iy) * params.cell_um + params.cell_um / 2;
+      const size_t cell =
+          static_cast<size_t>(iy) * static_cast<size_t>(width_) + static_cast<size_t>(ix);
       free_[cell] = map.IsFree(static_cast<int32_t>(cx), static_cast<int32_t>(cy));
       if (!free_[cell]) continue;
       for (int k = 0; k < n_head; k++) {

@@ -340,7 +340,7 @@ Twist Mission::Follow() {
 
 bool Mission::Replan(ReplanReason why) {
   if (ctx_.leg.kind == LegKind::kNone) return false;
-  const auto route = ctx_.planner.Plan(ctx_.here(), ctx_.leg.goal);
+  const auto route = ctx_.planner.Plan(ctx_.here(), ctx_.leg.goal, ctx_.BudgetFor(ctx_.leg.kind));
   if (!route) {
     ++ctx_.counters.route_failures;
     AbandonLeg();

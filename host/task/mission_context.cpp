@@ -58,7 +58,7 @@ void MissionContext::UseRoute(const Leg& next, const control::Route& route, Repl
 }
 
 bool MissionContext::StartLeg(LegKind kind, Point2 goal, ReplanReason why, int site) {
-  const auto route = planner.Plan(here(), goal);
+  const auto route = planner.Plan(here(), goal, BudgetFor(kind));
   if (!route) {
     ++counters.route_failures;
     return false;

@@ -62,7 +62,8 @@ pl::SightLayer LayerOf(const loc::Localisability& l) {
       const loc::Localisability::Summary c = l.AtCell(ix, iy);
       if (!c.free) continue;
       const size_t i = static_cast<size_t>(iy) * s.width + ix;
-      if (c.weak_sd_um != loc::Localisability::kUnconstrained) s.weak_sd_m[i] = c.weak_sd_um * 1e-6f;
+      if (c.weak_sd_um != loc::Localisability::kUnconstrained)
+        s.weak_sd_m[i] = c.weak_sd_um * 1e-6f;
       if (c.strong_sd_um != loc::Localisability::kUnconstrained)
         s.strong_sd_m[i] = c.strong_sd_um * 1e-6f;
     }
@@ -151,10 +152,12 @@ int BenchCoastal(int argc, char** argv) {
     pl::AStar astar;
     pl::PlanResult r;
     Stats cpu;
-    Stats wall = Timed(queries, [&] { r = astar.Plan(grid, *a, *b); }, &cpu);
+    Stats wall = Timed(
+        queries, [&] { r = astar.Plan(grid, *a, *b); }, &cpu);
     Print("A*", cpu, wall, r, cp, grid.resolution_m());
     for (double budget : {0.025, 0.04}) {
-      wall = Timed(queries, [&] { r = cp.Plan(grid, *a, *b, budget); }, &cpu);
+      wall = Timed(
+          queries, [&] { r = cp.Plan(grid, *a, *b, budget); }, &cpu);
       char label[32];
       std::snprintf(label, sizeof(label), "coastal %.0f mm", budget * 1e3);
       Print(label, cpu, wall, r, cp, grid.resolution_m());

@@ -102,6 +102,28 @@ void test_navigation_section(void** state) {
   assert_int_equal(*khep::app::ParseStartKind("unknown"), khep::app::StartKind::kUnknown);
 }
 
+void test_planning_section(void** state) {
+  (void)state;
+  Config c;
+  assert_false(c.coastal);
+  khep::app::LoadConfigText(
+      "planning: {coastal: true, coastal_budget_mm: 30, coastal_nest_budget_mm: 20}\n", "plan.yaml",
+      &c);
+  assert_true(c.coastal);
+  assert_int_equal(c.coastal_budget_mm, 30);
+  assert_int_equal(c.coastal_nest_budget_mm, 20);
+  khep::app::ResolveDefaults(&c);
+  Config again;
+  khep::app::LoadConfigText(c.ToYaml(), "log", &again);
+  assert_true(again.coastal);
+  assert_int_equal(again.coastal_nest_budget_mm, 20);
+  assert_true(Has(ErrorOf("planning: {coastal: maybe}\n"),
+                  "my.yaml: field 'planning.coastal': expected true or false"));
+  assert_true(Has(ErrorOf("planning: {coastal_budget_mm: 2}\n"),
+                  "field 'planning.coastal_budget_mm': value 2 out of range"));
+  assert_true(Has(ErrorOf("planning: {budget: 2}\n"), "field 'planning.budget': unknown key"));
+}
+
 void test_errors_name_file_and_field(void** state) {
   (void)state;
   assert_true(Has(ErrorOf("link: {buad: 9600}\n"), "my.yaml: field 'link.buad': unknown key"));
@@ -186,11 +208,9 @@ void test_durations(void** state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_valid_config),
-      cmocka_unit_test(test_navigation_section),
-      cmocka_unit_test(test_errors_name_file_and_field),
-      cmocka_unit_test(test_resolve_world),
-      cmocka_unit_test(test_durations),
+      cmocka_unit_test(test_valid_config),     cmocka_unit_test(test_navigation_section),
+      cmocka_unit_test(test_planning_section), cmocka_unit_test(test_errors_name_file_and_field),
+      cmocka_unit_test(test_resolve_world),    cmocka_unit_test(test_durations),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -68,9 +68,9 @@ struct Layer {
 int32_t Sigma30(const Layer& l) { return l.model.SigmaUm(l.model.ExpectedBin(30000)); }
 
 void assert_near_pct(int64_t got, int64_t want, int pct) {
-  if (std::llabs(got - want) * 100 > want * pct) fail_msg("got %lld, want %lld +-%d %%",
-                                                         static_cast<long long>(got),
-                                                         static_cast<long long>(want), pct);
+  if (std::llabs(got - want) * 100 > want * pct)
+    fail_msg("got %lld, want %lld +-%d %%", static_cast<long long>(got),
+             static_cast<long long>(want), pct);
 }
 
 void test_grid_shape(void** state) {

@@ -46,6 +46,13 @@
 //     baseline_map_period_s: 10  # baseline-2016: AMCL takes the built map
 //                            # this often (and restarts around its estimate,
 //                            # as ROS amcl does on a new map)
+//   planning:
+//     coastal: false         # coastal navigation (host/planning/coastal.hpp):
+//                            # routes keep the pose spread the odometry
+//                            # accumulates on open floor within a budget,
+//                            # along the walls where a crossing would not
+//     coastal_budget_mm: 40  # position standard deviation a leg may reach
+//     coastal_nest_budget_mm: 25  # the same on the leg to the nest
 //
 // A world file (tools/sim/worlds/*.yaml) contributes robot.wheel_base (m)
 // and robot.mm_per_pulse; the config file's robot section wins over it.
@@ -118,6 +125,9 @@ struct Config {
   uint64_t filter_seed = 1;
   int map_resolution_mm = 5;
   int baseline_map_period_s = 10;
+  bool coastal = false;
+  int coastal_budget_mm = 40;
+  int coastal_nest_budget_mm = 25;
   // Set when a config file gave drive.mode / navigation.mode (so khepd run
   // knows whether to pick the defaults that depend on the world). Not in
   // ToYaml: a stored config always holds the resolved values.

@@ -82,6 +82,9 @@ struct MissionPicture {
   double mission_time_s = 0;
   std::optional<mapping::MapImage> known_map;
   std::optional<mapping::MapImage> built_map;  // khepd's grid, when it mapped anything
+  // Where the IR pins the pose (SightClasses: 1 a wall alongside, 2 every
+  // direction), drawn faint beneath the walls; localise and map-only runs.
+  std::optional<mapping::MapImage> sight;
   std::vector<PicturePoint> estimate_track;
   std::vector<PicturePoint> true_track;
   bool has_truth = false;  // the simulator's true track was read

@@ -60,6 +60,7 @@
 #include "khep/app/world_info.hpp"
 #include "khep/control/wander.hpp"
 #include "khep/link/link.hpp"
+#include "khep/localisation/localisability.hpp"
 #include "khep/localisation/localiser.hpp"
 #include "khep/mapping/mapper.hpp"
 #include "khep/mapping/occupancy_grid.hpp"
@@ -182,6 +183,10 @@ class Pipeline {
   // without a mission).
   const state::RobotState& robot_state() const { return tracker_.state(); }
   const localisation::Localiser* localiser() const { return loc_.get(); }
+  // Where the robot can see on the known map (localise and map-only modes;
+  // null otherwise): built once with the localiser, from its ray table and
+  // beam model; the mission's coastal planning reads it.
+  const localisation::Localisability* localisability() const { return sight_.get(); }
   const mapping::Mapper& mapper() const { return mapper_; }
   const std::vector<localisation::IrSensorPose>& ir_mounts() const {
     return loc_config_.ir.sensors;
@@ -222,6 +227,7 @@ class Pipeline {
   // 2. Localiser.
   std::unique_ptr<localisation::Localiser> loc_;
   localisation::LocaliserConfig loc_config_;
+  std::unique_ptr<localisation::Localisability> sight_;
   uint64_t loc_updates_before_ = 0;  // updates of localisers replaced (baseline)
   uint64_t loc_rebuilds_ = 0;
   uint64_t next_rebuild_ms_ = 0;

@@ -5,7 +5,12 @@
 //  1. the cells of from and to on the costmap; a cell inside the inflation
 //     (localisation error near a wall, a food lamp near a wall) is snapped
 //     to the nearest free cell within snap_radius_cells;
-//  2. A* (planning::AStar, cell costs on) between the cells;
+//  2. A* (planning::AStar, cell costs on) between the cells; with coastal
+//     navigation on (RouteParams::coastal) and a sight layer set, a path
+//     whose pose spread would exceed the leg's budget is planned again by
+//     planning::CoastalPlanner, which keeps within it (along the walls);
+//     if no route does, the A* path is kept and counted
+//     (coastal_fallbacks());
 //  3. line-of-sight smoothing (planning::SmoothPath), cell centres in the
 //     map frame;
 //  4. the first point replaced by `from` itself, and the last by `to`
@@ -20,6 +25,7 @@
 
 #include "khep/control/drive.hpp"
 #include "khep/planning/astar.hpp"
+#include "khep/planning/coastal.hpp"
 #include "khep/planning/costmap.hpp"
 #include "khep/planning/smooth.hpp"
 #include "khep/planning/tour.hpp"  // planning::kNoPath
@@ -58,6 +64,9 @@ struct RouteParams {
   // cluster switch or a global search), not from open-floor legs.
   uint8_t open_floor_cost = 0;
   double open_floor_beyond_m = 0.025;
+  // Coastal navigation (planning/coastal.hpp); needs SetSightLayer(). Off
+  // by default: see host/planning/README.md for the figures.
+  planning::CoastalParams coastal;
 };
 
 struct Route {
@@ -80,9 +89,17 @@ class RoutePlanner {
   const planning::CostGrid& costmap() const { return costmap_; }
   const RouteParams& params() const { return params_; }
 
+  // Where the robot sees (planning::SightLayer, map frame), for coastal
+  // navigation; kept across SetMap(). An empty layer turns it off.
+  void SetSightLayer(const planning::SightLayer& layer);
+  bool coastal() const { return params_.coastal.enabled && coastal_.ready(); }
+  const planning::CoastalPlanner& coastal_planner() const { return coastal_; }
+
   // The route, or empty when either end is off the map, cannot be snapped
-  // to a free cell, or no path joins them.
-  std::optional<Route> Plan(Point2 from, Point2 to);
+  // to a free cell, or no path joins them. budget_m: the pose spread the
+  // route must keep within when coastal navigation is on (0: the
+  // coastal params' budget_m).
+  std::optional<Route> Plan(Point2 from, Point2 to, double budget_m = 0);
   // A* cost only (metres), planning::kNoPath when there is no route.
   double Cost(Point2 from, Point2 to);
   // True when p lies on a free (not inflated, not lethal) costmap cell.
@@ -96,16 +113,28 @@ class RoutePlanner {
   // The free cell centre nearest p within the snap radius, if any.
   std::optional<Point2> Snap(Point2 p) const;
   size_t plans() const { return plans_; }
+  // Routes the coastal search replaced (A*'s path exceeded the budget),
+  // and routes for which no path kept within it (A*'s was kept).
+  size_t coastal_routes() const { return coastal_routes_; }
+  size_t coastal_fallbacks() const { return coastal_fallbacks_; }
 
  private:
   std::optional<planning::Cell> SnapCell(Point2 p, bool* snapped) const;
   std::vector<planning::Cell> Smooth(const std::vector<planning::Cell>& cells) const;
+  // Smoothing that keeps a coastal path within budget_m: in runs of open
+  // floor and the rest, checked; the raw cells if the smoothed path is not.
+  std::vector<planning::Cell> SmoothCoastal(const std::vector<planning::Cell>& cells,
+                                            double budget_m) const;
 
   RouteParams params_;
   planning::CostGrid costmap_;
   std::vector<uint8_t> open_floor_;  // per cell: 1 on open floor (empty when off)
   planning::AStar astar_;
+  planning::SightLayer sight_;
+  planning::CoastalPlanner coastal_;
   size_t plans_ = 0;
+  size_t coastal_routes_ = 0;
+  size_t coastal_fallbacks_ = 0;
 };
 
 }  // namespace khep::control

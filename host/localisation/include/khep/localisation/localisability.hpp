@@ -58,11 +58,11 @@ class Localisability {
 
   // The information at one (cell, heading).
   struct Info {
-    uint8_t beams = 0;     // beams seeing a wall within the usable range
-    int64_t ixx_q16 = 0;   // position information, per mm^2, Q16.16
+    uint8_t beams = 0;    // beams seeing a wall within the usable range
+    int64_t ixx_q16 = 0;  // position information, per mm^2, Q16.16
     int64_t ixy_q16 = 0;
     int64_t iyy_q16 = 0;
-    int64_t itt_q16 = 0;   // heading information, per rad^2, Q16.16
+    int64_t itt_q16 = 0;  // heading information, per rad^2, Q16.16
   };
   // What the information says, for one heading or for a cell.
   struct Summary {
@@ -98,8 +98,7 @@ class Localisability {
 
   // ix, iy, k must be in range.
   const Info& At(int32_t ix, int32_t iy, int k) const {
-    return info_[(static_cast<size_t>(iy) * static_cast<size_t>(width_) +
-                  static_cast<size_t>(ix)) *
+    return info_[(static_cast<size_t>(iy) * static_cast<size_t>(width_) + static_cast<size_t>(ix)) *
                      static_cast<size_t>(headings()) +
                  static_cast<size_t>(k)];
   }

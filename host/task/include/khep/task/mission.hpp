@@ -128,6 +128,11 @@ class Mission {
   // A new occupancy map (e.g. from SLAM): rebuilds the costmap, keeps the
   // coverage (by cell centre) and replans the current leg at the next Step.
   void SetMap(const mapping::MapImage& map);
+  // Where the robot sees (localisation's layer, map frame): routes then
+  // keep the pose spread within the leg's budget when
+  // config.route.coastal is on (control::RoutePlanner).
+  void SetSightLayer(const planning::SightLayer& layer) { ctx_.planner.SetSightLayer(layer); }
+  const control::RoutePlanner& planner() const { return ctx_.planner; }
 
   State state() const { return state_; }
   const Counters& counters() const { return ctx_.counters; }

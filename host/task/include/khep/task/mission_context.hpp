@@ -81,6 +81,12 @@ struct MissionContext {
   // Makes `leg` current on `route` (a fresh progress watchdog), hands the
   // route to the follower and counts the replan.
   void UseRoute(const Leg& leg, const control::Route& route, ReplanReason why);
+  // The pose spread a leg of `kind` may reach on its route (coastal
+  // navigation): the nest leg's is tighter.
+  double BudgetFor(LegKind kind) const {
+    return kind == LegKind::kNest ? config.route.coastal.nest_budget_m
+                                  : config.route.coastal.budget_m;
+  }
   // Plans from here to goal and starts a leg of `kind` on it; false (and a
   // route failure counted) when there is no route.
   bool StartLeg(LegKind kind, Point2 goal, ReplanReason why, int site = 0);
