@@ -13,6 +13,9 @@ namespace {
 constexpr int kDx[8] = {1, 1, 0, -1, -1, -1, 0, 1};
 constexpr int kDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
 constexpr int kNoDir = 8;
+// At most this many (cell, bucket) states, 24 bytes each (about 200 MB):
+// a 1000 x 500 grid with 16 buckets.
+constexpr size_t kMaxStates = size_t{1} << 23;
 
 int Turn45(int from, int to) {
   if (from == kNoDir) return 0;
@@ -139,6 +142,10 @@ PlanResult CoastalPlanner::Plan(const CostGrid& grid, Cell start, Cell goal, dou
     return std::min(buckets, static_cast<int>(std::ceil(d / bucket_m - 1e-9)));
   };
   const size_t states = grid.padded_size() * static_cast<size_t>(per_cell);
+  if (states > kMaxStates) {  // memory stays bounded whatever the map
+    r.status = PlanStatus::kGridTooLarge;
+    return r;
+  }
   if (nodes_.size() != states) {
     nodes_.assign(states, Node{0, 0, 0, 0, kNoDir});
     generation_ = 0;

@@ -113,7 +113,8 @@ class CoastalPlanner {
   double PeakSd_m(const std::vector<Cell>& cells, double open_m = 0) const;
 
   // Plan within budget_m (file comment). Never throws; kUnreachable when
-  // no route keeps within the budget. method is SearchMethod::kCoastal.
+  // no route keeps within the budget, kGridTooLarge beyond AStar's limits
+  // or 2^23 (cell, bucket) states. method is SearchMethod::kCoastal.
   PlanResult Plan(const CostGrid& grid, Cell start, Cell goal, double budget_m,
                   bool use_cell_costs = true, double start_open_m = 0);
 
