@@ -458,9 +458,13 @@ std::string Pipeline::Summary() const {
   if (loc_ && loc_config_.odom_calibration.enabled) {
     // The online odometry calibration's fit (localisation/odom_calibration.hpp).
     const localisation::OdomCalibration& c = loc_->odom_calibration();
-    std::snprintf(buf, sizeof(buf), "turn_scale=%.4f drift_deg_per_m=%.2f equations=%u rejected=%u",
+    std::snprintf(buf, sizeof(buf),
+                  "turn_scale=%.4f drift_deg_per_m=%.2f equations=%u rejected=%u "
+                  "distance_scale=%.4f distance_applied=%.4f distance_equations=%u "
+                  "distance_rejected=%u",
                   c.rot_q16() / 65536.0, c.drift_urad_per_m() * 1e-6 * 180.0 / kPi, c.equations(),
-                  c.rejected());
+                  c.rejected(), c.dist_q16() / 65536.0, c.DistanceQ16() / 65536.0,
+                  c.dist_equations(), c.dist_rejected());
     o << "odom_calibration: " << buf << "\n";
   }
   if (config_.nav_mode == NavMode::kBaseline2016) {

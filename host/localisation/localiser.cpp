@@ -132,6 +132,22 @@ void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
   }
 }
 
+uint16_t Localiser::PinnedDirections(const Pose& at) const {
+  const int64_t c = angle32_cos(at.theta), sn = angle32_sin(at.theta);
+  uint16_t mask = 0;
+  for (size_t j = 0; j < cfg_.ir.sensors.size() && j < IrBeamModel::kMaxSensors; j++) {
+    if ((ignored_mask_ >> j) & 1u) continue;
+    const IrSensorPose& sp = cfg_.ir.sensors[j];
+    const int32_t sx = at.x_um + static_cast<int32_t>((c * sp.x_um - sn * sp.y_um) >> 30);
+    const int32_t sy = at.y_um + static_cast<int32_t>((sn * sp.x_um + c * sp.y_um) >> 30);
+    const uint32_t h = at.theta + sp.theta;
+    const int32_t r = map_->Range(sx, sy, h);
+    if (r == BeamMap::kNoHit || r > cfg_.pin_range_um) continue;
+    mask = static_cast<uint16_t>(mask | (1u << (((h + 0x08000000u) >> 28) & 15u)));
+  }
+  return mask;
+}
+
 void Localiser::StartAt(const Pose& pose) {
   const uint32_t n = std::clamp(cfg_.start_particles, cfg_.filter.n_min, cfg_.filter.n_max);
   filter_.InitGaussian(
@@ -192,9 +208,13 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
     const uint32_t phi = calibrated_odom_.theta - last_odom_.theta;
     const uint32_t phi_mid = phi + static_cast<uint32_t>((turn - dth) / 2);
     const int64_t c = angle32_cos(phi_mid), sn = angle32_sin(phi_mid);
+    // The travel scaled by the fitted distance per pulse (exactly as
+    // measured until the fit applies).
+    const int64_t k = calibration_.DistanceQ16();
+    const int64_t sdx = k == 65536 ? dx : (dx * k) >> 16, sdy = k == 65536 ? dy : (dy * k) >> 16;
     Pose next = calibrated_odom_;
-    next.x_um = static_cast<int32_t>(next.x_um + ((dx * c - dy * sn) >> 30));
-    next.y_um = static_cast<int32_t>(next.y_um + ((dx * sn + dy * c) >> 30));
+    next.x_um = static_cast<int32_t>(next.x_um + ((sdx * c - sdy * sn) >> 30));
+    next.y_um = static_cast<int32_t>(next.y_um + ((sdx * sn + sdy * c) >> 30));
     next.theta += static_cast<uint32_t>(turn);
     filter_.Predict(motion_, OdomMotionModel::Input{calibrated_odom_, next});
     calibrated_odom_ = next;
@@ -231,10 +251,18 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
     const OdomCalibrationParams& c = cfg_.odom_calibration;
     const uint64_t sd_xy =
         khep_isqrt64(static_cast<uint64_t>(estimate_.cov_xx_um2 + estimate_.cov_yy_um2));
-    calibration_.Observe(
-        estimate_.mean.theta,
+    CalibrationAnchor a;
+    a.x_um = estimate_.mean.x_um;
+    a.y_um = estimate_.mean.y_um;
+    a.theta = estimate_.mean.theta;
+    a.cov_xx_um2 = estimate_.cov_xx_um2;
+    a.cov_xy_um2 = estimate_.cov_xy_um2;
+    a.cov_yy_um2 = estimate_.cov_yy_um2;
+    const bool anchor =
         estimate_.confident && sd_xy <= static_cast<uint64_t>(c.anchor_sd_xy_um) &&
-            estimate_.var_theta_urad2 <= c.anchor_sd_theta_urad * c.anchor_sd_theta_urad);
+        estimate_.var_theta_urad2 <= c.anchor_sd_theta_urad * c.anchor_sd_theta_urad;
+    if (anchor && c.fit_distance) a.pinned = PinnedDirections(estimate_.mean);
+    calibration_.Observe(a, anchor);
   }
   if (cfg_.ir_floor.enabled)
     TrackFloors(ir_raw, std::min(z.count, static_cast<int>(cfg_.ir.sensors.size())));

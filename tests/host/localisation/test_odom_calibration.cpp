@@ -2,7 +2,10 @@
 // anchor-to-anchor heading changes, its outlier gate and clamps, and the
 // correction it applies to one step; then the same inside the Localiser,
 // whose motion model must see odometry with the fitted turn and, once the
-// fit rests on enough turning, less turn noise.
+// fit rests on enough turning, less turn noise. The distance scale: fitted
+// from pinned anchors, left alone by anchors spread along the travel,
+// clamped, applied only once it rests on enough travel, and learnt by the
+// Localiser from runs between two end walls.
 #include <khep/fixed.h>
 
 #include <cmath>
@@ -159,6 +162,171 @@ void test_localiser_learns_a_short_wheel_base(void** state) {
   assert_true(alpha1 < cfg.motion.alpha1 / 2 && alpha1 >= cfg.calibrated_alpha1);
 }
 
+// A robot that travels k_dist times what its odometry says: legs of
+// `dist_m` along heading `dir_rad` (in 10 steps, a turn on the spot before
+// each), then anchors at its true pose (standing) with covariance
+// `sd_along_um`^2 along the leg and (5 mm)^2 across it, pinned in the
+// directions `pinned`.
+struct Traveller {
+  double k_dist;
+  double x_m = 0.3, y_m = 0.2, theta = 0;
+  uint16_t pinned = 0xFFFF;
+  loc::CalibrationAnchor Anchor(double sd_along_um) const {
+    loc::CalibrationAnchor a;
+    a.pinned = pinned;
+    a.x_um = static_cast<int32_t>(std::lround(x_m * 1e6));
+    a.y_um = static_cast<int32_t>(std::lround(y_m * 1e6));
+    a.theta = static_cast<uint32_t>(A32(theta));
+    const double c = std::cos(theta), s = std::sin(theta);
+    const double va = sd_along_um * sd_along_um, vc = 5000.0 * 5000.0;
+    a.cov_xx_um2 = std::llround(c * c * va + s * s * vc);
+    a.cov_yy_um2 = std::llround(s * s * va + c * c * vc);
+    a.cov_xy_um2 = std::llround(c * s * (va - vc));
+    return a;
+  }
+  void Leg(loc::OdomCalibration* cal, double dir_rad, double dist_m, double sd_along_um) {
+    const double turn = std::remainder(dir_rad - theta, 2 * M_PI);
+    cal->Step(A32(turn), 0);
+    theta = dir_rad;
+    for (int i = 0; i < 10; i++) {
+      cal->Step(0, std::lround(dist_m / 10 * 1e6));
+      x_m += k_dist * dist_m / 10 * std::cos(theta);
+      y_m += k_dist * dist_m / 10 * std::sin(theta);
+    }
+    // Standing at the end: the arrival must stay pinned for a few anchors.
+    for (uint32_t k = 0; k < cal->params().dist_pinned_updates; k++)
+      cal->Observe(Anchor(sd_along_um), true);
+  }
+};
+
+void test_distance_scale_from_pinned_anchors(void** state) {
+  (void)state;
+  loc::OdomCalibration c;
+  Traveller t{1.04};  // the sloppy robot: 4 % further per pulse than assumed
+  c.Observe(t.Anchor(5000), true);
+  const double dirs[] = {0, M_PI, M_PI / 2, -M_PI / 2, M_PI / 4, -3 * M_PI / 4};
+  for (int k = 0; k < 6; k++) {
+    t.Leg(&c, dirs[k], 0.4, 5000);
+    // Until the fit rests on 2 m, the step's travel stays as measured.
+    if (k < 4) assert_int_equal(c.DistanceQ16(), 65536);
+  }
+  const double k = c.dist_q16() / 65536.0;
+  // Least squares with the prior, one equation of 0.25 m at 1.
+  const double ideal = (6 * 0.16 * 1.04 + 0.0625) / (6 * 0.16 + 0.0625);
+  print_message(
+      "6 legs of 0.4 m: distance scale %.4f (true 1.04, ideal with the prior %.4f), "
+      "%u equations, applied %.4f\n",
+      k, ideal, c.dist_equations(), c.DistanceQ16() / 65536.0);
+  assert_int_equal(c.dist_equations(), 6);
+  assert_true(std::fabs(k - ideal) < 0.001);
+  assert_int_equal(c.DistanceQ16(), c.dist_q16());
+  // The heading fit is untouched: every turn and travel was exact.
+  assert_true(std::abs(c.rot_q16() - 65536) < 70 && std::abs(c.drift_urad_per_m()) < 2000);
+}
+
+void test_distance_scale_ignores_unpinned_travel(void** state) {
+  (void)state;
+  loc::OdomCalibration c;
+  Traveller t{1.04};
+  c.Observe(t.Anchor(5000), true);
+  // A slide along a wall: the anchors are spread along the travel (15 mm).
+  for (int k = 0; k < 8; k++) t.Leg(&c, k % 2 ? M_PI : 0, 0.4, 15000);
+  assert_int_equal(c.dist_equations(), 0);
+  assert_int_equal(c.dist_q16(), 65536);
+  // Tight anchors that see walls only across the travel (sectors 4 and 12:
+  // +-90 deg) pin nothing along it.
+  t.pinned = (1u << 4) | (1u << 12);
+  for (int k = 0; k < 4; k++) t.Leg(&c, k % 2 ? M_PI : 0, 0.4, 5000);
+  assert_int_equal(c.dist_equations(), 0);
+  t.pinned = 0xFFFF;
+  // A short leg waits, then a jump of 0.2 m (a wrong cluster) is rejected.
+  t.Leg(&c, 0, 0.4, 5000);
+  t.Leg(&c, M_PI, 0.1, 5000);
+  assert_int_equal(c.dist_equations(), 0);
+  t.Leg(&c, M_PI, 0.3, 5000);
+  assert_int_equal(c.dist_equations(), 1);
+  t.x_m += 0.2;
+  t.Leg(&c, 0, 0.4, 5000);
+  assert_int_equal(c.dist_equations(), 1);
+  assert_int_equal(c.dist_rejected(), 1);
+  // Dropping the anchor (the filter lost track) starts afresh.
+  c.DropAnchor();
+  t.Leg(&c, M_PI, 0.4, 5000);
+  assert_int_equal(c.dist_equations(), 1);
+}
+
+void test_distance_scale_is_clamped(void** state) {
+  (void)state;
+  loc::OdomCalibration c;
+  Traveller t{1.075};  // beyond the hardware sheet's range, within the outlier gate
+  c.Observe(t.Anchor(5000), true);
+  for (int k = 0; k < 20; k++) t.Leg(&c, k % 2 ? M_PI : 0, 0.5, 5000);
+  print_message("true distance scale 1.075: fit %.4f (clamp 1.06), %u equations, %u rejected\n",
+                c.dist_q16() / 65536.0, c.dist_equations(), c.dist_rejected());
+  assert_int_equal(c.dist_q16(), 65536 + int64_t{60000} * 65536 / 1000000);
+  // Off: nothing fitted, nothing applied.
+  loc::OdomCalibrationParams p;
+  p.fit_distance = false;
+  loc::OdomCalibration off(p);
+  Traveller u{1.04};
+  off.Observe(u.Anchor(5000), true);
+  for (int k = 0; k < 10; k++) u.Leg(&off, k % 2 ? M_PI : 0, 0.5, 5000);
+  assert_int_equal(off.dist_equations(), 0);
+  assert_int_equal(off.DistanceQ16(), 65536);
+}
+
+// The Localiser in the small room, the odometry counting 4 % short (the
+// wheels roll 1/12 mm per pulse, the firmware assumes 0.08 mm): runs
+// between the two end walls, which the front and back sensors see, pin
+// both ends of every run.
+void test_localiser_learns_the_distance_per_pulse(void** state) {
+  (void)state;
+  loc::LocaliserConfig cfg = loc::testing::SmallRoomConfig();
+  loc::Localiser l(loc::testing::SmallRoom(), cfg);
+  const loc::BeamMap& bm = l.beam_map();
+  const std::vector<loc::IrSensorPose> sensors = loc::KheperaIrSensorPoses();
+  const khep::mapping::IrResponse curve;
+  // 50 mm from the left wall's inner face, 40 mm from the bottom one.
+  loc::Pose truth{70000, 60000, 0};
+  loc::Pose odom = truth;
+  l.StartAt(truth);
+  uint32_t t_ms = 0;
+  const int32_t step = static_cast<int32_t>(loc::Angle32FromMdeg(3000));
+  double odo_x = odom.x_um, odo_y = odom.y_um;
+  auto tick = [&](int32_t turn, int32_t fwd_um) {
+    truth.theta += static_cast<uint32_t>(turn);
+    odom.theta += static_cast<uint32_t>(turn);
+    const double c = angle32_cos(truth.theta) / 1073741824.0;
+    const double s = angle32_sin(truth.theta) / 1073741824.0;
+    truth.x_um += static_cast<int32_t>(std::lround(fwd_um * c));
+    truth.y_um += static_cast<int32_t>(std::lround(fwd_um * s));
+    odo_x += fwd_um * c / 1.04;
+    odo_y += fwd_um * s / 1.04;
+    odom.x_um = static_cast<int32_t>(std::lround(odo_x));
+    odom.y_um = static_cast<int32_t>(std::lround(odo_y));
+    uint16_t raw[8];
+    loc::testing::ExactScan(bm, sensors, curve, truth, 60, raw);
+    t_ms += 20;
+    l.Update(t_ms, odom, raw, 8);
+  };
+  for (int run = 0; run < 20; run++) {
+    for (int k = 0; k < 230; k++) tick(0, 2000);  // 0.46 m to 50 mm before the far wall
+    for (int k = 0; k < 60; k++) tick(step, 0);   // half a turn on the spot
+  }
+  const loc::OdomCalibration& c = l.odom_calibration();
+  const loc::Estimate& e = l.estimate();
+  const double err_mm = std::hypot(e.mean.x_um - truth.x_um, e.mean.y_um - truth.y_um) / 1000.0;
+  print_message(
+      "odometry 4 %% short: fitted distance scale %.4f (ideal 1.04), %u equations, %u rejected, "
+      "applied %.4f, estimate %.1f mm from the truth\n",
+      c.dist_q16() / 65536.0, c.dist_equations(), c.dist_rejected(), c.DistanceQ16() / 65536.0,
+      err_mm);
+  assert_true(c.dist_equations() >= 5);
+  assert_true(std::fabs(c.dist_q16() / 65536.0 - 1.04) < 0.01);
+  assert_int_equal(c.DistanceQ16(), c.dist_q16());
+  assert_true(err_mm < 20);
+}
+
 }  // namespace
 
 int main(void) {
@@ -168,6 +336,10 @@ int main(void) {
       cmocka_unit_test(test_fit_is_clamped_to_the_hardware_range),
       cmocka_unit_test(test_disabled_changes_nothing),
       cmocka_unit_test(test_localiser_learns_a_short_wheel_base),
+      cmocka_unit_test(test_distance_scale_from_pinned_anchors),
+      cmocka_unit_test(test_distance_scale_ignores_unpinned_travel),
+      cmocka_unit_test(test_distance_scale_is_clamped),
+      cmocka_unit_test(test_localiser_learns_the_distance_per_pulse),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -56,7 +56,7 @@ void Usage(FILE* f) {
       "lost_mbit,\n"
       "                   lost_prior_mbit (0 = no prior, the default), lost_prior_updates,\n"
       "                   lost_local_pm,\n"
-      "                   calibration (0/1), calibrated_alpha1_pm\n");
+      "                   calibration (0/1), calibrated_alpha1_pm, distance_fit (0/1)\n");
 }
 
 const char* Name(tr::Kind k) {
@@ -136,6 +136,8 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
     c->filter.lost_local_share = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "calibration")
     c->odom_calibration.enabled = v != 0;
+  else if (k == "distance_fit")
+    c->odom_calibration.fit_distance = v != 0;
   else if (k == "calibrated_alpha1_pm")
     c->calibrated_alpha1 = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "injected_mbit")

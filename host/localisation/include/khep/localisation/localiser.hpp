@@ -156,6 +156,12 @@ struct LocaliserConfig {
   // and a fit 1 % off.
   int32_t calibrated_turn_rad2 = 12;
   q16_16_t calibrated_alpha1 = 1311;  // 0.02
+  // The distance fit's anchors count as pinned in a sensor's direction when
+  // its ray (the table's) meets a wall within pin_range_um of the sensor:
+  // the beam model's range (rnr-sdk table: 450 counts at 20 mm, 190 at 40,
+  // 125 at 60; the far value 80), where a reading still moves by a few
+  // counts per millimetre.
+  int32_t pin_range_um = 60000;
   IrBeamParams ir;
   // The ray table, with the sensor's 30 deg cone (5 rays, BeamMapParams);
   // max_range_um is raised to ir.max_range_um if lower.
@@ -269,6 +275,9 @@ class Localiser {
   uint32_t ignored_mask_ = 0;  // SetIgnoredSensors
 
   uint16_t Calibrated(int j, uint16_t raw) const;
+  // The directions (CalibrationAnchor::pinned) in which the map pins a
+  // pose: the sensors whose rays meet a wall within pin_range_um.
+  uint16_t PinnedDirections(const Pose& at) const;
   void TrackFloors(const uint16_t* ir_raw, int n);
 };
 

@@ -26,8 +26,32 @@
 // An equation whose residual under the current fit exceeds outlier_mrad is
 // dropped (a wrong cluster, a jump). The fit is clamped to the ranges below.
 //
-// Corrected() applies the fit to one odometry step; the localiser feeds the
-// motion model with odometry re-integrated that way.
+// The distance scale. The heading fit leaves the travel per pulse alone: a
+// wheel that rolls 4 % further per pulse than the nominal 0.08 mm (the
+// hardware sheet's range is 0.08..0.0833 mm) makes the odometry run short,
+// 40 mm per metre, and the cloud slides along a wall (which says nothing
+// along it) until a corner pulls it back. Between the same anchors the
+// odometry's displacement O (the steps integrated on the anchor's heading
+// and the fitted turns) and the estimate's displacement E give one more
+// equation, E = k_dist O, taken along O (sum O.E over sum O.O, the same
+// fading memory, a prior of one equation of prior_dist_um at k_dist = 1). It
+// counts only where the map pins the travel: at both anchors a sensor whose
+// ray runs within about 34 deg of O's line sees a wall (the caller's
+// CalibrationAnchor::pinned; the middle of a run along a wall pins only the
+// side, and the estimate there follows the odometry), at the arrival for
+// dist_pinned_updates anchors in a row, and the estimate's
+// standard deviation along O is at most anchor_along_sd_um; |O| of at least
+// min_dist_um over a path of at most max_dist_path_um; the residual
+// E - k_dist O within max(dist_outlier_um, dist_outlier_ppm of |O|) along O
+// (a jump) and dist_across_ppm of |O| across it (a heading error between
+// the anchors, which would mix the two). The scale is clamped to
+// 1 +- max_dist_error_ppm and applied only once the fit rests on
+// dist_apply_um of travel (a few per cent is the anchors' own position
+// noise over less).
+//
+// Corrected() applies the fit to one odometry step (DistanceQ16() to its
+// travel); the localiser feeds the motion model with odometry re-integrated
+// that way.
 #pragma once
 
 #include <cstdint>
@@ -56,6 +80,32 @@ struct OdomCalibrationParams {
   // |k_drift| <= 0.6 rad/m.
   int32_t max_rot_error_ppm = 80000;
   int32_t max_drift_urad_per_m = 600000;
+  // The distance scale (see above). UNCERTAIN: the clamp covers the sheet's
+  // 0.08..0.0833 mm per pulse (4 %) and a little slip; the gates were set
+  // on the tuning seeds (101..110) with the nominal and sloppy robots.
+  bool fit_distance = true;
+  int32_t anchor_along_sd_um = 10000;
+  int32_t min_dist_um = 300000;
+  uint32_t dist_pinned_updates = 10;   // the arrival: pinned for this many anchors in a row
+  int32_t max_dist_path_um = 3000000;  // a longer path's heading error says more
+  int32_t dist_outlier_um = 30000;
+  int32_t dist_outlier_ppm = 80000;
+  int32_t dist_across_ppm = 50000;  // 3 deg
+  int32_t prior_dist_um = 250000;
+  int32_t dist_apply_um = 2000000;
+  int32_t max_dist_error_ppm = 60000;
+};
+
+// An anchor's pose, its position covariance (um^2) and the directions in
+// which the map pins it, for the distance fit.
+struct CalibrationAnchor {
+  int32_t x_um = 0, y_um = 0;
+  uint32_t theta = 0;  // angle32
+  int64_t cov_xx_um2 = 0, cov_xy_um2 = 0, cov_yy_um2 = 0;
+  // Bit k: a sensor whose ray heads (map frame) within sector k of 16
+  // (22.5 deg each, sector 0 centred on +x) sees a wall close enough to
+  // measure it.
+  uint16_t pinned = 0;
 };
 
 class OdomCalibration {
@@ -66,13 +116,20 @@ class OdomCalibration {
   // The heading change (angle32, signed) of one odometry step of heading
   // change dtheta and signed travel ds_um, as the fit says the robot turned.
   int32_t Corrected(int32_t dtheta, int64_t ds_um) const;
+  // The travel scale to apply to one odometry step, Q16.16 (65536 = as
+  // measured, also until the fit rests on dist_apply_um of travel).
+  int32_t DistanceQ16() const;
   // Record one odometry step (raw, as measured).
   void Step(int32_t dtheta, int64_t ds_um);
   // The estimate after an update: its heading (angle32) and whether it
   // qualifies as an anchor (the caller checks confidence and spreads).
+  // This form fits the heading only.
   void Observe(uint32_t theta_est, bool anchor);
-  // Forget the current anchor (the filter lost track or jumped).
-  void DropAnchor() { have_anchor_ = false; }
+  // The same with the estimate's position and covariance: the distance
+  // scale is fitted too.
+  void Observe(const CalibrationAnchor& est, bool anchor);
+  // Forget the current anchors (the filter lost track or jumped).
+  void DropAnchor();
 
   // The fit: k_rot as Q16.16 (65536 = 1), k_drift in urad per metre.
   int32_t rot_q16() const { return rot_q16_; }
@@ -82,9 +139,17 @@ class OdomCalibration {
   // equations (rad^2, with the same fading memory).
   int64_t turn_information_rad2() const { return s_rr_ / 65536; }
   uint32_t rejected() const { return rejected_; }
+  // The distance fit (Q16.16, clamped; applied only by DistanceQ16()), its
+  // equations, those rejected by the outlier gate, and the travel it rests
+  // on (um, with the fading memory).
+  int32_t dist_q16() const { return dist_q16_; }
+  uint32_t dist_equations() const { return dist_equations_; }
+  uint32_t dist_rejected() const { return dist_rejected_; }
+  int64_t dist_information_um() const;
 
  private:
   void Solve();
+  void FitDistance(const CalibrationAnchor& est);
 
   OdomCalibrationParams p_;
   // Fit, and the normal equations over units of 1/256 rad (turn r, heading
@@ -97,6 +162,18 @@ class OdomCalibration {
   int64_t turn_a32_ = 0;   // since the anchor: summed raw heading change (angle32 units)
   int64_t travel_um_ = 0;  // and signed travel
   uint32_t equations_ = 0, rejected_ = 0;
+  // Distance: the anchor, the odometry's displacement since it (um, on
+  // the anchor's heading plus the fitted turns: heading_), and the sums
+  // over units of 1 mm: s_oo = sum O.O, s_oe = sum O.E. An interval whose
+  // path exceeds max_dist_path_um drops the anchor.
+  CalibrationAnchor dist_anchor_;
+  bool have_dist_anchor_ = false;
+  uint32_t heading_ = 0;
+  uint32_t pinned_run_ = 0;  // arrival anchors pinned along O in a row
+  int64_t odo_x_um_ = 0, odo_y_um_ = 0, path_um_ = 0;
+  int64_t s_oo_ = 0, s_oe_ = 0, s_o_ = 0;  // s_o: sum |O|
+  int32_t dist_q16_ = 65536;
+  uint32_t dist_equations_ = 0, dist_rejected_ = 0;
 };
 
 }  // namespace khep::localisation
