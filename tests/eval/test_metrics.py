@@ -478,6 +478,65 @@ class RunFolderTest(unittest.TestCase):
             for k in runs.SEED_KEYS:
                 self.assertIn(k, r)
 
+    def rewrite_summary(self, d, **fields):
+        with open(os.path.join(d, "summary.json"), encoding="utf-8") as f:
+            summary = json.load(f)
+        summary.update(fields)
+        with open(os.path.join(d, "summary.json"), "w", encoding="utf-8") as f:
+            json.dump(summary, f)
+
+    def test_returns_scored_of_every_return_started(self):
+        # Three returns: two dropped off (one 50 mm from the nest, one 200 mm
+        # by the truth), one abandoned after two retries. Within 10 cm is 1 of
+        # the 3 started, not 1 of the 2 completed.
+        with tempfile.TemporaryDirectory() as d:
+            world = self.make_run(d)
+            self.rewrite_summary(d, returns={"started": 3, "completed": 2, "abandoned": 1,
+                                             "retried": 1, "retries": 2, "in_progress": 0})
+            r = runs.analyse_seed(d, world, "localise", {"seed": 1})
+            self.assertEqual(r["returns_started"], 3)
+            self.assertEqual(r["returns_completed"], 2)
+            self.assertEqual(r["returns_abandoned"], 1)
+            self.assertEqual(r["returns_retried"], 1)
+            self.assertEqual(r["return_retries"], 2)
+            self.assertEqual(r["returns_within_10cm"], 1)
+            self.assertAlmostEqual(r["return_success_rate"], 1 / 3)
+            self.assertEqual(r["notes"], [])
+            t = runs.total([r, dict(r, seed=2)])
+            self.assertEqual(t["returns_started"], 6)
+            self.assertEqual(t["returns_abandoned"], 2)
+            self.assertAlmostEqual(t["return_success_rate"], 1 / 3)
+            text, notes = report.arena_table([{"world": {"name": "t"}, "robot": None,
+                                               "duration_s": 20.0, "seeds": [r], "total": t}])
+            self.assertEqual(notes, [])
+            self.assertIn("| 6 | 2 (33.3 %) | 2 (33.3 %) | 2 (33.3 %) | 200.0 |", text)
+
+    def test_returns_that_do_not_add_up_or_are_missing(self):
+        with tempfile.TemporaryDirectory() as d:
+            world = self.make_run(d)
+            # A return still on at the end is started, not completed: fine.
+            self.rewrite_summary(d, returns={"started": 3, "completed": 2, "abandoned": 0,
+                                             "retried": 0, "retries": 0, "in_progress": 1})
+            r = runs.analyse_seed(d, world, "localise", {"seed": 1})
+            self.assertEqual(r["notes"], [])
+            self.assertAlmostEqual(r["return_success_rate"], 1 / 3)
+            # Counts that do not add up are scored and flagged.
+            self.rewrite_summary(d, returns={"started": 1, "completed": 2, "abandoned": 0,
+                                             "retried": 0, "retries": 0, "in_progress": 0})
+            r = runs.analyse_seed(d, world, "localise", {"seed": 1})
+            self.assertIn("1 started but 2 completed", " ".join(r["notes"]))
+            # A count that is not one: not scored, the field named.
+            self.rewrite_summary(d, returns={"started": "3", "completed": 2, "abandoned": 0,
+                                             "retried": 0, "retries": 0, "in_progress": 0})
+            r = runs.analyse_seed(d, world, "localise", {"seed": 1})
+            self.assertIsNone(r["returns_started"])
+            self.assertIn("field 'returns': 'started' missing or not a count", " ".join(r["notes"]))
+            # An older khepd: no returns at all.
+            self.rewrite_summary(d, returns=None)
+            r = runs.analyse_seed(d, world, "localise", {"seed": 1})
+            self.assertIsNone(r["returns_started"])
+            self.assertIsNone(r["return_success_rate"])
+
     def test_missing_optional_files(self):
         with tempfile.TemporaryDirectory() as d:
             world = self.make_run(d)
@@ -723,20 +782,20 @@ class ArenaTableTest(unittest.TestCase):
     def test_row_per_arena_and_robot(self):
         text, notes = report.arena_table([self.rep("widebox", "curve2"),
                                           self.rep("box", None, returns_started=10,
-                                                   returns_abandoned=1)])
+                                                   returns_abandoned=1, returns_retried=3)])
         lines = text.splitlines()
         self.assertEqual(len(lines), 4)
         self.assertIn("| arena | robot | seeds x s | returns started | within 10 cm (true) | "
-                      "abandoned |", lines[0])
+                      "abandoned | retried |", lines[0])
         # No returns_started: the 8 drop-offs stand in, marked, with a note;
         # 6 of 8 is 75.0 %; 5 degrees; 2 contacts; the simulator's 1.23.
         self.assertEqual(lines[2], "| widebox | curve2 | 1-2 x 600 | 8\\* | 6 (75.0 %) | "
-                                   "not measured | 234.5 | 45.6 | 5.0 | 2 | 1.23 |")
+                                   "not measured | not measured | 234.5 | 45.6 | 5.0 | 2 | 1.23 |")
         self.assertEqual(len(notes), 1)
         self.assertIn("returns_started", notes[0])
         # With the counts of returns: 6 of 10 within 10 cm, 1 of 10 abandoned.
         self.assertEqual(lines[3], "| box | world's | 1-2 x 600 | 10 | 6 (60.0 %) | 1 (10.0 %) | "
-                                   "234.5 | 45.6 | 5.0 | 2 | 1.23 |")
+                                   "3 (30.0 %) | 234.5 | 45.6 | 5.0 | 2 | 1.23 |")
 
     def test_totals_sum_contacts_while_following(self):
         t = runs.total([{"seed": 1, "collisions_while_following": 2},

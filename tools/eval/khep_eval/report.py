@@ -247,8 +247,9 @@ ARENA_NOTE_RETURNS = ("\\* khep-eval reports no `returns_started` for these runs
 def arena_table(reports):
     """One row per report.json for issue 17's table (tools/eval/arena-table):
     the arena and the simulated robot, the returns started and how many of
-    them ended within 10 cm of the nest (true distance), the abandoned ones,
-    the worst drop-off, the ATE, wall contacts while following a path and
+    them ended within 10 cm of the nest (true distance; a return that never
+    dropped off is not within), the abandoned ones, the retried ones (each
+    counted once however often it tried again), the worst drop-off, the ATE, wall contacts while following a path and
     the simulator's food per minute. Returns (markdown, notes)."""
     notes = []
 
@@ -270,14 +271,17 @@ def arena_table(reports):
             return "-"
         return "%d (%s %%)" % (k, _f(100.0 * k / of, 1, 1)) if of else "%d" % k
 
+    def of_started(key):
+        def cell(t):
+            if t.get(key) is None:
+                return "not measured"
+            return share(t[key], returns(t)[0])
+        return cell
+
     def within(t):
         n, _mark = returns(t)
-        return share(t.get("dropoffs_within_10cm"), n)
-
-    def abandoned(t):
-        if t.get("returns_abandoned") is None:
-            return "not measured"
-        return share(t["returns_abandoned"], returns(t)[0])
+        k = t.get("returns_within_10cm")
+        return share(k if k is not None else t.get("dropoffs_within_10cm"), n)
 
     cols = [
         ("arena", lambda r, t: r["world"]["name"]),
@@ -286,7 +290,8 @@ def arena_table(reports):
                                                _f(r["duration_s"], 1, 0))),
         ("returns started", lambda r, t: started(t)),
         ("within 10 cm (true)", lambda r, t: within(t)),
-        ("abandoned", lambda r, t: abandoned(t)),
+        ("abandoned", lambda r, t: of_started("returns_abandoned")(t)),
+        ("retried", lambda r, t: of_started("returns_retried")(t)),
         ("worst drop-off mm", lambda r, t: _f(t.get("nest_error_max_m"), 1000)),
         ("ATE pos mm", lambda r, t: _f(t.get("ate_position_rmse_m"), 1000)),
         ("ATE head deg", lambda r, t: _f(t.get("ate_heading_rmse_rad"), 180 / math.pi)),

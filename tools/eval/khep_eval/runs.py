@@ -24,7 +24,9 @@ EXTRA_KEYS = (
     "collisions_while_following", "khepd_cpu_s", "khepd_cpu_s_per_sim_min", "map_built",
     "map_precision", "map_recall", "map_f1_within_1_cell", "map_explored_fraction", "ate",
     "ticks", "latency_us_p50", "latency_us_p99", "latency_us_max", "ticks_late", "ticks_missed",
-    "sim_realtime_factor", "sim_dropped_bytes",
+    "sim_realtime_factor", "sim_dropped_bytes", "returns_started", "returns_completed",
+    "returns_abandoned", "returns_retried", "return_retries", "returns_in_progress",
+    "returns_within_10cm", "return_success_rate",
 )
 
 
@@ -122,6 +124,53 @@ def _trajectory_frame_note(path):
     with open(path, encoding="utf-8") as f:
         first = f.readline()
     return "odometry frame" in first
+
+
+def _count(returns, key):
+    v = returns.get(key)
+    return v if isinstance(v, int) and not isinstance(v, bool) and v >= 0 else None
+
+
+def _score_returns(res, returns, notes):
+    """The returns to the nest (summary.json "returns", task/mission.hpp
+    says what each count is): started, completed (a drop-off), abandoned,
+    retried, and the started ones that dropped off within 10 cm of the nest
+    centre by the simulator's truth. A return that never dropped off (abandoned,
+    or still on at the end) counts as not within, so the success rate is of
+    every return started, not only of those completed."""
+    if returns is None:
+        notes.append("summary.json has no returns (an older khepd): returns_started unknown, "
+                     "the drop-offs stand in for them")
+        return
+    if not isinstance(returns, dict):
+        notes.append("summary.json field 'returns' is not an object: returns not scored")
+        return
+    keys = ("started", "completed", "abandoned", "retried", "retries", "in_progress")
+    got = {k: _count(returns, k) for k in keys}
+    bad = [k for k in keys if got[k] is None]
+    if bad:
+        notes.append("summary.json field 'returns': %s missing or not a count: returns not scored"
+                     % ", ".join("'%s'" % k for k in bad))
+        return
+    res["returns_started"] = got["started"]
+    res["returns_completed"] = got["completed"]
+    res["returns_abandoned"] = got["abandoned"]
+    res["returns_retried"] = got["retried"]
+    res["return_retries"] = got["retries"]
+    res["returns_in_progress"] = got["in_progress"]
+    if got["completed"] + got["abandoned"] + got["in_progress"] != got["started"]:
+        notes.append("summary.json returns: %d started but %d completed + %d abandoned + %d "
+                     "in progress" % (got["started"], got["completed"], got["abandoned"],
+                                      got["in_progress"]))
+    if res["dropoffs"] is not None and res["dropoffs"] != got["completed"]:
+        notes.append("summary.json returns: %d completed but %d drop-offs listed"
+                     % (got["completed"], res["dropoffs"]))
+    # Each completed return is one drop-off, so the drop-offs within 10 cm
+    # are the returns that arrived within 10 cm.
+    within = res["dropoffs_within_10cm"]
+    res["returns_within_10cm"] = within
+    res["return_success_rate"] = (within / got["started"]
+                                  if within is not None and got["started"] else None)
 
 
 def analyse_seed(run_dir, world, mode, opts):
@@ -235,6 +284,7 @@ def analyse_seed(run_dir, world, mode, opts):
             events, summary.get("following_s"), offset_s)
         if summary.get("following_s") is None:
             notes.append("summary.json has no following_s: collisions while following unknown")
+        _score_returns(res, summary.get("returns"), notes)
         res["khepd_cpu_s"] = summary.get("cpu_s")
         res["map_built"] = summary.get("map_built")
     res["dropoff_list"] = drops
@@ -402,9 +452,14 @@ def total(seeds):
     col = [s["collisions"] for s in seeds if s.get("collisions") is not None]
     t["collisions"] = sum(col) if col else None
     # Counts other keys may bring per seed (None where no seed has them).
-    for k in ("collisions_while_following", "returns_started", "returns_abandoned"):
+    for k in ("collisions_while_following", "returns_started", "returns_completed",
+              "returns_abandoned", "returns_retried", "return_retries", "returns_in_progress",
+              "returns_within_10cm"):
         v = [s[k] for s in seeds if s.get(k) is not None]
         t[k] = sum(v) if v else None
+    t["return_success_rate"] = (t["returns_within_10cm"] / t["returns_started"]
+                                if t["returns_started"] and t["returns_within_10cm"] is not None
+                                else None)
     cpu = [s for s in seeds if s.get("cpu_s") is not None and s.get("sim_time_s")]
     t["cpu_s"] = sum(s["cpu_s"] for s in cpu) if cpu else None
     t["cpu_s_per_sim_min"] = (t["cpu_s"] / (sum(s["sim_time_s"] for s in cpu) / 60.0)
