@@ -572,8 +572,10 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
     report.has_mission = true;
     report.rounds = mission->counters().rounds;
     report.food_delivered = mission->counters().food_delivered;
+    report.counters = mission->counters();
   }
   report.drop_offs = pipeline.drop_offs();
+  report.return_events = pipeline.return_events();
   report.nest_x_m = world.nest_x_m;
   report.nest_y_m = world.nest_y_m;
   report.nest_radius_m = world.nest_radius_m;

@@ -397,6 +397,7 @@ void Pipeline::StepMission(const state::RobotState& s, std::vector<link::Message
     r.round = o.drop_off->round;
     drop_offs_.push_back(r);
   }
+  NoteReturnEvents(s.t_ms, o.counters);
   const bool following =
       o.follow == control::FollowMode::kTrack || o.follow == control::FollowMode::kFinal;
   if (following) {
@@ -411,6 +412,26 @@ void Pipeline::StepMission(const state::RobotState& s, std::vector<link::Message
   // Every step: the mission's limiter ramps the command each step, and
   // the simulator's fast mode waits for an answer to every TELEMETRY.
   Send(o.wheels.left, o.wheels.right, true, out);
+}
+
+void Pipeline::NoteReturnEvents(uint64_t t_ms, const task::Counters& c) {
+  const task::Counters& b = last_counters_;
+  auto note = [&](int n, const char* kind, int number) {
+    for (int i = 0; i < n; i++) {
+      if (return_events_.size() < kMaxReturnEvents) {
+        return_events_.push_back({t_ms, kind, number});
+      } else {
+        return_events_not_kept_++;
+      }
+    }
+  };
+  // In the order they can happen within one step: a return ends (and the
+  // next round may start the next one at once).
+  note(c.return_retries - b.return_retries, "retried", b.returns_started);
+  note(c.returns_completed - b.returns_completed, "completed", b.returns_started);
+  note(c.returns_abandoned - b.returns_abandoned, "abandoned", b.returns_started);
+  for (int k = b.returns_started; k < c.returns_started; k++) note(1, "started", k + 1);
+  last_counters_ = c;
 }
 
 std::string Pipeline::Summary() const {
@@ -500,6 +521,17 @@ std::string Pipeline::Summary() const {
     o << "relocalisations: " << c.relocalisations << " (failed " << c.relocalise_failures << ")\n";
     o << "unstuck: " << c.unstuck << "\n";
     o << "mission_key_presses: " << c.key_presses << "\n";
+    const int returns_on = c.returns_started - c.returns_completed - c.returns_abandoned;
+    o << "returns: started " << c.returns_started << ", completed " << c.returns_completed
+      << ", abandoned " << c.returns_abandoned << ", retried " << c.returns_retried << " (retries "
+      << c.return_retries << "), in progress " << returns_on << "\n";
+    for (const ReturnEventRecord& e : return_events_) {
+      o << "return: t_s=" << TimeText(e.t_ms) << " n=" << e.number << " event=" << e.kind << "\n";
+    }
+    if (return_events_not_kept_) {
+      o << "return_events_not_kept: " << return_events_not_kept_ << " (beyond " << kMaxReturnEvents
+        << ")\n";
+    }
     for (const DropOffRecord& d : drop_offs_) {
       std::snprintf(buf, sizeof(buf),
                     "t_s=%s round=%d food=%d est_x_m=%.4f est_y_m=%.4f est_nest_mm=%.1f",

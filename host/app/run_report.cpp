@@ -121,6 +121,39 @@ std::string SummaryJson(const RunReport& r) {
         .EndObject();
   }
   w.EndArray();
+  if (r.has_mission) {
+    // Returns to the nest (task/mission.hpp, "Returns"), one event a line.
+    const task::Counters& c = r.counters;
+    w.Break(1)
+        .Key("returns")
+        .BeginObject()
+        .Key("started")
+        .Int(c.returns_started)
+        .Key("completed")
+        .Int(c.returns_completed)
+        .Key("abandoned")
+        .Int(c.returns_abandoned)
+        .Key("retried")
+        .Int(c.returns_retried)
+        .Key("retries")
+        .Int(c.return_retries)
+        .Key("in_progress")
+        .Int(c.returns_started - c.returns_completed - c.returns_abandoned)
+        .EndObject();
+    w.Break(1).Key("return_events").BeginArray();
+    for (const ReturnEventRecord& e : r.return_events) {
+      w.Break(3)
+          .BeginObject()
+          .Key("t_s")
+          .Number(e.t_ms / 1000.0, "%.3f")
+          .Key("return")
+          .Int(e.number)
+          .Key("event")
+          .String(e.kind)
+          .EndObject();
+    }
+    w.EndArray();
+  }
   w.Break(1)
       .Key("nest")
       .BeginObject()
@@ -217,6 +250,13 @@ std::string MissionText(const RunReport& r) {
   std::snprintf(b, sizeof(b),
                 "khepd: mission: %d rounds, %d food delivered, %.2f food per minute (%.1f s)\n",
                 r.rounds, r.food_delivered, r.food_per_minute(), r.sim_time_s);
+  o += b;
+  const task::Counters& c = r.counters;
+  std::snprintf(b, sizeof(b),
+                "khepd: returns: %d started, %d completed, %d abandoned, %d retried (%d "
+                "retries)\n",
+                c.returns_started, c.returns_completed, c.returns_abandoned, c.returns_retried,
+                c.return_retries);
   o += b;
   for (size_t i = 0; i < r.drop_offs.size(); i++) {
     const DropOffRecord& d = r.drop_offs[i];

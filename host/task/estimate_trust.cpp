@@ -1,10 +1,18 @@
 #include "khep/task/estimate_trust.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 
 #include "khep/task/mission_context.hpp"
 
 namespace khep::task {
+
+bool EstimateTrust::InNest(const MissionConfig& config, const Pose2& pose, double var_xy) {
+  const double sd_m = std::sqrt(std::max(0.0, var_xy) / 2);
+  return Distance_m(PositionOf(pose), config.nest.centre) + config.dropoff_k_sd * sd_m <=
+         config.nest.radius_m;
+}
 
 void EstimateTrust::Start(bool confident, uint32_t now_ms) {
   confident_ = confident;
@@ -44,9 +52,10 @@ void EstimateTrust::Update(const MissionConfig& config, const PoseEstimate& esti
       !jumped_ || control::ElapsedMs(now_ms, last_jump_ms_) >= config.dropoff_settled_ms;
   const bool recent =
       was_confident_ && control::ElapsedMs(now_ms, last_confident_ms_) <= config.dropoff_recent_ms;
-  dropoff_sure_ =
-      settled && (confident_ ||
-                  (recent && known && var_xy <= config.dropoff_sd_xy_m * config.dropoff_sd_xy_m));
+  const bool in_nest =
+      (confident_ || (recent && known)) && InNest(config, estimate.pose, known ? var_xy : 0);
+  dropoff_sure_ = settled && in_nest;
+  dropoff_settling_ = !settled && in_nest;
 }
 
 void EstimateTrust::NoteWall(const MissionConfig& config, bool sees_wall, uint32_t now_ms) {

@@ -180,11 +180,24 @@ Twist Mission::Decide(control::StuckReason stuck, bool* use_avoidance) {
     case State::kIdle:
       return {};
     case State::kPickUp:
+      if (pick_up_.approaching()) {
+        const Twist t = pick_up_.Approach(ctx_);
+        if (pick_up_.approaching()) {
+          *use_avoidance = true;  // the light may point past a wall
+          return t;
+        }
+        state_ms_ = ctx_.now_ms;  // the pause starts at the lamp
+        return {};
+      }
       if (pick_up_.Due(ctx_, state_ms_)) FinishPickUp();
       return {};
     case State::kDropOff:
       if (drop_off_.Due(ctx_, state_ms_)) {
         drop_off_.Finish(ctx_);
+        if (return_on_) {
+          return_on_ = false;
+          ++ctx_.counters.returns_completed;
+        }
         StartRound(ReplanReason::kDropOff);
       }
       return {};
@@ -287,9 +300,29 @@ Twist Mission::DecideDriving() {
         if (ctx_.leg.kind != LegKind::kNest) return {};
       }
       if (ctx_.follower.arrived()) {
-        switch (DropOffState::OnArrival(trust_.dropoff_sure(), ctx_.sites.carried())) {
-          case DropOffState::Arrival::kRelocalise:
-            StartRelocalise();
+        if (to_launch_) {  // at the wall: cross again
+          to_launch_ = false;
+          if (!ctx_.StartLeg(LegKind::kNest, config.nest.centre, ReplanReason::kNewLeg)) {
+            ctx_.retry_ms = ctx_.now_ms + kRetryMs;
+          }
+          return {};
+        }
+        DropOffState::Arrival arrival = DropOffState::OnArrival(
+            trust_.dropoff_sure(), trust_.dropoff_settling(), ctx_.sites.carried());
+        if (arrival == DropOffState::Arrival::kWait) {
+          if (!waiting_) {
+            waiting_ = true;
+            wait_ms_ = ctx_.now_ms;
+          }
+          // Jumps that go on while it stands still: not settling after all.
+          if (ctx_.Elapsed(wait_ms_) < 2 * config.dropoff_settled_ms) return {};
+          arrival = DropOffState::Arrival::kRetry;
+        }
+        waiting_ = false;
+        switch (arrival) {
+          case DropOffState::Arrival::kRetry:
+          case DropOffState::Arrival::kWait:
+            if (RetryReturn()) Retry();
             break;
           case DropOffState::Arrival::kNextRound:
             StartRound(ReplanReason::kNewLeg);
@@ -426,13 +459,50 @@ void Mission::NextSite(ReplanReason why) {
 }
 
 void Mission::StartReturn(ReplanReason why) {
+  // A return is one trip home with food on board, however often it is
+  // interrupted (homing, pick-up, unstuck, relocalisation) and resumed.
+  if (!return_on_ && ctx_.sites.carried() > 0) {
+    return_on_ = true;
+    return_retries_ = 0;
+    ++ctx_.counters.returns_started;
+  }
   ctx_.ClearLeg();
+  to_launch_ = false;
+  waiting_ = false;
   go_to_food_.Clear();
   task_state_ = State::kReturnToNest;
   if (state_ != State::kReturnToNest) Enter(State::kReturnToNest);
   if (!ctx_.StartLeg(LegKind::kNest, ctx_.config.nest.centre, why)) {
     ctx_.retry_ms = ctx_.now_ms + kRetryMs;
   }
+}
+
+bool Mission::RetryReturn() {
+  if (!return_on_) return true;
+  if (return_retries_ >= ctx_.config.return_max_retries) {
+    return_on_ = false;
+    ++ctx_.counters.returns_abandoned;
+    StartRound(ReplanReason::kNewLeg);
+    return false;
+  }
+  if (return_retries_++ == 0) ++ctx_.counters.returns_retried;
+  ++ctx_.counters.return_retries;
+  return true;
+}
+
+void Mission::Retry() {
+  // A confident estimate that is not sure to be in the nest: back to the
+  // best-seen wall near it, where the IR checks the pose, and across again.
+  // Not confident: find a wall and follow it first (relocalise).
+  if (trust_.confident()) {
+    const std::optional<Point2> launch = DropOffState::LaunchPoint(ctx_);
+    if (launch && Distance_m(*launch, ctx_.here()) > ctx_.config.follower.goal_tolerance_m &&
+        ctx_.StartLeg(LegKind::kNest, *launch, ReplanReason::kNewLeg)) {
+      to_launch_ = true;
+      return;
+    }
+  }
+  StartRelocalise();
 }
 
 void Mission::StartHoming(int site) {

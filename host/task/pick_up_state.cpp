@@ -1,5 +1,8 @@
 #include "khep/task/pick_up_state.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace khep::task {
 
 void PickUpState::Start(const MissionContext& ctx, int site, bool key_press) {
@@ -10,6 +13,30 @@ void PickUpState::Start(const MissionContext& ctx, int site, bool key_press) {
   // press means "here".
   const auto lamp = ctx.ambient.lamp_estimate();
   at_ = !key_press && lamp ? *lamp : ctx.here();
+  approaching_ = !key_press && lamp.has_value();
+  approach_from_ = ctx.here();
+  approach_ms_ = ctx.now_ms;
+}
+
+control::Twist PickUpState::Approach(const MissionContext& ctx) {
+  const MissionConfig& config = ctx.config;
+  const Point2 here = ctx.here();
+  const double d = Distance_m(here, at_);
+  if (d <= config.pickup_approach_stop_m ||
+      Distance_m(here, approach_from_) >= config.pickup_approach_max_m ||
+      ctx.Elapsed(approach_ms_) >= config.pickup_approach_ms) {
+    approaching_ = false;
+    return {};
+  }
+  const double rel =
+      khep::WrapAngle(std::atan2(at_.y_m - here.y_m, at_.x_m - here.x_m) - ctx.pose.theta_rad);
+  // Turn on the spot first when the lamp is well off the nose (it is behind
+  // when homing passed its brightest point).
+  constexpr double kTurnInPlaceRad = 0.5;
+  if (std::fabs(rel) > kTurnInPlaceRad) return {0, std::copysign(1.2, rel)};
+  // Slowing down on the last centimetres keeps the stop on the point.
+  const double v = std::min(config.pickup_approach_m_s, 2.0 * d);
+  return {v * std::cos(rel), 2.5 * rel};
 }
 
 std::optional<int> PickUpState::Finish(MissionContext& ctx) {

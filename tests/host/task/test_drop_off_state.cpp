@@ -17,10 +17,41 @@ using khep::testing::ContextFixture;
 void test_arrival_checks_in_order(void** state) {
   (void)state;
   using A = DropOffState::Arrival;
-  assert_true(DropOffState::OnArrival(false, 3) == A::kRelocalise);
-  assert_true(DropOffState::OnArrival(false, 0) == A::kRelocalise);
-  assert_true(DropOffState::OnArrival(true, 0) == A::kNextRound);
-  assert_true(DropOffState::OnArrival(true, 2) == A::kDropOff);
+  assert_true(DropOffState::OnArrival(false, false, 3) == A::kRetry);
+  assert_true(DropOffState::OnArrival(false, false, 0) == A::kRetry);
+  assert_true(DropOffState::OnArrival(false, true, 3) == A::kWait);
+  assert_true(DropOffState::OnArrival(true, false, 0) == A::kNextRound);
+  assert_true(DropOffState::OnArrival(true, false, 2) == A::kDropOff);
+}
+
+// The box arena's inner walls are at 0.02 m and 1.18 m (x), 0.02 m and
+// 0.68 m (y). Seen: 5 to 7.5 cm from the nearest wall cell; the launch
+// point for a nest in the open is the nearest seen point in sight of it.
+void test_wall_seen_and_launch_point(void** state) {
+  (void)state;
+  ContextFixture f;
+  const khep::mapping::MapImage& map = f.ctx.map;
+  // Wall cells end at x = 0.02 m; distance is to the nearest wall cell's
+  // centre (the inner one at x = 0.015 m).
+  assert_false(DropOffState::WallSeen_m(map, {0.055, 0.355}).has_value());  // 4 cm: too close
+  const auto seen = DropOffState::WallSeen_m(map, {0.085, 0.355});
+  assert_true(seen.has_value());
+  assert_true(std::fabs(*seen - 0.07) < 1e-9);
+  assert_false(DropOffState::WallSeen_m(map, {0.125, 0.355}).has_value());  // 11 cm: open
+  // A nest 0.2 m from the left wall and mid-height: cross from the left
+  // wall, straight along y = 0.35 (row order picks the lowest row of equals).
+  khep::task::MissionConfig c = khep::testing::BoxConfig();
+  c.nest.centre = {0.215, 0.355};
+  ContextFixture g(c);
+  const auto launch = DropOffState::LaunchPoint(g.ctx);
+  assert_true(launch.has_value());
+  assert_true(DropOffState::WallSeen_m(g.ctx.map, *launch).has_value());
+  assert_true(std::fabs(launch->y_m - 0.355) < 1e-9);
+  assert_true(std::fabs(launch->x_m - 0.085) < 1e-9);  // the last cell within 7.5 cm
+  // A nest that is seen itself needs no crossing.
+  c.nest.centre = {0.085, 0.355};
+  ContextFixture h(c);
+  assert_false(DropOffState::LaunchPoint(h.ctx).has_value());
 }
 
 // The pause lasts dropoff_ms; then everything carried is delivered, the
@@ -63,6 +94,7 @@ void test_finish_delivers_everything_carried(void** state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_arrival_checks_in_order),
+      cmocka_unit_test(test_wall_seen_and_launch_point),
       cmocka_unit_test(test_finish_delivers_everything_carried),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);

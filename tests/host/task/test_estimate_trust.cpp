@@ -10,6 +10,13 @@ namespace {
 
 using namespace khep::task;
 
+// The nest at the estimates' place, radius 0.10 m.
+MissionConfig Config() {
+  MissionConfig c;
+  c.nest.centre = {0.5, 0.3};
+  return c;
+}
+
 PoseEstimate Estimate(double x_m, bool confident, double sd_xy_m = 0) {
   PoseEstimate e;
   e.pose = {x_m, 0.3, 0};
@@ -22,7 +29,7 @@ PoseEstimate Estimate(double x_m, bool confident, double sd_xy_m = 0) {
 // confident_ms.
 void test_confident_estimate_is_trusted(void** state) {
   (void)state;
-  const MissionConfig c;
+  const MissionConfig c = Config();
   EstimateTrust t;
   t.Start(true, 0);
   for (uint32_t ms = 0; ms <= 2000; ms += 20) {
@@ -38,7 +45,7 @@ void test_confident_estimate_is_trusted(void** state) {
 // it), after low_confidence_tight_ms while the cloud is tight.
 void test_lost_after_the_patience_of_the_moment(void** state) {
   (void)state;
-  const MissionConfig c;
+  const MissionConfig c = Config();
   struct Case {
     double sd_xy_m;
     bool wall;
@@ -73,7 +80,7 @@ void test_lost_after_the_patience_of_the_moment(void** state) {
 // dropoff_settled_ms, however confident; a move the wheels explain is no jump.
 void test_a_jump_blocks_the_drop_off(void** state) {
   (void)state;
-  const MissionConfig c;
+  const MissionConfig c = Config();
   EstimateTrust t;
   t.Start(true, 0);
   t.Update(c, Estimate(0.50, true), 0, 0, 0);
@@ -92,19 +99,19 @@ void test_a_jump_blocks_the_drop_off(void** state) {
   assert_true(w.dropoff_sure());
 }
 
-// Without the flag, a tight position is enough only while the flag was
-// seen within dropoff_recent_ms, and a wide one never.
-void test_tight_position_needs_a_recent_flag(void** state) {
+// Without the flag, a position sure to be in the nest is enough only while
+// the flag was seen within dropoff_recent_ms.
+void test_position_in_the_nest_needs_a_recent_flag(void** state) {
   (void)state;
-  const MissionConfig c;
+  const MissionConfig c = Config();
   for (const double sd_m : {0.02, 0.03}) {
     EstimateTrust t;
     t.Start(true, 0);
     t.Update(c, Estimate(0.5, true), 0, 0, 0);
     t.Update(c, Estimate(0.5, false, sd_m), 0, 0, 20);
-    assert_int_equal(t.dropoff_sure(), sd_m <= c.dropoff_sd_xy_m);
+    assert_true(t.dropoff_sure());
     t.Update(c, Estimate(0.5, false, sd_m), 0, 0, c.dropoff_recent_ms);
-    assert_int_equal(t.dropoff_sure(), sd_m <= c.dropoff_sd_xy_m);
+    assert_true(t.dropoff_sure());
     t.Update(c, Estimate(0.5, false, sd_m), 0, 0, c.dropoff_recent_ms + 20);
     assert_false(t.dropoff_sure());
   }
@@ -115,6 +122,36 @@ void test_tight_position_needs_a_recent_flag(void** state) {
   assert_false(t.dropoff_sure());
 }
 
+// The bound depends on where the estimate is in the nest: distance from the
+// centre + 3.03 sd per axis (sd_xy / sqrt 2) <= 0.10 m, confident or not.
+void test_bound_counts_the_distance_from_the_centre(void** state) {
+  (void)state;
+  const MissionConfig c = Config();
+  struct Case {
+    double x_m;
+    double sd_xy_m;
+    bool sure;
+  };
+  // At the centre up to 46.7 mm sd_xy (33 mm per axis); 6 cm off the centre
+  // up to 18.7 mm sd_xy (13.2 mm per axis); 11 cm off never; without a
+  // covariance the distance alone.
+  for (const Case k : {Case{0.5, 0.046, true}, Case{0.5, 0.048, false}, Case{0.56, 0.018, true},
+                       Case{0.56, 0.020, false}, Case{0.61, 0.001, false}, Case{0.61, 0, false},
+                       Case{0.59, 0, true}}) {
+    for (const bool confident : {true, false}) {
+      EstimateTrust t;
+      t.Start(true, 0);
+      t.Update(c, Estimate(k.x_m, true), 0, 0, 0);
+      t.Update(c, Estimate(k.x_m, confident, k.sd_xy_m), 0, 0, 20);
+      // No covariance and not confident: nothing to go by.
+      const bool want = k.sure && (confident || k.sd_xy_m > 0);
+      assert_int_equal(t.dropoff_sure(), want);
+    }
+  }
+  assert_true(EstimateTrust::InNest(c, {0.5, 0.39, 0}, 0));
+  assert_false(EstimateTrust::InNest(c, {0.5, 0.41, 0}, 0));
+}
+
 }  // namespace
 
 int main(void) {
@@ -122,7 +159,8 @@ int main(void) {
       cmocka_unit_test(test_confident_estimate_is_trusted),
       cmocka_unit_test(test_lost_after_the_patience_of_the_moment),
       cmocka_unit_test(test_a_jump_blocks_the_drop_off),
-      cmocka_unit_test(test_tight_position_needs_a_recent_flag),
+      cmocka_unit_test(test_position_in_the_nest_needs_a_recent_flag),
+      cmocka_unit_test(test_bound_counts_the_distance_from_the_centre),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -493,6 +493,42 @@ void test_no_drop_off_right_after_a_jump(void** state) {
   }
 }
 
+// Confident but never sure to be in the nest (the spread is too wide): each
+// refused drop-off is a retry of the same return (back to the wall, across
+// again), and after return_max_retries the return is abandoned with the
+// food still on board; the next trip home is a new return. Counted in the
+// counters every step reports.
+void test_return_abandoned_after_its_retries(void** state) {
+  (void)state;
+  MissionConfig c = World::Config();
+  c.return_max_retries = 2;
+  c.nest.centre = {0.30, 0.35};  // in the open: 28 cm from the nearest wall
+  World w(c);
+  w.Run(4000);
+  w.key = true;
+  w.Step();
+  assert_true(
+      w.RunUntil([&] { return std::string(w.out.state_name) == "return_to_nest"; }, 120000));
+  assert_int_equal(w.out.counters.returns_started, 1);
+  w.sd_xy_m = 0.08;  // 3.03 x 57 mm per axis: never within 10 cm
+  assert_true(w.RunUntil([&] { return w.out.counters.returns_abandoned == 1; }, 240000));
+  const Counters& k = w.out.counters;
+  assert_int_equal(k.returns_started, 1);
+  assert_int_equal(k.returns_completed, 0);
+  assert_int_equal(k.returns_retried, 1);
+  assert_int_equal(k.return_retries, 2);
+  assert_int_equal(k.rounds, 0);
+  assert_int_equal(w.out.counters.food_carried, 1);
+  assert_true(w.true_dropoff_m.empty());
+  // Sure again: the next trip home is return 2, and it drops off.
+  w.sd_xy_m = 0.01;
+  assert_true(w.RunUntil([&] { return w.out.drop_off.has_value(); }, 240000));
+  assert_int_equal(w.out.counters.returns_started, 2);
+  assert_int_equal(w.out.counters.returns_completed, 1);
+  assert_int_equal(w.out.counters.returns_abandoned, 1);
+  assert_true(w.true_dropoff_m.back() < 0.1);
+}
+
 // Same inputs, same outputs: two runs give identical wheel commands.
 void test_deterministic(void** state) {
   (void)state;
@@ -525,6 +561,7 @@ int main(void) {
       cmocka_unit_test(test_no_drop_off_until_confident),
       cmocka_unit_test(test_drop_off_on_a_tight_position),
       cmocka_unit_test(test_no_drop_off_right_after_a_jump),
+      cmocka_unit_test(test_return_abandoned_after_its_retries),
       cmocka_unit_test(test_deterministic),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -96,6 +96,16 @@ struct DropOffRecord {
   int round = 0;
 };
 
+// One event of a return to the nest (task/mission.hpp, "Returns"), as the
+// mission's counters showed it.
+struct ReturnEventRecord {
+  uint64_t t_ms = 0;      // mission time
+  const char* kind = "";  // "started", "retried", "completed", "abandoned" (static)
+  int number = 0;         // which return: 1, 2, ...
+};
+// The events kept (the counts stay exact beyond it).
+inline constexpr size_t kMaxReturnEvents = 4096;
+
 class Pipeline {
  public:
   // world: the arena (map, start, nest); it may have no map (then only
@@ -165,6 +175,9 @@ class Pipeline {
   // The mission, when the task is one (else null).
   const task::Mission* mission() const { return mission_.get(); }
   const std::vector<DropOffRecord>& drop_offs() const { return drop_offs_; }
+  // The returns' events in order (at most kMaxReturnEvents; the rest counted).
+  const std::vector<ReturnEventRecord>& return_events() const { return return_events_; }
+  uint64_t return_events_not_kept() const { return return_events_not_kept_; }
   // Mission-time intervals [from, to) in which the mission tracked a path
   // (follower in track or final approach).
   const std::vector<std::pair<uint64_t, uint64_t>>& following() const { return following_; }
@@ -233,6 +246,10 @@ class Pipeline {
   // 4. Behaviour.
   std::unique_ptr<task::Mission> mission_;
   std::vector<DropOffRecord> drop_offs_;
+  std::vector<ReturnEventRecord> return_events_;
+  uint64_t return_events_not_kept_ = 0;
+  task::Counters last_counters_;  // the previous step's, for the return events
+  void NoteReturnEvents(uint64_t t_ms, const task::Counters& c);
   std::vector<std::pair<uint64_t, uint64_t>> following_;
   bool following_now_ = false;
   std::string state_name_ = "-";

@@ -49,6 +49,8 @@ struct RunReport {
   int rounds = 0;
   int food_delivered = 0;
   std::vector<DropOffRecord> drop_offs;
+  task::Counters counters;                       // the mission's, at the end
+  std::vector<ReturnEventRecord> return_events;  // Pipeline::return_events()
   double nest_x_m = 0, nest_y_m = 0, nest_radius_m = 0;
 
   link::LinkStats link;

@@ -8,9 +8,12 @@
 //     wall_seen_hold_ms (fed by NoteWall);
 //   - dropoff_sure(): the estimate is good enough to drop off on. That needs
 //     no jump (the estimate moving jump_m farther than the wheels did in one
-//     step) within dropoff_settled_ms, and either the confident flag, or a
-//     spread of at most dropoff_sd_xy_m with the flag seen within the last
-//     dropoff_recent_ms (MissionConfig says why each clause is there).
+//     step) within dropoff_settled_ms; the estimate sure to be in the nest
+//     (InNest: its distance from the centre plus dropoff_k_sd sd within
+//     nest.radius_m), and either the confident flag or, with a covariance
+//     given, the flag seen within the last dropoff_recent_ms (MissionConfig
+//     says why each clause is there). Without a covariance (all zero) the
+//     flag decides with the distance from the centre alone.
 // Lost() and Regained() are the relocalisation's start and end conditions.
 //
 // Deterministic, robot time only; the thresholds come from the
@@ -45,12 +48,21 @@ class EstimateTrust {
   bool tight() const { return tight_; }
   bool wall_seen() const { return wall_seen_; }
   bool dropoff_sure() const { return dropoff_sure_; }
+  // Everything dropoff_sure() needs holds but the settling after a jump:
+  // standing still a little longer will do.
+  bool dropoff_settling() const { return dropoff_settling_; }
+
+  // The position at `pose`, with var_xy = var x + var y (m^2), is sure to
+  // be within the nest: distance from nest.centre + dropoff_k_sd *
+  // sqrt(var_xy / 2) <= nest.radius_m.
+  static bool InNest(const MissionConfig& config, const Pose2& pose, double var_xy);
 
  private:
   bool confident_ = false;
   uint32_t confidence_since_ms_ = 0;  // robot time the flag last changed
   bool tight_ = false;
   bool dropoff_sure_ = false;
+  bool dropoff_settling_ = false;
   bool was_confident_ = false;      // the flag was seen at least once...
   uint32_t last_confident_ms_ = 0;  // ...last at this robot time
   bool jumped_ = false;             // the estimate jumped at least once...

@@ -32,7 +32,10 @@
 //      to where it seems to be when the map puts a wall in between) until a
 //      sensor reads below pickup_below (or the brightness peak has been
 //      passed), then
-//   3. kPickUp: a 2 s pause (robot time); the site is remembered where the
+//   3. kPickUp: a short drive onto where the light says the lamp is (the
+//      "at food" reading comes about 11 cm from the lamp's centre, beyond
+//      the 10 cm a pick-up needs: pick_up_state.hpp), then a 2 s pause
+//      (robot time); the site is remembered where the
 //      light says the lamp is (AmbientTracker::lamp_estimate, a running
 //      mean over pick-ups) and marked carried. The first pick-up starts
 //      round 1. Routes to a site lead to the lamp itself, and the pick-up
@@ -50,10 +53,32 @@
 //      forgotten after max_misses.
 //   6. kReturnToNest: route to the nest centre, final approach within the
 //      follower's goal tolerance (1 cm by default, well inside the 10 cm the
-//      mission demands); drop off only when localisation is confident,
-//      otherwise relocalise first and come back.
+//      mission demands); drop off only when the estimate is sure to be in
+//      the nest (EstimateTrust::dropoff_sure: distance from the centre plus
+//      3 sd within the nest's radius), otherwise relocalise first and come
+//      back (a retry; "Returns" below).
 //   7. kDropOff: a 2 s pause; the carried food is delivered, every site is
 //      available again, the round counter increments, next round (4).
+//
+// Returns (Counters::returns_*): a return starts when the mission sets off
+// for the nest with food on board (kReturnToNest entered, or food picked up
+// on the way there). It stays the same return through every interruption
+// (homing on a lamp seen on the way, a pick-up, unstuck, relocalisation
+// when lost on the way) and ends
+//   - completed, when its drop-off pause is over;
+//   - abandoned, when the drop-off has been refused return_max_retries + 1
+//     times; the food stays on board and the next round starts (the next
+//     trip home is a new return).
+// A retry is one refused drop-off (the estimate not sure to be in the
+// nest, EstimateTrust::dropoff_sure) after which the return goes on: with a
+// confident estimate back to the best-seen wall near the nest
+// (DropOffState::LaunchPoint) and across again by the shortest crossing,
+// else relocalise and come back. An estimate that only has to settle after
+// a jump is waited for on the spot (up to 2 x dropoff_settled_ms), which is
+// no retry. returns_retried counts the returns with
+// at least one retry, return_retries every retry. So returns_started =
+// returns_completed + returns_abandoned + (1 if one is still on), and
+// every drop-off ends exactly one return.
 //
 // Replanning: a new route is computed when food is collected (the tour is
 // rebuilt from the robot's position), after a drop-off, when the robot is
@@ -158,6 +183,12 @@ class Mission {
   void StartTour(ReplanReason why);
   void NextSite(ReplanReason why);
   void StartReturn(ReplanReason why);
+  // The drop-off was refused on arrival: counts a retry and returns true
+  // (relocalise and come back), or abandons the return after
+  // return_max_retries and starts the next round (false).
+  bool RetryReturn();
+  // The retry itself: to the wall the nest is crossed to from, or relocalise.
+  void Retry();
   void StartHoming(int site);
   control::Twist Homing();
   void StartPickUp(int site, bool key_press);
@@ -195,6 +226,11 @@ class Mission {
   bool in_round_start_ = false;     // StartRound() is on the call stack
   uint32_t last_off_path_ms_ = 0;   // robot time of the last off-path replan
   bool recently_avoiding_ = false;  // avoidance acted within its hold time
+  bool return_on_ = false;          // a return is under way ("Returns")...
+  int return_retries_ = 0;          // ...and has retried this often
+  bool to_launch_ = false;          // the return's leg leads to its launch point
+  bool waiting_ = false;            // standing on the nest for the estimate to settle...
+  uint32_t wait_ms_ = 0;            // ...since this robot time
 };
 
 }  // namespace khep::task

@@ -90,6 +90,13 @@ struct Counters {
   int relocalisations = 0;      // relocalisations started
   int relocalise_failures = 0;  // ended without regaining confidence
   int avoidance_steps = 0;      // steps in which avoidance changed the command
+  // Returns to the nest (mission.hpp, "Returns"): started = completed +
+  // abandoned + the one still on, if any.
+  int returns_started = 0;
+  int returns_completed = 0;  // ended in a drop-off
+  int returns_abandoned = 0;  // ended without one, after return_max_retries retries
+  int returns_retried = 0;    // returns that retried at least once
+  int return_retries = 0;     // retries over all returns
 };
 
 // A completed drop-off, as estimated (khepd adds the simulator's true pose).
@@ -142,7 +149,14 @@ struct MissionConfig {
   FoodSensing food_sensing;
   NestConfig nest;
 
-  uint32_t pickup_ms = 2000;     // pick-up pause
+  uint32_t pickup_ms = 2000;  // pick-up pause
+  // The approach onto the lamp before the pause (pick_up_state.hpp): it
+  // ends within pickup_approach_stop_m of where the light says the lamp
+  // is, after pickup_approach_max_m of driving, or after pickup_approach_ms.
+  double pickup_approach_stop_m = 0.025;
+  double pickup_approach_max_m = 0.16;
+  uint32_t pickup_approach_ms = 6000;
+  double pickup_approach_m_s = 0.10;
   uint32_t dropoff_ms = 2000;    // drop-off pause
   double merge_radius_m = 0.15;  // a lamp this close to a known site is that site
   // Light seen within this of a known site is that site's: no new lamp is
@@ -165,7 +179,7 @@ struct MissionConfig {
   // sqrt(var x + var y) at most tight_sd_xy_m): then driving on, which the
   // filter needs to settle, beats stopping to spin, and relocalisation
   // waits low_confidence_tight_ms. An all-zero covariance counts as unknown
-  // (wide). The drop-off has its own gate (dropoff_sd_xy_m).
+  // (wide). The drop-off has its own gate (dropoff_k_sd).
   double tight_sd_xy_m = 0.03;
   uint32_t low_confidence_tight_ms = 15000;
   // Not confident while a front or side sensor sees a wall (signal at least
@@ -173,8 +187,16 @@ struct MissionConfig {
   // drives on this long before relocalising (the IR is informative there).
   uint32_t low_confidence_wall_ms = 5000;
   uint32_t wall_seen_hold_ms = 1000;
-  // The drop-off needs the confident flag, or a position standard deviation
-  // sqrt(var x + var y) of at most this. The nest is a position: heading
+  // The drop-off needs the estimate sure to be in the nest: its distance
+  // from the nest centre plus dropoff_k_sd standard deviations (per axis,
+  // sqrt((var x + var y) / 2)) at most nest.radius_m. 3.03 sd holds 99 % of
+  // a 2-D normal, so a robot whose estimate is at the centre may drop off
+  // with up to 33 mm per axis, one 6 cm off the centre with up to 13 mm.
+  // (An all-zero covariance is unknown: then the flag decides, with the
+  // distance alone.)
+  double dropoff_k_sd = 3.03;
+  // And either the confident flag, or the flag seen within the last
+  // dropoff_recent_ms (see below). The nest is a position: heading
   // uncertainty does not move the robot off its centre, and a nest in open
   // floor beyond the IR sensors' reach (about 6 cm) lets the heading spread
   // grow on the way there, so the flag (which also bounds the heading)
@@ -190,8 +212,11 @@ struct MissionConfig {
   // runs this changed nothing: there the flag itself had been seen, on a
   // wrong cluster, shortly before each bad drop-off. The symmetric box
   // needs a confidence flag that knows about symmetric clusters.)
-  double dropoff_sd_xy_m = 0.025;
   uint32_t dropoff_recent_ms = 20000;
+  // A return whose drop-off was refused this often (each refusal is a
+  // retry: relocalise, come back) is abandoned; the food stays on board
+  // and the next round starts.
+  int return_max_retries = 3;
   // Either way, no drop-off within dropoff_settled_ms of a jump of the
   // estimate: a step in which it moved more than jump_m beyond what the
   // encoders moved (the filter switched clusters; it may say "confident"
