@@ -209,8 +209,10 @@ def main(argv):
         tx, ty = float(g.get("data-true-x-m")), float(g.get("data-true-y-m"))
         check(abs(tx - t[1]) < 1e-4 and abs(ty - t[2]) < 1e-4,
               "drop-off %s at the true pose of its time" % g.get("data-n"))
+        # The error is written to 0.1 mm (0.05 mm of rounding) and the true
+        # pose to 0.1 mm per axis (up to 0.071 mm on the distance).
         err = 1000 * math.hypot(tx - nx, ty - ny)
-        check(abs(float(g.get("data-error-mm")) - err) < 0.06,
+        check(abs(float(g.get("data-error-mm")) - err) < 0.125,
               "drop-off %s error %.1f mm (true distance to the nest centre)"
               % (g.get("data-n"), err))
     tru = polylines.get("true_track")

@@ -82,7 +82,7 @@ PY
   fail "khep-eval did not pass --sim-robot sloppy.yaml to khepd"
 [ "$(field "$TMP/eval/seed-1/sim/params.yaml" robot)" = sloppy ] || fail "the seed ran no sloppy robot"
 "$E" compare --table arena "$TMP/eval" >"$TMP/table.md" || fail "compare --table arena"
-grep -q "^| tworooms | sloppy | 1 x 5 | 0\\\\\\* | 0 | not measured |" "$TMP/table.md" ||
+grep -q "^| tworooms | sloppy | 1 x 5 | 0 | 0 | 0 | 0 |" "$TMP/table.md" ||
   fail "arena table row: $(cat "$TMP/table.md")"
 pass "khep-eval --robot sloppy: $(sed -n 3p "$TMP/table.md")"
 

@@ -43,6 +43,12 @@ app::RunReport MissionReport() {
   d.food = 3;
   d.round = 2;
   r.drop_offs.push_back(d);
+  // Three returns: two dropped off (the first after one retry), one on.
+  r.counters.returns_started = 3;
+  r.counters.returns_completed = 2;
+  r.counters.returns_retried = 1;
+  r.counters.return_retries = 1;
+  r.return_events = {{5000, "started", 1}, {12000, "retried", 1}, {18440, "completed", 1}};
   r.nest_x_m = 0.5;
   r.nest_y_m = 0.4;
   r.nest_radius_m = 0.1;
@@ -84,6 +90,12 @@ void test_summary_json_bytes(void** state) {
       "0.400000, \"est_nest_error_m\": 0.002000},\n"
       "   {\"t_s\": 40.000, \"round\": 2, \"food\": 3, \"est_x_m\": 0.500000, \"est_y_m\": "
       "0.400000, \"est_nest_error_m\": 0.002000}],\n"
+      " \"returns\": {\"started\": 3, \"completed\": 2, \"abandoned\": 0, \"retried\": 1, "
+      "\"retries\": 1, \"in_progress\": 1},\n"
+      " \"return_events\": [\n"
+      "   {\"t_s\": 5.000, \"return\": 1, \"event\": \"started\"},\n"
+      "   {\"t_s\": 12.000, \"return\": 1, \"event\": \"retried\"},\n"
+      "   {\"t_s\": 18.440, \"return\": 1, \"event\": \"completed\"}],\n"
       " \"nest\": {\"x_m\": 0.500000, \"y_m\": 0.400000, \"radius_m\": 0.100000},\n"
       " \"link\": {\"frames_rx\": 3001, \"frames_tx\": 2999, \"crc_errors\": 1, \"drops\": 2, "
       "\"errors\": 3, \"rx_bytes\": 140000, \"tx_bytes\": 36000, \"garbage_bytes\": 15, "
@@ -130,6 +142,7 @@ void test_summary_text_and_mission_lines(void** state) {
   assert_string_equal(
       app::MissionText(r).c_str(),
       "khepd: mission: 2 rounds, 5 food delivered, 5.00 food per minute (60.0 s)\n"
+      "khepd: returns: 3 started, 2 completed, 0 abandoned, 1 retried (1 retries)\n"
       "khepd: drop-off 1: t 18.44 s, round 1, 2 food, estimated nest distance 2.0 mm\n"
       "khepd: drop-off 2: t 40.00 s, round 2, 3 food, estimated nest distance 2.0 mm\n");
 }
