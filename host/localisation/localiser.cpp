@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <string>
 
 #include "khep/localisation/fx_math.hpp"
 
@@ -72,6 +73,25 @@ Localiser::Localiser(const mapping::CellMap& map, const LocaliserConfig& config)
   far_raw_ = ir_->curve().points().back().raw;
   for (int32_t& v : floor_q8_) v = f.initial_raw * 256;
   for (int32_t& v : gain_q16_) v = 65536;
+  if (!cfg_.ir_calibration.empty()) {
+    if (cfg_.ir_calibration.size() != cfg_.ir.sensors.size())
+      throw std::invalid_argument("Localiser: ir_calibration needs one entry per IR sensor");
+    for (size_t j = 0; j < cfg_.ir_calibration.size(); j++) {
+      const IrSensorCalibration& c = cfg_.ir_calibration[j];
+      if (!IrCalibrationValid(c))
+        throw std::invalid_argument("Localiser: ir_calibration of sensor " + std::to_string(j) +
+                                    " out of bounds");
+      shape_.emplace_back(c);
+      floor_q8_[j] = std::min(c.floor_raw, f.max_raw) * 256;
+      floor_near_[j] = f.settle_readings;
+    }
+    floors_seeded_ = true;  // the calibration's floors, not the first readings
+  }
+}
+
+int32_t Localiser::ReferenceQ8(int j, int32_t reflected_q8) const {
+  if (shape_.empty() || reflected_q8 <= 0) return reflected_q8;
+  return shape_[static_cast<size_t>(j)].ToReference((reflected_q8 + 128) >> 8) * 256;
 }
 
 uint16_t Localiser::Calibrated(int j, uint16_t raw) const {
@@ -79,6 +99,7 @@ uint16_t Localiser::Calibrated(int j, uint16_t raw) const {
   if (raw >= f.saturated_raw) return IrBeamModel::kIgnore;
   if (!f.enabled) return raw;
   int32_t reflected = static_cast<int32_t>(raw) - ((floor_q8_[j] + 128) >> 8);
+  if (!shape_.empty()) reflected = shape_[static_cast<size_t>(j)].ToReference(reflected);
   if (cfg_.ir_gain.enabled) reflected = reflected * 65536 / gain_q16_[j];
   const int32_t v = reflected + far_raw_;
   return static_cast<uint16_t>(std::clamp(v, 0, 1022));
@@ -88,8 +109,8 @@ void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
   const IrFloorParams& f = cfg_.ir_floor;
   const Pose& at = estimate_.mean;
   const int64_t c = angle32_cos(at.theta), sn = angle32_sin(at.theta);
-  // The sensor's cone: the simulator's and rnr-sdk's 30 deg.
-  const uint32_t half_cone = Angle32FromMdeg(15000);
+  // The model's cone (BeamMapParams: rnr-sdk's 30 deg unless configured).
+  const uint32_t half_cone = Angle32FromMdeg(cfg_.beam_map.cone_half_mdeg);
   const IrGainParams& g = cfg_.ir_gain;
   for (int j = 0; j < n; j++) {
     if ((ignored_mask_ >> j) & 1u) continue;  // a reading not believed teaches nothing
@@ -103,7 +124,7 @@ void Localiser::TrackFloors(const uint16_t* ir_raw, int n) {
       if (r != BeamMap::kNoHit && r <= g.max_range_um) {
         const int32_t expected = curve_.RawAt(r) - far_raw_;
         if (expected >= g.min_signal_raw) {
-          const int32_t measured_q8 = raw_q8 - fl;
+          const int32_t measured_q8 = ReferenceQ8(j, raw_q8 - fl);
           const int32_t ratio_q16 =
               std::clamp(measured_q8 * 256 / expected, g.min_q8 * 256, g.max_q8 * 256);
           gain_q16_[j] += (ratio_q16 - gain_q16_[j]) / (1 << g.shift);

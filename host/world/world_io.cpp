@@ -184,10 +184,11 @@ void ReadSimulatedRobot(const Ctx& c, const YAML::Node& root, World* wp, bool se
     if (!seed_allowed && n.IsMap() && n["seed"])
       c.Fail("noise.seed",
              "a robot file has no seed (the run's seed is the world's noise.seed or --seed)");
-    CheckKeys(c, n, "noise",
-              {"seed", "wheel_base_sigma", "wheel_scale_sigma", "wheel_base_error",
-               "left_scale_error", "right_scale_error", "slip", "ir_gain_sigma", "ir_floor_mean",
-               "ir_floor_sigma", "ir_mult", "ir_floor_noise", "ambient_mult", "ambient_add"});
+    CheckKeys(
+        c, n, "noise",
+        {"seed", "wheel_base_sigma", "wheel_scale_sigma", "wheel_base_error", "left_scale_error",
+         "right_scale_error", "slip", "ir_gain_sigma", "ir_floor_mean", "ir_floor_sigma", "ir_mult",
+         "ir_floor_noise", "ambient_mult", "ambient_add", "ir_gains", "ir_floors"});
     if (n["seed"]) {
       try {
         w.seed = n["seed"].as<uint64_t>();
@@ -209,6 +210,29 @@ void ReadSimulatedRobot(const Ctx& c, const YAML::Node& root, World* wp, bool se
     Opt(c, n, "noise", "ir_floor_noise", &w.ir.floor_noise, 0, 200, "raw ADC counts");
     Opt(c, n, "noise", "ambient_mult", &w.ambient.mult_noise, 0, 1, "fraction");
     Opt(c, n, "noise", "ambient_add", &w.ambient.add_noise, 0, 200, "raw ADC counts");
+    // Per-sensor values fixed instead of drawn (IrParams::fixed_gain).
+    auto eight = [&](const char* key, double lo, double hi, const char* unit,
+                     std::optional<std::array<double, kIrCount>>* out) {
+      if (!n[key]) return;
+      const std::string f = std::string("noise.") + key;
+      const YAML::Node l = n[key];
+      if (!l.IsSequence() || l.size() != kIrCount)
+        c.Fail(f, "expected a list of 8 values, sensors 0..7, got " + Show(l));
+      std::array<double, kIrCount> v{};
+      for (int k = 0; k < kIrCount; ++k) {
+        const std::string fk = f + "[" + std::to_string(k) + "]";
+        v[k] = Number(c, l[k], fk, unit);
+        if (v[k] < lo || v[k] > hi) {
+          std::ostringstream m;
+          m << "value " << v[k] << " " << unit << " out of range [" << lo << ", " << hi << "] "
+            << unit;
+          c.Fail(fk, m.str());
+        }
+      }
+      *out = v;
+    };
+    eight("ir_gains", 0.25, 4, "x", &w.ir.fixed_gain);
+    eight("ir_floors", 0, 400, "raw ADC counts", &w.ir.fixed_floor);
   }
 
   if (root["ir"]) {

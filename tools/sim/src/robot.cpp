@@ -60,6 +60,8 @@ SimRobot::SimRobot(const World& world, uint64_t seed)
     drawn_.ir_floor[k] =
         std::clamp(world_.ir.floor_mean + p.Normal() * world_.ir.floor_sigma, 0.0, 200.0);
     drawn_.ambient_dark[k] = p.Uniform(world_.ambient.dark_min, world_.ambient.dark_max);
+    if (world_.ir.fixed_gain) drawn_.ir_gain[k] = (*world_.ir.fixed_gain)[k];
+    if (world_.ir.fixed_floor) drawn_.ir_floor[k] = (*world_.ir.fixed_floor)[k];
   }
   true_wheel_base_m_ = world_.robot.wheel_base_m * (1 + drawn_.wheel_base_error);
   forced_ir_.fill(-1);

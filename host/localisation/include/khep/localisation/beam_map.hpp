@@ -48,10 +48,13 @@ struct BeamMapParams {
   // (sigma = half a half-cone), each ray's hit distance projected on the
   // axis and turned into reflected signal through the response curve; the
   // entry is the distance at which a flat wall square to the sensor would
-  // give the weighted mean signal. That is how the simulator and rnr-sdk
-  // model a reading (30 deg cone), and it is what makes corners and oblique
-  // walls read nearer than the axis ray says. Off-axis rays use the nearest
-  // tabulated heading. Needs the curve (BeamMap constructor).
+  // give the weighted mean signal: what makes corners and oblique walls
+  // read nearer than the axis ray says. Off-axis rays use the nearest
+  // tabulated heading. Needs the curve (BeamMap constructor). The cone's
+  // width is UNCERTAIN (hardware sheet section 1, "Field of view"): rnr-sdk,
+  // the one driver for the real robot that states it, uses 30 deg; KiKS
+  // casts 7 rays over +-60 deg and Michel's simulator 3 narrow beams.
+  // khepd takes rnr-sdk's (LocaliserConfig; ir_model.cone_deg in its config).
   int cone_rays = 1;
   int32_t cone_half_mdeg = 15000;
   int32_t cone_reach_um = 110000;  // rays are cast this far (the signal ends near 100 mm)

@@ -66,11 +66,15 @@ struct IrBeamParams {
   // sigma(r*) = max(sigma_min, sqrt(noise(r*)^2 + model^2)), where noise =
   // sqrt((raw_noise_pm / 1000 * signal(r*))^2 + floor_noise_raw^2) /
   // |slope(r*)| and signal(r*) = raw(r*) - the curve's far value (the
-  // reflected part). Relative noise acts on the reflected signal: 10 % per
-  // reading (Michel's and our simulator) and a per-sensor gain spread of
-  // about 15 % that no calibration here removes, 18 % together; the floor
-  // adds a few counts whatever the distance (hardware sheet section 3).
-  // UNCERTAIN: KiKS uses 10..25 %.
+  // reflected part). Relative noise acts on the reflected signal. The
+  // host's figures, from hardware sheet section 3 (not from khep-sim,
+  // which reads the same sheet): per reading 10 % (Michel's 0.9..1.1x; KiKS
+  // 10..25 %, so UNCERTAIN), and what the on-line gain (IrGainParams) has
+  // not yet taken out of a sensor's gain, which the sheet shows differing
+  // "a lot" between sensors (nihakue); 15 % of that left gives 18 %
+  // together. The floor adds a few counts whatever the distance (Michel:
+  // 0..6 with nothing seen; 6 here). khepd's config file sets both
+  // (ir_model: reading_noise_pct, floor_noise_raw).
   int32_t raw_noise_pm = 180;
   int32_t floor_noise_raw = 6;
   int32_t model_sigma_um = 1500;

@@ -23,6 +23,7 @@
 
 #include "khep/localisation/beam_map.hpp"
 #include "khep/localisation/ir_beam_model.hpp"
+#include "khep/localisation/ir_calibration.hpp"
 #include "khep/localisation/odom_calibration.hpp"
 #include "khep/localisation/odom_motion_model.hpp"
 #include "khep/localisation/particle_filter.hpp"
@@ -101,14 +102,14 @@ struct IrFloorParams {
   int32_t clear_um = 110000;
   int ema_shift = 3;
   int32_t rise_q8 = 96;
-  int32_t rise_window_raw = 30;  // UNCERTAIN: 6 x khep-sim's floor noise
+  int32_t rise_window_raw = 30;  // UNCERTAIN: 5 x the sheet's 0..6 counts of floor noise
   int settle_readings = 8;
   int32_t fall_q8 = 256;
 };
 
-// Per-sensor gain (hardware sheet section 3: the reflected signal of one
-// sensor differs from another's by a factor of N(1, 0.15); khep-sim draws
-// it so). A gain off by 15 % moves a wall read at 30 mm by a few mm, and the
+// Per-sensor gain (hardware sheet section 3: the nihakue data show sensors
+// of one robot differing "a lot"; the sheet gives no spread, so the bounds
+// below are wide, 0.625..1.5). A gain off by 15 % moves a wall read at 30 mm by a few mm, and the
 // bias differs between sensors, so it turns the estimate's heading. While
 // the estimate is confident, each sensor whose ray (the cone-weighted table)
 // hits a wall within max_range_um, where the expected reflected signal
@@ -157,8 +158,9 @@ struct LocaliserConfig {
   int32_t calibrated_turn_rad2 = 12;
   q16_16_t calibrated_alpha1 = 1311;  // 0.02
   IrBeamParams ir;
-  // The ray table, with the sensor's 30 deg cone (5 rays, BeamMapParams);
-  // max_range_um is raised to ir.max_range_um if lower.
+  // The ray table, with rnr-sdk's 30 deg cone (BeamMapParams) sampled by 5
+  // rays (odd, so one is on the axis; more cost build time, not update
+  // time); max_range_um is raised to ir.max_range_um if lower.
   BeamMapParams beam_map = [] {
     BeamMapParams b;
     b.cone_rays = 5;
@@ -167,6 +169,12 @@ struct LocaliserConfig {
   std::vector<mapping::IrCurvePoint> ir_curve = mapping::IrResponse::RnrSdkWhiteTable();
   IrFloorParams ir_floor;
   IrGainParams ir_gain;
+  // Each sensor's response as `khepd calibrate` fitted it (ir_calibration.hpp),
+  // one entry per sensor of ir.sensors, or empty: none. Given, the floors
+  // start at the calibrated values, settled, and every reading goes
+  // through its sensor's shape table before the on-line gain (which then
+  // starts at 1 and tracks what changed since the calibration).
+  std::vector<IrSensorCalibration> ir_calibration;
   // The estimate is reported confident only after the filter's own test
   // (ParticleFilter::ComputeEstimate) has held for this many updates in a
   // row without an injection (about 10 cm or 150 deg of motion): a cloud
@@ -268,7 +276,10 @@ class Localiser {
   uint32_t settled_ = 0;       // consecutive updates confident by the filter's test
   uint32_t ignored_mask_ = 0;  // SetIgnoredSensors
 
+  std::vector<IrShapeTable> shape_;  // per sensor, when ir_calibration is given
   uint16_t Calibrated(int j, uint16_t raw) const;
+  // Reflected counts (raw - floor, Q8) as the reference curve's signal.
+  int32_t ReferenceQ8(int j, int32_t reflected_q8) const;
   void TrackFloors(const uint16_t* ir_raw, int n);
 };
 

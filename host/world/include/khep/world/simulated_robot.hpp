@@ -93,6 +93,11 @@ struct IrParams {
   double gain_sigma = 0.15;
   double floor_mean = 80;
   double floor_sigma = 40;
+  // Fixed per-sensor values in place of the draws (a robot whose gains and
+  // floors a test knows exactly, e.g. for khepd calibrate). The draws are
+  // made all the same, so the rest of the run is the one without these.
+  std::optional<std::array<double, kIrCount>> fixed_gain;
+  std::optional<std::array<double, kIrCount>> fixed_floor;
   // Noise per reading: the signal is multiplied by (1 + N(0, mult^2)) and
   // N(0, floor_noise^2) counts are added. Michel's simulator uses
   // 0.9..1.1x, KiKS 10..25 % relative error plus 1 % background.

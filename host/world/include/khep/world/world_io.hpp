@@ -19,6 +19,7 @@
 //     slip: 0.003               # random slip, m per sqrt(m) of wheel travel
 //     ir_gain_sigma: 0.15  ir_floor_mean: 80  ir_floor_sigma: 40
 //     ir_mult: 0.10        ir_floor_noise: 5
+//     ir_gains: [1, 1, ...]  ir_floors: [80, 80, ...]   # 8 each: fixed instead of drawn
 //     ambient_mult: 0.03   ambient_add: 2
 //   ir: {cone_deg: 30, rays: 5, max_range: 0.12, saturation: 1023,
 //        poses: [[15, 27, 63], ...],           # 8 x [x_mm, y_mm, deg], robot frame
