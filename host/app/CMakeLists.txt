@@ -5,9 +5,11 @@ find_package(yaml-cpp REQUIRED)
 
 add_library(khep_app STATIC
   khepd_config.cpp
+  ir_model_config.cpp
   world_info.cpp
   sim_truth.cpp
   pipeline.cpp
+  ir_calibrate.cpp
   scene.cpp
   mcap_export.cpp
   replay.cpp

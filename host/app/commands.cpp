@@ -17,6 +17,7 @@
 #include <sstream>
 #include <utility>
 
+#include "khep/app/ir_calibrate.hpp"
 #include "khep/app/khepd_config.hpp"
 #include "khep/app/mcap_export.hpp"
 #include "khep/app/mission_picture.hpp"
@@ -284,7 +285,9 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
   }
   if (o.task) {
     std::optional<DriveMode> d = ParseDriveMode(*o.task);
-    if (!d) throw ConfigError("--task: expected mission, wander or idle, got '" + *o.task + "'");
+    if (!d || (*d == DriveMode::kCalibrate && !o.calibrate))
+      throw ConfigError("--task: expected mission, wander or idle, got '" + *o.task + "'" +
+                        (d ? " (the IR calibration is khepd calibrate)" : ""));
     c->drive_mode = *d;
   } else if (!c->drive_mode_set) {
     c->drive_mode = world.has_map ? DriveMode::kMission : DriveMode::kWander;
@@ -303,6 +306,16 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
   for (const std::string& k : o.kidnaps) {
     if (!ValidKidnap(k))
       throw ConfigError("--kidnap: '" + k + "' is not T:X,Y,THETA (seconds, metres, radians)");
+  }
+  if (o.calibrate) {
+    // Expected ranges come from the map at the dead-reckoned pose: the
+    // localiser would fit the readings to the model being calibrated.
+    if (o.mode || o.start || o.task)
+      throw ConfigError(
+          "khepd calibrate: no --mode, --start or --task (it drives its own routine)");
+    c->drive_mode = DriveMode::kCalibrate;
+    c->nav_mode = NavMode::kDeadReckoning;
+    c->start = StartKind::kKnown;
   }
   c->world_path = world.path.empty() ? std::string() : AbsolutePath(world.path);
 }
@@ -418,7 +431,8 @@ int StartSimulator(const RunOptions& o, const Config& config, const std::string&
   // run in exact lockstep, so a seed reproduces its run whatever the
   // machine's load. No cost otherwise.
   l.wait_for_answers =
-      config.drive_mode == DriveMode::kMission && config.protocol != link::Protocol::kStock;
+      (config.drive_mode == DriveMode::kMission || config.drive_mode == DriveMode::kCalibrate) &&
+      config.protocol != link::Protocol::kStock;
   l.seed = o.seed;
   l.kidnaps = o.kidnaps;
   l.dead_sensors = o.dead_sensors;
@@ -465,6 +479,65 @@ int StartSimulator(const RunOptions& o, const Config& config, const std::string&
   return kExitOk;
 }
 
+// The calibration file of a finished routine (ir_model_config.hpp).
+std::string CalibrationText(const IrCalibrationRoutine& cal, const Config& config,
+                            const WorldInfo& world, uint64_t t_ms) {
+  const std::vector<IrSensorFit> fits = cal.Fit();
+  std::vector<localisation::IrSensorCalibration> sensors;
+  std::vector<std::string> extra;
+  char buf[160];
+  for (const IrSensorFit& f : fits) {
+    sensors.push_back(f.cal);
+    std::snprintf(buf, sizeof buf, ", samples: %u, near_samples: %u, rms_misfit_raw: %.1f",
+                  f.far_samples + f.near_samples, f.near_samples, f.rms_misfit_raw);
+    extra.push_back(buf);
+  }
+  std::ostringstream top;
+  std::string quoted = "\"";
+  for (char ch : world.path) {
+    if (ch == '"' || ch == '\\') quoted += '\\';
+    quoted += static_cast<unsigned char>(ch) < 0x20 ? '?' : ch;
+  }
+  top << "world: " << quoted << "\"\n";
+  std::snprintf(buf, sizeof buf, "start: {x_m: %.4f, y_m: %.4f, theta_rad: %.4f}\n",
+                world.start_x_m, world.start_y_m, world.start_theta_rad);
+  top << buf;
+  std::snprintf(buf, sizeof buf, "cone_deg: %.3f\nrays: %d\nrobot_time_s: %.3f\n",
+                config.ir_model.cone_deg, config.ir_model.rays, t_ms / 1000.0);
+  top << buf;
+  top << "curve_mm_raw: [";
+  for (size_t i = 0; i < config.ir_model.curve.size(); i++) {
+    std::snprintf(buf, sizeof buf, "%s[%.3f, %d]", i ? ", " : "",
+                  config.ir_model.curve[i].distance_um / 1000.0, config.ir_model.curve[i].raw);
+    top << buf;
+  }
+  top << "]\n";
+  const std::string comment =
+      "# khepd calibrate: each IR sensor's far-field floor (counts), gain and curve exponent\n"
+      "# against the curve below (host/app/include/khep/app/ir_model_config.hpp). Read by\n"
+      "# khepd run --ir-calibration FILE. samples: readings used; near_samples: those of the\n"
+      "# gain fit (a wall in view); rms_misfit_raw: the fitted model against them.\n";
+  return IrCalibrationYaml(comment, sensors, extra, top.str());
+}
+
+std::string CalibrationSummary(const IrCalibrationRoutine& cal) {
+  std::ostringstream o;
+  char buf[400];
+  const std::vector<IrSensorFit> fits = cal.Fit();
+  for (size_t j = 0; j < fits.size(); j++) {
+    const IrSensorFit& f = fits[j];
+    std::snprintf(buf, sizeof buf,
+                  "khepd: IR sensor %zu: floor %d counts%s, gain %.3f%s, curve exponent %.3f%s, "
+                  "%u readings with a wall in view, rms misfit %.1f counts\n",
+                  j, f.cal.floor_raw, f.floor_fitted ? "" : " (default: too few far readings)",
+                  f.cal.gain_q16 / 65536.0, f.gain_fitted ? "" : " (default: too few readings)",
+                  f.cal.exponent_q16 / 65536.0, f.exponent_fitted ? "" : " (default)",
+                  f.near_samples, f.rms_misfit_raw);
+    o << buf;
+  }
+  return o.str();
+}
+
 // The outputs of a run that has ended (the link closed, the log complete,
 // the simulator stopped): map-only's post-pass, the map, pipeline.txt, the
 // report (summary.txt, summary.json) and the closing lines on stdout.
@@ -494,6 +567,24 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   };
   outcome("khepd.klog", !writer.failed());
   traj.Outcomes(outcome);
+  if (const IrCalibrationRoutine* cal = pipeline.calibration()) {
+    const std::string path =
+        o.calibration_out.empty() ? out + "/ir_calibration.yaml" : o.calibration_out;
+    if (!cal->done()) {
+      write_failed("the IR calibration routine did not end (" + std::string(cal->phase_name()) +
+                   "): " + path + " not written");
+      outcome(path, false);
+    } else {
+      const std::string text = CalibrationText(*cal, config, world, pipeline.mission_t_ms());
+      const io::IoError e = io::WriteFileAtomically(path, text);
+      if (!e.ok()) write_failed("IR calibration not saved: " + e.message);
+      outcome(path, e.ok());
+      std::cout << CalibrationSummary(*cal);
+      if (e.ok())
+        std::cout << "khepd: IR calibration in " << path << " (use: khepd run --ir-calibration "
+                  << path << ")\n";
+    }
+  }
   // Map-only: the map from the true poses, now that they are on disk: the
   // log replayed through the same pipeline with the truth beside it (the
   // decisions, and so every other output, are the run's).
@@ -634,6 +725,7 @@ int RunCommand(const RunOptions& o) {
       world = LoadWorldInfo(world_file);
     }
     if (!o.config.empty()) LoadConfigFile(o.config, &config);
+    if (!o.ir_calibration.empty()) LoadIrCalibrationFile(o.ir_calibration, &config.ir_model);
     if (o.baud) {
       if (!io::IsSupportedBaud(*o.baud)) {
         throw ConfigError("--baud: " + std::to_string(*o.baud) +
@@ -760,8 +852,10 @@ int RunCommand(const RunOptions& o) {
   lo.telemetry_period_ms = static_cast<uint16_t>(config.telemetry_period_ms);
   // khep-sim --fast waits for the mission's answer to each TELEMETRY
   // (StartSimulator: wait_for_answers).
-  lo.peer_waits_for_us = o.sim && o.fast && config.drive_mode == DriveMode::kMission &&
-                         config.protocol != link::Protocol::kStock;
+  lo.peer_waits_for_us =
+      o.sim && o.fast &&
+      (config.drive_mode == DriveMode::kMission || config.drive_mode == DriveMode::kCalibrate) &&
+      config.protocol != link::Protocol::kStock;
   link::SerialLink link(lo, &writer, epoch_us);
   if (resume) {
     writer.OnRecord(link::MakeTextEvent(link::EventType::kNote,

@@ -124,7 +124,8 @@ YAML::Node LoadYamlFile(const std::string& path, const char* what) {
 
 void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
   if (root.IsNull()) return;  // an empty file is a valid, empty config
-  CheckKeys(file, root, "", {"robot", "link", "drive", "status", "navigation"});
+  CheckKeys(file, root, "", {"robot", "link", "drive", "status", "navigation", "ir_model"});
+  if (const YAML::Node m = root["ir_model"]) ApplyIrModel(m, file, &c->ir_model);
   if (const YAML::Node r = root["robot"]) {
     CheckKeys(file, r, "robot", {"wheel_base_mm", "mm_per_pulse", "ir_geometry"});
     if (r["ir_geometry"]) {
@@ -309,6 +310,7 @@ std::optional<DriveMode> ParseDriveMode(const std::string& s) {
   if (s == "idle") return DriveMode::kIdle;
   if (s == "wander") return DriveMode::kWander;
   if (s == "mission") return DriveMode::kMission;
+  if (s == "calibrate") return DriveMode::kCalibrate;
   return std::nullopt;
 }
 
@@ -320,6 +322,8 @@ const char* DriveModeName(DriveMode m) {
       return "wander";
     case DriveMode::kMission:
       return "mission";
+    case DriveMode::kCalibrate:
+      return "calibrate";
   }
   return "?";
 }
@@ -357,6 +361,7 @@ std::string Config::ToYaml() const {
   o << "  filter_seed: " << filter_seed << "\n";
   o << "  map_resolution_mm: " << map_resolution_mm << "\n";
   o << "  baseline_map_period_s: " << baseline_map_period_s << "\n";
+  o << IrModelYaml(ir_model);
   return o.str();
 }
 

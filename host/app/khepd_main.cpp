@@ -86,6 +86,10 @@ int KhepdMain(int argc, char** argv) {
       "Simulator: the robot it simulates, from a robot file (e.g. tools/sim/robots/curve2.yaml; "
       "khep-sim --robot): a robot unlike khepd's model. khepd passes it on and never reads it: "
       "its own model is its configuration");
+  CLI::Option* ir_cal_opt = run_cmd->add_option(
+      "--ir-calibration", run.ir_calibration,
+      "Each IR sensor's floor, gain and curve shape from FILE (written by khepd calibrate), in "
+      "place of the on-line estimates' starting values; a bad file is exit 2, nothing run");
   sim_robot_opt->needs(sim);
   faults_opt->needs(sim);
   fast->needs(sim);
@@ -100,7 +104,7 @@ int KhepdMain(int argc, char** argv) {
       "starts at the robot's last true pose. --duration is the mission's total");
   for (CLI::Option* x : {run_cmd->get_option("--out"), run_cmd->get_option("--config"),
                          run_cmd->get_option("--world"), mode_opt, start_opt, task_opt, kidnap_opt,
-                         proto_opt, baud_opt}) {
+                         proto_opt, baud_opt, ir_cal_opt}) {
     resume_opt->excludes(x);
   }
   CLI::Option* view_opt = run_cmd->add_option(
@@ -116,6 +120,54 @@ int KhepdMain(int argc, char** argv) {
       ->add_option("--status", run.status,
                    "Status output: auto (a live line on a terminal, else plain "
                    "lines), line, plain or off")
+      ->check(CLI::IsMember({"auto", "line", "plain", "off"}));
+
+  RunOptions cal;
+  cal.calibrate = true;
+  CLI::App* cal_cmd = app.add_subcommand(
+      "calibrate",
+      "Measure each IR sensor's floor, gain and curve shape against the known map, for khepd "
+      "run --ir-calibration");
+  cal_cmd->footer(
+      "Put the robot at the world's start pose (as for khepd run; every expected range comes "
+      "from it and the odometry), within 0.5 m of a wall, with 10 mm or more to turn in. The "
+      "robot turns to the nearest wall, drives up to 10 mm from it and sweeps (half a turn "
+      "left, a whole turn right, back, in 5 degree steps held 200 ms), then backs off and "
+      "sweeps again at 25 and 45 mm: about 3 minutes of robot time at 8-24 mm/s. Every "
+      "expected reading comes from the dead-reckoned pose: wheel slip biases the gains and the "
+      "curve shape more than the floors. The fit (floor in counts, gain, curve exponent per "
+      "sensor) is written atomically to --save (default OUT/ir_calibration.yaml), with the "
+      "run's log and outputs in OUT as for khepd run; it is written only if the routine ended.\n"
+      "Tested on khep-sim only: no real Khepera II was at hand. On a robot, --port runs the "
+      "same code; check the first sweep from a safe distance (^C stops the wheels).");
+  CLI::Option* cal_port = cal_cmd->add_option("--port", cal.port, "Serial port, e.g. /dev/ttyUSB0");
+  CLI::Option* cal_sim =
+      cal_cmd->add_option("--sim", cal.sim_world,
+                          "Calibrate khep-sim's robot (WORLD as for khepd run; default iar2016)");
+  cal_sim->expected(0, 1);
+  cal_port->excludes(cal_sim);
+  cal_cmd->add_option("--world", cal.world, "World file or name: the arena, its map and start");
+  cal_cmd->add_option("--config", cal.config,
+                      "khepd configuration YAML (ir_model: the cone and curve the fit is against)");
+  cal_cmd->add_option("--out", cal.out, "Output folder (default khepd-run-<date>-<time>)");
+  cal_cmd->add_option("--save", cal.calibration_out,
+                      "The calibration file to write (default OUT/ir_calibration.yaml)");
+  cal_cmd->add_option("--wall-limit", cal.wall_limit, "Give up (exit 1) after this much host time");
+  cal_cmd->add_option(
+      "--duration", cal.duration,
+      "Give up after this much robot time (default 10m; the routine takes about 3m)");
+  cal_cmd->add_flag("--fast", cal.fast, "Simulator: run faster than real time")->needs(cal_sim);
+  uint64_t cal_seed = 0;
+  CLI::Option* cal_seed_opt =
+      cal_cmd->add_option("--seed", cal_seed, "Simulator: random seed")->needs(cal_sim);
+  cal_cmd
+      ->add_option("--sim-robot", cal.sim_robot,
+                   "Simulator: the robot it simulates (a robot file, as for khepd run)")
+      ->needs(cal_sim);
+  int cal_baud = 0;
+  CLI::Option* cal_baud_opt =
+      cal_cmd->add_option("--baud", cal_baud, "9600, 19200, 38400, 57600 or 115200");
+  cal_cmd->add_option("--status", cal.status, "auto, line, plain or off")
       ->check(CLI::IsMember({"auto", "line", "plain", "off"}));
 
   ReplayOptions replay;
@@ -219,6 +271,22 @@ int KhepdMain(int argc, char** argv) {
     if (start_opt->count()) run.start = start;
     if (task_opt->count()) run.task = task;
     return RunCommand(run);
+  }
+  if (cal_cmd->parsed()) {
+    cal.sim = cal_sim->count() > 0;
+    if (!cal.sim && cal.port.empty()) {
+      std::cerr << "khepd calibrate: give --port DEV or --sim [WORLD] (see khepd calibrate "
+                   "--help)\n";
+      return kExitUsage;
+    }
+    if (!cal.sim && cal.world.empty()) {
+      std::cerr << "khepd calibrate: --port needs --world W (the arena's map and start pose)\n";
+      return kExitUsage;
+    }
+    if (cal_baud_opt->count()) cal.baud = cal_baud;
+    if (cal_seed_opt->count()) cal.seed = cal_seed;
+    if (cal.duration.empty()) cal.duration = "10m";
+    return RunCommand(cal);
   }
   if (replay_cmd->parsed()) return ReplayCommand(replay);
   if (view_cmd->parsed()) return ViewCommand(viewc);

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "khep/app/ir_calibrate.hpp"
 #include "khep/log/export.hpp"
 #include "khep/log/input_record.hpp"
 #include "khep/mapping/cell_map.hpp"
@@ -97,6 +98,7 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
   loc_config_.filter.seed = config_.filter_seed;
   loc_config_.gate_injection_on_scan = true;  // no injection from scans of open floor
   loc_config_.ir.sensors = IrPoses(config_.ir_geometry);
+  ApplyIrModelTo(config_.ir_model, &loc_config_);
   if (wants_known_map) {
     try {
       loc_ = std::make_unique<localisation::Localiser>(mapping::ToCellMap(world_.map), loc_config_);
@@ -113,6 +115,9 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
   next_rebuild_ms_ = static_cast<uint64_t>(config_.baseline_map_period_s) * 1000u;
   if (config_.drive_mode == DriveMode::kMission) {
     mission_ = std::make_unique<task::Mission>(MissionConfigFor(config_, world_), world_.map);
+  }
+  if (config_.drive_mode == DriveMode::kCalibrate) {
+    calibration_ = std::make_unique<IrCalibrationRoutine>(config_, world_);
   }
   est_.x_m = world_.start_x_m;
   est_.y_m = world_.start_y_m;
@@ -328,6 +333,8 @@ void Pipeline::Send(int left, int right, bool every_step, std::vector<link::Mess
   cmd_t_ms_ = mission_t_ms();
 }
 
+bool Pipeline::finished() const { return calibration_ && calibration_->done(); }
+
 void Pipeline::OnKeyPress() {
   key_presses_++;
   if (mission_) keys_pending_++;
@@ -356,11 +363,19 @@ bool Pipeline::OnOperatorKey(uint8_t key) {
 
 void Pipeline::Decide(const state::RobotState& s, std::vector<link::Message>* out) {
   if (paused_) {
-    Send(0, 0, mission_ != nullptr, out);
+    Send(0, 0, mission_ != nullptr || calibration_ != nullptr, out);
     return;
   }
   if (mission_) {
     StepMission(s, out);
+    return;
+  }
+  if (calibration_) {
+    // Every step, as a mission's: the simulator's fast mode waits for it.
+    const IrCalibrationRoutine::Command c =
+        calibration_->Step(s.t_ms, s.dead_reckoning, s.ir_raw.data(), kIrCount);
+    state_name_ = calibration_->phase_name();
+    Send(c.left, c.right, true, out);
     return;
   }
   control::WanderCommand c;

@@ -230,6 +230,10 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
       next_plain_ms =
           pipeline->mission_t_ms() + static_cast<uint64_t>(config.status_every_s) * 1000u;
     }
+    if (pipeline->finished()) {
+      link->Note("calibration routine done");
+      break;
+    }
     if (o.duration_ms && pipeline->mission_t_ms() >= o.duration_ms) {
       link->Note("duration reached");
       break;

@@ -35,9 +35,14 @@ endforeach()
 # khepd's configuration reader alone: khep::app would bring the whole
 # pipeline with it.
 find_package(yaml-cpp REQUIRED)
-add_library(khep_config STATIC ${KHEP_SOURCE_DIR}/host/app/khepd_config.cpp)
-target_include_directories(khep_config PUBLIC ${KHEP_SOURCE_DIR}/host/app/include)
-target_link_libraries(khep_config PUBLIC khep::link khep::host_io yaml-cpp PRIVATE khep::warnings)
+# Its ir_model section and calibration files (ir_model_config.cpp) use the
+# localiser's configuration structs, headers only.
+add_library(khep_config STATIC ${KHEP_SOURCE_DIR}/host/app/khepd_config.cpp
+                               ${KHEP_SOURCE_DIR}/host/app/ir_model_config.cpp)
+target_include_directories(khep_config PUBLIC ${KHEP_SOURCE_DIR}/host/app/include
+                                              ${KHEP_SOURCE_DIR}/host/localisation/include)
+target_link_libraries(khep_config PUBLIC khep::link khep::host_io khep::mapping yaml-cpp
+                      PRIVATE khep::warnings)
 
 # khep_fuzzer(NAME SOURCE LIBS...): one libFuzzer program.
 function(khep_fuzzer name source)

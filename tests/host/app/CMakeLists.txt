@@ -3,6 +3,8 @@ khep_add_test(test_pipeline SOURCES test_pipeline.cpp
   LIBS khep::app khep::cmocka LABELS host)
 khep_add_test(test_config SOURCES test_config.cpp
   LIBS khep::app khep::cmocka LABELS host)
+khep_add_test(test_ir_calibrate SOURCES test_ir_calibrate.cpp
+  LIBS khep::app khep::cmocka LABELS host)
 khep_add_test(test_khepd_cli SOURCES test_khepd_cli.cpp
   LIBS khep::cmocka LABELS host ARGS $<TARGET_FILE:khepd>)
 add_dependencies(test_khepd_cli khepd)

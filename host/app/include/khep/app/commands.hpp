@@ -40,10 +40,16 @@ struct RunOptions {
   // live, appended to DIR/khepd.klog); --duration is then the mission's
   // total.
   std::string resume;
-  std::string link_faults;  // --link-faults SPEC (sim only), passed as is
-  std::string sim_robot;    // --sim-robot FILE (sim only): khep-sim's --robot, never read here
-  std::string view;         // --view [ADDR:]PORT: the web view (live_view.hpp); empty: none
-  std::string view_token;   // --view-token SECRET
+  std::string link_faults;     // --link-faults SPEC (sim only), passed as is
+  std::string sim_robot;       // --sim-robot FILE (sim only): khep-sim's --robot, never read here
+  std::string ir_calibration;  // --ir-calibration FILE: per-sensor IR response (khepd calibrate)
+  // khepd calibrate: the IR calibration routine (ir_calibrate.hpp) in place
+  // of the task, dead reckoning from the start pose; the fit is written to
+  // calibration_out (default OUT/ir_calibration.yaml) when the routine ends.
+  bool calibrate = false;
+  std::string calibration_out;
+  std::string view;        // --view [ADDR:]PORT: the web view (live_view.hpp); empty: none
+  std::string view_token;  // --view-token SECRET
 };
 // Resolves the configuration, starts khep-sim when asked (SimArguments),
 // runs the event loop (RunEventLoop) and writes the outputs of

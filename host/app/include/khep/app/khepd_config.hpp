@@ -46,6 +46,8 @@
 //     baseline_map_period_s: 10  # baseline-2016: AMCL takes the built map
 //                            # this often (and restarts around its estimate,
 //                            # as ROS amcl does on a new map)
+//   ir_model:                # the localiser's IR sensor model and a
+//                            # calibration (ir_model_config.hpp)
 //
 // A world file (tools/sim/worlds/*.yaml) contributes robot.wheel_base (m)
 // and robot.mm_per_pulse; the config file's robot section wins over it.
@@ -58,6 +60,7 @@
 #include <string>
 #include <vector>
 
+#include "khep/app/ir_model_config.hpp"
 #include "khep/link/link.hpp"
 
 namespace khep::app {
@@ -67,7 +70,8 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class DriveMode { kIdle, kWander, kMission };
+// kCalibrate: the IR calibration routine of `khepd calibrate` (ir_calibrate.hpp).
+enum class DriveMode { kIdle, kWander, kMission, kCalibrate };
 
 // Where the pose khepd decides with comes from (and who builds a map).
 enum class NavMode {
@@ -118,6 +122,8 @@ struct Config {
   uint64_t filter_seed = 1;
   int map_resolution_mm = 5;
   int baseline_map_period_s = 10;
+  // The IR sensors as the localiser models them (ir_model_config.hpp).
+  IrModelConfig ir_model;
   // Set when a config file gave drive.mode / navigation.mode (so khepd run
   // knows whether to pick the defaults that depend on the world). Not in
   // ToYaml: a stored config always holds the resolved values.

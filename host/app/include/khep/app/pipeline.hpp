@@ -70,6 +70,8 @@
 
 namespace khep::app {
 
+class IrCalibrationRoutine;
+
 // The IR health vocabulary under the names the app's reports use.
 using state::IrFault;
 using state::IrFaultName;
@@ -187,6 +189,10 @@ class Pipeline {
     return loc_config_.ir.sensors;
   }
   const std::string& mission_state() const { return state_name_; }
+  // The IR calibration routine (task calibrate; else null), and whether it
+  // has ended (the run then stops).
+  const IrCalibrationRoutine* calibration() const { return calibration_.get(); }
+  bool finished() const;
 
   // Deterministic "key: value" lines: counts, final poses, a digest of
   // every command produced (equal for a run and its replays).
@@ -231,6 +237,7 @@ class Pipeline {
   mapping::Mapper mapper_;
 
   // 4. Behaviour.
+  std::unique_ptr<IrCalibrationRoutine> calibration_;
   std::unique_ptr<task::Mission> mission_;
   std::vector<DropOffRecord> drop_offs_;
   std::vector<std::pair<uint64_t, uint64_t>> following_;
