@@ -7,9 +7,9 @@
 
 #include "khep/localisation/ir_calibration.hpp"
 #include "khep/localisation/localiser.hpp"
+#include "small_room.hpp"
 
 #include "cmocka_cpp.hpp"
-#include "small_room.hpp"
 
 namespace {
 
@@ -20,8 +20,7 @@ using loc::testing::SmallRoomConfig;
 void test_identity_calibration_changes_nothing(void** state) {
   (void)state;
   const loc::IrShapeTable t{loc::IrSensorCalibration{}};
-  for (int m : {-5, 0, 1, 7, 100, 200, 555, 943, 1100})
-    assert_int_equal(t.ToReference(m), m);
+  for (int m : {-5, 0, 1, 7, 100, 200, 555, 943, 1100}) assert_int_equal(t.ToReference(m), m);
   assert_int_equal(t.ToReference(5000), 1100);  // held at the table's end
 }
 
