@@ -76,7 +76,8 @@ IrSensorFit FitIrSensor(const IrRangeBins& b, const mapping::IrResponse& curve,
     const double s_ref = b.signal[static_cast<size_t>(k)] / n;
     const double signal = mean - floor;
     if (s_ref < kFitMinSignal || signal < 3 || mean > kSaturatedMean) continue;
-    const double var = kRelNoise * kRelNoise + (kFloorNoiseRaw / signal) * (kFloorNoiseRaw / signal);
+    const double var =
+        kRelNoise * kRelNoise + (kFloorNoiseRaw / signal) * (kFloorNoiseRaw / signal);
     Point p{std::log(s_ref / s0), std::log(signal / s0), n / var, s_ref, mean, n};
     pts.push_back(p);
     sw += p.w;
@@ -204,7 +205,7 @@ double IrCalibrationRoutine::ExpectedSignal(const Pose2& pose, int j) const {
 }
 
 IrCalibrationRoutine::Command IrCalibrationRoutine::TurnTo(double target, const Pose2& pose,
-                                                            bool* there) const {
+                                                           bool* there) const {
   const double err = Wrap(target - pose.theta_rad);
   *there = std::fabs(err) < kPi / 180;
   if (*there) return {};
@@ -261,8 +262,7 @@ IrCalibrationRoutine::Command IrCalibrationRoutine::Step(uint64_t t_ms, const Po
         if (t_ms < hold_from_ms_ + kHoldMs) return {};
         holding_ = false;
         step_target_rad_ += left ? kStepRad : -kStepRad;
-        if (left ? step_target_rad_ > target : step_target_rad_ < target)
-          step_target_rad_ = target;
+        if (left ? step_target_rad_ > target : step_target_rad_ < target) step_target_rad_ = target;
       }
       const double err = step_target_rad_ - sweep_turned_rad_;
       if (left ? err > 0 : err < 0) {

@@ -39,8 +39,9 @@ int32_t Q16(double v) { return static_cast<int32_t>(std::lround(v * 65536.0)); }
 std::vector<localisation::IrSensorCalibration> ReadSensors(const std::string& file,
                                                            const YAML::Node& n,
                                                            const std::string& field) {
-  if (!n.IsSequence()) Fail(file, field, "expected a list of " + std::to_string(kSensors) +
-                                             " sensors, got " + Show(n));
+  if (!n.IsSequence())
+    Fail(file, field,
+         "expected a list of " + std::to_string(kSensors) + " sensors, got " + Show(n));
   if (n.size() != static_cast<size_t>(kSensors)) {
     Fail(file, field,
          "expected " + std::to_string(kSensors) + " sensors (0..7), got " +
@@ -77,8 +78,8 @@ std::vector<mapping::IrCurvePoint> ReadCurve(const std::string& file, const YAML
     if (!n[i].IsSequence() || n[i].size() != 2) Fail(file, f, "expected [distance_mm, raw]");
     const double mm = Number(file, n[i][0], f + "[0]", 0, 200);
     const double raw = Number(file, n[i][1], f + "[1]", 0, 2000);
-    pts.push_back({static_cast<int32_t>(std::lround(mm * 1000)),
-                   static_cast<int32_t>(std::lround(raw))});
+    pts.push_back(
+        {static_cast<int32_t>(std::lround(mm * 1000)), static_cast<int32_t>(std::lround(raw))});
   }
   try {
     mapping::IrResponse check(pts);
@@ -101,7 +102,8 @@ void ApplyIrModel(const YAML::Node& n, const std::string& file, IrModelConfig* m
     m->rays = static_cast<int>(r);
   }
   if (n["reading_noise_pct"])
-    m->reading_noise_pct = Number(file, n["reading_noise_pct"], "ir_model.reading_noise_pct", 0, 100);
+    m->reading_noise_pct =
+        Number(file, n["reading_noise_pct"], "ir_model.reading_noise_pct", 0, 100);
   if (n["floor_noise_raw"]) {
     const double v = Number(file, n["floor_noise_raw"], "ir_model.floor_noise_raw", 0, 200);
     m->floor_noise_raw = static_cast<int>(std::lround(v));
@@ -122,7 +124,8 @@ void ApplyIrModel(const YAML::Node& n, const std::string& file, IrModelConfig* m
 void LoadIrCalibrationFile(const std::string& path, IrModelConfig* m) {
   struct stat st;
   if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
-    throw ConfigError(path + ": " + (S_ISDIR(st.st_mode) ? "is a directory" : "not a regular file") +
+    throw ConfigError(path + ": " +
+                      (S_ISDIR(st.st_mode) ? "is a directory" : "not a regular file") +
                       ", not an IR calibration file");
   }
   YAML::Node root;
@@ -199,8 +202,9 @@ std::string IrCalibrationYaml(const std::string& comment,
   o << "sensors:\n";
   for (size_t j = 0; j < sensors.size(); j++) {
     const localisation::IrSensorCalibration& c = sensors[j];
-    std::snprintf(buf, sizeof buf, "  - {sensor: %zu, floor_raw: %d, gain: %.4f, curve_exponent: %.4f",
-                  j, c.floor_raw, c.gain_q16 / 65536.0, c.exponent_q16 / 65536.0);
+    std::snprintf(buf, sizeof buf,
+                  "  - {sensor: %zu, floor_raw: %d, gain: %.4f, curve_exponent: %.4f", j,
+                  c.floor_raw, c.gain_q16 / 65536.0, c.exponent_q16 / 65536.0);
     o << buf << (j < sensor_extra.size() ? sensor_extra[j] : std::string()) << "}\n";
   }
   return o.str();

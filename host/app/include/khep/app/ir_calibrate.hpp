@@ -57,8 +57,8 @@ namespace khep::app {
 // bin kBins: nothing expected within 120 mm.
 struct IrRangeBins {
   static constexpr int kBins = 176;
-  std::array<double, kBins + 1> sum{};      // readings
-  std::array<double, kBins + 1> signal{};   // expected reference signals
+  std::array<double, kBins + 1> sum{};     // readings
+  std::array<double, kBins + 1> signal{};  // expected reference signals
   std::array<uint32_t, kBins + 1> count{};
   static int BinOf(double expected_signal);  // kBins for <= 0
   void Add(double expected_signal, double raw) {
@@ -75,8 +75,8 @@ struct IrSensorFit {
   bool gain_fitted = false;
   bool exponent_fitted = false;
   uint32_t far_samples = 0;
-  uint32_t near_samples = 0;   // readings in the bins of the gain fit (a wall in view)
-  double rms_misfit_raw = 0;   // of the bin means against the fitted model
+  uint32_t near_samples = 0;  // readings in the bins of the gain fit (a wall in view)
+  double rms_misfit_raw = 0;  // of the bin means against the fitted model
 };
 
 // Fits one sensor (see above). curve: the host's response curve; floor,
@@ -120,11 +120,11 @@ class IrCalibrationRoutine {
   double wall_heading_rad_ = 0;
   double wall_distance_m_ = 0;  // centre to the wall along wall_heading at the start
   Phase phase_ = Phase::kFace;
-  size_t standoff_ = 0;  // index into the gaps swept at
+  size_t standoff_ = 0;         // index into the gaps swept at
   double step_target_rad_ = 0;  // the sweep's next stop (relative heading)
   bool holding_ = false;
   uint64_t hold_from_ms_ = 0;
-  int sweep_leg_ = 0;    // 0..3: +180, -180, 0 (relative to the wall heading), then done
+  int sweep_leg_ = 0;  // 0..3: +180, -180, 0 (relative to the wall heading), then done
   double sweep_turned_rad_ = 0;
   double last_theta_ = 0;
   bool have_last_ = false;

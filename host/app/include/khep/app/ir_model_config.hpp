@@ -46,7 +46,7 @@ struct IrModelConfig {
   int floor_noise_raw = 6;
   std::vector<mapping::IrCurvePoint> curve = mapping::IrResponse::RnrSdkWhiteTable();
   std::vector<localisation::IrSensorCalibration> sensors;  // empty: no calibration
-  std::string calibration_source;  // the file the sensors came from, if any
+  std::string calibration_source;                          // the file the sensors came from, if any
 };
 
 // Applies an `ir_model:` node of the config file `file` onto *m.
