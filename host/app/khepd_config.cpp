@@ -124,7 +124,9 @@ YAML::Node LoadYamlFile(const std::string& path, const char* what) {
 
 void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
   if (root.IsNull()) return;  // an empty file is a valid, empty config
-  CheckKeys(file, root, "", {"robot", "link", "drive", "status", "navigation", "planning"});
+  CheckKeys(file, root, "",
+            {"robot", "link", "drive", "status", "navigation", "planning", "ir_model"});
+  if (const YAML::Node m = root["ir_model"]) ApplyIrModel(m, file, &c->ir_model);
   if (const YAML::Node r = root["robot"]) {
     CheckKeys(file, r, "robot", {"wheel_base_mm", "mm_per_pulse", "ir_geometry"});
     if (r["ir_geometry"]) {
@@ -320,6 +322,7 @@ std::optional<DriveMode> ParseDriveMode(const std::string& s) {
   if (s == "idle") return DriveMode::kIdle;
   if (s == "wander") return DriveMode::kWander;
   if (s == "mission") return DriveMode::kMission;
+  if (s == "calibrate") return DriveMode::kCalibrate;
   return std::nullopt;
 }
 
@@ -331,6 +334,8 @@ const char* DriveModeName(DriveMode m) {
       return "wander";
     case DriveMode::kMission:
       return "mission";
+    case DriveMode::kCalibrate:
+      return "calibrate";
   }
   return "?";
 }
@@ -372,6 +377,7 @@ std::string Config::ToYaml() const {
   o << "  coastal: " << (coastal ? "true" : "false") << "\n";
   o << "  coastal_budget_mm: " << coastal_budget_mm << "\n";
   o << "  coastal_nest_budget_mm: " << coastal_nest_budget_mm << "\n";
+  o << IrModelYaml(ir_model);
   return o.str();
 }
 

@@ -53,6 +53,8 @@
 //                            # along the walls where a crossing would not
 //     coastal_budget_mm: 40  # position standard deviation a leg may reach
 //     coastal_nest_budget_mm: 25  # the same on the leg to the nest
+//   ir_model:                # the localiser's IR sensor model and a
+//                            # calibration (ir_model_config.hpp)
 //
 // A world file (tools/sim/worlds/*.yaml) contributes robot.wheel_base (m)
 // and robot.mm_per_pulse; the config file's robot section wins over it.
@@ -65,6 +67,7 @@
 #include <string>
 #include <vector>
 
+#include "khep/app/ir_model_config.hpp"
 #include "khep/link/link.hpp"
 
 namespace khep::app {
@@ -74,7 +77,8 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class DriveMode { kIdle, kWander, kMission };
+// kCalibrate: the IR calibration routine of `khepd calibrate` (ir_calibrate.hpp).
+enum class DriveMode { kIdle, kWander, kMission, kCalibrate };
 
 // Where the pose khepd decides with comes from (and who builds a map).
 enum class NavMode {
@@ -128,6 +132,8 @@ struct Config {
   bool coastal = false;
   int coastal_budget_mm = 40;
   int coastal_nest_budget_mm = 25;
+  // The IR sensors as the localiser models them (ir_model_config.hpp).
+  IrModelConfig ir_model;
   // Set when a config file gave drive.mode / navigation.mode (so khepd run
   // knows whether to pick the defaults that depend on the world). Not in
   // ToYaml: a stored config always holds the resolved values.

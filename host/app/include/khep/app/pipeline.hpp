@@ -71,6 +71,8 @@
 
 namespace khep::app {
 
+class IrCalibrationRoutine;
+
 // The IR health vocabulary under the names the app's reports use.
 using state::IrFault;
 using state::IrFaultName;
@@ -205,6 +207,10 @@ class Pipeline {
     return loc_config_.ir.sensors;
   }
   const std::string& mission_state() const { return state_name_; }
+  // The IR calibration routine (task calibrate; else null), and whether it
+  // has ended (the run then stops).
+  const IrCalibrationRoutine* calibration() const { return calibration_.get(); }
+  bool finished() const;
 
   // Deterministic "key: value" lines: counts, final poses, a digest of
   // every command produced (equal for a run and its replays).
@@ -250,6 +256,7 @@ class Pipeline {
   mapping::Mapper mapper_;
 
   // 4. Behaviour.
+  std::unique_ptr<IrCalibrationRoutine> calibration_;
   std::unique_ptr<task::Mission> mission_;
   std::vector<DropOffRecord> drop_offs_;
   std::vector<ReturnEventRecord> return_events_;
