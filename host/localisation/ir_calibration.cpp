@@ -20,7 +20,7 @@ IrShapeTable::IrShapeTable(const IrSensorCalibration& c) {
   const int64_t log_gain = fx::Log2(static_cast<uint64_t>(c.gain_q16)) - (16 << 16);
   for (int32_t m = 1; m <= kMaxReflected; m++) {
     const int64_t log_m = fx::Log2(static_cast<uint64_t>(m));
-    const int64_t l = log_s0 + ((log_m - log_gain - log_s0) << 16) / c.exponent_q16;
+    const int64_t l = log_s0 + (log_m - log_gain - log_s0) * 65536 / c.exponent_q16;
     // 2^l = 2^16 * 2^(l - 16): Exp2Neg takes exponents <= 0; l < 16 keeps
     // s below 65536 counts, far above anything a reading means.
     const int64_t e = std::min<int64_t>(l - (16 << 16), -1);

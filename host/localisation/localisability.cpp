@@ -70,9 +70,9 @@ Localisability::Localisability(const BeamMap& map, const IrBeamModel& model,
   // d range / d u (Q8, dimensionless) from ranges at -h, 0, +h: central
   // when both sides are known, one-sided otherwise.
   auto slope_q8 = [&](int64_t rm, int64_t r0, int64_t rp, int64_t step) -> int64_t {
-    if (rm >= 0 && rp >= 0) return Clamp(((rp - rm) << 8) / (2 * step), gmax);
-    if (rp >= 0) return Clamp(((rp - r0) << 8) / step, gmax);
-    if (rm >= 0) return Clamp(((r0 - rm) << 8) / step, gmax);
+    if (rm >= 0 && rp >= 0) return Clamp((rp - rm) * 256 / (2 * step), gmax);
+    if (rp >= 0) return Clamp((rp - r0) * 256 / step, gmax);
+    if (rm >= 0) return Clamp((r0 - rm) * 256 / step, gmax);
     return 0;
   };
   auto sensor_at = [&](int64_t cx, int64_t cy, uint32_t t, const IrSensorPose& s, int64_t* sx,
@@ -166,8 +166,8 @@ void Localisability::Summarise(const Info& info, Summary* out) {
     out->weak_x_q14 = 1 << 14;
     out->weak_y_q14 = 0;
   } else {
-    out->weak_x_q14 = static_cast<int32_t>((vx << 14) / len);
-    out->weak_y_q14 = static_cast<int32_t>((vy << 14) / len);
+    out->weak_x_q14 = static_cast<int32_t>(vx * (1 << 14) / len);
+    out->weak_y_q14 = static_cast<int32_t>(vy * (1 << 14) / len);
   }
   // Heading: itt per rad^2, so 1 / sqrt(itt) rad = 10^6 / sqrt(itt) urad.
   if (info.itt_q16 <= 0) {
