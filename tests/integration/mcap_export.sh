@@ -106,5 +106,7 @@ grep -q "none.tum" "$TMP/u.err" || fail "--truth missing: the message does not n
 "$KHEPD" log export "$log" --mcap "$TMP/u.mcap" --csv >/dev/null 2>&1
 [ $? = 2 ] || fail "--mcap with --csv: not a usage error"
 [ -e "$TMP/u.mcap" ] && fail "a usage error wrote OUT"
-"$KHEPD" log export --help | grep -q -- "--mcap" || fail "--help does not name --mcap"
+# Whole, then searched (grep -q on a pipe under pipefail: a SIGPIPE race).
+export_help=$("$KHEPD" log export --help) || fail "khepd log export --help exited $?"
+grep -q -- "--mcap" <<<"$export_help" || fail "--help does not name --mcap"
 pass "usage errors exit 2 and write nothing"

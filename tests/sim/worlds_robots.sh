@@ -37,7 +37,10 @@ code=$?
 [ "$code" -eq 2 ] || fail "khep-sim took a bad robot file (exit $code)"
 grep -q "tests/sim/robots/bad_rays.yaml: field 'ir.rays'" "$TMP/bad.err" ||
   fail "khep-sim's message names neither file nor field: $(cat "$TMP/bad.err")"
-"$SIM" --help | grep -q -- "--robot" || fail "khep-sim --help has no --robot"
+# Whole, then searched: grep -q on the pipe can exit before khep-sim has
+# written the rest, and under pipefail its SIGPIPE failed the check.
+sim_help=$("$SIM" --help) || fail "khep-sim --help exited $?"
+grep -q -- "--robot" <<<"$sim_help" || fail "khep-sim --help has no --robot"
 pass "khep-sim refuses a bad robot file: $(cat "$TMP/bad.err")"
 
 export KHEP_SIM="$SIM"
