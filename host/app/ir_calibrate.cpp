@@ -213,6 +213,17 @@ IrCalibrationRoutine::Command IrCalibrationRoutine::TurnTo(double target, const 
   return err > 0 ? Command{-u, u} : Command{u, -u};
 }
 
+// A sweep starts where the robot stands, holding first (after the
+// approach and after each back-off alike).
+void IrCalibrationRoutine::StartSweep(uint64_t t_ms, const Pose2& pose) {
+  phase_ = Phase::kSweep;
+  sweep_leg_ = 0;
+  sweep_turned_rad_ = Wrap(pose.theta_rad - wall_heading_rad_);
+  step_target_rad_ = sweep_turned_rad_;
+  holding_ = true;
+  hold_from_ms_ = t_ms;
+}
+
 IrCalibrationRoutine::Command IrCalibrationRoutine::Step(uint64_t t_ms, const Pose2& pose,
                                                          const uint16_t* ir_raw, int n) {
   if (phase_ == Phase::kDone) return {};
@@ -245,12 +256,7 @@ IrCalibrationRoutine::Command IrCalibrationRoutine::Step(uint64_t t_ms, const Po
         const int v = gap > 0.03 ? kDriveUnits : 1;
         return {v - trim, v + trim};
       }
-      phase_ = Phase::kSweep;
-      sweep_leg_ = 0;
-      sweep_turned_rad_ = Wrap(pose.theta_rad - wall_heading_rad_);
-      step_target_rad_ = sweep_turned_rad_;
-      holding_ = true;
-      hold_from_ms_ = t_ms;
+      StartSweep(t_ms, pose);
       return {};
     }
     case Phase::kSweep: {
@@ -292,12 +298,7 @@ IrCalibrationRoutine::Command IrCalibrationRoutine::Step(uint64_t t_ms, const Po
         const int trim = err > kPi / 90 ? 1 : (err < -kPi / 90 ? -1 : 0);
         return {-1 - trim, -1 + trim};
       }
-      phase_ = Phase::kSweep;
-      sweep_leg_ = 0;
-      sweep_turned_rad_ = Wrap(pose.theta_rad - wall_heading_rad_);
-      step_target_rad_ = sweep_turned_rad_;
-      holding_ = true;
-      hold_from_ms_ = t_ms;
+      StartSweep(t_ms, pose);
       return {};
     }
     case Phase::kDone:

@@ -107,6 +107,7 @@ class IrCalibrationRoutine {
 
  private:
   enum class Phase { kFace, kApproach, kSweep, kBack, kDone };
+  void StartSweep(uint64_t t_ms, const Pose2& pose);
   void Record(const Pose2& pose, const uint16_t* ir_raw, int n);
   Command TurnTo(double target_rad, const Pose2& pose, bool* there) const;
   double ExpectedSignal(const Pose2& pose, int sensor) const;
