@@ -88,33 +88,6 @@ void CoastalGrowthFrom(const localisation::LocaliserConfig& l, planning::Coastal
   p->heading_var_rad2_per_rad = l.calibrated_alpha1 / 65536.0 * rot_rad;
 }
 
-// The layer's heading-free summary as the planner reads it.
-planning::SightLayer SightLayerOf(const localisation::Localisability& l) {
-  planning::SightLayer s;
-  s.width = l.width();
-  s.height = l.height();
-  s.resolution_m = l.cell_um() * 1e-6;
-  s.origin_x_m = l.origin_x_um() * 1e-6;
-  s.origin_y_m = l.origin_y_um() * 1e-6;
-  const size_t n = static_cast<size_t>(s.width) * static_cast<size_t>(s.height);
-  s.weak_sd_m.assign(n, planning::SightLayer::kUnconstrained);
-  s.strong_sd_m.assign(n, planning::SightLayer::kUnconstrained);
-  auto metres = [](int32_t um) {
-    return um == localisation::Localisability::kUnconstrained ? planning::SightLayer::kUnconstrained
-                                                              : static_cast<float>(um * 1e-6);
-  };
-  for (int32_t iy = 0; iy < s.height; iy++) {
-    for (int32_t ix = 0; ix < s.width; ix++) {
-      const localisation::Localisability::Summary c = l.AtCell(ix, iy);
-      if (!c.free) continue;
-      const size_t i = static_cast<size_t>(iy) * static_cast<size_t>(s.width) + ix;
-      s.weak_sd_m[i] = metres(c.weak_sd_um);
-      s.strong_sd_m[i] = metres(c.strong_sd_um);
-    }
-  }
-  return s;
-}
-
 }  // namespace
 
 Pipeline::Pipeline(const Config& config, const WorldInfo& world)
@@ -159,7 +132,9 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
     task::MissionConfig mc = MissionConfigFor(config_, world_);
     CoastalGrowthFrom(loc_config_, &mc.route.coastal);
     mission_ = std::make_unique<task::Mission>(mc, world_.map);
-    if (sight_) mission_->SetSightLayer(SightLayerOf(*sight_));
+    if (sight_)
+      mission_->SetSightLayer(
+          planning::SightLayerOf(*sight_, localisation::Localisability::kUnconstrained));
   }
   if (config_.drive_mode == DriveMode::kCalibrate) {
     calibration_ = std::make_unique<IrCalibrationRoutine>(config_, world_);

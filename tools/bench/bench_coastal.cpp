@@ -48,29 +48,6 @@ std::string WorldsDir() {
   return src + "/sim/worlds/maps";
 }
 
-pl::SightLayer LayerOf(const loc::Localisability& l) {
-  pl::SightLayer s;
-  s.width = l.width();
-  s.height = l.height();
-  s.resolution_m = l.cell_um() * 1e-6;
-  s.origin_x_m = l.origin_x_um() * 1e-6;
-  s.origin_y_m = l.origin_y_um() * 1e-6;
-  s.weak_sd_m.assign(static_cast<size_t>(s.width) * s.height, pl::SightLayer::kUnconstrained);
-  s.strong_sd_m = s.weak_sd_m;
-  for (int iy = 0; iy < s.height; iy++) {
-    for (int ix = 0; ix < s.width; ix++) {
-      const loc::Localisability::Summary c = l.AtCell(ix, iy);
-      if (!c.free) continue;
-      const size_t i = static_cast<size_t>(iy) * s.width + ix;
-      if (c.weak_sd_um != loc::Localisability::kUnconstrained)
-        s.weak_sd_m[i] = c.weak_sd_um * 1e-6f;
-      if (c.strong_sd_um != loc::Localisability::kUnconstrained)
-        s.strong_sd_m[i] = c.strong_sd_um * 1e-6f;
-    }
-  }
-  return s;
-}
-
 template <class F>
 Stats Timed(int queries, F f, Stats* cpu) {
   std::vector<double> wall_ms, cpu_ms;
@@ -134,7 +111,7 @@ int BenchCoastal(int argc, char** argv) {
     pl::CoastalParams cp_params;
     cp_params.enabled = true;
     pl::CoastalPlanner cp;
-    cp.SetLayer(grid, LayerOf(layer), cp_params);
+    cp.SetLayer(grid, pl::SightLayerOf(layer, loc::Localisability::kUnconstrained), cp_params);
     auto cell_at = [&](double fx, double fy) {
       const pl::Point2 p{img.origin_x_m + fx * img.width * img.resolution_m,
                          img.origin_y_m + fy * img.height * img.resolution_m};

@@ -63,6 +63,37 @@ struct SightLayer {
   }
 };
 
+// The layer of a source in micrometres (localisation's Localisability: the
+// planner does not link it, so any type with its accessors will do):
+// width(), height(), cell_um(), origin_x_um(), origin_y_um(), and
+// AtCell(ix, iy) with .free, .weak_sd_um, .strong_sd_um, unconstrained_um
+// where nothing constrains that direction.
+template <class Source>
+SightLayer SightLayerOf(const Source& l, int32_t unconstrained_um) {
+  SightLayer s;
+  s.width = l.width();
+  s.height = l.height();
+  s.resolution_m = l.cell_um() * 1e-6;
+  s.origin_x_m = l.origin_x_um() * 1e-6;
+  s.origin_y_m = l.origin_y_um() * 1e-6;
+  const size_t n = static_cast<size_t>(s.width) * static_cast<size_t>(s.height);
+  s.weak_sd_m.assign(n, SightLayer::kUnconstrained);
+  s.strong_sd_m.assign(n, SightLayer::kUnconstrained);
+  auto metres = [unconstrained_um](int32_t um) {
+    return um == unconstrained_um ? SightLayer::kUnconstrained : static_cast<float>(um * 1e-6);
+  };
+  for (int32_t iy = 0; iy < s.height; iy++) {
+    for (int32_t ix = 0; ix < s.width; ix++) {
+      const auto c = l.AtCell(ix, iy);
+      if (!c.free) continue;
+      const size_t i = static_cast<size_t>(iy) * static_cast<size_t>(s.width) + ix;
+      s.weak_sd_m[i] = metres(c.weak_sd_um);
+      s.strong_sd_m[i] = metres(c.strong_sd_um);
+    }
+  }
+  return s;
+}
+
 struct CoastalParams {
   bool enabled = false;
   // Budgets on the position standard deviation, metres: any leg, and the
