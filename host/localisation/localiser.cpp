@@ -209,6 +209,13 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   if (dx * dx + dy * dy < min_d * min_d && static_cast<uint32_t>(AbsA32(dth)) < min_rot_a32_)
     return false;
 
+  {
+    // The filter's search stages run on robot time and travel.
+    const uint64_t d2 = static_cast<uint64_t>(dx * dx + dy * dy);
+    const uint64_t d = khep_isqrt64(d2);
+    filter_.SetMotion(t_ms, static_cast<uint32_t>(std::min<uint64_t>(d, 0xFFFFFFFFu)),
+                      static_cast<uint32_t>(AbsA32(dth)));
+  }
   if (cfg_.odom_calibration.enabled) {
     // The step as a turn and a signed travel (the sign of its projection
     // on the mid heading: backwards is negative) for the calibration; the
@@ -256,9 +263,9 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   }
   filter_.Correct(*ir_, z);
   global_start_ = global_start_ && filter_.global_phase();
-  const int tries = global_start_            ? cfg_.start_injection_tries
-                    : filter_.global_phase() ? cfg_.global_injection_tries
-                                             : cfg_.injection_tries;
+  const int tries = global_start_                               ? cfg_.start_injection_tries
+                    : filter_.stage() != SearchStage::kTracking ? cfg_.global_injection_tries
+                                                                : cfg_.injection_tries;
   last_resample_ = filter_.Resample(ScanGuidedSampler(map_.get(), ir_.get(), z, tries));
   estimate_ = filter_.ComputeEstimate(t_ms);
   if (!estimate_.confident || last_resample_.injected > 0)

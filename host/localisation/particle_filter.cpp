@@ -24,6 +24,18 @@ int64_t DivRound(int64_t a, int64_t b) {  // b > 0
 }
 }  // namespace
 
+const char* SearchStageName(SearchStage s) {
+  switch (s) {
+    case SearchStage::kLocal:
+      return "local";
+    case SearchStage::kGlobal:
+      return "global";
+    case SearchStage::kTracking:
+      break;
+  }
+  return "tracking";
+}
+
 ParticleFilter::ParticleFilter(const FilterParams& params) : p_(params), rng_(params.seed) {
   if (p_.n_min < 1 || p_.n_max < p_.n_min || p_.n_max > (1u << 18))
     throw std::invalid_argument("ParticleFilter: need 1 <= n_min <= n_max <= 2^18");
@@ -37,6 +49,20 @@ ParticleFilter::ParticleFilter(const FilterParams& params) : p_(params), rng_(pa
     throw std::invalid_argument("ParticleFilter: injected_log_w must be in [log_w_floor, 0]");
   if (p_.injection_margin_log2 < 0 || p_.injection_margin_log2 > (16 << 16))
     throw std::invalid_argument("ParticleFilter: injection_margin_log2 must be in [0, 16] bits");
+  if (p_.local_search_travel_um < 0 || p_.local_verify_um < 0 || p_.local_forget_travel_um < 0 ||
+      p_.local_search_turn_urad < 0 || p_.local_injection < 0 || p_.local_injection > 65535 ||
+      p_.local_sd_xy_um < 0 || p_.local_sd_xy_growth_um_s < 0 ||
+      p_.local_sd_xy_max_um < p_.local_sd_xy_um || p_.local_sd_theta_urad < 0 ||
+      p_.local_sd_theta_growth_urad_s < 0 || p_.local_sd_theta_max_urad < p_.local_sd_theta_urad)
+    throw std::invalid_argument(
+        "ParticleFilter: local search needs travels, turn, spreads >= 0, max spreads >= start "
+        "spreads and local_injection in [0, 1)");
+  if (p_.global_temper <= 0 || p_.global_temper > 65536 || p_.global_mode_temper <= 0 ||
+      p_.global_mode_temper > 65536 || p_.global_mode_cell_um <= 0 || p_.global_min_travel_um < 0 ||
+      p_.mode_min_permille > 1000)
+    throw std::invalid_argument(
+        "ParticleFilter: global_temper and global_mode_temper must be in (0, 1], "
+        "global_mode_cell_um > 0, global_min_travel_um >= 0, mode_min_permille <= 1000");
   if (p_.kld && (p_.kld_bin_xy_um <= 0 || p_.kld_theta_bins < 1 || p_.kld_epsilon <= 0))
     throw std::invalid_argument("ParticleFilter: bad KLD bins or epsilon");
   auto logs = [](q16_16_t a, q16_16_t* log_a, q16_16_t* log_keep) {
@@ -46,6 +72,15 @@ ParticleFilter::ParticleFilter(const FilterParams& params) : p_(params), rng_(pa
   logs(p_.alpha_slow, &log2_alpha_slow_, &log2_keep_slow_);
   logs(p_.alpha_fast, &log2_alpha_fast_, &log2_keep_fast_);
   inv_bin_q32_ = p_.kld ? (int64_t{1} << 32) / p_.kld_bin_xy_um : 0;
+  {
+    size_t slots = 16;
+    while (slots < 2 * static_cast<size_t>(p_.n_max)) slots *= 2;
+    place_keys_.assign(slots, 0);
+    place_gen_.assign(slots, 0);
+    place_best_.assign(slots, 0);
+    place_before_.assign(slots, 0);
+    place_after_.assign(slots, 0);
+  }
   if (p_.kld) {
     size_t slots = 16;
     while (slots < 2 * static_cast<size_t>(p_.n_max)) slots *= 2;
@@ -62,6 +97,18 @@ void ParticleFilter::ResetStatistics() {
   global_phase_ = false;
   lost_prior_ = false;
   hold_ = 0;
+  stage_ = SearchStage::kTracking;
+  tracked_um_ = UINT64_MAX / 2;
+  search_travel_um_ = 0;
+}
+
+void ParticleFilter::SetMotion(uint32_t t_ms, uint32_t travel_um, uint32_t turn_a32) {
+  t_ms_ = t_ms;
+  pending_travel_um_ = travel_um;
+  pending_turn_urad_ = UradFromAngle32(static_cast<int32_t>(std::min(turn_a32, 0x7FFFFFFFu)));
+  if (global_phase_)
+    search_travel_um_ = std::min(search_travel_um_, 0xFFFFFFFFu - travel_um) + travel_um;
+  if (stage_ == SearchStage::kTracking && tracked_um_ < UINT64_MAX / 2) tracked_um_ += travel_um;
 }
 
 void ParticleFilter::InitGaussian(const Pose& mean, int32_t sd_xy_um, int64_t sd_theta_urad,
@@ -111,6 +158,12 @@ void ParticleFilter::AddLogLikelihood(const q16_16_t* ll, q16_16_t best,
       w_fast_ = fx::Log2Add(w_fast_ + log2_keep_fast_, avg + log2_alpha_fast_);
     }
   }
+  // A global search tempers the likelihood, apart within and between
+  // places (global_temper), so alike places keep their particles.
+  if (global_phase_ && (p_.global_temper < 65536 || p_.global_mode_temper < 65536)) {
+    Temper(ll, lw, &tll_);
+    ll = tll_.data();
+  }
   q16_16_t top = INT32_MIN;
   for (size_t i = 0; i < n; i++) {
     const int64_t v = static_cast<int64_t>(lw[i]) + ll[i];
@@ -120,6 +173,67 @@ void ParticleFilter::AddLogLikelihood(const q16_16_t* ll, q16_16_t best,
   const q16_16_t floor = p_.log_w_floor;
   for (size_t i = 0; i < n; i++) lw[i] = std::max(lw[i] - top, floor);
   RefreshWeights();
+}
+
+void ParticleFilter::Temper(const q16_16_t* ll, const q16_16_t* lw, std::vector<q16_16_t>* out) {
+  const size_t n = ps_.size();
+  out->resize(n);
+  place_of_.resize(n);
+  if (++place_gen_id_ == 0) {
+    std::fill(place_gen_.begin(), place_gen_.end(), 0);
+    place_gen_id_ = 1;
+  }
+  const int64_t inv = (int64_t{1} << 32) / p_.global_mode_cell_um;
+  const size_t mask = place_keys_.size() - 1;
+  q16_16_t top = INT32_MIN;
+  for (size_t i = 0; i < n; i++) {
+    top = std::max(top, ll[i]);
+    const int64_t cx = (static_cast<int64_t>(ps_.x_um[i]) * inv) >> 32;
+    const int64_t cy = (static_cast<int64_t>(ps_.y_um[i]) * inv) >> 32;
+    const uint64_t key = ((static_cast<uint64_t>(cx) & 0xFFFFFFFFu) << 32) |
+                         (static_cast<uint64_t>(cy) & 0xFFFFFFFFu);
+    size_t slot = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 40) & mask;
+    for (;;) {
+      if (place_gen_[slot] != place_gen_id_) {
+        place_gen_[slot] = place_gen_id_;
+        place_keys_[slot] = key;
+        place_best_[slot] = ll[i];
+        place_before_[slot] = 0;
+        place_after_[slot] = 0;
+        break;
+      }
+      if (place_keys_[slot] == key) {
+        place_best_[slot] = std::max(place_best_[slot], ll[i]);
+        break;
+      }
+      slot = (slot + 1) & mask;
+    }
+    place_of_[i] = static_cast<uint32_t>(slot);
+  }
+  // Within a place: the tempered shortfall from its best, (*out)[i] for now.
+  for (size_t i = 0; i < n; i++) {
+    const uint32_t k = place_of_[i];
+    const int64_t within =
+        (static_cast<int64_t>(ll[i]) - place_best_[k]) * p_.global_temper / 65536;
+    (*out)[i] = static_cast<q16_16_t>(within);
+    place_before_[k] += fx::Exp2Neg(lw[i]);
+    place_after_[k] += fx::Exp2Neg(
+        static_cast<q16_16_t>(std::max<int64_t>(INT32_MIN, static_cast<int64_t>(lw[i]) + within)));
+  }
+  // Back to the place's old share (log2 before - log2 after, >= 0), then
+  // moved by the place's best against the best of all. A place whose
+  // weights all underflow keeps the plain tempered sum.
+  for (size_t i = 0; i < n; i++) {
+    const uint32_t k = place_of_[i];
+    const int64_t between =
+        (static_cast<int64_t>(place_best_[k]) - top) * p_.global_mode_temper / 65536;
+    const int64_t share =
+        place_after_[k] > 0 && place_before_[k] > 0
+            ? static_cast<int64_t>(fx::Log2(place_before_[k])) - fx::Log2(place_after_[k])
+            : 0;
+    (*out)[i] =
+        static_cast<q16_16_t>(std::clamp<int64_t>((*out)[i] + share + between, INT32_MIN / 2, 0));
+  }
 }
 
 void ParticleFilter::RefreshWeights() {
@@ -386,9 +500,68 @@ Moments EqualWeightMoments(const ParticleSet& ps) {
   return WeightedMoments(ps, w, all);
 }
 
+// The heaviest cluster among the particles not yet taken: cells of `cell`
+// um, the heaviest cell's weighted mean, every particle not taken within one
+// cell of it. Empty when no particle is left.
+std::vector<uint32_t> HeaviestCluster(const ParticleSet& ps, const std::vector<uint32_t>& w,
+                                      const std::vector<uint8_t>& taken, int64_t cell) {
+  const size_t n = ps.size();
+  const int64_t inv = (int64_t{1} << 32) / cell;
+  std::vector<uint64_t> keys(n);
+  std::vector<uint32_t> order;
+  order.reserve(n);
+  for (size_t i = 0; i < n; i++) {
+    const int64_t cx = (static_cast<int64_t>(ps.x_um[i]) * inv) >> 32;
+    const int64_t cy = (static_cast<int64_t>(ps.y_um[i]) * inv) >> 32;
+    keys[i] = ((static_cast<uint64_t>(cx) & 0xFFFFFFFFu) << 32) |
+              (static_cast<uint64_t>(cy) & 0xFFFFFFFFu);
+    if (!taken[i]) order.push_back(static_cast<uint32_t>(i));
+  }
+  std::vector<uint32_t> near;
+  if (order.empty()) return near;
+  std::sort(order.begin(), order.end(), [&keys](uint32_t a, uint32_t b) {
+    return keys[a] != keys[b] ? keys[a] < keys[b] : a < b;
+  });
+  const size_t m = order.size();
+  size_t best_begin = 0, best_end = 0;
+  uint64_t best_w = 0;
+  for (size_t b = 0; b < m;) {
+    size_t end = b;
+    uint64_t sum = 0;
+    while (end < m && keys[order[end]] == keys[order[b]]) sum += w[order[end++]];
+    if (sum > best_w || best_end == 0) {
+      best_w = sum;
+      best_begin = b;
+      best_end = end;
+    }
+    b = end;
+  }
+  const std::vector<uint32_t> seed(order.begin() + static_cast<std::ptrdiff_t>(best_begin),
+                                   order.begin() + static_cast<std::ptrdiff_t>(best_end));
+  const Moments c = WeightedMoments(ps, w, seed);
+  for (size_t i = 0; i < n; i++) {
+    if (taken[i]) continue;
+    const int64_t dx = ps.x_um[i] - c.mean.x_um, dy = ps.y_um[i] - c.mean.y_um;
+    if (dx * dx + dy * dy <= cell * cell) near.push_back(static_cast<uint32_t>(i));
+  }
+  return near;
+}
+
 }  // namespace
 
 bool ParticleFilter::CloudTight() const { return Tight(EqualWeightMoments(ps_), p_); }
+
+Pose ParticleFilter::CloudMean() const { return EqualWeightMoments(ps_).mean; }
+
+bool ParticleFilter::GlobalSearchDone() const {
+  if (!global_phase_ || search_travel_um_ < static_cast<uint32_t>(p_.global_min_travel_um) ||
+      !weights_fresh_)
+    return false;
+  std::vector<uint32_t> w(ps_.size());
+  for (size_t i = 0; i < ps_.size(); i++) w[i] = w_[i] >> 20;
+  const std::vector<uint32_t> all;
+  return Tight(WeightedMoments(ps_, w, all), p_);
+}
 
 void ParticleFilter::StartLostPrior() {
   lost_prior_ = p_.lost_prior_cap_log2 > 0 && p_.lost_prior_sd_um > 0 && ps_.size() > 0;
@@ -413,47 +586,23 @@ Estimate ParticleFilter::ComputeEstimate(uint32_t t_ms) const {
   const std::vector<uint32_t> all;
   Moments m = WeightedMoments(ps_, w, all);
   const int64_t total = m.weight;
+  e.modes = 1;
   if (!Tight(m, p_)) {
     // A spread or multimodal cloud: the estimate is the heaviest cluster,
-    // as AMCL reports its best cluster. Cells of cluster_cell_um; the
-    // cluster is every particle within one cell of the heaviest cell's
-    // weighted mean.
-    const int64_t cell = p_.cluster_cell_um;
-    const int64_t inv = (int64_t{1} << 32) / cell;
-    std::vector<uint64_t> keys(n);
-    std::vector<uint32_t> order(n);
-    for (size_t i = 0; i < n; i++) {
-      const int64_t cx = (static_cast<int64_t>(ps_.x_um[i]) * inv) >> 32;
-      const int64_t cy = (static_cast<int64_t>(ps_.y_um[i]) * inv) >> 32;
-      keys[i] = ((static_cast<uint64_t>(cx) & 0xFFFFFFFFu) << 32) |
-                (static_cast<uint64_t>(cy) & 0xFFFFFFFFu);
-      order[i] = static_cast<uint32_t>(i);
-    }
-    std::sort(order.begin(), order.end(), [&keys](uint32_t a, uint32_t b) {
-      return keys[a] != keys[b] ? keys[a] < keys[b] : a < b;
-    });
-    size_t best_begin = 0, best_end = 0;
-    uint64_t best_w = 0;
-    for (size_t b = 0; b < n;) {
-      size_t end = b;
-      uint64_t sum = 0;
-      while (end < n && keys[order[end]] == keys[order[b]]) sum += w[order[end++]];
-      if (sum > best_w) {
-        best_w = sum;
-        best_begin = b;
-        best_end = end;
-      }
-      b = end;
-    }
-    const std::vector<uint32_t> seed(order.begin() + static_cast<std::ptrdiff_t>(best_begin),
-                                     order.begin() + static_cast<std::ptrdiff_t>(best_end));
-    const Moments c = WeightedMoments(ps_, w, seed);
-    std::vector<uint32_t> near;
-    for (size_t i = 0; i < n; i++) {
-      const int64_t dx = ps_.x_um[i] - c.mean.x_um, dy = ps_.y_um[i] - c.mean.y_um;
-      if (dx * dx + dy * dy <= cell * cell) near.push_back(static_cast<uint32_t>(i));
-    }
+    // as AMCL reports its best cluster. The clusters after it, found the
+    // same way among the particles left, count as modes if heavy enough.
+    std::vector<uint8_t> taken(n, 0);
+    std::vector<uint32_t> near = HeaviestCluster(ps_, w, taken, p_.cluster_cell_um);
     m = WeightedMoments(ps_, w, near);
+    e.modes = 0;
+    Moments c = m;
+    for (int k = 0; k < 3 && !near.empty(); k++) {
+      if (k > 0) c = WeightedMoments(ps_, w, near);
+      if (c.weight * 1000 < total * static_cast<int64_t>(p_.mode_min_permille)) break;
+      e.modes++;
+      for (uint32_t i : near) taken[i] = 1;
+      if (k < 2) near = HeaviestCluster(ps_, w, taken, p_.cluster_cell_um);
+    }
   }
   e.mean = m.mean;
   e.cov_xx_um2 = m.cxx;
@@ -461,8 +610,9 @@ Estimate ParticleFilter::ComputeEstimate(uint32_t t_ms) const {
   e.cov_yy_um2 = m.cyy;
   e.var_theta_urad2 = m.sd_theta_urad * m.sd_theta_urad;
   e.cluster_permille = total > 0 ? static_cast<uint32_t>(m.weight * 1000 / total) : 0;
+  e.stage = stage_;
   e.confident = Tight(m, p_) && e.cluster_permille >= p_.confident_cluster_permille &&
-                InjectionProbabilityQ32() == 0;
+                e.modes <= 1 && InjectionProbabilityQ32() == 0 && stage_ == SearchStage::kTracking;
   return e;
 }
 

@@ -286,6 +286,7 @@ void test_lost_filter_searches_again(void** state) {
   loc::FilterParams p = Fixed(1);  // default band, lost threshold and cap
   p.alpha_slow = 66;
   p.alpha_fast = 6554;
+  p.local_search_travel_um = 0;  // straight to the global search (test_lost_stages: the local one)
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
   std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(12 << 16));
@@ -331,6 +332,7 @@ void test_lost_search_prefers_the_near_place(void** state) {
   p.alpha_fast = 6554;
   p.lost_prior_cap_log2 = 3 << 16;  // on (off by default)
   p.lost_prior_sd_um = 600000;      // so that the near marker (555 mm) is inside the cap
+  p.local_search_travel_um = 0;     // straight to the global search
   loc::ParticleFilter f(p);
   f.SetParticles(Line(500));
   std::vector<q16_16_t> good(500, -(1 << 16)), bad(500, -(12 << 16));

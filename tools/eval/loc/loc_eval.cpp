@@ -55,7 +55,8 @@ void Usage(FILE* f) {
       "                   cone_rays, alpha1_pm .. alpha4_pm, kld_bin_um, injected_mbit, "
       "lost_mbit,\n"
       "                   lost_prior_mbit (0 = no prior, the default), lost_prior_updates,\n"
-      "                   lost_local_pm,\n"
+      "                   lost_local_pm, local_travel_um (0 = no local search),\n"
+      "                   local_pm, global_temper_pm (1000 = none), global_travel_um,\n"
       "                   calibration (0/1), calibrated_alpha1_pm, distance_fit (0/1)\n");
 }
 
@@ -134,6 +135,14 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
     c->filter.lost_prior_updates = static_cast<uint32_t>(v);
   else if (k == "lost_local_pm")
     c->filter.lost_local_share = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "local_travel_um")
+    c->filter.local_search_travel_um = i;
+  else if (k == "local_pm")
+    c->filter.local_injection = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "global_temper_pm")
+    c->filter.global_temper = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "global_travel_um")
+    c->filter.global_min_travel_um = i;
   else if (k == "calibration")
     c->odom_calibration.enabled = v != 0;
   else if (k == "distance_fit")
@@ -270,10 +279,12 @@ static int LocEvalMain(int argc, char** argv) {
         std::printf(
             ", confident %4.1f %% (wrong %d frames, worst %.0f mm), %4.0f us/update, <= %u "
             "particles"
-            ", IR gain error %.1f %% (nominal %.1f %%)\n",
+            ", IR gain error %.1f %% (nominal %.1f %%), local searches %u (recovered %u), global "
+            "searches %u)\n",
             100.0 * r.confident_frames / r.frames, r.confident_wrong_frames,
             r.worst_confident_err_m * 1000, r.mean_update_us, r.max_particles, 100 * r.gain_rms_err,
-            100 * r.gain_rms_err_nominal);
+            100 * r.gain_rms_err_nominal, r.recovery.local_searches, r.recovery.slides_recovered,
+            r.recovery.global_searches);
         std::fflush(stdout);
       }
     }

@@ -265,6 +265,7 @@ TrialResult RunTrial(const sim::World& world, const TrialConfig& cfg) {
     for (int k = 0; k < 20; k++) robot.Step(0.001);
   }
   res.mean_update_us = res.updates ? us_sum / res.updates : 0;
+  res.recovery = loc.filter().recovery();
   if (cfg.kind != Kind::kKnown) res.converged_s = ConvergedAt(ts, ok, from_s, cfg.hold_s);
   // Error statistics over the scored frames.
   const double score_from =

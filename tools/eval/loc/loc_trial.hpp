@@ -67,6 +67,7 @@ struct TrialResult {
   double distance_m = 0;      // true path length
   double mean_update_us = 0;  // wall clock per Localiser::Update that ran
   uint32_t max_particles = 0;
+  RecoveryCounts recovery;  // the filter's losses and how they ended
   // Relative RMS error over the IR sensors of the localiser's gain estimates
   // against the simulator's drawn gains at the end of the run, and of the
   // nominal gain 1 (what the gain tracking started from).

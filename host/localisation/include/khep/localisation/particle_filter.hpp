@@ -42,9 +42,13 @@
 //    gathered (within the confidence bounds): averaging the likelihood of a
 //    uniform cloud would set w_slow so low that a later wrong convergence
 //    could never trigger injection; until then the count stays at n_max;
+//  - lost (w_fast far below the band): a local search around the estimate
+//    first (a slide), a global one only after a stretch of travel without
+//    recovery (a kidnap); a global search keeps each place's share of the
+//    weight apart (SearchStage, local_* and global_* parameters);
 //  - a pose estimate: weighted mean, circular mean heading and covariance of
-//    the cloud or, when it is spread, of its heaviest cluster; and a
-//    confidence flag.
+//    the cloud or, when it is spread, of its heaviest cluster; the number of
+//    modes; and a confidence flag.
 //
 // Determinism: all arithmetic is integer and every random draw comes from
 // the filter's own seeded Rng, so the same inputs and seed give bit-identical
@@ -134,6 +138,64 @@ struct FilterParams {
   // a search still going by then is treated as a kidnap: poses anywhere,
   // at no handicap.
   uint32_t lost_prior_updates = 25;
+  // Lost, first stage: a slide, not a kidnap. A loss is far more often an
+  // estimate that slid along a wall than a robot carried elsewhere, so the
+  // filter first searches near where it was: every update, local_injection
+  // (Q16.16; 0.25) of the resampled cloud is replaced by poses drawn around
+  // the estimate at the loss (moved on by the odometry), the rest of the old
+  // cloud kept. The draws' spread grows with the robot time t since the
+  // search began: local_sd_xy_um + local_sd_xy_growth_um_s * t, up to
+  // local_sd_xy_max_um, and the same for the heading (the caps well short of
+  // the other end of a room or a half turn, where an alike place may be).
+  // The readings count as explained once no injection has been due (w_fast
+  // back inside the band) over local_verify_um of travel, with no draws
+  // meanwhile: a slide recovered. Once the robot has travelled
+  // local_search_travel_um or turned local_search_turn_urad during the local
+  // search without that (SetMotion; travel while the scans say nothing,
+  // SetScanInformative, does not count), the search goes global as after a
+  // kidnap. A loss within local_forget_travel_um of tracking after a
+  // recovery continues the same search (its travel, its clock): a wrong
+  // nearby place that fitted for a moment is not a slide recovered, and
+  // after a kidnap the local search would otherwise start again at every
+  // loss and never go global. local_search_travel_um 0: no local stage (a
+  // loss goes global at once).
+  int32_t local_search_travel_um = 300000;
+  int32_t local_verify_um = 50000;
+  int32_t local_forget_travel_um = 1000000;
+  int64_t local_search_turn_urad = 6283185;  // one turn
+  q16_16_t local_injection = 16384;
+  int32_t local_sd_xy_um = 20000;
+  int32_t local_sd_xy_growth_um_s = 40000;
+  int32_t local_sd_xy_max_um = 150000;
+  int64_t local_sd_theta_urad = 87266;            // 5 deg
+  int64_t local_sd_theta_growth_urad_s = 174533;  // 10 deg/s
+  int64_t local_sd_theta_max_urad = 785398;       // 45 deg
+  // Global stage (an unknown start, or a local search that failed). Each
+  // update's likelihood is sharp: a uniform cloud collapses onto whichever
+  // of several alike places the first scans favour, because the place whose
+  // few particles happen to sit nearer its best pose outscores the other by
+  // a fraction of a bit every update until both have gathered, and that
+  // compounds. While searching, each place (a cell of global_mode_cell_um)
+  // keeps its own share of the weight, as the mixture tracking of Vermaak,
+  // Doucet and Perez (ICCV 2003) keeps each mode's: within a place the
+  // particles are weighted by their shortfall from the place's best
+  // particle, scaled by global_temper, and renormalised to the place's old
+  // share; the share then moves by the place's best's shortfall from the
+  // best of all, scaled by global_mode_temper (Q16.16, exponents below 1;
+  // 65536 = none). So the weight moves between places by how well each can
+  // fit the readings, not by how well its few particles happen to sit yet;
+  // a place that keeps fitting worse still loses (4 bits an update are 1).
+  // Resampling waits for N_eff (the search's injection alone does not force
+  // it), and the search ends (and the estimate may be confident) only once
+  // the cloud is tight and the robot has travelled global_min_travel_um
+  // since it began.
+  q16_16_t global_temper = 32768;       // 0.5
+  q16_16_t global_mode_temper = 16384;  // 0.25
+  int32_t global_mode_cell_um = 100000;
+  int32_t global_min_travel_um = 150000;
+  // A mode (Estimate::modes) is a cluster (cluster_cell_um) holding at least
+  // this share of the weight.
+  uint32_t mode_min_permille = 100;
   // After an injection the count stays at n_max for this many updates: the
   // injected poses form several small clusters, and KLD would cut the set
   // back to n_min as soon as one of them looks best, before the next walls
@@ -171,6 +233,23 @@ struct FilterParams {
   int32_t cluster_cell_um = 40000;
 };
 
+// What the filter is doing (Estimate::stage).
+enum class SearchStage : uint8_t {
+  kTracking = 0,  // the cloud explains the readings (augmented MCL's trickle aside)
+  kLocal = 1,     // lost: searching near where the robot was (a slide)
+  kGlobal = 2,    // searching the whole map: an unknown start, or a local search that failed
+};
+// "tracking", "local", "global".
+const char* SearchStageName(SearchStage s);
+
+// How the losses ended since the filter was made (ParticleFilter::recovery()).
+struct RecoveryCounts {
+  uint32_t local_searches = 0;    // losses searched near the estimate first (a loss soon
+                                  // after a recovery continues that search, counted again)
+  uint32_t slides_recovered = 0;  // local searches that explained the readings again
+  uint32_t global_searches = 0;   // local searches that went global (or losses, without one)
+};
+
 // The filter's output for the task layer.
 struct Estimate {
   uint32_t t_ms = 0;  // robot time of the last update
@@ -185,6 +264,11 @@ struct Estimate {
   uint32_t ess = 0;               // effective sample size after the last correction
   uint32_t injected = 0;          // particles injected by the last resampling
   uint32_t cluster_permille = 0;  // share of the weight the estimate stands for
+  // Clusters holding at least mode_min_permille of the weight (1 for a
+  // tight cloud; counted up to 3). More than one: places the readings have
+  // not yet told apart.
+  uint32_t modes = 0;
+  SearchStage stage = SearchStage::kTracking;
   bool confident = false;
 };
 
@@ -216,6 +300,7 @@ class ParticleFilter {
     }
     ResetStatistics();
     global_phase_ = true;
+    stage_ = SearchStage::kGlobal;
   }
   // Set particles directly (tests, replays); weights 0.
   void SetParticles(const std::vector<Pose>& poses);
@@ -223,8 +308,13 @@ class ParticleFilter {
   template <class Motion>
   void Predict(const Motion& motion, const typename Motion::Input& u) {
     motion.Apply(u, &ps_, &rng_);
-    if (lost_prior_) motion.Apply(u, &prior_, &rng_);
+    if (lost_prior_ || stage_ == SearchStage::kLocal) motion.Apply(u, &prior_, &rng_);
   }
+  // The robot time of the coming update and the motion since the last one
+  // (travel in um, turn as the absolute angle32 difference): the clock of the
+  // local search's spread and the travel its stages are measured in. A caller
+  // that never calls it has a local search that never goes global by travel.
+  void SetMotion(uint32_t t_ms, uint32_t travel_um, uint32_t turn_a32);
 
   template <class Sensor>
   void Correct(const Sensor& sensor, const typename Sensor::Input& z) {
@@ -259,30 +349,70 @@ class ParticleFilter {
       st.after = static_cast<uint32_t>(ps_.size());
       return st;
     }
-    if (Lost()) {
-      // Far below the band: search again as after a global start, keeping
-      // half the cloud in case it was right after all, the new poses
-      // weighted by their distance from it (lost_prior_sd_um).
-      ResampleCore(&st, p_.kld ? p_.n_max : 0);
-      StartLostPrior();
-      for (size_t i = 0; i < ps_.size(); i++) {
-        if (rng_.Next() < 0x80000000u) {
-          const Pose q = DrawSearchPose(sampler);
-          ps_.set_pose(i, q);
-          ps_.log_w[i] = LostPriorLogWeight(q);
-          st.injected++;
+    if (stage_ == SearchStage::kLocal) {
+      const uint32_t travel_um = pending_travel_um_;
+      local_travel_um_ += travel_um;
+      local_turn_urad_ += pending_turn_urad_;
+      pending_travel_um_ = 0;
+      pending_turn_urad_ = 0;
+      if (!InBand()) {
+        verified_um_ = 0;
+        if (LocalSearchSpent()) {
+          recovery_.global_searches++;
+          StartGlobalSearch(&st, sampler);
+        } else {
+          LocalSearch(&st, sampler);
         }
+        return st;
       }
-      global_phase_ = true;
-      averages_valid_ = false;
-      last_injected_ = st.injected;
-      st.resampled = true;
-      st.after = static_cast<uint32_t>(ps_.size());
+      verified_um_ += travel_um;
+      if (verified_um_ < static_cast<uint64_t>(p_.local_verify_um)) {
+        // Explained for now: no draws while the next readings check it.
+        last_injected_ = 0;
+        if (!force && !ResampleDue(0)) {
+          st.after = st.before;
+          return st;
+        }
+        ResampleCore(&st, p_.kld ? p_.n_max : 0);
+        st.resampled = true;
+        st.after = static_cast<uint32_t>(ps_.size());
+        return st;
+      }
+      // The cloud has explained the readings over local_verify_um: a slide,
+      // recovered.
+      stage_ = SearchStage::kTracking;
+      recovery_.slides_recovered++;
+      tracked_um_ = 0;
+      hold_ = p_.search_hold_updates;
+    }
+    if (Lost()) {
+      if (p_.local_search_travel_um > 0) {
+        // Far below the band: search near the estimate first.
+        stage_ = SearchStage::kLocal;
+        verified_um_ = 0;
+        recovery_.local_searches++;
+        if (tracked_um_ >= static_cast<uint64_t>(p_.local_forget_travel_um)) {
+          local_travel_um_ = 0;
+          local_turn_urad_ = 0;
+          local_since_ms_ = t_ms_;
+        }
+        ResampleCore(&st, p_.kld ? p_.n_max : 0);
+        prior_.resize(1);
+        prior_.set_pose(0, CloudMean());
+        prior_.log_w[0] = 0;
+        LocalSearch(&st, sampler, false);
+        return st;
+      }
+      recovery_.global_searches++;
+      StartGlobalSearch(&st, sampler);
       return st;
     }
     const uint32_t p_inject = global_phase_ ? static_cast<uint32_t>(p_.global_injection) << 16
                                             : InjectionProbabilityQ32();
-    if (!force && !ResampleDue(p_inject)) {
+    // While searching globally only N_eff calls for a resampling: one every
+    // update (the search's own injection would force it) thins a uniform
+    // cloud onto one of several alike places within a few updates.
+    if (!force && !ResampleDue(global_phase_ ? 0 : p_inject) && !GlobalSearchDone()) {
       st.after = st.before;
       last_injected_ = 0;
       return st;
@@ -345,6 +475,8 @@ class ParticleFilter {
   q16_16_t w_fast_log2() const { return w_fast_; }
   bool averages_valid() const { return averages_valid_; }
   bool global_phase() const { return global_phase_; }
+  SearchStage stage() const { return stage_; }
+  const RecoveryCounts& recovery() const { return recovery_; }
 
   Estimate ComputeEstimate(uint32_t t_ms) const;
   // FNV-1a 64 over the particle count and every particle's x, y, theta and
@@ -357,14 +489,94 @@ class ParticleFilter {
   // Resample to the KLD count, or to exactly `count` particles when > 0.
   void ResampleCore(ResampleStats* st, uint32_t count = 0);
   void RefreshWeights();  // w_ and ess_ from log_w
+  // The global search's split log-likelihood (global_temper) into *out.
+  // ll: the update's log-likelihoods, lw the log-weights before it; *out
+  // gets what to add to lw instead of ll.
+  void Temper(const q16_16_t* ll, const q16_16_t* lw, std::vector<q16_16_t>* out);
   void ResetStatistics();
   bool CloudTight() const;  // the whole cloud within the confidence bounds
-  // A search ends once the whole cloud is tight (and with it the prior).
+  // A search ends once the whole cloud is tight (and with it the prior),
+  // and the robot has travelled global_min_travel_um since it began.
   void EndGlobalPhaseIfTight() {
-    if (global_phase_ && CloudTight()) {
+    if (global_phase_ && search_travel_um_ >= static_cast<uint32_t>(p_.global_min_travel_um) &&
+        CloudTight()) {
       global_phase_ = false;
       lost_prior_ = false;
+      stage_ = SearchStage::kTracking;
     }
+  }
+  // Whether a global search could end now (travelled enough, the weighted
+  // cloud tight): a resampling is then due, since N_eff stays high once
+  // the particles agree and the search would otherwise never end.
+  bool GlobalSearchDone() const;
+  Pose CloudMean() const;  // equal-weight mean of ps_ (after a resampling)
+  // w_fast within the injection band below w_slow (no injection due).
+  bool InBand() const {
+    return averages_valid_ && static_cast<int64_t>(w_fast_) >=
+                                  static_cast<int64_t>(w_slow_) - p_.injection_margin_log2;
+  }
+  bool LocalSearchSpent() const {
+    return local_travel_um_ >= static_cast<uint64_t>(p_.local_search_travel_um) ||
+           local_turn_urad_ >= p_.local_search_turn_urad;
+  }
+  // The lost path as after a global start: keep half the cloud in case it
+  // was right after all, the rest drawn by DrawSearchPose, weighted by
+  // their distance from it (lost_prior_sd_um).
+  template <class Sampler>
+  void StartGlobalSearch(ResampleStats* st, const Sampler& sampler) {
+    ResampleCore(st, p_.kld ? p_.n_max : 0);
+    StartLostPrior();
+    for (size_t i = 0; i < ps_.size(); i++) {
+      if (rng_.Next() < 0x80000000u) {
+        const Pose q = DrawSearchPose(sampler);
+        ps_.set_pose(i, q);
+        ps_.log_w[i] = LostPriorLogWeight(q);
+        st->injected++;
+      }
+    }
+    global_phase_ = true;
+    stage_ = SearchStage::kGlobal;
+    search_travel_um_ = 0;
+    averages_valid_ = false;
+    last_injected_ = st->injected;
+    st->resampled = true;
+    st->after = static_cast<uint32_t>(ps_.size());
+  }
+  // One update of the local search: resample (unless just done), then
+  // replace local_injection of the particles by poses near prior_[0].
+  template <class Sampler>
+  void LocalSearch(ResampleStats* st, const Sampler& sampler, bool resample = true) {
+    if (resample) ResampleCore(st, p_.kld ? p_.n_max : 0);
+    const uint64_t dt_ms = static_cast<uint32_t>(t_ms_ - local_since_ms_);
+    const int32_t sd_xy = static_cast<int32_t>(std::min<uint64_t>(
+        static_cast<uint64_t>(p_.local_sd_xy_max_um),
+        static_cast<uint64_t>(p_.local_sd_xy_um) + p_.local_sd_xy_growth_um_s * dt_ms / 1000));
+    const int64_t sd_th =
+        std::min<int64_t>(p_.local_sd_theta_max_urad,
+                          p_.local_sd_theta_urad +
+                              p_.local_sd_theta_growth_urad_s * static_cast<int64_t>(dt_ms) / 1000);
+    Pose c;
+    c.x_um = prior_.x_um[0];
+    c.y_um = prior_.y_um[0];
+    c.theta = prior_.theta[0];
+    const uint32_t p_local = static_cast<uint32_t>(p_.local_injection) << 16;
+    for (size_t i = 0; i < ps_.size(); i++) {
+      if (rng_.Next() < p_local) {
+        Pose q;
+        if constexpr (HasSampleNear<Sampler>::value) {
+          q = sampler.SampleNear(c, sd_xy, sd_th, &rng_);
+        } else {
+          q = sampler.Sample(&rng_);
+        }
+        ps_.set_pose(i, q);
+        ps_.log_w[i] = 0;
+        st->injected++;
+      }
+    }
+    hold_ = p_.search_hold_updates;
+    last_injected_ = st->injected;
+    st->resampled = true;
+    st->after = static_cast<uint32_t>(ps_.size());
   }
   // A pose for the search after a loss: near the prior (lost_local_share)
   // or anywhere. A sampler without SampleNear only ever draws anywhere.
@@ -400,6 +612,14 @@ class ParticleFilter {
   ParticleSet ps_;
   ParticleSet scratch_;
   std::vector<q16_16_t> ll_;
+  std::vector<q16_16_t> tll_;  // Temper()'s output
+  // Temper()'s places: open addressing with generation stamps, as the KLD bins.
+  std::vector<uint64_t> place_keys_;
+  std::vector<uint32_t> place_gen_;
+  std::vector<q16_16_t> place_best_;
+  std::vector<uint64_t> place_before_, place_after_;  // sums of 2^lw, Q0.32
+  std::vector<uint32_t> place_of_;
+  uint32_t place_gen_id_ = 0;
   std::vector<uint32_t> w_;    // 2^log_w, Q0.32
   std::vector<uint64_t> cum_;  // running sums of w_
   bool weights_fresh_ = false;
@@ -412,6 +632,19 @@ class ParticleFilter {
   ParticleSet prior_;             // one pose: the lost cloud's mean
   bool scan_informative_ = true;  // SetScanInformative()
   uint32_t hold_ = 0;             // updates left at n_max after an injection
+  SearchStage stage_ = SearchStage::kTracking;
+  RecoveryCounts recovery_;
+  uint32_t t_ms_ = 0;               // SetMotion: robot time of this update
+  uint32_t pending_travel_um_ = 0;  // SetMotion: motion since the last update
+  int64_t pending_turn_urad_ = 0;
+  uint32_t local_since_ms_ = 0;  // when the local search began
+  uint64_t verified_um_ = 0;     // travel in the band since the local search's last miss
+  // Travel while tracking since the last slide recovered (a later loss
+  // within local_search_travel_um continues that search).
+  uint64_t tracked_um_ = UINT64_MAX / 2;
+  uint64_t local_travel_um_ = 0;  // travel and turn of the local search so far
+  int64_t local_turn_urad_ = 0;
+  uint32_t search_travel_um_ = 0;  // travel since the global search began
   q16_16_t w_slow_ = 0, w_fast_ = 0;
   q16_16_t log2_alpha_slow_, log2_keep_slow_, log2_alpha_fast_, log2_keep_fast_;
   // KLD bin set: open addressing with generation stamps (no clearing).
