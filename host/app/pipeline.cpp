@@ -173,6 +173,7 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
     est_.particles = e.particles;
     est_.confident = e.confident;
     est_.from_filter = true;
+    est_.stage = localisation::SearchStageName(e.stage);
   }
 }
 
@@ -250,10 +251,11 @@ void Pipeline::WriteEstimate() {
                       Angle16FromRad(est_.theta_rad));
   }
   if (estimate_csv_) {
-    char buf[192];
-    std::snprintf(buf, sizeof(buf), "%s,%.6f,%.6f,%.6f,%.6f,%.6f,%u,%d\n",
+    char buf[208];
+    std::snprintf(buf, sizeof(buf), "%s,%.6f,%.6f,%.6f,%.6f,%.6f,%u,%d,%s\n",
                   TimeText(mission_t_ms()).c_str(), est_.x_m, est_.y_m, est_.theta_rad,
-                  est_.sd_xy_m, est_.sd_theta_rad, est_.particles, est_.confident ? 1 : 0);
+                  est_.sd_xy_m, est_.sd_theta_rad, est_.particles, est_.confident ? 1 : 0,
+                  est_.stage);
     *estimate_csv_ << buf;
   }
 }
@@ -316,6 +318,7 @@ void Pipeline::Localise(const state::RobotState& s) {
   est_.particles = e.particles;
   est_.confident = e.confident;
   est_.from_filter = true;
+  est_.stage = localisation::SearchStageName(e.stage);
 }
 
 void Pipeline::RebuildBaselineLocaliser() {
@@ -536,6 +539,15 @@ std::string Pipeline::Summary() const {
   o << "estimate: " << buf << " particles=" << est_.particles
     << " confident=" << (est_.confident ? "yes" : "no") << "\n";
   o << "localiser_updates: " << localiser_updates() << "\n";
+  if (loc_) {
+    // How the losses ended (localisation/README.md, "Kidnap, global start
+    // and a lost robot"): searched near the estimate first, recovered there,
+    // or searched over the whole map.
+    const localisation::RecoveryCounts& r = loc_->filter().recovery();
+    o << "localiser_recovery: local_searches=" << r.local_searches
+      << " slides_recovered=" << r.slides_recovered << " global_searches=" << r.global_searches
+      << " stage=" << localisation::SearchStageName(loc_->filter().stage()) << "\n";
+  }
   if (loc_ && loc_config_.odom_calibration.enabled) {
     // The online odometry calibration's fit (localisation/odom_calibration.hpp).
     const localisation::OdomCalibration& c = loc_->odom_calibration();

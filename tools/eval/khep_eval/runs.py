@@ -26,7 +26,7 @@ EXTRA_KEYS = (
     "ticks", "latency_us_p50", "latency_us_p99", "latency_us_max", "ticks_late", "ticks_missed",
     "sim_realtime_factor", "sim_dropped_bytes", "returns_started", "returns_completed",
     "returns_abandoned", "returns_retried", "return_retries", "returns_in_progress",
-    "returns_within_10cm", "return_success_rate",
+    "returns_within_10cm", "return_success_rate", "localiser_recovery",
 )
 
 
@@ -238,6 +238,14 @@ def analyse_seed(run_dir, world, mode, opts):
                      "no drop-offs, food or khepd CPU figures")
     summary_txt = parse_summary_txt(path("summary.txt")) if os.path.exists(path("summary.txt")) \
         else {}
+
+    # The localiser's losses and how they ended (khepd's summary.txt
+    # localiser_recovery: local_searches, slides_recovered, global_searches).
+    rec = {}
+    for pair in summary_txt.get("localiser_recovery", "").split():
+        k, _, v = pair.partition("=")
+        rec[k] = int(v) if v.isdigit() else v
+    res["localiser_recovery"] = rec or None
 
     # Clock: estimate times are khepd mission time, which is robot time =
     # sim time unless the robot restarted (host/app/OUTPUTS.md).

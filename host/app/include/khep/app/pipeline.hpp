@@ -88,6 +88,9 @@ struct NavEstimate {
   uint32_t particles = 0;  // 0 without a filter
   bool confident = false;
   bool from_filter = false;  // false: dead reckoning
+  // The filter's stage (localisation::SearchStageName): "tracking", "local"
+  // (lost: searching near the estimate) or "global"; "none" without one.
+  const char* stage = "none";
 };
 
 // A drop-off as the pipeline saw it (the true pose is added after a run).
@@ -129,7 +132,7 @@ class Pipeline {
     firmware_tum_ = firmware;
   }
   // The pose in use (trajectory_estimate.tum) and estimate.csv rows
-  // (t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident).
+  // (t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident,stage).
   // Header lines are the caller's. Either may be null.
   void set_estimate_outputs(std::ostream* tum, std::ostream* csv) {
     estimate_tum_ = tum;
