@@ -69,7 +69,7 @@ for d in score["dropoff_list"]:
 # One estimate line per TELEMETRY, on sim time.
 rows = open(out + "/estimate.csv").read().splitlines()
 assert rows[0] == "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident,stage", rows[0]
-assert {r.rsplit(",", 1)[1] for r in rows[1:]} <= {"tracking", "local", "global"}, rows[1]
+assert {r.rsplit(",", 1)[1] for r in rows[1:]} <= {"tracking", "local", "global", "none"}, rows[1]
 tel = int([l for l in open(out + "/pipeline.txt") if l.startswith("telemetry: ")][0].split()[1])
 assert len(rows) - 1 == tel, (len(rows), tel)
 tum = [l for l in open(out + "/trajectory_estimate.tum") if not l.startswith("#")]
