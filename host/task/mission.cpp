@@ -216,6 +216,7 @@ Twist Mission::Decide(control::StuckReason stuck, bool* use_avoidance) {
       }
       *use_avoidance = true;
       const RelocaliseState::Step s = relocalise_.Update(ctx_, trust_);
+      ctx_.out.relocalise = relocalise_.status();
       if (s.done) Resume(relocalise_.resume_state(), ReplanReason::kLowConfidence);
       return s.twist;
     }
@@ -563,6 +564,7 @@ void Mission::StartRelocalise() {
   relocalise_.Start(ctx_, state_);
   Enter(State::kRelocalise);
   relocalise_.StartBout(ctx_);
+  ctx_.out.relocalise = relocalise_.status();
 }
 
 // Back to an interrupted state, always with a fresh route from wherever the
@@ -593,6 +595,7 @@ void Mission::Resume(State s, ReplanReason why) {
       Enter(State::kRelocalise);
       ctx_.ClearLeg();
       relocalise_.StartBout(ctx_);  // after an unstuck manoeuvre: the IR decides afresh
+      ctx_.out.relocalise = relocalise_.status();
       return;
     default:
       Enter(s);

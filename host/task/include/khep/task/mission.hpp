@@ -95,9 +95,12 @@
 // front or side sensor sees something, then along it at about 2 cm, turning
 // at corners, for up to wall_follow.follow_max_m; then it turns away
 // (relocalise_turn_rad) and seeks another wall, up to relocalise_attempts
-// bouts. It ends as soon as the estimate has been confident for
-// confident_ms, and the interrupted state resumes with a replan. Coverage
-// is only marked while the estimate is confident.
+// bouts. When the particle cloud holds several modes (Inputs::hypotheses)
+// it first drives the motion that splits them: a turn, then straight on to
+// the first wall, chosen on the localiser's ray table (SetSplitModel;
+// relocalise_state.hpp). It ends as soon as the estimate has been confident
+// for confident_ms, and the interrupted state resumes with a replan.
+// Coverage is only marked while the estimate is confident.
 //
 // Safety layers in every driving state: reactive IR avoidance overrides the
 // follower near obstacles (control/avoidance.hpp); a stall (wheels driven,
@@ -158,6 +161,14 @@ class Mission {
   // config.route.coastal is on (control::RoutePlanner).
   void SetSightLayer(const planning::SightLayer& layer) { ctx_.planner.SetSightLayer(layer); }
   const control::RoutePlanner& planner() const { return ctx_.planner; }
+  // The localiser's ray table and IR mounting poses, for relocalisation's
+  // choice of a motion that splits the cloud's modes (relocalise_state.hpp);
+  // map is not owned and must outlive the mission. Without it relocalising
+  // follows walls only.
+  void SetSplitModel(const localisation::BeamMap* map,
+                     const std::vector<localisation::IrSensorPose>& sensors) {
+    relocalise_.SetSplitModel(map, sensors);
+  }
 
   State state() const { return state_; }
   const Counters& counters() const { return ctx_.counters; }

@@ -15,6 +15,7 @@
 #include "khep/control/route.hpp"
 #include "khep/control/unstuck.hpp"
 #include "khep/control/wall_follow.hpp"
+#include "khep/localisation/hypotheses.hpp"
 #include "khep/task/food.hpp"
 
 namespace khep::task {
@@ -40,6 +41,11 @@ struct Inputs {
   bool has_ambient = false;   // an AMBIENT frame arrived since the previous step
   AmbientReadings ambient{};  // its values (smaller = more light)
   PoseEstimate estimate;
+  // The modes of the localiser's particle cloud (localisation/hypotheses.hpp)
+  // at its last correction, and a number that changes whenever they are
+  // found afresh; count 0 without a filter. Relocalisation reads them.
+  localisation::Hypotheses hypotheses;
+  uint32_t hypotheses_version = 0;
   bool key_press = false;  // the operator pressed space: "food here"
 };
 
@@ -89,7 +95,14 @@ struct Counters {
   int unstuck = 0;              // manoeuvres started
   int relocalisations = 0;      // relocalisations started
   int relocalise_failures = 0;  // ended without regaining confidence
-  int avoidance_steps = 0;      // steps in which avoidance changed the command
+  // Relocalisation's choices among several modes (relocalise_state.hpp):
+  // evaluations of the candidate motions, split motions driven, and
+  // evaluations in which no safe motion split the modes by IR alone (a
+  // symmetric room: the filter's preferred mode is kept).
+  int relocalise_plans = 0;
+  int relocalise_split_motions = 0;
+  int relocalise_unsplittable = 0;
+  int avoidance_steps = 0;  // steps in which avoidance changed the command
   // Returns to the nest (mission.hpp, "Returns"): started = completed +
   // abandoned + the one still on, if any.
   int returns_started = 0;
@@ -117,17 +130,32 @@ struct PickUp {
   bool key_press = false;  // triggered by the operator, not the light
 };
 
+// What relocalisation is doing, for the outputs (set while relocalising).
+struct RelocaliseStatus {
+  const char* phase = "walls";  // walls, turn_away, split_turn, split_drive
+  int modes = 0;                // modes of at least split.min_share_q16 now
+  // The last evaluation: how many modes it weighed, and what it chose.
+  int plan_modes = 0;
+  bool split = false;         // a split motion was chosen...
+  int32_t turn_mdeg = 0;      // ...turn by this (counter-clockwise), then drive to a wall
+  int32_t split_q8 = 0;       // its predicted split (sensor-steps * 256)
+  int32_t length_um = 0;      // its expected drive
+  bool unsplittable = false;  // several modes, no safe motion splits them
+  bool planned = false;       // the evaluation was made in this step
+};
+
 struct Outputs {
   WheelCommand wheels;  // SET_SPEED, pulses per 10 ms
   State state = State::kIdle;
   const char* state_name = "idle";  // ToString(state), static storage
   control::FollowMode follow = control::FollowMode::kIdle;
-  std::optional<Point2> goal;             // current leg's goal, map frame
-  uint32_t path_version = 0;              // bumps on every new path: fetch Mission::path()
-  bool avoiding = false;                  // avoidance changed this command
-  std::optional<ReplanReason> replanned;  // a route was computed this step
-  std::optional<PickUp> pick_up;          // set on the step a pick-up completes
-  std::optional<DropOff> drop_off;        // set on the step a drop-off completes
+  std::optional<Point2> goal;                  // current leg's goal, map frame
+  uint32_t path_version = 0;                   // bumps on every new path: fetch Mission::path()
+  bool avoiding = false;                       // avoidance changed this command
+  std::optional<ReplanReason> replanned;       // a route was computed this step
+  std::optional<PickUp> pick_up;               // set on the step a pick-up completes
+  std::optional<DropOff> drop_off;             // set on the step a drop-off completes
+  std::optional<RelocaliseStatus> relocalise;  // set in every relocalise step
   Counters counters;
 };
 
@@ -229,6 +257,16 @@ struct MissionConfig {
   uint32_t relocalise_bout_ms = 60000;  // one bout (seek + follow) at most this long
   double relocalise_turn_rad = 1.9;     // between bouts: turn this far away from the wall
   double relocalise_turn_rad_s = 1.2;
+  // With several modes (at least split.min_share_q16 each), relocalisation
+  // drives the motion that splits them (localisation::ChooseSplitMotion:
+  // turn, then straight on to the first wall), at most
+  // relocalise_split_max of them per relocalisation. It evaluates again
+  // when such a motion ends, and when the mode count has differed from the
+  // one evaluated for relocalise_replan_ms.
+  localisation::SplitMotionParams split;
+  int relocalise_split_max = 8;
+  double relocalise_split_follow_m = 0.3;  // wall followed after a split drive before evaluating
+  uint32_t relocalise_replan_ms = 2000;
   int max_leg_unstucks = 4;  // unstuck this often on one leg: abandon the leg
   // No progress: when the path length left on a leg has not shrunk by
   // progress_m for progress_ms (wedged against a wall the pose estimate
