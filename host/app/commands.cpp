@@ -104,7 +104,7 @@ struct TrajectoryFiles {
         << "# khepd firmware pose (TELEMETRY), odometry frame, mission time: t x y z qx qy qz qw\n";
     estimate.stream() << "# khepd pose in use (localiser estimate or dead reckoning), map frame, "
                          "mission time: t x y z qx qy qz qw\n";
-    csv.stream() << "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident\n";
+    csv.stream() << "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident,modes\n";
     return true;
   }
   void Attach(Pipeline* p) {

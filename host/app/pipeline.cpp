@@ -160,6 +160,10 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
     CoastalGrowthFrom(loc_config_, &mc.route.coastal);
     mission_ = std::make_unique<task::Mission>(mc, world_.map);
     if (sight_) mission_->SetSightLayer(SightLayerOf(*sight_));
+    // Not on baseline-2016's localiser, which is rebuilt (and its table with it).
+    if (loc_ && mode != NavMode::kBaseline2016) {
+      mission_->SetSplitModel(&loc_->beam_map(), loc_config_.ir.sensors);
+    }
   }
   if (config_.drive_mode == DriveMode::kCalibrate) {
     calibration_ = std::make_unique<IrCalibrationRoutine>(config_, world_);
@@ -173,6 +177,8 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
     est_.particles = e.particles;
     est_.confident = e.confident;
     est_.from_filter = true;
+    hyp_ = mode_finder_.Find(loc_->filter().particles());
+    hyp_version_++;
   }
 }
 
@@ -251,9 +257,11 @@ void Pipeline::WriteEstimate() {
   }
   if (estimate_csv_) {
     char buf[192];
-    std::snprintf(buf, sizeof(buf), "%s,%.6f,%.6f,%.6f,%.6f,%.6f,%u,%d\n",
+    // modes: as relocalisation counts them (at least split.min_share_q16).
+    const int modes = loc_ ? hyp_.CountAtLeast(localisation::SplitMotionParams{}.min_share_q16) : 0;
+    std::snprintf(buf, sizeof(buf), "%s,%.6f,%.6f,%.6f,%.6f,%.6f,%u,%d,%d\n",
                   TimeText(mission_t_ms()).c_str(), est_.x_m, est_.y_m, est_.theta_rad,
-                  est_.sd_xy_m, est_.sd_theta_rad, est_.particles, est_.confident ? 1 : 0);
+                  est_.sd_xy_m, est_.sd_theta_rad, est_.particles, est_.confident ? 1 : 0, modes);
     *estimate_csv_ << buf;
   }
 }
@@ -305,6 +313,10 @@ void Pipeline::Localise(const state::RobotState& s) {
   const localisation::Pose odom{s.odom.x_um, s.odom.y_um, s.odom.theta};
   const bool ran = loc_->Update(static_cast<uint32_t>(s.t_ms), odom, s.ir_raw.data(), kIrCount);
   const localisation::Estimate& e = loc_->estimate();
+  if (ran) {
+    hyp_ = mode_finder_.Find(loc_->filter().particles());
+    hyp_version_++;
+  }
   const Pose2& now = tracker_.Extrapolate({e.mean.x_um, e.mean.y_um, e.mean.theta}, ran);
   est_.x_m = now.x_m;
   est_.y_m = now.y_m;
@@ -441,6 +453,10 @@ void Pipeline::StepMission(const state::RobotState& s, std::vector<link::Message
   in.estimate.covariance[0] = in.estimate.covariance[4] = est_.sd_xy_m * est_.sd_xy_m / 2;
   in.estimate.covariance[8] = est_.sd_theta_rad * est_.sd_theta_rad;
   in.estimate.confident = est_.confident;
+  if (loc_) {
+    in.hypotheses = hyp_;
+    in.hypotheses_version = hyp_version_;
+  }
   if (keys_pending_) {
     in.key_press = true;
     keys_pending_--;
@@ -458,6 +474,7 @@ void Pipeline::StepMission(const state::RobotState& s, std::vector<link::Message
     drop_offs_.push_back(r);
   }
   NoteReturnEvents(s.t_ms, o.counters);
+  NoteRelocalise(s.t_ms, o.relocalise);
   const bool following =
       o.follow == control::FollowMode::kTrack || o.follow == control::FollowMode::kFinal;
   if (following) {
@@ -492,6 +509,32 @@ void Pipeline::NoteReturnEvents(uint64_t t_ms, const task::Counters& c) {
   note(c.returns_abandoned - b.returns_abandoned, "abandoned", b.returns_started);
   for (int k = b.returns_started; k < c.returns_started; k++) note(1, "started", k + 1);
   last_counters_ = c;
+}
+
+void Pipeline::NoteRelocalise(uint64_t t_ms, const std::optional<task::RelocaliseStatus>& r) {
+  if (!r) {
+    relocalise_text_.clear();
+    return;
+  }
+  if (r->planned) {
+    if (plans_.size() < kMaxRelocalisePlans) {
+      plans_.push_back({t_ms, r->plan_modes, r->split, r->turn_mdeg, r->split_q8, r->length_um});
+    } else {
+      plans_not_kept_++;
+    }
+  }
+  char buf[160];
+  if (r->plan_modes >= 2 && r->split) {
+    std::snprintf(buf, sizeof(buf), "%d modes; %s: turn %+d deg, to the first wall (split %.1f)",
+                  r->modes, r->phase, static_cast<int>(std::lround(r->turn_mdeg / 1000.0)),
+                  r->split_q8 / 256.0);
+  } else if (r->plan_modes >= 2) {
+    std::snprintf(buf, sizeof(buf), "%d modes; no motion splits them by IR: %s", r->modes,
+                  r->phase);
+  } else {
+    std::snprintf(buf, sizeof(buf), "%d mode%s; %s", r->modes, r->modes == 1 ? "" : "s", r->phase);
+  }
+  relocalise_text_ = buf;
 }
 
 std::string Pipeline::Summary() const {
@@ -583,6 +626,24 @@ std::string Pipeline::Summary() const {
     o << "replans: " << c.replans << " (off_path " << c.replans_off_path << ", low_confidence "
       << c.replans_low_confidence << ", unstuck " << c.replans_unstuck << ")\n";
     o << "relocalisations: " << c.relocalisations << " (failed " << c.relocalise_failures << ")\n";
+    o << "relocalise_motions: evaluated " << c.relocalise_plans << ", split motions "
+      << c.relocalise_split_motions << ", unsplittable " << c.relocalise_unsplittable << "\n";
+    for (const RelocalisePlanRecord& r : plans_) {
+      if (r.split) {
+        std::snprintf(buf, sizeof(buf),
+                      "t_s=%s modes=%d motion=turn_to_wall turn_deg=%.1f split=%.2f length_mm=%.0f",
+                      TimeText(r.t_ms).c_str(), r.modes, r.turn_mdeg / 1000.0, r.split_q8 / 256.0,
+                      r.length_um / 1000.0);
+      } else {
+        std::snprintf(buf, sizeof(buf), "t_s=%s modes=%d motion=none (unsplittable)",
+                      TimeText(r.t_ms).c_str(), r.modes);
+      }
+      o << "relocalise_plan: " << buf << "\n";
+    }
+    if (plans_not_kept_) {
+      o << "relocalise_plans_not_kept: " << plans_not_kept_ << " (beyond " << kMaxRelocalisePlans
+        << ")\n";
+    }
     o << "unstuck: " << c.unstuck << "\n";
     o << "mission_key_presses: " << c.key_presses << "\n";
     const int returns_on = c.returns_started - c.returns_completed - c.returns_abandoned;

@@ -128,6 +128,7 @@ Scene MakeScene(const Pipeline& p, const SceneOptions& options) {
   s.nav_mode = NavModeName(p.config().nav_mode);
   s.task = DriveModeName(p.config().drive_mode);
   s.mission_state = p.mission_state();
+  s.mission_detail = p.relocalise_text();
   AddEstimate(p, &s);
   if (p.firmware_pose_valid()) s.firmware_odometry = Wrapped(PoseFromFx(p.firmware_pose()));
   s.dead_reckoning = Wrapped(p.robot_state().dead_reckoning);

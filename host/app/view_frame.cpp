@@ -42,6 +42,7 @@ std::string SceneJson(const Scene& s, const ViewExtras& x, const ViewFrameOption
   w.Key("mode").String(s.nav_mode);
   w.Key("task").String(s.task);
   w.Key("state").String(s.mission_state);
+  w.Key("detail").String(s.mission_detail);
   w.Key("paused").Bool(x.paused);
   w.Key("keys").UInt(x.keys);
   w.Key("food_found").Int(s.food_found);

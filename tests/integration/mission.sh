@@ -68,7 +68,7 @@ for d in score["dropoff_list"]:
     print("drop-off t %.2f s: true nest error %.1f mm" % (d["t_s"], d["true_nest_error_m"] * 1e3))
 # One estimate line per TELEMETRY, on sim time.
 rows = open(out + "/estimate.csv").read().splitlines()
-assert rows[0] == "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident", rows[0]
+assert rows[0] == "t_s,x_m,y_m,theta_rad,sd_xy_m,sd_theta_rad,particles,confident,modes", rows[0]
 tel = int([l for l in open(out + "/pipeline.txt") if l.startswith("telemetry: ")][0].split()[1])
 assert len(rows) - 1 == tel, (len(rows), tel)
 tum = [l for l in open(out + "/trajectory_estimate.tum") if not l.startswith("#")]

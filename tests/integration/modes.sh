@@ -21,10 +21,15 @@ run localise --mode localise
 [ "$(field "$TMP/localise/pipeline.txt" start)" = known ] || fail "localise: start"
 awk -F, 'NR > 1 && $7 == 0 { bad = 1 } END { exit bad }' "$TMP/localise/estimate.csv" ||
   fail "localise: a row without particles"
+# Column 9: the cloud's modes (of at least 10 % of the weight): a known start is one.
+awk -F, 'NR > 1 && $9 < 1 { bad = 1 } END { exit bad }' "$TMP/localise/estimate.csv" ||
+  fail "localise: a row without a mode"
 
 run unknown --mode localise --start unknown --task idle
 awk -F, 'NR == 2 { exit !($7 >= 1000 && $8 == 0) }' "$TMP/unknown/estimate.csv" ||
   fail "unknown start: the first estimate is not a global, unconfident cloud"
+awk -F, 'NR == 2 { exit !($9 == 0) }' "$TMP/unknown/estimate.csv" ||
+  fail "unknown start: the uniform cloud has a mode of 10 % of the weight"
 
 run maponly --mode map-only --task wander
 [ "$(json "$TMP/maponly/summary.json" map_built)" = True ] || fail "map-only: no map"
@@ -39,6 +44,8 @@ run baseline --mode baseline-2016 --task wander
 
 run deadrec --mode dead-reckoning --kidnap 4:0.5,0.4,0 --dead-sensor 3
 grep -q " kidnap" "$TMP/deadrec/sim/events.log" || fail "--kidnap did not reach khep-sim"
+awk -F, 'NR > 1 && $9 != 0 { bad = 1 } END { exit bad }' "$TMP/deadrec/estimate.csv" ||
+  fail "dead reckoning: modes without a filter"
 "$KHEPD" log export "$TMP/deadrec/khepd.klog" --csv -o "$TMP/deadrec.csv" || fail "export"
 # Column 7 is ir3 (t_ms,left,right,ir0..ir7,...).
 awk -F, 'NR > 1 && $7 != 0 { bad = 1 } END { exit bad }' "$TMP/deadrec.csv" ||

@@ -178,7 +178,8 @@ function onScene(s) {
   scene = s;
   frames++;
   $('t').textContent = fixed(s.t_s, 2);
-  $('state').textContent = (s.paused ? 'PAUSED ' : '') + (s.state || '-');
+  $('state').textContent = (s.paused ? 'PAUSED ' : '') + (s.state || '-') +
+      (s.detail ? ` (${s.detail})` : '');
   $('mode').textContent = s.mode || '-';
   if (s.est) {
     const p = $('pose');

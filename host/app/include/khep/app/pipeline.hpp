@@ -60,6 +60,7 @@
 #include "khep/app/world_info.hpp"
 #include "khep/control/wander.hpp"
 #include "khep/link/link.hpp"
+#include "khep/localisation/hypotheses.hpp"
 #include "khep/localisation/localisability.hpp"
 #include "khep/localisation/localiser.hpp"
 #include "khep/mapping/mapper.hpp"
@@ -90,6 +91,16 @@ struct NavEstimate {
   bool from_filter = false;  // false: dead reckoning
 };
 
+// One evaluation of relocalisation's candidate motions (task/relocalise_state.hpp).
+struct RelocalisePlanRecord {
+  uint64_t t_ms = 0;   // mission time
+  int modes = 0;       // modes weighed
+  bool split = false;  // a motion splits them: turn_mdeg, then to the first wall
+  int32_t turn_mdeg = 0;
+  int32_t split_q8 = 0;   // predicted sensor-steps that differ, * 256
+  int32_t length_um = 0;  // expected drive
+};
+
 // A drop-off as the pipeline saw it (the true pose is added after a run).
 struct DropOffRecord {
   uint64_t t_ms = 0;  // mission time at the end of the pause
@@ -108,6 +119,7 @@ struct ReturnEventRecord {
 };
 // The events kept (the counts stay exact beyond it).
 inline constexpr size_t kMaxReturnEvents = 4096;
+inline constexpr size_t kMaxRelocalisePlans = 4096;
 
 class Pipeline {
  public:
@@ -181,6 +193,13 @@ class Pipeline {
   // The returns' events in order (at most kMaxReturnEvents; the rest counted).
   const std::vector<ReturnEventRecord>& return_events() const { return return_events_; }
   uint64_t return_events_not_kept() const { return return_events_not_kept_; }
+  // Relocalisation's evaluations in order (at most kMaxRelocalisePlans; the
+  // rest counted), and what it does now ("" when not relocalising): the
+  // mode count and the motion chosen, for the live view.
+  const std::vector<RelocalisePlanRecord>& relocalise_plans() const { return plans_; }
+  const std::string& relocalise_text() const { return relocalise_text_; }
+  // The localiser cloud's modes at its last correction (count 0 without one).
+  const localisation::Hypotheses& hypotheses() const { return hyp_; }
   // Mission-time intervals [from, to) in which the mission tracked a path
   // (follower in track or final approach).
   const std::vector<std::pair<uint64_t, uint64_t>>& following() const { return following_; }
@@ -251,6 +270,9 @@ class Pipeline {
   uint64_t loc_rebuilds_ = 0;
   uint64_t next_rebuild_ms_ = 0;
   NavEstimate est_;
+  localisation::ModeFinder mode_finder_;
+  localisation::Hypotheses hyp_;
+  uint32_t hyp_version_ = 0;  // bumps with every hyp_
 
   // 3. Mapper.
   mapping::Mapper mapper_;
@@ -265,6 +287,10 @@ class Pipeline {
   void NoteReturnEvents(uint64_t t_ms, const task::Counters& c);
   std::vector<std::pair<uint64_t, uint64_t>> following_;
   bool following_now_ = false;
+  std::vector<RelocalisePlanRecord> plans_;
+  uint64_t plans_not_kept_ = 0;
+  std::string relocalise_text_;
+  void NoteRelocalise(uint64_t t_ms, const std::optional<task::RelocaliseStatus>& r);
   std::string state_name_ = "-";
   uint64_t key_presses_ = 0;
   uint64_t keys_pending_ = 0;  // presses the mission has not seen yet

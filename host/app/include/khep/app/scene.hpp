@@ -107,6 +107,9 @@ struct Scene {
   std::string nav_mode;       // NavModeName: localise, dead-reckoning, ...
   std::string task;           // DriveModeName: mission, wander, idle
   std::string mission_state;  // the mission's state ("-" without a mission)
+  // While relocalising: the cloud's mode count and the motion chosen
+  // (Pipeline::relocalise_text); else empty.
+  std::string mission_detail;
 
   SceneEstimate estimate;
   // The firmware's own pose, odometry frame (its origin is where the robot
