@@ -59,6 +59,9 @@ Localiser::Localiser(const mapping::CellMap& map, const LocaliserConfig& config)
       filter_(config.filter),
       calibration_(config.odom_calibration),
       min_rot_a32_(Angle32FromMdeg(config.update_min_rot_mdeg)) {
+  LampModelParams lamp = config.lamp;
+  lamp.sensors = config.ir.sensors;
+  lamp_ = std::make_unique<LampModel>(map_.get(), lamp);
   if (map_->free_cell_count() == 0)
     throw std::invalid_argument("Localiser: the map has no free space for the robot");
   const IrFloorParams& f = cfg_.ir_floor;
@@ -288,6 +291,32 @@ bool Localiser::Update(uint32_t t_ms, const Pose& odom, const uint16_t* ir_raw, 
   if (cfg_.ir_floor.enabled)
     TrackFloors(ir_raw, std::min(z.count, static_cast<int>(cfg_.ir.sensors.size())));
   updates_++;
+  return true;
+}
+
+bool Localiser::UpdateLamps(const uint16_t* ambient_raw, int n) {
+  n = std::min(n, static_cast<int>(cfg_.ir.sensors.size()));
+  dark_.Update(ambient_raw, n);
+  if (lamp_->lamp_count() == 0 || updates_ == lamp_seen_update_ || filter_.particles().size() == 0)
+    return false;
+  lamp_seen_update_ = updates_;
+  LampModel::Input z;
+  z.count = n;
+  for (int k = 0; k < n; k++) {
+    z.raw[k] = ambient_raw[k];
+    z.dark[k] = dark_.dark_raw(k);
+  }
+  lamp_ll_.resize(filter_.particles().size());
+  const q16_16_t best = lamp_->LogLikelihood(z, filter_.particles(), lamp_ll_.data());
+  // Weights only: with the scan marked uninformative the filter leaves its
+  // averages (and so its injection and lost decisions) to the IR.
+  const bool informative = filter_.scan_informative();
+  filter_.SetScanInformative(false);
+  filter_.AddLogLikelihood(lamp_ll_.data(), best);
+  filter_.SetScanInformative(informative);
+  estimate_ = filter_.ComputeEstimate(estimate_.t_ms);
+  estimate_.confident = estimate_.confident && settled_ >= cfg_.confident_after_updates;
+  lamp_updates_++;
   return true;
 }
 

@@ -12,6 +12,7 @@ set(KHEP_LOCALISATION_SOURCES
   ${KHEP_LOCALISATION_DIR}/ir_calibration.cpp
   ${KHEP_LOCALISATION_DIR}/ir_beam_model.cpp
   ${KHEP_LOCALISATION_DIR}/kld.cpp
+  ${KHEP_LOCALISATION_DIR}/lamp_model.cpp
   ${KHEP_LOCALISATION_DIR}/localisability.cpp
   ${KHEP_LOCALISATION_DIR}/localiser.cpp
   ${KHEP_LOCALISATION_DIR}/odom_calibration.cpp

@@ -31,7 +31,7 @@ khep_add_test(test_amcl_hash SOURCES test_amcl_hash.cpp
 if(TARGET khep::cmocka AND TARGET khep::localisation)
   foreach(t test_fx_math test_motion_model test_ir_beam_model test_resampler test_scan_gate test_ir_floor
             test_odom_calibration test_localisability
-            test_ir_calibration)
+            test_ir_calibration test_lamp_model)
     khep_add_test(${t} SOURCES ${t}.cpp LIBS khep::localisation khep::cmocka LABELS host)
   endforeach()
   # In the simulator (khep::sim), through the trial harness of

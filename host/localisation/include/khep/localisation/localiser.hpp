@@ -24,6 +24,7 @@
 #include "khep/localisation/beam_map.hpp"
 #include "khep/localisation/ir_beam_model.hpp"
 #include "khep/localisation/ir_calibration.hpp"
+#include "khep/localisation/lamp_model.hpp"
 #include "khep/localisation/odom_calibration.hpp"
 #include "khep/localisation/odom_motion_model.hpp"
 #include "khep/localisation/particle_filter.hpp"
@@ -181,6 +182,9 @@ struct LocaliserConfig {
   // through its sensor's shape table before the on-line gain (which then
   // starts at 1 and tracks what changed since the calibration).
   std::vector<IrSensorCalibration> ir_calibration;
+  // The lamps as landmarks (lamp_model.hpp; SetLamps). Its sensors are the
+  // IR sensors' mountings (ir.sensors), whatever lamp.sensors says.
+  LampModelParams lamp;
   // The estimate is reported confident only after the filter's own test
   // (ParticleFilter::ComputeEstimate) has held for this many updates in a
   // row without an injection (about 10 cm or 150 deg of motion): a cloud
@@ -244,6 +248,20 @@ class Localiser {
   void SetIgnoredSensors(uint32_t mask) { ignored_mask_ = mask; }
   uint32_t ignored_sensors() const { return ignored_mask_; }
 
+  // Lamps as landmarks (lamp_model.hpp): the lamps whose place in the map
+  // is known, with its spread. Empty (the default) turns the lamp update
+  // off, so a run before any lamp is known is the same as without it.
+  void SetLamps(const std::vector<LampLandmark>& lamps) { lamp_->SetLamps(lamps); }
+  // One ambient sample (raw readings in sensor order, 10 Hz): the sensors'
+  // dark levels follow it and, when lamps are set and the filter has run a
+  // correction since the last lamp update (so a robot standing still does
+  // not grow sure of itself on one view), the particles are weighted by the
+  // lamp likelihood. The augmented-MCL averages are left as they are (their
+  // scale is the IR scan's). Returns true when the weights changed.
+  bool UpdateLamps(const uint16_t* ambient_raw, int n);
+  uint32_t lamp_updates() const { return lamp_updates_; }
+  const LampModel& lamp_model() const { return *lamp_; }
+
   const Estimate& estimate() const { return estimate_; }
   const ParticleFilter& filter() const { return filter_; }
   const BeamMap& beam_map() const { return *map_; }
@@ -283,6 +301,11 @@ class Localiser {
   uint32_t ignored_mask_ = 0;  // SetIgnoredSensors
 
   std::vector<IrShapeTable> shape_;  // per sensor, when ir_calibration is given
+  std::unique_ptr<LampModel> lamp_;
+  AmbientDarkLevels dark_;
+  uint32_t lamp_updates_ = 0;
+  uint32_t lamp_seen_update_ = UINT32_MAX;  // updates_ at the last lamp update
+  std::vector<q16_16_t> lamp_ll_;           // per particle, UpdateLamps' scratch
   uint16_t Calibrated(int j, uint16_t raw) const;
   // The directions (CalibrationAnchor::pinned) in which the map pins a
   // pose: the sensors whose rays meet a wall within pin_range_um.
