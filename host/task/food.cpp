@@ -57,6 +57,33 @@ void AmbientTracker::Update(const AmbientReadings& values, const Pose2& pose) {
   food_count_ = min_value_ < params_.pickup_below ? food_count_ + 1 : 0;
 }
 
+void FixLandmark(FoodSite* site, Point2 at, double estimate_sd_m, const FoodSensing& params) {
+  const double var_fix =
+      estimate_sd_m * estimate_sd_m + params.landmark_fix_sd_m * params.landmark_fix_sd_m;
+  const double var_min = params.landmark_min_sd_m * params.landmark_min_sd_m;
+  if (site->landmark_fixes == 0) {
+    site->landmark = at;
+    site->landmark_sd_m = std::sqrt(std::max(var_fix, var_min));
+    site->landmark_fixes = 1;
+    site->landmark_ready = params.landmark_min_fixes <= 1;
+    return;
+  }
+  const double var_old = site->landmark_sd_m * site->landmark_sd_m;
+  const double d = std::hypot(at.x_m - site->landmark.x_m, at.y_m - site->landmark.y_m);
+  if (d > params.landmark_conflict_sigmas * std::sqrt(var_old + var_fix)) {
+    site->landmark_fixes = 0;
+    site->landmark_ready = false;
+    site->landmark_sd_m = 0;
+    return;
+  }
+  const double k = var_old / (var_old + var_fix);
+  site->landmark = {site->landmark.x_m + k * (at.x_m - site->landmark.x_m),
+                    site->landmark.y_m + k * (at.y_m - site->landmark.y_m)};
+  site->landmark_sd_m = std::sqrt(std::max(var_old * var_fix / (var_old + var_fix), var_min));
+  ++site->landmark_fixes;
+  site->landmark_ready = site->landmark_fixes >= params.landmark_min_fixes;
+}
+
 FoodSite* FoodSites::Near(Point2 p, double radius_m) {
   FoodSite* best = nullptr;
   double best_d = radius_m;

@@ -1,6 +1,7 @@
 #include "khep/task/pick_up_state.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace khep::task {
@@ -16,6 +17,7 @@ void PickUpState::Start(const MissionContext& ctx, int site, bool key_press) {
   approaching_ = !key_press && lamp.has_value();
   approach_from_ = ctx.here();
   approach_ms_ = ctx.now_ms;
+  confident_start_ = ctx.in.estimate.confident;
 }
 
 control::Twist PickUpState::Approach(const MissionContext& ctx) {
@@ -52,6 +54,11 @@ std::optional<int> PickUpState::Finish(MissionContext& ctx) {
     constexpr double kNew = 0.3;
     site->position = {(1 - kNew) * site->position.x_m + kNew * at_.x_m,
                       (1 - kNew) * site->position.y_m + kNew * at_.y_m};
+  }
+  if (!key_press_ && confident_start_ && ctx.in.estimate.confident) {
+    const std::array<double, 9>& cov = ctx.in.estimate.covariance;
+    const double sd_m = std::sqrt(std::max(0.0, (cov[0] + cov[4]) / 2));
+    FixLandmark(site, ctx.here(), sd_m, ctx.ambient.params());
   }
   site->carried = true;
   site->misses = 0;

@@ -77,6 +77,35 @@ void test_sites(void** state) {
   assert_int_equal(s.Add({0, 0}, 30).id, 3);  // ids are never reused
 }
 
+// A lamp's landmark: fixes on confident estimates average by their
+// spreads; a fix far off (a pick-up in a mirrored frame) drops it.
+void test_landmark_fixes(void** state) {
+  (void)state;
+  FoodSensing p;
+  p.landmark_min_fixes = 2;
+  FoodSite s;
+  assert_int_equal(s.landmark_fixes, 0);
+  FixLandmark(&s, {0.40, 0.30}, 0.03, p);  // 3 cm estimate, 4 cm fix: 5 cm
+  assert_int_equal(s.landmark_fixes, 1);
+  assert_false(s.landmark_ready);  // one fix may be in a wrong frame
+  assert_true(std::fabs(s.landmark_sd_m - 0.05) < 1e-9);
+  FixLandmark(&s, {0.42, 0.30}, 0.03, p);  // as sure: halfway, sd / sqrt(2)
+  assert_int_equal(s.landmark_fixes, 2);
+  assert_true(s.landmark_ready);
+  assert_true(std::fabs(s.landmark.x_m - 0.41) < 1e-9);
+  assert_true(std::fabs(s.landmark_sd_m - 0.05 / std::sqrt(2.0)) < 1e-9);
+  // 0.5 m away: more than 3 sd of the two together; the landmark is dropped.
+  FixLandmark(&s, {0.41, 0.80}, 0.0, p);
+  assert_int_equal(s.landmark_fixes, 0);
+  assert_false(s.landmark_ready);
+  FixLandmark(&s, {0.41, 0.80}, 0.0, p);  // fixed afresh
+  assert_int_equal(s.landmark_fixes, 1);
+  assert_true(std::fabs(s.landmark_sd_m - 0.04) < 1e-9);
+  // Never below the floor, however many fixes.
+  for (int i = 0; i < 100; i++) FixLandmark(&s, {0.41, 0.80}, 0.0, p);
+  assert_true(std::fabs(s.landmark_sd_m - p.landmark_min_sd_m) < 1e-9);
+}
+
 }  // namespace
 
 int main(void) {
@@ -85,6 +114,7 @@ int main(void) {
       cmocka_unit_test(test_thresholds_are_debounced),
       cmocka_unit_test(test_light_heading_is_in_the_map_frame),
       cmocka_unit_test(test_sites),
+      cmocka_unit_test(test_landmark_fixes),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

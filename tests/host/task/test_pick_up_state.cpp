@@ -79,6 +79,31 @@ void test_homed_site_and_site_already_carried(void** state) {
   assert_false(ctx.out.pick_up.has_value());
 }
 
+// A pick-up from the light on a confident estimate fixes the site's lamp
+// as a landmark; one that began or ended unsure, or a key press, does not.
+void test_confident_pick_up_fixes_the_landmark(void** state) {
+  (void)state;
+  struct Case {
+    bool start_confident, end_confident, key;
+    int fixes;
+  };
+  for (const Case c : {Case{true, true, false, 1}, Case{false, true, false, 0},
+                       Case{true, false, false, 0}, Case{true, true, true, 0}}) {
+    ContextFixture f;
+    MissionContext& ctx = f.At(5000, {0.6, 0.3, 0}, c.start_confident);
+    PickUpState p;
+    p.Start(ctx, 0, c.key);
+    f.At(5000 + ctx.config.pickup_ms, {0.6, 0.3, 0}, c.end_confident);
+    assert_true(p.Finish(ctx).has_value());
+    const FoodSite& s = ctx.sites.all().front();
+    assert_int_equal(s.landmark_fixes, c.fixes);
+    if (c.fixes) {
+      assert_true(Near(s.landmark, {0.6, 0.3}));
+      assert_true(s.landmark_sd_m >= ctx.ambient.params().landmark_fix_sd_m);
+    }
+  }
+}
+
 }  // namespace
 
 int main(void) {
@@ -86,6 +111,7 @@ int main(void) {
       cmocka_unit_test(test_new_site_where_the_food_is),
       cmocka_unit_test(test_known_site_running_mean_or_key_press),
       cmocka_unit_test(test_homed_site_and_site_already_carried),
+      cmocka_unit_test(test_confident_pick_up_fixes_the_landmark),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -49,6 +49,26 @@ struct FoodSensing {
   std::array<double, kAmbientCount> bearing_rad = {
       1.5707963267948966, 0.7853981633974483, 0, 0, -0.7853981633974483, -1.5707963267948966,
       3.141592653589793,  3.141592653589793};
+  // A found lamp becomes a landmark for the localiser (FoodSite::landmark)
+  // from pick-ups made while the estimate was confident. Each fix is where
+  // the robot stands over the lamp at the end of a pick-up, whose own error
+  // is taken as landmark_fix_sd_m per axis (the robot stops within a few
+  // cm of where the light says the lamp is; UNCERTAIN), added to the
+  // estimate's spread. A fix farther than landmark_conflict_sigmas standard deviations
+  // from the landmark so far says one of them was made in a wrong frame (a
+  // confident estimate can be a mirror of the truth in a symmetric room):
+  // the landmark is dropped until fixed afresh. The spread is never taken
+  // below landmark_min_sd_m (the fixes share the estimate's biases). The
+  // localiser uses a landmark only once landmark_min_fixes fixes agree: the
+  // estimate's confident flag can hold on a wrong pose for seconds (widebox,
+  // tuning seed 101: confident at 30 s with the estimate 0.98 m off, its
+  // first pick-up 3.5 s later), and a lamp fixed in a wrong frame would hold
+  // the estimate in it; two pick-ups at one lamp that agree are far less
+  // often both wrong in the same way.
+  int landmark_min_fixes = 2;  // khepd: lamp_model.min_fixes
+  double landmark_fix_sd_m = 0.04;
+  double landmark_conflict_sigmas = 3;
+  double landmark_min_sd_m = 0.02;
 };
 
 // Distance (m) from a 50 W lamp at which a sensor facing it reads value:
@@ -100,7 +120,19 @@ struct FoodSite {
   int pickups = 0;
   int misses = 0;         // arrivals in a row that found it dark
   uint32_t found_ms = 0;  // robot time of its discovery
+  // The lamp as a landmark (FoodSensing, FixLandmark): the mean of the
+  // fixes, weighted by their spreads, and its standard deviation per axis;
+  // landmark_fixes == 0: not a landmark (yet, or dropped after a conflict);
+  // landmark_ready: enough fixes agree for the localiser to use it.
+  int landmark_fixes = 0;
+  bool landmark_ready = false;
+  Point2 landmark;
+  double landmark_sd_m = 0;
 };
+
+// Folds one fix of a site's lamp (at, made while the estimate was confident
+// with position spread estimate_sd_m per axis) into its landmark.
+void FixLandmark(FoodSite* site, Point2 at, double estimate_sd_m, const FoodSensing& params);
 
 // The list of sites. Deterministic order (by id).
 class FoodSites {

@@ -16,7 +16,12 @@
 // tracker's lamp estimate when the pause began; where the robot stands for
 // an operator's key press): a new site there, or a known one (the site homed
 // on, else the nearest within merge_radius_m) moved toward it by a running
-// mean (new weight 0.3; a key press sets it outright).
+// mean (new weight 0.3; a key press sets it outright). A pick-up from the
+// light (not a key press) that began and ended on a confident estimate also
+// fixes the site's landmark (FixLandmark) where the robot stands at the
+// end: it has driven onto the lamp (the simulator's pick-ups on tuning
+// seeds 101-103 of tworooms: 4 to 44 mm from the lamp), where the light's
+// own lamp estimate was 56 mm off.
 #pragma once
 
 #include <optional>
@@ -50,10 +55,11 @@ class PickUpState {
  private:
   int site_ = 0;
   bool key_press_ = false;
-  Point2 at_;                 // where the food is believed to be
-  bool approaching_ = false;  // driving onto at_ before the pause
-  Point2 approach_from_;      // the estimate where the approach began...
-  uint32_t approach_ms_ = 0;  // ...at this robot time
+  Point2 at_;                     // where the food is believed to be
+  bool approaching_ = false;      // driving onto at_ before the pause
+  Point2 approach_from_;          // the estimate where the approach began...
+  uint32_t approach_ms_ = 0;      // ...at this robot time
+  bool confident_start_ = false;  // the estimate was confident at Start
 };
 
 }  // namespace khep::task
