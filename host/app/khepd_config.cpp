@@ -124,9 +124,11 @@ YAML::Node LoadYamlFile(const std::string& path, const char* what) {
 
 void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
   if (root.IsNull()) return;  // an empty file is a valid, empty config
-  CheckKeys(file, root, "",
-            {"robot", "link", "drive", "status", "navigation", "planning", "ir_model"});
+  CheckKeys(
+      file, root, "",
+      {"robot", "link", "drive", "status", "navigation", "planning", "ir_model", "lamp_model"});
   if (const YAML::Node m = root["ir_model"]) ApplyIrModel(m, file, &c->ir_model);
+  if (const YAML::Node m = root["lamp_model"]) ApplyLampModel(m, file, &c->lamp_model);
   if (const YAML::Node r = root["robot"]) {
     CheckKeys(file, r, "robot", {"wheel_base_mm", "mm_per_pulse", "ir_geometry"});
     if (r["ir_geometry"]) {
@@ -378,6 +380,7 @@ std::string Config::ToYaml() const {
   o << "  coastal_budget_mm: " << coastal_budget_mm << "\n";
   o << "  coastal_nest_budget_mm: " << coastal_nest_budget_mm << "\n";
   o << IrModelYaml(ir_model);
+  o << LampModelYaml(lamp_model);
   return o.str();
 }
 

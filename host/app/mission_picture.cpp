@@ -618,6 +618,14 @@ void DrawLayers(PainterInterface* p, const MissionPicture& pic, const View& v, b
                   DataM("x-m", f.x_m) + DataM("y-m", f.y_m));
     DrawSymbol(p, s, v(f.x_m, f.y_m));
     p->EndGroup();
+    if (f.landmark) {
+      const Style& ls = pal["landmark"];
+      p->BeginGroup(std::string("class=\"landmark\"") + DataM("x-m", f.landmark_x_m) +
+                    DataM("y-m", f.landmark_y_m) + DataM("sd-m", f.landmark_sd_m));
+      const double r_m = std::max(2 * f.landmark_sd_m, 0.01);
+      p->Ring(v(f.landmark_x_m, f.landmark_y_m), r_m * v.px_per_m, ls.colour, ls.width_px, "");
+      p->EndGroup();
+    }
   }
   if (!pic.true_track.empty()) {
     const Style& s = pal["true_track"];
@@ -697,7 +705,11 @@ void DrawScaleBar(PainterInterface* p, Px at, double px_per_m, double max_px) {
 std::vector<std::string> LegendKeys(const MissionPicture& pic) {
   bool lamp = false, lamp_picked = false, site = false, site_collected = false;
   for (const PictureLamp& l : pic.lamps) (l.picked_up ? lamp_picked : lamp) = true;
-  for (const PictureSite& s : pic.sites) (s.collected ? site_collected : site) = true;
+  bool landmark = false;
+  for (const PictureSite& s : pic.sites) {
+    (s.collected ? site_collected : site) = true;
+    landmark = landmark || s.landmark;
+  }
   bool truth_at_drop = false;
   for (const PictureDropOff& d : pic.drop_offs) truth_at_drop |= d.has_truth;
   const std::vector<std::pair<const char*, bool>> layers = {
@@ -710,6 +722,7 @@ std::vector<std::string> LegendKeys(const MissionPicture& pic) {
       {"lamp_picked", lamp_picked},
       {"site", site},
       {"site_collected", site_collected},
+      {"landmark", landmark},
       {"true_track", !pic.true_track.empty()},
       {"estimate_track", !pic.estimate_track.empty()},
       {"start", pic.has_start},
@@ -988,7 +1001,8 @@ MissionPicture GatherMissionPicture(const Pipeline& pipeline, const Pipeline& ma
     pic.has_mission = true;
     pic.food_delivered = m->counters().food_delivered;
     for (const task::FoodSite& s : m->food().all())
-      pic.sites.push_back({s.position.x_m, s.position.y_m, s.pickups > 0});
+      pic.sites.push_back({s.position.x_m, s.position.y_m, s.pickups > 0, s.landmark_ready,
+                           s.landmark.x_m, s.landmark.y_m, s.landmark_sd_m});
   }
   for (const DropOffRecord& d : pipeline.drop_offs()) {
     PictureDropOff p;

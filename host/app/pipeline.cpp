@@ -74,6 +74,7 @@ task::MissionConfig MissionConfigFor(const Config& c, const WorldInfo& w) {
   m.route.coastal.enabled = c.coastal;
   m.route.coastal.budget_m = c.coastal_budget_mm * 1e-3;
   m.route.coastal.nest_budget_m = c.coastal_nest_budget_mm * 1e-3;
+  m.food_sensing.landmark_min_fixes = c.lamp_model.min_fixes;
   return m;
 }
 
@@ -140,6 +141,7 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
   loc_config_.gate_injection_on_scan = true;  // no injection from scans of open floor
   loc_config_.ir.sensors = IrPoses(config_.ir_geometry);
   ApplyIrModelTo(config_.ir_model, &loc_config_);
+  loc_config_.lamp = config_.lamp_model.params;
   if (wants_known_map) {
     try {
       loc_ = std::make_unique<localisation::Localiser>(mapping::ToCellMap(world_.map), loc_config_);
@@ -304,6 +306,21 @@ void Pipeline::Localise(const state::RobotState& s) {
   loc_->SetIgnoredSensors(s.ignored_mask);
   const localisation::Pose odom{s.odom.x_um, s.odom.y_um, s.odom.theta};
   const bool ran = loc_->Update(static_cast<uint32_t>(s.t_ms), odom, s.ir_raw.data(), kIrCount);
+  if (s.has_ambient && config_.lamp_model.enabled) {
+    // The lamps found so far whose place was fixed on confident estimates
+    // (task::FixLandmark); none: the update changes nothing. The particles
+    // stay at the last correction's odometry, so `ran` anchors as before.
+    std::vector<localisation::LampLandmark> lamps;
+    if (mission_) {
+      for (const task::FoodSite& f : mission_->food().all()) {
+        if (f.landmark_ready)
+          lamps.push_back(
+              {UmFromM(f.landmark.x_m), UmFromM(f.landmark.y_m), UmFromM(f.landmark_sd_m)});
+      }
+    }
+    loc_->SetLamps(lamps);
+    loc_->UpdateLamps(s.ambient.data(), kIrCount);
+  }
   const localisation::Estimate& e = loc_->estimate();
   const Pose2& now = tracker_.Extrapolate({e.mean.x_um, e.mean.y_um, e.mean.theta}, ran);
   est_.x_m = now.x_m;
@@ -536,6 +553,12 @@ std::string Pipeline::Summary() const {
   o << "estimate: " << buf << " particles=" << est_.particles
     << " confident=" << (est_.confident ? "yes" : "no") << "\n";
   o << "localiser_updates: " << localiser_updates() << "\n";
+  if (loc_) {
+    // The lamp update (localisation/lamp_model.hpp): how often it weighted
+    // the particles, and the lamps it used at the end.
+    o << "lamp_updates: " << loc_->lamp_updates() << "\n";
+    o << "lamp_landmarks: " << loc_->lamp_model().lamp_count() << "\n";
+  }
   if (loc_ && loc_config_.odom_calibration.enabled) {
     // The online odometry calibration's fit (localisation/odom_calibration.hpp).
     const localisation::OdomCalibration& c = loc_->odom_calibration();

@@ -124,6 +124,46 @@ void test_planning_section(void** state) {
   assert_true(Has(ErrorOf("planning: {budget: 2}\n"), "field 'planning.budget': unknown key"));
 }
 
+// lamp_model: the found lamps as landmarks; stored and read back, errors
+// naming the file and the field, with units.
+void test_lamp_model_section(void** state) {
+  (void)state;
+  Config c;
+  assert_false(c.lamp_model.enabled);  // off unless asked for
+  khep::app::LoadConfigText(
+      "lamp_model: {enabled: true, min_fixes: 3, sigma_raw: 20, back_pct: 5, weight: 0.5,\n"
+      "  curve_mm_raw: [[50, 430], [300, 150], [1000, 30]], max_lamp_sd_mm: 40}\n",
+      "lamps.yaml", &c);
+  assert_true(c.lamp_model.enabled);
+  assert_int_equal(c.lamp_model.min_fixes, 3);
+  assert_int_equal(c.lamp_model.params.sigma_raw, 20);
+  assert_int_equal(c.lamp_model.params.back_pm, 50);
+  assert_int_equal(c.lamp_model.params.weight_pm, 500);
+  assert_int_equal(c.lamp_model.params.curve.size(), 3);
+  assert_int_equal(c.lamp_model.params.curve[1].distance_um, 300000);
+  assert_int_equal(c.lamp_model.params.max_lamp_sd_um, 40000);
+  khep::app::ResolveDefaults(&c);
+  Config again;
+  khep::app::LoadConfigText(c.ToYaml(), "log", &again);
+  assert_true(again.lamp_model.enabled);
+  assert_int_equal(again.lamp_model.min_fixes, 3);
+  assert_int_equal(again.lamp_model.params.curve[2].light_raw, 30);
+  assert_int_equal(again.lamp_model.params.z_hit_pm, c.lamp_model.params.z_hit_pm);
+  assert_true(Has(ErrorOf("lamp_model: {enabled: 1}\n"),
+                  "my.yaml: field 'lamp_model.enabled': expected true or false"));
+  assert_true(Has(ErrorOf("lamp_model: {sigma: 3}\n"), "field 'lamp_model.sigma': unknown key"));
+  assert_true(Has(ErrorOf("lamp_model: {back_pct: 120}\n"),
+                  "field 'lamp_model.back_pct': value 120 out of range"));
+  assert_true(Has(ErrorOf("lamp_model: {curve_mm_raw: [[100, 200], [50, 100]]}\n"),
+                  "field 'lamp_model.curve_mm_raw[1]': distances must increase"));
+  assert_true(Has(ErrorOf("lamp_model: {saturated_raw: 600}\n"),
+                  "field 'lamp_model.saturated_raw': must be below dark_raw (500 counts)"));
+  assert_true(Has(ErrorOf("lamp_model: {bright_tail_pct: 60, random_pct: 40}\n"),
+                  "field 'lamp_model.bright_tail_pct': bright_tail_pct + random_pct"));
+  assert_true(Has(ErrorOf("lamp_model: {min_fixes: 1.5}\n"),
+                  "field 'lamp_model.min_fixes': expected a whole number"));
+}
+
 void test_errors_name_file_and_field(void** state) {
   (void)state;
   assert_true(Has(ErrorOf("link: {buad: 9600}\n"), "my.yaml: field 'link.buad': unknown key"));
@@ -208,9 +248,13 @@ void test_durations(void** state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_valid_config),     cmocka_unit_test(test_navigation_section),
-      cmocka_unit_test(test_planning_section), cmocka_unit_test(test_errors_name_file_and_field),
-      cmocka_unit_test(test_resolve_world),    cmocka_unit_test(test_durations),
+      cmocka_unit_test(test_valid_config),
+      cmocka_unit_test(test_navigation_section),
+      cmocka_unit_test(test_planning_section),
+      cmocka_unit_test(test_lamp_model_section),
+      cmocka_unit_test(test_errors_name_file_and_field),
+      cmocka_unit_test(test_resolve_world),
+      cmocka_unit_test(test_durations),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

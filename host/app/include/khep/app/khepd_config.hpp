@@ -55,6 +55,8 @@
 //     coastal_nest_budget_mm: 25  # the same on the leg to the nest
 //   ir_model:                # the localiser's IR sensor model and a
 //                            # calibration (ir_model_config.hpp)
+//   lamp_model:              # found lamps as landmarks for the localiser
+//                            # (lamp_model_config.hpp)
 //
 // A world file (tools/sim/worlds/*.yaml) contributes robot.wheel_base (m)
 // and robot.mm_per_pulse; the config file's robot section wins over it.
@@ -68,6 +70,7 @@
 #include <vector>
 
 #include "khep/app/ir_model_config.hpp"
+#include "khep/app/lamp_model_config.hpp"
 #include "khep/link/link.hpp"
 
 namespace khep::app {
@@ -134,6 +137,8 @@ struct Config {
   int coastal_nest_budget_mm = 25;
   // The IR sensors as the localiser models them (ir_model_config.hpp).
   IrModelConfig ir_model;
+  // The found lamps as the localiser's landmarks (lamp_model_config.hpp).
+  LampModelConfig lamp_model;
   // Set when a config file gave drive.mode / navigation.mode (so khepd run
   // knows whether to pick the defaults that depend on the world). Not in
   // ToYaml: a stored config always holds the resolved values.

@@ -71,6 +71,10 @@ struct PictureLamp {
 struct PictureSite {
   double x_m = 0, y_m = 0;
   bool collected = false;  // picked up at least once
+  // Its lamp's place as fixed for the localiser (task::FoodSite::landmark,
+  // used with lamp_model.enabled), drawn as a ring of twice its spread.
+  bool landmark = false;
+  double landmark_x_m = 0, landmark_y_m = 0, landmark_sd_m = 0;
 };
 
 // Everything a picture shows. Plain data: GatherMissionPicture() fills it
