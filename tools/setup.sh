@@ -51,6 +51,32 @@ khep_known_preset() {
   case $1 in host|sanitize|m68k|m68k-test) return 0 ;; *) return 1 ;; esac
 }
 
+# khep_cpu_ticks: user + system CPU of every child this shell has waited for
+# (compilers, ctest and the tests below them), in clock ticks, from
+# /proc/<shell>/stat (cutime, cstime). $$ names the script's shell even inside
+# $(...), so the figure is the script's. khep_stage_start and khep_stage_end
+# NAME time one stage: khep_stage_end prints "NAME: W s wall, C s CPU" and
+# keeps it in khep_stage_text for the summary. CPU is what a loaded machine
+# does not change; wall is what CI's 15 minutes count.
+khep_cpu_ticks() {
+  local s
+  s=$(</proc/$$/stat) || { echo 0; return; }
+  s=${s##*) }
+  # shellcheck disable=SC2086
+  set -- $s
+  echo $(( ${14} + ${15} ))
+}
+khep_clk_tck=$(getconf CLK_TCK 2>/dev/null || echo 100)
+khep_stage_start() {
+  khep_stage_t0=$(date +%s)
+  khep_stage_c0=$(khep_cpu_ticks)
+}
+khep_stage_end() {
+  local c=$(( $(khep_cpu_ticks) - khep_stage_c0 ))
+  khep_stage_text="$1: $(( $(date +%s) - khep_stage_t0 )) s wall, $(( c / khep_clk_tck )).$(( c % khep_clk_tck * 10 / khep_clk_tck )) s CPU"
+  echo "=== $khep_stage_text"
+}
+
 khep_cores() { nproc 2>/dev/null || echo 2; }
 khep_jobs() { echo "${KHEP_JOBS:-$(khep_cores)}"; }
 # Tests at once: 3 per core, since most wait on pseudo-terminals and children.
