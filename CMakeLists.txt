@@ -13,6 +13,8 @@ set(KHEP_TARGET "host" CACHE STRING "What to build: host, robot or m68k-test")
 set_property(CACHE KHEP_TARGET PROPERTY STRINGS host robot m68k-test)
 option(KHEP_WERROR "Treat warnings as errors (set in CI)" OFF)
 option(KHEP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(KHEP_ONLY_FAST_TESTS
+       "Build only what the tests outside the label slow need (tools/test: sanitize, no --slow)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/tools/cmake")
 include(warnings)

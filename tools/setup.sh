@@ -82,15 +82,18 @@ khep_jobs() { echo "${KHEP_JOBS:-$(khep_cores)}"; }
 # Tests at once: 3 per core, since most wait on pseudo-terminals and children.
 khep_test_jobs() { echo "${KHEP_TEST_JOBS:-$(( 3 * $(khep_cores) ))}"; }
 
-# khep_configure PRESET DIR WERROR(ON|OFF): configure PRESET into DIR (made if
-# missing, with its parents), warnings as errors or not, said explicitly on
-# the command line so that no stale cache or environment decides it. The
-# output goes to DIR/configure.log and is shown only when configuring fails.
+# khep_configure PRESET DIR WERROR(ON|OFF) [FAST(ON|OFF)]: configure PRESET
+# into DIR (made if missing, with its parents), warnings as errors or not, and
+# with FAST ON only what the tests outside the label slow need
+# (KHEP_ONLY_FAST_TESTS; default OFF: everything), said explicitly on the
+# command line so that no stale cache or environment decides it. The output
+# goes to DIR/configure.log and is shown only when configuring fails.
 khep_configure() {
-  local preset=$1 dir=$2 werror=$3 log
+  local preset=$1 dir=$2 werror=$3 fast=${4:-OFF} log
   mkdir -p "$dir" || { echo "khep: cannot create the build folder $dir" >&2; return 1; }
   log="$dir/configure.log"
-  if ! cmake --preset "$preset" -B "$dir" -DKHEP_WERROR="$werror" >"$log" 2>&1; then
+  if ! cmake --preset "$preset" -B "$dir" -DKHEP_WERROR="$werror" \
+      -DKHEP_ONLY_FAST_TESTS="$fast" >"$log" 2>&1; then
     cat "$log" >&2
     echo "khep: configuring preset $preset in $dir failed (log: $log)" >&2
     return 1

@@ -18,3 +18,4 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_coastal.cpp AND TARGET khep::plannin
    AND TARGET khep::localisation)
   target_sources(khep-bench PRIVATE bench_coastal.cpp)
 endif()
+khep_not_for_fast_tests(khep-bench)

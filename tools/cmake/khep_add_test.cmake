@@ -38,9 +38,32 @@ endfunction()
 # at a time with nothing beside them (RUN_SERIAL): five of them at once kept
 # both cores busy for minutes, and the real-time pty tests beside them then
 # saw their peers late (integration_restart, integration_food_key failed so).
+#
+# With KHEP_ONLY_FAST_TESTS their programs are not built and the tests are
+# disabled (ctest lists them as "Not Run (Disabled)"), since tools/test would
+# not run them: 40 s of compiler time in the sanitize preset.
 function(khep_slow_when_sanitized)
   if(KHEP_SANITIZE)
     set_property(TEST ${ARGN} APPEND PROPERTY LABELS slow)
     set_property(TEST ${ARGN} PROPERTY RUN_SERIAL TRUE)
+    if(KHEP_ONLY_FAST_TESTS)
+      set_property(TEST ${ARGN} PROPERTY DISABLED TRUE)
+      foreach(t ${ARGN})
+        if(TARGET ${t})
+          khep_not_for_fast_tests(${t})
+        endif()
+      endforeach()
+    endif()
+  endif()
+endfunction()
+
+# khep_not_for_fast_tests(TARGET...): programs and libraries that no test
+# outside the label slow runs (benchmarks, trial harnesses). With
+# KHEP_ONLY_FAST_TESTS (tools/test sets it in the sanitize preset unless
+# --slow; default OFF, so a plain build makes everything) they are left out of
+# the default build; `cmake --build DIR --target T` still makes one.
+function(khep_not_for_fast_tests)
+  if(KHEP_ONLY_FAST_TESTS)
+    set_property(TARGET ${ARGN} PROPERTY EXCLUDE_FROM_ALL TRUE)
   endif()
 endfunction()

@@ -9,3 +9,4 @@ target_link_libraries(khep_loc_trial PUBLIC khep::localisation khep::sim khep::o
 
 add_executable(khep-loc-eval loc_eval.cpp)
 target_link_libraries(khep-loc-eval PRIVATE khep_loc_trial khep::sim_world khep::warnings)
+khep_not_for_fast_tests(khep-loc-eval khep_loc_trial)
