@@ -47,3 +47,4 @@ target_include_directories(khep_app PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generate
 
 add_executable(khepd khepd_main.cpp)
 target_link_libraries(khepd PRIVATE khep::app CLI11::CLI11 khep::warnings)
+khep_cli11_sources(khepd_main.cpp)

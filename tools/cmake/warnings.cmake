@@ -16,3 +16,13 @@ if(KHEP_SANITIZE)
   target_link_options(khep_sanitize INTERFACE -fsanitize=address,undefined)
   target_link_libraries(khep_warnings INTERFACE khep_sanitize)
 endif()
+
+# khep_cli11_sources(FILE...): these files of the current folder include CLI11,
+# which Debian ships header only (2.1.2, no precompiled mode): including it
+# costs 7 s of compiler time at -O2 and 4 s at -O0 before any option is
+# declared, 13.6 s and 7.8 s for khepd_main.cpp. The code runs once per
+# program start, so it is built at -O0 in every preset (the last -O given
+# wins); the sanitize preset keeps its instrumentation.
+function(khep_cli11_sources)
+  set_property(SOURCE ${ARGN} APPEND PROPERTY COMPILE_OPTIONS -O0)
+endfunction()

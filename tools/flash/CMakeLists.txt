@@ -28,3 +28,4 @@ target_link_libraries(khep_flash PUBLIC khep::host_io khep::link khep::srec
 add_executable(khep-flash main.cpp src/console.cpp)
 target_include_directories(khep-flash PRIVATE src)
 target_link_libraries(khep-flash PRIVATE khep::flash CLI11::CLI11 khep::warnings)
+khep_cli11_sources(main.cpp)

@@ -44,6 +44,7 @@ if(TARGET khep::fw_core AND TARGET khep::hal_sim)
   target_link_libraries(khep_sim_app
     PUBLIC khep::sim khep::sim_world
     PRIVATE khep::fw_core khep::hal_sim khep::proto khep::warnings)
+  khep_cli11_sources(src/options.cpp)
   if(TARGET khep::sim_pil)
     target_sources(khep_sim_app PRIVATE src/robot_code_pil.cpp)
     target_link_libraries(khep_sim_app PRIVATE khep::sim_pil)
