@@ -18,7 +18,7 @@ done
 grep -q "^khepd: mission: [0-9]* rounds, [0-9]* food delivered, [0-9.]* food per minute" "$TMP/stdout" ||
   fail "no mission line"
 ! grep -q "TRUE" "$TMP/stdout" || fail "khepd printed a true figure (the scorer's job)"
-"$(dirname "$0")/../../tools/eval/khep-eval" score "$out" --json "$TMP/score.json" >"$TMP/score.txt" ||
+KHEP_SIM="$SIM" "$(dirname "$0")/../../tools/eval/khep-eval" score "$out" --json "$TMP/score.json" >"$TMP/score.txt" ||
   { cat "$TMP/score.txt"; fail "khep-eval score exited $?"; }
 cat "$TMP/score.txt"
 grep -q "TRUE nest distance" "$TMP/score.txt" || fail "no drop-off with its true nest distance"
