@@ -1,5 +1,7 @@
 #include "khep/localisation/fx_math.hpp"
 
+#include <cstddef>
+
 namespace khep::localisation::fx {
 
 q16_16_t Log2(uint64_t x) {
@@ -30,6 +32,18 @@ q16_16_t Log2Add(q16_16_t a, q16_16_t b) {
   const uint32_t s = Exp2Neg(b - a);  // 2^(b - a) in Q32
   const q16_16_t l = Log2((uint64_t{1} << 32) + s) - (32 << 16);
   return a + l;
+}
+
+void TrigTablesQ14(std::vector<int16_t>* cos_q14, std::vector<int16_t>* sin_q14) {
+  cos_q14->resize(4096);
+  sin_q14->resize(4096);
+  for (int i = 0; i < 4096; i++) {
+    const uint32_t a = static_cast<uint32_t>(i) << 20;
+    (*cos_q14)[static_cast<std::size_t>(i)] =
+        static_cast<int16_t>((angle32_cos(a) + (1 << 15)) >> 16);
+    (*sin_q14)[static_cast<std::size_t>(i)] =
+        static_cast<int16_t>((angle32_sin(a) + (1 << 15)) >> 16);
+  }
 }
 
 }  // namespace khep::localisation::fx

@@ -59,13 +59,7 @@ IrBeamModel::IrBeamModel(const BeamMap* map, const mapping::IrResponse& curve,
   bins_ = (p_.max_range_um + binw - 1) / binw;
   if (bins_ > 1024) throw std::invalid_argument("IrBeamModel: more than 1024 bins");
   raw_at_max_ = curve_.RawAt(p_.max_range_um);
-  cos_q14_.resize(4096);
-  sin_q14_.resize(4096);
-  for (int i = 0; i < 4096; i++) {
-    const uint32_t a = static_cast<uint32_t>(i) << 20;
-    cos_q14_[static_cast<size_t>(i)] = static_cast<int16_t>((angle32_cos(a) + (1 << 15)) >> 16);
-    sin_q14_[static_cast<size_t>(i)] = static_cast<int16_t>((angle32_sin(a) + (1 << 15)) >> 16);
-  }
+  fx::TrigTablesQ14(&cos_q14_, &sin_q14_);
   BuildTable();
 }
 

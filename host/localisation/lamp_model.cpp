@@ -83,13 +83,7 @@ LampModel::LampModel(const BeamMap* map, const LampModelParams& params) : map_(m
     curve_log2e_.push_back(fx::Log2(static_cast<uint64_t>(1000 * kOneM2 / (d * d))));
     curve_light_.push_back(std::min(it->light_raw, max_light_));
   }
-  cos_q14_.resize(4096);
-  sin_q14_.resize(4096);
-  for (int i = 0; i < 4096; i++) {
-    const uint32_t a = static_cast<uint32_t>(i) << 20;
-    cos_q14_[static_cast<size_t>(i)] = static_cast<int16_t>((angle32_cos(a) + (1 << 15)) >> 16);
-    sin_q14_[static_cast<size_t>(i)] = static_cast<int16_t>((angle32_sin(a) + (1 << 15)) >> 16);
-  }
+  fx::TrigTablesQ14(&cos_q14_, &sin_q14_);
   const int32_t extent_x = map_->width() * map_->resolution_um();
   const int32_t extent_y = map_->height() * map_->resolution_um();
   vis_w_ = (extent_x + p_.vis_cell_um - 1) / p_.vis_cell_um;

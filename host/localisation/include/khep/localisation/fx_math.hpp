@@ -9,6 +9,7 @@
 #include <khep/fixed.h>
 
 #include <cstdint>
+#include <vector>
 
 namespace khep::localisation::fx {
 
@@ -90,5 +91,9 @@ inline int64_t MulShiftRound(int64_t a, int64_t b, int s) {
   const int64_t h = int64_t{1} << (s - 1);
   return p >= 0 ? (p + h) >> s : -((-p + h) >> s);
 }
+
+// Cosine and sine in Q14, rounded, of the 4096 headings an angle32 >> 20
+// indexes (a full turn in 4096 steps): the ray tables' lookups.
+void TrigTablesQ14(std::vector<int16_t>* cos_q14, std::vector<int16_t>* sin_q14);
 
 }  // namespace khep::localisation::fx
