@@ -12,6 +12,7 @@
 #include "khep/localisation/hypotheses.hpp"
 #include "khep/localisation/ir_beam_model.hpp"
 #include "khep/mapping/cell_map.hpp"
+#include "split_rooms.hpp"
 
 #include "cmocka_cpp.hpp"
 
@@ -154,32 +155,8 @@ void test_bad_parameters_throw(void** /*state*/) {
   assert_true(threw);
 }
 
-// Rooms at 10 mm cells with 20 mm walls round the edge; `open(x, y)` (cm)
-// says which interior cells are floor.
-template <class Open>
-CellMap Room(int w_cm, int h_cm, Open open) {
-  CellMap m;
-  m.width = w_cm;
-  m.height = h_cm;
-  m.resolution_um = 10000;
-  m.cells.assign(static_cast<size_t>(w_cm * h_cm), 100);
-  for (int y = 2; y < h_cm - 2; y++) {
-    for (int x = 2; x < w_cm - 2; x++) {
-      if (open(x, y)) m.cells[static_cast<size_t>(y * w_cm + x)] = 0;
-    }
-  }
-  return m;
-}
-
-loc::Hypotheses TwoModes(loc::Pose a, loc::Pose b) {
-  loc::Hypotheses h;
-  h.count = 2;
-  h.modes[0].mean = a;
-  h.modes[0].share_q16 = 36000;
-  h.modes[1].mean = b;
-  h.modes[1].share_q16 = 29536;
-  return h;
-}
+using khep::testing::Room;
+using khep::testing::TwoModes;
 
 int PredictedSplit(const loc::Hypotheses& h, uint32_t turn, const loc::BeamMap& map,
                    const std::vector<loc::IrSensorPose>& sensors) {

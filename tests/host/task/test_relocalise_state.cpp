@@ -13,6 +13,7 @@
 #include "khep/mapping/cell_map.hpp"
 #include "khep/task/relocalise_state.hpp"
 #include "mission_fixture.hpp"
+#include "split_rooms.hpp"
 
 #include "cmocka_cpp.hpp"
 
@@ -85,31 +86,8 @@ void test_bouts_then_gives_up(void** state) {
 namespace loc = khep::localisation;
 constexpr uint32_t kDeg = 11930465u;  // angle32 per degree
 
-// A room at 10 mm cells, 20 mm walls round the edge; open(x, y) in cells.
-template <class Open>
-khep::mapping::CellMap Room(int w, int h, Open open) {
-  khep::mapping::CellMap m;
-  m.width = w;
-  m.height = h;
-  m.resolution_um = 10000;
-  m.cells.assign(static_cast<size_t>(w * h), 100);
-  for (int y = 2; y < h - 2; y++) {
-    for (int x = 2; x < w - 2; x++) {
-      if (open(x, y)) m.cells[static_cast<size_t>(y * w + x)] = 0;
-    }
-  }
-  return m;
-}
-
-loc::Hypotheses TwoModes(loc::Pose a, loc::Pose b) {
-  loc::Hypotheses h;
-  h.count = 2;
-  h.modes[0].mean = a;
-  h.modes[0].share_q16 = 36000;
-  h.modes[1].mean = b;
-  h.modes[1].share_q16 = 29536;
-  return h;
-}
+using khep::testing::Room;
+using khep::testing::TwoModes;
 
 // Encoders after turning in place by turn_rad (counter-clockwise > 0).
 void Turned(MissionContext& ctx, double turn_rad) {
