@@ -11,8 +11,13 @@ KHEP_SIM=$SIM "$KHEPD" run --sim box --duration 9s --out "$out" --status plain \
   --link-faults flip=1e-4,silent=1500ms@3s,replug=1s@6s >"$TMP/stdout" 2>&1
 rc=$?
 [ "$rc" = 0 ] || { cat "$TMP/stdout"; fail "khepd exit $rc"; }
-grep -q "session down: robot silent" "$TMP/stdout" || fail "no session end for the silence"
-grep -q "session down: .*hangup" "$TMP/stdout" || fail "no session end for the unplug"
+# khepd's lines, shown when a check below fails.
+said() { grep -v "^t [0-9]" "$TMP/stdout" | head -20; }
+grep -q "session down: robot silent" "$TMP/stdout" || { said; fail "no session end for the silence"; }
+# The unplug is seen by a read (a hangup, or EIO from a pty whose master
+# closed) or by a write (EIO), whichever comes first: host timing decides.
+grep -Eq "session down: .*sim\.pty: (port closed|write failed)" "$TMP/stdout" ||
+  { said; fail "no session end for the unplug"; }
 grep -q "link replugged" "$out/khep-sim.log" || fail "khep-sim did not replug"
 # The damage is said on stderr too, not only filed in summary.json.
 grep -Eq "^khepd: link damage on .*: [0-9]+ frames failed their CRC \(not acted on\).*silences" \
