@@ -57,6 +57,8 @@ ParticleFilter::ParticleFilter(const FilterParams& params) : p_(params), rng_(pa
     throw std::invalid_argument(
         "ParticleFilter: local search needs travels, turn, spreads >= 0, max spreads >= start "
         "spreads and local_injection in [0, 1)");
+  if (p_.tracking_injection_sd_xy_um < 0 || p_.tracking_injection_sd_theta_urad < 0)
+    throw std::invalid_argument("ParticleFilter: tracking injection spreads must be >= 0");
   if (p_.global_temper <= 0 || p_.global_temper > 65536 || p_.global_mode_temper <= 0 ||
       p_.global_mode_temper > 65536 || p_.global_mode_cell_um <= 0 || p_.global_min_travel_um < 0 ||
       p_.mode_min_permille > 1000)

@@ -101,11 +101,50 @@ loc::ParticleFilter Tracking(const loc::Pose& start, uint32_t* t_ms,
   return f;
 }
 
-void test_slide_is_recovered_locally(void** state) {
+// Augmented MCL's poses are drawn near the cloud while tracking
+// (tracking_injection_sd_xy_um): a slide within their reach is followed
+// without the filter ever counting as lost.
+void test_slide_is_followed_while_tracking(void** state) {
   (void)state;
   uint32_t t_ms = 0;
   const loc::Pose start{400000, 300000, 0};
   loc::ParticleFilter f = Tracking(start, &t_ms);
+  const loc::Pose truth{460000, 300000, 0};
+  const World w{{truth}};
+  int k = 0;
+  loc::Estimate e;
+  for (; k < 400; k++) {
+    e = Step(&f, w, &t_ms);
+    assert_true(e.stage == loc::SearchStage::kTracking);
+    if (ErrorMm(e, truth) < 10 && e.confident) break;
+  }
+  const loc::RecoveryCounts& r = f.recovery();
+  print_message("slide of 60 mm, tracking: %d updates, error %.1f mm\n", k, ErrorMm(e, truth));
+  assert_true(k < 400);
+  assert_int_equal(r.local_searches, 0);
+  assert_int_equal(r.global_searches, 0);
+  // Drawn anywhere (AMCL's recovery), the same slide needs the stages.
+  loc::FilterParams p;
+  p.n_min = 300;
+  p.tracking_injection_sd_xy_um = 0;
+  loc::ParticleFilter g(p);
+  t_ms = 0;
+  g.InitGaussian(start, 5000, 0, 500);
+  for (int j = 0; j < 200; j++) Step(&g, World{{start}}, &t_ms);
+  bool left_tracking = false;
+  for (int j = 0; j < 400; j++) {
+    left_tracking = left_tracking || Step(&g, w, &t_ms).stage != loc::SearchStage::kTracking;
+  }
+  assert_true(left_tracking);
+}
+
+// Without augmented MCL's trickle only the stages can follow the slide: a
+// search near the estimate, which finds it.
+void test_slide_is_recovered_locally(void** state) {
+  (void)state;
+  uint32_t t_ms = 0;
+  const loc::Pose start{400000, 300000, 0};
+  loc::ParticleFilter f = Tracking(start, &t_ms, 1);
   // The estimate slid: the readings now fit a pose 60 mm along x.
   const loc::Pose truth{460000, 300000, 0};
   const World w{{truth}};
@@ -235,6 +274,7 @@ void test_stages_are_deterministic(void** state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_slide_is_followed_while_tracking),
       cmocka_unit_test(test_slide_is_recovered_locally),
       cmocka_unit_test(test_kidnap_goes_global),
       cmocka_unit_test(test_symmetric_world_keeps_two_modes),

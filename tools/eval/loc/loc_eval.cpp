@@ -57,6 +57,7 @@ void Usage(FILE* f) {
       "                   lost_prior_mbit (0 = no prior, the default), lost_prior_updates,\n"
       "                   lost_local_pm, local_travel_um (0 = no local search),\n"
       "                   local_pm, global_temper_pm (1000 = none), global_travel_um,\n"
+      "                   tracking_inject_um (0 = injected poses anywhere),\n"
       "                   calibration (0/1), calibrated_alpha1_pm, distance_fit (0/1)\n");
 }
 
@@ -141,6 +142,8 @@ bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
     c->filter.local_injection = static_cast<q16_16_t>(v * 65536 / 1000);
   else if (k == "global_temper_pm")
     c->filter.global_temper = static_cast<q16_16_t>(v * 65536 / 1000);
+  else if (k == "tracking_inject_um")
+    c->filter.tracking_injection_sd_xy_um = i;
   else if (k == "global_travel_um")
     c->filter.global_min_travel_um = i;
   else if (k == "calibration")

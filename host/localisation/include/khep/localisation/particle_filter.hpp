@@ -218,6 +218,18 @@ struct FilterParams {
   // answered within a few updates. (Mixture MCL weights such samples by
   // the prior belief for the same reason.)
   q16_16_t injected_log_w = -(8 << 16);
+  // Where augmented MCL's poses are drawn while tracking: around the
+  // resampled particle each one replaces (this spread per axis and in
+  // heading), not over the whole map. A dip below the band while tracking
+  // is far more often a slide than a kidnap, and a scan-guided pose drawn
+  // anywhere can fit the scan of the moment at an alike place better than
+  // the slid cloud does: in two alike rooms (tworooms, tuning seed 102) it
+  // took the estimate 0.4 m and then 1.3 m away in single updates, and the
+  // local search then began at the wrong place. A real kidnap still drops
+  // w_fast below lost_log2, and the staged search (local, then global)
+  // follows. 0: anywhere (AMCL's recovery).
+  int32_t tracking_injection_sd_xy_um = 100000;
+  int64_t tracking_injection_sd_theta_urad = 523599;  // 30 deg
   // Log-weights are floored here (Q16.16, bits below the best particle).
   q16_16_t log_w_floor = -(60 << 16);
   // Confidence: position standard deviation sqrt(var x + var y) and heading
@@ -428,7 +440,7 @@ class ParticleFilter {
       const q16_16_t lw = InjectedLogWeight();
       for (size_t i = 0; i < ps_.size(); i++) {
         if (rng_.Next() < p_inject) {
-          const Pose q = lost_prior_ ? DrawSearchPose(sampler) : sampler.Sample(&rng_);
+          const Pose q = lost_prior_ ? DrawSearchPose(sampler) : DrawInjectedPose(sampler, i);
           ps_.set_pose(i, q);
           ps_.log_w[i] = lost_prior_ ? LostPriorLogWeight(q) : lw;
           st.injected++;
@@ -589,6 +601,19 @@ class ParticleFilter {
         c.y_um = prior_.y_um[0];
         c.theta = prior_.theta[0];
         return sampler.SampleNear(c, p_.lost_prior_sd_um, p_.lost_local_sd_theta_urad, &rng_);
+      }
+    }
+    return sampler.Sample(&rng_);
+  }
+  // A pose injected while tracking or searching globally (augmented MCL):
+  // while tracking, near particle i, the resampled pose it replaces
+  // (tracking_injection_sd_*), else anywhere.
+  template <class Sampler>
+  Pose DrawInjectedPose(const Sampler& sampler, size_t i) {
+    if constexpr (HasSampleNear<Sampler>::value) {
+      if (!global_phase_ && p_.tracking_injection_sd_xy_um > 0) {
+        return sampler.SampleNear(ps_.pose(i), p_.tracking_injection_sd_xy_um,
+                                  p_.tracking_injection_sd_theta_urad, &rng_);
       }
     }
     return sampler.Sample(&rng_);
