@@ -19,6 +19,7 @@ option(KHEP_ONLY_FAST_TESTS
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/tools/cmake")
 include(warnings)
 include(khep_add_test)
+include(khep_pch)
 
 if(KHEP_TARGET STREQUAL "host" OR KHEP_TARGET STREQUAL "m68k-test")
   enable_language(CXX)
@@ -40,3 +41,5 @@ endif()
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
+# Every C++ target above shares one precompiled header (host presets only).
+khep_pch_reuse_all()

@@ -22,7 +22,9 @@ endif()
 # costs 7 s of compiler time at -O2 and 4 s at -O0 before any option is
 # declared, 13.6 s and 7.8 s for khepd_main.cpp. The code runs once per
 # program start, so it is built at -O0 in every preset (the last -O given
-# wins); the sanitize preset keeps its instrumentation.
+# wins); the sanitize preset keeps its instrumentation. They do not use the
+# precompiled header (khep_pch.cmake): GCC refuses one built at another -O.
 function(khep_cli11_sources)
   set_property(SOURCE ${ARGN} APPEND PROPERTY COMPILE_OPTIONS -O0)
+  set_property(SOURCE ${ARGN} PROPERTY SKIP_PRECOMPILE_HEADERS ON)
 endfunction()
