@@ -37,7 +37,7 @@ PY
 cmp "$out/pipeline.txt" "$TMP/r0/pipeline.txt" || fail "the calibration's replay differs"
 
 run=$TMP/run
-KHEP_SIM=$SIM "$KHEPD" run --sim iar2016 --fast --seed 5 --duration 20s \
+KHEP_SIM=$SIM "$KHEPD" run --sim iar2016 --fast --seed 5 --duration 8s \
   --sim-robot "$here/data/fixed-sensors.yaml" --ir-calibration "$out/ir_calibration.yaml" \
   --out "$run" --status off --wall-limit 60s >"$TMP/run.txt" 2>&1 ||
   { cat "$TMP/run.txt"; fail "khepd run --ir-calibration exited $?"; }

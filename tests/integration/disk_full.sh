@@ -46,7 +46,7 @@ for f in trajectory_estimate.tum pipeline.txt; do
   out=$TMP/full-$f
   mkdir -p "$out"
   ln -s /dev/full "$out/$f"
-  "$KHEPD" run --sim "$WORLD_NAME" --fast --duration 6s --out "$out" --status off \
+  "$KHEPD" run --sim "$WORLD_NAME" --fast --duration 3s --out "$out" --status off \
     >"$TMP/$f.txt" 2>&1
   rc=$?
   cat "$TMP/$f.txt"
@@ -59,26 +59,28 @@ for f in trajectory_estimate.tum pipeline.txt; do
   pass "$f on a full device: wheels stopped, $f named, exit 1"
 done
 # The end-of-run file was written after a whole run; the one along the way
-# stopped it early.
-[ "$(field "$TMP/full-trajectory_estimate.tum.info" duration_robot_s | cut -d. -f1)" -lt 6 ] ||
+# stopped it early (its first write fails at about 1.5 s of robot time).
+[ "$(field "$TMP/full-trajectory_estimate.tum.info" duration_robot_s | cut -d. -f1)" -lt 3 ] ||
   fail "trajectory on /dev/full: the run did not stop early"
 
-# A real full filesystem: root only (mount), skipped otherwise.
+# A real full filesystem: root only (mount), skipped otherwise. 128 kB fills
+# at about 6 s of robot time, after the start's outputs (the localisability
+# layer) are written.
 mnt=$TMP/tmpfs
 mkdir -p "$mnt"
-if [ "$(id -u)" = 0 ] && mount -t tmpfs -o size=256k khep-disk-full "$mnt" 2>/dev/null; then
+if [ "$(id -u)" = 0 ] && mount -t tmpfs -o size=128k khep-disk-full "$mnt" 2>/dev/null; then
   "$KHEPD" run --sim "$WORLD_NAME" --fast --duration 60s --out "$mnt/run" --status off \
     >"$TMP/tmpfs.txt" 2>&1
   rc=$?
   cat "$TMP/tmpfs.txt"
   "$KHEPD" log info "$mnt/run/khepd.klog" >"$TMP/tmpfs.info"
   umount "$mnt"
-  [ "$rc" = 1 ] || fail "256 kB tmpfs: exit $rc"
+  [ "$rc" = 1 ] || fail "128 kB tmpfs: exit $rc"
   grep -q "wheels stopped (STOP acknowledged)" "$TMP/tmpfs.txt" || fail "tmpfs: no wheel stop"
   grep -q "run failed (exit 1): .*No space left on device" "$TMP/tmpfs.txt" ||
     fail "tmpfs: no failure naming ENOSPC"
   [ "$(field "$TMP/tmpfs.info" log_torn_tail_bytes)" = 0 ] || fail "tmpfs: torn tail"
-  pass "a 256 kB tmpfs fills: wheels stopped, exit 1 ($(grep -o 'run failed.*' "$TMP/tmpfs.txt"))"
+  pass "a 128 kB tmpfs fills: wheels stopped, exit 1 ($(grep -o 'run failed.*' "$TMP/tmpfs.txt"))"
 else
   echo "SKIP: a full tmpfs (needs root and mount)"
 fi
