@@ -35,6 +35,7 @@ add_test(NAME eval_box_2seeds
                  ${CMAKE_BINARY_DIR}/tools/eval/khep-eval ${CMAKE_CURRENT_BINARY_DIR}/e2e)
 set_tests_properties(eval_box_2seeds PROPERTIES LABELS eval TIMEOUT 300
                      ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+khep_test_cost(HOST 15 SANITIZE 12 TESTS eval_box_2seeds)
 
 add_test(NAME eval_soak_units
          COMMAND ${KHEP_EVAL_PYTHON} -m unittest -v test_soak

@@ -117,3 +117,8 @@ foreach(f ${khep_fuzzers})
   set_tests_properties(fuzz_${f}_long PROPERTIES LABELS "fuzz;slow" TIMEOUT 7200
     FIXTURES_REQUIRED fuzz_seeds RUN_SERIAL TRUE)
 endforeach()
+# The seeds first, so that the longest smoke runs can start early.
+khep_test_cost(HOST 100 TESTS fuzz_seeds)
+khep_test_cost(HOST 30 TESTS fuzz_srec)
+khep_test_cost(HOST 20 TESTS fuzz_klog)
+khep_test_cost(HOST 17 TESTS fuzz_map)

@@ -25,4 +25,16 @@ if(TARGET khepd AND TARGET khep-sim)
   if(KHEP_SANITIZE)
     set_property(TEST integration_link_flood APPEND PROPERTY ENVIRONMENT KHEP_SANITIZED=1)
   endif()
+  # The longest first (khep_test_cost); the sanitize figures are for the
+  # tests outside the label slow there.
+  khep_test_cost(HOST 45 TESTS integration_log_cut)
+  khep_test_cost(HOST 30 TESTS integration_mission_picture)
+  khep_test_cost(HOST 25 TESTS integration_resume)
+  khep_test_cost(HOST 20 TESTS integration_klog_damage integration_mcap_export)
+  khep_test_cost(HOST 16 TESTS integration_signals integration_modes)
+  khep_test_cost(SANITIZE 40 TESTS integration_sim_binary)
+  khep_test_cost(SANITIZE 35 TESTS integration_disk_full)
+  khep_test_cost(SANITIZE 25 TESTS integration_localisability integration_mission
+                 integration_ir_health)
+  khep_test_cost(HOST 12 SANITIZE 22 TESTS integration_calibrate)
 endif()

@@ -70,4 +70,5 @@ if(TARGET khep-sim AND TARGET khep-flash)
   endif()
   # khep-sim children load libunicorn (its own leak, lsan.supp).
   set_tests_properties(test_pil_sim_pty PROPERTIES ENVIRONMENT "${KHEP_PIL_TEST_ENV}")
+  khep_test_cost(HOST 12 SANITIZE 24 TESTS test_pil_sim_pty)
 endif()

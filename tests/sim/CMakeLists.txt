@@ -7,6 +7,7 @@ endif()
 
 khep_add_test(test_sim_physics SOURCES test_sim_physics.cpp
   LIBS khep::sim khep::cmocka LABELS sim)
+khep_test_cost(SANITIZE 25 TESTS test_sim_physics)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_ir.cpp)
   khep_add_test(test_sim_ir SOURCES test_sim_ir.cpp
     LIBS khep::sim khep::cmocka LABELS sim)

@@ -67,3 +67,21 @@ function(khep_not_for_fast_tests)
     set_property(TARGET ${ARGN} PROPERTY EXCLUDE_FROM_ALL TRUE)
   endif()
 endfunction()
+
+# khep_test_cost(HOST s SANITIZE s TESTS test...): about how many seconds
+# these tests take on two cores in the host and the sanitize preset (0: not
+# given). ctest starts the costliest first, so that on a clean clone (CI) a
+# long test does not start late and then run alone at the end; after a run
+# ctest keeps the measured times (Testing/Temporary/CTestCostData.txt) and
+# uses those instead.
+function(khep_test_cost)
+  cmake_parse_arguments(C "" "HOST;SANITIZE" "TESTS" ${ARGN})
+  if(KHEP_SANITIZE)
+    set(cost ${C_SANITIZE})
+  else()
+    set(cost ${C_HOST})
+  endif()
+  if(cost)
+    set_tests_properties(${C_TESTS} PROPERTIES COST ${cost})
+  endif()
+endfunction()

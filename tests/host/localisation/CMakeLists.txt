@@ -34,6 +34,7 @@ if(TARGET khep::cmocka AND TARGET khep::localisation)
             test_ir_calibration test_lost_stages test_hypotheses test_lamp_model)
     khep_add_test(${t} SOURCES ${t}.cpp LIBS khep::localisation khep::cmocka LABELS host)
   endforeach()
+  khep_test_cost(SANITIZE 40 TESTS test_lost_stages)
   # In the simulator (khep::sim), through the trial harness of
   # tools/eval/loc; runs from tests/ like test_mission_sim.
   if(TARGET khep::loc_trial AND TARGET khep::sim_world)
@@ -42,5 +43,6 @@ if(TARGET khep::cmocka AND TARGET khep::localisation)
     khep_add_test(test_convergence SOURCES test_convergence.cpp
       LIBS khep::loc_trial khep::sim_world khep::cmocka LABELS host TIMEOUT 400)
     khep_slow_when_sanitized(test_convergence)
+    khep_test_cost(HOST 60 TESTS test_convergence)
   endif()
 endif()

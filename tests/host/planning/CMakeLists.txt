@@ -13,6 +13,7 @@ khep_add_test(test_radix_heap SOURCES test_radix_heap.cpp
 khep_add_test(test_smooth SOURCES test_smooth.cpp
   LIBS khep::planning khep::cmocka LABELS host TIMEOUT 400)
 khep_slow_when_sanitized(test_astar test_smooth)
+khep_test_cost(HOST 28 TESTS test_smooth)
 khep_add_test(test_tour SOURCES test_tour.cpp
   LIBS khep::planning khep::cmocka LABELS host)
 khep_add_test(test_coastal SOURCES test_coastal.cpp

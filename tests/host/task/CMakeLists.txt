@@ -11,6 +11,7 @@ if(TARGET khep::cmocka)
     khep_add_test(${t} SOURCES ${t}.cpp LIBS khep::task khep::cmocka LABELS host)
     target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../control)
   endforeach()
+  khep_test_cost(SANITIZE 35 TESTS test_mission)
   if(TARGET khep::sim_world)
     khep_add_test(test_mission_sim SOURCES test_mission_sim.cpp
       LIBS khep::task khep::sim_world khep::cmocka LABELS host)
