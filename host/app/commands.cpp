@@ -31,6 +31,7 @@
 #include "khep/app/sim_process.hpp"
 #include "khep/app/sim_truth.hpp"
 #include "khep/app/world_info.hpp"
+#include "khep/app/yaml_fields.hpp"
 #include "khep/io/atomic_file.hpp"
 #include "khep/link/serial_link.hpp"
 #include "khep/log/export.hpp"
@@ -512,13 +513,10 @@ std::string CalibrationText(const IrCalibrationRoutine& cal, const Config& confi
   std::snprintf(buf, sizeof buf, "cone_deg: %.3f\nrays: %d\nrobot_time_s: %.3f\n",
                 config.ir_model.cone_deg, config.ir_model.rays, t_ms / 1000.0);
   top << buf;
-  top << "curve_mm_raw: [";
-  for (size_t i = 0; i < config.ir_model.curve.size(); i++) {
-    std::snprintf(buf, sizeof buf, "%s[%.3f, %d]", i ? ", " : "",
-                  config.ir_model.curve[i].distance_um / 1000.0, config.ir_model.curve[i].raw);
-    top << buf;
-  }
-  top << "]\n";
+  top << "curve_mm_raw: "
+      << yaml_fields::CurveMmRaw(config.ir_model.curve,
+                                 [](const mapping::IrCurvePoint& q) { return q.raw; })
+      << "\n";
   const std::string comment =
       "# khepd calibrate: each IR sensor's far-field floor (counts), gain and curve exponent\n"
       "# against the curve below (host/app/include/khep/app/ir_model_config.hpp). Read by\n"

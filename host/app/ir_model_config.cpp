@@ -15,6 +15,7 @@
 namespace khep::app {
 namespace {
 
+using yaml_fields::CurveMmRaw;
 using yaml_fields::Fail;
 using yaml_fields::Number;
 using yaml_fields::Show;
@@ -160,13 +161,8 @@ std::string IrModelYaml(const IrModelConfig& m) {
   std::snprintf(buf, sizeof buf, "%.1f", m.reading_noise_pct);
   o << "  reading_noise_pct: " << buf << "\n";
   o << "  floor_noise_raw: " << m.floor_noise_raw << "\n";
-  o << "  curve_mm_raw: [";
-  for (size_t i = 0; i < m.curve.size(); i++) {
-    std::snprintf(buf, sizeof buf, "%s[%.3f, %d]", i ? ", " : "", m.curve[i].distance_um / 1000.0,
-                  m.curve[i].raw);
-    o << buf;
-  }
-  o << "]\n";
+  o << "  curve_mm_raw: "
+    << CurveMmRaw(m.curve, [](const mapping::IrCurvePoint& q) { return q.raw; }) << "\n";
   if (!m.sensors.empty()) {
     if (!m.calibration_source.empty()) o << "  # calibration from " << m.calibration_source << "\n";
     o << "  sensors:\n";

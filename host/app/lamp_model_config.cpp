@@ -13,6 +13,7 @@
 namespace khep::app {
 namespace {
 
+using yaml_fields::CurveMmRaw;
 using yaml_fields::Fail;
 using yaml_fields::Number;
 using yaml_fields::Show;
@@ -103,13 +104,9 @@ std::string LampModelYaml(const LampModelConfig& m) {
   o << "lamp_model:\n";
   o << "  enabled: " << (m.enabled ? "true" : "false") << "\n";
   o << "  min_fixes: " << m.min_fixes << "\n";
-  o << "  curve_mm_raw: [";
-  for (size_t i = 0; i < p.curve.size(); i++) {
-    std::snprintf(buf, sizeof buf, "%s[%.3f, %d]", i ? ", " : "", p.curve[i].distance_um / 1000.0,
-                  p.curve[i].light_raw);
-    o << buf;
-  }
-  o << "]\n";
+  o << "  curve_mm_raw: " << CurveMmRaw(p.curve, [](const localisation::LampCurvePoint& q) {
+    return q.light_raw;
+  }) << "\n";
   o << "  dark_raw: " << p.reference_dark_raw << "\n";
   o << "  saturated_raw: " << p.saturated_raw << "\n";
   std::snprintf(buf, sizeof buf, "%.1f", p.back_pm / 10.0);
