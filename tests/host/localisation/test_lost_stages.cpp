@@ -88,8 +88,8 @@ double ErrorMm(const loc::Estimate& e, const loc::Pose& q) {
 // stages can find a kidnapped robot: in this toy world a uniform draw fits
 // as well as a scan-guided one would).
 loc::ParticleFilter Tracking(const loc::Pose& start, uint32_t* t_ms,
-                             q16_16_t injection_max = loc::FilterParams().injection_max) {
-  loc::FilterParams p;
+                             q16_16_t injection_max = loc::FilterParams().injection_max,
+                             loc::FilterParams p = loc::FilterParams()) {
   p.n_min = 300;
   p.injection_max = injection_max;
   loc::ParticleFilter f(p);
@@ -124,13 +124,10 @@ void test_slide_is_followed_while_tracking(void** state) {
   assert_int_equal(r.local_searches, 0);
   assert_int_equal(r.global_searches, 0);
   // Drawn anywhere (AMCL's recovery), the same slide needs the stages.
-  loc::FilterParams p;
-  p.n_min = 300;
-  p.tracking_injection_sd_xy_um = 0;
-  loc::ParticleFilter g(p);
+  loc::FilterParams anywhere;
+  anywhere.tracking_injection_sd_xy_um = 0;
   t_ms = 0;
-  g.InitGaussian(start, 5000, 0, 500);
-  for (int j = 0; j < 200; j++) Step(&g, World{{start}}, &t_ms);
+  loc::ParticleFilter g = Tracking(start, &t_ms, anywhere.injection_max, anywhere);
   bool left_tracking = false;
   for (int j = 0; j < 400; j++) {
     left_tracking = left_tracking || Step(&g, w, &t_ms).stage != loc::SearchStage::kTracking;
