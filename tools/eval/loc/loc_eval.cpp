@@ -9,6 +9,8 @@
 //
 //   khep-loc-eval [--world PATH] [--seeds N] [--first-seed S] [--minutes M]
 //                 [--kinds known,global,kidnap] [--trace DIR] [--quiet]
+#include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -65,12 +67,24 @@ const char* Name(tr::Kind k) {
   return k == tr::Kind::kKnown ? "known" : (k == tr::Kind::kGlobal ? "global" : "kidnap");
 }
 
-// --set KEY=VALUE on a LocaliserConfig; false for an unknown key.
-bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv) {
+// --set KEY=VALUE on a LocaliserConfig; false (and *why) for no '=', a
+// value that is not a whole number, or an unknown key.
+bool Set(khep::localisation::LocaliserConfig* c, const std::string& kv, std::string* why) {
   const size_t eq = kv.find('=');
-  if (eq == std::string::npos) return false;
+  if (eq == std::string::npos) {
+    *why = "expected KEY=VALUE";
+    return false;
+  }
   const std::string k = kv.substr(0, eq);
-  const long v = std::strtol(kv.c_str() + eq + 1, nullptr, 10);
+  const char* text = kv.c_str() + eq + 1;
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(text, &end, 10);
+  if (end == text || *end != '\0' || errno == ERANGE || v < INT32_MIN || v > INT32_MAX) {
+    *why = "the value of " + k + " is not a whole number";
+    return false;
+  }
+  *why = "unknown key " + k;
   const int32_t i = static_cast<int32_t>(v);
   if (k == "n_min")
     c->filter.n_min = static_cast<uint32_t>(v);
@@ -199,8 +213,9 @@ static int LocEvalMain(int argc, char** argv) {
       trace_dir = need("--trace");
     } else if (a == "--set") {
       const std::string kv = need("--set");
-      if (!Set(&base, kv)) {
-        std::fprintf(stderr, "khep-loc-eval: --set '%s': unknown key or no '='\n", kv.c_str());
+      std::string why;
+      if (!Set(&base, kv, &why)) {
+        std::fprintf(stderr, "khep-loc-eval: --set '%s': %s\n", kv.c_str(), why.c_str());
         return 2;
       }
     } else if (a == "--quiet") {
