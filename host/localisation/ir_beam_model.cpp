@@ -37,7 +37,6 @@ std::vector<IrSensorPose> PlayerIrSensorPoses() {
 IrBeamModel::IrBeamModel(const BeamMap* map, const mapping::IrResponse& curve,
                          const IrBeamParams& params)
     : map_(map), curve_(curve), p_(params) {
-  if (!map) throw std::invalid_argument("IrBeamModel: no map");
   if (p_.sensors.empty() || p_.sensors.size() > kMaxSensors)
     throw std::invalid_argument("IrBeamModel: need 1..16 sensors");
   if (p_.z_hit_pm < 0 || p_.z_rand_pm < 0 || p_.z_miss_pm < 0 ||
@@ -50,7 +49,7 @@ IrBeamModel::IrBeamModel(const BeamMap* map, const mapping::IrResponse& curve,
     throw std::invalid_argument("IrBeamModel: noise terms must be >= 0 and sigma_min_um > 0");
   if (p_.bin_shift < 6 || p_.bin_shift > 14)
     throw std::invalid_argument("IrBeamModel: bin_shift must be 6..14");
-  if (p_.max_range_um <= 0 || p_.max_range_um > map->max_range_um())
+  if (p_.max_range_um <= 0 || (map && p_.max_range_um > map->max_range_um()))
     throw std::invalid_argument("IrBeamModel: max_range_um must be within the BeamMap's range");
   if (p_.weight_pm <= 0 || p_.weight_pm > 1000)
     throw std::invalid_argument("IrBeamModel: weight_pm must be in (0, 1000]");

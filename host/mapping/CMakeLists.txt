@@ -8,11 +8,9 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/portable.cmake)
 
 add_library(khep_mapping STATIC
   cell_map.cpp
-  ir_inverse_model.cpp
   map_io.cpp
   monotone_cubic.cpp
   mapper.cpp
-  occupancy_grid.cpp
   png_render.cpp)
 add_library(khep::mapping ALIAS khep_mapping)
 target_include_directories(khep_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

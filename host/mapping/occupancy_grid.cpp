@@ -19,13 +19,36 @@ double ProbabilityFromLogOdds(int16_t l) {
   return 1.0 / (1.0 + std::exp(-static_cast<double>(l) / kLogOddsPerNat));
 }
 
-UpdateTable::UpdateTable(int delta, int16_t l_min, int16_t l_max) : table_(65536) {
+UpdateTable::UpdateTable(int delta, int16_t l_min, int16_t l_max) {
+  auto t = std::make_shared<std::vector<int16_t>>(65536);
   for (int i = 0; i < 65536; i++) {
     const int16_t old = static_cast<int16_t>(static_cast<uint16_t>(i));
     const int base = old == kLogOddsUnknown ? 0 : old;
-    table_[static_cast<size_t>(i)] = static_cast<int16_t>(
+    (*t)[static_cast<size_t>(i)] = static_cast<int16_t>(
         std::clamp(base + delta, static_cast<int>(l_min), static_cast<int>(l_max)));
   }
+  entries_ = t->data();
+  table_ = std::move(t);
+}
+
+void OccupancyGrid::AppendTileIds(std::vector<const void*>* out) const {
+  for (const std::shared_ptr<Tile>& t : tiles_) out->push_back(t.get());
+}
+
+uint64_t OccupancyGrid::ContentHash() const {
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](uint32_t v) {
+    for (int b = 0; b < 4; b++) h = (h ^ ((v >> (8 * b)) & 0xFFu)) * 1099511628211ull;
+  };
+  mix(static_cast<uint32_t>(resolution_um_));
+  mix(static_cast<uint32_t>(origin_x_um_));
+  mix(static_cast<uint32_t>(origin_y_um_));
+  for (size_t i = 0; i < tiles_.size(); i++) {
+    mix(static_cast<uint32_t>(tile_x_[i]));
+    mix(static_cast<uint32_t>(tile_y_[i]));
+    for (int16_t c : tiles_[i]->cells) mix(static_cast<uint16_t>(c));
+  }
+  return h;
 }
 
 OccupancyGrid::OccupancyGrid(int32_t resolution_um, int32_t origin_x_um, int32_t origin_y_um,

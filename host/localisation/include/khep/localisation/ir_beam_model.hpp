@@ -104,6 +104,10 @@ class IrBeamModel {
 
   // map must outlive the model. Throws std::invalid_argument for bad
   // parameters (mixture weights not summing to 1000, no sensors, ...).
+  // map may be null for a model used only through its table (MeasuredBin,
+  // ExpectedBin, LogProb, SigmaUm: SLAM casts its own rays through each
+  // particle's map); the calls that cast rays (LogLikelihood,
+  // PoseLogLikelihood, Evaluate) need a map.
   IrBeamModel(const BeamMap* map, const mapping::IrResponse& curve, const IrBeamParams& params);
 
   // Per-particle log2 p(z | x_i) into out[0..n). Returns the best value any
@@ -124,6 +128,8 @@ class IrBeamModel {
   // Expected shortfall of measured bin m: E over readings z ~ p(. | e = m)
   // of row_max(z) - log2 p(z | m), Q16.16 bits.
   q16_16_t ShortfallLog2(int measured) const { return shortfall_[static_cast<size_t>(measured)]; }
+  // The best log2 p(measured | e) over expected bins e, Q16.16.
+  q16_16_t RowMaxLog2(int measured) const { return row_max_[static_cast<size_t>(measured)]; }
 
   // The pieces, exposed for tests.
   int bins() const { return bins_; }        // bin index bins() == "nothing"

@@ -46,15 +46,18 @@ int16_t LogOddsFromProbability(double p);  // rounded, saturating
 double ProbabilityFromLogOdds(int16_t l);  // kLogOddsUnknown -> 0.5
 
 // An update table: new = table[uint16(old)], which adds a log-odds delta and
-// clamps to [l_min, l_max]; kLogOddsUnknown is treated as 0.
+// clamps to [l_min, l_max]; kLogOddsUnknown is treated as 0. Copies share
+// the 128 KiB of entries (they never change), so copying a grid, as SLAM
+// does for every particle it resamples, does not copy its tables.
 class UpdateTable {
  public:
   UpdateTable() = default;
   UpdateTable(int delta, int16_t l_min, int16_t l_max);
-  int16_t operator()(int16_t old) const { return table_[static_cast<uint16_t>(old)]; }
+  int16_t operator()(int16_t old) const { return entries_[static_cast<uint16_t>(old)]; }
 
  private:
-  std::vector<int16_t> table_;
+  std::shared_ptr<const std::vector<int16_t>> table_;
+  const int16_t* entries_ = nullptr;  // table_'s data
 };
 
 struct CellIndex {
@@ -70,6 +73,9 @@ struct CellBounds {
 };
 
 class OccupancyGrid {
+ private:
+  struct Tile;
+
  public:
   static constexpr int kTileShift = 6;
   static constexpr int kTileSize = 1 << kTileShift;  // cells per tile edge
@@ -101,6 +107,30 @@ class OccupancyGrid {
 
   // Log-odds of a cell; kLogOddsUnknown if never observed. Never allocates.
   int16_t Get(CellIndex c) const;
+  // Get with the last tile looked up kept: a ray's cells mostly share a
+  // tile, so a ray cast pays one hash lookup per tile it crosses. Valid
+  // while the grid is not written.
+  class Reader {
+   public:
+    explicit Reader(const OccupancyGrid& g) : g_(&g) {}
+    int16_t Get(CellIndex c) {
+      const int32_t tx = TileCoord(c.x), ty = TileCoord(c.y);
+      if (!have_ || tx != tx_ || ty != ty_) {
+        tile_ = g_->FindTile(tx, ty);
+        tx_ = tx;
+        ty_ = ty;
+        have_ = true;
+      }
+      return tile_ ? tile_->cells[CellInTile(c)] : kLogOddsUnknown;
+    }
+    const OccupancyGrid& grid() const { return *g_; }
+
+   private:
+    const OccupancyGrid* g_;
+    const Tile* tile_ = nullptr;
+    int32_t tx_ = 0, ty_ = 0;
+    bool have_ = false;
+  };
   // Overwrite a cell (allocates its tile). Values outside [l_min, l_max]
   // other than kLogOddsUnknown are clamped.
   void Set(CellIndex c, int16_t log_odds);
@@ -122,6 +152,14 @@ class OccupancyGrid {
   size_t tile_count() const { return tiles_.size(); }
   // Bytes of cell storage held (shared tiles counted in full).
   size_t memory_bytes() const { return tiles_.size() * sizeof(Tile); }
+  static constexpr size_t kTileBytes = sizeof(int16_t) * kTileCells;
+  // The identity of each tile held (equal for tiles shared between copies),
+  // appended to *out: how many distinct tiles a set of grids holds.
+  void AppendTileIds(std::vector<const void*>* out) const;
+  // FNV-1a 64 of the geometry and every allocated tile's coordinates and
+  // cells, in allocation order: equal for grids built by the same updates,
+  // on every target (bit-exactness tests).
+  uint64_t ContentHash() const;
 
   // Map file conversion. ToMapImage writes the cells of `bounds` (default:
   // KnownBounds) as trinary values with map_server's thresholds: p >

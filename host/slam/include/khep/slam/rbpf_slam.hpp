@@ -1,0 +1,224 @@
+// SLAM for the Khepera II's eight IR proximity sensors: a Rao-Blackwellised
+// particle filter whose particles each carry a pose and an occupancy grid.
+//
+// The joint posterior over the path and the map factors into the path's
+// (sampled by particles) and, per particle, the map's given that path (an
+// occupancy grid built from the particle's own poses): Murphy, "Bayesian map
+// learning in dynamic environments", NIPS 1999; Montemerlo et al.,
+// FastSLAM, AAAI 2002. Per update:
+//   1. proposal: every particle moves by one noisy sample of the odometry
+//      (localisation's odometry motion model: the host's figures, not the
+//      simulator's), then, if its own map has walls in view, climbs to the
+//      pose where the scan fits that map best (a few coordinate steps of
+//      match_step_um / match_step_mdeg, halved match_levels times). This is
+//      GMapping's improved proposal (Grisetti, Stachniss and Burgard, IEEE
+//      T-RO 23(1), 2007) in its simplest form: the IR sees 6 cm, so the
+//      scan, not the odometry, fixes the distance to a wall followed;
+//   2. weight: the scan's likelihood on the particle's map before this scan
+//      is folded in, with localisation's IR beam model table (the host's
+//      response curve, noise and mixture; the beams' log-likelihood scaled
+//      by beam.weight_pm, as they are correlated). The expected range of a
+//      beam is cast through the particle's grid: the nearest cell above
+//      wall_p_pm on any of cone_rays rays over +-cone_half_mdeg. A cell
+//      never observed is not a wall: with nothing mapped in view every
+//      particle scores alike and the weights do not change;
+//   3. map: the scan is folded into every particle's grid from its pose
+//      (the mapper's IR inverse model and a cleared footprint);
+//   4. resample (low variance) only when the effective sample size falls
+//      below resample_ess_pm of the count: resampling at every update
+//      would throw away the hypotheses a loop closure needs.
+// Updates run only after update_travel_um or update_turn_mdeg of odometry
+// motion, so a robot standing still does not drive its cells to the clamp.
+//
+// Per-particle grids share their tiles copy on write (occupancy_grid.hpp):
+// a resampled copy costs tile pointers, and memory grows with the tiles
+// the particles' paths have made differ, not with the particle count.
+//
+// Integer in every update (micrometres, angle32 headings, Q16.16 base-2
+// log-weights) with a seeded xoshiro128** (localisation's Rng): the same
+// inputs give bit-identical particles and maps on x86-64 and on m68k
+// (tests/host/slam/test_slam_hash under qemu-m68k).
+#pragma once
+
+#include <khep/fixed.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "khep/localisation/ir_beam_model.hpp"
+#include "khep/localisation/odom_motion_model.hpp"
+#include "khep/localisation/particles.hpp"
+#include "khep/localisation/rng.hpp"
+#include "khep/mapping/ir_inverse_model.hpp"
+#include "khep/mapping/ir_response.hpp"
+#include "khep/mapping/occupancy_grid.hpp"
+#include "khep/pose.hpp"
+
+namespace khep::slam {
+
+struct SlamParams {
+  // GMapping's default; memory is shared tiles (see above).
+  uint32_t particles = 30;
+  uint64_t seed = 1;
+  int32_t resolution_um = 5000;  // the grid of every particle
+  // An update (motion, weight, map) after this much odometry motion.
+  int32_t update_travel_um = 5000;
+  int32_t update_turn_mdeg = 5000;
+  // The proposal's odometry noise: the hardware sheet's odometry spread
+  // (wheel base and encoder scale within a few per cent, 3 mm per sqrt(m)
+  // of slip), tighter than the localiser's. AMCL's noise may be generous,
+  // as the known map pins its cloud at every update; here the map is the
+  // particles' own, and a cloud spread wider than the odometry errs is
+  // pinned by nothing. Per update: rotation sd 10 % of the turn (alpha1
+  // 0.01), 3.5 mrad per 5 mm driven (alpha2 0.5 rad^2/m^2), translation
+  // 5 % (alpha3 0.0025). UNCERTAIN for a given robot.
+  localisation::OdomMotionParams motion = [] {
+    localisation::OdomMotionParams m;
+    m.alpha1 = 655;
+    m.alpha2 = 32768;
+    m.alpha3 = 164;
+    return m;
+  }();
+  // Sensor poses, mixture, noise and the scan weight (localisation's
+  // defaults; khepd sets them from its ir_model configuration).
+  localisation::IrBeamParams beam;
+  mapping::IrInverseParams inverse;  // the map update (mapper's defaults)
+  mapping::LogOddsParams log_odds;
+  // Disc cleared under the robot at every update (inside the 35 mm body).
+  int32_t footprint_um = 30000;
+  // The forward model's wall: a cell above this probability, per mille.
+  int32_t wall_p_pm = 600;
+  // Rays cast over the sensor's cone for the expected range (odd: one on
+  // the axis). The inverse model marks hits only over +-5 deg (its hit
+  // cone) at the reading's distance; +-7.5 deg finds them again from a
+  // pose a few degrees off.
+  int cone_rays = 3;
+  int32_t cone_half_mdeg = 7500;
+  // The proposal's scan match: 0 levels switches it off.
+  int match_levels = 3;
+  int32_t match_step_um = 2000;
+  int32_t match_step_mdeg = 2000;
+  int match_max_steps = 4;  // accepted steps per level
+  // The match maximises the scan's weighted log-likelihood plus a Gaussian
+  // prior about the sampled pose with these deviations: without it a scan
+  // that pins one direction (a wall beside the robot) lets quantisation
+  // noise walk the other two, and the map follows the pose.
+  int32_t match_prior_sd_um = 1500;
+  int32_t match_prior_sd_mdeg = 1500;
+  // Resample when ESS < resample_ess_pm / 1000 of the particles.
+  int32_t resample_ess_pm = 500;
+};
+
+// The filter's state after an update. Poses in the map frame.
+struct SlamEstimate {
+  localisation::Pose best;  // the particle of highest weight (its map is best_map())
+  localisation::Pose mean;  // weighted mean (heading: about the best's)
+  int64_t cov_xx_um2 = 0, cov_yy_um2 = 0, cov_xy_um2 = 0;
+  int64_t var_theta_urad2 = 0;
+  uint32_t best_index = 0;
+  uint32_t ess = 0;  // effective sample size before any resampling
+  // sqrt(cov_xx + cov_yy): how far the particles disagree, micrometres.
+  int32_t spread_um = 0;
+};
+
+class RbpfSlam {
+ public:
+  // curve: the IR response the readings are referred to (raw value ->
+  // distance). Throws std::invalid_argument for bad parameters.
+  RbpfSlam(const SlamParams& params, const mapping::IrResponse& curve);
+
+  // Every particle at pose (map frame), with an empty map. The next Update
+  // takes its odometry as the reference and folds in its scan.
+  void Start(const localisation::Pose& pose);
+
+  // One TELEMETRY: the odometry pose (odometry frame, any origin), count
+  // readings on the response curve's floor (the sensors of beam.sensors,
+  // in order), sensors whose bit is set in ignored_mask left out.
+  // Returns true when an update ran.
+  bool Update(const localisation::Pose& odom, const uint16_t* ir_ref, int count,
+              uint8_t ignored_mask);
+
+  const SlamParams& params() const { return p_; }
+  const SlamEstimate& estimate() const { return est_; }
+  const localisation::ParticleSet& particles() const { return ps_; }
+  const mapping::OccupancyGrid& map(size_t i) const { return maps_[i]; }
+  const mapping::OccupancyGrid& best_map() const { return maps_[est_.best_index]; }
+  // Particle i's map, writable: a test's hand-set map, or a prior.
+  mapping::OccupancyGrid* mutable_map(size_t i) { return &maps_[i]; }
+  uint64_t updates() const { return updates_; }
+  uint64_t resamples() const { return resamples_; }
+  // Bytes of the distinct tiles all particles hold together.
+  size_t distinct_tile_bytes() const;
+  // FNV-1a 64 of every particle's pose and weight, the generator's state
+  // and every map's content (bit-exactness tests).
+  uint64_t Hash() const;
+
+  // The pieces, for tests: the expected range of a beam from sensor pose
+  // (x, y, heading) through map i (kNoHit beyond the beam model's range),
+  // and the scan's log2-likelihood of pose x on map i (before weighting).
+  // A beam whose cone meets a cell never observed before any wall says
+  // nothing about the pose unless its reading is nearer than that cell
+  // (then the map's free space contradicts it): it scores the row's best
+  // less its typical shortfall, the same for every particle. Scoring it as
+  // "nothing expected" instead favoured, at every update, the particles
+  // that turned their sensors onto walls already mapped, and the heading
+  // drifted by degrees per second.
+  static constexpr int32_t kNoHit = INT32_MAX;
+  int32_t ExpectedRange(size_t i, int32_t x_um, int32_t y_um, uint32_t heading) const;
+  q16_16_t ScanLog2(size_t i, const localisation::Pose& x) const;
+
+ private:
+  struct Beam {
+    int32_t ox_um, oy_um;  // sensor offset, robot frame
+    uint32_t heading;      // sensor axis, robot frame
+    int measured;          // the beam model's measured bin
+    uint16_t raw;
+  };
+  // One beam's cast: the nearest wall and the nearest never-observed cell
+  // over the cone's rays (kNoHit: none within range).
+  struct Seen {
+    int32_t wall_um;
+    int32_t unknown_um;
+  };
+  Seen Cast(mapping::OccupancyGrid::Reader* reader, int32_t x_um, int32_t y_um,
+            uint32_t heading) const;
+  q16_16_t BeamLog2(const Beam& b, const Seen& seen) const;
+  void PrepareScan(const uint16_t* ir_ref, int count, uint8_t ignored_mask);
+  bool ScanSeesMap(size_t i, const localisation::Pose& x) const;
+  void Match(size_t i);
+  q16_16_t MatchPrior(const localisation::Pose& from, const localisation::Pose& to) const;
+  void Integrate(mapping::OccupancyGrid* g, const localisation::Pose& x) const;
+  void ClearFootprint(mapping::OccupancyGrid* g, const localisation::Pose& x) const;
+  void Normalise();
+  void ComputeEstimate();
+  void Resample();
+
+  SlamParams p_;
+  mapping::IrResponse curve_;
+  localisation::IrBeamModel beam_;  // table only: the rays are cast here
+  localisation::OdomMotionModel motion_;
+  localisation::FastSinCos trig_;
+  localisation::Rng rng_;
+  int16_t wall_log_odds_;
+  int32_t raw_at_max_range_;  // readings below this map "nothing within range"
+  std::vector<uint32_t> ray_offsets_;
+  uint32_t match_step_a32_;
+  int64_t weight_q16_;  // beam.weight_pm as Q16.16
+  uint32_t update_turn_a32_;
+
+  localisation::ParticleSet ps_;
+  std::vector<mapping::OccupancyGrid> maps_;
+  std::vector<Beam> scan_;
+  bool started_ = false;
+  bool have_odom_ = false;
+  localisation::Pose last_odom_;
+  SlamEstimate est_;
+  uint64_t updates_ = 0;
+  uint64_t resamples_ = 0;
+  // Scratch for the resampler.
+  std::vector<uint64_t> cum_;
+  localisation::ParticleSet scratch_;
+  std::vector<mapping::OccupancyGrid> scratch_maps_;
+};
+
+}  // namespace khep::slam

@@ -1,0 +1,40 @@
+# host/slam tests.
+#
+# Host build: CMocka unit tests against khep::slam, plus the portable
+# bit-exactness program test_slam_hash (label host).
+# m68k-test build (tests/CMakeLists.txt adds this folder; host/ is not
+# configured there): the SLAM core and the localisation core it uses are
+# compiled directly from their sources with m68k-linux-gnu-g++, against the
+# portable part of mapping, and test_slam_hash runs under qemu-m68k (label
+# m68k). Both compare the final hash with slam_expected_hash.txt, produced
+# on x86-64.
+if(TARGET khep::slam)
+  set(khep_slam_lib khep::slam)
+  set(khep_slam_label host)
+else()
+  include(${PROJECT_SOURCE_DIR}/host/slam/sources.cmake)
+  if(NOT TARGET khep_localisation_core)
+    include(${PROJECT_SOURCE_DIR}/host/localisation/sources.cmake)
+    include(${PROJECT_SOURCE_DIR}/host/mapping/portable.cmake)
+    add_library(khep_localisation_core STATIC ${KHEP_LOCALISATION_SOURCES})
+    target_include_directories(khep_localisation_core PUBLIC ${KHEP_LOCALISATION_DIR}/include)
+    target_compile_features(khep_localisation_core PUBLIC cxx_std_17)
+    target_link_libraries(khep_localisation_core
+      PUBLIC khep::mapping_portable khep::fixed khep::pose PRIVATE khep::warnings)
+  endif()
+  add_library(khep_slam_core STATIC ${KHEP_SLAM_SOURCES})
+  target_include_directories(khep_slam_core PUBLIC ${KHEP_SLAM_DIR}/include)
+  target_compile_features(khep_slam_core PUBLIC cxx_std_17)
+  target_link_libraries(khep_slam_core PUBLIC khep_localisation_core PRIVATE khep::warnings)
+  set(khep_slam_lib khep_slam_core)
+  set(khep_slam_label m68k)
+endif()
+
+khep_add_test(test_slam_hash SOURCES test_slam_hash.cpp
+  LIBS ${khep_slam_lib} khep::check
+  ARGS host/slam/slam_expected_hash.txt
+  LABELS ${khep_slam_label} TIMEOUT 600)
+
+if(TARGET khep::cmocka AND TARGET khep::slam)
+  khep_add_test(test_rbpf_slam SOURCES test_rbpf_slam.cpp LIBS khep::slam khep::cmocka LABELS host)
+endif()
