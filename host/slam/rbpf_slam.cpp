@@ -51,10 +51,9 @@ RbpfSlam::RbpfSlam(const SlamParams& params, const mapping::IrResponse& curve)
   wall_log_odds_ = mapping::LogOddsFromProbability(p_.wall_p_pm / 1000.0);
   raw_at_max_range_ = curve_.RawAt(p_.inverse.max_range_um);
   for (int k = 0; k < p_.cone_rays; k++) {
-    const int64_t off =
-        p_.cone_rays == 1
-            ? 0
-            : -static_cast<int64_t>(p_.cone_half_mdeg) + 2 * k * p_.cone_half_mdeg / (p_.cone_rays - 1);
+    const int64_t off = p_.cone_rays == 1 ? 0
+                                          : -static_cast<int64_t>(p_.cone_half_mdeg) +
+                                                2 * k * p_.cone_half_mdeg / (p_.cone_rays - 1);
     ray_offsets_.push_back(loc::Angle32FromMdeg(off));
   }
   // The axis first: a nearer wall on another ray is still looked for, but
@@ -154,8 +153,9 @@ q16_16_t RbpfSlam::BeamLog2(const Beam& b, const Seen& seen) const {
     // Unknown before any wall: a reading nearer than the unknown cell
     // contradicts the free space in front of it; anything else is
     // uninformative.
-    const bool near_hit = b.measured < beam_.bins() &&
-                          (b.measured << beam_.params().bin_shift) + p_.resolution_um < seen.unknown_um;
+    const bool near_hit =
+        b.measured < beam_.bins() &&
+        (b.measured << beam_.params().bin_shift) + p_.resolution_um < seen.unknown_um;
     if (near_hit) return beam_.LogProb(b.measured, beam_.bins());
     return beam_.RowMaxLog2(b.measured) - beam_.ShortfallLog2(b.measured);
   }
@@ -192,7 +192,8 @@ q16_16_t RbpfSlam::MatchPrior(const loc::Pose& from, const loc::Pose& to) const 
   };
   const int64_t dx = static_cast<int64_t>(to.x_um) - from.x_um;
   const int64_t dy = static_cast<int64_t>(to.y_um) - from.y_um;
-  const int64_t dt_mdeg = (static_cast<int64_t>(static_cast<int32_t>(to.theta - from.theta)) * 360000) >> 32;
+  const int64_t dt_mdeg =
+      (static_cast<int64_t>(static_cast<int32_t>(to.theta - from.theta)) * 360000) >> 32;
   return static_cast<q16_16_t>(term(dx, p_.match_prior_sd_um) + term(dy, p_.match_prior_sd_um) +
                                term(dt_mdeg, p_.match_prior_sd_mdeg));
 }
@@ -210,12 +211,10 @@ void RbpfSlam::Match(size_t i) {
     const uint32_t dth = match_step_a32_ >> level;
     if (dxy == 0 && dth == 0) break;
     for (int n = 0; n < p_.match_max_steps; n++) {
-      const loc::Pose cand[6] = {{cur.x_um + dxy, cur.y_um, cur.theta},
-                                 {cur.x_um - dxy, cur.y_um, cur.theta},
-                                 {cur.x_um, cur.y_um + dxy, cur.theta},
-                                 {cur.x_um, cur.y_um - dxy, cur.theta},
-                                 {cur.x_um, cur.y_um, cur.theta + dth},
-                                 {cur.x_um, cur.y_um, cur.theta - dth}};
+      const loc::Pose cand[6] = {
+          {cur.x_um + dxy, cur.y_um, cur.theta}, {cur.x_um - dxy, cur.y_um, cur.theta},
+          {cur.x_um, cur.y_um + dxy, cur.theta}, {cur.x_um, cur.y_um - dxy, cur.theta},
+          {cur.x_um, cur.y_um, cur.theta + dth}, {cur.x_um, cur.y_um, cur.theta - dth}};
       int pick = -1;
       for (int k = 0; k < 6; k++) {
         const q16_16_t v = objective(cand[k]);

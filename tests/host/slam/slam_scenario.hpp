@@ -80,7 +80,8 @@ struct ScenarioResult {
 };
 
 inline int64_t Dist(const loc::Pose& a, const loc::Pose& b) {
-  const int64_t dx = static_cast<int64_t>(a.x_um) - b.x_um, dy = static_cast<int64_t>(a.y_um) - b.y_um;
+  const int64_t dx = static_cast<int64_t>(a.x_um) - b.x_um,
+                dy = static_cast<int64_t>(a.y_um) - b.y_um;
   return static_cast<int64_t>(khep_isqrt64(static_cast<uint64_t>(dx * dx + dy * dy)));
 }
 

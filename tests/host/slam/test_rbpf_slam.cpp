@@ -92,7 +92,7 @@ void test_nothing_in_view_keeps_the_weights_equal(void** /*state*/) {
 void test_no_update_without_motion(void** /*state*/) {
   RbpfSlam s = WallAhead();
   const uint16_t raw[8] = {60, 60, 300, 300, 60, 60, 60, 60};
-  assert_true(s.Update({0, 0, 0}, raw, 8, 0));    // the reference scan
+  assert_true(s.Update({0, 0, 0}, raw, 8, 0));      // the reference scan
   assert_false(s.Update({1000, 0, 0}, raw, 8, 0));  // 1 mm: below 5 mm
   assert_true(s.Update({6000, 0, 0}, raw, 8, 0));
   assert_int_equal(s.updates(), 2);
