@@ -33,7 +33,7 @@ target_include_directories(khep_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_app PUBLIC cxx_std_17)
 target_compile_definitions(khep_app PRIVATE KHEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(khep_app
-  PUBLIC khep::log khep::link khep::host_io khep::odom khep::localisation khep::mapping
+  PUBLIC khep::log khep::link khep::host_io khep::odom khep::localisation khep::slam khep::mapping
          khep::task khep::control khep::state khep::pose khep::view
   PRIVATE khep::world yaml-cpp khep::warnings)
 

@@ -277,9 +277,8 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
   if (o.mode) {
     std::optional<NavMode> m = ParseNavMode(*o.mode);
     if (!m) {
-      throw ConfigError(
-          "--mode: expected dead-reckoning, map-only, localise or baseline-2016, got '" + *o.mode +
-          "'");
+      throw ConfigError(std::string("--mode: expected ") + NavModeChoices() + ", got '" + *o.mode +
+                        "'");
     }
     c->nav_mode = *m;
   } else if (!c->nav_mode_set) {
@@ -297,7 +296,9 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
                         (d ? " (the IR calibration is khepd calibrate)" : ""));
     c->drive_mode = *d;
   } else if (!c->drive_mode_set) {
-    c->drive_mode = world.has_map ? DriveMode::kMission : DriveMode::kWander;
+    // SLAM maps the arena itself: the mission on its map is not built yet.
+    c->drive_mode =
+        world.has_map && c->nav_mode != NavMode::kSlam ? DriveMode::kMission : DriveMode::kWander;
   }
   if (c->nav_mode == NavMode::kMapOnly && !o.sim) {
     throw ConfigError("--mode map-only maps from the simulator's true poses: it needs --sim");

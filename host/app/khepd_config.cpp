@@ -203,16 +203,15 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
     Int(file, s, "status", "every_s", &c->status_every_s, 1, 3600);
   }
   if (const YAML::Node n = root["navigation"]) {
-    CheckKeys(
-        file, n, "navigation",
-        {"mode", "start", "world", "filter_seed", "map_resolution_mm", "baseline_map_period_s"});
+    CheckKeys(file, n, "navigation",
+              {"mode", "start", "world", "filter_seed", "map_resolution_mm",
+               "baseline_map_period_s", "slam_particles"});
     if (n["mode"]) {
       std::optional<NavMode> m =
           n["mode"].IsScalar() ? ParseNavMode(n["mode"].Scalar()) : std::nullopt;
       if (!m) {
-        Fail(
-            file, "navigation.mode",
-            "expected dead-reckoning, map-only, localise or baseline-2016, got " + Show(n["mode"]));
+        Fail(file, "navigation.mode",
+             std::string("expected ") + NavModeChoices() + ", got " + Show(n["mode"]));
       }
       c->nav_mode = *m;
       c->nav_mode_set = true;
@@ -233,6 +232,7 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
       c->filter_seed = static_cast<uint64_t>(v);
     }
     Int(file, n, "navigation", "map_resolution_mm", &c->map_resolution_mm, 1, 100);
+    Int(file, n, "navigation", "slam_particles", &c->slam_particles, 1, 4096);
     Int(file, n, "navigation", "baseline_map_period_s", &c->baseline_map_period_s, 1, 3600);
   }
   if (const YAML::Node p = root["planning"]) {
@@ -295,8 +295,11 @@ std::optional<NavMode> ParseNavMode(const std::string& s) {
   if (s == "map-only") return NavMode::kMapOnly;
   if (s == "localise") return NavMode::kLocalise;
   if (s == "baseline-2016") return NavMode::kBaseline2016;
+  if (s == "slam") return NavMode::kSlam;
   return std::nullopt;
 }
+
+const char* NavModeChoices() { return "dead-reckoning, map-only, localise, baseline-2016 or slam"; }
 
 const char* NavModeName(NavMode m) {
   switch (m) {
@@ -308,6 +311,8 @@ const char* NavModeName(NavMode m) {
       return "localise";
     case NavMode::kBaseline2016:
       return "baseline-2016";
+    case NavMode::kSlam:
+      return "slam";
   }
   return "?";
 }
@@ -375,6 +380,7 @@ std::string Config::ToYaml() const {
   o << "  filter_seed: " << filter_seed << "\n";
   o << "  map_resolution_mm: " << map_resolution_mm << "\n";
   o << "  baseline_map_period_s: " << baseline_map_period_s << "\n";
+  o << "  slam_particles: " << slam_particles << "\n";
   o << "planning:\n";
   o << "  coastal: " << (coastal ? "true" : "false") << "\n";
   o << "  coastal_budget_mm: " << coastal_budget_mm << "\n";

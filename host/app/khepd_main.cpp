@@ -65,7 +65,8 @@ int KhepdMain(int argc, char** argv) {
       "--mode", mode,
       "Navigation: dead-reckoning, map-only (mapping from the simulator's true poses, --sim "
       "only), localise (the localiser on the known map; default with a map) or "
-      "baseline-2016 (the localiser on the map it builds itself)");
+      "baseline-2016 (the localiser on the map it builds itself) or slam (pose and map "
+      "estimated jointly, no known map; experimental: see host/slam/README.md)");
   CLI::Option* start_opt = run_cmd->add_option(
       "--start", start, "known (the world's start pose, default) or unknown (global localisation)");
   CLI::Option* task_opt = run_cmd->add_option(

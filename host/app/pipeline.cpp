@@ -105,6 +105,11 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
                       " needs a world with a map (give --world W or --sim W)" +
                       (world_.path.empty() ? std::string() : "; " + world_.path + " has none"));
   }
+  if (mode == NavMode::kSlam && config_.drive_mode == DriveMode::kMission) {
+    throw ConfigError(
+        "--mode slam maps the arena: the mission on the map it builds is not built yet "
+        "(--task wander or idle)");
+  }
   if (config_.start == StartKind::kUnknown && !wants_known_map) {
     throw ConfigError(std::string("--start unknown: global localisation needs the known map "
                                   "(--mode localise or map-only), not --mode ") +
@@ -128,6 +133,20 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
     } else {
       loc_->StartGlobal();
     }
+  }
+  if (mode == NavMode::kSlam) {
+    slam::SlamParams sp;
+    sp.particles = static_cast<uint32_t>(config_.slam_particles);
+    sp.seed = config_.filter_seed;
+    sp.resolution_um = config_.map_resolution_mm * 1000;
+    sp.beam = loc_config_.ir;  // sensor poses and the ir_model's noise
+    try {
+      slam_ = std::make_unique<slam::RbpfSlam>(sp, mapping::IrResponse(loc_config_.ir_curve));
+    } catch (const std::exception& e) {
+      throw ConfigError(std::string("--mode slam: ") + e.what());
+    }
+    slam_->Start({UmFromM(world_.start_x_m), UmFromM(world_.start_y_m),
+                  Angle32FromRad(world_.start_theta_rad)});
   }
   next_rebuild_ms_ = static_cast<uint64_t>(config_.baseline_map_period_s) * 1000u;
   if (config_.drive_mode == DriveMode::kMission) {
@@ -275,6 +294,10 @@ void Pipeline::Localise(const state::RobotState& s) {
     next_rebuild_ms_ = s.t_ms + static_cast<uint64_t>(config_.baseline_map_period_s) * 1000u;
     RebuildBaselineLocaliser();
   }
+  if (slam_) {
+    UpdateSlam(s);
+    return;
+  }
   if (!loc_) {
     // Dead reckoning from the start pose.
     est_.x_m = s.dead_reckoning.x_m;
@@ -325,6 +348,26 @@ void Pipeline::Localise(const state::RobotState& s) {
   est_.stage = localisation::SearchStageName(e.stage);
 }
 
+void Pipeline::UpdateSlam(const state::RobotState& s) {
+  // The referred readings, as the mapper takes them: each sensor's floor
+  // removed (the tracker's lower envelope; there is no map to track it
+  // against), the curve's put back.
+  const localisation::Pose odom{s.odom.x_um, s.odom.y_um, s.odom.theta};
+  const bool ran = slam_->Update(odom, s.ir_ref.data(), kIrCount, s.ignored_mask);
+  const slam::SlamEstimate& e = slam_->estimate();
+  const Pose2& now = tracker_.Extrapolate({e.mean.x_um, e.mean.y_um, e.mean.theta}, ran);
+  est_.x_m = now.x_m;
+  est_.y_m = now.y_m;
+  est_.theta_rad = now.theta_rad;
+  est_.sd_xy_m = e.spread_um * 1e-6;
+  est_.sd_theta_rad =
+      std::sqrt(static_cast<double>(std::max<int64_t>(0, e.var_theta_urad2))) * 1e-6;
+  est_.particles = static_cast<uint32_t>(slam_->particles().size());
+  est_.confident = true;
+  est_.from_filter = true;
+  est_.stage = "slam";
+}
+
 void Pipeline::RebuildBaselineLocaliser() {
   // The 2016 system: AMCL given the map its own mapper built from AMCL's
   // poses. A new map restarts the filter around the current estimate.
@@ -359,6 +402,8 @@ void Pipeline::Map(const state::RobotState& s) {
     case NavMode::kDeadReckoning:
     case NavMode::kBaseline2016:
       break;
+    case NavMode::kSlam:
+      return;  // each particle maps from its own pose (UpdateSlam)
   }
   mapper_.Update(pose, s.ir_ref.data(), s.ignored_mask);
 }

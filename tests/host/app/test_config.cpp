@@ -94,10 +94,10 @@ void test_navigation_section(void** state) {
   Config odd_again;
   khep::app::LoadConfigText(odd.ToYaml(), "log", &odd_again);
   assert_true(odd_again.world_path == odd.world_path);
-  for (const char* m : {"dead-reckoning", "map-only", "localise", "baseline-2016"}) {
+  for (const char* m : {"dead-reckoning", "map-only", "localise", "baseline-2016", "slam"}) {
     assert_string_equal(khep::app::NavModeName(*khep::app::ParseNavMode(m)), m);
   }
-  assert_false(khep::app::ParseNavMode("slam").has_value());
+  assert_false(khep::app::ParseNavMode("fastslam").has_value());
   assert_false(khep::app::ParseStartKind("maybe").has_value());
   assert_int_equal(*khep::app::ParseStartKind("unknown"), khep::app::StartKind::kUnknown);
 }
@@ -187,8 +187,9 @@ void test_errors_name_file_and_field(void** state) {
   assert_true(Has(ErrorOf("robot: {ir_geometry: kiks}\n"),
                   "field 'robot.ir_geometry': expected webots or player"));
   assert_true(
-      Has(ErrorOf("navigation: {mode: slam}\n"),
-          "field 'navigation.mode': expected dead-reckoning, map-only, localise or baseline-2016"));
+      Has(ErrorOf("navigation: {mode: fastslam}\n"),
+          "field 'navigation.mode': expected dead-reckoning, map-only, localise, baseline-2016 or "
+          "slam, got"));
   assert_true(Has(ErrorOf("navigation: {start: maybe}\n"),
                   "field 'navigation.start': expected known or unknown"));
   assert_true(

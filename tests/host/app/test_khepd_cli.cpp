@@ -71,8 +71,11 @@ void test_usage_errors_exit_2(void** state) {
   Expect("run --port /dev/null --status loud", 2, "loud");
   Expect("run --sim no-such-world", 2, "world 'no-such-world'");
   // Navigation and simulator options: refused before anything starts.
-  Expect("run --sim --mode slam --out " + g_dir + "/n1", 2,
-         "--mode: expected dead-reckoning, map-only, localise or baseline-2016, got 'slam'");
+  Expect("run --sim --mode fastslam --out " + g_dir + "/n1", 2,
+         "--mode: expected dead-reckoning, map-only, localise, baseline-2016 or slam, got "
+         "'fastslam'");
+  Expect("run --sim --mode slam --task mission --out " + g_dir + "/n1b", 2,
+         "--mode slam maps the arena: the mission on the map it builds is not built yet");
   Expect("run --sim --start sideways --out " + g_dir + "/n2", 2,
          "--start: expected known or unknown, got 'sideways'");
   Expect("run --sim --task dance --out " + g_dir + "/n3", 2,

@@ -90,6 +90,7 @@ enum class NavMode {
                    // simulator's true poses after the run (tests the mapper)
   kLocalise,       // the localiser on the world's known map
   kBaseline2016,   // the localiser on the map being built from its own poses
+  kSlam,           // pose and map estimated jointly (host/slam), no known map
 };
 enum class StartKind { kKnown, kUnknown };
 enum class IrGeometry { kWebots, kPlayer };
@@ -97,6 +98,8 @@ enum class IrGeometry { kWebots, kPlayer };
 // "dead-reckoning" ... and back; std::nullopt for anything else.
 std::optional<NavMode> ParseNavMode(const std::string& s);
 const char* NavModeName(NavMode m);
+// The names ParseNavMode takes, for messages: "dead-reckoning, ... or slam".
+const char* NavModeChoices();
 std::optional<StartKind> ParseStartKind(const std::string& s);
 const char* StartKindName(StartKind s);
 std::optional<DriveMode> ParseDriveMode(const std::string& s);
@@ -132,6 +135,7 @@ struct Config {
   uint64_t filter_seed = 1;
   int map_resolution_mm = 5;
   int baseline_map_period_s = 10;
+  int slam_particles = 30;  // --mode slam: particles, each with its own map
   bool coastal = false;
   int coastal_budget_mm = 40;
   int coastal_nest_budget_mm = 25;

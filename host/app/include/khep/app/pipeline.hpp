@@ -19,14 +19,18 @@
 //                   poses, rebuilt every baseline_map_period_s and
 //                   restarted around its estimate (ROS amcl does the
 //                   same on a new map); dead reckoning until that map
-//                   has free space.
+//                   has free space;
+//                   slam: the Rao-Blackwellised particle filter of
+//                   host/slam (no known map), started at the world's
+//                   start pose; the pose in use is its best particle's.
 //                   The pose used for decisions is the last estimate
 //                   moved on by the odometry since that update;
 //   3. mapper       the IR inverse model folds the referred readings into
 //                   an occupancy grid (khep/mapping/mapper.hpp) from the
 //                   pose in use (dead-reckoning and baseline-2016 always,
 //                   localise when confident; map-only only from true
-//                   poses: see set_truth);
+//                   poses: see set_truth); in slam mode the grid is the
+//                   best particle's map, and the mapper is not run;
 //   4. behaviour    the food-collection Mission (host/task) on the pose
 //                   in use, or the reactive IR wander (control/wander), or
 //                   idle; an operator key press (OnKeyPress) is the
@@ -66,6 +70,7 @@
 #include "khep/mapping/mapper.hpp"
 #include "khep/mapping/occupancy_grid.hpp"
 #include "khep/pose.hpp"
+#include "khep/slam/rbpf_slam.hpp"
 #include "khep/state/robot_state.hpp"
 #include "khep/state/sensor_health.hpp"
 #include "khep/task/mission.hpp"
@@ -207,8 +212,12 @@ class Pipeline {
   // (follower in track or final approach).
   const std::vector<std::pair<uint64_t, uint64_t>>& following() const { return following_; }
   // The occupancy grid the mapper builds (null when none is kept).
-  const mapping::OccupancyGrid* grid() const { return &mapper_.grid(); }
-  uint64_t map_updates() const { return mapper_.updates(); }
+  const mapping::OccupancyGrid* grid() const {
+    return slam_ ? &slam_->best_map() : &mapper_.grid();
+  }
+  uint64_t map_updates() const { return slam_ ? slam_->updates() : mapper_.updates(); }
+  // The SLAM filter (slam mode; else null).
+  const slam::RbpfSlam* slam() const { return slam_.get(); }
   uint64_t localiser_updates() const { return loc_ ? loc_->updates() + loc_updates_before_ : 0; }
   uint64_t localiser_rebuilds() const { return loc_rebuilds_; }
   // The IR sensor health monitor (its events are the log lines khepd
@@ -244,6 +253,7 @@ class Pipeline {
   void WriteTracks(const ::khep_telemetry& t, bool stock, const state::RobotState& s);
   void Localise(const state::RobotState& s);
   void RebuildBaselineLocaliser();
+  void UpdateSlam(const state::RobotState& s);
   void WriteEstimate();
   void Map(const state::RobotState& s);
   void Decide(const state::RobotState& s, std::vector<link::Message>* out);
@@ -276,6 +286,9 @@ class Pipeline {
   localisation::ModeFinder mode_finder_;
   localisation::Hypotheses hyp_;
   uint32_t hyp_version_ = 0;  // bumps with every hyp_
+
+  // 2b. SLAM (slam mode).
+  std::unique_ptr<slam::RbpfSlam> slam_;
 
   // 3. Mapper.
   mapping::Mapper mapper_;
