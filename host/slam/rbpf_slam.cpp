@@ -62,6 +62,12 @@ RbpfSlam::RbpfSlam(const SlamParams& params, const mapping::IrResponse& curve)
               ray_offsets_.begin() + p_.cone_rays / 2 + 1);
   match_step_a32_ = loc::Angle32FromMdeg(p_.match_step_mdeg);
   weight_q16_ = (static_cast<int64_t>(p_.beam.weight_pm) << 16) / 1000;
+  auto log2_pm = [](int32_t pm) {
+    return loc::fx::Log2(static_cast<uint64_t>(std::max(pm, 1))) - loc::fx::Log2(1000);
+  };
+  log2_hit_ = log2_pm(p_.beam.z_hit_pm);
+  log2_rand_ = log2_pm(p_.beam.z_rand_pm);
+  log2_miss_ = log2_pm(p_.beam.z_miss_pm);
   update_turn_a32_ = loc::Angle32FromMdeg(p_.update_turn_mdeg);
   Start({0, 0, 0});
   started_ = false;
@@ -72,10 +78,17 @@ void RbpfSlam::Start(const loc::Pose& pose) {
   ps_.resize(n);
   maps_.clear();
   maps_.reserve(n);
+  drift_urad_per_m_.assign(n, 0);
+  turn_scale_ppm_.assign(n, 0);
   for (size_t i = 0; i < n; i++) {
     ps_.set_pose(i, pose);
     ps_.log_w[i] = 0;
     maps_.emplace_back(p_.resolution_um, 0, 0, p_.log_odds);
+    if (i == 0) continue;  // one particle believes the odometry
+    drift_urad_per_m_[i] =
+        static_cast<int32_t>((static_cast<int64_t>(rng_.Normal()) * p_.drift_sd_urad_per_m) >> 16);
+    turn_scale_ppm_[i] =
+        static_cast<int32_t>((static_cast<int64_t>(rng_.Normal()) * p_.turn_scale_sd_ppm) >> 16);
   }
   started_ = true;
   have_odom_ = false;
@@ -91,7 +104,14 @@ void RbpfSlam::PrepareScan(const uint16_t* ir_ref, int count, uint8_t ignored_ma
     if (k < 8 && ((ignored_mask >> k) & 1u)) continue;
     if (ir_ref[k] == loc::IrBeamModel::kIgnore) continue;
     const loc::IrSensorPose& s = p_.beam.sensors[static_cast<size_t>(k)];
-    scan_.push_back({s.x_um, s.y_um, s.theta, beam_.MeasuredBin(ir_ref[k]), ir_ref[k]});
+    Beam b{s.x_um, s.y_um, s.theta, beam_.MeasuredBin(ir_ref[k]), ir_ref[k], -1, 0};
+    if (ir_ref[k] >= raw_at_max_range_) {
+      b.distance_um = curve_.DistanceAt(ir_ref[k]);
+      const int64_t sigma = std::max<int64_t>(p_.endpoint_sigma_min_um,
+                                              beam_.SigmaUm(beam_.ExpectedBin(b.distance_um)));
+      b.two_sigma2 = 2 * sigma * sigma;
+    }
+    scan_.push_back(b);
   }
 }
 
@@ -162,6 +182,47 @@ q16_16_t RbpfSlam::BeamLog2(const Beam& b, const Seen& seen) const {
   return beam_.LogProb(b.measured, beam_.ExpectedBin(seen.wall_um));
 }
 
+q16_16_t RbpfSlam::EndpointLog2(mapping::OccupancyGrid::Reader* reader, const Beam& b, int32_t sx,
+                                int32_t sy, uint32_t heading) const {
+  const mapping::OccupancyGrid& g = reader->grid();
+  const int32_t c = trig_.Cos(heading), s = trig_.Sin(heading);
+  if (b.distance_um < 0) {
+    // Nothing read: a wall the map holds on the axis within the reliable
+    // range should have been seen.
+    const int32_t step = std::max<int32_t>(1, g.resolution_um() / 2);
+    for (int32_t r = step; r < p_.inverse.reliable_range_um; r += step) {
+      const int16_t v = reader->Get(g.CellAt(sx + MulQ30(r, c), sy + MulQ30(r, s)));
+      if (v != mapping::kLogOddsUnknown && v > wall_log_odds_) return log2_miss_;
+    }
+    return 0;
+  }
+  const int32_t ex = sx + MulQ30(b.distance_um, c), ey = sy + MulQ30(b.distance_um, s);
+  const mapping::CellIndex e = g.CellAt(ex, ey);
+  const int32_t w = p_.endpoint_window_um / g.resolution_um();
+  int64_t best_d2 = -1;
+  bool known = false;
+  for (int32_t dy = -w; dy <= w; dy++) {
+    for (int32_t dx = -w; dx <= w; dx++) {
+      const mapping::CellIndex cell{e.x + dx, e.y + dy};
+      const int16_t v = reader->Get(cell);
+      if (v == mapping::kLogOddsUnknown) continue;
+      known = true;
+      if (v <= wall_log_odds_) continue;
+      int32_t cx, cy;
+      g.CellCentreUm(cell, &cx, &cy);
+      const int64_t ddx = cx - ex, ddy = cy - ey;
+      const int64_t d2 = ddx * ddx + ddy * ddy;
+      if (best_d2 < 0 || d2 < best_d2) best_d2 = d2;
+    }
+  }
+  if (best_d2 < 0 && known) return log2_rand_;  // free where the reading saw a wall
+  // Unknown all round: as a hit one sigma off, the same for every particle.
+  const int64_t d2 = best_d2 < 0 ? b.two_sigma2 / 2 : best_d2;
+  const int64_t fall = d2 * loc::fx::kLog2E / b.two_sigma2;  // Q16 bits
+  return loc::fx::Log2Add(log2_hit_ - static_cast<q16_16_t>(std::min<int64_t>(fall, 1 << 26)),
+                          log2_rand_);
+}
+
 q16_16_t RbpfSlam::ScanLog2(size_t i, const loc::Pose& x) const {
   mapping::OccupancyGrid::Reader reader(maps_[i]);
   const int32_t c = trig_.Cos(x.theta), s = trig_.Sin(x.theta);
@@ -169,12 +230,18 @@ q16_16_t RbpfSlam::ScanLog2(size_t i, const loc::Pose& x) const {
   for (const Beam& b : scan_) {
     const int32_t sx = x.x_um + MulQ30(b.ox_um, c) - MulQ30(b.oy_um, s);
     const int32_t sy = x.y_um + MulQ30(b.ox_um, s) + MulQ30(b.oy_um, c);
-    ll += BeamLog2(b, Cast(&reader, sx, sy, x.theta + b.heading));
+    ll += p_.endpoint_model ? EndpointLog2(&reader, b, sx, sy, x.theta + b.heading)
+                            : BeamLog2(b, Cast(&reader, sx, sy, x.theta + b.heading));
   }
   return ll;
 }
 
 bool RbpfSlam::ScanSeesMap(size_t i, const loc::Pose& x) const {
+  if (p_.endpoint_model) {
+    for (const Beam& b : scan_) {
+      if (b.distance_um >= 0) return true;
+    }
+  }
   mapping::OccupancyGrid::Reader reader(maps_[i]);
   const int32_t c = trig_.Cos(x.theta), s = trig_.Sin(x.theta);
   for (const Beam& b : scan_) {
@@ -251,6 +318,33 @@ void RbpfSlam::Integrate(mapping::OccupancyGrid* g, const loc::Pose& x) const {
     sp.theta = x.theta + b.heading;
     const int32_t d_um = b.raw >= raw_at_max_range_ ? curve_.DistanceAt(b.raw) : -1;
     mapping::IntegrateIrReading(g, sp, d_um, p_.inverse);
+  }
+}
+
+void RbpfSlam::Move(const loc::Pose& odom) {
+  // Each particle's own odometry errors turn the odometry's heading change
+  // before the motion model samples its noise about it.
+  const int64_t dx = static_cast<int64_t>(odom.x_um) - last_odom_.x_um;
+  const int64_t dy = static_cast<int64_t>(odom.y_um) - last_odom_.y_um;
+  const int64_t trans_um =
+      static_cast<int64_t>(khep_isqrt64(static_cast<uint64_t>(dx * dx + dy * dy)));
+  const int64_t turn = static_cast<int32_t>(odom.theta - last_odom_.theta);
+  one_.resize(1);
+  for (size_t i = 0; i < ps_.size(); i++) {
+    const int64_t extra = turn * turn_scale_ppm_[i] / 1000000 +
+                          loc::Angle32FromUrad(drift_urad_per_m_[i] * trans_um / 1000000);
+    loc::Pose cur = odom;
+    cur.theta = odom.theta + static_cast<uint32_t>(extra);
+    one_.set_pose(0, ps_.pose(i));
+    one_.log_w[0] = 0;
+    motion_.Apply({last_odom_, cur}, &one_, &rng_);
+    ps_.set_pose(i, one_.pose(0));
+    if (p_.drift_walk_urad_per_m > 0)
+      drift_urad_per_m_[i] += static_cast<int32_t>(
+          (static_cast<int64_t>(rng_.Normal()) * p_.drift_walk_urad_per_m) >> 16);
+    if (p_.turn_scale_walk_ppm > 0)
+      turn_scale_ppm_[i] += static_cast<int32_t>(
+          (static_cast<int64_t>(rng_.Normal()) * p_.turn_scale_walk_ppm) >> 16);
   }
 }
 
@@ -332,6 +426,8 @@ void RbpfSlam::Resample() {
   scratch_.log_w.clear();
   scratch_maps_.clear();
   scratch_maps_.reserve(n);
+  scratch_drift_.clear();
+  scratch_scale_.clear();
   size_t i = 0;
   uint32_t new_best = UINT32_MAX;
   for (size_t k = 0; k < n; k++, u += step) {
@@ -342,7 +438,11 @@ void RbpfSlam::Resample() {
     scratch_.theta.push_back(ps_.theta[i]);
     scratch_.log_w.push_back(0);
     scratch_maps_.push_back(maps_[i]);
+    scratch_drift_.push_back(drift_urad_per_m_[i]);
+    scratch_scale_.push_back(turn_scale_ppm_[i]);
   }
+  std::swap(drift_urad_per_m_, scratch_drift_);
+  std::swap(turn_scale_ppm_, scratch_scale_);
   std::swap(ps_, scratch_);
   std::swap(maps_, scratch_maps_);
   scratch_maps_.clear();  // drops the old grids' references to their tiles
@@ -371,7 +471,7 @@ bool RbpfSlam::Update(const loc::Pose& odom, const uint16_t* ir_ref, int count,
   const uint32_t turn = dt < 0 ? 0u - static_cast<uint32_t>(dt) : static_cast<uint32_t>(dt);
   if (travel < static_cast<uint64_t>(p_.update_travel_um) && turn < update_turn_a32_) return false;
 
-  motion_.Apply({last_odom_, odom}, &ps_, &rng_);
+  Move(odom);
   last_odom_ = odom;
   PrepareScan(ir_ref, count, ignored_mask);
   for (size_t i = 0; i < ps_.size(); i++) {
@@ -405,6 +505,8 @@ uint64_t RbpfSlam::Hash() const {
     Mix(&h, static_cast<uint32_t>(ps_.y_um[i]));
     Mix(&h, ps_.theta[i]);
     Mix(&h, static_cast<uint32_t>(ps_.log_w[i]));
+    Mix(&h, static_cast<uint32_t>(drift_urad_per_m_[i]));
+    Mix(&h, static_cast<uint32_t>(turn_scale_ppm_[i]));
     const uint64_t m = maps_[i].ContentHash();
     Mix(&h, static_cast<uint32_t>(m));
     Mix(&h, static_cast<uint32_t>(m >> 32));

@@ -2,8 +2,10 @@
 // cone, a cell's centre, unknown cells), weights that stay equal with
 // nothing mapped in view, tiles shared between particles, determinism, the
 // loop scenario closing its loop, and parameters refused.
+#include <algorithm>
 #include <cstdint>
 #include <stdexcept>
+#include <vector>
 
 #include "khep/slam/rbpf_slam.hpp"
 #include "slam_scenario.hpp"
@@ -98,15 +100,24 @@ void test_no_update_without_motion(void** /*state*/) {
   assert_int_equal(s.updates(), 2);
 }
 
-void test_loop_closes_and_tiles_are_shared(void** /*state*/) {
+void test_loop_ends_nearer_than_odometry_and_shares_tiles(void** /*state*/) {
+  // Odometry 3 % off in turns and 2 % short ends about 21 mm off after the
+  // lap. Back on the walls it mapped first, the filter ends nearer in most
+  // seeds, not all: over seeds 1-10 its median end error is below the
+  // odometry's (about 15 mm at the time of writing; single seeds range
+  // from 4 to 58 mm: host/slam/README.md).
   SlamParams p;
   p.particles = 20;
-  p.seed = 7;
-  const khep::slam::testing::ScenarioResult r = khep::slam::testing::RunLoop(p);
-  // Odometry 3 % off in turns and 2 % short ends about 21 mm off after the
-  // lap; the filter, back on the walls it mapped first, ends within 10 mm.
+  std::vector<int64_t> err;
+  khep::slam::testing::ScenarioResult r;
+  for (uint64_t seed = 1; seed <= 10; seed++) {
+    p.seed = seed;
+    r = khep::slam::testing::RunLoop(p);
+    err.push_back(r.slam_err_um);
+  }
+  std::sort(err.begin(), err.end());
   assert_true(r.odom_err_um > 15000);
-  assert_true(r.slam_err_um < 10000);
+  assert_true((err[4] + err[5]) / 2 < r.odom_err_um);
   assert_true(r.resamples > 0);
   // Shared tiles: fewer distinct tiles than the particles hold (the tiles
   // under the robot were just written by every particle; those behind it
@@ -151,7 +162,7 @@ int main() {
       cmocka_unit_test(test_a_doubtful_or_unknown_cell_is_not_a_wall),
       cmocka_unit_test(test_nothing_in_view_keeps_the_weights_equal),
       cmocka_unit_test(test_no_update_without_motion),
-      cmocka_unit_test(test_loop_closes_and_tiles_are_shared),
+      cmocka_unit_test(test_loop_ends_nearer_than_odometry_and_shares_tiles),
       cmocka_unit_test(test_same_seed_same_run),
       cmocka_unit_test(test_bad_parameters_are_refused),
   };

@@ -8,25 +8,28 @@
 // FastSLAM, AAAI 2002. Per update:
 //   1. proposal: every particle moves by one noisy sample of the odometry
 //      (localisation's odometry motion model: the host's figures, not the
-//      simulator's), then, if its own map has walls in view, climbs to the
-//      pose where the scan fits that map best (a few coordinate steps of
-//      match_step_um / match_step_mdeg, halved match_levels times). This is
-//      GMapping's improved proposal (Grisetti, Stachniss and Burgard, IEEE
-//      T-RO 23(1), 2007) in its simplest form: the IR sees 6 cm, so the
-//      scan, not the odometry, fixes the distance to a wall followed;
+//      simulator's) after its own odometry errors (a heading drift per
+//      metre, a turn scale) are applied, so the particles that survive
+//      carry the robot's calibration. Optionally (match_levels > 0) it then
+//      climbs to the pose where the scan fits its own map best, under a
+//      Gaussian prior about the sample: GMapping's improved proposal
+//      (Grisetti, Stachniss and Burgard, IEEE T-RO 23(1), 2007) in its
+//      simplest form; off by default, as it measured worse (README.md);
 //   2. weight: the scan's likelihood on the particle's map before this scan
-//      is folded in, with localisation's IR beam model table (the host's
-//      response curve, noise and mixture; the beams' log-likelihood scaled
-//      by beam.weight_pm, as they are correlated). The expected range of a
-//      beam is cast through the particle's grid: the nearest cell above
-//      wall_p_pm on any of cone_rays rays over +-cone_half_mdeg. A cell
-//      never observed is not a wall: with nothing mapped in view every
-//      particle scores alike and the weights do not change;
+//      is folded in (the beams' log-likelihood scaled by beam.weight_pm, as
+//      they are correlated). Endpoint model by default: each reading's hit
+//      point against the nearest wall cell near it; or the beam model's
+//      ray cast through the grid with localisation's table. A cell never
+//      observed is not a wall, and a reading that falls where nothing was
+//      observed scores alike for every particle: with nothing mapped in
+//      view the weights do not change;
 //   3. map: the scan is folded into every particle's grid from its pose
 //      (the mapper's IR inverse model and a cleared footprint);
 //   4. resample (low variance) only when the effective sample size falls
 //      below resample_ess_pm of the count: resampling at every update
 //      would throw away the hypotheses a loop closure needs.
+// Experimental: host/slam/README.md has its figures, worse than dead
+// reckoning in the simulator so far.
 // Updates run only after update_travel_um or update_turn_mdeg of odometry
 // motion, so a robot standing still does not drive its cells to the clamp.
 //
@@ -79,6 +82,17 @@ struct SlamParams {
     m.alpha3 = 164;
     return m;
   }();
+  // Each particle also carries its own odometry errors, so the filter
+  // learns them: a heading drift per metre driven (a differential encoder
+  // scale error: the hardware sheet's wheels differ by up to a few per
+  // cent, and 2.6 % over a 53 mm wheel base turns the robot 0.49 rad per
+  // metre of straight driving) and a turn scale error (a wheel base off the
+  // nominal). Drawn at the start from N(0, sd), particle 0 keeping none,
+  // then random-walking by walk_* per update. UNCERTAIN; 0 switches off.
+  int32_t drift_sd_urad_per_m = 250000;
+  int32_t turn_scale_sd_ppm = 20000;
+  int32_t drift_walk_urad_per_m = 2000;
+  int32_t turn_scale_walk_ppm = 200;
   // Sensor poses, mixture, noise and the scan weight (localisation's
   // defaults; khepd sets them from its ir_model configuration).
   localisation::IrBeamParams beam;
@@ -94,8 +108,9 @@ struct SlamParams {
   // pose a few degrees off.
   int cone_rays = 3;
   int32_t cone_half_mdeg = 7500;
-  // The proposal's scan match: 0 levels switches it off.
-  int match_levels = 3;
+  // The proposal's scan match: 0 levels switches it off. Off by default:
+  // on khep-sim's wander logs it made the estimate worse (host/slam/README.md).
+  int match_levels = 0;
   int32_t match_step_um = 2000;
   int32_t match_step_mdeg = 2000;
   int match_max_steps = 4;  // accepted steps per level
@@ -107,6 +122,17 @@ struct SlamParams {
   int32_t match_prior_sd_mdeg = 1500;
   // Resample when ESS < resample_ess_pm / 1000 of the particles.
   int32_t resample_ess_pm = 500;
+  // The forward model. Endpoint (a likelihood field, Thrun et al.,
+  // Probabilistic Robotics 6.4): a reading's hit point is scored by its
+  // distance to the nearest wall cell within endpoint_window_um, with a
+  // Gaussian of the beam model's sigma at that range (at least
+  // endpoint_sigma_min_um) mixed with z_rand; a window of cells never
+  // observed scores as a hit one sigma off; "nothing" read where a wall
+  // lies within the inverse model's reliable range on the axis costs
+  // z_miss. Beam: the ray cast of the beam model (below).
+  bool endpoint_model = true;
+  int32_t endpoint_window_um = 10000;
+  int32_t endpoint_sigma_min_um = 2000;
 };
 
 // The filter's state after an update. Poses in the map frame.
@@ -141,6 +167,9 @@ class RbpfSlam {
   const SlamParams& params() const { return p_; }
   const SlamEstimate& estimate() const { return est_; }
   const localisation::ParticleSet& particles() const { return ps_; }
+  // Particle i's odometry errors (see SlamParams).
+  int32_t drift_urad_per_m(size_t i) const { return drift_urad_per_m_[i]; }
+  int32_t turn_scale_ppm(size_t i) const { return turn_scale_ppm_[i]; }
   const mapping::OccupancyGrid& map(size_t i) const { return maps_[i]; }
   const mapping::OccupancyGrid& best_map() const { return maps_[est_.best_index]; }
   // Particle i's map, writable: a test's hand-set map, or a prior.
@@ -173,6 +202,8 @@ class RbpfSlam {
     uint32_t heading;      // sensor axis, robot frame
     int measured;          // the beam model's measured bin
     uint16_t raw;
+    int32_t distance_um;  // the reading's range; -1 for "nothing"
+    int64_t two_sigma2;   // 2 sigma^2 of the endpoint model, um^2
   };
   // One beam's cast: the nearest wall and the nearest never-observed cell
   // over the cone's rays (kNoHit: none within range).
@@ -183,12 +214,15 @@ class RbpfSlam {
   Seen Cast(mapping::OccupancyGrid::Reader* reader, int32_t x_um, int32_t y_um,
             uint32_t heading) const;
   q16_16_t BeamLog2(const Beam& b, const Seen& seen) const;
+  q16_16_t EndpointLog2(mapping::OccupancyGrid::Reader* reader, const Beam& b, int32_t sx,
+                        int32_t sy, uint32_t heading) const;
   void PrepareScan(const uint16_t* ir_ref, int count, uint8_t ignored_mask);
   bool ScanSeesMap(size_t i, const localisation::Pose& x) const;
   void Match(size_t i);
   q16_16_t MatchPrior(const localisation::Pose& from, const localisation::Pose& to) const;
   void Integrate(mapping::OccupancyGrid* g, const localisation::Pose& x) const;
   void ClearFootprint(mapping::OccupancyGrid* g, const localisation::Pose& x) const;
+  void Move(const localisation::Pose& odom);
   void Normalise();
   void ComputeEstimate();
   void Resample();
@@ -203,11 +237,15 @@ class RbpfSlam {
   int32_t raw_at_max_range_;  // readings below this map "nothing within range"
   std::vector<uint32_t> ray_offsets_;
   uint32_t match_step_a32_;
-  int64_t weight_q16_;  // beam.weight_pm as Q16.16
+  int64_t weight_q16_;                         // beam.weight_pm as Q16.16
+  q16_16_t log2_hit_, log2_rand_, log2_miss_;  // the endpoint model's mixture
   uint32_t update_turn_a32_;
 
   localisation::ParticleSet ps_;
   std::vector<mapping::OccupancyGrid> maps_;
+  std::vector<int32_t> drift_urad_per_m_;  // per particle, see SlamParams
+  std::vector<int32_t> turn_scale_ppm_;
+  localisation::ParticleSet one_;  // one particle, for the per-particle motion
   std::vector<Beam> scan_;
   bool started_ = false;
   bool have_odom_ = false;
@@ -218,6 +256,7 @@ class RbpfSlam {
   // Scratch for the resampler.
   std::vector<uint64_t> cum_;
   localisation::ParticleSet scratch_;
+  std::vector<int32_t> scratch_drift_, scratch_scale_;
   std::vector<mapping::OccupancyGrid> scratch_maps_;
 };
 
