@@ -49,7 +49,8 @@ BeamMap::BeamMap(const mapping::CellMap& map, const BeamMapParams& params,
 
 void BeamMap::BuildFreeSpace(const mapping::CellMap& map) {
   free_.assign(plane_, 0);
-  for (size_t i = 0; i < plane_; i++) free_[i] = map.cells[i] == 0;
+  for (size_t i = 0; i < plane_; i++)
+    free_[i] = map.cells[i] == 0 || (params_.unknown_is_floor && map.cells[i] == 255);
   // Knock out every cell whose centre lies within clearance of an obstacle
   // cell (nearest point of the obstacle square).
   const int64_t c = params_.clearance_um;
@@ -72,7 +73,7 @@ void BeamMap::BuildFreeSpace(const mapping::CellMap& map) {
   }
   free_cells_.clear();
   for (size_t i = 0; i < plane_; i++)
-    if (free_[i]) free_cells_.push_back(static_cast<uint32_t>(i));
+    if (free_[i] && map.cells[i] == 0) free_cells_.push_back(static_cast<uint32_t>(i));
 }
 
 void BeamMap::BuildTable(const mapping::IrResponse* curve) {

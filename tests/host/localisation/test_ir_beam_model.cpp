@@ -214,6 +214,35 @@ void test_free_space_sampler(void** state) {
   assert_true(mean_x > 200000 && mean_x < 300000);
 }
 
+// A built map's unknown floor (unknown_is_floor): a particle may stand on it
+// at clearance from walls, the samplers never draw it, and a beam passes it.
+void test_unknown_floor(void** state) {
+  (void)state;
+  CellMap m = TestMap();
+  // Unknown over x in [100, 200) mm, y in [200, 300) mm: 50 mm from any wall.
+  for (int y = 40; y < 60; y++)
+    for (int x = 20; x < 40; x++) m.cells[static_cast<size_t>(y) * 100 + x] = 255;
+  // And beside the right-hand wall block (x 300 mm), within its clearance.
+  for (int y = 40; y < 60; y++) m.cells[static_cast<size_t>(y) * 100 + 58] = 255;
+  const loc::BeamMap drawn(m);
+  assert_false(drawn.IsFree(150000, 250000));  // off: unknown is no place for a particle
+  loc::BeamMapParams p;
+  p.unknown_is_floor = true;
+  const loc::BeamMap built(m, p);
+  assert_true(built.IsFree(150000, 250000));
+  assert_false(built.IsFree(292500, 250000));  // 7.5 mm from the wall block: no clearance
+  assert_int_equal(built.free_cell_count(), drawn.free_cell_count());
+  loc::Rng rng(3);
+  for (int i = 0; i < 5000; i++) {
+    const loc::Pose q = built.SampleFree(&rng);
+    const int ix = q.x_um / 5000, iy = q.y_um / 5000;
+    assert_int_equal(m.cells[static_cast<size_t>(iy) * 100 + ix], 0);
+  }
+  // A beam east from x 50 mm through the unknown patch reaches the wall block.
+  assert_int_equal(built.CastExact(50000, 250000, 0, 400000), 250000);
+  assert_int_equal(drawn.CastExact(50000, 250000, 0, 400000), 250000);
+}
+
 }  // namespace
 
 int main(void) {
@@ -223,6 +252,7 @@ int main(void) {
       cmocka_unit_test(test_measurement_table_by_hand),
       cmocka_unit_test(test_particle_likelihood_uses_sensor_poses),
       cmocka_unit_test(test_free_space_sampler),
+      cmocka_unit_test(test_unknown_floor),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
