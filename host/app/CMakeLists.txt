@@ -8,6 +8,7 @@ add_library(khep_app STATIC
   ir_model_config.cpp
   lamp_model_config.cpp
   world_info.cpp
+  map_file.cpp
   sim_truth.cpp
   pipeline.cpp
   ir_calibrate.cpp

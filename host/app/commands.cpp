@@ -20,6 +20,7 @@
 #include "khep/app/ir_calibrate.hpp"
 #include "khep/app/khepd_config.hpp"
 #include "khep/app/localisability_files.hpp"
+#include "khep/app/map_file.hpp"
 #include "khep/app/mcap_export.hpp"
 #include "khep/app/mission_picture.hpp"
 #include "khep/app/output_file.hpp"
@@ -193,9 +194,12 @@ std::string DirName(const std::string& p) {
   return s == std::string::npos ? std::string(".") : p.substr(0, s);
 }
 
-// The world a stored or resolved configuration names (no world: empty).
+// The world a stored or resolved configuration names (no world: empty),
+// with the map file it names in place of the world's map.
 WorldInfo WorldFor(const Config& c) {
-  return c.world_path.empty() ? WorldInfo() : LoadWorldInfo(c.world_path);
+  WorldInfo w = c.world_path.empty() ? WorldInfo() : LoadWorldInfo(c.world_path);
+  UseMapFile(c, &w);
+  return w;
 }
 
 // map.yaml + map.pgm and map.png of the grid the pipeline built. False
@@ -753,6 +757,19 @@ int RunCommand(const RunOptions& o) {
       config.protocol = *p;
     }
     ResolveDefaults(&config);
+    if (!o.map.empty()) {
+      config.map_path = AbsolutePath(o.map);
+      config.map_stored.clear();
+    } else if (!config.map_path.empty()) {
+      config.map_path = AbsolutePath(config.map_path);
+    }
+    if (o.calibrate && !config.map_path.empty())
+      throw ConfigError(
+          "khepd calibrate: navigation.map: the calibration needs the world's own map (a map "
+          "khepd built is measured with the model being calibrated)");
+    // The map before the defaults that depend on the world having one.
+    StoreMapFile(&config);
+    UseMapFile(config, &world);
     ResolveNavigation(o, world, &config);
     if (!o.resume.empty()) {
       // The killed run's configuration and world, as a replay takes them.

@@ -203,9 +203,9 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
     Int(file, s, "status", "every_s", &c->status_every_s, 1, 3600);
   }
   if (const YAML::Node n = root["navigation"]) {
-    CheckKeys(
-        file, n, "navigation",
-        {"mode", "start", "world", "filter_seed", "map_resolution_mm", "baseline_map_period_s"});
+    CheckKeys(file, n, "navigation",
+              {"mode", "start", "world", "map", "map_stored", "filter_seed", "map_resolution_mm",
+               "baseline_map_period_s"});
     if (n["mode"]) {
       std::optional<NavMode> m =
           n["mode"].IsScalar() ? ParseNavMode(n["mode"].Scalar()) : std::nullopt;
@@ -226,6 +226,18 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
     if (n["world"]) {
       if (!n["world"].IsScalar()) Fail(file, "navigation.world", "expected a file name");
       c->world_path = n["world"].Scalar();
+    }
+    if (n["map"]) {
+      if (!n["map"].IsScalar() || n["map"].Scalar().empty())
+        Fail(file, "navigation.map", "expected a map_server YAML file name");
+      c->map_path = n["map"].Scalar();
+      // A map named anew is read from its file; only the log's copy holds both.
+      c->map_stored.clear();
+    }
+    if (n["map_stored"]) {
+      if (!n["map_stored"].IsScalar() || !n["map"])
+        Fail(file, "navigation.map_stored", "expected khepd's text of the map, beside map");
+      c->map_stored = n["map_stored"].Scalar();
     }
     if (n["filter_seed"]) {
       double v = Number(file, n["filter_seed"], "navigation.filter_seed", 0, 4294967295.0);
@@ -372,6 +384,10 @@ std::string Config::ToYaml() const {
   o << "  mode: " << NavModeName(nav_mode) << "\n";
   o << "  start: " << StartKindName(start) << "\n";
   if (!world_path.empty()) o << "  world: " << YamlQuoted(world_path) << "\n";
+  if (!map_path.empty()) {
+    o << "  map: " << YamlQuoted(map_path) << "\n";
+    if (!map_stored.empty()) o << "  map_stored: " << YamlQuoted(map_stored) << "\n";
+  }
   o << "  filter_seed: " << filter_seed << "\n";
   o << "  map_resolution_mm: " << map_resolution_mm << "\n";
   o << "  baseline_map_period_s: " << baseline_map_period_s << "\n";

@@ -91,6 +91,12 @@ int KhepdMain(int argc, char** argv) {
       "--ir-calibration", run.ir_calibration,
       "Each IR sensor's floor, gain and curve shape from FILE (written by khepd calibrate), in "
       "place of the on-line estimates' starting values; a bad file is exit 2, nothing run");
+  CLI::Option* map_opt = run_cmd->add_option(
+      "--map", run.map,
+      "Localise and run the mission on this map_server YAML (e.g. the map.yaml an earlier run "
+      "built, --mode map-only) in place of the world's map; the world still gives the start "
+      "pose, the nest and the lamps, and --sim still simulates the world's arena. The map is "
+      "stored in the log (a big one by its digest), so a replay needs no --map");
   sim_robot_opt->needs(sim);
   faults_opt->needs(sim);
   fast->needs(sim);
@@ -105,7 +111,7 @@ int KhepdMain(int argc, char** argv) {
       "starts at the robot's last true pose. --duration is the mission's total");
   for (CLI::Option* x : {run_cmd->get_option("--out"), run_cmd->get_option("--config"),
                          run_cmd->get_option("--world"), mode_opt, start_opt, task_opt, kidnap_opt,
-                         proto_opt, baud_opt, ir_cal_opt}) {
+                         proto_opt, baud_opt, ir_cal_opt, map_opt}) {
     resume_opt->excludes(x);
   }
   CLI::Option* view_opt = run_cmd->add_option(

@@ -115,6 +115,8 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
   loc_config_.ir.sensors = IrPoses(config_.ir_geometry);
   ApplyIrModelTo(config_.ir_model, &loc_config_);
   loc_config_.lamp = config_.lamp_model.params;
+  // A built map (--map) leaves unseen floor unknown (beam_map.hpp).
+  loc_config_.beam_map.unknown_is_floor = world_.map_from_file;
   if (wants_known_map) {
     try {
       loc_ = std::make_unique<localisation::Localiser>(mapping::ToCellMap(world_.map), loc_config_);

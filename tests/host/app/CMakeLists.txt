@@ -3,6 +3,8 @@ khep_add_test(test_pipeline SOURCES test_pipeline.cpp
   LIBS khep::app khep::cmocka LABELS host)
 khep_add_test(test_config SOURCES test_config.cpp
   LIBS khep::app khep::cmocka LABELS host)
+khep_add_test(test_map_file SOURCES test_map_file.cpp
+  LIBS khep::app khep::mapping khep::cmocka LABELS host)
 khep_add_test(test_ir_calibrate SOURCES test_ir_calibrate.cpp
   LIBS khep::app khep::cmocka LABELS host)
 khep_add_test(test_khepd_cli SOURCES test_khepd_cli.cpp

@@ -41,6 +41,14 @@
 //                            # (global localisation over free space)
 //     world: PATH            # the world whose map, start and nest are used
 //                            # (set by khepd run from --sim/--world)
+//     map: PATH              # a map_server YAML (a map khepd built, OUT/map.yaml)
+//                            # used in place of the world's map; the world
+//                            # still gives the start, nest and lamps
+//                            # (map_file.hpp; khepd run --map). Relative to
+//                            # the working directory, as world is
+//     map_stored: "..."      # written by khepd into the log's copy: the map's
+//                            # cells, or its digest (map_file.hpp); not for
+//                            # hand editing
 //     filter_seed: 1         # the localiser's PRNG seed
 //     map_resolution_mm: 5   # the occupancy grid khepd builds
 //     baseline_map_period_s: 10  # baseline-2016: AMCL takes the built map
@@ -129,6 +137,10 @@ struct Config {
   NavMode nav_mode = NavMode::kDeadReckoning;
   StartKind start = StartKind::kKnown;
   std::string world_path;  // empty: no world (no map, start at the origin)
+  // The map in place of the world's (map_file.hpp); empty: the world's.
+  // map_stored: what the log keeps of it (StoredMapText), set by khepd run.
+  std::string map_path;
+  std::string map_stored;
   uint64_t filter_seed = 1;
   int map_resolution_mm = 5;
   int baseline_map_period_s = 10;

@@ -27,6 +27,8 @@ struct WorldInfo {
   bool has_map = false;   // a world was loaded (every world file has a map)
   mapping::MapImage map;  // the known arena map (when has_map)
   std::string map_path;
+  // map is the one khepd run --map named (map_file.hpp), not the world's.
+  bool map_from_file = false;
   double start_x_m = 0, start_y_m = 0, start_theta_rad = 0;
   double nest_x_m = 0, nest_y_m = 0, nest_radius_m = 0.10;
   std::vector<WorldLamp> food;  // in the file's order (khep-sim's lamp index)
