@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 #include "khep/localisation/fx_math.hpp"
 
@@ -43,6 +44,19 @@ BeamMap::BeamMap(const mapping::CellMap& map, const BeamMapParams& params,
   occ_.resize(plane_);
   for (size_t i = 0; i < plane_; i++)
     occ_[i] = map.cells[i] >= params.occupied_min && map.cells[i] <= 100;
+  if (params.close_wall_gaps) {
+    std::vector<uint8_t> grown = occ_;
+    for (int32_t y = 0; y < height_; y++) {
+      for (int32_t x = 0; x < width_; x++) {
+        const size_t i = static_cast<size_t>(y) * width_ + x;
+        if (map.cells[i] != 255) continue;
+        for (int dy = -1; dy <= 1 && !grown[i]; dy++)
+          for (int dx = -1; dx <= 1; dx++)
+            if (Occupied(x + dx, y + dy)) grown[i] = 1;
+      }
+    }
+    occ_ = std::move(grown);
+  }
   BuildFreeSpace(map);
   BuildTable(curve);
 }

@@ -243,6 +243,33 @@ void test_unknown_floor(void** state) {
   assert_int_equal(drawn.CastExact(50000, 250000, 0, 400000), 250000);
 }
 
+// close_wall_gaps: unknown beside a wall is wall; a gap the IR missed,
+// unknown behind, stops a beam. Unknown away from walls does not.
+void test_wall_gaps_closed(void** state) {
+  (void)state;
+  CellMap m = TestMap();
+  // The wall block (x 300..320 mm) loses its cells for y 245..255 mm (two
+  // cells), the gap and everything behind it to the right wall unknown.
+  for (int y = 49; y < 51; y++)
+    for (int x = 60; x < 98; x++) m.cells[static_cast<size_t>(y) * 100 + x] = 255;
+  // An unknown patch in the open, 50 mm from walls.
+  for (int y = 10; y < 14; y++)
+    for (int x = 40; x < 44; x++) m.cells[static_cast<size_t>(y) * 100 + x] = 255;
+  loc::BeamMapParams p;
+  p.unknown_is_floor = true;
+  const loc::BeamMap open(m, p);
+  p.close_wall_gaps = true;
+  const loc::BeamMap closed(m, p);
+  // East from x 250 mm along y 250 mm: through the gap to the right wall
+  // (x 490 mm), or stopped at the unknown cells beside the block (x 300 mm).
+  assert_int_equal(open.CastExact(250000, 250000, 0, 400000), 240000);
+  assert_int_equal(closed.CastExact(250000, 250000, 0, 400000), 50000);
+  // North from (210, 30) mm across the open patch (y 50..70 mm): up to the
+  // top wall at y 490 mm either way.
+  assert_int_equal(closed.CastExact(210000, 30000, Deg(90), 500000), 460000);
+  assert_int_equal(open.CastExact(210000, 30000, Deg(90), 500000), 460000);
+}
+
 }  // namespace
 
 int main(void) {
@@ -253,6 +280,7 @@ int main(void) {
       cmocka_unit_test(test_particle_likelihood_uses_sensor_poses),
       cmocka_unit_test(test_free_space_sampler),
       cmocka_unit_test(test_unknown_floor),
+      cmocka_unit_test(test_wall_gaps_closed),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

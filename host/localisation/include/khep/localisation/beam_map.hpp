@@ -43,16 +43,23 @@ struct BeamMapParams {
   // Cells with a map value in [occupied_min, 100] are obstacles (100 in a
   // trinary map; 65 matches map_server's occupied_thresh for scale maps).
   uint8_t occupied_min = 65;
-  // Unknown cells (255) at clearance from obstacles are free space for a
-  // particle (IsFree) but never drawn by the samplers, which keep to free
-  // cells. For a map khepd built (app/map_file.hpp): it leaves floor the
-  // IR never saw unknown, the floor under the start pose among it, where a
-  // particle at the true pose would otherwise lose to every one on seen
-  // floor. Off for a drawn map, whose unknown cells lie beyond its walls.
-  // Either way a beam passes through unknown cells: on a built map most
-  // lie beyond its walls or in the unexplored interior, where a wall the
-  // beam would hit is not there either.
+  // For a map khepd built (app/map_file.hpp), which leaves floor the IR
+  // never saw unknown (255), the floor under the start pose among it, and
+  // walls with gaps where the IR missed cells. Both off for a drawn map
+  // (its unknown cells lie beyond closed walls), so its table is unchanged.
+  //
+  // unknown_is_floor: an unknown cell at clearance from obstacles is free
+  // space for a particle (IsFree), but never drawn by the samplers, which
+  // keep to free cells (so global localisation and injection stay off the
+  // unknown beyond the walls). Off, a particle at the true pose on unseen
+  // floor loses to every one on seen floor (not_free_log2 per update).
   bool unknown_is_floor = false;
+  // close_wall_gaps: an unknown cell with an obstacle among its 8
+  // neighbours is an obstacle. A built wall is a line of cells seen from one
+  // side, unknown behind it; where the IR missed cells of it, a beam would
+  // pass through into the unknown and read "no wall" where there is one.
+  // Unknown cells away from walls still let beams through.
+  bool close_wall_gaps = false;
   // The sensor's cone. 1: each entry is the single ray along the heading.
   // n > 1: n rays spread evenly over +-cone_half_mdeg with Gaussian weights
   // (sigma = half a half-cone), each ray's hit distance projected on the
