@@ -916,6 +916,7 @@ int RunCommand(const RunOptions& o) {
   lopt.output_failure = [&traj] { return traj.Failure(); };
   lopt.view = view_server.get();
   lopt.view_publisher = view_publisher.get();
+  if (world.map_from_file) std::cout << "khepd: " << DescribeMapFile(world) << "\n";
   std::cout << "khepd: " << (o.sim ? "simulator" : "port") << " " << port << ", " << config.baud
             << " baud, protocol " << link::ProtocolName(config.protocol) << ", mode "
             << NavModeName(config.nav_mode) << " (start " << StartKindName(config.start)

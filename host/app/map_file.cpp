@@ -89,7 +89,8 @@ Stored ParseStored(const std::string& text, const std::string& what) {
     bad("resolution or origin is not a number");
   char* end = nullptr;
   s.digest = static_cast<uint32_t>(std::strtoul(digest.c_str(), &end, 16));
-  if (digest.size() != 10 || *end != '\0') bad("digest '" + digest + "' is not 0x and 8 hex digits");
+  if (digest.size() != 10 || *end != '\0')
+    bad("digest '" + digest + "' is not 0x and 8 hex digits");
   if (kind == "file") return s;
   if (kind != "cells") bad("expected 'cells' or 'file' after the digest, got '" + kind + "'");
   std::string runs;
@@ -140,12 +141,11 @@ void CheckPointOnFloor(const std::string& file, const mapping::MapImage& m, cons
   const int iy = static_cast<int>(std::floor((y_m - m.origin_y_m) / m.resolution_m));
   const std::string at = "(" + Metres(x_m) + ", " + Metres(y_m) + ") m";
   if (ix < 0 || iy < 0 || ix >= m.width || iy >= m.height) {
-    throw ConfigError(file + ": the world's " + what + " " + at +
-                      " lies outside the map, which covers x " + Metres(m.origin_x_m) + " to " +
-                      Metres(m.origin_x_m + m.width * m.resolution_m) + " m, y " +
-                      Metres(m.origin_y_m) + " to " +
-                      Metres(m.origin_y_m + m.height * m.resolution_m) +
-                      " m (was it built in another arena?)");
+    throw ConfigError(
+        file + ": the world's " + what + " " + at + " lies outside the map, which covers x " +
+        Metres(m.origin_x_m) + " to " + Metres(m.origin_x_m + m.width * m.resolution_m) + " m, y " +
+        Metres(m.origin_y_m) + " to " + Metres(m.origin_y_m + m.height * m.resolution_m) +
+        " m (was it built in another arena?)");
   }
   if (Occupied(m.at(ix, iy))) {
     throw ConfigError(file + ": the world's " + what + " " + at + " is on an occupied cell (" +
@@ -209,11 +209,10 @@ void UseMapFile(const Config& c, WorldInfo* world) {
                           std::to_string(kMaxStoredMapBytes / 1024) + " KiB)");
       }
       if (const uint32_t now = MapDigest(m); now != s.digest) {
-        throw ConfigError(file + ": the map changed since the run (CRC-32 of its cells " +
-                          Hex32(s.digest) + " then, " + Hex32(now) +
-                          " now); the log keeps only the digest of a map over " +
-                          std::to_string(kMaxStoredMapBytes / 1024) +
-                          " KiB, so it replays only on the same map");
+        throw ConfigError(
+            file + ": the map changed since the run (CRC-32 of its cells " + Hex32(s.digest) +
+            " then, " + Hex32(now) + " now); the log keeps only the digest of a map over " +
+            std::to_string(kMaxStoredMapBytes / 1024) + " KiB, so it replays only on the same map");
       }
     }
   } else {
@@ -236,6 +235,22 @@ void UseMapFile(const Config& c, WorldInfo* world) {
   world->map_path = file;
   world->has_map = true;
   world->map_from_file = true;
+}
+
+std::string DescribeMapFile(const WorldInfo& w) {
+  if (!w.map_from_file) return "";
+  const mapping::MapImage& m = w.map;
+  size_t unknown = 0;
+  for (uint8_t v : m.cells) unknown += v == mapping::kMapUnknown;
+  char b[512];
+  std::snprintf(b, sizeof b,
+                ": %d x %d cells of %.1f mm, x %.3f to %.3f m, y %.3f to %.3f m, %.0f %% unknown "
+                "(in place of %s's map)",
+                m.width, m.height, m.resolution_m * 1000, m.origin_x_m,
+                m.origin_x_m + m.width * m.resolution_m, m.origin_y_m,
+                m.origin_y_m + m.height * m.resolution_m,
+                m.cells.empty() ? 0.0 : 100.0 * unknown / m.cells.size(), w.name.c_str());
+  return "map " + w.map_path + b;
 }
 
 }  // namespace khep::app

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "khep/app/ir_calibrate.hpp"
+#include "khep/app/map_file.hpp"
 #include "khep/log/export.hpp"
 #include "khep/log/input_record.hpp"
 #include "khep/mapping/cell_map.hpp"
@@ -75,6 +76,8 @@ task::MissionConfig MissionConfigFor(const Config& c, const WorldInfo& w) {
   m.route.coastal.budget_m = c.coastal_budget_mm * 1e-3;
   m.route.coastal.nest_budget_m = c.coastal_nest_budget_mm * 1e-3;
   m.food_sensing.landmark_min_fixes = c.lamp_model.min_fixes;
+  // A built map (--map): routes keep to the floor it saw (map_file.hpp).
+  if (w.map_from_file) m.route.costmap.unknown_cost = kBuiltMapUnknownCost;
   return m;
 }
 
@@ -117,6 +120,7 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
   loc_config_.lamp = config_.lamp_model.params;
   // A built map (--map) leaves unseen floor unknown (beam_map.hpp).
   loc_config_.beam_map.unknown_is_floor = world_.map_from_file;
+  loc_config_.beam_map.close_wall_gaps = world_.map_from_file;
   if (wants_known_map) {
     try {
       loc_ = std::make_unique<localisation::Localiser>(mapping::ToCellMap(world_.map), loc_config_);

@@ -152,12 +152,14 @@ void test_world_points_must_be_on_the_floor(void** state) {
   WorldInfo w = World();
   w.start_x_m = 0.33;  // x cell 70: the wall
   std::string e = ErrorOf([&] { khep::app::UseMapFile(c, &w); });
-  assert_true(Has(e, "/m/map.yaml: the world's start pose (0.330, 0.100) m is on an occupied cell"));
+  assert_true(
+      Has(e, "/m/map.yaml: the world's start pose (0.330, 0.100) m is on an occupied cell"));
   w = World();
   w.nest_x_m = 0.5;  // beyond x 0.38 m
   e = ErrorOf([&] { khep::app::UseMapFile(c, &w); });
-  assert_true(Has(e, "nest centre (0.500, 0.195) m lies outside the map, which covers x -0.020 "
-                     "to 0.380 m, y 0.015 to 0.315 m"));
+  assert_true(Has(e,
+                  "nest centre (0.500, 0.195) m lies outside the map, which covers x -0.020 "
+                  "to 0.380 m, y 0.015 to 0.315 m"));
   w = World();
   w.path.clear();
   e = ErrorOf([&] { khep::app::UseMapFile(c, &w); });

@@ -37,6 +37,16 @@ namespace khep::app {
 // The longest map_stored text kept whole in a log (bytes).
 inline constexpr size_t kMaxStoredMapBytes = 48 * 1024;
 
+// On a built map the planner's unknown cells are floor that costs this
+// much extra (planning/costmap.hpp, kFree: 48/16, a move there costs 4x
+// its length): routes keep to the floor the map saw, where the localiser
+// has walls to see, and cross unknown floor only where nothing else leads.
+// Blocking unknown cells instead (kBlocked) strands a goal or the robot
+// on unexplored floor; at cost 0 a route took the robot into the part of
+// iar2016 a 5 min map had not seen, where it was lost (README.md, "Maps
+// khepd built").
+inline constexpr uint8_t kBuiltMapUnknownCost = 48;
+
 // CRC-32 of a map's geometry and cells: what decides "the same map".
 uint32_t MapDigest(const mapping::MapImage& m);
 
@@ -58,6 +68,11 @@ void StoreMapFile(Config* c);
 // when there is one). Then checks it against the world (file comment).
 // No-op when c.map_path is empty. Throws ConfigError naming c.map_path.
 void UseMapFile(const Config& c, WorldInfo* world);
+
+// One line on the map in use when world->map_from_file: "map FILE: W x H
+// cells of R mm, x A to B m, y C to D m, P % unknown (in place of NAME's
+// map)". Empty otherwise.
+std::string DescribeMapFile(const WorldInfo& world);
 
 }  // namespace khep::app
 
