@@ -1,7 +1,7 @@
 # khepd run --map FILE: the mission on a map khepd built in an earlier run.
 # The map (data/iar2016-wander-3m/map.yaml, map.pgm) is OUT/map.yaml of
 #   khepd run --sim iar2016 --mode map-only --task wander --fast --duration 3m --seed 101
-# (revision 1970790): 5 mm cells from origin (0.115, 0.09) m where the world's map has
+# (revision a4a7c3a): 5 mm cells from origin (0.115, 0.09) m where the world's map has
 # 10 mm from (0, 0), walls with gaps, 33 % unknown. On it, in the simulated iar2016, the
 # mission collects food and drops it off within 10 cm of the nest (khep-eval score: the
 # true distances); a replay with the map file gone gives the run's command digest (the

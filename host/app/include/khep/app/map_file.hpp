@@ -10,7 +10,7 @@
 // so a replay needs neither the file nor the user's word that it is the
 // same: the decoded map whole, as run lengths of its cell values, when that
 // text fits in kMaxStoredMapBytes (a map of an arena khepd built: about
-// 15 kB for iar2016 at 5 mm); else only its geometry and a CRC-32 of its
+// 7 kB for iar2016 at 5 mm); else only its geometry and a CRC-32 of its
 // cells, and a replay reads the file again and refuses it (exit 2, both
 // CRCs named) when its cells changed. A klog record holds at most 64 kB,
 // the configuration with it.
