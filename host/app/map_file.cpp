@@ -11,9 +11,9 @@ namespace khep::app {
 namespace {
 
 constexpr const char* kMagic = "khep-map/1";
-// The most cells a stored map may claim (a 10 x 10 m arena at 2 mm), so a
-// damaged or hand-made text cannot make khepd allocate without bound.
-constexpr uint64_t kMaxStoredCells = uint64_t{25} << 20;
+// The most cells a stored map may claim, so a damaged or hand-made text
+// cannot make khepd allocate without bound.
+constexpr uint64_t kMaxStoredCells = kMaxMapFileCells;
 
 std::string Num(double v) {
   char b[40];
@@ -155,6 +155,14 @@ void CheckPointOnFloor(const std::string& file, const mapping::MapImage& m, cons
   }
 }
 
+void CheckSize(const std::string& file, const mapping::MapImage& m) {
+  if (m.cells.size() <= kMaxMapFileCells) return;
+  throw ConfigError(file + ": " + std::to_string(m.width) + " x " + std::to_string(m.height) +
+                    " cells, over the " + std::to_string(kMaxMapFileCells) +
+                    " khepd localises on (its beam table takes 256 bytes a cell): save it "
+                    "coarser or cropped");
+}
+
 }  // namespace
 
 uint32_t MapDigest(const mapping::MapImage& m) {
@@ -184,6 +192,7 @@ void StoreMapFile(Config* c) {
   } catch (const mapping::MapError& e) {
     throw ConfigError(std::string("--map: ") + e.what());
   }
+  CheckSize(c->map_path, m);
   c->map_stored = StoredMapText(m);
 }
 
@@ -226,6 +235,7 @@ void UseMapFile(const Config& c, WorldInfo* world) {
     throw ConfigError(file + ": field 'origin': yaw " + Metres(m.origin_yaw_rad) +
                       " rad; khepd takes maps whose axes are the world's (yaw 0)");
   }
+  CheckSize(file, m);
   size_t free_cells = 0;
   for (uint8_t v : m.cells) free_cells += v == mapping::kMapFree;
   if (free_cells == 0) throw ConfigError(file + ": the map has no free cell");

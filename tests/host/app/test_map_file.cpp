@@ -170,6 +170,26 @@ void test_world_points_must_be_on_the_floor(void** state) {
   w = World();
   e = ErrorOf([&] { khep::app::UseMapFile(c, &w); });
   assert_true(Has(e, "no free cell"));
+  MapImage huge;
+  huge.width = 1001;
+  huge.height = 1000;
+  huge.resolution_m = 0.005;
+  huge.cells.assign(1001 * 1000, 0);
+  c.map_stored = khep::app::StoredMapText(huge, 10);  // its digest, so the file is read
+  const std::string dir = TempDir();
+  c.map_path = dir + "/huge.yaml";
+  khep::mapping::SaveMapYaml(c.map_path, huge);
+  w = World();
+  e = ErrorOf([&] { khep::app::UseMapFile(c, &w); });
+  assert_true(Has(e, "huge.yaml (navigation.map_stored): size 1001 x 1000 cells"));  // a log's
+  Config run;
+  run.map_path = c.map_path;
+  e = ErrorOf([&] { khep::app::StoreMapFile(&run); });
+  assert_true(Has(e, "huge.yaml: 1001 x 1000 cells, over the 1000000 khepd localises on"));
+  std::remove(c.map_path.c_str());
+  std::remove((dir + "/huge.pgm").c_str());
+  rmdir(dir.c_str());
+  c.map_path = "/m/map.yaml";
   MapImage turned = BuiltMap();
   turned.origin_yaw_rad = 0.5;
   c.map_stored = khep::app::StoredMapText(turned);

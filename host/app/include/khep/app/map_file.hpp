@@ -17,9 +17,9 @@
 //
 // Checks (ConfigError naming the file and what is wrong, with units;
 // khepd exits 2 before anything moves): a file that cannot be read or is no
-// map, a rotated origin (khepd's maps are axis-aligned), a map without free
-// cells, a start pose or a nest centre outside the map or on an occupied
-// cell (free or unknown is accepted: a built map leaves unexplored floor
+// map, a rotated origin (khepd's maps are axis-aligned), more than
+// kMaxMapFileCells cells, a map without free cells, a start pose or a nest centre outside the map
+// or on an occupied cell (free or unknown is accepted: a built map leaves unexplored floor
 // unknown), and --map without a world to give the start and the nest.
 #ifndef KHEP_HOST_APP_MAP_FILE_HPP_
 #define KHEP_HOST_APP_MAP_FILE_HPP_
@@ -36,6 +36,11 @@ namespace khep::app {
 
 // The longest map_stored text kept whole in a log (bytes).
 inline constexpr size_t kMaxStoredMapBytes = 48 * 1024;
+
+// The most cells a map file may have: the localiser's beam table takes
+// 256 bytes a cell (128 headings, localisation/beam_map.hpp), so 256 MB
+// here; 2.5 x 2.5 m at 2.5 mm, 5 x 5 m at 5 mm.
+inline constexpr size_t kMaxMapFileCells = 1000 * 1000;
 
 // On a built map the planner's unknown cells are floor that costs this
 // much extra (planning/costmap.hpp, kFree: 48/16, a move there costs 4x
