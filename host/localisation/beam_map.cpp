@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 #include "khep/localisation/fx_math.hpp"
 
@@ -43,13 +44,27 @@ BeamMap::BeamMap(const mapping::CellMap& map, const BeamMapParams& params,
   occ_.resize(plane_);
   for (size_t i = 0; i < plane_; i++)
     occ_[i] = map.cells[i] >= params.occupied_min && map.cells[i] <= 100;
+  if (params.close_wall_gaps) {
+    std::vector<uint8_t> grown = occ_;
+    for (int32_t y = 0; y < height_; y++) {
+      for (int32_t x = 0; x < width_; x++) {
+        const size_t i = static_cast<size_t>(y) * width_ + x;
+        if (map.cells[i] != 255) continue;
+        for (int dy = -1; dy <= 1 && !grown[i]; dy++)
+          for (int dx = -1; dx <= 1; dx++)
+            if (Occupied(x + dx, y + dy)) grown[i] = 1;
+      }
+    }
+    occ_ = std::move(grown);
+  }
   BuildFreeSpace(map);
   BuildTable(curve);
 }
 
 void BeamMap::BuildFreeSpace(const mapping::CellMap& map) {
   free_.assign(plane_, 0);
-  for (size_t i = 0; i < plane_; i++) free_[i] = map.cells[i] == 0;
+  for (size_t i = 0; i < plane_; i++)
+    free_[i] = map.cells[i] == 0 || (params_.unknown_is_floor && map.cells[i] == 255);
   // Knock out every cell whose centre lies within clearance of an obstacle
   // cell (nearest point of the obstacle square).
   const int64_t c = params_.clearance_um;
@@ -72,7 +87,7 @@ void BeamMap::BuildFreeSpace(const mapping::CellMap& map) {
   }
   free_cells_.clear();
   for (size_t i = 0; i < plane_; i++)
-    if (free_[i]) free_cells_.push_back(static_cast<uint32_t>(i));
+    if (free_[i] && map.cells[i] == 0) free_cells_.push_back(static_cast<uint32_t>(i));
 }
 
 void BeamMap::BuildTable(const mapping::IrResponse* curve) {
