@@ -18,4 +18,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_coastal.cpp AND TARGET khep::plannin
    AND TARGET khep::localisation)
   target_sources(khep-bench PRIVATE bench_coastal.cpp)
 endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_slam.cpp AND TARGET khep::slam)
+  target_sources(khep-bench PRIVATE bench_slam.cpp)
+  target_link_libraries(khep-bench PRIVATE khep::slam khep::mapping)
+endif()
 khep_not_for_fast_tests(khep-bench)
