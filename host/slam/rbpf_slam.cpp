@@ -46,6 +46,8 @@ RbpfSlam::RbpfSlam(const SlamParams& params, const mapping::IrResponse& curve)
   if (p_.wall_p_pm <= 500 || p_.wall_p_pm >= 1000)
     throw std::invalid_argument("SLAM: wall_p_pm must be in (500, 1000)");
   if (p_.footprint_um < 0) throw std::invalid_argument("SLAM: footprint_um must be >= 0");
+  if (p_.scan_weight_pm <= 0 || p_.scan_weight_pm > 1000)
+    throw std::invalid_argument("SLAM: scan_weight_pm must be in (0, 1000]");
   if (p_.beam.sensors.size() > static_cast<size_t>(loc::IrBeamModel::kMaxSensors))
     throw std::invalid_argument("SLAM: at most 16 sensors");
   wall_log_odds_ = mapping::LogOddsFromProbability(p_.wall_p_pm / 1000.0);
@@ -61,7 +63,7 @@ RbpfSlam::RbpfSlam(const SlamParams& params, const mapping::IrResponse& curve)
   std::rotate(ray_offsets_.begin(), ray_offsets_.begin() + p_.cone_rays / 2,
               ray_offsets_.begin() + p_.cone_rays / 2 + 1);
   match_step_a32_ = loc::Angle32FromMdeg(p_.match_step_mdeg);
-  weight_q16_ = (static_cast<int64_t>(p_.beam.weight_pm) << 16) / 1000;
+  weight_q16_ = (static_cast<int64_t>(p_.scan_weight_pm) << 16) / 1000;
   auto log2_pm = [](int32_t pm) {
     return loc::fx::Log2(static_cast<uint64_t>(std::max(pm, 1))) - loc::fx::Log2(1000);
   };

@@ -3,7 +3,7 @@
 // W-AMCL-IR's map and circle (two loops), read by the eight Khepera IR
 // sensors at their mounting poses (KheperaIrSensorPoses) with exact ray
 // casts through the rnr-sdk response curve, exact odometry; RbpfSlam with
-// its defaults but an update at every 2 mm step (update_travel_um 2000),
+// its defaults but an update at every 2 mm step (update_travel_um 1500),
 // seed 1, N = 30 and 100. 20 warm-up steps, then 1420 timed updates;
 // medians per update, and the distinct tiles the particles hold at the end.
 #include <cmath>
@@ -66,21 +66,25 @@ int RunSlam(int argc, char** argv) {
       const double sx = s.x + std::cos(s.theta) * mx - std::sin(s.theta) * my;
       const double sy = s.y + std::sin(s.theta) * mx + std::cos(s.theta) * my;
       const double d = CastM(image, sx, sy, s.theta + khep::RadFromAngle32(sensors[j].theta), 0.06);
-      scans[k][j] = d < 0 ? 80 : static_cast<uint16_t>(curve.RawAt(static_cast<int32_t>(std::lround(d * 1e6))));
+      scans[k][j] =
+          d < 0 ? 80
+                : static_cast<uint16_t>(curve.RawAt(static_cast<int32_t>(std::lround(d * 1e6))));
     }
   }
   std::printf("workload W-SLAM-IR (tools/bench/README.md)\n");
   std::printf("  map %s: %d x %d cells at %.3f m\n", map_path.c_str(), image.width, image.height,
               image.resolution_m);
-  std::printf("  path: W-AMCL-IR's circle, 2 mm + 0.5 deg per step; %d warm-up + %d timed updates\n",
-              kWarmup, kTimed);
-  std::printf("  sensors: the 8 Khepera IR sensors (Webots poses), exact casts to 60 mm through\n"
-              "           the rnr-sdk curve, 80 counts beyond; odometry exact\n");
+  std::printf(
+      "  path: W-AMCL-IR's circle, 2 mm + 0.5 deg per step; %d warm-up + %d timed updates\n",
+      kWarmup, kTimed);
+  std::printf(
+      "  sensors: the 8 Khepera IR sensors (Webots poses), exact casts to 60 mm through\n"
+      "           the rnr-sdk curve, 80 counts beyond; odometry exact\n");
   for (uint32_t n : ns) {
     khep::slam::SlamParams p;
     p.particles = n;
     p.seed = 1;
-    p.update_travel_um = 2000;  // every step
+    p.update_travel_um = 1500;  // every 2 mm step
     khep::slam::RbpfSlam slam(p, curve);
     slam.Start(khep::FxFromPose({path[0].x, path[0].y, path[0].theta}));
     std::vector<double> update;

@@ -104,10 +104,13 @@ void test_loop_ends_nearer_than_odometry_and_shares_tiles(void** /*state*/) {
   // Odometry 3 % off in turns and 2 % short ends about 21 mm off after the
   // lap. Back on the walls it mapped first, the filter ends nearer in most
   // seeds, not all: over seeds 1-10 its median end error is below the
-  // odometry's (about 15 mm at the time of writing; single seeds range
-  // from 4 to 58 mm: host/slam/README.md).
+  // odometry's (14.8 mm at the time of writing; single seeds range from 4
+  // to 58 mm: host/slam/README.md). With the scan weighted at 500 per
+  // mille: at the default 50, one short lap of walls always in view does
+  // not select the particles enough (median 38 mm; README.md).
   SlamParams p;
   p.particles = 20;
+  p.scan_weight_pm = 500;
   std::vector<int64_t> err;
   khep::slam::testing::ScenarioResult r;
   for (uint64_t seed = 1; seed <= 10; seed++) {

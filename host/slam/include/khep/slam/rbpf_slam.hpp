@@ -16,7 +16,7 @@
 //      (Grisetti, Stachniss and Burgard, IEEE T-RO 23(1), 2007) in its
 //      simplest form; off by default, as it measured worse (README.md);
 //   2. weight: the scan's likelihood on the particle's map before this scan
-//      is folded in (the beams' log-likelihood scaled by beam.weight_pm, as
+//      is folded in (the beams' log-likelihood scaled by scan_weight_pm, as
 //      they are correlated). Endpoint model by default: each reading's hit
 //      point against the nearest wall cell near it; or the beam model's
 //      ray cast through the grid with localisation's table. A cell never
@@ -93,9 +93,21 @@ struct SlamParams {
   int32_t turn_scale_sd_ppm = 20000;
   int32_t drift_walk_urad_per_m = 2000;
   int32_t turn_scale_walk_ppm = 200;
-  // Sensor poses, mixture, noise and the scan weight (localisation's
-  // defaults; khepd sets them from its ir_model configuration).
+  // Sensor poses, mixture and noise (localisation's defaults; khepd sets
+  // them from its ir_model configuration). Its weight_pm is not used: see
+  // scan_weight_pm.
   localisation::IrBeamParams beam;
+  // The scan's log-likelihood is multiplied by this (per mille). Far below
+  // the localiser's 500: an update comes every 5 mm, so a scan re-reads
+  // almost the walls the last one read, and the map it is scored on is the
+  // particle's own, quantised to its cells. At 500 the small differences
+  // that quantisation makes between particles summed over hundreds of
+  // updates into resamplings that kept a particle at random, well before a
+  // loop could close. Measured (README.md): on W-SLAM-IR's circle with
+  // only the drift hypotheses, 50 closes the loop (4 mm at the end), 200
+  // does not (186 mm); on khep-sim's iar2016 wander logs 50 beats 500 and
+  // 100.
+  int32_t scan_weight_pm = 50;
   mapping::IrInverseParams inverse;  // the map update (mapper's defaults)
   mapping::LogOddsParams log_odds;
   // Disc cleared under the robot at every update (inside the 35 mm body).
@@ -237,7 +249,7 @@ class RbpfSlam {
   int32_t raw_at_max_range_;  // readings below this map "nothing within range"
   std::vector<uint32_t> ray_offsets_;
   uint32_t match_step_a32_;
-  int64_t weight_q16_;                         // beam.weight_pm as Q16.16
+  int64_t weight_q16_;                         // scan_weight_pm as Q16.16
   q16_16_t log2_hit_, log2_rand_, log2_miss_;  // the endpoint model's mixture
   uint32_t update_turn_a32_;
 
