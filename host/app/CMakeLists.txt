@@ -7,6 +7,7 @@ add_library(khep_app STATIC
   khepd_config.cpp
   ir_model_config.cpp
   lamp_model_config.cpp
+  explore_config.cpp
   world_info.cpp
   sim_truth.cpp
   pipeline.cpp

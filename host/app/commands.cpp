@@ -293,7 +293,7 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
   if (o.task) {
     std::optional<DriveMode> d = ParseDriveMode(*o.task);
     if (!d || (*d == DriveMode::kCalibrate && !o.calibrate))
-      throw ConfigError("--task: expected mission, wander or idle, got '" + *o.task + "'" +
+      throw ConfigError("--task: expected mission, explore, wander or idle, got '" + *o.task + "'" +
                         (d ? " (the IR calibration is khepd calibrate)" : ""));
     c->drive_mode = *d;
   } else if (!c->drive_mode_set) {

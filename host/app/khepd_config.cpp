@@ -124,9 +124,10 @@ YAML::Node LoadYamlFile(const std::string& path, const char* what) {
 
 void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
   if (root.IsNull()) return;  // an empty file is a valid, empty config
-  CheckKeys(
-      file, root, "",
-      {"robot", "link", "drive", "status", "navigation", "planning", "ir_model", "lamp_model"});
+  CheckKeys(file, root, "",
+            {"robot", "link", "drive", "status", "navigation", "planning", "ir_model", "lamp_model",
+             "explore"});
+  if (const YAML::Node m = root["explore"]) ApplyExplore(m, file, &c->explore);
   if (const YAML::Node m = root["ir_model"]) ApplyIrModel(m, file, &c->ir_model);
   if (const YAML::Node m = root["lamp_model"]) ApplyLampModel(m, file, &c->lamp_model);
   if (const YAML::Node r = root["robot"]) {
@@ -189,7 +190,9 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
     if (d["mode"]) {
       std::optional<DriveMode> m =
           d["mode"].IsScalar() ? ParseDriveMode(d["mode"].Scalar()) : std::nullopt;
-      if (!m) Fail(file, "drive.mode", "expected idle, wander or mission, got " + Show(d["mode"]));
+      if (!m)
+        Fail(file, "drive.mode",
+             "expected idle, wander, mission or explore, got " + Show(d["mode"]));
       c->drive_mode = *m;
       c->drive_mode_set = true;
     }
@@ -325,6 +328,7 @@ std::optional<DriveMode> ParseDriveMode(const std::string& s) {
   if (s == "wander") return DriveMode::kWander;
   if (s == "mission") return DriveMode::kMission;
   if (s == "calibrate") return DriveMode::kCalibrate;
+  if (s == "explore") return DriveMode::kExplore;
   return std::nullopt;
 }
 
@@ -338,6 +342,8 @@ const char* DriveModeName(DriveMode m) {
       return "mission";
     case DriveMode::kCalibrate:
       return "calibrate";
+    case DriveMode::kExplore:
+      return "explore";
   }
   return "?";
 }
@@ -381,6 +387,7 @@ std::string Config::ToYaml() const {
   o << "  coastal_nest_budget_mm: " << coastal_nest_budget_mm << "\n";
   o << IrModelYaml(ir_model);
   o << LampModelYaml(lamp_model);
+  o << ExploreYaml(explore);
   return o.str();
 }
 

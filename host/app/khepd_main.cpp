@@ -69,7 +69,10 @@ int KhepdMain(int argc, char** argv) {
   CLI::Option* start_opt = run_cmd->add_option(
       "--start", start, "known (the world's start pose, default) or unknown (global localisation)");
   CLI::Option* task_opt = run_cmd->add_option(
-      "--task", task, "mission (food collection; default with a map), wander or idle");
+      "--task", task,
+      "mission (food collection; default with a map), explore (map an arena nobody drew: "
+      "walls first, then frontiers; ends when nothing is left to explore, wheels stopped; "
+      "config section explore:), wander (IR avoidance; default without a map) or idle");
   CLI::Option* kidnap_opt =
       run_cmd->add_option("--kidnap", run.kidnaps,
                           "Simulator: teleport the robot at sim time T, T:X,Y,THETA or T:random "

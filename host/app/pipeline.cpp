@@ -145,6 +145,16 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
   if (config_.drive_mode == DriveMode::kCalibrate) {
     calibration_ = std::make_unique<IrCalibrationRoutine>(config_, world_);
   }
+  if (config_.drive_mode == DriveMode::kExplore) {
+    control::DriveParams drive;
+    drive.mm_per_pulse = config_.pulse_nm * 1e-6;
+    drive.wheel_base_m = config_.wheel_base_um * 1e-6;
+    explorer_ = std::make_unique<control::Explorer>(config_.explore.params, drive);
+    if (mode == NavMode::kMapOnly) {
+      explore_map_ = std::make_unique<mapping::Mapper>(config_.map_resolution_mm * 1000,
+                                                       IrMounts(config_.ir_geometry));
+    }
+  }
   est_.x_m = world_.start_x_m;
   est_.y_m = world_.start_y_m;
   est_.theta_rad = world_.start_theta_rad;
@@ -346,6 +356,7 @@ void Pipeline::RebuildBaselineLocaliser() {
 
 void Pipeline::Map(const state::RobotState& s) {
   Pose2 pose{est_.x_m, est_.y_m, est_.theta_rad};
+  if (explore_map_ && est_.confident) explore_map_->Update(pose, s.ir_ref.data(), s.ignored_mask);
   switch (config_.nav_mode) {
     case NavMode::kMapOnly: {
       TruePose p;
@@ -385,7 +396,14 @@ void Pipeline::Send(int left, int right, bool every_step, std::vector<link::Mess
   cmd_t_ms_ = mission_t_ms();
 }
 
-bool Pipeline::finished() const { return calibration_ && calibration_->done(); }
+bool Pipeline::finished() const {
+  return (calibration_ && calibration_->done()) || (explorer_ && explorer_->done());
+}
+
+std::string Pipeline::finished_note() const {
+  if (explorer_ && explorer_->done()) return "exploration done: " + explorer_->end_reason();
+  return "calibration routine done";
+}
 
 void Pipeline::OnKeyPress() {
   key_presses_++;
@@ -430,9 +448,31 @@ void Pipeline::Decide(const state::RobotState& s, std::vector<link::Message>* ou
     Send(c.left, c.right, true, out);
     return;
   }
+  if (explorer_) {
+    StepExplore(s, out);
+    return;
+  }
   control::WanderCommand c;
   if (config_.drive_mode == DriveMode::kWander) c = wander_.Step(s.ir.data());
   Send(c.left, c.right, false, out);
+}
+
+void Pipeline::StepExplore(const state::RobotState& s, std::vector<link::Message>* out) {
+  control::ExploreInputs in;
+  in.t_ms = static_cast<uint32_t>(s.t_ms);
+  in.left_pulses = s.left_pulses;
+  in.right_pulses = s.right_pulses;
+  for (int i = 0; i < kIrCount; i++) in.ir[i] = s.ir[i];
+  in.ir_signal = s.ir_signal;
+  in.pose = {est_.x_m, est_.y_m, est_.theta_rad};
+  in.pose_trusted = est_.confident;
+  // The joint pose-and-map uncertainty that makes the explorer close a
+  // loop: the SLAM's, once it gives one; no other mode has one (0).
+  in.uncertainty_mm = 0;
+  const control::WheelCommand c = explorer_->Step(in, explore_grid());
+  state_name_ = control::ToString(explorer_->phase());
+  // Every step, as a mission's: the limiter ramps the command each step.
+  Send(c.left, c.right, true, out);
 }
 
 void Pipeline::StepMission(const state::RobotState& s, std::vector<link::Message>* out) {
@@ -623,6 +663,25 @@ std::string Pipeline::Summary() const {
       << per << "\n";
     for (const IrHealthEvent& e : health.events())
       o << "ir_health_event: " << IrHealthEventText(e) << "\n";
+  }
+  if (explorer_) {
+    const control::ExploreCounters& c = explorer_->counters();
+    o << "explore_phase: " << control::ToString(explorer_->phase())
+      << (explorer_->done() ? " (" + explorer_->end_reason() + ")" : std::string()) << "\n";
+    std::snprintf(buf, sizeof(buf),
+                  "wall_follows=%d loops_closed=%d legs=%d seen=%d arrived=%d timed_out=%d "
+                  "blocked=%d blacklisted=%zu unstuck=%d",
+                  c.wall_follows, c.loops_closed, c.legs, c.legs_seen, c.legs_arrived,
+                  c.legs_timed_out, c.legs_blocked, explorer_->blacklist().size(), c.unstucks);
+    o << "explore: " << buf << "\n";
+    std::snprintf(buf, sizeof(buf),
+                  "wall_mm=%.0f total_mm=%.0f loop_closings=%d (failed %d) anchors=%zu",
+                  c.wall_m * 1e3, c.total_m * 1e3, c.loop_closings, c.loop_closing_failures,
+                  explorer_->anchors().size());
+    o << "explore_travel: " << buf << "\n";
+    for (const std::string& e : explorer_->events()) o << "explore_event: " << e << "\n";
+    if (explorer_->events_not_kept())
+      o << "explore_events_not_kept: " << explorer_->events_not_kept() << "\n";
   }
   if (mission_) {
     const task::Counters& c = mission_->counters();

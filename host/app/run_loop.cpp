@@ -131,7 +131,8 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
     ticks.OnCommandWritten(link->last_command_write_us());
   };
   // One event from the link: through the pipeline, its commands out.
-  size_t health_printed = 0;  // IR health events already printed
+  size_t health_printed = 0;   // IR health events already printed
+  size_t explore_printed = 0;  // and exploration events
   // A failed write of the log or of an output file, or empty.
   auto write_failure = [&]() -> std::string {
     if (writer->failed()) return writer->error();
@@ -155,6 +156,12 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
     for (; health_printed < he.size(); health_printed++) {
       if (tty) std::cout << "\n";
       std::cout << "khepd: " << IrHealthEventText(he[health_printed]) << "\n" << std::flush;
+    }
+    if (const control::Explorer* x = pipeline->explorer()) {
+      for (; explore_printed < x->events().size(); explore_printed++) {
+        if (tty) std::cout << "\n";
+        std::cout << "khepd: explore " << x->events()[explore_printed] << "\n" << std::flush;
+      }
     }
     if (!std::holds_alternative<link::Received>(e)) {
       if (tty) std::cout << "\n";
@@ -231,7 +238,7 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
           pipeline->mission_t_ms() + static_cast<uint64_t>(config.status_every_s) * 1000u;
     }
     if (pipeline->finished()) {
-      link->Note("calibration routine done");
+      link->Note(pipeline->finished_note());
       break;
     }
     if (o.duration_ms && pipeline->mission_t_ms() >= o.duration_ms) {

@@ -1,5 +1,5 @@
 # khep::control: path follower, reactive IR avoidance, unstuck, routes in
-# metres, frontier exploration and IR wall following. Depends on khep::planning (costmap, A*,
+# metres, frontier exploration, IR wall following and exploration for mapping (explorer). Depends on khep::planning (costmap, A*,
 # smoothing) and, through it, khep::mapping and common/'s robot.h.
 add_library(khep_control STATIC
   drive.cpp
@@ -9,7 +9,8 @@ add_library(khep_control STATIC
   route.cpp
   frontier.cpp
   wall_follow.cpp
-  wander.cpp)
+  wander.cpp
+  explorer.cpp)
 add_library(khep::control ALIAS khep_control)
 target_include_directories(khep_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(khep_control PUBLIC cxx_std_17)

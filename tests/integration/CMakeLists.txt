@@ -4,7 +4,7 @@
 if(TARGET khepd AND TARGET khep-sim)
   foreach(t sim_binary sim_stock sim_fast_start restart watchdog log_cut klog_damage bad_input
           signals mission modes food_key ir_health disk_full resume link_faults link_flood
-          mcap_export mission_picture localisability calibrate)
+          mcap_export mission_picture localisability calibrate explore)
     add_test(NAME integration_${t}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh
                      $<TARGET_FILE:khepd> $<TARGET_FILE:khep-sim>

@@ -28,7 +28,8 @@ add_library(khep::warnings ALIAS khep_warnings)
 target_compile_options(khep_warnings INTERFACE ${khep_fuzz_flags}
   -fsanitize=fuzzer-no-link,address,undefined)
 
-foreach(dir common host/io host/link host/log host/mapping host/localisation host/world tools/srec)
+foreach(dir common host/io host/link host/log host/mapping host/localisation host/world
+    host/planning host/control tools/srec)
   add_subdirectory(${KHEP_SOURCE_DIR}/${dir} ${dir} EXCLUDE_FROM_ALL)
 endforeach()
 
@@ -38,13 +39,15 @@ find_package(yaml-cpp REQUIRED)
 # Its ir_model and lamp_model sections and calibration files
 # (ir_model_config.cpp, lamp_model_config.cpp) use the localiser's
 # configuration structs, whose defaults (sensor poses, the lamp table) are
-# khep::localisation's.
+# khep::localisation's; its explore section (explore_config.cpp) holds the
+# explorer's parameters, khep::control's.
 add_library(khep_config STATIC ${KHEP_SOURCE_DIR}/host/app/khepd_config.cpp
                                ${KHEP_SOURCE_DIR}/host/app/ir_model_config.cpp
-                               ${KHEP_SOURCE_DIR}/host/app/lamp_model_config.cpp)
+                               ${KHEP_SOURCE_DIR}/host/app/lamp_model_config.cpp
+                               ${KHEP_SOURCE_DIR}/host/app/explore_config.cpp)
 target_include_directories(khep_config PUBLIC ${KHEP_SOURCE_DIR}/host/app/include)
 target_link_libraries(khep_config PUBLIC khep::link khep::host_io khep::mapping
-                      khep::localisation yaml-cpp PRIVATE khep::warnings)
+                      khep::localisation khep::control yaml-cpp PRIVATE khep::warnings)
 
 # khep_fuzzer(NAME SOURCE LIBS...): one libFuzzer program.
 function(khep_fuzzer name source)

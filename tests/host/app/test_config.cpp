@@ -2,6 +2,7 @@
 // file and the field, the copy stored in a log, durations.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -164,6 +165,44 @@ void test_lamp_model_section(void** state) {
                   "field 'lamp_model.min_fixes': expected a whole number"));
 }
 
+// explore: exploration for mapping (--task explore); stored and read back,
+// errors naming the field.
+void test_explore_section(void** state) {
+  (void)state;
+  khep::app::Config c;
+  assert_true(c.explore.params.follow_walls_first);
+  khep::app::LoadConfigText(
+      "drive: {mode: explore}\n"
+      "explore: {walls_first: false, wall_follow_max_mm: 3000, cruise_mm_s: 80, cell_mm: 20,\n"
+      "          unknown_cost: 16, max_time_s: 600, loop_close_above_mm: 70,\n"
+      "          loop_close_below_mm: 30}\n",
+      "my.yaml", &c);
+  assert_true(c.drive_mode == khep::app::DriveMode::kExplore);
+  const khep::control::ExplorerParams& p = c.explore.params;
+  assert_false(p.follow_walls_first);
+  assert_true(std::fabs(p.wall_follow_max_m - 3.0) < 1e-9);
+  assert_true(std::fabs(p.follower.cruise_m_s - 0.08) < 1e-9);
+  assert_true(std::fabs(p.cell_m - 0.02) < 1e-9);
+  assert_int_equal(p.unknown_cost, 16);
+  assert_int_equal(p.max_time_ms, 600000);
+  khep::app::ResolveDefaults(&c);
+  khep::app::Config again;
+  khep::app::LoadConfigText(c.ToYaml(), "log", &again);
+  assert_string_equal(again.ToYaml().c_str(), c.ToYaml().c_str());
+  assert_true(Has(c.ToYaml(), "explore:\n  walls_first: false\n"));
+  assert_true(Has(ErrorOf("explore: {speed: 3}\n"), "my.yaml: field 'explore.speed': unknown key"));
+  assert_true(Has(ErrorOf("explore: {walls_first: 1}\n"),
+                  "field 'explore.walls_first': expected true or false"));
+  assert_true(Has(ErrorOf("explore: {cell_mm: 2.5}\n"),
+                  "field 'explore.cell_mm': expected a whole number"));
+  assert_true(Has(ErrorOf("explore: {cruise_mm_s: 900}\n"),
+                  "field 'explore.cruise_mm_s': value 900 out of range"));
+  assert_true(
+      Has(ErrorOf("explore: {loop_close_below_mm: 60}\n"),
+          "field 'explore.loop_close_below_mm': must be below loop_close_above_mm (50 mm)"));
+  assert_true(Has(ErrorOf("explore: [1]\n"), "field 'explore': expected a mapping"));
+}
+
 void test_errors_name_file_and_field(void** state) {
   (void)state;
   assert_true(Has(ErrorOf("link: {buad: 9600}\n"), "my.yaml: field 'link.buad': unknown key"));
@@ -181,7 +220,7 @@ void test_errors_name_file_and_field(void** state) {
   assert_true(Has(ErrorOf("link: {telemetry_period_ms: 25}\n"),
                   "field 'link.telemetry_period_ms': must be a multiple of 10"));
   assert_true(Has(ErrorOf("drive: {mode: dance}\n"),
-                  "field 'drive.mode': expected idle, wander or mission"));
+                  "field 'drive.mode': expected idle, wander, mission or explore"));
   assert_true(Has(ErrorOf("robot: {wheel_base_mm: 5000}\n"),
                   "field 'robot.wheel_base_mm': value 5000 out of range"));
   assert_true(Has(ErrorOf("robot: {ir_geometry: kiks}\n"),
@@ -248,13 +287,10 @@ void test_durations(void** state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_valid_config),
-      cmocka_unit_test(test_navigation_section),
-      cmocka_unit_test(test_planning_section),
-      cmocka_unit_test(test_lamp_model_section),
-      cmocka_unit_test(test_errors_name_file_and_field),
-      cmocka_unit_test(test_resolve_world),
-      cmocka_unit_test(test_durations),
+      cmocka_unit_test(test_valid_config),     cmocka_unit_test(test_navigation_section),
+      cmocka_unit_test(test_planning_section), cmocka_unit_test(test_lamp_model_section),
+      cmocka_unit_test(test_explore_section),  cmocka_unit_test(test_errors_name_file_and_field),
+      cmocka_unit_test(test_resolve_world),    cmocka_unit_test(test_durations),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

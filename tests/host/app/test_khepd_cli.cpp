@@ -76,7 +76,7 @@ void test_usage_errors_exit_2(void** state) {
   Expect("run --sim --start sideways --out " + g_dir + "/n2", 2,
          "--start: expected known or unknown, got 'sideways'");
   Expect("run --sim --task dance --out " + g_dir + "/n3", 2,
-         "--task: expected mission, wander or idle, got 'dance'");
+         "--task: expected mission, explore, wander or idle, got 'dance'");
   Expect("run --port /dev/null --mode map-only", 2,
          "--mode map-only maps from the simulator's true poses: it needs --sim");
   Expect("run --port /dev/null --mode localise", 2, "--mode localise needs a world with a map");

@@ -25,8 +25,10 @@
 //     telemetry_period_ms: 0 # 0: the firmware's (if the baud allows)
 //   drive:
 //     mode: mission          # idle | wander (IR avoidance) | mission (the
-//                            # food-collection task, needs a map); default
-//                            # mission when the world has a map, else wander
+//                            # food-collection task, needs a map) |
+//                            # explore (mapping an arena nobody drew:
+//                            # explore_config.hpp); default mission when
+//                            # the world has a map, else wander
 //     cruise: 20             # wheel speed, pulses per 10 ms (~8 mm/s each)
 //     turn: 12               # added/subtracted when avoiding
 //     ir_threshold: 300      # proximity reading that counts as near
@@ -57,6 +59,8 @@
 //                            # calibration (ir_model_config.hpp)
 //   lamp_model:              # found lamps as landmarks for the localiser
 //                            # (lamp_model_config.hpp)
+//   explore:                 # exploration for mapping, --task explore
+//                            # (explore_config.hpp)
 //
 // A world file (tools/sim/worlds/*.yaml) contributes robot.wheel_base (m)
 // and robot.mm_per_pulse; the config file's robot section wins over it.
@@ -69,6 +73,7 @@
 #include <string>
 #include <vector>
 
+#include "khep/app/explore_config.hpp"
 #include "khep/app/ir_model_config.hpp"
 #include "khep/app/lamp_model_config.hpp"
 #include "khep/link/link.hpp"
@@ -80,8 +85,9 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// kCalibrate: the IR calibration routine of `khepd calibrate` (ir_calibrate.hpp).
-enum class DriveMode { kIdle, kWander, kMission, kCalibrate };
+// kCalibrate: the IR calibration routine of `khepd calibrate` (ir_calibrate.hpp);
+// kExplore: exploration for mapping (control/explorer.hpp).
+enum class DriveMode { kIdle, kWander, kMission, kCalibrate, kExplore };
 
 // Where the pose khepd decides with comes from (and who builds a map).
 enum class NavMode {
@@ -139,6 +145,8 @@ struct Config {
   IrModelConfig ir_model;
   // The found lamps as the localiser's landmarks (lamp_model_config.hpp).
   LampModelConfig lamp_model;
+  // Exploration for mapping, --task explore (explore_config.hpp).
+  ExploreConfig explore;
   // Set when a config file gave drive.mode / navigation.mode (so khepd run
   // knows whether to pick the defaults that depend on the world). Not in
   // ToYaml: a stored config always holds the resolved values.

@@ -28,12 +28,16 @@
 //                   localise when confident; map-only only from true
 //                   poses: see set_truth);
 //   4. behaviour    the food-collection Mission (host/task) on the pose
-//                   in use, or the reactive IR wander (control/wander), or
-//                   idle; an operator key press (OnKeyPress) is the
-//                   mission's Inputs::key_press on the next TELEMETRY;
-//   5. command      mission: SET_SPEED every TELEMETRY (the simulator's
-//                   fast mode then runs in exact lockstep); wander and
-//                   idle: on change or every command_period_ms.
+//                   in use, or exploration for mapping (control/explorer:
+//                   on grid() and the pose in use; in map-only mode on a
+//                   grid of its own mapped from the confident estimate, so
+//                   the post-pass from true poses decides as the run did),
+//                   or the reactive IR wander (control/wander), or idle;
+//                   an operator key press (OnKeyPress) is the mission's
+//                   Inputs::key_press on the next TELEMETRY;
+//   5. command      mission and explore: SET_SPEED every TELEMETRY (the
+//                   simulator's fast mode then runs in exact lockstep);
+//                   wander and idle: on change or every command_period_ms.
 // The localiser gets the raw readings and tracks each sensor's floor itself
 // (against the map); the behaviours get the trusted readings, the mapper
 // the referred ones. The IR health monitor sees, besides the raw readings
@@ -58,6 +62,7 @@
 #include "khep/app/khepd_config.hpp"
 #include "khep/app/sim_truth.hpp"
 #include "khep/app/world_info.hpp"
+#include "khep/control/explorer.hpp"
 #include "khep/control/wander.hpp"
 #include "khep/link/link.hpp"
 #include "khep/localisation/hypotheses.hpp"
@@ -232,7 +237,15 @@ class Pipeline {
   // The IR calibration routine (task calibrate; else null), and whether it
   // has ended (the run then stops).
   const IrCalibrationRoutine* calibration() const { return calibration_.get(); }
+  // Exploration for mapping (task explore; else null) and the grid it reads.
+  const control::Explorer* explorer() const { return explorer_.get(); }
+  const mapping::OccupancyGrid& explore_grid() const {
+    return explore_map_ ? explore_map_->grid() : *grid();
+  }
+  // The routine has ended (calibration done, or nothing left to explore):
+  // the run then stops; finished_note() says why.
   bool finished() const;
+  std::string finished_note() const;
 
   // Deterministic "key: value" lines: counts, final poses, a digest of
   // every command produced (equal for a run and its replays).
@@ -248,6 +261,7 @@ class Pipeline {
   void Map(const state::RobotState& s);
   void Decide(const state::RobotState& s, std::vector<link::Message>* out);
   void StepMission(const state::RobotState& s, std::vector<link::Message>* out);
+  void StepExplore(const state::RobotState& s, std::vector<link::Message>* out);
   void Send(int left, int right, bool every_step, std::vector<link::Message>* out);
   void Digest(const link::Message& m);
 
@@ -300,6 +314,8 @@ class Pipeline {
   bool paused_ = false;
   uint64_t pauses_ = 0;  // SetPaused(true) calls that paused
   control::Wander wander_;
+  std::unique_ptr<control::Explorer> explorer_;
+  std::unique_ptr<mapping::Mapper> explore_map_;  // map-only: the grid explore decides on
 
   // 5. Command.
   bool have_cmd_ = false;
