@@ -432,14 +432,15 @@ int StartSimulator(const RunOptions& o, const Config& config, const std::string&
   l.link_path = link_path;
   l.out_dir = out + "/sim";
   l.fast = o.fast;
-  // The mission answers every TELEMETRY, but planning and the localiser
+  // The mission (and explore) answers every TELEMETRY, but planning and the localiser
   // take up to a few tens of ms now and then, and baseline-2016's rebuild
   // of the localiser on its own map some hundreds (khep-sim's default wait
   // is 5 ms): waiting for the answer (up to 10 s of wall time) keeps the
   // run in exact lockstep, so a seed reproduces its run whatever the
   // machine's load. No cost otherwise.
   l.wait_for_answers =
-      (config.drive_mode == DriveMode::kMission || config.drive_mode == DriveMode::kCalibrate) &&
+      (config.drive_mode == DriveMode::kMission || config.drive_mode == DriveMode::kCalibrate ||
+       config.drive_mode == DriveMode::kExplore) &&
       config.protocol != link::Protocol::kStock;
   l.seed = o.seed;
   l.kidnaps = o.kidnaps;
@@ -867,7 +868,8 @@ int RunCommand(const RunOptions& o) {
   // (StartSimulator: wait_for_answers).
   lo.peer_waits_for_us =
       o.sim && o.fast &&
-      (config.drive_mode == DriveMode::kMission || config.drive_mode == DriveMode::kCalibrate) &&
+      (config.drive_mode == DriveMode::kMission || config.drive_mode == DriveMode::kCalibrate ||
+       config.drive_mode == DriveMode::kExplore) &&
       config.protocol != link::Protocol::kStock;
   link::SerialLink link(lo, &writer, epoch_us);
   if (resume) {

@@ -17,10 +17,10 @@ using yaml_fields::Show;
 
 void ApplyExplore(const YAML::Node& n, const std::string& file, ExploreConfig* e) {
   const std::set<std::string> allowed = {
-      "walls_first",         "follow_new_walls",    "wall_follow_max_mm", "revisit_end_mm",
-      "cruise_mm_s",         "cell_mm",             "unknown_cost",       "replan_period_ms",
-      "leg_timeout_ms",      "max_time_s",          "loop_close_above_mm",
-      "loop_close_below_mm", "loop_follow_mm",      "anchor_spacing_mm"};
+      "walls_first",    "follow_new_walls", "wall_follow_max_mm",  "revisit_end_mm",
+      "cruise_mm_s",    "cell_mm",          "unknown_cost",        "replan_period_ms",
+      "leg_timeout_ms", "max_time_s",       "loop_close_above_mm", "loop_close_below_mm",
+      "loop_follow_mm", "anchor_spacing_mm"};
   if (!n.IsMap()) Fail(file, "explore", "expected a mapping, got " + Show(n));
   for (const auto& kv : n) {
     const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "?";
@@ -55,7 +55,8 @@ void ApplyExplore(const YAML::Node& n, const std::string& file, ExploreConfig* e
   if (auto v = number("cruise_mm_s", 10, 240)) p.follower.cruise_m_s = *v * 1e-3;
   if (auto v = whole("cell_mm", 1, 100)) p.cell_m = *v * 1e-3;
   if (auto v = whole("unknown_cost", 0, 253)) p.unknown_cost = static_cast<uint8_t>(*v);
-  if (auto v = whole("replan_period_ms", 100, 60000)) p.replan_period_ms = static_cast<uint32_t>(*v);
+  if (auto v = whole("replan_period_ms", 100, 60000))
+    p.replan_period_ms = static_cast<uint32_t>(*v);
   if (auto v = whole("leg_timeout_ms", 1000, 600000)) p.leg_timeout_ms = static_cast<uint32_t>(*v);
   if (auto v = whole("max_time_s", 0, 86400)) p.max_time_ms = static_cast<uint32_t>(*v * 1000);
   if (auto v = number("loop_close_above_mm", 1, 10000)) p.loop_close_above_mm = *v;

@@ -154,7 +154,8 @@ bool Explorer::Followed(Point2 p) const {
   for (int dy = -n; dy <= n; ++dy) {
     for (int dx = -n; dx <= n; ++dx) {
       if (std::hypot(dx, dy) * params_.follow_cell_m > r) continue;
-      const int i = FollowCell({p.x_m + dx * params_.follow_cell_m, p.y_m + dy * params_.follow_cell_m});
+      const int i =
+          FollowCell({p.x_m + dx * params_.follow_cell_m, p.y_m + dy * params_.follow_cell_m});
       if (i >= 0 && followed_[static_cast<size_t>(i)] != 0) return true;
     }
   }
@@ -169,9 +170,8 @@ void Explorer::BuildGrid(const mapping::OccupancyGrid& grid) {
   const int32_t res_um = grid.resolution_um();
   const int k = std::max(1, static_cast<int>(std::lround(params_.cell_m * 1e6 / res_um)));
   mapping::CellBounds b = grid.KnownBounds();
-  const mapping::CellIndex here =
-      grid.CellAt(static_cast<int32_t>(std::lround(pose_.x_m * 1e6)),
-                  static_cast<int32_t>(std::lround(pose_.y_m * 1e6)));
+  const mapping::CellIndex here = grid.CellAt(static_cast<int32_t>(std::lround(pose_.x_m * 1e6)),
+                                              static_cast<int32_t>(std::lround(pose_.y_m * 1e6)));
   if (b.empty()) b = {here.x, here.y, here.x, here.y};
   // A ring of unknown round what is known, so its edge is a frontier; in
   // whole exploration cells.
@@ -225,9 +225,9 @@ void Explorer::BuildGrid(const mapping::OccupancyGrid& grid) {
 bool Explorer::NoProgress() {
   // Not while waiting for a route (no leg) or manoeuvring; a command of 0
   // between a turn one way and one the other is still driving.
-  const bool driving = phase_ != ExplorePhase::kUnstuck && phase_ != ExplorePhase::kDone &&
-                       !((phase_ == ExplorePhase::kFrontier || phase_ == ExplorePhase::kLoopClose) &&
-                         !leg_on_);
+  const bool driving =
+      phase_ != ExplorePhase::kUnstuck && phase_ != ExplorePhase::kDone &&
+      !((phase_ == ExplorePhase::kFrontier || phase_ == ExplorePhase::kLoopClose) && !leg_on_);
   if (!driving) {
     track_.clear();
     return false;
@@ -255,6 +255,7 @@ void Explorer::StartWallFollow(const std::string& why) {
   wall_.Start(left_, right_, side);
   doubt_follow_ = false;
   follow_m_ = 0;
+  follow_budget_m_ = params_.wall_follow_max_m;
   revisit_m_ = 0;
   leg_on_ = false;
   follower_.Clear();
@@ -321,8 +322,8 @@ Twist Explorer::WallStep(const ExploreInputs& in, double moved_m) {
     EndWallFollow("loop closed: back on walls followed before after " + Mm(follow_m_));
   } else if (before != WallPhase::kSeek && after == WallPhase::kSeek) {
     EndWallFollow("the wall was lost after " + Mm(follow_m_));
-  } else if (follow_m_ >= params_.wall_follow_max_m) {
-    EndWallFollow("the follow's budget of " + Mm(params_.wall_follow_max_m) + " is used");
+  } else if (follow_m_ >= follow_budget_m_) {
+    EndWallFollow("the follow's budget of " + Mm(follow_budget_m_) + " is used");
   } else if (after == WallPhase::kSeek && wall_.seek_m() >= params_.wall_follow_max_m) {
     EndWallFollow("no wall found within " + Mm(wall_.seek_m()));
   }
@@ -401,16 +402,30 @@ Twist Explorer::FrontierStep(const ExploreInputs& in) {
   fresh_grid_ = false;
   if (StartFrontierLeg()) {
     empty_plans_ = 0;
+    escapes_ = 0;
     return Follow(in);
   }
   plan_retry_ms_ = now_ms_ + params_.replan_period_ms;
   if (++empty_plans_ >= params_.empty_plans_to_end) {
+    empty_plans_ = 0;
     if (frontiers_.empty()) {
       Finish("explored: no frontier left");
+    } else if (escapes_ < params_.escape_follows) {
+      // Frontiers left but none reachable from here (a pose the map
+      // puts in a wall, a dead end): along a wall for a while, then again.
+      ++escapes_;
+      char b[96];
+      std::snprintf(b, sizeof(b), "%zu frontiers left, none reachable from here: along a wall",
+                    frontiers_.size());
+      StartWallFollow(b);
+      follow_budget_m_ = params_.escape_follow_m;
+      return wall_.Update(in.ir_signal, in.left_pulses, in.right_pulses);
     } else {
       char b[96];
-      std::snprintf(b, sizeof(b), "%zu frontiers left, none reachable or worth a leg (%zu goals "
-                    "blacklisted)", frontiers_.size(), blacklist_.size());
+      std::snprintf(b, sizeof(b),
+                    "%zu frontiers left, none reachable or worth a leg (%zu goals "
+                    "blacklisted)",
+                    frontiers_.size(), blacklist_.size());
       Finish(b);
     }
   }
@@ -517,8 +532,7 @@ WheelCommand Explorer::Step(const ExploreInputs& in, const mapping::OccupancyGri
     BuildGrid(grid);
   }
   // Loop closing: back to a well-mapped stretch while the uncertainty is high.
-  const bool exploring =
-      phase_ == ExplorePhase::kWallFollow || phase_ == ExplorePhase::kFrontier;
+  const bool exploring = phase_ == ExplorePhase::kWallFollow || phase_ == ExplorePhase::kFrontier;
   if (exploring && in.uncertainty_mm > params_.loop_close_above_mm &&
       (!loop_retry_set_ || NotBefore(now_ms_, loop_retry_ms_))) {
     char b[96];

@@ -52,9 +52,11 @@
 //                body wedged in a corner turns its wheels to and fro, which
 //                the stall detector does not see); a follow that needed
 //                this twice in a row ends (kFrontier).
-//   kDone        Nothing left: no frontier worth a leg twice in a row on a
-//                fresh grid (explored), or frontiers left but none
-//                reachable, or max_time_ms reached. The wheels stop and stay
+//   kDone        Nothing left: no frontier twice in a row on a fresh grid
+//                (explored); or frontiers left but none reachable or worth
+//                a leg, still so after escape_follows follows of
+//                escape_follow_m (each moves the robot elsewhere); or
+//                max_time_ms reached. The wheels stop and stay
 //                stopped; end_reason() says which, in words.
 //
 // Every decision is on robot time (ExploreInputs::t_ms) and encoder counts,
@@ -105,9 +107,13 @@ struct ExplorerParams {
   uint32_t replan_period_ms = 1000;  // the exploration grid is rebuilt this often
   uint32_t leg_timeout_ms = 30000;
   double leg_done_fraction = 0.3;
-  uint8_t unknown_cost = 8;  // planning cost of an unknown cell (costmap.hpp units: 1/16ths)
-  int empty_plans_to_end = 2;  // fresh grids in a row without a frontier: done
-  uint32_t max_time_ms = 0;    // 0: no limit
+  uint8_t unknown_cost = 8;    // planning cost of an unknown cell (costmap.hpp units: 1/16ths)
+  int empty_plans_to_end = 2;  // fresh grids in a row without a frontier: done...
+  // ...unless frontiers are left (none reachable from here): then a wall is
+  // followed for escape_follow_m, at most escape_follows times in a row.
+  int escape_follows = 3;
+  double escape_follow_m = 1.0;
+  uint32_t max_time_ms = 0;  // 0: no limit
   ExploreParams frontier = DefaultFrontierParams();
   FollowerParams follower = DefaultFollowerParams();
 
@@ -138,7 +144,14 @@ struct ExplorerParams {
   static WallFollowParams DefaultWallParams();
 };
 
-enum class ExplorePhase : uint8_t { kWallFollow, kFrontier, kLoopClose, kLoopFollow, kUnstuck, kDone };
+enum class ExplorePhase : uint8_t {
+  kWallFollow,
+  kFrontier,
+  kLoopClose,
+  kLoopFollow,
+  kUnstuck,
+  kDone
+};
 const char* ToString(ExplorePhase p);
 
 // One sample's inputs.
@@ -266,10 +279,12 @@ class Explorer {
   double follow_x0_m_ = 0, follow_y0_m_ = 0;
   std::vector<uint32_t> followed_;
   double revisit_m_ = 0;
-  double follow_m_ = 0;             // this follow's travel
-  bool doubt_follow_ = false;       // this follow is for a doubted pose
-  double since_follow_m_ = 1e9;     // travel since the last follow ended
-  double since_anchor_m_ = 1e9;     // wall travel since the last anchor
+  double follow_m_ = 0;          // this follow's travel
+  double follow_budget_m_ = 0;   // ...and its budget
+  int escapes_ = 0;              // escape follows since the last leg
+  bool doubt_follow_ = false;    // this follow is for a doubted pose
+  double since_follow_m_ = 1e9;  // travel since the last follow ended
+  double since_anchor_m_ = 1e9;  // wall travel since the last anchor
   std::vector<ExploreAnchor> anchors_;
   uint32_t loop_retry_ms_ = 0;
   bool loop_retry_set_ = false;
