@@ -52,6 +52,7 @@ std::string StatusText(const Pipeline& p, const link::LinkStats& s, bool up) {
     o << "  " << task::ToString(m->state()) << " round " << m->counters().rounds << " food "
       << m->counters().food_delivered;
   }
+  if (const control::Explorer* x = p.explorer()) o << "  explore " << control::ToString(x->phase());
   std::snprintf(b, sizeof(b), "%.1f", p.telemetry_rate_hz());
   o << "  " << b << " Hz  errors " << s.errors() << "  "
     << (up ? std::string("link ") + link::ProtocolName(p.protocol()) : std::string("link DOWN"));

@@ -222,6 +222,12 @@ void Explorer::BuildGrid(const mapping::OccupancyGrid& grid) {
   planner_.SetMap(planning::ViewOf(image_));
 }
 
+void Explorer::Blacklist(Point2 goal) {
+  // Bounded: the oldest goals go first (the map round them has changed most).
+  if (blacklist_.size() >= kMaxBlacklist) blacklist_.erase(blacklist_.begin());
+  blacklist_.push_back(goal);
+}
+
 bool Explorer::NoProgress() {
   // Not while waiting for a route (no leg) or manoeuvring; a command of 0
   // between a turn one way and one the other is still driving.
@@ -390,7 +396,7 @@ Twist Explorer::FrontierStep(const ExploreInputs& in) {
       if (blocked) ++counters_.legs_blocked;
       // A goal reached without its neighbourhood seen is not worth a
       // second visit either (the cones left it open from there).
-      if (timed_out || blocked || !seen) blacklist_.push_back(leg_goal_);
+      if (timed_out || blocked || !seen) Blacklist(leg_goal_);
       leg_on_ = false;
       follower_.Clear();
       grid_due_ = true;  // the next choice on what this leg has seen
@@ -611,7 +617,7 @@ WheelCommand Explorer::Step(const ExploreInputs& in, const mapping::OccupancyGri
             if (const auto route = planner_.Plan({pose_.x_m, pose_.y_m}, leg_goal_)) {
               follower_.SetPath(route->points);
             } else {
-              if (phase_ == ExplorePhase::kFrontier) blacklist_.push_back(leg_goal_);
+              if (phase_ == ExplorePhase::kFrontier) Blacklist(leg_goal_);
               leg_on_ = false;
               follower_.Clear();
               if (phase_ == ExplorePhase::kLoopClose) phase_ = ExplorePhase::kFrontier;

@@ -62,8 +62,9 @@
 // Every decision is on robot time (ExploreInputs::t_ms) and encoder counts,
 // deterministic: a replay gives the same commands. Memory is bounded: the
 // followed-walls grid is fixed at construction (extent_m square round the
-// start), at most max_anchors anchors and kMaxEvents event lines are kept,
-// the exploration grid is at most max_grid_cells cells (round the robot).
+// start), at most max_anchors anchors, kMaxBlacklist blacklisted goals and
+// kMaxEvents event lines are kept, the exploration grid is at most
+// max_grid_cells cells (round the robot).
 #pragma once
 
 #include <cstdint>
@@ -209,6 +210,9 @@ class Explorer {
   std::optional<Point2> goal() const;
   const std::vector<Point2>& path() const { return follower_.path(); }
   const std::vector<Frontier>& frontiers() const { return frontiers_; }
+  // Goals given up on (timed out, blocked, reached without being seen), the
+  // newest kMaxBlacklist.
+  static constexpr size_t kMaxBlacklist = 256;
   const std::vector<Point2>& blacklist() const { return blacklist_; }
   const std::vector<ExploreAnchor>& anchors() const { return anchors_; }
   // Phase changes and their reasons, one line each ("t_s=12.340 frontier:
@@ -234,6 +238,7 @@ class Explorer {
   bool StartLoopClose();
   Twist LoopCloseStep(const ExploreInputs& in);
   void MarkFollowed(Point2 p);
+  void Blacklist(Point2 goal);
   int FollowCell(Point2 p) const;  // index, or -1 outside
   Twist Follow(const ExploreInputs& in);
 
