@@ -352,8 +352,7 @@ bool Explorer::StartFrontierLeg() {
   return true;
 }
 
-Twist Explorer::Follow(const ExploreInputs& in) {
-  (void)in;
+Twist Explorer::Follow() {
   const WheelCommand last = limiter_.last();
   return follower_.Update(pose_, TwistFromWheels(last.left, last.right, drive_)).twist;
 }
@@ -402,14 +401,14 @@ Twist Explorer::FrontierStep(const ExploreInputs& in) {
       grid_due_ = true;  // the next choice on what this leg has seen
       return {};
     }
-    return Follow(in);
+    return Follow();
   }
   if (!NotBefore(now_ms_, plan_retry_ms_) || !fresh_grid_) return {};
   fresh_grid_ = false;
   if (StartFrontierLeg()) {
     empty_plans_ = 0;
     escapes_ = 0;
-    return Follow(in);
+    return Follow();
   }
   plan_retry_ms_ = now_ms_ + params_.replan_period_ms;
   if (++empty_plans_ >= params_.empty_plans_to_end) {
@@ -491,7 +490,7 @@ Twist Explorer::LoopCloseStep(const ExploreInputs& in) {
     EndWallFollow("the anchor " + At(leg_goal_) + " was not reached in time");
     return {};
   }
-  return Follow(in);
+  return Follow();
 }
 
 WheelCommand Explorer::Step(const ExploreInputs& in, const mapping::OccupancyGrid& grid) {

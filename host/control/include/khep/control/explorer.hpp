@@ -240,7 +240,7 @@ class Explorer {
   void MarkFollowed(Point2 p);
   void Blacklist(Point2 goal);
   int FollowCell(Point2 p) const;  // index, or -1 outside
-  Twist Follow(const ExploreInputs& in);
+  Twist Follow();                  // the follower's twist on the current route
 
   ExplorerParams params_;
   DriveParams drive_;
