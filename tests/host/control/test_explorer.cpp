@@ -2,8 +2,8 @@
 // followed first, the follow ends when the loop round it closes (or its
 // budget is used), then the frontier toward the unknown side is chosen, and
 // exploration ends with the wheels stopped when no frontier is left. Loop
-// closing on a fake uncertainty, a doubted pose, the progress watchdog and
-// a replay giving the same commands.
+// closing on a fake uncertainty, a doubted pose, the progress watchdog,
+// bounded memory and a replay giving the same commands.
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -258,6 +258,28 @@ void test_no_progress_starts_a_manoeuvre(void** state) {
   assert_true(d.x.events().back().find("no progress") != std::string::npos);
 }
 
+// Whatever arrives, memory stays bounded: a pose doubted and trusted again
+// 300 times makes two events each; at most kMaxEvents are kept,
+// the rest counted.
+void test_events_are_bounded(void** state) {
+  (void)state;
+  const OccupancyGrid g = Room(true);
+  ExplorerParams p;
+  p.follow_walls_first = false;
+  Driver d{p};
+  d.in.ir_signal = WallOnTheRight();
+  for (int cycle = 0; cycle < 300; ++cycle) {
+    d.in.pose_trusted = false;
+    d.Step(g, 25);
+    d.in.pose_trusted = true;
+    for (int i = 0; i < 200 && d.x.phase() == ExplorePhase::kWallFollow; ++i) d.Step(g, 25);
+  }
+  assert_int_equal(d.x.events().size(), Explorer::kMaxEvents);
+  assert_true(d.x.events_not_kept() >= 600 - Explorer::kMaxEvents);
+  assert_true(d.x.blacklist().size() <= Explorer::kMaxBlacklist);
+  assert_true(d.x.anchors().size() <= p.max_anchors);
+}
+
 void test_same_inputs_same_commands(void** state) {
   (void)state;
   const OccupancyGrid g = Room(true);
@@ -289,6 +311,7 @@ int main(void) {
       cmocka_unit_test(test_loop_closing_on_a_fake_uncertainty),
       cmocka_unit_test(test_doubted_pose_follows_a_wall),
       cmocka_unit_test(test_no_progress_starts_a_manoeuvre),
+      cmocka_unit_test(test_events_are_bounded),
       cmocka_unit_test(test_same_inputs_same_commands),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
