@@ -300,9 +300,13 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
                         (d ? " (the IR calibration is khepd calibrate)" : ""));
     c->drive_mode = *d;
   } else if (!c->drive_mode_set) {
-    // SLAM maps the arena itself: the mission on its map is not built yet.
-    c->drive_mode =
-        world.has_map && c->nav_mode != NavMode::kSlam ? DriveMode::kMission : DriveMode::kWander;
+    // SLAM maps the arena itself, exploring it (the mission on its map is
+    // not built yet).
+    if (c->nav_mode == NavMode::kSlam) {
+      c->drive_mode = DriveMode::kExplore;
+    } else {
+      c->drive_mode = world.has_map ? DriveMode::kMission : DriveMode::kWander;
+    }
   }
   if (c->nav_mode == NavMode::kMapOnly && !o.sim) {
     throw ConfigError("--mode map-only maps from the simulator's true poses: it needs --sim");

@@ -111,7 +111,7 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
   if (mode == NavMode::kSlam && config_.drive_mode == DriveMode::kMission) {
     throw ConfigError(
         "--mode slam maps the arena: the mission on the map it builds is not built yet "
-        "(--task wander or idle)");
+        "(--task explore, wander or idle)");
   }
   if (config_.start == StartKind::kUnknown && !wants_known_map) {
     throw ConfigError(std::string("--start unknown: global localisation needs the known map "
@@ -518,8 +518,9 @@ void Pipeline::StepExplore(const state::RobotState& s, std::vector<link::Message
   in.pose = {est_.x_m, est_.y_m, est_.theta_rad};
   in.pose_trusted = est_.confident;
   // The joint pose-and-map uncertainty that makes the explorer close a
-  // loop: the SLAM's, once it gives one; no other mode has one (0).
-  in.uncertainty_mm = 0;
+  // loop: in slam mode how far the particles disagree (SlamEstimate::
+  // spread_um); no other mode has one (0).
+  in.uncertainty_mm = slam_ ? slam_->estimate().spread_um / 1000.0 : 0;
   const control::WheelCommand c = explorer_->Step(in, explore_grid());
   state_name_ = control::ToString(explorer_->phase());
   // Every step, as a mission's: the limiter ramps the command each step.
