@@ -153,7 +153,7 @@ struct Config {
   uint64_t filter_seed = 1;
   int map_resolution_mm = 5;
   int baseline_map_period_s = 10;
-  int slam_particles = 30;  // --mode slam: particles, each with its own map
+  int slam_particles = 100;  // --mode slam: particles, each with its own map
   bool coastal = false;
   int coastal_budget_mm = 40;
   int coastal_nest_budget_mm = 25;

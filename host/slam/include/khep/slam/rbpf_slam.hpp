@@ -60,8 +60,11 @@
 namespace khep::slam {
 
 struct SlamParams {
-  // GMapping's default; memory is shared tiles (see above).
-  uint32_t particles = 30;
+  // GMapping's default is 30; here 100 measured better where walls are
+  // near (iar2016 with the explorer: ATE 115 and 107 mm against 300 and
+  // 298 over two sets of four tuning seeds), no better in the open
+  // (README.md), at about 1.6 ms per update. Memory is shared tiles.
+  uint32_t particles = 100;
   uint64_t seed = 1;
   int32_t resolution_um = 5000;  // the grid of every particle
   // An update (motion, weight, map) after this much odometry motion.
