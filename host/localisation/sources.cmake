@@ -21,3 +21,19 @@ set(KHEP_LOCALISATION_SOURCES
   ${KHEP_LOCALISATION_DIR}/particle_filter.cpp
   ${KHEP_LOCALISATION_DIR}/particles.cpp
   ${KHEP_LOCALISATION_DIR}/rng.cpp)
+
+# khep_localisation_core: the localiser's core as a library of its own, built
+# from the sources above against khep::mapping_portable, for the m68k-test
+# builds of tests/host/localisation and tests/host/slam (once, whichever
+# folder asks first).
+function(khep_add_localisation_core)
+  if(TARGET khep_localisation_core)
+    return()
+  endif()
+  include(${KHEP_LOCALISATION_DIR}/../mapping/portable.cmake)
+  add_library(khep_localisation_core STATIC ${KHEP_LOCALISATION_SOURCES})
+  target_include_directories(khep_localisation_core PUBLIC ${KHEP_LOCALISATION_DIR}/include)
+  target_compile_features(khep_localisation_core PUBLIC cxx_std_17)
+  target_link_libraries(khep_localisation_core
+    PUBLIC khep::mapping_portable khep::fixed khep::pose PRIVATE khep::warnings)
+endfunction()

@@ -47,25 +47,11 @@ void PrintStats(const char* label, const std::vector<double>& v) {
 }
 
 int RunAmcl(int argc, char** argv) {
-  std::string map_path = DefaultMapPath();
   std::vector<uint32_t> ns = {100, 1000, 10000};
-  for (int i = 0; i < argc; i++) {
-    if (!std::strcmp(argv[i], "--map") && i + 1 < argc) {
-      map_path = argv[++i];
-    } else if (!std::strcmp(argv[i], "--n") && i + 1 < argc) {
-      ns = {static_cast<uint32_t>(std::strtoul(argv[++i], nullptr, 10))};
-    } else {
-      std::fprintf(stderr, "usage: khep-bench amcl [--map PATH] [--n N]\n");
-      return 2;
-    }
-  }
   map::MapImage image;
-  try {
-    image = map::LoadMapYaml(map_path);
-  } catch (const map::MapError& e) {
-    std::fprintf(stderr, "khep-bench amcl: %s\n", e.what());
-    return 1;
-  }
+  std::string map_path;
+  if (const int rc = khep::bench::arena::ArenaSetup("amcl", argc, argv, &ns, &image, &map_path))
+    return rc;
   constexpr int kWarmup = 20, kTimed = 720;
   constexpr double kMaxRange = 0.06;
   const double beam_deg[8] = {90, 45, 10, -10, -45, -90, 180, 180};

@@ -5,7 +5,10 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -83,6 +86,31 @@ inline std::vector<TruthStep> TruthPath(int steps) {
     path.push_back(s);
   }
   return path;
+}
+
+// The arena workloads' command line, `[--map PATH] [--n N]`, and the map
+// loaded: 0 on success, else the exit code (2 usage, 1 a bad map), with
+// the message on stderr naming the workload.
+inline int ArenaSetup(const char* name, int argc, char** argv, std::vector<uint32_t>* ns,
+                      map::MapImage* image, std::string* map_path) {
+  *map_path = DefaultMapPath();
+  for (int i = 0; i < argc; i++) {
+    if (!std::strcmp(argv[i], "--map") && i + 1 < argc) {
+      *map_path = argv[++i];
+    } else if (!std::strcmp(argv[i], "--n") && i + 1 < argc) {
+      *ns = {static_cast<uint32_t>(std::strtoul(argv[++i], nullptr, 10))};
+    } else {
+      std::fprintf(stderr, "usage: khep-bench %s [--map PATH] [--n N]\n", name);
+      return 2;
+    }
+  }
+  try {
+    *image = map::LoadMapYaml(*map_path);
+  } catch (const map::MapError& e) {
+    std::fprintf(stderr, "khep-bench %s: %s\n", name, e.what());
+    return 1;
+  }
+  return 0;
 }
 
 }  // namespace arena

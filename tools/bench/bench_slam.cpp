@@ -33,25 +33,11 @@ namespace loc = khep::localisation;
 namespace map = khep::mapping;
 
 int RunSlam(int argc, char** argv) {
-  std::string map_path = DefaultMapPath();
   std::vector<uint32_t> ns = {30, 100};
-  for (int i = 0; i < argc; i++) {
-    if (!std::strcmp(argv[i], "--map") && i + 1 < argc) {
-      map_path = argv[++i];
-    } else if (!std::strcmp(argv[i], "--n") && i + 1 < argc) {
-      ns = {static_cast<uint32_t>(std::strtoul(argv[++i], nullptr, 10))};
-    } else {
-      std::fprintf(stderr, "usage: khep-bench slam [--map PATH] [--n N]\n");
-      return 2;
-    }
-  }
   map::MapImage image;
-  try {
-    image = map::LoadMapYaml(map_path);
-  } catch (const map::MapError& e) {
-    std::fprintf(stderr, "khep-bench slam: %s\n", e.what());
-    return 1;
-  }
+  std::string map_path;
+  if (const int rc = khep::bench::arena::ArenaSetup("slam", argc, argv, &ns, &image, &map_path))
+    return rc;
   constexpr int kWarmup = 20, kTimed = 1420;
   const std::vector<loc::IrSensorPose> sensors = loc::KheperaIrSensorPoses();
   const map::IrResponse curve;

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "exact_scan.hpp"
+#include "expected_hash.hpp"
 #include "khep/localisation/localiser.hpp"
 #include "khep/mapping/cell_map.hpp"
 #include "khep_check.h"
@@ -32,27 +33,17 @@ namespace {
 
 namespace loc = khep::localisation;
 
-const char* g_expected_path = nullptr;
-bool g_print_only = false;
 uint64_t g_hash = 0;
 
 khep::mapping::CellMap Arena() {
-  khep::mapping::CellMap m;
-  m.width = 60;
-  m.height = 40;
-  m.resolution_um = 10000;
-  m.cells.assign(60 * 40, 0);
-  auto box = [&m](int x0, int y0, int x1, int y1) {
-    for (int y = y0; y <= y1; y++)
-      for (int x = x0; x <= x1; x++) m.cells[static_cast<size_t>(y) * 60 + x] = 100;
-  };
-  box(0, 0, 59, 1);
-  box(0, 38, 59, 39);
-  box(0, 0, 1, 39);
-  box(58, 0, 59, 39);
-  box(20, 14, 27, 19);  // two boxes break the symmetry
-  box(40, 26, 44, 37);
-  return m;
+  // Walls two cells thick; two boxes break the symmetry.
+  return loc::testing::BoxArena(60, 40, 10000,
+                                {{0, 0, 59, 1},
+                                 {0, 38, 59, 39},
+                                 {0, 0, 1, 39},
+                                 {58, 0, 59, 39},
+                                 {20, 14, 27, 19},
+                                 {40, 26, 44, 37}});
 }
 
 loc::LocaliserConfig Config() {
@@ -151,43 +142,9 @@ void test_scenario_runs_and_hashes(void) {
   printf("  particle-set hash %016" PRIx64 "\n", g_hash);
 }
 
-void test_hash_matches_x86_64(void) {
-  if (g_print_only) return;
-  FILE* f = std::fopen(g_expected_path, "r");
-  KCHECK(f != nullptr);
-  if (!f) {
-    printf("  cannot open %s\n", g_expected_path);
-    return;
-  }
-  char line[128] = {0};
-  uint64_t want = 0;
-  bool found = false;
-  while (std::fgets(line, sizeof line, f)) {
-    if (line[0] == '#') continue;
-    if (std::sscanf(line, "%" SCNx64, &want) == 1) {
-      found = true;
-      break;
-    }
-  }
-  std::fclose(f);
-  KCHECK(found);
-  if (found && want != g_hash)
-    printf("  expected %016" PRIx64 ", got %016" PRIx64 "\n", want, g_hash);
-  KCHECK(found && want == g_hash);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    printf("usage: test_amcl_hash <expected-hash-file> | --print\n");
-    return 2;
-  }
-  g_print_only = std::strcmp(argv[1], "--print") == 0;
-  g_expected_path = argv[1];
-  static const struct kcheck_case cases[] = {
-      KCASE(test_scenario_runs_and_hashes),
-      KCASE(test_hash_matches_x86_64),
-  };
-  return kcheck_run("test_amcl_hash", cases, KCHECK_COUNT(cases));
+  return khep::testing::RunHashProgram("test_amcl_hash", argc, argv, test_scenario_runs_and_hashes,
+                                       "test_scenario_runs_and_hashes", &g_hash);
 }

@@ -22,22 +22,13 @@ namespace khep::slam::testing {
 namespace loc = khep::localisation;
 
 inline mapping::CellMap Arena() {
-  mapping::CellMap m;
-  m.width = 60;
-  m.height = 40;
-  m.resolution_um = 10000;
-  m.cells.assign(60 * 40, 0);
-  auto box = [&m](int x0, int y0, int x1, int y1) {
-    for (int y = y0; y <= y1; y++)
-      for (int x = x0; x <= x1; x++) m.cells[static_cast<size_t>(y) * 60 + x] = 100;
-  };
-  box(0, 0, 59, 1);
-  box(0, 38, 59, 39);
-  box(0, 0, 1, 39);
-  box(58, 0, 59, 39);
-  box(20, 14, 27, 19);  // inside, out of the path's sight
-  box(30, 2, 33, 3);    // a bump on the bottom wall: a feature along it
-  return m;
+  return loc::testing::BoxArena(60, 40, 10000,
+                                {{0, 0, 59, 1},
+                                 {0, 38, 59, 39},
+                                 {0, 0, 1, 39},
+                                 {58, 0, 59, 39},
+                                 {20, 14, 27, 19},  // inside, out of the path's sight
+                                 {30, 2, 33, 3}});  // a bump on the bottom wall: a feature along it
 }
 
 struct Step {

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "expected_hash.hpp"
 #include "khep_check.h"
 #include "slam_scenario.hpp"
 
@@ -17,8 +18,6 @@ namespace {
 
 namespace st = khep::slam::testing;
 
-const char* g_expected_path = nullptr;
-bool g_print_only = false;
 uint64_t g_hash = 0;
 
 void test_loop_runs_and_hashes(void) {
@@ -35,43 +34,9 @@ void test_loop_runs_and_hashes(void) {
   printf("  particles and maps hash %016" PRIx64 "\n", g_hash);
 }
 
-void test_hash_matches_x86_64(void) {
-  if (g_print_only) return;
-  FILE* f = std::fopen(g_expected_path, "r");
-  KCHECK(f != nullptr);
-  if (!f) {
-    printf("  cannot open %s\n", g_expected_path);
-    return;
-  }
-  char line[128] = {0};
-  uint64_t want = 0;
-  bool found = false;
-  while (std::fgets(line, sizeof line, f)) {
-    if (line[0] == '#') continue;
-    if (std::sscanf(line, "%" SCNx64, &want) == 1) {
-      found = true;
-      break;
-    }
-  }
-  std::fclose(f);
-  KCHECK(found);
-  if (found && want != g_hash)
-    printf("  expected %016" PRIx64 ", got %016" PRIx64 "\n", want, g_hash);
-  KCHECK(found && want == g_hash);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    printf("usage: test_slam_hash <expected-hash-file> | --print\n");
-    return 2;
-  }
-  g_print_only = std::strcmp(argv[1], "--print") == 0;
-  g_expected_path = argv[1];
-  static const struct kcheck_case cases[] = {
-      KCASE(test_loop_runs_and_hashes),
-      KCASE(test_hash_matches_x86_64),
-  };
-  return kcheck_run("test_slam_hash", cases, KCHECK_COUNT(cases));
+  return khep::testing::RunHashProgram("test_slam_hash", argc, argv, test_loop_runs_and_hashes,
+                                       "test_loop_runs_and_hashes", &g_hash);
 }
