@@ -15,10 +15,11 @@ if(TARGET khepd AND TARGET khep-sim)
   # 120 s on 2 idle cores, and timed out at 180 s with another job running.
   set_tests_properties(integration_log_cut PROPERTIES TIMEOUT 360)
   khep_slow_when_sanitized(integration_log_cut integration_modes)
-  # 60 to 100 s each under the sanitize preset (whole missions, replays and
-  # exports of them); the host preset runs them in CI.
+  # 55 to 100 s each under the sanitize preset (whole missions, replays and
+  # exports of them, explorations); the host preset runs them in CI.
   khep_slow_when_sanitized(integration_resume integration_mission_picture integration_mcap_export
-                           integration_klog_damage integration_signals)
+                           integration_klog_damage integration_signals integration_map_file
+                           integration_explore)
   # AddressSanitizer keeps freed memory in quarantine (up to 256 MB), so an
   # RSS bound says nothing under the sanitize preset: the test then checks
   # every other bound and the host preset checks the RSS.

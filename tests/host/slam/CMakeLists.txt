@@ -30,4 +30,7 @@ khep_add_test(test_slam_hash SOURCES test_slam_hash.cpp
 
 if(TARGET khep::cmocka AND TARGET khep::slam)
   khep_add_test(test_rbpf_slam SOURCES test_rbpf_slam.cpp LIBS khep::slam khep::cmocka LABELS host)
+  # 2 s on the host preset, 30 s under sanitize (ten loop scenarios): started
+  # early there.
+  khep_test_cost(SANITIZE 30 TESTS test_rbpf_slam)
 endif()
