@@ -363,13 +363,15 @@ void RbpfSlam::ComputeEstimate() {
   for (size_t i = 1; i < n; i++) {
     if (ps_.log_w[i] > ps_.log_w[best]) best = i;
   }
-  // Weights Q16 (<= 65535), then normalised to sum to about 2^16.
-  std::vector<uint32_t> w(n);
+  // Weights Q16 (<= 65535), then normalised to sum to about 2^16. The
+  // per-particle terms live in a member: this runs at every update.
+  terms_.resize(n);
   uint64_t sum = 0, sum2 = 0;
   for (size_t i = 0; i < n; i++) {
-    w[i] = localisation::fx::Exp2Neg(ps_.log_w[i]) >> 16;
-    sum += w[i];
-    sum2 += static_cast<uint64_t>(w[i]) * w[i];
+    const uint64_t w = localisation::fx::Exp2Neg(ps_.log_w[i]) >> 16;
+    terms_[i].wn = static_cast<int64_t>(w);
+    sum += w;
+    sum2 += w * w;
   }
   est_.ess = sum2 ? static_cast<uint32_t>(sum * sum / sum2) : static_cast<uint32_t>(n);
   est_.best_index = static_cast<uint32_t>(best);
@@ -377,26 +379,26 @@ void RbpfSlam::ComputeEstimate() {
   est_.best = b;
   constexpr int64_t kClampUm = int64_t{1} << 22;  // 4 m: keeps the sums in 64 bits
   int64_t mx = 0, my = 0, mt = 0;
-  std::vector<int64_t> wn(n), dx(n), dy(n), dt(n);
   for (size_t i = 0; i < n; i++) {
-    wn[i] = sum ? static_cast<int64_t>((static_cast<uint64_t>(w[i]) << 16) / sum) : 0;
-    dx[i] = std::clamp<int64_t>(static_cast<int64_t>(ps_.x_um[i]) - b.x_um, -kClampUm, kClampUm);
-    dy[i] = std::clamp<int64_t>(static_cast<int64_t>(ps_.y_um[i]) - b.y_um, -kClampUm, kClampUm);
-    dt[i] = loc::UradFromAngle32(static_cast<int32_t>(ps_.theta[i] - b.theta));
-    mx += wn[i] * dx[i];
-    my += wn[i] * dy[i];
-    mt += wn[i] * dt[i];
+    Term& t = terms_[i];
+    t.wn = sum ? static_cast<int64_t>((static_cast<uint64_t>(t.wn) << 16) / sum) : 0;
+    t.dx = std::clamp<int64_t>(static_cast<int64_t>(ps_.x_um[i]) - b.x_um, -kClampUm, kClampUm);
+    t.dy = std::clamp<int64_t>(static_cast<int64_t>(ps_.y_um[i]) - b.y_um, -kClampUm, kClampUm);
+    t.dt = loc::UradFromAngle32(static_cast<int32_t>(ps_.theta[i] - b.theta));
+    mx += t.wn * t.dx;
+    my += t.wn * t.dy;
+    mt += t.wn * t.dt;
   }
   mx >>= 16;
   my >>= 16;
   mt >>= 16;
   int64_t sxx = 0, syy = 0, sxy = 0, stt = 0;
-  for (size_t i = 0; i < n; i++) {
-    const int64_t ex = dx[i] - mx, ey = dy[i] - my, et = dt[i] - mt;
-    sxx += wn[i] * ex * ex;
-    syy += wn[i] * ey * ey;
-    sxy += wn[i] * ex * ey;
-    stt += wn[i] * et * et;
+  for (const Term& t : terms_) {
+    const int64_t ex = t.dx - mx, ey = t.dy - my, et = t.dt - mt;
+    sxx += t.wn * ex * ex;
+    syy += t.wn * ey * ey;
+    sxy += t.wn * ex * ey;
+    stt += t.wn * et * et;
   }
   est_.mean = {static_cast<int32_t>(b.x_um + mx), static_cast<int32_t>(b.y_um + my),
                b.theta + static_cast<uint32_t>(loc::Angle32FromUrad(mt))};

@@ -272,6 +272,12 @@ class RbpfSlam {
   std::vector<uint64_t> cum_;
   localisation::ParticleSet scratch_;
   std::vector<int32_t> scratch_drift_, scratch_scale_;
+  // ComputeEstimate's per-particle terms: the normalised weight (Q16) and
+  // the offsets from the best particle.
+  struct Term {
+    int64_t wn, dx, dy, dt;
+  };
+  std::vector<Term> terms_;
   std::vector<mapping::OccupancyGrid> scratch_maps_;
 };
 
