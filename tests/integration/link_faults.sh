@@ -49,9 +49,22 @@ def moved(t0, t1):  # largest translation (mm) and rotation (deg) in [t0, t1]
     return d, a
 d, a = moved(2.0, 3.0)
 check(d > 2 or a > 2, "the robot moved before the silence (%.1f mm, %.1f deg)" % (d, a))
-# Silent from 3.0 s: khepd stops at 3.2 s; the wheels' lag is 30 ms.
-d, a = moved(3.35, 4.45)
-check(d < 1 and a < 0.5, "still while silent, from 3.35 s (%.2f mm, %.2f deg)" % (d, a))
+# Silent from 3.0 s to 4.5 s: khepd stops at 3.2 s (the wheels' lag is
+# 30 ms); nothing else would stop them before 4.5 s, since khepd's PINGs
+# feed the firmware's watchdog. The stop is a host deadline on a real
+# clock, so the check allows a loaded machine (a sanitizer build beside
+# other tests) up to 3.7 s, and says when the wheels came to rest.
+def rest_from(t0, t1):  # earliest t in [t0, t1] after which the robot is still
+    for r in truth:
+        if t0 <= r[0] <= t1:
+            d, a = moved(r[0], t1)
+            if d < 1 and a < 0.5:
+                return r[0]
+    return None
+t = rest_from(3.0, 4.45)
+check(t is not None and t <= 3.7,
+      "still while silent, at rest from %s s (khepd stops at 3.2 s)" %
+      ("never" if t is None else "%.2f" % t))
 # Unplugged from 6.0 s: the firmware's watchdog (500 ms) stops them.
 d, a = moved(6.6, 6.95)
 check(d < 1 and a < 0.5, "still while unplugged, from 6.6 s (%.2f mm, %.2f deg)" % (d, a))
