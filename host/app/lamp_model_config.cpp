@@ -20,8 +20,9 @@ using yaml_fields::Show;
 
 int32_t Round(double v) { return static_cast<int32_t>(std::lround(v)); }
 
-std::vector<localisation::LampCurvePoint> ReadCurve(const std::string& file, const YAML::Node& n,
-                                                    const std::string& field) {
+std::vector<localisation::LampCurvePoint> ReadLampCurve(const std::string& file,
+                                                        const YAML::Node& n,
+                                                        const std::string& field) {
   if (!n.IsSequence() || n.size() < 2)
     Fail(file, field,
          "expected a list of at least 2 [distance_mm, light_counts] pairs, got " + Show(n));
@@ -68,7 +69,8 @@ void ApplyLampModel(const YAML::Node& n, const std::string& file, LampModelConfi
     if (v != std::floor(v)) Fail(file, "lamp_model.min_fixes", "expected a whole number");
     m->min_fixes = static_cast<int>(v);
   }
-  if (n["curve_mm_raw"]) p.curve = ReadCurve(file, n["curve_mm_raw"], "lamp_model.curve_mm_raw");
+  if (n["curve_mm_raw"])
+    p.curve = ReadLampCurve(file, n["curve_mm_raw"], "lamp_model.curve_mm_raw");
   auto counts = [&](const char* key, double lo, double hi, int32_t* out) {
     if (n[key]) *out = Round(Number(file, n[key], std::string("lamp_model.") + key, lo, hi));
   };

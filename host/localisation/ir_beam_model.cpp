@@ -74,9 +74,6 @@ int IrBeamModel::ExpectedBin(int32_t range_um) const {
 }
 
 namespace {
-// p / 2^32 as a base-2 log in Q16.16; p >= 1.
-q16_16_t Log2Q32(uint64_t p) { return fx::Log2(std::max<uint64_t>(p, 1)) - (32 << 16); }
-
 // num / den in Q32, num <= den, den > 0.
 uint64_t FracQ32(uint64_t num, uint64_t den) {
   int s = 0;
@@ -136,18 +133,19 @@ void IrBeamModel::BuildTable() {
       const uint64_t p = static_cast<uint64_t>(p_.z_hit_pm) *
                              FracQ32(mass[static_cast<size_t>(m)], total) / 1000u +
                          rand_each;
-      table_[static_cast<size_t>(m) * n + e] = Log2Q32(p);
+      table_[static_cast<size_t>(m) * n + e] = fx::Log2Prob32(p);
     }
     const uint64_t p_nothing = static_cast<uint64_t>(p_.z_hit_pm) * FracQ32(beyond, total) / 1000u +
                                (static_cast<uint64_t>(p_.z_miss_pm) << 32) / 1000u;
-    table_[static_cast<size_t>(bins_) * n + e] = Log2Q32(std::min(p_nothing, one));
+    table_[static_cast<size_t>(bins_) * n + e] = fx::Log2Prob32(std::min(p_nothing, one));
   }
   // Nothing expected within range.
   const uint64_t false_each =
       (static_cast<uint64_t>(p_.z_false_pm) << 32) / (1000u * static_cast<uint32_t>(bins_));
-  for (int m = 0; m < bins_; m++) table_[static_cast<size_t>(m) * n + bins_] = Log2Q32(false_each);
+  for (int m = 0; m < bins_; m++)
+    table_[static_cast<size_t>(m) * n + bins_] = fx::Log2Prob32(false_each);
   table_[static_cast<size_t>(bins_) * n + bins_] =
-      Log2Q32((static_cast<uint64_t>(1000 - p_.z_false_pm) << 32) / 1000u);
+      fx::Log2Prob32((static_cast<uint64_t>(1000 - p_.z_false_pm) << 32) / 1000u);
 
   row_max_.assign(static_cast<size_t>(n), 0);
   for (int m = 0; m < n; m++) {

@@ -10,7 +10,6 @@ namespace khep::localisation {
 namespace {
 // Irradiance unit: g_pm / 1000 of a lamp's light at 1 m is g_pm; 1 m^2 in um^2.
 constexpr int64_t kOneM2 = int64_t{1000000} * 1000000;
-q16_16_t Log2Q32(uint64_t p) { return fx::Log2(std::max<uint64_t>(p, 1)) - (32 << 16); }
 }  // namespace
 
 std::vector<LampCurvePoint> RnrSdkLampTable() {
@@ -115,7 +114,7 @@ void LampModel::BuildTable() {
       if (r_mc <= 0 && -r_mc <= width * 1000) p += bright_q32;
       p += rand_q32;
       table_[static_cast<size_t>(b) * kResidualSteps + static_cast<size_t>(s)] =
-          Log2Q32(std::min<uint64_t>(p, 0xFFFFFFFFu));
+          fx::Log2Prob32(std::min<uint64_t>(p, 0xFFFFFFFFu));
     }
   }
 }

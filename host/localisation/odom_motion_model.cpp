@@ -23,9 +23,6 @@ int64_t SdQ8(q16_16_t alpha_a, int64_t a, q16_16_t alpha_b, int64_t b) {
   // uniform for a heading) so the later unit conversion cannot overflow.
   return std::min<int64_t>(static_cast<int64_t>(khep_isqrt64(v)), int64_t{1} << 29);
 }
-
-// angle32 units per microradian, Q24 (see particles.cpp).
-constexpr int64_t kA32PerUradQ24 = 11468322278LL;
 }  // namespace
 
 OdomMotionModel::OdomMotionModel(const OdomMotionParams& p) : p_(p) {
@@ -68,8 +65,8 @@ OdomMotionModel::Decomposition OdomMotionModel::Decompose(const Input& u) const 
                       static_cast<uint64_t>(p_.alpha4) * static_cast<uint64_t>(r1 * r1) +
                       static_cast<uint64_t>(p_.alpha4) * static_cast<uint64_t>(r2 * r2);
   d.sd_trans_um_q8 = static_cast<int64_t>(khep_isqrt64(vt));
-  d.sd_rot1_a32_q8 = (sd_rot1_urad_q8 * kA32PerUradQ24 + (int64_t{1} << 23)) >> 24;
-  d.sd_rot2_a32_q8 = (sd_rot2_urad_q8 * kA32PerUradQ24 + (int64_t{1} << 23)) >> 24;
+  d.sd_rot1_a32_q8 = (sd_rot1_urad_q8 * kAngle32PerUradQ24 + (int64_t{1} << 23)) >> 24;
+  d.sd_rot2_a32_q8 = (sd_rot2_urad_q8 * kAngle32PerUradQ24 + (int64_t{1} << 23)) >> 24;
   return d;
 }
 

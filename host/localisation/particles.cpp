@@ -5,9 +5,7 @@
 namespace khep::localisation {
 
 namespace {
-// 2^32 / (2 pi 10^6) = 683.5652758... in Q24, and 2 pi 10^6 / 2^32 in Q32
-// (which is 2 pi 10^6 itself, rounded).
-constexpr int64_t kA32PerUradQ24 = 11468322278LL;
+// 2 pi 10^6 / 2^32 in Q32 (which is 2 pi 10^6 itself, rounded).
 constexpr int64_t kUradPerA32Q32 = 6283185LL;
 
 int64_t MulQ(int64_t a, int64_t q, int shift) {
@@ -18,9 +16,9 @@ int64_t MulQ(int64_t a, int64_t q, int shift) {
 }  // namespace
 
 int32_t Angle32FromUrad(int64_t urad) {
-  // Valid for |urad| < 2^63 / kA32PerUradQ24 (about 800 rad); the result
+  // Valid for |urad| < 2^63 / kAngle32PerUradQ24 (about 800 rad); the result
   // wraps modulo one turn.
-  return static_cast<int32_t>(static_cast<uint32_t>(MulQ(urad, kA32PerUradQ24, 24)));
+  return static_cast<int32_t>(static_cast<uint32_t>(MulQ(urad, kAngle32PerUradQ24, 24)));
 }
 
 int64_t UradFromAngle32(int32_t a) { return MulQ(a, kUradPerA32Q32, 32); }

@@ -6,7 +6,7 @@
 namespace khep::log {
 namespace {
 
-constexpr uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
+constexpr uint8_t kMcapMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
 
 std::array<uint32_t, 256> MakeCrcTable() {
   std::array<uint32_t, 256> t{};
@@ -74,7 +74,7 @@ bool McapWriter::Open(const std::string& profile, const std::string& library) {
   std::string body;
   PutString(&body, profile);
   PutString(&body, library);
-  return Put(kMagic, sizeof(kMagic)) && Record(McapOp::kHeader, body);
+  return Put(kMcapMagic, sizeof(kMcapMagic)) && Record(McapOp::kHeader, body);
 }
 
 std::string McapWriter::SchemaBody(const Schema& s) {
@@ -219,7 +219,7 @@ bool McapWriter::Close() {
   std::string crc;
   PutU32(&crc, crc_);
   return Put(reinterpret_cast<const uint8_t*>(crc.data()), crc.size()) &&
-         Put(kMagic, sizeof(kMagic));
+         Put(kMcapMagic, sizeof(kMcapMagic));
 }
 
 }  // namespace khep::log

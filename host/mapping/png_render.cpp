@@ -20,7 +20,7 @@ uint8_t GreyForCell(uint8_t cell) {
 }
 
 namespace {
-[[noreturn]] void Fail(const std::string& file, const std::string& what) {
+[[noreturn]] void FailPng(const std::string& file, const std::string& what) {
   throw MapError(file + ": " + what);
 }
 
@@ -54,8 +54,8 @@ void WriteMapPng(const std::string& path, const MapImage& m, const std::vector<P
                  int scale) {
   if (m.width <= 0 || m.height <= 0 ||
       m.cells.size() != static_cast<size_t>(m.width) * static_cast<size_t>(m.height))
-    Fail(path, "map has no cells or cells.size() != width * height");
-  if (scale < 1 || scale > 64) Fail(path, "scale must be 1..64");
+    FailPng(path, "map has no cells or cells.size() != width * height");
+  if (scale < 1 || scale > 64) FailPng(path, "scale must be 1..64");
   const int w = m.width * scale, h = m.height * scale;
   std::vector<uint8_t> rgb(static_cast<size_t>(w) * h * 3);
   for (int py = 0; py < h; py++) {
@@ -90,7 +90,7 @@ void WriteMapPng(const std::string& path, const MapImage& m, const std::vector<P
 void WriteRgbPng(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb) {
   if (width <= 0 || height <= 0 ||
       rgb.size() != static_cast<size_t>(width) * static_cast<size_t>(height) * 3)
-    Fail(path, "picture has no pixels or rgb.size() != width * height * 3");
+    FailPng(path, "picture has no pixels or rgb.size() != width * height * 3");
   // libpng reads the rows only; the const is libpng's API, not a write.
   uint8_t* base = const_cast<uint8_t*>(rgb.data());
   std::vector<png_bytep> rows(static_cast<size_t>(height));

@@ -11,8 +11,8 @@ namespace khep::planning {
 namespace {
 
 // Directions 0-3 straight (E, W, N, S), 4-7 diagonal (NE, NW, SE, SW).
-constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
-constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+using internal::kDirDx;
+using internal::kDirDy;
 // The two straight directions a diagonal passes between.
 constexpr int kSideX[8] = {0, 0, 0, 0, 0, 1, 0, 1};  // E or W
 constexpr int kSideY[8] = {0, 0, 0, 0, 2, 2, 3, 3};  // N or S
@@ -157,7 +157,7 @@ bool AStar::Search(const CostGrid& grid, Cell start, Cell goal, const AStarOptio
   const uint8_t* cells = grid.padded();
   const int stride = grid.stride();
   int offset[8];
-  for (int d = 0; d < 8; ++d) offset[d] = kDy[d] * stride + kDx[d];
+  for (int d = 0; d < 8; ++d) offset[d] = kDirDy[d] * stride + kDirDx[d];
   const uint32_t goal_index = static_cast<uint32_t>(grid.Index(goal.x, goal.y));
   const uint32_t start_index = static_cast<uint32_t>(grid.Index(start.x, start.y));
 
@@ -190,7 +190,7 @@ bool AStar::Search(const CostGrid& grid, Cell start, Cell goal, const AStarOptio
       const uint32_t stamp = NodeStamp(n);
       if (stamp == closed || (stamp == open && NodeG(n) <= ng)) continue;
       n = MakeNode(ng, d, open);
-      const int nx = ex + kDx[d], ny = ey + kDy[d];
+      const int nx = ex + kDirDx[d], ny = ey + kDirDy[d];
       open_list.Push({ng + heuristic(nx, ny), ni, Pack(nx, ny)});
       ++r->pushed;
     }
@@ -204,7 +204,7 @@ bool AStar::Search(const CostGrid& grid, Cell start, Cell goal, const AStarOptio
   while (i != start_index) {
     const int d = NodeDir(nodes_[i]);
     (d < 4 ? r->straight_moves : r->diagonal_moves)++;
-    c = Cell{c.x - kDx[d], c.y - kDy[d]};
+    c = Cell{c.x - kDirDx[d], c.y - kDirDy[d]};
     i = static_cast<uint32_t>(static_cast<int>(i) - offset[d]);
     r->cells.push_back(c);
   }
@@ -341,10 +341,10 @@ int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal, const AStarOp
       found = true;
       break;
     }
-    const int dx = kDx[d], dy = kDy[d];
+    const int dx = kDirDx[d], dy = kDirDy[d];
     if (index == start_index) {  // every direction
-      for (int k = 0; k < 4; ++k) straight(x, y, kDx[k], kDy[k]);
-      for (int k = 4; k < 8; ++k) diagonal(x, y, kDx[k], kDy[k]);
+      for (int k = 0; k < 4; ++k) straight(x, y, kDirDx[k], kDirDy[k]);
+      for (int k = 4; k < 8; ++k) diagonal(x, y, kDirDx[k], kDirDy[k]);
     } else if (dx != 0 && dy != 0) {
       straight(x, y, dx, 0);
       straight(x, y, 0, dy);
@@ -386,9 +386,9 @@ int AStar::JumpSearch(const CostGrid& grid, Cell start, Cell goal, const AStarOp
   const size_t max_steps = grid.padded_size();
   while (i != start_index) {
     const uint64_t step = d < 4 ? kStraightCost : kDiagonalCost;
-    const int offset = kDy[d] * stride + kDx[d];
+    const int offset = kDirDy[d] * stride + kDirDx[d];
     for (uint64_t walked = step;; walked += step) {
-      c = Cell{c.x - kDx[d], c.y - kDy[d]};
+      c = Cell{c.x - kDirDx[d], c.y - kDirDy[d]};
       i = static_cast<uint32_t>(static_cast<int>(i) - offset);
       r->cells.push_back(c);
       (d < 4 ? r->straight_moves : r->diagonal_moves)++;

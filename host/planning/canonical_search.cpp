@@ -50,7 +50,7 @@ namespace khep::planning::internal {
 namespace {
 
 constexpr uint32_t kNone = 0xffffffffu;
-constexpr uint32_t kIndexMask = 0x0fffffffu;
+constexpr uint32_t kEntryIndexMask = 0x0fffffffu;
 constexpr uint64_t kU = LatticeOpenList::kU, kV = LatticeOpenList::kV;
 constexpr uint32_t kSide = LatticeOpenList::kSide;
 constexpr uint64_t kSpill = LatticeOpenList::kSpill;
@@ -187,7 +187,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
       hv[0] = node.next;
       entry = node.entry;
       if (node.next != kNone) {  // the list's next: its closed word and mask
-        const uint32_t ahead = nodes[node.next].entry & kIndexMask;
+        const uint32_t ahead = nodes[node.next].entry & kEntryIndexMask;
         __builtin_prefetch(closed + (ahead >> 6));
         __builtin_prefetch(neighbours + ahead);
       }
@@ -240,7 +240,7 @@ int CanonicalSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
     // such one is expanded next in place instead (same order class, no list
     // traffic; on astar-random about half the successors).
     for (;;) {
-      const uint32_t index = entry & kIndexMask;
+      const uint32_t index = entry & kEntryIndexMask;
       const uint64_t word = closed[index >> 6];
       const uint64_t bit = uint64_t{1} << (index & 63);
       if (word & bit) break;  // stale duplicate

@@ -10,8 +10,8 @@ namespace khep::planning {
 namespace {
 
 // Directions in angular order, so a turn is the index difference (x 45 deg).
-constexpr int kDx[8] = {1, 1, 0, -1, -1, -1, 0, 1};
-constexpr int kDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
+constexpr int kRingDx[8] = {1, 1, 0, -1, -1, -1, 0, 1};
+constexpr int kRingDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
 constexpr int kNoDir = 8;
 // At most this many (cell, bucket) states, 24 bytes each (about 200 MB):
 // a 1000 x 500 grid with 16 buckets.
@@ -25,7 +25,7 @@ int Turn45(int from, int to) {
 
 int DirOf(Cell a, Cell b) {
   for (int d = 0; d < 8; ++d)
-    if (b.x - a.x == kDx[d] && b.y - a.y == kDy[d]) return d;
+    if (b.x - a.x == kRingDx[d] && b.y - a.y == kRingDy[d]) return d;
   return kNoDir;
 }
 
@@ -212,7 +212,7 @@ PlanResult CoastalPlanner::Plan(const CostGrid& grid, Cell start, Cell goal, dou
     const int cx = static_cast<int>(ci % static_cast<uint32_t>(stride)) - 1;
     const int cy = static_cast<int>(ci / static_cast<uint32_t>(stride)) - 1;
     for (int d = 0; d < 8; ++d) {
-      const int nx = cx + kDx[d], ny = cy + kDy[d];
+      const int nx = cx + kRingDx[d], ny = cy + kRingDy[d];
       const uint32_t ni = static_cast<uint32_t>(grid.Index(nx, ny));
       const uint8_t v = cells[ni];
       if (v >= kInflated) continue;

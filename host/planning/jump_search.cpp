@@ -30,12 +30,9 @@ namespace khep::planning::internal {
 namespace {
 
 constexpr uint32_t kNoRecord = 0xffffffffu;
-constexpr uint32_t kIndexMask = 0x0fffffffu;
+constexpr uint32_t kWordIndexMask = 0x0fffffffu;
 constexpr uint32_t kStartDir = 8;  // the start: expand every direction
 
-// Directions as astar.cpp numbers them: 0-3 E, W, N, S; 4-7 NE, NW, SE, SW.
-constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
-constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
 constexpr int DirOf(int dx, int dy) {
   return dx > 0   ? (dy > 0   ? 4
                      : dy < 0 ? 6
@@ -184,7 +181,7 @@ int ExactJumpSearch::Run(const CostGrid& grid, Cell start, Cell goal, PlanResult
   while (!open_.Empty()) {
     uint32_t li, lj;
     const JumpEntry e = open_.Pop(&li, &lj);
-    const uint32_t index = e.word & kIndexMask;
+    const uint32_t index = e.word & kWordIndexMask;
     const int y = static_cast<int>((index * inv_stride) >> 42);
     const int x = static_cast<int>(index) - y * stride_;
     uint64_t& word = closed_[static_cast<size_t>(y) * rw_ + (x >> 6)];
@@ -251,7 +248,7 @@ int ExactJumpSearch::Unfold(const CostGrid& grid, uint32_t goal_record, PlanResu
   out.clear();
   const uint64_t inv_stride = (uint64_t{1} << 42) / static_cast<uint64_t>(stride_) + 1;
   auto cell_of = [&](uint32_t word, int* x, int* y) {
-    const uint32_t index = word & kIndexMask;
+    const uint32_t index = word & kWordIndexMask;
     *y = static_cast<int>((index * inv_stride) >> 42);
     *x = static_cast<int>(index) - *y * stride_;
   };
@@ -280,7 +277,7 @@ int ExactJumpSearch::Unfold(const CostGrid& grid, uint32_t goal_record, PlanResu
         out.size() + static_cast<size_t>(std::abs(cx - px) + std::abs(cy - py)) > max_cells) {
       return -1;
     }
-    const int dx = kDx[d], dy = kDy[d];
+    const int dx = kDirDx[d], dy = kDirDy[d];
     if (d >= 4) {  // diagonal line from P
       const int n = std::abs(cx - px);
       if (n == 0 || cx - px != dx * n || cy - py != dy * n) return -1;

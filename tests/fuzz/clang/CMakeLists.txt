@@ -22,6 +22,13 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
+# One translation unit per module (a unity build): the instrumented compile
+# of yaml-cpp's and the standard headers, once per file, was most of this
+# build's time in CI (135 CPU s against 92 on this machine). A helper in an
+# anonymous namespace must then be unique within its module, which this
+# build checks.
+set(CMAKE_UNITY_BUILD ON)
+
 set(khep_fuzz_flags -g1 -O1 -fno-omit-frame-pointer -fno-sanitize-recover=all)
 add_library(khep_warnings INTERFACE)
 add_library(khep::warnings ALIAS khep_warnings)

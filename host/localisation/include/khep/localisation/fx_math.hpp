@@ -19,6 +19,10 @@ namespace khep::localisation::fx {
 q16_16_t Log2(uint64_t x);
 constexpr q16_16_t kLog2Zero = -(1 << 30);
 
+// log2(p / 2^32) as Q16.16 for a probability p in Q0.32 (1 <= p <= 2^32;
+// 0 counts as 1, the smallest probability Q0.32 holds).
+inline q16_16_t Log2Prob32(uint64_t p) { return Log2(p == 0 ? 1 : p) - (32 << 16); }
+
 namespace detail {
 // Floor square root, the same digit-by-digit method as khep_isqrt64, usable
 // at compile time.

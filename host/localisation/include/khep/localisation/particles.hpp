@@ -54,6 +54,8 @@ struct ParticleSet {
 
 // Angle conversions (integer, rounded to nearest; 2^32 / (2 pi 10^6) =
 // 683.565... angle32 units per microradian).
+// That ratio in Q24 (11468322278 / 2^24 = 683.5652758...).
+constexpr int64_t kAngle32PerUradQ24 = 11468322278LL;
 // |urad| < 8e8 (about 800 rad); the result wraps modulo one turn, returned
 // as the signed 32-bit pattern (add it to an angle32 to rotate).
 int32_t Angle32FromUrad(int64_t urad);

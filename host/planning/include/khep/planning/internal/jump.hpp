@@ -9,6 +9,10 @@
 
 namespace khep::planning::internal {
 
+// The eight moves as astar.cpp numbers them: 0-3 E, W, N, S; 4-7 NE, NW, SE, SW.
+inline constexpr int kDirDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
+inline constexpr int kDirDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+
 // The first set bit of `line` after pos.
 inline int NextStop(const uint64_t* line, int pos) {
   int k = pos >> 6;
