@@ -29,8 +29,16 @@ khep_add_test(test_slam_hash SOURCES test_slam_hash.cpp
   LABELS ${khep_slam_label} TIMEOUT 600)
 
 if(TARGET khep::cmocka AND TARGET khep::slam)
-  khep_add_test(test_rbpf_slam SOURCES test_rbpf_slam.cpp LIBS khep::slam khep::cmocka LABELS host)
-  # 2 s on the host preset, 30 s under sanitize (ten loop scenarios): started
-  # early there.
-  khep_test_cost(SANITIZE 30 TESTS test_rbpf_slam)
+  # 2 s on the host preset. Under sanitize the ten-seed loop case alone took
+  # 30-48 s of CI, so there it is a test of its own, slow; the other cases
+  # (one of them runs the loop twice, resampling included) stay in CI.
+  if(KHEP_SANITIZE)
+    khep_add_test(test_rbpf_slam SOURCES test_rbpf_slam.cpp LIBS khep::slam khep::cmocka
+      LABELS host ARGS --skip "test_loop_*")
+    add_test(NAME test_rbpf_slam_loop COMMAND test_rbpf_slam --only "test_loop_*")
+    set_tests_properties(test_rbpf_slam_loop PROPERTIES LABELS host TIMEOUT 600)
+    khep_slow_when_sanitized(test_rbpf_slam_loop)
+  else()
+    khep_add_test(test_rbpf_slam SOURCES test_rbpf_slam.cpp LIBS khep::slam khep::cmocka LABELS host)
+  endif()
 endif()

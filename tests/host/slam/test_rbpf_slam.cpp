@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "khep/slam/rbpf_slam.hpp"
@@ -159,7 +160,11 @@ void test_bad_parameters_are_refused(void** /*state*/) {
 
 }  // namespace
 
-int main() {
+// argv: "--skip PATTERN" or "--only PATTERN" (CMocka's filters; the
+// sanitize preset runs the ten-seed loop case apart, as a slow test).
+int main(int argc, char** argv) {
+  if (argc == 3 && std::string(argv[1]) == "--skip") cmocka_set_skip_filter(argv[2]);
+  if (argc == 3 && std::string(argv[1]) == "--only") cmocka_set_test_filter(argv[2]);
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_expected_range_is_the_nearest_wall_over_the_cone),
       cmocka_unit_test(test_a_doubtful_or_unknown_cell_is_not_a_wall),
