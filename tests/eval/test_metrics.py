@@ -834,5 +834,37 @@ class RelocTableTest(unittest.TestCase):
                                    "101-103 x 180 | 2 / 3 | 20.0 | never (1) | 123.4 |")
 
 
+
+class SlamTableTest(unittest.TestCase):
+    """tools/eval/slam-table's rows (khep-eval compare --table slam)."""
+
+    def rep(self, mode, task_args, f1, **total):
+        t = {"map_f1_within_1_cell": f1, "map_explored_fraction": 0.5,
+             "ate_position_rmse_m": 0.0456, "ate_heading_rmse_rad": math.radians(3.0),
+             "collisions": 1, "cpu_s_per_sim_min": 2.5}
+        t.update(total)
+        return {"world": {"name": "box"}, "robot": {"name": "nominal"}, "mode": mode,
+                "command": ["khep-eval", "--world", "box", "--mode", mode] + task_args,
+                "duration_s": 900.0, "seeds": [{"seed": 1}, {"seed": 2}], "total": t}
+
+    def test_rows_against_map_only(self):
+        text, notes = report.slam_table([
+            self.rep("map-only", ["--khepd-arg=--task", "--khepd-arg=explore"], 0.8),
+            self.rep("slam", ["--khepd-arg", "--task", "--khepd-arg", "mission"], 0.6,
+                     returns_started=4, returns_within_10cm=3, food_per_minute=1.5),
+            self.rep("dead-reckoning", [], None)])
+        lines = text.splitlines()
+        self.assertEqual(len(lines), 5)
+        self.assertIn("| arena | robot | method | seeds x s | map F1 +-1 | of map-only |", lines[0])
+        self.assertEqual(lines[2], "| box | nominal | map-only, explore | 1-2 x 900 | 0.800 | "
+                                   "1 (reference) | 50% | 45.6 | 3.0 | - | - | 1 | 2.50 |")
+        # 0.6 / 0.8 = 0.75 of map-only; 3 of 4 started returns within 10 cm.
+        self.assertEqual(lines[3], "| box | nominal | slam, mission | 1-2 x 900 | 0.600 | 0.75 | "
+                                   "50% | 45.6 | 3.0 | 3 / 4 | 1.50 | 1 | 2.50 |")
+        # No task given: khepd's default for the mode; no map: no ratio.
+        self.assertIn("| dead-reckoning, default | 1-2 x 900 | - | - |", lines[4])
+        self.assertEqual(len(notes), 1)
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -440,11 +440,12 @@ def compare_main(argv):
                                 description="Totals of several khep-eval reports in one table")
     p.add_argument("reports", nargs="+", help="khep-eval output folders or report.json files")
     p.add_argument("--out", help="also write the table (with the commands) to this file")
-    p.add_argument("--table", choices=("totals", "arena", "reloc"), default="totals",
+    p.add_argument("--table", choices=("totals", "arena", "reloc", "slam"), default="totals",
                    help="totals: every total side by side (default); arena: issue 17's "
                         "columns, one row per arena x robot (tools/eval/arena-table); "
                         "reloc: re-convergence after an unknown start or a kidnap, one row "
-                        "per arena x robot x start")
+                        "per arena x robot x start; slam: issue 19's mapping columns, one "
+                        "row per arena x robot x method (tools/eval/slam-table)")
     args = p.parse_args(argv)
     reps = []
     for path in args.reports:
@@ -461,6 +462,9 @@ def compare_main(argv):
             text += "\n\n" + "\n".join(notes)
     elif args.table == "reloc":
         text = report.reloc_table(reps)
+    elif args.table == "slam":
+        text, notes = report.slam_table(reps)
+        text += "\n\n" + "\n".join(notes)
     else:
         text = report.compare_table(reps)
     print(text)

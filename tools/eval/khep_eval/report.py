@@ -305,6 +305,90 @@ def arena_table(reports):
     return "\n".join(rows), notes
 
 
+def _task(r):
+    """The task khepd ran: the value of its --task in the khep-eval command
+    (--khepd-arg=--task --khepd-arg=T, or --khepd-arg --task ...), else
+    "default" (khepd's own choice for the mode)."""
+    args = []
+    cmd = list(r.get("command") or [])
+    i = 0
+    while i < len(cmd):
+        a = cmd[i]
+        if a.startswith("--khepd-arg="):
+            args.append(a[len("--khepd-arg="):])
+        elif a == "--khepd-arg" and i + 1 < len(cmd):
+            args.append(cmd[i + 1])
+            i += 1
+        i += 1
+    for k, a in enumerate(args):
+        if a == "--task" and k + 1 < len(args):
+            return args[k + 1]
+        if a.startswith("--task="):
+            return a[len("--task="):]
+    return "default"
+
+
+# slam_table's footnote.
+SLAM_NOTE_RATIO = ("F1 +-1 of map-only: the row's pooled map F1 within one cell over the "
+                   "map-only row's of the same arena and robot (the issue's target: >= 0.85).")
+
+
+def slam_table(reports):
+    """One row per report.json for issue 19's table (tools/eval/slam-table):
+    the arena, the simulated robot, the method (khep-eval mode and khepd
+    task), the map's F1 within one cell against the true map's observable
+    walls and that F1 over map-only's on the same arena and robot, the
+    explored share of the reachable floor, the ATE, the mission's returns
+    within 10 cm when the task was the mission, wall contacts, and the CPU
+    per simulated minute (khepd and the simulator). Returns (markdown, notes)."""
+    ref = {}
+    for r in reports:
+        if r["mode"] == "map-only":
+            key = (r["world"]["name"], (r.get("robot") or {}).get("name"))
+            ref[key] = r["total"].get("map_f1_within_1_cell")
+
+    def ratio(r, t):
+        if r["mode"] == "map-only":
+            return "1 (reference)"
+        base = ref.get((r["world"]["name"], (r.get("robot") or {}).get("name")))
+        f1 = t.get("map_f1_within_1_cell")
+        return "-" if not base or f1 is None else _f(f1 / base, 1, 2)
+
+    def returns(t):
+        n = t.get("returns_started")
+        if n is None:
+            n = t.get("dropoffs")
+        k = t.get("returns_within_10cm")
+        if k is None:
+            k = t.get("dropoffs_within_10cm")
+        if not n:
+            return "-"
+        return "%d / %d" % (k or 0, n)
+
+    cols = [
+        ("arena", lambda r, t: r["world"]["name"]),
+        ("robot", lambda r, t: (r.get("robot") or {}).get("name") or "world's"),
+        ("method", lambda r, t: r["mode"] + ", " + _task(r)),
+        ("seeds x s", lambda r, t: "%s x %s" % (_seed_range(r["seeds"]),
+                                               _f(r["duration_s"], 1, 0))),
+        ("map F1 +-1", lambda r, t: _f(t.get("map_f1_within_1_cell"), 1, 3)),
+        ("of map-only", ratio),
+        ("explored", lambda r, t: _f(t.get("map_explored_fraction"), 100, 0) +
+         ("%" if t.get("map_explored_fraction") is not None else "")),
+        ("ATE pos mm", lambda r, t: _f(t.get("ate_position_rmse_m"), 1000)),
+        ("ATE head deg", lambda r, t: _f(t.get("ate_heading_rmse_rad"), 180 / math.pi)),
+        ("returns within 10 cm", lambda r, t: returns(t)),
+        ("food/min (sim)", lambda r, t: _f(t.get("food_per_minute"), 1, 2)),
+        ("contacts", lambda r, t: _i(t.get("collisions"))),
+        ("CPU s/sim min", lambda r, t: _f(t.get("cpu_s_per_sim_min"), 1, 2)),
+    ]
+    rows = ["| " + " | ".join(c for c, _ in cols) + " |",
+            "|" + "|".join("---" if i < 3 else "---:" for i in range(len(cols))) + "|"]
+    for r in reports:
+        rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
+    return "\n".join(rows), [SLAM_NOTE_RATIO]
+
+
 def reloc_table(reports):
     """One row per report.json of an unknown start or a kidnap (issue 17's
     target: re-converged within 60 s in >= 9 of 10 seeds on every arena):
