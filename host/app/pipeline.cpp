@@ -77,7 +77,10 @@ task::MissionConfig MissionConfigFor(const Config& c, const WorldInfo& w) {
   m.route.coastal.nest_budget_m = c.coastal_nest_budget_mm * 1e-3;
   m.food_sensing.landmark_min_fixes = c.lamp_model.min_fixes;
   // A built map (--map): routes keep to the floor it saw (map_file.hpp).
-  if (w.map_from_file) m.route.costmap.unknown_cost = kBuiltMapUnknownCost;
+  if (w.map_from_file) {
+    m.route.costmap.unknown_cost = kBuiltMapUnknownCost;
+    m.blacklist_arrived_unseen = true;  // unknown floor stays open (mission_types.hpp)
+  }
   return m;
 }
 

@@ -55,7 +55,7 @@ bool ExploreState::LegDone(MissionContext& ctx) {
   if (!ctx.follower.arrived() && !timed_out && !seen) return false;
   ++ctx.counters.explore_legs;
   ++round_legs_;
-  if (timed_out) blacklist_.push_back(ctx.leg.goal);
+  if (timed_out || (!seen && config.blacklist_arrived_unseen)) blacklist_.push_back(ctx.leg.goal);
   ctx.ClearLeg();
   return true;
 }

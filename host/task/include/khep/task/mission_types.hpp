@@ -197,6 +197,13 @@ struct MissionConfig {
       30000;  // light given up on is ignored this long (known_light_radius_m around)
   int round_explore_legs = 3;         // "explore once per round": this many frontier legs...
   uint32_t round_explore_ms = 30000;  // ...for at most this long
+  // An explore leg that arrived with its goal's area still open is
+  // blacklisted. On a map khepd built (--map, slam's mission) unseen floor
+  // stays unknown, and unknown cells stay open whatever the robot covers:
+  // the frontier there is chosen again at once, from where the robot stands
+  // (a new leg every step). Off on a drawn map, whose unknown cells lie
+  // beyond closed walls.
+  bool blacklist_arrived_unseen = false;
   double leg_done_fraction =
       0.3;  // an explore leg ends when its goal's open area falls below this share
   uint32_t leg_timeout_ms = 60000;       // any leg taking longer is abandoned
