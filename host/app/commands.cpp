@@ -300,14 +300,26 @@ void ResolveNavigation(const RunOptions& o, const WorldInfo& world, Config* c) {
                         (d ? " (the IR calibration is khepd calibrate)" : ""));
     c->drive_mode = *d;
   } else if (!c->drive_mode_set) {
-    // SLAM maps the arena itself, exploring it (the mission on its map is
-    // not built yet).
+    // SLAM maps the arena itself, exploring it; --task mission maps first,
+    // then collects food on the map it built.
     if (c->nav_mode == NavMode::kSlam) {
       c->drive_mode = DriveMode::kExplore;
     } else {
       c->drive_mode = world.has_map ? DriveMode::kMission : DriveMode::kWander;
     }
   }
+  const bool slam_mission = c->nav_mode == NavMode::kSlam && c->drive_mode == DriveMode::kMission;
+  if (!o.map_time.empty()) {
+    if (!slam_mission)
+      throw ConfigError(
+          "--map-time: the mapping time of --mode slam --task mission, not of --mode " +
+          std::string(NavModeName(c->nav_mode)) + " --task " + DriveModeName(c->drive_mode));
+    c->slam_map_time_s = ParseMapTimeS(o.map_time);
+  }
+  if (slam_mission && !c->map_path.empty())
+    throw ConfigError("--map " + c->map_path +
+                      ": --mode slam --task mission runs the mission on the map it builds; give "
+                      "--mode localise to use this one");
   if (c->nav_mode == NavMode::kMapOnly && !o.sim) {
     throw ConfigError("--mode map-only maps from the simulator's true poses: it needs --sim");
   }
@@ -622,6 +634,10 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   const bool map_built = WriteMapFiles(out, *mapper, &map_error);
   if (!map_error.empty()) write_failed("map not saved: " + map_error);
   if (map_built || !map_error.empty()) outcome("map.yaml, map.pgm, map.png", map_error.empty());
+  // Written by the run loop at the switch, each file renamed into place whole.
+  if (const MappingEnd* m = pipeline.mapping_end(); m && m->failure.empty())
+    outcome("slam_map.yaml, slam_map.pgm",
+            FileExists(out + "/slam_map.yaml") && FileExists(out + "/slam_map.pgm"));
   if (const localisation::Localisability* layer = pipeline.localisability()) {
     std::string layer_error;
     const bool layer_ok = WriteLocalisabilityFiles(out, *layer, &layer_error);
@@ -680,6 +696,14 @@ int WriteRunOutputs(const RunOptions& o, const Config& config, const WorldInfo& 
   if (duration_ms) report.duration_s = duration_ms / 1000.0;
   report.sim_time_s = static_cast<double>(pipeline.mission_t_ms()) / 1000.0;
   report.map_built = map_built;
+  report.mapping_first =
+      config.nav_mode == NavMode::kSlam && config.drive_mode == DriveMode::kMission;
+  report.mapping_budget_s = config.slam_map_time_s;
+  if (const MappingEnd* m = pipeline.mapping_end()) {
+    report.mapping_end_s = m->t_ms / 1000.0;
+    report.mapping_end_reason = m->reason;
+    report.mapping_failure = m->failure;
+  }
   if (const task::Mission* mission = pipeline.mission()) {
     report.has_mission = true;
     report.rounds = mission->counters().rounds;
@@ -1053,6 +1077,14 @@ int ReplayCommand(const ReplayOptions& o) {
       std::string layer_error;
       if (!WriteLocalisabilityFiles(o.out, *layer, &layer_error)) {
         std::cerr << "khepd: localisability layer not saved: " << layer_error << "\n";
+        code = kExitFailure;
+      }
+    }
+    // Slam's mission: the map it froze, as the run wrote it at the switch.
+    if (const MappingEnd* m = pipeline->mapping_end(); m && m->failure.empty()) {
+      if (const std::string e = WriteSlamMap(o.out + "/slam_map.yaml", pipeline->slam_map());
+          !e.empty()) {
+        std::cerr << "khepd: " << e << "\n";
         code = kExitFailure;
       }
     }

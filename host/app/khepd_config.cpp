@@ -208,7 +208,7 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
   if (const YAML::Node n = root["navigation"]) {
     CheckKeys(file, n, "navigation",
               {"mode", "start", "world", "map", "map_stored", "filter_seed", "map_resolution_mm",
-               "baseline_map_period_s", "slam_particles"});
+               "baseline_map_period_s", "slam_particles", "slam_map_time_s"});
     if (n["mode"]) {
       std::optional<NavMode> m =
           n["mode"].IsScalar() ? ParseNavMode(n["mode"].Scalar()) : std::nullopt;
@@ -248,6 +248,7 @@ void ApplyConfig(const YAML::Node& root, const std::string& file, Config* c) {
     }
     Int(file, n, "navigation", "map_resolution_mm", &c->map_resolution_mm, 1, 100);
     Int(file, n, "navigation", "slam_particles", &c->slam_particles, 1, 4096);
+    Int(file, n, "navigation", "slam_map_time_s", &c->slam_map_time_s, 1, kMaxSlamMapTimeS);
     Int(file, n, "navigation", "baseline_map_period_s", &c->baseline_map_period_s, 1, 3600);
   }
   if (const YAML::Node p = root["planning"]) {
@@ -403,6 +404,7 @@ std::string Config::ToYaml() const {
   o << "  map_resolution_mm: " << map_resolution_mm << "\n";
   o << "  baseline_map_period_s: " << baseline_map_period_s << "\n";
   o << "  slam_particles: " << slam_particles << "\n";
+  o << "  slam_map_time_s: " << slam_map_time_s << "\n";
   o << "planning:\n";
   o << "  coastal: " << (coastal ? "true" : "false") << "\n";
   o << "  coastal_budget_mm: " << coastal_budget_mm << "\n";
@@ -465,6 +467,29 @@ uint64_t ParseDurationMs(const std::string& s, const std::string& what) {
     throw ConfigError(what + ": '" + s + "' is not a duration (examples: 60s, 500ms, 2m, 1h)");
   }
   return static_cast<uint64_t>(std::llround(v * scale));
+}
+
+int ParseMapTimeS(const std::string& s, const std::string& what) {
+  const char* begin = s.c_str();
+  char* end = nullptr;
+  const double v = std::strtod(begin, &end);
+  const std::string u = end && end != begin ? std::string(end) : std::string("?");
+  double scale_s = 0;
+  if (u == "s")
+    scale_s = 1;
+  else if (u == "m" || u == "min")
+    scale_s = 60;
+  else if (u == "h")
+    scale_s = 3600;
+  const double t_s = v * scale_s;
+  if (scale_s == 0 || std::isspace(static_cast<unsigned char>(s[0])) || !std::isfinite(v) ||
+      !(t_s >= 1) || t_s > kMaxSlamMapTimeS || t_s != std::floor(t_s)) {
+    throw ConfigError(what + ": '" + s +
+                      "' is not a mapping time: robot time in whole seconds with its unit, s, m "
+                      "or h, from 1s to " +
+                      std::to_string(kMaxSlamMapTimeS / 3600) + "h (examples: 300s, 5m, 1h)");
+  }
+  return static_cast<int>(t_s);
 }
 
 }  // namespace khep::app

@@ -101,6 +101,12 @@ int KhepdMain(int argc, char** argv) {
       "built, --mode map-only) in place of the world's map; the world still gives the start "
       "pose, the nest and the lamps, and --sim still simulates the world's arena. The map is "
       "stored in the log (a big one by its digest), so a replay needs no --map");
+  CLI::Option* map_time_opt = run_cmd->add_option(
+      "--map-time", run.map_time,
+      "--mode slam --task mission: map for at most this much robot time, with its unit (300s, "
+      "5m, 1h; 1s to 24h; default 5m, config navigation.slam_map_time_s), or until the "
+      "explorer finds nothing left; then the wheels stop, the map is frozen as "
+      "OUT/slam_map.yaml and the mission runs on it");
   sim_robot_opt->needs(sim);
   faults_opt->needs(sim);
   fast->needs(sim);
@@ -115,7 +121,7 @@ int KhepdMain(int argc, char** argv) {
       "starts at the robot's last true pose. --duration is the mission's total");
   for (CLI::Option* x : {run_cmd->get_option("--out"), run_cmd->get_option("--config"),
                          run_cmd->get_option("--world"), mode_opt, start_opt, task_opt, kidnap_opt,
-                         proto_opt, baud_opt, ir_cal_opt, map_opt}) {
+                         proto_opt, baud_opt, ir_cal_opt, map_opt, map_time_opt}) {
     resume_opt->excludes(x);
   }
   CLI::Option* view_opt = run_cmd->add_option(

@@ -247,6 +247,15 @@ void UseMapFile(const Config& c, WorldInfo* world) {
   world->map_from_file = true;
 }
 
+std::string WriteSlamMap(const std::string& path, const mapping::MapImage& m) {
+  try {
+    mapping::SaveMapYaml(path, m);
+  } catch (const std::exception& e) {
+    return std::string("the map slam built not saved: ") + e.what();
+  }
+  return "";
+}
+
 std::string DescribeMapFile(const WorldInfo& w) {
   if (!w.map_from_file) return "";
   const mapping::MapImage& m = w.map;

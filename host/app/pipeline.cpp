@@ -105,16 +105,17 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
       wander_(WanderParamsFor(config)) {
   const NavMode mode = config_.nav_mode;
   const bool wants_known_map = mode == NavMode::kLocalise || mode == NavMode::kMapOnly;
+  map_then_mission_ = mode == NavMode::kSlam && config_.drive_mode == DriveMode::kMission;
+  if (map_then_mission_ && world_.path.empty()) {
+    throw ConfigError(
+        "--mode slam --task mission maps the arena, then collects food: it needs a world for the "
+        "start pose and the nest (give --world W or --sim W)");
+  }
   if ((wants_known_map || config_.drive_mode == DriveMode::kMission) && !world_.has_map) {
     throw ConfigError(std::string(wants_known_map ? "--mode " : "--task ") +
                       (wants_known_map ? NavModeName(mode) : "mission") +
                       " needs a world with a map (give --world W or --sim W)" +
                       (world_.path.empty() ? std::string() : "; " + world_.path + " has none"));
-  }
-  if (mode == NavMode::kSlam && config_.drive_mode == DriveMode::kMission) {
-    throw ConfigError(
-        "--mode slam maps the arena: the mission on the map it builds is not built yet "
-        "(--task explore, wander or idle)");
   }
   if (config_.start == StartKind::kUnknown && !wants_known_map) {
     throw ConfigError(std::string("--start unknown: global localisation needs the known map "
@@ -158,22 +159,12 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
                   Angle32FromRad(world_.start_theta_rad)});
   }
   next_rebuild_ms_ = static_cast<uint64_t>(config_.baseline_map_period_s) * 1000u;
-  if (config_.drive_mode == DriveMode::kMission) {
-    task::MissionConfig mc = MissionConfigFor(config_, world_);
-    CoastalGrowthFrom(loc_config_, &mc.route.coastal);
-    mission_ = std::make_unique<task::Mission>(mc, world_.map);
-    if (sight_)
-      mission_->SetSightLayer(
-          planning::SightLayerOf(*sight_, localisation::Localisability::kUnconstrained));
-    // Not on baseline-2016's localiser, which is rebuilt (and its table with it).
-    if (loc_ && mode != NavMode::kBaseline2016) {
-      mission_->SetSplitModel(&loc_->beam_map(), loc_config_.ir.sensors);
-    }
-  }
+  // Slam's mission starts on the map it builds (EndMapping).
+  if (config_.drive_mode == DriveMode::kMission && !map_then_mission_) StartMission();
   if (config_.drive_mode == DriveMode::kCalibrate) {
     calibration_ = std::make_unique<IrCalibrationRoutine>(config_, world_);
   }
-  if (config_.drive_mode == DriveMode::kExplore) {
+  if (config_.drive_mode == DriveMode::kExplore || map_then_mission_) {
     control::DriveParams drive;
     drive.mm_per_pulse = config_.pulse_nm * 1e-6;
     drive.wheel_base_m = config_.wheel_base_um * 1e-6;
@@ -199,6 +190,92 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
 }
 
 Pipeline::~Pipeline() = default;
+
+void Pipeline::StartMission() {
+  task::MissionConfig mc = MissionConfigFor(config_, world_);
+  CoastalGrowthFrom(loc_config_, &mc.route.coastal);
+  mission_ = std::make_unique<task::Mission>(mc, world_.map);
+  if (sight_)
+    mission_->SetSightLayer(
+        planning::SightLayerOf(*sight_, localisation::Localisability::kUnconstrained));
+  // Not on baseline-2016's localiser, which is rebuilt (and its table with it).
+  if (loc_ && config_.nav_mode != NavMode::kBaseline2016) {
+    mission_->SetSplitModel(&loc_->beam_map(), loc_config_.ir.sensors);
+  }
+}
+
+bool Pipeline::MappingOver(const state::RobotState& s) const {
+  return explorer_->done() || s.t_ms >= static_cast<uint64_t>(config_.slam_map_time_s) * 1000u;
+}
+
+void Pipeline::EndMapping(const state::RobotState& s) {
+  MappingEnd end;
+  end.t_ms = s.t_ms;
+  end.reason = explorer_->done()
+                   ? "exploration done: " + explorer_->end_reason()
+                   : "mapping time of " + std::to_string(config_.slam_map_time_s) + " s reached";
+  end.slam_updates = slam_->updates();
+  end.sd_xy_m = est_.sd_xy_m;
+  end.sd_theta_rad = est_.sd_theta_rad;
+  frozen_grid_ = std::make_unique<mapping::OccupancyGrid>(slam_->best_map());
+  slam_.reset();  // the particles' maps: the frozen copy keeps the tiles it shares
+  // The map's observed cells, grown to cover the nest and the robot (as
+  // unknown floor where unseen) so that both lie on the map the mission
+  // plans on, with a margin of a body radius.
+  const mapping::OccupancyGrid& g = *frozen_grid_;
+  mapping::CellBounds b = g.KnownBounds();
+  auto cover = [&](double x_m, double y_m, double r_m) {
+    for (int sx = -1; sx <= 1; sx += 2) {
+      for (int sy = -1; sy <= 1; sy += 2) {
+        const mapping::CellIndex c = g.CellAt(UmFromM(x_m + sx * r_m), UmFromM(y_m + sy * r_m));
+        if (b.empty()) b = {c.x, c.y, c.x, c.y};
+        b.min_x = std::min(b.min_x, c.x);
+        b.min_y = std::min(b.min_y, c.y);
+        b.max_x = std::max(b.max_x, c.x);
+        b.max_y = std::max(b.max_y, c.y);
+      }
+    }
+  };
+  constexpr double kMarginM = 0.035;
+  cover(world_.nest_x_m, world_.nest_y_m, world_.nest_radius_m + kMarginM);
+  cover(est_.x_m, est_.y_m, kMarginM);
+  slam_map_ = g.ToMapImage(mapping::OccupancyGrid::ImageOptions(), b);
+  // From here on as `khepd run --map` on that image (map_file.hpp).
+  world_.map = slam_map_;
+  world_.map_path = "slam_map.yaml";
+  world_.map_from_file = true;
+  loc_config_.beam_map.unknown_is_floor = true;
+  loc_config_.beam_map.close_wall_gaps = true;
+  localisation::LocaliserConfig start = loc_config_;
+  // The cloud as wide as the SLAM particles' (per axis), at least a few
+  // millimetres and degrees so that it can still move onto the map's walls.
+  start.start_sd_xy_um = std::max<int32_t>(
+      3000, static_cast<int32_t>(std::lround(est_.sd_xy_m * 1e6 / std::sqrt(2.0))));
+  start.start_sd_theta_mdeg = std::max<int32_t>(
+      2000, static_cast<int32_t>(std::lround(est_.sd_theta_rad * 180.0 / kPi * 1000.0)));
+  try {
+    loc_ = std::make_unique<localisation::Localiser>(mapping::ToCellMap(world_.map), start);
+    sight_ = std::make_unique<localisation::Localisability>(loc_->beam_map(), loc_->ir_model());
+    loc_->StartAt({UmFromM(est_.x_m), UmFromM(est_.y_m), Angle32FromRad(est_.theta_rad)});
+    tracker_.ResetExtrapolation();
+    StartMission();
+  } catch (const std::exception& e) {
+    // Nothing throws past construction: the run ends here (finished()).
+    loc_.reset();
+    sight_.reset();
+    mission_.reset();
+    end.failure = std::string("the localiser cannot use the map slam built: ") + e.what();
+  }
+  mapping_end_ = std::move(end);
+  if (!loc_) return;
+  const localisation::Estimate& e = loc_->estimate();
+  est_.particles = e.particles;
+  est_.confident = e.confident;
+  est_.from_filter = true;
+  est_.stage = localisation::SearchStageName(e.stage);
+  hyp_ = mode_finder_.Find(loc_->filter().particles());
+  hyp_version_++;
+}
 
 void Pipeline::Digest(const link::Message& m) {
   uint8_t buf[KHEP_MAX_PAYLOAD + 9];
@@ -451,10 +528,13 @@ void Pipeline::Send(int left, int right, bool every_step, std::vector<link::Mess
 }
 
 bool Pipeline::finished() const {
+  if (map_then_mission_) return mapping_end_ && !mapping_end_->failure.empty();
   return (calibration_ && calibration_->done()) || (explorer_ && explorer_->done());
 }
 
 std::string Pipeline::finished_note() const {
+  if (mapping_end_ && !mapping_end_->failure.empty())
+    return "mapping ended (" + mapping_end_->reason + "), no mission: " + mapping_end_->failure;
   if (explorer_ && explorer_->done()) return "exploration done: " + explorer_->end_reason();
   return "calibration routine done";
 }
@@ -490,8 +570,17 @@ void Pipeline::Decide(const state::RobotState& s, std::vector<link::Message>* ou
     Send(0, 0, mission_ != nullptr || calibration_ != nullptr, out);
     return;
   }
+  if (map_then_mission_ && !mapping_end_ && MappingOver(s)) {
+    EndMapping(s);
+    Send(0, 0, true, out);  // the wheels stop at the switch
+    return;
+  }
   if (mission_) {
     StepMission(s, out);
+    return;
+  }
+  if (mapping_end_) {
+    Send(0, 0, true, out);  // no mission on the built map (finished())
     return;
   }
   if (calibration_) {
@@ -698,6 +787,27 @@ std::string Pipeline::Summary() const {
     o << "localiser_rebuilds: " << loc_rebuilds_ << "\n";
   }
   o << "map_updates: " << map_updates() << "\n";
+  if (map_then_mission_) {
+    // Both phases of --mode slam --task mission: how mapping ended, then
+    // the mission's figures below.
+    o << "mapping_time_budget_s: " << config_.slam_map_time_s << "\n";
+    if (const MappingEnd* m = mapping_end()) {
+      o << "mapping_end_s: " << TimeText(m->t_ms) << "\n";
+      o << "mapping_end: " << m->reason << "\n";
+      size_t unknown = 0;
+      for (uint8_t v : slam_map_.cells) unknown += v == mapping::kMapUnknown;
+      std::snprintf(buf, sizeof(buf),
+                    "%d x %d cells of %.0f mm, %.1f %% unknown; localiser start sd_xy_mm=%.1f "
+                    "sd_theta_deg=%.2f",
+                    slam_map_.width, slam_map_.height, slam_map_.resolution_m * 1e3,
+                    slam_map_.cells.empty() ? 100.0 : 100.0 * unknown / slam_map_.cells.size(),
+                    m->sd_xy_m * 1e3, m->sd_theta_rad * 180.0 / kPi);
+      o << "slam_map: " << buf << "\n";
+      if (!m->failure.empty()) o << "mapping_failure: " << m->failure << "\n";
+    } else {
+      o << "mapping_end: none (still mapping at the end of the run)\n";
+    }
+  }
   {
     const IrHealthMonitor& health = ir_health();
     // IR health: per sensor stuck/dead flags, recoveries, time flagged.

@@ -13,6 +13,7 @@
 
 #include "khep/app/commands.hpp"
 #include "khep/app/key_input.hpp"
+#include "khep/app/map_file.hpp"
 #include "khep/app/rtt_window.hpp"
 #include "khep/app/tick_meter.hpp"
 #include "khep/io/serial_port.hpp"
@@ -52,7 +53,10 @@ std::string StatusText(const Pipeline& p, const link::LinkStats& s, bool up) {
     o << "  " << task::ToString(m->state()) << " round " << m->counters().rounds << " food "
       << m->counters().food_delivered;
   }
-  if (const control::Explorer* x = p.explorer()) o << "  explore " << control::ToString(x->phase());
+  if (const control::Explorer* x = p.explorer(); x && !p.mission()) {
+    o << "  explore " << control::ToString(x->phase());
+    if (p.mapping_first()) o << " (mapping, then the mission)";
+  }
   std::snprintf(b, sizeof(b), "%.1f", p.telemetry_rate_hz());
   o << "  " << b << " Hz  errors " << s.errors() << "  "
     << (up ? std::string("link ") + link::ProtocolName(p.protocol()) : std::string("link DOWN"));
@@ -135,9 +139,37 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
   size_t health_printed = 0;   // IR health events already printed
   size_t explore_printed = 0;  // and exploration events
   // A failed write of the log or of an output file, or empty.
+  // --mode slam --task mission: the map frozen at the switch, written as
+  // OUT/slam_map.yaml + .pgm at once (a failure ends the run as any failed
+  // write does).
+  bool slam_map_noted = false;
+  std::string slam_map_failure;
   auto write_failure = [&]() -> std::string {
     if (writer->failed()) return writer->error();
+    if (!slam_map_failure.empty()) return slam_map_failure;
     return o.output_failure ? o.output_failure() : std::string();
+  };
+  auto note_mapping_end = [&] {
+    const MappingEnd* m = pipeline->mapping_end();
+    if (!m || slam_map_noted) return;
+    slam_map_noted = true;
+    if (tty) std::cout << "\n";
+    std::cout << "khepd: mapping ended at mission time " << Fixed(m->t_ms / 1000.0, "%.2f")
+              << " s (" << m->reason << "): wheels stopped\n";
+    if (!m->failure.empty()) {
+      std::cout << "khepd: no mission: " << m->failure << "\n" << std::flush;
+      return;
+    }
+    const std::string path = o.out_dir + "/slam_map.yaml";
+    if (std::string e = WriteSlamMap(path, pipeline->slam_map()); !e.empty()) {
+      slam_map_failure = e;
+      return;
+    }
+    const mapping::MapImage& img = pipeline->slam_map();
+    std::cout << "khepd: map frozen as " << path << " (" << img.width << " x " << img.height
+              << " cells of " << Fixed(img.resolution_m * 1e3, "%.0f")
+              << " mm); the mission runs on it, localised from the SLAM pose\n"
+              << std::flush;
   };
   auto on_event = [&](const link::LinkEvent& e) {
     note_writes();
@@ -153,6 +185,7 @@ RunLoopResult RunEventLoop(const RunLoopOptions& o, const Config& config, Pipeli
       for (const link::Message& m : commands) link->Send(m);
     }
     note_writes();
+    note_mapping_end();
     const std::vector<IrHealthEvent>& he = pipeline->ir_health().events();
     for (; health_printed < he.size(); health_printed++) {
       if (tty) std::cout << "\n";

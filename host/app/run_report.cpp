@@ -99,6 +99,25 @@ std::string SummaryJson(const RunReport& r) {
   w.Key("sim_time_s").Number(r.sim_time_s, "%.3f");
   w.Key("cpu_s").Number(r.cpu_s, "%.3f");
   w.Key("map_built").Bool(r.map_built);
+  w.Key("mapping");
+  if (r.mapping_first) {
+    // Slam's mission: mapping first (robot time), then the mission below.
+    w.BeginObject().Key("budget_s").Int(r.mapping_budget_s).Key("end_s");
+    if (r.mapping_end_s) {
+      w.Number(*r.mapping_end_s, "%.3f").Key("reason").String(r.mapping_end_reason);
+    } else {
+      w.Null().Key("reason").String("still mapping at the end of the run");
+    }
+    w.Key("failure");
+    if (r.mapping_failure.empty()) {
+      w.Null();
+    } else {
+      w.String(r.mapping_failure);
+    }
+    w.EndObject();
+  } else {
+    w.Null();
+  }
   w.Key("rounds").Int(r.rounds).Key("food_delivered").Int(r.food_delivered);
   w.Key("food_per_minute").Number(r.food_per_minute(), "%.4f");
   // One drop-off per line.

@@ -284,6 +284,37 @@ void test_durations(void** state) {
   }
 }
 
+void test_map_time(void** state) {
+  (void)state;
+  assert_int_equal(khep::app::ParseMapTimeS("300s"), 300);
+  assert_int_equal(khep::app::ParseMapTimeS("5m"), 300);
+  assert_int_equal(khep::app::ParseMapTimeS("1.5min"), 90);
+  assert_int_equal(khep::app::ParseMapTimeS("1s"), 1);
+  assert_int_equal(khep::app::ParseMapTimeS("24h"), 24 * 3600);
+  // The unit is required; zero, negative, fractions of a second and more
+  // than a day are refused, naming the option and the units.
+  for (const char* bad :
+       {"", "300", "0s", "0m", "-5m", "1.5s", "25h", "1e9m", "5x", " 5m", "nanm", "infs"}) {
+    try {
+      khep::app::ParseMapTimeS(bad);
+      fail_msg("'%s' accepted", bad);
+    } catch (const ConfigError& e) {
+      assert_true(Has(e.what(), "--map-time"));
+      assert_true(Has(e.what(), "s, m or h"));
+    }
+  }
+  Config c;
+  khep::app::LoadConfigText("navigation:\n  slam_map_time_s: 120\n", "t.yaml", &c);
+  assert_int_equal(c.slam_map_time_s, 120);
+  assert_true(Has(c.ToYaml(), "slam_map_time_s: 120"));
+  try {
+    khep::app::LoadConfigText("navigation:\n  slam_map_time_s: 0\n", "t.yaml", &c);
+    fail_msg("slam_map_time_s 0 accepted");
+  } catch (const ConfigError& e) {
+    assert_true(Has(e.what(), "navigation.slam_map_time_s"));
+  }
+}
+
 }  // namespace
 
 int main(void) {
@@ -292,6 +323,7 @@ int main(void) {
       cmocka_unit_test(test_planning_section), cmocka_unit_test(test_lamp_model_section),
       cmocka_unit_test(test_explore_section),  cmocka_unit_test(test_errors_name_file_and_field),
       cmocka_unit_test(test_resolve_world),    cmocka_unit_test(test_durations),
+      cmocka_unit_test(test_map_time),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -74,8 +74,22 @@ void test_usage_errors_exit_2(void** state) {
   Expect("run --sim --mode fastslam --out " + g_dir + "/n1", 2,
          "--mode: expected dead-reckoning, map-only, localise, baseline-2016 or slam, got "
          "'fastslam'");
-  Expect("run --sim --mode slam --task mission --out " + g_dir + "/n1b", 2,
-         "--mode slam maps the arena: the mission on the map it builds is not built yet");
+  // Slam's mission: the mapping time needs its unit and a sane range; a
+  // world for the nest; not with another map or another mode.
+  for (const char* t : {"0s", "-5m", "300", "1e9m", "25h", "1.5s"}) {
+    Expect(std::string("run --sim --mode slam --task mission --map-time ") + t + " --out " + g_dir +
+               "/n1b",
+           2, "--map-time: '");
+  }
+  Expect("run --sim --mode slam --task mission --map-time 300 --out " + g_dir + "/n1b", 2,
+         "with its unit, s, m or h, from 1s to 24h");
+  Expect("run --port /dev/null --mode slam --task mission", 2,
+         "--mode slam --task mission maps the arena, then collects food: it needs a world for "
+         "the start pose and the nest");
+  Expect("run --sim --mode localise --map-time 5m --out " + g_dir + "/n1c", 2,
+         "--map-time: the mapping time of --mode slam --task mission, not of --mode localise");
+  Expect("run --sim --mode slam --task mission --map /no/such.yaml --out " + g_dir + "/n1d", 2,
+         "--map");
   Expect("run --sim --start sideways --out " + g_dir + "/n2", 2,
          "--start: expected known or unknown, got 'sideways'");
   Expect("run --sim --task dance --out " + g_dir + "/n3", 2,

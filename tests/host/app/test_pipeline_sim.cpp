@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -42,8 +43,14 @@ Config MakeConfig(const char* world, app::NavMode mode, app::DriveMode task,
   return c;
 }
 
+struct Command {
+  uint32_t t_ms;  // the TELEMETRY it answered
+  int left, right;
+};
+
 struct Loop {
   std::vector<LinkEvent> events;       // everything fed, in order
+  std::vector<Command> sent;           // every SET_SPEED, in order
   std::vector<double> true_x, true_y;  // true position at each TELEMETRY
   int commands = 0;
   double worst_true_drop_m = 0;
@@ -64,6 +71,7 @@ Loop RunLoop(Pipeline* p, const char* world_file, uint64_t seed, double seconds,
       if (const auto* s = std::get_if<khep_set_speed>(&m)) {
         robot.SetWheelCommand(s->left, s->right);
         loop.commands++;
+        loop.sent.push_back({static_cast<uint32_t>(p->mission_t_ms()), s->left, s->right});
       }
     }
   };
@@ -350,6 +358,93 @@ void test_replay_of_the_events_is_identical(void** state) {
   }
 }
 
+// --mode slam --task mission (box, tuning seed 101, 20 s of mapping, 45 s
+// in all): the explorer maps for slam_map_time_s, then
+// the wheels stop, the best map is frozen and the mission runs on it with
+// the localiser; the SLAM filter is gone. A replay switches at the same
+// TELEMETRY and gives the same outputs.
+void test_slam_maps_then_runs_the_mission(void** state) {
+  (void)state;
+  const app::WorldInfo w = app::LoadWorldInfo(kBox);
+  Config c = MakeConfig(kBox, app::NavMode::kSlam, app::DriveMode::kMission);
+  c.slam_map_time_s = 20;
+  {
+    Pipeline p(c, w);
+    assert_true(p.mapping_first());
+    assert_null(p.mission());
+    assert_non_null(p.slam());
+    assert_non_null(p.explorer());
+    RunLoop(&p, kBox, 101, 19.98);
+    assert_true(p.mapping_first());
+    assert_null(p.mission());
+    assert_string_equal(p.estimate().stage, "slam");
+  }
+  Pipeline run(c, w);
+  std::ostringstream tum[2], csv[2];
+  run.set_estimate_outputs(&tum[0], &csv[0]);
+  const Loop l = RunLoop(&run, kBox, 101, 45);
+  assert_false(run.mapping_first());
+  const app::MappingEnd* end = run.mapping_end();
+  assert_non_null(end);
+  assert_int_equal(end->t_ms, 20000);
+  assert_true(end->reason == "mapping time of 20 s reached");
+  assert_true(end->failure.empty());
+  assert_true(end->slam_updates > 0);
+  assert_int_equal(run.map_updates(), end->slam_updates);  // the filter updates no more
+  // The wheels are commanded to 0 at the switch, and driven again after
+  // (here after 15 s: the localiser starts with the SLAM spread, 20 deg in
+  // heading after 20 s of mapping, so it is not confident, and the mission
+  // relocalises after low_confidence_tight_ms).
+  bool stop_at_switch = false, driven_after = false;
+  for (const Command& k : l.sent) {
+    if (k.t_ms == 20000) stop_at_switch = k.left == 0 && k.right == 0;
+    if (k.t_ms > 20000 && (k.left != 0 || k.right != 0)) driven_after = true;
+  }
+  assert_true(stop_at_switch);
+  assert_true(driven_after);
+  // The localiser and the mission on the frozen map; the filter is freed.
+  assert_null(run.slam());
+  assert_non_null(run.mission());
+  assert_non_null(run.localiser());
+  assert_non_null(run.localisability());
+  assert_true(run.world().map_from_file);
+  assert_string_not_equal(run.estimate().stage, "slam");
+  const mapping::MapImage& m = run.slam_map();
+  assert_true(m.width > 0 && m.height > 0);
+  assert_true(m.cells == run.world().map.cells);
+  // The frozen map covers the nest (unknown floor where slam saw none).
+  const int nx = static_cast<int>(std::floor((w.nest_x_m - m.origin_x_m) / m.resolution_m));
+  const int ny = static_cast<int>(std::floor((w.nest_y_m - m.origin_y_m) / m.resolution_m));
+  assert_true(nx >= 0 && ny >= 0 && nx < m.width && ny < m.height);
+  const std::string sum = run.Summary();
+  assert_string_equal(Field(sum, "mapping_end_s").c_str(), "20.000");
+  assert_string_equal(Field(sum, "mapping_end").c_str(), "mapping time of 20 s reached");
+  assert_true(!Field(sum, "slam_map").empty());
+  // The replay switches at the same TELEMETRY: the same commands and map.
+  Pipeline replay(c, w);
+  replay.set_estimate_outputs(&tum[1], &csv[1]);
+  std::vector<Message> cmds;
+  for (const LinkEvent& e : l.events) {
+    cmds.clear();
+    replay.OnEvent(e, &cmds);
+  }
+  assert_string_equal(replay.Summary().c_str(), sum.c_str());
+  assert_true(csv[1].str() == csv[0].str());
+  assert_true(replay.slam_map().cells == m.cells);
+}
+
+// The mission after mapping needs a world for the start pose and the nest.
+void test_slam_mission_needs_a_world(void** state) {
+  (void)state;
+  try {
+    Pipeline p(MakeConfig("", app::NavMode::kSlam, app::DriveMode::kMission), app::WorldInfo());
+    fail_msg("accepted");
+  } catch (const app::ConfigError& e) {
+    assert_non_null(std::strstr(e.what(), "--mode slam --task mission"));
+    assert_non_null(std::strstr(e.what(), "nest"));
+  }
+}
+
 }  // namespace
 
 int main(void) {
@@ -363,6 +458,8 @@ int main(void) {
       cmocka_unit_test(test_map_only_maps_from_true_poses),
       cmocka_unit_test(test_baseline_rebuilds_on_its_own_map),
       cmocka_unit_test(test_replay_of_the_events_is_identical),
+      cmocka_unit_test(test_slam_maps_then_runs_the_mission),
+      cmocka_unit_test(test_slam_mission_needs_a_world),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

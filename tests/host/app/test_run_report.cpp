@@ -84,7 +84,8 @@ void test_summary_json_bytes(void** state) {
   const std::string expected =
       "{\"mode\": \"localise\", \"start\": \"known\", \"task\": \"mission\", \"world\": \"box\", "
       "\"seed\": 1, \"duration_s\": 60.000, \"sim_time_s\": 60.000, \"cpu_s\": 1.250, "
-      "\"map_built\": true, \"rounds\": 2, \"food_delivered\": 5, \"food_per_minute\": 5.0000,\n"
+      "\"map_built\": true, \"mapping\": null, \"rounds\": 2, \"food_delivered\": 5, "
+      "\"food_per_minute\": 5.0000,\n"
       " \"dropoffs\": [\n"
       "   {\"t_s\": 18.440, \"round\": 1, \"food\": 2, \"est_x_m\": 0.500000, \"est_y_m\": "
       "0.400000, \"est_nest_error_m\": 0.002000},\n"
@@ -125,6 +126,28 @@ void test_summary_json_without_world_or_mission(void** state) {
       std::string::npos);
   assert_true(j.find("\n \"exit_code\": 1}\n") != std::string::npos);
   assert_string_equal(app::MissionText(r).c_str(), "");
+}
+
+// --mode slam --task mission: both phases, mapping first.
+void test_summary_json_mapping(void** state) {
+  (void)state;
+  app::RunReport r;
+  r.mode = app::NavMode::kSlam;
+  r.task = app::DriveMode::kMission;
+  r.mapping_first = true;
+  r.mapping_budget_s = 300;
+  std::string j = app::SummaryJson(r);
+  assert_true(j.find("\"mapping\": {\"budget_s\": 300, \"end_s\": null, \"reason\": \"still "
+                     "mapping at the end of the run\", \"failure\": null}, ") != std::string::npos);
+  r.mapping_end_s = 241.5;
+  r.mapping_end_reason = "exploration done: explored";
+  j = app::SummaryJson(r);
+  assert_true(j.find("\"mapping\": {\"budget_s\": 300, \"end_s\": 241.500, \"reason\": "
+                     "\"exploration done: explored\", \"failure\": null}, ") != std::string::npos);
+  r.mapping_failure = "the localiser cannot use the map slam built: no free cell";
+  j = app::SummaryJson(r);
+  assert_true(j.find("\"failure\": \"the localiser cannot use the map slam built: no free "
+                     "cell\"}") != std::string::npos);
 }
 
 void test_summary_text_and_mission_lines(void** state) {
@@ -189,6 +212,7 @@ int main(void) {
       cmocka_unit_test(test_summary_json_bytes),
       cmocka_unit_test(test_summary_json_without_world_or_mission),
       cmocka_unit_test(test_summary_text_and_mission_lines),
+      cmocka_unit_test(test_summary_json_mapping),
       cmocka_unit_test(test_ticks_in_json_and_text),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);

@@ -44,6 +44,7 @@ struct RunOptions {
   std::string sim_robot;       // --sim-robot FILE (sim only): khep-sim's --robot, never read here
   std::string ir_calibration;  // --ir-calibration FILE: per-sensor IR response (khepd calibrate)
   std::string map;             // --map FILE: a map_server YAML in place of the world's map
+  std::string map_time;        // --map-time T: slam mission's mapping budget, robot time
   // khepd calibrate: the IR calibration routine (ir_calibrate.hpp) in place
   // of the task, dead reckoning from the start pose; the fit is written to
   // calibration_out (default OUT/ir_calibration.yaml) when the routine ends.

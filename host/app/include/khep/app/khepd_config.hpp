@@ -154,6 +154,10 @@ struct Config {
   int map_resolution_mm = 5;
   int baseline_map_period_s = 10;
   int slam_particles = 100;  // --mode slam: particles, each with its own map
+  // --mode slam --task mission: the most robot time mapping may take before
+  // the mission starts on the map built so far (--map-time); mapping ends
+  // sooner when the explorer finds nothing left to explore.
+  int slam_map_time_s = 300;
   bool coastal = false;
   int coastal_budget_mm = 40;
   int coastal_nest_budget_mm = 25;
@@ -188,6 +192,13 @@ std::string ResolveWorld(const std::string& name_or_path);
 // "60s", "60", "1.5m", "500ms", "2h" -> milliseconds. Throws ConfigError
 // naming what (the option) when s is not a positive duration.
 uint64_t ParseDurationMs(const std::string& s, const std::string& what = "--duration");
+
+// --map-time: "300s", "5m", "1h" -> whole seconds, 1 s to kMaxSlamMapTimeS.
+// The unit is required (a bare number is refused, as is 0, a negative, a
+// fraction of a second or more than the maximum). Throws ConfigError naming
+// what and the units.
+inline constexpr int kMaxSlamMapTimeS = 24 * 3600;
+int ParseMapTimeS(const std::string& s, const std::string& what = "--map-time");
 
 }  // namespace khep::app
 

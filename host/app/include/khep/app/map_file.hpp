@@ -74,6 +74,11 @@ void StoreMapFile(Config* c);
 // No-op when c.map_path is empty. Throws ConfigError naming c.map_path.
 void UseMapFile(const Config& c, WorldInfo* world);
 
+// Writes the map --mode slam --task mission froze (Pipeline::slam_map()) as
+// path (a map_server YAML) and its .pgm beside it, each replaced whole.
+// Returns "" or what failed, naming the file.
+std::string WriteSlamMap(const std::string& path, const mapping::MapImage& m);
+
 // One line on the map in use when world->map_from_file: "map FILE: W x H
 // cells of R mm, x A to B m, y C to D m, P % unknown (in place of NAME's
 // map)". Empty otherwise.

@@ -22,7 +22,10 @@
 //                   has free space;
 //                   slam: the Rao-Blackwellised particle filter of
 //                   host/slam (no known map), started at the world's
-//                   start pose; the pose in use is its best particle's.
+//                   start pose; the pose in use is its particles' mean.
+//                   With the mission (--task mission) it maps first
+//                   (EndMapping: "Mapping, then the mission" below), then
+//                   the localiser runs on the map it built;
 //                   The pose used for decisions is the last estimate
 //                   moved on by the odometry since that update;
 //   3. mapper       the IR inverse model folds the referred readings into
@@ -42,6 +45,18 @@
 //   5. command      mission and explore: SET_SPEED every TELEMETRY (the
 //                   simulator's fast mode then runs in exact lockstep);
 //                   wander and idle: on change or every command_period_ms.
+// Mapping, then the mission (--mode slam --task mission): the explorer
+// drives and the SLAM filter maps until the explorer is done or the robot
+// time reaches Config::slam_map_time_s. On the next TELEMETRY the wheels
+// are commanded to 0, the best particle's map is frozen (slam_map(): the
+// map image a user can give to --map; it also covers the nest and the
+// robot), and the pipeline goes on as `--map` would on that image: the
+// localiser with unknown cells left unknown and wall gaps closed, its
+// localisability layer, the mission with the built map's costmap; the
+// localiser starts at the SLAM pose in use with the filter's spread. The
+// SLAM filter is then freed; grid() is the frozen map. The switch depends
+// on robot time and robot data only, so a replay switches at the same
+// TELEMETRY.
 // The localiser gets the raw readings and tracks each sensor's floor itself
 // (against the map); the behaviours get the trusted readings, the mapper
 // the referred ones. The IR health monitor sees, besides the raw readings
@@ -134,6 +149,17 @@ struct ReturnEventRecord {
 inline constexpr size_t kMaxReturnEvents = 4096;
 inline constexpr size_t kMaxRelocalisePlans = 4096;
 
+// How the mapping phase of --mode slam --task mission ended.
+struct MappingEnd {
+  uint64_t t_ms = 0;   // mission time of the switch
+  std::string reason;  // "exploration done: ..." or "mapping time of N s reached"
+  uint64_t slam_updates = 0;
+  double sd_xy_m = 0, sd_theta_rad = 0;  // the SLAM spread the localiser started with
+  // Empty, or why the mission could not start on the map (the run then
+  // ends, wheels stopped: finished()).
+  std::string failure;
+};
+
 class Pipeline {
  public:
   // world: the arena (map, start, nest); it may have no map (then only
@@ -218,9 +244,19 @@ class Pipeline {
   const std::vector<std::pair<uint64_t, uint64_t>>& following() const { return following_; }
   // The occupancy grid the mapper builds (null when none is kept).
   const mapping::OccupancyGrid* grid() const {
-    return slam_ ? &slam_->best_map() : &mapper_.grid();
+    if (slam_) return &slam_->best_map();
+    return frozen_grid_ ? frozen_grid_.get() : &mapper_.grid();
   }
-  uint64_t map_updates() const { return slam_ ? slam_->updates() : mapper_.updates(); }
+  uint64_t map_updates() const {
+    if (slam_) return slam_->updates();
+    return mapping_end_ ? mapping_end_->slam_updates : mapper_.updates();
+  }
+  // --mode slam --task mission: true while mapping (before EndMapping).
+  bool mapping_first() const { return map_then_mission_ && !mapping_end_; }
+  // How mapping ended (null before the switch, or in any other mode), and
+  // the map the mission runs on (the image OUT/slam_map.yaml holds).
+  const MappingEnd* mapping_end() const { return mapping_end_ ? &*mapping_end_ : nullptr; }
+  const mapping::MapImage& slam_map() const { return slam_map_; }
   // The SLAM filter (slam mode; else null).
   const slam::RbpfSlam* slam() const { return slam_.get(); }
   uint64_t localiser_updates() const { return loc_ ? loc_->updates() + loc_updates_before_ : 0; }
@@ -267,6 +303,9 @@ class Pipeline {
   void Localise(const state::RobotState& s);
   void RebuildBaselineLocaliser();
   void UpdateSlam(const state::RobotState& s);
+  bool MappingOver(const state::RobotState& s) const;
+  void EndMapping(const state::RobotState& s);
+  void StartMission();
   void WriteEstimate();
   void Map(const state::RobotState& s);
   void Decide(const state::RobotState& s, std::vector<link::Message>* out);
@@ -303,6 +342,10 @@ class Pipeline {
 
   // 2b. SLAM (slam mode).
   std::unique_ptr<slam::RbpfSlam> slam_;
+  bool map_then_mission_ = false;                        // --mode slam --task mission
+  std::optional<MappingEnd> mapping_end_;                // set by EndMapping
+  std::unique_ptr<mapping::OccupancyGrid> frozen_grid_;  // the best map at the switch
+  mapping::MapImage slam_map_;                           // its image, the mission's map
 
   // 3. Mapper.
   mapping::Mapper mapper_;

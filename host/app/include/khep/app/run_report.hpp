@@ -45,7 +45,14 @@ struct RunReport {
   double cpu_s = 0;                       // khepd's user + system time
   bool map_built = false;
 
-  bool has_mission = false;  // the task was the mission (then the counters below)
+  // --mode slam --task mission: the mapping phase before the mission
+  // (Pipeline::mapping_end()); mapping_end_s none: still mapping at the end.
+  bool mapping_first = false;
+  int mapping_budget_s = 0;
+  std::optional<double> mapping_end_s;
+  std::string mapping_end_reason;
+  std::string mapping_failure;  // empty: the mission started
+  bool has_mission = false;     // the task was the mission (then the counters below)
   int rounds = 0;
   int food_delivered = 0;
   std::vector<DropOffRecord> drop_offs;
