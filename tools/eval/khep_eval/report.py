@@ -141,6 +141,17 @@ def markdown(report):
         summ.append("trajectory error over all seeds: position RMSE %.1f mm, heading RMSE %.2f deg"
                     % (1000 * tot["ate_position_rmse_m"],
                        math.degrees(tot["ate_heading_rmse_rad"])))
+    if tot.get("mapping_end_s_median") is not None:
+        # --mode slam --task mission: mapping first, then the mission.
+        ends = ", ".join("%s: %s s (%s)" % (s["seed"], _f(s.get("mapping_end_s"), 1, 0),
+                                            s.get("mapping_end_reason") or "-")
+                         for s in r["seeds"])
+        summ.append("mapping, then the mission: mapping ended at %s; the mission's %.1f min "
+                    "after it: %s food/min; ATE while mapping %s mm, during the mission %s mm"
+                    % (ends, tot.get("mission_minutes") or 0,
+                       _f(tot.get("mission_food_per_minute"), 1, 2),
+                       _f(tot.get("ate_mapping_position_rmse_m"), 1000),
+                       _f(tot.get("ate_mission_position_rmse_m"), 1000)))
     if summ:
         lines += ["- " + s for s in summ] + [""]
     lines.append("Columns: nest error is the true distance from the nest centre at each drop-off "

@@ -27,6 +27,11 @@ EXTRA_KEYS = (
     "sim_realtime_factor", "sim_dropped_bytes", "returns_started", "returns_completed",
     "returns_abandoned", "returns_retried", "return_retries", "returns_in_progress",
     "returns_within_10cm", "return_success_rate", "localiser_recovery",
+    # --mode slam --task mission (summary.json "mapping"): when and why
+    # mapping ended, the mission's minutes after it, its food per minute
+    # (the simulator's food over those minutes) and the ATE of each phase.
+    "mapping_end_s", "mapping_end_reason", "mission_minutes", "mission_food_per_minute",
+    "ate_mapping", "ate_mission",
 )
 
 
@@ -295,6 +300,15 @@ def analyse_seed(run_dir, world, mode, opts):
         _score_returns(res, summary.get("returns"), notes)
         res["khepd_cpu_s"] = summary.get("cpu_s")
         res["map_built"] = summary.get("map_built")
+        mapping = summary.get("mapping")
+        if isinstance(mapping, dict):
+            res["mapping_end_s"] = mapping.get("end_s")
+            res["mapping_end_reason"] = mapping.get("reason")
+            if mapping.get("end_s") is None:
+                notes.append("still mapping at the end (budget %s s): no mission"
+                             % mapping.get("budget_s"))
+            elif mapping.get("failure"):
+                notes.append("no mission after mapping: %s" % mapping["failure"])
     res["dropoff_list"] = drops
 
     # Food: what the simulator saw delivered, never khepd's own count, which
@@ -311,6 +325,12 @@ def analyse_seed(run_dir, world, mode, opts):
             notes.append("khepd counted %d food delivered, the simulator saw %d in %d deliveries "
                          "(food/min is the simulator's)"
                          % (khepd_food, res["food_delivered"], res["deliveries"]))
+
+    end_s = res["mapping_end_s"]
+    if end_s is not None and sim_time_s and sim_time_s > end_s:
+        res["mission_minutes"] = (sim_time_s - end_s) / 60.0
+        if res["food_delivered"] is not None:
+            res["mission_food_per_minute"] = res["food_delivered"] / res["mission_minutes"]
 
     # Timing (khepd's summary.json "ticks": wall clock, measured only).
     ticks = (summary or {}).get("ticks")
@@ -360,6 +380,10 @@ def analyse_seed(run_dir, world, mode, opts):
         if a:
             res["ate_position_rmse_m"] = a["position_rmse_m"]
             res["ate_heading_rmse_rad"] = a["heading_rmse_rad"]
+        if res["mapping_end_s"] is not None:
+            end_s = res["mapping_end_s"]
+            res["ate_mapping"] = metrics.ate([e for e in errors if e[0] < end_s])
+            res["ate_mission"] = metrics.ate([e for e in errors if e[0] >= end_s])
         if estimate and len(errors) < len(estimate):
             notes.append("%d of %d estimate samples outside the ground truth's time span"
                          % (len(estimate) - len(errors), len(estimate)))
@@ -457,6 +481,16 @@ def total(seeds):
     t["map_recall"] = m["recall"] if m else None
     t["map_f1_within_1_cell"] = m1["f1"] if m1 else None
     t["map_explored_fraction"] = m["explored_fraction"] if m else None
+    ends = sorted(s["mapping_end_s"] for s in seeds if s.get("mapping_end_s") is not None)
+    t["mapping_end_s_median"] = ends[len(ends) // 2] if ends else None
+    msum = [s for s in seeds
+            if s.get("mission_minutes") is not None and s.get("food_delivered") is not None]
+    t["mission_minutes"] = sum(s["mission_minutes"] for s in msum) if msum else None
+    t["mission_food_per_minute"] = (sum(s["food_delivered"] for s in msum) / t["mission_minutes"]
+                                    if msum and t["mission_minutes"] else None)
+    for k in ("ate_mapping", "ate_mission"):
+        a = metrics.pooled_ate([s.get(k) for s in seeds])
+        t[k + "_position_rmse_m"] = a["position_rmse_m"] if a else None
     col = [s["collisions"] for s in seeds if s.get("collisions") is not None]
     t["collisions"] = sum(col) if col else None
     # Counts other keys may bring per seed (None where no seed has them).
