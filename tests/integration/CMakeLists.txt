@@ -4,7 +4,7 @@
 if(TARGET khepd AND TARGET khep-sim)
   foreach(t sim_binary sim_stock sim_fast_start restart watchdog log_cut klog_damage bad_input
           signals mission modes food_key ir_health disk_full resume link_faults link_flood
-          mcap_export mission_picture localisability calibrate map_file explore)
+          mcap_export mission_picture localisability calibrate map_file explore slam slam_mission)
     add_test(NAME integration_${t}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh
                      $<TARGET_FILE:khepd> $<TARGET_FILE:khep-sim>
@@ -20,6 +20,8 @@ if(TARGET khepd AND TARGET khep-sim)
   khep_slow_when_sanitized(integration_resume integration_mission_picture integration_mcap_export
                            integration_klog_damage integration_signals integration_map_file
                            integration_explore)
+  # Closed-loop slam runs (three of 3 min): 20-30 s each in the host preset.
+  khep_slow_when_sanitized(integration_slam integration_slam_mission)
   # AddressSanitizer keeps freed memory in quarantine (up to 256 MB), so an
   # RSS bound says nothing under the sanitize preset: the test then checks
   # every other bound and the host preset checks the RSS.
