@@ -20,7 +20,8 @@ if(TARGET khepd AND TARGET khep-sim)
   khep_slow_when_sanitized(integration_resume integration_mission_picture integration_mcap_export
                            integration_klog_damage integration_signals integration_map_file
                            integration_explore)
-  # Closed-loop slam runs (three of 3 min): 20-30 s each in the host preset.
+  # Closed-loop slam runs (two of 3 min; one of 3 min, a replay and 5 s): 24 and
+  # 17 s in the host preset on a quiet machine.
   khep_slow_when_sanitized(integration_slam integration_slam_mission)
   # AddressSanitizer keeps freed memory in quarantine (up to 256 MB), so an
   # RSS bound says nothing under the sanitize preset: the test then checks
@@ -33,7 +34,9 @@ if(TARGET khepd AND TARGET khep-sim)
   khep_test_cost(HOST 45 TESTS integration_log_cut)
   khep_test_cost(HOST 30 TESTS integration_mission_picture)
   khep_test_cost(HOST 25 TESTS integration_resume)
+  khep_test_cost(HOST 24 TESTS integration_slam)
   khep_test_cost(HOST 20 TESTS integration_klog_damage integration_mcap_export)
+  khep_test_cost(HOST 17 TESTS integration_slam_mission)
   khep_test_cost(HOST 16 TESTS integration_signals integration_modes)
   khep_test_cost(SANITIZE 40 TESTS integration_sim_binary)
   khep_test_cost(SANITIZE 35 TESTS integration_disk_full)
