@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -113,10 +114,21 @@ class SimProcess {
   std::string log_;
 };
 
-// Open a serial device the way a host does: raw, 115200 8N2, non-blocking.
+// Open a serial device the way a host does: raw, 115200 8N2, non-blocking,
+// and locked as khepd and khep-flash lock theirs (flock, which holds
+// against root as TIOCEXCL does not). A pty number is reused as soon as it
+// is free, so a process of another test that reopens a path it held before
+// (a reconnect after its simulator went) can land on this test's pty; the
+// lock makes it fail there as busy instead of writing into this test's
+// stream (once seen: nine frames more in test_image_stream_equals_core).
+// -1 when the device cannot be opened or another process holds it.
 inline int OpenRaw(const std::string& path) {
   const int fd = open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
   if (fd < 0) return -1;
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    close(fd);
+    return -1;
+  }
   struct termios t;
   tcgetattr(fd, &t);
   cfmakeraw(&t);
