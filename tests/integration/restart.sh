@@ -13,6 +13,12 @@ wait_for 10 grep -q "session up" "$TMP/stdout" || fail "no first session"
 sleep 3
 kill -9 "$SIM_PID"
 wait "$SIM_PID" 2>/dev/null
+# A killed khep-sim leaves its link behind, naming a pty number the kernel
+# gives the next pty opened anywhere: khepd's reconnects through it would
+# reach another test's terminal or simulator (and did: that test's khepd
+# found its terminal locked, and this one never saw a session). A
+# restarted simulator replaces the link; until then there is none.
+rm -f "$link"
 wait_for 5 grep -q "session down" "$TMP/stdout" || fail "khepd did not notice the hangup"
 sleep 0.5
 start_sim "$link" "$TMP/sim2"
