@@ -178,15 +178,17 @@ Pipeline::Pipeline(const Config& config, const WorldInfo& world)
   est_.y_m = world_.start_y_m;
   est_.theta_rad = world_.start_theta_rad;
   est_.confident = !loc_;
-  if (loc_) {
-    const localisation::Estimate& e = loc_->estimate();
-    est_.particles = e.particles;
-    est_.confident = e.confident;
-    est_.from_filter = true;
-    est_.stage = localisation::SearchStageName(e.stage);
-    hyp_ = mode_finder_.Find(loc_->filter().particles());
-    hyp_version_++;
-  }
+  if (loc_) TakeLocaliserStart();
+}
+
+void Pipeline::TakeLocaliserStart() {
+  const localisation::Estimate& e = loc_->estimate();
+  est_.particles = e.particles;
+  est_.confident = e.confident;
+  est_.from_filter = true;
+  est_.stage = localisation::SearchStageName(e.stage);
+  hyp_ = mode_finder_.Find(loc_->filter().particles());
+  hyp_version_++;
 }
 
 Pipeline::~Pipeline() = default;
@@ -267,14 +269,7 @@ void Pipeline::EndMapping(const state::RobotState& s) {
     end.failure = std::string("the localiser cannot use the map slam built: ") + e.what();
   }
   mapping_end_ = std::move(end);
-  if (!loc_) return;
-  const localisation::Estimate& e = loc_->estimate();
-  est_.particles = e.particles;
-  est_.confident = e.confident;
-  est_.from_filter = true;
-  est_.stage = localisation::SearchStageName(e.stage);
-  hyp_ = mode_finder_.Find(loc_->filter().particles());
-  hyp_version_++;
+  if (loc_) TakeLocaliserStart();
 }
 
 void Pipeline::Digest(const link::Message& m) {

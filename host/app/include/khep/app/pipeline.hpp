@@ -305,6 +305,9 @@ class Pipeline {
   void UpdateSlam(const state::RobotState& s);
   bool MappingOver(const state::RobotState& s) const;
   void EndMapping(const state::RobotState& s);
+  // The estimate, particle count and hypotheses of a localiser just
+  // started (construction, or the switch from slam's mapping).
+  void TakeLocaliserStart();
   void StartMission();
   void WriteEstimate();
   void Map(const state::RobotState& s);
