@@ -218,6 +218,18 @@ def _seed_range(seeds):
     return ",".join(str(i) for i in ids)
 
 
+def _report_rows(cols, reports, left):
+    """A Markdown table, one row per report: cols are (heading, fn(report,
+    total)); the first `left` columns (and any named "timing") left-aligned,
+    the rest right-aligned."""
+    rows = ["| " + " | ".join(c for c, _ in cols) + " |",
+            "|" + "|".join("---" if i < left or c == "timing" else "---:"
+                           for i, (c, _fn) in enumerate(cols)) + "|"]
+    for r in reports:
+        rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
+    return "\n".join(rows)
+
+
 def compare_table(reports):
     """One row per report.json: the totals side by side (khep-eval compare)."""
     cols = [
@@ -241,12 +253,7 @@ def compare_table(reports):
         ("latency p50 / p99 / max us", lambda r, t: _latency(t)),
         ("ticks late / missed", lambda r, t: _late_missed(t)),
     ]
-    rows = ["| " + " | ".join(c for c, _ in cols) + " |",
-            "|" + "|".join("---" if i < 3 or c == "timing" else "---:"
-                           for i, (c, _fn) in enumerate(cols)) + "|"]
-    for r in reports:
-        rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
-    return "\n".join(rows)
+    return _report_rows(cols, reports, 3)
 
 
 # arena_table's footnotes, printed under it when a row needs them.
@@ -309,11 +316,7 @@ def arena_table(reports):
         ("contacts while following", lambda r, t: _i(t.get("collisions_while_following"))),
         ("food/min (sim)", lambda r, t: _f(t.get("food_per_minute"), 1, 2)),
     ]
-    rows = ["| " + " | ".join(c for c, _ in cols) + " |",
-            "|" + "|".join("---" if i < 2 else "---:" for i in range(len(cols))) + "|"]
-    for r in reports:
-        rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
-    return "\n".join(rows), notes
+    return _report_rows(cols, reports, 2), notes
 
 
 def _task(r):
@@ -393,11 +396,7 @@ def slam_table(reports):
         ("contacts", lambda r, t: _i(t.get("collisions"))),
         ("CPU s/sim min", lambda r, t: _f(t.get("cpu_s_per_sim_min"), 1, 2)),
     ]
-    rows = ["| " + " | ".join(c for c, _ in cols) + " |",
-            "|" + "|".join("---" if i < 3 else "---:" for i in range(len(cols))) + "|"]
-    for r in reports:
-        rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
-    return "\n".join(rows), [SLAM_NOTE_RATIO]
+    return _report_rows(cols, reports, 3), [SLAM_NOTE_RATIO]
 
 
 def reloc_table(reports):
@@ -438,9 +437,5 @@ def reloc_table(reports):
         ("worst s", lambda r, t: worst(r)),
         ("ATE pos mm", lambda r, t: _f(t.get("ate_position_rmse_m"), 1000)),
     ]
-    rows = ["| " + " | ".join(c for c, _ in cols) + " |",
-            "|" + "|".join("---" if i < 3 else "---:" for i in range(len(cols))) + "|"]
-    for r in reports:
-        rows.append("| " + " | ".join(fn(r, r["total"]) for _, fn in cols) + " |")
-    return "\n".join(rows)
+    return _report_rows(cols, reports, 3)
 
