@@ -865,6 +865,22 @@ class SlamTableTest(unittest.TestCase):
         self.assertIn("| dead-reckoning, default | 1-2 x 900 | - | - |", lines[4])
         self.assertEqual(len(notes), 1)
 
+    def test_compare_refuses_what_is_not_a_report(self):
+        import contextlib
+        import io
+        from khep_eval import cli
+        with tempfile.TemporaryDirectory() as d:
+            for text, field in [('{"world": {}}', "mode"), ("[1]", "world"),
+                                ('{"world": {"name": 3}, "mode": "slam", "duration_s": 1, '
+                                 '"seeds": [], "total": {}, "command_line": "x"}', "world.name")]:
+                with open(os.path.join(d, "report.json"), "w") as f:
+                    f.write(text)
+                err = io.StringIO()
+                with contextlib.redirect_stderr(err):
+                    rc = cli.compare_main([d, "--table", "slam"])
+                self.assertEqual(rc, cli.EXIT_USAGE)
+                self.assertIn("not a khep-eval report: field " + field, err.getvalue())
+
 
 if __name__ == "__main__":
     unittest.main()

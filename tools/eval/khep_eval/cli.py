@@ -433,6 +433,11 @@ def seed_line_extra(run_dir):
     return out
 
 
+# report.json's fields that khep-eval compare's tables read, and their types.
+COMPARE_FIELDS = [("world", dict), ("mode", str), ("duration_s", (int, float)),
+                  ("seeds", list), ("total", dict), ("command_line", str)]
+
+
 def compare_main(argv):
     """khep-eval compare DIR|report.json ...: the totals of several runs in
     one Markdown table (modes and scenarios side by side)."""
@@ -452,10 +457,20 @@ def compare_main(argv):
         f = os.path.join(path, "report.json") if os.path.isdir(path) else path
         try:
             with open(f, encoding="utf-8") as fh:
-                reps.append(json.load(fh))
+                rep = json.load(fh)
         except (OSError, ValueError) as e:
             print("khep-eval compare: %s: %s" % (f, e), file=sys.stderr)
             return EXIT_USAGE
+        # What every table reads: a report khep-eval wrote has them all.
+        missing = [k for k, kind in COMPARE_FIELDS
+                   if not isinstance(rep, dict) or not isinstance(rep.get(k), kind)]
+        if not missing and not isinstance(rep["world"].get("name"), str):
+            missing = ["world.name"]
+        if missing:
+            print("khep-eval compare: %s: not a khep-eval report: field %s missing or of the "
+                  "wrong type" % (f, ", ".join(missing)), file=sys.stderr)
+            return EXIT_USAGE
+        reps.append(rep)
     if args.table == "arena":
         text, notes = report.arena_table(reps)
         if notes:
